@@ -90,7 +90,7 @@ def main() -> None:
     )
 
     # 4. dcml-check as a whole process, against a bare interpreter start in the same run
-    seed = Path(__file__).resolve().parents[1].parent / "shared" / "seed" / "listing4-bart.dcml"
+    seed = Path(__file__).resolve().parents[1] / "examples" / "listing4-bart.dcml"
     exe = [sys.executable, "-m", "dcml.cli.check", str(seed)]
     bare = [sys.executable, "-c", "pass"]
     env = dict(os.environ, PYTHONDONTWRITEBYTECODE="0")

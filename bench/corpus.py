@@ -5,15 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SEED = ROOT.parent / "shared" / "seed"
+EXAMPLES = ROOT / "examples"
 
 
 def seed_text(name: str) -> str:
-    for folder in (SEED, ROOT / "examples"):
-        path = folder / name
-        if path.exists():
-            return path.read_text(encoding="utf-8")
-    raise FileNotFoundError(name)
+    """An example's text (the paper's listings are kept verbatim in `examples/`)."""
+    return (EXAMPLES / name).read_text(encoding="utf-8")
 
 
 def bart() -> str:

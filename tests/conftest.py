@@ -16,16 +16,18 @@ import pytest
 from dcml.language import Diagnostic, Document, Span, analyze, decode
 
 REPO = Path(__file__).resolve().parents[1]
-#: The paper's listings, clean. CI checks the project out with `shared/` beside the clone.
-SEED = Path(__file__).parents[1] / ".." / "shared" / "seed"
 EXAMPLES = REPO / "examples"
-SEED_LISTINGS = ("listing1-differential-drive.dcml", "listing4-bart.dcml")
+#: The paper's two listings, kept verbatim among the examples (the project stands alone: nothing
+#: outside the repository is read; `test_listings_match_the_paper` compares them with the paper's
+#: clean copies only where the developers' reference folder happens to exist).
+PAPER_LISTINGS = ("listing1-differential-drive.dcml", "listing4-bart.dcml")
 
 
 def seed_paths() -> list[Path]:
-    paths = [SEED / name for name in SEED_LISTINGS]
+    """The paper's listings, from `examples/`."""
+    paths = [EXAMPLES / name for name in PAPER_LISTINGS]
     missing = [str(p) for p in paths if not p.is_file()]
-    assert not missing, f"the paper's listings are missing (shared/seed beside the clone): {missing}"
+    assert not missing, f"the paper's listings are missing from examples/: {missing}"
     return paths
 
 
@@ -37,19 +39,13 @@ def example_paths() -> list[Path]:
 
 @functools.cache
 def corpus() -> dict[str, str]:
-    """The text of the seed listings and of every example, by file name."""
-    return {p.name: p.read_text(encoding="utf-8") for p in [*seed_paths(), *example_paths()]}
+    """The text of every example (the paper's listings among them), by file name."""
+    return {p.name: p.read_text(encoding="utf-8") for p in example_paths()}
 
 
 @pytest.fixture(scope="session")
-def seed_dir() -> Path:
-    assert SEED.is_dir(), f"{SEED} is missing: the paper's listings live in shared/seed beside the clone"
-    return SEED
-
-
-@pytest.fixture(scope="session")
-def bart_path(seed_dir: Path) -> Path:
-    return seed_dir / "listing4-bart.dcml"
+def bart_path() -> Path:
+    return EXAMPLES / "listing4-bart.dcml"
 
 
 @pytest.fixture(scope="session")

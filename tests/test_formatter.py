@@ -84,7 +84,7 @@ def assert_formats_well(text: str) -> str:
 
 
 def corpus() -> list[Path]:
-    return [*seed_paths(), *example_paths()]
+    return example_paths()
 
 
 # -- the paper's listings -------------------------------------------------------------------

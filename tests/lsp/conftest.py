@@ -19,15 +19,12 @@ from pygls.protocol import default_converter
 from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
 from pytest_lsp.client import DEFAULT_CLIENT_FEATURES, register_lsp_features
 
-SEED = Path(__file__).resolve().parents[2] / ".." / "shared" / "seed"
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def seed(name: str) -> str:
-    for folder in (SEED, EXAMPLES):
-        if (folder / name).is_file():
-            return (folder / name).read_text(encoding="utf-8")
-    raise FileNotFoundError(name)
+    """An example's text (the paper's listings are kept verbatim in `examples/`)."""
+    return (EXAMPLES / name).read_text(encoding="utf-8")
 
 
 BART = seed("listing4-bart.dcml")
