@@ -7,18 +7,33 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test lint bench clean vsix
 
-$(STAMP): pyproject.toml
-	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev]'
-	touch $(STAMP)
+# `make demo` needs only the core and the code generators; `make test` needs everything. Each stamp
+# records one install, so the demo never pulls in the test tools, and pip shows what it fetches.
+DEMO_STAMP := $(VENV)/.installed-demo
 
-demo: $(STAMP)
+$(VENV)/bin/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(DEMO_STAMP): pyproject.toml | $(VENV)/bin/python
+	@echo "==> installing dcml with its code generators into $(VENV) (first run only; about a minute)"
+	$(PY) -m pip install --disable-pip-version-check --progress-bar on -e '.[codegen]'
+	touch $(DEMO_STAMP)
+
+$(STAMP): pyproject.toml | $(VENV)/bin/python
+	@echo "==> installing dcml with every extra and the test tools into $(VENV) (first run only; a few minutes)"
+	$(PY) -m pip install --disable-pip-version-check --progress-bar on -e '.[dev]'
+	touch $(STAMP) $(DEMO_STAMP)
+
+demo: $(DEMO_STAMP)
+	@echo "==> checking every example"
 	$(VENV)/bin/dcml-check examples
-	@# The paper's listings stay verbatim; every other example is kept in canonical layout.
+	@echo "==> the examples are in canonical layout (the paper's listings stay verbatim)"
 	$(VENV)/bin/dcml fmt --check $(filter-out examples/listing%,$(wildcard examples/*.dcml))
-	@echo "what the formatter would change in the paper's BART listing:"
-	$(VENV)/bin/dcml fmt --diff examples/listing4-bart.dcml || true  # exit 1: it would change
+	@echo "==> demonstration: the layout dcml fmt would give the paper's BART listing (nothing is written)"
+	@$(VENV)/bin/dcml fmt --diff examples/listing4-bart.dcml 2>/dev/null; test $$? -eq 1  # exit 1: it would change, as intended
+	@echo "==> what dcml info says of BART"
 	$(VENV)/bin/dcml info examples/listing4-bart.dcml
+	@echo "==> generating code for every example and every target"
 	for f in examples/*.dcml; do for t in java python c cpp; do \
 	  $(VENV)/bin/dcml generate "$$f" --target $$t -o build/generated/$$t >/dev/null || exit 1; done; done
 	@echo "generated code for every target: build/generated/{java,python,c,cpp}"

@@ -52,6 +52,25 @@ def test_wheel_contains_the_grammar_and_the_package(wheel: Path) -> None:
     assert "Requires-Dist: lark" in metadata
 
 
+def test_wheel_and_sdist_carry_the_licence_the_docs_and_the_examples(
+    wheel: Path, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    import tarfile
+
+    out = tmp_path_factory.mktemp("sdist")
+    sh([sys.executable, "-m", "build", "--sdist", "--outdir", str(out), str(REPO)], cwd=out)
+    (sdist,) = out.glob("dcml-*.tar.gz")
+    with tarfile.open(sdist) as archive:
+        in_sdist = {name.split("/", 1)[1] for name in archive.getnames() if "/" in name}
+    with zipfile.ZipFile(wheel) as archive:
+        in_wheel = set(archive.namelist())
+    docs = {p.relative_to(REPO).as_posix() for p in (REPO / "docs").rglob("*.md")}
+    assert docs, "no docs to ship"
+    assert {"LICENSE", "examples/NOTICE.md", "examples/listing4-bart.dcml", *docs} <= in_sdist
+    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in in_wheel)
+    assert {"dcml/examples/NOTICE.md", *(f"dcml/{d}" for d in docs)} <= in_wheel
+
+
 def test_installed_dcml_check_on_bart(venv: Path, bart_path: Path, tmp_path: Path) -> None:
     listing = tmp_path / "bart.dcml"
     listing.write_bytes(bart_path.read_bytes())  # outside the repository

@@ -15,7 +15,7 @@ from dcml_test_helpers import REPO, clean_env, model, tool
 pytestmark = pytest.mark.slow
 
 #: What building and installing the package needs (see pyproject's build configuration).
-NEEDED = ["pyproject.toml", "README.md", ".pre-commit-hooks.yaml", "server", "grammar"]
+NEEDED = ["pyproject.toml", "README.md", "LICENSE", ".pre-commit-hooks.yaml", "server", "grammar", "docs", "examples"]
 IDENTITY = ["-c", "user.name=dcml tests", "-c", "user.email=tests@dcml.invalid", "-c", "commit.gpgsign=false"]
 
 
