@@ -1,5 +1,6 @@
-"""Benchmarks of generated code (SPEC §12), each printed as a ratio against its baseline measured in
-the same run (this machine is shared and noisy: absolute times are for the record only).
+"""Benchmarks of generated code (targets and figures in bench/README.md), each printed as a ratio
+against its baseline measured in the same run (this machine is shared and noisy: absolute times
+are for the record only).
 
     python bench/bench_codegen.py               # all rows
     python bench/bench_codegen.py --quick       # fewer repetitions

@@ -1,5 +1,5 @@
-"""Benchmarks of the language core (SPEC §12), printed as ratios against baselines run in the same
-process: the machines here are noisy, so absolute times are for the record only.
+"""Benchmarks of the language core (targets and figures in bench/README.md), printed as ratios
+against baselines run in the same process: the machines here are noisy, so absolute times are for the record only.
 
     python bench/bench_core.py            # all rows
     python bench/bench_core.py --quick    # fewer repetitions

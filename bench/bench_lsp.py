@@ -1,6 +1,6 @@
-"""Language server latency (SPEC §12) with a real client over stdio: `dcml-lsp --stdio` in a child
-process, driven by pygls' LanguageClient exactly as an editor would (incremental didChange, pushed
-diagnostics, completion and hover requests).
+"""Language server latency (targets and figures in bench/README.md) with a real client over
+stdio: `dcml-lsp --stdio` in a child process, driven by pygls' LanguageClient exactly as an editor
+would (incremental didChange, pushed diagnostics, completion and hover requests).
 
     python bench/bench_lsp.py            # all rows
     python bench/bench_lsp.py --quick    # fewer samples
@@ -24,7 +24,7 @@ from corpus import bart, large_document
 from lsprotocol import types
 from pygls.lsp.client import LanguageClient
 
-TARGETS = {"bart": 30.0, "large": 100.0, "completion": 20.0, "hover": 20.0}  # p95 in ms, SPEC §12
+TARGETS = {"bart": 30.0, "large": 100.0, "completion": 20.0, "hover": 20.0}  # p95 in ms, the targets in bench/README.md
 
 
 def p95(values: list[float]) -> float:

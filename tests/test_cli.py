@@ -1,4 +1,4 @@
-"""`dcml-check` and `dcml` as whole processes (SPEC §9): output formats, exit status, files, colour."""
+"""`dcml-check` and `dcml` as whole processes: output formats, exit status, files, colour."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Every target, compiled and run with its real toolchain (SPEC §6): javac against Commons Math 3
+"""Every target, compiled and run with its real toolchain: javac against Commons Math 3
 with DormandPrince853, gcc in strict C99 through ctypes, g++ with Boost.Odeint's dopri5, and the
 generated Python with SciPy. On every example and safety-corpus model, all targets agree with
 each other and with an independent NumPy evaluation; Jacobians match central differences;

@@ -1,4 +1,4 @@
-"""Every diagnostic code (SPEC §4): a small document each, asserting code, 1-based line and column (as
+"""Every diagnostic code: a small document each, asserting code, 1-based line and column (as
 `dcml-check` prints them) and a message fragment; suggestions; clean listings; no double reports."""
 
 from __future__ import annotations

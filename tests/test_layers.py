@@ -1,4 +1,4 @@
-"""The architecture's rules (SPEC §2): the language core is pure Python on lark, and `dcml-check`
+"""The architecture's rules (README, "Architecture"): the language core is pure Python on lark, and `dcml-check`
 runs without the heavy libraries."""
 
 from __future__ import annotations

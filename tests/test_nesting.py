@@ -1,4 +1,4 @@
-"""Deep nesting (SPEC §13): a clear DCML107 error, quickly, never a RecursionError; ordinary depth is fine."""
+"""Deep nesting: a clear DCML107 error, quickly, never a RecursionError; ordinary depth is fine."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The numeric Python API (SPEC §5): f, batched f, Jacobians and projection on NumPy arrays."""
+"""The numeric Python API: f, batched f, Jacobians and projection on NumPy arrays."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Property-based tests (SPEC §13): `analyze` never raises, whatever the input, and every position it
+"""Property-based tests: `analyze` never raises, whatever the input, and every position it
 reports lies within the text and agrees with it."""
 
 from __future__ import annotations

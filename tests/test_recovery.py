@@ -1,4 +1,4 @@
-"""Error recovery (SPEC §4): one broken statement or model does not hide the rest, and the intact
+"""Error recovery: one broken statement or model does not hide the rest, and the intact
 parts of a broken document are still modelled, at the right absolute positions."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """DCML — Differential Constraints Modeling Language for the motion models of mobile robots.
 
-The Python API (SPEC §5)::
+The Python API (the README's "Python API" section)::
 
     import dcml
     doc = dcml.load("examples/listing4-bart.dcml")   # raises dcml.DcmlError with diagnostics on errors

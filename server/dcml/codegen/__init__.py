@@ -1,4 +1,4 @@
-"""Code generation: DCML models → solver-ready Java, Python, C and C++ (SPEC §6).
+"""Code generation: DCML models → solver-ready Java, Python, C and C++ (the README's "Code generation" section).
 
     from dcml import codegen
     files = codegen.generate(document, "c", model=None, source="bart.dcml")  # {relative path: text}

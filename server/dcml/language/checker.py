@@ -1,4 +1,5 @@
-"""Semantic checks (SPEC §4): from a model's syntax to a checked `Model` with its diagnostics.
+"""Semantic checks (codes in `codes.py`, listed in the README): from a model's syntax to a
+checked `Model` with its diagnostics.
 
 Names are resolved in one pass over the declarations and the expressions; that pass also builds
 the position index, so hover, rename and completion never re-walk the syntax.

@@ -1,4 +1,4 @@
-"""Numeric evaluation of a model (SPEC §5): f, its Jacobians and the projection, on NumPy arrays.
+"""Numeric evaluation of a model (the README's "Python API"): f, its Jacobians and the projection, on NumPy arrays.
 
     import dcml, dcml.numeric
     bart = dcml.load("examples/listing4-bart.dcml").model("Bart")

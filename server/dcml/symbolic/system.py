@@ -1,5 +1,5 @@
 """A checked model as SymPy expressions: f over the whole configuration vector, its Jacobians and
-the projection onto the algebraic configurations (SPEC §3.2).
+the projection onto the algebraic configurations (docs/language.md, "Equations").
 
 VARs and algebraic configurations are substituted, so every expression depends only on the
 differential configurations, the actions, the parameters and the named constants (kept as
