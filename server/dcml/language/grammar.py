@@ -25,20 +25,34 @@ def grammar_text() -> str:
     return grammar_path().read_text(encoding="utf-8")
 
 
-@cache
-def lark_parser(tree: bool = False):
-    """The LALR parser. With ``tree=False`` it builds syntax nodes directly while parsing (no
-    intermediate lark Tree), which is what the language core uses; ``tree=True`` gives plain lark
-    Trees with positions (tests and the benchmark baseline)."""
-    import lark
-
+def core_options() -> dict:
+    """The lark options of the core parser (see `lark_parser`)."""
     from .builder import Builder
     from .lexer import DcmlLexer
 
-    options = dict(parser="lalr", start=START_SYMBOLS, maybe_placeholders=True)
+    return dict(parser="lalr", start=START_SYMBOLS, maybe_placeholders=True, lexer=DcmlLexer, transformer=Builder())
+
+
+@cache
+def lark_parser(tree: bool = False):
+    """The LALR parser. With ``tree=False`` it builds syntax nodes directly while parsing (no
+    intermediate lark Tree), which is what the language core uses; its table comes from a per-user
+    cache (see `tablecache`). ``tree=True`` gives plain lark Trees with positions (tests and the
+    benchmark baseline)."""
     if tree:
-        return lark.Lark(grammar_text(), lexer="basic", propagate_positions=True, **options)
-    return lark.Lark(grammar_text(), lexer=DcmlLexer, transformer=Builder(), cache=_cache_file(), **options)
+        import lark
+
+        return lark.Lark(
+            grammar_text(),
+            parser="lalr",
+            start=START_SYMBOLS,
+            maybe_placeholders=True,
+            lexer="basic",
+            propagate_positions=True,
+        )
+    from .tablecache import cached_lark
+
+    return cached_lark(grammar_text(), **core_options())
 
 
 @cache
@@ -55,17 +69,3 @@ def lexer():
     from .lexer import DcmlLexer
 
     return DcmlLexer(lark_parser().lexer_conf)
-
-
-def _cache_file() -> str | bool:
-    """Lark caches the analysed grammar (tables) keyed by the grammar's hash; a per-user file in the
-    temporary folder keeps `dcml-check` start-up fast. Any failure just disables caching."""
-    import os
-    import tempfile
-
-    try:
-        folder = Path(tempfile.gettempdir()) / f"dcml-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
-        folder.mkdir(mode=0o700, exist_ok=True)
-        return str(folder / "lark-cache.tmp")
-    except OSError:
-        return False
