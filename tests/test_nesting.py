@@ -96,3 +96,29 @@ def test_nesting_of_a_hundred_is_accepted(expr: str) -> None:
     (m,) = doc.models
     assert m.equation_for["x"].expr is not None
     assert m.equation_for["x"].expr.depth <= 256
+
+
+FLAT = {
+    "sum": " + ".join(["u"] * 5000),
+    "sum and difference": "u" + "".join(f" {'+-'[i % 2]} u" for i in range(5000)),
+    "product": " * ".join(["u"] * 5000),
+    "product and quotient": "u" + "".join(f" {'*/'[i % 2]} u" for i in range(5000)),
+    "sum of products": " + ".join(["u * u * 2"] * 3000),
+}
+
+
+@pytest.mark.parametrize("expr", FLAT.values(), ids=FLAT.keys())
+def test_long_flat_sums_and_products_are_accepted(expr: str) -> None:
+    """A chain of one precedence level is one level of nesting, however long (a flat sum of 300
+    terms was once refused as "nested too deeply")."""
+    doc = analyze(model(body=f"d(x) = {expr};"))
+    assert doc.diagnostics == (), [d.message for d in doc.diagnostics]
+    assert doc.models[0].equation_for["x"].expr.depth <= 3
+
+
+def test_parentheses_around_a_chain_still_count() -> None:
+    """Real nesting is refused as before, also when each level is a chain: `((u + u) + u) + …`."""
+    expr = "(" * 300 + "u" + " + u)" * 300
+    assert codes(analyze(model(body=f"d(x) = {expr};")).diagnostics) == ["DCML107"]
+    expr = " - ".join(["u"] * 10) + " - (" * 300 + "u" + ")" * 300  # a right operand nests
+    assert codes(analyze(model(body=f"d(x) = {expr};")).diagnostics) == ["DCML107"]

@@ -14,6 +14,9 @@ from .syntax import Binary, Call, Decl, Derivative, Equation, ModelSyntax, Name,
 
 #: Deeper expressions are refused: downstream walkers (SymPy, code generators) may recurse.
 MAX_DEPTH = 256
+#: Operators of one precedence level: a chain of them (`a + b - c + …`, `a * b / c * …`) is one
+#: level of nesting however long it is, so that long flat sums and products are accepted.
+_LEVEL = {"+": 0, "-": 0, "*": 1, "/": 1}
 
 
 class NestingTooDeep(Exception):
@@ -55,7 +58,10 @@ class Builder(Transformer):
     def binary(self, children):
         left, op, right = children
         span = left.span.to(right.span)
-        return Binary(span, str(op), left, right, _depth(1 + max(left.depth, right.depth), span))
+        level = _LEVEL.get(op)
+        chained = level is not None and isinstance(left, Binary) and _LEVEL.get(left.op) == level
+        depth = max(left.depth if chained else 1 + left.depth, 1 + right.depth)
+        return Binary(span, str(op), left, right, _depth(depth, span))
 
     def unary(self, children):
         op, operand = children

@@ -350,8 +350,8 @@ class _Recovery:
     def too_deep(self, tokens: list[Token], span: Span) -> Item | None:
         self.error(
             "DCML107",
-            f"expression nested too deeply (more than {MAX_DEPTH} levels of operators and parentheses); "
-            "split it into VAR temporaries",
+            f"expression nested too deeply (more than {MAX_DEPTH} levels of parentheses, calls and operators "
+            "inside operators); split it into VAR temporaries",
             span,
         )
         return self.salvage(tokens)

@@ -1,8 +1,9 @@
 """The syntax tree of one model, as the parser builds it: immutable nodes with spans.
 
-Expression nodes are plain frozen dataclasses. ``depth`` counts operators and parentheses around
-the deepest leaf; the parser refuses deep input so that every walker downstream (checker, SymPy
-conversion, code generators) can recurse safely.
+Expression nodes are plain frozen dataclasses. ``depth`` counts the levels of nesting around the
+deepest leaf: parentheses, calls, signs and operators, where a chain of one precedence level
+(`a + b - c + …`, `a * b / c`) counts once however long it is. The parser refuses deep input so
+that the walkers downstream (checker, SymPy conversion, code generators) stay within bounds.
 """
 
 from __future__ import annotations
