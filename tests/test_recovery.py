@@ -150,7 +150,7 @@ def test_stray_character_is_skipped_and_the_equation_kept() -> None:
 def test_control_characters_are_stray_and_shown_readably() -> None:
     doc = analyze(model(body="d(x) = u \x07;"))
     (d,) = doc.diagnostics
-    assert where(d) == ("DCML105", 4, 10) and "'\\x07'" in d.message
+    assert where(d) == ("DCML105", 4, 10) and "`\\x07`" in d.message
 
 
 def test_text_outside_models() -> None:

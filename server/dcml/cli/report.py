@@ -10,6 +10,7 @@ from typing import TextIO
 
 from .. import __version__
 from ..language import CODES, Diagnostic, Severity
+from ..language.quoting import escape
 
 FORMATS = ("text", "json", "sarif", "github")
 _COLOURS = {Severity.ERROR: "\033[1;31m", Severity.WARNING: "\033[1;33m", Severity.INFO: "\033[1;36m"}
@@ -43,14 +44,16 @@ def write(reports: list[FileReport], fmt: str, out: TextIO = sys.stdout, colour:
 
 
 def _text(reports: list[FileReport], out: TextIO, colour: bool) -> None:
+    # A file name may hold control characters too: escaped, like the text messages quote.
     for report in reports:
+        path = escape(report.path)
         for d in report.diagnostics:
-            where = f"{report.path}:{d.span.line + 1}:{d.span.column + 1}:"
+            where = f"{path}:{d.span.line + 1}:{d.span.column + 1}:"
             severity = d.severity.value
             if colour:
                 where = f"{_BOLD}{where}{_RESET}"
                 severity = f"{_COLOURS[d.severity]}{severity}{_RESET}"
-            out.write(f"{where} {severity} {d.code} {d.message}\n")
+            out.write(f"{where} {severity} {d.code} {escape(d.message)}\n")
     line = summary(reports)
     out.write(f"{_BOLD}{line}{_RESET}\n" if colour else f"{line}\n")
 
@@ -123,11 +126,11 @@ def _sarif_level(severity: Severity) -> str:
 
 
 def _github(reports: list[FileReport], out: TextIO, colour: bool) -> None:
-    def escape(text: str) -> str:
-        return text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+    def data(text: str) -> str:  # GitHub's escapes, then no control character for the log's terminal
+        return escape(text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A"))
 
     def prop(text: str) -> str:
-        return escape(text).replace(":", "%3A").replace(",", "%2C")
+        return data(text).replace(":", "%3A").replace(",", "%2C")
 
     for r in reports:
         for d in r.diagnostics:
@@ -135,6 +138,6 @@ def _github(reports: list[FileReport], out: TextIO, colour: bool) -> None:
             out.write(
                 f"::{kind} file={prop(r.path)},line={d.span.line + 1},col={d.span.column + 1},"
                 f"endLine={d.span.end_line + 1},endColumn={d.span.end_column + 1},title={prop(d.code)}::"
-                f"{escape(d.message)}\n"
+                f"{data(d.message)}\n"
             )
     out.write(summary(reports) + "\n")

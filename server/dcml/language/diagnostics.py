@@ -7,6 +7,7 @@ from typing import Any
 
 from .codes import CODES, Severity
 from .positions import Span
+from .quoting import escape
 
 
 @dataclass(frozen=True, slots=True)
@@ -20,7 +21,9 @@ class Diagnostic:
 
     @classmethod
     def make(cls, code: str, message: str, span: Span, **data: Any) -> Diagnostic:
-        return cls(code, message, span, data, CODES[code].severity)
+        # Messages quote user text with `quoting.quote`; escaping here too keeps any message that
+        # forgets to from carrying a control character to a terminal.
+        return cls(code, escape(message), span, data, CODES[code].severity)
 
     @property
     def is_error(self) -> bool:

@@ -19,6 +19,7 @@ from .diagnostics import Diagnostic
 from .grammar import driver, lexer
 from .lalr import ParseError
 from .positions import Span, token_span
+from .quoting import quote
 from .syntax import Decl, Equation, Item, ModelSyntax, Section
 
 SECTION_KEYWORDS = frozenset({"PACKAGE", "ACTION", "PARAM", "CONST", "CONFIG", "VAR"})
@@ -192,7 +193,7 @@ class _Recovery:
             runs = runs[:_MAX_STRAY_REPORTS]
         for pos, line, column, length in runs:
             chars = self.text[pos : pos + length]
-            shown = repr(chars) if not chars.isprintable() else f"`{chars if length <= 20 else chars[:20] + '…'}`"
+            shown = quote(chars, 20)
             noun = "character" if length == 1 else "characters"
             self.error(
                 "DCML105",

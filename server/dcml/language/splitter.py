@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from .diagnostics import Diagnostic
 from .positions import LineIndex
+from .quoting import quote
 
 # Comments, `BEGIN`, and `END` with the `;` that closes a model (white space allowed between).
 # Every alternative starts with one of `/`, `B`, `E`: the leading character class lets the regex
@@ -206,12 +207,10 @@ def _check_gap(text: str, a: int, b: int, diagnostics: list[Diagnostic], lines) 
     end = b
     while end > pos and text[end - 1].isspace():
         end -= 1
-    shown = text[pos:end]
-    shown = shown if len(shown) <= 30 and "\n" not in shown else shown[:30].split("\n")[0] + "…"
     diagnostics.append(
         Diagnostic.make(
             "DCML106",
-            f"text outside a model: `{shown}`; a model starts with `BEGIN Name` and ends with `END;`",
+            f"text outside a model: {quote(text[pos:end])}; a model starts with `BEGIN Name` and ends with `END;`",
             lines().span(pos, end),
         )
     )
