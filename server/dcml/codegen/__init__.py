@@ -20,7 +20,7 @@ from ..language.diagnostics import Diagnostic
 from ..language.document import Document
 from ..language.model import Model
 from .files import WriteError, write
-from .text import MARKER, is_marked
+from .text import MARKER, is_marked, stamp
 
 TARGETS: tuple[str, ...] = ("java", "python", "c", "cpp")
 
@@ -77,9 +77,18 @@ def generate(document: Document, target: str, model: str | None = None, *, sourc
         units = build_units(models, module.DIALECT, module.MODEL_RESERVED, module.scope_reserved)
         files = module.emit(units, Context(document, source))
     except SymbolicError as e:
-        culprit = next((m for m in models if e.span is not None), None)
-        raise GenerationError(str(e), span=culprit.absolute(e.span) if culprit else None) from None
-    return dict(sorted(files.items()))
+        raise _located(e, getattr(e, "model", None)) from None
+    return {path: stamp(text) for path, text in sorted(files.items())}
+
+
+def _located(error: Exception, model: Model | None) -> GenerationError:
+    """The error of one model, at its equation when known, else at the model's name."""
+    span = getattr(error, "span", None)
+    if model is None:
+        return GenerationError(str(error))
+    if span is not None:
+        return GenerationError(f"model `{model.name}`: {error}", span=model.absolute(span))
+    return GenerationError(f"model `{model.name}`: {error}", span=model.absolute(model.syntax.name_span))
 
 
 __all__ = [

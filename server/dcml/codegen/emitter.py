@@ -36,13 +36,24 @@ def system_of(model: Model) -> System:
     hit = _SYSTEMS.get(key)
     if hit is not None and hit[0] is model.syntax:
         return hit[1]
-    from ..symbolic import lower
+    from ..symbolic import SymbolicError, lower
 
-    system = lower(model)
+    try:
+        system = lower(model)
+    except SymbolicError as e:
+        raise blame(e, model) from None
     if len(_SYSTEMS) >= _SYSTEMS_KEPT:
         _SYSTEMS.pop(next(iter(_SYSTEMS)))
     _SYSTEMS[key] = (model.syntax, system)
     return system
+
+
+def blame(error: Exception, model: Model) -> Exception:
+    """Record on a symbolic error the model it came from (the first one to see it wins), so that
+    the report points at that model and not at the document's first."""
+    if getattr(error, "model", None) is None:
+        error.model = model  # type: ignore[attr-defined]
+    return error
 
 
 @dataclass
@@ -75,10 +86,13 @@ class Unit:
         """Kernel `kernel` printed with `access` (DCML name → how the target reads it)."""
         key = (kernel, dialect or self.dialect, tuple(sorted(access.items())))
         if key not in self._codes:
-            from ..symbolic import render
+            from ..symbolic import SymbolicError, render
 
             k = getattr(self.system, kernel)
-            self._codes[key] = render(k, dialect or self.dialect, access, self.namer.temporary)
+            try:
+                self._codes[key] = render(k, dialect or self.dialect, access, self.namer.temporary)
+            except SymbolicError as e:
+                raise blame(e, self.model) from None
         return self._codes[key]
 
     @cached_property

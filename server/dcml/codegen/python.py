@@ -31,7 +31,7 @@ from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .emitter import Context, Unit, indent
 from .naming import PYTHON_KEYWORDS, identifier
-from .text import python_docstring, python_line
+from .text import one_line, python_docstring, python_line
 
 NAME = "python"
 DIALECT = "python"
@@ -54,7 +54,7 @@ def document_diagnostics(models: list[Model]) -> list[Diagnostic]:
 
 def emit(units: list[Unit], ctx: Context) -> dict[str, str]:
     module = identifier(ctx.stem(units), PYTHON_KEYWORDS | _USED)
-    origin = f" from {ctx.source}" if ctx.source else ""
+    origin = f" from {one_line(ctx.source)}" if ctx.source else ""
     out = [
         python_line(ctx.header),
         *python_docstring(
