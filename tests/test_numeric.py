@@ -92,3 +92,63 @@ def test_ode_for_solve_ivp(bart):
     assert sol.success
     end = sol.y[:, -1]
     assert np.abs(end[:2] - sys.project(end)[:2]).max() < 1e-7
+
+
+# -- IEEE arithmetic in every path ----------------------------------------------------------
+ZERO = """BEGIN Z
+ACTION : a;
+PARAM : k;
+CONFIG : x, v, s, w;
+d(x) = a / k + x / k;
+d(v) = log(k) + a;
+d(s) = sqrt(x - 2) + exp(x * 1000);
+w = x / k;
+END;
+"""
+
+
+def _generated_z():
+    from dcml import codegen
+
+    (text,) = codegen.generate(dcml.loads(ZERO), "python").values()
+    module: dict = {}
+    exec(compile(text, "Z.py", "exec"), module)
+    return module["Z"](parameters=[0.0], action=[1.0])
+
+
+def test_a_zero_parameter_gives_inf_and_nan_in_every_path():
+    """k = 0 divides twice (a common subexpression 1/k of parameters alone), log(0), sqrt of a
+    negative and an overflowing exp: the generated scalar and batched methods and dcml.numeric
+    all give NumPy's inf/NaN, with its RuntimeWarning, never ZeroDivisionError or ValueError."""
+    model = _generated_z()
+    state = [1.0, 0.5, 0.5, 0.5]
+    with pytest.warns(RuntimeWarning):
+        batch = model.rhs_batch(np.array([state, state]))
+    with pytest.warns(RuntimeWarning):
+        scalar = np.array(model.rhs(0.0, state))
+    sys = dcml.numeric.compile(dcml.loads(ZERO).model(), [0.0])
+    with pytest.warns(RuntimeWarning):
+        numeric_one = sys.f(np.array(state), [1.0])
+    with pytest.warns(RuntimeWarning):
+        numeric_many = sys.f(np.array([state, state]), [1.0])
+    expected = [np.inf, -np.inf, np.nan, np.inf]
+    for got in (batch[0], batch[1], scalar, numeric_one, numeric_many[0]):
+        np.testing.assert_array_equal(got, expected)
+    with pytest.warns(RuntimeWarning):
+        jac = np.array(model.jac(0.0, state))
+    with pytest.warns(RuntimeWarning):
+        jac_batch = model.jac_batch(np.array(state))
+    np.testing.assert_array_equal(jac, jac_batch)
+    with pytest.warns(RuntimeWarning):
+        assert np.isinf(model.project(state)[3]) and np.isinf(model.project_batch(np.array(state))[3])
+    # a state of the wrong length is still an error, with the batched path's message
+    with pytest.raises(ValueError, match="shape"):
+        model.rhs(0.0, [1.0])
+
+
+def test_ieee_values_agree_with_the_batched_path_where_math_is_defined():
+    model = _generated_z()
+    model.set_parameters([2.0])
+    state = [3.0, 0.5, 0.5, 0.5]
+    with np.errstate(over="ignore"):
+        np.testing.assert_array_equal(np.array(model.rhs(0.0, state)), model.rhs_batch(np.array(state)))

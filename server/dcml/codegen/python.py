@@ -19,8 +19,9 @@ of result each), so that the intermediate arrays stay in the processor's cache.
     model.jac_u_batch(Y, U) -> (..., n, m)
     model.project_batch(Y, U) -> (..., n)
 
-Domain errors raise in the scalar path (math's ValueError, ZeroDivisionError) and give NaN or
-inf with a NumPy warning in the batched path.
+Arithmetic follows IEEE 754 in both paths, as in the C, C++ and Java code: a division by zero,
+a logarithm of zero or an overflow gives inf or NaN with NumPy's RuntimeWarning (where `math`
+raises, the scalar methods compute that state through the batched path), never an exception.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from .text import one_line, python_docstring, python_line
 
 NAME = "python"
 DIALECT = "python"
-_USED = frozenset(["math", "np", "self", "t", "y", "u", "p", "Y", "U", "out", "shape", "_blocks"])
+_USED = frozenset(["math", "np", "self", "t", "y", "u", "p", "Y", "U", "out", "shape", "_blocks", "_ieee"])
 MODEL_RESERVED = PYTHON_KEYWORDS | _USED
 _SCOPE = PYTHON_KEYWORDS | _USED
 
@@ -72,7 +73,7 @@ def emit(units: list[Unit], ctx: Context) -> dict[str, str]:
     ]
     for unit in units:
         out += ["", "", *_class(unit)]
-    out += ["", "", *_BLOCKS]
+    out += ["", "", *_IEEE, "", "", *_BLOCKS]
     return {f"{module}.py": "\n".join(out) + "\n"}
 
 
@@ -120,7 +121,13 @@ def _class(unit: Unit) -> list[str]:
         code = unit.code(kernel, scalar)
         needs_y = kernel == "project" or any(c in code.uses for c in s.configs)
         lines = [f"def {signature}:", f'    """{doc}"""', *(indent(_as_list()) if needs_y else [])]
-        lines += indent(reads(code.uses) + [f"{t} = {e}" for t, e in code.temporaries] + returns(code, result))
+        work = reads(code.uses) + [f"{t} = {e}" for t, e in code.temporaries] + returns(code, result)
+        batch = {"rhs": "rhs_batch", "jac_x": "jac_batch", "jac_u": "jac_u_batch", "project": "project_batch"}[kernel]
+        # math raises where IEEE arithmetic gives inf or NaN: such a state takes the batched path,
+        # so every path (and every target) gives the same values.
+        lines += indent(
+            ["try:", *indent(work), "except (ArithmeticError, ValueError):", f"    return _ieee(self.{batch}, y)"]
+        )
         return [*lines, ""]
 
     def returns(code, result: str) -> list[str]:
@@ -218,7 +225,8 @@ def _batch(unit: Unit, method: str, doc: str, kernel: str, shape: tuple[int, ...
     body = [f"{names[c]} = Y[..., {i}]" for i, c in enumerate(s.configs) if c in code.uses]
     body += [f"{names[a]} = U[..., {i}]" for i, a in enumerate(s.actions) if a in code.uses]
     if s.params and any(p in code.uses for p in s.params):
-        body.append(f"{_targets([names[p] for p in s.params])} = self._p")
+        # NumPy scalars, not floats: an expression of parameters alone (1/k) follows NumPy's rules too.
+        body.append(f"{_targets([names[p] for p in s.params])} = np.array(self._p)")
     body += [f"{names[c]} = {values[names[c]]}" for c, _ in s.constants if c in code.uses]
     body += _early_and_freed(code.temporaries, outputs)
     if not outputs:
@@ -238,6 +246,14 @@ def _block_rows(size: int) -> int:
         rows *= 2
     return rows
 
+
+_IEEE = [
+    "def _ieee(batch, y):",
+    '    """A state where `math` raises (a division by zero, a logarithm of zero, an overflow): the',
+    "    values of the batched path for it, inf or NaN with NumPy's RuntimeWarning, as the C, C++ and",
+    '    Java code gives (a wrong-length state gets the batched path\'s ValueError)."""',
+    "    return batch([float(v) for v in y]).tolist()",
+]
 
 _BLOCKS = [
     "def _blocks(block, Y, U, out, lead, rows):",
