@@ -21,7 +21,9 @@ from pygls.lsp.server import LanguageServer
 from pygls.protocol import LanguageServerProtocol, lsp_method
 
 from .. import __version__
+from . import framing
 from .documents import DocumentStore, OpenDocument
+from .lifecycle import Lifecycle
 from .settings import Settings
 
 log = logging.getLogger("dcml.lsp")
@@ -45,10 +47,15 @@ class _Malformed:
 
 
 class DcmlProtocol(LanguageServerProtocol):
-    """pygls' protocol, with malformed requests answered (pygls drops them, leaving the client
-    waiting) and the text document store replaced by ours (see `documents`)."""
+    """pygls' protocol, with the session's lifecycle rules (see `lifecycle`), malformed requests
+    answered (pygls drops them, leaving the client waiting) and the text document store replaced
+    by ours (see `documents`)."""
 
     _server: DcmlServer
+
+    def __init__(self, server, converter) -> None:
+        super().__init__(server, converter)
+        self.lifecycle = Lifecycle()
 
     def structure_message(self, data: dict[str, Any]):
         try:
@@ -60,6 +67,14 @@ class DcmlProtocol(LanguageServerProtocol):
             raise
 
     def handle_message(self, message):
+        verdict = self.lifecycle.refusal(message, malformed=isinstance(message, _Malformed))
+        if verdict is False:
+            return
+        if verdict is not None:
+            msg_id, code, text = verdict
+            log.warning("refused: %s", text)
+            framing.send_error(self, msg_id, code, text)
+            return
         if isinstance(message, _Malformed):
             log.warning("malformed params for %s: %s", message.method, message.reason)
             error = JsonRpcInvalidParams(f"invalid params for {message.method}: {message.reason}")
@@ -101,6 +116,18 @@ class DcmlServer(LanguageServer):
         self.publisher = Publisher(self)
         #: "push" (publishDiagnostics) or "pull" (the client asks with textDocument/diagnostic).
         self.diagnostic_mode = "push"
+
+    # -- transports (framing and exit code: see `framing` and `lifecycle`) -----------------------
+    def start_io(self, stdin=None, stdout=None) -> None:
+        framing.serve_stdio(self, stdin, stdout)
+
+    def start_tcp(self, host: str, port: int) -> None:
+        framing.serve_tcp(self, host, port)
+
+    @property
+    def exit_code(self) -> int:
+        """The process's exit code: 1 when the client sent `exit` without `shutdown`, else 0."""
+        return self.protocol.lifecycle.exit_code or 0
 
     # -- capabilities -------------------------------------------------------------------------
     def on_initialize(self, params: types.InitializeParams, result: types.InitializeResult) -> None:

@@ -1,0 +1,253 @@
+"""Reading `Content-Length` framed JSON-RPC messages, robustly.
+
+pygls' reader trusts the header: a huge length makes it allocate the whole body (MemoryError or
+OverflowError, and the server dies), and a length a few bytes off leaves every later message out of
+step, so the server runs on but answers nothing. This reader replaces pygls' `run_async` loop:
+
+- a body over `MAX_BODY` is refused with a log line (and a message to the user) and not read;
+- a header line that is not understood is skipped, and a `Content-Length:` is found even after
+  stray bytes on its line, so the stream resynchronises on the next message;
+- a body that is not JSON is answered with ParseError (id null) and searched for the next header;
+  a body with bytes after its JSON value (a length that was too long) gives those bytes back.
+
+The messages themselves are handled by the protocol, as pygls does.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import logging
+import re
+import sys
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, BinaryIO, Protocol
+
+from lsprotocol import types
+from pygls.exceptions import JsonRpcException
+from pygls.io_ import StdoutWriter
+
+log = logging.getLogger("dcml.lsp.framing")
+
+#: The largest message body read (a document of this size is far beyond anything edited as DCML).
+MAX_BODY = 64 * 1024 * 1024
+MAX_BODY_TEXT = "64 MiB"
+#: Header lines are read in pieces of at most this size, so a stream without line breaks costs no memory.
+MAX_LINE = 64 * 1024
+PARSE_ERROR = -32700
+
+_LENGTH = re.compile(rb"content-length[ \t]*:[ \t]*([^\r\n]*)", re.IGNORECASE)
+_OTHER_HEADER = re.compile(rb"^[A-Za-z][A-Za-z0-9-]*[ \t]*:")
+_decoder = json.JSONDecoder()
+_SPACE = re.compile(r"[ \t\r\n]*")
+
+
+class Reader(Protocol):
+    async def readline(self) -> bytes: ...
+
+    async def read(self, n: int) -> bytes: ...
+
+
+class StdinReader:
+    """Blocking reads of stdin on a thread of their own (never one of the server's workers)."""
+
+    def __init__(self, stream: BinaryIO) -> None:
+        self.stream = stream
+        self.executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="dcml-stdin")
+
+    async def readline(self) -> bytes:
+        return await asyncio.get_running_loop().run_in_executor(self.executor, self.stream.readline, MAX_LINE)
+
+    async def read(self, n: int) -> bytes:
+        return await asyncio.get_running_loop().run_in_executor(self.executor, self.stream.read, n)
+
+    def close(self) -> None:
+        self.executor.shutdown(wait=False, cancel_futures=True)
+
+
+class TcpReader:
+    """An asyncio stream, with an over-long line given back in pieces instead of raising."""
+
+    def __init__(self, stream: asyncio.StreamReader) -> None:
+        self.stream = stream
+
+    async def readline(self) -> bytes:
+        try:
+            return await self.stream.readline()
+        except ValueError:  # longer than the stream's limit: asyncio dropped it; so do we
+            return b"\x00"
+
+    async def read(self, n: int) -> bytes:
+        return await self.stream.read(n)
+
+
+class Framer:
+    """Lines and bodies from a reader, with bytes that can be given back (`unread`)."""
+
+    def __init__(self, reader: Reader) -> None:
+        self.reader = reader
+        self.pending = b""
+
+    def unread(self, data: bytes) -> None:
+        self.pending = data + self.pending
+
+    async def readline(self) -> bytes:
+        if self.pending:
+            end = self.pending.find(b"\n")
+            if end >= 0:
+                line, self.pending = self.pending[: end + 1], self.pending[end + 1 :]
+                return line
+            line, self.pending = self.pending, b""
+            return line + await self.reader.readline()
+        return await self.reader.readline()
+
+    async def read(self, n: int) -> bytes:
+        parts = [self.pending[:n]]
+        self.pending = self.pending[n:]
+        got = len(parts[0])
+        while got < n:
+            chunk = await self.reader.read(n - got)
+            if not chunk:
+                break
+            parts.append(chunk)
+            got += len(chunk)
+        return b"".join(parts)
+
+
+async def read_length(framer: Framer, refused) -> int | None:
+    """The Content-Length of the next message (its headers read), or None at the end of input."""
+    length: int | None = None
+    while True:
+        line = await framer.readline()
+        if not line:
+            return None
+        if not line.strip():
+            if length is not None:
+                return length
+            continue  # blank lines between messages, or the end of headers we did not accept
+        match = _LENGTH.search(line)
+        if match is None:
+            if not _OTHER_HEADER.match(line):
+                log.warning("skipped %d bytes that are not a message header", len(line))
+            continue
+        if match.start() and line[: match.start()].strip():
+            log.warning("skipped %d stray bytes before a Content-Length header", match.start())
+        value = match.group(1).strip()
+        if not value.isdigit():
+            log.warning("ignored a Content-Length header that is not a number: %r", value[:40].decode("latin-1"))
+            length = None
+            continue
+        size = int(value)
+        if size > MAX_BODY:
+            refused(size)
+            length = None
+            continue
+        length = size
+
+
+def resynchronise(framer: Framer, body: bytes) -> None:
+    """After a body that did not parse: the next message may start inside it."""
+    match = _LENGTH.search(body, 1)
+    if match is not None:
+        framer.unread(body[match.start() :])
+
+
+def parse(framer: Framer, body: bytes) -> tuple[Any, str | None]:
+    """(the JSON value, None) or (None, why it is not JSON). Bytes after the value go back to the framer."""
+    try:
+        text = body.decode("utf-8")
+    except UnicodeDecodeError as e:
+        resynchronise(framer, body)
+        return None, f"the message is not UTF-8: {e}"
+    try:
+        value, end = _decoder.raw_decode(text, _SPACE.match(text).end())
+    except json.JSONDecodeError as e:
+        resynchronise(framer, body)
+        return None, f"the message is not JSON: {e}"
+    rest = text[end:].lstrip()
+    if rest:
+        log.warning("a Content-Length was %d bytes too long; reading them as the next message", len(rest.encode()))
+        framer.unread(rest.encode("utf-8"))
+    return value, None
+
+
+def send_error(protocol, msg_id: Any, code: int, message: str) -> None:
+    """An error response, also with id null (which pygls' response type leaves out)."""
+    protocol._send_data({"jsonrpc": "2.0", "id": msg_id, "error": {"code": code, "message": message}})
+
+
+async def run(stop_event: threading.Event, reader: Reader, protocol, error_handler=None) -> None:
+    """The message loop: pygls' `run_async`, with the framing above."""
+    framer = Framer(reader)
+
+    def refused(size: int) -> None:
+        text = f"dcml-lsp: refused a message of {size} bytes (over the {MAX_BODY_TEXT} limit); it is skipped"
+        log.error(text)
+        try:
+            protocol.notify(
+                types.WINDOW_SHOW_MESSAGE, types.ShowMessageParams(type=types.MessageType.Error, message=text)
+            )
+        except Exception:
+            log.debug("could not tell the client about the refused message")
+
+    while not stop_event.is_set():
+        length = await read_length(framer, refused)
+        if length is None:
+            break
+        body = await framer.read(length)
+        if len(body) < length:
+            log.warning("the input ended inside a message (%d of %d bytes)", len(body), length)
+            break
+        value, problem = parse(framer, body)
+        if problem is not None:
+            log.warning("%s", problem)
+            send_error(protocol, None, PARSE_ERROR, problem)
+            continue
+        try:
+            message = protocol.structure_message(value) if isinstance(value, dict) else value
+            protocol.handle_message(message)
+        except Exception as exc:
+            log.exception("Unable to handle message")
+            if error_handler:
+                error_handler(exc, JsonRpcException)
+
+
+def serve_stdio(server, stdin: BinaryIO | None = None, stdout: BinaryIO | None = None) -> None:
+    """`LanguageServer.start_io` with this reader."""
+    server._stop_event = threading.Event()
+    reader = StdinReader(stdin or sys.stdin.buffer)
+    server.protocol.set_writer(StdoutWriter(stdout or sys.stdout.buffer))
+    try:
+        asyncio.run(run(server._stop_event, reader, server.protocol, server.report_server_error))
+    except BrokenPipeError:
+        log.error("the connection to the client is lost; shutting down")
+    except (KeyboardInterrupt, SystemExit):
+        pass
+    finally:
+        reader.close()
+        server.shutdown()
+
+
+def serve_tcp(server, host: str, port: int) -> None:
+    """`LanguageServer.start_tcp` with this reader: one client, then the server ends."""
+    server._stop_event = stop_event = threading.Event()
+
+    async def connection(reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        server.protocol.set_writer(writer)
+        try:
+            await run(stop_event, TcpReader(reader), server.protocol, server.report_server_error)
+        finally:
+            server.shutdown()
+
+    async def listen() -> None:
+        server._server = await asyncio.start_server(connection, host, port)
+        async with server._server:
+            try:
+                await server._server.serve_forever()
+            except asyncio.CancelledError:
+                log.debug("the TCP server was closed")
+
+    with contextlib.suppress(KeyboardInterrupt, SystemExit, asyncio.CancelledError):
+        asyncio.run(listen())
