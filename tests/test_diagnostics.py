@@ -40,6 +40,7 @@ CASES = [
     Case("only-a-comment", "DCML108", "// just a comment\n", 1, 1, "no model"),
     Case("invalid-utf8", "DCML109", b"BEGIN M\nACTION : u;\n\xff\nCONFIG : x;\nd(x) = u;\nEND;\n", 3, 1, "0xff", None),
     Case("invalid-utf8-after-bom", "DCML109", b"\xef\xbb\xbfBEGIN M\n  \xc3(", 2, 3, "0xc3", None),
+    Case("non-ascii-name", "DCML110", model(sections="ACTION : u;\nCONFIG : θ;", body="d(θ) = u;"), 3, 10, "`θ`"),
     # -- structure ------------------------------------------------------------------------------
     Case("duplicate-model", "DCML201", model("M") + model("M"), 6, 7, "already defined on line 1"),
     Case(

@@ -39,6 +39,7 @@ CODES: dict[str, Code] = _table(
     ("DCML107", "error", "syntax", "expression nested too deeply"),
     ("DCML108", "error", "syntax", "document has no model"),
     ("DCML109", "error", "syntax", "file is not valid UTF-8 text"),
+    ("DCML110", "error", "syntax", "name with non-ASCII characters"),
     ("DCML201", "error", "structure", "duplicate model name"),
     ("DCML202", "error", "structure", "duplicate section"),
     ("DCML203", "error", "structure", "missing ACTION section"),

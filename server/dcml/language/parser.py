@@ -14,20 +14,23 @@ from dataclasses import replace
 from lark import Token
 
 from .builder import MAX_DEPTH, NestingTooDeep
-from .builtins import KEYWORDS, Kind
+from .builtins import KEYWORDS, SECTION_ORDER, Kind
 from .diagnostics import Diagnostic
 from .grammar import driver, lexer
 from .lalr import ParseError
+from .lexhints import hash_comments, merge_words
 from .positions import Span, token_span
 from .quoting import quote
+from .suggest import closest
 from .syntax import Decl, Equation, Item, ModelSyntax, Section
 
-SECTION_KEYWORDS = frozenset({"PACKAGE", "ACTION", "PARAM", "CONST", "CONFIG", "VAR"})
+SECTION_KEYWORDS = frozenset(SECTION_ORDER)
 #: Tokens at which a new statement starts even when the previous one lacks its `;`.
 _SYNC = SECTION_KEYWORDS | {"END", "BEGIN"}
 _LIST_PUNCT = frozenset({"COMMA", "COLON"})
 _MAX_STRAY_REPORTS = 20  # per model: past that, one diagnostic sums up the rest
 _OPERATORS = ("PLUS", "MINUS", "STAR", "SLASH", "CARET")
+_CALLEES = ("NAME", "DERIV")
 
 #: Terminal names of the grammar, in words.
 _WORDS = {
@@ -148,13 +151,19 @@ class _Recovery:
         else:
             after = tokens[1] if len(tokens) > 1 else None
             found = f", found {describe_token(after)}" if after is not None else ""
-            self.error("DCML101", f"expected the model's name after `BEGIN`{found}", begin_span)
+            self.error(
+                "DCML101", f"expected the model's name after `BEGIN`{found}; write `BEGIN Name`", begin_span
+            )
             name, name_span, rest = "", begin_span, tokens[1:]
         items: list[Item] = []
         end_span: Span | None = None
         statements = self.split(rest)
         for index, statement in enumerate(statements):
             head = statement[0]
+            if head.type == "NAME" and head.value.upper() == "END" and len(statement) <= 2:
+                self.error("DCML101", "keywords are upper case: write `END;` to close the model", token_span(head))
+                statement = [_retyped(head, "END", "END"), *statement[1:]]
+                head = statement[0]
             if head.type == "END":
                 end_span = self.end(statement, name)
                 if index + 1 < len(statements):
@@ -175,7 +184,31 @@ class _Recovery:
         return ModelSyntax(name, name_span, span, begin_span, None, tuple(items), end_span), self.diagnostics
 
     def lex(self) -> list[Token]:
-        """The tokens, after reporting each run of characters that no token starts with."""
+        """The tokens, after reporting each run of characters that no token starts with (a `#`
+        comment and a non-ASCII name get their own message and hide nothing else)."""
+        self.tokens, self.stray, hashes = hash_comments(self.text, self.tokens, self.stray)
+        for pos, line, column in hashes:
+            self.error(
+                "DCML105",
+                "stray character `#`: comments in DCML start with `//` (or are written `/* … */`); "
+                "write `//` instead of `#`",
+                Span(line - 1, column - 1, pos, line - 1, column, pos + 1),
+            )
+        self.tokens, self.stray, words = merge_words(self.text, self.tokens, self.stray)
+        reported: set[str] = set()
+        for word in words:
+            if word.token.value in reported:
+                continue
+            reported.add(word.token.value)
+            instead = f"; write e.g. `{word.suggestion}`" if word.suggestion else ""
+            self.error(
+                "DCML110",
+                f"{quote(word.token.value)} is not a valid name: names are made of ASCII letters, digits and `_`"
+                + instead,
+                token_span(word.token),
+                name=word.token.value,
+                suggestion=word.suggestion,
+            )
         runs: list[list[int]] = []  # [first offset, line, column, length]
         for pos, line, column in self.stray:
             if runs and runs[-1][0] + runs[-1][3] == pos and runs[-1][1] == line:
@@ -278,6 +311,9 @@ class _Recovery:
             return self.too_deep(tokens, e.span), []
         except ParseError as e:
             error = e
+        repaired = self.first_error(tokens, error.index)
+        if repaired is not None:
+            return self.parse_prefix(repaired)
         index, expected = error.index, set(error.expected)
         if index < len(tokens):
             tok = tokens[index]
@@ -315,6 +351,73 @@ class _Recovery:
         )
         return self.salvage(tokens), []
 
+    def first_error(self, tokens: list[Token], index: int) -> list[Token] | None:
+        """The mistakes a newcomer makes first, each reported with the fix: the statement's tokens
+        repaired as the message says, to parse again; None when it is none of them."""
+        head = tokens[0]
+        if head.type == "NAME" and len(tokens) > 1 and tokens[1].type == "COLON":  # `PARAMS : L;`
+            keyword = head.value.upper()
+            if keyword not in SECTION_KEYWORDS:
+                keyword = closest(head.value, SECTION_ORDER) or ""
+            if keyword:
+                hint = (
+                    f"keywords are upper case: write `{keyword}`"
+                    if keyword == head.value.upper()
+                    else f"`{head}` is not a section keyword; did you mean `{keyword}`?"
+                )
+                self.error("DCML101", hint, token_span(head))
+                return [_retyped(head, keyword, keyword), *tokens[1:]]
+        if head.type in SECTION_KEYWORDS and len(tokens) > 2 and tokens[1].type == "EQUAL":  # `ACTION = v, w;`
+            fixed = [head, _retyped(tokens[1], "COLON", ":"), *tokens[2:]]
+            self.error(
+                "DCML101",
+                f"a section lists its names after `:`, not `=`: write {quote(_joined(fixed), 60)}",
+                token_span(tokens[1]),
+            )
+            return fixed
+        if index >= len(tokens):
+            return None
+        tok, before = tokens[index], tokens[index - 1] if index else None
+        if tok.type == "STAR" and before is not None and before.type == "STAR" and before.end_pos == tok.start_pos:
+            example = f"{self.operand(tokens, index - 2, -1)} ^ {self.operand(tokens, index + 1, 1)}"
+            self.error(
+                "DCML101",
+                f"`**` is not an operator in DCML: write powers with `^`, as in `{example}`",
+                token_span(before).to(token_span(tok)),
+            )
+            return [*tokens[: index - 1], _retyped(before, "CARET", "^"), *tokens[index + 1 :]]
+        if head.type in SECTION_KEYWORDS and tok.type == "SEMI" and before is not None and before.type == "COMMA":
+            last = f" after `{tokens[index - 2]}`" if index >= 2 else ""
+            self.error(
+                "DCML101",
+                f"the {head} list ends with a name, not `,`: remove the `,`{last} or add the missing name",
+                token_span(before),
+            )
+            return [*tokens[: index - 1], *tokens[index:]]
+        return None
+
+    def operand(self, tokens: list[Token], at: int, step: int) -> str:
+        """The text of the operand that ends (step -1) or starts (step 1) at `tokens[at]`: a token,
+        a parenthesised group or a call; `x` when there is none."""
+        if not 0 <= at < len(tokens) or tokens[at].type in ("SEMI", "EQUAL"):
+            return "x"
+        open_, close = ("RPAR", "LPAR") if step < 0 else ("LPAR", "RPAR")
+        end = at
+        if tokens[at].type == open_:
+            depth = 0
+            while 0 <= end < len(tokens):
+                depth += {open_: 1, close: -1}.get(tokens[end].type, 0)
+                if depth == 0:
+                    break
+                end += step
+            end = max(0, min(end, len(tokens) - 1))
+            if step < 0 and end > 0 and tokens[end - 1].type in _CALLEES:
+                end -= 1
+        elif step > 0 and tokens[at].type in ("MINUS", "PLUS") and at + 1 < len(tokens):
+            end = at + 1
+        first, last = (tokens[end], tokens[at]) if step < 0 else (tokens[at], tokens[end])
+        return self.text[first.start_pos : last.end_pos]
+
     def repaired(self, tokens: list[Token]) -> Item | None:
         """Parse `tokens` as a statement with the missing `;` added; report the `;`."""
         semi = Token.new_borrow_pos("SEMI", ";", tokens[-1])
@@ -344,6 +447,8 @@ class _Recovery:
                 "DCML305", f"`{tok}` is a reserved word and cannot be used as a name; rename it", span, name=str(tok)
             )
             return
+        if tokens[0].type in SECTION_KEYWORDS:
+            expected.discard("DERIV")  # accepted in a list only to report `d` as reserved
         where = self.context(tokens)
         where = f" in {where}" if where else ""
         self.error("DCML101", f"unexpected {describe_token(tok)}{where}; expected {expected_words(expected)}", span)
@@ -378,6 +483,19 @@ class _Recovery:
             name, derivative, name_tok = target
             return Equation(span, name, token_span(name_tok), derivative, None)
         return None
+
+
+def _retyped(tok: Token, kind: str, value: str | None = None) -> Token:
+    """`tok` read as a token of another kind (a repair), at the same place."""
+    return Token.new_borrow_pos(kind, tok.value if value is None else value, tok)
+
+
+def _joined(tokens: list[Token]) -> str:
+    """A list statement's tokens as text: `ACTION : v, w;`."""
+    out = ""
+    for tok in tokens:
+        out += ("" if not out or tok.type in ("COMMA", "SEMI") else " ") + tok.value
+    return out
 
 
 def _equation_target(tokens: list[Token]) -> tuple[str, bool, Token] | None:

@@ -210,7 +210,20 @@ def _check_gap(text: str, a: int, b: int, diagnostics: list[Diagnostic], lines) 
     diagnostics.append(
         Diagnostic.make(
             "DCML106",
-            f"text outside a model: {quote(text[pos:end])}; a model starts with `BEGIN Name` and ends with `END;`",
+            f"text outside a model: {quote(text[pos:end])}; {_outside_hint(text[pos:end])}",
             lines().span(pos, end),
         )
     )
+
+
+_LOWER_BEGIN = re.compile(r"(?i:begin)\b[ \t]*([A-Za-z_][A-Za-z0-9_]*)?")
+
+
+def _outside_hint(shown: str) -> str:
+    """What to do about text outside a model, for the mistakes that put it there most often."""
+    begin = _LOWER_BEGIN.match(shown)
+    if begin is not None:
+        return f"keywords are upper case: write `BEGIN {begin[1] or 'Name'}` to start a model"
+    if shown.startswith("#"):
+        return "comments in DCML start with `//` (or are written `/* … */`); write `//` instead of `#`"
+    return "a model starts with `BEGIN Name` and ends with `END;`"
