@@ -72,7 +72,7 @@ def test_dcml_check_prints_no_control_characters(tmp_path: Path) -> None:
 # -- first errors -----------------------------------------------------------------------------
 
 
-def M(sections: str = "ACTION : u;\nCONFIG : x;", body: str = "d(x) = u;") -> str:  # noqa: N802 - reads as a model
+def M(sections: str = "ACTION : u;\nCONFIG : x;", body: str = "d(x) = u;") -> str:
     return model(sections=sections, body=body)
 
 

@@ -151,9 +151,7 @@ class _Recovery:
         else:
             after = tokens[1] if len(tokens) > 1 else None
             found = f", found {describe_token(after)}" if after is not None else ""
-            self.error(
-                "DCML101", f"expected the model's name after `BEGIN`{found}; write `BEGIN Name`", begin_span
-            )
+            self.error("DCML101", f"expected the model's name after `BEGIN`{found}; write `BEGIN Name`", begin_span)
             name, name_span, rest = "", begin_span, tokens[1:]
         items: list[Item] = []
         end_span: Span | None = None
