@@ -1,4 +1,5 @@
-"""Code actions (quick fixes from the services' plain edits) and formatting (the core formatter)."""
+"""Code actions (quick fixes from the services' plain edits) and formatting (the core formatter, on
+a worker thread: edits for a text that changed meanwhile are refused with ContentModified)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from lsprotocol import types
 from ..language.services.fixes import fixes
 from . import convert
 from .navigation import edit_for
-from .server import DcmlServer, guarded
+from .server import Background, DcmlServer, guarded, offloaded
 
 _QUICKFIX = types.CodeActionKind.QuickFix
 
@@ -46,8 +47,8 @@ def register(server: DcmlServer) -> None:
         return actions
 
     @server.feature(types.TEXT_DOCUMENT_FORMATTING)
-    @guarded()
-    def formatting(ls: DcmlServer, params: types.DocumentFormattingParams) -> list[types.TextEdit] | None:
+    @offloaded()
+    def formatting(ls: DcmlServer, params: types.DocumentFormattingParams):
         doc = ls.document(params.text_document.uri)
         if doc is None:
             return None
@@ -56,13 +57,25 @@ def register(server: DcmlServer) -> None:
         except ImportError:
             ls.log("dcml-lsp: the formatter is not available in this installation", types.MessageType.Warning)
             return None
-        text = doc.text
-        try:
-            new = format_text(text)
-        except FormatError as e:
-            ls.log(f"dcml-lsp: not formatted: {e}", types.MessageType.Info)
-            return None
-        return minimal_edits(doc.lines, text, new)
+        snapshot = doc.snapshot()
+
+        def work(cancelled) -> list[types.TextEdit] | FormatError:
+            try:
+                new = format_text(snapshot.text)
+            except FormatError as e:
+                return e
+            return minimal_edits(snapshot.lines, snapshot.text, new)
+
+        def stale() -> bool:  # the edits are ranges in the snapshot's text
+            return not snapshot.current
+
+        def finish(result: list[types.TextEdit] | FormatError) -> list[types.TextEdit] | None:
+            if isinstance(result, FormatError):
+                ls.log(f"dcml-lsp: not formatted: {result}", types.MessageType.Info)
+                return None
+            return result
+
+        return Background(work, stale, finish)
 
 
 def minimal_edits(lines: convert.LineMap, old: str, new: str) -> list[types.TextEdit]:

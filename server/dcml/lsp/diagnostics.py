@@ -1,14 +1,18 @@
 """Diagnostics: pushed after a quiet time following each edit (latest version wins), on open and on
-save; or pulled (textDocument/diagnostic) by clients that support it, which then get no pushes."""
+save; or pulled (textDocument/diagnostic) by clients that support it, which then get no pushes.
+Both are computed on a worker thread from a snapshot; a pushed result for a revision that an edit
+has since replaced is dropped (that edit's own publication follows)."""
 
 from __future__ import annotations
 
 import asyncio
+import functools
 
 from lsprotocol import types
 
 from . import convert
-from .server import DcmlServer, guarded
+from .documents import Snapshot
+from .server import Background, DcmlServer, offloaded
 
 
 class Publisher:
@@ -33,15 +37,22 @@ class Publisher:
         doc = self.server.document(uri)
         if doc is None or self._published.get(uri) == doc.revision:
             return
+        snapshot = doc.snapshot()
+        future = self.server.worker.submit(diagnostics_of, snapshot, tag_support(self.server))
+        future.add_done_callback(functools.partial(self._send, snapshot))
+
+    def _send(self, snapshot: Snapshot, future: asyncio.Future) -> None:
         try:
-            items = diagnostics_of(self.server, doc)
+            items = future.result()
         except Exception:
             self.server.log_exception("diagnostics")
             return
+        if not snapshot.current or self.server.document(snapshot.uri) is not snapshot.doc:
+            return  # edited (or closed) meanwhile
         self.server.text_document_publish_diagnostics(
-            types.PublishDiagnosticsParams(uri=uri, diagnostics=items, version=doc.version)
+            types.PublishDiagnosticsParams(uri=snapshot.uri, diagnostics=items, version=snapshot.version)
         )
-        self._published[uri] = doc.revision
+        self._published[snapshot.uri] = snapshot.revision
 
     def clear(self, uri: str) -> None:
         timer = self._timers.pop(uri, None)
@@ -52,11 +63,14 @@ class Publisher:
             self.server.text_document_publish_diagnostics(types.PublishDiagnosticsParams(uri=uri, diagnostics=[]))
 
 
-def diagnostics_of(server: DcmlServer, doc) -> list[types.Diagnostic]:
-    document = doc.analysis()
-    tags = bool(server.capability("text_document.publish_diagnostics.tag_support", None))
-    lines = doc.lines
-    return [convert.diagnostic(lines, d, tags) for d in document.diagnostics]
+def tag_support(server: DcmlServer) -> bool:
+    return bool(server.capability("text_document.publish_diagnostics.tag_support", None))
+
+
+def diagnostics_of(snapshot: Snapshot, tags: bool) -> list[types.Diagnostic]:
+    """The snapshot's diagnostics in LSP terms (on a worker thread)."""
+    document = snapshot.analysis()
+    return [convert.diagnostic(snapshot.lines, d, tags) for d in document.diagnostics]
 
 
 def register(server: DcmlServer) -> None:
@@ -64,7 +78,7 @@ def register(server: DcmlServer) -> None:
         types.TEXT_DOCUMENT_DIAGNOSTIC,
         types.DiagnosticOptions(identifier="dcml", inter_file_dependencies=False, workspace_diagnostics=False),
     )
-    @guarded(lambda: types.RelatedFullDocumentDiagnosticReport(items=[]))
+    @offloaded(lambda: types.RelatedFullDocumentDiagnosticReport(items=[]))
     def pull(ls: DcmlServer, params: types.DocumentDiagnosticParams):
         doc = ls.document(params.text_document.uri)
         if doc is None:
@@ -72,4 +86,9 @@ def register(server: DcmlServer) -> None:
         result_id = f"{id(doc)}:{doc.revision}"
         if params.previous_result_id == result_id:
             return types.RelatedUnchangedDocumentDiagnosticReport(result_id=result_id)
-        return types.RelatedFullDocumentDiagnosticReport(items=diagnostics_of(ls, doc), result_id=result_id)
+        snapshot, tags = doc.snapshot(), tag_support(ls)
+
+        def work(cancelled) -> types.RelatedFullDocumentDiagnosticReport:
+            return types.RelatedFullDocumentDiagnosticReport(items=diagnostics_of(snapshot, tags), result_id=result_id)
+
+        return Background(work)

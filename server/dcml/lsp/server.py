@@ -1,8 +1,10 @@
 """The language server: pygls wiring, the protocol's robustness fixes, and the feature modules.
 
-Every handler runs on the event loop, in message order, so a request always sees every edit that
-came before it; analysis is lazy (the first request or the debounced diagnostics after an edit do
-it) and incremental (one `Analyzer` per document).
+Every handler starts on the event loop, in message order, so a request always sees every edit that
+came before it. Long work (analysis, semantic tokens, symbols, folding, formatting, diagnostics)
+then runs on a worker thread from a snapshot of the document taken there (see `offloaded`), so
+hover and completion stay answered meanwhile. Analysis is lazy (the first request or the debounced
+diagnostics after an edit do it) and incremental (one `Analyzer` per document).
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ import functools
 import logging
 import traceback
 from collections.abc import Callable
+from concurrent.futures import Future
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
 from lsprotocol import types
@@ -25,6 +29,7 @@ from . import framing
 from .documents import DocumentStore, OpenDocument
 from .lifecycle import Lifecycle
 from .settings import Settings
+from .worker import Worker
 
 log = logging.getLogger("dcml.lsp")
 F = TypeVar("F", bound=Callable[..., Any])
@@ -35,6 +40,32 @@ class RequestFailed(JsonRpcException):
 
     CODE = -32803
     MESSAGE = "Request failed"
+
+
+class ContentModified(JsonRpcException):
+    """LSP's ContentModified: the document changed while the answer was computed, so the answer
+    (an edit) no longer fits it; the client asks again."""
+
+    CODE = -32801
+    MESSAGE = "Content modified"
+
+
+class Cancelled(Exception):
+    """Raised by background work that saw its request cancelled: nobody wants the answer."""
+
+
+@dataclass
+class Background:
+    """The long part of a request, for a worker thread (see `offloaded`).
+
+    `work(cancelled)` computes the answer from what the handler captured on the event loop (a
+    document snapshot), checking `cancelled()` between its stages. `stale()`, asked on the loop
+    once the answer is ready, tells that it no longer applies (ContentModified is answered);
+    `finish(answer)`, also on the loop, turns it into the reply (and may log or notify)."""
+
+    work: Callable[[Callable[[], bool]], Any]
+    stale: Callable[[], bool] | None = None
+    finish: Callable[[Any], Any] | None = None
 
 
 class _Malformed:
@@ -103,6 +134,30 @@ class DcmlProtocol(LanguageServerProtocol):
         if (handler := self.fm.features.get(types.TEXT_DOCUMENT_DID_CLOSE)) is not None:
             yield handler, (params,), None
 
+    # -- bookkeeping of running handlers (see `offloaded`) -------------------------------------
+    def _execute_handler(self, msg_id, handler, callback, args=None, kwargs=None):
+        super()._execute_handler(msg_id, handler, callback, args, kwargs)
+        future = self._request_futures.get(msg_id)
+        if future is not None:
+            # pygls forgets a request's future when it answers, but never a notification's nor
+            # that of a step a generator handler yields to: one future left per didChange, for ever
+            future.add_done_callback(functools.partial(self._forget, msg_id))
+
+    def _forget(self, msg_id: Any, future: Any) -> None:
+        if self._request_futures.get(msg_id) is future:
+            del self._request_futures[msg_id]
+
+    @lsp_method(types.SHUTDOWN)
+    def lsp_shutdown(self, *args):
+        if (handler := self.fm.features.get(types.SHUTDOWN)) is not None:
+            yield handler, args, None
+        current = self.msg_id
+        # as pygls does, but over a copy: a cancelled request's answer removes it from the table
+        for msg_id, future in list(self._request_futures.items()):
+            if msg_id != current and not future.done():
+                future.cancel()
+        self._shutdown = True
+
 
 class DcmlServer(LanguageServer):
     def __init__(self) -> None:
@@ -114,6 +169,8 @@ class DcmlServer(LanguageServer):
         #: Settings from `initializationOptions`: the base that the configuration section overrides.
         self.initial_settings = self.settings
         self.publisher = Publisher(self)
+        #: Threads for long work (analysis, tokens, symbols, formatting of big documents).
+        self.worker = Worker()
         #: "push" (publishDiagnostics) or "pull" (the client asks with textDocument/diagnostic).
         self.diagnostic_mode = "push"
 
@@ -148,6 +205,30 @@ class DcmlServer(LanguageServer):
     # -- documents ----------------------------------------------------------------------------
     def document(self, uri: str) -> OpenDocument | None:
         return self.documents.get(uri)
+
+    # -- long work off the event loop ------------------------------------------------------------
+    def current_request(self) -> Future | None:
+        """pygls' future of the request being handled (cancelled by $/cancelRequest)."""
+        msg_id = self.protocol.msg_id
+        return None if msg_id is None else self.protocol._request_futures.get(msg_id)
+
+    async def background(self, job: Background, name: str, default: Any, request: Future | None) -> Any:
+        """Run `job` on a worker thread; the answer of the request it belongs to."""
+        if request is not None and request.cancelled():
+            return None
+        future = self.worker.submit(job.work, request.cancelled if request is not None else never)
+        if request is not None:  # a cancelled request's job is dropped if it has not started yet
+            request.add_done_callback(lambda done: future.cancel() if done.cancelled() else None)
+        try:
+            result = await future
+        except (JsonRpcException, Cancelled, asyncio.CancelledError):
+            raise
+        except Exception:
+            self.log_exception(name)
+            return default() if callable(default) else default
+        if job.stale is not None and job.stale():
+            raise ContentModified(f"the document changed while {name} ran: ask again")
+        return result if job.finish is None else job.finish(result)
 
     # -- logging --------------------------------------------------------------------------------
     def log(self, message: str, kind: types.MessageType = types.MessageType.Log) -> None:
@@ -196,6 +277,36 @@ def guarded(default: Any = None) -> Callable[[F], F]:
             except Exception:
                 ls.log_exception(fn.__name__)
                 return default() if callable(default) else default
+
+        return run  # type: ignore[return-value]
+
+    return wrap
+
+
+def never() -> bool:
+    """A `cancelled` for work that no request waits for."""
+    return False
+
+
+def offloaded(default: Any = None) -> Callable[[F], F]:
+    """`guarded`, for handlers with long work. The handler runs on the event loop in message order,
+    so it sees every edit sent before its request, and returns its answer or a `Background` whose
+    work then runs on a worker thread while other messages are handled (pygls runs a generator
+    handler's steps as they come, and answers its request with the generator's return value)."""
+
+    def wrap(fn: F) -> F:
+        @functools.wraps(fn)
+        def run(ls: DcmlServer, *args: Any) -> Any:
+            try:
+                outcome = fn(ls, *args)
+            except JsonRpcException:
+                raise
+            except Exception:
+                ls.log_exception(fn.__name__)
+                return default() if callable(default) else default
+            if not isinstance(outcome, Background):
+                return outcome
+            return (yield ls.background, (outcome, fn.__name__, default, ls.current_request()), None)
 
         return run  # type: ignore[return-value]
 

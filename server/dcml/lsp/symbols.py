@@ -1,5 +1,6 @@
 """Document symbols (model → sections → names, equations), workspace symbols over the workspace
-folders' .dcml files, and folding ranges."""
+folders' .dcml files, and folding ranges: each computed on a worker thread from snapshots taken
+when the request arrives (see `server.offloaded`)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from lsprotocol import types
 from ..language.services import outline
 from . import workspace
 from .convert import LineMap
-from .server import DcmlServer, guarded
+from .server import Background, Cancelled, DcmlServer, offloaded
 
 KINDS = {
     outline.SymbolKind.MODEL: types.SymbolKind.Class,
@@ -67,43 +68,66 @@ def matches(query: str, name: str) -> bool:
     return all(ch in rest for ch in query.lower())
 
 
+#: At most this many workspace symbols are answered (the client filters further as the user types).
+MAX_WORKSPACE_SYMBOLS = 1000
+
+
 def register(server: DcmlServer) -> None:
     @server.feature(types.TEXT_DOCUMENT_DOCUMENT_SYMBOL)
-    @guarded(list)
+    @offloaded(list)
     def document_symbols(ls: DcmlServer, params: types.DocumentSymbolParams):
         doc = ls.document(params.text_document.uri)
         if doc is None:
             return []
-        nodes = outline.outline(doc.analysis())
-        if ls.capability("text_document.document_symbol.hierarchical_document_symbol_support", False):
-            return [document_symbol(doc.lines, n) for n in nodes]
-        return flat_symbols(doc.uri, doc.lines, nodes)
+        snapshot = doc.snapshot()
+        hierarchical = ls.capability("text_document.document_symbol.hierarchical_document_symbol_support", False)
+
+        def work(cancelled):
+            nodes = outline.outline(snapshot.analysis())
+            if hierarchical:
+                return [document_symbol(snapshot.lines, n) for n in nodes]
+            return flat_symbols(snapshot.uri, snapshot.lines, nodes)
+
+        return Background(work)
 
     @server.feature(types.WORKSPACE_SYMBOL)
-    @guarded(list)
-    def workspace_symbols(ls: DcmlServer, params: types.WorkspaceSymbolParams) -> list[types.SymbolInformation]:
+    @offloaded(list)
+    def workspace_symbols(ls: DcmlServer, params: types.WorkspaceSymbolParams):
         query = params.query.strip()
-        found: list[types.SymbolInformation] = []
-        for uri, document, lines in workspace.documents(ls):
-            for symbol in flat_symbols(uri, lines, outline.outline(document)):
-                if matches(query, symbol.name):
-                    found.append(symbol)
-                    if len(found) >= 1000:
-                        return found
-        return found
+        snapshots = [doc.snapshot() for doc in ls.documents]
+        roots, limit, encoding = workspace.folders(ls), ls.settings.max_workspace_files, ls.documents.encoding
+
+        def work(cancelled) -> list[types.SymbolInformation]:
+            found: list[types.SymbolInformation] = []
+            for uri, document, lines in workspace.documents(snapshots, roots, limit, encoding, cancelled):
+                if cancelled():
+                    raise Cancelled
+                for symbol in flat_symbols(uri, lines, outline.outline(document)):
+                    if matches(query, symbol.name):
+                        found.append(symbol)
+                        if len(found) >= MAX_WORKSPACE_SYMBOLS:
+                            return found
+            return found
+
+        return Background(work)
 
     @server.feature(types.TEXT_DOCUMENT_FOLDING_RANGE)
-    @guarded(list)
-    def folding(ls: DcmlServer, params: types.FoldingRangeParams) -> list[types.FoldingRange]:
+    @offloaded(list)
+    def folding(ls: DcmlServer, params: types.FoldingRangeParams):
         doc = ls.document(params.text_document.uri)
         if doc is None:
             return []
-        lines = doc.lines
-        seen: set[tuple[int, int]] = set()
-        ranges = []
-        for fold in outline.folds(doc.analysis()):
-            start, end = lines.position(fold.start).line, lines.position(fold.end).line
-            if end > start and (start, end) not in seen:
-                seen.add((start, end))
-                ranges.append(types.FoldingRange(start_line=start, end_line=end, kind=_FOLD_KINDS[fold.kind]))
-        return ranges
+        snapshot = doc.snapshot()
+
+        def work(cancelled) -> list[types.FoldingRange]:
+            lines = snapshot.lines
+            seen: set[tuple[int, int]] = set()
+            ranges = []
+            for fold in outline.folds(snapshot.analysis()):
+                start, end = lines.position(fold.start).line, lines.position(fold.end).line
+                if end > start and (start, end) not in seen:
+                    seen.add((start, end))
+                    ranges.append(types.FoldingRange(start_line=start, end_line=end, kind=_FOLD_KINDS[fold.kind]))
+            return ranges
+
+        return Background(work)

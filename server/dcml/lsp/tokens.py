@@ -1,4 +1,5 @@
-"""Semantic tokens: full, delta (against the last full result) and range."""
+"""Semantic tokens: full, delta (against one of the last few results) and range, computed on a
+worker thread from a snapshot of the document (see `server.offloaded`)."""
 
 from __future__ import annotations
 
@@ -8,8 +9,8 @@ from lsprotocol import types
 
 from ..language.services.highlight import TOKEN_MODIFIERS, TOKEN_TYPES, semantic_tokens
 from .convert import UTF32, LineMap, _units
-from .documents import OpenDocument
-from .server import DcmlServer, guarded
+from .documents import Snapshot
+from .server import Background, Cancelled, DcmlServer, never, offloaded
 
 LEGEND = types.SemanticTokensLegend(token_types=list(TOKEN_TYPES), token_modifiers=list(TOKEN_MODIFIERS))
 _ids = itertools.count(1)
@@ -68,41 +69,98 @@ def encode(lines: LineMap, found: list[tuple[int, int, int, int]], multiline: bo
     return data
 
 
+class _Generation:
+    """The per-model token cache of one call: looks entries up in the previous call's and keeps
+    only those used now, so a document holds one generation, never every version's tokens."""
+
+    def __init__(self, previous: dict) -> None:
+        self.previous: dict = previous
+        self.now: dict = {}
+
+    def get(self, key):
+        found = self.now.get(key)
+        if found is None and (found := self.previous.get(key)) is not None:
+            self.now[key] = found
+        return found
+
+    def __setitem__(self, key, value) -> None:
+        self.now[key] = value
+
+    def __len__(self) -> int:
+        return len(self.now)
+
+    def clear(self) -> None:
+        self.now.clear()
+
+
+def tokens_of(
+    snapshot: Snapshot, multiline: bool, cancelled=never, start: int = 0, end: int | None = None
+) -> list[int]:
+    """The encoded tokens of a snapshot (on a worker thread). A full call keeps the models it
+    used; a range call adds its models to those, up to about two generations."""
+    doc, document = snapshot.doc, snapshot.analysis()
+    if cancelled():
+        raise Cancelled
+    generation = _Generation(doc.token_cache)
+    found = semantic_tokens(document, start, end, generation)
+    if cancelled():
+        raise Cancelled
+    if start == 0 and end is None:
+        doc.token_cache = generation.now
+    else:
+        merged = {**generation.previous, **generation.now}
+        doc.token_cache = merged if len(merged) <= 2 * len(document.models) + 16 else generation.now
+    return encode(snapshot.lines, found, multiline)
+
+
 def register(server: DcmlServer) -> None:
-    def full_data(ls: DcmlServer, doc: OpenDocument, start: int = 0, end: int | None = None) -> list[int]:
-        multiline = bool(ls.capability("text_document.semantic_tokens.multiline_token_support", False))
-        return encode(doc.lines, semantic_tokens(doc.analysis(), start, end), multiline)
+    def multiline(ls: DcmlServer) -> bool:
+        return bool(ls.capability("text_document.semantic_tokens.multiline_token_support", False))
 
     @server.feature(types.TEXT_DOCUMENT_SEMANTIC_TOKENS_FULL, LEGEND)
-    @guarded(lambda: types.SemanticTokens(data=[]))
-    def full(ls: DcmlServer, params: types.SemanticTokensParams) -> types.SemanticTokens:
+    @offloaded(lambda: types.SemanticTokens(data=[]))
+    def full(ls: DcmlServer, params: types.SemanticTokensParams):
         doc = ls.document(params.text_document.uri)
         if doc is None:
             return types.SemanticTokens(data=[])
-        data = full_data(ls, doc)
-        doc.tokens = (str(next(_ids)), data)
-        return types.SemanticTokens(data=data, result_id=doc.tokens[0])
+        snapshot, wide = doc.snapshot(), multiline(ls)
+
+        def work(cancelled) -> types.SemanticTokens:
+            data = tokens_of(snapshot, wide, cancelled)
+            result_id = str(next(_ids))
+            doc.remember_tokens(result_id, data)
+            return types.SemanticTokens(data=data, result_id=result_id)
+
+        return Background(work)
 
     @server.feature(types.TEXT_DOCUMENT_SEMANTIC_TOKENS_FULL_DELTA, LEGEND)
-    @guarded(lambda: types.SemanticTokens(data=[]))
+    @offloaded(lambda: types.SemanticTokens(data=[]))
     def delta(ls: DcmlServer, params: types.SemanticTokensDeltaParams):
         doc = ls.document(params.text_document.uri)
         if doc is None:
             return types.SemanticTokens(data=[])
-        data = full_data(ls, doc)
-        previous, doc.tokens = doc.tokens, (str(next(_ids)), data)
-        if previous is None or previous[0] != params.previous_result_id:
-            return types.SemanticTokens(data=data, result_id=doc.tokens[0])
-        return types.SemanticTokensDelta(edits=diff(previous[1], data), result_id=doc.tokens[0])
+        snapshot, wide = doc.snapshot(), multiline(ls)
+
+        def work(cancelled) -> types.SemanticTokens | types.SemanticTokensDelta:
+            data = tokens_of(snapshot, wide, cancelled)
+            result_id = str(next(_ids))
+            previous = doc.tokens_of(params.previous_result_id)
+            doc.remember_tokens(result_id, data)
+            if previous is None:  # not one we still hold: the whole result
+                return types.SemanticTokens(data=data, result_id=result_id)
+            return types.SemanticTokensDelta(edits=diff(previous, data), result_id=result_id)
+
+        return Background(work)
 
     @server.feature(types.TEXT_DOCUMENT_SEMANTIC_TOKENS_RANGE, LEGEND)
-    @guarded(lambda: types.SemanticTokens(data=[]))
-    def range_(ls: DcmlServer, params: types.SemanticTokensRangeParams) -> types.SemanticTokens:
+    @offloaded(lambda: types.SemanticTokens(data=[]))
+    def range_(ls: DcmlServer, params: types.SemanticTokensRangeParams):
         doc = ls.document(params.text_document.uri)
         if doc is None:
             return types.SemanticTokens(data=[])
-        start, end = doc.lines.offsets(params.range)
-        return types.SemanticTokens(data=full_data(ls, doc, start, end))
+        snapshot, wide = doc.snapshot(), multiline(ls)
+        start, end = snapshot.lines.offsets(params.range)
+        return Background(lambda cancelled: types.SemanticTokens(data=tokens_of(snapshot, wide, cancelled, start, end)))
 
 
 def diff(old: list[int], new: list[int]) -> list[types.SemanticTokensEdit]:

@@ -46,11 +46,14 @@ _cache: dict[tuple[int, str], list[Found]] = {}
 _CACHE_LIMIT = 8192
 
 
-def semantic_tokens(document: Document, start: int = 0, end: int | None = None) -> list[Found]:
+def semantic_tokens(document: Document, start: int = 0, end: int | None = None, cache=None) -> list[Found]:
     """(offset, length, token type, modifier bits) of every classified token in [start, end).
 
     Each model's tokens are cached by its text, so after an edit only the edited model is lexed
-    again; the text between models (comments, stray words) is lexed as it comes."""
+    again; the text between models (comments, stray words) is lexed as it comes. `cache` (a
+    mapping with `get`, item assignment, `len` and `clear`) replaces the module's own, so that a
+    long-lived caller can keep one per document and bound it."""
+    cache = _cache if cache is None else cache
     text = document.text
     end = len(text) if end is None else min(end, len(text))
     out: list[Found] = []
@@ -64,7 +67,7 @@ def semantic_tokens(document: Document, start: int = 0, end: int | None = None) 
         if region >= end:
             break
         out += _plain(text, max(done, start), min(region, end))
-        for tok in _model_tokens(model, text, region, model_end):
+        for tok in _model_tokens(model, text, region, model_end, cache):
             if start <= tok[0] < end:
                 out.append(tok)
         done = model_end
@@ -72,14 +75,14 @@ def semantic_tokens(document: Document, start: int = 0, end: int | None = None) 
     return out
 
 
-def _model_tokens(model, text: str, region: int, end: int) -> list[Found]:
+def _model_tokens(model, text: str, region: int, end: int, cache) -> list[Found]:
     key = (region - model.origin.offset, text[region:end])
-    cached = _cache.get(key)
+    cached = cache.get(key)
     if cached is None:
         cached = [(o - region, n, k, m) for o, n, k, m in _classified(text, region, end, model)]
-        if len(_cache) >= _CACHE_LIMIT:
-            _cache.clear()
-        _cache[key] = cached
+        if len(cache) >= _CACHE_LIMIT:
+            cache.clear()
+        cache[key] = cached
     return [(o + region, n, k, m) for o, n, k, m in cached]
 
 
