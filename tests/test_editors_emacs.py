@@ -12,6 +12,7 @@ from pathlib import Path
 
 import test_editors_support as editors_support
 from dcml.language.builtins import CONSTANTS, FUNCTIONS, KEYWORDS
+from dcml.lsp.install import INSTALL_HINT
 from test_editors_support import (
     EDITORS,
     error_example,
@@ -179,5 +180,5 @@ def test_missing_server_gives_a_clear_error(tmp_path):
     )
     ran = run_editor([emacs, "--batch", "-Q", "-l", str(MODE), "--eval", probe], out, {"DCML_TEST_OUT": str(out)})
     assert re.search(r"[`‘]/nonexistent/bin/dcml-lsp['’] was not found", ran.report["error"]), ran.report
-    assert "(pip install 'dcml[lsp]')" in ran.report["error"]
+    assert f"({INSTALL_HINT})" in ran.report["error"]
     assert "dcml-lsp-command" in ran.report["error"]

@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 import test_editors_support as editors_support
 from dcml.language.builtins import CONSTANTS, FUNCTIONS, KEYWORDS
+from dcml.lsp.install import INSTALL_HINT
 from test_editors_support import (
     EDITORS,
     EXAMPLES,
@@ -206,4 +207,4 @@ def test_headless_missing_server_is_reported_once(which, tmp_path):
     report = headless(nvim, "lsp_test.lua", spec, tmp_path, {"DCML_LSP_CMD": cmd}).report
     assert report["filetype"] == "dcml" and not report["attached"] and report["clients"] == 0
     assert report["messages"].count("`/nonexistent/bin/dcml-lsp` was not found") == 1, report["messages"]
-    assert "pip install 'dcml[lsp]'" in report["messages"]
+    assert f"({INSTALL_HINT})" in report["messages"]

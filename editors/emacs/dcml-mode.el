@@ -38,6 +38,11 @@ For a virtual environment, e.g. (\"/path/to/.venv/bin/dcml-lsp\" \"--stdio\").
 Eglot reads it each time it connects."
   :type '(repeat string))
 
+(defconst dcml-lsp-install-hint
+  "pip install -e '.[lsp]' in a clone of the dcml repository; or pip install '<dcml wheel file>[lsp]'; or pip install 'dcml[lsp] @ git+<repository URL>'"
+  "How to install the language server (the same words as dcml/lsp/install.py).
+dcml is not on PyPI: these are the installs that work.")
+
 (defconst dcml-model-keywords '("BEGIN" "END")
   "Keywords that open and close a model.")
 
@@ -288,7 +293,7 @@ Signal a clear error when its program is missing."
   (let ((program (car dcml-lsp-command)))
     (unless (and program (executable-find program))
       (user-error "DCML: the language server `%s' was not found; install it (%s) \
-or set `dcml-lsp-command' to its full path" program "pip install 'dcml[lsp]'"))
+or set `dcml-lsp-command' to its full path" program dcml-lsp-install-hint))
     dcml-lsp-command))
 
 ;;;###autoload

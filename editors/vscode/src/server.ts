@@ -5,6 +5,10 @@ import * as path from "path";
 
 export const DEFAULT_SERVER = "dcml-lsp";
 
+/** How to install the language server (the same words as dcml/lsp/install.py; dcml is not on PyPI). */
+export const INSTALL_HINT =
+  "pip install -e '.[lsp]' in a clone of the dcml repository; or pip install '<dcml wheel file>[lsp]'; or pip install 'dcml[lsp] @ git+<repository URL>'";
+
 export type Resolution = { command: string } | { error: string };
 
 function isExecutableFile(file: string): boolean {
@@ -45,8 +49,8 @@ export function resolveServer(
 ): Resolution {
   const wanted = expand(configured && configured.trim() !== "" ? configured : DEFAULT_SERVER, workspaceFolder);
   const hint =
-    "Install the DCML language server (`pip install 'dcml[lsp]'` in the environment you use, which provides " +
-    "`dcml-lsp`) or set `dcml.server.path` to its full path.";
+    `Install the DCML language server in the environment you use (${INSTALL_HINT}), which provides ` +
+    "`dcml-lsp`, or set `dcml.server.path` to its full path.";
   if (wanted.includes("/") || (process.platform === "win32" && wanted.includes("\\"))) {
     const file = path.resolve(workspaceFolder ?? process.cwd(), wanted);
     if (isExecutableFile(file)) {

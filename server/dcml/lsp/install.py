@@ -1,6 +1,6 @@
 """How to install the language server, said the same way everywhere.
 
-dcml is not on PyPI, so `pip install 'dcml[lsp]'` installs nothing: the hint names the installs that
+dcml is not on PyPI, so installing its `lsp` extra from PyPI installs nothing: the hint names the installs that
 work (a clone, a built wheel, git). The editor plugins repeat `INSTALL_HINT` word for word
 (`tests/test_install_hints.py` keeps them equal). This module imports nothing outside the standard
 library: it must work where pygls is missing.

@@ -8,6 +8,8 @@
 local M = {}
 
 local TARGETS = { "java", "python", "c", "cpp" }
+-- How to install the language server (the same words as dcml/lsp/install.py; dcml is not on PyPI).
+M.INSTALL_HINT = "pip install -e '.[lsp]' in a clone of the dcml repository; or pip install '<dcml wheel file>[lsp]'; or pip install 'dcml[lsp] @ git+<repository URL>'"
 local uv = vim.uv or vim.loop
 
 M.defaults = {
@@ -84,7 +86,7 @@ function M.start(bufnr)
   if type(cmd) ~= "table" or vim.fn.executable(cmd[1]) ~= 1 then
     if not warned_missing then
       warned_missing = true
-      local message = ("the language server `%s` was not found. Install it (pip install 'dcml[lsp]') or pass its "
+      local message = ("the language server `%s` was not found. Install it (" .. M.INSTALL_HINT .. ") or pass its "
         .. 'path: require("dcml").setup({ cmd = { "/path/to/dcml-lsp", "--stdio" } })'):format(tostring(cmd and cmd[1]))
       -- Scheduled: an error raised inside the FileType autocommand would abort the `:edit` that opened the file.
       vim.schedule(function()

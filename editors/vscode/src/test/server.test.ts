@@ -4,7 +4,7 @@ import * as os from "node:os";
 import * as path from "node:path";
 import { test } from "node:test";
 
-import { expand, resolveServer } from "../server";
+import { INSTALL_HINT, expand, resolveServer } from "../server";
 
 function tempDir(): string {
   return fs.mkdtempSync(path.join(os.tmpdir(), "dcml-vscode-"));
@@ -28,7 +28,8 @@ test("a missing server gives a message that names it and says how to fix it", ()
   const result = resolveServer("dcml-lsp", { PATH: tempDir() });
   assert.ok("error" in result);
   assert.match(result.error, /`dcml-lsp` was not found on PATH/);
-  assert.match(result.error, /pip install 'dcml\[lsp\]'/);
+  assert.ok(result.error.includes(`(${INSTALL_HINT})`), result.error);
+  assert.doesNotMatch(result.error, /pip install 'dcml\[lsp\]'/);
   assert.match(result.error, /dcml\.server\.path/);
 });
 
