@@ -34,8 +34,7 @@ demo: $(DEMO_STAMP)
 	@echo "==> what dcml info says of BART"
 	$(VENV)/bin/dcml info examples/listing4-bart.dcml
 	@echo "==> generating code for every example and every target"
-	for f in examples/*.dcml; do for t in java python c cpp; do \
-	  $(VENV)/bin/dcml generate "$$f" --target $$t -o build/generated/$$t >/dev/null || exit 1; done; done
+	$(VENV)/bin/dcml generate examples/*.dcml --target all -o build/generated >/dev/null
 	@echo "generated code for every target: build/generated/{java,python,c,cpp}"
 
 test: $(STAMP)
