@@ -24,7 +24,8 @@ from __future__ import annotations
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .emitter import Context, Unit, indent, statements
-from .naming import C_KEYWORDS, C_MATH_NAMES, CPP_KEYWORDS, identifier
+from .macros_table import C_MACROS
+from .naming import C_KEYWORDS, C_MATH_NAMES, CPP_KEYWORDS, c_family_diagnostics, identifier
 from .text import c_block, c_line
 
 NAME = "c"
@@ -36,7 +37,8 @@ _HELPERS = {
 _USED = frozenset(["y", "u", "p", "dydt", "dfdy", "dfdu", "nz"]) | frozenset(_HELPERS)
 # Model identifiers prefix function names; keywords of C++ too, since the header may be included there.
 MODEL_RESERVED = C_KEYWORDS | CPP_KEYWORDS
-_SCOPE = C_KEYWORDS | C_MATH_NAMES | _USED
+# Locals: also every macro of <math.h> (`linux` and `unix` in GNU mode) and GNU C's `asm`.
+_SCOPE = C_KEYWORDS | C_MATH_NAMES | _USED | C_MACROS | {"asm"}
 
 
 def scope_reserved(ident: str) -> frozenset[str]:
@@ -44,7 +46,7 @@ def scope_reserved(ident: str) -> frozenset[str]:
 
 
 def diagnostics(model: Model) -> list[Diagnostic]:
-    return []
+    return c_family_diagnostics(model, NAME, "C", file_scope_prefix=True)
 
 
 def document_diagnostics(models: list[Model]) -> list[Diagnostic]:

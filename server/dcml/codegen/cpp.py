@@ -12,7 +12,8 @@ from __future__ import annotations
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .emitter import DEFAULT_PACKAGE, Context, Unit, indent, statements
-from .naming import C_MATH_NAMES, CPP_KEYWORDS, identifier
+from .macros_table import CPP_MACROS
+from .naming import C_MATH_NAMES, CPP_KEYWORDS, c_family_diagnostics, identifier, is_reserved_c
 from .text import c_block, c_line
 
 NAME = "cpp"
@@ -37,43 +38,50 @@ _MEMBERS = frozenset(
 _USED = frozenset(
     ["std", "y", "u", "dydt", "J", "t", "actions", "parameters", "it", "State", "Deriv", "Matrix", "Sequence"]
 )
-MODEL_RESERVED = CPP_KEYWORDS | C_MATH_NAMES | frozenset({"std"})
+# A class may not have the name of one of its members, of a name its code uses, or of a macro.
+MODEL_RESERVED = CPP_KEYWORDS | C_MATH_NAMES | CPP_MACROS | _MEMBERS | _USED
+_SCOPE = CPP_KEYWORDS | C_MATH_NAMES | CPP_MACROS | _MEMBERS | _USED
 
 
 def scope_reserved(ident: str) -> frozenset[str]:
     # A member may not have the name of its class.
-    return CPP_KEYWORDS | C_MATH_NAMES | _MEMBERS | _USED | {ident}
+    return _SCOPE | {ident}
 
 
 def diagnostics(model: Model) -> list[Diagnostic]:
+    found = c_family_diagnostics(model, NAME, "C++", file_scope_prefix=False)
     package = model.package
     if not package:
-        return []
+        return found
     section = next(s for s in model.syntax.items if getattr(s, "keyword", None) == "PACKAGE")
     span = model.absolute(section.span)
-    segments = package.split(".")
-    found = [
-        Diagnostic.make(
-            "DCML601",
-            f"package `{package}` cannot be a C++ namespace: `{segment}` is a C++ keyword; rename that segment",
-            span,
-            target=NAME,
-            segment=segment,
-        )
-        for segment in segments
-        if segment in CPP_KEYWORDS
-    ]
-    if segments[0] == "std":
-        found.append(
-            Diagnostic.make(
-                "DCML601",
-                f"package `{package}` cannot be a C++ namespace: adding to namespace `std` is undefined behaviour",
-                span,
-                target=NAME,
-                segment="std",
+    for i, segment in enumerate(package.split(".")):
+        why = _namespace_problem(segment, first=i == 0)
+        if why:
+            found.append(
+                Diagnostic.make(
+                    "DCML601",
+                    f"package `{package}` cannot be a C++ namespace: {why}",
+                    span,
+                    target=NAME,
+                    segment=segment,
+                )
             )
-        )
     return found
+
+
+def _namespace_problem(segment: str, first: bool) -> str | None:
+    if segment in CPP_KEYWORDS:
+        return f"`{segment}` is a C++ keyword; rename that segment"
+    if segment == "std":
+        if first:
+            return "adding to namespace `std` is undefined behaviour"
+        return "a namespace `std` inside it hides the standard library from the generated code; rename that segment"
+    if is_reserved_c(segment) or (first and segment.startswith("_")):
+        return f"`{segment}` is a name reserved for the compiler; rename that segment"
+    if segment in CPP_MACROS or segment in C_MATH_NAMES:
+        return f"`{segment}` is a macro or function of the C++ headers; rename that segment"
+    return None
 
 
 def document_diagnostics(models: list[Model]) -> list[Diagnostic]:

@@ -321,7 +321,7 @@ C_MATH_NAMES = frozenset(
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
-def mangle(name: str, reserved: frozenset[str] | set[str], taken: set[str]) -> str:
+def mangle(name: str, reserved: frozenset[str] | set[str] | Reserved, taken: set[str]) -> str:
     candidate = name
     while candidate in reserved or candidate in taken:
         candidate += "_"
@@ -331,8 +331,8 @@ def mangle(name: str, reserved: frozenset[str] | set[str], taken: set[str]) -> s
 class Namer:
     """Allocates collision-free identifiers in one scope."""
 
-    def __init__(self, reserved: Iterable[str]) -> None:
-        self.reserved = frozenset(reserved)
+    def __init__(self, reserved: Iterable[str] | Reserved) -> None:
+        self.reserved = reserved if isinstance(reserved, Reserved) else frozenset(reserved)
         self.taken: set[str] = set()
         self._temporaries: list[str] = []
         self._counter = 0
@@ -361,7 +361,7 @@ class Namer:
         return self._temporaries[i]
 
 
-def identifier(text: str, reserved: frozenset[str] = frozenset()) -> str:
+def identifier(text: str, reserved: frozenset[str] | Reserved = frozenset()) -> str:
     """A valid identifier from arbitrary text (a file stem): other characters become `_`."""
     name = re.sub(r"[^A-Za-z0-9_]", "_", text) or "models"
     if name[0].isdigit():
@@ -371,3 +371,57 @@ def identifier(text: str, reserved: frozenset[str] = frozenset()) -> str:
 
 def is_identifier(text: str) -> bool:
     return bool(_IDENTIFIER.match(text))
+
+
+# -- names a target reserves by their shape ------------------------------------------------------
+#: C and C++ reserve every name beginning with `__` or `_` and a capital letter (`__LINE__`,
+#: `_Pragma`, `__func__`) for the compiler and its headers: no suffix makes them safe.
+_C_RESERVED = re.compile(r"_[_A-Z]")
+#: Python's special names (`__all__`, `__builtins__`, `__getattr__`, `__class__`); one more `_`
+#: at the end makes an ordinary name (`__all___` ends in three underscores, not a letter and two).
+_DUNDER = re.compile(r"__\w*[^_]__\Z")
+
+
+def is_reserved_c(name: str) -> bool:
+    return bool(_C_RESERVED.match(name))
+
+
+class Reserved:
+    """A set of reserved words plus a shape (a regular expression) every name of which is reserved."""
+
+    def __init__(self, words: Iterable[str], shape: re.Pattern[str]) -> None:
+        self.words = frozenset(words)
+        self.shape = shape
+
+    def __contains__(self, name: object) -> bool:
+        return isinstance(name, str) and (name in self.words or bool(self.shape.match(name)))
+
+    def __or__(self, other: Iterable[str]) -> Reserved:
+        return Reserved(self.words | frozenset(other), self.shape)
+
+
+def python_reserved(words: Iterable[str]) -> Reserved:
+    return Reserved(words, _DUNDER)
+
+
+def c_family_diagnostics(model, target: str, language: str, *, file_scope_prefix: bool) -> list:
+    """DCML601 for every name of `model` that C or C++ reserves by its shape, at the name: the
+    model's name (with `file_scope_prefix`, C, also any name beginning with `_`: it starts the
+    names of functions at file scope) and every declared name."""
+    from ..language.diagnostics import Diagnostic
+
+    found = []
+
+    def refuse(what: str, name: str, span, why: str) -> None:
+        message = f"{what} `{name}` cannot be used in {language}: {why}; rename it"
+        found.append(Diagnostic.make("DCML601", message, model.absolute(span), target=target, name=name))
+
+    shape = "names beginning with `__` or with `_` and a capital letter are reserved for the compiler"
+    if is_reserved_c(model.name):
+        refuse("model name", model.name, model.syntax.name_span, shape)
+    elif file_scope_prefix and model.name.startswith("_"):
+        refuse("model name", model.name, model.syntax.name_span, "it begins names at file scope, which reserves `_`")
+    for decl in model.declarations:
+        if is_reserved_c(decl.name):
+            refuse(decl.kind.noun, decl.name, decl.span, shape)
+    return found

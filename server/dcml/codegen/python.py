@@ -31,17 +31,18 @@ import re
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .emitter import Context, Unit, indent
-from .naming import PYTHON_KEYWORDS, identifier
+from .naming import PYTHON_KEYWORDS, Reserved, identifier, python_reserved
 from .text import one_line, python_docstring, python_line
 
 NAME = "python"
 DIALECT = "python"
 _USED = frozenset(["math", "np", "self", "t", "y", "u", "p", "Y", "U", "out", "shape", "_blocks", "_ieee"])
-MODEL_RESERVED = PYTHON_KEYWORDS | _USED
-_SCOPE = PYTHON_KEYWORDS | _USED
+# Special names (`__all__`, `__builtins__`, `__class__`, …) too: as a class they break the module.
+MODEL_RESERVED = python_reserved(PYTHON_KEYWORDS | _USED)
+_SCOPE = MODEL_RESERVED
 
 
-def scope_reserved(ident: str) -> frozenset[str]:
+def scope_reserved(ident: str) -> Reserved:
     return _SCOPE
 
 
@@ -54,7 +55,7 @@ def document_diagnostics(models: list[Model]) -> list[Diagnostic]:
 
 
 def emit(units: list[Unit], ctx: Context) -> dict[str, str]:
-    module = identifier(ctx.stem(units), PYTHON_KEYWORDS | _USED)
+    module = identifier(ctx.stem(units), MODEL_RESERVED)
     origin = f" from {one_line(ctx.source)}" if ctx.source else ""
     out = [
         python_line(ctx.header),
