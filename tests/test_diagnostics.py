@@ -145,6 +145,8 @@ CASES = [
         3,
         "dependency cycle: `d(x)` → `d(x)`",
     ),
+    Case("no-real-value", "DCML409", model(body="d(x) = u * asin(2);"), 4, 12, "`asin(2)` has no real value"),
+    Case("number-out-of-range", "DCML409", model(body="d(x) = u * 1e400;"), 4, 12, "`1e400` is out of range"),
     # -- warnings -------------------------------------------------------------------------------
     Case(
         "unused-action", "DCML501", model(sections="ACTION : u, w;\nCONFIG : x;"), 2, 13, "action `w` is declared but"

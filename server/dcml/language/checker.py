@@ -7,14 +7,17 @@ the position index, so hover, rename and completion never re-walk the syntax.
 
 from __future__ import annotations
 
+import math
 from types import MappingProxyType
 
 from .builtins import CONSTANTS, DERIVATIVE, FUNCTIONS, REQUIRED_SECTIONS, SECTION_ORDER, Kind
 from .diagnostics import Diagnostic
+from .folding import LARGEST, fold
 from .model import Model, Occurrence, PositionIndex, Role
 from .positions import Span
+from .quoting import quote
 from .suggest import closest, did_you_mean
-from .syntax import Binary, Call, Decl, Derivative, Equation, ModelSyntax, Name, Number, Section, walk
+from .syntax import Binary, Call, Decl, Derivative, Equation, Expr, ModelSyntax, Name, Number, Section, walk
 
 _RANK = {keyword: i for i, keyword in enumerate(SECTION_ORDER)}
 _EQUATIONS_RANK = len(SECTION_ORDER)
@@ -24,13 +27,15 @@ _UNUSED_CODES = {Kind.ACTION: "DCML501", Kind.PARAM: "DCML502", Kind.CONST: "DCM
 Node = tuple[str, str]  # ("v", name): the value of a VAR or algebraic configuration; ("d", name): d(name)
 
 
-def check(syntax: ModelSyntax, syntax_diagnostics: list[Diagnostic] = ()) -> Model:  # type: ignore[assignment]
-    return _Checker(syntax, list(syntax_diagnostics)).run()
+def check(syntax: ModelSyntax, syntax_diagnostics: list[Diagnostic] = (), text: str = "") -> Model:  # type: ignore[assignment]
+    """The checked model; `text`, the model's text, lets messages quote what the user wrote."""
+    return _Checker(syntax, list(syntax_diagnostics), text).run()
 
 
 class _Checker:
-    def __init__(self, syntax: ModelSyntax, diagnostics: list[Diagnostic]) -> None:
+    def __init__(self, syntax: ModelSyntax, diagnostics: list[Diagnostic], text: str = "") -> None:
         self.syntax = syntax
+        self.text = text
         self.diagnostics = diagnostics
         self.broken = any(d.is_error for d in diagnostics)
         self.symbols: dict[str, Decl] = {}
@@ -50,9 +55,10 @@ class _Checker:
         declarations = tuple(d for s in sections for d in s.decls)
         self.declare(declarations)
         equation_for = self.check_targets(equations)
+        constants = self.check_constants(declarations)
         for eq in equations:
             if eq.expr is not None:
-                self.check_expression(eq)
+                self.check_values(self.check_expression(eq), constants)
         self.check_completeness(equation_for, equations)
         self.check_unused(declarations, equations)
         order = self.order(equations, equation_for)
@@ -155,6 +161,42 @@ class _Checker:
                 continue
             self.symbols[name] = decl
 
+    # -- values -------------------------------------------------------------------------------
+    def check_constants(self, declarations: tuple[Decl, ...]) -> dict[str, float]:
+        """The values of `pi`, `e` and the model's constants; a constant out of range is reported."""
+        constants = {name: c.value for name, c in CONSTANTS.items()}
+        for decl in declarations:
+            if decl.kind is not Kind.CONST or decl.value is None or self.symbols.get(decl.name) is not decl:
+                continue
+            if math.isfinite(decl.value):
+                constants[decl.name] = decl.value
+            else:
+                self.report(
+                    "DCML409",
+                    f"constant `{decl.name}`: the number `{decl.value_text}` is out of range (larger than "
+                    f"{LARGEST}); write a smaller number, or change the units",
+                    decl.span,
+                    name=decl.name,
+                )
+        return constants
+
+    def check_values(self, nodes: list[Expr], constants: dict[str, float]) -> None:
+        for node, reason in fold(nodes, constants):
+            if isinstance(node, Number):
+                self.report(
+                    "DCML409",
+                    f"the number `{node.text}` {reason}; write a smaller number, or change the units",
+                    node.span,
+                )
+                continue
+            shown = quote(self.text[node.span.offset : node.span.end_offset], 40) if self.text else "this expression"
+            self.report(
+                "DCML409",
+                f"{shown} {reason}: its value is computed from constants alone; change them so that it is a "
+                "finite real number",
+                node.span,
+            )
+
     # -- equations ----------------------------------------------------------------------------
     def check_targets(self, equations: tuple[Equation, ...]) -> dict[str, Equation]:
         equation_for: dict[str, Equation] = {}
@@ -210,11 +252,13 @@ class _Checker:
             derivative=as_target and eq.derivative,
         )
 
-    def check_expression(self, eq: Equation) -> None:
+    def check_expression(self, eq: Equation) -> list[Expr]:
+        """Resolve the names of `eq`'s expression; return its nodes, parents before children."""
         symbols = self.symbols
         reads: list[Node] = []
         self.reads[id(eq)] = reads
-        for node in walk(eq.expr):  # type: ignore[arg-type]
+        nodes = list(walk(eq.expr))  # type: ignore[arg-type]
+        for node in nodes:
             if isinstance(node, Name):
                 name = node.name
                 reads.append(("v", name))
@@ -248,6 +292,7 @@ class _Checker:
                 self.check_call(node, eq)
             elif isinstance(node, Binary) and node.op == "/" and _is_zero(node.right):
                 self.report("DCML505", "division by zero: the right side of `/` is the literal 0", node.right.span)
+        return nodes
 
     def check_call(self, call: Call, eq: Equation) -> None:
         fn = FUNCTIONS.get(call.function)

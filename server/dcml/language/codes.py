@@ -64,6 +64,7 @@ CODES: dict[str, Code] = _table(
     ("DCML406", "error", "equations", "two equations for one name"),
     ("DCML407", "error", "equations", "variable never defined"),
     ("DCML408", "error", "equations", "dependency cycle"),
+    ("DCML409", "error", "equations", "number out of range or without a real value"),
     ("DCML501", "warning", "warnings", "unused action"),
     ("DCML502", "warning", "warnings", "unused parameter"),
     ("DCML503", "warning", "warnings", "unused constant"),

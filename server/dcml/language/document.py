@@ -156,7 +156,7 @@ def _analyse_model(text: str) -> _Analysed:
     syntax, syntax_diagnostics = parse_model(text)
     if syntax is None:
         return _Analysed(None, tuple(syntax_diagnostics))
-    model = check(syntax, syntax_diagnostics)
+    model = check(syntax, syntax_diagnostics, text)
     return _Analysed(model, model.diagnostics)
 
 
