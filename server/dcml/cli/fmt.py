@@ -23,14 +23,14 @@ import errno
 import os
 import re
 import stat
-import sys
 import tempfile
 from collections import Counter
 from enum import Enum
 
 from ..language import Diagnostic, decode
 from ..language.formatter import FormatError, format_text
-from .files import STDIN, UsageError, expand, read
+from .files import STDIN, Identity, Source, UsageError, expand, read
+from .streams import require_stdout, say, write_out
 
 _WRITABLE = stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH
 
@@ -58,16 +58,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    unreadable: list[str] = []
+
+    def problem(message: str) -> None:  # reported at once; the other files are still formatted
+        unreadable.append(message)
+        _error(message)
+
     try:
-        paths = expand(args.paths)
-        if not paths:
-            raise UsageError(f"no .dcml files found in {', '.join(args.paths)}")
+        if args.diff or (STDIN in args.paths and not args.check):  # output is expected
+            require_stdout()
+        paths = expand(args.paths, problem)
     except UsageError as e:
         _error(str(e))
         return 2
+    if not paths and not unreadable:
+        _error(f"no .dcml files found in {', '.join(args.paths)}")
+        return 2
     dry = args.check or args.diff
     outcomes = Counter(_format_file(path, check=args.check, diff=args.diff) for path in paths)
-    print(_summary(outcomes, dry), file=sys.stderr)
+    outcomes[Outcome.FAILED] += len(unreadable)
+    say(_summary(outcomes, dry))
     if outcomes[Outcome.FAILED]:
         return 2
     return 1 if outcomes[Outcome.INVALID] or (dry and outcomes[Outcome.CHANGED]) else 0
@@ -75,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _format_file(path: str, check: bool, diff: bool) -> Outcome:
     try:
-        source = read(path)
+        source = read(path, regular_only=path != STDIN)
     except UsageError as e:
         _error(str(e))
         return Outcome.FAILED
@@ -90,42 +100,87 @@ def _format_file(path: str, check: bool, diff: bool) -> Outcome:
     # Compare bytes: dropping a byte-order mark is a change too.
     changed = formatted.encode("utf-8") != source.data
     if diff and changed:
-        sys.stdout.write(unified_diff(text, formatted, source.path))
+        # The old side as the file has it, byte-order mark included, so that `patch` applies it.
+        write_out(unified_diff(source.data.decode("utf-8"), formatted, source.path))
     elif path == STDIN and not check and not diff:
-        sys.stdout.write(formatted)
+        write_out(formatted)
     if not changed:
         return Outcome.UNCHANGED
     if check or diff:
-        print(f"would reformat {source.path}", file=sys.stderr)
+        say(f"would reformat {source.path}")
     elif path != STDIN:
         try:
-            write_atomically(path, formatted)
+            write_atomically(path, formatted, source)
+        except NotRewritten as e:
+            _error(f"{path}: not rewritten: {e}")
+            return Outcome.FAILED
         except OSError as e:
             _error(f"{path}: cannot write: {e.strerror or e}")
             return Outcome.FAILED
-        print(f"reformatted {source.path}", file=sys.stderr)
+        say(f"reformatted {source.path}")
     return Outcome.CHANGED
 
 
-def write_atomically(path: str, text: str) -> None:
+class NotRewritten(Exception):
+    """A rewrite would lose something (an edit made meanwhile, a hard link, the owner): refused."""
+
+
+def write_atomically(path: str, text: str, original: Source | None = None) -> None:
     """Replace the file's contents all at once: a reader (or a crash) never sees half a file.
-    The temporary file lives in the same folder (`os.replace` cannot cross file systems) and
-    takes the file's permissions; a symbolic link is followed, not replaced. A read-only file is
-    refused, as a plain write would be (renaming over it would bypass its permissions)."""
+
+    The temporary file lives in the same folder (`os.replace` cannot cross file systems) and takes
+    the file's permissions, owner and group; a symbolic link is followed, not replaced. Refused
+    (NotRewritten), leaving the file as it is: a file that changed since `original` was read (an
+    edit made while formatting; checked again just before the replace), a file with several hard
+    links (a new inode would split them), and a file whose owner or group cannot be kept. A
+    read-only file is refused too, as a plain write would be (renaming over it would bypass its
+    permissions)."""
     target = os.path.realpath(path)
-    mode = stat.S_IMODE(os.stat(target).st_mode)
+    st = os.stat(target)
+    mode = stat.S_IMODE(st.st_mode)
     if not mode & _WRITABLE or not os.access(target, os.W_OK):
         raise PermissionError(errno.EACCES, "the file is read-only", path)
+    if original is not None:
+        _unchanged(target, original)
+    if st.st_nlink > 1:
+        raise NotRewritten(
+            f"it has {st.st_nlink} hard links, which replacing it would split; "
+            f"format a copy, or use `dcml fmt - < {path}` and write the result back yourself"
+        )
     fd, temporary = tempfile.mkstemp(prefix=".dcml-fmt-", suffix=".tmp", dir=os.path.dirname(target))
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(text.encode("utf-8"))
-        os.chmod(temporary, mode)
+            f.flush()
+            os.fsync(f.fileno())
+            made = os.fstat(f.fileno())
+            if (made.st_uid, made.st_gid) != (st.st_uid, st.st_gid):
+                try:
+                    os.fchown(f.fileno(), st.st_uid, st.st_gid)
+                except PermissionError:
+                    raise NotRewritten(
+                        f"its owner and group ({st.st_uid}:{st.st_gid}) could not be kept; run dcml fmt as its owner"
+                    ) from None
+            os.fchmod(f.fileno(), mode)  # after fchown, which clears the set-user-ID bits
+        if original is not None:
+            _unchanged(target, original)  # once more, as late as possible
         os.replace(temporary, target)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(temporary)
         raise
+
+
+def _unchanged(target: str, original: Source) -> None:
+    """Refuse when the file is no longer what was formatted (compared by content and identity)."""
+    try:
+        now = Identity.of(os.stat(target))
+        with open(target, "rb") as f:
+            data = f.read(len(original.data) + 1)
+    except OSError as e:
+        raise NotRewritten(f"it changed while it was being formatted ({e.strerror or e}); run dcml fmt again") from None
+    if now != original.identity or data != original.data:
+        raise NotRewritten("it changed while it was being formatted (kept as it is now); run dcml fmt again")
 
 
 def unified_diff(before: str, after: str, path: str) -> str:
@@ -141,11 +196,11 @@ def _lines(text: str) -> list[str]:
 
 def _print_errors(path: str, diagnostics: list[Diagnostic]) -> None:
     for d in diagnostics:
-        print(f"{path}:{d.span.line + 1}:{d.span.column + 1}: {d.severity.value} {d.code} {d.message}", file=sys.stderr)
+        say(f"{path}:{d.span.line + 1}:{d.span.column + 1}: {d.severity.value} {d.code} {d.message}")
 
 
 def _error(message: str) -> None:
-    print(f"dcml fmt: error: {message}", file=sys.stderr)
+    say(f"dcml fmt: error: {message}")
 
 
 def _summary(outcomes: Counter[Outcome], dry: bool) -> str:

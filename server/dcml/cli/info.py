@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import sys
+import io
 
 from ..language import Analyzer, Model
 from .files import UsageError, read
 from .report import FileReport, write
+from .streams import require_stdout, say, write_out
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -44,18 +45,21 @@ def describe(model: Model) -> str:
 
 def run(args: argparse.Namespace) -> int:
     try:
+        require_stdout()
         source = read(args.path)
     except UsageError as e:
-        print(f"dcml info: error: {e}", file=sys.stderr)
+        say(f"dcml info: error: {e}")
         return 2
     document = Analyzer().analyze_bytes(source.data)
     diagnostics = document.diagnostics
     if any(d.is_error for d in diagnostics):
-        write([FileReport(source.path, diagnostics)], "text", sys.stderr)
+        text = io.StringIO()
+        write([FileReport(source.path, diagnostics)], "text", text)
+        say(text.getvalue().rstrip("\n"))
         return 1
     models = [m for m in document.models if args.model in (None, m.name)]
     if not models:
-        print(f"dcml info: error: no model `{args.model}` in {source.path}", file=sys.stderr)
+        say(f"dcml info: error: no model `{args.model}` in {source.path}")
         return 2
-    print("\n\n".join(describe(m) for m in models))
+    write_out("\n\n".join(describe(m) for m in models) + "\n")
     return 0

@@ -8,6 +8,7 @@ import importlib
 import sys
 
 from .. import __version__
+from .streams import run_guarded
 
 #: subcommand → (module under dcml.cli, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -28,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
         modules[name] = module
         module.add_arguments(sub.add_parser(name, help=help_text, description=help_text))
     args = parser.parse_args(argv)
-    return modules[args.command].run(args)
+    return run_guarded(f"dcml {args.command}", lambda: modules[args.command].run(args))
 
 
 if __name__ == "__main__":
