@@ -146,7 +146,7 @@ def test_files_from_before_the_body_digest_are_still_ours(tmp_path):
 # -- where a generation error is reported --------------------------------------------------------
 @pytest.mark.parametrize(
     ("equation", "line", "column"),
-    [("d(x) = u + log(0);", 12, 1), ("d(x) = u / (k - k);", 12, 8)],
+    [("d(x) = u + log(k - k);", 12, 1), ("d(x) = u / (k - k);", 12, 8)],
 )
 def test_a_generation_error_is_reported_on_the_failing_model(tmp_path, capsys, equation, line, column):
     path = tmp_path / "two.dcml"
