@@ -7,7 +7,7 @@ from lsprotocol import types
 from ..language.services import completion as service
 from ..language.services.context import context_at
 from ..language.services.signature import signature_at
-from .convert import markup
+from .plaintext import markup, plain_text, prefers_markdown
 from .server import DcmlServer, guarded
 
 _KINDS = {
@@ -41,7 +41,7 @@ def register(server: DcmlServer) -> None:
         candidates = service.completions_for(document, ctx)
         snippets = bool(ls.capability("text_document.completion.completion_item.snippet_support", False))
         formats = ls.capability("text_document.completion.completion_item.documentation_format", None)
-        markdown = bool(formats) and types.MarkupKind.Markdown in formats
+        markdown = prefers_markdown(formats, default=False)
         replace = lines.range(ctx.prefix_start, offset)
         items = [_item(c, snippets, markdown, replace) for c in candidates]
         return types.CompletionList(is_incomplete=False, items=items)
@@ -75,7 +75,9 @@ def _item(c: service.Completion, snippets: bool, markdown: bool, replace: types.
     documentation = None
     if c.documentation:
         documentation = (
-            types.MarkupContent(kind=types.MarkupKind.Markdown, value=c.documentation) if markdown else c.documentation
+            types.MarkupContent(kind=types.MarkupKind.Markdown, value=c.documentation)
+            if markdown
+            else plain_text(c.documentation)
         )
     return types.CompletionItem(
         label=c.label,

@@ -145,10 +145,3 @@ def _json(value):
     if value is None or isinstance(value, bool | int | float | str):
         return value
     return str(value)
-
-
-def markup(markdown: str, formats: list[str] | None) -> types.MarkupContent:
-    """Markdown where the client takes it, else the same text as plain text."""
-    if formats is not None and types.MarkupKind.Markdown not in formats:
-        return types.MarkupContent(kind=types.MarkupKind.PlainText, value=markdown)
-    return types.MarkupContent(kind=types.MarkupKind.Markdown, value=markdown)

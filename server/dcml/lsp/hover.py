@@ -6,7 +6,7 @@ from __future__ import annotations
 from lsprotocol import types
 
 from ..language.services.hover import hover as hover_at
-from .convert import markup
+from .plaintext import markup
 from .server import DcmlServer, guarded
 
 
