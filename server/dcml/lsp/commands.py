@@ -3,8 +3,9 @@
 `dcml.generate {uri, target, model?, outputDir?}` writes through `dcml.codegen.write` and only
 inside a workspace folder: an output directory with `..`, or one that resolves (symlinks followed)
 outside every workspace folder, is refused, and so is a generated file name that would land
-outside the output directory. `write` itself never overwrites a file without the generated-code
-marker. `dcml.preview {uri, target, model?}` returns the generated text without writing.
+outside the output directory. The output directory may also be a `file://` URI (what editors
+hand over); other URI schemes are refused. `write` itself never overwrites a file without the
+generated-code marker. `dcml.preview {uri, target, model?}` returns the generated text without writing.
 """
 
 from __future__ import annotations
@@ -14,8 +15,10 @@ import functools
 import inspect
 import itertools
 import posixpath
+import re
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any
+from urllib.parse import urlsplit
 
 from lsprotocol import types
 from pygls.exceptions import JsonRpcException, JsonRpcInvalidParams
@@ -81,11 +84,37 @@ def checked_model(document: Document, name: str | None) -> None:
         )
 
 
+# A URI scheme has two characters or more, so that `C:\gen` stays a Windows path.
+_SCHEME = re.compile(r"^([A-Za-z][A-Za-z0-9+.-]+):")
+
+
+def local_folder(requested: str) -> str:
+    """The output directory as a path: a path as it is, a `file://` URI as the folder it names."""
+    match = _SCHEME.match(requested)
+    if match is None:
+        return requested
+    scheme = match.group(1).lower()
+    if scheme != "file":
+        raise RequestFailed(
+            f"refused: the output directory `{requested}` is a {scheme}: URI; give a folder path or a file:// URI"
+        )
+    parts = urlsplit(requested)
+    if parts.netloc.lower() not in ("", "localhost"):
+        raise RequestFailed(
+            f"refused: the output directory `{requested}` is on another host ({parts.netloc}); give a local folder"
+        )
+    path = to_fs_path(f"file://{parts.path}") if parts.path.startswith("/") else None
+    if not path or not Path(path).is_absolute():
+        raise RequestFailed(f"refused: the output directory `{requested}` is a file: URI without an absolute path")
+    return path
+
+
 def output_directory(ls: DcmlServer, uri: str, requested: str) -> tuple[Path, Path]:
     """(workspace folder, resolved output directory), refusing anything outside the folders."""
     roots = workspace.folders(ls)
     if not roots:
         raise RequestFailed("dcml.generate writes only inside a workspace folder, and none is open")
+    requested = local_folder(requested)
     if ".." in PurePosixPath(requested).parts or ".." in PureWindowsPath(requested).parts:
         raise RequestFailed(f"refused: the output directory `{requested}` contains `..`")
     doc_path = to_fs_path(uri)

@@ -17,7 +17,7 @@ class Settings:
     code_lens: bool = True
     #: Targets offered by the code lens, first one for "Show generated code".
     targets: tuple[str, ...] = TARGETS
-    #: Default output directory of `dcml.generate`, relative to the workspace folder.
+    #: Default output directory of `dcml.generate`, relative to the workspace folder (or a file:// URI).
     output_directory: str = "generated"
     #: Limit of .dcml files scanned for workspace symbols.
     max_workspace_files: int = 2000
