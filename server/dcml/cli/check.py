@@ -12,7 +12,7 @@ import io
 import sys
 
 from .. import __version__
-from ..language import Analyzer
+from ..language.document import check_bytes
 from .files import UsageError, expand, read
 from .report import FORMATS, FileReport, use_colour, write
 from .streams import require_stdout, run_guarded, say, write_out
@@ -48,7 +48,6 @@ def run(args: argparse.Namespace) -> int:
     if not paths and not problems:
         say(f"dcml-check: error: no .dcml files found in {', '.join(args.paths)}")
         return 2
-    analyzer = Analyzer()
     reports = []
     for path in paths:
         try:
@@ -56,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
         except UsageError as e:
             problem(str(e))
             continue
-        reports.append(FileReport(source.path, analyzer.analyze_bytes(source.data).diagnostics))
+        reports.append(FileReport(source.path, check_bytes(source.data)))  # models dropped: big files
     text = io.StringIO()
     write(reports, args.format, text, use_colour(args.color, sys.stdout))
     write_out(text.getvalue())

@@ -88,12 +88,7 @@ class Analyzer:
         document = self.analyze(text)
         if not problems:
             return document
-        rest = tuple(
-            d
-            for d in document.diagnostics
-            if not (d.code == "DCML105" and set(text[d.span.offset : d.span.end_offset]) <= {"\ufffd"})
-        )
-        return Document(text, document.models, tuple(problems) + rest)
+        return Document(text, document.models, _with_decoding(text, problems, document.diagnostics))
 
     def analyze(self, text: str) -> Document:
         collecting = gc.isenabled()
@@ -128,9 +123,7 @@ class Analyzer:
                 else:
                     self.reused += 1
                 origin = Origin(chunk.line, chunk.line_start)
-                shifted = tuple(d.shifted(origin.line, origin.offset) for d in analysed.diagnostics)
-                if chunk.end == cut:  # cut off by an unterminated `/*`: its missing `END;` is that comment's
-                    shifted = tuple(d for d in shifted if d.code != "DCML103")
+                shifted = _placed_diagnostics(analysed, origin, chunk.end == cut)
                 model = analysed.model.moved(origin) if analysed.model is not None else None
             new[key] = analysed
             placed[id(chunk)] = (key, analysed, model, shifted)
@@ -139,17 +132,71 @@ class Analyzer:
                 models.append(model)
         self._placed = placed
         self._cache = new
-        _check_model_names(models, diagnostics)
-        if not chunks and not any(d.code in ("DCML102", "DCML106") for d in diagnostics):
-            diagnostics.append(
-                Diagnostic.make(
-                    "DCML108",
-                    "the document has no model: a DCML file holds one or more `BEGIN Name … END;` blocks",
-                    Span(0, 0, 0, 0, 0, 0),
-                )
+        names = [(m.name, m.absolute(m.syntax.name_span)) for m in models]
+        return Document(text, tuple(models), _finished(diagnostics, names, bool(chunks)))
+
+
+def check_bytes(data: bytes) -> tuple[Diagnostic, ...]:
+    """`Analyzer().analyze_bytes(data).diagnostics`, without keeping the models: each is analysed
+    and dropped at once, so that memory stays a small multiple of the text (a CLI checking big
+    files needs the diagnostics only)."""
+    text, problems = decode(data)
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        chunks, split_diagnostics = split(text)
+        diagnostics = list(split_diagnostics)
+        cut = next((d.span.offset for d in diagnostics if d.code == "DCML102"), None)
+        names: list[tuple[str, Span]] = []
+        seen: dict[str, _Analysed] = {}  # the same model text twice: analysed once
+        for chunk in chunks:
+            key = chunk.text(text)
+            analysed = seen.get(key) or _analyse_model(key)
+            if len(seen) < 64:
+                seen[key] = analysed
+            origin = Origin(chunk.line, chunk.line_start)
+            diagnostics.extend(_placed_diagnostics(analysed, origin, chunk.end == cut))
+            if analysed.model is not None:
+                name_span = analysed.model.syntax.name_span
+                names.append((analysed.model.name, name_span.shifted(origin.line, origin.offset)))
+        found = _finished(diagnostics, names, bool(chunks))
+    finally:
+        if collecting:
+            gc.enable()
+    return _with_decoding(text, problems, found) if problems else found
+
+
+def _placed_diagnostics(analysed: _Analysed, origin: Origin, cut_off: bool) -> tuple[Diagnostic, ...]:
+    """A model's diagnostics at its place in the document."""
+    shifted = tuple(d.shifted(origin.line, origin.offset) for d in analysed.diagnostics)
+    if cut_off:  # cut off by an unterminated `/*`: its missing `END;` is that comment's
+        shifted = tuple(d for d in shifted if d.code != "DCML103")
+    return shifted
+
+
+def _finished(diagnostics: list[Diagnostic], names: list[tuple[str, Span]], has_models: bool) -> tuple[Diagnostic, ...]:
+    """The document's diagnostics, with those about the document as a whole, sorted."""
+    _check_model_names(names, diagnostics)
+    if not has_models and not any(d.code in ("DCML102", "DCML106") for d in diagnostics):
+        diagnostics.append(
+            Diagnostic.make(
+                "DCML108",
+                "the document has no model: a DCML file holds one or more `BEGIN Name … END;` blocks",
+                Span(0, 0, 0, 0, 0, 0),
             )
-        diagnostics.sort(key=lambda d: (d.span.offset, d.code))
-        return Document(text, tuple(models), tuple(diagnostics))
+        )
+    diagnostics.sort(key=lambda d: (d.span.offset, d.code))
+    return tuple(diagnostics)
+
+
+def _with_decoding(text: str, problems: list[Diagnostic], diagnostics) -> tuple[Diagnostic, ...]:
+    """The decoding problems first; a replacement character gives no second "stray" report."""
+    rest = tuple(
+        d
+        for d in diagnostics
+        if not (d.code == "DCML105" and set(text[d.span.offset : d.span.end_offset]) <= {"\ufffd"})
+    )
+    return tuple(problems) + rest
 
 
 def _analyse_model(text: str) -> _Analysed:
@@ -160,22 +207,23 @@ def _analyse_model(text: str) -> _Analysed:
     return _Analysed(model, model.diagnostics)
 
 
-def _check_model_names(models: list[Model], diagnostics: list[Diagnostic]) -> None:
-    seen: dict[str, Model] = {}
-    for model in models:
-        if not model.name:
+def _check_model_names(names: list[tuple[str, Span]], diagnostics: list[Diagnostic]) -> None:
+    """`names`: each model's name and the absolute span of it."""
+    seen: dict[str, Span] = {}
+    for name, span in names:
+        if not name:
             continue
-        first = seen.get(model.name)
+        first = seen.get(name)
         if first is None:
-            seen[model.name] = model
+            seen[name] = span
             continue
-        line = first.absolute(first.syntax.name_span).line + 1
         diagnostics.append(
             Diagnostic.make(
                 "DCML201",
-                f"a model named `{model.name}` is already defined on line {line}; model names are unique in a document",
-                model.absolute(model.syntax.name_span),
-                name=model.name,
+                f"a model named `{name}` is already defined on line {first.line + 1}; model names are unique in a "
+                "document",
+                span,
+                name=name,
             )
         )
 

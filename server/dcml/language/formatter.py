@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import heapq
 from collections import Counter
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 from lark import Token
@@ -70,9 +71,20 @@ def format_text(text: str) -> str:
     crlf = "\r\n" in text and text.count("\n") == text.count("\r\n")
     if crlf:
         text = text.replace("\r\n", "\n")
-    lexemes = _lex(text)
-    formatted = _layout(*_group(lexemes))
-    _verify(lexemes, formatted)
+    # Model by model: the lexemes of one model at a time are in memory, not the whole document's.
+    pieces: list[str] = []
+    for index, part in enumerate(_group(_lex(text))):
+        if isinstance(part, _Model):
+            lines = _model_lines(part, index)
+            lexemes = _model_lexemes(part)
+        else:  # the trivia after the last model
+            lines = []
+            _trivia(_strip(part, end=True), lines)
+            lexemes = [x for x in part if x is not None]
+        piece = "\n".join(lines) + "\n" if lines else ""
+        _verify(lexemes, piece)
+        pieces.append(piece)
+    formatted = "".join(pieces)
     return formatted.replace("\n", "\r\n") if crlf else formatted
 
 
@@ -122,21 +134,33 @@ def _tokens(text: str) -> list[Token]:
     return list(heapq.merge(tokens, comments, key=lambda t: t.start_pos)) if comments else tokens
 
 
+def _segments(text: str) -> Iterator[tuple[int, int]]:
+    """The text cut at the start and end of each model: no token or comment spans a cut."""
+    at = 0
+    for chunk in split(text)[0]:
+        yield at, chunk.start
+        yield chunk.start, chunk.end
+        at = chunk.end
+    yield at, len(text)
+
+
 def _text(tok: Token) -> str:
     return tok.value.rstrip(" \t\r\f\v") if tok.type == "LINE_COMMENT" else tok.value
 
 
-def _lex(text: str) -> list[_Lexeme]:
-    lexemes: list[_Lexeme] = []
+def _lex(text: str) -> Iterator[_Lexeme]:
+    """The lexemes of `text`, lexed a model (or the gap between two) at a time."""
     end = 0
-    for tok in _tokens(text):
-        start = tok.start_pos
-        breaks = text.count("\n", end, start) if start > end else 0
-        # Only a line comment's column matters (aligned continuation lines).
-        column = start - (text.rfind("\n", 0, start) + 1) if tok.type == "LINE_COMMENT" else 0
-        lexemes.append(_Lexeme(tok.type, _text(tok), breaks, column))
-        end = tok.end_pos
-    return lexemes
+    for a, b in _segments(text):
+        if a == b:
+            continue
+        for tok in _tokens(text[a:b]):
+            start = a + tok.start_pos
+            breaks = text.count("\n", end, start) if start > end else 0
+            # Only a line comment's column matters (aligned continuation lines).
+            column = start - (text.rfind("\n", 0, start) + 1) if tok.type == "LINE_COMMENT" else 0
+            yield _Lexeme(tok.type, _text(tok), breaks, column)
+            end = a + tok.end_pos
 
 
 # -- grouping into statements and models ----------------------------------------------------
@@ -171,27 +195,44 @@ class _Model:
     end: _Statement
 
 
-def _group(lexemes: list[_Lexeme]) -> tuple[list[_Model], Trivia]:
-    """Models and the trivia after the last one. The document parsed cleanly, so a statement
-    ends at `;`, `BEGIN Name` is one, and comments between statements are trivia."""
-    statements: list[_Statement] = []
+def _group(lexemes: Iterable[_Lexeme]) -> Iterator[_Model | Trivia]:
+    """The models, each as soon as the comments after its `END;` are shared out, then the trivia
+    after the last one. The document parsed cleanly, so a statement ends at `;`, `BEGIN Name` is
+    one, and comments between statements are trivia."""
     comments: list[_Lexeme] = []  # since the previous statement ended
     body: list[_Lexeme] = []
     leading: Trivia = []
+    previous: _Statement | None = None
+    begin: _Statement | None = None
+    items: list[_Statement] = []
+    done: _Model | None = None  # complete, but its END may still get trailing comments
     for lexeme in lexemes:
         if lexeme.is_comment and not body:
             comments.append(lexeme)
             continue
         if not body:
-            previous = statements[-1] if statements else None
             leading = _share(previous, comments, lexeme)
             comments = []
+            if done is not None:
+                yield done
+                done = None
         body.append(lexeme)
         if lexeme.kind == "SEMI" or (body[0].kind == "BEGIN" and lexeme.kind == "NAME"):
-            statements.append(_Statement(body, leading))
+            statement = previous = _Statement(body, leading)
             body = []
-    tail = _share(statements[-1], comments, None)
-    return _models(statements), tail
+            if statement.head == "BEGIN":
+                begin, items = statement, []
+            elif statement.head == "END":
+                assert begin is not None, "a clean parse has BEGIN before END"
+                done = _Model(begin, items, statement)
+            else:
+                if not items:  # a blank line right after BEGIN is dropped, not moved with a reordered section
+                    statement.leading = _strip(statement.leading, start=True)
+                items.append(statement)
+    tail = _share(previous, comments, None)
+    if done is not None:
+        yield done
+    yield tail
 
 
 def _share(previous: _Statement | None, comments: list[_Lexeme], following: _Lexeme | None) -> Trivia:
@@ -227,39 +268,30 @@ def _share(previous: _Statement | None, comments: list[_Lexeme], following: _Lex
     return leading
 
 
-def _models(statements: list[_Statement]) -> list[_Model]:
-    models: list[_Model] = []
-    begin: _Statement | None = None
-    items: list[_Statement] = []
-    for statement in statements:
-        if statement.head == "BEGIN":
-            begin, items = statement, []
-        elif statement.head == "END":
-            assert begin is not None, "a clean parse has BEGIN before END"
-            models.append(_Model(begin, items, statement))
-        else:
-            if not items:  # a blank line right after BEGIN is dropped, not moved with a reordered section
-                statement.leading = _strip(statement.leading, start=True)
-            items.append(statement)
-    return models
-
-
 # -- layout ---------------------------------------------------------------------------------
 
 
-def _layout(models: list[_Model], tail: Trivia) -> str:
+def _model_lines(model: _Model, index: int) -> list[str]:
+    """The lines of a model and of the comments before it (`index` > 0: not the first model)."""
     lines: list[str] = []
-    for index, model in enumerate(models):
-        gap = _strip(model.begin.leading, start=True)
-        _trivia([BLANK, *gap] if index else gap, lines)
-        _statement(model.begin, lines)
-        body = sorted(model.items, key=lambda s: s.rank)  # stable: equations keep their order
-        for position, statement in enumerate([*body, model.end]):
-            leading = _strip(statement.leading, start=position == 0, end=statement is model.end)
-            _trivia(leading, lines)
-            _statement(statement, lines)
-    _trivia(_strip(tail, end=True), lines)
-    return "\n".join(lines) + "\n"
+    gap = _strip(model.begin.leading, start=True)
+    _trivia([BLANK, *gap] if index else gap, lines)
+    _statement(model.begin, lines)
+    body = sorted(model.items, key=lambda s: s.rank)  # stable: equations keep their order
+    for position, statement in enumerate([*body, model.end]):
+        leading = _strip(statement.leading, start=position == 0, end=statement is model.end)
+        _trivia(leading, lines)
+        _statement(statement, lines)
+    return lines
+
+
+def _model_lexemes(model: _Model) -> list[_Lexeme]:
+    """Every lexeme that went into a model's lines."""
+    out: list[_Lexeme] = []
+    for statement in (model.begin, *model.items, model.end):
+        out.extend(x for x in statement.leading if x is not None)
+        out += statement.body + statement.trailing + statement.continued
+    return out
 
 
 def _strip(trivia: Trivia, start: bool = False, end: bool = False) -> Trivia:
