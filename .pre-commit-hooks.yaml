@@ -7,8 +7,8 @@
   types: [text]
 - id: dcml-fmt
   name: dcml fmt
-  description: Fail when a DCML file is not in canonical layout (run `dcml fmt FILE` to fix it).
-  entry: dcml fmt --check
+  description: Rewrite DCML files in canonical layout (like black and ruff-format, the hook fails when it changed a file; stage the result and commit again).
+  entry: dcml fmt
   language: python
   files: \.dcml$
   types: [text]

@@ -53,9 +53,11 @@ def project(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
-def try_repo(hook_repo: Path, project: Path, home: Path, *args: str) -> subprocess.CompletedProcess:
+def try_repo(
+    hook_repo: Path, project: Path, home: Path, *args: str, hook: str = "dcml-check"
+) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [tool("pre-commit"), "try-repo", str(hook_repo), "dcml-check", *args],
+        [tool("pre-commit"), "try-repo", str(hook_repo), hook, *args],
         cwd=project,
         env=clean_env(PRE_COMMIT_HOME=str(home), PRE_COMMIT_COLOR="never"),
         capture_output=True,
@@ -93,3 +95,40 @@ def test_the_hook_skips_when_no_dcml_file_changed(hook_repo: Path, project: Path
     output = result.stdout + result.stderr
     assert result.returncode == 0, output
     assert "no files to check" in output.lower() and "Skipped" in output
+
+
+# -- dcml-fmt: rewrites files, as black and ruff-format do -------------------------------------------
+
+UGLY = "BEGIN Ugly ACTION : u; CONFIG : x; d(x) = u; END;"
+
+
+@pytest.fixture
+def fmt_project(tmp_path: Path) -> Path:
+    root = tmp_path / "project"
+    root.mkdir()
+    (root / "ugly.dcml").write_text(UGLY, encoding="utf-8")
+    (root / "good.dcml").write_text(model("Good"), encoding="utf-8")
+    (root / "broken.dcml").write_text(model("Bad", body="d(x) = u"), encoding="utf-8")
+    git("init", "-q", cwd=root)
+    git("add", "-A", cwd=root)  # pre-commit sees a hook's changes as differences from the index
+    return root
+
+
+def test_the_fmt_hook_rewrites_the_file_and_fails_once(hook_repo: Path, fmt_project: Path, home: Path) -> None:
+    result = try_repo(hook_repo, fmt_project, home, "--files", "ugly.dcml", "good.dcml", hook="dcml-fmt")
+    output = result.stdout + result.stderr
+    assert result.returncode == 1, output
+    assert "Failed" in output and "files were modified by this hook" in output
+    assert (fmt_project / "ugly.dcml").read_text(encoding="utf-8") == model("Ugly")
+    assert (fmt_project / "good.dcml").read_text(encoding="utf-8") == model("Good")
+    git("add", "ugly.dcml", cwd=fmt_project)
+    again = try_repo(hook_repo, fmt_project, home, "--files", "ugly.dcml", "good.dcml", hook="dcml-fmt")
+    assert again.returncode == 0 and "Passed" in again.stdout + again.stderr, again.stdout + again.stderr
+
+
+def test_the_fmt_hook_leaves_a_file_with_syntax_errors_alone(hook_repo: Path, fmt_project: Path, home: Path) -> None:
+    result = try_repo(hook_repo, fmt_project, home, "--files", "broken.dcml", hook="dcml-fmt")
+    output = result.stdout + result.stderr
+    assert result.returncode == 1 and "broken.dcml:4:9: error DCML104" in output, output
+    assert "files were modified" not in output
+    assert (fmt_project / "broken.dcml").read_text(encoding="utf-8") == model("Bad", body="d(x) = u")
