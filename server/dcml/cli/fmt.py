@@ -1,7 +1,10 @@
 """`dcml fmt [--check] [--diff] FILE|DIR…`: rewrite DCML files in canonical layout.
 
 Without flags, every file that changes is rewritten in place, atomically (a temporary file in the
-same folder replaces it, with the same permissions). `--check` and `--diff` write nothing and fail
+same folder replaces it, with the same mode, owner and group). Nothing the user wrote is lost: a
+file edited while fmt runs, a file with several hard links and a file whose owner cannot be kept
+are left as they are, with a message (exit 2); only regular files are rewritten (a pipe or a device
+is refused without being opened). `--check` and `--diff` write nothing and fail
 when a file would change. `-` reads standard input and writes the formatted text to standard
 output. Files are read as UTF-8 and written as UTF-8 without a byte-order mark. A file with syntax
 errors, or that is not valid UTF-8, is never rewritten; its errors are printed instead.
