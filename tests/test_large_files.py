@@ -13,8 +13,8 @@ from dcml.language.document import check_bytes
 from dcml.language.formatter import format_text
 from dcml_test_helpers import corpus
 
-#: Generous: the fix brought both near 3 to 5 times the text; the bug was near 60.
-MAX_RATIO = 12
+#: Generous: the fix brought both near 4 times the text; before it, 17 (check) and 38 (format).
+MAX_RATIO = 8
 
 
 def document(size: int) -> str:
@@ -48,6 +48,7 @@ def peak_ratio(work, text: str) -> float:
 
 @pytest.fixture(scope="module")
 def big() -> str:
+    analyze("BEGIN M\nACTION : u;\nCONFIG : x;\nd(x) = u;\nEND;\n")  # the parser is built before tracing
     return document(300_000)
 
 

@@ -148,12 +148,8 @@ def check_bytes(data: bytes) -> tuple[Diagnostic, ...]:
         diagnostics = list(split_diagnostics)
         cut = next((d.span.offset for d in diagnostics if d.code == "DCML102"), None)
         names: list[tuple[str, Span]] = []
-        seen: dict[str, _Analysed] = {}  # the same model text twice: analysed once
         for chunk in chunks:
-            key = chunk.text(text)
-            analysed = seen.get(key) or _analyse_model(key)
-            if len(seen) < 64:
-                seen[key] = analysed
+            analysed = _analyse_model(chunk.text(text))
             origin = Origin(chunk.line, chunk.line_start)
             diagnostics.extend(_placed_diagnostics(analysed, origin, chunk.end == cut))
             if analysed.model is not None:
