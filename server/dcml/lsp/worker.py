@@ -8,6 +8,7 @@ own pool also reads stdin, which a busy pool must never starve."""
 from __future__ import annotations
 
 import asyncio
+import gc
 import logging
 import queue
 import threading
@@ -47,12 +48,17 @@ class Worker:
             loop, future, fn, args = self._jobs.get()
             if future.cancelled():  # cancelled while queued: not worth starting
                 continue
+            collecting = gc.isenabled()
+            gc.disable()  # a full collection over a big document's objects holds the GIL for seconds
             try:
                 result = fn(*args)
             except BaseException as exc:  # handed to the awaiting handler, which reports it
                 _deliver(loop, future, None, exc)
             else:
                 _deliver(loop, future, result, None)
+            finally:
+                if collecting:
+                    gc.enable()
             del loop, future, fn, args  # hold nothing of a finished job while waiting for the next
 
 
