@@ -38,7 +38,7 @@ class Publisher:
         if doc is None or self._published.get(uri) == doc.revision:
             return
         snapshot = doc.snapshot()
-        future = self.server.worker.submit(diagnostics_of, snapshot, tag_support(self.server))
+        future = self.server.worker.submit(_pushed, snapshot, tag_support(self.server))
         future.add_done_callback(functools.partial(self._send, snapshot))
 
     def _send(self, snapshot: Snapshot, future: asyncio.Future) -> None:
@@ -47,7 +47,7 @@ class Publisher:
         except Exception:
             self.server.log_exception("diagnostics")
             return
-        if not snapshot.current or self.server.document(snapshot.uri) is not snapshot.doc:
+        if items is None or not snapshot.current or self.server.document(snapshot.uri) is not snapshot.doc:
             return  # edited (or closed) meanwhile
         self.server.text_document_publish_diagnostics(
             types.PublishDiagnosticsParams(uri=snapshot.uri, diagnostics=items, version=snapshot.version)
@@ -65,6 +65,11 @@ class Publisher:
 
 def tag_support(server: DcmlServer) -> bool:
     return bool(server.capability("text_document.publish_diagnostics.tag_support", None))
+
+
+def _pushed(snapshot: Snapshot, tags: bool) -> list[types.Diagnostic] | None:
+    """The diagnostics to push, or None if an edit came while the job waited (its own follows)."""
+    return diagnostics_of(snapshot, tags) if snapshot.current else None
 
 
 def diagnostics_of(snapshot: Snapshot, tags: bool) -> list[types.Diagnostic]:
