@@ -7,15 +7,19 @@ reordering moves each section together with the comments above it.
 
 from __future__ import annotations
 
+import bisect
+import itertools
 from dataclasses import dataclass
 
 from ..builtins import SECTION_ORDER, Kind
 from ..diagnostics import Diagnostic
 from ..document import Document
 from ..model import Model
+from ..parser import clean_doc
+from ..positions import Span
 from ..syntax import Decl, Equation, Item, Section
 from .describe import undeclared_uses
-from .lexer import T, code_tokens
+from .lexer import T, Token, code_tokens, tokens
 
 _RANK = {keyword: i for i, keyword in enumerate(SECTION_ORDER)}
 _EQUATIONS = len(SECTION_ORDER)
@@ -120,43 +124,162 @@ def declare(document: Document, model: Model, name: str, kind: Kind, diag: Diagn
 
 
 def remove_declaration(document: Document, model: Model, decl: Decl, diag: Diagnostic | None = None) -> Fix:
+    """Remove an unused name, and a variable's equation with it.
+
+    Comments are kept, verbatim and in place, unless they clearly belong to what goes: the name's
+    doc comment (`/** … */` right before it), comments inside a removed entry or statement, and
+    the comments after it on its line when nothing else of the model stands on that line
+    (`v, // speed` one name per line). A comment after `;` that several names share stays. Removing
+    the last name of a list puts the `;` where the comma before it was, so that a comment after
+    the previous name stays after the statement. A line left empty by the removal goes too."""
     text = document.text
     section = next(
         i for i in model.syntax.items if isinstance(i, Section) and any(d.span == decl.span for d in i.decls)
     )
-    decls = section.decls
-    edits: list[Edit] = []
-    if len(decls) == 1:
-        span = model.absolute(section.span)
-        edits.append(_remove_statement(text, span.offset, span.end_offset))
+    whole = model.absolute(model.span)
+    removal = _Removal(text, list(tokens(text, whole.offset, whole.end_offset)), whole.end_offset)
+    if len(section.decls) == 1:
+        removal.statement(model.absolute(section.span))
     else:
-        i = next(k for k, d in enumerate(decls) if d.span == decl.span)
-        if i == 0:
-            edits.append(Edit(_entry_start(text, model, decls[0]), _entry_start(text, model, decls[1]), ""))
-        else:
-            edits.append(Edit(_entry_end(text, model, decls[i - 1]), _entry_end(text, model, decls[i]), ""))
+        removal.entry(model, section, decl)
     if decl.kind is Kind.VAR:
         for eq in model.equations:
             if eq.target == decl.name:
-                span = model.absolute(eq.span)
-                edits.append(_remove_statement(text, span.offset, span.end_offset))
+                removal.statement(model.absolute(eq.span))
     title = f"Remove unused {decl.kind.noun} `{decl.name}`"
-    if decl.kind is Kind.VAR and len(edits) > 1:
+    if decl.kind is Kind.VAR and any(eq.target == decl.name for eq in model.equations):
         title += " and its equation"
-    return Fix(title, tuple(edits), diag, preferred=True)
+    return Fix(title, removal.edits(), diag, preferred=True)
 
 
-def _entry_start(text: str, model: Model, decl: Decl) -> int:
-    """Where a list entry starts: its doc comment, if one stands right before the name."""
-    start = model.absolute(decl.span).offset
-    j = start
-    while j > 0 and text[j - 1].isspace():
-        j -= 1
-    if text[j - 2 : j] == "*/":
-        k = text.rfind("/**", 0, j - 2)
-        if k >= 0 and text.find("*/", k + 2) == j - 2:
-            return k
-    return start
+_GONE = "\0"  # marks where a removed token stood, while the white space around it is decided
+
+
+class _Removal:
+    """Tokens (comments included) to remove or replace, turned into edits that keep the layout."""
+
+    def __init__(self, text: str, toks: list[Token], end: int) -> None:
+        self.text, self.toks, self.end = text, toks, end
+        self.gone: set[int] = set()
+        self.replaced: dict[int, str] = {}
+        self._newlines = [i for i, ch in enumerate(text) if ch == "\n"]
+
+    def line(self, offset: int) -> int:
+        return bisect.bisect_left(self._newlines, offset)
+
+    def index(self, offset: int) -> int:
+        return next(i for i, t in enumerate(self.toks) if t.start == offset)
+
+    def entry(self, model: Model, section: Section, decl: Decl) -> None:
+        """One name of a list, its doc comment and one comma (or the `;` moves onto the comma)."""
+        decls = section.decls
+        span = model.absolute(section.span)
+        own = {d.span: self._entry(model, d) for d in decls}
+        first, last = own[decl.span]
+        k = next(k for k, d in enumerate(decls) if d.span == decl.span)
+        docs = {self._doc(f) for f, _ in own.values()} - {None}
+        self.gone.update(range(first, last + 1))
+        if (doc := self._doc(first)) is not None:
+            self.gone.add(doc)
+        punctuation = {
+            i for i, t in enumerate(self.toks) if span.offset <= t.start < span.end_offset and t.type is T.PUNCT
+        }
+        punctuation.add(self.index(model.absolute(section.keyword_span).offset))
+        if k < len(decls) - 1:
+            self.gone.add(self._next_code(last))
+        else:
+            comma = self._next_code(own[decls[k - 1].span][1])
+            semicolon = self._next_code(last)
+            if self.toks[semicolon].text == ";" and span.offset <= self.toks[semicolon].start < span.end_offset:
+                self.replaced[comma] = ";"
+                self.gone.add(semicolon)
+            else:
+                self.gone.add(comma)
+        self._trailing(last, set(range(first, last + 1)) | punctuation, docs)
+
+    def statement(self, span: Span) -> None:
+        """A whole statement, with the comments inside it."""
+        inside = {i for i, t in enumerate(self.toks) if span.offset <= t.start < span.end_offset}
+        if not inside:
+            return
+        self.gone.update(inside)
+        self._trailing(max(inside), inside, set())
+
+    def _trailing(self, last: int, allowed: set[int], keep: set[int | None]) -> None:
+        """The comments after token `last` on its line, when that line holds no other code."""
+        line = self.line(self.toks[last].end)
+        on_line = [i for i, t in enumerate(self.toks) if self.line(t.start) == line]
+        if any(self.toks[i].type is not T.COMMENT and i not in allowed for i in on_line):
+            return
+        self.gone.update(i for i in on_line if i > last and self.toks[i].type is T.COMMENT and i not in keep)
+
+    def _entry(self, model: Model, decl: Decl) -> tuple[int, int]:
+        """First and last token of a list entry (a constant's value included)."""
+        first = self.index(model.absolute(decl.span).offset)
+        end = _entry_end(self.text, model, decl)
+        last = max(i for i in range(first, len(self.toks)) if self.toks[i].end <= end)
+        return first, last
+
+    def _doc(self, first: int) -> int | None:
+        """The doc comment right before a name, as the parser attaches it (an empty one documents nothing)."""
+        if first == 0:
+            return None
+        before = self.toks[first - 1]
+        body = before.text[3:-2] if before.text.startswith("/**") and before.text != "/**/" else ""
+        return first - 1 if before.type is T.COMMENT and clean_doc(body) else None
+
+    def _next_code(self, i: int) -> int:
+        return next(j for j in range(i + 1, len(self.toks)) if self.toks[j].type is not T.COMMENT)
+
+    def edits(self) -> tuple[Edit, ...]:
+        found: list[Edit] = []
+        kept = [i for i in range(len(self.toks)) if i not in self.gone]
+        for a, b in itertools.pairwise([*kept, None]):
+            if a in self.replaced:
+                found.append(Edit(self.toks[a].start, self.toks[a].end, self.replaced[a]))
+            gone = self.toks[a + 1 : b] if b is not None else self.toks[a + 1 :]
+            if gone:
+                end = self.toks[b].start if b is not None else max(self.end, gone[-1].end)
+                left = self.replaced.get(a, self.toks[a].text)
+                right = self.toks[b].text if b is not None else ""
+                joined = bool(left and right) and _word(left[-1]) and _word(right[0])
+                found.append(Edit(self.toks[a].end, end, self._gap(self.toks[a].end, end, gone, joined)))
+        merged: list[Edit] = []
+        for edit in found:
+            if merged and merged[-1].end == edit.start:
+                merged[-1] = Edit(merged[-1].start, edit.end, merged[-1].text + edit.text)
+            else:
+                merged.append(edit)
+        return tuple(merged)
+
+    def _gap(self, start: int, end: int, gone: list[Token], joined: bool) -> str:
+        """The white space left between two kept tokens once `gone` (between them) is removed: on
+        one line, the space before the first removed token (else the one after the last); across
+        lines, the lines that held only removed tokens disappear, the others stay."""
+        pieces, pos = [], start
+        for t in gone:
+            pieces.append(self.text[pos : t.start])
+            pos = t.end
+        pieces.append(self.text[pos:end])
+        marked = _GONE.join(pieces)
+        if "\n" not in marked:
+            gap = pieces[0] or pieces[-1]
+            return gap or (" " if joined else "")
+        head, *middle, tail = marked.split("\n")
+        if _GONE in head:  # the rest of the kept token's line: no trailing blanks
+            head = "\r" if head.endswith("\r") else ""
+        lines, dropped = [head], False
+        for line in middle:
+            if _GONE in line:
+                dropped = True
+            elif not (dropped and not line.strip() and len(lines) > 1 and not lines[-1].strip()):
+                lines.append(line)  # (a blank line on both sides of removed lines is kept once)
+                dropped = False
+        return "\n".join([*lines, tail.split(_GONE, 1)[0]])
+
+
+def _word(ch: str) -> bool:
+    return ch.isalnum() or ch == "_"
 
 
 def _entry_end(text: str, model: Model, decl: Decl) -> int:
