@@ -2,7 +2,8 @@
 
 Edits keep the user's layout: a new section goes on its own line after the section that precedes it
 in the paper's order, a removed statement takes its line with it when nothing else is on it, and
-reordering moves each section together with the comments above it.
+reordering moves each section together with the comments above it. Removing a name removes only
+the comments that are its own (see `remove_declaration`); every other comment stays, verbatim.
 """
 
 from __future__ import annotations
