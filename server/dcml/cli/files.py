@@ -67,11 +67,11 @@ def _search(folder: str, on_error: Callable[[str], None]) -> list[str]:
     def unreadable(e: OSError) -> None:
         on_error(f"{e.filename or folder}: cannot read folder: {e.strerror or e}")
 
-    found = []
+    found: list[Path] = []
     # Symbolic links to folders are not followed (no loops); links to files are.
     for root, _dirs, names in os.walk(folder, onerror=unreadable):
-        found.extend(os.path.join(root, n) for n in names if n.endswith(".dcml"))
-    return sorted((f for f in found if os.path.isfile(f)), key=lambda f: Path(f).parts)
+        found.extend(Path(root, n) for n in names if n.endswith(".dcml"))
+    return [str(f) for f in sorted(found) if f.is_file()]  # `./a.dcml` shown as `a.dcml`
 
 
 def read(path: str, regular_only: bool = False) -> Source:
