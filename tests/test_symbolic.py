@@ -76,10 +76,12 @@ def test_nonsmooth_derivatives_are_real():
 def test_refuses_values_no_target_can_compute():
     with pytest.raises(SymbolicError, match="division by zero"):
         lower(_model("d(x) = u / 0;\nd(y) = u;"))
+    # The checker refuses constant parts with no finite value (DCML409); what only SymPy sees,
+    # a value that cancels to one, the symbolic layer refuses itself.
     with pytest.raises(SymbolicError, match="complex, infinite"):
-        lower(_model("d(x) = u + log(0);\nd(y) = u;"))
+        lower(_model("d(x) = u + log(a - a);\nd(y) = u;", extra="PARAM : a;\n"))
     with pytest.raises(SymbolicError, match="complex, infinite"):
-        lower(_model("d(x) = u + sqrt(-1);\nd(y) = u;"))
+        lower(_model("d(x) = u + sqrt(a - a - 1);\nd(y) = u;", extra="PARAM : a;\n"))
 
 
 def _print(expr: str, dialect: str) -> str:
