@@ -93,8 +93,10 @@ def main() -> None:
     seed = Path(__file__).resolve().parents[1] / "examples" / "listing4-bart.dcml"
     exe = [sys.executable, "-m", "dcml.cli.check", str(seed)]
     bare = [sys.executable, "-c", "pass"]
-    env = dict(os.environ, PYTHONDONTWRITEBYTECODE="0")
-    subprocess.run(exe, capture_output=True, env=env, check=True)  # warm the lark table cache
+    # A user's interpreter writes and reuses bytecode; Python reads any non-empty value of
+    # PYTHONDONTWRITEBYTECODE (even "0") as "don't", so the variable is removed, not set.
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    subprocess.run(exe, capture_output=True, env=env, check=True)  # warm the lark table cache and the bytecode
     whole, python = [], []
     for _ in range(reps * 3):
         whole += timed(lambda: subprocess.run(exe, capture_output=True, env=env, check=True), 1)
