@@ -15,11 +15,11 @@ import argparse
 import sys
 from pathlib import Path, PurePosixPath
 
+from ..codegen.targets import TARGETS
 from ..language import Analyzer, decode
 from .files import STDIN, UsageError, expand, read
 from .report import FileReport, write
 
-TARGETS = ("java", "python", "c", "cpp")
 ALL = "all"
 #: What a core-only install says instead of a ModuleNotFoundError.
 MISSING_EXTRA = (

@@ -20,9 +20,8 @@ from ..language.diagnostics import Diagnostic
 from ..language.document import Document
 from ..language.model import Model
 from .files import WriteError, write
+from .targets import TARGETS
 from .text import MARKER, is_marked, stamp
-
-TARGETS: tuple[str, ...] = ("java", "python", "c", "cpp")
 
 
 class GenerationError(Exception):

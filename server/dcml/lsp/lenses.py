@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from lsprotocol import types
 
+from ..codegen.targets import TITLES
 from ..language.services.outline import state_hints
 from .server import DcmlServer, guarded
-
-TARGET_NAMES = {"java": "Java", "python": "Python", "c": "C", "cpp": "C++"}
 
 
 def register(server: DcmlServer) -> None:
@@ -27,7 +26,7 @@ def register(server: DcmlServer) -> None:
             for target in targets:
                 args = [{"uri": doc.uri, "target": target, "model": model.name}]
                 command = types.Command(
-                    title=f"Generate {TARGET_NAMES.get(target, target)}", command="dcml.generate", arguments=args
+                    title=f"Generate {TITLES.get(target, target)}", command="dcml.generate", arguments=args
                 )
                 lenses.append(types.CodeLens(range=at, command=command))
             args = [{"uri": doc.uri, "target": targets[0], "model": model.name}]

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
-TARGETS: tuple[str, ...] = ("java", "python", "c", "cpp")
+from ..codegen.targets import TARGETS
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,31 @@
+"""The code-generation targets: the one list every part of DCML reads.
+
+The CLI's `--target` choices, the language server's settings, commands and code lenses read it
+from here, and a test keeps the editors' copies (VS Code's settings enum, Neovim's and Emacs's
+target lists) equal to it. This module imports nothing heavy (no SymPy): the language server and
+`dcml-check` read it without the code generators installed. The backend of a target is imported
+only when code is generated for it (`dcml.codegen.backend`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Target:
+    #: What the user types (`--target cpp`) and the backend module's name (`dcml.codegen.cpp`).
+    name: str
+    #: How the user interface names the language ("Generate C++").
+    title: str
+
+
+#: In the order every list shows them (the first is the language server's default preview).
+ALL_TARGETS: tuple[Target, ...] = (
+    Target("java", "Java"),
+    Target("python", "Python"),
+    Target("c", "C"),
+    Target("cpp", "C++"),
+)
+TARGETS: tuple[str, ...] = tuple(t.name for t in ALL_TARGETS)
+TITLES: dict[str, str] = {t.name: t.title for t in ALL_TARGETS}
