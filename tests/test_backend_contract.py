@@ -65,3 +65,46 @@ def test_the_targets_are_read_without_sympy():
     )
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+# -- the builtin functions -----------------------------------------------------------------------
+def test_every_builtin_has_a_printing_in_every_dialect_and_nothing_else():
+    from dcml.language.builtins import FUNCTIONS
+    from dcml.symbolic import DIALECTS
+
+    for dialect, printer in DIALECTS.items():
+        assert not set(printer.functions) & printer.inline, dialect
+        assert set(printer.functions) | printer.inline == set(FUNCTIONS), dialect
+
+
+def test_every_builtin_prints_in_every_dialect():
+    import dcml
+    from dcml.language.builtins import FUNCTIONS
+    from dcml.symbolic import DIALECTS, lower, render
+
+    for name, function in FUNCTIONS.items():
+        args = ", ".join(["x", "u"][: function.arity])
+        model = dcml.loads(f"BEGIN M\nACTION : u;\nCONFIG : x;\nd(x) = {name}({args});\nEND;\n").model()
+        rhs = lower(model).rhs
+        for dialect, printer in DIALECTS.items():
+            code = render(rhs, dialect, {"x": "X", "u": "U"}, lambda i: f"t{i}")
+            printed = "\n".join([*(e for _, e in code.temporaries), *code.outputs])
+            assert "X" in printed, (name, dialect, printed)
+            if name in printer.functions:
+                assert printer.functions[name] + "(" in printed, (name, dialect, printed)
+
+
+def test_a_new_builtin_reaches_the_symbolic_layer_and_every_printer():
+    """The symbolic layer and the printers derive their tables from the language's: a function
+    added there (SymPy's cbrt, here) is known to both without another edit."""
+    probe = (
+        "from dcml.language import builtins\n"
+        "builtins.FUNCTIONS['cbrt'] = builtins.Function('cbrt', ('x',), 'Cube root.')\n"
+        "from dcml.symbolic import DIALECTS\n"
+        "from dcml.symbolic.functions import FUNCTIONS\n"
+        "import sympy\n"
+        "assert FUNCTIONS['cbrt'] is sympy.cbrt\n"
+        "print(sorted(p.functions['cbrt'] for p in DIALECTS.values()))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "['cbrt', 'java.lang.Math.cbrt', 'math.cbrt', 'np.cbrt', 'std::cbrt']"

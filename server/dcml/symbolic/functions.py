@@ -9,8 +9,12 @@ of `abs` is `sign`, that of `max(a, b)` is a step with value 1/2 at a tie).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import sympy
 from sympy import Function, S
+
+from ..language.builtins import FUNCTIONS as BUILTINS
 
 
 class Sign(Function):
@@ -109,27 +113,17 @@ class Hypot(Function):
         return self.args[argindex - 1] / self
 
 
-#: DCML builtin function name → SymPy callable.
-FUNCTIONS = {
-    "sin": sympy.sin,
-    "cos": sympy.cos,
-    "tan": sympy.tan,
-    "asin": sympy.asin,
-    "acos": sympy.acos,
-    "atan": sympy.atan,
-    "sinh": sympy.sinh,
-    "cosh": sympy.cosh,
-    "tanh": sympy.tanh,
-    "exp": sympy.exp,
-    "log": sympy.log,
-    "sqrt": sympy.sqrt,
-    "abs": Abs,
-    "sign": Sign,
-    "atan2": sympy.atan2,
-    "pow": sympy.Pow,
-    "hypot": Hypot,
-    "min": Minimum,
-    "max": Maximum,
+#: The builtins whose SymPy function has another name, or is one of the real-valued ones above.
+_SPECIAL = {"abs": Abs, "sign": Sign, "pow": sympy.Pow, "hypot": Hypot, "min": Minimum, "max": Maximum}
+
+#: DCML builtin function name → SymPy callable, for every function of the language's one table
+#: (`dcml.language.builtins.FUNCTIONS`); the others are SymPy's function of the same name.
+FUNCTIONS: dict[str, Callable] = {name: _SPECIAL.get(name) or getattr(sympy, name) for name in BUILTINS}
+
+#: SymPy function class → the builtin it stands for (how printers look up a call's target function).
+#: `sqrt` and `pow` are not classes: SymPy writes them as powers.
+BUILTIN_OF: dict[type, str] = {
+    f: name for name, f in FUNCTIONS.items() if isinstance(f, type) and issubclass(f, sympy.Function)
 }
 
 CONSTANTS = {"pi": sympy.pi, "e": sympy.E}

@@ -28,6 +28,8 @@ from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.pycode import PythonCodePrinter
 
+from ..language.builtins import FUNCTIONS as BUILTINS
+from .functions import BUILTIN_OF
 from .optimize import _PLACEHOLDER, NUMBER, STATE
 from .system import Kernel, deep_recursion
 
@@ -55,8 +57,11 @@ class Code:
 class _Shared:
     """The meaning-preserving layer every dialect inherits (mixed in before SymPy's printer)."""
 
-    #: sympy function name → target function (filled per dialect)
+    #: DCML builtin name → target function (filled per dialect by `_table`).
     functions: ClassVar[dict[str, str]] = {}
+    #: Builtins the dialect prints as an expression of its own (a `_print_<SymPy class>` method)
+    #: instead of a call through `functions`.
+    inline: ClassVar[frozenset[str]] = frozenset()
 
     def __init__(self, names: Mapping[str, str], temporary: Callable[[int], str]) -> None:
         super().__init__({"strict": True, **self.extra_settings()})
@@ -135,62 +140,32 @@ class _Shared:
         return f"{self.functions[function]}({', '.join(args)})"
 
     def _print_function(self, expr) -> str:
-        return self.call(type(expr).__name__, *(self._print(a) for a in expr.args))
+        return self.call(BUILTIN_OF[type(expr)], *(self._print(a) for a in expr.args))
 
 
-def _install(cls: type, names: tuple[str, ...]) -> type:
-    """Route each SymPy function class (by name) to `_print_function`, overriding SymPy's own."""
-    for name in names:
-        setattr(cls, f"_print_{name}", _Shared._print_function)
+def _install(cls: type[_Shared]) -> type[_Shared]:
+    """Route the SymPy class of each builtin printed through the table to `_print_function`,
+    overriding SymPy's own printing of it."""
+    for function, name in BUILTIN_OF.items():
+        if name not in cls.inline:
+            setattr(cls, f"_print_{function.__name__}", _Shared._print_function)
     return cls
 
 
-_ROUTED = [
-    "sin",
-    "cos",
-    "tan",
-    "asin",
-    "acos",
-    "atan",
-    "sinh",
-    "cosh",
-    "tanh",
-    "exp",
-    "log",
-    "atan2",
-    "Abs",
-    "Hypot",
-    "Maximum",
-    "Minimum",
-    "sqrt",
-    "pow",
-]
+#: C's names of the builtins whose C function has another name; the others are C's, as is.
+_C_LIBRARY = {"abs": "fabs", "min": "fmin", "max": "fmax"}
 
 
-def _table(prefix: str, **special: str) -> dict[str, str]:
-    """Target function per SymPy function: `prefix + name` by default; `special` entries verbatim."""
-    names = {
-        n: prefix + n
-        for n in [
-            "sin",
-            "cos",
-            "tan",
-            "asin",
-            "acos",
-            "atan",
-            "sinh",
-            "cosh",
-            "tanh",
-            "exp",
-            "log",
-            "atan2",
-            "sqrt",
-            "pow",
-        ]
-    }
-    names.update(Abs=prefix + "fabs", Hypot=prefix + "hypot", Maximum=prefix + "fmax", Minimum=prefix + "fmin")
-    names.update(special)
-    return names
+def _table(prefix: str, inline: frozenset[str] = frozenset(), **special: str) -> dict[str, str]:
+    """Target function per builtin (except the `inline` ones): `prefix` + C's name by default;
+    `special` entries verbatim."""
+    unknown = set(special) - set(BUILTINS)
+    if unknown:
+        raise ValueError(f"not builtins: {sorted(unknown)}")
+    return {name: special.get(name, prefix + _C_LIBRARY.get(name, name)) for name in BUILTINS if name not in inline}
+
+
+_SIGN = frozenset(["sign"])
 
 
 class _HelperCalls(_Shared):
@@ -215,12 +190,14 @@ class _HelperCalls(_Shared):
 
 
 class CPrinter(_HelperCalls, C99CodePrinter):
-    functions = _table("")
+    inline = _SIGN
+    functions = _table("", inline)
     helper_prefix = "dcml_"  # C has no namespaces
 
 
 class CppPrinter(_HelperCalls, CXX17CodePrinter):
-    functions = _table("std::")
+    inline = _SIGN
+    functions = _table("std::", inline)
 
 
 class JavaPrinter(_Shared, C99CodePrinter):
@@ -229,17 +206,14 @@ class JavaPrinter(_Shared, C99CodePrinter):
 
     functions = _table(
         "java.lang.Math.",
-        Abs="java.lang.Math.abs",
-        Maximum="java.lang.Math.max",
-        Minimum="java.lang.Math.min",
+        abs="java.lang.Math.abs",
+        max="java.lang.Math.max",
+        min="java.lang.Math.min",
         sign="java.lang.Math.signum",
     )
 
     def extra_settings(self) -> dict:
         return {"math_macros": {}}
-
-    def _print_Sign(self, expr) -> str:
-        return self.call("sign", self._print(expr.args[0]))
 
     def _print_Step(self, expr) -> str:
         return f"(0.5*(1.0 + {self.call('sign', self._print(expr.args[0]))}))"
@@ -249,7 +223,8 @@ class PythonPrinter(_Shared, PythonCodePrinter):
     """Scalar Python on `math`. Non-integer powers use math.pow: `**` on a negative float would
     silently give a complex number."""
 
-    functions = _table("math.", Abs="abs", Maximum="max", Minimum="min")
+    inline = _SIGN
+    functions = _table("math.", inline, abs="abs", max="max", min="min")
 
     def power(self, base, exp) -> str:
         if exp.is_Integer:
@@ -275,12 +250,10 @@ class NumpyPrinter(_Shared, NumPyPrinter):
         acos="np.arccos",
         atan="np.arctan",
         atan2="np.arctan2",
-        Abs="np.abs",
-        Hypot="np.hypot",
-        Maximum="np.maximum",
-        Minimum="np.minimum",
+        abs="np.abs",
+        max="np.maximum",
+        min="np.minimum",
         pow="np.power",
-        sign="np.sign",
     )
 
     def power(self, base, exp) -> str:
@@ -288,15 +261,12 @@ class NumpyPrinter(_Shared, NumPyPrinter):
             return f"{self.parenthesize(base, PRECEDENCE['Pow'])}**{int(exp)}"
         return super().power(base, exp)
 
-    def _print_Sign(self, expr) -> str:
-        return self.call("sign", self._print(expr.args[0]))
-
     def _print_Step(self, expr) -> str:
         return f"np.heaviside({self._print(expr.args[0])}, 0.5)"
 
 
 for _cls in (CPrinter, CppPrinter, JavaPrinter, PythonPrinter, NumpyPrinter):
-    _install(_cls, tuple(_ROUTED))
+    _install(_cls)
 
 DIALECTS: dict[str, type[_Shared]] = {
     "c": CPrinter,

@@ -29,30 +29,12 @@ import sympy
 from ..language.builtins import Kind
 from ..language.model import Model
 from .convert import SymbolicError, convert
-from .functions import Abs, Hypot, Maximum, Minimum, Sign, Step
+from .functions import BUILTIN_OF, Step
 from .optimize import ACTION, PARAMETER, STATE, Plan, Program, plan
 
-#: Functions an expression may contain after lowering; anything else is a bug caught early.
-_ALLOWED = (
-    sympy.sin,
-    sympy.cos,
-    sympy.tan,
-    sympy.asin,
-    sympy.acos,
-    sympy.atan,
-    sympy.sinh,
-    sympy.cosh,
-    sympy.tanh,
-    sympy.exp,
-    sympy.log,
-    sympy.atan2,
-    Abs,
-    Sign,
-    Step,
-    Hypot,
-    Maximum,
-    Minimum,
-)
+#: Functions an expression may contain after lowering (the builtins', and the step that max and
+#: min differentiate into); anything else is a bug caught early.
+_ALLOWED = (*BUILTIN_OF, Step)
 _NOT_REAL = (sympy.S.ComplexInfinity, sympy.S.Infinity, sympy.S.NegativeInfinity, sympy.S.NaN, sympy.S.ImaginaryUnit)
 
 
