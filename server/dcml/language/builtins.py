@@ -33,12 +33,50 @@ _NOUNS = {
     Kind.VAR: "variable",
 }
 
-#: The paper's section order (PACKAGE first, equations after all sections).
-SECTION_ORDER: tuple[str, ...] = ("PACKAGE", "ACTION", "PARAM", "CONST", "CONFIG", "VAR")
-#: Sections a model must have (equations are required too).
-REQUIRED_SECTIONS: tuple[str, ...] = ("ACTION", "CONFIG")
 
-KEYWORDS: tuple[str, ...] = ("BEGIN", "END", "PACKAGE", "ACTION", "PARAM", "CONST", "CONFIG", "VAR")
+@dataclass(frozen=True)
+class SectionDef:
+    """A section of a model: its keyword, its rank in the paper's order, what its names are."""
+
+    keyword: str
+    rank: int  # PACKAGE 0, ACTION 1, …; equations come after every section (EQUATIONS_RANK)
+    kind: Kind | None  # the kind of the names it declares; None for PACKAGE, which declares none
+    required: bool  # a model without it is an error
+
+
+def _sections(*rows: tuple[Kind | str, bool]) -> dict[str, SectionDef]:
+    return {
+        str(k): SectionDef(str(k), rank, k if isinstance(k, Kind) else None, required)
+        for rank, (k, required) in enumerate(rows)
+    }
+
+
+#: The sections, in the paper's order (PACKAGE first, equations after all sections).
+SECTIONS: dict[str, SectionDef] = _sections(
+    ("PACKAGE", False),
+    (Kind.ACTION, True),
+    (Kind.PARAM, False),
+    (Kind.CONST, False),
+    (Kind.CONFIG, True),
+    (Kind.VAR, False),
+)
+SECTION_ORDER: tuple[str, ...] = tuple(SECTIONS)
+SECTION_KEYWORDS: frozenset[str] = frozenset(SECTIONS)
+#: The rank of an equation: after every section.
+EQUATIONS_RANK = len(SECTIONS)
+#: Sections a model must have (equations are required too).
+REQUIRED_SECTIONS: tuple[str, ...] = tuple(k for k, s in SECTIONS.items() if s.required)
+
+
+def section_rank(keyword: str) -> int:
+    """Where a statement headed by `keyword` goes in the paper's order (an equation: last)."""
+    section = SECTIONS.get(keyword)
+    return EQUATIONS_RANK if section is None else section.rank
+
+
+#: Keywords that open and close a model; the others open a section.
+MODEL_KEYWORDS: tuple[str, ...] = ("BEGIN", "END")
+KEYWORDS: tuple[str, ...] = (*MODEL_KEYWORDS, *SECTION_ORDER)
 #: The derivative operator, reserved like a keyword.
 DERIVATIVE = "d"
 RESERVED: frozenset[str] = frozenset(KEYWORDS) | {DERIVATIVE}

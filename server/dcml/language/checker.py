@@ -19,8 +19,6 @@ from .quoting import quote
 from .suggest import closest, did_you_mean
 from .syntax import Binary, Call, Decl, Derivative, Equation, Expr, ModelSyntax, Name, Number, Section, walk
 
-_RANK = {keyword: i for i, keyword in enumerate(SECTION_ORDER)}
-_EQUATIONS_RANK = len(SECTION_ORDER)
 _ASSIGN_CODES = {Kind.ACTION: "DCML402", Kind.PARAM: "DCML403", Kind.CONST: "DCML404"}
 _UNUSED_CODES = {Kind.ACTION: "DCML501", Kind.PARAM: "DCML502", Kind.CONST: "DCML503", Kind.VAR: "DCML504"}
 
@@ -109,7 +107,7 @@ class _Checker:
         rank = -1
         previous = ""
         for item in self.syntax.items:
-            here = _RANK.get(item.keyword, 0) if isinstance(item, Section) else _EQUATIONS_RANK
+            here = item.rank
             label = f"the {item.keyword} section" if isinstance(item, Section) else "equations"
             if here < rank:
                 span = item.keyword_span if isinstance(item, Section) else item.span

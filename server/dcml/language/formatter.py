@@ -38,14 +38,13 @@ from dataclasses import dataclass, field
 
 from lark import Token
 
-from .builtins import SECTION_ORDER
+from .builtins import SECTION_KEYWORDS, section_rank
 from .diagnostics import DcmlError, Diagnostic
 from .grammar import lexer
 from .parser import parse_model
 from .splitter import split
 
 INDENT = "    "
-_LIST_KEYWORDS = frozenset({"PACKAGE", "ACTION", "PARAM", "CONST", "CONFIG", "VAR"})
 
 _COMMENTS = frozenset({"LINE_COMMENT", "BLOCK_COMMENT"})
 _OPERATORS = frozenset({"PLUS", "MINUS", "STAR", "SLASH", "CARET"})
@@ -55,8 +54,6 @@ _NO_SPACE_BEFORE = frozenset({"RPAR", "COMMA", "SEMI", "DOT"})
 _NO_SPACE_AFTER = frozenset({"LPAR", "DOT"})
 #: `f(` and `d(`: no space before the parenthesis.
 _CALLEES = frozenset({"NAME", "DERIV"})
-_RANK = {keyword: i for i, keyword in enumerate(SECTION_ORDER)}
-_EQUATION_RANK = len(SECTION_ORDER)
 
 
 class FormatError(DcmlError):
@@ -185,7 +182,7 @@ class _Statement:
 
     @property
     def rank(self) -> int:
-        return _RANK.get(self.head, _EQUATION_RANK)
+        return section_rank(self.head)
 
 
 @dataclass(slots=True)
@@ -321,7 +318,7 @@ def _statement(statement: _Statement, lines: list[str]) -> None:
     keep_breaks = any(lexeme.is_comment for lexeme in statement.body)
     head = statement.body[0] if statement.body else None
     # A list's continuation lines line up under its first name; an equation's are indented by four.
-    continuation = " " * (len(head.text) + 3) if head is not None and head.kind in _LIST_KEYWORDS else INDENT
+    continuation = " " * (len(head.text) + 3) if head is not None and head.kind in SECTION_KEYWORDS else INDENT
     line = ""
     previous: _Lexeme | None = None
     last_token = ""  # kind of the last token (not comment) written

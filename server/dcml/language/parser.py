@@ -14,7 +14,7 @@ from dataclasses import replace
 from lark import Token
 
 from .builder import MAX_DEPTH, NestingTooDeep
-from .builtins import KEYWORDS, SECTION_ORDER, Kind
+from .builtins import KEYWORDS, SECTION_KEYWORDS, SECTION_ORDER, SECTIONS, Kind
 from .diagnostics import Diagnostic
 from .grammar import driver, lexer
 from .lalr import ParseError
@@ -24,7 +24,6 @@ from .quoting import quote
 from .suggest import closest
 from .syntax import Decl, Equation, Item, ModelSyntax, Section
 
-SECTION_KEYWORDS = frozenset(SECTION_ORDER)
 #: Tokens at which a new statement starts even when the previous one lacks its `;`.
 _SYNC = SECTION_KEYWORDS | {"END", "BEGIN"}
 _LIST_PUNCT = frozenset({"COMMA", "COLON"})
@@ -468,7 +467,7 @@ class _Recovery:
         if head.type in SECTION_KEYWORDS:
             if head.type == "PACKAGE":
                 return Section("PACKAGE", span, token_span(head), (), None, True)
-            kind = Kind(head.type)
+            kind = SECTIONS[head.type].kind
             decls = []
             for prev, tok, nxt in zip(tokens, tokens[1:], [*tokens[2:], None], strict=False):
                 if tok.type == "NAME" and (prev.type in _LIST_PUNCT or prev is head):  # `ACTION u;` lacks `:`

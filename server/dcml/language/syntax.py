@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass
 
-from .builtins import Kind
+from .builtins import EQUATIONS_RANK, Kind, section_rank
 from .positions import Span
 
 
@@ -108,6 +108,11 @@ class Section:
     #: True when the section had a syntax error: its names are the ones that could be salvaged.
     broken: bool = False
 
+    @property
+    def rank(self) -> int:
+        """Its place in the paper's order of sections."""
+        return section_rank(self.keyword)
+
 
 @dataclass(frozen=True, slots=True)
 class Equation:
@@ -122,6 +127,11 @@ class Equation:
     @property
     def label(self) -> str:
         return f"d({self.target})" if self.derivative else self.target
+
+    @property
+    def rank(self) -> int:
+        """Equations come after every section."""
+        return EQUATIONS_RANK
 
 
 Item = Section | Equation

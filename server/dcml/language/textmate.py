@@ -12,12 +12,10 @@ import json
 import re
 import sys
 
-from .builtins import CONSTANTS, DERIVATIVE, FUNCTIONS, KEYWORDS, SECTION_ORDER
+from .builtins import CONSTANTS, DERIVATIVE, FUNCTIONS, SECTION_ORDER
 from .grammar import grammar_text
 
 SCOPE = "source.dcml"
-#: Keywords that open and close a model; the others open a section.
-MODEL_KEYWORDS: tuple[str, ...] = ("BEGIN", "END")
 
 
 def terminal_pattern(name: str, text: str | None = None) -> str:
@@ -38,8 +36,6 @@ def build(grammar: str | None = None) -> dict:
     """The TextMate grammar as a JSON-ready dict."""
     name = terminal_pattern("NAME", grammar)
     number = terminal_pattern("NUMBER", grammar)
-    sections = [k for k in KEYWORDS if k not in MODEL_KEYWORDS]
-    assert set(sections) == set(SECTION_ORDER), "every section keyword is in SECTION_ORDER"
     # An identifier character on either side means the word is part of a longer name.
     before, after = r"(?<![A-Za-z0-9_])", r"(?![A-Za-z0-9_])"
     return {
@@ -112,7 +108,7 @@ def build(grammar: str | None = None) -> dict:
                 },
             },
             "sections": {
-                "match": rf"{before}({_words(sections)}){after}",
+                "match": rf"{before}({_words(SECTION_ORDER)}){after}",
                 "captures": {"1": {"name": "storage.type.section.dcml"}},
             },
             "derivative": {

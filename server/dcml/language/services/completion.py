@@ -11,15 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import StrEnum
 
-from ..builtins import CONSTANTS, FUNCTIONS, SECTION_ORDER, Kind
+from ..builtins import CONSTANTS, EQUATIONS_RANK, FUNCTIONS, SECTIONS, Kind
 from ..document import Document
 from ..model import Model
 from ..syntax import Section
 from .context import Context, Place, context_at
 from .describe import kind_label, undeclared_uses
-
-_RANK = {keyword: i for i, keyword in enumerate(SECTION_ORDER)}
-_EQUATIONS = len(SECTION_ORDER)
 
 
 class ItemKind(StrEnum):
@@ -103,13 +100,13 @@ def _has_equation(model: Model, name: str, offset: int) -> bool:
 
 
 def _statement_start(model: Model | None, offset: int) -> list[Completion]:
-    before, after, present = -1, _EQUATIONS + 1, set()
+    before, after, present = -1, EQUATIONS_RANK + 1, set()
     if model is not None:
         for item in model.syntax.items:
             span = model.absolute(item.span)
             if span.offset < offset <= span.end_offset:
                 continue  # the statement being typed
-            rank = _RANK.get(item.keyword, 0) if isinstance(item, Section) else _EQUATIONS
+            rank = item.rank
             if isinstance(item, Section):
                 present.add(item.keyword)
             if span.end_offset <= offset:
@@ -117,12 +114,12 @@ def _statement_start(model: Model | None, offset: int) -> list[Completion]:
             else:
                 after = min(after, rank)
     items: list[Completion] = []
-    for keyword in SECTION_ORDER:
-        if keyword not in present and before < _RANK[keyword] < after:
+    for keyword, section in SECTIONS.items():
+        if keyword not in present and before < section.rank < after:
             items.append(_keyword(keyword))
-    if model is not None and after > _EQUATIONS:
+    if model is not None and after > EQUATIONS_RANK:
         items.extend(_missing_equations(model, offset))
-    if after > _EQUATIONS and (model is None or model.syntax.end_span is None):
+    if after > EQUATIONS_RANK and (model is None or model.syntax.end_span is None):
         items.append(Completion("END;", ItemKind.KEYWORD, "end the model", group=3))
     return items
 

@@ -11,7 +11,7 @@ from bisect import bisect_right
 from dataclasses import dataclass
 from enum import StrEnum
 
-from ..builtins import SECTION_ORDER
+from ..builtins import SECTION_KEYWORDS
 from ..document import Document
 from ..model import Model
 from .lexer import T, Token, code_tokens, comment_at
@@ -27,7 +27,6 @@ class Place(StrEnum):
     EXPRESSION = "expression"  # an operand inside an expression
 
 
-SECTION_KEYWORDS = frozenset(SECTION_ORDER)
 _OPERAND_BEFORE = frozenset({"=", "+", "-", "*", "/", "^", "(", ","})
 
 

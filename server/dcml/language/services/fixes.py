@@ -12,7 +12,7 @@ import bisect
 import itertools
 from dataclasses import dataclass
 
-from ..builtins import SECTION_ORDER, Kind
+from ..builtins import SECTION_ORDER, SECTIONS, Kind
 from ..diagnostics import Diagnostic
 from ..document import Document
 from ..model import Model
@@ -22,8 +22,6 @@ from ..syntax import Decl, Equation, Item, Section
 from .describe import undeclared_uses
 from .lexer import T, Token, code_tokens, tokens
 
-_RANK = {keyword: i for i, keyword in enumerate(SECTION_ORDER)}
-_EQUATIONS = len(SECTION_ORDER)
 _UNUSED = {"DCML501", "DCML502", "DCML503", "DCML504"}
 
 
@@ -115,8 +113,9 @@ def declare(document: Document, model: Model, name: str, kind: Kind, diag: Diagn
             pos = _entry_end(text, model, section.decls[-1])
             return Fix(title, (Edit(pos, pos, ", " + entry),), diag)
     # after the last section that comes before this one in the paper's order (else after the header)
-    before = [i for i in model.syntax.items if isinstance(i, Section) and _RANK[i.keyword] < _RANK[kind.value]]
-    anchor = max(before, key=lambda i: (_RANK[i.keyword], i.span.offset), default=None)
+    rank = SECTIONS[kind.value].rank
+    before = [i for i in model.syntax.items if isinstance(i, Section) and i.rank < rank]
+    anchor = max(before, key=lambda i: (i.rank, i.span.offset), default=None)
     pos, indent = _after(document, model, anchor)
     return Fix(title, (Edit(pos, pos, f"\n{indent}{kind.value} : {entry};"),), diag)
 
@@ -315,15 +314,11 @@ def add_equation(document: Document, model: Model, name: str, derivative: bool, 
 # -- reorder ---------------------------------------------------------------------------------------
 
 
-def _rank(item: Item) -> int:
-    return _RANK.get(item.keyword, 0) if isinstance(item, Section) else _EQUATIONS
-
-
 def reorder_sections(document: Document, model: Model, diag: Diagnostic | None = None) -> Fix | None:
     """Sections in the paper's order, then the equations; each item moves with the comments above it."""
     text = document.text
     items = _items(model)
-    ordered = sorted(items, key=_rank)
+    ordered = sorted(items, key=lambda item: item.rank)
     if ordered == items:
         return None
     start = _after_point(text, model.absolute(model.syntax.name_span).end_offset)

@@ -1,0 +1,82 @@
+"""One source per fact: each fact of the language is written in one module, and every other place
+reads it from there (or, where a file cannot import Python, a test here keeps its copy equal).
+
+The rules read the package's source with `ast`, so a second spelling of a fact fails here before it
+can drift from the first."""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Iterator
+from pathlib import Path
+
+from dcml.language.builtins import SECTION_ORDER
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "server" / "dcml"
+
+
+def modules() -> Iterator[tuple[str, ast.Module]]:
+    for path in sorted(PACKAGE.rglob("*.py")):
+        yield path.relative_to(PACKAGE).as_posix(), ast.parse(path.read_text(encoding="utf-8"))
+
+
+def literal_strings(node: ast.AST) -> set[str]:
+    """The string constants that are direct elements of a tuple, list or set literal."""
+    if isinstance(node, ast.Tuple | ast.List | ast.Set):
+        return {e.value for e in node.elts if isinstance(e, ast.Constant) and isinstance(e.value, str)}
+    return set()
+
+
+def test_the_section_keywords_are_listed_only_in_builtins():
+    """A tuple, list or set literal naming two section keywords or more is a second copy of the
+    section table (`builtins.SECTIONS`): read the table instead."""
+    sections = set(SECTION_ORDER)
+    offenders = [
+        f"{name}:{node.lineno}"
+        for name, tree in modules()
+        if name != "language/builtins.py"
+        for node in ast.walk(tree)
+        if len(literal_strings(node) & sections) >= 2
+    ]
+    assert offenders == []
+
+
+def test_section_ranks_are_computed_only_in_builtins():
+    """The paper's order gives each section its rank, and equations the rank after them: one
+    table says it (`SectionDef.rank`, `EQUATIONS_RANK`); no module numbers the order again."""
+    offenders = []
+    for name, tree in modules():
+        if name == "language/builtins.py":
+            continue
+        for node in ast.walk(tree):
+            if (
+                isinstance(node, ast.Call)
+                and isinstance(node.func, ast.Name)
+                and node.func.id in ("enumerate", "len")
+                and any(isinstance(a, ast.Name) and a.id == "SECTION_ORDER" for a in node.args)
+            ):
+                offenders.append(f"{name}:{node.lineno}")
+    assert offenders == []
+
+
+def test_the_section_table():
+    from dcml.language.builtins import EQUATIONS_RANK, KEYWORDS, REQUIRED_SECTIONS, SECTIONS, Kind, section_rank
+
+    assert tuple(SECTIONS) == SECTION_ORDER == ("PACKAGE", "ACTION", "PARAM", "CONST", "CONFIG", "VAR")
+    assert [s.rank for s in SECTIONS.values()] == list(range(len(SECTIONS)))
+    assert len(SECTIONS) == EQUATIONS_RANK
+    assert all(s.kind is None if k == "PACKAGE" else s.kind is Kind(k) for k, s in SECTIONS.items())
+    assert {s.kind for s in SECTIONS.values()} - {None} == set(Kind)
+    assert REQUIRED_SECTIONS == ("ACTION", "CONFIG")
+    assert ("BEGIN", "END", *SECTION_ORDER) == KEYWORDS
+    assert section_rank("CONFIG") == 4 and section_rank("NAME") == EQUATIONS_RANK
+
+
+def test_per_section_texts_cover_exactly_the_sections():
+    """Texts written per section (completion details, hover) exist for every section and no other word."""
+    from dcml.language.builtins import KEYWORDS
+    from dcml.language.services import completion, hover
+
+    assert list(completion._SECTION_DOCS) == list(SECTION_ORDER)
+    assert set(hover.KEYWORD_DOCS) == set(KEYWORDS)
