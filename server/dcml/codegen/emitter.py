@@ -26,26 +26,17 @@ if TYPE_CHECKING:  # SymPy is imported only when code is generated, not for targ
 #: Java package used when a model has no PACKAGE; C++ uses it as the namespace.
 DEFAULT_PACKAGE = "dcml.generated"
 
-_SYSTEMS: dict[int, tuple[object, System]] = {}
-_SYSTEMS_KEPT = 64
-
 
 def system_of(model: Model) -> System:
-    """The symbolic system of a model, cached by its syntax (shared by moved, unchanged models)."""
-    key = id(model.syntax)
-    hit = _SYSTEMS.get(key)
-    if hit is not None and hit[0] is model.syntax:
-        return hit[1]
-    from ..symbolic import SymbolicError, lower
+    """The symbolic system of a model: its "lowered" stage, kept once per model text for every
+    layer (see `dcml.language.facts`)."""
+    from ..symbolic import SymbolicError
+    from ..symbolic.stages import lowered
 
     try:
-        system = lower(model)
+        return lowered(model)
     except SymbolicError as e:
         raise blame(e, model) from None
-    if len(_SYSTEMS) >= _SYSTEMS_KEPT:
-        _SYSTEMS.pop(next(iter(_SYSTEMS)))
-    _SYSTEMS[key] = (model.syntax, system)
-    return system
 
 
 def blame(error: Exception, model: Model) -> Exception:

@@ -71,6 +71,7 @@ class _Checker:
             order=order,
             index=PositionIndex(tuple(self.occurrences)),
             diagnostics=tuple(self.diagnostics),
+            text=self.text,
         )
 
     # -- structure ----------------------------------------------------------------------------

@@ -89,6 +89,9 @@ class Model:
     #: `Document.diagnostics` holds all of a document's, with document positions.
     diagnostics: tuple[Diagnostic, ...]
     origin: Origin = field(default=Origin())
+    #: The model's text from the start of its line (what precedes it there blanked): the same
+    #: wherever the model moves, so it is the model's identity for the caches (see `facts`).
+    text: str = field(default="", repr=False, compare=False)
 
     # -- identity -------------------------------------------------------------------------------
     @property

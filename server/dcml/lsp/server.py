@@ -4,7 +4,9 @@ Every handler starts on the event loop, in message order, so a request always se
 came before it. Long work (analysis, semantic tokens, symbols, folding, formatting, diagnostics)
 then runs on a worker thread from a snapshot of the document taken there (see `offloaded`), so
 hover and completion stay answered meanwhile. Analysis is lazy (the first request or the debounced
-diagnostics after an edit do it) and incremental (one `Analyzer` per document).
+diagnostics after an edit do it) and incremental (one `Analyzer` per document). A model's slower
+stages (lowered, analysed: see `dcml.language.facts`) are asked for with `DcmlServer.fact`, which
+answers at once, with the result or `PENDING`, and computes on a worker.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ from pygls.lsp.server import LanguageServer
 from pygls.protocol import LanguageServerProtocol, lsp_method
 
 from .. import __version__
+from ..language import facts
+from ..language.model import Model
 from . import framing
 from .documents import DocumentStore, OpenDocument
 from .lifecycle import Lifecycle
@@ -171,6 +175,8 @@ class DcmlServer(LanguageServer):
         self.publisher = Publisher(self)
         #: Threads for long work (analysis, tokens, symbols, formatting of big documents).
         self.worker = Worker()
+        #: (model text, stage) → the worker's future, for the stages `fact` has scheduled
+        self._facts_running: dict[tuple[str, str], asyncio.Future] = {}
         #: "push" (publishDiagnostics) or "pull" (the client asks with textDocument/diagnostic).
         self.diagnostic_mode = "push"
 
@@ -229,6 +235,31 @@ class DcmlServer(LanguageServer):
         if job.stale is not None and job.stale():
             raise ContentModified(f"the document changed while {name} ran: ask again")
         return result if job.finish is None else job.finish(result)
+
+    def fact(self, model: Model, stage: str, on_ready: Callable[[Any], Any] | None = None) -> Any:
+        """A model's `stage` (see `dcml.language.facts`) if it is ready, else `PENDING` after
+        scheduling it on a worker thread (once per model text and stage, however often asked);
+        `on_ready(result)` then runs on the event loop when it is done. Call on the event loop:
+        slow stages (lowering with SymPy, analysis) never run on it."""
+        ready = facts.peek(model, stage)
+        if ready is not facts.PENDING:
+            return ready
+        key = (model.text, stage)
+        future = self._facts_running.get(key)
+        if future is None:
+            future = self.worker.submit(facts.get, model, stage)
+            self._facts_running[key] = future
+            future.add_done_callback(lambda done: self._fact_done(key, stage, done))
+        if on_ready is not None:
+            future.add_done_callback(
+                lambda done: None if done.cancelled() or done.exception() else on_ready(done.result())
+            )
+        return facts.PENDING
+
+    def _fact_done(self, key: tuple[str, str], stage: str, future: asyncio.Future) -> None:
+        self._facts_running.pop(key, None)
+        if not future.cancelled() and future.exception() is not None:
+            log.info("stage %s failed: %s", stage, future.exception())
 
     # -- logging --------------------------------------------------------------------------------
     def log(self, message: str, kind: types.MessageType = types.MessageType.Log) -> None:

@@ -10,17 +10,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..language import facts
 from ..language.document import Document
 from ..language.model import Model
 
-_MODULES: dict[int, tuple[object, type]] = {}
-
 
 def _generated_class(model: Model) -> type:
-    """Generate the model's Python class (cached per model syntax) and load it without files."""
-    hit = _MODULES.get(id(model.syntax))
-    if hit is not None and hit[0] is model.syntax:
-        return hit[1]
+    """Generate the model's Python class and load it without files. One of the model's stages
+    (see `dcml.language.facts`): kept once per model text, and built on the "lowered" stage that
+    code generation shares."""
     from ..codegen import generate
 
     # A one-model document keeps the class name independent of the model's siblings.
@@ -28,9 +26,10 @@ def _generated_class(model: Model) -> type:
     (path, text), *_ = generate(document, "python").items()
     module = types.ModuleType(f"dcml.numeric.generated.{model.name}")
     exec(builtins.compile(text, f"<dcml generated {path}>", "exec"), module.__dict__)
-    cls = getattr(module, module.__all__[0])
-    _MODULES[id(model.syntax)] = (model.syntax, cls)
-    return cls
+    return getattr(module, module.__all__[0])
+
+
+PYTHON_CLASS = facts.register("python-class", _generated_class)
 
 
 def _parameter_values(model: Model, params: Mapping[str, float] | Sequence[float] | None) -> tuple[float, ...]:
@@ -131,4 +130,4 @@ def compile(model: Model, params: Mapping[str, float] | Sequence[float] | None =
     """A checked model with parameter values, ready to evaluate (see the package docstring)."""
     if model.has_errors:
         raise ValueError(f"model `{model.name}` has errors")
-    return NumericModel(model, _parameter_values(model, params), _generated_class(model))
+    return NumericModel(model, _parameter_values(model, params), facts.get(model, PYTHON_CLASS))

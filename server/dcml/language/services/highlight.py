@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from enum import IntEnum, IntFlag
 
+from .. import facts
 from ..builtins import KEYWORDS, Kind
 from ..document import Document
 from ..model import Role
@@ -42,8 +43,11 @@ _KEYWORDS = frozenset(KEYWORDS)
 
 
 Found = tuple[int, int, int, int]  # (offset, length, token type, modifier bits)
-_cache: dict[tuple[int, str], list[Found]] = {}
 _CACHE_LIMIT = 8192
+
+#: A model's stage (see `facts`): its tokens by (where lexing starts relative to its origin, the
+#: text lexed), for callers that bring no cache of their own.
+HIGHLIGHTED = facts.register("highlighted", lambda model: {})
 
 
 def semantic_tokens(document: Document, start: int = 0, end: int | None = None, cache=None) -> list[Found]:
@@ -51,9 +55,9 @@ def semantic_tokens(document: Document, start: int = 0, end: int | None = None, 
 
     Each model's tokens are cached by its text, so after an edit only the edited model is lexed
     again; the text between models (comments, stray words) is lexed as it comes. `cache` (a
-    mapping with `get`, item assignment, `len` and `clear`) replaces the module's own, so that a
-    long-lived caller can keep one per document and bound it."""
-    cache = _cache if cache is None else cache
+    mapping with `get`, item assignment, `len` and `clear`) replaces the models' "highlighted"
+    stage in the shared cache of facts, so that a long-lived caller can keep one per document and
+    bound it."""
     text = document.text
     end = len(text) if end is None else min(end, len(text))
     out: list[Found] = []
@@ -77,6 +81,8 @@ def semantic_tokens(document: Document, start: int = 0, end: int | None = None, 
 
 def _model_tokens(model, text: str, region: int, end: int, cache) -> list[Found]:
     key = (region - model.origin.offset, text[region:end])
+    if cache is None:
+        cache = facts.get(model, HIGHLIGHTED)
     cached = cache.get(key)
     if cached is None:
         cached = [(o - region, n, k, m) for o, n, k, m in _classified(text, region, end, model)]
