@@ -80,3 +80,34 @@ def test_per_section_texts_cover_exactly_the_sections():
 
     assert list(completion._SECTION_DOCS) == list(SECTION_ORDER)
     assert set(hover.KEYWORD_DOCS) == set(KEYWORDS)
+
+
+def test_the_unused_codes_are_written_only_in_codes():
+    """DCML501–504 (a declared name never used) mean one thing in several places: the checker
+    reports them, a quick fix removes the name, the server tags them as unnecessary. All of them
+    read `codes.UNUSED_BY_KIND`; no other module spells one of these codes."""
+    import re
+
+    unused = re.compile(r"DCML50[1-4]")
+    offenders = [
+        f"{name}:{node.lineno}"
+        for name, tree in modules()
+        if name != "language/codes.py"
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and unused.search(node.value)
+    ]
+    assert offenders == []
+
+
+def test_the_unused_codes_table():
+    from dcml.language.builtins import Kind
+    from dcml.language.codes import CODES, UNUSED_BY_KIND, UNUSED_CODES
+
+    assert UNUSED_BY_KIND == {
+        Kind.ACTION: "DCML501",
+        Kind.PARAM: "DCML502",
+        Kind.CONST: "DCML503",
+        Kind.VAR: "DCML504",
+    }
+    assert frozenset(UNUSED_BY_KIND.values()) == UNUSED_CODES
+    assert all(CODES[code].title == f"unused {kind.noun}" for kind, code in UNUSED_BY_KIND.items())

@@ -11,6 +11,7 @@ import math
 from types import MappingProxyType
 
 from .builtins import CONSTANTS, DERIVATIVE, FUNCTIONS, REQUIRED_SECTIONS, SECTION_ORDER, Kind
+from .codes import UNUSED_BY_KIND
 from .diagnostics import Diagnostic
 from .folding import LARGEST, fold
 from .model import Model, Occurrence, PositionIndex, Role
@@ -20,7 +21,6 @@ from .suggest import closest, did_you_mean
 from .syntax import Binary, Call, Decl, Derivative, Equation, Expr, ModelSyntax, Name, Number, Section, walk
 
 _ASSIGN_CODES = {Kind.ACTION: "DCML402", Kind.PARAM: "DCML403", Kind.CONST: "DCML404"}
-_UNUSED_CODES = {Kind.ACTION: "DCML501", Kind.PARAM: "DCML502", Kind.CONST: "DCML503", Kind.VAR: "DCML504"}
 
 Node = tuple[str, str]  # ("v", name): the value of a VAR or algebraic configuration; ("d", name): d(name)
 
@@ -352,7 +352,7 @@ class _Checker:
         if any(eq.expr is None for eq in equations):
             return  # a broken expression may be where the name is used
         for decl in self.symbols.values():
-            code = _UNUSED_CODES.get(decl.kind)
+            code = UNUSED_BY_KIND.get(decl.kind)
             if code and decl.name not in self.used:
                 self.report(
                     code,

@@ -7,8 +7,12 @@ The README's table is generated from (and tested against) this one.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import StrEnum
+from types import MappingProxyType
+
+from .builtins import Kind
 
 
 class Severity(StrEnum):
@@ -72,3 +76,11 @@ CODES: dict[str, Code] = _table(
     ("DCML505", "warning", "warnings", "division by a literal zero"),
     ("DCML601", "error", "targets", "name unusable in the target language"),
 )
+
+#: The warning for a declared name that nothing reads, by the kind of the name (a configuration
+#: variable has none: without an equation it is DCML405). The checker reports them, the quick fix
+#: removes the name, the language server shows them as unnecessary code.
+UNUSED_BY_KIND: Mapping[Kind, str] = MappingProxyType(
+    {Kind.ACTION: "DCML501", Kind.PARAM: "DCML502", Kind.CONST: "DCML503", Kind.VAR: "DCML504"}
+)
+UNUSED_CODES: frozenset[str] = frozenset(UNUSED_BY_KIND.values())

@@ -14,6 +14,7 @@ from bisect import bisect_right
 from lsprotocol import types
 
 from ..language import Diagnostic, Severity
+from ..language.codes import UNUSED_CODES
 from ..language.positions import Span
 
 UTF8, UTF16, UTF32 = "utf-8", "utf-16", "utf-32"
@@ -24,7 +25,6 @@ _SEVERITY = {
     Severity.WARNING: types.DiagnosticSeverity.Warning,
     Severity.INFO: types.DiagnosticSeverity.Information,
 }
-_UNNECESSARY = frozenset({"DCML501", "DCML502", "DCML503", "DCML504"})
 
 
 def _units(text: str, encoding: str) -> int:
@@ -124,7 +124,7 @@ class LineMap:
 
 
 def diagnostic(lines: LineMap, diag: Diagnostic, tags_supported: bool = True) -> types.Diagnostic:
-    tags = [types.DiagnosticTag.Unnecessary] if tags_supported and diag.code in _UNNECESSARY else None
+    tags = [types.DiagnosticTag.Unnecessary] if tags_supported and diag.code in UNUSED_CODES else None
     return types.Diagnostic(
         range=lines.span_range(diag.span),
         message=diag.message,

@@ -13,6 +13,7 @@ import itertools
 from dataclasses import dataclass
 
 from ..builtins import SECTION_ORDER, SECTIONS, Kind
+from ..codes import UNUSED_CODES
 from ..diagnostics import Diagnostic
 from ..document import Document
 from ..model import Model
@@ -21,8 +22,6 @@ from ..positions import Span
 from ..syntax import Decl, Equation, Item, Section
 from .describe import undeclared_uses
 from .lexer import T, Token, code_tokens, tokens
-
-_UNUSED = {"DCML501", "DCML502", "DCML503", "DCML504"}
 
 
 @dataclass(frozen=True)
@@ -73,7 +72,7 @@ def fixes_for(document: Document, diag: Diagnostic) -> list[Fix]:
         for kind in Kind:
             if kind in kinds:
                 found.append(declare(document, model, data["name"], kind, diag))
-    elif code in _UNUSED and data.get("name") in model.symbols:
+    elif code in UNUSED_CODES and data.get("name") in model.symbols:
         found.append(remove_declaration(document, model, model.symbols[data["name"]], diag))
     elif code == "DCML405" and data.get("name"):
         found.append(add_equation(document, model, data["name"], True, diag))
