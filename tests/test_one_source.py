@@ -11,6 +11,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from dcml.language.builtins import SECTION_ORDER
+from hypothesis import given
+from hypothesis import strategies as st
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "server" / "dcml"
@@ -111,3 +113,57 @@ def test_the_unused_codes_table():
     }
     assert frozenset(UNUSED_BY_KIND.values()) == UNUSED_CODES
     assert all(CODES[code].title == f"unused {kind.noun}" for kind, code in UNUSED_BY_KIND.items())
+
+
+# -- the prefix/suffix diff ---------------------------------------------------------------------
+
+
+def test_the_prefix_suffix_diff_is_written_only_in_textdiff():
+    """What two versions share at their start and end (re-splitting an edited document, the
+    formatting edit, semantic token deltas) is computed by `textdiff.common_ends` alone: no other
+    module scans two sequences side by side (`while … a[i] == b[i]`)."""
+
+    def side_by_side(test: ast.expr) -> bool:
+        return any(
+            isinstance(node, ast.Compare)
+            and isinstance(node.left, ast.Subscript)
+            and len(node.comparators) == 1
+            and isinstance(node.comparators[0], ast.Subscript)
+            and ast.dump(node.left.slice) == ast.dump(node.comparators[0].slice)
+            for node in ast.walk(test)
+        )
+
+    offenders = [
+        f"{name}:{node.lineno}"
+        for name, tree in modules()
+        if name != "language/textdiff.py"
+        for node in ast.walk(tree)
+        if (isinstance(node, ast.While) and side_by_side(node.test))
+        or (isinstance(node, ast.FunctionDef) and ("common_prefix" in node.name or "common_suffix" in node.name))
+    ]
+    assert offenders == []
+
+
+def naive_ends(a, b) -> tuple[int, int]:
+    prefix = 0
+    limit = min(len(a), len(b))
+    while prefix < limit and a[prefix] == b[prefix]:
+        prefix += 1
+    suffix = 0
+    while suffix < limit - prefix and a[-1 - suffix] == b[-1 - suffix]:
+        suffix += 1
+    return prefix, suffix
+
+
+@given(st.text("ab\r\n", max_size=12), st.text("ab\r\n", max_size=12))
+def test_common_ends_of_texts(a: str, b: str):
+    from dcml.language.textdiff import common_ends
+
+    assert common_ends(a, b) == naive_ends(a, b)
+
+
+@given(st.lists(st.integers(0, 2), max_size=12), st.lists(st.integers(0, 2), max_size=12))
+def test_common_ends_of_integer_lists(a: list[int], b: list[int]):
+    from dcml.language.textdiff import common_ends
+
+    assert common_ends(a, b) == naive_ends(a, b)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from .diagnostics import Diagnostic
 from .positions import LineIndex
 from .quoting import quote
+from .textdiff import common_ends
 
 # Comments, `BEGIN`, and `END` with the `;` that closes a model (white space allowed between).
 # Every alternative starts with one of `/`, `B`, `E`: the leading character class lets the regex
@@ -60,8 +61,7 @@ def resplit(
     """`split(text)`, computed from the split of `old_text`: the scan restarts after the last model
     that ends before the first changed character, and stops as soon as it closes a model at a place
     that, in the unchanged tail, closed one before; the models after it are the old ones, moved."""
-    prefix = _common_prefix(old_text, text)
-    suffix = _common_suffix(old_text, text, min(len(old_text), len(text)) - prefix)
+    prefix, suffix = common_ends(old_text, text)
     kept = bisect_right([c.end for c in old_chunks], prefix)
     while kept and not old_chunks[kept - 1].closed:
         kept -= 1
@@ -105,29 +105,6 @@ class _Tail:
         ]
         diagnostics = [d.shifted(lines, delta) for d in self.old_diagnostics if d.span.offset >= closed.end]
         return chunks, diagnostics
-
-
-def _common_prefix(a: str, b: str) -> int:
-    """Length of the longest common prefix (slice comparisons run in C: a binary search is fast)."""
-    low, high = 0, min(len(a), len(b))
-    while low < high:
-        mid = (low + high + 1) // 2
-        if a[low:mid] == b[low:mid]:
-            low = mid
-        else:
-            high = mid - 1
-    return low
-
-
-def _common_suffix(a: str, b: str, limit: int) -> int:
-    low, high = 0, max(0, limit)
-    while low < high:
-        mid = (low + high + 1) // 2
-        if a[len(a) - mid : len(a) - low] == b[len(b) - mid : len(b) - low]:
-            low = mid
-        else:
-            high = mid - 1
-    return low
 
 
 def _scan(text: str, begin: int, line: int, tail: _Tail | None) -> tuple[list[Chunk], list[Diagnostic]]:

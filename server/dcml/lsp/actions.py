@@ -6,6 +6,7 @@ from __future__ import annotations
 from lsprotocol import types
 
 from ..language.services.fixes import fixes
+from ..language.textdiff import common_ends
 from . import convert
 from .navigation import edit_for
 from .server import Background, DcmlServer, guarded, offloaded
@@ -82,13 +83,7 @@ def minimal_edits(lines: convert.LineMap, old: str, new: str) -> list[types.Text
     """One edit covering what differs between `old` and `new` (cursor and folds elsewhere stay put)."""
     if old == new:
         return []
-    prefix = 0
-    limit = min(len(old), len(new))
-    while prefix < limit and old[prefix] == new[prefix]:
-        prefix += 1
-    suffix = 0
-    while suffix < limit - prefix and old[-1 - suffix] == new[-1 - suffix]:
-        suffix += 1
+    prefix, suffix = common_ends(old, new)
     if prefix and old[prefix - 1] == "\r":  # never split a \r\n line break
         prefix -= 1
     if suffix and old[len(old) - suffix] == "\n" and old[len(old) - suffix - 1 : len(old) - suffix] == "\r":

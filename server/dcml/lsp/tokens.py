@@ -8,6 +8,7 @@ import itertools
 from lsprotocol import types
 
 from ..language.services.highlight import TOKEN_MODIFIERS, TOKEN_TYPES, semantic_tokens
+from ..language.textdiff import common_ends
 from .convert import UTF32, LineMap, _units
 from .documents import Snapshot
 from .server import Background, Cancelled, DcmlServer, never, offloaded
@@ -165,13 +166,7 @@ def register(server: DcmlServer) -> None:
 
 def diff(old: list[int], new: list[int]) -> list[types.SemanticTokensEdit]:
     """One edit replacing what lies between the common prefix and the common suffix."""
-    prefix = 0
-    limit = min(len(old), len(new))
-    while prefix < limit and old[prefix] == new[prefix]:
-        prefix += 1
-    suffix = 0
-    while suffix < limit - prefix and old[-1 - suffix] == new[-1 - suffix]:
-        suffix += 1
+    prefix, suffix = common_ends(old, new)
     if prefix == len(old) == len(new):
         return []
     return [
