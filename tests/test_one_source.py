@@ -10,6 +10,7 @@ import ast
 from collections.abc import Iterator
 from pathlib import Path
 
+import pytest
 from dcml.language.builtins import SECTION_ORDER
 from hypothesis import given
 from hypothesis import strategies as st
@@ -167,3 +168,64 @@ def test_common_ends_of_integer_lists(a: list[int], b: list[int]):
     from dcml.language.textdiff import common_ends
 
     assert common_ends(a, b) == naive_ends(a, b)
+
+
+# -- atomic writes --------------------------------------------------------------------------------
+
+
+def test_files_are_replaced_only_by_the_atomic_module():
+    """`dcml generate` and `dcml fmt` write through `dcml.atomic.replace`: no other module makes
+    temporary files or renames over a file. The one exception is the core's private cache of the
+    parser table (`language/tablecache.py`), which must not import anything outside the core."""
+    writers = {"atomic.py", "language/tablecache.py"}
+    offenders = [
+        f"{name}:{node.lineno}"
+        for name, tree in modules()
+        if name not in writers
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Attribute)
+        and node.attr in ("replace", "rename", "mkstemp", "NamedTemporaryFile")
+        and isinstance(node.value, ast.Name)
+        and node.value.id in ("os", "tempfile")
+    ]
+    assert offenders == []
+
+
+def test_atomic_replace_sets_the_mode_and_leaves_no_temporary(tmp_path: Path):
+    from dcml import atomic
+
+    target = tmp_path / "a.txt"
+    target.write_bytes(b"old")
+    target.chmod(0o600)
+    atomic.replace(target, b"new", 0o644)
+    assert target.read_bytes() == b"new"
+    assert target.stat().st_mode & 0o777 == 0o644
+    assert [p.name for p in tmp_path.iterdir()] == ["a.txt"]
+
+
+def test_atomic_replace_refused_at_the_last_moment_keeps_the_old_file(tmp_path: Path):
+    from dcml import atomic
+
+    target = tmp_path / "a.txt"
+    target.write_bytes(b"old")
+
+    def refuse() -> None:
+        assert [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")], "the new text is written by now"
+        raise RuntimeError("changed meanwhile")
+
+    with pytest.raises(RuntimeError, match="changed meanwhile"):
+        atomic.replace(target, b"new", 0o644, durable=True, before_replace=refuse)
+    assert target.read_bytes() == b"old"
+    assert [p.name for p in tmp_path.iterdir()] == ["a.txt"]
+
+
+def test_atomic_replace_replaces_a_link_rather_than_following_it(tmp_path: Path):
+    from dcml import atomic
+
+    real = tmp_path / "real.txt"
+    real.write_bytes(b"kept")
+    link = tmp_path / "link.txt"
+    link.symlink_to(real)
+    atomic.replace(link, b"new", 0o644)
+    assert not link.is_symlink() and link.read_bytes() == b"new"
+    assert real.read_bytes() == b"kept"

@@ -20,16 +20,15 @@ syntax errors, 2 usage or I/O error.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import difflib
 import errno
 import os
 import re
 import stat
-import tempfile
 from collections import Counter
 from enum import Enum
 
+from .. import atomic
 from ..language import Diagnostic, decode
 from ..language.formatter import FormatError, format_text
 from .files import STDIN, Identity, Source, UsageError, expand, read
@@ -150,28 +149,14 @@ def write_atomically(path: str, text: str, original: Source | None = None) -> No
             f"it has {st.st_nlink} hard links, which replacing it would split; "
             f"format a copy, or use `dcml fmt - < {path}` and write the result back yourself"
         )
-    fd, temporary = tempfile.mkstemp(prefix=".dcml-fmt-", suffix=".tmp", dir=os.path.dirname(target))
+    # The last check runs once more, as late as possible: after the new text is on disk.
+    last_check = (lambda: _unchanged(target, original)) if original is not None else None
     try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(text.encode("utf-8"))
-            f.flush()
-            os.fsync(f.fileno())
-            made = os.fstat(f.fileno())
-            if (made.st_uid, made.st_gid) != (st.st_uid, st.st_gid):
-                try:
-                    os.fchown(f.fileno(), st.st_uid, st.st_gid)
-                except PermissionError:
-                    raise NotRewritten(
-                        f"its owner and group ({st.st_uid}:{st.st_gid}) could not be kept; run dcml fmt as its owner"
-                    ) from None
-            os.fchmod(f.fileno(), mode)  # after fchown, which clears the set-user-ID bits
-        if original is not None:
-            _unchanged(target, original)  # once more, as late as possible
-        os.replace(temporary, target)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(temporary)
-        raise
+        atomic.replace(target, text.encode("utf-8"), mode, (st.st_uid, st.st_gid), True, last_check)
+    except atomic.OwnerNotKept:
+        raise NotRewritten(
+            f"its owner and group ({st.st_uid}:{st.st_gid}) could not be kept; run dcml fmt as its owner"
+        ) from None
 
 
 def _unchanged(target: str, original: Source) -> None:

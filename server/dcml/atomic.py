@@ -1,0 +1,57 @@
+"""Replacing a file's contents all at once, for the commands that write files (`dcml generate`,
+`dcml fmt`); the language core never writes files.
+
+The new bytes go to a temporary file in the same folder (`os.replace` cannot cross file systems),
+which is then renamed over the old file: a reader, or a crash, never sees half a file, and a
+failure at any step leaves the old file as it was and no temporary file behind.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Callable
+
+
+class OwnerNotKept(Exception):
+    """The new file could not be given the owner and group asked for (only root may give a file away)."""
+
+
+def replace(
+    path: str | os.PathLike[str],
+    data: bytes,
+    mode: int,
+    owner: tuple[int, int] | None = None,
+    durable: bool = False,
+    before_replace: Callable[[], None] | None = None,
+) -> None:
+    """Make `path` hold `data`, with permissions `mode` and, if given, `owner` (uid, gid).
+
+    `durable`: the bytes reach the disk before the rename (so a crash cannot leave an empty file
+    in place of a full one). `before_replace` runs last, just before the rename: an exception it
+    raises refuses the replacement. A symbolic link at `path` is replaced, not followed: resolve
+    it first to write through it."""
+    folder, name = os.path.split(os.fspath(path))
+    fd, temporary = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder or ".")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            if durable:
+                f.flush()
+                os.fsync(f.fileno())
+            if owner is not None:
+                made = os.fstat(f.fileno())
+                if (made.st_uid, made.st_gid) != owner:
+                    try:
+                        os.fchown(f.fileno(), *owner)
+                    except PermissionError:
+                        raise OwnerNotKept(f"{owner[0]}:{owner[1]}") from None
+            os.fchmod(f.fileno(), mode)  # after fchown, which clears the set-user-ID bits
+        if before_replace is not None:
+            before_replace()
+        os.replace(temporary, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        raise
