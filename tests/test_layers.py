@@ -1,4 +1,5 @@
-"""The architecture's rules (README, "Architecture"): the language core is pure Python on lark, and `dcml-check`
+"""The architecture's rules (docs/architecture.md, "Layers"): which layer may import which, and which
+third-party libraries each may import; the language core is pure Python on lark, and `dcml-check`
 runs without the heavy libraries."""
 
 from __future__ import annotations
@@ -23,6 +24,117 @@ def imported_modules(path: Path) -> set[str]:
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
             names.add(node.module.split(".")[0])
     return names
+
+
+PACKAGE = ROOT / "server" / "dcml"
+
+#: layer → the other dcml layers its modules may import (docs/architecture.md, "Layers"). "dcml" is the
+#: package's own `__init__.py` (the Python API, `__version__`); every layer but the core may import it.
+MAY_IMPORT: dict[str, set[str]] = {
+    "language": set(),
+    "symbolic": {"dcml", "language"},
+    "codegen": {"dcml", "language", "symbolic"},
+    "numeric": {"dcml", "language", "symbolic", "codegen"},
+    "lsp": {"dcml", "language", "symbolic", "codegen", "numeric"},
+    "cli": {"dcml", "language", "symbolic", "codegen", "numeric"},
+    "dcml": {"language", "codegen"},
+}
+#: layer → the libraries beyond the standard library it may import.
+LIBRARIES: dict[str, set[str]] = {
+    "language": {"lark"},
+    "symbolic": {"sympy"},
+    "codegen": set(),
+    "numeric": {"numpy"},
+    "lsp": {"pygls", "lsprotocol"},
+    "cli": set(),
+    "dcml": set(),
+}
+
+
+def layer_of(path: Path) -> str:
+    parts = path.relative_to(PACKAGE).parts
+    return parts[0] if len(parts) > 1 else "dcml"
+
+
+def imports(path: Path, text: str | None = None) -> list[tuple[str, int, bool]]:
+    """(absolute module name, line, at module level) of every import in `path` (or in `text`, as if
+    it were that file's), relative ones resolved."""
+    package = ["dcml", *path.relative_to(PACKAGE).parts[:-1]]
+    tree = ast.parse(path.read_text(encoding="utf-8") if text is None else text)
+    top = {id(node) for node in tree.body}
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found += [(alias.name, node.lineno, id(node) in top) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level == 0:
+                found.append((node.module or "", node.lineno, id(node) in top))
+                continue
+            base = package[: len(package) - node.level + 1]
+            if node.module:
+                found.append((".".join([*base, node.module]), node.lineno, id(node) in top))
+            else:  # `from .. import x`: x is a module or a name of the package
+                found += [(".".join([*base, alias.name]), node.lineno, id(node) in top) for alias in node.names]
+    return found
+
+
+def imported_layer(module: str) -> str | None:
+    """The dcml layer a module name belongs to (None for a module outside dcml)."""
+    parts = module.split(".")
+    if parts[0] != "dcml":
+        return None
+    return parts[1] if len(parts) > 1 and parts[1] in MAY_IMPORT else "dcml"
+
+
+def test_the_layer_table_covers_every_folder():
+    folders = {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    assert folders | {"dcml"} == set(MAY_IMPORT) == set(LIBRARIES)
+
+
+def test_each_layer_imports_only_the_layers_and_libraries_it_may():
+    stdlib = set(sys.stdlib_module_names)
+    problems = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        layer = layer_of(path)
+        for module, line, _ in imports(path):
+            where = f"{path.relative_to(ROOT)}:{line}"
+            other = imported_layer(module)
+            if other is None:
+                library = module.split(".")[0]
+                if library not in stdlib and library not in LIBRARIES[layer]:
+                    problems.append(f"{where}: the {layer} layer imports {library}")
+            elif other != layer and other not in MAY_IMPORT[layer]:
+                problems.append(f"{where}: the {layer} layer imports dcml.{other} ({module})")
+    assert problems == []
+
+
+def test_the_package_itself_loads_only_the_core():
+    """`import dcml` costs the core only: the package's other imports are inside the functions that need them."""
+    eager = [m for m, _, top in imports(PACKAGE / "__init__.py") if top and imported_layer(m) not in (None, "language")]
+    assert eager == []
+
+
+def test_the_rules_catch_a_forbidden_import():
+    """The checker of the rules itself: imports that break them are resolved like real ones and found."""
+    text = "from ..lsp import server\nfrom ..cli.main import main\n\ndef f():\n    import sympy.core\n"
+    found = [(m, imported_layer(m), top) for m, _, top in imports(PACKAGE / "codegen" / "probe.py", text)]
+    assert found == [("dcml.lsp", "lsp", True), ("dcml.cli.main", "cli", True), ("sympy.core", None, False)]
+    assert not {"lsp", "cli"} & MAY_IMPORT["codegen"] and "sympy" not in LIBRARIES["codegen"]
+
+
+def test_dcml_check_imports_no_other_subcommand():
+    """`dcml check` imports the module of `check` only, not those of fmt, info or generate."""
+    probe = (
+        "import sys\n"
+        "from dcml.cli.main import main\n"
+        f"code = main(['check', {str(BART)!r}])\n"
+        "print('CLI', sorted(m for m in sys.modules if m.startswith('dcml.cli.')), 'CODE', code)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
+    loaded = out.split("CLI ")[1]
+    assert "'dcml.cli.check'" in loaded and "CODE 0" in loaded
+    for other in ("fmt", "info", "generate"):
+        assert f"'dcml.cli.{other}'" not in loaded, out
 
 
 def test_core_imports_only_the_standard_library_and_lark():

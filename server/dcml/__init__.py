@@ -7,8 +7,10 @@ The Python API (the README's "Python API" section)::
     bart = doc.model("Bart")
     [c.name for c in bart.configs]
 
-Only the language core is imported here; code generation, simulation and the language server are
-imported by the modules that use them.
+Only the language core is imported here. The other layers are imported by what uses them:
+`dcml.codegen` (generated code, through the SymPy layer `dcml.symbolic`; `generate` below imports
+it when called), `dcml.numeric` (f and its Jacobians on NumPy arrays) and `dcml.lsp` (the language
+server). The layers and their rules: docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from types import ModuleType
 
 from .. import __version__
 from .streams import run_guarded
@@ -20,16 +21,34 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    parser, modules = _parser(_command_word(argv))
+    args = parser.parse_args(argv)
+    if args.command not in modules:  # argparse read another word as the command: give it everything
+        parser, modules = _parser(*COMMANDS)
+        args = parser.parse_args(argv)
+    return run_guarded(f"dcml {args.command}", lambda: modules[args.command].run(args))
+
+
+def _parser(*load: str | None) -> tuple[argparse.ArgumentParser, dict[str, ModuleType]]:
+    """The command line's parser, with the arguments of the subcommands in `load` only (the only
+    modules imported: each subcommand lists its own arguments)."""
     parser = argparse.ArgumentParser(prog="dcml", description="DCML: motion models of mobile robots.")
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     modules = {}
     for name, (module_name, help_text) in COMMANDS.items():
-        module = importlib.import_module(f"dcml.cli.{module_name}")
-        modules[name] = module
-        module.add_arguments(sub.add_parser(name, help=help_text, description=help_text))
-    args = parser.parse_args(argv)
-    return run_guarded(f"dcml {args.command}", lambda: modules[args.command].run(args))
+        command = sub.add_parser(name, help=help_text, description=help_text)
+        if name in load:
+            modules[name] = importlib.import_module(f"dcml.cli.{module_name}")
+            modules[name].add_arguments(command)
+    return parser, modules
+
+
+def _command_word(argv: list[str]) -> str | None:
+    """The subcommand argparse will run: the first word that is not an option (the top level has
+    only options without values: -h, --help, --version)."""
+    return next((word for word in argv if not word.startswith("-")), None)
 
 
 if __name__ == "__main__":
