@@ -1,8 +1,10 @@
 """Whole documents: split into models, parse and check each, reuse unchanged ones.
 
-`Analyzer.analyze` is the entry point for every front end. It keeps the checked model of every
+`Analyzer.analyze` is the entry point for the front ends (`check_bytes`, for `dcml-check`, which
+needs only the diagnostics, analyses each model and drops it). It keeps the checked model of every
 model text it has seen in the previous call, so re-analysing a document after an edit only parses
-and checks the models whose text changed; the others are moved to their new origin.
+and checks the models whose text changed; the others are moved to their new origin. What the
+layers derive from a checked model is kept once per model text by `facts`.
 """
 
 from __future__ import annotations

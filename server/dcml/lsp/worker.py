@@ -2,8 +2,9 @@
 and hand each result back to the loop as an asyncio future.
 
 Not a `ThreadPoolExecutor`: its threads are joined when the interpreter exits, so a formatting
-job still running on a huge document would keep the server process alive after `exit`; and pygls'
-own pool also reads stdin, which a busy pool must never starve."""
+job still running on a huge document would keep the server process alive after `exit`. (Stdin is
+read on a thread of its own, see `framing`, so busy workers never delay the next message.) The
+slow stages of a model (`DcmlServer.fact`) run here too."""
 
 from __future__ import annotations
 

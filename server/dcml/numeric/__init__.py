@@ -18,7 +18,9 @@ Parameters are given by name (a mapping) or in PARAM order (a sequence); `with_p
 copy with other values without recompiling.
 
 The evaluator is the Python backend's generated code for the model (built from checked
-identifiers and numbers only, never from DCML text), executed in memory once per model.
+identifiers and numbers only, never from DCML text), executed in memory once per model text: it
+is the model's "python-class" stage in the shared cache of facts (`dcml.language.facts`), built on
+the same "lowered" stage as code generation.
 """
 
 from .compiled import NumericModel, compile
