@@ -229,3 +229,51 @@ def test_atomic_replace_replaces_a_link_rather_than_following_it(tmp_path: Path)
     atomic.replace(link, b"new", 0o644)
     assert not link.is_symlink() and link.read_bytes() == b"new"
     assert real.read_bytes() == b"kept"
+
+
+# -- where statements begin and end ---------------------------------------------------------------
+
+
+def cut(text: str) -> tuple[list[str], str]:
+    from dcml.language.grammar import lexer
+    from dcml.language.statements import split
+
+    tokens, _ = lexer().tokenize(text)
+    done, last = split(tokens, lambda t: t.type)
+    return [" ".join(t.value for t in s) for s in done], " ".join(t.value for t in last)
+
+
+@pytest.mark.parametrize(
+    ("text", "done", "open_"),
+    [
+        ("ACTION : u; CONFIG : x;", ["ACTION : u ;", "CONFIG : x ;"], ""),
+        ("ACTION : u CONFIG : x", ["ACTION : u"], "CONFIG : x"),  # a missing `;` before a keyword
+        ("ACTION : u, CONFIG", [], "ACTION : u , CONFIG"),  # a keyword listed as a name
+        ("ACTION : END", [], "ACTION : END"),
+        ("BEGIN M ACTION", ["BEGIN M"], "ACTION"),  # `BEGIN Name` has no `;`
+        ("BEGIN ; x", ["BEGIN", ";"], "x"),  # a BEGIN without its name stands alone
+        ("d(x) = u END;", ["d ( x ) = u", "END ;"], ""),
+        ("x = u BEGIN N", ["x = u", "BEGIN N"], ""),
+    ],
+)
+def test_the_statement_rule(text: str, done: list[str], open_: str):
+    assert cut(text) == (done, open_)
+
+
+def test_the_parser_the_formatter_and_completion_cut_statements_by_one_rule():
+    """Error recovery, the formatter and the editor context read one splitter (over terminal
+    names), so a keyword misused as a name after `:` ends no statement for any of them."""
+    from dcml.language import analyze
+    from dcml.language.services.context import Place, context_at
+
+    text = "BEGIN M\nACTION : BEGIN x, "
+    ctx = context_at(analyze(text), len(text))
+    assert (ctx.place, ctx.section) == (Place.DECLARATION, "ACTION")  # as the parser reads it: an ACTION list
+
+    modules_using = {
+        name
+        for name, tree in modules()
+        for node in ast.walk(tree)
+        if isinstance(node, ast.ImportFrom) and (node.module or "").endswith("statements")
+    }
+    assert {"language/parser.py", "language/formatter.py", "language/services/context.py"} <= modules_using

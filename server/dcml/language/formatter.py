@@ -43,6 +43,7 @@ from .diagnostics import DcmlError, Diagnostic
 from .grammar import lexer
 from .parser import parse_model
 from .splitter import split
+from .statements import Cutter
 
 INDENT = "    "
 
@@ -194,8 +195,9 @@ class _Model:
 
 def _group(lexemes: Iterable[_Lexeme]) -> Iterator[_Model | Trivia]:
     """The models, each as soon as the comments after its `END;` are shared out, then the trivia
-    after the last one. The document parsed cleanly, so a statement ends at `;`, `BEGIN Name` is
-    one, and comments between statements are trivia."""
+    after the last one. Statements are cut as `statements` says (the document parsed cleanly, so
+    each ends with its `;` or is `BEGIN Name`); comments between statements are trivia."""
+    take = Cutter().take
     comments: list[_Lexeme] = []  # since the previous statement ended
     body: list[_Lexeme] = []
     leading: Trivia = []
@@ -214,7 +216,11 @@ def _group(lexemes: Iterable[_Lexeme]) -> Iterator[_Model | Trivia]:
                 yield done
                 done = None
         body.append(lexeme)
-        if lexeme.kind == "SEMI" or (body[0].kind == "BEGIN" and lexeme.kind == "NAME"):
+        if lexeme.is_comment:
+            continue
+        cut, ends = take(lexeme.kind)
+        assert not cut, "a clean parse ends every statement"
+        if ends:
             statement = previous = _Statement(body, leading)
             body = []
             if statement.head == "BEGIN":

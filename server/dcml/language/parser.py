@@ -21,11 +21,10 @@ from .lalr import ParseError
 from .lexhints import hash_comments, merge_words
 from .positions import Span, token_span
 from .quoting import quote
+from .statements import split as split_statements
 from .suggest import closest
 from .syntax import Decl, Equation, Item, ModelSyntax, Section
 
-#: Tokens at which a new statement starts even when the previous one lacks its `;`.
-_SYNC = SECTION_KEYWORDS | {"END", "BEGIN"}
 _LIST_PUNCT = frozenset({"COMMA", "COLON"})
 _MAX_STRAY_REPORTS = 20  # per model: past that, one diagnostic sums up the rest
 _OPERATORS = ("PLUS", "MINUS", "STAR", "SLASH", "CARET")
@@ -235,21 +234,9 @@ class _Recovery:
 
     @staticmethod
     def split(tokens: list[Token]) -> list[list[Token]]:
-        """Cut at `;` (kept) and before a section keyword, `END` or `BEGIN` that does not follow `:`
-        or `,` (there it is a keyword misused as a name, which the statement parser reports)."""
-        statements: list[list[Token]] = []
-        current: list[Token] = []
-        for tok in tokens:
-            if current and tok.type in _SYNC and current[-1].type not in _LIST_PUNCT:
-                statements.append(current)
-                current = []
-            current.append(tok)
-            if tok.type == "SEMI":
-                statements.append(current)
-                current = []
-        if current:
-            statements.append(current)
-        return statements
+        """The statements, as `statements.split` cuts them (a missing `;` before a keyword too)."""
+        done, last = split_statements(tokens, _terminal)
+        return [*done, last] if last else done
 
     def end(self, statement: list[Token], name: str) -> Span:
         end_span = token_span(statement[0])
@@ -480,6 +467,10 @@ class _Recovery:
             name, derivative, name_tok = target
             return Equation(span, name, token_span(name_tok), derivative, None)
         return None
+
+
+def _terminal(tok: Token) -> str:
+    return tok.type
 
 
 def _retyped(tok: Token, kind: str, value: str | None = None) -> Token:

@@ -14,6 +14,7 @@ from enum import StrEnum
 from ..builtins import SECTION_KEYWORDS
 from ..document import Document
 from ..model import Model
+from ..statements import split
 from .lexer import T, Token, code_tokens, comment_at
 
 
@@ -94,30 +95,23 @@ def context_at(document: Document, offset: int) -> Context:
 
 
 def _statement(toks: list[Token], inside: bool) -> tuple[bool, list[Token]]:
-    """Whether the cursor is inside a model, and the tokens of the statement it is in."""
+    """Whether the cursor is inside a model, and the tokens of the statement it is in (cut as the
+    parser cuts them, `statements.split`)."""
     in_model = inside
-    statement: list[Token] = []
-    header = False
-    for tok in toks:
-        text = tok.text
-        if text == "BEGIN":
-            in_model, statement, header = True, [tok], True
-            continue
-        if not in_model:
-            continue
-        if header:  # `BEGIN Name` is a statement without `;`
-            statement, header = [], False
-            if tok.type is T.NAME and not tok.is_keyword:
-                continue
-        after_list_punct = bool(statement) and statement[-1].text in (":", ",")
-        if (text in SECTION_KEYWORDS or text == "END") and statement and not after_list_punct:
-            statement = []  # a keyword starts a new statement even when the `;` before it is missing
-        statement.append(tok)
-        if text == ";":
-            if statement[0].text == "END":
-                in_model = False
-            statement = []
+    done, statement = split(toks, _terminal)
+    for complete in done:
+        head = complete[0].terminal
+        if head == "BEGIN":
+            in_model = True
+        elif head == "END" and complete[-1].terminal == "SEMI":
+            in_model = False
+    if statement and statement[0].terminal == "BEGIN":
+        in_model = True
     return in_model, statement
+
+
+def _terminal(tok: Token) -> str:
+    return tok.terminal
 
 
 def _classify(st: list[Token], in_model: bool) -> tuple[Place, str | None, str | None, bool, Call | None]:

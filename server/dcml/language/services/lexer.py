@@ -4,7 +4,8 @@ terminals), made tolerant of text being typed.
 Completion and highlighting look at half-written text. The core lexer already skips stray
 characters; here they become OTHER tokens, comments are kept (highlighting needs them), and an
 unterminated block comment runs to the end of the text instead of lexing as `/` and `*`.
-Keywords and the derivative operator `d` come out as NAME tokens.
+Keywords and the derivative operator `d` come out as NAME tokens; each token keeps its terminal
+name in the grammar too (`terminal`: `SEMI`, `ACTION`, `DERIV`, …; OTHER for a stray character).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ class Token(NamedTuple):
     text: str
     start: int
     end: int
+    terminal: str  # the grammar's terminal name, LINE_COMMENT or BLOCK_COMMENT, or OTHER
 
     @property
     def is_keyword(self) -> bool:
@@ -46,9 +48,9 @@ def tokens(text: str, start: int = 0, end: int | None = None) -> Iterator[Token]
     segment = text[start:end]
     comments: list = []
     found, stray = core_lexer().tokenize(segment, comments)
-    out = [Token(_kind(t.type), t.value, start + t.start_pos, start + t.end_pos) for t in found]
-    out += [Token(T.COMMENT, c.value, start + c.start_pos, start + c.end_pos) for c in comments]
-    out += [Token(T.OTHER, segment[pos], start + pos, start + pos + 1) for pos, _, _ in stray]
+    out = [Token(_kind(t.type), t.value, start + t.start_pos, start + t.end_pos, t.type) for t in found]
+    out += [Token(T.COMMENT, c.value, start + c.start_pos, start + c.end_pos, c.type) for c in comments]
+    out += [Token(T.OTHER, segment[pos], start + pos, start + pos + 1, "OTHER") for pos, _, _ in stray]
     out.sort(key=lambda t: t.start)
     yield from _close_comments(out, text, end)
 
@@ -63,7 +65,7 @@ def _close_comments(toks: list[Token], text: str, end: int) -> Iterator[Token]:
     """`/*` without its `*/` lexes as `/` then `*`: it is a comment to the end of the text."""
     for i, tok in enumerate(toks):
         if tok.text == "/" and i + 1 < len(toks) and toks[i + 1].text == "*" and toks[i + 1].start == tok.end:
-            yield Token(T.COMMENT, text[tok.start : end], tok.start, end)
+            yield Token(T.COMMENT, text[tok.start : end], tok.start, end, "BLOCK_COMMENT")
             return
         yield tok
 
