@@ -108,3 +108,131 @@ def test_a_new_builtin_reaches_the_symbolic_layer_and_every_printer():
     )
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "['cbrt', 'java.lang.Math.cbrt', 'math.cbrt', 'np.cbrt', 'std::cbrt']"
+
+
+# -- the backends and the kernel registry --------------------------------------------------------
+BART = ROOT / "examples" / "listing4-bart.dcml"
+
+
+def test_every_target_has_a_backend_that_satisfies_the_contract():
+    from dcml import codegen
+    from dcml.codegen.backend import Backend
+    from dcml.codegen.kernels import KERNEL_NAMES
+    from dcml.symbolic import DIALECTS
+
+    for target in codegen.TARGETS:
+        backend = codegen.backend(target)
+        assert isinstance(backend, Backend), target
+        assert backend.name == target
+        assert backend.dialect in DIALECTS
+        assert list(backend.kernels) == list(KERNEL_NAMES), target
+
+
+def test_the_symbolic_system_computes_exactly_the_registered_kernels():
+    import dcml
+    from dcml.codegen.kernels import KERNELS, Layout
+    from dcml.symbolic import lower
+
+    system = lower(dcml.load(BART).model("Bart"))
+    assert tuple(k.name for k in system.kernels) == tuple(spec.name for spec in KERNELS)
+    n = len(system.configs)
+    for spec in KERNELS:
+        kernel = system.kernel(spec.name)
+        assert kernel.rows == (n if spec.layout is not Layout.STATE else len(system.algebraic))
+        if spec.layout is Layout.STATE:
+            assert kernel.indices == system.algebraic
+
+
+def test_a_backend_that_misses_a_kernel_is_refused_when_defined():
+    import pytest
+    from dcml.codegen.backend import Backend
+
+    with pytest.raises(TypeError, match="add jac_u, project"):
+
+        class Partial(Backend):
+            name = dialect = "c"
+            model_reserved = frozenset()
+            kernels = {"rhs": None, "jac_x": None}  # noqa: RUF012
+
+            def emit(self, units, ctx):
+                return {}
+
+    with pytest.raises(TypeError, match="remove bounds"):
+
+        class Extra(Backend):
+            name = dialect = "c"
+            model_reserved = frozenset()
+            kernels = dict.fromkeys(["rhs", "jac_x", "jac_u", "project", "bounds"])
+
+            def emit(self, units, ctx):
+                return {}
+
+
+def test_a_new_kernel_in_the_registry_tells_every_backend():
+    """Registering a kernel is the one edit that reaches every target: each backend's module then
+    refuses to load until it prints the kernel."""
+    probe = (
+        "from dcml.codegen import kernels\n"
+        "kernels.KERNELS += (kernels.KernelSpec('rk4', 'one RK4 step', kernels.Layout.VECTOR),)\n"
+        "from dcml import codegen\n"
+        "for target in codegen.TARGETS:\n"
+        "    try:\n"
+        "        codegen.backend(target)\n"
+        "    except TypeError as e:\n"
+        "        print(target, 'refused:', e)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
+    lines = out.splitlines()
+    assert [line.split()[0] for line in lines] == ["java", "python", "c", "cpp"]
+    assert all("add rk4 to its `kernels`" in line for line in lines), out
+
+
+def test_numpy_statement_order_comes_from_the_operation_graph():
+    """The batched path schedules its statements by what each reads: the graph's answer, which
+    is what the printed text reads too (every temporary named in an expression, no other)."""
+    import dcml
+    from dcml.codegen.emitter import build_units
+    from dcml.codegen.python import BACKEND
+
+    source = (ROOT / "server" / "dcml" / "codegen" / "python.py").read_text(encoding="utf-8")
+    assert "import re" not in source and "re.findall" not in source
+    (unit,) = build_units([dcml.load(BART).model("Bart")], BACKEND)
+    for kernel in ("rhs", "jac_x", "jac_u", "project"):
+        code = unit.code(kernel, unit.access(), dialect="numpy")
+        names = [name for name, _ in code.temporaries]
+        assert len(code.temporary_reads) == len(names) and len(code.output_reads) == len(code.outputs)
+
+        def words(text: str, names: list[str] = names) -> frozenset[int]:
+            found = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", text))
+            return frozenset(i for i, name in enumerate(names) if name in found)
+
+        for i, (_, expr) in enumerate(code.temporaries):
+            assert code.temporary_reads[i] == words(expr)
+            assert all(j < i for j in code.temporary_reads[i])  # defined before use
+        for o, expr in enumerate(code.outputs):
+            assert code.output_reads[o] == words(expr)
+        assert any(code.temporary_reads) or kernel == "project"
+
+
+# -- the PACKAGE lookup -------------------------------------------------------------------------
+def test_package_problems_are_located_at_the_one_package_accessor():
+    import dcml
+    from dcml import codegen
+
+    model = dcml.loads("BEGIN M\nPACKAGE : java.int.std;\nACTION : u;\nCONFIG : x;\nd(x) = u;\nEND;\n").model()
+    assert model.package == "java.int.std" and model.package_section.package == model.package
+    span = model.absolute(model.package_section.span)
+    java = codegen.target_diagnostics(model, "java")
+    cpp = codegen.target_diagnostics(model, "cpp")
+    assert [d.message.split(": ", 1)[1] for d in java] == [
+        "`int` is a Java keyword; rename that segment",
+        "packages under `java` are reserved for the JDK",
+    ]
+    assert [d.message.split(": ", 1)[1] for d in cpp] == [
+        "`int` is a C++ keyword; rename that segment",
+        "a namespace `std` inside it hides the standard library from the generated code; rename that segment",
+    ]
+    assert all(d.span == span for d in java + cpp)
+    for name in ("java.py", "cpp.py", "c.py", "python.py", "emitter.py", "naming.py"):
+        text = (ROOT / "server" / "dcml" / "codegen" / name).read_text(encoding="utf-8")
+        assert '"PACKAGE"' not in text and "syntax.items" not in text, name

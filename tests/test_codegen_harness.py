@@ -298,8 +298,7 @@ def identifier_of(case: Case, target: str) -> str:
     """The class / prefix name the target gives the model."""
     from dcml.codegen.emitter import build_units
 
-    module = codegen.backend(target)
-    units = build_units(list(case.document.models), module.DIALECT, module.MODEL_RESERVED, module.scope_reserved)
+    units = build_units(list(case.document.models), codegen.backend(target))
     return next(u.ident for u in units if u.model is case.model)
 
 

@@ -21,15 +21,19 @@ before anything is written. Clean under -std=c99 -Wall -Wextra -Werror -pedantic
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import ClassVar
+
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
+from .backend import Backend
 from .emitter import Context, Unit, indent, statements
+from .kernels import KERNELS, Layout
 from .macros_table import C_MACROS
 from .naming import C_KEYWORDS, C_MATH_NAMES, CPP_KEYWORDS, c_family_diagnostics, identifier
 from .text import c_block, c_line
 
 NAME = "c"
-DIALECT = "c"
 _HELPERS = {
     "dcml_sign": "static double dcml_sign(double x) { return (double)((x > 0.0) - (x < 0.0)); }",
     "dcml_step": "static double dcml_step(double x) { return 0.5 * (double)((x > 0.0) + (x >= 0.0)); }",
@@ -41,132 +45,146 @@ MODEL_RESERVED = C_KEYWORDS | CPP_KEYWORDS
 _SCOPE = C_KEYWORDS | C_MATH_NAMES | _USED | C_MACROS | {"asm"}
 
 
-def scope_reserved(ident: str) -> frozenset[str]:
-    return _SCOPE
+@dataclass(frozen=True)
+class _Function:
+    """A kernel as a function `M_<kernel>(state, u, p[, result])`; `doc` is the header's comment
+    (`{m}` is the model's identifier), `math` the name of a matrix in the sparse variant's."""
+
+    state: str
+    result: str | None
+    doc: str
+    math: str = ""
+
+    def params(self, result: str | None) -> str:
+        return ", ".join([self.state, "const double *u", "const double *p"] + ([f"double *{result}"] if result else []))
 
 
-def diagnostics(model: Model) -> list[Diagnostic]:
-    return c_family_diagnostics(model, NAME, "C", file_scope_prefix=True)
+class CBackend(Backend[_Function]):
+    name = NAME
+    dialect = "c"
+    model_reserved = MODEL_RESERVED
+    kernels: ClassVar[dict[str, _Function]] = {
+        "rhs": _Function("const double *y", "dydt", "dydt = f(y, u; p), all {m}_NX entries."),
+        "jac_x": _Function("const double *y", "dfdy", "df/dy, {m}_NX x {m}_NX, row-major.", "df/dy"),
+        "jac_u": _Function("const double *y", "dfdu", "df/du, {m}_NX x {m}_NU, row-major.", "df/du"),
+        "project": _Function(
+            "double *y", None, "Recomputes the algebraic configurations of y from the differential ones, in place."
+        ),
+    }
 
+    def scope_reserved(self, ident: str) -> frozenset[str]:
+        return _SCOPE
 
-def document_diagnostics(models: list[Model]) -> list[Diagnostic]:
-    return []
+    def diagnostics(self, model: Model) -> list[Diagnostic]:
+        return c_family_diagnostics(model, NAME, "C", file_scope_prefix=True)
 
+    def emit(self, units: list[Unit], ctx: Context) -> dict[str, str]:
+        name = identifier(ctx.stem(units), C_KEYWORDS)
+        guard = f"DCML_{name.upper()}_H"
+        header = [
+            c_line(ctx.header),
+            f"#ifndef {guard}",
+            f"#define {guard}",
+            "",
+            "#ifdef __cplusplus",
+            'extern "C" {',
+            "#endif",
+        ]
+        source = [c_line(ctx.header), f'#include "{name}.h"', "", "#include <math.h>", ""]
+        helpers: set[str] = set()
+        functions: list[str] = []
+        for unit in units:
+            header += ["", *self._declarations(unit)]
+            text, used = self._definitions(unit)
+            functions += text
+            helpers |= used
+        header += ["", "#ifdef __cplusplus", "}", "#endif", "", f"#endif /* {guard} */", ""]
+        source += [_HELPERS[h] for h in sorted(helpers)]
+        if helpers:
+            source.append("")
+        source += functions
+        return {f"{name}.h": "\n".join(header), f"{name}.c": "\n".join(source).rstrip("\n") + "\n"}
 
-def emit(units: list[Unit], ctx: Context) -> dict[str, str]:
-    name = identifier(ctx.stem(units), C_KEYWORDS)
-    guard = f"DCML_{name.upper()}_H"
-    header = [
-        c_line(ctx.header),
-        f"#ifndef {guard}",
-        f"#define {guard}",
-        "",
-        "#ifdef __cplusplus",
-        'extern "C" {',
-        "#endif",
-    ]
-    source = [c_line(ctx.header), f'#include "{name}.h"', "", "#include <math.h>", ""]
-    helpers: set[str] = set()
-    functions: list[str] = []
-    for unit in units:
-        header += ["", *_declarations(unit)]
-        text, used = _definitions(unit)
-        functions += text
-        helpers |= used
-    header += ["", "#ifdef __cplusplus", "}", "#endif", "", f"#endif /* {guard} */", ""]
-    source += [_HELPERS[h] for h in sorted(helpers)]
-    if helpers:
-        source.append("")
-    source += functions
-    return {f"{name}.h": "\n".join(header), f"{name}.c": "\n".join(source).rstrip("\n") + "\n"}
+    def _sparse(self) -> list[tuple[str, _Function]]:
+        """The matrix kernels, which also have a variant that writes the structural nonzeros only."""
+        return [(spec.name, self.kernels[spec.name]) for spec in KERNELS if spec.layout is Layout.MATRIX]
 
-
-def _declarations(unit: Unit) -> list[str]:
-    m = unit.ident
-    s = unit.system
-    doc = [
-        *unit.describe(),
-        "",
-        f"Jacobians are row-major: dfdy[i*{m}_NX + j] = df_i/dy_j, dfdu[i*{m}_NU + k] = df_i/du_k.",
-        "The _nz variants write the structural nonzeros only, row by row: row i of df/dy is nz[k] for",
-        f"{m}_jac_x_row[i] <= k < {m}_jac_x_row[i + 1], in column {m}_jac_x_col[k] (likewise for df/du).",
-        f"{m}_project recomputes the algebraic configurations of y in place.",
-    ]
-    nnz_x, nnz_u = sum(s.jac_x.nonzero), sum(s.jac_u.nonzero)
-    return [
-        *c_block(doc),
-        f"enum {{ {m}_NX = {unit.n}, {m}_NU = {unit.m}, {m}_NP = {len(s.params)}, "
-        f"{m}_JAC_X_NNZ = {nnz_x}, {m}_JAC_U_NNZ = {nnz_u} }};",
-        "",
-        f"/* dydt = f(y, u; p), all {m}_NX entries. */",
-        f"void {m}_rhs(const double *y, const double *u, const double *p, double *dydt);",
-        f"/* df/dy, {m}_NX x {m}_NX, row-major. */",
-        f"void {m}_jac_x(const double *y, const double *u, const double *p, double *dfdy);",
-        f"/* df/du, {m}_NX x {m}_NU, row-major. */",
-        f"void {m}_jac_u(const double *y, const double *u, const double *p, double *dfdu);",
-        "/* Recomputes the algebraic configurations of y from the differential ones, in place. */",
-        f"void {m}_project(double *y, const double *u, const double *p);",
-        f"/* df/dy as its {m}_JAC_X_NNZ structural nonzeros, compressed sparse rows. */",
-        f"extern const int {m}_jac_x_row[{m}_NX + 1];",
-        f"extern const int {m}_jac_x_col[];",
-        f"void {m}_jac_x_nz(const double *y, const double *u, const double *p, double *nz);",
-        f"/* df/du as its {m}_JAC_U_NNZ structural nonzeros, compressed sparse rows. */",
-        f"extern const int {m}_jac_u_row[{m}_NX + 1];",
-        f"extern const int {m}_jac_u_col[];",
-        f"void {m}_jac_u_nz(const double *y, const double *u, const double *p, double *nz);",
-    ]
-
-
-def _definitions(unit: Unit) -> tuple[list[str], set[str]]:
-    s = unit.system
-    # Every input is read into a local first: the function then writes its result, structural
-    # zeros first (they overlap with the arithmetic), and a result array that overlaps the state
-    # cannot change what is read.
-    access = {n: unit.names[n] for n in s.configs + s.actions + s.params + tuple(c for c, _ in s.constants)}
-    m = unit.ident
-    temp = "const double {name} = {expr};"
-    specs = [
-        ("rhs", "const double *y", "dydt", lambda k, e: f"dydt[{k}] = {e};"),
-        ("jac_x", "const double *y", "dfdy", lambda k, e: f"dfdy[{k}] = {e};"),
-        ("jac_u", "const double *y", "dfdu", lambda k, e: f"dfdu[{k}] = {e};"),
-        ("project", "double *y", None, lambda k, e: f"y[{s.algebraic[k]}] = {e};"),
-    ]
-    out: list[str] = []
-    helpers: set[str] = set()
-
-    def function(name: str, code, state: str, result: str | None, assign, zeros: bool = True) -> list[str]:
-        """`zeros`: write the structural zeros (first); otherwise only the nonzeros exist."""
-        params = [state, "const double *u", "const double *p"] + ([f"double *{result}"] if result else [])
-        uses_state = any(c in code.uses for c in s.configs)
-        uses_u = any(a in code.uses for a in s.actions)
-        uses_p = any(p in code.uses for p in s.params)
-        unused = [v for v, used in (("y", uses_state), ("u", uses_u), ("p", uses_p)) if not used]
-        if result and not (code.outputs if zeros else any(code.nonzero)):
-            unused.append(result)
-        body = [f"(void){v};" for v in unused] + _reads(unit, code.uses)
-        if zeros:
-            body += [assign(k, e) for k, (e, nz) in enumerate(zip(code.outputs, code.nonzero, strict=True)) if not nz]
-        body += statements(code, temp, assign, zeros=False)
-        return [f"void {m}_{name}({', '.join(params)})", "{", *indent(body), "}", ""]
-
-    codes = {}
-    for kernel, state, result, assign in specs:
-        codes[kernel] = code = unit.code(kernel, access)
-        helpers |= code.helpers
-        out += function(kernel, code, state, result, assign)
-    for kernel, cols in (("jac_x", unit.n), ("jac_u", unit.m)):
-        code = codes[kernel]
-        entries = [k for k, nz in enumerate(code.nonzero) if nz]
-        slot = {k: j for j, k in enumerate(entries)}
-        rows = [sum(1 for k in entries if k < i * cols) for i in range(unit.n + 1)]
-        columns = [k % cols for k in entries] or [0]  # C99 has no empty array
-        out += [
-            f"const int {m}_{kernel}_row[{m}_NX + 1] = {{{', '.join(map(str, rows))}}};",
-            f"const int {m}_{kernel}_col[{len(columns)}] = {{{', '.join(map(str, columns))}}};",
+    def _declarations(self, unit: Unit) -> list[str]:
+        m = unit.ident
+        s = unit.system
+        doc = [
+            *unit.describe(),
+            "",
+            f"Jacobians are row-major: dfdy[i*{m}_NX + j] = df_i/dy_j, dfdu[i*{m}_NU + k] = df_i/du_k.",
+            "The _nz variants write the structural nonzeros only, row by row: row i of df/dy is nz[k] for",
+            f"{m}_jac_x_row[i] <= k < {m}_jac_x_row[i + 1], in column {m}_jac_x_col[k] (likewise for df/du).",
+            f"{m}_project recomputes the algebraic configurations of y in place.",
+        ]
+        counts = [f"{m}_{name.upper()}_NNZ = {sum(s.kernel(name).nonzero)}" for name, _ in self._sparse()]
+        out = [
+            *c_block(doc),
+            f"enum {{ {m}_NX = {unit.n}, {m}_NU = {unit.m}, {m}_NP = {len(s.params)}, {', '.join(counts)} }};",
             "",
         ]
-        out += function(f"{kernel}_nz", code, "const double *y", "nz", _slots(slot), zeros=False)
-    return out, helpers
+        for spec in KERNELS:
+            function = self.kernels[spec.name]
+            out += [f"/* {function.doc.format(m=m)} */", f"void {m}_{spec.name}({function.params(function.result)});"]
+        for name, function in self._sparse():
+            out += [
+                f"/* {function.math} as its {m}_{name.upper()}_NNZ structural nonzeros, compressed sparse rows. */",
+                f"extern const int {m}_{name}_row[{m}_NX + 1];",
+                f"extern const int {m}_{name}_col[];",
+                f"void {m}_{name}_nz({function.params('nz')});",
+            ]
+        return out
+
+    def _definitions(self, unit: Unit) -> tuple[list[str], set[str]]:
+        # Every input is read into a local first: the function then writes its result, structural
+        # zeros first (they overlap with the arithmetic), and a result array that overlaps the state
+        # cannot change what is read.
+        out: list[str] = []
+        helpers: set[str] = set()
+        codes = {}
+        for spec, function, code in self.printed(unit, unit.access()):
+            codes[spec.name] = code
+            helpers |= code.helpers
+            out += _function(unit, spec.name, code, function, function.result, _assign(function.result or "y", code))
+        for name, function in self._sparse():
+            code = codes[name]
+            cols = code.cols
+            entries = [k for k, nz in enumerate(code.nonzero) if nz]
+            slot = {k: j for j, k in enumerate(entries)}
+            rows = [sum(1 for k in entries if k < i * cols) for i in range(unit.n + 1)]
+            columns = [k % cols for k in entries] or [0]  # C99 has no empty array
+            m = unit.ident
+            out += [
+                f"const int {m}_{name}_row[{m}_NX + 1] = {{{', '.join(map(str, rows))}}};",
+                f"const int {m}_{name}_col[{len(columns)}] = {{{', '.join(map(str, columns))}}};",
+                "",
+            ]
+            out += _function(unit, f"{name}_nz", code, function, "nz", _slots(slot), zeros=False)
+        return out, helpers
+
+
+def _assign(array: str, code):
+    """Output k into its place (`Code.indices`: flat, row-major for a matrix)."""
+    return lambda k, e: f"{array}[{code.indices[k]}] = {e};"
+
+
+def _function(unit: Unit, name: str, code, function: _Function, result: str | None, assign, zeros: bool = True):
+    """`M_<name>`; `zeros`: write the structural zeros (first); otherwise only the nonzeros exist."""
+    s = unit.system
+    uses_state = any(c in code.uses for c in s.configs)
+    uses_u = any(a in code.uses for a in s.actions)
+    uses_p = any(p in code.uses for p in s.params)
+    unused = [v for v, used in (("y", uses_state), ("u", uses_u), ("p", uses_p)) if not used]
+    if result and not (code.outputs if zeros else any(code.nonzero)):
+        unused.append(result)
+    body = [f"(void){v};" for v in unused] + _reads(unit, code.uses)
+    if zeros:
+        body += [assign(k, e) for k, (e, nz) in enumerate(zip(code.outputs, code.nonzero, strict=True)) if not nz]
+    body += statements(code, "const double {name} = {expr};", assign, zeros=False)
+    return [f"void {unit.ident}_{name}({function.params(result)})", "{", *indent(body), "}", ""]
 
 
 def _slots(slot: dict[int, int]):
@@ -184,3 +202,6 @@ def _reads(unit: Unit, uses: frozenset[str]) -> list[str]:
     values = dict(unit.constants)
     out += [f"const double {unit.names[c]} = {values[unit.names[c]]};" for c, _ in s.constants if c in uses]
     return out
+
+
+BACKEND = CBackend()

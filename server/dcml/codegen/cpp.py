@@ -9,15 +9,25 @@ configurations in place.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import ClassVar
+
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
-from .emitter import DEFAULT_PACKAGE, Context, Unit, indent, statements
+from .backend import Backend
+from .emitter import Context, Unit, indent, statements
 from .macros_table import CPP_MACROS
-from .naming import C_MATH_NAMES, CPP_KEYWORDS, c_family_diagnostics, identifier, is_reserved_c
+from .naming import (
+    C_MATH_NAMES,
+    CPP_KEYWORDS,
+    c_family_diagnostics,
+    identifier,
+    is_reserved_c,
+    package_diagnostics,
+)
 from .text import c_block, c_line
 
 NAME = "cpp"
-DIALECT = "cpp"
 _MEMBERS = frozenset(
     [
         "dimension",
@@ -43,30 +53,24 @@ MODEL_RESERVED = CPP_KEYWORDS | C_MATH_NAMES | CPP_MACROS | _MEMBERS | _USED
 _SCOPE = CPP_KEYWORDS | C_MATH_NAMES | CPP_MACROS | _MEMBERS | _USED
 
 
-def scope_reserved(ident: str) -> frozenset[str]:
-    # A member may not have the name of its class.
-    return _SCOPE | {ident}
+@dataclass(frozen=True)
+class _Member:
+    """A kernel as a member function template; its outputs go to `array`."""
+
+    comment: str
+    template: str
+    signature: str
+    array: str
+    #: Statements before the kernel's (marking parameters it does not read).
+    prologue: tuple[str, ...] = ()
 
 
-def diagnostics(model: Model) -> list[Diagnostic]:
-    found = c_family_diagnostics(model, NAME, "C++", file_scope_prefix=False)
-    package = model.package
-    if not package:
-        return found
-    section = next(s for s in model.syntax.items if getattr(s, "keyword", None) == "PACKAGE")
-    span = model.absolute(section.span)
-    for i, segment in enumerate(package.split(".")):
+def _package_problems(segments: list[str]) -> list[tuple[str, str]]:
+    found = []
+    for i, segment in enumerate(segments):
         why = _namespace_problem(segment, first=i == 0)
         if why:
-            found.append(
-                Diagnostic.make(
-                    "DCML601",
-                    f"package `{package}` cannot be a C++ namespace: {why}",
-                    span,
-                    target=NAME,
-                    segment=segment,
-                )
-            )
+            found.append((segment, why))
     return found
 
 
@@ -84,46 +88,93 @@ def _namespace_problem(segment: str, first: bool) -> str | None:
     return None
 
 
-def document_diagnostics(models: list[Model]) -> list[Diagnostic]:
-    return []
+class CppBackend(Backend[_Member]):
+    name = NAME
+    dialect = "cpp"
+    model_reserved = MODEL_RESERVED
+    kernels: ClassVar[dict[str, _Member]] = {
+        "rhs": _Member(
+            "dydt = f(y, u; p): the Boost.Odeint system function (t is unused: the model is time-invariant).",
+            "template <class State, class Deriv>",
+            "void operator()(const State &y, Deriv &dydt, double t) const",
+            "dydt",
+            ("(void)t;",),
+        ),
+        "jac_x": _Member(
+            "J[i * dimension + j] = df_i/dy_j (row-major, dimension x dimension).",
+            "template <class State, class Matrix>",
+            "void jacobian_x(const State &y, Matrix &J) const",
+            "J",
+        ),
+        "jac_u": _Member(
+            "J[i * action_dimension + k] = df_i/du_k (row-major, dimension x action_dimension).",
+            "template <class State, class Matrix>",
+            "void jacobian_u(const State &y, Matrix &J) const",
+            "J",
+        ),
+        "project": _Member(
+            "Recomputes the algebraic configurations of y from the differential ones, in place.",
+            "template <class State>",
+            "void project(State &y) const",
+            "y",
+        ),
+    }
+
+    def scope_reserved(self, ident: str) -> frozenset[str]:
+        # A member may not have the name of its class.
+        return _SCOPE | {ident}
+
+    def diagnostics(self, model: Model) -> list[Diagnostic]:
+        found = c_family_diagnostics(model, NAME, "C++", file_scope_prefix=False)
+        return found + package_diagnostics(model, NAME, "be a C++ namespace", _package_problems)
+
+    def emit(self, units: list[Unit], ctx: Context) -> dict[str, str]:
+        name = identifier(ctx.stem(units), CPP_KEYWORDS)
+        guard = f"DCML_{name.upper()}_HPP"
+        out = [
+            c_line(ctx.header),
+            f"#ifndef {guard}",
+            f"#define {guard}",
+            "",
+            "#include <array>",
+            "#include <cmath>",
+            "#include <cstddef>",
+            "#include <initializer_list>",
+            "#include <iterator>",
+            "#include <stdexcept>",
+        ]
+        for unit in units:
+            namespace = unit.package.replace(".", "::")
+            out += ["", f"namespace {namespace} {{", "", *self._class(unit), "", f"}}  // namespace {namespace}"]
+        out += ["", f"#endif  // {guard}", ""]
+        return {f"{name}.hpp": "\n".join(out)}
+
+    def _class(self, unit: Unit) -> list[str]:
+        return _class(unit, self._members(unit))
+
+    def _members(self, unit: Unit) -> tuple[list[str], set[str]]:
+        """The kernels as member functions, and the helpers their code calls."""
+        out: list[str] = []
+        helpers: set[str] = set()
+        access = unit.access({c: f"y[{i}]" for i, c in enumerate(unit.system.configs)})
+        for _, member, code in self.printed(unit, access):
+            helpers.update(code.helpers)
+            body = [*_unused(code, unit.system.configs, "y"), *member.prologue]
+            body += statements(code, "const double {name} = {expr};", _assign(member.array, code))
+            out += [f"// {member.comment}", member.template, f"{member.signature} {{", *indent(body), "}", ""]
+        return out[:-1], helpers
 
 
-def emit(units: list[Unit], ctx: Context) -> dict[str, str]:
-    name = identifier(ctx.stem(units), CPP_KEYWORDS)
-    guard = f"DCML_{name.upper()}_HPP"
-    out = [
-        c_line(ctx.header),
-        f"#ifndef {guard}",
-        f"#define {guard}",
-        "",
-        "#include <array>",
-        "#include <cmath>",
-        "#include <cstddef>",
-        "#include <initializer_list>",
-        "#include <iterator>",
-        "#include <stdexcept>",
-    ]
-    for unit in units:
-        namespace = (unit.model.package or DEFAULT_PACKAGE).replace(".", "::")
-        out += ["", f"namespace {namespace} {{", "", *_class(unit), "", f"}}  // namespace {namespace}"]
-    out += ["", f"#endif  // {guard}", ""]
-    return {f"{name}.hpp": "\n".join(out)}
+def _assign(array: str, code):
+    """Output k into its place (`Code.indices`: flat, row-major for a matrix)."""
+    return lambda k, e: f"{array}[{code.indices[k]}] = {e};"
 
 
-def _class(unit: Unit) -> list[str]:
+def _class(unit: Unit, members: tuple[list[str], set[str]]) -> list[str]:
     s = unit.system
     names = unit.names
     cls = unit.ident
-    access = {c: f"y[{i}]" for i, c in enumerate(s.configs)}
-    access.update({n: names[n] for n in s.actions + s.params + tuple(c for c, _ in s.constants)})
-    temp = "const double {name} = {expr};"
-    helpers: set[str] = set()
-
-    def kernel(name: str):
-        code = unit.code(name, access)
-        helpers.update(code.helpers)
-        return code
-
+    kernels, helpers = members
     public = [
         f"static constexpr std::size_t dimension = {unit.n};",
         f"static constexpr std::size_t action_dimension = {unit.m};",
@@ -137,38 +188,7 @@ def _class(unit: Unit) -> list[str]:
     ]
     public += _setter("set_action", "actions", "Actions", [names[a] for a in s.actions], "action_dimension")
     public += _setter("set_parameters", "parameters", "Parameters", [names[p] for p in s.params], "parameter_dimension")
-    rhs = kernel("rhs")
-    public += [
-        "// dydt = f(y, u; p): the Boost.Odeint system function (t is unused: the model is time-invariant).",
-        "template <class State, class Deriv>",
-        "void operator()(const State &y, Deriv &dydt, double t) const {",
-        *indent([*_unused(rhs, s.configs, "y"), "(void)t;", *statements(rhs, temp, lambda k, e: f"dydt[{k}] = {e};")]),
-        "}",
-        "",
-    ]
-    for name, doc in (
-        ("jacobian_x", "J[i * dimension + j] = df_i/dy_j (row-major, dimension x dimension)."),
-        ("jacobian_u", "J[i * action_dimension + k] = df_i/du_k (row-major, dimension x action_dimension)."),
-    ):
-        code = kernel("jac_x" if name == "jacobian_x" else "jac_u")
-        public += [
-            f"// {doc}",
-            "template <class State, class Matrix>",
-            f"void {name}(const State &y, Matrix &J) const {{",
-            *indent(_unused(code, s.configs, "y") + statements(code, temp, lambda k, e: f"J[{k}] = {e};")),
-            "}",
-            "",
-        ]
-    project = kernel("project")
-    public += [
-        "// Recomputes the algebraic configurations of y from the differential ones, in place.",
-        "template <class State>",
-        "void project(State &y) const {",
-        *indent(
-            _unused(project, s.configs, "y") + statements(project, temp, lambda k, e: f"y[{s.algebraic[k]}] = {e};")
-        ),
-        "}",
-    ]
+    public += kernels
     private = []
     if "sign" in helpers:
         private.append("static double sign(double x) { return static_cast<double>((x > 0.0) - (x < 0.0)); }")
@@ -210,3 +230,6 @@ def _setter(method: str, argument: str, noun: str, targets: list[str], size: str
         "",
     ]
     return out
+
+
+BACKEND = CppBackend()

@@ -22,6 +22,7 @@ from .text import header, lines
 
 if TYPE_CHECKING:  # SymPy is imported only when code is generated, not for target diagnostics
     from ..symbolic import Code, System
+    from .backend import Backend
 
 #: Java package used when a model has no PACKAGE; C++ uses it as the namespace.
 DEFAULT_PACKAGE = "dcml.generated"
@@ -79,17 +80,28 @@ class Unit:
         if key not in self._codes:
             from ..symbolic import SymbolicError, render
 
-            k = getattr(self.system, kernel)
+            k = self.system.kernel(kernel)
             try:
                 self._codes[key] = render(k, dialect or self.dialect, access, self.namer.temporary)
             except SymbolicError as e:
                 raise blame(e, self.model) from None
         return self._codes[key]
 
+    def access(self, configs: Mapping[str, str] | None = None) -> dict[str, str]:
+        """How a function reads each model name: the configurations as `configs` says (by default
+        by their identifiers, like the actions, parameters and constants)."""
+        s = self.system
+        names = self.names
+        access = dict(configs) if configs is not None else {c: names[c] for c in s.configs}
+        access.update({n: names[n] for n in s.actions + s.params + tuple(c for c, _ in s.constants)})
+        return access
+
     @cached_property
     def constants(self) -> tuple[tuple[str, str], ...]:
         """(identifier, double literal) of each named constant."""
-        return tuple((self.names[name], _double(value)) for name, value in self.system.constants)
+        from ..symbolic.printing import double
+
+        return tuple((self.names[name], double(value)) for name, value in self.system.constants)
 
     def describe(self) -> list[str]:
         """The documentation every target attaches to the model, as plain lines."""
@@ -121,7 +133,8 @@ class Unit:
         listing("Actions u, in this order:", system.actions, lambda i, a: f"u[{i}] {a}")
         listing("Parameters p, in this order:", system.params, lambda i, p: f"p[{i}] {p}")
         values = dict(system.constants)
-        listing("Constants:", tuple(values), lambda i, c: f"{c} = {_double(values[c])}")
+        literals = dict(zip(values, (literal for _, literal in self.constants), strict=True))
+        listing("Constants:", tuple(values), lambda i, c: f"{c} = {literals[c]}")
         return out
 
 
@@ -152,21 +165,16 @@ class Context:
         return header(None, None)
 
 
-def build_units(
-    models: list[Model],
-    dialect: str,
-    model_reserved: frozenset[str],
-    scope_reserved: Callable[[str], frozenset[str]],
-) -> list[Unit]:
-    """Name every model (document scope) and its declarations (model scope)."""
-    idents = Namer(model_reserved).names(m.name for m in models)
+def build_units(models: list[Model], backend: Backend) -> list[Unit]:
+    """Name every model (document scope) and its declarations (model scope) for `backend`."""
+    idents = Namer(backend.model_reserved).names(m.name for m in models)
     units = []
     for model in models:
         system = system_of(model)
         ident = idents[model.name]
-        namer = Namer(scope_reserved(ident))
+        namer = Namer(backend.scope_reserved(ident))
         declared = system.configs + system.actions + system.params + tuple(c for c, _ in system.constants)
-        units.append(Unit(model, system, ident, namer.names(declared), namer, dialect))
+        units.append(Unit(model, system, ident, namer.names(declared), namer, backend.dialect))
     return units
 
 
@@ -180,8 +188,3 @@ def statements(code: Code, temporary: str, output: Callable[[int, str], str], ze
 def indent(block: list[str], level: int = 1, width: int = 4) -> list[str]:
     pad = " " * (width * level)
     return [pad + line if line else "" for line in block]
-
-
-def _double(value: float) -> str:
-    text = repr(float(value))
-    return text if any(c in text for c in ".en") else text + ".0"

@@ -10,14 +10,21 @@ recomputes the algebraic configurations of y in place. Everything is ASCII.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
+from .backend import Backend
 from .emitter import DEFAULT_PACKAGE, Context, Unit, indent, statements
-from .naming import JAVA_KEYWORDS, Namer
+from .kernels import KernelSpec, Layout
+from .naming import JAVA_KEYWORDS, Namer, package_diagnostics
 from .text import java_block, java_line
 
+if TYPE_CHECKING:
+    from ..symbolic import Code
+
 NAME = "java"
-DIALECT = "java"
 INTERFACE = "IFirstOrderModel"
 #: Names the generated code refers to: a field or class with one of these names would hide it.
 _USED = frozenset(
@@ -44,42 +51,22 @@ MODEL_RESERVED = JAVA_KEYWORDS | _USED
 _COMMONS = "org.apache.commons.math3.ode"
 
 
-def scope_reserved(ident: str) -> frozenset[str]:
-    return MODEL_RESERVED
+@dataclass(frozen=True)
+class _Method:
+    """A kernel as a method: its signature, and the array its outputs go to."""
+
+    signature: str
+    array: str
 
 
-def diagnostics(model: Model) -> list[Diagnostic]:
-    package = model.package
-    if not package:
-        return []
-    section = next(s for s in model.syntax.items if getattr(s, "keyword", None) == "PACKAGE")
-    span = model.absolute(section.span)
-    found = []
-    for segment in package.split("."):
-        if segment in JAVA_KEYWORDS:
-            found.append(
-                Diagnostic.make(
-                    "DCML601",
-                    f"package `{package}` cannot be used in Java: `{segment}` is a Java keyword; rename that segment",
-                    span,
-                    target=NAME,
-                    segment=segment,
-                )
-            )
-    if package.split(".")[0] == "java":
-        found.append(
-            Diagnostic.make(
-                "DCML601",
-                f"package `{package}` cannot be used in Java: packages under `java` are reserved for the JDK",
-                span,
-                target=NAME,
-                segment="java",
-            )
-        )
+def _package_problems(segments: list[str]) -> list[tuple[str, str]]:
+    found = [(s, f"`{s}` is a Java keyword; rename that segment") for s in segments if s in JAVA_KEYWORDS]
+    if segments[0] == "java":
+        found.append(("java", "packages under `java` are reserved for the JDK"))
     return found
 
 
-def document_diagnostics(models: list[Model]) -> list[Diagnostic]:
+def _document_diagnostics(models: list[Model]) -> list[Diagnostic]:
     """Two classes whose file names differ only in case collide on case-insensitive file systems."""
     idents = Namer(MODEL_RESERVED).names(m.name for m in models)  # as build_units names them
     seen: dict[tuple[str, str], str] = {}
@@ -102,13 +89,49 @@ def document_diagnostics(models: list[Model]) -> list[Diagnostic]:
     return found
 
 
-def emit(units: list[Unit], ctx: Context) -> dict[str, str]:
-    files: dict[str, str] = {}
-    for unit in units:
-        folder = unit.package.replace(".", "/")
-        files[f"{folder}/{INTERFACE}.java"] = _interface(unit.package, ctx)
-        files[f"{folder}/{unit.ident}.java"] = _model(unit, ctx)
-    return files
+class JavaBackend(Backend[_Method]):
+    name = NAME
+    dialect = "java"
+    model_reserved = MODEL_RESERVED
+    kernels: ClassVar[dict[str, _Method]] = {
+        "rhs": _Method("public void computeDerivatives(double t, double[] y, double[] yDot)", "yDot"),
+        "jac_x": _Method(
+            "public void computeMainStateJacobian(double t, double[] y, double[] yDot, double[][] dFdY)", "dFdY"
+        ),
+        "jac_u": _Method("public void computeActionJacobian(double t, double[] y, double[][] dFdU)", "dFdU"),
+        "project": _Method("public void project(double[] y)", "y"),
+    }
+
+    def diagnostics(self, model: Model) -> list[Diagnostic]:
+        return package_diagnostics(model, NAME, "be used in Java", _package_problems)
+
+    def document_diagnostics(self, models: list[Model]) -> list[Diagnostic]:
+        return _document_diagnostics(models)
+
+    def emit(self, units: list[Unit], ctx: Context) -> dict[str, str]:
+        files: dict[str, str] = {}
+        for unit in units:
+            folder = unit.package.replace(".", "/")
+            files[f"{folder}/{INTERFACE}.java"] = _interface(unit.package, ctx)
+            files[f"{folder}/{unit.ident}.java"] = self._model(unit, ctx)
+        return files
+
+    def _model(self, unit: Unit, ctx: Context) -> str:
+        access = unit.access({c: f"y[{i}]" for i, c in enumerate(unit.system.configs)})
+        methods: list[str] = []
+        for spec, method, code in self.printed(unit, access):
+            methods += _method(method.signature, statements(code, _TEMPORARY, _assign(method.array, spec, code)))
+        return _model(unit, ctx, methods)
+
+
+_TEMPORARY = "final double {name} = {expr};"
+
+
+def _assign(array: str, spec: KernelSpec, code: Code):
+    """Output k into its place: a[i][j] for a matrix, a[i] otherwise (see `kernels.Layout`)."""
+    if spec.layout is Layout.MATRIX:
+        return lambda k, e: f"{array}[{code.indices[k] // code.cols}][{code.indices[k] % code.cols}] = {e};"
+    return lambda k, e: f"{array}[{code.indices[k]}] = {e};"
 
 
 def _interface(package: str, ctx: Context) -> str:
@@ -146,11 +169,9 @@ def _interface(package: str, ctx: Context) -> str:
     return "\n".join(out)
 
 
-def _model(unit: Unit, ctx: Context) -> str:
+def _model(unit: Unit, ctx: Context, methods: list[str]) -> str:
     s = unit.system
     names = unit.names
-    access = {c: f"y[{i}]" for i, c in enumerate(s.configs)}
-    access.update({n: names[n] for n in s.actions + s.params + tuple(c for c, _ in s.constants)})
     fields = [names[p] for p in s.params] + [names[a] for a in s.actions]
 
     body: list[str] = []
@@ -174,28 +195,7 @@ def _model(unit: Unit, ctx: Context) -> str:
         "}",
         "",
     ]
-    temp = "final double {name} = {expr};"
-    rhs = unit.code("rhs", access)
-    body += _method(
-        "public void computeDerivatives(double t, double[] y, double[] yDot)",
-        statements(rhs, temp, lambda i, e: f"yDot[{i}] = {e};"),
-    )
-    n, m = unit.n, unit.m
-    jac = unit.code("jac_x", access)
-    body += _method(
-        "public void computeMainStateJacobian(double t, double[] y, double[] yDot, double[][] dFdY)",
-        statements(jac, temp, lambda k, e: f"dFdY[{k // n}][{k % n}] = {e};"),
-    )
-    jac_u = unit.code("jac_u", access)
-    body += _method(
-        "public void computeActionJacobian(double t, double[] y, double[][] dFdU)",
-        statements(jac_u, temp, lambda k, e: f"dFdU[{k // m}][{k % m}] = {e};"),
-    )
-    project = unit.code("project", access)
-    body += _method(
-        "public void project(double[] y)",
-        statements(project, temp, lambda k, e: f"y[{s.algebraic[k]}] = {e};"),
-    )
+    body += methods
     while body and not body[-1]:
         body.pop()
     out = [
@@ -225,4 +225,6 @@ def _method(signature: str, body: list[str]) -> list[str]:
     return [f"{signature} {{", *indent(body), "}", ""]
 
 
-__all__ = ["DEFAULT_PACKAGE", "NAME", "diagnostics", "document_diagnostics", "emit"]
+BACKEND = JavaBackend()
+
+__all__ = ["BACKEND", "DEFAULT_PACKAGE", "NAME"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import builtins
 import keyword
 import re
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 JAVA_KEYWORDS = frozenset(
     [
@@ -425,3 +425,24 @@ def c_family_diagnostics(model, target: str, language: str, *, file_scope_prefix
         if is_reserved_c(decl.name):
             refuse(decl.kind.noun, decl.name, decl.span, shape)
     return found
+
+
+def package_diagnostics(model, target: str, use: str, problems: Callable[[list[str]], list[tuple[str, str]]]) -> list:
+    """DCML601 at the PACKAGE section for each (segment, why) that `problems` finds among the
+    segments of the model's package: "package `a.b` cannot {use}: {why}"."""
+    from ..language.diagnostics import Diagnostic
+
+    section = model.package_section
+    if section is None:
+        return []
+    span = model.absolute(section.span)
+    return [
+        Diagnostic.make(
+            "DCML601",
+            f"package `{section.package}` cannot {use}: {why}",
+            span,
+            target=target,
+            segment=segment,
+        )
+        for segment, why in problems(section.package.split("."))
+    ]

@@ -19,7 +19,7 @@ from typing import NamedTuple
 from .builtins import Kind
 from .diagnostics import Diagnostic
 from .positions import Span
-from .syntax import Decl, Equation, ModelSyntax
+from .syntax import Decl, Equation, ModelSyntax, Section
 
 
 class Role(StrEnum):
@@ -107,11 +107,17 @@ class Model:
         return self.syntax.span
 
     @cached_property
-    def package(self) -> str | None:
+    def package_section(self) -> Section | None:
+        """The PACKAGE section that names the model's package (its span locates problems with it)."""
         for item in self.syntax.items:
-            if getattr(item, "keyword", None) == "PACKAGE" and item.package:  # type: ignore[union-attr]
-                return item.package  # type: ignore[union-attr]
+            if isinstance(item, Section) and item.keyword == "PACKAGE" and item.package:
+                return item
         return None
+
+    @property
+    def package(self) -> str | None:
+        section = self.package_section
+        return section.package if section is not None else None
 
     # -- declarations by kind, in declaration order ----------------------------------------------
     def of_kind(self, kind: Kind) -> tuple[Decl, ...]:

@@ -11,8 +11,9 @@ same in every target:
 - names are looked up in a table the code generator gives (mangled identifiers, `y[2]`, fields…),
   so no DCML identifier is ever printed raw.
 
-Arithmetic (`+ - * /` and negation) is printed by `optimize`, identically in every dialect (all
-five share C's operators and precedence); the dialect printers print names, numbers and calls.
+Arithmetic (`+ - * /` and negation) is printed by `arithmetic`, identically in every dialect (all
+five share C's operators and precedence); the dialect printers print names (`read`), numbers
+(`literal`) and calls (`with_placeholders`), which is all `arithmetic` asks of them.
 """
 
 from __future__ import annotations
@@ -29,8 +30,9 @@ from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.pycode import PythonCodePrinter
 
 from ..language.builtins import FUNCTIONS as BUILTINS
+from .arithmetic import PLACEHOLDER, write
 from .functions import BUILTIN_OF
-from .optimize import _PLACEHOLDER, NUMBER, STATE
+from .graph import NUMBER, STATE
 from .system import Kernel, deep_recursion
 
 _TEMP_PREFIX = "cse."
@@ -50,8 +52,23 @@ class Code:
     uses: frozenset[str]
     #: Helper functions the code calls (dialect-specific names, e.g. `dcml_sign` in C).
     helpers: frozenset[str]
-    #: Per output, its last operation and the operands (see `optimize.Plan.text`).
+    #: Per output, its last operation and the operands (see `arithmetic.write`).
     operations: tuple[tuple[str, tuple[str, ...]] | None, ...] = ()
+    #: Per output slot, where it goes (`Kernel.indices`: a position in the vector or the row-major
+    #: matrix, or the state index of an algebraic configuration), and the kernel's column count.
+    indices: tuple[int, ...] = ()
+    cols: int = 1
+    #: Which temporaries (by position) each temporary's expression, and each output, reads:
+    #: from the operation graph, for targets that schedule statements themselves (NumPy's).
+    temporary_reads: tuple[frozenset[int], ...] = ()
+    output_reads: tuple[frozenset[int], ...] = ()
+
+
+def double(value: float) -> str:
+    """The literal of a double in every dialect: it reads back as the same double, and is never an
+    integer (`2.0`, `0.5`, `1e+16`), so no target divides integers."""
+    text = repr(float(value))
+    return text if any(c in text for c in ".en") else text + ".0"
 
 
 class _Shared:
@@ -74,12 +91,16 @@ class _Shared:
         return {}
 
     # -- names -------------------------------------------------------------------------------
+    def read(self, name: str) -> str:
+        """How the target reads model name `name` (from the table the code generator gave)."""
+        return self._names[name]
+
     def _print_Symbol(self, expr) -> str:
-        if expr.name.startswith(_PLACEHOLDER):
-            return self._placeholders[int(expr.name[len(_PLACEHOLDER) :])]
+        if expr.name.startswith(PLACEHOLDER):
+            return self._placeholders[int(expr.name[len(PLACEHOLDER) :])]
         if expr.name.startswith(_TEMP_PREFIX):
             return self._temporary(int(expr.name[len(_TEMP_PREFIX) :]))
-        return self._names[expr.name]
+        return self.read(expr.name)
 
     def with_placeholders(self, texts: list[str], expr) -> str:
         """`expr` (a call over placeholder symbols) printed with placeholder i standing for the
@@ -97,28 +118,27 @@ class _Shared:
         return super().parenthesize(item, level, strict)
 
     # -- numbers: always doubles that read back exactly ----------------------------------------
-    def _double(self, value: float) -> str:
-        text = repr(float(value))
-        return text if any(c in text for c in ".en") else text + ".0"
+    def literal(self, value: float) -> str:
+        return double(value)
 
     def _print_Integer(self, expr) -> str:
-        return self._double(int(expr))
+        return self.literal(int(expr))
 
     _print_Zero = _print_One = _print_NegativeOne = _print_Integer
 
     def _print_Rational(self, expr) -> str:
-        return self._double(int(expr.p) / int(expr.q))
+        return self.literal(int(expr.p) / int(expr.q))
 
     _print_Half = _print_Rational
 
     def _print_Float(self, expr) -> str:
-        return self._double(float(expr))
+        return self.literal(float(expr))
 
     def _print_Pi(self, expr) -> str:
-        return self._double(float(sympy.pi))
+        return self.literal(float(sympy.pi))
 
     def _print_Exp1(self, expr) -> str:
-        return self._double(float(sympy.E))
+        return self.literal(float(sympy.E))
 
     # -- powers --------------------------------------------------------------------------------
     def _print_Pow(self, expr, rational=False) -> str:
@@ -284,10 +304,20 @@ def render(kernel: Kernel, dialect: str, names: Mapping[str, str], temporary: Ca
     printer = DIALECTS[dialect](names, temporary)
     # Interpreted: a division instead of a multiplication by a reciprocal saves an operation (for
     # NumPy, where 1/d is not a scalar only); compiled: the reciprocal of a denominator known
-    # early is off the critical path (see optimize._peephole).
+    # early is off the critical path (see schedule.peephole).
     divide = {"python": NUMBER, "numpy": STATE}.get(dialect)
     with deep_recursion():
-        temporaries, outputs, operations = plan.text(printer, temporary, divide)
+        temporaries, outputs, operations = write(plan, printer, temporary, divide)
+    temporary_reads, output_reads = plan.reads()
     return Code(
-        tuple(temporaries), tuple(outputs), kernel.nonzero, plan.uses, frozenset(printer.helpers), tuple(operations)
+        tuple(temporaries),
+        tuple(outputs),
+        kernel.nonzero,
+        plan.uses,
+        frozenset(printer.helpers),
+        tuple(operations),
+        kernel.indices,
+        kernel.cols,
+        temporary_reads,
+        output_reads,
     )

@@ -110,7 +110,14 @@ class System:
 
     @property
     def kernels(self) -> tuple[Kernel, ...]:
+        """Every kernel, in the order of the code generators' registry (`dcml.codegen.kernels`)."""
         return (self.rhs, self.jac_x, self.jac_u, self.project)
+
+    def kernel(self, name: str) -> Kernel:
+        for kernel in self.kernels:
+            if kernel.name == name:
+                return kernel
+        raise KeyError(f"no kernel `{name}`")
 
 
 def lower(model: Model) -> System:

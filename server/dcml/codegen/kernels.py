@@ -1,0 +1,40 @@
+"""The registry of kernels: the functions of a model that every target generates.
+
+A kernel is computed once by the symbolic layer (`System.kernel(name)`) and printed by every
+backend in the order of `KERNELS`. Its layout says where output slot k goes, the same way for
+every target: `Kernel.indices[k]` is a position in a vector of the configurations (VECTOR), a
+row-major position in a configurations × `wrt` matrix (MATRIX), or the index in y of an algebraic
+configuration recomputed in place (STATE). See the package docstring, "Adding a kernel or a
+target".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+
+class Layout(StrEnum):
+    VECTOR = "vector"
+    MATRIX = "matrix"
+    STATE = "state"
+
+
+@dataclass(frozen=True)
+class KernelSpec:
+    #: The symbolic system's kernel, and the part of generated names that is the same everywhere.
+    name: str
+    #: What it computes, in a few words.
+    meaning: str
+    layout: Layout
+    #: For a MATRIX: what its columns are ("configurations" or "actions").
+    wrt: str | None = None
+
+
+KERNELS: tuple[KernelSpec, ...] = (
+    KernelSpec("rhs", "f(y, u; p) over the whole configuration vector", Layout.VECTOR),
+    KernelSpec("jac_x", "df/dy, row-major", Layout.MATRIX, wrt="configurations"),
+    KernelSpec("jac_u", "df/du, row-major", Layout.MATRIX, wrt="actions"),
+    KernelSpec("project", "the algebraic configurations of y, recomputed from the differential ones", Layout.STATE),
+)
+KERNEL_NAMES: tuple[str, ...] = tuple(k.name for k in KERNELS)
