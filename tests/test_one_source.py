@@ -277,3 +277,34 @@ def test_the_parser_the_formatter_and_completion_cut_statements_by_one_rule():
         if isinstance(node, ast.ImportFrom) and (node.module or "").endswith("statements")
     }
     assert {"language/parser.py", "language/formatter.py", "language/services/context.py"} <= modules_using
+
+
+# -- the editors' copies of the section keywords --------------------------------------------------
+
+
+def test_the_editors_list_the_section_keywords_of_the_core():
+    """Editor files cannot import the core's table: each copy of the section keywords (Neovim's
+    syntax and indentation, Emacs's mode, the TextMate grammar) is kept equal to it here."""
+    import json
+    import re
+
+    from dcml.language.builtins import MODEL_KEYWORDS
+
+    editors = ROOT / "editors"
+    syntax = (editors / "nvim" / "syntax" / "dcml.vim").read_text(encoding="utf-8")
+    (line,) = re.findall(r"^syntax keyword dcmlSection (.*)$", syntax, re.M)
+    assert line.split() == list(SECTION_ORDER)
+    indent = (editors / "nvim" / "indent" / "dcml.vim").read_text(encoding="utf-8")
+    (listed,) = re.findall(r"^let s:sections = \[(.*)\]$", indent, re.M)
+    assert re.findall(r"'(\w+)'", listed) == list(SECTION_ORDER)
+    mode = (editors / "emacs" / "dcml-mode.el").read_text(encoding="utf-8")
+
+    def elisp(name: str) -> list[str]:
+        (found,) = re.findall(rf"\(defconst {name}\s+'\(([^)]*)\)", mode)
+        return re.findall(r'"(\w+)"', found)
+
+    assert elisp("dcml-section-keywords") == list(SECTION_ORDER)
+    assert elisp("dcml-model-keywords") == list(MODEL_KEYWORDS)
+    grammar = json.loads((ROOT / "grammar" / "dcml.tmLanguage.json").read_text(encoding="utf-8"))
+    words = re.search(r"\(([A-Z|]+)\)", grammar["repository"]["sections"]["match"])
+    assert words is not None and set(words.group(1).split("|")) == set(SECTION_ORDER)

@@ -47,7 +47,8 @@ dcml is not on PyPI: these are the installs that work.")
   "Keywords that open and close a model.")
 
 (defconst dcml-section-keywords '("PACKAGE" "ACTION" "PARAM" "CONST" "CONFIG" "VAR")
-  "Keywords that open a section.")
+  "Keywords that open a section, in the order of the core's table.
+tests/test_one_source.py keeps this list equal to it.")
 
 (defconst dcml-keywords (append dcml-model-keywords dcml-section-keywords)
   "The reserved keywords of DCML (upper case).")

@@ -16,6 +16,8 @@ if exists('*DcmlIndent')
   finish
 endif
 
+" The section keywords, in the core's order (SECTIONS in server/dcml/language/builtins.py);
+" tests/test_one_source.py keeps them equal.
 let s:sections = ['PACKAGE', 'ACTION', 'PARAM', 'CONST', 'CONFIG', 'VAR']
 " INDENT of the formatter (server/dcml/language/formatter.py).
 let s:indent = 4

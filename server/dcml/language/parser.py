@@ -21,11 +21,11 @@ from .lalr import ParseError
 from .lexhints import hash_comments, merge_words
 from .positions import Span, token_span
 from .quoting import quote
+from .statements import LIST_PUNCTUATION
 from .statements import split as split_statements
 from .suggest import closest
 from .syntax import Decl, Equation, Item, ModelSyntax, Section
 
-_LIST_PUNCT = frozenset({"COMMA", "COLON"})
 _MAX_STRAY_REPORTS = 20  # per model: past that, one diagnostic sums up the rest
 _OPERATORS = ("PLUS", "MINUS", "STAR", "SLASH", "CARET")
 _CALLEES = ("NAME", "DERIV")
@@ -457,7 +457,7 @@ class _Recovery:
             kind = SECTIONS[head.type].kind
             decls = []
             for prev, tok, nxt in zip(tokens, tokens[1:], [*tokens[2:], None], strict=False):
-                if tok.type == "NAME" and (prev.type in _LIST_PUNCT or prev is head):  # `ACTION u;` lacks `:`
+                if tok.type == "NAME" and (prev.type in LIST_PUNCTUATION or prev is head):  # `ACTION u;` lacks `:`
                     if kind is Kind.CONST and (nxt is None or nxt.type != "EQUAL"):
                         continue
                     decls.append(Decl(str(tok), token_span(tok), kind))
