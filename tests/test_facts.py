@@ -217,11 +217,17 @@ def slow(model):  # a stage as slow as we like: done when the test says so
 facts.register("test-slow", slow)
 server = create_server()
 
+ready = []
+
 @server.command("test.fact")
-def fact(ls, uri):
+def fact(ls, uri, *notify):
     document = ls.document(uri).analysis()
-    value = ls.fact(document.models[0], "test-slow")
+    value = ls.fact(document.models[0], "test-slow", ready.append if notify else None)
     return "pending" if value is facts.PENDING else value
+
+@server.command("test.ready")
+def ready_results(ls, *args):
+    return ready
 
 @server.command("test.release")
 def release_stage(ls, *args):
@@ -248,12 +254,15 @@ async def test_the_server_computes_a_slow_stage_off_its_event_loop(slow_client: 
         types.DidOpenTextDocumentParams(text_document=types.TextDocumentItem(uri, "dcml", 1, BART))
     )
 
-    async def fact():
+    async def command(name: str, *arguments):
         return await slow_client.workspace_execute_command_async(
-            types.ExecuteCommandParams(command="test.fact", arguments=[uri])
+            types.ExecuteCommandParams(command=name, arguments=list(arguments))
         )
 
-    assert await fact() == "pending"  # scheduled on a worker, which now waits
+    async def fact():
+        return await command("test.fact", uri)
+
+    assert await command("test.fact", uri, True) == "pending"  # scheduled on a worker, which now waits
     assert await fact() == "pending"  # asked again: still pending, and not scheduled twice, so
     # the other worker thread still takes the long work of requests
     tokens = await slow_client.text_document_semantic_tokens_full_async(
@@ -269,9 +278,11 @@ async def test_the_server_computes_a_slow_stage_off_its_event_loop(slow_client: 
     )
     assert "**variable** `k`" in hover.contents.value  # answered while the stage is pending
     assert await fact() == "pending"
-    await slow_client.workspace_execute_command_async(types.ExecuteCommandParams(command="test.release"))
+    assert await command("test.ready") == []
+    await command("test.release")
     for _ in range(200):  # the worker finishes once released
         if (answer := await fact()) != "pending":
             break
         await asyncio.sleep(0.05)
     assert answer == "Bart analysed"
+    assert await command("test.ready") == ["Bart analysed"]  # the first caller's on_ready, on the loop

@@ -96,7 +96,8 @@ class Facts:
         compute = self._compute_of(stage)
         text = model.text
         if not text:  # a model built without its text (not by `Analyzer`): nothing to key it by
-            self.computed[stage] += 1
+            with self._lock:
+                self.computed[stage] += 1
             return compute(model)
         key = (text, stage)
         with self._lock:

@@ -240,7 +240,8 @@ class DcmlServer(LanguageServer):
         """A model's `stage` (see `dcml.language.facts`) if it is ready, else `PENDING` after
         scheduling it on a worker thread (once per model text and stage, however often asked);
         `on_ready(result)` then runs on the event loop when it is done. Call on the event loop:
-        slow stages (lowering with SymPy, analysis) never run on it."""
+        slow stages (lowering with SymPy, analysis) never run on it. The model is one of an
+        `Analyzer`'s (it carries its text, the key)."""
         ready = facts.peek(model, stage)
         if ready is not facts.PENDING:
             return ready
@@ -251,10 +252,16 @@ class DcmlServer(LanguageServer):
             self._facts_running[key] = future
             future.add_done_callback(lambda done: self._fact_done(key, stage, done))
         if on_ready is not None:
-            future.add_done_callback(
-                lambda done: None if done.cancelled() or done.exception() else on_ready(done.result())
-            )
+            future.add_done_callback(functools.partial(self._fact_ready, on_ready))
         return facts.PENDING
+
+    def _fact_ready(self, on_ready: Callable[[Any], Any], future: asyncio.Future) -> None:
+        if future.cancelled() or future.exception() is not None:
+            return
+        try:
+            on_ready(future.result())
+        except Exception:
+            self.log_exception("a stage's on_ready")
 
     def _fact_done(self, key: tuple[str, str], stage: str, future: asyncio.Future) -> None:
         self._facts_running.pop(key, None)
