@@ -236,3 +236,16 @@ def test_package_problems_are_located_at_the_one_package_accessor():
     for name in ("java.py", "cpp.py", "c.py", "python.py", "emitter.py", "naming.py"):
         text = (ROOT / "server" / "dcml" / "codegen" / name).read_text(encoding="utf-8")
         assert '"PACKAGE"' not in text and "syntax.items" not in text, name
+
+
+def test_target_diagnostics_need_no_sympy():
+    """DCML601 is the backends' own business (names and packages): asking for it loads no SymPy."""
+    probe = (
+        "import sys, dcml\n"
+        "from dcml import codegen\n"
+        "model = dcml.loads('BEGIN M\\nPACKAGE : a.int;\\nACTION : u;\\nCONFIG : x;\\nd(x) = u;\\nEND;\\n').model()\n"
+        "found = [len(codegen.target_diagnostics(model, t)) for t in codegen.TARGETS]\n"
+        "print(found, sorted(m for m in sys.modules if m.split('.')[0] == 'sympy')[:1])\n"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[1, 0, 0, 1] []"

@@ -27,7 +27,7 @@ from typing import ClassVar
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .backend import Backend
-from .emitter import Context, Unit, indent, statements
+from .emitter import Context, Unit, indent, into, statements
 from .kernels import KERNELS, Layout
 from .macros_table import C_MACROS
 from .naming import C_KEYWORDS, C_MATH_NAMES, CPP_KEYWORDS, c_family_diagnostics, identifier
@@ -148,7 +148,7 @@ class CBackend(Backend[_Function]):
         for spec, function, code in self.printed(unit, unit.access()):
             codes[spec.name] = code
             helpers |= code.helpers
-            out += _function(unit, spec.name, code, function, function.result, _assign(function.result or "y", code))
+            out += _function(unit, spec.name, code, function, function.result, into(function.result or "y", code))
         for name, function in self._sparse():
             code = codes[name]
             cols = code.cols
@@ -164,11 +164,6 @@ class CBackend(Backend[_Function]):
             ]
             out += _function(unit, f"{name}_nz", code, function, "nz", _slots(slot), zeros=False)
         return out, helpers
-
-
-def _assign(array: str, code):
-    """Output k into its place (`Code.indices`: flat, row-major for a matrix)."""
-    return lambda k, e: f"{array}[{code.indices[k]}] = {e};"
 
 
 def _function(unit: Unit, name: str, code, function: _Function, result: str | None, assign, zeros: bool = True):

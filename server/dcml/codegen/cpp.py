@@ -15,7 +15,7 @@ from typing import ClassVar
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .backend import Backend
-from .emitter import Context, Unit, indent, statements
+from .emitter import Context, Unit, indent, into, statements
 from .macros_table import CPP_MACROS
 from .naming import (
     C_MATH_NAMES,
@@ -160,14 +160,9 @@ class CppBackend(Backend[_Member]):
         for _, member, code in self.printed(unit, access):
             helpers.update(code.helpers)
             body = [*_unused(code, unit.system.configs, "y"), *member.prologue]
-            body += statements(code, "const double {name} = {expr};", _assign(member.array, code))
+            body += statements(code, "const double {name} = {expr};", into(member.array, code))
             out += [f"// {member.comment}", member.template, f"{member.signature} {{", *indent(body), "}", ""]
         return out[:-1], helpers
-
-
-def _assign(array: str, code):
-    """Output k into its place (`Code.indices`: flat, row-major for a matrix)."""
-    return lambda k, e: f"{array}[{code.indices[k]}] = {e};"
 
 
 def _class(unit: Unit, members: tuple[list[str], set[str]]) -> list[str]:

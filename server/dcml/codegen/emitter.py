@@ -185,6 +185,12 @@ def statements(code: Code, temporary: str, output: Callable[[int, str], str], ze
     return out
 
 
+def into(array: str, code: Code) -> Callable[[int, str], str]:
+    """The statement that stores output k at its place in a flat `array` (`Code.indices`: the
+    vector's or the row-major matrix's position, or the state index of an algebraic configuration)."""
+    return lambda k, e: f"{array}[{code.indices[k]}] = {e};"
+
+
 def indent(block: list[str], level: int = 1, width: int = 4) -> list[str]:
     pad = " " * (width * level)
     return [pad + line if line else "" for line in block]

@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING, ClassVar
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .backend import Backend
-from .emitter import DEFAULT_PACKAGE, Context, Unit, indent, statements
-from .kernels import KernelSpec, Layout
+from .emitter import DEFAULT_PACKAGE, Context, Unit, indent, into, statements
+from .kernels import KERNELS, KernelSpec, Layout
 from .naming import JAVA_KEYWORDS, Namer, package_diagnostics
 from .text import java_block, java_line
 
@@ -53,10 +53,12 @@ _COMMONS = "org.apache.commons.math3.ode"
 
 @dataclass(frozen=True)
 class _Method:
-    """A kernel as a method: its signature, and the array its outputs go to."""
+    """A kernel as a method: its signature, and the array its outputs go to; `declared`, the
+    Javadoc of its declaration in the interface (None: Commons Math's interfaces declare it)."""
 
     signature: str
     array: str
+    declared: str | None = None
 
 
 def _package_problems(segments: list[str]) -> list[tuple[str, str]]:
@@ -98,8 +100,16 @@ class JavaBackend(Backend[_Method]):
         "jac_x": _Method(
             "public void computeMainStateJacobian(double t, double[] y, double[] yDot, double[][] dFdY)", "dFdY"
         ),
-        "jac_u": _Method("public void computeActionJacobian(double t, double[] y, double[][] dFdU)", "dFdU"),
-        "project": _Method("public void project(double[] y)", "y"),
+        "jac_u": _Method(
+            "public void computeActionJacobian(double t, double[] y, double[][] dFdU)",
+            "dFdU",
+            "dFdU[i][k] = df_i/du_k at state y, for the current actions and parameters.",
+        ),
+        "project": _Method(
+            "public void project(double[] y)",
+            "y",
+            "Recomputes the algebraic configurations of y, in place, from the differential ones.",
+        ),
     }
 
     def diagnostics(self, model: Model) -> list[Diagnostic]:
@@ -112,9 +122,18 @@ class JavaBackend(Backend[_Method]):
         files: dict[str, str] = {}
         for unit in units:
             folder = unit.package.replace(".", "/")
-            files[f"{folder}/{INTERFACE}.java"] = _interface(unit.package, ctx)
+            files[f"{folder}/{INTERFACE}.java"] = _interface(unit.package, ctx, self._declarations())
             files[f"{folder}/{unit.ident}.java"] = self._model(unit, ctx)
         return files
+
+    def _declarations(self) -> list[str]:
+        """The interface's declarations of the kernels Commons Math does not declare."""
+        out: list[str] = []
+        for spec in KERNELS:
+            method = self.kernels[spec.name]
+            if method.declared is not None:
+                out += ["", f"/** {method.declared} */", f"{method.signature.removeprefix('public ')};"]
+        return out
 
     def _model(self, unit: Unit, ctx: Context) -> str:
         access = unit.access({c: f"y[{i}]" for i, c in enumerate(unit.system.configs)})
@@ -131,10 +150,10 @@ def _assign(array: str, spec: KernelSpec, code: Code):
     """Output k into its place: a[i][j] for a matrix, a[i] otherwise (see `kernels.Layout`)."""
     if spec.layout is Layout.MATRIX:
         return lambda k, e: f"{array}[{code.indices[k] // code.cols}][{code.indices[k] % code.cols}] = {e};"
-    return lambda k, e: f"{array}[{code.indices[k]}] = {e};"
+    return into(array, code)
 
 
-def _interface(package: str, ctx: Context) -> str:
+def _interface(package: str, ctx: Context, declarations: list[str]) -> str:
     out = [
         java_line(ctx.shared_header),
         f"package {package};",
@@ -157,12 +176,7 @@ def _interface(package: str, ctx: Context) -> str:
         "",
         "    /** The number of parameters. */",
         "    int getParameterDimension();",
-        "",
-        "    /** dFdU[i][k] = df_i/du_k at state y, for the current actions and parameters. */",
-        "    void computeActionJacobian(double t, double[] y, double[][] dFdU);",
-        "",
-        "    /** Recomputes the algebraic configurations of y, in place, from the differential ones. */",
-        "    void project(double[] y);",
+        *indent(declarations),
         "}",
         "",
     ]

@@ -63,7 +63,7 @@ class Kernel:
     indices: tuple[int, ...]
     #: What code is generated from (same values as `exprs`); None: `exprs` themselves.
     program: Program | None = None
-    #: Rank of every input name (`optimize.STATE`, `ACTION`, `PARAMETER`).
+    #: Rank of every input name (`graph.STATE`, `ACTION`, `PARAMETER`).
     ranks: tuple[tuple[str, int], ...] = ()
     _cse: dict = field(default_factory=dict, compare=False, repr=False)
 
