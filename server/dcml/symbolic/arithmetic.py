@@ -8,6 +8,7 @@ that keep the evaluation order. Names, numbers and calls are printed by the dial
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from typing import Protocol
 
 import sympy
 from sympy import S
@@ -20,8 +21,24 @@ _LEVEL = {"add": _SUM, "sub": _SUM, "mul": _PRODUCT, "div": _PRODUCT, "neg": _UN
 _SYMBOL = {"add": " + ", "sub": " - ", "mul": "*", "div": "/"}
 
 
+class Printer(Protocol):
+    """What printing arithmetic needs of a dialect (`printing.Dialect` is one)."""
+
+    def read(self, name: str) -> str:
+        """How the target reads a model name."""
+        ...
+
+    def literal(self, value: float) -> str:
+        """A double literal."""
+        ...
+
+    def with_placeholders(self, texts: list[str], expr: sympy.Expr) -> str:
+        """A call over placeholder symbols, placeholder i standing for the printed `texts[i]`."""
+        ...
+
+
 def write(
-    plan: Plan, printer, temporary: Callable[[int], str], divide: int | None = None
+    plan: Plan, printer: Printer, temporary: Callable[[int], str], divide: int | None = None
 ) -> tuple[list[tuple[str, str]], list[str], list]:
     """`plan` printed with `printer` (a dialect of `printing`), temporaries named `temporary(i)`:
     the temporaries as (name, expression), the output expressions, and per output its last
@@ -43,7 +60,7 @@ PLACEHOLDER = "dcml.arg."
 class Writer:
     """Prints the nodes of `graph`, nodes in `names` (the temporaries) by their name."""
 
-    def __init__(self, graph: Graph, printer, names: Mapping[int, str], divide: int | None = None):
+    def __init__(self, graph: Graph, printer: Printer, names: Mapping[int, str], divide: int | None = None):
         self.graph = graph
         self.printer = printer
         self.names = names

@@ -71,8 +71,9 @@ def double(value: float) -> str:
     return text if any(c in text for c in ".en") else text + ".0"
 
 
-class _Shared:
-    """The meaning-preserving layer every dialect inherits (mixed in before SymPy's printer)."""
+class Dialect:
+    """The meaning-preserving layer every dialect inherits (mixed in before SymPy's printer); it
+    is an `arithmetic.Printer` (`read`, `literal`, `with_placeholders`)."""
 
     #: DCML builtin name → target function (filled per dialect by `_table`).
     functions: ClassVar[dict[str, str]] = {}
@@ -163,12 +164,12 @@ class _Shared:
         return self.call(BUILTIN_OF[type(expr)], *(self._print(a) for a in expr.args))
 
 
-def _install(cls: type[_Shared]) -> type[_Shared]:
+def _install(cls: type[Dialect]) -> type[Dialect]:
     """Route the SymPy class of each builtin printed through the table to `_print_function`,
     overriding SymPy's own printing of it."""
     for function, name in BUILTIN_OF.items():
         if name not in cls.inline:
-            setattr(cls, f"_print_{function.__name__}", _Shared._print_function)
+            setattr(cls, f"_print_{function.__name__}", Dialect._print_function)
     return cls
 
 
@@ -188,7 +189,7 @@ def _table(prefix: str, inline: frozenset[str] = frozenset(), **special: str) ->
 _SIGN = frozenset(["sign"])
 
 
-class _HelperCalls(_Shared):
+class _HelperCalls(Dialect):
     """C and C++: `sign` and the step print as calls to small helper functions, which the emitter
     writes once per file (`helpers` records the ones used), named `helper_prefix` + sign/step."""
 
@@ -220,7 +221,7 @@ class CppPrinter(_HelperCalls, CXX17CodePrinter):
     functions = _table("std::", inline)
 
 
-class JavaPrinter(_Shared, C99CodePrinter):
+class JavaPrinter(Dialect, C99CodePrinter):
     """Java shares C's expression syntax; only the library differs (java.lang.Math, as in the
     paper's Listing 3)."""
 
@@ -239,7 +240,7 @@ class JavaPrinter(_Shared, C99CodePrinter):
         return f"(0.5*(1.0 + {self.call('sign', self._print(expr.args[0]))}))"
 
 
-class PythonPrinter(_Shared, PythonCodePrinter):
+class PythonPrinter(Dialect, PythonCodePrinter):
     """Scalar Python on `math`. Non-integer powers use math.pow: `**` on a negative float would
     silently give a complex number."""
 
@@ -261,7 +262,7 @@ class PythonPrinter(_Shared, PythonCodePrinter):
         return f"(1.0 if {x} > 0.0 else 0.0 if {x} < 0.0 else 0.5)"
 
 
-class NumpyPrinter(_Shared, NumPyPrinter):
+class NumpyPrinter(Dialect, NumPyPrinter):
     """Element-wise NumPy (the batched path), imported as `np`."""
 
     functions = _table(
@@ -288,7 +289,7 @@ class NumpyPrinter(_Shared, NumPyPrinter):
 for _cls in (CPrinter, CppPrinter, JavaPrinter, PythonPrinter, NumpyPrinter):
     _install(_cls)
 
-DIALECTS: dict[str, type[_Shared]] = {
+DIALECTS: dict[str, type[Dialect]] = {
     "c": CPrinter,
     "cpp": CppPrinter,
     "java": JavaPrinter,
