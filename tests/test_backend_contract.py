@@ -117,7 +117,7 @@ BART = ROOT / "examples" / "listing4-bart.dcml"
 def test_every_target_has_a_backend_that_satisfies_the_contract():
     from dcml import codegen
     from dcml.codegen.backend import Backend
-    from dcml.codegen.kernels import KERNEL_NAMES
+    from dcml.codegen.kernels import KERNELS
     from dcml.symbolic import DIALECTS
 
     for target in codegen.TARGETS:
@@ -125,7 +125,7 @@ def test_every_target_has_a_backend_that_satisfies_the_contract():
         assert isinstance(backend, Backend), target
         assert backend.name == target
         assert backend.dialect in DIALECTS
-        assert list(backend.kernels) == list(KERNEL_NAMES), target
+        assert list(backend.kernels) == [spec.name for spec in KERNELS], target
 
 
 def test_the_symbolic_system_computes_exactly_the_registered_kernels():

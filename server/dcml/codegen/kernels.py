@@ -3,9 +3,9 @@
 A kernel is computed once by the symbolic layer (`System.kernel(name)`) and printed by every
 backend in the order of `KERNELS`. Its layout says where output slot k goes, the same way for
 every target: `Kernel.indices[k]` is a position in a vector of the configurations (VECTOR), a
-row-major position in a configurations × `wrt` matrix (MATRIX), or the index in y of an algebraic
-configuration recomputed in place (STATE). See the package docstring, "Adding a kernel or a
-target".
+row-major position in a matrix with a row per configuration and `Kernel.cols` columns (MATRIX),
+or the index in y of an algebraic configuration recomputed in place (STATE). See the package
+docstring, "Adding a kernel or a target".
 """
 
 from __future__ import annotations
@@ -27,14 +27,11 @@ class KernelSpec:
     #: What it computes, in a few words.
     meaning: str
     layout: Layout
-    #: For a MATRIX: what its columns are ("configurations" or "actions").
-    wrt: str | None = None
 
 
 KERNELS: tuple[KernelSpec, ...] = (
     KernelSpec("rhs", "f(y, u; p) over the whole configuration vector", Layout.VECTOR),
-    KernelSpec("jac_x", "df/dy, row-major", Layout.MATRIX, wrt="configurations"),
-    KernelSpec("jac_u", "df/du, row-major", Layout.MATRIX, wrt="actions"),
+    KernelSpec("jac_x", "df/dy, a column per configuration", Layout.MATRIX),
+    KernelSpec("jac_u", "df/du, a column per action", Layout.MATRIX),
     KernelSpec("project", "the algebraic configurations of y, recomputed from the differential ones", Layout.STATE),
 )
-KERNEL_NAMES: tuple[str, ...] = tuple(k.name for k in KERNELS)
