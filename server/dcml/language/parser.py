@@ -71,7 +71,7 @@ def describe_token(tok: Token) -> str:
         return f"name `{tok}`"
     if tok.type == "NUMBER":
         return f"number `{tok}`"
-    if tok.type in KEYWORDS or tok.type in SECTION_KEYWORDS:
+    if tok.type in KEYWORDS:
         return f"keyword `{tok}`"
     return f"`{tok}`"
 
@@ -452,9 +452,9 @@ class _Recovery:
         head = tokens[0]
         span = token_span(head).to(token_span(tokens[-1]))
         if head.type in SECTION_KEYWORDS:
-            if head.type == "PACKAGE":
-                return Section("PACKAGE", span, token_span(head), (), None, True)
             kind = SECTIONS[head.type].kind
+            if kind is None:  # PACKAGE declares no names
+                return Section(head.type, span, token_span(head), (), None, True)
             decls = []
             for prev, tok, nxt in zip(tokens, tokens[1:], [*tokens[2:], None], strict=False):
                 if tok.type == "NAME" and (prev.type in LIST_PUNCTUATION or prev is head):  # `ACTION u;` lacks `:`

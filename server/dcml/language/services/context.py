@@ -11,7 +11,7 @@ from bisect import bisect_right
 from dataclasses import dataclass
 from enum import StrEnum
 
-from ..builtins import SECTION_KEYWORDS
+from ..builtins import SECTIONS
 from ..document import Document
 from ..model import Model
 from ..statements import split
@@ -120,8 +120,9 @@ def _classify(st: list[Token], in_model: bool) -> tuple[Place, str | None, str |
     if not st:
         return Place.STATEMENT, None, None, False, None
     head = st[0].text
-    if head in SECTION_KEYWORDS:
-        if len(st) >= 2 and st[1].text == ":" and head != "PACKAGE" and st[-1].text in (":", ","):
+    section = SECTIONS.get(head)
+    if section is not None:  # a new name goes after the `:` or a `,` of a list that declares names
+        if len(st) >= 2 and st[1].text == ":" and section.kind is not None and st[-1].text in (":", ","):
             return Place.DECLARATION, head, None, False, None
         return Place.NOTHING, None, None, False, None
     if st[0].type is not T.NAME or st[0].is_keyword:

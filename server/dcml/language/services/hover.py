@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..builtins import CONSTANTS, FUNCTIONS, Function, Kind
+from ..builtins import CONSTANTS, FUNCTIONS, MODEL_KEYWORDS, Function, Kind
 from ..document import Document
 from ..model import Model, Role
 from ..syntax import Decl
@@ -55,7 +55,7 @@ def hover(document: Document, offset: int) -> HoverText | None:
     name = text[start:end]
     if inside and model is not None:
         name_span = model.absolute(model.syntax.name_span)
-        if name in ("BEGIN", "END") or (name_span.offset == start and name_span.end_offset == end):
+        if name in MODEL_KEYWORDS or (name_span.offset == start and name_span.end_offset == end):
             return HoverText(model_markdown(model), start, end)
     if name in KEYWORD_DOCS:
         return HoverText(f"**{name}** — {KEYWORD_DOCS[name]}", start, end)
