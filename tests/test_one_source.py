@@ -31,16 +31,16 @@ def literal_strings(node: ast.AST) -> set[str]:
     return set()
 
 
-def test_the_section_keywords_are_listed_only_in_builtins():
-    """A tuple, list or set literal naming two section keywords or more is a second copy of the
-    section table (`builtins.SECTIONS`): read the table instead."""
+def test_the_keywords_are_listed_only_in_builtins():
+    """A tuple, list or set literal naming two section keywords or more, or `BEGIN` and `END`, is
+    a second copy of the keyword table (`builtins.SECTIONS`, `MODEL_KEYWORDS`): read it instead."""
     sections = set(SECTION_ORDER)
     offenders = [
         f"{name}:{node.lineno}"
         for name, tree in modules()
         if name != "language/builtins.py"
         for node in ast.walk(tree)
-        if len(literal_strings(node) & sections) >= 2
+        if len(literal_strings(node) & sections) >= 2 or {"BEGIN", "END"} <= literal_strings(node)
     ]
     assert offenders == []
 
