@@ -5,7 +5,8 @@ A model goes through these stages (as Langium's document states do):
     parsed    its syntax tree                 the core's parser        } done by `Analyzer`, which keeps
     checked   the `Model`, with diagnostics   the core's checker       } them per document, by model text
     lowered   its symbolic `System`           registered by dcml.symbolic (`dcml.symbolic.stages`)
-    ...       e.g. "python-class"             registered by dcml.numeric (the generated class, loaded)
+    python-class  the generated Python class  registered by dcml.numeric (loaded in memory)
+    highlighted   semantic tokens             registered by services/highlight.py (callers without a cache)
     analysed  control-affine split, brackets  to be registered by the analysis layer
 
 The stages after "checked" live here, in ONE cache shared by every layer (code generation, numeric
