@@ -10,7 +10,7 @@ from lark import Token, Transformer
 
 from .builtins import Kind
 from .positions import Span, token_span
-from .syntax import Binary, Call, Decl, Derivative, Equation, ModelSyntax, Name, Number, Section, Unary
+from .syntax import Binary, Bounds, Call, Decl, Derivative, Equation, ModelSyntax, Name, Number, Section, Unary
 
 #: Deeper expressions are refused: downstream walkers (SymPy, code generators) may recurse.
 MAX_DEPTH = 256
@@ -109,10 +109,33 @@ class Builder(Transformer):
 
     def const(self, children):
         name = children[0]
-        number = children[-1]
-        sign = str(children[1]) if len(children) == 3 else ""
+        number, periodic, bounds = children[-3:]
+        sign = str(children[1]) if len(children) == 5 else ""
         value = -float(number) if sign == "-" else float(number)
-        return Decl(str(name), token_span(name), Kind.CONST, None, value, sign + str(number))
+        if periodic is None and bounds is None:
+            return Decl(str(name), token_span(name), Kind.CONST, None, value, sign + str(number))
+        return Decl(
+            str(name),
+            token_span(name),
+            Kind.CONST,
+            None,
+            value,
+            sign + str(number),
+            bounds=bounds,
+            periodic=periodic is not None,
+            periodic_span=None if periodic is None else token_span(periodic),
+        )
+
+    def decl(self, children):
+        # (name token, default, `periodic` token, bounds): the section knows the kind.
+        return children
+
+    def default(self, children):
+        return children[0]
+
+    def bounds(self, children):
+        in_, _lsqb, lower, upper, close = children
+        return Bounds(lower, upper, None, None, close.type == "RPAR", token_span(in_).to(token_span(close)))
 
     def package_name(self, children):
         return ".".join(str(t) for t in children), token_span(children[0]).to(token_span(children[-1]))
@@ -126,7 +149,20 @@ class Builder(Transformer):
         keyword, names, semi = children
         kind = Kind(str(keyword))
         kspan = token_span(keyword)
-        decls = tuple(Decl(str(t), token_span(t), kind) for t in names)
+        decls = tuple(
+            Decl(str(t), token_span(t), kind)
+            if default is None and periodic is None and bounds is None
+            else Decl(
+                str(t),
+                token_span(t),
+                kind,
+                default=default,
+                bounds=bounds,
+                periodic=periodic is not None,
+                periodic_span=None if periodic is None else token_span(periodic),
+            )
+            for t, default, periodic, bounds in names
+        )
         return Section(kind.value, kspan.to(token_span(semi)), kspan, decls)
 
     def const_section(self, children):

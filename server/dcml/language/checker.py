@@ -8,12 +8,13 @@ the position index, so hover, rename and completion never re-walk the syntax.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from types import MappingProxyType
 
 from .builtins import CONSTANTS, DERIVATIVE, FUNCTIONS, REQUIRED_SECTIONS, SECTION_ORDER, Kind
 from .codes import UNUSED_BY_KIND
 from .diagnostics import Diagnostic
-from .folding import LARGEST, fold
+from .folding import LARGEST, evaluate, fold
 from .model import Model, Occurrence, PositionIndex, Role
 from .positions import Span
 from .quoting import quote
@@ -54,6 +55,7 @@ class _Checker:
         self.declare(declarations)
         equation_for = self.check_targets(equations)
         constants = self.check_constants(declarations)
+        declarations = self.check_declared_values(declarations, constants)
         for eq in equations:
             if eq.expr is not None:
                 self.check_values(self.check_expression(eq), constants)
@@ -178,6 +180,47 @@ class _Checker:
                     name=decl.name,
                 )
         return constants
+
+    def check_declared_values(self, declarations: tuple[Decl, ...], constants: dict[str, float]) -> tuple[Decl, ...]:
+        """Resolve and fold each declaration's default and limits; the declarations with their
+        values (the symbol table now holds these)."""
+        out: list[Decl] = []
+        for decl in declarations:
+            if decl.default is None and decl.bounds is None:
+                out.append(decl)
+                continue
+            default_value = self.declared_value(decl.default, constants)
+            bounds = decl.bounds
+            if bounds is not None:
+                bounds = replace(
+                    bounds,
+                    lower_value=self.declared_value(bounds.lower, constants),
+                    upper_value=self.declared_value(bounds.upper, constants),
+                )
+            folded = replace(decl, default_value=default_value, bounds=bounds)
+            if self.symbols.get(decl.name) is decl:
+                self.symbols[decl.name] = folded
+            out.append(folded)
+        return tuple(out)
+
+    def declared_value(self, expr: Expr | None, constants: dict[str, float]) -> float | None:
+        """The value of a default or limit expression (None when it has none); its names join the
+        position index as uses."""
+        if expr is None:
+            return None
+        nodes = list(walk(expr))
+        for node in nodes:
+            if isinstance(node, Name):
+                name = node.name
+                if name in self.symbols:
+                    self.occurrences.append(Occurrence(name, node.span, Role.USE))
+                    self.used.add(name)
+                elif name in CONSTANTS:
+                    self.occurrences.append(Occurrence(name, node.span, Role.CONSTANT))
+            elif isinstance(node, Call) and node.function in FUNCTIONS:
+                self.occurrences.append(Occurrence(node.function, node.function_span, Role.FUNCTION))
+        value, _problems = evaluate(nodes, constants)
+        return value
 
     def check_values(self, nodes: list[Expr], constants: dict[str, float]) -> None:
         for node, reason in fold(nodes, constants):

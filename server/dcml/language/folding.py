@@ -64,6 +64,12 @@ def fold(nodes: list[Expr], constants: Mapping[str, float]) -> list[Problem]:
     """The parts of an expression that have no finite real value; `nodes` is the expression's
     `walk` (parents before children). Each failure is reported once: an expression around a failed
     part is not reported again. A division by a literal zero is left to its own warning."""
+    return evaluate(nodes, constants)[1]
+
+
+def evaluate(nodes: list[Expr], constants: Mapping[str, float]) -> tuple[float | None, list[Problem]]:
+    """The value of a whole expression (`nodes`, its `walk`), None when some part of it is not a
+    constant or has no finite real value, and the problems `fold` reports."""
     problems: list[Problem] = []
     # In reverse, a walk lists every node after all of its descendants, and a node's children
     # come out of a stack in their order: a stack machine evaluates it in one pass, no recursion.
@@ -102,7 +108,7 @@ def fold(nodes: list[Expr], constants: Mapping[str, float]) -> list[Problem]:
                 problems.append(Problem(node, reason))
         else:  # d(x)
             push(None)
-    return problems
+    return (stack[0] if len(stack) == 1 else None), problems
 
 
 def _apply(node: Expr, args: list[float]) -> tuple[float | None, str]:

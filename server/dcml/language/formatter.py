@@ -50,9 +50,9 @@ INDENT = "    "
 _COMMENTS = frozenset({"LINE_COMMENT", "BLOCK_COMMENT"})
 _OPERATORS = frozenset({"PLUS", "MINUS", "STAR", "SLASH", "CARET"})
 #: After one of these, `+` or `-` is a sign rather than a binary operator.
-_SIGN_CONTEXT = _OPERATORS | {"EQUAL", "LPAR", "COMMA"}
-_NO_SPACE_BEFORE = frozenset({"RPAR", "COMMA", "SEMI", "DOT"})
-_NO_SPACE_AFTER = frozenset({"LPAR", "DOT"})
+_SIGN_CONTEXT = _OPERATORS | {"EQUAL", "LPAR", "LSQB", "COMMA"}
+_NO_SPACE_BEFORE = frozenset({"RPAR", "RSQB", "COMMA", "SEMI", "DOT"})
+_NO_SPACE_AFTER = frozenset({"LPAR", "LSQB", "DOT"})
 #: `f(` and `d(`: no space before the parenthesis.
 _CALLEES = frozenset({"NAME", "DERIV"})
 

@@ -29,6 +29,11 @@ class LalrDriver:
         lalr = lark_parser.parser.parser
         table = lalr._parse_table
         callbacks = lalr.parser.callbacks
+        # Contextual keywords: terminals the parser knows and the lexer does not (`%declare`d in the
+        # grammar), each the word of its name in lower case; the lexer gives them as NAME.
+        lexed = {t.name for t in lark_parser.lexer_conf.terminals}
+        known = {s for actions in table.states.values() for s in actions if s.isupper() and s != "$END"}
+        self.contextual: dict[str, str] = {t.lower(): t for t in sorted(known - lexed)}
         self.start_states = table.start_states
         self.end_states = table.end_states
         self.rows: dict = {}
@@ -51,6 +56,7 @@ class LalrDriver:
         """Parse `tokens` from the start symbol `start`; raise ParseError at the first bad token
         (index len(tokens) means the input ended too early)."""
         rows = self.rows
+        contextual = self.contextual
         end_state = self.end_states[start]
         states = [self.start_states[start]]
         values: list = []
@@ -59,9 +65,16 @@ class LalrDriver:
         for index, tok in enumerate([*tokens, eof]):
             kind = tok.type
             while True:
-                action = rows[states[-1]].get(kind)
+                row = rows[states[-1]]
+                action = row.get(kind)
                 if action is None:
-                    raise ParseError(index, tok, self.expected[states[-1]])
+                    # A name where no name can stand may be a contextual keyword (`in`, `periodic`).
+                    word = contextual.get(tok.value) if kind == "NAME" else None
+                    if word is None or word not in row:
+                        raise ParseError(index, tok, self.expected[states[-1]])
+                    tok = Token.new_borrow_pos(word, tok.value, tok)
+                    kind = word
+                    continue
                 shift, arg = action
                 if shift:
                     states.append(arg)

@@ -8,6 +8,7 @@ so an unchanged model can be reused after edits elsewhere by moving its origin o
 from __future__ import annotations
 
 import copy
+import math
 from bisect import bisect_right
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -151,6 +152,27 @@ class Model:
     def variables(self) -> tuple[Decl, ...]:
         return self.of_kind(Kind.VAR)
 
+    # -- values, limits, angles (declaration order) ------------------------------------------------
+    @property
+    def param_defaults(self) -> tuple[float | None, ...]:
+        """Each parameter's default value, None where it has none (or it cannot be computed)."""
+        return tuple(p.default_value for p in self.params)
+
+    @property
+    def action_bounds(self) -> tuple[tuple[float, float], ...]:
+        """Each action's (lower, upper) limits, ±inf where unbounded."""
+        return tuple(_interval(a) for a in self.actions)
+
+    @property
+    def config_bounds(self) -> tuple[tuple[float, float], ...]:
+        """Each configuration's (lower, upper) limits, ±inf where unbounded; a periodic one without
+        limits wraps into [-pi, pi)."""
+        return tuple(_interval(c) for c in self.configs)
+
+    @property
+    def periodic_configs(self) -> tuple[Decl, ...]:
+        return tuple(c for c in self.configs if c.periodic)
+
     def state_index(self, name: str) -> int | None:
         for i, decl in enumerate(self.configs):
             if decl.name == name:
@@ -200,3 +222,8 @@ class Model:
 
     def contains(self, offset: int) -> bool:
         return self.absolute(self.span).contains(offset)
+
+
+def _interval(decl: Decl) -> tuple[float, float]:
+    found = decl.range
+    return (-math.inf, math.inf) if found is None else found

@@ -8,6 +8,7 @@ that the walkers downstream (checker, SymPy conversion, code generators) stay wi
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -87,8 +88,24 @@ def walk(expr: Expr) -> Iterator[Expr]:
 
 
 @dataclass(frozen=True, slots=True)
+class Bounds:
+    """`in [lower, upper]` (or `[lower, upper)`, `upper_open`): a declared name's limits. The values
+    are the folded expressions (None until the checker folds them, or when they cannot be computed:
+    the checker says why). `span` runs from `in` to the closing bracket."""
+
+    lower: Expr
+    upper: Expr
+    lower_value: float | None
+    upper_value: float | None
+    upper_open: bool
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
 class Decl:
-    """A declared name. Constants carry their value."""
+    """A declared name. Constants carry their value; any name may carry a default (`= expr`, meant
+    for parameters), `periodic` (meant for configurations) and limits (`in [lo, hi]`): the checker
+    reports each where it does not belong."""
 
     name: str
     span: Span
@@ -96,6 +113,33 @@ class Decl:
     doc: str | None = None
     value: float | None = None
     value_text: str | None = None
+    default: Expr | None = None
+    #: The default folded to a number (None when there is none or it cannot be computed).
+    default_value: float | None = None
+    bounds: Bounds | None = None
+    periodic: bool = False
+    periodic_span: Span | None = None
+
+    @property
+    def range(self) -> tuple[float, float] | None:
+        """The numeric interval the value lies in: the limits, else [-pi, pi) for a periodic name;
+        None when unbounded (or the limits cannot be computed)."""
+        bounds = self.bounds
+        if bounds is not None:
+            if bounds.lower_value is None or bounds.upper_value is None:
+                return None
+            return bounds.lower_value, bounds.upper_value
+        if self.periodic:
+            return -math.pi, math.pi
+        return None
+
+    def expressions(self) -> Iterator[Expr]:
+        """The default and limit expressions, in text order."""
+        if self.default is not None:
+            yield self.default
+        if self.bounds is not None:
+            yield self.bounds.lower
+            yield self.bounds.upper
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,0 +1,124 @@
+"""Parameter values, limits and angles: the syntax, the IR (`Decl.default`, `.bounds`, `.periodic`,
+`Model.param_defaults` …), the position index over their expressions, and the checker's codes
+DCML701–708."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from dcml.language import Role, analyze
+from dcml.language.syntax import Bounds, Number
+from dcml_test_helpers import codes, find, position, seed_paths
+
+ROBOT = """BEGIN Robot
+ACTION : v in [-1, 1], w;
+PARAM : L = 2.5, r = g / 100 in [0.01, 0.2], m;
+CONST : g = 9.81;
+CONFIG : x, theta periodic, psi periodic in [0, 2 * pi), phi in [-0.6, 0.6];
+d(x) = v * L * r * m * cos(theta);
+d(theta) = w;
+d(psi) = w * sin(psi);
+d(phi) = w + x;
+END;
+"""
+
+
+def robot():
+    doc = analyze(ROBOT)
+    assert not doc.errors, doc.errors
+    return doc.models[0]
+
+
+# -- the IR ---------------------------------------------------------------------------------------
+
+
+def test_defaults_are_kept_as_expressions_and_folded() -> None:
+    m = robot()
+    L, r, mass = m.params
+    assert isinstance(L.default, Number) and L.default.text == "2.5" and L.default_value == 2.5
+    assert r.default_value == pytest.approx(0.0981)  # folded through the constant g
+    assert mass.default is None and mass.default_value is None
+    assert m.param_defaults == (2.5, pytest.approx(0.0981), None)
+
+
+def test_bounds_carry_expressions_values_and_the_span_from_in_to_the_bracket() -> None:
+    m = robot()
+    v = m.symbols["v"]
+    assert isinstance(v.bounds, Bounds)
+    assert (v.bounds.lower_value, v.bounds.upper_value, v.bounds.upper_open) == (-1.0, 1.0, False)
+    span = m.absolute(v.bounds.span)
+    assert ROBOT[span.offset : span.end_offset] == "in [-1, 1]"
+    psi = m.symbols["psi"]
+    assert psi.bounds.upper_open and psi.bounds.upper_value == pytest.approx(2 * math.pi)
+    span = m.absolute(psi.bounds.span)
+    assert ROBOT[span.offset : span.end_offset] == "in [0, 2 * pi)"
+
+
+def test_periodic_flags_spans_and_ranges() -> None:
+    m = robot()
+    theta = m.symbols["theta"]
+    assert theta.periodic and not m.symbols["x"].periodic
+    span = m.absolute(theta.periodic_span)
+    assert ROBOT[span.offset : span.end_offset] == "periodic"
+    assert theta.range == (-math.pi, math.pi)  # a periodic configuration without limits
+    assert m.symbols["x"].range is None
+    assert [c.name for c in m.periodic_configs] == ["theta", "psi"]
+    assert m.config_bounds == (
+        (-math.inf, math.inf),
+        (-math.pi, math.pi),
+        (0.0, pytest.approx(2 * math.pi)),
+        (-0.6, 0.6),
+    )
+    assert m.action_bounds == ((-1.0, 1.0), (-math.inf, math.inf))
+
+
+def test_names_in_defaults_and_limits_are_uses_in_the_position_index() -> None:
+    m = robot()
+    g_use = find(ROBOT, "g / 100")
+    hit = m.occurrence_at(g_use)
+    assert hit is not None and (hit.name, hit.role, hit.equation) == ("g", Role.USE, None)
+    assert [o.role for o in m.occurrences_of("g")] == [Role.USE, Role.DECLARATION]
+    pi_use = find(ROBOT, "pi)")
+    assert m.occurrence_at(pi_use).role is Role.CONSTANT
+    assert "DCML503" not in codes(analyze(ROBOT).diagnostics)  # g is used by r's default
+
+
+def test_in_and_periodic_are_still_names() -> None:
+    text = (
+        "BEGIN M\nACTION : in in [0, 1];\nPARAM : periodic periodic = 1;\nCONFIG : x;\nVAR : k;\n"
+        "k = in * periodic;\nd(x) = k;\nEND;\n"
+    )
+    doc = analyze(text)
+    # `periodic periodic = 1` puts the default after `periodic`: a syntax error, as the order says
+    assert codes(doc.errors) == ["DCML101"]
+    text = "BEGIN M\nACTION : in in [0, 1];\nPARAM : periodic = 1;\nCONFIG : x;\nd(x) = in * periodic;\nEND;\n"
+    doc = analyze(text)
+    assert not doc.errors, doc.errors
+    m = doc.models[0]
+    assert m.symbols["in"].bounds.upper_value == 1.0 and m.symbols["periodic"].default_value == 1.0
+
+
+def test_a_default_may_read_a_constant_named_in() -> None:
+    text = "BEGIN M\nACTION : u;\nPARAM : k = in in [0, in];\nCONST : in = 2;\nCONFIG : x;\nd(x) = k * u;\nEND;\n"
+    doc = analyze(text)
+    assert not doc.errors, doc.errors
+    k = doc.models[0].symbols["k"]
+    assert (k.default_value, k.range) == (2.0, (0.0, 2.0))
+
+
+def test_the_paper_listings_have_no_values_limits_or_angles() -> None:
+    for path in seed_paths():
+        m = analyze(path.read_text(encoding="utf-8")).models[0]
+        assert all(d.default is None and d.bounds is None and not d.periodic for d in m.declarations)
+        assert all(v is None for v in m.param_defaults)
+        assert all(b == (-math.inf, math.inf) for b in m.config_bounds + m.action_bounds)
+
+
+def test_missing_comma_is_still_repaired() -> None:
+    text = "BEGIN M\nACTION : v w;\nCONFIG : x;\nd(x) = v + w;\nEND;\n"
+    doc = analyze(text)
+    assert [(d.code, d.span.line, d.span.column, d.message) for d in doc.errors] == [
+        ("DCML101", *position(text, find(text, "w;")), "missing `,` between `v` and `w` in the ACTION list")
+    ]
+    assert [a.name for a in doc.models[0].actions] == ["v", "w"]
