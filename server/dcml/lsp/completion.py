@@ -27,7 +27,7 @@ _KINDS = {
 def register(server: DcmlServer) -> None:
     @server.feature(
         types.TEXT_DOCUMENT_COMPLETION,
-        types.CompletionOptions(trigger_characters=["(", ",", ":"], resolve_provider=False),
+        types.CompletionOptions(trigger_characters=["(", ",", ":", "["], resolve_provider=False),
     )
     @guarded(lambda: types.CompletionList(is_incomplete=False, items=[]))
     def complete(ls: DcmlServer, params: types.CompletionParams) -> types.CompletionList:

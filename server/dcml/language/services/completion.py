@@ -3,7 +3,9 @@
 Only what is valid at the cursor is offered: the section keywords that may still come there (in
 the paper's order), the names an expression may read, configuration variables after `d(`, the
 equations still missing at the start of a statement, the undeclared names when a declaration list
-is being written, functions with their signature, and a model skeleton between models.
+is being written, what may follow a declared name (`= `, `periodic`, `in [`, as its section
+allows), only constants and functions in a default or a limit, functions with their signature, and
+a model skeleton between models.
 """
 
 from __future__ import annotations
@@ -87,6 +89,10 @@ def completions_for(document: Document, ctx: Context) -> list[Completion]:
         return []
     if place is Place.DECLARATION:
         return _new_names(model, ctx.section or "", document.text)
+    if place is Place.DECLARED:
+        return _clauses(Kind(ctx.section or ""), ctx.follows)
+    if place is Place.VALUE:
+        return _constant_operands(model)
     if place is Place.DERIVATIVE_TARGET:
         return [_name(d, model) for d in model.configs if not _has_equation(model, d.name, ctx.offset)]
     if place is Place.DERIVATIVE:
@@ -203,6 +209,54 @@ def _new_names(model: Model, section: str, text: str) -> list[Completion]:
     return items
 
 
+#: Which sections each clause after a declared name belongs in (the checker reports the others).
+_CLAUSE_KINDS = {
+    "=": frozenset({Kind.PARAM}),
+    "periodic": frozenset({Kind.CONFIG}),
+    "in": frozenset({Kind.ACTION, Kind.CONFIG, Kind.PARAM}),
+}
+
+
+def _clauses(kind: Kind, follows: tuple[str, ...]) -> list[Completion]:
+    """What may follow a declared name there: `= ` (a parameter's default), `periodic` (an angle),
+    `in [` (limits; `[lo, hi)` once the name is periodic, the range it wraps into)."""
+    items = []
+    for clause in follows:
+        if kind not in _CLAUSE_KINDS[clause]:
+            continue
+        if clause == "=":
+            items.append(Completion("=", ItemKind.KEYWORD, "default value", _CLAUSE_DOCS["="], "= ", "= ${1:0}"))
+        elif clause == "periodic":
+            items.append(Completion("periodic", ItemKind.KEYWORD, "an angle: wraps", _CLAUSE_DOCS["periodic"], group=1))
+        else:
+            periodic = "periodic" not in follows and kind is Kind.CONFIG  # `periodic` already written
+            snippet = "in [${1:-pi}, ${2:pi})" if periodic else "in [${1:lo}, ${2:hi}]"
+            detail = "the range it wraps into" if periodic else "limits (a closed interval)"
+            items.append(Completion("in [", ItemKind.KEYWORD, detail, _CLAUSE_DOCS["in"], "in [", snippet, "in", 2))
+    return items
+
+
+_CLAUSE_DOCS = {
+    "=": "The parameter's default value, a constant expression: `L = 2.5`, `r = 0.1 * L0`.",
+    "periodic": "The configuration is an angle: its value wraps into [-π, π), or into the range given "
+    "with `in [lo, hi)`.",
+    "in": "Limits, constant expressions: `in [lo, hi]`; a periodic configuration's range is `in [lo, hi)`.",
+}
+
+
+def _constant_operands(model: Model) -> list[Completion]:
+    """A default or a limit is a constant expression: the model's constants, `pi`, `e` and functions."""
+    return [_name(d, model) for d in model.constants] + _builtins()
+
+
+def _builtins() -> list[Completion]:
+    """The predefined constants and the functions."""
+    items = [
+        Completion(name, ItemKind.BUILTIN_CONSTANT, f"= {c.value:.6g}", c.doc, group=2) for name, c in CONSTANTS.items()
+    ]
+    return items + [function_completion(fn) for fn in FUNCTIONS.values()]
+
+
 def _name(decl, model: Model) -> Completion:
     return Completion(decl.name, _DECL_KINDS[decl.kind], kind_label(model, decl), decl.doc or "")
 
@@ -222,11 +276,7 @@ def _operands(model: Model, ctx: Context) -> list[Completion]:
         for d in model.configs
         if d.name != own or ctx.derivative
     ]
-    items += [
-        Completion(name, ItemKind.BUILTIN_CONSTANT, f"= {c.value:.6g}", c.doc, group=2) for name, c in CONSTANTS.items()
-    ]
-    items += [function_completion(fn) for fn in FUNCTIONS.values()]
-    return items
+    return items + _builtins()
 
 
 def function_completion(fn) -> Completion:

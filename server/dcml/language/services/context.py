@@ -8,7 +8,7 @@ start of the enclosing model (or the end of the previous one) to the cursor.
 from __future__ import annotations
 
 from bisect import bisect_right
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 
 from ..builtins import SECTIONS
@@ -23,6 +23,8 @@ class Place(StrEnum):
     TOP = "top"  # between models: a new model may start
     STATEMENT = "statement"  # start of a statement inside a model
     DECLARATION = "declaration"  # a new name in a section's list
+    DECLARED = "declared"  # after a declared name (or its default, or `periodic`): what may follow it
+    VALUE = "value"  # an operand in a default or a limit: a constant expression
     DERIVATIVE_TARGET = "derivative-target"  # `d(|` at the start of an equation
     DERIVATIVE = "derivative"  # `d(|` inside an expression
     EXPRESSION = "expression"  # an operand inside an expression
@@ -46,8 +48,12 @@ class Context:
     #: The identifier being typed, ending at the cursor, and where it starts.
     prefix: str = ""
     prefix_start: int = 0
-    #: DECLARATION: the section keyword.
+    #: DECLARATION, DECLARED, VALUE: the section keyword.
     section: str | None = None
+    #: DECLARED, VALUE: the name being declared; DECLARED: the clauses that may still follow it, in
+    #: their order (`=`, `periodic`, `in`: the grammar's, whatever the section; completion filters).
+    declared: str | None = None
+    follows: tuple[str, ...] = ()
     #: Inside an equation: its target and whether it is `d(target)`.
     target: str | None = None
     derivative: bool = False
@@ -90,8 +96,8 @@ def context_at(document: Document, offset: int) -> Context:
         elif last.type is T.NUMBER or last.text == ".":
             return Context(Place.NOTHING, offset, model)
     in_model, statement = _statement(toks, inside)
-    place, section, target, derivative, call = _classify(statement, in_model)
-    return Context(place, offset, model if inside else None, prefix, prefix_start, section, target, derivative, call)
+    found = _classify(statement, in_model)
+    return replace(found, offset=offset, model=model if inside else None, prefix=prefix, prefix_start=prefix_start)
 
 
 def _statement(toks: list[Token], inside: bool) -> tuple[bool, list[Token]]:
@@ -114,37 +120,102 @@ def _terminal(tok: Token) -> str:
     return tok.terminal
 
 
-def _classify(st: list[Token], in_model: bool) -> tuple[Place, str | None, str | None, bool, Call | None]:
+def _classify(st: list[Token], in_model: bool) -> Context:
+    """Where the end of statement `st` is (offset, model and prefix are filled in by the caller)."""
     if not in_model:
-        return Place.TOP, None, None, False, None
+        return Context(Place.TOP, 0)
     if not st:
-        return Place.STATEMENT, None, None, False, None
+        return Context(Place.STATEMENT, 0)
     head = st[0].text
     section = SECTIONS.get(head)
-    if section is not None:  # a new name goes after the `:` or a `,` of a list that declares names
-        if len(st) >= 2 and st[1].text == ":" and section.kind is not None and st[-1].text in (":", ","):
-            return Place.DECLARATION, head, None, False, None
-        return Place.NOTHING, None, None, False, None
+    if section is not None:
+        if len(st) >= 2 and st[1].text == ":" and section.kind is not None:
+            return _declaration(head, st[2:])
+        return Context(Place.NOTHING, 0)
     if st[0].type is not T.NAME or st[0].is_keyword:
-        return Place.NOTHING, None, None, False, None
+        return Context(Place.NOTHING, 0)
     derivative = head == "d" and len(st) >= 2 and st[1].text == "("
     if derivative:
         if len(st) == 2:
-            return Place.DERIVATIVE_TARGET, None, None, True, None
+            return Context(Place.DERIVATIVE_TARGET, 0, derivative=True)
         target = st[2].text if st[2].type is T.NAME else None
     else:
         target = head
     equal = next((i for i, t in enumerate(st) if t.text == "="), None)
     if equal is None:
-        return Place.NOTHING, None, None, False, None
+        return Context(Place.NOTHING, 0)
     expr = st[equal + 1 :]
     call = _call(expr)
     last = expr[-1] if expr else st[equal]
     if last.text not in _OPERAND_BEFORE:
-        return Place.NOTHING, None, target, derivative, call
-    if last.text == "(" and len(expr) >= 2 and expr[-2].text == "d":
-        return Place.DERIVATIVE, None, target, derivative, call
-    return Place.EXPRESSION, None, target, derivative, call
+        place = Place.NOTHING
+    elif last.text == "(" and len(expr) >= 2 and expr[-2].text == "d":
+        place = Place.DERIVATIVE
+    else:
+        place = Place.EXPRESSION
+    return Context(place, 0, target=target, derivative=derivative, call=call)
+
+
+#: What may follow each part of a declaration, `name [= default] [periodic] [in interval]`.
+_FOLLOWS = {"name": ("=", "periodic", "in"), "default": ("periodic", "in"), "periodic": ("in",)}
+_CONTEXTUAL = ("periodic", "in")
+
+
+def _declaration(section: str, toks: list[Token]) -> Context:
+    """The end of a declaration list (the tokens after `SECTION :`), read as the parser reads it:
+    entries separated by top-level commas, `in` and `periodic` keywords only right after a name or
+    a complete default, a comma inside `(…)` or `[…]` separating arguments or the two limits."""
+    part = "start"  # start (a new name goes here), name, default, periodic, in, interval, closed, broken
+    name: str | None = None
+    brackets: list[str] = []  # the open `(` and `[`
+    expr: list[Token] = []  # the default or limit expression being read
+    for tok in toks:
+        text = tok.text
+        if brackets:
+            if text in ("(", "["):
+                brackets.append(text)
+            elif text in (")", "]"):
+                brackets.pop()
+                if not brackets and part == "interval":
+                    part = "closed"
+            expr.append(tok)
+            continue
+        if text == ",":
+            part, name, expr = "start", None, []
+        elif part == "start":
+            part, name = ("name", tok.text) if tok.type is T.NAME and not tok.is_keyword else ("broken", None)
+        elif text == "=" and part == "name":
+            part, expr = "default", []
+        elif text in _CONTEXTUAL and part in _FOLLOWS and text in _FOLLOWS[part] and _complete(part, expr):
+            part = text
+        elif text == "[" and part == "in":
+            part, expr = "interval", []
+            brackets.append("[")
+        elif part == "default":
+            if text == "(":
+                brackets.append(text)
+            expr.append(tok)
+        else:
+            part = "broken"
+    if brackets:
+        if not expr or expr[-1].text in _OPERAND_BEFORE or expr[-1].text == "[":
+            return Context(Place.VALUE, 0, section=section, declared=name, call=_call(expr))
+        return Context(Place.NOTHING, 0, section=section, declared=name, call=_call(expr))
+    if part == "start":
+        return Context(Place.DECLARATION, 0, section=section)
+    if part == "default" and not _complete(part, expr):
+        # A constant's value is a number, not an expression: nothing to offer there.
+        operand = section != "CONST" and (not expr or expr[-1].text in _OPERAND_BEFORE)
+        place = Place.VALUE if operand else Place.NOTHING
+        return Context(place, 0, section=section, declared=name)
+    if part in _FOLLOWS:
+        return Context(Place.DECLARED, 0, section=section, declared=name, follows=_FOLLOWS[part])
+    return Context(Place.NOTHING, 0, section=section, declared=name)
+
+
+def _complete(part: str, expr: list[Token]) -> bool:
+    """True when a default being read ends with a complete operand (so a keyword may follow)."""
+    return part != "default" or (bool(expr) and expr[-1].text not in _OPERAND_BEFORE)
 
 
 def _call(expr: list[Token]) -> Call | None:

@@ -9,6 +9,7 @@ from ..model import Model, Role
 from ..syntax import Decl
 
 _ALL_KINDS = frozenset(Kind)
+_CONSTANT = frozenset({Kind.CONST})
 _DERIVATIVE_BEFORE = re.compile(r"\bd\s*\(\s*$")
 
 
@@ -29,9 +30,11 @@ def uses(model: Model, name: str) -> int:
 
 def undeclared_uses(model: Model, text: str) -> dict[str, frozenset[Kind]]:
     """Each name the model uses without declaring it, with the kinds that could declare it:
-    only a configuration variable has `d(…)`, only configurations and variables are assigned."""
+    only a configuration variable has `d(…)`, only configurations and variables are assigned, only
+    a constant may stand in a default or a limit."""
     found: dict[str, frozenset[Kind]] = {}
     targets = {eq.target_span for eq in model.equations}
+    values = [expr.span for decl in model.declarations for expr in decl.expressions()]
     for diag in model.diagnostics:
         if diag.code != "DCML302" or not diag.data.get("name"):
             continue
@@ -41,6 +44,8 @@ def undeclared_uses(model: Model, text: str) -> dict[str, frozenset[Kind]]:
             kinds = frozenset({Kind.CONFIG})
         elif diag.span in targets:
             kinds = frozenset({Kind.CONFIG, Kind.VAR})
+        elif any(span.offset <= diag.span.offset < span.end_offset for span in values):
+            kinds = _CONSTANT
         else:
             kinds = _ALL_KINDS
         found[name] = found.get(name, _ALL_KINDS) & kinds

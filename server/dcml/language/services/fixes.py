@@ -83,6 +83,10 @@ def fixes_for(document: Document, diag: Diagnostic) -> list[Fix]:
         fix = reorder_sections(document, model, diag)
         if fix is not None:
             found.append(fix)
+    elif code == "DCML707" and data.get("name") in model.symbols:
+        decl = model.symbols[data["name"]]
+        if not decl.periodic:
+            found.append(mark_periodic(document, model, decl, diag))
     elif code == "DCML206":
         section = _item_at(model, diag.span.offset)
         if isinstance(section, Section):
@@ -282,8 +286,14 @@ def _word(ch: str) -> bool:
 
 
 def _entry_end(text: str, model: Model, decl: Decl) -> int:
-    """Where a list entry ends: after the value of a constant."""
+    """Where a list entry ends: after a constant's value, a default, `periodic` or the limits."""
     end = model.absolute(decl.span).end_offset
+    if decl.bounds is not None:
+        return model.absolute(decl.bounds.span).end_offset
+    if decl.periodic_span is not None:
+        return model.absolute(decl.periodic_span).end_offset
+    if decl.default is not None:
+        return model.absolute(decl.default.span).end_offset
     if decl.kind is not Kind.CONST:
         return end
     for tok in code_tokens(text, end, min(len(text), end + 200)):
@@ -291,6 +301,13 @@ def _entry_end(text: str, model: Model, decl: Decl) -> int:
             continue
         return tok.end if tok.type is T.NUMBER else end
     return end
+
+
+def mark_periodic(document: Document, model: Model, decl: Decl, diag: Diagnostic | None = None) -> Fix:
+    """`theta` -> `theta periodic`: the word goes after the name (and a default, were there one),
+    before any limits, the order of a declaration."""
+    at = model.absolute(decl.default.span if decl.default is not None else decl.span).end_offset
+    return Fix(f"Mark `{decl.name}` periodic", (Edit(at, at, " periodic"),), diag, preferred=True)
 
 
 # -- equations -------------------------------------------------------------------------------------

@@ -99,6 +99,7 @@ def _plain(text: str, start: int, end: int) -> list[Found]:
 def _classified(text: str, start: int, end: int, model) -> list[Found]:
     out: list[Found] = []
     append = out.append
+    contextual = _contextual_keywords(model) if model is not None else frozenset()
     for tok in tokens(text, start, end):
         kind = tok.type
         if kind is T.COMMENT:
@@ -111,11 +112,25 @@ def _classified(text: str, start: int, end: int, model) -> list[Found]:
                 append((tok.start, len(word), TokenType.KEYWORD, 0))
             elif word == "d" and _opens(text, tok.end):
                 append((tok.start, 1, TokenType.KEYWORD, 0))
+            elif tok.start in contextual:
+                append((tok.start, len(word), TokenType.KEYWORD, 0))
             elif model is not None:
                 found = _classify(model, tok.start, word)
                 if found is not None:
                     append((tok.start, len(word), *found))
     return out
+
+
+def _contextual_keywords(model) -> frozenset[int]:
+    """Where `periodic` and `in` stand as keywords (absolute offsets): the parser says so in the
+    declarations; anywhere else these words are names."""
+    found = set()
+    for decl in model.declarations:
+        if decl.periodic_span is not None:
+            found.add(model.absolute(decl.periodic_span).offset)
+        if decl.bounds is not None:
+            found.add(model.absolute(decl.bounds.span).offset)
+    return frozenset(found)
 
 
 def _opens(text: str, pos: int) -> bool:

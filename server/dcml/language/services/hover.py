@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from ..builtins import CONSTANTS, FUNCTIONS, MODEL_KEYWORDS, Function, Kind
 from ..document import Document
 from ..model import Model, Role
-from ..syntax import Decl
+from ..syntax import Decl, Number, Unary
 from .context import model_before
 from .describe import uses
 from .lexer import comment_at, word_at
@@ -92,6 +92,9 @@ def name_markdown(document: Document, model: Model, decl: Decl) -> str:
     parts = [head + f" · model `{model.name}`"]
     if decl.doc:
         parts.append(decl.doc)
+    values = _values(document, model, decl)
+    if values:
+        parts.append(values)
     eq = model.equation_for.get(decl.name)
     if eq is not None and decl.kind in (Kind.CONFIG, Kind.VAR):
         parts.append(f"```dcml\n{_code(document, model, eq.span)}\n```")
@@ -104,6 +107,69 @@ def name_markdown(document: Document, model: Model, decl: Decl) -> str:
     used = "never used" if not count else f"used {count} time{'s' if count != 1 else ''}"
     parts.append(f"declared in `{decl.kind.value}` on line {line} · {used}")
     return "\n\n".join(parts)
+
+
+def _values(document: Document, model: Model, decl: Decl) -> str:
+    """The default, the limits and the periodic range of a declaration, one list item each; a default
+    or limit written as an expression shows its folded value too."""
+    lines = []
+    if decl.default is not None:
+        lines.append(
+            f"default `{_code(document, model, decl.default.span)}`{_folded(decl.default, decl.default_value)}"
+        )
+    bounds = decl.bounds
+    if bounds is not None:
+        close = ")" if bounds.upper_open else "]"
+        lo, hi = _code(document, model, bounds.lower.span), _code(document, model, bounds.upper.span)
+        line = f"limits `[{lo}, {hi}{close}`"
+        if not _plain(bounds.lower) or not _plain(bounds.upper):
+            shown = [_number(v) for v in (bounds.lower_value, bounds.upper_value)]
+            if None not in shown:
+                line += f" = [{shown[0]}, {shown[1]}{close}"
+        if model.is_algebraic(decl.name):
+            line += " · a validity constraint (its equation must keep it there)"
+        lines.append(line)
+    if decl.periodic:
+        if bounds is None:
+            lines.append("periodic: wraps into [-π, π)")
+        elif (span := decl.range) is not None:
+            lines.append(f"periodic: wraps into [{_number(span[0])}, {_number(span[1])})")
+        else:
+            lines.append("periodic")
+    return "\n".join(f"- {line}" for line in lines)
+
+
+def _default_mark(decl: Decl) -> str:
+    return "" if decl.default_value is None else f" = {_number(decl.default_value)}"
+
+
+def _range_mark(decl: Decl) -> str:
+    span = decl.range
+    return "" if span is None else f" in [{_number(span[0])}, {_number(span[1])}]"
+
+
+def _config_marks(model: Model, decl: Decl) -> str:
+    marks = [m for m, on in (("algebraic", model.is_algebraic(decl.name)), ("periodic", decl.periodic)) if on]
+    return f" ({', '.join(marks)})" if marks else ""
+
+
+def _plain(expr) -> bool:
+    """A number as written (a sign included): its folded value says nothing more."""
+    while isinstance(expr, Unary):
+        expr = expr.operand
+    return isinstance(expr, Number)
+
+
+def _folded(expr, value: float | None) -> str:
+    if _plain(expr):
+        return ""
+    return f" = {_number(value)}" if value is not None else " (not computable)"
+
+
+def _number(value: float | None) -> str | None:
+    if value is None:
+        return None
+    return f"{value:.10g}"
 
 
 def model_markdown(model: Model) -> str:
@@ -125,9 +191,13 @@ def model_markdown(model: Model) -> str:
         if not decls:
             continue
         if kind is Kind.CONFIG:
-            names = ", ".join(f"`{d.name}`" + (" (algebraic)" if model.is_algebraic(d.name) else "") for d in decls)
+            names = ", ".join(f"`{d.name}`" + _config_marks(model, d) for d in decls)
         elif kind is Kind.CONST:
             names = ", ".join(f"`{d.name}` = {d.value_text}" for d in decls)
+        elif kind is Kind.PARAM:
+            names = ", ".join(f"`{d.name}`" + _default_mark(d) for d in decls)
+        elif kind is Kind.ACTION:
+            names = ", ".join(f"`{d.name}`" + _range_mark(d) for d in decls)
         else:
             names = ", ".join(f"`{d.name}`" for d in decls)
         rows.append(f"- {title} ({len(decls)}): {names}")
