@@ -232,9 +232,25 @@ def reference_f(model: dcml.Model, p, u, x) -> np.ndarray:
     return np.array([ref.rate(d.name) for d in model.configs])
 
 
+def wrapped(value: float, lo: float, hi: float) -> float:
+    """`value` in [lo, hi), the way every target's projection wraps a periodic configuration."""
+    period = hi - lo
+    return lo + np.fmod(np.fmod(value - lo, period) + period, period)
+
+
 def reference_projection(model: dcml.Model, p, u, x) -> np.ndarray:
+    """The algebraic configurations recomputed from the differential ones, read wrapped where
+    periodic; then every periodic configuration wrapped into its range."""
+    ranges = model.config_bounds
+    x = [
+        wrapped(v, *ranges[i]) if d.periodic and not model.is_algebraic(d.name) else v
+        for i, (d, v) in enumerate(zip(model.configs, x, strict=True))
+    ]
     ref = Reference(model, p, u, x)
-    return np.array([ref.primal(d.name) if model.is_algebraic(d.name) else x[i] for i, d in enumerate(model.configs)])
+    out = [ref.primal(d.name) if model.is_algebraic(d.name) else x[i] for i, d in enumerate(model.configs)]
+    return np.array(
+        [wrapped(v, *ranges[i]) if d.periodic else v for i, (d, v) in enumerate(zip(model.configs, out, strict=True))]
+    )
 
 
 def central_differences(f, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
@@ -454,6 +470,7 @@ class BuiltCpp:
             "#include <cstddef>",
             "#include <initializer_list>",
             "#include <iterator>",
+            "#include <limits>",
             "#include <stdexcept>",
             "#include <vector>",
             "#include <boost/numeric/odeint.hpp>",

@@ -13,6 +13,16 @@ For each model M (identifier from its name):
     extern const int M_jac_u_row[M_NX + 1], M_jac_u_col[];
     void M_jac_u_nz(const double *y, const double *u, const double *p, double *nz);  // M_JAC_U_NNZ
 
+    // Values, limits and angles, in declaration order (every model has them):
+    extern const double M_P_DEFAULT[];             // parameter defaults, NAN where none
+    extern const double M_U_LO[], M_U_HI[];        // action limits, -HUGE_VAL/HUGE_VAL where none
+    extern const double M_Y_LO[], M_Y_HI[];        // configuration limits; a periodic one's range
+    extern const int M_Y_PERIODIC[];               // 1 where M_project wraps y[i] into [lo, hi)
+
+C has no exceptions, so nothing refuses a parameter that has no default: callers read
+M_P_DEFAULT (isnan marks the ones without) and must pass every value in p. C has no empty array
+either: an array of a model without parameters (or actions) has one unused element.
+
 Row-major: dfdy[i*M_NX + j] = ∂f_i/∂y_j, dfdu[i*M_NU + k] = ∂f_i/∂u_k. Every entry is written
 (structural zeros first, then the rest). Sparse: row i of ∂f/∂y is nz[k] for M_jac_x_row[i] <= k <
 M_jac_x_row[i + 1], in column M_jac_x_col[k] (CasADi's layout of the transpose). Inputs are read
@@ -21,6 +31,7 @@ before anything is written. Clean under -std=c99 -Wall -Wextra -Werror -pedantic
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -126,9 +137,21 @@ class CBackend(Backend[_Function]):
             f"enum {{ {m}_NX = {unit.n}, {m}_NU = {unit.m}, {m}_NP = {len(s.params)}, {', '.join(counts)} }};",
             "",
         ]
+        out += [
+            "/* Defaults (NAN: none; C cannot refuse an unset parameter, so pass every value in p), limits",
+            f"   (+-HUGE_VAL: none; a periodic configuration's is its range), and 1 where {m}_project wraps y[i]. */",
+            f"extern const double {m}_P_DEFAULT[];",
+            f"extern const double {m}_U_LO[], {m}_U_HI[];",
+            f"extern const double {m}_Y_LO[], {m}_Y_HI[];",
+            f"extern const int {m}_Y_PERIODIC[];",
+            "",
+        ]
         for spec in KERNELS:
             function = self.kernels[spec.name]
-            out += [f"/* {function.doc.format(m=m)} */", f"void {m}_{spec.name}({function.params(function.result)});"]
+            doc = function.doc.format(m=m)
+            if spec.name == "project" and any(unit.periodic):
+                doc += f" Wraps each periodic y[i] into [{m}_Y_LO[i], {m}_Y_HI[i])."
+            out += [f"/* {doc} */", f"void {m}_{spec.name}({function.params(function.result)});"]
         for name, function in self._sparse():
             out += [
                 f"/* {function.math} as its {m}_{name.upper()}_NNZ structural nonzeros, compressed sparse rows. */",
@@ -142,7 +165,7 @@ class CBackend(Backend[_Function]):
         # Every input is read into a local first: the function then writes its result, structural
         # zeros first (they overlap with the arithmetic), and a result array that overlaps the state
         # cannot change what is read.
-        out: list[str] = []
+        out: list[str] = _values(unit)
         helpers: set[str] = set()
         codes = {}
         for spec, function, code in self.printed(unit, unit.access()):
@@ -180,6 +203,39 @@ def _function(unit: Unit, name: str, code, function: _Function, result: str | No
         body += [assign(k, e) for k, (e, nz) in enumerate(zip(code.outputs, code.nonzero, strict=True)) if not nz]
     body += statements(code, "const double {name} = {expr};", assign, zeros=False)
     return [f"void {unit.ident}_{name}({function.params(result)})", "{", *indent(body), "}", ""]
+
+
+def _values(unit: Unit) -> list[str]:
+    """The arrays of defaults, limits and periodic flags (one unused element where a model has
+    none: C99 has no empty array)."""
+    m = unit.ident
+    lows, highs = (tuple(b[i] for b in unit.action_bounds) for i in (0, 1))
+    y_lows, y_highs = (tuple(b[i] for b in unit.config_bounds) for i in (0, 1))
+
+    def array(kind: str, name: str, values: tuple, literal=_double) -> str:
+        items = [literal(v) for v in values] or [literal(None)]
+        return f"const {kind} {m}_{name}[{len(items)}] = {{{', '.join(items)}}};"
+
+    return [
+        array("double", "P_DEFAULT", unit.defaults),
+        array("double", "U_LO", lows),
+        array("double", "U_HI", highs),
+        array("double", "Y_LO", y_lows),
+        array("double", "Y_HI", y_highs),
+        array("int", "Y_PERIODIC", unit.periodic, lambda v: "1" if v else "0"),
+        "",
+    ]
+
+
+def _double(value: float | None) -> str:
+    """A value of the arrays: NAN for none, HUGE_VAL for infinity (both from <math.h>)."""
+    from ..symbolic.printing import double
+
+    if value is None or value != value:
+        return "NAN"
+    if value in (math.inf, -math.inf):
+        return "HUGE_VAL" if value > 0 else "-HUGE_VAL"
+    return double(value)
 
 
 def _slots(slot: dict[int, int]):

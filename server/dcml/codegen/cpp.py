@@ -4,11 +4,17 @@ Each class is a Boost.Odeint system (`operator()(const State &y, Deriv &dydt, do
 container with `operator[]`), with `set_action`/`set_parameters` (any sized sequence or a braced
 list; std::invalid_argument on a wrong length), `jacobian_x(y, J)` and `jacobian_u(y, J)` writing
 J[i * dimension + j] (row-major, every entry), and `project(y)`, which recomputes the algebraic
-configurations in place.
+configurations in place and wraps the periodic ones into their ranges. Values, limits and angles
+are `static constexpr std::array`s, as C's: `P_DEFAULT` (NaN where a parameter has none), `U_LO`/
+`U_HI`, `Y_LO`/`Y_HI` (±infinity where unbounded; a periodic configuration's range) and
+`Y_PERIODIC` (bool). The default constructor sets the defaults; a model with parameters without
+one keeps a flag, `parameters_set`, which `set_parameters` sets: until then a member function that
+reads one of them throws std::logic_error naming them.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -43,6 +49,14 @@ _MEMBERS = frozenset(
         "project",
         "sign",
         "step",
+        # values, limits and angles, and the flag of unset parameters
+        "P_DEFAULT",
+        "U_LO",
+        "U_HI",
+        "Y_LO",
+        "Y_HI",
+        "Y_PERIODIC",
+        "parameters_set",
     ]
 )
 _USED = frozenset(
@@ -141,6 +155,7 @@ class CppBackend(Backend[_Member]):
             "#include <cstddef>",
             "#include <initializer_list>",
             "#include <iterator>",
+            "#include <limits>",
             "#include <stdexcept>",
         ]
         for unit in units:
@@ -157,11 +172,16 @@ class CppBackend(Backend[_Member]):
         out: list[str] = []
         helpers: set[str] = set()
         access = unit.access({c: f"y[{i}]" for i, c in enumerate(unit.system.configs)})
-        for _, member, code in self.printed(unit, access):
+        for spec, member, code in self.printed(unit, access):
             helpers.update(code.helpers)
             body = [*_unused(code, unit.system.configs, "y"), *member.prologue]
+            if code.uses.intersection(unit.unset):  # no silent zero for a parameter never set
+                body += ["if (!parameters_set)", f'    throw std::logic_error("{unit.unset_message()}");']
             body += statements(code, "const double {name} = {expr};", into(member.array, code))
-            out += [f"// {member.comment}", member.template, f"{member.signature} {{", *indent(body), "}", ""]
+            comment = member.comment
+            if spec.name == "project" and any(unit.periodic):
+                comment += " Wraps each periodic y[i] into [Y_LO[i], Y_HI[i])."
+            out += [f"// {comment}", member.template, f"{member.signature} {{", *indent(body), "}", ""]
         return out[:-1], helpers
 
 
@@ -178,11 +198,20 @@ def _class(unit: Unit, members: tuple[list[str], set[str]]) -> list[str]:
         "using action_type = std::array<double, action_dimension>;",
         "using parameter_type = std::array<double, parameter_dimension>;",
         "",
+        *_values(unit),
+        "",
         f"{cls}() = default;",
         "",
     ]
     public += _setter("set_action", "actions", "Actions", [names[a] for a in s.actions], "action_dimension")
-    public += _setter("set_parameters", "parameters", "Parameters", [names[p] for p in s.params], "parameter_dimension")
+    public += _setter(
+        "set_parameters",
+        "parameters",
+        "Parameters",
+        [names[p] for p in s.params],
+        "parameter_dimension",
+        ["parameters_set = true;"] if unit.unset else [],
+    )
     public += kernels
     private = []
     if "sign" in helpers:
@@ -191,7 +220,9 @@ def _class(unit: Unit, members: tuple[list[str], set[str]]) -> list[str]:
         private.append("static double step(double x) { return 0.5 * static_cast<double>((x > 0.0) + (x >= 0.0)); }")
     private += [f"static constexpr double {name} = {value};" for name, value in unit.constants]
     private += [f"double {names[a]} = 0.0;" for a in s.actions]
-    private += [f"double {names[p]} = 0.0;" for p in s.params]
+    private += [f"double {names[p]} = {_double(v, 0.0)};" for p, v in zip(s.params, unit.defaults, strict=True)]
+    if unit.unset:
+        private.append("bool parameters_set = false;")
     return [
         *c_block(unit.describe()),
         f"class {cls} {{",
@@ -206,7 +237,42 @@ def _unused(code, configs: tuple[str, ...], state: str) -> list[str]:
     return [] if any(c in code.uses for c in configs) else [f"(void){state};"]
 
 
-def _setter(method: str, argument: str, noun: str, targets: list[str], size: str) -> list[str]:
+def _values(unit: Unit) -> list[str]:
+    """The defaults, limits and periodic flags, as C's arrays (the same names without the prefix)."""
+
+    def array(kind: str, size: str, name: str, items: list[str]) -> str:
+        return f"static constexpr std::array<{kind}, {size}> {name} = {{{{{', '.join(items)}}}}};"
+
+    lows, highs = ([_double(b[i]) for b in unit.action_bounds] for i in (0, 1))
+    y_lows, y_highs = ([_double(b[i]) for b in unit.config_bounds] for i in (0, 1))
+    return [
+        "// Defaults (NaN: none), limits (infinite: none; a periodic configuration's is its range, [lo, hi)),",
+        "// and which configurations project wraps, in declaration order.",
+        array("double", "parameter_dimension", "P_DEFAULT", [_double(v) for v in unit.defaults]),
+        array("double", "action_dimension", "U_LO", lows),
+        array("double", "action_dimension", "U_HI", highs),
+        array("double", "dimension", "Y_LO", y_lows),
+        array("double", "dimension", "Y_HI", y_highs),
+        array("bool", "dimension", "Y_PERIODIC", ["true" if v else "false" for v in unit.periodic]),
+    ]
+
+
+def _double(value: float | None, none: float | None = None) -> str:
+    """A C++ double: `none` (or NaN) for no value, std::numeric_limits' infinity."""
+    from ..symbolic.printing import double
+
+    if value is None:
+        value = none
+    if value is None or value != value:
+        return "std::numeric_limits<double>::quiet_NaN()"
+    if value in (math.inf, -math.inf):
+        return ("" if value > 0 else "-") + "std::numeric_limits<double>::infinity()"
+    return double(value)
+
+
+def _setter(
+    method: str, argument: str, noun: str, targets: list[str], size: str, after: list[str] | None = None
+) -> list[str]:
     out = [
         f"// Sets the {noun.lower()} in declaration order from any sized sequence; throws std::invalid_argument.",
         "template <class Sequence>",
@@ -217,6 +283,7 @@ def _setter(method: str, argument: str, noun: str, targets: list[str], size: str
     if targets:
         out.append(f"    auto it = std::begin({argument});")
         out += [f"    {name} = static_cast<double>(*it++);" for name in targets]
+    out += [f"    {line}" for line in after or []]
     out += [
         "}",
         f"void {method}(std::initializer_list<double> {argument}) {{",

@@ -103,6 +103,38 @@ class Unit:
 
         return tuple((self.names[name], double(value)) for name, value in self.system.constants)
 
+    # -- values, limits, angles: what every target exposes as data -----------------------------
+    @property
+    def defaults(self) -> tuple[float | None, ...]:
+        """Each parameter's default (PARAM order), None where it has none."""
+        return self.model.param_defaults
+
+    @property
+    def unset(self) -> tuple[str, ...]:
+        """The parameters without a default: a target refuses to compute before they are set."""
+        return tuple(p for p, v in zip(self.system.params, self.defaults, strict=True) if v is None)
+
+    @property
+    def action_bounds(self) -> tuple[tuple[float, float], ...]:
+        return self.model.action_bounds
+
+    @property
+    def config_bounds(self) -> tuple[tuple[float, float], ...]:
+        """(lo, hi) per configuration, ±inf where unbounded; a periodic one's range ([-pi, pi)
+        unless given), which the projection wraps into."""
+        return self.model.config_bounds
+
+    @property
+    def periodic(self) -> tuple[bool, ...]:
+        return tuple(c.periodic for c in self.model.configs)
+
+    def unset_message(self) -> str:
+        """The error of a target computing while parameters without a default were never set."""
+        names = ", ".join(self.unset)
+        if len(self.unset) == 1:
+            return f"parameter {names} has no default and was never set"
+        return f"parameters {names} have no default and were never set"
+
     def describe(self) -> list[str]:
         """The documentation every target attaches to the model, as plain lines."""
         model, system = self.model, self.system
@@ -125,17 +157,37 @@ class Unit:
                 out.extend(f"      {t}" for t in text[1:])
 
         algebraic = set(system.algebraic)
+        configs, actions, params = model.configs, model.actions, model.params
         listing(
             "Configuration vector y (f is over all of it):",
             system.configs,
-            lambda i, c: f"y[{i}] {c}" + (" (algebraic)" if i in algebraic else ""),
+            lambda i, c: f"y[{i}] {c}" + _notes(("algebraic" if i in algebraic else None, *_values(configs[i]))),
         )
-        listing("Actions u, in this order:", system.actions, lambda i, a: f"u[{i}] {a}")
-        listing("Parameters p, in this order:", system.params, lambda i, p: f"p[{i}] {p}")
+        listing("Actions u, in this order:", system.actions, lambda i, a: f"u[{i}] {a}" + _notes(_values(actions[i])))
+        listing("Parameters p, in this order:", system.params, lambda i, p: f"p[{i}] {p}" + _notes(_values(params[i])))
         values = dict(system.constants)
         literals = dict(zip(values, (literal for _, literal in self.constants), strict=True))
         listing("Constants:", tuple(values), lambda i, c: f"{c} = {literals[c]}")
         return out
+
+
+def _values(decl) -> tuple[str | None, ...]:
+    """What a declaration says about its values, for the documentation: its default, whether it
+    is periodic, its interval (`[lo, hi]`, or `[lo, hi)` where the value wraps)."""
+    from ..symbolic.printing import double
+
+    default = f"default {double(decl.default_value)}" if decl.default_value is not None else None
+    found = decl.range
+    if found is None:
+        return (default, "periodic" if decl.periodic else None)
+    lo, hi = (double(v) for v in found)
+    interval = f"in [{lo}, {hi}{')' if decl.periodic else ']'}"
+    return (default, f"periodic {interval}" if decl.periodic else interval)
+
+
+def _notes(notes) -> str:
+    found = [n for n in notes if n]
+    return f" ({', '.join(found)})" if found else ""
 
 
 @dataclass(frozen=True)

@@ -2,14 +2,20 @@
 
 Per package: `IFirstOrderModel.java`, extending `FirstOrderDifferentialEquations` (and Commons
 Math's `MainStateJacobianProvider`, so `JacobianMatrices` can use the generated Jacobian). Per
-model: `<Model>.java` with a public no-argument constructor, `setAction`/`setParameters` with
-Listing 3's length checks, `getDimension`, `computeDerivatives`, `computeMainStateJacobian`
-(dFdY[i][j] = ∂f_i/∂y_j), `computeActionJacobian` (dFdU[i][k] = ∂f_i/∂u_k) and `project`, which
-recomputes the algebraic configurations of y in place. Everything is ASCII.
+model: `<Model>.java` with a public no-argument constructor (which sets the parameters' defaults),
+`setAction`/`setParameters` with Listing 3's length checks, `getDimension`, `computeDerivatives`,
+`computeMainStateJacobian` (dFdY[i][j] = ∂f_i/∂y_j), `computeActionJacobian` (dFdU[i][k] =
+∂f_i/∂u_k) and `project`, which recomputes the algebraic configurations of y in place and wraps the
+periodic ones into their ranges. Values, limits and angles: `getParameterDefaults()` (NaN where a
+parameter has none), `getActionBounds()` and `getConfigurationBounds()` ({lo, hi} rows, infinite
+where unbounded), `isPeriodic(i)`; all return copies. A model with parameters without a default
+keeps a flag, `parametersSet`, which `setParameters` sets: until then every method that reads one
+of them throws IllegalStateException naming them. Everything is ASCII.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
@@ -43,8 +49,16 @@ _USED = frozenset(
         "Object",
         "Override",
         "IllegalArgumentException",
+        "IllegalStateException",
+        "Double",
         "FirstOrderDifferentialEquations",
         "MainStateJacobianProvider",
+        # the fields behind the values, limits and angles, and the flag of unset parameters
+        "PARAMETER_DEFAULTS",
+        "ACTION_BOUNDS",
+        "CONFIGURATION_BOUNDS",
+        "PERIODIC",
+        "parametersSet",
     ]
 ) | {INTERFACE}
 MODEL_RESERVED = JAVA_KEYWORDS | _USED
@@ -139,8 +153,17 @@ class JavaBackend(Backend[_Method]):
         access = unit.access({c: f"y[{i}]" for i, c in enumerate(unit.system.configs)})
         methods: list[str] = []
         for spec, method, code in self.printed(unit, access):
-            methods += _method(method.signature, statements(code, _TEMPORARY, _assign(method.array, spec, code)))
+            body = _guard(unit, code) + statements(code, _TEMPORARY, _assign(method.array, spec, code))
+            methods += _method(method.signature, body)
         return _model(unit, ctx, methods)
+
+
+def _guard(unit: Unit, code: Code) -> list[str]:
+    """A method that reads a parameter without a default starts by refusing to run before
+    setParameters (no silent zero)."""
+    if not code.uses.intersection(unit.unset):
+        return []
+    return ["if (!parametersSet)", f'    throw new IllegalStateException("{unit.unset_message()}");']
 
 
 _TEMPORARY = "final double {name} = {expr};"
@@ -176,6 +199,18 @@ def _interface(package: str, ctx: Context, declarations: list[str]) -> str:
         "",
         "    /** The number of parameters. */",
         "    int getParameterDimension();",
+        "",
+        "    /** The parameters' defaults in PARAM order, NaN where a parameter has none (a copy). */",
+        "    double[] getParameterDefaults();",
+        "",
+        "    /** {lo, hi} per action in ACTION order, infinite where unbounded (a copy). */",
+        "    double[][] getActionBounds();",
+        "",
+        "    /** {lo, hi} per configuration (a periodic one's range, which project wraps into: [lo, hi)). */",
+        "    double[][] getConfigurationBounds();",
+        "",
+        "    /** Whether configuration i is periodic (an angle that project wraps). */",
+        "    boolean isPeriodic(int i);",
         *indent(declarations),
         "}",
         "",
@@ -191,10 +226,20 @@ def _model(unit: Unit, ctx: Context, methods: list[str]) -> str:
     body: list[str] = []
     if fields:
         body.append(f"private double {', '.join(fields)};")
+    if unit.unset:
+        body.append("private boolean parametersSet;")
     body += [f"private static final double {name} = {value};" for name, value in unit.constants]
-    body += ["", f"public {unit.ident}() {{", "}", ""]
+    body += _value_fields(unit)
+    defaults = [f"{names[p]} = {_double(v)};" for p, v in zip(s.params, unit.defaults, strict=True) if v is not None]
+    body += ["", f"public {unit.ident}() {{", *indent(defaults), "}", ""]
     body += _setter("setAction", "actions", "Actions", [names[a] for a in s.actions])
-    body += _setter("setParameters", "parameters", "Parameters", [names[p] for p in s.params])
+    body += _setter(
+        "setParameters",
+        "parameters",
+        "Parameters",
+        [names[p] for p in s.params],
+        ["parametersSet = true;"] * bool(unit.unset),
+    )
     body += [
         "public int getDimension() {",
         f"    return {unit.n};",
@@ -206,6 +251,29 @@ def _model(unit: Unit, ctx: Context, methods: list[str]) -> str:
         "",
         "public int getParameterDimension() {",
         f"    return {len(s.params)};",
+        "}",
+        "",
+        "public double[] getParameterDefaults() {",
+        "    return PARAMETER_DEFAULTS.clone();",
+        "}",
+        "",
+        "public double[][] getActionBounds() {",
+        "    return copyOf(ACTION_BOUNDS);",
+        "}",
+        "",
+        "public double[][] getConfigurationBounds() {",
+        "    return copyOf(CONFIGURATION_BOUNDS);",
+        "}",
+        "",
+        "public boolean isPeriodic(int i) {",
+        "    return PERIODIC[i];",
+        "}",
+        "",
+        "private static double[][] copyOf(double[][] rows) {",
+        "    double[][] copy = new double[rows.length][];",
+        "    for (int i = 0; i < rows.length; i++)",
+        "        copy[i] = rows[i].clone();",
+        "    return copy;",
         "}",
         "",
     ]
@@ -225,14 +293,43 @@ def _model(unit: Unit, ctx: Context, methods: list[str]) -> str:
     return "\n".join(out)
 
 
-def _setter(method: str, argument: str, noun: str, targets: list[str]) -> list[str]:
+def _setter(method: str, argument: str, noun: str, targets: list[str], after: list[str] | None = None) -> list[str]:
     out = [
         f"public void {method}(double[] {argument}) {{",
         f"    if ({argument}.length != {len(targets)})",
         f'        throw new IllegalArgumentException("{noun} must have size {len(targets)}.");',
     ]
     out += [f"    {name} = {argument}[{i}];" for i, name in enumerate(targets)]
+    out += [f"    {line}" for line in after or []]
     return [*out, "}", ""]
+
+
+def _value_fields(unit: Unit) -> list[str]:
+    """The static arrays behind getParameterDefaults, getActionBounds, getConfigurationBounds and
+    isPeriodic."""
+    defaults, actions, configs = (
+        ", ".join(map(_double, unit.defaults)),
+        ", ".join(f"{{{_double(lo)}, {_double(hi)}}}" for lo, hi in unit.action_bounds),
+        ", ".join(f"{{{_double(lo)}, {_double(hi)}}}" for lo, hi in unit.config_bounds),
+    )
+    periodic = ", ".join("true" if v else "false" for v in unit.periodic)
+    return [
+        f"private static final double[] PARAMETER_DEFAULTS = {{{defaults}}};",
+        f"private static final double[][] ACTION_BOUNDS = {{{actions}}};",
+        f"private static final double[][] CONFIGURATION_BOUNDS = {{{configs}}};",
+        f"private static final boolean[] PERIODIC = {{{periodic}}};",
+    ]
+
+
+def _double(value: float | None) -> str:
+    """A Java double: NaN for none, the infinities of java.lang.Double."""
+    from ..symbolic.printing import double
+
+    if value is None or value != value:
+        return "Double.NaN"
+    if value in (math.inf, -math.inf):
+        return "Double.POSITIVE_INFINITY" if value > 0 else "Double.NEGATIVE_INFINITY"
+    return double(value)
 
 
 def _method(signature: str, body: list[str]) -> list[str]:

@@ -4,10 +4,18 @@ Scalar path on `math` (lists in, lists out; an ndarray state is converted with `
 which is what makes scalar Python fast):
 
     model = Bart(parameters=[...], action=[...])      # or set_parameters / set_action
+    model = Bart(tt_wheel_radius=0.05, ...)            # by name; PARAM_DEFAULTS fill the others
     model.rhs(t, y) -> list                            # solve_ivp's fun
     model.jac(t, y) -> list of rows, n × n             # solve_ivp's jac: jac[i][j] = ∂f_i/∂y_j
     model.jac_u(t, y) -> list of rows, n × m
     model.project(y) -> list                           # y with the algebraic configurations recomputed
+
+Values, limits and angles are class attributes: `CONFIGS`, `ACTIONS`, `PARAMS` (names, in order),
+`PARAM_DEFAULTS` (name → default, only the parameters that have one), `ACTION_BOUNDS` and
+`CONFIG_BOUNDS` ((lo, hi) per name, ±math.inf where unbounded; a periodic configuration's range,
+which `project` wraps into, [lo, hi)) and `PERIODIC` (a bool per configuration). The constructor
+raises TypeError naming the parameters that have neither a default nor a value (an instance never
+computes with an unset parameter), and naming a parameter the model does not have.
 
 Batched path on NumPy (imported only when called), for N states at once: `Y` has shape (..., n),
 `U` shape (..., m) (default: the current action); leading dimensions broadcast. Results are
@@ -26,6 +34,7 @@ raises, the scalar methods compute that state through the batched path), never a
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -36,7 +45,9 @@ from .naming import PYTHON_KEYWORDS, identifier, python_reserved
 from .text import one_line, python_docstring, python_line
 
 NAME = "python"
-_USED = frozenset(["math", "np", "self", "t", "y", "u", "p", "Y", "U", "out", "shape", "_blocks", "_ieee"])
+_USED = frozenset(
+    ["math", "np", "self", "t", "y", "u", "p", "Y", "U", "out", "shape", "_blocks", "_ieee", "_parameters"]
+)
 # Special names (`__all__`, `__builtins__`, `__class__`, …) too: as a class they break the module.
 MODEL_RESERVED = python_reserved(PYTHON_KEYWORDS | _USED)
 _SCOPE = MODEL_RESERVED
@@ -104,7 +115,7 @@ class PythonBackend(Backend[_Methods]):
         ]
         for unit in units:
             out += ["", "", *_class(unit, self._methods(unit))]
-        out += ["", "", *_IEEE, "", "", *_BLOCKS]
+        out += ["", "", *_PARAMETERS, "", "", *_IEEE, "", "", *_BLOCKS]
         return {f"{module}.py": "\n".join(out) + "\n"}
 
     def _methods(self, unit: Unit) -> list[str]:
@@ -125,12 +136,21 @@ def _class(unit: Unit, methods: list[str]) -> list[str]:
         f"parameters = {_tuple(s.params)}",
         f"algebraic = {_tuple(s.algebraic, repr)}",
         f"dimension = {n}",
+        "CONFIGS = configurations",
+        "ACTIONS = actions",
+        "PARAMS = parameters",
+        "PARAM_DEFAULTS = {"
+        + ", ".join(f"{p!r}: {_float(v)}" for p, v in zip(s.params, unit.defaults, strict=True) if v is not None)
+        + "}",
+        f"ACTION_BOUNDS = {_tuple(unit.action_bounds, _bounds)}",
+        f"CONFIG_BOUNDS = {_tuple(unit.config_bounds, _bounds)}",
+        f"PERIODIC = {_tuple(unit.periodic)}",
         "",
-        "def __init__(self, parameters=None, action=None):",
-        f"    self._p = (0.0,) * {k}",
+        "def __init__(self, parameters=None, action=None, **values):",
+        '    """Parameters as a sequence in PARAM order, or by name with PARAM_DEFAULTS filling the',
+        '    others (TypeError names any that has neither); actions in ACTION order (default zeros)."""',
         f"    self._u = (0.0,) * {m}",
-        "    if parameters is not None:",
-        "        self.set_parameters(parameters)",
+        "    self.set_parameters(_parameters(type(self), parameters, values))",
         "    if action is not None:",
         "        self.set_action(action)",
         "",
@@ -159,7 +179,8 @@ def _scalar(unit: Unit, spec: KernelSpec, methods: _Methods, code) -> list[str]:
     """The scalar method on `math`: lists in, lists out."""
     s = unit.system
     needs_y = spec.layout is Layout.STATE or any(c in code.uses for c in s.configs)
-    lines = [f"def {methods.signature}:", f'    """{methods.doc}"""', *(indent(_as_list()) if needs_y else [])]
+    doc = methods.doc + _wraps(unit, spec)
+    lines = [f"def {methods.signature}:", f'    """{doc}"""', *(indent(_as_list()) if needs_y else [])]
     work = _scalar_reads(unit)(code.uses) + [f"{t} = {e}" for t, e in code.temporaries] + _returns(unit, spec, code)
     # math raises where IEEE arithmetic gives inf or NaN: such a state takes the batched path,
     # so every path (and every target) gives the same values.
@@ -178,6 +199,25 @@ def _returns(unit: Unit, spec: KernelSpec, code) -> list[str]:
     cols = code.cols
     rows = [f"[{', '.join(outs[r * cols : (r + 1) * cols])}]" for r in range(unit.n)]
     return ["return [", *(f"    {row}," for row in rows), "]"]
+
+
+def _wraps(unit: Unit, spec: KernelSpec) -> str:
+    """The projection's documentation, where a configuration is periodic."""
+    if spec.name != "project" or not any(unit.periodic):
+        return ""
+    return " Periodic configurations are wrapped into CONFIG_BOUNDS, [lo, hi)."
+
+
+def _float(value: float) -> str:
+    from ..symbolic.printing import double
+
+    if value in (math.inf, -math.inf):
+        return "math.inf" if value > 0 else "-math.inf"
+    return double(value)
+
+
+def _bounds(bounds: tuple[float, float]) -> str:
+    return f"({_float(bounds[0])}, {_float(bounds[1])})"
 
 
 def _as_list() -> list[str]:
@@ -212,7 +252,7 @@ def _batch(unit: Unit, spec: KernelSpec, methods: _Methods) -> list[str]:
     s = unit.system
     names = unit.names
     n, m = unit.n, unit.m
-    method, doc = methods.batch, methods.batch_doc
+    method, doc = methods.batch, methods.batch_doc + _wraps(unit, spec)
     code = unit.code(spec.name, unit.access(), dialect="numpy")
     shape = {Layout.VECTOR: (n,), Layout.MATRIX: (n, code.cols), Layout.STATE: None}[spec.layout]
     values = dict(unit.constants)
@@ -276,6 +316,28 @@ _IEEE = [
     "    values of the batched path for it, inf or NaN with NumPy's RuntimeWarning, as the C, C++ and",
     '    Java code gives (a wrong-length state gets the batched path\'s ValueError)."""',
     "    return batch([float(v) for v in y]).tolist()",
+]
+
+_PARAMETERS = [
+    "def _parameters(cls, parameters, values):",
+    '    """The parameter values of a new instance of `cls`: the sequence `parameters`, or `values` by',
+    '    name with the defaults filling the others (TypeError names the missing and the unknown ones)."""',
+    "    if parameters is not None:",
+    "        if values:",
+    '            raise TypeError(f"{cls.__name__}() takes the parameters as a sequence or by name, not both")',
+    "        return parameters",
+    "    unknown = [name for name in values if name not in cls.PARAMS]",
+    "    if unknown:",
+    "        raise TypeError(f\"{cls.__name__}() has no parameter {', '.join(map(repr, unknown))}\")",
+    "    given = {**cls.PARAM_DEFAULTS, **values}",
+    "    missing = [name for name in cls.PARAMS if name not in given]",
+    "    if missing:",
+    '        names = ", ".join(map(repr, missing))',
+    "        raise TypeError(",
+    '            f"{cls.__name__}() needs a value for {names}: "',
+    '            + ("it has no default" if len(missing) == 1 else "they have no default")',
+    "        )",
+    "    return [given[name] for name in cls.PARAMS]",
 ]
 
 _BLOCKS = [

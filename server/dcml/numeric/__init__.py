@@ -14,8 +14,11 @@ Layouts: states x have shape (..., n) with n = len(sys.configurations) (the CONF
 actions u shape (..., m) (the ACTION list), and leading dimensions broadcast; results are float64
 arrays of shape (..., n), (..., n, n) with J[..., i, j] = ∂f_i/∂x_j, and (..., n, m). A single state
 and action (1-D arrays) take the scalar path on `math`, N states the vectorized NumPy path.
-Parameters are given by name (a mapping) or in PARAM order (a sequence); `with_params` makes a
-copy with other values without recompiling.
+Parameters are given by name (a mapping; the model's defaults fill the others, and
+`compile(model)` takes the defaults alone) or in PARAM order (a sequence); a parameter with neither
+a value nor a default is a ValueError naming it. `with_params` makes a copy with other values
+without recompiling. `defaults`, `action_bounds`, `config_bounds` and `periodic` are the model's
+values, limits and angles; `project` also wraps the periodic configurations into their ranges.
 
 The evaluator is the Python backend's generated code for the model (built from checked
 identifiers and numbers only, never from DCML text), executed in memory once per model text: it

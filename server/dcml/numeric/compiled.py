@@ -33,17 +33,24 @@ PYTHON_CLASS = facts.register("python-class", _generated_class)
 
 
 def _parameter_values(model: Model, params: Mapping[str, float] | Sequence[float] | None) -> tuple[float, ...]:
+    """Values in PARAM order: a sequence as given, or a mapping by name (None: no names) with the
+    parameters' defaults filling the others; ValueError names any without either."""
     names = [d.name for d in model.params]
     if params is None:
         params = {}
     if isinstance(params, Mapping):
         unknown = sorted(set(params) - set(names))
-        missing = [n for n in names if n not in params]
         if unknown:
             raise ValueError(f"model `{model.name}` has no parameter {', '.join(map(repr, unknown))}")
+        given = {d.name: d.default_value for d in model.params if d.default_value is not None}
+        given.update(params)
+        missing = [n for n in names if n not in given]
         if missing:
-            raise ValueError(f"model `{model.name}` needs a value for {', '.join(map(repr, missing))}")
-        return tuple(float(params[n]) for n in names)
+            raise ValueError(
+                f"model `{model.name}` needs a value for {', '.join(map(repr, missing))} "
+                f"({'it has' if len(missing) == 1 else 'they have'} no default)"
+            )
+        return tuple(float(given[n]) for n in names)
     values = tuple(float(v) for v in params)
     if len(values) != len(names):
         raise ValueError(f"model `{model.name}` has {len(names)} parameters ({', '.join(names)}), got {len(values)}")
@@ -72,6 +79,26 @@ class NumericModel:
     def algebraic(self) -> tuple[int, ...]:
         """Indices of the algebraic configurations."""
         return tuple(self._cls.algebraic)
+
+    @property
+    def defaults(self) -> dict[str, float]:
+        """The parameters' defaults, by name (only those that have one)."""
+        return dict(self._cls.PARAM_DEFAULTS)
+
+    @property
+    def action_bounds(self) -> np.ndarray:
+        """(m, 2): each action's [lo, hi], ±inf where unbounded."""
+        return np.array(self._cls.ACTION_BOUNDS, dtype=float).reshape(self.m, 2)
+
+    @property
+    def config_bounds(self) -> np.ndarray:
+        """(n, 2): each configuration's [lo, hi], ±inf where unbounded; a periodic one's range."""
+        return np.array(self._cls.CONFIG_BOUNDS, dtype=float).reshape(self.n, 2)
+
+    @property
+    def periodic(self) -> np.ndarray:
+        """(n,) bools: the configurations `project` wraps into their range, [lo, hi)."""
+        return np.array(self._cls.PERIODIC, dtype=bool).reshape(self.n)
 
     @property
     def n(self) -> int:
@@ -112,7 +139,8 @@ class NumericModel:
         return self._call("jac_u", "jac_u_batch", x, u)
 
     def project(self, x, u=None) -> np.ndarray:
-        """x with the algebraic configurations recomputed from the differential ones. `u` matters
+        """x with the algebraic configurations recomputed from the differential ones and the
+        periodic ones wrapped into their range, [lo, hi) (every target's formula). `u` matters
         only when an algebraic configuration's equation reads an action (default: zeros)."""
         x = np.asarray(x, dtype=float)
         u = np.zeros(self.m) if u is None else np.asarray(u, dtype=float)
@@ -127,7 +155,9 @@ class NumericModel:
 
 
 def compile(model: Model, params: Mapping[str, float] | Sequence[float] | None = None) -> NumericModel:
-    """A checked model with parameter values, ready to evaluate (see the package docstring)."""
+    """A checked model with parameter values, ready to evaluate (see the package docstring):
+    `params` by name (the defaults fill the others; None: the defaults alone) or in PARAM order;
+    ValueError names a parameter with neither a value nor a default."""
     if model.has_errors:
         raise ValueError(f"model `{model.name}` has errors")
     return NumericModel(model, _parameter_values(model, params), facts.get(model, PYTHON_CLASS))

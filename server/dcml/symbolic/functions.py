@@ -9,6 +9,7 @@ of `abs` is `sign`, that of `max(a, b)` is a step with value 1/2 at a tie).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import sympy
@@ -111,6 +112,30 @@ class Hypot(Function):
 
     def fdiff(self, argindex=1):
         return self.args[argindex - 1] / self
+
+
+class Fmod(Function):
+    """C's fmod(a, b): the remainder of a/b truncated toward zero, with the sign of a (exact in
+    IEEE arithmetic, so every target computes the same double). Not a builtin of the language: the
+    projection's wrap of periodic configurations is written with it (`wrap`)."""
+
+    nargs = 2
+    is_real = True
+
+    @classmethod
+    def eval(cls, a, b):
+        if a.is_Number and b.is_Number and b != 0:
+            return sympy.Float(math.fmod(float(a), float(b)))
+        return None
+
+
+def wrap(value: sympy.Expr, lower: float, upper: float) -> sympy.Expr:
+    """`value` wrapped into [lower, upper): lower + fmod(fmod(value - lower, P) + P, P) with
+    P = upper - lower. The one formula of every target's projection (the inner fmod is in (-P, P),
+    so adding P makes it non-negative before the outer one). The numbers are doubles computed here
+    once, so no target folds them differently."""
+    period = upper - lower
+    return lower + Fmod(Fmod(value - lower, period) + period, period)
 
 
 #: The builtins whose SymPy function has another name, or is one of the real-valued ones above.

@@ -18,6 +18,7 @@ five share C's operators and precedence); the dialect printers print names (`rea
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import ClassVar
@@ -163,6 +164,12 @@ class Dialect:
     def _print_function(self, expr) -> str:
         return self.call(BUILTIN_OF[type(expr)], *(self._print(a) for a in expr.args))
 
+    #: The target's C `fmod` (the projection's wrap: `functions.wrap`).
+    fmod: ClassVar[str] = "fmod"
+
+    def _print_Fmod(self, expr) -> str:
+        return f"{self.fmod}({', '.join(self._print(a) for a in expr.args)})"
+
 
 def _install(cls: type[Dialect]) -> type[Dialect]:
     """Route the SymPy class of each builtin printed through the table to `_print_function`,
@@ -219,6 +226,7 @@ class CPrinter(_HelperCalls, C99CodePrinter):
 class CppPrinter(_HelperCalls, CXX17CodePrinter):
     inline = _SIGN
     functions = _table("std::", inline)
+    fmod = "std::fmod"
 
 
 class JavaPrinter(Dialect, C99CodePrinter):
@@ -239,6 +247,11 @@ class JavaPrinter(Dialect, C99CodePrinter):
     def _print_Step(self, expr) -> str:
         return f"(0.5*(1.0 + {self.call('sign', self._print(expr.args[0]))}))"
 
+    def _print_Fmod(self, expr) -> str:
+        # Java's % on doubles is C's fmod (truncated, exact); java.lang.Math has no fmod.
+        a, b = (self._print(x) for x in expr.args)
+        return f"({_operand(a)} % {_operand(b)})"
+
 
 class PythonPrinter(Dialect, PythonCodePrinter):
     """Scalar Python on `math`. Non-integer powers use math.pow: `**` on a negative float would
@@ -246,6 +259,7 @@ class PythonPrinter(Dialect, PythonCodePrinter):
 
     inline = _SIGN
     functions = _table("math.", inline, abs="abs", max="max", min="min")
+    fmod = "math.fmod"  # not %, which floors
 
     def power(self, base, exp) -> str:
         if exp.is_Integer:
@@ -276,6 +290,7 @@ class NumpyPrinter(Dialect, NumPyPrinter):
         min="np.minimum",
         pow="np.power",
     )
+    fmod = "np.fmod"
 
     def power(self, base, exp) -> str:
         if exp.is_Integer:
@@ -284,6 +299,12 @@ class NumpyPrinter(Dialect, NumPyPrinter):
 
     def _print_Step(self, expr) -> str:
         return f"np.heaviside({self._print(expr.args[0])}, 0.5)"
+
+
+def _operand(text: str) -> str:
+    """`text` as an operand of a binary operator: parenthesized unless a name, an element or an
+    unsigned number."""
+    return text if re.fullmatch(r"[\w.\[\]]+", text) else f"({text})"
 
 
 for _cls in (CPrinter, CppPrinter, JavaPrinter, PythonPrinter, NumpyPrinter):

@@ -1,5 +1,6 @@
 """A checked model as SymPy expressions: f over the whole configuration vector, its Jacobians and
-the projection onto the algebraic configurations (docs/language.md, "Equations").
+the projection onto the algebraic configurations, which also wraps the periodic ones into their
+ranges (docs/language.md, "Equations").
 
 VARs and algebraic configurations are substituted, so every expression depends only on the
 differential configurations, the actions, the parameters and the named constants (kept as
@@ -18,6 +19,7 @@ a definition of its own, reused by every output that needs it).
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -29,12 +31,12 @@ import sympy
 from ..language.builtins import Kind
 from ..language.model import Model
 from .convert import SymbolicError, convert
-from .functions import BUILTIN_OF, Step
+from .functions import BUILTIN_OF, Fmod, Step, wrap
 from .optimize import ACTION, PARAMETER, STATE, Plan, Program, plan
 
 #: Functions an expression may contain after lowering (the builtins', and the step that max and
 #: min differentiate into); anything else is a bug caught early.
-_ALLOWED = (*BUILTIN_OF, Step)
+_ALLOWED = (*BUILTIN_OF, Step, Fmod)
 _NOT_REAL = (sympy.S.ComplexInfinity, sympy.S.Infinity, sympy.S.NegativeInfinity, sympy.S.NaN, sympy.S.ImaginaryUnit)
 
 
@@ -212,7 +214,9 @@ class _Lowering:
             extra, derivative = _forward(definitions, wrt)
             return Program(definitions + extra, tuple(derivative.get((r, w), sympy.S.Zero) for r in rates for w in wrt))
 
-        project = tuple(self.substituted(self.value[configs[i]]) for i in algebraic)
+        project, written = _projection(
+            model, configs, algebraic, self.symbols, lambda c: self.substituted(self.value[c])
+        )
         return System(
             model_name=model.name,
             configs=tuple(configs),
@@ -223,8 +227,28 @@ class _Lowering:
             rhs=Kernel("rhs", n, 1, tuple(f), tuple(range(n)), Program(definitions, tuple(rates)), ranks),
             jac_x=Kernel("jac_x", n, n, tuple(jac_x), tuple(range(n * n)), jacobian(xs), ranks),
             jac_u=Kernel("jac_u", n, m, tuple(jac_u), tuple(range(n * m)), jacobian(us), ranks),
-            project=Kernel("project", len(algebraic), 1, project, algebraic, None, ranks),
+            project=Kernel("project", len(written), 1, project, written, None, ranks),
         )
+
+
+def _projection(
+    model: Model, configs: list[str], algebraic: tuple[int, ...], symbols: dict[str, sympy.Symbol], value
+) -> tuple[tuple[sympy.Expr, ...], tuple[int, ...]]:
+    """The projection's outputs and the state indices they go to: each algebraic configuration
+    recomputed from the differential ones, which are read wrapped when periodic (so the result
+    satisfies its equations), then wrapped itself when periodic; and each periodic differential
+    configuration wrapped (`functions.wrap`, the one formula of every target). The differential
+    ones come last: a target that writes y in place has then read every input before it writes one."""
+    ranges = model.config_bounds
+    periodic = {i for i, c in enumerate(model.configs) if c.periodic and all(map(math.isfinite, ranges[i]))}
+    wrapped = {symbols[configs[i]]: wrap(symbols[configs[i]], *ranges[i]) for i in periodic if i not in algebraic}
+    outputs: list[sympy.Expr] = []
+    for i in algebraic:
+        g = value(configs[i]).xreplace(wrapped)
+        outputs.append(wrap(g, *ranges[i]) if i in periodic else g)
+    differential = tuple(sorted(i for i in periodic if i not in algebraic))
+    outputs += [wrapped[symbols[configs[i]]] for i in differential]
+    return tuple(outputs), algebraic + differential
 
 
 def _forward(
