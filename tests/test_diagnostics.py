@@ -158,6 +158,43 @@ CASES = [
     Case("unused-var", "DCML504", model(body="k = u;\nd(x) = u;", sections=U_X + "\nVAR : k;"), 4, 7, "variable `k`"),
     Case("division-by-zero", "DCML505", model(body="d(x) = u / 0;"), 4, 12, "division by zero"),
     Case("division-by-zero-decimal", "DCML505", model(body="d(x) = u / 0.0e3;"), 4, 12, "division by zero"),
+    # -- values (defaults, limits, angles) ------------------------------------------------------
+    Case("limits-reversed", "DCML701", model(sections="ACTION : u in [1, -1];\nCONFIG : x;"), 2, 12, "not below"),
+    Case(
+        "default-outside",
+        "DCML702",
+        model(body="d(x) = u * k;", sections="ACTION : u;\nPARAM : k = 3 in [0, 1];\nCONFIG : x;"),
+        3,
+        13,
+        "the default of `k` (3) is outside its limits [0, 1]",
+    ),
+    Case(
+        "default-not-constant",
+        "DCML703",
+        model(body="d(x) = u * k * L;", sections="ACTION : u;\nPARAM : k = L, L;\nCONFIG : x;"),
+        3,
+        13,
+        "the default of `k` reads `L`, a parameter",
+    ),
+    Case("periodic-action", "DCML704", model(sections="ACTION : u periodic;\nCONFIG : x;"), 2, 12, "`periodic`"),
+    Case("default-on-action", "DCML705", model(sections="ACTION : u = 1;\nCONFIG : x;"), 2, 14, "only parameters"),
+    Case(
+        "limits-on-variable",
+        "DCML706",
+        model(body="k = u;\nd(x) = k;", sections=U_X + "\nVAR : k in [0, 1];"),
+        4,
+        9,
+        "`k` is a variable: limits are for",
+    ),
+    Case(
+        "angle-not-periodic",
+        "DCML707",
+        model(body="d(x) = u;\nd(t) = cos(t);", sections="ACTION : u in [0, 1];\nCONFIG : x, t;"),
+        3,
+        13,
+        "mark it `t periodic`",
+    ),
+    Case("half-open-not-periodic", "DCML708", model(sections="ACTION : u in [0, 1);\nCONFIG : x;"), 2, 20, "`]`"),
 ]
 
 EXERCISED = {case.code for case in CASES}
@@ -196,12 +233,21 @@ def test_dcml601_a_name_the_target_cannot_use() -> None:
 
 
 def test_code_table_is_grouped_by_area() -> None:
-    areas = {"1": "syntax", "2": "structure", "3": "names", "4": "equations", "5": "warnings", "6": "targets"}
+    areas = {
+        "1": "syntax",
+        "2": "structure",
+        "3": "names",
+        "4": "equations",
+        "5": "warnings",
+        "6": "targets",
+        "7": "values",
+    }
     for key, code in CODES.items():
-        assert key == code.code and re.fullmatch(r"DCML[1-6]\d\d", key), key
+        assert key == code.code and re.fullmatch(r"DCML[1-7]\d\d", key), key
         assert code.area == areas[key[4]], key
         assert code.title
         assert (code.severity is Severity.WARNING) == (code.area == "warnings" or key == "DCML207"), key
+        assert (code.severity is Severity.INFO) == (key == "DCML707"), key
 
 
 # -- suggestions --------------------------------------------------------------------------------

@@ -90,8 +90,9 @@ def test_in_and_periodic_are_still_names() -> None:
         "k = in * periodic;\nd(x) = k;\nEND;\n"
     )
     doc = analyze(text)
-    # `periodic periodic = 1` puts the default after `periodic`: a syntax error, as the order says
-    assert codes(doc.errors) == ["DCML101"]
+    # `periodic periodic = 1` puts the default after `periodic` (a syntax error, as the order says), and
+    # the salvaged `periodic periodic` marks a parameter periodic
+    assert codes(doc.errors) == ["DCML704", "DCML101"]
     text = "BEGIN M\nACTION : in in [0, 1];\nPARAM : periodic = 1;\nCONFIG : x;\nd(x) = in * periodic;\nEND;\n"
     doc = analyze(text)
     assert not doc.errors, doc.errors
@@ -122,3 +123,101 @@ def test_missing_comma_is_still_repaired() -> None:
         ("DCML101", *position(text, find(text, "w;")), "missing `,` between `v` and `w` in the ACTION list")
     ]
     assert [a.name for a in doc.models[0].actions] == ["v", "w"]
+
+
+# -- the checker's codes ---------------------------------------------------------------------------
+
+CODE_CASES = [
+    (
+        "ACTION : u in [1, -1];",
+        ("DCML701", 1, 11, "in [1, -1]"),
+        "the lower limit of `u` (1) is not below its upper limit (-1): write the smaller one first",
+    ),
+    (
+        "ACTION : u;\nPARAM : k = 2 * pi in [0, 1];",
+        ("DCML702", 2, 12, "2 * pi"),
+        "the default of `k` (6.28319) is outside its limits [0, 1]: change the default or the limits",
+    ),
+    (
+        "ACTION : u in [0, x];",
+        ("DCML703", 1, 18, "x"),
+        "the upper limit of `u` reads `x`, a configuration variable: defaults and limits are constant expressions "
+        "(numbers, CONST names, `pi`, `e`, built-in functions); write a number, or declare `x` in CONST",
+    ),
+    (
+        "ACTION : u;\nPARAM : k periodic;",
+        ("DCML704", 2, 10, "periodic"),
+        "`k` is a parameter: only configuration variables can be `periodic` (an angle that wraps); remove `periodic`",
+    ),
+    (
+        "ACTION : u = 1;",
+        ("DCML705", 1, 13, "1"),
+        "`u` is an action: only parameters take a default value (an action's value is an input, given at every "
+        "instant); remove `= …`",
+    ),
+    (
+        "ACTION : u;\nCONST : g = 9.81 in [9, 10];",
+        ("DCML706", 2, 17, "in [9, 10]"),
+        "`g` is a constant: limits are for actions, parameters and configurations (a constant has one value); "
+        "remove `in […]`",
+    ),
+    (
+        "ACTION : u in [0, 1);",
+        ("DCML708", 1, 19, ")"),
+        "`[lower, upper)` leaves the upper limit out, which only the range of a periodic configuration does: close "
+        "the limits of `u` with `]`",
+    ),
+]
+
+
+@pytest.mark.parametrize(("sections", "where_", "message"), CODE_CASES, ids=[c[1][0] for c in CODE_CASES])
+def test_each_code_at_the_offending_part(sections: str, where_: tuple, message: str) -> None:
+    text = f"BEGIN M\n{sections}\nCONFIG : x;\nd(x) = u * x;\nEND;\n"
+    found = [d for d in analyze(text).diagnostics if d.code.startswith("DCML7")]
+    assert len(found) == 1, found
+    (d,) = found
+    code, line, column, part = where_
+    assert (d.code, d.span.line, d.span.column) == (code, line, column)
+    assert text[d.span.offset : d.span.end_offset] == part
+    assert d.message == message
+
+
+def angle_hints(equations: str, configs: str = "x, t", extra: str = "") -> list[str]:
+    text = f"BEGIN M\nACTION : u in [-1, 1];\n{extra}CONFIG : {configs};\n{equations}\nEND;\n"
+    doc = analyze(text)
+    assert not doc.errors, doc.errors
+    return [d.data["name"] for d in doc.diagnostics if d.code == "DCML707"]
+
+
+def test_angle_hint_is_info_on_the_name_with_the_fix() -> None:
+    text = "BEGIN M\nACTION : u in [-1, 1];\nCONFIG : x, t;\nd(x) = u * cos(t);\nd(t) = u;\nEND;\n"
+    (d,) = [d for d in analyze(text).diagnostics if d.code == "DCML707"]
+    assert (d.severity.value, d.span.line, d.span.column, d.data) == ("info", 2, 12, {"name": "t"})
+    assert d.message == (
+        "configuration `t` looks like an angle (the equations read it only through sin, cos and tan): mark it "
+        "`t periodic` so that its value wraps into [-pi, pi)"
+    )
+
+
+@pytest.mark.parametrize(
+    ("equations", "hinted"),
+    [
+        ("d(x) = u * cos(t);\nd(t) = u;", ["t"]),
+        ("d(x) = sin(t - x) + cos(2 * t);\nd(t) = u;", ["x", "t"]),  # sums and integer multiples
+        ("d(x) = u * cos(t * 0.5);\nd(t) = u;", []),  # not 2*pi-periodic in t
+        ("d(x) = u * cos(t) + t;\nd(t) = u;", []),  # read as a value too
+        ("d(x) = u * cos(t) * d(t);\nd(t) = u;", ["t"]),  # d(t) is its rate, not its value
+        ("d(x) = u;\nt = atan2(x, 1) + pi / 4;", ["t"]),  # an algebraic angle
+        ("d(x) = u * t;\nt = atan2(x, 1);", []),
+        ("d(x) = u;\nd(t) = u;", []),  # never read
+    ],
+)
+def test_angle_hint_detection(equations: str, hinted: list[str]) -> None:
+    assert angle_hints(equations) == hinted
+
+
+def test_no_angle_hint_on_a_periodic_name_nor_in_a_model_without_values() -> None:
+    assert angle_hints("d(x) = u * cos(t);\nd(t) = u;", configs="x, t periodic") == []
+    # a model that describes no values, limits or angles (like the paper's listings) keeps its diagnostics
+    text = "BEGIN M\nACTION : u;\nCONFIG : x, t;\nd(x) = u * cos(t);\nd(t) = u;\nEND;\n"
+    assert analyze(text).diagnostics == ()

@@ -14,12 +14,12 @@ from types import MappingProxyType
 from .builtins import CONSTANTS, DERIVATIVE, FUNCTIONS, REQUIRED_SECTIONS, SECTION_ORDER, Kind
 from .codes import UNUSED_BY_KIND
 from .diagnostics import Diagnostic
-from .folding import LARGEST, evaluate, fold
+from .folding import LARGEST, Problem, evaluate, fold
 from .model import Model, Occurrence, PositionIndex, Role
 from .positions import Span
 from .quoting import quote
 from .suggest import closest, did_you_mean
-from .syntax import Binary, Call, Decl, Derivative, Equation, Expr, ModelSyntax, Name, Number, Section, walk
+from .syntax import Binary, Call, Decl, Derivative, Equation, Expr, ModelSyntax, Name, Number, Section, Unary, walk
 
 _ASSIGN_CODES = {Kind.ACTION: "DCML402", Kind.PARAM: "DCML403", Kind.CONST: "DCML404"}
 
@@ -60,6 +60,7 @@ class _Checker:
             if eq.expr is not None:
                 self.check_values(self.check_expression(eq), constants)
         self.check_completeness(equation_for, equations)
+        self.check_angles(equations, equation_for)
         self.check_unused(declarations, equations)
         order = self.order(equations, equation_for)
         self.occurrences.sort(key=lambda o: o.span.offset)
@@ -182,48 +183,159 @@ class _Checker:
         return constants
 
     def check_declared_values(self, declarations: tuple[Decl, ...], constants: dict[str, float]) -> tuple[Decl, ...]:
-        """Resolve and fold each declaration's default and limits; the declarations with their
-        values (the symbol table now holds these)."""
+        """Check where each declaration's default, limits and `periodic` belong, resolve and fold
+        the expressions, check the numbers; the declarations with their values (the symbol table
+        now holds these)."""
         out: list[Decl] = []
         for decl in declarations:
+            self.check_placement(decl)
             if decl.default is None and decl.bounds is None:
                 out.append(decl)
                 continue
-            default_value = self.declared_value(decl.default, constants)
+            default_value = self.declared_value(decl, "default", decl.default, constants)
             bounds = decl.bounds
             if bounds is not None:
                 bounds = replace(
                     bounds,
-                    lower_value=self.declared_value(bounds.lower, constants),
-                    upper_value=self.declared_value(bounds.upper, constants),
+                    lower_value=self.declared_value(decl, "lower limit", bounds.lower, constants),
+                    upper_value=self.declared_value(decl, "upper limit", bounds.upper, constants),
                 )
             folded = replace(decl, default_value=default_value, bounds=bounds)
+            self.check_limits(folded)
             if self.symbols.get(decl.name) is decl:
                 self.symbols[decl.name] = folded
             out.append(folded)
         return tuple(out)
 
-    def declared_value(self, expr: Expr | None, constants: dict[str, float]) -> float | None:
-        """The value of a default or limit expression (None when it has none); its names join the
-        position index as uses."""
+    def check_placement(self, decl: Decl) -> None:
+        """A default only on a parameter, `periodic` only on a configuration, limits not on a
+        constant or variable, a half-open interval only on a periodic name."""
+        what = f"`{decl.name}` is {_article(decl.kind.noun)}"
+        if decl.periodic and decl.kind is not Kind.CONFIG and decl.periodic_span is not None:
+            self.report(
+                "DCML704",
+                f"{what}: only configuration variables can be `periodic` (an angle that wraps); remove `periodic`",
+                decl.periodic_span,
+                name=decl.name,
+            )
+        if decl.default is not None and decl.kind is not Kind.PARAM:
+            self.report(
+                "DCML705",
+                f"{what}: only parameters take a default value ({_NO_DEFAULT[decl.kind]}); remove `= …`",
+                decl.default.span,
+                name=decl.name,
+            )
+        bounds = decl.bounds
+        if bounds is None:
+            return
+        if decl.kind in (Kind.CONST, Kind.VAR):
+            self.report(
+                "DCML706",
+                f"{what}: limits are for actions, parameters and configurations ({_NO_LIMITS[decl.kind]}); "
+                "remove `in […]`",
+                bounds.span,
+                name=decl.name,
+            )
+        elif bounds.upper_open and not decl.periodic:
+            span = bounds.span
+            close = Span(span.end_line, span.end_column - 1, span.end_offset - 1, *span[3:])
+            periodic = f", or mark `{decl.name} periodic`" if decl.kind is Kind.CONFIG else ""
+            self.report(
+                "DCML708",
+                f"`[lower, upper)` leaves the upper limit out, which only the range of a periodic configuration "
+                f"does: close the limits of `{decl.name}` with `]`{periodic}",
+                close,
+                name=decl.name,
+            )
+
+    def check_limits(self, decl: Decl) -> None:
+        """lower < upper, and the default inside the limits."""
+        bounds = decl.bounds
+        if bounds is None or bounds.lower_value is None or bounds.upper_value is None:
+            return
+        lower, upper = bounds.lower_value, bounds.upper_value
+        if lower >= upper:
+            self.report(
+                "DCML701",
+                f"the lower limit of `{decl.name}` ({_number(lower)}) is not below its upper limit "
+                f"({_number(upper)}): write the smaller one first",
+                bounds.span,
+                name=decl.name,
+            )
+            return
+        value = decl.default_value
+        if value is None or decl.default is None or decl.kind is not Kind.PARAM:
+            return
+        inside = lower <= value < upper if bounds.upper_open else lower <= value <= upper
+        if not inside:
+            close = ")" if bounds.upper_open else "]"
+            self.report(
+                "DCML702",
+                f"the default of `{decl.name}` ({_number(value)}) is outside its limits "
+                f"[{_number(lower)}, {_number(upper)}{close}: change the default or the limits",
+                decl.default.span,
+                name=decl.name,
+            )
+
+    def declared_value(self, decl: Decl, what: str, expr: Expr | None, constants: dict[str, float]) -> float | None:
+        """The value of a default or limit expression (None when it has none), whose names join
+        the position index as uses; a name that is not a constant is reported."""
         if expr is None:
             return None
         nodes = list(walk(expr))
+        symbols = self.symbols
+        constant = True
         for node in nodes:
             if isinstance(node, Name):
                 name = node.name
-                if name in self.symbols:
+                found = symbols.get(name)
+                if found is not None:
                     self.occurrences.append(Occurrence(name, node.span, Role.USE))
                     self.used.add(name)
+                    if found.kind is not Kind.CONST:
+                        constant = False
+                        self.report(
+                            "DCML703",
+                            f"the {what} of `{decl.name}` reads `{name}`, {_article(found.kind.noun)}: defaults "
+                            "and limits are constant expressions (numbers, CONST names, `pi`, `e`, built-in "
+                            f"functions); write a number, or declare `{name}` in CONST",
+                            node.span,
+                            name=name,
+                        )
                 elif name in CONSTANTS:
                     self.occurrences.append(Occurrence(name, node.span, Role.CONSTANT))
-            elif isinstance(node, Call) and node.function in FUNCTIONS:
-                self.occurrences.append(Occurrence(node.function, node.function_span, Role.FUNCTION))
-        value, _problems = evaluate(nodes, constants)
+                elif name in FUNCTIONS:
+                    fn = FUNCTIONS[name]
+                    self.report("DCML308", f"`{name}` is a function: call it as `{fn.signature}`", node.span, name=name)
+                else:
+                    constant = False
+                    self.undeclared(name, node.span, None)
+            elif isinstance(node, Derivative):
+                constant = False
+                if node.name in symbols:
+                    self.occurrences.append(Occurrence(node.name, node.name_span, Role.DERIVATIVE))
+                    self.used.add(node.name)
+                self.report(
+                    "DCML703",
+                    f"the {what} of `{decl.name}` reads `d({node.name})`, a rate of change: defaults and limits "
+                    "are constant expressions; write a number",
+                    node.span,
+                    name=node.name,
+                )
+            elif isinstance(node, Call):
+                self.check_call(node, None)
+            elif isinstance(node, Binary) and node.op == "/" and _is_zero(node.right):
+                self.report("DCML505", "division by zero: the right side of `/` is the literal 0", node.right.span)
+        value, problems = evaluate(nodes, constants)
+        if constant:
+            self.report_folding(problems)
         return value
 
     def check_values(self, nodes: list[Expr], constants: dict[str, float]) -> None:
-        for node, reason in fold(nodes, constants):
+        self.report_folding(fold(nodes, constants))
+
+    def report_folding(self, problems: list[Problem]) -> None:
+        for node, reason in problems:
             if isinstance(node, Number):
                 self.report(
                     "DCML409",
@@ -279,7 +391,7 @@ class _Checker:
             equation_for[eq.target] = eq
         return equation_for
 
-    def undeclared(self, name: str, span: Span, eq: Equation, as_target: bool = False) -> None:
+    def undeclared(self, name: str, span: Span, eq: Equation | None, as_target: bool = False) -> None:
         if as_target and name in CONSTANTS:
             self.report("DCML404", f"`{name}` is a predefined constant and cannot be assigned", span, name=name)
             return
@@ -291,7 +403,7 @@ class _Checker:
             span,
             name=name,
             suggestion=suggestion,
-            derivative=as_target and eq.derivative,
+            derivative=as_target and eq is not None and eq.derivative,
         )
 
     def check_expression(self, eq: Equation) -> list[Expr]:
@@ -336,7 +448,7 @@ class _Checker:
                 self.report("DCML505", "division by zero: the right side of `/` is the literal 0", node.right.span)
         return nodes
 
-    def check_call(self, call: Call, eq: Equation) -> None:
+    def check_call(self, call: Call, eq: Equation | None) -> None:
         fn = FUNCTIONS.get(call.function)
         if fn is None:
             decl = self.symbols.get(call.function)
@@ -368,6 +480,40 @@ class _Checker:
                 f"`{fn.name}` takes {fn.arity} {plural} ({fn.signature}), not {len(call.args)}",
                 call.span,
                 name=fn.name,
+            )
+
+    def check_angles(self, equations: tuple[Equation, ...], equation_for: dict[str, Equation]) -> None:
+        """DCML707: a configuration not marked `periodic` that the equations treat as an angle. It
+        is one when every value of it read in the equations sits inside the argument of sin, cos or
+        tan, where only sums, differences, signs and integer multiples lead to it (so the equations
+        are 2*pi-periodic in it), and it is read at least once; or when it is algebraic and its own
+        equation is an atan2 (plus or minus constant terms) and every read of it is so.
+
+        Only a model that describes values already (some default, limit or `periodic`) is hinted:
+        a model written without them, like the paper's listings, keeps exactly its diagnostics."""
+        if any(eq.expr is None for eq in equations):
+            return  # a broken expression may read it otherwise
+        if not any(d.default is not None or d.bounds is not None or d.periodic for d in self.symbols.values()):
+            return
+        angular: set[str] = set()
+        other: set[str] = set()
+        for eq in equations:
+            for name, is_angle in _value_reads(eq.expr):  # type: ignore[arg-type]
+                (angular if is_angle else other).add(name)
+        for decl in self.symbols.values():
+            if decl.kind is not Kind.CONFIG or decl.periodic or decl.name in other:
+                continue
+            eq = equation_for.get(decl.name)
+            by_atan2 = eq is not None and not eq.derivative and _is_atan2(eq.expr, self.symbols)
+            if decl.name not in angular and not by_atan2:
+                continue
+            how = "its equation is an atan2" if by_atan2 else "the equations read it only through sin, cos and tan"
+            self.report(
+                "DCML707",
+                f"configuration `{decl.name}` looks like an angle ({how}): mark it `{decl.name} periodic` so that "
+                "its value wraps into [-pi, pi)",
+                decl.span,
+                name=decl.name,
             )
 
     def check_completeness(self, equation_for: dict[str, Equation], equations: tuple[Equation, ...]) -> None:
@@ -529,6 +675,78 @@ def _strongly_connected(graph: dict[Node, list[Node]]) -> list[list[Node]]:
                 if len(component) > 1 or node in graph.get(node, ()):
                     cycles.append(component[::-1])
     return cycles
+
+
+#: Why each kind of name but a parameter has no default (DCML705), and why constants and variables
+#: have no limits (DCML706).
+_NO_DEFAULT = {
+    Kind.ACTION: "an action's value is an input, given at every instant",
+    Kind.CONST: "a constant's value is its number",
+    Kind.CONFIG: "a configuration's value is the state, integrated from its initial value",
+    Kind.VAR: "a variable's value comes from its equation",
+}
+_NO_LIMITS = {Kind.CONST: "a constant has one value", Kind.VAR: "a variable's value follows from its equation"}
+
+
+_TRIG = frozenset({"sin", "cos", "tan"})
+
+
+def _value_reads(expr: Expr) -> list[tuple[str, bool]]:
+    """Each name read as a value in `expr`, and whether it is read as an angle: inside the argument
+    of sin/cos/tan, reached from it through +, -, signs and integer multiples only."""
+    found: list[tuple[str, bool]] = []
+    stack: list[tuple[Expr, bool]] = [(expr, False)]
+    while stack:
+        node, angle = stack.pop()
+        if isinstance(node, Name):
+            found.append((node.name, angle))
+        elif isinstance(node, Call):
+            trig = node.function in _TRIG and len(node.args) == 1
+            stack.extend((arg, trig) for arg in node.args)
+        elif isinstance(node, Unary):
+            stack.append((node.operand, angle))
+        elif isinstance(node, Binary):
+            if node.op in "+-":
+                stack += [(node.left, angle), (node.right, angle)]
+            elif node.op == "*" and _is_integer(node.left):
+                stack += [(node.left, False), (node.right, angle)]
+            elif node.op == "*" and _is_integer(node.right):
+                stack += [(node.left, angle), (node.right, False)]
+            else:
+                stack += [(node.left, False), (node.right, False)]
+    return found
+
+
+def _is_integer(expr: Expr) -> bool:
+    return isinstance(expr, Number) and expr.value.is_integer()
+
+
+def _is_atan2(expr: Expr | None, symbols) -> bool:
+    """`atan2(…)`, possibly plus or minus terms made of numbers and constants only."""
+    terms: list[Expr] = [expr] if expr is not None else []
+    calls = 0
+    while terms:
+        node = terms.pop()
+        if isinstance(node, Binary) and node.op in "+-":
+            terms += [node.left, node.right]
+        elif isinstance(node, Unary):
+            terms.append(node.operand)
+        elif isinstance(node, Call) and node.function == "atan2":
+            calls += 1
+        elif not all(_is_constant_leaf(n, symbols) for n in walk(node)):
+            return False
+    return calls == 1
+
+
+def _is_constant_leaf(node: Expr, symbols) -> bool:
+    if isinstance(node, Name):
+        decl = symbols.get(node.name)
+        return node.name in CONSTANTS or (decl is not None and decl.kind is Kind.CONST)
+    return not isinstance(node, Derivative)
+
+
+def _number(value: float) -> str:
+    return f"{value:.6g}"
 
 
 def _is_zero(expr) -> bool:

@@ -1,7 +1,8 @@
 """The one table of diagnostic codes.
 
 Codes are stable: a code, once published, keeps its meaning. They are grouped by area, one hundred
-per area: 1xx syntax, 2xx structure, 3xx names, 4xx equations, 5xx warnings, 6xx targets.
+per area: 1xx syntax, 2xx structure, 3xx names, 4xx equations, 5xx warnings, 6xx targets,
+7xx values (defaults, limits, angles).
 The README's table is generated from (and tested against) this one.
 """
 
@@ -75,6 +76,14 @@ CODES: dict[str, Code] = _table(
     ("DCML504", "warning", "warnings", "unused variable"),
     ("DCML505", "warning", "warnings", "division by a literal zero"),
     ("DCML601", "error", "targets", "name unusable in the target language"),
+    ("DCML701", "error", "values", "lower limit not below upper"),
+    ("DCML702", "error", "values", "default outside its limits"),
+    ("DCML703", "error", "values", "default or limit not constant"),
+    ("DCML704", "error", "values", "`periodic` on a non-configuration"),
+    ("DCML705", "error", "values", "default on a non-parameter"),
+    ("DCML706", "error", "values", "limit on a constant or variable"),
+    ("DCML707", "info", "values", "angle not marked periodic"),
+    ("DCML708", "error", "values", "half-open interval on a non-periodic name"),
 )
 
 #: The warning for a declared name that nothing reads, by the kind of the name (a configuration

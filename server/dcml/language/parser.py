@@ -39,6 +39,10 @@ _WORDS = {
     "DOT": "`.`",
     "LPAR": "`(`",
     "RPAR": "`)`",
+    "LSQB": "`[`",
+    "RSQB": "`]`",
+    "IN": "`in`",
+    "PERIODIC": "`periodic`",
     "PLUS": "`+`",
     "MINUS": "`-`",
     "STAR": "`*`",
@@ -298,15 +302,19 @@ class _Recovery:
         repaired = self.first_error(tokens, error.index)
         if repaired is not None:
             return self.parse_prefix(repaired)
+        found = self.value_error(tokens, error.index)
+        if found is not None:
+            return found
         index, expected = error.index, set(error.expected)
         if index < len(tokens):
             tok = tokens[index]
             if "SEMI" in expected and index > 0 and tok.type in ("NAME", "DERIV"):
                 following = tokens[index + 1] if index + 1 < len(tokens) else None
+                # `PARAM : L = 1 r = 2;` lacks a `,`: after a default, `r =` is the next declaration
                 new_statement = tok.type == "DERIV" or (
                     following is not None
                     and following.type == "EQUAL"
-                    and not (tokens[0].type == "CONST" and following is not None and tokens[index - 1].type == "NUMBER")
+                    and not any(t.type == "EQUAL" for t in _declaration(tokens, index)[0])
                 )
                 if tokens[0].type in SECTION_KEYWORDS and not new_statement and "COMMA" in expected:
                     # `ACTION : u w;` — a missing comma, not a missing `;`
@@ -370,7 +378,13 @@ class _Recovery:
                 token_span(before).to(token_span(tok)),
             )
             return [*tokens[: index - 1], _retyped(before, "CARET", "^"), *tokens[index + 1 :]]
-        if head.type in SECTION_KEYWORDS and tok.type == "SEMI" and before is not None and before.type == "COMMA":
+        if (
+            head.type in SECTION_KEYWORDS
+            and tok.type == "SEMI"
+            and before is not None
+            and before.type == "COMMA"
+            and not _declaration(tokens, index)[1]  # not the `,` of limits: `in [1,;`
+        ):
             last = f" after `{tokens[index - 2]}`" if index >= 2 else ""
             self.error(
                 "DCML101",
@@ -379,6 +393,55 @@ class _Recovery:
             )
             return [*tokens[: index - 1], *tokens[index:]]
         return None
+
+    def value_error(self, tokens: list[Token], index: int) -> tuple[Item | None, list[Token]] | None:
+        """A mistake in a declaration's default, `periodic` or limits, reported with the form to
+        write; the statement salvaged (and the tokens of a next statement the mistake ran into).
+        None when the error is not in that part of a declaration."""
+        head = tokens[0]
+        if head.type not in SECTION_KEYWORDS or SECTIONS[head.type].kind is None:
+            return None
+        part, depth = _declaration(tokens, index)
+        if not part or part[0].type not in ("NAME", "DERIV"):
+            return None
+        name = part[0].value
+        tok = tokens[index] if index < len(tokens) else None
+        next_statement = tok is not None and (
+            tok.type == "DERIV"
+            or (tok.type == "NAME" and index + 1 < len(tokens) and tokens[index + 1].type == "EQUAL" and depth == 0)
+        )
+        ends = tok is None or tok.type == "SEMI" or next_statement or (tok.type == "COMMA" and depth == 0)
+        limits = next((i for i, t in enumerate(part) if i and _keyword(part, i, "in")), None)
+        form = f"`{name} periodic in [lower, upper)`" if head.type == "CONFIG" else f"`{name} in [lower, upper]`"
+        if limits is not None:
+            written = part[limits:]
+            closed = depth == 0 and written[-1].type in ("RSQB", "RPAR")
+            if closed and tok is not None and tok.type == "NAME" and tok.value not in ("in", "periodic"):
+                return None  # `v in [0, 1] w`: a missing `,`, repaired as in any list
+            if len(written) == 1 and (tok is None or tok.type != "LSQB"):
+                message = f"expected `[` after `in`: write the limits of `{name}` as {form}, or remove `in`"
+                span = token_span(written[0])
+            elif ends:
+                message = f"the limits of `{name}` are incomplete: write them as {form}"
+                span = token_span(written[0]).to(token_span(written[-1]))
+            elif depth == 0 and tok is not None and (tok.type == "EQUAL" or tok.value in ("in", "periodic")):
+                message = f"{describe_token(tok)} after the limits of `{name}`: {_ORDER}"
+                span = token_span(tok)
+            else:
+                message = f"unexpected {describe_token(tok)} in the limits of `{name}`: write them as {form}"
+                span = token_span(tok)
+        elif part[-1].type == "EQUAL" and ends:
+            message = f"expected the default value of `{name}` after `=`: write e.g. `{name} = 1.0`, or remove the `=`"
+            span = token_span(part[-1])
+        elif tok is not None and depth == 0 and tok.type == "EQUAL" and len(part) > 1:
+            message = f"`=` in the wrong place in the declaration of `{name}`: {_ORDER}"
+            span = token_span(tok)
+        else:
+            return None
+        self.error("DCML101", message, span)
+        if next_statement:
+            return self.salvage(tokens[:index]), tokens[index:]
+        return self.salvage(tokens), []
 
     def operand(self, tokens: list[Token], at: int, step: int) -> str:
         """The text of the operand that ends (step -1) or starts (step 1) at `tokens[at]`: a token,
@@ -448,25 +511,90 @@ class _Recovery:
 
     @staticmethod
     def salvage(tokens: list[Token]) -> Item | None:
-        """What a broken statement still tells: its declared names, or its equation's target."""
+        """What a broken statement still tells: its declared names (each with what parses of its
+        default and limits), or its equation's target."""
         head = tokens[0]
         span = token_span(head).to(token_span(tokens[-1]))
         if head.type in SECTION_KEYWORDS:
             kind = SECTIONS[head.type].kind
             if kind is None:  # PACKAGE declares no names
                 return Section(head.type, span, token_span(head), (), None, True)
-            decls = []
-            for prev, tok, nxt in zip(tokens, tokens[1:], [*tokens[2:], None], strict=False):
-                if tok.type == "NAME" and (prev.type in LIST_PUNCTUATION or prev is head):  # `ACTION u;` lacks `:`
-                    if kind is Kind.CONST and (nxt is None or nxt.type != "EQUAL"):
-                        continue
-                    decls.append(Decl(str(tok), token_span(tok), kind))
+            decls: list[Decl] = []
+            has_colon = len(tokens) > 1 and tokens[1].type == "COLON"  # `ACTION u;` lacks `:`
+            colon = tokens[1] if has_colon else Token.new_borrow_pos("COLON", ":", head)
+            for chunk in _chunks(tokens[2 if has_colon else 1 :]):
+                first = chunk[0]
+                if first.type != "NAME":
+                    continue
+                parsed = _salvage_declaration(head, colon, chunk)
+                if parsed is not None:
+                    decls.append(parsed)
+                elif kind is not Kind.CONST or (len(chunk) > 1 and chunk[1].type == "EQUAL"):
+                    decls.append(Decl(str(first), token_span(first), kind))
             return Section(head.type, span, token_span(head), tuple(decls), None, True)
         target = _equation_target(tokens)
         if target is not None:
             name, derivative, name_tok = target
             return Equation(span, name, token_span(name_tok), derivative, None)
         return None
+
+
+def _salvage_declaration(head: Token, colon: Token, chunk: list[Token]) -> Decl | None:
+    """The longest start of one declaration's tokens that parses, cut where a part begins (`=`,
+    `periodic`, `in`): `theta periodic in` still gives a periodic `theta`."""
+    cuts = [len(chunk)] + [i for i in range(len(chunk) - 1, 0, -1) if chunk[i].value in ("=", "in", "periodic")]
+    for cut in cuts:
+        part = chunk[:cut]
+        try:
+            parsed = driver().parse([head, colon, *part, Token.new_borrow_pos("SEMI", ";", part[-1])], "statement")
+        except (ParseError, NestingTooDeep):
+            continue
+        if isinstance(parsed, Section) and len(parsed.decls) == 1:
+            return parsed.decls[0]
+    return None
+
+
+_ORDER = "a declaration is written `name = default periodic in [lower, upper]`, in that order (each part optional)"
+#: After these tokens a name can stand, so `in` or `periodic` there is a name, not the keyword.
+_BEFORE_A_NAME = frozenset({"EQUAL", "COMMA", "COLON", "LPAR", "LSQB", *_OPERATORS})
+
+
+def _keyword(tokens: list[Token], i: int, word: str) -> bool:
+    """Whether `tokens[i]` is the contextual keyword `word` (where no name can stand)."""
+    tok = tokens[i]
+    return tok.type == "NAME" and tok.value == word and i > 0 and tokens[i - 1].type not in _BEFORE_A_NAME
+
+
+def _declaration(tokens: list[Token], index: int) -> tuple[list[Token], int]:
+    """In a list statement, the tokens of the declaration that `tokens[index]` belongs to, before
+    it (from its name on), and the depth of brackets and parentheses open at `tokens[index]`."""
+    start, depth = 0, 0
+    for i, tok in enumerate(tokens[:index]):
+        kind = tok.type
+        if kind in ("LPAR", "LSQB"):
+            depth += 1
+        elif kind in ("RPAR", "RSQB"):
+            depth = max(0, depth - 1)
+        elif depth == 0 and kind in LIST_PUNCTUATION:
+            start = i + 1
+    return tokens[start:index], depth
+
+
+def _chunks(tokens: list[Token]) -> list[list[Token]]:
+    """A list's declarations: its tokens cut at the `,` outside brackets and parentheses (`;` dropped)."""
+    out: list[list[Token]] = [[]]
+    depth = 0
+    for tok in tokens:
+        kind = tok.type
+        if kind in ("LPAR", "LSQB"):
+            depth += 1
+        elif kind in ("RPAR", "RSQB"):
+            depth = max(0, depth - 1)
+        if depth == 0 and kind in ("COMMA", "SEMI"):
+            out.append([])
+        else:
+            out[-1].append(tok)
+    return [c for c in out if c]
 
 
 def _terminal(tok: Token) -> str:

@@ -4,8 +4,10 @@ the editor services (completion, signature help) cut a model's tokens by.
 A statement ends with `;`. `BEGIN Name` is a statement without one (a `BEGIN` not followed by a
 name is a statement by itself). A section keyword, `END` or `BEGIN` starts a new statement even
 when the `;` before it is missing, except right after `:` or `,`: there it is a keyword misused as
-a name, which the parser reports. Tokens are given by their terminal names in the grammar (`SEMI`,
-`NAME`, `ACTION`, …); comments are not statements' tokens and are not given.
+a name, which the parser reports (but a `,` inside the brackets of limits, `in [lo,`, separates
+two numbers, not two names: a keyword after it starts a new statement). Tokens are given by their
+terminal names in the grammar (`SEMI`, `NAME`, `ACTION`, …); comments are not statements' tokens
+and are not given.
 """
 
 from __future__ import annotations
@@ -20,17 +22,20 @@ STARTS: frozenset[str] = SECTION_KEYWORDS | frozenset(MODEL_KEYWORDS)
 #: After these, a keyword is a name being listed, not the start of a statement.
 LIST_PUNCTUATION: frozenset[str] = frozenset({"COMMA", "COLON"})
 
+_BRACKETS = frozenset({"LSQB", "RSQB", "LPAR", "RPAR"})
+
 Tok = TypeVar("Tok")
 
 
 class Cutter:
     """The rule, fed one token at a time (for callers that read tokens as a stream)."""
 
-    __slots__ = ("_header", "_last")
+    __slots__ = ("_brackets", "_header", "_last")
 
     def __init__(self) -> None:
         self._last: str | None = None  # the last token of the open statement; None: none is open
         self._header = False  # the open statement is a `BEGIN` still waiting for its name
+        self._brackets: list[str] = []  # the open `[` and `(` of the open statement
 
     def take(self, terminal: str) -> tuple[bool, bool]:
         """Take the next token: (whether a new statement starts at it although the open one has
@@ -41,7 +46,11 @@ class Cutter:
         elif self._header:
             cut = terminal != "NAME"
         else:
-            cut = terminal in STARTS and last not in LIST_PUNCTUATION
+            cut = terminal in STARTS and (last not in LIST_PUNCTUATION or "LSQB" in self._brackets)
+        if cut:
+            self._brackets.clear()
+        if terminal in _BRACKETS:
+            self._track(terminal)
         if last is None or cut:  # the token starts a statement
             ends = terminal == "SEMI"
             self._header = terminal == "BEGIN"
@@ -49,7 +58,16 @@ class Cutter:
             ends = terminal == "SEMI" or self._header  # `BEGIN Name`
             self._header = False
         self._last = None if ends else terminal
+        if ends:
+            self._brackets.clear()
         return cut, ends
+
+    def _track(self, terminal: str) -> None:
+        brackets = self._brackets
+        if terminal in ("LSQB", "LPAR"):
+            brackets.append(terminal)
+        elif brackets:
+            brackets.pop()  # `]`, or `)`: it closes a `(` or the `[` of a half-open interval
 
 
 def split(tokens: Iterable[Tok], terminal: Callable[[Tok], str]) -> tuple[list[list[Tok]], list[Tok]]:
