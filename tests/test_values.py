@@ -221,3 +221,37 @@ def test_no_angle_hint_on_a_periodic_name_nor_in_a_model_without_values() -> Non
     # a model that describes no values, limits or angles (like the paper's listings) keeps its diagnostics
     text = "BEGIN M\nACTION : u;\nCONFIG : x, t;\nd(x) = u * cos(t);\nd(t) = u;\nEND;\n"
     assert analyze(text).diagnostics == ()
+
+
+# -- dcml info ------------------------------------------------------------------------------------
+
+
+def test_info_shows_values_and_json_has_the_documented_schema(tmp_path) -> None:
+    import json
+    import subprocess
+    import sys
+
+    path = tmp_path / "robot.dcml"
+    path.write_text(ROBOT, encoding="utf-8")
+    dcml = [sys.executable, "-m", "dcml.cli.main", "info", str(path)]
+    text = subprocess.run(dcml, capture_output=True, text=True, check=True).stdout
+    assert "  y[1] = theta periodic in [-3.14159, 3.14159): differential" in text
+    assert "  y[2] = psi periodic in [0, 6.28319): differential" in text
+    assert "  actions: v[0] in [-1, 1], w[1]" in text
+    assert "  parameters: L[0] = 2.5, r[1] = 0.0981 in [0.01, 0.2], m[2]" in text
+    data = json.loads(subprocess.run([*dcml, "--format", "json"], capture_output=True, text=True, check=True).stdout)
+    (m,) = data["models"]
+    assert m["configs"][0] == {
+        "name": "x",
+        "index": 0,
+        "kind": "differential",
+        "bounds": [None, None],
+        "periodic": False,
+    }
+    assert m["configs"][3]["bounds"] == [-0.6, 0.6] and m["configs"][1]["periodic"] is True
+    assert m["actions"] == [
+        {"name": "v", "index": 0, "bounds": [-1.0, 1.0]},
+        {"name": "w", "index": 1, "bounds": [None, None]},
+    ]
+    assert m["params"][0] == {"name": "L", "index": 0, "default": 2.5, "bounds": [None, None]}
+    assert m["params"][2]["default"] is None

@@ -1,11 +1,15 @@
-"""`dcml info FILE`: dimensions, declarations and equation structure of each model."""
+"""`dcml info FILE`: dimensions, declarations (with defaults, limits and angles) and equation
+structure of each model, as text or (`--format json`) as data."""
 
 from __future__ import annotations
 
 import argparse
 import io
+import json
+import math
 
 from ..language import Analyzer, Model
+from ..language.syntax import Decl
 from .files import UsageError, read
 from .report import FileReport, write
 from .streams import require_stdout, say, write_out
@@ -14,6 +18,27 @@ from .streams import require_stdout, say, write_out
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("path", metavar="FILE", help="a .dcml file, or - for stdin")
     parser.add_argument("--model", help="only this model")
+    parser.add_argument("--format", choices=("text", "json"), default="text", help="output format (default: text)")
+
+
+def _number(value: float | None) -> str:
+    return "?" if value is None else f"{value:.6g}"
+
+
+def _values(decl: Decl) -> str:
+    """` = 2.5 periodic in [0, 6.28319)`: what a declaration says of its value, folded."""
+    out = ""
+    if decl.default is not None:
+        out += f" = {_number(decl.default_value)}"
+    if decl.periodic:
+        out += " periodic"
+    bounds = decl.bounds
+    if bounds is not None:
+        close = ")" if bounds.upper_open else "]"
+        out += f" in [{_number(bounds.lower_value)}, {_number(bounds.upper_value)}{close}"
+    elif decl.periodic:
+        out += " in [-3.14159, 3.14159)"
+    return out
 
 
 def describe(model: Model) -> str:
@@ -32,15 +57,49 @@ def describe(model: Model) -> str:
     for i, c in enumerate(configs):
         eq = model.equation_for.get(c.name)
         how = "algebraic" if model.is_algebraic(c.name) else "differential" if eq else "no equation"
-        lines.append(f"  y[{i}] = {c.name}: {how}")
+        lines.append(f"  y[{i}] = {c.name}{_values(c)}: {how}")
     for label, decls in (("actions", model.actions), ("parameters", model.params)):
         if decls:
-            lines.append(f"  {label}: " + ", ".join(f"{d.name}[{i}]" for i, d in enumerate(decls)))
+            lines.append(f"  {label}: " + ", ".join(f"{d.name}[{i}]{_values(d)}" for i, d in enumerate(decls)))
     if model.constants:
         lines.append("  constants: " + ", ".join(f"{d.name} = {d.value_text}" for d in model.constants))
     if model.order:
         lines.append("  evaluation order: " + ", ".join(eq.label for eq in model.order))
     return "\n".join(lines)
+
+
+def _bound(value: float) -> float | None:
+    """A limit for JSON, which has no infinity: null where unbounded."""
+    return None if math.isinf(value) else value
+
+
+def as_data(model: Model) -> dict:
+    """One model for `--format json` (the schema is in the README)."""
+    configs = []
+    for i, (c, (lo, hi)) in enumerate(zip(model.configs, model.config_bounds, strict=True)):
+        eq = model.equation_for.get(c.name)
+        kind = "algebraic" if model.is_algebraic(c.name) else "differential" if eq else "none"
+        configs.append(
+            {"name": c.name, "index": i, "kind": kind, "bounds": [_bound(lo), _bound(hi)], "periodic": c.periodic}
+        )
+    actions = [
+        {"name": a.name, "index": i, "bounds": [_bound(lo), _bound(hi)]}
+        for i, (a, (lo, hi)) in enumerate(zip(model.actions, model.action_bounds, strict=True))
+    ]
+    params = []
+    for i, p in enumerate(model.params):
+        lo, hi = p.range or (-math.inf, math.inf)
+        params.append({"name": p.name, "index": i, "default": p.default_value, "bounds": [_bound(lo), _bound(hi)]})
+    return {
+        "name": model.name,
+        "package": model.package,
+        "configs": configs,
+        "actions": actions,
+        "params": params,
+        "constants": [{"name": c.name, "value": c.value} for c in model.constants],
+        "variables": [v.name for v in model.variables],
+        "order": [eq.label for eq in model.order],
+    }
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,5 +120,8 @@ def run(args: argparse.Namespace) -> int:
     if not models:
         say(f"dcml info: error: no model `{args.model}` in {source.path}")
         return 2
-    write_out("\n\n".join(describe(m) for m in models) + "\n")
+    if args.format == "json":
+        write_out(json.dumps({"models": [as_data(m) for m in models]}, indent=2) + "\n")
+    else:
+        write_out("\n\n".join(describe(m) for m in models) + "\n")
     return 0
