@@ -12,6 +12,7 @@ from __future__ import annotations
 import ctypes
 import functools
 import importlib.util
+import math
 import os
 import shutil
 import subprocess
@@ -654,3 +655,285 @@ def have_gcc() -> bool:
 
 def have_gpp() -> bool:
     return bool(shutil.which("g++") and BOOST_ODEINT.exists())
+
+
+# -- values, limits and angles: what every target exposes, read back from the running code ----------
+@dataclass(frozen=True)
+class ValuesRequest:
+    """What to ask one model of a document: its arrays of defaults, limits and periodic flags; the
+    projection of `states` (with parameters `params`); and f at `state` with action `action` from
+    a model as constructed, no parameter set ("fresh": C passes its M_P_DEFAULT)."""
+
+    model: str
+    params: tuple[float, ...]
+    states: tuple[tuple[float, ...], ...]
+    action: tuple[float, ...]
+    state: tuple[float, ...]
+
+
+#: What a probe answers per model: a list of floats per key (`project`: one list per state), and
+#: `fresh`: f of a model as constructed, or the message of the error that refused it.
+VALUE_KEYS = ("defaults", "u_lo", "u_hi", "y_lo", "y_hi", "periodic")
+
+
+def idents(document: dcml.Document, target: str) -> dict[str, str]:
+    """Model name → its identifier in `target`."""
+    from dcml.codegen.emitter import build_units
+
+    return {u.model.name: u.ident for u in build_units(list(document.models), codegen.backend(target))}
+
+
+def _parse_probe(stdout: str) -> dict[str, dict]:
+    """Lines `<model> <key> <values…>` (`<model> error <message>` for a refused fresh model)."""
+    out: dict[str, dict] = {}
+    for line in stdout.splitlines():
+        model, key, *rest = line.split(" ")
+        entry = out.setdefault(model, {"project": []})
+        if key == "error":
+            entry["fresh"] = " ".join(rest)
+        elif key == "project":
+            entry["project"].append([float(v) for v in rest])
+        else:
+            entry[key] = [float(v) for v in rest]
+    return out
+
+
+def _literals(values, at_least: int = 0) -> str:
+    items = [repr(float(v)) for v in values] or ["0.0"] * at_least
+    return ", ".join(items)
+
+
+def probe_python(document: dcml.Document, out: Path, requests: list[ValuesRequest]) -> dict[str, dict]:
+    folder = out / "python"
+    codegen.write(codegen.generate(document, "python", source="values.dcml"), folder)
+    module = python_module(folder / "values.py", "dcml_values_probe")
+    names = idents(document, "python")
+    found = {}
+    for r in requests:
+        cls = getattr(module, names[r.model])
+        entry = {
+            "defaults": [cls.PARAM_DEFAULTS.get(p, math.nan) for p in cls.PARAMS],
+            "u_lo": [lo for lo, _ in cls.ACTION_BOUNDS],
+            "u_hi": [hi for _, hi in cls.ACTION_BOUNDS],
+            "y_lo": [lo for lo, _ in cls.CONFIG_BOUNDS],
+            "y_hi": [hi for _, hi in cls.CONFIG_BOUNDS],
+            "periodic": [float(v) for v in cls.PERIODIC],
+            "project": [list(cls(parameters=list(r.params)).project(list(y))) for y in r.states],
+        }
+        try:
+            entry["fresh"] = cls(action=list(r.action)).rhs(0.0, list(r.state))
+        except TypeError as e:
+            entry["fresh"] = str(e)
+        found[r.model] = entry
+    return found
+
+
+C_PROBE = """
+#include <stdio.h>
+#include "values.h"
+
+static void show(const char *model, const char *key, const double *v, int n)
+{
+    int i;
+    printf("%s %s", model, key);
+    for (i = 0; i < n; ++i)
+        printf(" %.17g", v[i]);
+    printf("\\n");
+}
+
+static void show_int(const char *model, const char *key, const int *v, int n)
+{
+    int i;
+    printf("%s %s", model, key);
+    for (i = 0; i < n; ++i)
+        printf(" %d", v[i]);
+    printf("\\n");
+}
+
+int main(void)
+{
+"""
+
+
+def probe_c(document: dcml.Document, out: Path, requests: list[ValuesRequest]) -> dict[str, dict]:
+    """The generated C compiled strictly, read by a driver (C has no error to show: `fresh` is f
+    with p = M_P_DEFAULT, NaN where a parameter has no default)."""
+    folder = out / "c"
+    codegen.write(codegen.generate(document, "c", source="values.dcml"), folder)
+    names = idents(document, "c")
+    body = [C_PROBE]
+    for r in requests:
+        m, n = names[r.model], len(r.state)
+        body += [
+            f'    show("{r.model}", "defaults", {m}_P_DEFAULT, {m}_NP);',
+            f'    show("{r.model}", "u_lo", {m}_U_LO, {m}_NU);',
+            f'    show("{r.model}", "u_hi", {m}_U_HI, {m}_NU);',
+            f'    show("{r.model}", "y_lo", {m}_Y_LO, {m}_NX);',
+            f'    show("{r.model}", "y_hi", {m}_Y_HI, {m}_NX);',
+            f'    show_int("{r.model}", "periodic", {m}_Y_PERIODIC, {m}_NX);',
+        ]
+        for y in r.states:
+            body += [
+                "    {",
+                f"        double y[] = {{{_literals(y)}}}, u[] = {{{_literals(r.action, 1)}}};",
+                f"        const double p[] = {{{_literals(r.params, 1)}}};",
+                f"        {m}_project(y, u, p);",
+                f'        show("{r.model}", "project", y, {n});',
+                "    }",
+            ]
+        body += [
+            "    {",
+            f"        double y[] = {{{_literals(r.state)}}}, u[] = {{{_literals(r.action, 1)}}}, f[{n}];",
+            f"        {m}_rhs(y, u, {m}_P_DEFAULT, f);",
+            f'        show("{r.model}", "fresh", f, {n});',
+            "    }",
+        ]
+    (folder / "probe.c").write_text("\n".join(body) + "\n    return 0;\n}\n")
+    objects = []
+    for source in sorted(folder.glob("*.c")):
+        obj = source.with_suffix(".o")
+        flags = STRICT_C if source.name != "probe.c" else ["-std=c99", "-Wall"]
+        run(["gcc", *flags, "-c", str(source), "-o", str(obj)])
+        objects.append(str(obj))
+    run(["gcc", *objects, "-o", str(folder / "probe"), "-lm"])
+    return _parse_probe(run([str(folder / "probe")]).stdout)
+
+
+CPP_PROBE = """
+#include <cstdio>
+#include <stdexcept>
+#include <vector>
+#include "values.hpp"
+
+template <class A>
+static void show(const char *model, const char *key, const A &values) {
+    std::printf("%s %s", model, key);
+    for (auto v : values) std::printf(" %.17g", static_cast<double>(v));
+    std::printf("\\n");
+}
+
+int main() {
+"""
+
+
+def probe_cpp(document: dcml.Document, out: Path, requests: list[ValuesRequest]) -> dict[str, dict]:
+    """The generated header compiled as strict C++17 with a driver: `fresh` is f of a default-
+    constructed model, or the std::logic_error that refused it."""
+    folder = out / "cpp"
+    codegen.write(codegen.generate(document, "cpp", source="values.dcml"), folder)
+    names = idents(document, "cpp")
+    body = [CPP_PROBE]
+    for r in requests:
+        ns = (document.model(r.model).package or DEFAULT_PACKAGE).replace(".", "::")
+        cls, q = f"{ns}::{names[r.model]}", f'"{r.model}"'
+        body += [
+            "    {",
+            f"        using M = {cls};",
+            f'        show({q}, "defaults", M::P_DEFAULT);',
+            f'        show({q}, "u_lo", M::U_LO);',
+            f'        show({q}, "u_hi", M::U_HI);',
+            f'        show({q}, "y_lo", M::Y_LO);',
+            f'        show({q}, "y_hi", M::Y_HI);',
+            f'        show({q}, "periodic", M::Y_PERIODIC);',
+        ]
+        for y in r.states:
+            body += [
+                "        {",
+                "            M model;",
+                f"            model.set_parameters(std::vector<double>{{{_literals(r.params)}}});",
+                f"            M::state_type y{{{{{_literals(y)}}}}};",
+                "            model.project(y);",
+                f'            show({q}, "project", y);',
+                "        }",
+            ]
+        body += [
+            "        M model;",
+            f"        model.set_action(std::vector<double>{{{_literals(r.action)}}});",
+            f"        M::state_type y{{{{{_literals(r.state)}}}}};",
+            "        std::vector<double> f(M::dimension);",
+            "        try {",
+            "            model(y, f, 0.0);",
+            f'            show({q}, "fresh", f);',
+            "        } catch (const std::logic_error &e) {",
+            f'            std::printf("%s error %s\\n", {q}, e.what());',
+            "        }",
+            "    }",
+        ]
+    (folder / "probe.cpp").write_text("\n".join(body) + "\n    return 0;\n}\n")
+    run(["g++", *STRICT_CPP, str(folder / "probe.cpp"), "-o", str(folder / "probe")])
+    return _parse_probe(run([str(folder / "probe")]).stdout)
+
+
+def probe_java(document: dcml.Document, out: Path, requests: list[ValuesRequest]) -> dict[str, dict]:
+    """The generated Java compiled with -Xlint:all -Werror against Commons Math, read through
+    IFirstOrderModel: `fresh` is f of a model made by the no-argument constructor, or the
+    IllegalStateException that refused it."""
+    folder = out / "java"
+    codegen.write(codegen.generate(document, "java", source="values.dcml"), folder / "src")
+    names = idents(document, "java")
+    body = []
+    for r in requests:
+        package = document.model(r.model).package or DEFAULT_PACKAGE
+        q = f'"{r.model}"'
+        body += [
+            "        {",
+            f"            {package}.IFirstOrderModel m = new {package}.{names[r.model]}();",
+            f'            show({q}, "defaults", m.getParameterDefaults());',
+            "            double[][] ub = m.getActionBounds(), yb = m.getConfigurationBounds();",
+            "            double[] ulo = new double[ub.length], uhi = new double[ub.length];",
+            "            double[] ylo = new double[yb.length], yhi = new double[yb.length];",
+            "            double[] per = new double[yb.length];",
+            "            for (int i = 0; i < ub.length; i++) { ulo[i] = ub[i][0]; uhi[i] = ub[i][1]; }",
+            "            for (int i = 0; i < yb.length; i++) {",
+            "                ylo[i] = yb[i][0]; yhi[i] = yb[i][1]; per[i] = m.isPeriodic(i) ? 1.0 : 0.0;",
+            "            }",
+            "            if (ub.length > 0) ub[0][0] = 42.0;  // a copy: the model's own limits stay",
+            '            if (ub.length > 0 && m.getActionBounds()[0][0] == 42.0) throw new AssertionError("shared");',
+            f'            show({q}, "u_lo", ulo);',
+            f'            show({q}, "u_hi", uhi);',
+            f'            show({q}, "y_lo", ylo);',
+            f'            show({q}, "y_hi", yhi);',
+            f'            show({q}, "periodic", per);',
+            f"            m.setParameters(new double[] {{{_literals(r.params)}}});",
+        ]
+        for j, y in enumerate(r.states):
+            body += [
+                f"            double[] y{j} = {{{_literals(y)}}};",
+                f"            m.project(y{j});",
+                f'            show({q}, "project", y{j});',
+            ]
+        body += [
+            f"            {package}.IFirstOrderModel fresh = new {package}.{names[r.model]}();",
+            f"            fresh.setAction(new double[] {{{_literals(r.action)}}});",
+            f"            double[] f = new double[{len(r.state)}];",
+            "            try {",
+            f"                fresh.computeDerivatives(0.0, new double[] {{{_literals(r.state)}}}, f);",
+            f'                show({q}, "fresh", f);',
+            "            } catch (IllegalStateException e) {",
+            f'                System.out.println({q} + " error " + e.getMessage());',
+            "            }",
+            "        }",
+        ]
+    probe = folder / "Probe.java"
+    probe.write_text(_JAVA_MAIN.replace("BODY", "\n".join(body)))
+    sources = sorted(map(str, (folder / "src").rglob("*.java")))
+    classes = folder / "classes"
+    javac = ["javac", "-Xlint:all", "-Werror", "-encoding", "US-ASCII", "-cp", str(COMMONS_MATH)]
+    run([*javac, "-d", str(classes), *sources, str(probe)])
+    result = run(["java", "-cp", f"{classes}{os.pathsep}{COMMONS_MATH}", "Probe"])
+    return _parse_probe(result.stdout)
+
+
+_JAVA_MAIN = """
+public class Probe {
+    static void show(String model, String key, double[] v) {
+        StringBuilder b = new StringBuilder(model + " " + key);
+        for (double x : v) b.append(' ').append(x);
+        System.out.println(b);
+    }
+
+    public static void main(String[] args) {
+BODY
+    }
+}
+"""
