@@ -8,6 +8,7 @@ parameter that has no default and was never set, and `dcml.numeric.compile` fill
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import dcml
 import dcml.numeric
@@ -28,6 +29,7 @@ from test_codegen_harness import (
     require,
 )
 
+ROOT = Path(__file__).resolve().parents[1]
 TAU = 2 * math.pi
 VALUES = """\
 BEGIN Rover
@@ -229,3 +231,53 @@ def test_python_constructor_by_name(document, tmp_path):
     cart = module["Cart"]
     assert cart()._p == (2.0, 0.5)
     assert module["Spinner"]()._p == ()
+
+
+LISTINGS = [ROOT / "examples" / "listing1-differential-drive.dcml", ROOT / "examples" / "listing4-bart.dcml"]
+
+
+def _with_values(text: str, periodic: bool) -> str:
+    """A listing with a default and limits on every parameter and action (and, with `periodic`,
+    its first configuration marked periodic)."""
+    out = []
+    for line in text.splitlines():
+        section, _, names = line.partition(" : ")
+        names = names.rstrip(";")
+        if section == "PARAM":
+            line = f"PARAM : {', '.join(f'{n} = 1 in [0.5, 2]' for n in names.split(', '))};"
+        elif section == "ACTION":
+            line = f"ACTION : {', '.join(f'{n} in [-3, 3]' for n in names.split(', '))};"
+        elif section == "CONFIG" and periodic:
+            first, *rest = names.split(", ")
+            line = f"CONFIG : {', '.join([f'{first} periodic', *rest])};"
+        out.append(line)
+    return "\n".join(out) + "\n"
+
+
+def _kernel_code(text: str) -> dict:
+    from dcml.codegen import backend
+    from dcml.codegen.emitter import build_units
+
+    document = dcml.loads(text)
+    assert not document.has_errors, document.errors
+    found = {}
+    for target in TARGETS:
+        (unit,) = build_units(list(document.models), backend(target))
+        for kernel in ("rhs", "jac_x", "jac_u", "project"):
+            found[target, kernel] = unit.code(kernel, unit.access())
+    return found
+
+
+@pytest.mark.parametrize("path", LISTINGS, ids=lambda p: p.stem)
+def test_values_are_data_and_periodic_changes_only_the_projection(path):
+    """The paper's listings mean the same: defaults and limits never enter f, its Jacobians or the
+    projection (every target prints the same kernels), and `periodic` changes the projection only."""
+    text = path.read_text()
+    plain, valued, angled = (_kernel_code(t) for t in (text, _with_values(text, False), _with_values(text, True)))
+    assert valued == plain
+    for key, code in angled.items():
+        if key[1] == "project":
+            printed = " ".join(code.outputs + tuple(t for _, t in code.temporaries))
+            assert code != plain[key] and ("fmod(" in printed or " % " in printed), key
+        else:
+            assert code == plain[key], key

@@ -4,7 +4,9 @@ A kernel is computed once by the symbolic layer (`System.kernel(name)`) and prin
 backend in the order of `KERNELS`. Its layout says where output slot k goes, the same way for
 every target: `Kernel.indices[k]` is a position in a vector of the configurations (VECTOR), a
 row-major position in a matrix with a row per configuration and `Kernel.cols` columns (MATRIX),
-or the index in y of an algebraic configuration recomputed in place (STATE). See the package
+or the index in y of a configuration recomputed in place (STATE: an algebraic one, or a periodic
+one wrapped into its range; the differential ones come last, so that every input is read before
+an in-place write). See the package
 docstring, "Adding a kernel or a target".
 """
 
@@ -33,5 +35,9 @@ KERNELS: tuple[KernelSpec, ...] = (
     KernelSpec("rhs", "f(y, u; p) over the whole configuration vector", Layout.VECTOR),
     KernelSpec("jac_x", "df/dy, a column per configuration", Layout.MATRIX),
     KernelSpec("jac_u", "df/du, a column per action", Layout.MATRIX),
-    KernelSpec("project", "the algebraic configurations of y, recomputed from the differential ones", Layout.STATE),
+    KernelSpec(
+        "project",
+        "the algebraic configurations of y, recomputed from the differential ones; the periodic ones wrapped",
+        Layout.STATE,
+    ),
 )
