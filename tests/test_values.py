@@ -255,3 +255,39 @@ def test_info_shows_values_and_json_has_the_documented_schema(tmp_path) -> None:
     ]
     assert m["params"][0] == {"name": "L", "index": 0, "default": 2.5, "bounds": [None, None]}
     assert m["params"][2]["default"] is None
+
+
+# -- the formatter --------------------------------------------------------------------------------
+
+MESSY = """BEGIN M
+ACTION:v in[ -1 ,1 ],w   in [-0.5,+0.5];
+PARAM : L=2.5,r = g/100 in[0.01,0.2] // wheel
+        , m;
+CONST : g = 9.81;
+CONFIG : x,theta  periodic,psi periodic in[0,2*pi);
+d(x) = v*L*r*m*cos(theta+psi);
+d(theta) = w;
+d(psi) = w;
+END;
+"""
+
+CANONICAL = """BEGIN M
+ACTION : v in [-1, 1], w in [-0.5, +0.5];
+PARAM : L = 2.5, r = g / 100 in [0.01, 0.2]  // wheel
+        , m;
+CONST : g = 9.81;
+CONFIG : x, theta periodic, psi periodic in [0, 2 * pi);
+d(x) = v * L * r * m * cos(theta + psi);
+d(theta) = w;
+d(psi) = w;
+END;
+"""
+
+
+def test_formatter_canonical_layout_keeps_comments_and_is_idempotent() -> None:
+    from dcml.language.formatter import format_text
+
+    assert format_text(MESSY) == CANONICAL
+    assert format_text(CANONICAL) == CANONICAL
+    before, after = analyze(MESSY).models[0], analyze(CANONICAL).models[0]
+    assert after.param_defaults == before.param_defaults and after.config_bounds == before.config_bounds
