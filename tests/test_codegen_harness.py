@@ -271,12 +271,16 @@ def assert_close(actual, expected, tol: float = 1e-12, what: str = "") -> None:
 
 
 def angle_aware_residual(model: dcml.Model, y: np.ndarray, projected: np.ndarray) -> np.ndarray:
-    """|y - project(y)|, with differences of angles (an atan2 in the equation) taken modulo 2π."""
+    """|y - project(y)|, with differences of angles (an atan2 in the equation) taken modulo 2π,
+    and of periodic configurations modulo their period (the projection wraps them)."""
     r = y - projected
     for i, d in enumerate(model.configs):
         eq = model.equation_for[d.name]
         if model.is_algebraic(d.name) and any(isinstance(n, Call) and n.function == "atan2" for n in _walk(eq.expr)):
             r[i] = (r[i] + np.pi) % (2 * np.pi) - np.pi
+        if d.periodic:
+            lo, hi = model.config_bounds[i]
+            r[i] = (r[i] + (hi - lo) / 2) % (hi - lo) - (hi - lo) / 2
     return np.abs(r)
 
 
@@ -581,42 +585,47 @@ public class Harness {
 
 
 class BuiltJava:
+    """Every document's Java, compiled in as few javac runs as the class names allow: documents
+    that define the same class (the paper's listings and their versions with values, say) go to
+    different groups, each compiled into its own folder and asked by its own JVM."""
+
     def __init__(self, out: Path) -> None:
         src = out / "src"
-        generate_all("java", src)
-        sources = sorted(map(str, src.rglob("*.java")))
+        folders = generate_all("java", src)
         harness = out / "Harness.java"
         harness.write_text(JAVA_HARNESS)
-        self.classes = out / "classes"
-        # One javac for everything; each document was generated into its own folder, so the
-        # interface of a package shared by several documents appears once per folder.
-        per_package: dict[str, str] = {}
-        for s in sources:
-            rel = Path(s).relative_to(src)
-            key = Path(*rel.parts[1:]).as_posix()
-            assert key not in per_package or key.endswith("/IFirstOrderModel.java"), f"two documents define {key}"
-            per_package.setdefault(key, s)
-        run(
-            [
-                "javac",
-                "-Xlint:all",
-                "-Werror",
-                "-encoding",
-                "US-ASCII",
-                "-cp",
-                str(COMMONS_MATH),
-                "-d",
-                str(self.classes),
-                *per_package.values(),
-                str(harness),
-            ]
-        )
-        self.pending: list[str] = []
+        # Each document was generated into its own folder, so the interface of a package shared
+        # by several documents appears once per folder: the first one of a group is compiled.
+        groups: list[dict[str, str]] = []  # per group: class file key → source
+        self.group: dict[str, int] = {}  # document stem → its group
+        for stem, folder in folders.items():
+            files = {p.relative_to(folder).as_posix(): str(p) for p in sorted(folder.rglob("*.java"))}
+            own = {k for k in files if not k.endswith("/IFirstOrderModel.java")}
+            g = next((i for i, group in enumerate(groups) if not own & set(group)), len(groups))
+            if g == len(groups):
+                groups.append({})
+            for key, source in files.items():
+                groups[g].setdefault(key, source)
+            self.group[stem] = g
+        self.classes = [out / f"classes{i}" for i in range(len(groups))]
+        for classes, group in zip(self.classes, groups, strict=True):
+            javac = ["javac", "-Xlint:all", "-Werror", "-encoding", "US-ASCII", "-cp", str(COMMONS_MATH)]
+            run([*javac, "-d", str(classes), *group.values(), str(harness)])
 
-    def _ask(self, lines: list[str]) -> list[list[float]]:
-        cp = f"{self.classes}{os.pathsep}{COMMONS_MATH}"
-        result = run(["java", "-cp", cp, "Harness"], input="\n".join(lines) + "\n")
-        return [[float(v) for v in row.split()] for row in result.stdout.splitlines()]
+    def _ask(self, cases: list[Case], lines: list[str]) -> list[list[float]]:
+        """Each line asked of the JVM of its case's group; the answers in the order asked."""
+        answers: list[list[float] | None] = [None] * len(lines)
+        for g, classes in enumerate(self.classes):
+            mine = [i for i, case in enumerate(cases) if self.group[case.path.stem] == g]
+            if not mine:
+                continue
+            cp = f"{classes}{os.pathsep}{COMMONS_MATH}"
+            result = run(["java", "-cp", cp, "Harness"], input="\n".join(lines[i] for i in mine) + "\n")
+            rows = result.stdout.splitlines()
+            assert len(rows) == len(mine), result.stdout
+            for i, row in zip(mine, rows, strict=True):
+                answers[i] = [float(v) for v in row.split()]
+        return answers  # type: ignore[return-value]
 
     @staticmethod
     def request(op: str, case: Case, p, u, x, *extra) -> str:
@@ -625,7 +634,7 @@ class BuiltJava:
         return " ".join([op, cls, str(case.k), str(case.m), str(case.n), *(repr(float(v)) for v in values)])
 
     def evaluate_many(self, requests: list[tuple[Case, tuple]]) -> list[dict]:
-        rows = self._ask([self.request("E", c, *point) for c, point in requests])
+        rows = self._ask([c for c, _ in requests], [self.request("E", c, *point) for c, point in requests])
         out = []
         for (case, _), row in zip(requests, rows, strict=True):
             n, m = case.n, case.m
@@ -641,7 +650,7 @@ class BuiltJava:
         return out
 
     def integrate_many(self, requests: list[tuple[Case, tuple, float]]) -> list[np.ndarray]:
-        rows = self._ask([self.request("I", c, *point, t) for c, point, t in requests])
+        rows = self._ask([c for c, _, _ in requests], [self.request("I", c, *point, t) for c, point, t in requests])
         return [np.array(r) for r in rows]
 
 

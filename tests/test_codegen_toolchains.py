@@ -113,8 +113,11 @@ def test_jacobians_match_central_differences(case, results):
         assert_close(got["jac_u"], fd_u, tol=1e-6, what=f"df/du at point {i}")
 
 
-def _case(name: str):
-    return next(c for c in CASES if c.model.name == name)
+def _case(name: str, stem: str):
+    return next(c for c in CASES if c.model.name == name and c.path.stem == stem)
+
+
+DRIVE, LISTING_BART = "listing1-differential-drive", "listing4-bart"
 
 
 def _circle(p, u, y0, t):
@@ -132,13 +135,13 @@ CIRCLE = ((0.4, 0.1), (1.0, 2.0), np.array([0.5, -0.3, 0.2]), 3.0)
 @pytest.mark.parametrize("target", ["python", "c", "cpp"])
 def test_differential_drive_integrates_to_the_circle(target, request):
     built = request.getfixturevalue(f"{target}_target")
-    case = _case("DifferentialDrive")
+    case = _case("DifferentialDrive", DRIVE)
     p, u, y0, t = CIRCLE
     assert_close(built.integrate(case, p, u, y0, t), _circle(p, u, y0, t), tol=1e-8)
 
 
 def test_differential_drive_integrates_to_the_circle_java(java_target):
-    case = _case("DifferentialDrive")
+    case = _case("DifferentialDrive", DRIVE)
     p, u, y0, t = CIRCLE
     (end,) = java_target.integrate_many([(case, (p, u, y0), t)])
     assert_close(end, _circle(p, u, y0, t), tol=1e-8)
@@ -153,10 +156,11 @@ def _bart_start(case):
     return p, u, reference_projection(case.model, p, u, x0)
 
 
+@pytest.mark.parametrize("stem", [LISTING_BART, "bart"])  # the listing, and its version with periodic angles
 @pytest.mark.parametrize("target", ["python", "c", "cpp", "java"])
-def test_bart_algebraic_configurations_stay_consistent(target, request):
+def test_bart_algebraic_configurations_stay_consistent(target, stem, request):
     built = request.getfixturevalue(f"{target}_target")
-    case = _case("Bart")
+    case = _case("Bart", stem)
     p, u, y0 = _bart_start(case)
     t = BART[2]
     end = built.integrate_many([(case, (p, u, y0), t)])[0] if target == "java" else built.integrate(case, p, u, y0, t)
