@@ -897,7 +897,7 @@ def probe_java(document: dcml.Document, out: Path, requests: list[ValuesRequest]
             "                ylo[i] = yb[i][0]; yhi[i] = yb[i][1]; per[i] = m.isPeriodic(i) ? 1.0 : 0.0;",
             "            }",
             "            if (ub.length > 0) ub[0][0] = 42.0;  // a copy: the model's own limits stay",
-            '            if (ub.length > 0 && m.getActionBounds()[0][0] == 42.0) throw new AssertionError("shared");',
+            '            if (ub.length > 0 && m.getActionBounds()[0][0] == 42.0) throw new AssertionError("not a copy");',
             f'            show({q}, "u_lo", ulo);',
             f'            show({q}, "u_hi", uhi);',
             f'            show({q}, "y_lo", ylo);',
