@@ -35,8 +35,9 @@ MAY_IMPORT: dict[str, set[str]] = {
     "symbolic": {"dcml", "language"},
     "codegen": {"dcml", "language", "symbolic"},
     "numeric": {"dcml", "language", "symbolic", "codegen"},
+    "simulation": {"dcml", "language", "symbolic", "codegen", "numeric"},
     "lsp": {"dcml", "language", "symbolic", "codegen", "numeric"},
-    "cli": {"dcml", "language", "symbolic", "codegen", "numeric"},
+    "cli": {"dcml", "language", "symbolic", "codegen", "numeric", "simulation"},
     "dcml": {"language", "codegen"},
 }
 #: layer → the libraries beyond the standard library it may import.
@@ -45,6 +46,7 @@ LIBRARIES: dict[str, set[str]] = {
     "symbolic": {"sympy"},
     "codegen": set(),
     "numeric": {"numpy"},
+    "simulation": {"numpy", "scipy", "matplotlib"},
     "lsp": {"pygls", "lsprotocol"},
     "cli": set(),
     "dcml": set(),

@@ -1,0 +1,101 @@
+"""Which equation a bad value comes from: the model's equations are evaluated one by one, in the
+order their inputs are computed (variables, algebraic configurations, derivatives), by walking
+their syntax trees, and the first whose value is not finite is named. When every equation is
+finite but f is not (an algebraic configuration's rate, by the chain rule, at a singular point),
+the configuration whose rate is not finite is named; when the integrator gave up with every value
+finite, the derivative growing fastest."""
+
+from __future__ import annotations
+
+import math
+
+from ..language.builtins import CONSTANTS
+from ..language.syntax import Equation
+from . import exprs
+from .errors import SimulationError, describe_state
+from .problem import Problem, _actions_at
+
+
+def _values(problem: Problem, y, u) -> dict[str, float]:
+    model = problem.model
+    values: dict[str, float] = {name: c.value for name, c in CONSTANTS.items()}
+    values.update({c.name: c.value for c in model.constants if c.value is not None})
+    values.update({p.name: v for p, v in zip(model.params, problem.numeric.params, strict=True)})
+    values.update({a.name: float(v) for a, v in zip(model.actions, u, strict=True)})
+    values.update({c.name: float(v) for c, v in zip(model.configs, y, strict=True)})
+    return values
+
+
+def first_nonfinite_equation(problem: Problem, y, u) -> tuple[Equation, float] | None:
+    """The first equation (in computation order) whose value is NaN or infinite, and that value."""
+    values = _values(problem, y, u)
+    for equation in problem.model.order:
+        if equation.expr is None:
+            continue
+        try:
+            value = exprs.evaluate(equation.expr, values)
+        except exprs.ExpressionError:
+            continue
+        if not math.isfinite(value):
+            return equation, value
+        if not equation.derivative:
+            values[equation.target] = value
+    return None
+
+
+def _label(problem: Problem, row: int) -> str:
+    name = problem.config_names[row]
+    return name if row in problem.numeric.algebraic else f"d({name})"
+
+
+def bad_value(problem: Problem, engine: str, t: float, y, reason: str, u=None) -> SimulationError:
+    """The SimulationError for a run stopped at time t in raw state y (differential entries as
+    integrated): `reason` is "nonfinite" (f gave NaN or inf) or the integrator's own message."""
+    import numpy as np
+
+    numeric = problem.numeric
+    y = np.asarray(y, dtype=float)
+    if u is None:
+        u = _actions_at(problem.actions, numeric, t, y)
+    with np.errstate(all="ignore"):
+        state_y = numeric.project(y, u)
+        f = numeric.f(state_y, np.asarray(u, dtype=float))
+    state = problem.state(state_y)
+    where = f"at t={t:.9g} ({describe_state(state)})"
+    found = first_nonfinite_equation(problem, state_y, u)
+    if found is not None:
+        equation, value = found
+        return SimulationError(
+            f"{engine}: the equation `{equation.label}` gives {value} {where}; the model is singular there,"
+            " or the state left its valid range",
+            equation=equation.label,
+            time=t,
+            state=state,
+        )
+    bad_rows = [i for i in range(numeric.n) if not math.isfinite(f[i])]
+    if bad_rows:
+        label = _label(problem, bad_rows[0])
+        return SimulationError(
+            f"{engine}: the rate of `{problem.config_names[bad_rows[0]]}` (equation `{label}`) is {f[bad_rows[0]]}"
+            f" {where}; the model is singular there",
+            equation=label,
+            time=t,
+            state=state,
+        )
+    non_finite_u = [a.name for a, v in zip(problem.model.actions, u, strict=True) if not math.isfinite(v)]
+    if non_finite_u:
+        return SimulationError(
+            f"{engine}: the action `{non_finite_u[0]}` is not finite {where}; check its expression",
+            time=t,
+            state=state,
+        )
+    differential = problem.differential
+    row = max(differential, key=lambda i: abs(f[i])) if differential else 0
+    why = "f is not finite" if reason == "nonfinite" else reason.rstrip(".")
+    return SimulationError(
+        f"{engine}: the integrator gave up ({why}) {where}; `{_label(problem, row)}` grows fastest"
+        f" ({f[row]:.6g}): the solution may blow up there",
+        equation=_label(problem, row),
+        time=t,
+        state=state,
+    )

@@ -1,0 +1,221 @@
+"""A simulation's inputs, checked once and shared by the engines: the compiled model, parameter
+values, the consistent initial state, the actions, the output times and the tolerances."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from ..language.model import Model
+from ..language.suggest import closest
+from .actions import Actions
+from .errors import SimulationError, describe_state
+
+#: Methods each engine has ("RK4" is fixed-step: its step is the output step).
+SCIPY_METHODS = ("RK45", "DOP853", "LSODA", "Radau", "BDF", "RK23")
+NATIVE_METHODS = ("RK45", "RK4")
+METHODS = (*SCIPY_METHODS, "RK4")
+IMPLICIT = ("LSODA", "Radau", "BDF")
+
+
+@dataclass(frozen=True)
+class Problem:
+    model: Model
+    numeric: Any  # dcml.numeric.NumericModel
+    actions: Actions
+    y0: Any  # (n,) every configuration, consistent
+    t_end: float
+    #: Requested output times in (0, t_end] (sorted); None: every step the solver takes.
+    times: Any
+    #: Whether the output starts with the row at t = 0.
+    with_start: bool
+    method: str
+    rtol: float
+    atol: float
+    #: RK4's fixed step (the output step), else None.
+    step: float | None
+
+    @property
+    def config_names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.model.configs)
+
+    @property
+    def differential(self) -> tuple[int, ...]:
+        algebraic = set(self.numeric.algebraic)
+        return tuple(i for i in range(self.numeric.n) if i not in algebraic)
+
+    def state(self, y) -> dict[str, float]:
+        return {name: float(v) for name, v in zip(self.config_names, y, strict=True)}
+
+
+def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | None):
+    """`dcml.numeric.compile` with its ValueError (a missing or unknown parameter) as SimulationError."""
+    from .. import numeric
+
+    if not isinstance(model, Model):
+        raise SimulationError(f"expected a checked model (dcml.load(path).model(name)), got {type(model).__name__}")
+    try:
+        return numeric.compile(model, params)
+    except ValueError as error:
+        raise SimulationError(f"{error}: give it with params={{name: value}} (or -p NAME=VALUE)") from None
+
+
+def build(
+    model: Model,
+    x0: Mapping[str, float] | Sequence[float],
+    actions: Any,
+    t_end: float,
+    *,
+    params: Mapping[str, float] | Sequence[float] | None,
+    method: str,
+    rtol: float,
+    atol: float,
+    outputs: float | Sequence[float] | None,
+) -> Problem:
+    numeric = numeric_model(model, params)
+    acts = Actions.parse(model, actions)
+    t_end = _positive(t_end, "t_end")
+    if not (isinstance(rtol, int | float) and 0 < rtol < 1):
+        raise SimulationError(f"rtol={rtol!r} is out of range: give a relative tolerance in (0, 1), e.g. 1e-8")
+    if not (isinstance(atol, int | float) and 0 < atol < math.inf):
+        raise SimulationError(f"atol={atol!r} is out of range: give an absolute tolerance > 0, e.g. 1e-10")
+    method = "RK45" if method == "auto" else method
+    if method not in METHODS:
+        hint = closest(str(method), METHODS)
+        raise SimulationError(
+            f"unknown method `{method}`{f' (did you mean `{hint}`?)' if hint else ''}; choose one of"
+            f" {', '.join(('auto', *METHODS))}"
+        )
+    times, with_start, step = _outputs(outputs, t_end)
+    if method == "RK4":
+        if not isinstance(outputs, int | float):
+            raise SimulationError("RK4 takes a fixed step: give the output step as a number (outputs=0.01, --dt 0.01)")
+        step = float(outputs)
+    y0 = _initial_state(model, numeric, x0, acts)
+    return Problem(model, numeric, acts, y0, t_end, times, with_start, method, float(rtol), float(atol), step)
+
+
+def _positive(value: object, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise SimulationError(f"{name}={value!r} must be a finite number")
+    if value <= 0:
+        raise SimulationError(f"{name}={value!r} must be > 0")
+    return float(value)
+
+
+def _outputs(outputs: float | Sequence[float] | None, t_end: float):
+    import numpy as np
+
+    if outputs is None:
+        return None, True, None
+    if isinstance(outputs, int | float) and not isinstance(outputs, bool):
+        step = _positive(outputs, "the output step")
+        count = math.floor(t_end / step * (1 + 1e-12))
+        times = [k * step for k in range(1, count + 1)]
+        if not times or times[-1] < t_end * (1 - 1e-12):
+            times.append(t_end)
+        times[-1] = min(times[-1], t_end)
+        return np.array(times), True, step
+    try:
+        times = np.array([float(v) for v in outputs], dtype=float)
+    except (TypeError, ValueError):
+        raise SimulationError("outputs must be None, an output step, or a sequence of times") from None
+    if times.size == 0:
+        raise SimulationError("outputs is an empty list of times: give at least one time, or an output step")
+    if not np.all(np.isfinite(times)) or times.min() < 0 or times.max() > t_end:
+        raise SimulationError(f"every output time must lie in [0, t_end={t_end:g}]")
+    if np.any(np.diff(times) <= 0):
+        raise SimulationError("output times must be increasing")
+    with_start = bool(times[0] == 0.0)
+    return times[times > 0], with_start, None
+
+
+def _initial_state(model: Model, numeric, x0, acts: Actions):
+    """Every configuration at t = 0: the differential ones as given, the algebraic ones computed
+    (and checked against any given), periodic ones wrapped."""
+    import numpy as np
+
+    names = [c.name for c in model.configs]
+    algebraic = set(numeric.algebraic)
+    differential = [names[i] for i in range(len(names)) if i not in algebraic]
+    y = np.zeros(len(names))
+    given: dict[str, float] = {}
+    if isinstance(x0, Mapping):
+        for name, value in x0.items():
+            if name not in names:
+                hint = closest(str(name), names)
+                raise SimulationError(
+                    f"x0: model `{model.name}` has no configuration `{name}`"
+                    f"{f' (did you mean `{hint}`?)' if hint else ''}; its configurations: {', '.join(names)}"
+                )
+            given[name] = _finite(value, f"x0: `{name}`")
+        missing = [n for n in differential if n not in given]
+        if missing:
+            raise SimulationError(f"x0: give a value for {', '.join(f'`{n}`' for n in missing)}")
+    else:
+        values = list(x0)
+        if len(values) != len(differential):
+            raise SimulationError(
+                f"x0 has {len(values)} values, but model `{model.name}` has {len(differential)} differential"
+                f" configurations ({', '.join(differential)}): give them in that order, or by name"
+            )
+        given = {n: _finite(v, f"x0: `{n}`") for n, v in zip(differential, values, strict=True)}
+    for name in differential:
+        y[names.index(name)] = given[name]
+    u0 = _actions_at(acts, numeric, 0.0, y)
+    projected = numeric.project(y, u0)
+    bounds, periodic = numeric.config_bounds, numeric.periodic
+    for name, value in given.items():
+        i = names.index(name)
+        if i not in algebraic:
+            continue
+        computed = float(projected[i])
+        difference = value - computed
+        if periodic[i]:
+            period = bounds[i, 1] - bounds[i, 0]
+            difference = math.remainder(difference, period)
+        if not abs(difference) <= 1e-9 * max(1.0, abs(computed)):
+            raise SimulationError(
+                f"x0: `{name}`={value:g} disagrees with its equation, which gives {computed:.12g} from the other"
+                f" configurations; leave `{name}` out (it is computed) or change them",
+                equation=name,
+                time=0.0,
+                state={n: float(v) for n, v in zip(names, projected, strict=True)},
+            )
+    if not np.all(np.isfinite(projected)):
+        bad = [names[i] for i in range(len(names)) if not math.isfinite(projected[i])]
+        raise SimulationError(
+            f"the initial state is singular: `{bad[0]}` cannot be computed"
+            f" ({describe_state(dict(zip(names, projected.tolist(), strict=True)))})",
+            equation=bad[0],
+            time=0.0,
+            state=dict(zip(names, projected.tolist(), strict=True)),
+        )
+    return projected
+
+
+def _finite(value: object, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise SimulationError(f"{where} must be a finite number, not {value!r}")
+    return float(value)
+
+
+def _actions_at(acts: Actions, numeric, t: float, y):
+    """The actions at time t in state y (projected first when an expression reads the state)."""
+    segment = acts.segment_at(t)
+    functions = acts.evaluators()[segment]
+    state = numeric.project(y) if acts.reads_state else y
+    return [f(t, state, numeric.params) for f in functions]
+
+
+@dataclass
+class RawRun:
+    """What an engine returns: output times and raw states (every configuration, the differential
+    entries as integrated), accepted steps and evaluations of f."""
+
+    t: Any
+    y: Any
+    steps: int
+    nfev: int

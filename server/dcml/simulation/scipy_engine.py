@@ -1,0 +1,127 @@
+"""The reference engine: SciPy's solvers (RK45, DOP853, RK23, LSODA, Radau, BDF) on the generated
+Python code, the generated Jacobian given to the implicit ones.
+
+Only the differential configurations are integrated. Outputs are never interpolated: the solver
+is stepped exactly onto each requested time (a solver is started there again, with the step size it
+had reached), so every output is as accurate as the tolerances ask; every switch of an action
+schedule starts a fresh solver, with its own initial step. NaN or infinity in f stops the run.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..language import facts
+from .diagnose import bad_value
+from .errors import SimulationError
+from .problem import IMPLICIT, Problem, RawRun
+
+
+class _NonFinite(Exception):
+    def __init__(self, t: float, y, u) -> None:
+        self.t, self.y, self.u = t, y, u
+
+
+def _generated(problem: Problem):
+    """An instance of the model's generated Python class (the same one `dcml.numeric` runs)."""
+    from ..numeric.compiled import PYTHON_CLASS
+
+    return facts.get(problem.model, PYTHON_CLASS)(problem.numeric.params)
+
+
+def _functions(problem: Problem, segment: int):
+    """(fun, jac) on the differential configurations for one segment of the actions."""
+    import numpy as np
+
+    inst = _generated(problem)
+    diff = list(problem.differential)
+    n = problem.numeric.n
+    acts = problem.actions
+    functions = acts.evaluators()[segment]
+    constant = acts.segments[segment].constant
+    reads_state = acts.reads_state
+    p = problem.numeric.params
+    base = problem.y0.tolist()
+    current = [f(0.0, (), p) for f in functions] if constant else [0.0] * len(functions)
+    inst.set_action(current)
+    isfinite = math.isfinite
+
+    def full(z) -> list[float]:
+        y = list(base)
+        for i, v in zip(diff, z.tolist(), strict=True):
+            y[i] = v
+        return y
+
+    def fun(t, z):
+        y = full(z)
+        if not constant:
+            state = inst.project(y) if reads_state else y
+            current[:] = [f(t, state, p) for f in functions]
+            inst.set_action(current)
+        dy = inst.rhs(t, y)
+        for v in dy:
+            if not isfinite(v):
+                raise _NonFinite(t, y, list(current))
+        return np.array([dy[i] for i in diff])
+
+    def jac(t, z):
+        y = full(z)
+        if not constant:
+            inst.set_action([f(t, inst.project(y) if reads_state else y, p) for f in functions])
+        return np.array(inst.jac(t, y), dtype=float).reshape(n, n)[np.ix_(diff, diff)]
+
+    # A law that reads the state adds du/dy terms the generated Jacobian lacks: SciPy estimates it.
+    return fun, (None if reads_state else jac)
+
+
+def run(problem: Problem) -> RawRun:
+    from scipy import integrate
+
+    solver_class = getattr(integrate, problem.method)
+    diff = list(problem.differential)
+    y = problem.y0.copy()
+    times_out, states_out = [0.0], [y.copy()]
+    steps = nfev = 0
+    requested = None if problem.times is None else problem.times.tolist()
+    k = 0  # next requested output
+    for start, end, segment in problem.actions.switches(0.0, problem.t_end):
+        fun, jac = _functions(problem, segment)
+        options = {"rtol": problem.rtol, "atol": problem.atol}
+        if problem.method in IMPLICIT and jac is not None:
+            options["jac"] = jac
+        t, h = start, None  # h: the step size reached, carried over output times (None: select anew)
+        while t < end:
+            if requested is not None:
+                while k < len(requested) and requested[k] <= t:
+                    k += 1
+                bound = min(end, requested[k]) if k < len(requested) else end
+            else:
+                bound = end
+            first = None if h is None else min(h, bound - t)
+            try:
+                solver = solver_class(fun, t, y[diff], bound, first_step=first, **options)
+                while solver.status == "running":
+                    message = solver.step()
+                    if solver.status == "failed":
+                        y[diff] = solver.y
+                        raise bad_value(problem, "scipy", float(solver.t), y, str(message))
+                    steps += 1
+                    if requested is None:
+                        y[diff] = solver.y
+                        times_out.append(float(solver.t))
+                        states_out.append(y.copy())
+            except _NonFinite as stop:
+                raise bad_value(problem, "scipy", stop.t, stop.y, "nonfinite", u=stop.u) from None
+            except SimulationError:
+                raise
+            nfev += solver.nfev
+            y[diff] = solver.y
+            t = float(solver.t)
+            h = getattr(solver, "h_abs", None) or solver.step_size
+            if requested is not None and k < len(requested) and t >= requested[k]:
+                times_out.append(t)
+                states_out.append(y.copy())
+                k += 1
+    import numpy as np
+
+    return RawRun(np.array(times_out), np.array(states_out), steps, nfev)
