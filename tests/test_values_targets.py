@@ -106,19 +106,32 @@ def document():
     return doc
 
 
+TOOLCHAINS = {
+    "python": (lambda: True, "python", probe_python),
+    "c": (have_gcc, "gcc", probe_c),
+    "cpp": (have_gpp, "g++ with Boost (libboost-dev)", probe_cpp),
+    "java": (have_java, "javac with Commons Math 3 (libcommons-math3-java)", probe_java),
+}
+
+
+class _Probed(dict):
+    """{target: {model: answers}}, each target built on first use (a missing toolchain skips the
+    tests that need it, or fails them under DCML_REQUIRE_TOOLCHAINS=1)."""
+
+    def __init__(self, document, out) -> None:
+        super().__init__()
+        self.document, self.out = document, out
+
+    def __missing__(self, target: str) -> dict:
+        have, what, probe = TOOLCHAINS[target]
+        require(have(), what)
+        self[target] = probe(self.document, self.out, REQUESTS)
+        return self[target]
+
+
 @pytest.fixture(scope="module")
 def probed(document, tmp_path_factory):
-    """{target: {model: answers}}, every target built once."""
-    out = tmp_path_factory.mktemp("values")
-    found = {"python": probe_python(document, out, REQUESTS)}
-    for target, have, what, probe in (
-        ("c", have_gcc(), "gcc", probe_c),
-        ("cpp", have_gpp(), "g++ with Boost (libboost-dev)", probe_cpp),
-        ("java", have_java(), "javac with Commons Math 3 (libcommons-math3-java)", probe_java),
-    ):
-        require(have, what)
-        found[target] = probe(document, out, REQUESTS)
-    return found
+    return _Probed(document, tmp_path_factory.mktemp("values"))
 
 
 TARGETS = ("python", "c", "cpp", "java")
