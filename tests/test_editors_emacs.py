@@ -12,15 +12,19 @@ from pathlib import Path
 
 import test_editors_support as editors_support
 from dcml.language.builtins import CONSTANTS, FUNCTIONS, KEYWORDS
+from dcml.language.grammar import driver
 from dcml.lsp.install import INSTALL_HINT
 from test_editors_support import (
     EDITORS,
+    VALUES_PROBES,
+    VALUES_SAMPLE,
     error_example,
     require_codegen,
     require_server,
     require_tool,
     run_editor,
     valid_example,
+    word_column,
 )
 
 EMACS_DIR = EDITORS / "emacs"
@@ -50,6 +54,23 @@ def test_mode_file_lists_equal_the_core_tables():
     assert "(define-derived-mode dcml-mode prog-mode" in text
     assert """(add-to-list 'auto-mode-alist '("\\\\.dcml\\\\'" . dcml-mode))""" in text
     assert "(with-eval-after-load 'eglot" in text
+
+
+def test_mode_declaration_keywords_are_the_grammars():
+    assert sorted(elisp_list("dcml-declaration-keywords")) == sorted(driver().contextual)
+
+
+def test_batch_in_and_periodic_are_keywords_only_in_declarations(tmp_path):
+    sample = tmp_path / "values.dcml"
+    sample.write_text(VALUES_SAMPLE, encoding="utf-8")
+    report = batch("mode-test.el", tmp_path, {"DCML_TEST_COLUMNS": str(sample)}).report
+    columns = report["columns"]
+    lines = VALUES_SAMPLE.split("\n")
+    faces = [
+        (columns[line][word_column(lines[line], word, nth)], keyword) for line, word, nth, keyword in VALUES_PROBES
+    ]
+    assert faces == [("font-lock-keyword-face" if keyword else "nil", keyword) for _, keyword in faces]
+    assert report["brackets"] == "()"  # `[` and `]` are brackets (matched, as `(` and `)`)
 
 
 def word_sample() -> tuple[str, dict[str, str]]:

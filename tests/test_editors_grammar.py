@@ -112,3 +112,45 @@ def test_scope_name_and_file_type():
     grammar = textmate.build()
     assert grammar["scopeName"] == "source.dcml"
     assert grammar["fileTypes"] == ["dcml"]
+
+
+def test_declaration_keywords_are_the_grammars_contextual_keywords():
+    """`in` and `periodic` come from the grammar's `%declare` (what the parser retypes), and are
+    keywords only inside a list of a section that declares names."""
+    from dcml.language.builtins import SECTIONS
+    from dcml.language.grammar import driver
+
+    assert set(textmate.contextual_keywords()) == set(driver().contextual) == {"in", "periodic"}
+    assert textmate.contextual_keywords("%declare IN PERIODIC\n%declare FOO\n") == ("in", "periodic", "foo")
+    grammar = json.loads(GRAMMAR.read_text(encoding="utf-8"))
+    repo = grammar["repository"]
+    assert alternatives(grammar, "declaration-keywords") == set(driver().contextual)
+    begin = re.search(r"\((\w+(?:\|\w+)*)\)", repo["declarations"]["begin"]).group(1).split("|")
+    assert set(begin) == {k for k, s in SECTIONS.items() if s.kind is not None}
+    end = re.search(r"\(\?:(\w+(?:\|\w+)*)\)", repo["declarations"]["end"]).group(1).split("|")
+    assert set(end) == set(KEYWORDS)
+    assert {"include": "#declaration-keywords"} in repo["declarations"]["patterns"]
+    assert repo["body"]["patterns"].index({"include": "#declarations"}) < repo["body"]["patterns"].index(
+        {"include": "#sections"}
+    )
+
+
+@pytest.mark.parametrize(
+    ("text", "found"),
+    [
+        ("theta periodic", "periodic"),
+        ("v in [-1, 1]", "in"),
+        ("L = 2 * pi in [", "in"),
+        ("psi periodic in [0, 2 * pi)", "periodic"),
+        ("L = f(2) in [", "in"),
+        ("L = 2. in [", "in"),
+        ("in, periodic", None),  # listed names
+        (": periodic", None),
+        ("= 2 * periodic", None),
+        ("inside periodical", None),
+    ],
+)
+def test_declaration_keywords_follow_a_name_a_number_or_a_bracket(text, found):
+    pattern = textmate.build()["repository"]["declaration-keywords"]["match"]
+    match = re.search(pattern, text)
+    assert (match.group(1) if match else None) == found

@@ -15,18 +15,22 @@ from pathlib import Path
 
 import pytest
 import test_editors_support as editors_support
-from dcml.language.builtins import CONSTANTS, FUNCTIONS, KEYWORDS
+from dcml.language.builtins import CONSTANTS, FUNCTIONS, KEYWORDS, SECTIONS
+from dcml.language.grammar import driver
 from dcml.lsp.install import INSTALL_HINT
 from test_editors_support import (
     EDITORS,
     EXAMPLES,
     REQUIRED,
+    VALUES_PROBES,
+    VALUES_SAMPLE,
     error_example,
     missing,
     require_codegen,
     require_server,
     run_editor,
     valid_example,
+    word_column,
 )
 
 NVIM = EDITORS / "nvim"
@@ -74,6 +78,23 @@ def test_syntax_file_words_equal_the_core_tables():
     assert sorted(syntax_keywords("dcmlModel") + syntax_keywords("dcmlSection")) == sorted(KEYWORDS)
     assert sorted(syntax_keywords("dcmlFunction")) == sorted(FUNCTIONS)
     assert sorted(syntax_keywords("dcmlConstant")) == sorted(CONSTANTS)
+
+
+def alternation(pattern: str) -> list[str]:
+    """The words of a Vim `\\%(a\\|b\\)` group."""
+    return pattern.split("\\|")
+
+
+def test_syntax_file_declaration_words_equal_the_core_tables():
+    """`in` and `periodic` are the grammar's contextual keywords; the declaration region starts after
+    a section that declares names and ends at `;` or before any keyword."""
+    text = (NVIM / "syntax" / "dcml.vim").read_text(encoding="utf-8")
+    (words,) = re.findall(r"^syntax match dcmlValueKeyword .*\\<\\%\(([\w\\|]+)\\\)\\>/ contained$", text, re.M)
+    assert sorted(alternation(words)) == sorted(driver().contextual)
+    (start,) = re.findall(r"^syntax region dcmlDeclaration start=/\\%\(\\<\\%\(([\w\\|]+)\\\)", text, re.M)
+    assert alternation(start) == [k for k, s in SECTIONS.items() if s.kind is not None]
+    (end,) = re.findall(r"end=/\\ze\\<\\%\(([\w\\|]+)\\\)\\>/", text)
+    assert alternation(end) == list(KEYWORDS)
 
 
 def test_plugin_layout():
@@ -133,6 +154,25 @@ def test_headless_filetype_syntax_and_indentation(which, tmp_path):
         reindented = Path(path + ".out").read_text(encoding="utf-8")
         assert reindented == formatted, f"{Path(path).name}: gg=G does not keep the formatter's layout"
     assert "rror" not in report["messages"], report["messages"]
+
+
+@pytest.mark.parametrize("which", nvims())
+def test_headless_in_and_periodic_are_keywords_only_in_declarations(which, tmp_path):
+    nvim = nvim_binary(which)
+    sample = tmp_path / "values.dcml"
+    sample.write_text(VALUES_SAMPLE, encoding="utf-8")
+    report = headless(nvim, "syntax_test.lua", {"columns_file": str(sample)}, tmp_path, {"DCML_TEST_NO_SETUP": "1"})
+    columns = report.report["columns"]
+    lines = VALUES_SAMPLE.split("\n")
+    groups = [
+        (columns[line][word_column(lines[line], word, nth)], keyword) for line, word, nth, keyword in VALUES_PROBES
+    ]
+    # A keyword has its group; a name has none of its own (in a list, the region's: dcmlDeclaration).
+    expected = [("dcmlValueKeyword" if keyword else found, keyword) for found, keyword in groups]
+    assert groups == expected and all(g in ("", "dcmlDeclaration") for g, keyword in groups if not keyword)
+    brackets = [columns[1][word_column(lines[1], b)] for b in "[]"]
+    assert brackets == ["dcmlDelimiter", "dcmlDelimiter"]
+    assert columns[2][word_column(lines[2], "pi")] == "dcmlConstant"
 
 
 @pytest.mark.parametrize("which", nvims())

@@ -10,6 +10,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -149,6 +150,37 @@ def indent_files(folder: Path) -> list[Path]:
     return files
 
 
+#: `in` and `periodic` are keywords in a declaration, after a declared name, its default or its limits, and
+#: names everywhere else (listed, assigned, read in an equation). The parser agrees (a test checks it).
+VALUES_SAMPLE = """\
+BEGIN K
+ACTION : in in [-1, 1], v;
+PARAM : periodic = 2 * pi in [0, 7], L;
+CONFIG : theta periodic, psi periodic in [0, 2 * pi);
+d(theta) = in * periodic;
+d(psi) = v * L;
+END;
+"""
+#: (0-based line, word, which occurrence of it as a whole word on that line, keyword there?)
+VALUES_PROBES = (
+    (1, "in", 0, False),
+    (1, "in", 1, True),
+    (2, "periodic", 0, False),
+    (2, "in", 0, True),
+    (3, "periodic", 0, True),
+    (3, "periodic", 1, True),
+    (3, "in", 0, True),
+    (4, "in", 0, False),
+    (4, "periodic", 0, False),
+)
+
+
+def word_column(line: str, word: str, nth: int = 0) -> int:
+    """The 0-based column of the `nth` occurrence of `word` as a whole word (brackets as themselves)."""
+    pattern = re.escape(word) if not word[0].isalnum() else rf"(?<![A-Za-z0-9_]){re.escape(word)}(?![A-Za-z0-9_])"
+    return [m.start() for m in re.finditer(pattern, line)][nth]
+
+
 #: The error the editor tests introduce: an undeclared name, with a suggestion.
 TYPO = ("d(theta) = omega;", "d(theta) = omegaa;")
 
@@ -190,6 +222,21 @@ def test_required_toolchains_are_present():
     for name in ("nvim", "emacs", "node", "npm"):
         assert shutil.which(name), f"`{name}` is missing"
     require_server()
+
+
+def test_values_sample_is_what_the_parser_reads():
+    """The sample is valid, and the probes' keywords are where the parser took `in` and `periodic`."""
+    from dcml.language import analyze
+
+    document = analyze(VALUES_SAMPLE)
+    assert [d.code for d in document.diagnostics if d.is_error] == []
+    model = document.models[0]
+    keywords = {model.absolute(d.periodic_span).offset for d in model.declarations if d.periodic_span}
+    keywords |= {model.absolute(d.bounds.span).offset for d in model.declarations if d.bounds}
+    lines = VALUES_SAMPLE.split("\n")
+    starts = [sum(len(line) + 1 for line in lines[:i]) for i in range(len(lines))]
+    probed = {starts[line] + word_column(lines[line], word, nth): keyword for line, word, nth, keyword in VALUES_PROBES}
+    assert {offset for offset, keyword in probed.items() if keyword} == keywords
 
 
 def test_indent_sample_is_in_the_formatters_layout():

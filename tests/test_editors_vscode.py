@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 from dcml.language.builtins import CONSTANTS, FUNCTIONS, KEYWORDS
-from test_editors_support import EDITORS, EXAMPLES, REPO, missing, require_tool
+from test_editors_support import EDITORS, EXAMPLES, REPO, VALUES_PROBES, VALUES_SAMPLE, missing, require_tool
 
 VSCODE = EDITORS / "vscode"
 GRAMMAR = REPO / "grammar" / "dcml.tmLanguage.json"
@@ -204,3 +204,22 @@ def test_every_table_word_is_highlighted_by_vscode_textmate(built, tmp_path):
     for (word, scope), tokens in zip(expected.items(), lines, strict=False):
         first = tokens[0]
         assert first["text"] == word and first["scopes"][-1].startswith(scope), (word, tokens)
+
+
+def test_in_and_periodic_are_keywords_only_in_declarations(built, tmp_path):
+    lines = tokenize(built, VALUES_SAMPLE, tmp_path)
+
+    def scopes(line: int, word: str, nth: int = 0) -> list[str]:
+        return [t["scopes"] for t in lines[line] if t["text"] == word][nth]
+
+    for line, word, nth, keyword in VALUES_PROBES:
+        scope = scopes(line, word, nth)[-1]
+        expected = "keyword.other.declaration.dcml" if keyword else "variable.other.dcml"
+        assert scope == expected, (line, word, nth, scopes(line, word, nth))
+    assert "meta.declaration.dcml" in scopes(1, "in", 1) and "meta.declaration.dcml" not in scopes(4, "in")
+    assert scopes(1, "[")[-1] == "punctuation.section.brackets.begin.dcml"
+    assert scopes(1, "]")[-1] == "punctuation.section.brackets.end.dcml"
+    assert scopes(3, ")")[-1] == "punctuation.section.parens.end.dcml"
+    assert scopes(2, "pi")[-1] == "constant.language.dcml"
+    assert scopes(2, "PARAM")[-1] == "storage.type.section.dcml"
+    assert scopes(2, ";")[-1] == "punctuation.terminator.statement.dcml"

@@ -53,6 +53,12 @@ tests/test_one_source.py keeps this list equal to it.")
 (defconst dcml-keywords (append dcml-model-keywords dcml-section-keywords)
   "The reserved keywords of DCML (upper case).")
 
+(defconst dcml-declaration-keywords '("in" "periodic")
+  "Keywords only in a declaration, after a declared name, its default or limits.
+`theta periodic', `v in [-1, 1]'; anywhere else (`PARAM : in, periodic;') they
+are names.  They are the grammar's contextual keywords (`%declare' in
+grammar/dcml.lark); tests/test_editors_emacs.py keeps this list equal to it.")
+
 (defconst dcml-functions
   '("sin" "cos" "tan" "asin" "acos" "atan" "sinh" "cosh" "tanh" "exp" "log" "sqrt" "abs" "sign"
     "atan2" "pow" "hypot" "min" "max")
@@ -101,8 +107,34 @@ It follows a character that is not part of a name.")
     ("\\_<\\(d\\)[ \t]*(" 1 font-lock-keyword-face)
     (,(regexp-opt dcml-functions 'symbols) . font-lock-builtin-face)
     (,(regexp-opt dcml-constants 'symbols) . font-lock-constant-face)
+    (dcml--declaration-keyword-matcher . font-lock-keyword-face)
     (,dcml--number-re 1 font-lock-constant-face))
   "Font-lock rules of `dcml-mode'.")
+
+(defun dcml--declaration-keyword-p (start)
+  "Non-nil when the `in' or `periodic' at START is a keyword.
+It follows a name, a number or a closing bracket (with a blank after a name or
+a number), in the list of a section that declares names."
+  (save-excursion
+    (goto-char start)
+    (skip-chars-backward " \t")
+    (and (or (and (< (point) start) (memq (char-before) '(?. ?_)))
+             (and (< (point) start) (char-before) (eq (char-syntax (char-before)) ?w))
+             (memq (char-before) '(?\) ?\])))
+         (let ((head (progn (goto-char start) (dcml--statement-head))))
+           (and head (not (equal head "PACKAGE")))))))
+
+(defun dcml--declaration-keyword-matcher (limit)
+  "Font-lock matcher: the next keyword `in' or `periodic' before LIMIT.
+See `dcml--declaration-keyword-p'; the same words elsewhere are names."
+  (let ((words (regexp-opt dcml-declaration-keywords 'symbols)) found)
+    (while (and (not found) (re-search-forward words limit t))
+      (let ((data (match-data)) (start (match-beginning 0)))
+        (when (and (not (nth 8 (save-excursion (syntax-ppss start))))
+                   (dcml--declaration-keyword-p start))
+          (setq found t))
+        (set-match-data data)))
+    found))
 
 (defun dcml--syntactic-face (state)
   "The face of the comment described by STATE (from `parse-partial-sexp').

@@ -2,7 +2,8 @@
 
 ;; emacs --batch -Q -l editors/emacs/dcml-mode.el -l editors/emacs/test/mode-test.el
 ;; Environment: DCML_TEST_OUT (JSON written here); DCML_TEST_FONTLOCK (a file: the face at the first
-;; non-blank character of each of its lines is reported); DCML_TEST_INDENT (files, separated by the path
+;; non-blank character of each of its lines is reported); DCML_TEST_COLUMNS (a file: the face at every
+;; character of each line, and the syntax class of `[' and `]'); DCML_TEST_INDENT (files, separated by the path
 ;; separator: each loses the indentation of its code lines, is re-indented with `indent-region', and is
 ;; written to FILE.out).
 
@@ -43,6 +44,21 @@
               (dcml-test-put 'faces (vconcat (nreverse lines))))
             ;; Comment commands use // comments.
             (dcml-test-put 'comment_start comment-start))))
+      (let ((file (getenv "DCML_TEST_COLUMNS")))
+        (when file
+          (with-current-buffer (find-file-noselect file)
+            (font-lock-ensure)
+            (let (lines)
+              (goto-char (point-min))
+              (while (not (eobp))
+                (let (faces)
+                  (while (not (eolp))
+                    (push (dcml-test-face-name (get-text-property (point) 'face)) faces)
+                    (forward-char 1))
+                  (push (vconcat (nreverse faces)) lines))
+                (forward-line 1))
+              (dcml-test-put 'columns (vconcat (nreverse lines))))
+            (dcml-test-put 'brackets (string (char-syntax ?\[) (char-syntax ?\]))))))
       (dolist (file (split-string (or (getenv "DCML_TEST_INDENT") "") path-separator t))
         (with-current-buffer (find-file-noselect file)
           (goto-char (point-min))

@@ -1,6 +1,7 @@
 -- Syntax, filetype and indentation of the plugin, without a server. DCML_TEST_SPEC (JSON):
---   { out, syntax_file, indent_files = { ... } }
--- For syntax_file: the syntax group at the first non-blank character of each line. For each indent file: every code
+--   { out, syntax_file, columns_file, indent_files = { ... } }
+-- For syntax_file: the syntax group at the first non-blank character of each line. For columns_file: the
+-- group at every byte of each line. For each indent file: every code
 -- line loses its indentation, `gg=G` re-indents, and the text is written to FILE.out.
 local spec = vim.json.decode(vim.env.DCML_TEST_SPEC)
 local report = { nvim = tostring(vim.version().major) .. "." .. vim.version().minor .. "." .. vim.version().patch }
@@ -21,6 +22,18 @@ local ok, err = xpcall(function()
       local col = (text:find("%S") or 1)
       table.insert(report.groups, { text, vim.fn.synIDattr(vim.fn.synID(lnum, col, 1), "name") })
     end
+  end
+  if spec.columns_file then
+    vim.cmd("edit " .. vim.fn.fnameescape(spec.columns_file))
+    report.columns = {}
+    for lnum = 1, vim.fn.line("$") do
+      local groups = {}
+      for col = 1, #vim.fn.getline(lnum) do
+        table.insert(groups, vim.fn.synIDattr(vim.fn.synID(lnum, col, 1), "name"))
+      end
+      table.insert(report.columns, groups)
+    end
+    vim.cmd("bwipeout!")
   end
   for _, file in ipairs(spec.indent_files or {}) do
     vim.cmd("edit " .. vim.fn.fnameescape(file))

@@ -12,7 +12,7 @@ import json
 import re
 import sys
 
-from .builtins import CONSTANTS, DERIVATIVE, FUNCTIONS, SECTION_ORDER
+from .builtins import CONSTANTS, DERIVATIVE, FUNCTIONS, KEYWORDS, SECTION_ORDER, SECTIONS
 from .grammar import grammar_text
 
 SCOPE = "source.dcml"
@@ -27,6 +27,14 @@ def terminal_pattern(name: str, text: str | None = None) -> str:
     return found.group(1).replace("\\/", "/")
 
 
+def contextual_keywords(text: str | None = None) -> tuple[str, ...]:
+    """The words of the grammar's `%declare`d terminals (`in`, `periodic`): keywords only where the
+    parser takes them, after a declared name; names everywhere else."""
+    source = grammar_text() if text is None else text
+    names = [n for line in re.findall(r"^%declare\s+(.+)$", source, re.M) for n in line.split()]
+    return tuple(n.lower() for n in names)
+
+
 def _words(words) -> str:
     # Longest first, so that an alternation never stops at a prefix (`atan` before `atan2`).
     return "|".join(sorted(words, key=lambda w: (-len(w), w)))
@@ -38,6 +46,9 @@ def build(grammar: str | None = None) -> dict:
     number = terminal_pattern("NUMBER", grammar)
     # An identifier character on either side means the word is part of a longer name.
     before, after = r"(?<![A-Za-z0-9_])", r"(?![A-Za-z0-9_])"
+    listing = [k for k, s in SECTIONS.items() if s.kind is not None]  # the sections that declare names
+    # `in` and `periodic` are keywords after what ends a name, a number or an interval (and a blank).
+    operand_end = r"(?:(?<=[A-Za-z0-9_.])\s+|(?<=[)\]])\s*)"
     return {
         "$schema": "https://raw.githubusercontent.com/martinring/tmlanguage/master/tmlanguage.json",
         "name": "DCML",
@@ -89,6 +100,7 @@ def build(grammar: str | None = None) -> dict:
                 "patterns": [
                     {"include": "#comments"},
                     {"include": "#package"},
+                    {"include": "#declarations"},
                     {"include": "#sections"},
                     {"include": "#derivative"},
                     {"include": "#functions"},
@@ -106,6 +118,31 @@ def build(grammar: str | None = None) -> dict:
                     "2": {"name": "punctuation.separator.key-value.dcml"},
                     "3": {"name": "entity.name.namespace.dcml"},
                 },
+            },
+            "declarations": {
+                "comment": "A section's list, to its `;` (or to the next keyword when the `;` is missing): only "
+                "there are `in` and `periodic` keywords, after a declared name or its default",
+                "begin": rf"{before}({_words(listing)}){after}",
+                "beginCaptures": {"1": {"name": "storage.type.section.dcml"}},
+                "end": rf";|(?={before}(?:{_words(KEYWORDS)}){after})",
+                "endCaptures": {"0": {"name": "punctuation.terminator.statement.dcml"}},
+                "name": "meta.declaration.dcml",
+                "patterns": [
+                    {"include": "#comments"},
+                    {"include": "#declaration-keywords"},
+                    {"include": "#derivative"},
+                    {"include": "#functions"},
+                    {"include": "#constants"},
+                    {"include": "#numbers"},
+                    {"include": "#names"},
+                    {"include": "#operators"},
+                ],
+            },
+            "declaration-keywords": {
+                "comment": "`theta periodic`, `v in [-1, 1]`: contextual keywords (the grammar's %declare); as a "
+                "listed name (`PARAM : in, periodic;`) they stay names",
+                "match": rf"{operand_end}({_words(contextual_keywords(grammar))}){after}",
+                "captures": {"1": {"name": "keyword.other.declaration.dcml"}},
             },
             "sections": {
                 "match": rf"{before}({_words(SECTION_ORDER)}){after}",
@@ -141,6 +178,8 @@ def build(grammar: str | None = None) -> dict:
                     {"name": "punctuation.terminator.statement.dcml", "match": ";"},
                     {"name": "punctuation.section.parens.begin.dcml", "match": r"\("},
                     {"name": "punctuation.section.parens.end.dcml", "match": r"\)"},
+                    {"name": "punctuation.section.brackets.begin.dcml", "match": r"\["},
+                    {"name": "punctuation.section.brackets.end.dcml", "match": r"\]"},
                 ]
             },
         },
