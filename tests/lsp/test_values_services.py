@@ -285,3 +285,39 @@ def test_removing_an_unused_parameter_takes_its_default_and_limits():
     (diag,) = [d for d in document.diagnostics if d.data.get("name") == "r"]
     (fix,) = fixes.fixes_for(document, diag)
     assert "PARAM : L = 2.5 in [1, 3];" in apply(last, fix.edits)
+
+
+def test_the_angle_hint_offers_to_mark_it_periodic():
+    text = (
+        "BEGIN U\nACTION : v in [-1, 1], w;\nCONFIG : x, theta in [-4, 4];\n"
+        "d(x) = v * cos(theta);\nd(theta) = w;\nEND;\n"
+    )
+    document = analyze(text)
+    (diag,) = [d for d in document.diagnostics if d.code == "DCML707"]
+    (fix,) = fixes.fixes_for(document, diag)
+    assert fix.preferred and fix.diagnostic is diag
+    fixed = apply(text, fix.edits)
+    assert "CONFIG : x, theta periodic in [-4, 4];" in fixed
+    assert [d.code for d in analyze(fixed).diagnostics] == []
+
+
+def test_an_undeclared_name_in_a_limit_can_only_be_declared_a_constant():
+    text = "BEGIN U\nACTION : v in [-vmax, vmax];\nCONFIG : x;\nd(x) = v;\nEND;\n"
+    document = analyze(text)
+    diag = next(d for d in document.diagnostics if d.code == "DCML302")
+    assert [f.title for f in fixes.fixes_for(document, diag)] == ["Declare `vmax` as constant (CONST)"]
+    fixed = apply(text, fixes.fixes_for(document, diag)[0].edits)
+    assert "CONST : vmax = 0;" in fixed
+    assert labels_at_end("BEGIN U\nACTION : v in [-vmax, vmax];\nCONFIG : x;\nd(x) = v;\nCONST : ") == ["vmax"]
+    assert labels_at_end("BEGIN U\nACTION : v in [-vmax, vmax];\nCONFIG : x;\nd(x) = v;\nPARAM : ") == []
+
+
+def test_hover_on_the_contextual_keywords():
+    text = "BEGIN K\nACTION : in in [-1, 1];\nCONFIG : x periodic;\nd(x) = in;\nEND;\n"
+    document = analyze(text)
+    keyword = hover.hover(document, text.index("in [") + 1)
+    assert keyword is not None and keyword.markdown.startswith("**in** — gives limits")
+    assert hover.hover(document, text.index("periodic")).markdown.startswith("**periodic** — marks a configuration")
+    name = hover.hover(document, text.index("in in"))
+    assert name is not None and name.markdown.startswith("**action** `in`")
+    assert hover.hover(document, text.index("in;")).markdown.startswith("**action** `in`")

@@ -50,3 +50,15 @@ def undeclared_uses(model: Model, text: str) -> dict[str, frozenset[Kind]]:
             kinds = _ALL_KINDS
         found[name] = found.get(name, _ALL_KINDS) & kinds
     return found
+
+
+def keyword_offsets(model: Model) -> frozenset[int]:
+    """Where `periodic` and `in` stand as keywords (absolute offsets): where the parser took them, in
+    declarations; anywhere else these words are names."""
+    found = set()
+    for decl in model.declarations:
+        if decl.periodic_span is not None:
+            found.add(model.absolute(decl.periodic_span).offset)
+        if decl.bounds is not None:
+            found.add(model.absolute(decl.bounds.span).offset)
+    return frozenset(found)

@@ -8,6 +8,7 @@ from .. import facts
 from ..builtins import KEYWORDS, Kind
 from ..document import Document
 from ..model import Role
+from .describe import keyword_offsets
 from .lexer import T, tokens
 
 
@@ -99,7 +100,7 @@ def _plain(text: str, start: int, end: int) -> list[Found]:
 def _classified(text: str, start: int, end: int, model) -> list[Found]:
     out: list[Found] = []
     append = out.append
-    contextual = _contextual_keywords(model) if model is not None else frozenset()
+    contextual = keyword_offsets(model) if model is not None else frozenset()
     for tok in tokens(text, start, end):
         kind = tok.type
         if kind is T.COMMENT:
@@ -119,18 +120,6 @@ def _classified(text: str, start: int, end: int, model) -> list[Found]:
                 if found is not None:
                     append((tok.start, len(word), *found))
     return out
-
-
-def _contextual_keywords(model) -> frozenset[int]:
-    """Where `periodic` and `in` stand as keywords (absolute offsets): the parser says so in the
-    declarations; anywhere else these words are names."""
-    found = set()
-    for decl in model.declarations:
-        if decl.periodic_span is not None:
-            found.add(model.absolute(decl.periodic_span).offset)
-        if decl.bounds is not None:
-            found.add(model.absolute(decl.bounds.span).offset)
-    return frozenset(found)
 
 
 def _opens(text: str, pos: int) -> bool:

@@ -9,7 +9,7 @@ from ..document import Document
 from ..model import Model, Role
 from ..syntax import Decl, Number, Unary
 from .context import model_before
-from .describe import uses
+from .describe import keyword_offsets, uses
 from .lexer import comment_at, word_at
 
 KEYWORD_DOCS = {
@@ -21,6 +21,12 @@ KEYWORD_DOCS = {
     "CONST": "declares named numbers: `CONST : g = 9.81;`",
     "CONFIG": "declares the configuration variables: the state vector, `y[i]` in declaration order",
     "VAR": "declares temporary variables; each is defined by one equation `name = …;`",
+}
+#: The contextual keywords, where they are keywords (elsewhere they are names).
+CONTEXTUAL_DOCS = {
+    "periodic": "marks a configuration variable as an angle: its value wraps into [-π, π), or into the range "
+    "given with `in [lo, hi)`; generated `project(y)` wraps it",
+    "in": "gives limits, constant expressions: `v in [-1, 1]`; a periodic configuration's range is `[lo, hi)`",
 }
 DERIVATIVE_DOC = "`d(x)`: the time derivative of configuration variable `x`"
 
@@ -59,6 +65,8 @@ def hover(document: Document, offset: int) -> HoverText | None:
             return HoverText(model_markdown(model), start, end)
     if name in KEYWORD_DOCS:
         return HoverText(f"**{name}** — {KEYWORD_DOCS[name]}", start, end)
+    if name in CONTEXTUAL_DOCS and model is not None and start in keyword_offsets(model):
+        return HoverText(f"**{name}** — {CONTEXTUAL_DOCS[name]}", start, end)
     if name == "d" and text[end : end + 40].lstrip().startswith("("):
         return HoverText(DERIVATIVE_DOC, start, end)
     if name in FUNCTIONS:
