@@ -113,10 +113,12 @@ INDENT_SAMPLE = """\
     Its doc comment goes on, indented as the user wrote it. */
 BEGIN M
 PACKAGE : a.b;
-ACTION : u,  // first input
+ACTION : u in [-1, 1],  // first input
          w;  // second input
              // continued below the trailing comment
 // an own-line comment after a trailing one
+PARAM : L = 2 * (1 + 0.5) in [1, 3],  // a default and limits
+        r;
 CONST : /** gravity */ g = 9.81,
         /** drag */ c = 0.1;
 CONFIG : x, y;
