@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 from ..language.model import Model
 from .actions import Actions
@@ -44,9 +45,9 @@ def simulate(
     with np.errstate(all="ignore"):  # bad values are found and reported, not warned about
         problem = build(model, x0, actions, t_end, params=params, method=method, rtol=rtol, atol=atol, outputs=outputs)
         _check_start(problem)
-        chosen, note = _choose(problem, engine)
+        chosen, note, lib = _choose(problem, engine)
         started = time.perf_counter()
-        raw = _run(problem, chosen)
+        raw = _run(problem, chosen, lib)
         wall = time.perf_counter() - started
         return _trajectory(problem, raw, chosen, note, wall)
 
@@ -67,37 +68,38 @@ def _check_start(problem: Problem) -> None:
         raise error
 
 
-def _choose(problem: Problem, engine: str) -> tuple[str, str | None]:
+def _choose(problem: Problem, engine: str) -> tuple[str, str | None, Any]:
+    """(engine, why, the native library when native): the library is built here, before the clock."""
     method = problem.method
+    python_engine = "numpy" if method == "RK4" else "scipy"
     if engine == "scipy":
-        return ("numpy" if method == "RK4" else "scipy"), None
-    if engine == "native":
-        if method not in NATIVE_METHODS:
-            raise SimulationError(
-                f"the native engine has {', '.join(NATIVE_METHODS)}, not {method}: use engine='scipy' for {method}"
-            )
-        from . import native
-
-        problem_note = native.unavailable()
-        if problem_note:
-            raise SimulationError(f"the native engine is unavailable: {problem_note}; use engine='scipy'")
-        return "native", None
+        return python_engine, None, None
+    if engine == "auto" and method not in NATIVE_METHODS:
+        return "scipy", f"the native engine has no {method}: used SciPy", None
     if method not in NATIVE_METHODS:
-        return "scipy", f"the native engine has no {method}: used SciPy"
+        raise SimulationError(
+            f"the native engine has {', '.join(NATIVE_METHODS)}, not {method}: use engine='scipy' for {method}"
+        )
     from . import native
 
     why = native.unavailable()
-    if why:
-        fallback = "numpy" if method == "RK4" else "scipy"
-        return fallback, f"native engine unavailable ({why}): used {'NumPy' if fallback == 'numpy' else 'SciPy'}"
-    return "native", "a C compiler works: used the native engine"
+    if why is None:
+        try:
+            lib = native.prepare(problem)
+        except native.BuildError as error:
+            why = str(error)
+        else:
+            return "native", ("a C compiler works: used the native engine" if engine == "auto" else None), lib
+    if engine == "native":
+        raise SimulationError(f"the native engine is unavailable: {why}; use engine='scipy'")
+    return python_engine, f"native engine unavailable ({why}): used {'NumPy' if method == 'RK4' else 'SciPy'}", None
 
 
-def _run(problem: Problem, engine: str) -> RawRun:
+def _run(problem: Problem, engine: str, lib: Any) -> RawRun:
     if engine == "native":
         from . import native
 
-        return native.run(problem)
+        return native.run(problem, lib)
     if engine == "numpy":
         from .batch import run_fixed_step
 

@@ -1,0 +1,358 @@
+"""The C text of the native engine's integrators, around the model's generated C.
+
+`source(prefix, n, m, differential, actions_c)` is one translation unit that includes the model's
+generated header and defines:
+
+* `dcml_simulate`: the whole simulation in one call — Dormand–Prince 5(4) with exactly SciPy
+  RK45's step control (initial step selection, safety 0.9, factors 0.2…10, error exponent -1/5,
+  RMS error norm, minimum step 10 ulp, restart at every switch), or fixed-step RK4; only the
+  differential configurations are integrated; steps land exactly on each requested output time
+  (the step size reached is carried on); f not finite stops the run with the time, state and actions.
+* `dcml_propagate`: N states × steps of RK4 or Euler on every configuration, projecting after
+  each step (the batch kernel of `propagate`).
+* `dcml_free`: frees what `dcml_simulate` allocated for its outputs.
+"""
+
+from __future__ import annotations
+
+_TEMPLATE = r"""
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "@HEADER@"
+
+#define NX @N@
+#define NU_ @M@
+#define NU (NU_ > 0 ? NU_ : 1)
+#define ND_ @ND@
+#define ND (ND_ > 0 ? ND_ : 1)
+#define RHS @PREFIX@_rhs
+#define PROJECT @PREFIX@_project
+
+static const int DIFF[ND] = {@DIFF@};
+
+@ACTIONS@
+
+typedef struct {
+    const double *p;
+    int seg;
+    const double *useg;   /* the segment's constant actions (NaN where an expression sets it) */
+    double y[NX];         /* every configuration; the differential ones set from z before f */
+    double u[NU];
+    double f[NX];
+    long nfev;
+    int bad;
+    double bad_t;
+} ctx_t;
+
+typedef struct {
+    double *t, *y;
+    long n, cap;
+} out_t;
+
+static int push(out_t *o, double t, const double *y)
+{
+    if (o->n == o->cap) {
+        long cap = o->cap ? 2 * o->cap : 256;
+        double *nt = (double *)realloc(o->t, (size_t)cap * sizeof(double));
+        if (!nt) return -1;
+        o->t = nt;
+        double *ny = (double *)realloc(o->y, (size_t)cap * NX * sizeof(double));
+        if (!ny) return -1;
+        o->y = ny;
+        o->cap = cap;
+    }
+    o->t[o->n] = t;
+    memcpy(o->y + o->n * NX, y, NX * sizeof(double));
+    o->n++;
+    return 0;
+}
+
+static void set_state(ctx_t *c, const double *z)
+{
+    for (int i = 0; i < ND_; i++) c->y[DIFF[i]] = z[i];
+}
+
+/* dz = f restricted to the differential configurations; -1 when f or an action is not finite. */
+static int eval_f(ctx_t *c, double t, const double *z, double *dz)
+{
+    set_state(c, z);
+    for (int k = 0; k < NU_; k++) c->u[k] = c->useg[k];
+#if DCML_ACTIONS_READ_STATE
+    double ys[NX];
+    memcpy(ys, c->y, sizeof ys);
+    PROJECT(ys, c->u, c->p);
+    dcml_actions(c->seg, t, ys, c->p, c->u);
+#else
+    dcml_actions(c->seg, t, c->y, c->p, c->u);
+#endif
+    RHS(c->y, c->u, c->p, c->f);
+    c->nfev++;
+    int ok = 1;
+    for (int i = 0; i < NX; i++) ok &= isfinite(c->f[i]) ? 1 : 0;
+    for (int k = 0; k < NU_; k++) ok &= isfinite(c->u[k]) ? 1 : 0;
+    if (!ok) {
+        c->bad = 1;
+        c->bad_t = t;
+        return -1;
+    }
+    for (int i = 0; i < ND_; i++) dz[i] = c->f[DIFF[i]];
+    return 0;
+}
+
+static double rms(const double *x)
+{
+    double s = 0.0;
+    for (int i = 0; i < ND_; i++) s += x[i] * x[i];
+    return sqrt(s) / sqrt((double)ND);
+}
+
+/* Dormand–Prince 5(4), as scipy.integrate.RK45. */
+static const double C2 = 1.0 / 5, C3 = 3.0 / 10, C4 = 4.0 / 5, C5 = 8.0 / 9;
+static const double A21 = 1.0 / 5;
+static const double A31 = 3.0 / 40, A32 = 9.0 / 40;
+static const double A41 = 44.0 / 45, A42 = -56.0 / 15, A43 = 32.0 / 9;
+static const double A51 = 19372.0 / 6561, A52 = -25360.0 / 2187, A53 = 64448.0 / 6561, A54 = -212.0 / 729;
+static const double A61 = 9017.0 / 3168, A62 = -355.0 / 33, A63 = 46732.0 / 5247, A64 = 49.0 / 176,
+                    A65 = -5103.0 / 18656;
+static const double B1 = 35.0 / 384, B3 = 500.0 / 1113, B4 = 125.0 / 192, B5 = -2187.0 / 6784, B6 = 11.0 / 84;
+static const double E1 = -71.0 / 57600, E3 = 71.0 / 16695, E4 = -71.0 / 1920, E5 = 17253.0 / 339200,
+                    E6 = -22.0 / 525, E7 = 1.0 / 40;
+
+static double initial_step(ctx_t *c, double t0, const double *y0, const double *f0, double bound, double rtol,
+                           double atol, int *fail)
+{
+    double interval = fabs(bound - t0);
+    if (interval == 0.0) return 0.0;
+    double s[ND], y1[ND], f1[ND];
+    double d0 = 0, d1 = 0;
+    for (int i = 0; i < ND_; i++) {
+        double scale = atol + fabs(y0[i]) * rtol;
+        d0 += (y0[i] / scale) * (y0[i] / scale);
+        d1 += (f0[i] / scale) * (f0[i] / scale);
+        s[i] = scale;
+    }
+    d0 = sqrt(d0) / sqrt((double)ND);
+    d1 = sqrt(d1) / sqrt((double)ND);
+    double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    if (h0 > interval) h0 = interval;
+    for (int i = 0; i < ND_; i++) y1[i] = y0[i] + h0 * f0[i];
+    if (eval_f(c, t0 + h0, y1, f1)) {
+        *fail = 1;
+        return 0.0;
+    }
+    double d2 = 0;
+    for (int i = 0; i < ND_; i++) {
+        double v = (f1[i] - f0[i]) / s[i];
+        d2 += v * v;
+    }
+    d2 = sqrt(d2) / sqrt((double)ND) / h0;
+    double h1;
+    if (d1 <= 1e-15 && d2 <= 1e-15)
+        h1 = fmax(1e-6, h0 * 1e-3);
+    else
+        h1 = pow(0.01 / fmax(d1, d2), 1.0 / 5.0);
+    return fmin(fmin(100 * h0, h1), interval);
+}
+
+enum { OK = 0, NONFINITE = 1, TOO_SMALL = 2, NO_MEMORY = 3 };
+
+/* One accepted step from t towards bound (scipy's RK45._step_impl); z and f updated in place. */
+static int dopri_step(ctx_t *c, double *t, double *z, double *f, double *h_abs, double bound, double rtol,
+                      double atol)
+{
+    double k2[ND], k3[ND], k4[ND], k5[ND], k6[ND], k7[ND], yt[ND], yn[ND], err[ND];
+    double min_step = 10 * fabs(nextafter(*t, INFINITY) - *t);
+    double h = *h_abs < min_step ? min_step : *h_abs;
+    int rejected = 0;
+    for (;;) {
+        if (h < min_step) return TOO_SMALL;
+        double t_new = *t + h;
+        if (t_new - bound > 0) t_new = bound;
+        double hs = t_new - *t;
+        h = fabs(hs);
+        for (int i = 0; i < ND_; i++) yt[i] = z[i] + (f[i] * A21) * hs;
+        if (eval_f(c, *t + C2 * hs, yt, k2)) return NONFINITE;
+        for (int i = 0; i < ND_; i++) yt[i] = z[i] + (f[i] * A31 + k2[i] * A32) * hs;
+        if (eval_f(c, *t + C3 * hs, yt, k3)) return NONFINITE;
+        for (int i = 0; i < ND_; i++) yt[i] = z[i] + (f[i] * A41 + k2[i] * A42 + k3[i] * A43) * hs;
+        if (eval_f(c, *t + C4 * hs, yt, k4)) return NONFINITE;
+        for (int i = 0; i < ND_; i++) yt[i] = z[i] + (f[i] * A51 + k2[i] * A52 + k3[i] * A53 + k4[i] * A54) * hs;
+        if (eval_f(c, *t + C5 * hs, yt, k5)) return NONFINITE;
+        for (int i = 0; i < ND_; i++)
+            yt[i] = z[i] + (f[i] * A61 + k2[i] * A62 + k3[i] * A63 + k4[i] * A64 + k5[i] * A65) * hs;
+        if (eval_f(c, *t + hs, yt, k6)) return NONFINITE;
+        for (int i = 0; i < ND_; i++)
+            yn[i] = z[i] + hs * (f[i] * B1 + k3[i] * B3 + k4[i] * B4 + k5[i] * B5 + k6[i] * B6);
+        if (eval_f(c, *t + hs, yn, k7)) return NONFINITE;
+        for (int i = 0; i < ND_; i++) {
+            double scale = atol + fmax(fabs(z[i]), fabs(yn[i])) * rtol;
+            err[i] = (f[i] * E1 + k3[i] * E3 + k4[i] * E4 + k5[i] * E5 + k6[i] * E6 + k7[i] * E7) * hs / scale;
+        }
+        double norm = rms(err);
+        if (norm < 1) {
+            double factor = norm == 0 ? 10.0 : fmin(10.0, 0.9 * pow(norm, -0.2));
+            if (rejected) factor = fmin(1.0, factor);
+            h *= factor;
+            *t = t_new;
+            memcpy(z, yn, sizeof yn);
+            memcpy(f, k7, sizeof k7);
+            *h_abs = h;
+            return OK;
+        }
+        h *= fmax(0.2, 0.9 * pow(norm, -0.2));
+        rejected = 1;
+    }
+}
+
+static int rk4_step(ctx_t *c, double t, double *z, double h)
+{
+    double k1[ND], k2[ND], k3[ND], k4[ND], yt[ND];
+    if (eval_f(c, t, z, k1)) return NONFINITE;
+    for (int i = 0; i < ND_; i++) yt[i] = z[i] + 0.5 * h * k1[i];
+    if (eval_f(c, t + 0.5 * h, yt, k2)) return NONFINITE;
+    for (int i = 0; i < ND_; i++) yt[i] = z[i] + 0.5 * h * k2[i];
+    if (eval_f(c, t + 0.5 * h, yt, k3)) return NONFINITE;
+    for (int i = 0; i < ND_; i++) yt[i] = z[i] + h * k3[i];
+    if (eval_f(c, t + h, yt, k4)) return NONFINITE;
+    for (int i = 0; i < ND_; i++) z[i] = z[i] + (h / 6.0) * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    return OK;
+}
+
+void dcml_free(void *ptr) { free(ptr); }
+
+/* pieces: [start, end) of each stretch of one action segment (seg: its row of useg).
+   req: the requested output times (sorted), or nreq = 0 for every step. method 0: RK45, 1: RK4 (step hfix).
+   Outputs (t, every configuration) start with t = 0; *t_out and *y_out are to be freed with dcml_free.
+   fail (on error): t, then the state (NX) and the actions (NU) f was evaluated at. */
+int dcml_simulate(const double *p, const double *y0, int npieces, const double *piece_start,
+                  const double *piece_end, const int *piece_seg, const double *useg, int method, double rtol,
+                  double atol, double hfix, int nreq, const double *req, double **t_out, double **y_out,
+                  long *n_out, long *stats, double *fail)
+{
+    ctx_t c;
+    memset(&c, 0, sizeof c);
+    c.p = p;
+    memcpy(c.y, y0, sizeof c.y);
+    double z[ND], f[ND];
+    for (int i = 0; i < ND_; i++) z[i] = y0[DIFF[i]];
+    out_t out = {0, 0, 0, 0};
+    long steps = 0;
+    int status = OK, k = 0;
+    if (push(&out, 0.0, c.y)) status = NO_MEMORY;
+    for (int piece = 0; piece < npieces && status == OK; piece++) {
+        double t = piece_start[piece], end = piece_end[piece];
+        c.seg = piece_seg[piece];
+        c.useg = useg + (long)c.seg * NU_;
+        double h_abs = -1.0;
+        while (t < end && status == OK) {
+            while (k < nreq && req[k] <= t) k++;
+            double bound = (k < nreq && req[k] < end) ? req[k] : end;
+            if (method == 1) {
+                while (t < bound && status == OK) {
+                    double step = (t + hfix < bound - 1e-9 * hfix) ? hfix : bound - t;
+                    status = rk4_step(&c, t, z, step);
+                    if (status == OK) {
+                        t = (step == bound - t) ? bound : t + step;
+                        steps++;
+                        set_state(&c, z);
+                        if (nreq == 0 && push(&out, t, c.y)) status = NO_MEMORY;
+                    }
+                }
+            } else {
+                if (eval_f(&c, t, z, f)) {
+                    status = NONFINITE;
+                    break;
+                }
+                if (h_abs < 0) {
+                    int bad = 0;
+                    h_abs = initial_step(&c, t, z, f, bound, rtol, atol, &bad);
+                    if (bad) {
+                        status = NONFINITE;
+                        break;
+                    }
+                } else if (h_abs > bound - t) {
+                    h_abs = bound - t;
+                }
+                while (t < bound && status == OK) {
+                    status = dopri_step(&c, &t, z, f, &h_abs, bound, rtol, atol);
+                    if (status == OK) {
+                        steps++;
+                        set_state(&c, z);
+                        if (nreq == 0 && push(&out, t, c.y)) status = NO_MEMORY;
+                    }
+                }
+            }
+            if (status == OK && k < nreq && t >= req[k]) {
+                set_state(&c, z);
+                if (push(&out, t, c.y)) status = NO_MEMORY;
+                k++;
+            }
+        }
+    }
+    if (status == NONFINITE || status == TOO_SMALL) {
+        fail[0] = status == NONFINITE ? c.bad_t : 0.0;
+        memcpy(fail + 1, c.y, NX * sizeof(double));
+        for (int j = 0; j < NU_; j++) fail[1 + NX + j] = c.u[j];
+    }
+    *t_out = out.t;
+    *y_out = out.y;
+    *n_out = out.n;
+    stats[0] = steps;
+    stats[1] = c.nfev;
+    return status;
+}
+
+/* N states through `steps` steps of dt (method 0: RK4, 1: Euler), every configuration, projected
+   after each step (and at the start). U: one row per state, or per state and step (per_step).
+   out: (N, NX), or (N, steps + 1, NX) with keep. */
+void dcml_propagate(const double *p, long n_states, const double *X0, const double *U, int per_step, double dt,
+                    long steps, int method, int keep, double *out)
+{
+    static const double zeros[NU] = {0};
+    for (long i = 0; i < n_states; i++) {
+        double x[NX], k1[NX], k2[NX], k3[NX], k4[NX], xt[NX];
+        memcpy(x, X0 + i * NX, sizeof x);
+        const double *u0 = per_step ? (steps > 0 ? U + (i * steps) * NU_ : zeros) : U + i * NU_;
+        PROJECT(x, u0, p);
+        double *row = keep ? out + i * (steps + 1) * NX : out + i * NX;
+        if (keep) memcpy(row, x, sizeof x);
+        for (long s = 0; s < steps; s++) {
+            const double *u = per_step ? U + (i * steps + s) * NU_ : U + i * NU_;
+            RHS(x, u, p, k1);
+            if (method == 1) {
+                for (int j = 0; j < NX; j++) x[j] += dt * k1[j];
+            } else {
+                for (int j = 0; j < NX; j++) xt[j] = x[j] + 0.5 * dt * k1[j];
+                RHS(xt, u, p, k2);
+                for (int j = 0; j < NX; j++) xt[j] = x[j] + 0.5 * dt * k2[j];
+                RHS(xt, u, p, k3);
+                for (int j = 0; j < NX; j++) xt[j] = x[j] + dt * k3[j];
+                RHS(xt, u, p, k4);
+                for (int j = 0; j < NX; j++) x[j] += (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
+            }
+            PROJECT(x, u, p);
+            if (keep) memcpy(row + (s + 1) * NX, x, sizeof x);
+        }
+        if (!keep) memcpy(row, x, sizeof x);
+    }
+}
+"""
+
+
+def source(header: str, prefix: str, n: int, m: int, differential: tuple[int, ...], actions_c: str) -> str:
+    """The integrators' translation unit for one model (see the module docstring)."""
+    diff = ", ".join(str(i) for i in differential) or "0"
+    replacements = {
+        "@HEADER@": header,
+        "@PREFIX@": prefix,
+        "@N@": str(n),
+        "@M@": str(m),
+        "@ND@": str(len(differential)),
+        "@DIFF@": diff,
+        "@ACTIONS@": actions_c,
+    }
+    text = _TEMPLATE
+    for key, value in replacements.items():
+        text = text.replace(key, value)
+    return text
