@@ -323,7 +323,10 @@ def test_a_parameter_without_default_is_required(tmp_path):
     text = edit(DRIVE, "drive.dcml", "line.dcml").replace("y = 0\ntheta = 0\n", "w = 0\n")
     text = text.replace("u_l = 1\nu_r = 2", "v = 1")
     message = error(tmp_path, text)
-    assert ": params.k: missing: Line's parameter `k` has no default; give its value: [params] k = …" in message
+    assert (
+        ": params.k: missing: Line's parameter `k` has no default; give its value: [params] k = … (or -p k=…)"
+        in message
+    )
 
 
 def test_a_parameter_outside_its_limits(tmp_path):
@@ -370,7 +373,10 @@ def test_unknown_action_in_a_schedule_entry(tmp_path):
 
 def test_an_action_is_required(tmp_path):
     message = error(tmp_path, edit(DRIVE, "u_r = 2", ""))
-    assert ': actions.u_r: missing: every action needs a value; give it: [actions] u_r = 0 (or "sin(t)")' in message
+    assert (
+        ': actions.u_r: missing: every action needs a value; give it: [actions] u_r = 0 or "sin(t)" (or -u u_r=0)'
+        in message
+    )
 
 
 def test_an_action_is_required_in_every_schedule_entry(tmp_path):

@@ -17,6 +17,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "fmt": ("fmt", "rewrite DCML files in canonical layout"),
     "info": ("info", "describe the models of a DCML file"),
     "generate": ("generate", "generate Java, Python, C or C++ code (with Jacobians) from a DCML file"),
+    "simulate": ("simulate", "simulate a model from a scenario or options; summary, CSV and plot"),
 }
 
 

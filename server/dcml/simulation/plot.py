@@ -168,7 +168,7 @@ def _path(axes: Any, columns: dict, x: str, y: str, heading: str | None, arrows:
             picks = np.unique(np.linspace(start, end, arrows).round().astype(int))
             picks = picks[np.isfinite(angle[picks])]
             span = max(np.ptp(px[finite]), np.ptp(py[finite]), 1e-9)
-            length = 0.06 * span
+            length = 0.07 * span
             axes.quiver(
                 px[picks],
                 py[picks],
@@ -177,8 +177,10 @@ def _path(axes: Any, columns: dict, x: str, y: str, heading: str | None, arrows:
                 angles="xy",
                 scale_units="xy",
                 scale=1,
-                width=0.004,
+                width=0.006,
+                headwidth=4,
                 color="tab:orange",
+                zorder=3,  # over the path, which they are tangent to
                 label=f"heading ({heading})",
             )
     axes.set_aspect("equal", adjustable="datalim")

@@ -526,7 +526,7 @@ def _bind_params(scenario: Scenario, model: Any) -> dict[str, float]:
             raise scenario.fail(
                 key,
                 f"missing: {model.name}'s parameter `{p.name}` has no default",
-                f"give its value: [params] {p.name} = …",
+                f"give its value: [params] {p.name} = … (or -p {p.name}=…)",
             )
     return params
 
@@ -544,7 +544,7 @@ def _bind_initial(scenario: Scenario, model: Any) -> tuple[dict[str, float], dic
             raise scenario.fail(
                 f"initial.{c.name}",
                 f"missing: the start value of every differential configuration is needed{note}",
-                f"give it: [initial] {c.name} = 0",
+                f"give it: [initial] {c.name} = 0 (or --x0 {c.name}=0)",
             )
         x0[c.name] = scenario.initial[c.name]
     given = {c.name: scenario.initial[c.name] for c in model.algebraic_configs if c.name in scenario.initial}
@@ -579,7 +579,7 @@ def _bind_actions(scenario: Scenario, model: Any, t_end: float) -> Any:
                 raise scenario.fail(
                     f"actions.{name}",
                     "missing: every action needs a value",
-                    f'give it: [actions] {name} = 0 (or "sin(t)")',
+                    f'give it: [actions] {name} = 0 or "sin(t)" (or -u {name}=0)',
                 )
         return {n: checked(f"actions.{n}", n, scenario.actions[n]) for n in names}
     pieces = []
