@@ -410,9 +410,30 @@ def test_a_plot_configuration_that_does_not_exist(tmp_path):
     assert ": plot.x: unknown configuration `xx` of DifferentialDrive (its configurations: x, y, theta);" in message
 
 
-def test_a_plot_of_a_model_without_y_names_the_key(tmp_path):
+def test_a_plot_of_a_model_without_y(tmp_path):
     text = edit(DRIVE, "drive.dcml", "line.dcml").replace("y = 0\ntheta = 0\n", "")
     text = text.replace("u_l = 1\nu_r = 2", "v = 1") + "[params]\nk = 1\n"
-    assert bound(tmp_path, text).plot.y is None  # no plot: no path, no error
-    message = error(tmp_path, text, plotting=True)
-    assert ': plot.y: Line has no configuration `y`; name the one to plot: [plot] y = "…"' in message
+    plot = bound(tmp_path, text, plotting=True).plot
+    assert (plot.x, plot.y, plot.heading) == (None, None, None)  # no path panel: the defaults do not apply
+    message = error(tmp_path, text + '[plot]\nx = "x"\n', plotting=True)
+    assert ': plot.y: Line has no configuration `y`; name the one to plot against plot.x: [plot] y = "…"' in message
+
+
+def test_rk4_needs_an_output_step(tmp_path):
+    message = error(tmp_path, edit(DRIVE, "t_end = 5", 't_end = 5\nmethod = "RK4"'))
+    assert (
+        ": simulation.dt: missing: the RK4 method takes fixed steps, of the output step; give it: dt = 0.01" in message
+    )
+
+
+def test_every_example_robot_has_a_scenario_that_binds():
+    """A scenario per example model, each naming a model file next to it and checking out against it."""
+    covered = set()
+    for path in sorted(EXAMPLES.glob("*.toml")):
+        scenario = S.read(path)
+        model_path = S.locate_model(scenario)
+        model = S.choose_model(scenario, list(dcml.load(model_path).models), str(model_path))
+        S.bind(scenario, model, plotting=True)
+        covered.add((model_path.name, model.name))
+    models = {(p.name, m.name) for p in EXAMPLES.glob("*.dcml") for m in dcml.load(p).models}
+    assert models - covered == set()

@@ -119,8 +119,13 @@ def _require_extra(plotting: bool) -> None:
     import importlib.util
 
     needed = ["numpy", "scipy", "sympy"] + (["matplotlib"] if plotting else [])
-    if any(importlib.util.find_spec(name) is None for name in needed):
-        raise UsageError(MISSING_EXTRA)
+    for name in needed:
+        try:
+            found = importlib.util.find_spec(name) is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
+            raise UsageError(MISSING_EXTRA)
 
 
 def _pairs(items: list[str], option: str) -> list[tuple[str, str]]:

@@ -328,14 +328,14 @@ def _read_simulation(context: Context, table: dict[str, Any]) -> None:
 
 def check_ranges(scenario: Scenario) -> None:
     """t_end, the output step and the tolerances in their ranges (again after options override them)."""
-    if scenario.t_end is not None and scenario.t_end <= 0:
+    if scenario.t_end is not None and not 0 < scenario.t_end < math.inf:
         raise scenario.fail(
             "simulation.t_end",
             f"must be greater than 0, not {_show(scenario.t_end)}",
             "give the end time in s: t_end = 10",
         )
     if scenario.dt is not None:
-        if scenario.dt <= 0:
+        if not 0 < scenario.dt < math.inf:
             raise scenario.fail(
                 "simulation.dt",
                 f"must be greater than 0, not {_show(scenario.dt)}",
@@ -347,13 +347,19 @@ def check_ranges(scenario: Scenario) -> None:
                 f"the output step {_show(scenario.dt)} is longer than t_end = {_show(scenario.t_end)}",
                 "give a step no longer than the run (or leave dt out: the solver's own steps)",
             )
+    if scenario.method == "RK4" and scenario.dt is None:
+        raise scenario.fail(
+            "simulation.dt",
+            "missing: the RK4 method takes fixed steps, of the output step",
+            "give it: dt = 0.01 (or --dt 0.01)",
+        )
     if not MIN_RTOL <= scenario.rtol < 1:
         raise scenario.fail(
             "simulation.rtol",
             f"{_show(scenario.rtol)} is out of range: a relative tolerance lies in [{MIN_RTOL:.3g}, 1)",
             "write e.g. rtol = 1e-8",
         )
-    if scenario.atol <= 0:
+    if not 0 < scenario.atol < math.inf:
         raise scenario.fail(
             "simulation.atol",
             f"{_show(scenario.atol)} is out of range: an absolute tolerance is greater than 0",
@@ -609,27 +615,33 @@ def _bind_actions(scenario: Scenario, model: Any, t_end: float) -> Any:
 
 
 def _bind_plot(scenario: Scenario, model: Any, plotting: bool) -> PlotOptions:
+    """The names to plot: those the scenario gives (which must exist), else `x`, `y` and `theta`
+    when the model has them. Without both axes there is no path panel, which is an error only when
+    the scenario named one axis and a plot is drawn."""
     configs = [c.name for c in model.configs]
     plot = dataclasses.replace(scenario.plot)
+    named = [axis for axis in ("x", "y") if getattr(plot, axis) is not None]
+    for axis in named:
+        if getattr(plot, axis) not in configs:
+            raise _unknown(scenario, model, f"plot.{axis}", getattr(plot, axis), "configuration", configs)
     for axis in ("x", "y"):
-        name = getattr(plot, axis)
-        if name is None:
-            setattr(plot, axis, axis if axis in configs else None)
-        elif name not in configs:
-            raise _unknown(scenario, model, f"plot.{axis}", name, "configuration", configs)
+        if getattr(plot, axis) is None and axis in configs:
+            setattr(plot, axis, axis)
+    if (plot.x is None) != (plot.y is None):
+        missing = "x" if plot.x is None else "y"
+        if plotting and named:
+            raise scenario.fail(
+                f"plot.{missing}",
+                f"{model.name} has no configuration `{missing}`",
+                f'name the one to plot against plot.{named[0]}: [plot] {missing} = "…"',
+            )
+        plot.x = plot.y = None
     if plot.heading is None:
         plot.heading = "theta" if "theta" in configs else None
     elif plot.heading is False:
         plot.heading = None
     elif plot.heading not in configs:
         raise _unknown(scenario, model, "plot.heading", str(plot.heading), "configuration", configs)
-    if plotting and (plot.x is None) != (plot.y is None):
-        missing = "x" if plot.x is None else "y"
-        raise scenario.fail(
-            f"plot.{missing}",
-            f"{model.name} has no configuration `{missing}`",
-            f'name the one to plot: [plot] {missing} = "…"',
-        )
     return plot
 
 
