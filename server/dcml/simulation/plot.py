@@ -83,6 +83,7 @@ def render(
     dpi: int = 100,
 ) -> bytes:
     """The plot's bytes in `fmt` ("png" or "svg"); nothing is written."""
+    import matplotlib
     import numpy as np
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -134,8 +135,10 @@ def render(
     if title:
         figure.suptitle(title)
     out = io.BytesIO()
-    metadata = {"Date": None} if fmt == "svg" else None  # the same bytes for the same trajectory
-    figure.savefig(out, format=fmt, dpi=dpi, metadata=metadata)
+    # the same bytes for the same trajectory: no date, and SVG element ids from a fixed salt
+    metadata = {"Date": None} if fmt == "svg" else None
+    with matplotlib.rc_context({"svg.hashsalt": "dcml"}):
+        figure.savefig(out, format=fmt, dpi=dpi, metadata=metadata)
     return out.getvalue()
 
 
