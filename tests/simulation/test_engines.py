@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import math
 
 import numpy as np
@@ -78,3 +79,115 @@ def test_a_missing_parameter_is_named():
         simulate(model(text), [0, 0, 0], {"u_l": 1, "u_r": 1}, 1.0, engine="scipy")
     tr = simulate(model(text), [0, 0, 0], {"u_l": 1, "u_r": 1}, 1.0, engine="scipy", params={"L": 0.2})
     assert tr.final["x"] == pytest.approx(0.033)
+
+
+# -- outputs, initial states, CSV ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_outputs_at_requested_times_are_as_accurate_as_the_tolerance(engine):
+    m = model(DIFF_DRIVE)
+    times = [0.0, 0.37, 1.0, 2.5, 7.123, 12.0]
+    tr = simulate(m, [0, 0, 0], {"u_l": 2.0, "u_r": 3.0}, 12.0, outputs=times, engine=engine, rtol=1e-10)
+    assert tr.t.tolist() == times
+    v, w = 0.033 / 2 * 5, 0.033 / 0.16
+    np.testing.assert_allclose(tr["x"], v / w * np.sin(w * tr.t), rtol=0, atol=1e-10)
+    later = simulate(m, [0, 0, 0], {"u_l": 2.0, "u_r": 3.0}, 12.0, outputs=[1.0, 12.0], engine=engine)
+    assert later.t.tolist() == [1.0, 12.0]  # no row at 0 unless asked for
+
+
+def test_algebraic_configurations_in_x0_are_computed_and_checked():
+    m = model(BART)
+    actions = {"left_f_s": 0, "right_f_s": 0, "left_r_s": 0, "right_r_s": 0}
+    tr = simulate(m, {**BART_X0, "x": 0.0, "theta": math.pi / 4}, actions, 1.0, engine="scipy")
+    assert tr.y[0, :3].tolist() == pytest.approx([0.0, 0.0, math.pi / 4])
+    with pytest.raises(SimulationError, match=r"`theta`=0\.3 disagrees with its equation") as error:
+        simulate(m, {**BART_X0, "theta": 0.3}, actions, 1.0, engine="scipy")
+    assert error.value.equation == "theta"
+    with pytest.raises(SimulationError, match="give a value for `phi_rear`"):
+        simulate(m, {k: v for k, v in BART_X0.items() if k != "phi_rear"}, actions, 1.0)
+    with pytest.raises(SimulationError, match="did you mean `x_front`"):
+        simulate(m, {**BART_X0, "x_frnt": 1.0}, actions, 1.0)
+    with pytest.raises(SimulationError, match="6 differential configurations"):
+        simulate(m, [0.0] * 9, actions, 1.0)
+
+
+def test_bad_arguments_are_one_line_errors():
+    m = model(DIFF_DRIVE)
+    a = {"u_l": 1, "u_r": 1}
+    for kwargs, message in [
+        ({"t_end": 0}, "t_end=0 must be > 0"),
+        ({"t_end": 1, "rtol": 2}, "rtol=2 is out of range"),
+        ({"t_end": 1, "atol": 0}, "atol=0 is out of range"),
+        ({"t_end": 1, "method": "rk45"}, "did you mean `RK45`"),
+        ({"t_end": 1, "method": "RK4"}, "RK4 takes a fixed step"),
+        ({"t_end": 1, "outputs": [0.5, 0.2]}, "increasing"),
+        ({"t_end": 1, "engine": "fast"}, "unknown engine"),
+        ({"t_end": 1, "method": "BDF", "engine": "native"}, "native engine has RK45, RK4"),
+    ]:
+        with pytest.raises(SimulationError, match=message):
+            simulate(m, [0, 0, 0], a, **kwargs)
+
+
+def test_a_singular_initial_state_names_the_equation():
+    m = model(BART)
+    together = dict.fromkeys(BART_X0, 0.0)
+    with pytest.raises(SimulationError, match="initial state is singular") as error:
+        simulate(m, together, {"left_f_s": 1, "right_f_s": 1, "left_r_s": 1, "right_r_s": 1}, 1.0)
+    assert error.value.equation == "theta" and error.value.time == 0.0
+    assert error.value.state["x_front"] == 0.0
+
+
+SQRT = """
+BEGIN Sqrt
+ACTION : v;
+CONFIG : s;
+VAR : w;
+w = sqrt(1 - s);
+d(s) = w + v;
+END;
+"""
+
+BLOWUP = """
+BEGIN Blowup
+ACTION : v;
+CONFIG : s;
+d(s) = v * s ^ 2;
+END;
+"""
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_nan_in_f_stops_the_run_naming_the_equation_found_one_by_one(engine):
+    """s reaches 1 at a finite time, then sqrt(1 - s) is NaN: the variable `w` is named (not just
+    the derivative that reads it), with the time and the state."""
+    with pytest.raises(SimulationError) as error:
+        simulate(model(SQRT), {"s": 0.0}, {"v": 1.0}, 5.0, engine=engine)
+    e = error.value
+    assert e.equation == "w", e.message
+    assert 0.5 < e.time < 1.5 and e.state["s"] > 1.0
+    assert f"{engine}: the equation `w` gives nan" in e.message and "s=" in e.message
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_solution_that_blows_up_stops_the_run(engine):
+    with pytest.raises(SimulationError) as error:
+        simulate(model(BLOWUP), {"s": 1.0}, {"v": 1.0}, 2.0, engine=engine)
+    e = error.value
+    assert e.equation == "d(s)" and 0.9 < e.time <= 1.0 + 1e-6, e.message
+
+
+def test_csv_round_trip_is_exact(tmp_path):
+    m = model(BART)
+    tr = simulate(m, BART_X0, {"left_f_s": 1, "right_f_s": 3, "left_r_s": 2, "right_r_s": "2 + sin(t)"}, 3.0)
+    path = tmp_path / "run.csv"
+    tr.to_csv(path)
+    header = path.read_text().splitlines()[0].split(",")
+    assert header == ["t", *(c.name for c in m.configs), *(a.name for a in m.actions)]
+    back = type(tr).from_csv(path, m)
+    assert np.array_equal(back.t, tr.t) and np.array_equal(back.y, tr.y) and np.array_equal(back.u, tr.u)
+    again = type(tr).from_csv(io.StringIO(path.read_text()), actions=tr.action_names)
+    assert again.config_names == tr.config_names and np.array_equal(again.u, tr.u)
+    assert back["right_r_s"].tolist() == pytest.approx((2 + np.sin(tr.t)).tolist(), abs=1e-15)
+    with pytest.raises(ValueError, match="give the model or the action names"):
+        type(tr).from_csv(path)

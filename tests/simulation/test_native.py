@@ -1,0 +1,131 @@
+"""The native engine: agreement with SciPy, the compiler fallback, and the per-user library cache."""
+
+from __future__ import annotations
+
+import os
+import stat
+
+import numpy as np
+import pytest
+from dcml.simulation import SimulationError, native, propagate, simulate
+
+from .models import BART, BART_X0, DIFF_DRIVE, model
+
+ACTIONS = {"left_f_s": 1.0, "right_f_s": 3.0, "left_r_s": 2.0, "right_r_s": "2 + sin(t)"}
+
+pytestmark = pytest.mark.skipif(native.unavailable() is not None, reason="no working C compiler")
+
+
+@pytest.mark.parametrize("rtol", [1e-6, 1e-10])
+def test_native_and_scipy_rk45_agree_within_the_tolerance(rtol):
+    """The C Dormand–Prince has SciPy RK45's step control: the same number of steps and of f
+    evaluations, and the same states far inside the tolerance (the step sizes differ only by what
+    rounding does to the error estimates)."""
+    m = model(BART)
+    a = simulate(m, BART_X0, ACTIONS, 10.0, engine="native", rtol=rtol, atol=rtol * 1e-2)
+    b = simulate(m, BART_X0, ACTIONS, 10.0, engine="scipy", rtol=rtol, atol=rtol * 1e-2)
+    assert (a.engine, b.engine) == ("native", "scipy")
+    assert a.steps == b.steps and a.nfev == b.nfev and a.t[-1] == b.t[-1] == 10.0
+    scale = np.abs(b.y[-1]).max()
+    assert np.abs(a.y[-1] - b.y[-1]).max() < 0.1 * rtol * scale
+    times = np.linspace(0, 10, 41)
+    a = simulate(m, BART_X0, ACTIONS, 10.0, engine="native", rtol=rtol, atol=rtol * 1e-2, outputs=times)
+    b = simulate(m, BART_X0, ACTIONS, 10.0, engine="scipy", rtol=rtol, atol=rtol * 1e-2, outputs=times)
+    assert a.t.tolist() == b.t.tolist() == times.tolist()
+    np.testing.assert_allclose(a.y, b.y, rtol=0, atol=0.1 * rtol * scale)
+
+
+def test_auto_takes_native_and_says_so():
+    tr = simulate(model(DIFF_DRIVE), [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0)
+    assert tr.engine == "native" and "native" in tr.engine_note
+
+
+@pytest.fixture
+def no_cached_handles(monkeypatch):
+    monkeypatch.setattr(native, "_LOADED", {})
+    monkeypatch.setattr(native, "_PROBES", {})
+
+
+@pytest.mark.parametrize("how", ["no cc on PATH", "CC=/nonexistent"])
+def test_without_a_compiler_auto_falls_back_and_native_says_why(monkeypatch, tmp_path, no_cached_handles, how):
+    if how == "no cc on PATH":
+        monkeypatch.delenv("CC", raising=False)
+        monkeypatch.setenv("PATH", str(tmp_path))
+    else:
+        monkeypatch.setenv("CC", "/nonexistent")
+    m = model(DIFF_DRIVE)
+    assert "no C compiler" in native.unavailable()
+    tr = simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0)
+    assert tr.engine == "scipy" and "native engine unavailable (no C compiler" in tr.engine_note
+    rk4 = simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, method="RK4", outputs=0.1)
+    assert rk4.engine == "numpy"
+    with pytest.raises(SimulationError, match="native engine is unavailable: no C compiler"):
+        simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, engine="native")
+    X = propagate(m, np.zeros((3, 3)), np.ones((3, 2)), 0.1, 5)  # auto: the NumPy path
+    assert X.shape == (3, 3)
+    with pytest.raises(SimulationError, match="unavailable"):
+        propagate(m, np.zeros((3, 3)), np.ones((3, 2)), 0.1, 5, engine="native")
+
+
+def test_a_compiler_that_fails_is_a_fallback_too(monkeypatch, tmp_path, no_cached_handles):
+    broken = tmp_path / "broken-cc"
+    broken.write_text("#!/bin/sh\necho 'error: this compiler is broken' >&2\nexit 1\n")
+    broken.chmod(0o755)
+    monkeypatch.setenv("CC", str(broken))
+    tr = simulate(model(DIFF_DRIVE), [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0)
+    assert tr.engine == "scipy" and "this compiler is broken" in tr.engine_note
+
+
+def _cache(monkeypatch, tmp_path):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    return tmp_path / "dcml" / "native"
+
+
+def test_libraries_are_cached_privately_and_built_once(monkeypatch, tmp_path, no_cached_handles):
+    folder = _cache(monkeypatch, tmp_path)
+    m = model(DIFF_DRIVE)
+    simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, engine="native")
+    (library,) = folder.glob("dcml-*.so")
+    assert stat.S_IMODE(os.stat(folder).st_mode) == 0o700
+    assert not os.stat(library).st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+    assert [p.name for p in folder.iterdir()] == [library.name]  # no temporary left behind
+    built = os.stat(library).st_mtime_ns
+    monkeypatch.setattr(native, "_LOADED", {})  # a new process: the cached file is loaded, not rebuilt
+    simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, engine="native")
+    assert os.stat(library).st_mtime_ns == built
+    # another law of the actions is another library; the model's own stays
+    simulate(m, [0, 0, 0], {"u_l": 1, "u_r": "2 * t"}, 1.0, engine="native")
+    assert len(list(folder.glob("dcml-*.so"))) == 2
+
+
+def test_a_library_others_could_have_written_is_never_loaded(monkeypatch, tmp_path, no_cached_handles):
+    folder = _cache(monkeypatch, tmp_path)
+    m = model(DIFF_DRIVE)
+    simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, engine="native")
+    (library,) = folder.glob("dcml-*.so")
+    planted = tmp_path / "planted"
+    planted.write_bytes(b"not a library")  # what another user could have put there
+    planted.chmod(0o666)
+    os.replace(planted, library)  # a new file: the loaded library's pages stay as they were
+    monkeypatch.setattr(native, "_LOADED", {})
+    tr = simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, engine="native")
+    assert tr.engine == "native"
+    assert library.read_bytes()[:4] == b"\x7fELF"  # rebuilt in place, private again
+    assert not os.stat(library).st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+
+
+def test_a_shared_cache_folder_is_not_used(monkeypatch, tmp_path, no_cached_handles):
+    folder = _cache(monkeypatch, tmp_path)
+    folder.mkdir(parents=True)
+    folder.chmod(0o777)
+    tr = simulate(model(DIFF_DRIVE), [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, engine="native")
+    assert tr.engine == "native"
+    assert list(folder.iterdir()) == []  # built for this process elsewhere, nothing written here
+    link = tmp_path / "elsewhere"
+    folder.chmod(0o700)
+    folder.rmdir()
+    link.mkdir(mode=0o700)
+    folder.symlink_to(link)
+    monkeypatch.setattr(native, "_LOADED", {})
+    simulate(model(DIFF_DRIVE), [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, engine="native")
+    assert list(link.iterdir()) == []  # a symbolic link is not followed

@@ -1,0 +1,82 @@
+"""propagate(): N states at once, RK4 and Euler, NumPy and native paths, projection after each step."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from dcml.simulation import SimulationError, native, propagate
+
+from .models import BART, DIFF_DRIVE, model
+
+HAS_CC = native.unavailable() is None
+ENGINES = ["numpy", pytest.param("native", marks=pytest.mark.skipif(not HAS_CC, reason="no working C compiler"))]
+
+
+def _bart_states(n: int, seed: int = 1):
+    rng = np.random.default_rng(seed)
+    X = np.zeros((n, 9))
+    X[:, 3:9] = rng.normal(size=(n, 6))
+    X[:, 3] += 1.0  # the units apart
+    return X, rng.uniform(-10, 10, size=(n, 4))
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("method", ["rk4", "euler"])
+def test_algebraic_configurations_are_projected_and_angles_wrapped_after_every_step(engine, method):
+    X0, U = _bart_states(50)
+    X = propagate(model(BART), X0, U, 0.05, 40, method=method, engine=engine, trajectory=True)
+    assert X.shape == (50, 41, 9)
+    np.testing.assert_allclose(X[..., 0], (X[..., 3] + X[..., 6]) / 2, atol=1e-14)
+    np.testing.assert_allclose(X[..., 1], (X[..., 4] + X[..., 7]) / 2, atol=1e-14)
+    theta = np.arctan2(X[..., 4] - X[..., 7], X[..., 3] - X[..., 6]) + math.pi / 4
+    np.testing.assert_allclose(np.remainder(X[..., 2] - theta + math.pi, 2 * math.pi) - math.pi, 0, atol=1e-12)
+    for i in (2, 5, 8):  # periodic: wrapped into [-pi, pi)
+        assert X[..., i].min() >= -math.pi and X[..., i].max() < math.pi
+    assert np.abs(X[:, 1:, 5]).max() > 2.0  # the wheels' speeds turn the units far enough to wrap
+    last = propagate(model(BART), X0, U, 0.05, 40, method=method, engine=engine)
+    np.testing.assert_array_equal(last, X[:, -1])
+
+
+@pytest.mark.skipif(not HAS_CC, reason="no working C compiler")
+@pytest.mark.parametrize("method", ["rk4", "euler"])
+def test_native_and_numpy_paths_agree(method):
+    X0, U = _bart_states(200)
+    a = propagate(model(BART), X0, U, 0.01, 100, method=method, engine="numpy")
+    b = propagate(model(BART), X0, U, 0.01, 100, method=method, engine="native")
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+    per_step = np.repeat(U[:, None, :], 100, axis=1) * np.linspace(0.5, 1.5, 100)[None, :, None]
+    a = propagate(model(BART), X0, per_step, 0.01, 100, method=method, engine="numpy", trajectory=True)
+    b = propagate(model(BART), X0, per_step, 0.01, 100, method=method, engine="native", trajectory=True)
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_rk4_is_fourth_order_on_the_circle_and_euler_first(engine):
+    m = model(DIFF_DRIVE)
+    r, L, ul, ur = 0.033, 0.16, 2.0, 30.0
+    v, w = r / 2 * (ul + ur), r / L * (ur - ul)
+    T = 1.0
+    exact = np.array([v / w * math.sin(w * T), v / w * (1 - math.cos(w * T))])
+
+    def error(method, steps):
+        X = propagate(m, np.zeros((2, 3)), [ul, ur], T / steps, steps, method=method, engine=engine)
+        return np.abs(X[0, :2] - exact).max()
+
+    assert 12 < error("rk4", 20) / error("rk4", 40) < 20
+    assert 1.6 < error("euler", 200) / error("euler", 400) < 2.4
+
+
+def test_bad_shapes_and_values_are_refused():
+    m = model(DIFF_DRIVE)
+    for args, kwargs, message in [
+        ((np.zeros((4, 2)), np.zeros((4, 2)), 0.1, 3), {}, "X0 must have shape \\(N, 3\\)"),
+        ((np.zeros((4, 3)), np.zeros((4, 5, 2)), 0.1, 3), {}, "U must have shape"),
+        ((np.zeros((4, 3)), np.zeros((4, 2)), 0.0, 3), {}, "dt=0.0 must be"),
+        ((np.zeros((4, 3)), np.zeros((4, 2)), 0.1, -1), {}, "steps=-1"),
+        ((np.zeros((4, 3)), np.zeros((4, 2)), 0.1, 3), {"method": "rk45"}, "rk4 or euler"),
+        ((np.zeros((4, 3)), np.zeros((4, 2)), 0.1, 3), {"engine": "gpu"}, "unknown engine"),
+    ]:
+        with pytest.raises(SimulationError, match=message):
+            propagate(m, *args, **kwargs)
