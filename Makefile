@@ -7,16 +7,17 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test lint bench clean vsix
 
-# `make demo` needs only the core and the code generators; `make test` needs everything. Each stamp
-# records one install, so the demo never pulls in the test tools, and pip shows what it fetches.
-DEMO_STAMP := $(VENV)/.installed-demo
+# `make demo` needs the core, the code generators and the simulation layer (`.[sim]`: SymPy, NumPy,
+# SciPy, matplotlib); `make test` needs everything. Each stamp records one install, so the demo never
+# pulls in the test tools, and pip shows what it fetches.
+DEMO_STAMP := $(VENV)/.installed-demo-sim  # a new name: a .venv made for the older, codegen-only demo gets .[sim]
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
 
 $(DEMO_STAMP): pyproject.toml | $(VENV)/bin/python
-	@echo "==> installing dcml with its code generators into $(VENV) (first run only; about a minute)"
-	$(PY) -m pip install --disable-pip-version-check --progress-bar on -e '.[codegen]'
+	@echo "==> installing dcml with its code generators and simulation into $(VENV) (first run only; a minute or two)"
+	$(PY) -m pip install --disable-pip-version-check --progress-bar on -e '.[sim]'
 	touch $(DEMO_STAMP)
 
 $(STAMP): pyproject.toml | $(VENV)/bin/python
@@ -34,8 +35,15 @@ demo: $(DEMO_STAMP)
 	@echo "==> what dcml info says of BART"
 	$(VENV)/bin/dcml info examples/listing4-bart.dcml
 	@echo "==> generating code for every example and every target"
-	$(VENV)/bin/dcml generate examples/*.dcml --target all -o build/generated >/dev/null
-	@echo "generated code for every target: build/generated/{java,python,c,cpp}"
+	@# one folder per example: the paper's listings and their versions with values share class names
+	@for f in examples/*.dcml; do \
+		$(VENV)/bin/dcml generate "$$f" --target all -o "build/generated/$$(basename "$$f" .dcml)" >/dev/null || exit 1; \
+	done
+	@echo "generated code for every example and target: build/generated/<example>/{java,python,c,cpp}"
+	@echo "==> simulating BART driving an S-curve (examples/bart-s-curve.toml)"
+	@mkdir -p build
+	$(VENV)/bin/dcml simulate --scenario examples/bart-s-curve.toml -o build/bart-s-curve.csv --plot build/bart-s-curve.png
+	@echo "the plot of BART's run: $(CURDIR)/build/bart-s-curve.png"
 
 test: $(STAMP)
 	$(PY) -m ruff check .
