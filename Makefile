@@ -59,6 +59,7 @@ bench: $(STAMP)
 	$(PY) -c "import casadi" 2>/dev/null || $(PY) -m pip install --quiet casadi
 	$(PY) bench/bench_codegen.py
 	$(PY) bench/bench_lsp.py
+	$(PY) bench/bench_sim.py
 
 # The VS Code extension, as CI builds it (Node 20 and npm): editors/vscode/dcml-<version>.vsix.
 vsix:

@@ -122,9 +122,16 @@ def _trajectory(problem: Problem, raw: RawRun, engine: str, note: str | None, wa
     u = np.empty((len(t), numeric.m))
     p = numeric.params
     state_for_laws = numeric.project(y) if (acts.reads_state and len(t)) else y
-    for k, tk in enumerate(t.tolist()):
-        functions = evaluators[acts.segment_at(tk)]
-        u[k] = [f(tk, state_for_laws[k], p) for f in functions]
+    segment_of = np.searchsorted([s.until for s in acts.segments], t, side="right")
+    segment_of = np.minimum(segment_of, len(acts.segments) - 1)
+    for index, segment in enumerate(acts.segments):
+        rows = np.flatnonzero(segment_of == index)
+        if segment.constant:
+            u[rows] = segment.values
+            continue
+        functions = evaluators[index]
+        for k in rows.tolist():
+            u[k] = [f(float(t[k]), state_for_laws[k], p) for f in functions]
     projected = numeric.project(y, u) if len(t) else y
     return Trajectory(
         t=np.ascontiguousarray(t),

@@ -41,12 +41,17 @@ class BuildError(Exception):
     """The native library could not be built; the message says why."""
 
 
+_FOUND: dict[tuple[str, str], list[str] | None] = {}
+
+
 def compiler() -> list[str] | None:
-    """The C compiler's command line: `$CC` or `cc`, when it can be found."""
-    command = shlex.split(os.environ.get("CC", "") or "cc")
-    if not command or shutil.which(command[0]) is None:
-        return None
-    return command
+    """The C compiler's command line: `$CC` or `cc`, when it can be found (looked up once per
+    value of CC and PATH)."""
+    key = (os.environ.get("CC", ""), os.environ.get("PATH", ""))
+    if key not in _FOUND:
+        command = shlex.split(key[0] or "cc")
+        _FOUND[key] = command if command and shutil.which(command[0]) is not None else None
+    return _FOUND[key]
 
 
 _PROBES: dict[tuple[str, ...], str | None] = {}
@@ -111,6 +116,8 @@ class Library:
 
 
 _LOADED: dict[str, Library] = {}
+#: (model text, differential, actions' C, compiler) -> the key of `_LOADED`: skips hashing again.
+_KEYS: dict[tuple, str] = {}
 
 
 def library(model: Model, differential: tuple[int, ...], actions_c: str) -> Library:
@@ -120,6 +127,9 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str) -> Libr
     command = compiler()
     if command is None:
         raise BuildError(unavailable() or "no C compiler")
+    known = _KEYS.get((model.text, differential, actions_c, tuple(command)))
+    if known is not None and known in _LOADED:
+        return _LOADED[known]
     h_name, h_text, c_name, c_text = facts.get(model, MODEL_C)
     match = re.search(r"\bvoid (\w+)_rhs\(", h_text)
     if match is None:
@@ -152,6 +162,7 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str) -> Libr
     _declare(handle)
     lib = Library(handle, path, n, m)
     _LOADED[key] = lib
+    _KEYS[(model.text, differential, actions_c, tuple(command))] = key
     return lib
 
 

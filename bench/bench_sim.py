@@ -1,0 +1,146 @@
+"""Benchmarks of the simulation layer (targets and figures in bench/README.md), each printed as a
+ratio against its baseline measured in the same run (this machine is shared and noisy: absolute
+times are for the record only; each figure is the best of a few repetitions).
+
+    python bench/bench_sim.py            # both rows
+    python bench/bench_sim.py --quick    # fewer repetitions, a smaller batch
+
+Rows, on the paper's BART model (9 configurations, 3 algebraic) with the values of examples/bart.dcml:
+1. `simulate(..., engine="native")` for 10 s at rtol 1e-8 (outputs at the solver's steps) vs
+   `scipy.integrate.solve_ivp(RK45)` on the generated Python `rhs` over the whole state, same
+   tolerances: target ≥ 50×; the final states are compared too.
+2. `propagate` of 10^4 states × 1000 RK4 steps: the NumPy path vs a hand-written NumPy RK4 of the
+   same equations with the same projection (target ≤ 1.2×), and the native path vs the NumPy path
+   (target ≥ 3× faster).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "server"))
+
+import dcml  # noqa: E402
+from dcml.simulation import propagate, simulate  # noqa: E402
+
+PARAMS = {"tt_wheel_half_axis": 0.2, "tt_wheel_radius": 0.1, "tt_steer_offset": 0.05}
+X0 = {"x_front": 0.5, "y_front": 0.0, "phi_front": 0.0, "x_rear": -0.5, "y_rear": 0.0, "phi_rear": 0.0}
+U = {"left_f_s": 2.0, "right_f_s": 9.0, "left_r_s": 9.0, "right_r_s": 1.0}  # the units turning, apart
+
+
+def best(fn, repeat: int) -> tuple[float, object]:
+    times, result = [], None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - start)
+    return min(times), result
+
+
+def row_simulate(bart, repeat: int) -> None:
+    import dcml.numeric
+    from scipy.integrate import solve_ivp
+
+    sys_ = dcml.numeric.compile(bart, PARAMS)
+    tr0 = simulate(bart, X0, U, 10.0, params=PARAMS, engine="native")  # builds (or loads) the library
+    y0 = tr0.y[0]
+    fun, _ = sys_.ode([U[a.name] for a in bart.actions])
+    t_native, tr = best(lambda: simulate(bart, X0, U, 10.0, params=PARAMS, engine="native", rtol=1e-8), repeat)
+    t_scipy, sol = best(lambda: solve_ivp(fun, (0, 10.0), y0, method="RK45", rtol=1e-8, atol=1e-10), repeat)
+    # positions only: the trajectory reports angles wrapped into [-pi, pi), solve_ivp does not
+    positions = [bart.state_index(n) for n in ("x_front", "y_front", "x_rear", "y_rear")]
+    gap = np.abs(tr.y[-1, positions] - sol.y[positions, -1]).max()
+    engine_only = min(simulate(bart, X0, U, 10.0, params=PARAMS, engine="native").wall_time for _ in range(repeat))
+    print(
+        f"simulate BART 10 s rtol 1e-8: native {t_native * 1e3:.2f} ms end to end ({tr.steps} steps, {tr.nfev} f;"
+        f" the C call alone {engine_only * 1e3:.2f} ms), solve_ivp RK45 {t_scipy * 1e3:.1f} ms ({sol.nfev} f): "
+        f"{t_scipy / t_native:.0f}x end to end, {t_scipy / engine_only:.0f}x the C call  "
+        f"[target >= 50x; final positions differ by {gap:.1e}]"
+    )
+
+
+def hand_rk4(X, U, dt: float, steps: int, p) -> np.ndarray:
+    """BART's equations and projection written by hand in NumPy, RK4 over the whole state."""
+    a, r, s = p
+    k = s / a
+
+    def f(X):
+        pf, pr = X[:, 5], X[:, 8]
+        lf, rf, lr, rr = U[:, 0], U[:, 1], U[:, 2], U[:, 3]
+        cf, sf, cr, sr = np.cos(pf), np.sin(pf), np.cos(pr), np.sin(pr)
+        dxf = r / 2 * ((cf - k * sf) * rf + (cf + k * sf) * lf)
+        dyf = r / 2 * ((sf + k * cf) * rf + (sf - k * cf) * lf)
+        dxr = r / 2 * ((cr - k * sr) * rr + (cr + k * sr) * lr)
+        dyr = r / 2 * ((sr + k * cr) * rr + (sr - k * cr) * lr)
+        ddx, ddy = X[:, 3] - X[:, 6], X[:, 4] - X[:, 7]
+        dtheta = (ddx * (dyf - dyr) - ddy * (dxf - dxr)) / (ddx * ddx + ddy * ddy)
+        out = np.empty_like(X)
+        out[:, 0] = (dxf + dxr) / 2
+        out[:, 1] = (dyf + dyr) / 2
+        out[:, 2] = dtheta
+        out[:, 3], out[:, 4], out[:, 5] = dxf, dyf, r / (2 * a) * (rf - lf)
+        out[:, 6], out[:, 7], out[:, 8] = dxr, dyr, r / (2 * a) * (rr - lr)
+        return out
+
+    def wrap(v):
+        return np.fmod(2 * math.pi + np.fmod(math.pi + v, 2 * math.pi), 2 * math.pi) - math.pi
+
+    def project(X):
+        X = X.copy()
+        X[:, 0] = (X[:, 3] + X[:, 6]) / 2
+        X[:, 1] = (X[:, 4] + X[:, 7]) / 2
+        X[:, 2] = wrap(np.arctan2(X[:, 4] - X[:, 7], X[:, 3] - X[:, 6]) + math.pi / 4)
+        X[:, 5], X[:, 8] = wrap(X[:, 5]), wrap(X[:, 8])
+        return X
+
+    X = project(X)
+    for _ in range(steps):
+        k1 = f(X)
+        k2 = f(X + 0.5 * dt * k1)
+        k3 = f(X + 0.5 * dt * k2)
+        k4 = f(X + dt * k3)
+        X = project(X + dt / 6 * (k1 + 2 * (k2 + k3) + k4))
+    return X
+
+
+def row_propagate(bart, n: int, steps: int, repeat: int) -> None:
+    rng = np.random.default_rng(0)
+    X = np.zeros((n, 9))
+    X[:, 3:9] = rng.normal(size=(n, 6))
+    X[:, 3] += 1.0
+    Uarr = rng.uniform(-10, 10, size=(n, 4))
+    p = tuple(PARAMS.values())
+    propagate(bart, X[:2], Uarr[:2], 0.01, 1, params=PARAMS, engine="native")  # build outside the clock
+    t_hand, ref = best(lambda: hand_rk4(X, Uarr, 0.01, steps, p), repeat)
+    t_numpy, got = best(lambda: propagate(bart, X, Uarr, 0.01, steps, params=PARAMS, engine="numpy"), repeat)
+    t_native, nat = best(lambda: propagate(bart, X, Uarr, 0.01, steps, params=PARAMS, engine="native"), repeat)
+    print(
+        f"propagate {n} x {steps} RK4: hand-written NumPy {t_hand:.2f} s, NumPy path {t_numpy:.2f} s "
+        f"({t_numpy / t_hand:.2f}x the hand-written; target <= 1.2x), native {t_native:.2f} s "
+        f"({t_numpy / t_native:.1f}x faster than NumPy; target >= 3x)  "
+        f"[max differences: NumPy vs hand {np.abs(got - ref).max():.1e}, native vs NumPy {np.abs(nat - got).max():.1e}]"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    args = parser.parse_args()
+    bart = dcml.load(ROOT / "examples" / "bart.dcml").model("Bart")  # with values and periodic angles
+    repeat = 2 if args.quick else 5
+    row_simulate(bart, repeat * 2)
+    if args.quick:
+        row_propagate(bart, 2000, 200, 2)
+    else:
+        row_propagate(bart, 10_000, 1000, 3)
+
+
+if __name__ == "__main__":
+    main()
