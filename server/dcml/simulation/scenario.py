@@ -688,9 +688,8 @@ def _parse_actions(scenario: Scenario, model: Any, plan: Any) -> Any:
             Actions.parse(model, {n: (text if n == name else 0.0) for n in names})
         except SimulationError as e:
             reason = e.message.removeprefix(f"actions: `{name}` = ")
-            raise scenario.fail(
-                key, reason, "write a DCML expression of t, the configurations and the parameters"
-            ) from None
+            fix = "" if "write" in reason else "write a DCML expression of t, the configurations and the parameters"
+            raise scenario.fail(key, reason, fix) from None
     return Actions.parse(model, plan)
 
 
