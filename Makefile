@@ -35,11 +35,11 @@ demo: $(DEMO_STAMP)
 	@echo "==> what dcml info says of BART"
 	$(VENV)/bin/dcml info examples/listing4-bart.dcml
 	@echo "==> generating code for every example and every target"
-	@# one folder per example: the paper's listings and their versions with values share class names
-	@for f in examples/*.dcml; do \
-		$(VENV)/bin/dcml generate "$$f" --target all -o "build/generated/$$(basename "$$f" .dcml)" >/dev/null || exit 1; \
-	done
-	@echo "generated code for every example and target: build/generated/<example>/{java,python,c,cpp}"
+	@# two runs: the paper's listings and their versions with values (bart.dcml, differential-drive.dcml)
+	@# share class names, so the listings go to a folder of their own
+	$(VENV)/bin/dcml generate $(filter-out examples/listing%,$(wildcard examples/*.dcml)) --target all -o build/generated >/dev/null
+	$(VENV)/bin/dcml generate examples/listing*.dcml --target all -o build/generated/paper >/dev/null
+	@echo "generated code for every example and target: build/generated/{java,python,c,cpp} (the paper's listings: build/generated/paper/)"
 	@echo "==> simulating BART driving an S-curve (examples/bart-s-curve.toml)"
 	@mkdir -p build
 	$(VENV)/bin/dcml simulate --scenario examples/bart-s-curve.toml -o build/bart-s-curve.csv --plot build/bart-s-curve.png
