@@ -1,7 +1,8 @@
 """Diagnostics: pushed after a quiet time following each edit (latest version wins), on open and on
 save; or pulled (textDocument/diagnostic) by clients that support it, which then get no pushes.
 Both are computed on a worker thread from a snapshot; a pushed result for a revision that an edit
-has since replaced is dropped (that edit's own publication follows)."""
+has since replaced is dropped (that edit's own publication follows). Once a document's diagnostics
+are out, its models' control analyses are asked for (see `analyses`)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import functools
 
 from lsprotocol import types
 
+from ..language.document import Document
 from . import convert
 from .documents import Snapshot
 from .server import Background, DcmlServer, offloaded
@@ -43,22 +45,25 @@ class Publisher:
 
     def _send(self, snapshot: Snapshot, future: asyncio.Future) -> None:
         try:
-            items = future.result()
+            pushed = future.result()
         except Exception:
             self.server.log_exception("diagnostics")
             return
-        if items is None or not snapshot.current or self.server.document(snapshot.uri) is not snapshot.doc:
+        if pushed is None or not snapshot.current or self.server.document(snapshot.uri) is not snapshot.doc:
             return  # edited (or closed) meanwhile
+        items, document = pushed
         self.server.text_document_publish_diagnostics(
             types.PublishDiagnosticsParams(uri=snapshot.uri, diagnostics=items, version=snapshot.version)
         )
         self._published[snapshot.uri] = snapshot.revision
+        self.server.analyses.published(snapshot.uri, document)  # then the slow analyses, off the loop
 
     def clear(self, uri: str) -> None:
         timer = self._timers.pop(uri, None)
         if timer is not None:
             timer.cancel()
         self._published.pop(uri, None)
+        self.server.analyses.closed(uri)
         if self.server.diagnostic_mode == "push":
             self.server.text_document_publish_diagnostics(types.PublishDiagnosticsParams(uri=uri, diagnostics=[]))
 
@@ -67,9 +72,10 @@ def tag_support(server: DcmlServer) -> bool:
     return bool(server.capability("text_document.publish_diagnostics.tag_support", None))
 
 
-def _pushed(snapshot: Snapshot, tags: bool) -> list[types.Diagnostic] | None:
-    """The diagnostics to push, or None if an edit came while the job waited (its own follows)."""
-    return diagnostics_of(snapshot, tags) if snapshot.current else None
+def _pushed(snapshot: Snapshot, tags: bool) -> tuple[list[types.Diagnostic], Document] | None:
+    """The diagnostics to push and the checked document, or None if an edit came while the job
+    waited (its own follows)."""
+    return (diagnostics_of(snapshot, tags), snapshot.analysis()) if snapshot.current else None
 
 
 def diagnostics_of(snapshot: Snapshot, tags: bool) -> list[types.Diagnostic]:
@@ -96,4 +102,9 @@ def register(server: DcmlServer) -> None:
         def work(cancelled) -> types.RelatedFullDocumentDiagnosticReport:
             return types.RelatedFullDocumentDiagnosticReport(items=diagnostics_of(snapshot, tags), result_id=result_id)
 
-        return Background(work)
+        def finish(report: types.RelatedFullDocumentDiagnosticReport) -> types.RelatedFullDocumentDiagnosticReport:
+            if snapshot.current:  # then the slow analyses, off the loop (the document is analysed)
+                ls.analyses.published(snapshot.uri, snapshot.analysis())
+            return report
+
+        return Background(work, finish=finish)

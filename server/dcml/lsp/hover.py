@@ -1,5 +1,5 @@
 """Hover: what a name is (kind, doc comment, state index, equation, uses), functions, keywords and
-model summaries."""
+model summaries, with the model's control analysis ("analysing…" while it is computed)."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ def register(server: DcmlServer) -> None:
         if doc is None:
             return None
         lines = doc.lines
-        found = hover_at(doc.analysis(), lines.offset(params.position))
+        found = hover_at(doc.analysis(), lines.offset(params.position), ls.analyses.of)
         if found is None:
             return None
         formats = ls.capability("text_document.hover.content_format", None)

@@ -1,12 +1,27 @@
-"""Code lenses per model (generate, show generated code) and inlay hints (state indices y[i])."""
+"""Code lenses per model (the control verdict, generate, show generated code) and inlay hints (state
+indices y[i])."""
 
 from __future__ import annotations
 
 from lsprotocol import types
 
 from ..codegen.targets import TITLES
+from ..language.facts import PENDING
+from ..language.model import Model
+from ..language.services.hover import ANALYSING
 from ..language.services.outline import state_hints
 from .server import DcmlServer, guarded
+
+
+def verdict_lens(ls: DcmlServer, model: Model, at: types.Range) -> types.CodeLens | None:
+    """The lens stating the model's control verdict (its analysis's one-line summary); while the
+    analysis runs, "analysing…" for a client that will be asked to refresh, else none. A lens only
+    looks: the analyses are started after the diagnostics, or by a hover."""
+    found = ls.analyses.of(model, schedule=False)
+    if found is None or (found is PENDING and not ls.analyses.refreshable()):
+        return None
+    title = ANALYSING if found is PENDING else found.summary
+    return types.CodeLens(range=at, command=types.Command(title=title, command=""))
 
 
 def register(server: DcmlServer) -> None:
@@ -17,12 +32,15 @@ def register(server: DcmlServer) -> None:
         if doc is None or not ls.settings.code_lens:
             return []
         document = doc.analysis()
-        if document.has_errors:
-            return []  # code generation refuses documents with errors
         lenses = []
         targets = ls.settings.targets
         for model in document.models:
             at = doc.lines.span_range(model.absolute(model.syntax.begin_span))
+            verdict = verdict_lens(ls, model, at)
+            if verdict is not None:
+                lenses.append(verdict)
+            if document.has_errors:
+                continue  # code generation refuses documents with errors
             for target in targets:
                 args = [{"uri": doc.uri, "target": target, "model": model.name}]
                 command = types.Command(

@@ -166,15 +166,21 @@ class DcmlProtocol(LanguageServerProtocol):
 class DcmlServer(LanguageServer):
     def __init__(self) -> None:
         super().__init__("dcml-lsp", __version__, protocol_cls=DcmlProtocol, max_workers=4)
-        from .diagnostics import Publisher  # (imports this module)
+        from .analyses import Analyses  # (import this module)
+        from .diagnostics import Publisher
 
         self.documents = DocumentStore()
         self.settings = Settings()
         #: Settings from `initializationOptions`: the base that the configuration section overrides.
         self.initial_settings = self.settings
         self.publisher = Publisher(self)
+        #: Each model's control analysis, asked for after its diagnostics (see `analyses`).
+        self.analyses = Analyses(self)
         #: Threads for long work (analysis, tokens, symbols, formatting of big documents).
         self.worker = Worker()
+        #: The thread of the slow model stages (`fact`): a control analysis that takes seconds never
+        #: holds up the diagnostics, tokens or formatting waiting for `worker`.
+        self.stage_worker = Worker(threads=1)
         #: (model text, stage) → the worker's future, for the stages `fact` has scheduled
         self._facts_running: dict[tuple[str, str], asyncio.Future] = {}
         #: "push" (publishDiagnostics) or "pull" (the client asks with textDocument/diagnostic).
@@ -236,35 +242,62 @@ class DcmlServer(LanguageServer):
             raise ContentModified(f"the document changed while {name} ran: ask again")
         return result if job.finish is None else job.finish(result)
 
-    def fact(self, model: Model, stage: str, on_ready: Callable[[Any], Any] | None = None) -> Any:
+    def fact(
+        self,
+        model: Model,
+        stage: str,
+        on_ready: Callable[[Any], Any] | None = None,
+        on_failed: Callable[[BaseException], Any] | None = None,
+    ) -> Any:
         """A model's `stage` (see `dcml.language.facts`) if it is ready, else `PENDING` after
-        scheduling it on a worker thread (once per model text and stage, however often asked);
-        `on_ready(result)` then runs on the event loop when it is done. Call on the event loop:
-        slow stages (lowering with SymPy, analysis) never run on it. The model is one of an
-        `Analyzer`'s (it carries its text, the key)."""
+        scheduling it on the stages' worker thread (once per model text and stage, however often
+        asked); `on_ready(result)` (or `on_failed(exception)`) then runs on the event loop when it
+        is done. Call on the event loop: slow stages (lowering with SymPy, analysis) never run on
+        it. The model is one of an `Analyzer`'s (it carries its text, the key)."""
         ready = facts.peek(model, stage)
         if ready is not facts.PENDING:
             return ready
         key = (model.text, stage)
         future = self._facts_running.get(key)
         if future is None:
-            future = self.worker.submit(facts.get, model, stage)
+            future = self.stage_worker.submit(facts.get, model, stage)
             self._facts_running[key] = future
             future.add_done_callback(lambda done: self._fact_done(key, stage, done))
-        if on_ready is not None:
-            future.add_done_callback(functools.partial(self._fact_ready, on_ready))
+        if on_ready is not None or on_failed is not None:
+            future.add_done_callback(functools.partial(self._fact_ready, on_ready, on_failed))
         return facts.PENDING
 
-    def _fact_ready(self, on_ready: Callable[[Any], Any], future: asyncio.Future) -> None:
-        if future.cancelled() or future.exception() is not None:
+    def fact_scheduled(self, text: str, stage: str) -> bool:
+        """Whether `fact` has scheduled this stage of the model with this text and it is not done."""
+        return (text, stage) in self._facts_running
+
+    def drop_fact(self, text: str, stage: str) -> None:
+        """Nobody wants this stage of this model text any more (an edit replaced the model): a
+        computation still queued is skipped; one already running finishes into the cache."""
+        future = self._facts_running.pop((text, stage), None)
+        if future is not None:
+            future.cancel()
+
+    def _fact_ready(
+        self,
+        on_ready: Callable[[Any], Any] | None,
+        on_failed: Callable[[BaseException], Any] | None,
+        future: asyncio.Future,
+    ) -> None:
+        if future.cancelled():
             return
         try:
-            on_ready(future.result())
+            if future.exception() is not None:
+                if on_failed is not None:
+                    on_failed(future.exception())
+            elif on_ready is not None:
+                on_ready(future.result())
         except Exception:
             self.log_exception("a stage's on_ready")
 
     def _fact_done(self, key: tuple[str, str], stage: str, future: asyncio.Future) -> None:
-        self._facts_running.pop(key, None)
+        if self._facts_running.get(key) is future:
+            del self._facts_running[key]
         if not future.cancelled() and future.exception() is not None:
             log.info("stage %s failed: %s", stage, future.exception())
 

@@ -15,6 +15,8 @@ class Settings:
     debounce_ms: int = 10
     inlay_hints: bool = True
     code_lens: bool = True
+    #: The control analysis of each model (hover, verdict lens), computed off the event loop.
+    analysis: bool = True
     #: Targets offered by the code lens, first one for "Show generated code".
     targets: tuple[str, ...] = TARGETS
     #: Default output directory of `dcml.generate`, relative to the workspace folder (or a file:// URI).
@@ -34,7 +36,7 @@ class Settings:
         debounce = diagnostics.get("debounce") if isinstance(diagnostics, dict) else value.get("debounce")
         if isinstance(debounce, int | float) and not isinstance(debounce, bool) and 0 <= debounce <= 5000:
             changes["debounce_ms"] = int(debounce)
-        for key, name in (("inlayHints", "inlay_hints"), ("codeLens", "code_lens")):
+        for key, name in (("inlayHints", "inlay_hints"), ("codeLens", "code_lens"), ("analysis", "analysis")):
             option = value.get(key)
             if isinstance(option, dict):
                 option = option.get("enabled")

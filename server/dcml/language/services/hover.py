@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 from ..builtins import CONSTANTS, FUNCTIONS, MODEL_KEYWORDS, Function, Kind
 from ..document import Document
+from ..facts import PENDING
 from ..model import Model, Role
 from ..syntax import Decl, Number, Unary
 from .context import model_before
@@ -31,6 +34,23 @@ CONTEXTUAL_DOCS = {
 DERIVATIVE_DOC = "`d(x)`: the time derivative of configuration variable `x`"
 
 
+class ControlFacts(Protocol):
+    """What the model hover shows of a model's control analysis (the analysis layer's result is
+    plain data with these fields; this layer never imports it)."""
+
+    summary: str
+    constraints: Sequence[str]
+    notes: Sequence[str]
+
+
+#: Shown in a model's hover while its control analysis is still being computed.
+ANALYSING = "control analysis: analysing…"
+
+#: A model's control analysis for the hover: the result, `PENDING` while it is computed, or None
+#: (not available: no analysis layer, switched off, a model with errors).
+AnalysisOf = Callable[[Model], Any]
+
+
 @dataclass(frozen=True)
 class HoverText:
     markdown: str
@@ -38,7 +58,9 @@ class HoverText:
     end: int
 
 
-def hover(document: Document, offset: int) -> HoverText | None:
+def hover(document: Document, offset: int, analysis: AnalysisOf | None = None) -> HoverText | None:
+    """The hover at `offset`; `analysis(model)` gives a model's control analysis for its hover
+    (computed elsewhere: see `AnalysisOf`)."""
     text = document.text
     hit = document.occurrence_at(offset)
     if hit is not None:
@@ -62,7 +84,7 @@ def hover(document: Document, offset: int) -> HoverText | None:
     if inside and model is not None:
         name_span = model.absolute(model.syntax.name_span)
         if name in MODEL_KEYWORDS or (name_span.offset == start and name_span.end_offset == end):
-            return HoverText(model_markdown(model), start, end)
+            return HoverText(model_markdown(model, analysis(model) if analysis else None), start, end)
     if name in KEYWORD_DOCS:
         return HoverText(f"**{name}** — {KEYWORD_DOCS[name]}", start, end)
     if name in CONTEXTUAL_DOCS and model is not None and start in keyword_offsets(model):
@@ -180,7 +202,7 @@ def _number(value: float | None) -> str | None:
     return f"{value:.10g}"
 
 
-def model_markdown(model: Model) -> str:
+def model_markdown(model: Model, analysis: ControlFacts | Any = None) -> str:
     head = f"**model** `{model.name}`"
     if model.package:
         head += f" · package `{model.package}`"
@@ -217,4 +239,23 @@ def model_markdown(model: Model) -> str:
     warnings = len(model.diagnostics) - errors
     if errors or warnings:
         parts.append(f"{errors} error{'s' if errors != 1 else ''}, {warnings} warning{'s' if warnings != 1 else ''}")
+    parts += control_markdown(analysis)
     return "\n\n".join(parts)
+
+
+def control_markdown(analysis: ControlFacts | Any) -> list[str]:
+    """The hover's paragraphs about a model's control analysis: its one-line summary, the velocity
+    constraints as DCML equations, and its notes; "analysing…" while it is `PENDING`."""
+    if analysis is None:
+        return []
+    if analysis is PENDING:
+        return [f"*{ANALYSING}*"]
+    parts = [f"**control** · {analysis.summary}"]
+    constraints = tuple(getattr(analysis, "constraints", ()))
+    if constraints:
+        title = "velocity constraint" if len(constraints) == 1 else "velocity constraints"
+        parts.append(f"{title}:\n```dcml\n" + "\n".join(constraints) + "\n```")
+    notes = tuple(getattr(analysis, "notes", ()))
+    if notes:
+        parts.append("\n".join(f"- {note}" for note in notes))
+    return parts

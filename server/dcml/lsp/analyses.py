@@ -1,0 +1,177 @@
+"""Each model's control analysis (the "analysed" stage of `dcml.language.facts`, registered by the
+analysis layer) for the model hover and the verdict lens, computed off the event loop.
+
+After a document's diagnostics are published, its models without errors are asked for with
+`DcmlServer.fact` (the stages' worker thread, once per model text); when one is ready, the client is
+asked to refresh its code lenses (if it can be). Results are looked up by model text, so an edited
+model never shows its old text's result: it is "analysing…" until its own is ready, and the
+analysis of the text it replaced is dropped if it has not started. The analysis layer (SymPy) is
+imported on the stages' thread the first time it is needed; without it, nothing is said about
+analysis at all."""
+
+from __future__ import annotations
+
+import asyncio
+import functools
+import importlib.util
+from collections import OrderedDict
+from typing import TYPE_CHECKING, Any, Final
+
+from ..language import facts
+from ..language.facts import PENDING
+from ..language.model import Model
+
+if TYPE_CHECKING:
+    from ..language.document import Document
+    from .server import DcmlServer
+
+STAGE: Final = "analysed"
+#: Models of one document analysed after its first diagnostics; the others when hovered, or when
+#: an edit changes them (a 10,000-line document would otherwise keep a core busy for minutes).
+EAGER: Final = 32
+#: Failed analyses remembered (by model text), so a failing model is not analysed on every hover.
+MAX_FAILED: Final = 256
+#: Quiet time before asking the client to refresh its code lenses: one refresh for a burst of results.
+REFRESH_DELAY: Final = 0.05
+
+
+def eligible(model: Model) -> bool:
+    """A model worth analysing: checked without errors (and with its text, the cache's key)."""
+    return bool(model.text) and not any(d.is_error for d in model.diagnostics)
+
+
+def _load_layer() -> str | None:
+    """Import the analysis layer (on the stages' thread: SymPy takes a second to import); the
+    reason it is not available, or None."""
+    try:
+        from .. import analysis  # noqa: F401  (registers the "analysed" stage)
+    except ImportError as exc:
+        return str(exc) or type(exc).__name__
+    return None if facts.FACTS.registered(STAGE) else "dcml.analysis registered no 'analysed' stage"
+
+
+def _sympy_installed() -> bool:
+    """Whether SymPy can be imported, found without importing it (that takes a second)."""
+    try:
+        return importlib.util.find_spec("sympy") is not None
+    except (ImportError, ValueError):  # a stand-in in sys.modules (None: "not installed")
+        return False
+
+
+class Analyses:
+    def __init__(self, server: DcmlServer) -> None:
+        self.server = server
+        #: "unloaded" → "loading" → "ready" or "unavailable" (no analysis layer, or no SymPy)
+        self.state = "unloaded"
+        self._waiting: dict[str, Model] = {}  # text → model asked for while the layer loads
+        self._wanted: dict[str, set[str]] = {}  # uri → texts of its models at its last diagnostics
+        self._failed: OrderedDict[str, str] = OrderedDict()  # text → why its analysis failed
+        self._refresh: asyncio.TimerHandle | None = None
+
+    # -- lookups (on the event loop) -----------------------------------------------------------
+    def of(self, model: Model, schedule: bool = True) -> Any:
+        """The model's analysis if it is ready; `PENDING` while it is computed (scheduling it
+        unless `schedule` is false); None when there is none to show (switched off, no analysis
+        layer, a model with errors, a failed analysis, or not scheduled and not asked to)."""
+        if not self.server.settings.analysis or not eligible(model) or model.text in self._failed:
+            return None
+        if self.state != "ready":
+            if self.state == "unavailable":
+                return None
+            if schedule:
+                self._waiting[model.text] = model
+                self._load()
+                if self.state == "ready":  # already registered (by a test's stage)
+                    return self.of(model)
+            return PENDING if model.text in self._waiting else None
+        if schedule:
+            text = model.text
+            ready = functools.partial(self._ready, text)
+            return self.server.fact(model, STAGE, on_ready=ready, on_failed=functools.partial(self._failed_on, text))
+        found = facts.peek(model, STAGE)
+        if found is PENDING and not self.server.fact_scheduled(model.text, STAGE):
+            return None
+        return found
+
+    def refreshable(self) -> bool:
+        return bool(self.server.capability("workspace.code_lens.refresh_support", False))
+
+    # -- the document's models (on the event loop) --------------------------------------------
+    def published(self, uri: str, document: Document) -> None:
+        """A document's diagnostics were published: analyse its new models (those whose text was not
+        there at its last publication, at most `EAGER`), and drop what its replaced models asked."""
+        if not self.server.settings.analysis or self.state == "unavailable":
+            return
+        models = [m for m in document.models if eligible(m)]
+        old = self._wanted.get(uri, set())
+        self._wanted[uri] = {m.text for m in models}
+        fresh = [m for m in models if m.text not in old]
+        for model in fresh[:EAGER]:
+            self.of(model)
+        self._drop(old - self._wanted[uri])
+
+    def closed(self, uri: str) -> None:
+        self._drop(self._wanted.pop(uri, set()))
+
+    def _drop(self, texts: set[str]) -> None:
+        wanted = set().union(*self._wanted.values()) if self._wanted else set()
+        for text in texts - wanted:
+            self._waiting.pop(text, None)
+            if self.state == "ready":
+                self.server.drop_fact(text, STAGE)
+
+    # -- results (on the event loop) -------------------------------------------------------------
+    def _ready(self, text: str, result: Any) -> None:
+        if any(text in texts for texts in self._wanted.values()):
+            self._refresh_lenses()
+
+    def _failed_on(self, text: str, error: BaseException) -> None:
+        reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+        self._failed[text] = reason
+        while len(self._failed) > MAX_FAILED:
+            self._failed.popitem(last=False)
+        self.server.log(f"dcml-lsp: the control analysis of a model failed: {reason}")
+        self._refresh_lenses()  # its "analysing…" goes
+
+    def _refresh_lenses(self) -> None:
+        if self._refresh is not None or not self.server.settings.code_lens or not self.refreshable():
+            return
+
+        def send() -> None:
+            self._refresh = None
+            self.server.workspace_code_lens_refresh(None)
+
+        self._refresh = asyncio.get_running_loop().call_later(REFRESH_DELAY, send)
+
+    # -- the analysis layer ------------------------------------------------------------------------
+    def _load(self) -> None:
+        if self.state != "unloaded":
+            return
+        if facts.FACTS.registered(STAGE):
+            self._loaded(None)
+            return
+        if not _sympy_installed():  # known at once: no "analysing…" that comes to nothing
+            self._loaded("SymPy is not installed")
+            return
+        self.state = "loading"
+        future = self.server.stage_worker.submit(_load_layer)
+        future.add_done_callback(self._on_load)
+
+    def _on_load(self, future: asyncio.Future) -> None:
+        if future.cancelled():
+            self.state = "unloaded"
+            return
+        error = future.exception()
+        self._loaded(repr(error) if error is not None else future.result())
+
+    def _loaded(self, why: str | None) -> None:
+        """The layer is loaded (`why` is None) or is not available, and why."""
+        waiting, self._waiting = self._waiting, {}
+        if why is not None:
+            self.state = "unavailable"
+            self.server.log(f"dcml-lsp: no control analysis in hovers and lenses ({why})")
+            self._refresh_lenses()  # the "analysing…" lenses go
+            return
+        self.state = "ready"
+        for model in waiting.values():
+            self.of(model)
