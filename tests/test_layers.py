@@ -11,7 +11,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "server" / "dcml" / "language"
-HEAVY = {"pygls", "lsprotocol", "sympy", "numpy", "scipy", "matplotlib"}
+HEAVY = {"pygls", "lsprotocol", "sympy", "mpmath", "numpy", "scipy", "matplotlib"}
 BART = ROOT / "examples" / "listing4-bart.dcml"
 
 
@@ -33,17 +33,19 @@ PACKAGE = ROOT / "server" / "dcml"
 MAY_IMPORT: dict[str, set[str]] = {
     "language": set(),
     "symbolic": {"dcml", "language"},
+    "analysis": {"dcml", "language", "symbolic"},
     "codegen": {"dcml", "language", "symbolic"},
     "numeric": {"dcml", "language", "symbolic", "codegen"},
     "simulation": {"dcml", "language", "symbolic", "codegen", "numeric"},
-    "lsp": {"dcml", "language", "symbolic", "codegen", "numeric"},
-    "cli": {"dcml", "language", "symbolic", "codegen", "numeric", "simulation"},
+    "lsp": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric"},
+    "cli": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric", "simulation"},
     "dcml": {"language", "codegen"},
 }
 #: layer → the libraries beyond the standard library it may import.
 LIBRARIES: dict[str, set[str]] = {
     "language": {"lark"},
     "symbolic": {"sympy"},
+    "analysis": {"sympy", "mpmath"},
     "codegen": set(),
     "numeric": {"numpy"},
     "simulation": {"numpy", "scipy", "matplotlib"},

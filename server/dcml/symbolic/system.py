@@ -130,6 +130,16 @@ def lower(model: Model) -> System:
         return _Lowering(model).run()
 
 
+def rates(model: Model) -> tuple[sympy.Expr, ...]:
+    """f alone, over the whole configuration vector: the expressions of `lower(model).rhs.exprs`,
+    without the Jacobians and the projection (which cost most of a large model's lowering), for the
+    analysis layer when the "lowered" stage is not computed yet."""
+    if model.has_errors:
+        raise SymbolicError(f"model `{model.name}` has errors")
+    with deep_recursion():
+        return tuple(_Lowering(model).rates()[1])
+
+
 class _Lowering:
     def __init__(self, model: Model) -> None:
         self.model = model
@@ -179,7 +189,8 @@ class _Lowering:
     def fail(self, message: str) -> SymbolicError:
         return SymbolicError(message, self.current.span if self.current is not None else None)
 
-    def run(self) -> System:
+    def rates(self) -> tuple[list[sympy.Symbol], list[sympy.Expr]]:
+        """The rate symbol of every configuration and f, its fully substituted value."""
         model = self.model
         for eq in model.order:
             self.current = eq
@@ -190,13 +201,18 @@ class _Lowering:
             else:
                 self.value[eq.target] = expr
         self.current = None
-        configs = [d.name for d in model.configs]
-        actions = [d.name for d in model.actions]
-        rates = [self.derivative(c) for c in configs]
+        rates = [self.derivative(d.name) for d in model.configs]
         # factor_terms undoes SymPy's distribution of numeric factors (r/2*(a + b) → r*a/2 + r*b/2).
         f = [_clean(sympy.factor_terms(self.full[r])) for r in rates]
-        for c, e in zip(configs, f, strict=True):
-            _check_real(e, model.equation_for[c])
+        for d, e in zip(model.configs, f, strict=True):
+            _check_real(e, model.equation_for[d.name])
+        return rates, f
+
+    def run(self) -> System:
+        model = self.model
+        rates, f = self.rates()
+        configs = [d.name for d in model.configs]
+        actions = [d.name for d in model.actions]
         xs = [self.symbols[c] for c in configs]
         us = [self.symbols[a] for a in actions]
         jac_x = [_clean(fi.diff(x)) for fi in f for x in xs]
