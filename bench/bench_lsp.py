@@ -5,7 +5,9 @@ would (incremental didChange, pushed diagnostics, completion and hover requests)
     python bench/bench_lsp.py            # all rows
     python bench/bench_lsp.py --quick    # fewer samples
 
-Latencies are wall-clock from sending a message to receiving its answer, debounce included.
+Latencies are wall-clock from sending a message to receiving its answer, debounce included. The
+first rows run with the control analysis switched off (setting `dcml.analysis.enabled`), the last
+ones with it on, while the analyses of a freshly opened document run on the server's stages thread.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from lsprotocol import types
 from pygls.lsp.client import LanguageClient
 
 TARGETS = {"bart": 30.0, "large": 100.0, "completion": 20.0, "hover": 20.0}  # p95 in ms, the targets in bench/README.md
+ANALYSING = "analysing…"  # what a model's hover says while its control analysis runs
 
 
 def p95(values: list[float]) -> float:
@@ -42,7 +45,7 @@ class Bench:
         def published(params: types.PublishDiagnosticsParams) -> None:
             self.arrived[(params.uri, params.version)] = time.perf_counter()
 
-    async def start(self, root: Path) -> None:
+    async def start(self, root: Path, **options) -> None:
         await self.client.start_io(sys.executable, "-m", "dcml.lsp", "--stdio")
         capabilities = types.ClientCapabilities(
             general=types.GeneralClientCapabilities(position_encodings=[types.PositionEncodingKind.Utf16]),
@@ -60,6 +63,7 @@ class Bench:
                 capabilities=capabilities,
                 root_uri=root.as_uri(),
                 workspace_folders=[types.WorkspaceFolder(uri=root.as_uri(), name="bench")],
+                **options,
             )
         )
         self.client.initialized(types.InitializedParams())
@@ -140,6 +144,35 @@ async def requests(bench: Bench, uri: str, text: str, after: int, samples: int) 
     return completion, hover
 
 
+async def hover_text(bench: Bench, uri: str, position: types.Position) -> str:
+    result = await bench.client.text_document_hover_async(
+        types.HoverParams(types.TextDocumentIdentifier(uri), position)
+    )
+    return result.contents.value if result is not None else ""
+
+
+async def while_analysing(bench: Bench, uri: str, text: str, samples: int) -> tuple[list[float], ...]:
+    """Completion, hover and an edit's diagnostics in the middle of `text` (just opened: the server
+    analyses its first models one after the other), each sample taken only while the analysis of
+    the last of them is still pending (its model's hover says so)."""
+    last = max(text.index(f"BEGIN {name}") for name in ("Bart31", "DifferentialDrive31"))
+    line, column = where(text, "BEGIN", last)
+    watched = types.Position(line, column + len("BEGIN "))
+    after = len(text) // 2
+    line, column = where(text, "k = tt_steer_offset", after)
+    column += len("k = tt_steer_offset")
+    completion, hover, changes = [], [], []
+    for i in range(samples):
+        if ANALYSING not in await hover_text(bench, uri, watched):
+            break
+        found, more = await requests(bench, uri, text, after, 1)
+        completion += found
+        hover += more
+        inserting = i % 2 == 0  # type a character, then delete it
+        changes.append(await bench.change(uri, line, column, 0 if inserting else 1, "1" if inserting else ""))
+    return completion, hover, changes
+
+
 def report(name: str, times: list[float], target: float | None) -> tuple[str, float, float]:
     median, high = statistics.median(times) * 1000, p95(times) * 1000
     verdict = "" if target is None else ("✓" if high <= target else "✗")
@@ -159,7 +192,7 @@ async def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         root = Path(folder)
         bench = Bench()
-        await bench.start(root)
+        await bench.start(root, initialization_options={"analysis": {"enabled": False}})
         try:
             bart_uri, big_uri = (root / "bart.dcml").as_uri(), (root / "large.dcml").as_uri()
             await bench.open(bart_uri, bart())
@@ -169,6 +202,14 @@ async def main() -> None:
             await edits(bench, big_uri, big, middle, 3)
             big_times = await edits(bench, big_uri, big, middle, samples)
             completion, hover = await requests(bench, big_uri, big, middle, samples)
+            # the control analysis on: a second copy of the large document, whose models' analyses
+            # then run on the server's stages thread while the requests below are answered
+            bench.client.workspace_did_change_configuration(
+                types.DidChangeConfigurationParams(settings={"dcml": {"analysis": {"enabled": True}}})
+            )
+            analysed_uri = (root / "large-analysed.dcml").as_uri()
+            await bench.open(analysed_uri, big)
+            busy_completion, busy_hover, busy_changes = await while_analysing(bench, analysed_uri, big, samples)
         finally:
             await bench.stop()
 
@@ -181,6 +222,13 @@ async def main() -> None:
     report("didChange → publishDiagnostics, one model of the 10,000-line document", big_times, TARGETS["large"])
     report("completion, 10,000-line document", completion, TARGETS["completion"])
     report("hover, 10,000-line document", hover, TARGETS["hover"])
+    if not busy_hover:
+        print("(no sample while an analysis ran: is SymPy installed, and the analysis layer there?)")
+        return
+    print(f"while the control analyses of a fresh copy's first models ran: {len(busy_hover)} samples per row")
+    report("completion, 10,000-line document, while an analysis runs", busy_completion, TARGETS["completion"])
+    report("hover, 10,000-line document, while an analysis runs", busy_hover, TARGETS["hover"])
+    report("didChange → publishDiagnostics, one model, while an analysis runs", busy_changes, TARGETS["large"])
 
 
 if __name__ == "__main__":
