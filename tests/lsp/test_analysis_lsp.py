@@ -263,7 +263,7 @@ async def test_a_replaced_model_s_queued_analysis_is_dropped(fake, tmp_path: Pat
 
 
 @pytest.mark.asyncio
-async def test_a_failed_analysis_is_not_shown_nor_retried(fake, tmp_path: Path):
+async def test_a_failed_analysis_says_why_in_the_hover_and_is_not_retried(fake, tmp_path: Path):
     client = fake
     await start(client, "visual-studio-code", tmp_path)
     doc = await opened(client, UNICYCLE.replace("Unicycle", "BrokenUnicycle"), "broken")
@@ -272,6 +272,7 @@ async def test_a_failed_analysis_is_not_shown_nor_retried(fake, tmp_path: Path):
     await refreshed(client, before)  # its "analysing…" lens goes
     text = await hover(doc, "BEGIN BrokenUnicycle")
     assert ANALYSING not in text and "**control**" not in text and "**model** `BrokenUnicycle`" in text
+    assert "*control analysis failed: the fake analysis fails on purpose*" in text
     assert ANALYSING not in await lens_titles(doc)
     assert len(await command(client, "test.started")) == 1  # hovered again: not analysed again
 
@@ -342,3 +343,18 @@ async def test_the_unicycle_s_analysis_in_its_hover_and_lens(client):
         titles = await lens_titles(doc)
         assert "nonholonomic" in titles[0] and "controllable" in titles[0]
     doc.close()
+
+
+def test_the_services_layer_shows_an_analysis_given_as_plain_data():
+    from types import SimpleNamespace
+
+    from dcml.language import analyze
+    from dcml.language.facts import PENDING
+    from dcml.language.services.hover import model_markdown
+
+    model = analyze(UNICYCLE).models[0]
+    result = SimpleNamespace(summary="holonomic · rank 2", constraints=("d(x) = 0",), notes=("a note",))
+    shown = model_markdown(model, result)
+    assert "**control** · holonomic · rank 2" in shown and "```dcml\nd(x) = 0\n```" in shown and "- a note" in shown
+    assert f"*{ANALYSING}*" in model_markdown(model, PENDING)
+    assert "control" not in model_markdown(model, None) and model_markdown(model) == model_markdown(model, None)

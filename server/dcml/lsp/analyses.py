@@ -71,10 +71,13 @@ class Analyses:
     # -- lookups (on the event loop) -----------------------------------------------------------
     def of(self, model: Model, schedule: bool = True) -> Any:
         """The model's analysis if it is ready; `PENDING` while it is computed (scheduling it
-        unless `schedule` is false); None when there is none to show (switched off, no analysis
-        layer, a model with errors, a failed analysis, or not scheduled and not asked to)."""
-        if not self.server.settings.analysis or not eligible(model) or model.text in self._failed:
+        unless `schedule` is false); why it failed (a string, for the hover: `schedule` true); None
+        when there is none to show (switched off, no analysis layer, a model with errors, a failed
+        analysis asked for by a lens, or not scheduled and not asked to)."""
+        if not self.server.settings.analysis or not eligible(model):
             return None
+        if model.text in self._failed:
+            return self._failed[model.text] if schedule else None  # said in the hover, not in a lens
         if self.state != "ready":
             if self.state == "unavailable":
                 return None

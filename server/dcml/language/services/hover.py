@@ -46,8 +46,8 @@ class ControlFacts(Protocol):
 #: Shown in a model's hover while its control analysis is still being computed.
 ANALYSING = "control analysis: analysing…"
 
-#: A model's control analysis for the hover: the result, `PENDING` while it is computed, or None
-#: (not available: no analysis layer, switched off, a model with errors).
+#: A model's control analysis for the hover: the result, `PENDING` while it is computed, the reason
+#: it failed (a string), or None (not available: no analysis layer, switched off, a model with errors).
 AnalysisOf = Callable[[Model], Any]
 
 
@@ -245,11 +245,14 @@ def model_markdown(model: Model, analysis: ControlFacts | Any = None) -> str:
 
 def control_markdown(analysis: ControlFacts | Any) -> list[str]:
     """The hover's paragraphs about a model's control analysis: its one-line summary, the velocity
-    constraints as DCML equations, and its notes; "analysing…" while it is `PENDING`."""
+    constraints as DCML equations, and its notes; "analysing…" while it is `PENDING`, or why it
+    failed."""
     if analysis is None:
         return []
     if analysis is PENDING:
         return [f"*{ANALYSING}*"]
+    if isinstance(analysis, str):  # why it could not be analysed
+        return [f"*control analysis failed: {analysis}*"]
     parts = [f"**control** · {analysis.summary}"]
     constraints = tuple(getattr(analysis, "constraints", ()))
     if constraints:
