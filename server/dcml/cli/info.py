@@ -1,5 +1,6 @@
-"""`dcml info FILE`: dimensions, declarations (with defaults, limits and angles) and equation
-structure of each model, as text or (`--format json`) as data."""
+"""`dcml info FILE`: dimensions, declarations (with defaults, limits and angles), equation structure
+and a one-line control summary (`dcml analyze` says more) of each model, as text or
+(`--format json`) as data."""
 
 from __future__ import annotations
 
@@ -68,6 +69,26 @@ def describe(model: Model) -> str:
     return "\n".join(lines)
 
 
+#: How long `dcml info` lets the control analysis of one model run (it stays a quick look).
+SUMMARY_DEADLINE = 1.0
+#: The one line a core-only install prints instead of the summaries.
+NO_SYMPY = "control summary: needs SymPy, the `analysis` extra: pip install -e '.[analysis]'"
+
+
+def control_summary(model: Model) -> str | None:
+    """The analysis summary ("nonholonomic · controllable · rank 2 → 3 at depth 1"), None without
+    SymPy. A model that cannot be lowered says why."""
+    try:
+        from ..analysis import AnalysisError, analyze_control
+        from ..symbolic import SymbolicError
+    except ImportError:
+        return None
+    try:
+        return analyze_control(model, deadline=SUMMARY_DEADLINE).summary
+    except (SymbolicError, AnalysisError) as e:
+        return f"not analysed: {e}"
+
+
 def _bound(value: float) -> float | None:
     """A limit for JSON, which has no infinity: null where unbounded."""
     return None if math.isinf(value) else value
@@ -99,6 +120,7 @@ def as_data(model: Model) -> dict:
         "constants": [{"name": c.name, "value": c.value} for c in model.constants],
         "variables": [v.name for v in model.variables],
         "order": [eq.label for eq in model.order],
+        "control": control_summary(model),
     }
 
 
@@ -123,5 +145,12 @@ def run(args: argparse.Namespace) -> int:
     if args.format == "json":
         write_out(json.dumps({"models": [as_data(m) for m in models]}, indent=2) + "\n")
     else:
-        write_out("\n\n".join(describe(m) for m in models) + "\n")
+        blocks = []
+        for m in models:
+            summary = control_summary(m)
+            blocks.append(describe(m) + (f"\n  control: {summary}" if summary is not None else ""))
+        text = "\n\n".join(blocks)
+        if summary is None:
+            text += "\n\n" + NO_SYMPY
+        write_out(text + "\n")
     return 0

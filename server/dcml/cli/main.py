@@ -18,6 +18,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "info": ("info", "describe the models of a DCML file"),
     "generate": ("generate", "generate Java, Python, C or C++ code (with Jacobians) from a DCML file"),
     "simulate": ("simulate", "simulate a model from a scenario or options; summary, CSV and plot"),
+    "analyze": ("analyze", "control analysis: affine split, drift, Lie-bracket rank, constraints, linearization"),
 }
 
 

@@ -1,0 +1,180 @@
+"""`dcml analyze FILE [--model NAME] [--at NAME=VAL…] [--depth K] [--deadline S] [--format text|json]`:
+what kind of control system each model is (`dcml.analysis`): control-affine or not, drift, the
+Lie-bracket ranks depth by depth, the verdict and the velocity constraints; with `--at`, the
+linearization A, B at that point and its Kalman rank.
+
+Exit status: 0 analysed (a partial answer, stopped by the deadline, included: it says so), 1 the
+document has errors or a model cannot be lowered, 2 usage or I/O error, a wrong `--at`, or SymPy
+missing. Never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import math
+
+from ..language import Analyzer, Model
+from .files import UsageError, read
+from .report import FileReport, write
+from .streams import require_stdout, say, write_out
+
+#: What a core-only install says instead of a ModuleNotFoundError.
+MISSING_EXTRA = (
+    "control analysis needs the `analysis` extra (SymPy), which is not installed; "
+    "from a clone of dcml: pip install -e '.[analysis]'"
+)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("path", metavar="FILE", help="a .dcml file, or - for stdin")
+    parser.add_argument("--model", "-m", help="only this model")
+    parser.add_argument(
+        "--at",
+        nargs="+",
+        action="extend",
+        metavar="NAME=VAL",
+        help="linearize at this point: configurations and actions (0 when not given) and parameters "
+        "(their defaults when not given); prints A, B and the Kalman rank",
+    )
+    parser.add_argument(
+        "--depth", type=_depth, metavar="K", help="deepest Lie brackets to take (default: until decided)"
+    )
+    parser.add_argument(
+        "--deadline", type=_seconds, default=None, metavar="S", help="stop the analysis after S seconds (default: 5)"
+    )
+    parser.add_argument("--format", choices=("text", "json"), default="text", help="output format (default: text)")
+
+
+def _depth(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"`{text}` is not a depth: give a whole number ≥ 0, e.g. --depth 3")
+    return value
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not value > 0 or math.isinf(value):
+        raise argparse.ArgumentTypeError(f"`{text}` is not a number of seconds: give one above 0, e.g. --deadline 10")
+    return value
+
+
+def _point(words: list[str]) -> dict[str, float]:
+    point: dict[str, float] = {}
+    for word in words:
+        name, sep, value = word.partition("=")
+        if not sep or not name.strip():
+            raise UsageError(f"--at `{word}`: expected NAME=VALUE, e.g. --at theta=0.5")
+        try:
+            number = float(value)
+        except ValueError:
+            raise UsageError(f"--at `{word}`: `{value}` is not a number") from None
+        if not math.isfinite(number):
+            raise UsageError(f"--at `{word}`: the value must be finite")
+        point[name.strip()] = number
+    return point
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        from ..analysis import DEFAULT_DEADLINE, AnalysisError, analyze_control, linearize
+        from ..symbolic import SymbolicError
+    except ImportError:
+        say(f"dcml analyze: error: {MISSING_EXTRA}")
+        return 2
+    try:
+        require_stdout()
+        point = _point(args.at) if args.at else None
+        source = read(args.path)
+    except UsageError as e:
+        say(f"dcml analyze: error: {e}")
+        return 2
+    document = Analyzer().analyze_bytes(source.data)
+    if any(d.is_error for d in document.diagnostics):
+        text = io.StringIO()
+        write([FileReport(source.path, document.diagnostics)], "text", text)
+        say(text.getvalue().rstrip("\n"))
+        return 1
+    models = [m for m in document.models if args.model in (None, m.name)]
+    if not models:
+        names = ", ".join(m.name for m in document.models) or "none"
+        say(f"dcml analyze: error: no model `{args.model}` in {source.path}; it has: {names}")
+        return 2
+    if point is not None and len(models) > 1:
+        names = ", ".join(m.name for m in models)
+        say(f"dcml analyze: error: --at needs one model, and {source.path} has {names}: add --model NAME")
+        return 2
+    deadline = DEFAULT_DEADLINE if args.deadline is None else args.deadline
+    results = []
+    for model in models:
+        try:
+            analysis = analyze_control(model, depth=args.depth, deadline=deadline)
+            linear = linearize(model, point) if point is not None else None
+        except SymbolicError as e:
+            span = getattr(e, "span", None)
+            where = f"{source.path}:{span.line + 1}:{span.column + 1}" if span else source.path
+            say(f"{where}: error: model `{model.name}` cannot be analysed: {e}")
+            return 1
+        except AnalysisError as e:
+            say(f"dcml analyze: error: {source.path}: {e}")
+            return 2
+        results.append((model, analysis, linear))
+    if args.format == "json":
+        data = []
+        for _, analysis, linear in results:
+            entry = analysis.to_json()
+            if linear is not None:
+                entry["linearization"] = linear.to_json()
+            data.append(entry)
+        write_out(json.dumps({"models": data}, indent=2, ensure_ascii=False) + "\n")
+    else:
+        write_out("\n\n".join(describe(m, a, lin) for m, a, lin in results) + "\n")
+    return 0
+
+
+def describe(model: Model, analysis, linear=None) -> str:
+    """The text report of one model."""
+    lines = [f"model {model.name}: {analysis.summary}"]
+    lines.append(f"  {analysis.notes[0]}")
+    if not analysis.affine:
+        lines.append(f"  control-affine: no — {analysis.not_affine}")
+    else:
+        lines.append(f"  control-affine: yes, {'with drift f0' if analysis.drift else 'driftless'}")
+        lines.append(f"  vector fields: {', '.join(analysis.fields) or 'none'}")
+        lines.append("  rank by depth: " + ", ".join(f"{d}: {r}" for d, r in enumerate(analysis.ranks)))
+        if analysis.raised_by:
+            lines.append("  brackets that raised the rank:")
+            lines += [f"    depth {d}: {b}" for d, b in analysis.raised_by]
+    shown = analysis.properties if analysis.properties != (analysis.verdict,) else ()
+    lines.append(f"  verdict: {analysis.verdict}" + (f" ({', '.join(shown)})" if shown else ""))
+    if analysis.stopped:
+        lines.append(f"  partial: {analysis.stopped}")
+    if analysis.affine:
+        lines.append("  velocity constraints:" + ("" if analysis.constraints else " none"))
+        lines += [f"    {c}" for c in analysis.constraints]
+    if analysis.notes[1:]:
+        lines.append("  notes:")
+        lines += [f"    {n}" for n in analysis.notes[1:]]
+    if linear is not None:
+        where = ", ".join(f"{k}={v:g}" for k, v in linear.at.items())
+        lines.append(f"  linearization at {where} (over {', '.join(linear.states)}):")
+        lines.append("    A = " + _matrix(linear.A, 8))
+        lines.append("    B = " + _matrix(linear.B, 8))
+        lines.append(f"    Kalman rank: {linear.kalman_rank} of {len(linear.states)}")
+        if linear.note:
+            lines.append(f"    {linear.note}")
+    return "\n".join(lines)
+
+
+def _matrix(rows: list[list[float]], indent: int) -> str:
+    if not rows or not rows[0]:
+        return "[]"
+    return ("\n" + " " * indent).join("[" + ", ".join(f"{v:.6g}" for v in row) + "]" for row in rows)
