@@ -31,7 +31,7 @@ from ..symbolic.system import deep_recursion
 from . import affine, constraints
 from .brackets import Field, closure
 from .deadline import Deadline
-from .sampling import DIGITS, POINTS, RELATIVE_TOLERANCE, Sampler, symbol
+from .sampling import DIGITS, RELATIVE_TOLERANCE, Sampler, symbol
 
 #: The options of the cached stage "analysed" (what the server and the CLI share).
 DEFAULT_DEADLINE = 5.0
@@ -203,9 +203,9 @@ class _Analysis:
 
 def _sampling_note(sampler: Sampler) -> str:
     return (
-        f"generic ranks: the largest over {POINTS} random points (configurations and parameters), exact over "
-        f"the rationals where the values are rational, else at {DIGITS} digits with singular values below "
-        f"{float(RELATIVE_TOLERANCE):g} of the largest taken as zero"
+        f"generic ranks: the largest over {len(sampler.points)} random points, exact where the values are "
+        f"rational, else at {DIGITS} digits (singular values below {float(RELATIVE_TOLERANCE):g} of the "
+        "largest are zero)"
     )
 
 
