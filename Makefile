@@ -60,6 +60,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_codegen.py
 	$(PY) bench/bench_lsp.py
 	$(PY) bench/bench_sim.py
+	$(PY) bench/bench_analysis.py
 
 # The VS Code extension, as CI builds it (Node 20 and npm): editors/vscode/dcml-<version>.vsix.
 vsix:
