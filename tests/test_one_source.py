@@ -174,9 +174,10 @@ def test_common_ends_of_integer_lists(a: list[int], b: list[int]):
 
 
 def test_files_are_replaced_only_by_the_atomic_module():
-    """`dcml generate` and `dcml fmt` write through `dcml.atomic.replace`: no other module makes
-    temporary files or renames over a file. The one exception is the core's private cache of the
-    parser table (`language/tablecache.py`), which must not import anything outside the core."""
+    """`dcml generate`, `dcml fmt` and the native simulation engine's build write through
+    `dcml.atomic`: no other module makes temporary files or renames over a file. The one exception
+    is the core's private cache of the parser table (`language/tablecache.py`), which must not
+    import anything outside the core."""
     writers = {"atomic.py", "language/tablecache.py"}
     offenders = [
         f"{name}:{node.lineno}"

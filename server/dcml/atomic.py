@@ -55,3 +55,11 @@ def replace(
         with contextlib.suppress(OSError):
             os.unlink(temporary)
         raise
+
+
+def move_into_place(built: str | os.PathLike[str], path: str | os.PathLike[str], mode: int) -> None:
+    """Give `built` (a file just made in the same folder or file system, e.g. a compiler's output) the
+    permissions `mode` and rename it over `path` in one step: a reader sees the old file or the new
+    one, never half of one."""
+    os.chmod(built, mode)
+    os.replace(built, path)

@@ -27,6 +27,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from .. import atomic
 from ..language import facts
 from ..language.document import Document
 from ..language.model import Model
@@ -227,8 +228,7 @@ def _build(command: list[str], sources: dict[str, str], target: Path, folder: Pa
                 paths.append(work / name)
         built = work / "out.so"
         _compile(command, paths, built, work)
-        os.chmod(built, 0o700)
-        os.replace(built, target)
+        atomic.move_into_place(built, target, 0o700)
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
