@@ -134,6 +134,17 @@ def test_a_document_with_errors_exits_1(capsys, tmp_path):
     assert code == 1 and out == "" and "bad.dcml:4:" in err and "error DCML" in err
 
 
+def test_a_model_that_cannot_be_lowered_exits_1_at_its_place(capsys, tmp_path):
+    path = tmp_path / "zero.dcml"
+    unicycle = (EXAMPLES / "unicycle.dcml").read_text(encoding="utf-8")
+    path.write_text(unicycle + "BEGIN M\nACTION : v;\nCONFIG : x;\nd(x) = v / (1 - 1);\nEND;\n", encoding="utf-8")
+    line = unicycle.count("\n") + 4
+    code, out, err = dcml(capsys, "analyze", path, "--model", "M")
+    assert code == 1 and out == ""
+    message = "error: model `M` cannot be analysed: division by zero: the generated code would divide by zero here"
+    assert err == f"{path}:{line}:8: {message}\n"
+
+
 def test_a_missing_file_exits_2(capsys, tmp_path):
     code, _, err = dcml(capsys, "analyze", tmp_path / "none.dcml")
     assert code == 2 and "none.dcml: cannot read: No such file or directory" in err

@@ -1,10 +1,14 @@
 """The control-affine split f(x, u) = f0(x) + G(x)·u, exact.
 
 f is affine in the actions exactly when G = ∂f/∂u does not depend on them (then f − G·u does not
-either, and it is f0 = f(x, 0)). The derivatives are SymPy's, with the Dirac deltas of step-like
-builtins dropped (zero almost everywhere), so `abs(u)` or `max(u, 0)` still show as nonlinear:
-their derivative depends on u. When f is not affine, the first equation (in configuration order)
-where an action enters nonlinearly is named, with the smallest subexpression that does it."""
+either, and it is f0 = f(x, 0)). G and f0 are SymPy's exact expressions. Whether an entry of G
+depends on an action is read from its free symbols; only when it reads one is it evaluated at
+random points with two values of the actions (a difference at 50 digits proves the dependence;
+none means the actions cancel, as in sin(u)^2 + cos(u)^2, and the entry is taken at u = 0). The
+derivatives drop the Dirac deltas of step-like builtins (zero almost everywhere), so `abs(u)` or
+`max(u, 0)` still show as nonlinear: their derivative depends on u. When f is not affine, the
+first equation (in configuration order) where an action enters nonlinearly is named, with the
+smallest subexpression that does it."""
 
 from __future__ import annotations
 

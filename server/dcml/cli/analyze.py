@@ -119,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
             analysis = analyze_control(model, depth=args.depth, deadline=deadline)
             linear = linearize(model, point) if point is not None else None
         except SymbolicError as e:
-            span = getattr(e, "span", None)
+            span = model.absolute(e.span) if getattr(e, "span", None) is not None else None  # spans are per model
             where = f"{source.path}:{span.line + 1}:{span.column + 1}" if span else source.path
             say(f"{where}: error: model `{model.name}` cannot be analysed: {e}")
             return 1

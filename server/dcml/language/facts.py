@@ -7,7 +7,7 @@ A model goes through these stages (as Langium's document states do):
     lowered   its symbolic `System`           registered by dcml.symbolic (`dcml.symbolic.stages`)
     python-class  the generated Python class  registered by dcml.numeric (loaded in memory)
     highlighted   semantic tokens             registered by services/highlight.py (callers without a cache)
-    analysed  control-affine split, brackets  to be registered by the analysis layer
+    analysed  control-affine split, brackets  registered by dcml.analysis (`dcml.analysis.control`)
 
 The stages after "checked" live here, in ONE cache shared by every layer (code generation, numeric
 evaluation, analysis, the language server). Its key is the model's text (`Model.text`: from the
