@@ -67,6 +67,10 @@ def started_analyses(ls, *args):
 def computed(ls, *args):
     return facts.FACTS.computed["analysed"]
 
+@server.command("test.analysed-texts")
+def analysed_texts(ls, *args):  # how many model texts the cache of facts holds an analysis for
+    return sum("analysed" in entry for entry in facts.FACTS._entries.values())
+
 server.start_io()
 sys.exit(server.exit_code)
 """
@@ -247,8 +251,9 @@ async def test_a_replaced_model_s_queued_analysis_is_dropped(fake, tmp_path: Pat
         return await command(client, "test.started")
 
     await until(started, "the first analysis")
-    replace(doc, "v * cos(theta)", "3 * v * cos(theta)")  # text B: queued behind A
+    replace(doc, "v * cos(theta)", "3 * v * cos(theta)")  # text B: queued behind A by its hover
     await doc.diagnostics()
+    assert ANALYSING in await hover(doc)
     replace(doc, "3 * v * cos(theta)", "4 * v * cos(theta)")  # text C replaces B, which is dropped
     await doc.diagnostics()
     before = client.refreshes  # type: ignore[attr-defined]
@@ -260,6 +265,24 @@ async def test_a_replaced_model_s_queued_analysis_is_dropped(fake, tmp_path: Pat
     await until(latest, "the analysis of the latest text")
     await refreshed(client, before)
     assert await command(client, "test.started") == ["d(x) = v * cos(theta)", "d(x) = 4 * v * cos(theta)"]
+
+
+@pytest.mark.asyncio
+async def test_replaced_models_analyses_are_not_kept(fake, tmp_path: Path):
+    client = fake
+    await start(client, "visual-studio-code", tmp_path)
+    await command(client, "test.release", 1000)  # every analysis done at once
+    doc = await opened(client, UNICYCLE, "kept")
+    for i in range(12):  # each version analysed (its hover asks), then replaced by the next edit
+        replace(doc, "d(theta) = ", f"d(theta) = {i} + ")
+        await doc.diagnostics()
+
+        async def ready() -> bool:
+            return "**control**" in await hover(doc)
+
+        await until(ready, f"the analysis of version {doc.version}")
+    assert len(await command(client, "test.started")) >= 12
+    assert await command(client, "test.analysed-texts") <= 2  # the latest (and one in flight): not 12
 
 
 @pytest.mark.asyncio

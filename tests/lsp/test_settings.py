@@ -41,8 +41,10 @@ async def hints(client, doc) -> list[types.InlayHint]:
 
 
 async def lens_titles(client, doc) -> list[str]:
+    """The titles of the lenses that run a command (the control verdict's is a label: see
+    test_analysis_lsp.py)."""
     lenses = await client.text_document_code_lens_async(types.CodeLensParams(text_document=doc.id))
-    return [lens.command.title for lens in lenses]
+    return [lens.command.title for lens in lenses if lens.command.command]
 
 
 async def eventually(check, timeout: float = 10) -> None:

@@ -108,6 +108,7 @@ async def test_inlay_hints(client):
 async def test_code_lens(client):
     doc = open_doc(client, BART + "\n" + BART.replace("BEGIN Bart", "BEGIN Bart2"), "lens")
     lenses = await client.text_document_code_lens_async(types.CodeLensParams(text_document=doc.id))
+    lenses = [lens for lens in lenses if lens.command.command]  # the control verdict's is a label
     titles = [lens.command.title for lens in lenses]
     per_model = ["Generate Java", "Generate Python", "Generate C", "Generate C++", "Show generated code"]
     assert titles == per_model * 2
@@ -116,5 +117,6 @@ async def test_code_lens(client):
     assert first.command == "dcml.generate"
     assert list(first.arguments) == [{"uri": doc.uri, "target": "java", "model": "Bart"}]
     doc.replace_all(doc.text + "BEGIN Broken\nEND;\n")
-    assert not await client.text_document_code_lens_async(types.CodeLensParams(text_document=doc.id))
+    lenses = await client.text_document_code_lens_async(types.CodeLensParams(text_document=doc.id))
+    assert [lens for lens in lenses if lens.command.command] == []  # no code generation with errors
     doc.close()

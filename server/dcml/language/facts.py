@@ -132,6 +132,16 @@ class Facts:
         future.set_result(value)
         return value
 
+    def discard(self, text: str, stage: str | None = None) -> None:
+        """Forget a stage (or every stage) of the model with this text: an editor's model replaced
+        by an edit, that nobody will ask for again. A computation running for it still completes."""
+        with self._lock:
+            entry = self._entries.get(text)
+            if entry is not None and stage is not None:
+                entry.pop(stage, None)
+            if entry is not None and (stage is None or not entry):
+                del self._entries[text]
+
     def __len__(self) -> int:
         """How many model texts are held."""
         return len(self._entries)

@@ -1,9 +1,10 @@
 """Each model's control analysis (the "analysed" stage of `dcml.language.facts`, registered by the
 analysis layer) for the model hover and the verdict lens, computed off the event loop.
 
-After a document's diagnostics are published, its models without errors are asked for with
-`DcmlServer.fact` (the stages' worker thread, once per model text); when one is ready, the client is
-asked to refresh its code lenses (if it can be). Results are looked up by model text, so an edited
+Once a document's diagnostics are published and the typing pauses, its new models without errors
+are asked for with `DcmlServer.fact` (the stages' worker thread, once per model text), and hovering
+a model asks for its own at once; when one is ready, the client is asked to refresh its code
+lenses (if it can be). Results are looked up by model text, so an edited
 model never shows its old text's result: it is "analysing…" until its own is ready, and the
 analysis of the text it replaced is dropped if it has not started. The analysis layer (SymPy) is
 imported on the stages' thread the first time it is needed; without it, nothing is said about
@@ -29,6 +30,9 @@ STAGE: Final = "analysed"
 #: Models of one document analysed after its first diagnostics; the others when hovered, or when
 #: an edit changes them (a 10,000-line document would otherwise keep a core busy for minutes).
 EAGER: Final = 32
+#: Seconds without new diagnostics for a document (the typing paused) before its new models are
+#: analysed: every keystroke's text would otherwise be analysed, and kept in the cache of facts.
+QUIET: Final = 0.3
 #: Failed analyses remembered (by model text), so a failing model is not analysed on every hover.
 MAX_FAILED: Final = 256
 #: Quiet time before asking the client to refresh its code lenses: one refresh for a burst of results.
@@ -65,6 +69,8 @@ class Analyses:
         self.state = "unloaded"
         self._waiting: dict[str, Model] = {}  # text → model asked for while the layer loads
         self._wanted: dict[str, set[str]] = {}  # uri → texts of its models at its last diagnostics
+        self._seen: dict[str, set[str]] = {}  # uri → texts of its models when the typing last paused
+        self._settling: dict[str, asyncio.TimerHandle] = {}  # uri → the pause that starts its analyses
         self._failed: OrderedDict[str, str] = OrderedDict()  # text → why its analysis failed
         self._refresh: asyncio.TimerHandle | None = None
 
@@ -101,26 +107,40 @@ class Analyses:
 
     # -- the document's models (on the event loop) --------------------------------------------
     def published(self, uri: str, document: Document) -> None:
-        """A document's diagnostics were published: analyse its new models (those whose text was not
-        there at its last publication, at most `EAGER`), and drop what its replaced models asked."""
+        """A document's diagnostics were published: drop what its replaced models asked for now,
+        and once the typing has paused for `QUIET` seconds, analyse its new models (those whose
+        text was not there when it last paused, at most `EAGER`)."""
         if not self.server.settings.analysis or self.state == "unavailable":
             return
+        self._load()  # the analysis layer's import (SymPy) starts now, on the stages' thread
         models = [m for m in document.models if eligible(m)]
         old = self._wanted.get(uri, set())
         self._wanted[uri] = {m.text for m in models}
-        fresh = [m for m in models if m.text not in old]
-        for model in fresh[:EAGER]:
-            self.of(model)
         self._drop(old - self._wanted[uri])
+        timer = self._settling.pop(uri, None)
+        if timer is not None:
+            timer.cancel()  # still typing: only the latest text is worth analysing
+        self._settling[uri] = asyncio.get_running_loop().call_later(QUIET, self._settled, uri, models)
+
+    def _settled(self, uri: str, models: list[Model]) -> None:
+        self._settling.pop(uri, None)
+        seen = self._seen.get(uri, set())
+        self._seen[uri] = {m.text for m in models}
+        for model in [m for m in models if m.text not in seen][:EAGER]:
+            self.of(model)
 
     def closed(self, uri: str) -> None:
+        timer = self._settling.pop(uri, None)
+        if timer is not None:
+            timer.cancel()
+        self._seen.pop(uri, None)
         self._drop(self._wanted.pop(uri, set()))
 
     def _drop(self, texts: set[str]) -> None:
         wanted = set().union(*self._wanted.values()) if self._wanted else set()
         for text in texts - wanted:
             self._waiting.pop(text, None)
-            if self.state == "ready":
+            if self.state == "ready":  # its facts too: each keystroke's would stay, up to the cache's bound
                 self.server.drop_fact(text, STAGE)
 
     # -- results (on the event loop) -------------------------------------------------------------

@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import functools
 import logging
+import threading
 import traceback
 from collections.abc import Callable
 from concurrent.futures import Future
@@ -181,8 +182,9 @@ class DcmlServer(LanguageServer):
         #: The thread of the slow model stages (`fact`): a control analysis that takes seconds never
         #: holds up the diagnostics, tokens or formatting waiting for `worker`.
         self.stage_worker = Worker(threads=1)
-        #: (model text, stage) → the worker's future, for the stages `fact` has scheduled
-        self._facts_running: dict[tuple[str, str], asyncio.Future] = {}
+        #: (model text, stage) → the worker's future and its "dropped" flag, for the stages `fact`
+        #: has scheduled
+        self._facts_running: dict[tuple[str, str], tuple[asyncio.Future, threading.Event]] = {}
         #: "push" (publishDiagnostics) or "pull" (the client asks with textDocument/diagnostic).
         self.diagnostic_mode = "push"
 
@@ -258,11 +260,14 @@ class DcmlServer(LanguageServer):
         if ready is not facts.PENDING:
             return ready
         key = (model.text, stage)
-        future = self._facts_running.get(key)
-        if future is None:
-            future = self.stage_worker.submit(facts.get, model, stage)
-            self._facts_running[key] = future
+        running = self._facts_running.get(key)
+        if running is None:
+            dropped = threading.Event()
+            future = self.stage_worker.submit(_compute_fact, model, stage, dropped)
+            self._facts_running[key] = future, dropped
             future.add_done_callback(lambda done: self._fact_done(key, stage, done))
+        else:
+            future = running[0]
         if on_ready is not None or on_failed is not None:
             future.add_done_callback(functools.partial(self._fact_ready, on_ready, on_failed))
         return facts.PENDING
@@ -272,11 +277,14 @@ class DcmlServer(LanguageServer):
         return (text, stage) in self._facts_running
 
     def drop_fact(self, text: str, stage: str) -> None:
-        """Nobody wants this stage of this model text any more (an edit replaced the model): a
-        computation still queued is skipped; one already running finishes into the cache."""
-        future = self._facts_running.pop((text, stage), None)
-        if future is not None:
-            future.cancel()
+        """Nobody wants the model with this text any more (an edit replaced it everywhere): its
+        facts are forgotten, and this stage's computation is skipped if still queued, or not kept
+        if already running."""
+        running = self._facts_running.pop((text, stage), None)
+        if running is not None:
+            running[1].set()
+            running[0].cancel()
+        facts.FACTS.discard(text)
 
     def _fact_ready(
         self,
@@ -296,7 +304,7 @@ class DcmlServer(LanguageServer):
             self.log_exception("a stage's on_ready")
 
     def _fact_done(self, key: tuple[str, str], stage: str, future: asyncio.Future) -> None:
-        if self._facts_running.get(key) is future:
+        if (running := self._facts_running.get(key)) is not None and running[0] is future:
             del self._facts_running[key]
         if not future.cancelled() and future.exception() is not None:
             log.info("stage %s failed: %s", stage, future.exception())
@@ -317,6 +325,17 @@ class DcmlServer(LanguageServer):
         # pygls shows these to the user as a popup; a log line is enough and never disrupts editing
         log.error("server error (%s): %s", getattr(source, "__name__", source), error)
         self.log(f"dcml-lsp: {error}", types.MessageType.Error)
+
+
+def _compute_fact(model: Model, stage: str, dropped: threading.Event) -> Any:
+    """A stage, on the stages' thread; not computed, or not kept (nor the stages it asked for),
+    once `drop_fact` dropped it."""
+    if dropped.is_set():
+        return None
+    value = facts.get(model, stage)
+    if dropped.is_set():
+        facts.FACTS.discard(model.text)
+    return value
 
 
 def guarded(default: Any = None) -> Callable[[F], F]:
