@@ -209,6 +209,7 @@ async def main() -> None:
             )
             analysed_uri = (root / "large-analysed.dcml").as_uri()
             await bench.open(analysed_uri, big)
+            await asyncio.sleep(0.5)  # the server's pause after typing (0.3 s), then it analyses the first models
             busy_completion, busy_hover, busy_changes = await while_analysing(bench, analysed_uri, big, samples)
         finally:
             await bench.stop()
