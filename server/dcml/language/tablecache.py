@@ -54,7 +54,7 @@ def cache_path(grammar: str | None = None, options: dict[str, Any] | None = None
 def cached_lark(grammar: str, **options: Any) -> lark.Lark:
     """`lark.Lark(grammar, parser="lalr", **options)`, its table taken from the cache when safe."""
     path = cache_path(grammar, options)
-    folder = _private_folder(path.parent) if path is not None else None
+    folder = private_folder(path.parent) if path is not None else None
     if folder is not None:
         data = _read_private(path)
         if data is not None:
@@ -72,13 +72,14 @@ def _describe(value: Any) -> str:
     return f"{value.__module__}.{value.__qualname__}" if isinstance(value, type) else repr(value)
 
 
-def _is_private(st: os.stat_result) -> bool:
+def is_private(st: os.stat_result) -> bool:
     """Owned by the current user and writable by nobody else."""
     return st.st_uid == os.getuid() and not st.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
 
 
-def _private_folder(folder: Path) -> Path | None:
-    """The folder, created 0700 if missing, when it is a real folder the current user controls."""
+def private_folder(folder: Path) -> Path | None:
+    """The folder, created 0700 if missing, when it is a real folder the current user controls.
+    (Also used by the native simulation engine's cache of compiled libraries.)"""
     try:
         folder.parent.mkdir(parents=True, exist_ok=True)
         with contextlib.suppress(FileExistsError):
@@ -86,19 +87,33 @@ def _private_folder(folder: Path) -> Path | None:
         st = os.lstat(folder)
     except OSError:
         return None
-    return folder if stat.S_ISDIR(st.st_mode) and _is_private(st) else None
+    return folder if stat.S_ISDIR(st.st_mode) and is_private(st) else None
 
 
-def _read_private(path: Path) -> bytes | None:
-    """The file's bytes when it is a regular file (not a link) the current user controls."""
+def open_private(path: Path) -> int | None:
+    """A descriptor open for reading on `path` when it is a regular file (not a link) the current
+    user controls, checked on the open descriptor itself; None otherwise. The caller closes it."""
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0))
     except OSError:  # missing, or a symbolic link (O_NOFOLLOW)
         return None
+    try:
+        st = os.fstat(fd)
+    except OSError:
+        os.close(fd)
+        return None
+    if stat.S_ISREG(st.st_mode) and is_private(st):
+        return fd
+    os.close(fd)
+    return None
+
+
+def _read_private(path: Path) -> bytes | None:
+    """The file's bytes when it is a regular file (not a link) the current user controls."""
+    fd = open_private(path)
+    if fd is None:
+        return None
     with os.fdopen(fd, "rb") as f:
-        st = os.fstat(f.fileno())
-        if not (stat.S_ISREG(st.st_mode) and _is_private(st)):
-            return None
         return f.read()
 
 

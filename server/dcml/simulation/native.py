@@ -13,7 +13,6 @@ A build goes to a temporary file renamed into place, so no reader sees half a li
 
 from __future__ import annotations
 
-import contextlib
 import ctypes
 import hashlib
 import os
@@ -21,7 +20,6 @@ import platform
 import re
 import shlex
 import shutil
-import stat
 import subprocess
 import tempfile
 from dataclasses import dataclass
@@ -31,7 +29,7 @@ from .. import atomic
 from ..language import facts
 from ..language.document import Document
 from ..language.model import Model
-from ..language.tablecache import cache_root
+from ..language.tablecache import cache_root, open_private, private_folder
 from .errors import SimulationError
 
 FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")
@@ -172,27 +170,13 @@ def cache_folder() -> Path | None:
     return None if root is None else root / "native"
 
 
-def _is_private(st: os.stat_result) -> bool:
-    return st.st_uid == os.getuid() and not st.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
-
-
 def _private_folder() -> Path | None:
     """The cache folder, created 0700 (with its parent) if missing, when it and its parent are real
     folders the current user controls; None otherwise."""
     folder = cache_folder()
-    if folder is None:
+    if folder is None or private_folder(folder.parent) is None:
         return None
-    try:
-        folder.parent.parent.mkdir(parents=True, exist_ok=True)
-        for path in (folder.parent, folder):
-            with contextlib.suppress(FileExistsError):
-                path.mkdir(mode=0o700)
-            st = os.lstat(path)
-            if not (stat.S_ISDIR(st.st_mode) and _is_private(st)):
-                return None
-    except OSError:
-        return None
-    return folder
+    return private_folder(folder)
 
 
 def _load_private(path: Path) -> ctypes.CDLL | None:
@@ -201,16 +185,10 @@ def _load_private(path: Path) -> ctypes.CDLL | None:
     so nobody else can put another file there between the check and the load. (Loading
     /proc/self/fd/N instead would be refused by the dynamic loader's name cache: a second library
     opened through a reused descriptor number would be taken for the first.)"""
-    try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0))
-    except OSError:
+    fd = open_private(path)
+    if fd is None:
         return None
-    try:
-        st = os.fstat(fd)
-        if not (stat.S_ISREG(st.st_mode) and _is_private(st)):
-            return None
-    finally:
-        os.close(fd)
+    os.close(fd)
     try:
         return ctypes.CDLL(str(path))
     except OSError:
