@@ -31,12 +31,13 @@ from pathlib import Path
 from typing import Any
 
 from ..language.suggest import closest, did_you_mean
+from .problem import METHODS as SIMULATE_METHODS
 
 #: The engines `simulate` offers.
 ENGINES = ("auto", "scipy", "native")
-#: The integration methods: "auto" (the engine's choice), SciPy's `solve_ivp` methods, and the
-#: fixed-step RK4 of the native engine.
-METHODS = ("auto", "RK45", "DOP853", "LSODA", "Radau", "BDF", "RK23", "RK4")
+#: The integration methods: "auto" (the engine's choice), then `simulate`'s own list (SciPy's
+#: `solve_ivp` methods and the fixed-step RK4).
+METHODS = ("auto", *SIMULATE_METHODS)
 #: Below 100 machine epsilons a relative tolerance cannot be met (SciPy raises it to this).
 MIN_RTOL = 100 * 2.220446049250313e-16
 DEFAULTS = {"method": "auto", "engine": "auto", "rtol": 1e-8, "atol": 1e-10}
