@@ -302,12 +302,7 @@ class _Checker:
                             node.span,
                             name=name,
                         )
-                elif name in CONSTANTS:
-                    self.occurrences.append(Occurrence(name, node.span, Role.CONSTANT))
-                elif name in FUNCTIONS:
-                    fn = FUNCTIONS[name]
-                    self.report("DCML308", f"`{name}` is a function: call it as `{fn.signature}`", node.span, name=name)
-                else:
+                elif not self.resolve_builtin(node, None):
                     constant = False
                     self.undeclared(name, node.span, None)
             elif isinstance(node, Derivative):
@@ -322,10 +317,8 @@ class _Checker:
                     node.span,
                     name=node.name,
                 )
-            elif isinstance(node, Call):
-                self.check_call(node, None)
-            elif isinstance(node, Binary) and node.op == "/" and _is_zero(node.right):
-                self.report("DCML505", "division by zero: the right side of `/` is the literal 0", node.right.span)
+            else:
+                self.check_operation(node, None)
         value, problems = evaluate(nodes, constants)
         if constant:
             self.report_folding(problems)
@@ -419,12 +412,7 @@ class _Checker:
                 if name in symbols:
                     self.occurrences.append(Occurrence(name, node.span, Role.USE, eq))
                     self.used.add(name)
-                elif name in CONSTANTS:
-                    self.occurrences.append(Occurrence(name, node.span, Role.CONSTANT, eq))
-                elif name in FUNCTIONS:
-                    fn = FUNCTIONS[name]
-                    self.report("DCML308", f"`{name}` is a function: call it as `{fn.signature}`", node.span, name=name)
-                else:
+                elif not self.resolve_builtin(node, eq):
                     self.undeclared(name, node.span, eq)
             elif isinstance(node, Derivative):
                 reads.append(("d", node.name))
@@ -442,11 +430,28 @@ class _Checker:
                         node.name_span,
                         name=node.name,
                     )
-            elif isinstance(node, Call):
-                self.check_call(node, eq)
-            elif isinstance(node, Binary) and node.op == "/" and _is_zero(node.right):
-                self.report("DCML505", "division by zero: the right side of `/` is the literal 0", node.right.span)
+            else:
+                self.check_operation(node, eq)
         return nodes
+
+    def resolve_builtin(self, node: Name, eq: Equation | None) -> bool:
+        """Record a predefined constant, or report a function used as a value; False for any other name."""
+        name = node.name
+        if name in CONSTANTS:
+            self.occurrences.append(Occurrence(name, node.span, Role.CONSTANT, eq))
+            return True
+        if name in FUNCTIONS:
+            fn = FUNCTIONS[name]
+            self.report("DCML308", f"`{name}` is a function: call it as `{fn.signature}`", node.span, name=name)
+            return True
+        return False
+
+    def check_operation(self, node: Expr, eq: Equation | None) -> None:
+        """The checks every expression gets, whatever it computes: calls, and division by a literal 0."""
+        if isinstance(node, Call):
+            self.check_call(node, eq)
+        elif isinstance(node, Binary) and node.op == "/" and _is_zero(node.right):
+            self.report("DCML505", "division by zero: the right side of `/` is the literal 0", node.right.span)
 
     def check_call(self, call: Call, eq: Equation | None) -> None:
         fn = FUNCTIONS.get(call.function)
