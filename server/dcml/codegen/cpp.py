@@ -143,7 +143,7 @@ class CppBackend(Backend[_Member]):
         return found + package_diagnostics(model, NAME, "be a C++ namespace", _package_problems)
 
     def emit(self, units: list[Unit], ctx: Context) -> dict[str, str]:
-        name = identifier(ctx.stem(units), CPP_KEYWORDS)
+        name = header_stem(units, ctx)
         guard = f"DCML_{name.upper()}_HPP"
         out = [
             c_line(ctx.header),
@@ -183,6 +183,11 @@ class CppBackend(Backend[_Member]):
                 comment += " Wraps each periodic y[i] into [Y_LO[i], Y_HI[i])."
             out += [f"// {comment}", member.template, f"{member.signature} {{", *indent(body), "}", ""]
         return out[:-1], helpers
+
+
+def header_stem(units: list[Unit], ctx: Context) -> str:
+    """The document's header is `<stem>.hpp`; adapters (`dcml.codegen.cpp_ompl`) name theirs after it."""
+    return identifier(ctx.stem(units), CPP_KEYWORDS)
 
 
 def _class(unit: Unit, members: tuple[list[str], set[str]]) -> list[str]:
