@@ -47,7 +47,7 @@ from ..language.document import Document
 from ..language.model import Model
 from .backend import Backend
 from .files import WriteError, write
-from .targets import TARGETS
+from .targets import ADAPTERS, TARGETS
 from .text import MARKER, is_marked, stamp
 
 
@@ -73,10 +73,18 @@ def target_diagnostics(model: Model, target: str) -> list[Diagnostic]:
     return list(backend(target).diagnostics(model))
 
 
-def generate(document: Document, target: str, model: str | None = None, *, source: str | None = None) -> dict[str, str]:
+def generate(
+    document: Document,
+    target: str,
+    model: str | None = None,
+    *,
+    source: str | None = None,
+    adapters: tuple[str, ...] = (),
+) -> dict[str, str]:
     """Generate `target` code for every model of `document`, or only `model`; returns
     {relative path: text}, sorted by path. `source` (a file name) goes into the marker header and
-    names per-document files; without it they are named after the first model.
+    names per-document files; without it they are named after the first model. Each of `adapters`
+    (`targets.Target.adapters`, e.g. cpp's "ompl") adds its files, from `dcml.codegen.<target>_<adapter>`.
 
     Raises ValueError for an unknown target and GenerationError when the document has errors, the
     model does not exist, a name is unusable in the target (DCML601) or an equation cannot be
@@ -85,6 +93,9 @@ def generate(document: Document, target: str, model: str | None = None, *, sourc
     from .emitter import Context, build_units
 
     module = backend(target)
+    unknown = [a for a in adapters if a not in ADAPTERS or target not in ADAPTERS[a]]
+    if unknown:
+        raise ValueError(f"target `{target}` has no adapter `{unknown[0]}`")
     if document.has_errors:
         raise GenerationError("the document has errors; fix them before generating code", document.errors)
     if model is None:
@@ -102,7 +113,10 @@ def generate(document: Document, target: str, model: str | None = None, *, sourc
         raise GenerationError(f"the model cannot be generated for {target}", problems)
     try:
         units = build_units(models, module)
-        files = module.emit(units, Context(document, source))
+        ctx = Context(document, source)
+        files = module.emit(units, ctx)
+        for adapter in adapters:
+            files.update(import_module(f".{target}_{adapter}", __name__).emit(units, ctx))
     except SymbolicError as e:
         raise _located(e, getattr(e, "model", None)) from None
     return {path: stamp(text) for path, text in sorted(files.items())}

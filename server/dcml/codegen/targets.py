@@ -18,6 +18,8 @@ class Target:
     name: str
     #: How the user interface names the language ("Generate C++").
     title: str
+    #: Optional files beside the target's (`--with ompl`), each a module `dcml.codegen.<target>_<adapter>`.
+    adapters: tuple[str, ...] = ()
 
 
 #: In the order every list shows them (the first is the language server's default preview).
@@ -25,7 +27,12 @@ ALL_TARGETS: tuple[Target, ...] = (
     Target("java", "Java"),
     Target("python", "Python"),
     Target("c", "C"),
-    Target("cpp", "C++"),
+    Target("cpp", "C++", adapters=("ompl",)),
 )
 TARGETS: tuple[str, ...] = tuple(t.name for t in ALL_TARGETS)
 TITLES: dict[str, str] = {t.name: t.title for t in ALL_TARGETS}
+#: Every adapter, with the targets that have it (`dcml generate --with`'s choices).
+ADAPTERS: dict[str, tuple[str, ...]] = {
+    a: tuple(t.name for t in ALL_TARGETS if a in t.adapters)
+    for a in sorted({a for t in ALL_TARGETS for a in t.adapters})
+}
