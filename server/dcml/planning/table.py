@@ -1,0 +1,260 @@
+"""The `[plan]` table of a scenario: read and checked for shape (no model needed), with every
+mistake named by its dotted key (`plan.obstacles[2].circle`) and a fix, like the rest of the schema.
+
+Registered in `dcml.simulation.scenario.EXTENSIONS`; only the standard library is imported here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+#: The planners offered; `sst` and `pdst` only where the installed OMPL constructs them.
+PLANNERS = ("kpiece", "rrt", "est", "sst", "pdst")
+KEYS = (
+    "planner",
+    "time_limit",
+    "step",
+    "control_duration",
+    "goal_bias",
+    "seed",
+    "robot_radius",
+    "robot_points",
+    "goal",
+    "bounds",
+    "actions",
+    "obstacles",
+    "constraints",
+)
+GOAL_KEYS = ("tolerance", "heading_tolerance")  # besides the names of configurations
+SHAPES = ("circle", "box", "polygon")
+CONSTRAINT_KEYS = ("expr", "min", "max")
+DEFAULTS: dict[str, Any] = {
+    "planner": "kpiece",
+    "time_limit": 5.0,
+    "step": 0.1,
+    "control_duration": (1, 10),
+    "robot_radius": 0.0,
+    "tolerance": 0.1,
+    "heading_tolerance": 0.3,
+}
+MAX_SEED = 2**31 - 1
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A shape in the plane: ("circle", (cx, cy, r)), ("box", (x0, y0, x1, y1)) or ("polygon", ((x, y), …))."""
+
+    kind: str
+    data: tuple
+    key: str  # where it was written, e.g. plan.obstacles[1]
+
+
+@dataclass(frozen=True)
+class Constraint:
+    text: str  # a DCML expression of the configurations and the parameters
+    low: float  # -inf when no min
+    high: float  # +inf when no max
+    key: str
+
+
+@dataclass(frozen=True)
+class PlanTable:
+    """The `[plan]` table as written (defaults filled in), not yet checked against a model."""
+
+    planner: str = DEFAULTS["planner"]
+    time_limit: float = DEFAULTS["time_limit"]
+    step: float = DEFAULTS["step"]
+    control_duration: tuple[int, int] = DEFAULTS["control_duration"]  # in propagation steps
+    goal_bias: float | None = None
+    seed: int | None = None
+    robot_radius: float = DEFAULTS["robot_radius"]
+    robot_points: tuple[tuple[str, str], ...] | None = None  # None: the plot's x and y
+    goal: dict[str, float] = field(default_factory=dict)  # configuration → value
+    tolerance: float = DEFAULTS["tolerance"]
+    heading_tolerance: float = DEFAULTS["heading_tolerance"]
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    actions: dict[str, tuple[float, float]] = field(default_factory=dict)
+    obstacles: tuple[Obstacle, ...] = ()
+    constraints: tuple[Constraint, ...] = ()
+
+
+def read(table: Mapping[str, Any], context: Any) -> PlanTable:
+    """The reader `scenario.loads` calls with the `[plan]` table and its `Context`."""
+    context.keys(table, "plan", KEYS)
+    values: dict[str, Any] = {}
+    if "planner" in table:
+        values["planner"] = context.choice(table["planner"], "plan.planner", PLANNERS)
+    if "time_limit" in table:
+        values["time_limit"] = context.positive(table["time_limit"], "plan.time_limit", "time_limit = 5")
+    if "step" in table:
+        values["step"] = context.positive(table["step"], "plan.step", "step = 0.1")
+    if "control_duration" in table:
+        values["control_duration"] = _duration(context, table["control_duration"])
+    if "goal_bias" in table:
+        bias = context.number(table["goal_bias"], "plan.goal_bias", "goal_bias = 0.05")
+        if not 0 <= bias <= 1:
+            raise context.fail("plan.goal_bias", f"must lie in [0, 1], not {bias:g}", "write e.g. goal_bias = 0.05")
+        values["goal_bias"] = bias
+    if "seed" in table:
+        values["seed"] = context.integer(table["seed"], "plan.seed", 0, MAX_SEED, "seed = 1")
+    if "robot_radius" in table:
+        radius = context.number(table["robot_radius"], "plan.robot_radius", "robot_radius = 0.2")
+        if radius < 0:
+            raise context.fail(
+                "plan.robot_radius", f"must be 0 or more, not {radius:g}", "write e.g. robot_radius = 0.2"
+            )
+        values["robot_radius"] = radius
+    if "robot_points" in table:
+        values["robot_points"] = _points(context, table["robot_points"])
+    if "goal" in table:
+        values.update(_goal(context, table["goal"]))
+    if "bounds" in table:
+        values["bounds"] = _intervals(context, table["bounds"], "plan.bounds", "x_front = [-1, 6]")
+    if "actions" in table:
+        values["actions"] = _intervals(context, table["actions"], "plan.actions", "u_l = [-5, 5]")
+    if "obstacles" in table:
+        values["obstacles"] = tuple(_obstacles(context, table["obstacles"]))
+    if "constraints" in table:
+        values["constraints"] = tuple(_constraints(context, table["constraints"]))
+    return PlanTable(**values)
+
+
+def _table(context: Any, value: Any, key: str, example: str) -> Mapping[str, Any]:
+    if not isinstance(value, dict):
+        raise context.fail(key, "must be a table", f"write it as a [{key}] header with e.g. {example}")
+    return value
+
+
+def _array(context: Any, value: Any, key: str, example: str) -> list[Any]:
+    if not isinstance(value, list):
+        raise context.fail(key, "must be an array", f"write e.g. {example}")
+    return value
+
+
+def _duration(context: Any, value: Any) -> tuple[int, int]:
+    key, example = "plan.control_duration", "control_duration = [1, 10]"
+    items = _array(context, value, key, example)
+    if len(items) != 2:
+        raise context.fail(key, f"needs two integers (min, max), not {len(items)} values", f"write e.g. {example}")
+    low = context.integer(items[0], f"{key}[0]", 1, 1_000_000, example)
+    high = context.integer(items[1], f"{key}[1]", 1, 1_000_000, example)
+    if low > high:
+        raise context.fail(key, f"the minimum {low} is larger than the maximum {high}", f"write e.g. {example}")
+    return low, high
+
+
+def _points(context: Any, value: Any) -> tuple[tuple[str, str], ...]:
+    key, example = "plan.robot_points", 'robot_points = [["x_front", "y_front"], ["x_rear", "y_rear"]]'
+    items = _array(context, value, key, example)
+    if not items:
+        raise context.fail(key, "is empty", f"name at least one pair of configurations: {example}")
+    pairs = []
+    for i, pair in enumerate(items):
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise context.fail(f"{key}[{i}]", "must be a pair of configuration names", f"write e.g. {example}")
+        pairs.append(tuple(context.string(name, f"{key}[{i}]", example) for name in pair))
+    return tuple(pairs)  # type: ignore[return-value]
+
+
+def _goal(context: Any, value: Any) -> dict[str, Any]:
+    goal = _table(context, value, "plan.goal", "x = 4, y = 0, tolerance = 0.2")
+    found: dict[str, Any] = {"goal": {}}
+    for name, item in goal.items():
+        key = f"plan.goal.{name}"
+        if name in GOAL_KEYS:
+            found[name] = context.positive(item, key, f"{name} = 0.2")
+        else:
+            found["goal"][name] = context.number(item, key, f"{name} = 1.5")
+    if not found["goal"]:
+        raise context.fail("plan.goal", "names no configuration", "give the goal's values, e.g. x = 4, y = 0")
+    return found
+
+
+def _intervals(context: Any, value: Any, key: str, example: str) -> dict[str, tuple[float, float]]:
+    table = _table(context, value, key, example)
+    intervals = {}
+    for name, item in table.items():
+        where = f"{key}.{name}"
+        items = _array(context, item, where, example)
+        if len(items) != 2:
+            raise context.fail(
+                where, f"needs two numbers (low, high), not {len(items)} values", f"write e.g. {example}"
+            )
+        low = context.number(items[0], f"{where}[0]", example)
+        high = context.number(items[1], f"{where}[1]", example)
+        if not low < high:
+            raise context.fail(
+                where, f"the low end {low:g} is not below the high end {high:g}", f"write e.g. {example}"
+            )
+        intervals[name] = (low, high)
+    return intervals
+
+
+def _obstacles(context: Any, value: Any) -> list[Obstacle]:
+    example = "[[plan.obstacles]] circle = [2, 0.5, 0.3]  (or box = [x0, y0, x1, y1], polygon = [[x, y], …])"
+    items = _array(context, value, "plan.obstacles", example)
+    found = []
+    for i, entry in enumerate(items):
+        key = f"plan.obstacles[{i}]"
+        if not isinstance(entry, dict):
+            raise context.fail(key, "must be a table", f"write each obstacle as {example}")
+        context.keys(entry, key, SHAPES)
+        shapes = [s for s in SHAPES if s in entry]
+        if len(shapes) != 1:
+            raise context.fail(key, "must give exactly one shape: circle, box or polygon", f"write e.g. {example}")
+        kind = shapes[0]
+        found.append(Obstacle(kind, _shape(context, kind, entry[kind], f"{key}.{kind}"), key))
+    return found
+
+
+def _shape(context: Any, kind: str, value: Any, key: str) -> tuple:
+    if kind == "polygon":
+        example = "polygon = [[0, 0], [1, 0], [0.5, 1]]"
+        corners = _array(context, value, key, example)
+        if len(corners) < 3:
+            raise context.fail(key, f"needs at least 3 corners, not {len(corners)}", f"write e.g. {example}")
+        points = []
+        for j, corner in enumerate(corners):
+            if not isinstance(corner, list) or len(corner) != 2:
+                raise context.fail(f"{key}[{j}]", "must be a corner [x, y]", f"write e.g. {example}")
+            points.append(tuple(context.number(c, f"{key}[{j}]", example) for c in corner))
+        return tuple(points)
+    example = {
+        "circle": "circle = [2, 0.5, 0.3]  (centre x, y, radius)",
+        "box": "box = [1, -1, 2, -0.2]  (x0, y0, x1, y1)",
+    }[kind]
+    numbers = _array(context, value, key, example)
+    if len(numbers) != (3 if kind == "circle" else 4):
+        raise context.fail(
+            key, f"needs {3 if kind == 'circle' else 4} numbers, not {len(numbers)}", f"write e.g. {example}"
+        )
+    data = tuple(context.number(v, f"{key}[{j}]", example) for j, v in enumerate(numbers))
+    if kind == "circle" and data[2] <= 0:
+        raise context.fail(key, f"the radius must be greater than 0, not {data[2]:g}", f"write e.g. {example}")
+    if kind == "box" and not (data[0] < data[2] and data[1] < data[3]):
+        raise context.fail(key, "the first corner must lie below and left of the second", f"write e.g. {example}")
+    return data
+
+
+def _constraints(context: Any, value: Any) -> list[Constraint]:
+    example = '[[plan.constraints]] expr = "hypot(x_front - x_rear, y_front - y_rear)", min = 0.45, max = 0.55'
+    items = _array(context, value, "plan.constraints", example)
+    found = []
+    for i, entry in enumerate(items):
+        key = f"plan.constraints[{i}]"
+        if not isinstance(entry, dict):
+            raise context.fail(key, "must be a table", f"write each constraint as {example}")
+        context.keys(entry, key, CONSTRAINT_KEYS)
+        if "expr" not in entry:
+            raise context.fail(f"{key}.expr", "missing", f"give the expression: {example}")
+        text = context.string(entry["expr"], f"{key}.expr", 'expr = "hypot(x, y)"')
+        if "min" not in entry and "max" not in entry:
+            raise context.fail(key, "gives neither min nor max", "bound the expression: min = 0.45, max = 0.55")
+        low = context.number(entry["min"], f"{key}.min", "min = 0.45") if "min" in entry else -float("inf")
+        high = context.number(entry["max"], f"{key}.max", "max = 0.55") if "max" in entry else float("inf")
+        if not low < high:
+            raise context.fail(key, f"min {low:g} is not below max {high:g}", "write e.g. min = 0.45, max = 0.55")
+        found.append(Constraint(text, low, high, key))
+    return found
