@@ -54,8 +54,8 @@ TABLES: dict[str, tuple[str, ...] | None] = {
 }
 #: Tables read by other commands: name → "module:function" of their reader, called as
 #: `reader(table, context)` with a `Context` to report errors through; the result is kept in
-#: `Scenario.tables`. `dcml plan` will add `"plan"` here.
-EXTENSIONS: dict[str, str] = {}
+#: `Scenario.tables`.
+EXTENSIONS: dict[str, str] = {"plan": "dcml.planning.table:read"}
 
 
 class ScenarioError(Exception):
@@ -482,6 +482,14 @@ def bind(scenario: Scenario, model: Any, *, plotting: bool = False) -> Setup:
         atol=scenario.atol,
         plot=plot,
     )
+
+
+def bind_start(scenario: Scenario, model: Any) -> tuple[dict[str, float], dict[str, float], dict[str, float]]:
+    """The parameters, the differential start and the algebraic start (computed; a given one must
+    agree): what a command without actions or an end time (`dcml plan`) binds."""
+    params = _bind_params(scenario, model)
+    x0, given_algebraic = _bind_initial(scenario, model)
+    return params, x0, _algebraic(scenario, model, params, x0, given_algebraic)
 
 
 def _kinds(model: Any) -> dict[str, str]:
