@@ -1,0 +1,97 @@
+"""The independent check of a plan: its controls simulated again from the start by the simulation
+layer (an adaptive Dormand–Prince integration with tight tolerances, not the planner's fixed RK4
+steps), and the simulated motion judged on its own — does it reach the goal, stay clear of every
+obstacle, keep every constraint and bound — and compared with the planner's path."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from .problem import Problem
+
+#: Points checked between two of the planner's steps.
+SUBSTEPS = 4
+
+
+@dataclass(frozen=True)
+class Check:
+    max_deviation: float  # the largest difference, over the planner's steps and configurations
+    reaches_goal: bool
+    clear_of_obstacles: bool
+    constraints_satisfied: bool  # the extra constraints and the bounds of the algebraic configurations
+    goal_distance: float  # of the simulated end (≤ the tolerance: reached)
+    first_problem: str | None  # the first failure, with its time
+
+    @property
+    def passed(self) -> bool:
+        return self.reaches_goal and self.clear_of_obstacles and self.constraints_satisfied
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "passed": self.passed,
+            "max_deviation": self.max_deviation,
+            "reaches_goal": self.reaches_goal,
+            "clear_of_obstacles": self.clear_of_obstacles,
+            "constraints_satisfied": self.constraints_satisfied,
+            "goal_distance": self.goal_distance,
+            "first_problem": self.first_problem,
+        }
+
+
+def schedule(problem: Problem, controls: list[tuple[list[float], float]]) -> list[tuple[float, dict[str, float]]]:
+    """The controls as the simulation layer's piecewise-constant schedule [(until, {action: value})]."""
+    step = problem.table.step
+    pieces, steps = [], 0
+    for values, duration in controls:
+        steps += max(1, round(duration / step))
+        pieces.append((steps * step, dict(zip(problem.action_names, values, strict=True))))
+    return pieces
+
+
+def check(problem: Problem, controls: list[tuple[list[float], float]], states: list[list[float]]) -> Check:
+    """Simulate `controls` again and judge the result; `states` are the planner's differential
+    configurations at every propagation step."""
+    from ..simulation import simulate
+
+    if not controls:
+        return Check(0.0, problem.reaches(problem.start), True, True, problem.goal_distance(problem.start), None)
+    pieces = schedule(problem, controls)
+    t_end = pieces[-1][0]
+    total = round(t_end / problem.table.step)
+    times = [min(t_end, k * problem.table.step / SUBSTEPS) for k in range(total * SUBSTEPS + 1)]
+    x0 = {problem.config_names[i]: problem.start[i] for i in problem.differential}
+    trajectory = simulate(
+        problem.model,
+        x0,
+        pieces,
+        t_end,
+        params=problem.params,
+        method="RK45",
+        rtol=1e-10,
+        atol=1e-12,
+        outputs=times,
+        engine="auto",
+    )
+    deviation = 0.0
+    for k, planned in enumerate(states[: total + 1]):
+        row = trajectory.y[k * SUBSTEPS]
+        for value, i in zip(planned, problem.differential, strict=True):
+            gap = value - row[i]
+            deviation = max(deviation, abs(math.remainder(gap, 2 * math.pi) if problem.periodic[i] else gap))
+    clear = constraints = True
+    first = None
+    for t, row in zip(trajectory.t, trajectory.y, strict=True):
+        y = [float(v) for v in row]
+        hit, broken = problem.collision(y), problem.outside(y) or problem.broken(y)
+        if hit or broken:
+            first = first or f"t = {t:.3f} s: {hit or broken}"
+        clear = clear and hit is None
+        constraints = constraints and broken is None
+    end = [float(v) for v in trajectory.y[-1]]
+    distance = problem.goal_distance(end)
+    reaches = distance <= problem.table.tolerance
+    if not reaches and first is None:
+        first = f"the simulated end is {distance:.3g} from the goal (tolerance {problem.table.tolerance:g})"
+    return Check(deviation, reaches, clear, constraints, distance, first)

@@ -1,0 +1,107 @@
+"""A plan as plain data: what the planner found, the path with every configuration, the controls,
+and the independent check. `to_csv`, `summary` (for JSON) and `plot`."""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+from .check import Check
+
+
+@dataclass
+class PlanResult:
+    """`solved`: OMPL found an exact solution and the independent check passed (an approximate or
+    unchecked path is never reported as solved). `path` holds every configuration (algebraic ones
+    computed) at each of the planner's propagation steps, `times` their times; `controls` the
+    action values with their durations [s]. `stopped`: the caller stopped the planner before its
+    time limit (the best path found so far is kept)."""
+
+    model_name: str
+    planner: str
+    status: str  # OMPL's word: "Exact solution", "Approximate solution", "Timeout", …
+    exact: bool
+    check: Check
+    time: float  # spent solving [s]
+    propagations: int
+    tree_size: int
+    path_length: float  # in the plane, along the path's steps (nan without a plane)
+    goal_distance: float  # of the planner's last state
+    engine: str  # the propagator: "native" or "python"
+    seed: int | None
+    stopped: bool
+    config_names: tuple[str, ...]
+    action_names: tuple[str, ...]
+    times: list[float]
+    path: list[list[float]]
+    controls: list[tuple[dict[str, float], float]]
+    #: what the plot draws besides the path: the problem and the tree's edges in the plane
+    drawing: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def solved(self) -> bool:
+        return self.exact and self.check.passed
+
+    def __getitem__(self, name: str) -> list[float]:
+        """A column of the path by name: `t` or a configuration."""
+        if name == "t":
+            return list(self.times)
+        return [row[self.config_names.index(name)] for row in self.path]
+
+    def actions_at(self, k: int) -> list[float]:
+        """The actions applied from the path's k-th step on (the last control's at the end)."""
+        step_end = 0.0
+        for values, duration in self.controls:
+            step_end += duration
+            if self.times[k] < step_end - 1e-9:
+                return [values[a] for a in self.action_names]
+        return [self.controls[-1][0][a] for a in self.action_names] if self.controls else []
+
+    def csv_text(self) -> str:
+        """Header (t, every configuration, every action) and one row per step, all digits."""
+        out = io.StringIO()
+        out.write(",".join(("t", *self.config_names, *self.action_names)) + "\n")
+        for k, (t, row) in enumerate(zip(self.times, self.path, strict=True)):
+            actions = self.actions_at(k) or [math.nan] * len(self.action_names)
+            out.write(",".join(repr(float(v)) for v in (t, *row, *actions)) + "\n")
+        return out.getvalue()
+
+    def to_csv(self, target: str | os.PathLike[str] | io.TextIOBase) -> None:
+        """Write `csv_text()` to a stream, or replace the file at a path atomically."""
+        if isinstance(target, str | os.PathLike):
+            from ..simulation.plot import save
+
+            save(target, self.csv_text().encode("utf-8"))
+        else:
+            target.write(self.csv_text())
+
+    def summary(self) -> dict[str, Any]:
+        """Plain data for JSON: the planner's figures, the check, the controls."""
+        return {
+            "model": self.model_name,
+            "planner": self.planner,
+            "solved": self.solved,
+            "exact": self.exact,
+            "status": self.status,
+            "stopped": self.stopped,
+            "time": self.time,
+            "propagations": self.propagations,
+            "tree_size": self.tree_size,
+            "path_length": None if math.isnan(self.path_length) else self.path_length,
+            "duration": self.times[-1] if self.times else 0.0,
+            "goal_distance": self.goal_distance,
+            "engine": self.engine,
+            "seed": self.seed,
+            "steps": max(0, len(self.path) - 1),
+            "controls": [{"duration": d, **values} for values, d in self.controls],
+            "check": self.check.summary(),
+        }
+
+    def plot(self, path: str | os.PathLike[str], **options: Any) -> Any:
+        """Draw the plan (see `dcml.planning.plot`) into a .png or .svg, replaced atomically."""
+        from . import plot
+
+        return plot.plot_plan(self, path, **options)

@@ -1,0 +1,143 @@
+"""`plan_scenario`: read a scenario, check it against its model, plan with OMPL, check the plan by
+simulating it again, and give a `PlanResult`."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from ..simulation import scenario as scenarios
+from .errors import PlanError
+from .result import PlanResult
+from .table import PLANNERS
+
+
+def load(
+    scenario_path: str | os.PathLike[str],
+    model_name: str | None = None,
+    shown: str | None = None,
+) -> tuple[scenarios.Scenario, Any]:
+    """The scenario and its model (ScenarioError for a mistake in either, OSError if unreadable)."""
+    import dcml
+
+    scenario = scenarios.read(scenario_path, shown)
+    if model_name is not None:
+        scenario = scenarios.override(scenario, model_name=model_name)
+    path = scenarios.locate_model(scenario)
+    document = dcml.load(path)
+    errors = [d for d in document.diagnostics if d.is_error]
+    if errors:
+        first = errors[0]
+        raise scenarios.ScenarioError(
+            f"{path}:{first.span.line + 1}:{first.span.column + 1}",
+            None,
+            first.message,
+            "fix the model first (dcml check)",
+        )
+    return scenario, scenarios.choose_model(scenario, list(document.models), str(path))
+
+
+def plan_scenario(
+    scenario_path: str | os.PathLike[str],
+    *,
+    model_name: str | None = None,
+    planner: str | None = None,
+    time_limit: float | None = None,
+    seed: int | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    progress: Callable[[float, str], None] | None = None,
+    engine: str = "auto",
+) -> PlanResult:
+    """See `dcml.planning.plan_scenario`; `engine`: the propagator ("auto", "native", "python")."""
+    from . import problem as problems
+    from . import solve as solving
+    from .check import check
+    from .propagator import Stepper
+
+    solving.ompl()  # OMPL missing: say so before any work
+    scenario, model = load(scenario_path, model_name)
+    problem = problems.bind(scenario, model)
+    table = problem.table
+    planner = table.planner if planner is None else planner
+    if planner not in PLANNERS:
+        raise PlanError(f"unknown planner `{planner}`; choose one of {', '.join(PLANNERS)}")
+    limit = table.time_limit if time_limit is None else float(time_limit)
+    if not (math.isfinite(limit) and limit > 0):
+        raise PlanError(f"the time limit must be a number of seconds > 0, not {time_limit}")
+    chosen_seed = table.seed if seed is None else seed
+    if chosen_seed is not None:
+        solving.seed(chosen_seed)
+    stepper = Stepper(model, problem.params, engine)
+    stopped = [False]
+
+    def stop() -> bool:
+        if should_stop is not None and should_stop():
+            stopped[0] = True
+        return stopped[0]
+
+    solution = solving.solve(problem, stepper, planner, limit, stop, progress)
+    propagations = stepper.count
+    verdict = check(problem, solution.controls, solution.states)
+    full = [stepper.full(z) for z in solution.states] or [list(problem.start)]
+    times = [k * table.step for k in range(len(full))]
+    return PlanResult(
+        model_name=model.name,
+        planner=planner,
+        status=solution.status,
+        exact=solution.exact,
+        check=verdict,
+        time=solution.time,
+        propagations=propagations,
+        tree_size=solution.tree_size,
+        path_length=_length(problem, full),
+        goal_distance=solution.goal_distance,
+        engine=stepper.engine,
+        seed=chosen_seed,
+        stopped=stopped[0],
+        config_names=problem.config_names,
+        action_names=problem.action_names,
+        times=times,
+        path=full,
+        controls=[(dict(zip(problem.action_names, v, strict=True)), d) for v, d in solution.controls],
+        drawing=_drawing(problem, scenario, stepper, solution.tree, full),
+    )
+
+
+def _length(problem: Any, full: list[list[float]]) -> float:
+    if problem.plane is None:
+        return math.nan
+    ix, iy = problem.plane
+    return sum(math.hypot(b[ix] - a[ix], b[iy] - a[iy]) for a, b in itertools.pairwise(full))
+
+
+def _drawing(problem: Any, scenario: scenarios.Scenario, stepper: Any, tree: list, full: list) -> dict[str, Any]:
+    """What the plot needs besides the path, as plain data."""
+    plane = problem.plane or problem.points[0]
+    ix, iy = plane
+    edges = []
+    for a, b in tree:
+        fa, fb = stepper.full(a), stepper.full(b)
+        edges.append(((fa[ix], fa[iy]), (fb[ix], fb[iy])))
+    names = problem.config_names
+    return {
+        "plane": (names[ix], names[iy]),
+        "heading": None if problem.heading is None else names[problem.heading],
+        "points": [(names[a], names[b]) for a, b in problem.points],
+        "radius": problem.table.robot_radius,
+        "obstacles": [(o.kind, o.data) for o in problem.table.obstacles],
+        "goal": {names[i]: v for i, v in problem.goal},
+        "tolerance": problem.table.tolerance,
+        "constraints": [(c.text, c.low, c.high) for c, _ in problem.constraints],
+        "constraint_values": [[value(y) for y in full] for _, value in problem.constraints],
+        "tree": edges,
+        "periodic": [n for n, p in zip(names, problem.periodic, strict=True) if p],
+        "title": scenario.plot.title,
+        "size": scenario.plot.size,
+        "dpi": scenario.plot.dpi,
+        "arrows": scenario.plot.arrows,
+        "source": str(Path(scenario.source)),
+    }
