@@ -37,8 +37,9 @@ MAY_IMPORT: dict[str, set[str]] = {
     "codegen": {"dcml", "language", "symbolic"},
     "numeric": {"dcml", "language", "symbolic", "codegen"},
     "simulation": {"dcml", "language", "symbolic", "codegen", "numeric"},
+    "planning": {"dcml", "language", "symbolic", "codegen", "numeric", "simulation"},
     "lsp": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric"},
-    "cli": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric", "simulation"},
+    "cli": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric", "simulation", "planning"},
     "dcml": {"language", "codegen"},
 }
 #: layer → the libraries beyond the standard library it may import.
@@ -49,6 +50,7 @@ LIBRARIES: dict[str, set[str]] = {
     "codegen": set(),
     "numeric": {"numpy"},
     "simulation": {"numpy", "scipy", "matplotlib"},
+    "planning": {"numpy", "matplotlib", "ompl"},
     "lsp": {"pygls", "lsprotocol"},
     "cli": set(),
     "dcml": set(),
