@@ -1,8 +1,9 @@
-"""`dcml generate FILE... --target java|python|c|cpp|all [--model NAME] [-o DIR] [--force]`.
+"""`dcml generate FILE... --target java|python|c|cpp|all [--with ADAPTER] [--model NAME] [-o DIR] [--force]`.
 
 Every FILE (or every `*.dcml` below a folder) is generated for the target; `--target all` writes
 each target under `DIR/<target>`. Everything is generated in memory first: nothing is written
 unless every file generates and no two files would write one output file with different code.
+`--with ompl` (cpp only) adds `<stem>_ompl.hpp` beside each header (`dcml.codegen.cpp_ompl`).
 
 Exit status: 0 written, 1 a document has errors, a name is unusable in the target, two sources
 would write one file, or a hand-written (or hand-edited) file is in the way; 2 usage or I/O error,
@@ -15,7 +16,7 @@ import argparse
 import sys
 from pathlib import Path, PurePosixPath
 
-from ..codegen.targets import TARGETS
+from ..codegen.targets import ADAPTERS, TARGETS
 from ..language import Analyzer, decode
 from .files import STDIN, UsageError, expand, read
 from .report import FileReport, write
@@ -36,6 +37,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         required=True,
         choices=(*TARGETS, ALL),
         help="language to generate; `all`: every target, each under DIR/<target>",
+    )
+    parser.add_argument(
+        "--with",
+        dest="adapters",
+        action="append",
+        default=[],
+        choices=tuple(ADAPTERS),
+        metavar="ADAPTER",
+        help="also generate an adapter: " + "; ".join(f"{a} (--target {', '.join(t)})" for a, t in ADAPTERS.items()),
     )
     parser.add_argument("--model", "-m", help="only this model (default: every model of the file; one FILE only)")
     parser.add_argument("-o", "--output", default=".", metavar="DIR", help="output folder (default: .)")
@@ -60,6 +70,11 @@ def run(args: argparse.Namespace) -> int:
     if args.model is not None and len(paths) != 1:
         return _fail("--model takes one FILE", 2)
     targets = TARGETS if args.target == ALL else (args.target,)
+    adapters = tuple(dict.fromkeys(args.adapters))
+    for adapter in adapters:
+        if args.target not in ADAPTERS[adapter]:
+            allowed = " or ".join(f"--target {t}" for t in ADAPTERS[adapter])
+            return _fail(f"--with {adapter} is an adapter of {allowed} only; use {allowed}", 2)
 
     plan: dict[str, tuple[str, str]] = {}  # output path → (text, source shown to the user)
     failed = False
@@ -81,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
         name = None if path == STDIN else Path(path).name
         for target in targets:
             try:
-                files = generate(document, target, args.model, source=name)
+                files = generate(document, target, args.model, source=name, adapters=adapters)
             except GenerationError as e:
                 _report(source.path, e)
                 failed = True

@@ -1,0 +1,323 @@
+"""The cpp target's OMPL adapter (`dcml generate --target cpp --with ompl`).
+
+A small C++ planner, compiled with g++ against Debian's libompl-dev (OMPL 1.5), plans the
+differential drive (an open square) and BART (an open corridor) with control-based RRT over the
+generated `<stem>_ompl.hpp`, and checks each solution: exact, within the time limit, its final
+state within the goal tolerance, every state inside the bounds, and every segment reproduced by
+integrating the generated model class itself with Boost.Odeint (not through the adapter). The
+examples have no limits on their positions, which a planner needs: the test gives them limits
+in a copy. Also the generator's refusals (`--with` with no limits, an unknown adapter, another
+target) and the marker rule for the new file.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import textwrap
+from dataclasses import dataclass
+from pathlib import Path
+
+import dcml
+import pytest
+from dcml_test_helpers import EXAMPLES, clean_env
+from test_codegen_harness import require
+
+OMPL_INCLUDE = Path("/usr/include/ompl-1.5")
+EIGEN_INCLUDE = Path("/usr/include/eigen3")
+COMPILE = ["g++", "-std=c++17", "-O1", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+LIBRARIES = ["-isystem", str(OMPL_INCLUDE), "-isystem", str(EIGEN_INCLUDE), "-lompl"]
+RUNS = 3  # plans per model, each with its own seed (OMPL seeds once per process)
+LINE = re.compile(r"^plan (?P<fields>.*)$", re.M)
+
+
+def dcml_generate(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "dcml.cli.main", "generate", *args],
+        capture_output=True,
+        text=True,
+        env=clean_env(),
+        check=False,
+    )
+
+
+def with_limits(path: Path, limits: dict[str, tuple[float, float]]) -> str:
+    """The document at `path` with `in [lo, hi]` written after each named declaration."""
+    text = path.read_text(encoding="utf-8")
+    (model,) = dcml.load(path).models
+    at = {d.name: model.absolute(d.span).end_offset for d in model.configs if d.name in limits}
+    assert set(at) == set(limits), f"{path.name} declares no {set(limits) - set(at)}"
+    for name in sorted(at, key=at.get, reverse=True):
+        lo, hi = limits[name]
+        text = f"{text[: at[name]]} in [{lo}, {hi}]{text[at[name] :]}"
+    return text
+
+
+# -- the generator's refusals and the marker rule ---------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("example", "unbounded", "line"),
+    [("differential-drive.dcml", ["x", "y"], 15), ("bart.dcml", ["x_front", "y_front", "x_rear", "y_rear"], 19)],
+)
+def test_an_unbounded_differential_configuration_is_refused_at_its_declaration(tmp_path, example, unbounded, line):
+    result = dcml_generate(str(EXAMPLES / example), "--target", "cpp", "--with", "ompl", "-o", str(tmp_path))
+    assert result.returncode == 1, result.stderr
+    first = result.stderr.splitlines()[0]
+    assert first.startswith(f"{EXAMPLES / example}:{line}:"), first
+    assert ", ".join(f"`{n}`" for n in unbounded) in first
+    assert "`in [lo, hi]`" in first
+    assert "`theta`" not in first  # periodic: its range is its bound; BART's x, y are algebraic
+    assert not list(tmp_path.iterdir()), "nothing is written when the adapter is refused"
+
+
+def test_an_unbounded_action_is_refused_by_name(tmp_path):
+    source = tmp_path / "m.dcml"
+    source.write_text("BEGIN M\nACTION : v in [-1, 1], w;\nCONFIG : x in [0, 1];\nd(x) = v + w;\nEND;\n")
+    result = dcml_generate(str(source), "--target", "cpp", "--with", "ompl", "-o", str(tmp_path / "out"))
+    assert result.returncode == 1
+    assert result.stderr.startswith(f"{source}:2:")
+    assert "`w` has none" in result.stderr and "`v`" not in result.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_with_an_unknown_adapter_is_a_usage_error_naming_the_valid_ones(tmp_path):
+    result = dcml_generate(str(EXAMPLES / "bart.dcml"), "--target", "cpp", "--with", "ros", "-o", str(tmp_path))
+    assert result.returncode == 2
+    assert "--with" in result.stderr and "'ompl'" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize("target", ["c", "java", "python", "all"])
+def test_with_ompl_on_another_target_is_a_usage_error_with_the_fix(tmp_path, target):
+    result = dcml_generate(str(EXAMPLES / "bart.dcml"), "--target", target, "--with", "ompl", "-o", str(tmp_path))
+    assert result.returncode == 2
+    assert "--with ompl" in result.stderr and "use --target cpp" in result.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_the_adapter_is_a_marked_file_beside_the_header_and_never_overwrites_an_edit(tmp_path):
+    source = tmp_path / "differential-drive.dcml"
+    source.write_text(with_limits(EXAMPLES / "differential-drive.dcml", {"x": (0, 4), "y": (0, 4)}))
+    out = tmp_path / "out"
+    args = (str(source), "--target", "cpp", "--with", "ompl", "-o", str(out))
+    first = dcml_generate(*args)
+    assert first.returncode == 0, first.stderr
+    header, adapter = out / "differential_drive.hpp", out / "differential_drive_ompl.hpp"
+    assert first.stdout.split() == [str(header), str(adapter)]
+    assert dcml.codegen.is_marked(adapter.read_text().partition("\n")[0])
+    assert '#include "differential_drive.hpp"' in adapter.read_text()
+    assert dcml_generate(*args).returncode == 0  # unchanged: rewritten as is
+
+    adapter.write_text(adapter.read_text() + "// mine\n")
+    refused = dcml_generate(*args)
+    assert refused.returncode == 1
+    assert str(adapter) in refused.stderr and "edited by hand" in refused.stderr
+    assert adapter.read_text().endswith("// mine\n")
+    without = dcml_generate(str(source), "--target", "cpp", "-o", str(out))  # the adapter only on request
+    assert without.returncode == 0 and without.stdout.split() == [str(header)]
+
+
+# -- the C++ planner ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Problem:
+    example: str
+    stem: str
+    cls: str
+    #: Limits the test gives the model's unbounded differential configurations (the world).
+    limits: dict[str, tuple[float, float]]
+    #: Start: differential configurations in the adapter's order.
+    start: tuple[float, ...]
+    #: The goal: a disc around (gx, gy) in the configurations with these indices (algebraic allowed).
+    goal_indices: tuple[int, int]
+    goal: tuple[float, float]
+    tolerance: float
+    time_limit: float
+
+
+PROBLEMS = [
+    Problem(
+        "differential-drive.dcml",
+        "differential_drive",
+        "robotics::models::DifferentialDrive",
+        {"x": (0.0, 4.0), "y": (0.0, 4.0)},  # an open square
+        (0.5, 0.5, 0.0),
+        (0, 1),
+        (3.5, 3.5),
+        0.25,
+        20.0,
+    ),
+    Problem(
+        "bart.dcml",
+        "bart",
+        "robotics::models::Bart",
+        {"x_front": (-1.0, 6.0), "y_front": (-1.0, 1.0), "x_rear": (-1.0, 6.0), "y_rear": (-1.0, 1.0)},  # a corridor
+        (0.25, 0.0, 0.0, -0.25, 0.0, 0.0),  # x_front, y_front, phi_front, x_rear, y_rear, phi_rear
+        (0, 1),  # Bart's x, y: algebraic, the midpoint of the two units
+        (4.5, 0.0),
+        0.3,
+        30.0,
+    ),
+]
+
+PLANNER = r"""
+#include "{stem}_ompl.hpp"
+
+#include <boost/numeric/odeint.hpp>
+#include <ompl/base/ScopedState.h>
+#include <ompl/base/goals/GoalRegion.h>
+#include <ompl/control/SimpleSetup.h>
+#include <ompl/control/planners/rrt/RRT.h>
+#include <ompl/util/Console.h>
+#include <ompl/util/RandomNumbers.h>
+#include <ompl/util/Time.h>
+
+#include <cmath>
+#include <cstdio>
+
+namespace ob = ompl::base;
+namespace oc = ompl::control;
+using Model = {cls};
+using A = dcml_ompl::Adapter<Model>;
+
+constexpr double STEP = 0.125;          // propagation step (exact in binary: segments re-integrate exactly)
+constexpr double INTEGRATION = 0.03125; // the ODE solver's step
+
+// A disc in two configurations of the whole vector (algebraic ones computed by the adapter).
+class Disc : public ob::GoalRegion {{
+public:
+    Disc(const ob::SpaceInformationPtr &si, const Model &model) : ob::GoalRegion(si), model_(model) {{
+        setThreshold({tolerance});
+    }}
+    double distanceGoal(const ob::State *state) const override {{
+        const auto y = A::configurations(model_, state);
+        return std::hypot(y[{gi}] - {gx}, y[{gj}] - {gy});
+    }}
+private:
+    Model model_;
+}};
+
+// The largest difference between the path's states and the generated class integrated directly.
+double deviation(const Model &model, const oc::PathControl &path) {{
+    double worst = 0.0;
+    for (std::size_t k = 0; k + 1 < path.getStateCount(); ++k) {{
+        Model at = model;
+        const double *u = path.getControl(k)->as<oc::RealVectorControlSpace::ControlType>()->values;
+        Model::action_type actions{{}};
+        std::copy(u, u + Model::action_dimension, actions.begin());
+        at.set_action(actions);
+        Model::state_type y = A::configurations(model, path.getState(k));
+        const int steps = static_cast<int>(std::lround(path.getControlDuration(k) / INTEGRATION));
+        boost::numeric::odeint::runge_kutta4<Model::state_type> stepper;
+        for (int n = 0; n < steps; ++n)
+            stepper.do_step(at, y, n * INTEGRATION, INTEGRATION);
+        at.project(y);
+        const double *q = path.getState(k + 1)->as<ob::RealVectorStateSpace::StateType>()->values;
+        for (std::size_t i = 0; i < A::dimension; ++i)
+            worst = std::max(worst, std::abs(y[A::DIFFERENTIAL[i]] - q[i]));
+    }}
+    return worst;
+}}
+
+int main() {{
+    ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+    ompl::RNG::setSeed(20261216);
+    const Model model;
+    for (int run = 0; run < {runs}; ++run) {{
+        auto space = A::state_space();
+        oc::SimpleSetup ss(A::control_space(space));
+        const oc::SpaceInformationPtr si = ss.getSpaceInformation();
+        ss.setStatePropagator(A::state_propagator(si, model, INTEGRATION));
+        ss.setStateValidityChecker([si](const ob::State *s) {{ return si->satisfiesBounds(s); }});
+        si->setPropagationStepSize(STEP);
+        si->setMinMaxControlDuration(1, 8);
+        ob::ScopedState<> start(space);
+        const double values[] = {{{start}}};
+        for (std::size_t i = 0; i < A::dimension; ++i)
+            start[i] = values[i];
+        ss.setStartState(start);
+        auto goal = std::make_shared<Disc>(si, model);
+        ss.setGoal(goal);
+        ss.setPlanner(std::make_shared<oc::RRT>(si));
+        const ompl::time::point began = ompl::time::now();
+        const ob::PlannerStatus status = ss.solve({time_limit});
+        const double seconds = ompl::time::seconds(ompl::time::now() - began);
+        const bool exact = status == ob::PlannerStatus::EXACT_SOLUTION && ss.haveExactSolutionPath();
+        double distance = -1.0, worst = -1.0;
+        bool inside = false;
+        std::size_t states = 0;
+        if (ss.haveSolutionPath()) {{
+            const oc::PathControl &path = ss.getSolutionPath();
+            states = path.getStateCount();
+            distance = goal->distanceGoal(path.getState(states - 1));
+            inside = true;
+            for (std::size_t k = 0; k < states; ++k)
+                inside = inside && si->satisfiesBounds(path.getState(k));
+            worst = deviation(model, path);
+        }}
+        std::printf("plan run=%d exact=%d seconds=%.3f states=%zu distance=%.6g inside=%d deviation=%.3g\n", run,
+                    exact ? 1 : 0, seconds, states, distance, inside ? 1 : 0, worst);
+    }}
+    return 0;
+}}
+"""
+
+
+def have_ompl() -> bool:
+    return (OMPL_INCLUDE / "ompl/control/ODESolver.h").is_file() and EIGEN_INCLUDE.is_dir()
+
+
+@pytest.fixture(scope="module")
+def planners(tmp_path_factory) -> dict[str, subprocess.Popen]:
+    """Each problem's planner, generated and compiled (in parallel), then started."""
+    require(have_ompl(), "libompl-dev (OMPL 1.5 headers with Eigen)")
+    root = tmp_path_factory.mktemp("ompl")
+    compiling = {}
+    for problem in PROBLEMS:
+        source = root / problem.example
+        source.write_text(with_limits(EXAMPLES / problem.example, problem.limits), encoding="utf-8")
+        generated = dcml_generate(str(source), "--target", "cpp", "--with", "ompl", "-o", str(root))
+        assert generated.returncode == 0, generated.stderr
+        program = root / f"plan_{problem.stem}.cpp"
+        program.write_text(
+            textwrap.dedent(PLANNER).format(
+                stem=problem.stem,
+                cls=problem.cls,
+                tolerance=problem.tolerance,
+                gi=problem.goal_indices[0],
+                gj=problem.goal_indices[1],
+                gx=problem.goal[0],
+                gy=problem.goal[1],
+                start=", ".join(map(str, problem.start)),
+                time_limit=problem.time_limit,
+                runs=RUNS,
+            )
+        )
+        binary = root / f"plan_{problem.stem}"
+        command = [*COMPILE, "-I", str(root), str(program), "-o", str(binary), *LIBRARIES]
+        compiling[problem.stem] = (subprocess.Popen(command, stderr=subprocess.PIPE, text=True), binary)
+    started = {}
+    for stem, (process, _binary) in compiling.items():
+        _, errors = process.communicate(timeout=600)
+        assert process.returncode == 0, f"g++ failed on the {stem} planner:\n{errors[-4000:]}"
+    for stem, (_, binary) in compiling.items():  # one at a time: the two cores are shared
+        started[stem] = subprocess.run([str(binary)], capture_output=True, text=True, timeout=600, check=False)
+    return started
+
+
+@pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
+def test_rrt_plans_the_example_over_the_generated_adapter(planners, problem):
+    finished = planners[problem.stem]
+    assert finished.returncode == 0, finished.stderr
+    runs = [dict(f.split("=") for f in m["fields"].split()) for m in LINE.finditer(finished.stdout)]
+    assert len(runs) == RUNS, finished.stdout
+    for run in runs:
+        assert run["exact"] == "1", f"no exact solution within {problem.time_limit} s: {run}"
+        assert float(run["seconds"]) <= problem.time_limit + 1.0, run
+        assert int(run["states"]) >= 2, run
+        assert 0.0 <= float(run["distance"]) <= problem.tolerance, run
+        assert run["inside"] == "1", f"a state of the path is outside the bounds: {run}"
+        assert 0.0 <= float(run["deviation"]) <= 1e-9, f"the path is not the model's trajectory: {run}"
