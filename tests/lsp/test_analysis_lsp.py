@@ -4,8 +4,10 @@ diagnostics, and an edited model never showing its old text's result.
 
 Most tests run a server with a fake "analysed" stage that blocks until the test releases it, so
 "pending" is a state the test holds, not a race: the answers that arrive while it is held were
-given while the analysis was pending (order of arrival, never wall time). The last tests run the
-real analysis layer."""
+given while the analysis was pending (order of arrival, never wall time). That server analyses on
+its stages thread (`analyses.IN_PROCESS`: the fallback when no child process can start); the child
+process itself is tested in test_analysis_process.py. The last tests run the real analysis layer
+(in the child)."""
 
 from __future__ import annotations
 
@@ -31,8 +33,10 @@ FAKE_SERVER = """
 import sys, threading
 from dataclasses import dataclass
 from dcml.language import facts
+from dcml.lsp import analyses
 from dcml.lsp.server import create_server
 
+analyses.IN_PROCESS = True  # the fake stage lives in this process
 gate = threading.Semaphore(0)
 started = []
 
