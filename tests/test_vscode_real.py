@@ -1,0 +1,243 @@
+"""The VS Code extension in real VS Code: code-server (VS Code's own workbench, served to a browser) with the
+.vsix built from this checkout, driven by Debian's chromium through puppeteer-core (tests/vscode_real/drive.mjs).
+The model with an error is opened; the test sees its diagnostic in the Problems panel, a hover, the completion
+list, the quick fix applied and saved, "DCML: Generate code…" writing files, and "DCML: Simulate" showing its plot
+when the extension has that command.
+
+code-server, Node 24 and puppeteer-core come from the npm registry into build/code-server
+(tests/vscode_real/install.sh; .ci/run calls it). Without them the test skips, and fails under
+DCML_REQUIRE_TOOLCHAINS=1. Screenshots and the driver's report go to build/vscode-real/.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import socket
+import subprocess
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+from test_editors_support import EXAMPLES, REPO, REQUIRED, TYPO, error_example, missing, require_server, require_tool
+from test_editors_vscode import GRAMMAR, VSCODE, manifest, npm
+
+HERE = REPO / "tests" / "vscode_real"
+INSTALL = HERE / "install.sh"
+DRIVER = HERE / "drive.mjs"
+CACHE = REPO / "build" / "code-server"
+OUT = REPO / "build" / "vscode-real"
+SCENARIO = "unicycle-slalom.toml"
+
+
+def toolchain() -> Path:
+    """The install cache, checked (CI: installed when missing); skips or fails without its tools."""
+    require_tool("npm", "Node 20 with npm")
+    require_tool("node", "Node 20 with npm")
+    if not Path("/usr/bin/chromium").is_file():
+        missing("Debian's chromium is not installed (apt-get install chromium)")
+    check = subprocess.run([str(INSTALL), "--check", str(CACHE)], capture_output=True, text=True)
+    if check.returncode != 0:
+        if not REQUIRED:
+            pytest.skip(f"{check.stderr.strip()} (about 3–6 minutes from the npm registry)")
+        proc = subprocess.run([str(INSTALL), str(CACHE)], capture_output=True, text=True, timeout=1200)
+        assert proc.returncode == 0, f"{INSTALL} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
+    return CACHE
+
+
+def build_vsix(root: Path) -> Path:
+    """The extension packaged from a copy of editors/vscode, as `make vsix` does (Node 20)."""
+    ignore = shutil.ignore_patterns("node_modules", "out", "syntaxes", "*.vsix")
+    ext = root / "editors" / "vscode"
+    shutil.copytree(VSCODE, ext, ignore=ignore)
+    (root / "grammar").mkdir()
+    shutil.copy2(GRAMMAR, root / "grammar")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("npm_")}
+    env.update({"npm_config_cache": str(root / "npm-cache"), "npm_config_update_notifier": "false", "CI": "true"})
+    npm(["ci", "--no-audit", "--no-fund"], ext, env)
+    npm(["run", "package", "--", "--out", "dcml.vsix"], ext, env)
+    return ext / "dcml.vsix"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def has_palette_command(title: str) -> bool:
+    """Whether the extension (this checkout's package.json) contributes "DCML: <title>"."""
+    commands = manifest()["contributes"]["commands"]
+    return any(c.get("category") == "DCML" and c["title"].rstrip("…") == title for c in commands)
+
+
+class CodeServer:
+    """code-server on 127.0.0.1 with its own user data, extensions, home and log; no marketplace."""
+
+    def __init__(self, cache: Path, root: Path) -> None:
+        node_bin = cache / "node" / "bin"
+        self.binary = cache / "node_modules" / ".bin" / "code-server"
+        self.node = node_bin / "node"
+        self.data, self.extensions, self.home = root / "data", root / "extensions", root / "home"
+        for folder in (self.data / "User", self.data / "Machine", self.extensions, self.home):
+            folder.mkdir(parents=True, exist_ok=True)
+        self.env = {k: v for k, v in os.environ.items() if not k.startswith(("npm_", "VSCODE_", "GIT_"))}
+        self.env.update({"PATH": f"{node_bin}{os.pathsep}{os.environ['PATH']}", "HOME": str(self.home)})
+        self.env.update({"XDG_CONFIG_HOME": str(root / "config"), "XDG_DATA_HOME": str(root / "xdg-data")})
+        self.env["EXTENSIONS_GALLERY"] = "{}"  # no marketplace: nothing is fetched from open-vsx
+        self.log = root / "code-server.log"
+        self.proc: subprocess.Popen | None = None
+
+    def dirs(self) -> list[str]:
+        return ["--user-data-dir", str(self.data), "--extensions-dir", str(self.extensions)]
+
+    def install(self, vsix: Path) -> str:
+        proc = subprocess.run(
+            [str(self.binary), *self.dirs(), "--install-extension", str(vsix), "--force"],
+            env=self.env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert proc.returncode == 0, f"--install-extension failed:\n{proc.stdout}\n{proc.stderr}"
+        listed = subprocess.run(
+            [str(self.binary), *self.dirs(), "--list-extensions", "--show-versions"],
+            env=self.env,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        return listed.stdout
+
+    def settings(self, values: dict) -> None:
+        # A machine-scoped setting (dcml.server.path) is read from the Machine settings in a remote window, which
+        # code-server's is; the rest from the User settings.
+        for scope in ("User", "Machine"):
+            (self.data / scope / "settings.json").write_text(json.dumps(values, indent=2), encoding="utf-8")
+
+    def start(self, workspace: Path) -> str:
+        port = free_port()
+        args = [f"--bind-addr=127.0.0.1:{port}", "--auth=none", "--disable-telemetry", "--disable-update-check"]
+        args += ["--disable-workspace-trust", "--disable-getting-started-override", "--ignore-last-opened"]
+        with self.log.open("w") as log:
+            self.proc = subprocess.Popen(
+                [str(self.binary), *args, *self.dirs(), str(workspace)],
+                env=self.env,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+            )
+        url = f"http://127.0.0.1:{port}"
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            assert self.proc.poll() is None, f"code-server exited {self.proc.returncode}:\n{self.output()}"
+            try:
+                with urllib.request.urlopen(f"{url}/healthz", timeout=2) as answer:
+                    if answer.status == 200:
+                        return f"{url}/?folder={workspace}"
+            except OSError:
+                time.sleep(0.3)
+        pytest.fail(f"code-server did not answer on {url} in 60 s:\n{self.output()}")
+
+    def output(self) -> str:
+        return self.log.read_text(encoding="utf-8", errors="replace")[-4000:] if self.log.is_file() else ""
+
+    def stop(self) -> None:
+        if self.proc and self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+
+def test_the_extension_in_real_vscode(tmp_path):
+    cache = toolchain()
+    server = require_server()
+    if Path(server[0]).name != "dcml-lsp":
+        missing("the `dcml-lsp` script is not installed beside the Python running the tests (pip install -e '.[lsp]')")
+    vsix = build_vsix(tmp_path / "build")
+
+    workspace = tmp_path / "workspace"
+    example = error_example(workspace)
+    shutil.copy2(EXAMPLES / SCENARIO, workspace / SCENARIO)
+    shutil.rmtree(OUT, ignore_errors=True)
+    OUT.mkdir(parents=True)
+
+    code = CodeServer(cache, tmp_path / "code-server")
+    installed = code.install(vsix)
+    assert "dcml.dcml@" in installed, installed
+    code.settings(
+        {
+            "dcml.server.path": server[0],
+            "security.workspace.trust.enabled": False,
+            "workbench.startupEditor": "none",
+            "workbench.tips.enabled": False,
+            "workbench.welcomePage.walkthroughs.openOnInstall": False,
+            "telemetry.telemetryLevel": "off",
+            "extensions.autoCheckUpdates": False,
+            "extensions.autoUpdate": False,
+            "update.mode": "none",
+            "chat.disableAIFeatures": True,
+            # Completion items from the server only, not words of the document.
+            "editor.wordBasedSuggestions": "off",
+            "editor.minimap.enabled": False,
+            "files.autoSave": "off",
+        }
+    )
+    simulate = has_palette_command("Simulate")
+    fix_line, fix_column = example.error_line + 1, example.error_columns[0] + 2
+    args = ["--file", example.path.name, "--puppeteer", str(cache), "--out", str(OUT), "--target", "python"]
+    args += ["--hover", "{}:{}".format(*(n + 1 for n in example.hover))]
+    args += ["--completion", "{}:{}".format(*(n + 1 for n in example.completion))]
+    args += ["--fix", f"{fix_line}:{fix_column}"]
+    args += ["--simulate"] if simulate else []
+    try:
+        url = code.start(workspace)
+        proc = subprocess.run(
+            [str(code.node), str(DRIVER), "--url", url, *args],
+            env=code.env,
+            capture_output=True,
+            text=True,
+            timeout=240,
+        )
+    finally:
+        code.stop()
+    report_file = OUT / "report.json"
+    report = json.loads(report_file.read_text(encoding="utf-8")) if report_file.is_file() else {}
+    failed = report.get("failed", {})
+    assert proc.returncode == 0 and report.get("ok"), (
+        f"the driver failed at {failed.get('step')!r} (screenshot {failed.get('screenshot')}; report {report_file}):\n"
+        f"{failed.get('error') or proc.stderr}\n--- code-server log ---\n{code.output()}"
+    )
+
+    assert report["open"]["mode"] == "DCML", report["open"]
+    problems = "\n".join(report["diagnostics"]["rows"] + report["diagnostics"]["texts"])
+    assert "`omegaa` is not declared; did you mean `omega`?" in problems, problems
+    assert "DCML302" in problems, problems
+
+    hover = report["hover"]["text"]
+    assert "theta" in hover and "y[2]" in hover and "configuration" in hover, hover
+
+    labels = set(report["completion"]["labels"])
+    assert {"cos", "atan2", "omega", "v", "theta", "pi"} <= labels, labels
+    assert not labels & {"BEGIN", "END", "ACTION"}, "no keyword inside an expression"
+
+    fix = report["quickfix"]
+    assert fix["titles"][0].startswith("Change to `omega`"), fix["titles"]
+    assert example.path.read_text(encoding="utf-8") == example.text.replace(TYPO[1], TYPO[0]), "the fix, saved"
+
+    message = report["generate"]["message"]
+    assert message.startswith("DCML: wrote "), message
+    written = sorted((workspace / "generated").rglob("*.py"))
+    assert written and all(p.name in message for p in written), (message, written)
+    assert "Unicycle" in written[0].read_text(encoding="utf-8")
+
+    if simulate:
+        plot = report["simulate"]
+        assert plot["width"] > 100 and plot["height"] > 100 and plot["paths"] > 0, plot
+        assert "Simulate again" in plot["buttons"], plot["buttons"]
+    assert (OUT / "success.png").is_file()

@@ -1,0 +1,369 @@
+// Drives a running code-server (real VS Code in the browser) with Debian's chromium through puppeteer-core, and
+// writes what it saw to <out>/report.json; tests/test_vscode_real.py starts code-server and asserts on the report.
+// It opens the workspace's model, reads the diagnostic in the Problems panel, a hover, the completion list, applies
+// the quick fix and saves, runs "DCML: Generate code…", and (with --simulate) "DCML: Simulate" and its panel's plot.
+// At the first step that fails it stops, keeps a screenshot <out>/<step>.png and exits 1; on success it keeps
+// <out>/success.png.
+//   node drive.mjs --url URL --file NAME --puppeteer DIR --chromium PATH --out DIR
+//     [--hover LINE:COL] [--completion LINE:COL] [--fix LINE:COL] [--target python] [--simulate]
+// Positions are 1-based, as VS Code's "Go to Line/Column" takes them.
+import { createRequire } from "node:module";
+import { mkdirSync, writeFileSync } from "node:fs";
+import { join } from "node:path";
+import { parseArgs } from "node:util";
+
+const { values: opts } = parseArgs({
+  options: {
+    url: { type: "string" },
+    file: { type: "string" },
+    puppeteer: { type: "string" },
+    chromium: { type: "string", default: "/usr/bin/chromium" },
+    out: { type: "string" },
+    hover: { type: "string" },
+    completion: { type: "string" },
+    fix: { type: "string" },
+    target: { type: "string", default: "python" },
+    simulate: { type: "boolean", default: false },
+    timeout: { type: "string", default: "30000" },
+  },
+});
+for (const name of ["url", "file", "puppeteer", "out"]) {
+  if (!opts[name]) {
+    console.error(`drive.mjs: --${name} is required`);
+    process.exit(2);
+  }
+}
+const TIMEOUT = Number(opts.timeout);
+mkdirSync(opts.out, { recursive: true });
+// puppeteer-core lives in the install cache, not beside this file: load it from there.
+const puppeteer = createRequire(join(opts.puppeteer, "package.json"))("puppeteer-core");
+
+const report = { steps: [], timings: {} };
+const save = () => writeFileSync(join(opts.out, "report.json"), JSON.stringify(report, null, 2));
+const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
+let page;
+
+/** Runs one step, timing it; on failure keeps a screenshot and the error, and stops the run. */
+async function step(name, body) {
+  const started = Date.now();
+  try {
+    report[name] = await body();
+    report.steps.push(name);
+  } catch (error) {
+    report.failed = { step: name, error: String(error?.stack ?? error) };
+    try {
+      await page?.screenshot({ path: join(opts.out, `${name}.png`) });
+      report.failed.screenshot = join(opts.out, `${name}.png`);
+    } catch (shot) {
+      report.failed.screenshot_error = String(shot);
+    }
+    throw error;
+  } finally {
+    report.timings[name] = Date.now() - started;
+    save();
+  }
+}
+
+/** Waits until `fn` (run in the page) returns something truthy, and returns it. */
+async function until(fn, what, ...args) {
+  try {
+    const handle = await page.waitForFunction(fn, { timeout: TIMEOUT, polling: 100 }, ...args);
+    return await handle.jsonValue();
+  } catch (error) {
+    throw new Error(`timed out after ${TIMEOUT} ms waiting for ${what}: ${error.message}`);
+  }
+}
+
+async function press(...keys) {
+  for (const key of keys.slice(0, -1)) await page.keyboard.down(key);
+  await page.keyboard.press(keys[keys.length - 1]);
+  for (const key of keys.slice(0, -1).reverse()) await page.keyboard.up(key);
+}
+
+/** The quick input (palette, quick open, pickers): waits until it shows, types `text`, waits for the focused row
+ * to contain `expect` (or any row when none is given) and returns its label without accepting it. */
+async function quickInput(text, expect) {
+  await page.waitForSelector(".quick-input-widget .quick-input-box input", { visible: true, timeout: TIMEOUT });
+  await page.keyboard.type(text);
+  return await until(
+    (expect) => {
+      const row = document.querySelector(".quick-input-widget .quick-input-list .monaco-list-row.focused");
+      const label = row?.getAttribute("aria-label") ?? row?.textContent ?? "";
+      return (expect ? label.includes(expect) : label !== "") && label;
+    },
+    `a quick-input row ${expect ? `with "${expect}"` : ""} after typing "${text}"`,
+    expect ?? "",
+  );
+}
+
+async function quickInputClosed() {
+  await until(() => {
+    const widget = document.querySelector(".quick-input-widget");
+    return !widget || widget.style.display === "none" || widget.offsetParent === null;
+  }, "the quick input to close");
+}
+
+/** Runs a command from the palette (F1) by its title; `asks`: the command opens a picker of its own. */
+async function palette(title, asks = false) {
+  await press("F1");
+  await quickInput(title, title);
+  await press("Enter");
+  if (!asks) await quickInputClosed();
+}
+
+/** Whether the palette has a command with this title (the palette is closed again). */
+async function hasCommand(title) {
+  await press("F1");
+  await page.waitForSelector(".quick-input-widget .quick-input-box input", { visible: true, timeout: TIMEOUT });
+  await page.keyboard.type(title);
+  await sleep(500);
+  const labels = await page.$$eval(".quick-input-widget .quick-input-list .monaco-list-row", (rows) =>
+    rows.map((row) => row.getAttribute("aria-label") ?? row.textContent ?? ""),
+  );
+  await press("Escape");
+  await quickInputClosed();
+  return labels.some((label) => label.includes(title));
+}
+
+/** Moves the cursor with "Go to Line/Column" (Ctrl+G), 1-based "line:column". */
+async function goTo(position) {
+  await press("Control", "g");
+  await page.waitForSelector(".quick-input-widget .quick-input-box input", { visible: true, timeout: TIMEOUT });
+  await page.keyboard.type(position);
+  await press("Enter");
+  await quickInputClosed();
+  const [line, column] = position.split(":").map(Number);
+  await until(
+    ([line, column]) => {
+      const status = document.querySelector("#status\\.editor\\.selection")?.textContent ?? "";
+      return status.includes(`Ln ${line}, Col ${column}`);
+    },
+    `the cursor at ${position} (status bar)`,
+    [line, column],
+  );
+}
+
+/** The active editor's visible lines, in order, with Monaco's non-breaking spaces as spaces. */
+async function editorLines() {
+  return await page.$$eval(".editor-group-container.active .monaco-editor .view-lines .view-line", (lines) =>
+    lines
+      .map((line) => [parseFloat(line.style.top) || 0, line.textContent.replace(/\u00a0/g, " ")])
+      .sort((a, b) => a[0] - b[0])
+      .map(([, text]) => text),
+  );
+}
+
+const browser = await puppeteer.launch({
+  executablePath: opts.chromium,
+  headless: true,
+  // Root in a container: no sandbox; no GPU; a fixed size for the screenshots.
+  args: ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1400,900", "--lang=en-US"],
+  defaultViewport: { width: 1400, height: 900 },
+});
+try {
+  page = await browser.newPage();
+  const consoleErrors = [];
+  page.on("pageerror", (error) => consoleErrors.push(String(error)));
+  report.console_errors = consoleErrors;
+
+  await step("workbench", async () => {
+    await page.goto(opts.url, { waitUntil: "domcontentloaded", timeout: TIMEOUT });
+    await page.waitForSelector(".monaco-workbench .part.editor", { visible: true, timeout: TIMEOUT });
+    // The explorer shows the workspace folder once the remote file system is connected.
+    await page.waitForSelector(".explorer-folders-view .monaco-list-row", { visible: true, timeout: TIMEOUT });
+    return { title: await page.title() };
+  });
+
+  await step("open", async () => {
+    await press("Control", "p");
+    await quickInput(opts.file, opts.file);
+    await press("Enter");
+    await quickInputClosed();
+    await until(
+      (name) => document.querySelector(".tabs-container .tab.active")?.getAttribute("aria-label")?.includes(name),
+      `an editor tab for ${opts.file}`,
+      opts.file,
+    );
+    await page.waitForSelector(".editor-group-container.active .monaco-editor .view-line", { timeout: TIMEOUT });
+    // The language mode in the status bar: the extension's `dcml` language is known to VS Code.
+    const mode = await until(
+      () => document.querySelector("#status\\.editor\\.mode")?.textContent?.trim(),
+      "the language mode in the status bar",
+    );
+    return { mode, lines: await editorLines() };
+  });
+
+  await step("diagnostics", async () => {
+    // The server's diagnostics arrive as squiggles once it has started; then the Problems panel lists them.
+    await page.waitForSelector(".editor-group-container.active .monaco-editor .squiggly-error", {
+      timeout: TIMEOUT,
+    });
+    await press("Control", "Shift", "M");
+    const rows = await until(() => {
+      const rows = [...document.querySelectorAll(".markers-panel .monaco-list-row")];
+      const labels = rows.map((row) => row.getAttribute("aria-label") ?? row.textContent);
+      return labels.some((label) => /error/i.test(label)) && labels;
+    }, "an error in the Problems panel");
+    const texts = await page.$$eval(".markers-panel .monaco-list-row", (rows) =>
+      rows.map((row) => row.textContent.replace(/\u00a0/g, " ")),
+    );
+    const badge = await page.$eval(".markers-panel", () => {
+      const tab = [...document.querySelectorAll(".panel .composite.title .action-item")].find((item) =>
+        /problems/i.test(item.textContent ?? ""),
+      );
+      return tab?.textContent ?? "";
+    });
+    // Back to the editor for the next steps.
+    await palette("View: Focus Active Editor Group");
+    return { rows, texts, badge };
+  });
+
+  if (opts.hover) {
+    await step("hover", async () => {
+      await goTo(opts.hover);
+      await palette("Show or Focus Hover");
+      const text = await until(() => {
+        const hovers = [...document.querySelectorAll(".monaco-hover")].filter(
+          (hover) => hover.offsetParent !== null && !hover.classList.contains("hidden"),
+        );
+        const text = hovers.map((hover) => hover.innerText).join("\n").trim();
+        return text !== "" && !/^loading/i.test(text) && text;
+      }, "a hover");
+      await press("Escape");
+      return { text };
+    });
+  }
+
+  if (opts.completion) {
+    await step("completion", async () => {
+      await goTo(opts.completion);
+      await press("Control", " ");
+      const size = await until(() => {
+        const row = document.querySelector(".editor-widget.suggest-widget.visible .monaco-list-row");
+        return row && Number(row.getAttribute("aria-setsize") || 0);
+      }, "the suggest widget");
+      // The list is virtual: page through it to read every label.
+      const labels = new Set();
+      for (let i = 0; i < 50 && labels.size < size; i++) {
+        const seen = await page.$$eval(".editor-widget.suggest-widget.visible .monaco-list-row", (rows) =>
+          rows.map((row) => row.querySelector(".label-name")?.textContent?.trim() ?? ""),
+        );
+        seen.filter(Boolean).forEach((label) => labels.add(label));
+        await press("PageDown");
+        await sleep(50);
+      }
+      await press("Escape");
+      return { size, labels: [...labels].sort() };
+    });
+  }
+
+  if (opts.fix) {
+    await step("quickfix", async () => {
+      await goTo(opts.fix);
+      await press("Control", ".");
+      const titles = await until(() => {
+        const rows = [...document.querySelectorAll(".action-widget .monaco-list-row.action")];
+        return rows.length > 0 && rows.map((row) => row.getAttribute("aria-label") ?? row.textContent);
+      }, "the quick fix menu");
+      const before = await editorLines();
+      // The first action is the preferred fix; it is focused: accept it.
+      await press("Enter");
+      const after = await until(
+        (before) => {
+          const lines = [...document.querySelectorAll(".editor-group-container.active .monaco-editor .view-line")]
+            .map((line) => [parseFloat(line.style.top) || 0, line.textContent.replace(/\u00a0/g, " ")])
+            .sort((a, b) => a[0] - b[0])
+            .map(([, text]) => text);
+          return JSON.stringify(lines) !== JSON.stringify(before) && lines;
+        },
+        "the text to change",
+        before,
+      );
+      // The fixed model has no error: the squiggle goes away. Save, so the file on disk shows the fix.
+      await until(
+        () => !document.querySelector(".editor-group-container.active .monaco-editor .squiggly-error"),
+        "the error squiggle to go",
+      );
+      await press("Control", "s");
+      await until(
+        () => !document.querySelector(".tabs-container .tab.active.dirty"),
+        "the editor to be saved",
+      );
+      return { titles, before, after };
+    });
+  }
+
+  await step("generate", async () => {
+    await palette("DCML: Generate code", true);
+    // The target picker: the palette's input is replaced by it.
+    await until(
+      () => {
+        const input = document.querySelector(".quick-input-widget .quick-input-box input");
+        return input?.offsetParent && input.value === "" && /target/i.test(input.placeholder);
+      },
+      "the target picker",
+    );
+    const picked = await quickInput(opts.target, opts.target);
+    await press("Enter");
+    const message = await until(() => {
+      const toasts = [...document.querySelectorAll(".notification-toast .notification-list-item-message")];
+      return toasts.map((toast) => toast.textContent).find((text) => /^DCML: (wrote|nothing)/.test(text ?? ""));
+    }, "the generation's notification");
+    return { picked, message };
+  });
+
+  if (opts.simulate) {
+    await step("simulate", async () => {
+      report.simulate_command = await hasCommand("DCML: Simulate");
+      if (!report.simulate_command) throw new Error('the palette has no "DCML: Simulate"');
+      await palette("DCML: Simulate", true);
+      // Simulate may ask for a scenario when there are several: take the first.
+      await sleep(1500);
+      const picker = await page.evaluate(() => {
+        const input = document.querySelector(".quick-input-widget .quick-input-box input");
+        return Boolean(input?.offsetParent) && input.placeholder;
+      });
+      report.simulate_picker = picker;
+      if (picker) await press("Enter");
+      // The panel is a webview: its content is in a nested iframe. Find the frame that shows an SVG plot.
+      const deadline = Date.now() + 2 * TIMEOUT;
+      let found;
+      while (!found && Date.now() < deadline) {
+        for (const frame of page.frames()) {
+          const svg = await frame
+            .evaluate(() => {
+              const svg = document.querySelector("svg");
+              if (!svg) return null;
+              const box = svg.getBoundingClientRect();
+              return {
+                width: box.width,
+                height: box.height,
+                paths: svg.querySelectorAll("path, polyline").length,
+                text: document.body.innerText,
+                buttons: [...document.querySelectorAll("button")].map((b) => b.textContent.trim()),
+              };
+            })
+            .catch(() => null);
+          if (svg && svg.width > 0) {
+            found = svg;
+            break;
+          }
+        }
+        if (!found) await sleep(250);
+      }
+      if (!found) throw new Error("no webview with an SVG plot appeared");
+      const tabs = await page.$$eval(".tabs-container .tab", (tabs) => tabs.map((tab) => tab.getAttribute("aria-label")));
+      await sleep(500); // let the plot paint before the screenshot
+      return { ...found, tabs };
+    });
+  }
+
+  await page.screenshot({ path: join(opts.out, "success.png") });
+  report.ok = true;
+  save();
+} catch (error) {
+  console.error(String(error?.stack ?? error));
+  process.exitCode = 1;
+} finally {
+  await browser.close();
+}
