@@ -12,6 +12,8 @@ uses nothing else of it:
 - `kernels`: how the target prints each kernel of the registry (`dcml.codegen.kernels.KERNELS`),
   keyed by kernel name. A subclass that misses a kernel, or prints one the registry does not
   have, is refused when it is defined: adding a kernel to the registry tells every backend;
+- `steps`: the same for the discrete-time steps of `kernels.STEPS` (an entry per step: its
+  signature, …); `stepped(unit)` gives each step's program (`dcml.codegen.steps`) to print;
 - `emit(units, ctx)`: the files, {relative path: text}, printing every kernel of each unit in the
   registry's order (`printed(unit)` walks them).
 """
@@ -25,12 +27,13 @@ from typing import TYPE_CHECKING, ClassVar, Generic, TypeVar
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from . import kernels as registry
-from .kernels import KernelSpec
+from .kernels import KernelSpec, StepSpec
 from .naming import Reserved
 
 if TYPE_CHECKING:
     from ..symbolic import Code
     from .emitter import Context, Unit
+    from .steps import Program
 
 #: What a backend knows about printing one kernel (a signature, the array written, …).
 P = TypeVar("P")
@@ -42,24 +45,12 @@ class Backend(ABC, Generic[P]):
     dialect: ClassVar[str]
     model_reserved: ClassVar[frozenset[str] | Reserved]
     kernels: ClassVar[Mapping[str, P]]  # type: ignore[misc]
+    steps: ClassVar[Mapping[str, object]]
 
     def __init_subclass__(cls, **kwargs) -> None:
         super().__init_subclass__(**kwargs)
-        names = [spec.name for spec in registry.KERNELS]
-        missing = [k for k in names if k not in cls.kernels]
-        unknown = sorted(set(cls.kernels) - set(names))
-        if missing or unknown:
-            raise TypeError(
-                f"backend {cls.__name__} must print exactly the kernels of dcml.codegen.kernels.KERNELS: "
-                + "; ".join(
-                    part
-                    for part in (
-                        f"add {', '.join(missing)} to its `kernels`" if missing else "",
-                        f"remove {', '.join(unknown)}" if unknown else "",
-                    )
-                    if part
-                )
-            )
+        _refuse(cls, "kernels", [spec.name for spec in registry.KERNELS], cls.kernels)
+        _refuse(cls, "steps", [spec.name for spec in registry.STEPS], getattr(cls, "steps", {}))
 
     def scope_reserved(self, ident: str) -> frozenset[str] | Reserved:
         """Names a declaration may not take inside the model whose identifier is `ident`."""
@@ -79,3 +70,31 @@ class Backend(ABC, Generic[P]):
         printed with `access`)."""
         for spec in registry.KERNELS:
             yield spec, self.kernels[spec.name], unit.code(spec.name, access)
+
+    def stepped(self, unit: Unit) -> Iterator[tuple[StepSpec, object, Program]]:
+        """Every discrete-time step of the registry, in its order: (spec, this backend's entry,
+        the program of its stages for this model)."""
+        from .steps import program
+
+        algebraic, periodic = bool(unit.system.algebraic), any(unit.periodic)
+        for spec in registry.STEPS:
+            yield spec, self.steps[spec.name], program(spec, algebraic, periodic)
+
+
+def _refuse(cls: type, table: str, names: list[str], entries: Mapping[str, object]) -> None:
+    """A backend whose `table` misses a registered name, or has one the registry does not, is refused."""
+    missing = [k for k in names if k not in entries]
+    unknown = sorted(set(entries) - set(names))
+    if missing or unknown:
+        which = "KERNELS" if table == "kernels" else "STEPS"
+        raise TypeError(
+            f"backend {cls.__name__} must print exactly the {table} of dcml.codegen.kernels.{which}: "
+            + "; ".join(
+                part
+                for part in (
+                    f"add {', '.join(missing)} to its `{table}`" if missing else "",
+                    f"remove {', '.join(unknown)}" if unknown else "",
+                )
+                if part
+            )
+        )

@@ -7,6 +7,12 @@ For each model M (identifier from its name):
     void M_jac_x(const double *y, const double *u, const double *p, double *dfdy);  // n×n, row-major
     void M_jac_u(const double *y, const double *u, const double *p, double *dfdu);  // n×m, row-major
     void M_project(double *y, const double *u, const double *p);                    // algebraic y[i] in place
+    void M_jac_project(const double *y, const double *u, const double *p, double *dpdy);  // ∂project/∂y, n×n
+    // Discrete-time steps (u held over the step): y_next, and when not NULL ∂y_next/∂y (n×n) and
+    // ∂y_next/∂u (n×m), row-major, exact through the stages; y_next may be y.
+    void M_step_euler(const double *y, const double *u, const double *p, double h,
+                      double *y_next, double *dy_dy, double *dy_du);
+    void M_step_rk4(…the same…);
     // The same Jacobians as their structural nonzeros only (compressed sparse rows):
     extern const int M_jac_x_row[M_NX + 1], M_jac_x_col[];
     void M_jac_x_nz(const double *y, const double *u, const double *p, double *nz);  // M_JAC_X_NNZ
@@ -39,9 +45,11 @@ from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .backend import Backend
 from .emitter import Context, Unit, indent, into, statements
-from .kernels import KERNELS, Layout
+from .kernels import KERNELS, STEPS, Layout
 from .macros_table import C_MACROS
 from .naming import C_KEYWORDS, C_MATH_NAMES, CPP_KEYWORDS, c_family_diagnostics, identifier
+from .step_print import Loops
+from .steps import NEXT, NEXT_DU, NEXT_DY, STATE_IN, Call, Shape, rows_cols
 from .text import c_block, c_line
 
 NAME = "c"
@@ -49,7 +57,7 @@ _HELPERS = {
     "dcml_sign": "static double dcml_sign(double x) { return (double)((x > 0.0) - (x < 0.0)); }",
     "dcml_step": "static double dcml_step(double x) { return 0.5 * (double)((x > 0.0) + (x >= 0.0)); }",
 }
-_USED = frozenset(["y", "u", "p", "dydt", "dfdy", "dfdu", "nz"]) | frozenset(_HELPERS)
+_USED = frozenset(["y", "u", "p", "dydt", "dfdy", "dfdu", "dpdy", "nz"]) | frozenset(_HELPERS)
 # Model identifiers prefix function names; keywords of C++ too, since the header may be included there.
 MODEL_RESERVED = C_KEYWORDS | CPP_KEYWORDS
 # Locals: also every macro of <math.h> (`linux` and `unix` in GNU mode) and GNU C's `asm`.
@@ -81,7 +89,11 @@ class CBackend(Backend[_Function]):
         "project": _Function(
             "double *y", None, "Recomputes the algebraic configurations of y from the differential ones, in place."
         ),
+        "jac_project": _Function(
+            "const double *y", "dpdy", "d project(y)/dy, {m}_NX x {m}_NX, row-major (a wrap counts 1).", "dP/dy"
+        ),
     }
+    steps: ClassVar[dict[str, str]] = {spec.name: spec.meaning for spec in STEPS}
 
     def scope_reserved(self, ident: str) -> frozenset[str]:
         return _SCOPE
@@ -101,7 +113,7 @@ class CBackend(Backend[_Function]):
             'extern "C" {',
             "#endif",
         ]
-        source = [c_line(ctx.header), f'#include "{name}.h"', "", "#include <math.h>", ""]
+        source = [c_line(ctx.header), f'#include "{name}.h"', "", "#include <math.h>", "#include <stddef.h>", ""]
         helpers: set[str] = set()
         functions: list[str] = []
         for unit in units:
@@ -152,6 +164,13 @@ class CBackend(Backend[_Function]):
             if spec.name == "project" and any(unit.periodic):
                 doc += f" Wraps each periodic y[i] into [{m}_Y_LO[i], {m}_Y_HI[i])."
             out += [f"/* {doc} */", f"void {m}_{spec.name}({function.params(function.result)});"]
+        for spec, meaning, _ in self.stepped(unit):
+            out += [
+                f"/* y_next = {meaning} of length h from y, u held (y_next may be y); when not NULL,",
+                f"   dy_dy = dy_next/dy ({m}_NX x {m}_NX) and dy_du = dy_next/du ({m}_NX x {m}_NU), row-major,",
+                "   exact through the stages. */",
+                f"void {m}_{spec.name}({_STEP_PARAMS});",
+            ]
         for name, function in self._sparse():
             out += [
                 f"/* {function.math} as its {m}_{name.upper()}_NNZ structural nonzeros, compressed sparse rows. */",
@@ -186,6 +205,8 @@ class CBackend(Backend[_Function]):
                 "",
             ]
             out += _function(unit, f"{name}_nz", code, function, "nz", _slots(slot), zeros=False)
+        for spec, _, program in self.stepped(unit):
+            out += _step(unit, spec.name, program)
         return out, helpers
 
 
@@ -203,6 +224,45 @@ def _function(unit: Unit, name: str, code, function: _Function, result: str | No
         body += [assign(k, e) for k, (e, nz) in enumerate(zip(code.outputs, code.nonzero, strict=True)) if not nz]
     body += statements(code, "const double {name} = {expr};", assign, zeros=False)
     return [f"void {unit.ident}_{name}({function.params(result)})", "{", *indent(body), "}", ""]
+
+
+_STEP_PARAMS = (
+    "const double *y, const double *u, const double *p, double h, double *y_next, double *dy_dy, double *dy_du"
+)
+#: The step's results in C: y_next is the caller's array; the sensitivities are copied out when asked for.
+_RESULTS = {STATE_IN: "y", NEXT: "y_next", NEXT_DY: "s_dy", NEXT_DU: "s_du"}
+
+
+def _step(unit: Unit, name: str, program) -> list[str]:
+    """`M_<step>`: the program of the step's stages over local arrays (`dcml.codegen.steps`)."""
+    m, n, nu = unit.ident, unit.n, unit.m
+
+    def var(v: str) -> str:
+        return _RESULTS.get(v, v)
+
+    def at(v: str, shape: Shape, i: str, j: str | None) -> str:
+        # row strides by name: no integer literal in arithmetic
+        cols = f"{m}_NX" if shape is Shape.STATE else f"{m}_NU"
+        return f"{var(v)}[{i}]" if j is None else f"{var(v)}[{i} * {cols} + {j}]"
+
+    def call(op: Call) -> str:
+        return f"{m}_{op.kernel}({var(op.at)}, u, p, {var(op.out)});"
+
+    loops = Loops(
+        n,
+        nu,
+        at,
+        call,
+        lambda v: f"{m}_project({var(v)}, u, p);",
+        lambda block: ["if (sensitivities) {", *indent(block), "}"],
+    )
+    size = {shape: max(1, r * c) for shape in Shape for r, c in [rows_cols(shape, n, nu)]}
+    body = ["const int sensitivities = dy_dy != NULL || dy_du != NULL;"]
+    body += [f"double {var(v)}[{size[shape]}];" for v, shape in program.variables if v != NEXT]
+    body += loops.body(program)
+    for out, local, count in (("dy_dy", "s_dy", n * n), ("dy_du", "s_du", n * nu)):
+        body += [f"if ({out} != NULL)", f"    for (int i = 0; i < {count}; i++)", f"        {out}[i] = {local}[i];"]
+    return [f"void {m}_{name}({_STEP_PARAMS})", "{", *indent(body), "}", ""]
 
 
 def _values(unit: Unit) -> list[str]:

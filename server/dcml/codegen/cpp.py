@@ -4,7 +4,10 @@ Each class is a Boost.Odeint system (`operator()(const State &y, Deriv &dydt, do
 container with `operator[]`), with `set_action`/`set_parameters` (any sized sequence or a braced
 list; std::invalid_argument on a wrong length), `jacobian_x(y, J)` and `jacobian_u(y, J)` writing
 J[i * dimension + j] (row-major, every entry), and `project(y)`, which recomputes the algebraic
-configurations in place and wraps the periodic ones into their ranges. Values, limits and angles
+configurations in place and wraps the periodic ones into their ranges (`jacobian_project(y, J)`:
+its derivative). Discrete-time steps `step_euler`/`step_rk4(y, u, h, y_next, dy_dy, dy_du)` set
+the action to u, write y⁺ into y_next (which may be y) and, where the pointers are not null,
+∂y⁺/∂y and ∂y⁺/∂u row-major, exact through the stages. Values, limits and angles
 are `static constexpr std::array`s, as C's: `P_DEFAULT` (NaN where a parameter has none), `U_LO`/
 `U_HI`, `Y_LO`/`Y_HI` (±infinity where unbounded; a periodic configuration's range) and
 `Y_PERIODIC` (bool). The default constructor sets the defaults; a model with parameters without
@@ -22,6 +25,7 @@ from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .backend import Backend
 from .emitter import Context, Unit, indent, into, statements
+from .kernels import STEPS
 from .macros_table import CPP_MACROS
 from .naming import (
     C_MATH_NAMES,
@@ -31,6 +35,8 @@ from .naming import (
     is_reserved_c,
     package_diagnostics,
 )
+from .step_print import Loops
+from .steps import NEXT, NEXT_DU, NEXT_DY, Call, Shape, rows_cols
 from .text import c_block, c_line
 
 NAME = "cpp"
@@ -47,6 +53,9 @@ _MEMBERS = frozenset(
         "jacobian_x",
         "jacobian_u",
         "project",
+        "jacobian_project",
+        "step_euler",
+        "step_rk4",
         "sign",
         "step",
         # values, limits and angles, and the flag of unset parameters
@@ -61,7 +70,7 @@ _MEMBERS = frozenset(
 )
 _USED = frozenset(
     ["std", "y", "u", "dydt", "J", "t", "actions", "parameters", "it", "State", "Deriv", "Matrix", "Sequence"]
-)
+) | {"Action", "Out"}  # the steps' template parameters
 # A class may not have the name of one of its members, of a name its code uses, or of a macro.
 MODEL_RESERVED = CPP_KEYWORDS | C_MATH_NAMES | CPP_MACROS | _MEMBERS | _USED
 _SCOPE = CPP_KEYWORDS | C_MATH_NAMES | CPP_MACROS | _MEMBERS | _USED
@@ -132,7 +141,14 @@ class CppBackend(Backend[_Member]):
             "void project(State &y) const",
             "y",
         ),
+        "jac_project": _Member(
+            "J[i * dimension + j] = d project(y)_i/dy_j (row-major; identity rows where project leaves y alone).",
+            "template <class State, class Matrix>",
+            "void jacobian_project(const State &y, Matrix &J) const",
+            "J",
+        ),
     }
+    steps: ClassVar[dict[str, str]] = {spec.name: spec.meaning for spec in STEPS}
 
     def scope_reserved(self, ident: str) -> frozenset[str]:
         # A member may not have the name of its class.
@@ -182,12 +198,61 @@ class CppBackend(Backend[_Member]):
             if spec.name == "project" and any(unit.periodic):
                 comment += " Wraps each periodic y[i] into [Y_LO[i], Y_HI[i])."
             out += [f"// {comment}", member.template, f"{member.signature} {{", *indent(body), "}", ""]
+        for spec, meaning, program in self.stepped(unit):
+            out += _step(unit, spec.name, meaning, program)
         return out[:-1], helpers
 
 
 def header_stem(units: list[Unit], ctx: Context) -> str:
     """The document's header is `<stem>.hpp`; adapters (`dcml.codegen.cpp_ompl`) name theirs after it."""
     return identifier(ctx.stem(units), CPP_KEYWORDS)
+
+
+#: The step's results in C++: y_next is the caller's; the sensitivities are copied out when asked for.
+_RESULTS = {NEXT: "y_next", NEXT_DY: "s_dy", NEXT_DU: "s_du"}
+_CALLS = {
+    "rhs": "(*this)({at}, {out}, 0.0);",
+    "jac_x": "jacobian_x({at}, {out});",
+    "jac_u": "jacobian_u({at}, {out});",
+    "jac_project": "jacobian_project({at}, {out});",
+}
+
+
+def _step(unit: Unit, name: str, meaning: str, program) -> list[str]:
+    """A step as a member function template: the program of its stages (`dcml.codegen.steps`)."""
+    n, m = unit.n, unit.m
+
+    def var(v: str) -> str:
+        return _RESULTS.get(v, v)
+
+    def at(v: str, shape: Shape, i: str, j: str | None) -> str:
+        cols = "dimension" if shape is Shape.STATE else "action_dimension"  # no integer literal in arithmetic
+        return f"{var(v)}[{i}]" if j is None else f"{var(v)}[{i} * {cols} + {j}]"
+
+    def call(op: Call) -> str:
+        return _CALLS[op.kernel].format(at=var(op.at), out=var(op.out))
+
+    loops = Loops(
+        n, m, at, call, lambda v: f"project({var(v)});", lambda block: ["if (sensitivities) {", *indent(block), "}"]
+    )
+    body = ["set_action(u);", "const bool sensitivities = dy_dy != nullptr || dy_du != nullptr;"]
+    for v, shape in program.variables:
+        if v != NEXT:
+            rows, cols = rows_cols(shape, n, m)
+            body.append(f"std::array<double, {rows * cols}> {var(v)}{{}};")
+    body += loops.body(program)
+    for out, local, count in (("dy_dy", "s_dy", n * n), ("dy_du", "s_du", n * m)):
+        body += [f"if ({out} != nullptr)", f"    for (int i = 0; i < {count}; i++)", f"        {out}[i] = {local}[i];"]
+    return [
+        f"// y_next = {meaning} of length h from y with the action set to u (y_next may be y); where not null,",
+        "// dy_dy = dy_next/dy (dimension x dimension) and dy_du = dy_next/du, row-major, exact through the stages.",
+        "template <class State, class Action, class Out>",
+        f"void {name}(const State &y, const Action &u, double h, Out &y_next, double *dy_dy = nullptr,",
+        "        double *dy_du = nullptr) {",
+        *indent(body),
+        "}",
+        "",
+    ]
 
 
 def _class(unit: Unit, members: tuple[list[str], set[str]]) -> list[str]:

@@ -5,10 +5,13 @@ Math's `MainStateJacobianProvider`, so `JacobianMatrices` can use the generated 
 model: `<Model>.java` with a public no-argument constructor (which sets the parameters' defaults),
 `setAction`/`setParameters` with Listing 3's length checks, `getDimension`, `computeDerivatives`,
 `computeMainStateJacobian` (dFdY[i][j] = ∂f_i/∂y_j), `computeActionJacobian` (dFdU[i][k] =
-∂f_i/∂u_k) and `project`, which recomputes the algebraic configurations of y in place and wraps the
-periodic ones into their ranges. Values, limits and angles: `getParameterDefaults()` (NaN where a
-parameter has none), `getActionBounds()` and `getConfigurationBounds()` ({lo, hi} rows, infinite
-where unbounded), `isPeriodic(i)`; all return copies. A model with parameters without a default
+∂f_i/∂u_k), `project`, which recomputes the algebraic configurations of y in place and wraps the
+periodic ones into their ranges, and `computeProjectionJacobian` (its derivative). Discrete-time
+steps `stepEuler`/`stepRk4(y, u, h, yNext, dYdY, dYdU)` set the action to u, write y⁺ into yNext
+(which may be y) and, where not null, ∂y⁺/∂y and ∂y⁺/∂u, exact through the stages.
+Values, limits and angles: `getParameterDefaults()` (NaN where a parameter has none),
+`getActionBounds()` and `getConfigurationBounds()` ({lo, hi} rows, infinite where unbounded),
+`isPeriodic(i)`; all return copies. A model with parameters without a default
 keeps a flag, `parametersSet`, which `setParameters` sets: until then every method that reads one
 of them throws IllegalStateException naming them. Everything is ASCII.
 """
@@ -23,8 +26,10 @@ from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .backend import Backend
 from .emitter import DEFAULT_PACKAGE, Context, Unit, indent, into, statements
-from .kernels import KERNELS, KernelSpec, Layout
+from .kernels import KERNELS, STEPS, KernelSpec, Layout
 from .naming import JAVA_KEYWORDS, Namer, package_diagnostics
+from .step_print import Loops
+from .steps import NEXT, NEXT_DU, NEXT_DY, Call, Shape, rows_cols
 from .text import java_block, java_line
 
 if TYPE_CHECKING:
@@ -40,6 +45,7 @@ _USED = frozenset(
         "yDot",
         "dFdY",
         "dFdU",
+        "dPdY",
         "actions",
         "parameters",
         "java",
@@ -48,6 +54,7 @@ _USED = frozenset(
         "String",
         "Object",
         "Override",
+        "System",
         "IllegalArgumentException",
         "IllegalStateException",
         "Double",
@@ -124,7 +131,13 @@ class JavaBackend(Backend[_Method]):
             "y",
             "Recomputes the algebraic configurations of y, in place, from the differential ones.",
         ),
+        "jac_project": _Method(
+            "public void computeProjectionJacobian(double[] y, double[][] dPdY)",
+            "dPdY",
+            "dPdY[i][j] = d project(y)_i / dy_j (identity rows where project leaves y alone; a wrap counts 1).",
+        ),
     }
+    steps: ClassVar[dict[str, str]] = {spec.name: spec.meaning for spec in STEPS}
 
     def diagnostics(self, model: Model) -> list[Diagnostic]:
         return package_diagnostics(model, NAME, "be used in Java", _package_problems)
@@ -147,6 +160,13 @@ class JavaBackend(Backend[_Method]):
             method = self.kernels[spec.name]
             if method.declared is not None:
                 out += ["", f"/** {method.declared} */", f"{method.signature.removeprefix('public ')};"]
+        for spec in STEPS:
+            out += [
+                "",
+                f"/** Sets the action to u and writes {spec.meaning} of length h from y into yNext (which may be y);",
+                "    where not null, dYdY = dyNext/dy and dYdU = dyNext/du, exact through the stages. */",
+                f"{_step_signature(spec.name).removeprefix('public ')};",
+            ]
         return out
 
     def _model(self, unit: Unit, ctx: Context) -> str:
@@ -155,7 +175,59 @@ class JavaBackend(Backend[_Method]):
         for spec, method, code in self.printed(unit, access):
             body = _guard(unit, code) + statements(code, _TEMPORARY, _assign(method.array, spec, code))
             methods += _method(method.signature, body)
+        for spec, _, program in self.stepped(unit):
+            methods += _method(_step_signature(spec.name), _step(unit, program))
         return _model(unit, ctx, methods)
+
+
+def _step_signature(name: str) -> str:
+    method = "".join(w if i == 0 else w.capitalize() for i, w in enumerate(name.split("_")))
+    return f"public void {method}(double[] y, double[] u, double h, double[] yNext, double[][] dYdY, double[][] dYdU)"
+
+
+#: The step's results in Java: yNext is the caller's array; the sensitivities are copied out when asked for.
+_RESULTS = {NEXT: "yNext", NEXT_DY: "sDy", NEXT_DU: "sDu"}
+_CALLS = {
+    "rhs": "computeDerivatives(0.0, {at}, {out});",
+    "jac_x": "computeMainStateJacobian(0.0, {at}, null, {out});",
+    "jac_u": "computeActionJacobian(0.0, {at}, {out});",
+    "jac_project": "computeProjectionJacobian({at}, {out});",
+}
+
+
+def _step(unit: Unit, program) -> list[str]:
+    """A step's body: the program of its stages (`dcml.codegen.steps`) over local arrays."""
+    n, m = unit.n, unit.m
+
+    def var(v: str) -> str:
+        return _RESULTS.get(v, v)
+
+    def at(v: str, shape: Shape, i: str, j: str | None) -> str:
+        return f"{var(v)}[{i}]" if j is None else f"{var(v)}[{i}][{j}]"
+
+    def call(op: Call) -> str:
+        return _CALLS[op.kernel].format(at=var(op.at), out=var(op.out))
+
+    loops = Loops(
+        n, m, at, call, lambda v: f"project({var(v)});", lambda block: ["if (sensitivities) {", *indent(block), "}"]
+    )
+    body = ["setAction(u);", "final boolean sensitivities = dYdY != null || dYdU != null;"]
+    for v, shape in program.variables:
+        if v != NEXT:
+            rows, cols = rows_cols(shape, n, m)
+            body.append(
+                f"double[] {var(v)} = new double[{rows}];"
+                if shape is Shape.VECTOR
+                else f"double[][] {var(v)} = new double[{rows}][{cols}];"
+            )
+    body += loops.body(program)
+    for out, local in (("dYdY", "sDy"), ("dYdU", "sDu")):
+        body += [
+            f"if ({out} != null)",
+            f"    for (int i = 0; i < {n}; i++)",
+            f"        System.arraycopy({local}[i], 0, {out}[i], 0, {local}[i].length);",
+        ]
+    return body
 
 
 def _guard(unit: Unit, code: Code) -> list[str]:

@@ -8,12 +8,19 @@ or the index in y of a configuration recomputed in place (STATE: an algebraic on
 one wrapped into its range; the differential ones come last, so that every input is read before
 an in-place write). See the package
 docstring, "Adding a kernel or a target".
+
+`STEPS` are the discrete-time steps, y⁺ = Φ(y, u; p, h): composite kernels computed from the
+symbolic ones by explicit Runge-Kutta stages. A step is registered once, by its Butcher tableau;
+`dcml.codegen.steps` turns the tableau into one program of vector and matrix operations (the
+stages, their exact sensitivities by the chain rule through the stages, the projection), and every
+backend prints that program (`dcml.codegen.step_print`), so no target has a copy of the algorithm.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import StrEnum
+from fractions import Fraction
 
 
 class Layout(StrEnum):
@@ -39,5 +46,34 @@ KERNELS: tuple[KernelSpec, ...] = (
         "project",
         "the algebraic configurations of y, recomputed from the differential ones; the periodic ones wrapped",
         Layout.STATE,
+    ),
+    KernelSpec(
+        "jac_project",
+        "dP/dy of the projected state, n x n: identity rows where the projection leaves y alone; a wrap counts 1",
+        Layout.MATRIX,
+    ),
+)
+
+
+@dataclass(frozen=True)
+class StepSpec:
+    """An explicit Runge-Kutta step: stage i is evaluated at y + h Σ_j a[i][j] k_j, and
+    y⁺ = project(y + h Σ_i b[i] k_i)."""
+
+    #: The generated function's name where the target uses snake case (`step_rk4`).
+    name: str
+    meaning: str
+    a: tuple[tuple[Fraction, ...], ...]
+    b: tuple[Fraction, ...]
+
+
+_HALF = Fraction(1, 2)
+STEPS: tuple[StepSpec, ...] = (
+    StepSpec("step_euler", "one explicit Euler step", ((),), (Fraction(1),)),
+    StepSpec(
+        "step_rk4",
+        "one classical fourth-order Runge-Kutta step",
+        ((), (_HALF,), (Fraction(0), _HALF), (Fraction(0), Fraction(0), Fraction(1))),
+        (Fraction(1, 6), Fraction(1, 3), Fraction(1, 3), Fraction(1, 6)),
     ),
 )

@@ -9,6 +9,10 @@ which is what makes scalar Python fast):
     model.jac(t, y) -> list of rows, n × n             # solve_ivp's jac: jac[i][j] = ∂f_i/∂y_j
     model.jac_u(t, y) -> list of rows, n × m
     model.project(y) -> list                           # y with the algebraic configurations recomputed
+    model.jac_project(y) -> list of rows, n × n        # ∂project/∂y (a wrap counts 1)
+    model.step_rk4(y, u, h) -> list                    # one RK4 step, u held (it becomes the action)
+    model.step_rk4(y, u, h, sensitivities=True) -> (y⁺, ∂y⁺/∂y rows, ∂y⁺/∂u rows)
+    model.step_euler(...)                              # the same for one explicit Euler step
 
 Values, limits and angles are class attributes: `CONFIGS`, `ACTIONS`, `PARAMS` (names, in order),
 `PARAM_DEFAULTS` (name → default, only the parameters that have one), `ACTION_BOUNDS` and
@@ -26,6 +30,9 @@ of result each), so that the intermediate arrays stay in the processor's cache.
     model.jac_batch(Y, U) -> (..., n, n)
     model.jac_u_batch(Y, U) -> (..., n, m)
     model.project_batch(Y, U) -> (..., n)
+    model.jac_project_batch(Y, U) -> (..., n, n)
+    model.step_rk4_batch(Y, U, h[, sensitivities=True]) -> (..., n) [, (..., n, n), (..., n, m)]
+    model.step_euler_batch(Y, U, h[, sensitivities=True])
 
 Arithmetic follows IEEE 754 in both paths, as in the C, C++ and Java code: a division by zero,
 a logarithm of zero or an overflow gives inf or NaN with NumPy's RuntimeWarning (where `math`
@@ -40,8 +47,10 @@ from typing import ClassVar
 
 from .backend import Backend
 from .emitter import Context, Unit, indent
-from .kernels import KERNELS, KernelSpec, Layout
+from .kernels import KERNELS, STEPS, KernelSpec, Layout
 from .naming import PYTHON_KEYWORDS, identifier, python_reserved
+from .step_print import Arrays, linear
+from .steps import IDENTITY, NEXT, NEXT_DU, NEXT_DY, STATE_IN, Call, Shape
 from .text import one_line, python_docstring, python_line
 
 NAME = "python"
@@ -93,7 +102,14 @@ class PythonBackend(Backend[_Methods]):
             "project_batch",
             "Y with its algebraic configurations recomputed: (..., n).",
         ),
+        "jac_project": _Methods(
+            "jac_project(self, y)",
+            "d project(y)/dy as n rows of n (identity rows where project leaves y alone; a wrap counts 1).",
+            "jac_project_batch",
+            "d project(Y)/dY for states Y (..., n): (..., n, n).",
+        ),
     }
+    steps: ClassVar[dict[str, str]] = {spec.name: spec.meaning for spec in STEPS}
 
     def emit(self, units: list[Unit], ctx: Context) -> dict[str, str]:
         module = identifier(ctx.stem(units), MODEL_RESERVED)
@@ -115,14 +131,17 @@ class PythonBackend(Backend[_Methods]):
         ]
         for unit in units:
             out += ["", "", *_class(unit, self._methods(unit))]
-        out += ["", "", *_PARAMETERS, "", "", *_IEEE, "", "", *_BLOCKS]
+        out += ["", "", *_PARAMETERS, "", "", *_IEEE, "", "", *_BLOCKS, "", "", *_STEP_HELPERS]
         return {f"{module}.py": "\n".join(out) + "\n"}
 
     def _methods(self, unit: Unit) -> list[str]:
         """Every kernel's scalar method, then every kernel's batched one."""
         scalar = [_scalar(unit, spec, methods, code) for spec, methods, code in self.printed(unit, unit.access())]
         batch = [_batch(unit, spec, self.kernels[spec.name]) for spec in KERNELS]
-        return [line for block in scalar + batch for line in block]
+        steps = [
+            _step(unit, spec.name, meaning, program, b) for spec, meaning, program in self.stepped(unit) for b in (0, 1)
+        ]
+        return [line for block in scalar + batch + steps for line in block]
 
 
 def _class(unit: Unit, methods: list[str]) -> list[str]:
@@ -353,6 +372,125 @@ _BLOCKS = [
     "    for i in range(0, out.shape[0], rows):",
     "        j = i + rows",
     "        block(Y[i:j] if split_y else Y, U[i:j] if split_u else U, out[i:j])",
+]
+
+
+#: How a step calls the kernels: the scalar methods on lists, the batched ones on arrays.
+_CALLS = (
+    {"rhs": "self.rhs(0.0, {at})", "jac_x": "self.jac(0.0, {at})", "jac_u": "self.jac_u(0.0, {at})"}
+    | {"jac_project": "self.jac_project({at})", "project": "self.project({at})"},
+    {
+        k: f"self.{k.replace('jac_x', 'jac')}_batch({{at}}, U)"
+        for k in ("rhs", "jac_x", "jac_u", "jac_project", "project")
+    },
+)
+
+
+def _step(unit: Unit, name: str, meaning: str, program, batch: int) -> list[str]:
+    """A step as a method: the program of its stages (`dcml.codegen.steps`), on lists through the
+    scalar kernels (`batch` 0) or on NumPy arrays through the batched ones (1)."""
+    n = unit.n
+    state = "Y" if batch else "y"
+    calls = _CALLS[batch]
+
+    def var(v: str) -> str:
+        return state if v == STATE_IN else v
+
+    def call(op: Call) -> str:
+        return calls[op.kernel].format(at=var(op.at))
+
+    def combine(base: str | None, terms: list[tuple[str | None, str]], shape: Shape) -> str:
+        if batch:
+            return linear("I" if base == IDENTITY else base and var(base), terms)
+        pairs = ", ".join(f"({c or '1.0'}, {t})" for c, t in terms)
+        start = f"_eye({n})" if base == IDENTITY else base and var(base)
+        return f"_comb({start}, h, ({pairs},))"
+
+    def product(left: str, right: str) -> str:
+        return f"({left} @ {right})" if batch else f"_matmul({left}, {right})"
+
+    arrays = Arrays(
+        combine,
+        product,
+        call,
+        lambda v: calls["project"].format(at=v),
+        lambda block: ["if sensitivities:", *indent(block)],
+    )
+    body = arrays.body(program)
+    if not batch:
+        # a plus term is written `plus + product`: on lists that is concatenation, so it is a call
+        body = [_list_plus(line) for line in body]
+    title = meaning[0].upper() + meaning[1:]
+    results = f"return ({NEXT}, {NEXT_DY}, {NEXT_DU}) if sensitivities else {NEXT}"
+    if batch:
+        head = [
+            f"def {name}_batch(self, Y, U, h, sensitivities=False):",
+            f'    """{title} of length h for states Y (..., n) and actions U (..., m), held over the',
+            "    step: Y⁺ (..., n), and with `sensitivities` (Y⁺, dY⁺/dY (..., n, n), dY⁺/dU (..., n, m)),",
+            '    exact through the stages (a wrap of a periodic configuration counts as the identity)."""',
+            "    import numpy as np",
+            "",
+            "    Y = np.asarray(Y, dtype=float)",
+            "    U = np.asarray(U, dtype=float)",
+            *(
+                [f"    I = np.eye({n})"]
+                if any(getattr(op, "base", None) == IDENTITY for op in program.operations)
+                else []
+            ),
+        ]
+    else:
+        head = [
+            f"def {name}(self, y, u, h, sensitivities=False):",
+            f'    """{title} of length h from y with the action set to u (held over the step): y⁺,',
+            "    and with `sensitivities` (y⁺, dy⁺/dy as n rows of n, dy⁺/du as n rows of m), exact through the stages",
+            '    (a wrap of a periodic configuration counts as the identity)."""',
+            "    self.set_action(u)",
+        ]
+    return [*head, *indent(body), f"    {results}", ""]
+
+
+def _list_plus(line: str) -> str:
+    """`out = plus + _matmul(a, b)` on lists: `_matmul(a, b, plus)`."""
+    target, _, value = line.partition(" = ")
+    plus, sep, rest = value.partition(" + _matmul(")
+    if not sep:
+        return line
+    return f"{target} = _matmul({rest[:-1]}, {plus})"
+
+
+_STEP_HELPERS = [
+    "def _eye(n):",
+    "    return [[1.0 if i == j else 0.0 for j in range(n)] for i in range(n)]",
+    "",
+    "",
+    "def _comb(base, h, terms):",
+    '    """base + h * (c1*t1 + c2*t2 + ...) over lists, or lists of rows (base None: zero), summed',
+    '    left to right as the C, C++ and Java steps do."""',
+    "    first = terms[0][1]",
+    "    if first and isinstance(first[0], list):",
+    "        rows = range(len(first))",
+    "        return [_comb(None if base is None else base[i], h, [(c, t[i]) for c, t in terms]) for i in rows]",
+    "    out = []",
+    "    for i in range(len(first)):",
+    "        s = terms[0][0] * terms[0][1][i]",
+    "        for c, t in terms[1:]:",
+    "            s += c * t[i]",
+    "        out.append(h * s if base is None else base[i] + h * s)",
+    "    return out",
+    "",
+    "",
+    "def _matmul(a, b, plus=None):",
+    '    """a @ b (+ plus) over lists of rows, accumulated in the order of the other targets."""',
+    "    out = []",
+    "    for i, row in enumerate(a):",
+    "        line = []",
+    "        for j in range(len(b[0]) if b else 0):",
+    "            s = 0.0 if plus is None else plus[i][j]",
+    "            for k, x in enumerate(row):",
+    "                s += x * b[k][j]",
+    "            line.append(s)",
+    "        out.append(line)",
+    "    return out",
 ]
 
 

@@ -128,6 +128,14 @@ class Fmod(Function):
             return sympy.Float(math.fmod(float(a), float(b)))
         return None
 
+    def fdiff(self, argindex=1):
+        # fmod(a, b) - a is piecewise constant in a: the derivative is 1 almost everywhere (the
+        # wrap of a periodic configuration is a translation by a multiple of its period). The
+        # period is a number, so nothing differentiates with respect to b.
+        if argindex != 1:
+            raise sympy.ArgumentIndexError(self, argindex)
+        return S.One
+
 
 def wrap(value: sympy.Expr, lower: float, upper: float) -> sympy.Expr:
     """`value` wrapped into [lower, upper): lower + fmod(fmod(value - lower, P) + P, P) with

@@ -109,11 +109,12 @@ class System:
     jac_x: Kernel
     jac_u: Kernel
     project: Kernel
+    jac_project: Kernel
 
     @property
     def kernels(self) -> tuple[Kernel, ...]:
         """Every kernel, in the order of the code generators' registry (`dcml.codegen.kernels`)."""
-        return (self.rhs, self.jac_x, self.jac_u, self.project)
+        return (self.rhs, self.jac_x, self.jac_u, self.project, self.jac_project)
 
     def kernel(self, name: str) -> Kernel:
         for kernel in self.kernels:
@@ -244,6 +245,9 @@ class _Lowering:
             jac_x=Kernel("jac_x", n, n, tuple(jac_x), tuple(range(n * n)), jacobian(xs), ranks),
             jac_u=Kernel("jac_u", n, m, tuple(jac_u), tuple(range(n * m)), jacobian(us), ranks),
             project=Kernel("project", len(written), 1, project, written, None, ranks),
+            jac_project=Kernel(
+                "jac_project", n, n, _projection_jacobian(xs, project, written), tuple(range(n * n)), None, ranks
+            ),
         )
 
 
@@ -265,6 +269,17 @@ def _projection(
     differential = tuple(sorted(i for i in periodic if i not in algebraic))
     outputs += [wrapped[symbols[configs[i]]] for i in differential]
     return tuple(outputs), algebraic + differential
+
+
+def _projection_jacobian(
+    xs: list[sympy.Symbol], outputs: tuple[sympy.Expr, ...], written: tuple[int, ...]
+) -> tuple[sympy.Expr, ...]:
+    """∂P/∂y of the whole projected state (row-major, n × n): identity rows for the configurations
+    the projection leaves alone; a wrap differentiates to 1 (almost everywhere: it is a translation
+    by a multiple of the period, `Fmod.fdiff`). Discrete-time steps chain it after the update."""
+    value = dict(zip(written, outputs, strict=True))
+    rows = [value.get(i, x) for i, x in enumerate(xs)]
+    return tuple(_clean(r.diff(x)) for r in rows for x in xs)
 
 
 def _forward(

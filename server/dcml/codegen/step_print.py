@@ -1,0 +1,124 @@
+"""Printing a step program (`dcml.codegen.steps`) for two families of targets.
+
+`loops`: C, C++ and Java — statements over fixed-size arrays, one loop nest per operation;
+the backend says how a variable is declared and indexed and how a kernel is called. `arrays`:
+NumPy, CasADi and scalar Python — one whole-array expression per operation; the backend says how
+a linear combination, a matrix product and a kernel call look. Sensitivity operations are grouped
+under the backend's guard (`if (sensitivities) {…}`), or printed as they are without one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+
+from .steps import IDENTITY, Call, Combine, Operation, Program, Project, Shape, rows_cols
+
+
+def coefficient(c: Fraction) -> str | None:
+    """The literal of a stage coefficient, None for 1 (no product is written)."""
+    from ..symbolic.printing import double  # SymPy only once code is generated
+
+    return None if c == 1 else double(float(c))
+
+
+def _guarded(program: Program, printed: Callable[[Operation], list[str]], guard: Callable[[list[str]], list[str]]):
+    """Each operation printed, runs of sensitivity operations inside one `guard`."""
+    out: list[str] = []
+    run: list[str] = []
+    for op in program.operations:
+        if op.sensitivity:
+            run += printed(op)
+            continue
+        if run:
+            out += guard(run)
+            run = []
+        out += printed(op)
+    if run:
+        out += guard(run)
+    return out
+
+
+@dataclass(frozen=True)
+class Loops:
+    """A C-family target: `at(var, shape, i, j)` reads an element (j None for a vector),
+    `call(op)` and `project(var)` are statements, `guard(block)` wraps sensitivity statements."""
+
+    n: int
+    m: int
+    at: Callable[[str, Shape, str, str | None], str]
+    call: Callable[[Call], str]
+    project: Callable[[str], str]
+    guard: Callable[[list[str]], list[str]]
+    h: str = "h"
+
+    def body(self, program: Program) -> list[str]:
+        return _guarded(program, self._op, self.guard)
+
+    def _loop(self, var: str, bound: int) -> str:
+        return f"for (int {var} = 0; {var} < {bound}; {var}++)"
+
+    def _op(self, op: Operation) -> list[str]:
+        if isinstance(op, Call):
+            return [self.call(op)]
+        if isinstance(op, Project):
+            return [self.project(op.var)]
+        rows, cols = rows_cols(op.shape, self.n, self.m)
+        vector = op.shape is Shape.VECTOR
+        j = None if vector else "j"
+        nest = [self._loop("i", rows)] + ([] if vector else [f"    {self._loop('j', cols)}"])
+        pad = "    " * len(nest)
+        if isinstance(op, Combine):
+            terms = " + ".join(
+                self.at(t, op.shape, "i", j)
+                if coefficient(c) is None
+                else f"{coefficient(c)} * {self.at(t, op.shape, 'i', j)}"
+                for t, c in op.terms
+            )
+            base = {None: "", IDENTITY: "(i == j ? 1.0 : 0.0) + "}.get(op.base)
+            if base is None:
+                base = f"{self.at(op.base, op.shape, 'i', j)} + "
+            return [*nest, f"{pad}{self.at(op.out, op.shape, 'i', j)} = {base}{self.h} * ({terms});"]
+        plus = self.at(op.plus, op.shape, "i", "j") if op.plus else "0.0"
+        return [
+            *nest,
+            f"{pad}{{",
+            f"{pad}    double s = {plus};",
+            f"{pad}    {self._loop('l', self.n)}",
+            f"{pad}        s += {self.at(op.left, Shape.STATE, 'i', 'l')} * {self.at(op.right, op.shape, 'l', 'j')};",
+            f"{pad}    {self.at(op.out, op.shape, 'i', 'j')} = s;",
+            f"{pad}}}",
+        ]
+
+
+@dataclass(frozen=True)
+class Arrays:
+    """A whole-array target: `combine(base, terms)` is the expression base + h Σ c·t (base None:
+    zero, `IDENTITY`: the identity of the shape given), `product(left, right)` the matrix product,
+    `call(op)` a kernel's value; `guard` wraps sensitivity statements."""
+
+    combine: Callable[[str | None, list[tuple[str | None, str]], Shape], str]
+    product: Callable[[str, str], str]
+    call: Callable[[Call], str]
+    project: Callable[[str], str]
+    guard: Callable[[list[str]], list[str]]
+
+    def body(self, program: Program) -> list[str]:
+        return _guarded(program, self._op, self.guard)
+
+    def _op(self, op: Operation) -> list[str]:
+        if isinstance(op, Call):
+            return [f"{op.out} = {self.call(op)}"]
+        if isinstance(op, Project):
+            return [f"{op.var} = {self.project(op.var)}"]
+        if isinstance(op, Combine):
+            return [f"{op.out} = {self.combine(op.base, [(coefficient(c), t) for t, c in op.terms], op.shape)}"]
+        value = self.product(op.left, op.right)
+        return [f"{op.out} = {op.plus + ' + ' if op.plus else ''}{value}"]
+
+
+def linear(base: str | None, terms: list[tuple[str | None, str]], h: str = "h") -> str:
+    """base + h * (c1 * t1 + …) with operators (NumPy, CasADi)."""
+    total = " + ".join(t if c is None else f"{c} * {t}" for c, t in terms)
+    return f"{base + ' + ' if base else ''}{h} * ({total})"
