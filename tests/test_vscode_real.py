@@ -29,6 +29,7 @@ INSTALL = HERE / "install.sh"
 DRIVER = HERE / "drive.mjs"
 CACHE = REPO / "build" / "code-server"
 OUT = REPO / "build" / "vscode-real"
+NPM_CACHE = REPO / "build" / "npm-cache"
 SCENARIO = "unicycle-slalom.toml"
 
 
@@ -55,8 +56,9 @@ def build_vsix(root: Path) -> Path:
     (root / "grammar").mkdir()
     shutil.copy2(GRAMMAR, root / "grammar")
     env = {k: v for k, v in os.environ.items() if not k.startswith("npm_")}
-    env.update({"npm_config_cache": str(root / "npm-cache"), "npm_config_update_notifier": "false", "CI": "true"})
-    npm(["ci", "--no-audit", "--no-fund"], ext, env)
+    # npm's download cache is kept under build/ between runs (the packages themselves are installed afresh).
+    env.update({"npm_config_cache": str(NPM_CACHE), "npm_config_update_notifier": "false", "CI": "true"})
+    npm(["ci", "--no-audit", "--no-fund", "--prefer-offline"], ext, env)
     npm(["run", "package", "--", "--out", "dcml.vsix"], ext, env)
     return ext / "dcml.vsix"
 
@@ -159,7 +161,9 @@ def test_the_extension_in_real_vscode(tmp_path):
     server = require_server()
     if Path(server[0]).name != "dcml-lsp":
         missing("the `dcml-lsp` script is not installed beside the Python running the tests (pip install -e '.[lsp]')")
+    started = time.monotonic()
     vsix = build_vsix(tmp_path / "build")
+    built = time.monotonic()
 
     workspace = tmp_path / "workspace"
     example = error_example(workspace)
@@ -185,6 +189,7 @@ def test_the_extension_in_real_vscode(tmp_path):
             # Completion items from the server only, not words of the document.
             "editor.wordBasedSuggestions": "off",
             "editor.minimap.enabled": False,
+            "workbench.secondarySideBar.defaultVisibility": "hidden",
             "files.autoSave": "off",
         }
     )
@@ -197,6 +202,7 @@ def test_the_extension_in_real_vscode(tmp_path):
     args += ["--simulate"] if simulate else []
     try:
         url = code.start(workspace)
+        up = time.monotonic()
         proc = subprocess.run(
             [str(code.node), str(DRIVER), "--url", url, *args],
             env=code.env,
@@ -206,6 +212,8 @@ def test_the_extension_in_real_vscode(tmp_path):
         )
     finally:
         code.stop()
+    # Where the time goes (shown with pytest -s): the build, code-server's start, the browser part.
+    print(f"vsix {built - started:.1f} s, code-server {up - built:.1f} s, browser {time.monotonic() - up:.1f} s")
     report_file = OUT / "report.json"
     report = json.loads(report_file.read_text(encoding="utf-8")) if report_file.is_file() else {}
     failed = report.get("failed", {})
