@@ -92,6 +92,9 @@ class DcmlProtocol(LanguageServerProtocol):
     def __init__(self, server, converter) -> None:
         super().__init__(server, converter)
         self.lifecycle = Lifecycle()
+        #: Requests that answer a $/cancelRequest themselves (request id → how to stop it): the
+        #: motion commands, a cancelled plan answering with its best path (see `motion`).
+        self.stoppable: dict[Any, Callable[[], None]] = {}
 
     def structure_message(self, data: dict[str, Any]):
         try:
@@ -138,6 +141,13 @@ class DcmlProtocol(LanguageServerProtocol):
     def lsp_text_document__did_close(self, params: types.DidCloseTextDocumentParams):
         if (handler := self.fm.features.get(types.TEXT_DOCUMENT_DID_CLOSE)) is not None:
             yield handler, (params,), None
+
+    def _handle_cancel_notification(self, msg_id):
+        stop = self.stoppable.get(msg_id)
+        if stop is None:
+            super()._handle_cancel_notification(msg_id)
+        else:
+            stop()
 
     # -- bookkeeping of running handlers (see `offloaded`) -------------------------------------
     def _execute_handler(self, msg_id, handler, callback, args=None, kwargs=None):
@@ -412,10 +422,12 @@ def create_server() -> DcmlServer:
         diagnostics,
         hover,
         lenses,
+        motion,
         navigation,
         symbols,
         sync,
         tokens,
+        watched,
     )
 
     server = DcmlServer()
@@ -431,6 +443,8 @@ def create_server() -> DcmlServer:
         actions,
         lenses,
         commands,
+        motion,
+        watched,
     ):
         module.register(server)
     return server
