@@ -16,6 +16,7 @@ import inspect
 import itertools
 import posixpath
 import re
+from collections.abc import Callable
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any
 from urllib.parse import urlsplit
@@ -113,7 +114,7 @@ def output_directory(ls: DcmlServer, uri: str, requested: str) -> tuple[Path, Pa
     """(workspace folder, resolved output directory), refusing anything outside the folders."""
     roots = workspace.folders(ls)
     if not roots:
-        raise RequestFailed("dcml.generate writes only inside a workspace folder, and none is open")
+        raise RequestFailed("the outputs are written only inside a workspace folder, and none is open")
     requested = local_folder(requested)
     if ".." in PurePosixPath(requested).parts or ".." in PureWindowsPath(requested).parts:
         raise RequestFailed(f"refused: the output directory `{requested}` contains `..`")
@@ -165,10 +166,11 @@ def _codegen():
 
 
 class Progress:
-    """Work-done progress for one command, when the client shows it."""
+    """Work-done progress for one command, when the client shows it; `on_cancel` runs when the
+    user cancels it (then it is offered as cancellable)."""
 
-    def __init__(self, ls: DcmlServer, title: str) -> None:
-        self.ls, self.title, self.token = ls, title, None
+    def __init__(self, ls: DcmlServer, title: str, on_cancel: Callable[[], None] | None = None) -> None:
+        self.ls, self.title, self.token, self.on_cancel = ls, title, None, on_cancel
 
     async def __aenter__(self) -> Progress:
         if self.ls.capability("window.work_done_progress", False):
@@ -176,7 +178,15 @@ class Progress:
             try:
                 await asyncio.wait_for(self.ls.work_done_progress.create_async(token), 5)
                 self.token = token
-                self.ls.work_done_progress.begin(token, types.WorkDoneProgressBegin(title=self.title, percentage=0))
+                begin = types.WorkDoneProgressBegin(
+                    title=self.title, percentage=0, cancellable=self.on_cancel is not None
+                )
+                self.ls.work_done_progress.begin(token, begin)
+                if self.on_cancel is not None:
+                    on_cancel = self.on_cancel
+                    self.ls.work_done_progress.tokens[token].add_done_callback(
+                        lambda done: on_cancel() if done.cancelled() else None
+                    )
             except Exception:  # the client refused or did not answer: work without progress
                 self.token = None
         return self

@@ -1,15 +1,20 @@
-"""Code lenses per model (the control verdict, generate, show generated code) and inlay hints (state
-indices y[i])."""
+"""Code lenses per model (the control verdict, generate, show generated code, Simulate and Plan when
+a scenario names the model: see `scenario_files`) and inlay hints (state indices y[i])."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from lsprotocol import types
+from pygls.uris import to_fs_path
 
 from ..codegen.targets import TITLES
 from ..language.facts import PENDING
 from ..language.model import Model
 from ..language.services.hover import ANALYSING
 from ..language.services.outline import state_hints
+from ..motion_contract import COMMANDS
+from . import scenario_files, workspace
 from .server import DcmlServer, guarded
 
 
@@ -22,6 +27,24 @@ def verdict_lens(ls: DcmlServer, model: Model, at: types.Range) -> types.CodeLen
         return None
     title = ANALYSING if found is PENDING else found.summary
     return types.CodeLens(range=at, command=types.Command(title=title, command=""))
+
+
+def motion_lenses(ls: DcmlServer, uri: str, models: list[Model], lines) -> list[types.CodeLens]:
+    """ "Simulate" on each model a scenario names, "Plan" on each whose scenario has a [plan] table."""
+    path = to_fs_path(uri) if uri.startswith("file:") else None
+    if not path:
+        return []
+    found = scenario_files.scenarios(Path(path), [m.name for m in models], workspace.folders(ls))
+    lenses = []
+    for model in models:
+        at = lines.span_range(model.absolute(model.syntax.begin_span))
+        for command, wanted in (("dcml.simulate", False), ("dcml.plan", True)):
+            scenario = next((f for f in found[model.name] if f.plan or not wanted), None)
+            if scenario is not None:
+                args = [{"uri": uri, "model": model.name, "scenario": str(scenario.path)}]
+                lens = types.Command(title=COMMANDS[command], command=command, arguments=args)
+                lenses.append(types.CodeLens(range=at, command=lens))
+    return lenses
 
 
 def register(server: DcmlServer) -> None:
@@ -50,7 +73,8 @@ def register(server: DcmlServer) -> None:
             args = [{"uri": doc.uri, "target": targets[0], "model": model.name}]
             command = types.Command(title="Show generated code", command="dcml.preview", arguments=args)
             lenses.append(types.CodeLens(range=at, command=command))
-        return lenses
+        clean = [m for m in document.models if not any(d.is_error for d in m.diagnostics)]
+        return lenses + motion_lenses(ls, doc.uri, clean, doc.lines)
 
     @server.feature(types.TEXT_DOCUMENT_INLAY_HINT, types.InlayHintOptions(resolve_provider=False))
     @guarded(list)

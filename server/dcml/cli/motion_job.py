@@ -1,0 +1,227 @@
+"""The child process that runs one motion command for the language server (`python -m
+dcml.cli.motion_job`): SymPy, SciPy and OMPL work in a process of its own, so the server's
+interpreter lock stays free for hover and typing, and a cancelled run is simply ended.
+
+Standard input: one JSON line, the job `{kind, uri, path, text, model, scenario, at, outDir}`
+(`kind`: simulate, plan or analyze; `text`: the document as the editor has it; `outDir`: the
+checked output folder); then, optionally, the line `stop` (a plan ends early with its best path).
+Standard output: JSON lines `{"progress": message, "percentage": n}`, then one `{"result": …}`
+(see `dcml.motion_contract.result`) or `{"error": {"kind": …, "message": …}}`. The CLI layer,
+so that it may use the simulation and planning layers (the server may not); no LSP types here.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import sys
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from .. import motion_contract as contract
+from ..language import Analyzer
+
+
+class Failure(Exception):
+    """The job cannot be done: `kind` is one of `contract.FAILURE_KINDS`."""
+
+    def __init__(self, kind: str, message: str) -> None:
+        super().__init__(message)
+        self.kind, self.message = kind, message
+
+
+Say = Callable[[str, int], None]
+
+
+def _emit(message: dict[str, Any]) -> None:
+    sys.stdout.write(json.dumps(message) + "\n")
+    sys.stdout.flush()
+
+
+def _progress(message: str, percentage: int) -> None:
+    _emit({"progress": message, "percentage": max(0, min(100, int(percentage)))})
+
+
+def _model(job: dict[str, Any]) -> Any:
+    """The model, from the document's text as the editor has it; refused with its first error."""
+    document = Analyzer().analyze(job["text"])
+    models = [m for m in document.models if m.name == job["model"]]
+    if not models:
+        names = ", ".join(m.name for m in document.models) or "none"
+        raise Failure("document", f"no model `{job['model']}` in the document (models: {names})")
+    model = models[0]
+    errors = [d for d in model.diagnostics if d.is_error]
+    if errors:
+        first = errors[0]
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        raise Failure(
+            "document", f"fix the errors first: line {first.span.line + 1}: {first.code} {first.message}{more}"
+        )
+    return model
+
+
+def _extra(names: tuple[str, ...], extra: str) -> None:
+    import importlib.util
+
+    for name in names:
+        if importlib.util.find_spec(name) is None:
+            raise Failure("extra", f"this needs the `{extra}` extra ({name} is missing): pip install -e '.[{extra}]'")
+
+
+def _files(job: dict[str, Any], kind: str) -> dict[str, Path]:
+    out = Path(job["outDir"])
+    out.mkdir(parents=True, exist_ok=True)
+    return {role: out / name for role, name in contract.outputs(kind, job["model"]).items()}
+
+
+def _svg(path: Path | None) -> str | None:
+    return path.read_text(encoding="utf-8") if path is not None and path.is_file() else None
+
+
+def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
+    _extra(("numpy", "scipy", "sympy", "matplotlib"), "sim")
+    from ..cli.simulate import _summary, _text, _write  # the CLI's own summary, so both say the same
+    from ..simulation import SimulationError
+    from ..simulation import scenario as scenarios
+    from ..simulation import simulate as run
+
+    model = _model(job)
+    _progress("reading the scenario", 5)
+    try:
+        scenario = scenarios.read(job["scenario"])
+        setup = scenarios.bind(scenario, model, plotting=True)
+    except OSError as e:
+        raise Failure("scenario", f"cannot read {job['scenario']}: {e.strerror or e}") from None
+    except scenarios.ScenarioError as e:
+        raise Failure("scenario", e.message) from None
+    _progress(f"simulating {model.name} to t = {setup.t_end:g} s", 20)
+    try:
+        trajectory = run(
+            model,
+            setup.x0,
+            setup.actions,
+            setup.t_end,
+            params=setup.params,
+            method=setup.method,
+            rtol=setup.rtol,
+            atol=setup.atol,
+            outputs=setup.dt,
+            engine=setup.engine,
+        )
+    except SimulationError as e:
+        raise Failure("numerical", e.message) from None
+    _progress("drawing the plot", 80)
+    written = _write(trajectory, model, setup, _files(job, "simulate"))
+    details = _summary(trajectory, model, job["path"], setup, written)
+    return contract.result(
+        "dcml.simulate",
+        model.name,
+        job["uri"],
+        job["scenario"],
+        _text(details).rstrip("\n"),
+        details,
+        written,
+        job["outDir"],
+        _svg(Path(written["plot"])),
+    )
+
+
+def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
+    try:
+        from ..planning import plan_scenario
+    except ImportError as e:
+        raise Failure("extra", f"planning needs the `plan` extra (OMPL): pip install -e '.[plan]' ({e})") from None
+    _model(job)  # the document's errors are reported as for the other commands
+
+    def progress(*args: Any, **kwargs: Any) -> None:
+        values = [*args, *kwargs.values()]
+        fraction = next((v for v in values if isinstance(v, int | float) and not isinstance(v, bool)), None)
+        text = next((v for v in values if isinstance(v, str)), "planning")
+        _progress(text, int(100 * fraction) if fraction is not None and fraction <= 1 else 50)
+
+    _progress("planning", 5)
+    try:
+        found = plan_scenario(job["scenario"], model_name=job["model"], should_stop=stop.is_set, progress=progress)
+    except Exception as e:  # the planning layer's own errors say what is wrong (scenario, model)
+        kind = "scenario" if "scenario" in type(e).__name__.lower() else "numerical"
+        raise Failure(kind, getattr(e, "message", None) or str(e)) from None
+    files = _files(job, "plan")
+    found.to_csv(files["csv"])
+    found.plot(files["plot"])
+    summary = found.summary()
+    details = summary if isinstance(summary, dict) else {"summary": str(summary)}
+    text = str(summary) if not isinstance(summary, dict) else "\n".join(f"{k}: {v}" for k, v in summary.items())
+    return contract.result(
+        "dcml.plan",
+        job["model"],
+        job["uri"],
+        job["scenario"],
+        text,
+        details,
+        {role: str(path) for role, path in files.items()},
+        job["outDir"],
+        _svg(files["plot"]),
+        cancelled=stop.is_set(),
+    )
+
+
+def analyze(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
+    _extra(("sympy",), "analysis")
+    from ..analysis import DEFAULT_DEADLINE, AnalysisError, analyze_control, linearize
+    from ..atomic import replace
+    from ..cli.analyze import describe
+    from ..symbolic import SymbolicError
+
+    model = _model(job)
+    _progress(f"analysing {model.name}", 10)
+    try:
+        analysis = analyze_control(model, deadline=DEFAULT_DEADLINE)
+        _progress("linearizing", 70)
+        linear = linearize(model, job["at"]) if job.get("at") is not None else None
+    except SymbolicError as e:
+        raise Failure("document", f"model `{model.name}` cannot be analysed: {e}") from None
+    except AnalysisError as e:
+        raise Failure("document", str(e)) from None
+    details = analysis.to_json()
+    if linear is not None:
+        details["linearization"] = linear.to_json()
+    text = describe(model, analysis, linear)
+    report = _files(job, "analyze")["report"]
+    replace(report, (text + "\n").encode("utf-8"), 0o644)
+    files = {"report": str(report)}
+    return contract.result("dcml.analyze", model.name, job["uri"], None, text, details, files, job["outDir"], None)
+
+
+JOBS = {"simulate": simulate, "plan": plan, "analyze": analyze}
+
+
+def _listen(stop: threading.Event) -> None:
+    for line in sys.stdin:
+        if line.strip() == "stop":
+            stop.set()
+    stop.set()  # the server went away: nobody waits for the rest
+
+
+def main() -> int:
+    job = json.loads(sys.stdin.readline())
+    stop = threading.Event()
+    threading.Thread(target=_listen, args=(stop,), daemon=True).start()
+    try:
+        _emit({"result": JOBS[job["kind"]](job, stop)})
+    except Failure as e:
+        _emit({"error": {"kind": e.kind, "message": e.message}})
+        return 1
+    except Exception as e:  # a bug: the server logs it and says so
+        import traceback
+
+        text = io.StringIO()
+        traceback.print_exc(file=text)
+        _emit({"error": {"kind": "internal", "message": f"{type(e).__name__}: {e}", "trace": text.getvalue()}})
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

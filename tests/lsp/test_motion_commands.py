@@ -1,0 +1,315 @@
+"""`dcml.simulate`, `dcml.plan`, `dcml.analyze` (the contract in `dcml.lsp.motion_contract`): run in a
+child process with work-done progress, cancellable, writing only into the workspace's output
+folder; the Simulate/Plan code lenses of models a scenario names; `workspace/didChangeWatchedFiles`."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import importlib.util
+import os
+from pathlib import Path
+
+import pytest
+import pytest_lsp
+from dcml import motion_contract as contract
+from lsprotocol import types
+from pygls.exceptions import JsonRpcException
+from pytest_lsp import ClientServerConfig, LanguageClient
+
+from .conftest import SERVER, make_client, open_doc, seed, start
+
+pytestmark = pytest.mark.asyncio(loop_scope="module")
+
+TIMEOUT = 60
+needs_sim = pytest.mark.skipif(
+    any(importlib.util.find_spec(m) is None for m in ("numpy", "scipy", "matplotlib")), reason="the sim extra"
+)
+needs_sympy = pytest.mark.skipif(importlib.util.find_spec("sympy") is None, reason="the analysis extra (SymPy)")
+DIFF = seed("differential-drive.dcml")
+CIRCLE = (Path(__file__).resolve().parents[2] / "examples" / "differential-drive-circle.toml").read_text("utf-8")
+#: A run that goes on for minutes (tight tolerances over a long time), for cancelling.
+SLOW = """[model]
+name = "DifferentialDrive"
+
+[initial]
+x = 0
+y = 0
+theta = 0
+
+[actions]
+u_l = 4
+u_r = "6 + 0.5 * sin(40 * t)"
+
+[simulation]
+t_end = 1e7
+dt = 1e5
+engine = "scipy"
+rtol = 1e-12
+atol = 1e-14
+"""
+
+
+@pytest.fixture(scope="module")
+def motion_workspace(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("motion").resolve()
+    (root / "models").mkdir()
+    (root / "models" / "diff.dcml").write_text(DIFF, encoding="utf-8")
+    (root / "models" / "circle.toml").write_text(CIRCLE.replace("differential-drive.dcml", "diff.dcml"), "utf-8")
+    (root / "models" / "uni.dcml").write_text(seed("unicycle.dcml"), encoding="utf-8")
+    (root / "scenarios").mkdir()
+    (root / "scenarios" / "slow.toml").write_text(SLOW, encoding="utf-8")
+    (root / "escape").symlink_to(tmp_path_factory.mktemp("elsewhere"))
+    return root
+
+
+@pytest_lsp.fixture(config=ClientServerConfig(server_command=SERVER, client_factory=make_client), scope="module")
+async def client(lsp_client: LanguageClient, motion_workspace: Path):
+    await start(lsp_client, "neovim", motion_workspace)
+    yield
+    with contextlib.suppress(asyncio.TimeoutError):
+        await asyncio.wait_for(lsp_client.shutdown_session(), 10)
+
+
+@pytest_lsp.fixture(config=ClientServerConfig(server_command=SERVER, client_factory=make_client), scope="module")
+async def push_client(lsp_client: LanguageClient, motion_workspace: Path):
+    """Emacs's profile: diagnostics are pushed."""
+    await start(lsp_client, "emacs", motion_workspace)
+    yield
+    with contextlib.suppress(asyncio.TimeoutError):
+        await asyncio.wait_for(lsp_client.shutdown_session(), 10)
+
+
+def open_file(client: LanguageClient, path: Path) -> str:
+    uri = path.as_uri()
+    item = types.TextDocumentItem(uri=uri, language_id="dcml", version=1, text=path.read_text("utf-8"))
+    client.text_document_did_open(types.DidOpenTextDocumentParams(text_document=item))
+    return uri
+
+
+async def run(client: LanguageClient, command: str, *arguments):
+    params = types.ExecuteCommandParams(command=command, arguments=list(arguments))
+    return await asyncio.wait_for(client.workspace_execute_command_async(params), TIMEOUT)
+
+
+def errors(client: LanguageClient) -> list[str]:
+    return [m.message for m in client.log_messages if m.type == types.MessageType.Error]
+
+
+# -- arguments --------------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("command", "arguments", "complaint"),
+    [
+        ("dcml.simulate", [], "takes one argument"),
+        ("dcml.simulate", [{"uri": "file:///x.dcml"}], "`model` is required"),
+        ("dcml.simulate", [{"model": "M"}], "`uri` is required"),
+        ("dcml.simulate", [{"uri": "file:///x.dcml", "model": "M", "scenario": 3}], "`scenario` must be"),
+        ("dcml.simulate", [{"uri": "file:///x.dcml", "model": "M", "speed": 3}], "unknown argument `speed`"),
+        ("dcml.plan", [{"uri": "file:///x.dcml", "model": "M"}], "`scenario` is required"),
+        ("dcml.analyze", [{"uri": "file:///x.dcml", "model": "M", "at": [1]}], "`at` must be an object"),
+        ("dcml.analyze", [{"uri": "file:///x.dcml", "model": "M", "at": {"x": "one"}}], "`at.x` must be"),
+    ],
+)
+async def test_bad_arguments_are_invalid_params(client, command, arguments, complaint):
+    with pytest.raises(JsonRpcException, match=complaint) as caught:
+        await run(client, command, *arguments)
+    assert caught.value.code == contract.INVALID_PARAMS
+
+
+async def test_unknown_model_and_missing_scenario_are_request_failed(client, motion_workspace):
+    uri = open_file(client, motion_workspace / "models" / "uni.dcml")
+    with pytest.raises(JsonRpcException, match="no model `Nope`") as caught:
+        await run(client, "dcml.analyze", {"uri": uri, "model": "Nope"})
+    assert caught.value.code == contract.REQUEST_FAILED
+    with pytest.raises(JsonRpcException, match="no scenario names the model `Unicycle`"):
+        await run(client, "dcml.simulate", {"uri": uri, "model": "Unicycle"})
+
+
+async def test_a_model_with_errors_is_refused_with_its_first_error(client):
+    doc = open_doc(client, DIFF.replace("d(x) =", "d(xx) ="), "broken")
+    with pytest.raises(JsonRpcException, match=r"fix the errors first: line \d+"):
+        await run(client, "dcml.analyze", {"uri": doc.uri, "model": "DifferentialDrive"})
+    doc.close()
+
+
+# -- the output folder ------------------------------------------------------------------------------
+@pytest.mark.parametrize("out", ["../outside", "/tmp", "escape/inside-a-link", "https://example.com/x"])
+async def test_outputs_stay_inside_the_workspace(client, motion_workspace, out):
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    with pytest.raises(JsonRpcException, match="refused") as caught:
+        await run(client, "dcml.analyze", {"uri": uri, "model": "DifferentialDrive", "outputDir": out})
+    assert caught.value.code == contract.REQUEST_FAILED
+    assert not list(Path(os.readlink(motion_workspace / "escape")).iterdir())
+
+
+# -- results ----------------------------------------------------------------------------------------
+@needs_sympy
+async def test_analyze_writes_its_report_and_answers_the_contract(client, motion_workspace):
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    before = set(client.progress_reports)
+    result = await run(client, "dcml.analyze", {"uri": uri, "model": "DifferentialDrive", "at": {"theta": 0.5}})
+    assert tuple(result) == contract.RESULT_KEYS
+    assert result["command"] == "dcml.analyze" and result["model"] == "DifferentialDrive"
+    assert result["details"]["verdict"] == "controllable"
+    assert result["details"]["linearization"]["at"]["theta"] == 0.5
+    report = Path(result["files"]["report"])
+    assert report.parent == motion_workspace / "generated"
+    assert report.read_text("utf-8").startswith("model DifferentialDrive: ")
+    assert result["summary"] in report.read_text("utf-8")
+    new = [t for t in client.progress_reports if t not in before]
+    assert len(new) == 1
+    kinds = [type(r).__name__ for r in client.progress_reports[new[0]]]
+    assert kinds[0] == "WorkDoneProgressBegin" and kinds[-1] == "WorkDoneProgressEnd"
+    assert client.progress_reports[new[0]][0].cancellable is True
+
+
+@needs_sim
+async def test_simulate_finds_the_scenario_writes_csv_and_svg_and_shows_the_plot(client, motion_workspace):
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    shown = len(client.shown_documents)
+    result = await run(client, "dcml.simulate", {"uri": uri, "model": "DifferentialDrive", "outputDir": "out/sim"})
+    assert result["scenario"] == str(motion_workspace / "models" / "circle.toml")
+    out = motion_workspace / "out" / "sim"
+    assert result["outputDir"] == str(out)
+    assert result["files"] == {
+        "csv": str(out / "DifferentialDrive.simulation.csv"),
+        "plot": str(out / "DifferentialDrive.simulation.svg"),
+    }
+    assert result["svg"].lstrip().startswith("<?xml") and "<svg" in result["svg"]
+    assert result["svg"] == (out / "DifferentialDrive.simulation.svg").read_text("utf-8")
+    assert "final configuration" in result["summary"]
+    assert result["details"]["t_end"] == 16
+    assert (out / "DifferentialDrive.simulation.csv").read_text("utf-8").startswith("t,")
+    assert [d.uri for d in client.shown_documents[shown:]] == [(out / "DifferentialDrive.simulation.svg").as_uri()]
+
+
+@needs_sim
+async def test_simulate_uses_the_buffer_not_the_file(client, motion_workspace):
+    """An unsaved edit is simulated: here a slower left wheel (the circle gets smaller)."""
+    path = motion_workspace / "models" / "diff.dcml"
+    uri = open_file(client, path)
+    before = await run(client, "dcml.simulate", {"uri": uri, "model": "DifferentialDrive", "outputDir": "out/a"})
+    text = path.read_text("utf-8").replace("d(theta) = ", "d(theta) = 2 * ")
+    client.text_document_did_change(
+        types.DidChangeTextDocumentParams(
+            text_document=types.VersionedTextDocumentIdentifier(uri=uri, version=2),
+            content_changes=[types.TextDocumentContentChangeWholeDocument(text=text)],
+        )
+    )
+    after = await run(client, "dcml.simulate", {"uri": uri, "model": "DifferentialDrive", "outputDir": "out/b"})
+    assert after["details"]["final"]["theta"] != pytest.approx(before["details"]["final"]["theta"])
+    client.text_document_did_close(types.DidCloseTextDocumentParams(text_document=types.TextDocumentIdentifier(uri)))
+
+
+@needs_sim
+async def test_a_wrong_scenario_is_reported_by_key(client, motion_workspace):
+    bad = motion_workspace / "models" / "bad.toml"
+    bad.write_text(CIRCLE.replace("t_end = 16", "t_end = -1"), "utf-8")
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    with pytest.raises(JsonRpcException, match="t_end") as caught:
+        await run(client, "dcml.simulate", {"uri": uri, "model": "DifferentialDrive", "scenario": str(bad)})
+    assert caught.value.code == contract.REQUEST_FAILED
+    bad.unlink()
+
+
+@needs_sim
+async def test_cancel_request_ends_a_running_simulation(client, motion_workspace):
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    arguments = {"uri": uri, "model": "DifferentialDrive", "scenario": "../scenarios/slow.toml", "outputDir": "slow"}
+    before = set(client.progress_reports)
+    params = types.ExecuteCommandParams(command="dcml.simulate", arguments=[arguments])
+    request = asyncio.ensure_future(
+        client.protocol.send_request_async(types.WORKSPACE_EXECUTE_COMMAND, params, msg_id=4242)
+    )
+    await _until(lambda: any("simulating" in _messages(client, t) for t in client.progress_reports if t not in before))
+    hover = await asyncio.wait_for(  # the server answers meanwhile: the run is in another process
+        client.text_document_hover_async(
+            types.HoverParams(text_document=types.TextDocumentIdentifier(uri), position=types.Position(8, 8))
+        ),
+        10,
+    )
+    assert hover is not None
+    client.protocol.notify(types.CANCEL_REQUEST, types.CancelParams(id=4242))
+    with pytest.raises(JsonRpcException, match="cancelled") as caught:
+        await asyncio.wait_for(request, TIMEOUT)
+    assert caught.value.code == contract.REQUEST_CANCELLED
+    assert not (motion_workspace / "slow" / "DifferentialDrive.simulation.csv").exists()
+
+
+@needs_sim
+async def test_the_progress_cancel_ends_a_running_simulation(client, motion_workspace):
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    arguments = {"uri": uri, "model": "DifferentialDrive", "scenario": "../scenarios/slow.toml", "outputDir": "slow"}
+    before = set(client.progress_reports)
+    request = asyncio.ensure_future(run(client, "dcml.simulate", arguments))
+    await _until(lambda: any("simulating" in _messages(client, t) for t in client.progress_reports if t not in before))
+    token = next(t for t in client.progress_reports if t not in before)
+    client.protocol.notify(types.WINDOW_WORK_DONE_PROGRESS_CANCEL, types.WorkDoneProgressCancelParams(token=token))
+    with pytest.raises(JsonRpcException, match="cancelled"):
+        await request
+
+
+def _messages(client: LanguageClient, token) -> str:
+    return " ".join(getattr(r, "message", None) or "" for r in client.progress_reports[token])
+
+
+async def _until(condition, timeout: float = TIMEOUT) -> None:
+    async def wait() -> None:
+        while not condition():
+            await asyncio.sleep(0.05)
+
+    await asyncio.wait_for(wait(), timeout)
+
+
+# -- lenses -----------------------------------------------------------------------------------------
+async def _lenses(client: LanguageClient, uri: str) -> list[types.CodeLens]:
+    params = types.CodeLensParams(text_document=types.TextDocumentIdentifier(uri))
+    return list(await asyncio.wait_for(client.text_document_code_lens_async(params), TIMEOUT) or [])
+
+
+def _motion(lenses: list[types.CodeLens]) -> list[tuple[str, str, dict]]:
+    return [
+        (lens.command.title, lens.command.command, lens.command.arguments[0])
+        for lens in lenses
+        if lens.command is not None and lens.command.command in contract.COMMANDS
+    ]
+
+
+async def test_simulate_lens_on_a_model_a_scenario_names_and_plan_lens_with_a_plan_table(client, motion_workspace):
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    found = _motion(await _lenses(client, uri))
+    scenario = str(motion_workspace / "models" / "circle.toml")
+    assert found == [("Simulate", "dcml.simulate", {"uri": uri, "model": "DifferentialDrive", "scenario": scenario})]
+    planned = motion_workspace / "scenarios" / "planned.toml"
+    planned.write_text('[model]\nname = "DifferentialDrive"\n\n[plan]\n', "utf-8")
+    try:
+        found = _motion(await _lenses(client, uri))
+        assert [(t, c) for t, c, _ in found] == [("Simulate", "dcml.simulate"), ("Plan", "dcml.plan")]
+        assert found[1][2]["scenario"] == str(planned)
+    finally:
+        planned.unlink()
+    other = open_file(client, motion_workspace / "models" / "uni.dcml")
+    assert _motion(await _lenses(client, other)) == []  # no scenario names Unicycle
+
+
+# -- files changed on disk --------------------------------------------------------------------------
+async def test_a_file_changed_on_disk_gets_new_diagnostics_and_no_error_is_logged(push_client, motion_workspace):
+    client = push_client
+    path = motion_workspace / "models" / "closed.dcml"
+    path.write_text(DIFF, encoding="utf-8")
+    uri = path.as_uri()
+    logged = len(errors(client))
+    changes = [types.FileEvent(uri=uri, type=types.FileChangeType.Created)]
+    client.workspace_did_change_watched_files(types.DidChangeWatchedFilesParams(changes=changes))
+    await _until(lambda: uri in client.diagnostics)
+    assert list(client.diagnostics[uri]) == []
+    path.write_text(DIFF.replace("d(x) =", "d(xx) ="), encoding="utf-8")
+    changes = [types.FileEvent(uri=uri, type=types.FileChangeType.Changed)]
+    client.workspace_did_change_watched_files(types.DidChangeWatchedFilesParams(changes=changes))
+    await _until(lambda: len(client.diagnostics[uri]) > 0)
+    assert any("xx" in d.message for d in client.diagnostics[uri])
+    path.unlink()
+    changes = [types.FileEvent(uri=uri, type=types.FileChangeType.Deleted)]
+    client.workspace_did_change_watched_files(types.DidChangeWatchedFilesParams(changes=changes))
+    await _until(lambda: list(client.diagnostics[uri]) == [])
+    assert errors(client)[logged:] == []
