@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import socket
 import subprocess
@@ -29,6 +30,7 @@ INSTALL = HERE / "install.sh"
 DRIVER = HERE / "drive.mjs"
 CACHE = REPO / "build" / "code-server"
 OUT = REPO / "build" / "vscode-real"
+README = REPO / "README.md"
 NPM_CACHE = REPO / "build" / "npm-cache"
 SCENARIO = "unicycle-slalom.toml"
 
@@ -89,7 +91,7 @@ class CodeServer:
         self.env.update({"PATH": f"{node_bin}{os.pathsep}{os.environ['PATH']}", "HOME": str(self.home)})
         self.env.update({"XDG_CONFIG_HOME": str(root / "config"), "XDG_DATA_HOME": str(root / "xdg-data")})
         self.env["EXTENSIONS_GALLERY"] = "{}"  # no marketplace: nothing is fetched from open-vsx
-        self.log = root / "code-server.log"
+        self.log = OUT / "code-server.log"
         self.proc: subprocess.Popen | None = None
 
     def dirs(self) -> list[str]:
@@ -163,14 +165,13 @@ def test_the_extension_in_real_vscode(tmp_path):
         missing("the `dcml-lsp` script is not installed beside the Python running the tests (pip install -e '.[lsp]')")
     started = time.monotonic()
     vsix = build_vsix(tmp_path / "build")
+    shutil.rmtree(OUT, ignore_errors=True)
+    OUT.mkdir(parents=True)
     built = time.monotonic()
 
     workspace = tmp_path / "workspace"
     example = error_example(workspace)
     shutil.copy2(EXAMPLES / SCENARIO, workspace / SCENARIO)
-    shutil.rmtree(OUT, ignore_errors=True)
-    OUT.mkdir(parents=True)
-
     code = CodeServer(cache, tmp_path / "code-server")
     installed = code.install(vsix)
     assert "dcml.dcml@" in installed, installed
@@ -249,3 +250,10 @@ def test_the_extension_in_real_vscode(tmp_path):
         assert plot["width"] > 100 and plot["height"] > 100 and plot["paths"] > 0, plot
         assert "Simulate again" in plot["buttons"], plot["buttons"]
     assert (OUT / "success.png").is_file()
+
+
+def test_readme_names_the_installed_code_server():
+    """The README says which code-server (and so which VS Code) the test runs: the one install.sh installs."""
+    version = re.search(r"^CODE_SERVER_VERSION=(\S+)$", INSTALL.read_text(encoding="utf-8"), re.M).group(1)
+    section = README.read_text(encoding="utf-8").split("### VS Code", 1)[1].split("\n### ", 1)[0]
+    assert f"code-server](https://github.com/coder/code-server) {version}" in section
