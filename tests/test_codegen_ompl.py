@@ -2,9 +2,10 @@
 
 A small C++ planner, compiled with g++ against Debian's libompl-dev (OMPL 1.5), plans the
 differential drive (an open square) and BART (an open corridor) with control-based RRT over the
-generated `<stem>_ompl.hpp`, and checks each solution: exact, within the time limit, its final
-state within the goal tolerance, every state inside the bounds, and every segment reproduced by
-integrating the generated model class itself with Boost.Odeint (not through the adapter). The
+generated `<stem>_ompl.hpp` (RK4 and the adaptive solver), and checks each solution: exact,
+within the time limit, its final state within the goal tolerance, every state inside the bounds,
+and every segment reproduced by integrating the generated model class itself with Boost.Odeint
+(not through the adapter); one step past a periodic configuration's range comes back wrapped. The
 examples have no limits on their positions, which a planner needs: the test gives them limits
 in a copy. Also the generator's refusals (`--with` with no limits, an unknown adapter, another
 target) and the marker rule for the new file.
@@ -29,7 +30,7 @@ EIGEN_INCLUDE = Path("/usr/include/eigen3")
 COMPILE = ["g++", "-std=c++17", "-O1", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 LIBRARIES = ["-isystem", str(OMPL_INCLUDE), "-isystem", str(EIGEN_INCLUDE), "-lompl"]
 RUNS = 3  # plans per model, each with its own seed (OMPL seeds once per process)
-LINE = re.compile(r"^plan (?P<fields>.*)$", re.M)
+LINE = re.compile(r"^(?P<kind>plan|wrap) (?P<fields>.*)$", re.M)
 
 
 def dcml_generate(*args: str) -> subprocess.CompletedProcess:
@@ -200,67 +201,123 @@ private:
     Model model_;
 }};
 
-// The largest difference between the path's states and the generated class integrated directly.
+// One segment integrated on the generated class itself (Boost.Odeint's RK4), then its project.
+Model::state_type segment(const Model &model, const ob::State *from, const oc::Control *control, double duration) {{
+    Model at = model;
+    const double *u = control->as<oc::RealVectorControlSpace::ControlType>()->values;
+    Model::action_type actions{{}};
+    std::copy(u, u + Model::action_dimension, actions.begin());
+    at.set_action(actions);
+    Model::state_type y = A::configurations(model, from);
+    boost::numeric::odeint::runge_kutta4<Model::state_type> stepper;
+    const int steps = static_cast<int>(std::lround(duration / INTEGRATION));
+    for (int n = 0; n < steps; ++n)
+        stepper.do_step(at, y, n * INTEGRATION, INTEGRATION);
+    at.project(y);
+    return y;
+}}
+
+double difference(const Model::state_type &y, const ob::State *state) {{
+    const double *q = state->as<ob::RealVectorStateSpace::StateType>()->values;
+    double worst = 0.0;
+    for (std::size_t i = 0; i < A::dimension; ++i)
+        worst = std::max(worst, std::abs(y[A::DIFFERENTIAL[i]] - q[i]));
+    return worst;
+}}
+
+// The largest difference between the path's states and its segments integrated on the model.
 double deviation(const Model &model, const oc::PathControl &path) {{
     double worst = 0.0;
-    for (std::size_t k = 0; k + 1 < path.getStateCount(); ++k) {{
-        Model at = model;
-        const double *u = path.getControl(k)->as<oc::RealVectorControlSpace::ControlType>()->values;
-        Model::action_type actions{{}};
-        std::copy(u, u + Model::action_dimension, actions.begin());
-        at.set_action(actions);
-        Model::state_type y = A::configurations(model, path.getState(k));
-        const int steps = static_cast<int>(std::lround(path.getControlDuration(k) / INTEGRATION));
-        boost::numeric::odeint::runge_kutta4<Model::state_type> stepper;
-        for (int n = 0; n < steps; ++n)
-            stepper.do_step(at, y, n * INTEGRATION, INTEGRATION);
-        at.project(y);
-        const double *q = path.getState(k + 1)->as<ob::RealVectorStateSpace::StateType>()->values;
-        for (std::size_t i = 0; i < A::dimension; ++i)
-            worst = std::max(worst, std::abs(y[A::DIFFERENTIAL[i]] - q[i]));
-    }}
+    for (std::size_t k = 0; k + 1 < path.getStateCount(); ++k)
+        worst = std::max(worst, difference(segment(model, path.getState(k), path.getControl(k),
+                                                   path.getControlDuration(k)), path.getState(k + 1)));
     return worst;
+}}
+
+void start_state(ob::ScopedState<> &start) {{
+    const double values[] = {{{start}}};
+    for (std::size_t i = 0; i < A::dimension; ++i)
+        start[i] = values[i];
+}}
+
+// One RRT plan, propagated by the adapter's state propagator with this ODE solver.
+template <class Solver>
+void plan(const Model &model, int run, const char *solver) {{
+    auto space = A::state_space();
+    oc::SimpleSetup ss(A::control_space(space));
+    const oc::SpaceInformationPtr si = ss.getSpaceInformation();
+    ss.setStatePropagator(A::state_propagator<Solver>(si, model, INTEGRATION));
+    ss.setStateValidityChecker([si](const ob::State *s) {{ return si->satisfiesBounds(s); }});
+    si->setPropagationStepSize(STEP);
+    si->setMinMaxControlDuration(1, 8);
+    ob::ScopedState<> start(space);
+    start_state(start);
+    ss.setStartState(start);
+    auto goal = std::make_shared<Disc>(si, model);
+    ss.setGoal(goal);
+    ss.setPlanner(std::make_shared<oc::RRT>(si));
+    const ompl::time::point began = ompl::time::now();
+    const ob::PlannerStatus status = ss.solve({time_limit});
+    const double seconds = ompl::time::seconds(ompl::time::now() - began);
+    const bool exact = status == ob::PlannerStatus::EXACT_SOLUTION && ss.haveExactSolutionPath();
+    double distance = -1.0, worst = -1.0;
+    bool inside = false;
+    std::size_t states = 0;
+    if (ss.haveSolutionPath()) {{
+        const oc::PathControl &path = ss.getSolutionPath();
+        states = path.getStateCount();
+        distance = goal->distanceGoal(path.getState(states - 1));
+        inside = true;
+        for (std::size_t k = 0; k < states; ++k)
+            inside = inside && si->satisfiesBounds(path.getState(k));
+        worst = deviation(model, path);
+    }}
+    std::printf("plan run=%d solver=%s exact=%d seconds=%.3f states=%zu distance=%.6g inside=%d deviation=%.3g\n",
+                run, solver, exact ? 1 : 0, seconds, states, distance, inside ? 1 : 0, worst);
+}}
+
+// Each periodic configuration just below its upper end, one step with the actions alternately at
+// their lower and upper limits (turning up): the propagator wraps it as the model's project does.
+void wrap(const Model &model) {{
+    auto space = A::state_space();
+    auto si = std::make_shared<oc::SpaceInformation>(space, A::control_space(space));
+    si->setStatePropagator(A::state_propagator(si, model, INTEGRATION));
+    si->setStateValidityChecker([](const ob::State *) {{ return true; }});
+    si->setPropagationStepSize(STEP);
+    si->setMinMaxControlDuration(1, 1);
+    si->setup();
+    ob::ScopedState<> from(space);
+    start_state(from);
+    for (std::size_t i = 0; i < A::dimension; ++i)
+        if (Model::Y_PERIODIC[A::DIFFERENTIAL[i]])
+            from[i] = Model::Y_HI[A::DIFFERENTIAL[i]] - 0.01;
+    oc::Control *control = si->allocControl();
+    double *u = control->as<oc::RealVectorControlSpace::ControlType>()->values;
+    for (std::size_t k = 0; k < Model::action_dimension; ++k)
+        u[k] = k % 2 ? Model::U_HI[k] : Model::U_LO[k];
+    ob::State *to = si->allocState();
+    si->propagate(from.get(), control, 1, to);
+    const double *q = to->as<ob::RealVectorStateSpace::StateType>()->values;
+    int periodic = 0, crossed = 0;
+    for (std::size_t i = 0; i < A::dimension; ++i)
+        if (Model::Y_PERIODIC[A::DIFFERENTIAL[i]]) {{
+            ++periodic;
+            crossed += q[i] < from[i] ? 1 : 0;
+        }}
+    std::printf("wrap periodic=%d crossed=%d inside=%d deviation=%.3g\n", periodic, crossed,
+                si->satisfiesBounds(to) ? 1 : 0, difference(segment(model, from.get(), control, STEP), to));
+    si->freeState(to);
+    si->freeControl(control);
 }}
 
 int main() {{
     ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
     ompl::RNG::setSeed(20261216);
     const Model model;
-    for (int run = 0; run < {runs}; ++run) {{
-        auto space = A::state_space();
-        oc::SimpleSetup ss(A::control_space(space));
-        const oc::SpaceInformationPtr si = ss.getSpaceInformation();
-        ss.setStatePropagator(A::state_propagator(si, model, INTEGRATION));
-        ss.setStateValidityChecker([si](const ob::State *s) {{ return si->satisfiesBounds(s); }});
-        si->setPropagationStepSize(STEP);
-        si->setMinMaxControlDuration(1, 8);
-        ob::ScopedState<> start(space);
-        const double values[] = {{{start}}};
-        for (std::size_t i = 0; i < A::dimension; ++i)
-            start[i] = values[i];
-        ss.setStartState(start);
-        auto goal = std::make_shared<Disc>(si, model);
-        ss.setGoal(goal);
-        ss.setPlanner(std::make_shared<oc::RRT>(si));
-        const ompl::time::point began = ompl::time::now();
-        const ob::PlannerStatus status = ss.solve({time_limit});
-        const double seconds = ompl::time::seconds(ompl::time::now() - began);
-        const bool exact = status == ob::PlannerStatus::EXACT_SOLUTION && ss.haveExactSolutionPath();
-        double distance = -1.0, worst = -1.0;
-        bool inside = false;
-        std::size_t states = 0;
-        if (ss.haveSolutionPath()) {{
-            const oc::PathControl &path = ss.getSolutionPath();
-            states = path.getStateCount();
-            distance = goal->distanceGoal(path.getState(states - 1));
-            inside = true;
-            for (std::size_t k = 0; k < states; ++k)
-                inside = inside && si->satisfiesBounds(path.getState(k));
-            worst = deviation(model, path);
-        }}
-        std::printf("plan run=%d exact=%d seconds=%.3f states=%zu distance=%.6g inside=%d deviation=%.3g\n", run,
-                    exact ? 1 : 0, seconds, states, distance, inside ? 1 : 0, worst);
-    }}
+    wrap(model);
+    for (int run = 0; run < {runs}; ++run)
+        plan<oc::ODEBasicSolver<>>(model, run, "basic");
+    plan<oc::ODEAdaptiveSolver<>>(model, {runs}, "adaptive");
     return 0;
 }}
 """
@@ -308,16 +365,34 @@ def planners(tmp_path_factory) -> dict[str, subprocess.Popen]:
     return started
 
 
+def lines(finished: subprocess.CompletedProcess, kind: str) -> list[dict[str, str]]:
+    assert finished.returncode == 0, finished.stderr
+    return [
+        dict(f.split("=") for f in m["fields"].split()) for m in LINE.finditer(finished.stdout) if m["kind"] == kind
+    ]
+
+
 @pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
 def test_rrt_plans_the_example_over_the_generated_adapter(planners, problem):
-    finished = planners[problem.stem]
-    assert finished.returncode == 0, finished.stderr
-    runs = [dict(f.split("=") for f in m["fields"].split()) for m in LINE.finditer(finished.stdout)]
-    assert len(runs) == RUNS, finished.stdout
+    runs = lines(planners[problem.stem], "plan")
+    assert [r["solver"] for r in runs] == ["basic"] * RUNS + ["adaptive"], planners[problem.stem].stdout
     for run in runs:
         assert run["exact"] == "1", f"no exact solution within {problem.time_limit} s: {run}"
         assert float(run["seconds"]) <= problem.time_limit + 1.0, run
         assert int(run["states"]) >= 2, run
         assert 0.0 <= float(run["distance"]) <= problem.tolerance, run
         assert run["inside"] == "1", f"a state of the path is outside the bounds: {run}"
-        assert 0.0 <= float(run["deviation"]) <= 1e-9, f"the path is not the model's trajectory: {run}"
+        # RK4 with the planner's own step reproduces the path to rounding; the adaptive solver to its tolerance
+        allowed = 1e-9 if run["solver"] == "basic" else 1e-4
+        assert 0.0 <= float(run["deviation"]) <= allowed, f"the path is not the model's trajectory: {run}"
+
+
+@pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
+def test_the_propagator_wraps_the_periodic_configurations_as_the_model_does(planners, problem):
+    (wrap,) = lines(planners[problem.stem], "wrap")
+    (model,) = dcml.load(EXAMPLES / problem.example).models
+    periodic = [c.name for c in model.differential_configs if c.periodic]
+    assert periodic and int(wrap["periodic"]) == len(periodic), wrap
+    assert int(wrap["crossed"]) == len(periodic), f"a periodic configuration went past its range unwrapped: {wrap}"
+    assert wrap["inside"] == "1", wrap
+    assert 0.0 <= float(wrap["deviation"]) <= 1e-9, wrap
