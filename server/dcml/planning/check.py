@@ -11,9 +11,6 @@ from typing import Any
 
 from .problem import Problem
 
-#: Points checked between two of the planner's steps.
-SUBSTEPS = 4
-
 
 @dataclass(frozen=True)
 class Check:
@@ -50,9 +47,12 @@ def schedule(problem: Problem, controls: list[tuple[list[float], float]]) -> lis
     return pieces
 
 
-def check(problem: Problem, controls: list[tuple[list[float], float]], states: list[list[float]]) -> Check:
-    """Simulate `controls` again and judge the result; `states` are the planner's differential
-    configurations at every propagation step."""
+def check(
+    problem: Problem, controls: list[tuple[list[float], float]], states: list[list[float]], substeps: int
+) -> Check:
+    """Simulate `controls` again and judge the result at `substeps` points per propagation step (where
+    the planner judged its motion); `states` are the planner's differential configurations at every
+    propagation step."""
     from ..simulation import simulate
 
     if not controls:
@@ -60,7 +60,7 @@ def check(problem: Problem, controls: list[tuple[list[float], float]], states: l
     pieces = schedule(problem, controls)
     t_end = pieces[-1][0]
     total = round(t_end / problem.table.step)
-    times = [min(t_end, k * problem.table.step / SUBSTEPS) for k in range(total * SUBSTEPS + 1)]
+    times = [min(t_end, k * problem.table.step / substeps) for k in range(total * substeps + 1)]
     x0 = {problem.config_names[i]: problem.start[i] for i in problem.differential}
     trajectory = simulate(
         problem.model,
@@ -76,9 +76,9 @@ def check(problem: Problem, controls: list[tuple[list[float], float]], states: l
     )
     deviation = 0.0
     for k, planned in enumerate(states[: total + 1]):
-        row = trajectory.y[k * SUBSTEPS]
+        row = trajectory.y[k * substeps]
         for value, i in zip(planned, problem.differential, strict=True):
-            gap = value - row[i]
+            gap = value - float(row[i])
             deviation = max(deviation, abs(math.remainder(gap, 2 * math.pi) if problem.periodic[i] else gap))
     clear = constraints = True
     first = None

@@ -7,6 +7,17 @@ import math
 from collections.abc import Sequence
 
 
+def bounding_circle(kind: str, data: Sequence) -> tuple[float, float, float]:
+    """(cx, cy, r) of a circle around the shape: a point farther than r + clearance from its centre
+    is clear of the shape, without computing the exact distance."""
+    if kind == "circle":
+        return tuple(data)  # type: ignore[return-value]
+    corners = [(data[0], data[1]), (data[2], data[3])] if kind == "box" else list(data)
+    xs, ys = [c[0] for c in corners], [c[1] for c in corners]
+    cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
+    return cx, cy, max(math.hypot(px - cx, py - cy) for px, py in corners)
+
+
 def distance(kind: str, data: Sequence, x: float, y: float) -> float:
     """Signed distance from (x, y) to the shape's boundary: negative inside, positive outside."""
     if kind == "circle":

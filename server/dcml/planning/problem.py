@@ -7,6 +7,7 @@ the OMPL validity checker and goal, and the independent check afterwards, all us
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -36,34 +37,42 @@ class Problem:
     heading: int | None  # the plot's heading
     constraints: tuple[tuple[Any, Any], ...]  # (table.Constraint, evaluator of y)
 
-    def valid(self, y: Any) -> str | None:
-        """None when the full configuration `y` is allowed, else why not (one phrase)."""
-        return self.outside(y) or self.collision(y) or self.broken(y)
+    def valid(self, y: Any, margin: float = 0.0) -> str | None:
+        """None when the full configuration `y` is allowed (with `margin` to spare), else why not."""
+        return self.outside(y, margin) or self.collision(y, margin) or self.broken(y, margin)
 
-    def outside(self, y: Any) -> str | None:
+    def outside(self, y: Any, margin: float = 0.0) -> str | None:
         """Which algebraic configuration is outside its bounds, if one is."""
         for i, low, high in self.checked_bounds:
-            if not low <= y[i] <= high:
+            if not low + margin <= y[i] <= high - margin:
                 return f"{self.config_names[i]} = {y[i]:.4g} is outside [{low:g}, {high:g}]"
         return None
 
-    def collision(self, y: Any) -> str | None:
+    def collision(self, y: Any, margin: float = 0.0) -> str | None:
         """Which obstacle a disc of the robot touches (its radius included), if one does."""
-        radius = self.table.robot_radius
-        for obstacle in self.table.obstacles:
+        radius = self.table.robot_radius + margin
+        for obstacle, (cx, cy, reach) in zip(self.table.obstacles, self.reaches_of, strict=True):
             for ix, iy in self.points:
-                if geometry.distance(obstacle.kind, obstacle.data, y[ix], y[iy]) <= radius:
+                px, py = y[ix], y[iy]
+                if (px - cx) ** 2 + (py - cy) ** 2 > (reach + radius) ** 2:
+                    continue
+                if geometry.distance(obstacle.kind, obstacle.data, px, py) <= radius:
                     return f"({self.config_names[ix]}, {self.config_names[iy]}) touches {obstacle.key}"
         return None
 
-    def broken(self, y: Any) -> str | None:
+    def broken(self, y: Any, margin: float = 0.0) -> str | None:
         """Which extra constraint `y` breaks, if one."""
         for constraint, value in self.constraints:
             v = value(y)
-            if not constraint.low <= v <= constraint.high:
+            if not constraint.low + margin <= v <= constraint.high - margin:
                 bounds = f"[{constraint.low:g}, {constraint.high:g}]"
                 return f"{constraint.key} ({constraint.text} = {v:.4g}) is outside {bounds}"
         return None
+
+    @functools.cached_property
+    def reaches_of(self) -> tuple[tuple[float, float, float], ...]:
+        """Each obstacle's bounding circle (the quick test before the exact distance)."""
+        return tuple(geometry.bounding_circle(o.kind, o.data) for o in self.table.obstacles)
 
     def goal_distance(self, y: Any) -> float:
         """Distance to the goal region's centre, scaled so that the region is `distance ≤ tolerance`:

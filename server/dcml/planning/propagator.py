@@ -1,6 +1,8 @@
-"""The state propagator: one RK4 step of the model, then the algebraic configurations recomputed and
-the angles wrapped — the simulation layer's batch kernel `dcml_propagate` (compiled C, one ctypes
-call per step) or, without a C compiler, the same step with NumPy (`propagate_numpy`)."""
+"""The state propagator: a planner's step as `substeps` RK4 steps of the model, each followed by
+the algebraic configurations recomputed and the angles wrapped — the simulation layer's batch
+kernel `dcml_propagate` (compiled C, one ctypes call per planner step) or, without a C compiler,
+the same arithmetic in Python on the generated Python code. The states between the substeps are
+kept, so the validity checker judges the motion, not only where it ends."""
 
 from __future__ import annotations
 
@@ -8,14 +10,14 @@ import ctypes
 from collections.abc import Sequence
 from typing import Any
 
-ENGINES = ("native", "python")
+ENGINES = ("auto", "native", "python")
 
 
 class Stepper:
     """`step(z, u, dt)` and `full(z)` on the differential configurations `z` (a sequence), for one
-    model with fixed parameters; `engine` says which ("native" or "python")."""
+    model with fixed parameters; `engine`: "native" or "python" (what "auto" chose)."""
 
-    def __init__(self, model: Any, params: dict[str, float], engine: str = "auto") -> None:
+    def __init__(self, model: Any, params: dict[str, float], engine: str = "auto", substeps: int = 4) -> None:
         from .. import numeric
         from ..language import facts
         from ..numeric.compiled import PYTHON_CLASS
@@ -25,7 +27,11 @@ class Stepper:
         self.n, self.m = self.numeric.n, self.numeric.m
         algebraic = set(self.numeric.algebraic)
         self.differential = tuple(i for i in range(self.n) if i not in algebraic)
-        self.count = 0  # propagations made
+        self.substeps = substeps
+        self.count = 0  # propagations (planner steps) made
+        #: every configuration at the start of the last step, after each substep (the last: its end)
+        self.motion: list[list[float]] = []
+        self._end: list[float] = []
         self.engine = "python"
         if engine in ("auto", "native"):
             from ..simulation import native
@@ -45,32 +51,44 @@ class Stepper:
         self._p = (double * max(1, len(self.numeric.params)))(*self.numeric.params)
         self._x = (double * self.n)()
         self._u = (double * max(1, self.m))()
-        self._out = (double * self.n)()
+        self._out = (double * (self.n * (self.substeps + 1)))()
         self._kernel = lib.handle.dcml_propagate
         self.engine = "native"
 
     def step(self, z: Sequence[float], u: Sequence[float], dt: float) -> list[float]:
-        """The differential configurations after one RK4 step of `dt` from `z` under `u`."""
+        """The differential configurations after `dt` from `z` under `u`; `motion` holds every
+        configuration along the way."""
         self.count += 1
+        h, n = dt / self.substeps, self.n
         if self.engine == "native":
             x, out = self._x, self._out
             for k, i in enumerate(self.differential):
                 x[i] = z[k]
             for j in range(self.m):
                 self._u[j] = u[j]
-            self._kernel(self._p, 1, x, self._u, 0, dt, 1, 0, 0, out)
-            return [out[i] for i in self.differential]
-        y = self._rk4(self._expand(z), u, dt)
-        return [y[i] for i in self.differential]
+            self._kernel(self._p, 1, x, self._u, 0, h, self.substeps, 0, 1, out)
+            flat = out[:]
+            self.motion = [flat[s * n : (s + 1) * n] for s in range(self.substeps + 1)]
+        else:
+            y = self._generated.project(self._expand(z))
+            self.motion = [y]
+            for _ in range(self.substeps):
+                y = self._rk4(y, u, h)
+                self.motion.append(y)
+        self._end = [self.motion[-1][i] for i in self.differential]
+        return list(self._end)
 
     def full(self, z: Sequence[float]) -> list[float]:
-        """Every configuration (algebraic ones computed, angles wrapped) from the differential ones."""
+        """Every configuration (algebraic ones computed, angles wrapped) from the differential ones
+        (kept from the last step when `z` is its end: the validity checker asks right after)."""
+        if self._end == z:
+            return list(self.motion[-1])
         if self.engine == "native":
             x, out = self._x, self._out
             for k, i in enumerate(self.differential):
                 x[i] = z[k]
             self._kernel(self._p, 1, x, self._u, 0, 0.0, 0, 0, 0, out)
-            return out[:]
+            return out[: self.n]
         return self._generated.project(self._expand(z))
 
     def _expand(self, z: Sequence[float]) -> list[float]:
@@ -84,7 +102,6 @@ class Stepper:
         operations, so the same numbers up to the last bits)."""
         model = self._generated
         model.set_action(list(u))
-        y = model.project(y)
         k1 = model.rhs(0.0, y)
         k2 = model.rhs(0.0, [a + 0.5 * h * b for a, b in zip(y, k1, strict=True)])
         k3 = model.rhs(0.0, [a + 0.5 * h * b for a, b in zip(y, k2, strict=True)])

@@ -81,7 +81,7 @@ def plan_scenario(
 
     solution = solving.solve(problem, stepper, planner, limit, stop, progress)
     propagations = stepper.count
-    verdict = check(problem, solution.controls, solution.states)
+    verdict = check(problem, solution.controls, solution.states, stepper.substeps)
     full = [stepper.full(z) for z in solution.states] or [list(problem.start)]
     times = [k * table.step for k in range(len(full))]
     return PlanResult(

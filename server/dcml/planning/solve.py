@@ -22,6 +22,9 @@ from .propagator import Stepper
 
 #: scenario's name → OMPL's control planner class
 CLASSES = {"kpiece": "KPIECE1", "rrt": "RRT", "est": "EST", "sst": "SST", "pdst": "PDST"}
+#: The planner keeps this much more clearance (and room inside every constraint) than the check
+#: asks for, so that the check's own integration, a few 1e-6 away, does not land on the boundary.
+MARGIN = 1e-4
 _SEED: list[int] = []  # the seed this process's OMPL took (it takes one, once)
 
 
@@ -104,6 +107,7 @@ def solve(
     space.setBounds(bounds)
     for k, i in enumerate(problem.differential):
         space.setDimensionName(k, problem.config_names[i])
+    _projection(ob, space, problem)
     m = max(1, len(problem.action_names))
     controls = oc.RealVectorControlSpace(space, m)
     cbounds = ob.RealVectorBounds(m)
@@ -117,14 +121,17 @@ def solve(
     def propagate(start: Any, control: Any, duration: float, result: Any) -> None:
         z = [start[k] for k in range(nd)]  # all of start first: OMPL may pass result as start
         u = [control[j] for j in range(m)]
-        for k, v in enumerate(stepper.step(z, u, duration)):
+        end = stepper.step(z, u, duration)
+        if any(problem.valid(y, MARGIN) is not None for y in stepper.motion[1:-1]):
+            end = [math.nan] * nd  # the motion between two steps hits something: the validity checker refuses it
+        for k, v in enumerate(end):
             result[k] = v
 
     def valid(state: Any) -> bool:
         z = [state[k] for k in range(nd)]
         if not all(map(math.isfinite, z)) or not si.satisfiesBounds(state):
             return False
-        return problem.valid(stepper.full(z)) is None
+        return problem.valid(stepper.full(z), MARGIN) is None
 
     setup.setStatePropagator(propagate)
     setup.setStateValidityChecker(valid)
@@ -168,6 +175,18 @@ def solve(
         distance = problem.goal_distance(stepper.full(states[-1]))
     tree, size = _tree(ob, si, setup, nd)
     return Solution(text, exact, found, elapsed, plain_controls, states, tree, size, distance)
+
+
+def _projection(ob: Any, space: Any, problem: Problem) -> None:
+    """KPIECE and EST grow their trees over a projection of the state: the robot's place in the
+    plane (its first point's configurations, when both are differential) rather than OMPL's
+    default, a random linear projection."""
+    position = {i: k for k, i in enumerate(problem.differential)}
+    for pair in (problem.points[0], problem.plane):
+        if pair is not None and all(i in position for i in pair):
+            components = [position[i] for i in pair]
+            space.registerDefaultProjection(ob.RealVectorOrthogonalProjectionEvaluator(space, components))
+            return
 
 
 def _planner(oc: Any, si: Any, name: str, goal_bias: float | None, goal: Any) -> Any:
