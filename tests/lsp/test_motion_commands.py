@@ -313,3 +313,51 @@ async def test_a_file_changed_on_disk_gets_new_diagnostics_and_no_error_is_logge
     client.workspace_did_change_watched_files(types.DidChangeWatchedFilesParams(changes=changes))
     await _until(lambda: list(client.diagnostics[uri]) == [])
     assert errors(client)[logged:] == []
+
+
+# -- planning ---------------------------------------------------------------------------------------
+needs_ompl = pytest.mark.skipif(importlib.util.find_spec("ompl") is None, reason="the plan extra (OMPL)")
+PLAN = (Path(__file__).resolve().parents[2] / "examples" / "differential-drive-plan.toml").read_text("utf-8")
+
+
+@needs_ompl
+async def test_plan_writes_its_path_and_plot(client, motion_workspace):
+    scenario = motion_workspace / "models" / "room.toml"
+    scenario.write_text(PLAN.replace("differential-drive.dcml", "diff.dcml"), "utf-8")
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    try:
+        assert ("Plan", "dcml.plan") in [(t, c) for t, c, _ in _motion(await _lenses(client, uri))]
+        result = await run(client, "dcml.plan", {"uri": uri, "model": "DifferentialDrive", "scenario": str(scenario)})
+    finally:
+        scenario.unlink()
+    assert tuple(result) == contract.RESULT_KEYS and result["cancelled"] is False
+    assert result["details"]["solved"] is True and result["summary"].startswith("DifferentialDrive: solved")
+    assert Path(result["files"]["csv"]).read_text("utf-8").startswith("t,")
+    assert result["svg"] == Path(result["files"]["plot"]).read_text("utf-8")
+
+
+@needs_ompl
+async def test_a_cancelled_plan_answers_with_its_best_path(client, motion_workspace):
+    """A goal too tight to reach within the (long) time limit: cancelled, the best path comes back."""
+    scenario = motion_workspace / "models" / "tight.toml"
+    text = PLAN.replace("differential-drive.dcml", "diff.dcml").replace("time_limit = 3", "time_limit = 600")
+    scenario.write_text(text.replace("tolerance = 0.15", "tolerance = 0.0001"), "utf-8")
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    arguments = {"uri": uri, "model": "DifferentialDrive", "scenario": str(scenario), "outputDir": "tight"}
+    before = set(client.progress_reports)
+    params = types.ExecuteCommandParams(command="dcml.plan", arguments=[arguments])
+    request = asyncio.ensure_future(
+        client.protocol.send_request_async(types.WORKSPACE_EXECUTE_COMMAND, params, msg_id=4343)
+    )
+    try:
+        await _until(
+            lambda: any(len(client.progress_reports[t]) > 2 for t in client.progress_reports if t not in before)
+        )
+        client.protocol.notify(types.CANCEL_REQUEST, types.CancelParams(id=4343))
+        result = await asyncio.wait_for(request, TIMEOUT)
+    finally:
+        scenario.unlink()
+    assert result["cancelled"] is True and result["details"]["stopped"] is True
+    assert result["details"]["solved"] is False
+    assert (motion_workspace / "tight" / "DifferentialDrive.plan.csv").is_file()
+    assert "stopped early" in result["summary"]

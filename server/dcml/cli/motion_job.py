@@ -130,41 +130,54 @@ def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
 
 def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     try:
-        from ..planning import plan_scenario
+        from ..planning import PlanError, plan_scenario
+        from ..simulation.scenario import ScenarioError
     except ImportError as e:
         raise Failure("extra", f"planning needs the `plan` extra (OMPL): pip install -e '.[plan]' ({e})") from None
     _model(job)  # the document's errors are reported as for the other commands
 
-    def progress(*args: Any, **kwargs: Any) -> None:
-        values = [*args, *kwargs.values()]
-        fraction = next((v for v in values if isinstance(v, int | float) and not isinstance(v, bool)), None)
-        text = next((v for v in values if isinstance(v, str)), "planning")
-        _progress(text, int(100 * fraction) if fraction is not None and fraction <= 1 else 50)
+    def progress(fraction: float, message: str) -> None:
+        _progress(message or "planning", int(5 + 85 * max(0.0, min(1.0, fraction))))
 
     _progress("planning", 5)
     try:
         found = plan_scenario(job["scenario"], model_name=job["model"], should_stop=stop.is_set, progress=progress)
-    except Exception as e:  # the planning layer's own errors say what is wrong (scenario, model)
-        kind = "scenario" if "scenario" in type(e).__name__.lower() else "numerical"
-        raise Failure(kind, getattr(e, "message", None) or str(e)) from None
+    except ScenarioError as e:
+        raise Failure("scenario", e.message) from None
+    except PlanError as e:
+        raise Failure("extra" if "install" in e.message else "numerical", e.message) from None
     files = _files(job, "plan")
+    _progress("drawing the plot", 95)
     found.to_csv(files["csv"])
     found.plot(files["plot"])
-    summary = found.summary()
-    details = summary if isinstance(summary, dict) else {"summary": str(summary)}
-    text = str(summary) if not isinstance(summary, dict) else "\n".join(f"{k}: {v}" for k, v in summary.items())
+    details = found.summary()
     return contract.result(
         "dcml.plan",
         job["model"],
         job["uri"],
         job["scenario"],
-        text,
+        _plan_text(details, found.stopped),
         details,
         {role: str(path) for role, path in files.items()},
         job["outDir"],
         _svg(files["plot"]),
-        cancelled=stop.is_set(),
+        cancelled=found.stopped,
     )
+
+
+def _plan_text(summary: dict[str, Any], stopped: bool) -> str:
+    verdict = "solved" if summary["solved"] else f"not solved ({summary['status']})"
+    lines = [f"{summary['model']}: {verdict} with {summary['planner']} in {summary['time']:.3g} s"]
+    if stopped:
+        lines.append("  stopped early: the best path found so far")
+    length = summary["path_length"]
+    lines.append(
+        f"  {summary['steps']} steps over {summary['duration']:.3g} s"
+        + (f", path length {length:.4g}" if length is not None else "")
+        + f", goal distance {summary['goal_distance']:.3g}"
+    )
+    lines.append(f"  {len(summary['controls'])} controls, {summary['propagations']} propagations ({summary['engine']})")
+    return "\n".join(lines)
 
 
 def analyze(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
@@ -178,8 +191,10 @@ def analyze(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     _progress(f"analysing {model.name}", 10)
     try:
         analysis = analyze_control(model, deadline=DEFAULT_DEADLINE)
-        _progress("linearizing", 70)
-        linear = linearize(model, job["at"]) if job.get("at") is not None else None
+        linear = None
+        if job.get("at") is not None:
+            _progress("linearizing", 70)
+            linear = linearize(model, job["at"])
     except SymbolicError as e:
         raise Failure("document", f"model `{model.name}` cannot be analysed: {e}") from None
     except AnalysisError as e:
