@@ -30,7 +30,7 @@ EIGEN_INCLUDE = Path("/usr/include/eigen3")
 COMPILE = ["g++", "-std=c++17", "-O1", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 LIBRARIES = ["-isystem", str(OMPL_INCLUDE), "-isystem", str(EIGEN_INCLUDE), "-lompl"]
 RUNS = 3  # plans per model, each with its own seed (OMPL seeds once per process)
-LINE = re.compile(r"^(?P<kind>plan|wrap) (?P<fields>.*)$", re.M)
+LINE = re.compile(r"^(?P<kind>plan|wrap|clamp) (?P<fields>.*)$", re.M)
 
 
 def dcml_generate(*args: str) -> subprocess.CompletedProcess:
@@ -310,11 +310,36 @@ void wrap(const Model &model) {{
     si->freeControl(control);
 }}
 
+// The post-propagation event on a state past every upper limit: the periodic configurations come
+// back wrapped; the others stay where they are, or with clamp sit on their limits.
+void clamp(const Model &model) {{
+    auto space = A::state_space();
+    int kept = 0, clamped = 0, wrapped = 0, others = 0;
+    for (const bool on : {{false, true}}) {{
+        ob::ScopedState<> state(space);
+        for (std::size_t i = 0; i < A::dimension; ++i)
+            state[i] = Model::Y_HI[A::DIFFERENTIAL[i]] + 0.5;
+        A::post_propagation(model, on)(nullptr, nullptr, 0.0, state.get());
+        for (std::size_t i = 0; i < A::dimension; ++i) {{
+            const std::size_t c = A::DIFFERENTIAL[i];
+            if (Model::Y_PERIODIC[c]) {{
+                wrapped += std::abs(state[i] - (Model::Y_LO[c] + 0.5)) < 1e-12 ? 1 : 0;
+            }} else {{
+                others += on ? 1 : 0;
+                kept += !on && state[i] == Model::Y_HI[c] + 0.5 ? 1 : 0;
+                clamped += on && state[i] == Model::Y_HI[c] ? 1 : 0;
+            }}
+        }}
+    }}
+    std::printf("clamp others=%d kept=%d clamped=%d wrapped=%d\n", others, kept, clamped, wrapped);
+}}
+
 int main() {{
     ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
     ompl::RNG::setSeed(20261216);
     const Model model;
     wrap(model);
+    clamp(model);
     for (int run = 0; run < {runs}; ++run)
         plan<oc::ODEBasicSolver<>>(model, run, "basic");
     plan<oc::ODEAdaptiveSolver<>>(model, {runs}, "adaptive");
@@ -396,3 +421,15 @@ def test_the_propagator_wraps_the_periodic_configurations_as_the_model_does(plan
     assert int(wrap["crossed"]) == len(periodic), f"a periodic configuration went past its range unwrapped: {wrap}"
     assert wrap["inside"] == "1", wrap
     assert 0.0 <= float(wrap["deviation"]) <= 1e-9, wrap
+
+
+@pytest.mark.parametrize("problem", PROBLEMS, ids=lambda p: p.stem)
+def test_the_post_propagation_event_clamps_only_when_asked(planners, problem):
+    (clamp,) = lines(planners[problem.stem], "clamp")
+    (model,) = dcml.load(EXAMPLES / problem.example).models
+    differential = model.differential_configs
+    others = sum(not c.periodic for c in differential)
+    assert int(clamp["others"]) == others == len(problem.limits), clamp
+    assert int(clamp["kept"]) == others, f"without clamp a state outside its limits was moved: {clamp}"
+    assert int(clamp["clamped"]) == others, f"with clamp a state was left outside its limits: {clamp}"
+    assert int(clamp["wrapped"]) == 2 * sum(c.periodic for c in differential), clamp
