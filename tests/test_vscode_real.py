@@ -220,7 +220,8 @@ def test_the_extension_in_real_vscode(tmp_path):
     failed = report.get("failed", {})
     assert proc.returncode == 0 and report.get("ok"), (
         f"the driver failed at {failed.get('step')!r} (screenshot {failed.get('screenshot')}; report {report_file}):\n"
-        f"{failed.get('error') or proc.stderr}\n--- code-server log ---\n{code.output()}"
+        f"{failed.get('error') or proc.stderr}\nnotifications: {failed.get('notifications')}\n"
+        f"--- code-server log ---\n{code.output()}"
     )
 
     assert report["open"]["mode"] == "DCML", report["open"]

@@ -51,6 +51,10 @@ async function step(name, body) {
     report.steps.push(name);
   } catch (error) {
     report.failed = { step: name, error: String(error?.stack ?? error) };
+    // What VS Code said (a server that did not start says so in a notification).
+    report.failed.notifications = await page
+      ?.$$eval(".notification-list-item-message", (items) => items.map((item) => item.textContent))
+      .catch(() => []);
     try {
       await page?.screenshot({ path: join(opts.out, `${name}.png`) });
       report.failed.screenshot = join(opts.out, `${name}.png`);
