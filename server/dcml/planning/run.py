@@ -53,13 +53,40 @@ def plan_scenario(
     engine: str = "auto",
 ) -> PlanResult:
     """See `dcml.planning.plan_scenario`; `engine`: the propagator ("auto", "native", "python")."""
+    from .solve import ompl
+
+    ompl()  # OMPL missing: say so before any work
+    scenario, model = load(scenario_path, model_name)
+    return plan(
+        scenario,
+        model,
+        planner=planner,
+        time_limit=time_limit,
+        seed=seed,
+        should_stop=should_stop,
+        progress=progress,
+        engine=engine,
+    )
+
+
+def plan(
+    scenario: scenarios.Scenario,
+    model: Any,
+    *,
+    planner: str | None = None,
+    time_limit: float | None = None,
+    seed: int | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    progress: Callable[[float, str], None] | None = None,
+    engine: str = "auto",
+) -> PlanResult:
+    """Plan a scenario already read, for its model (see `plan_scenario`)."""
     from . import problem as problems
     from . import solve as solving
     from .check import check
-    from .propagator import Stepper
+    from .propagator import ENGINES, Stepper
 
-    solving.ompl()  # OMPL missing: say so before any work
-    scenario, model = load(scenario_path, model_name)
+    solving.ompl()
     problem = problems.bind(scenario, model)
     table = problem.table
     planner = table.planner if planner is None else planner
@@ -71,7 +98,12 @@ def plan_scenario(
     chosen_seed = table.seed if seed is None else seed
     if chosen_seed is not None:
         solving.seed(chosen_seed)
-    stepper = Stepper(model, problem.params, engine)
+    if engine not in ENGINES:
+        raise PlanError(f"unknown propagator engine `{engine}`; choose one of {', '.join(ENGINES)}")
+    try:
+        stepper = Stepper(model, problem.params, engine)
+    except RuntimeError as e:
+        raise PlanError(str(e)) from None
     stopped = [False]
 
     def stop() -> bool:
@@ -123,7 +155,10 @@ def _drawing(problem: Any, scenario: scenarios.Scenario, stepper: Any, tree: lis
         fa, fb = stepper.full(a), stepper.full(b)
         edges.append(((fa[ix], fa[iy]), (fb[ix], fb[iy])))
     names = problem.config_names
+    bounds = dict(zip(problem.differential, problem.state_bounds, strict=True))
+    area = next(((*bounds[a], *bounds[b]) for a, b in [plane, *problem.points] if a in bounds and b in bounds), None)
     return {
+        "area": area,
         "plane": (names[ix], names[iy]),
         "heading": None if problem.heading is None else names[problem.heading],
         "points": [(names[a], names[b]) for a, b in problem.points],

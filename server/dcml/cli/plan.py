@@ -1,0 +1,235 @@
+"""`dcml plan [FILE] [--model NAME] --scenario S.toml [--planner P] [--time T] [--seed N]
+[--engine auto|native|python] [-o PATH.csv] [--plot OUT.png|OUT.svg] [--format text|json]`.
+
+Reads the scenario (its `[plan]` table: docs/scenarios.md) and checks it against the model before
+OMPL runs; plans; checks the plan by simulating its controls again; prints a summary (planner,
+solved, time, propagations, tree size, path length, the check) and writes the path's CSV and the
+plot, each atomically. On a terminal, a progress bar; Ctrl-C stops the planner, and the best path
+found so far is still checked and written.
+
+Exit status: 0 solved (an exact solution that passed the check), 1 not solved (approximate, or
+failing its check) or a mistake in the model or the scenario; 2 usage or I/O error, or the `plan`
+extra missing. Never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..planning.errors import MISSING_OMPL, PlanError
+from ..planning.table import PLANNERS
+from ..simulation import scenario as scenarios
+from .files import UsageError
+from .simulate import MISSING_EXTRA, _model, _ModelErrors, _outputs, _seconds
+from .streams import require_stdout, say, write_out
+
+PROG = "dcml plan"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("path", nargs="?", metavar="FILE", help="the .dcml file (default: the scenario's [model] file)")
+    parser.add_argument("--model", "-m", help="the model to plan for (needed when FILE has several)")
+    parser.add_argument("--scenario", "-s", metavar="S.toml", required=True, help="a scenario with a [plan] table")
+    parser.add_argument("--planner", choices=PLANNERS, help="the OMPL control planner (default: the scenario's)")
+    parser.add_argument("--time", type=float, metavar="T", help="time limit [s] (default: the scenario's)")
+    parser.add_argument("--seed", type=int, metavar="N", help="seed of OMPL's random numbers")
+    parser.add_argument("--engine", choices=("auto", "native", "python"), default="auto", help="the propagator")
+    parser.add_argument("-o", "--output", metavar="PATH.csv", help="write the path (every configuration) as CSV")
+    parser.add_argument("--plot", metavar="OUT.png|OUT.svg", help="draw the plan (PNG or SVG)")
+    parser.add_argument("--format", choices=("text", "json"), default="text", help="summary format (default: text)")
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        require_stdout()
+        _require_extras()
+        scenario = _scenario(args)
+        outputs = _outputs(args, scenario)
+        if args.time is not None and not 0 < args.time < float("inf"):
+            raise UsageError(f"--time {args.time:g}: give the time limit in seconds, > 0")
+        model, shown = _model(scenario)
+    except UsageError as e:
+        return _fail(str(e), 2)
+    except scenarios.ScenarioError as e:
+        return _fail(e.message, 1)
+    except _ModelErrors as e:
+        say(e.report)
+        return 1
+    from ..planning.run import plan
+
+    _quiet_at_exit()
+    stop = _Interrupt()
+    try:
+        with stop, _Bar() as bar:
+            result = plan(
+                scenario,
+                model,
+                planner=args.planner,
+                time_limit=args.time,
+                seed=args.seed,
+                should_stop=stop,
+                progress=bar,
+                engine=args.engine,
+            )
+    except scenarios.ScenarioError as e:
+        return _fail(e.message, 1)
+    except PlanError as e:
+        return _fail(e.message, 1)
+    try:
+        written = _write(result, outputs)
+    except OSError as e:
+        return _fail(f"cannot write {e.filename or 'the output'}: {e.strerror or e}", 2)
+    summary = {"file": shown, **result.summary(), "written": written}
+    write_out(json.dumps(summary, indent=2) + "\n" if args.format == "json" else _text(summary))
+    return 0 if result.solved else 1
+
+
+def _fail(message: str, status: int) -> int:
+    say(f"{PROG}: error: {message}")
+    return status
+
+
+def _require_extras() -> None:
+    import importlib.util
+
+    for name, message in (("numpy", MISSING_EXTRA), ("scipy", MISSING_EXTRA), ("ompl", MISSING_OMPL)):
+        try:
+            found = importlib.util.find_spec(name) is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
+            raise UsageError(message)
+
+
+def _scenario(args: argparse.Namespace) -> scenarios.Scenario:
+    try:
+        scenario = scenarios.read(args.scenario)
+    except OSError as e:
+        raise UsageError(f"cannot read {args.scenario}: {e.strerror or e}") from None
+    changes: dict[str, Any] = {}
+    origins = dict(scenario.origins)
+    if args.path is not None:
+        if not os.path.isfile(args.path):
+            raise UsageError(
+                f"{args.path}: no such file" if not os.path.exists(args.path) else f"{args.path}: not a file"
+            )
+        changes["model_file"] = os.path.abspath(args.path)
+        origins["model.file"] = "FILE"
+    if args.model is not None:
+        changes["model_name"] = args.model
+        origins["model.name"] = "--model"
+    return scenarios.override(scenario, origins=origins, **changes) if changes else scenario
+
+
+def _write(result: Any, outputs: dict[str, Path]) -> dict[str, str]:
+    """Everything rendered first, then each file replaced at once."""
+    from ..planning import plot
+    from ..simulation.plot import save
+
+    data = {}
+    if "csv" in outputs:
+        data["csv"] = result.csv_text().encode("utf-8")
+    if "plot" in outputs:
+        data["plot"] = plot.render(result, plot.format_of(outputs["plot"]))
+    for kind, payload in data.items():
+        save(outputs[kind], payload)
+    return {kind: str(outputs[kind]) for kind in data}
+
+
+def _text(summary: dict) -> str:
+    check = summary["check"]
+    verdict = "solved" if summary["solved"] else "NOT solved"
+    stopped = " (stopped)" if summary["stopped"] else ""
+    length = summary["path_length"]
+    lines = [
+        f"{summary['model']} ({summary['file']}): {verdict}{stopped} — "
+        f"{summary['status'].lower()} by {summary['planner']}",
+        f"  time: {_seconds(summary['time'])}, {summary['propagations']} propagations ({summary['engine']}), "
+        f"tree of {summary['tree_size']} states, seed {summary['seed']}",
+        f"  path: {len(summary['controls'])} controls, {summary['duration']:.4g} s"
+        + (f", {length:.4g} long in the plane" if length is not None else "")
+        + f", ends {summary['goal_distance']:.3g} from the goal",
+        f"  check (simulated again): {'passed' if check['passed'] else 'FAILED'} — largest deviation "
+        f"{check['max_deviation']:.3g}, reaches the goal: {_yes(check['reaches_goal'])}, clear of obstacles: "
+        f"{_yes(check['clear_of_obstacles'])}, constraints: {_yes(check['constraints_satisfied'])}",
+    ]
+    if check["first_problem"]:
+        lines.append(f"  first problem: {check['first_problem']}")
+    lines += [f"  wrote {path}" for path in summary["written"].values()]
+    return "\n".join(lines) + "\n"
+
+
+def _yes(value: bool) -> str:
+    return "yes" if value else "no"
+
+
+class _Interrupt:
+    """`should_stop` for the planner: True once Ctrl-C (SIGINT) came; the handler is ours only while
+    planning (a second Ctrl-C then still stops the planner, not the process mid-write)."""
+
+    def __init__(self) -> None:
+        self.hit = False
+        self.previous: Any = None
+
+    def __call__(self) -> bool:
+        return self.hit
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.hit = True
+
+    def __enter__(self) -> _Interrupt:
+        try:
+            self.previous = signal.signal(signal.SIGINT, self._handle)
+        except ValueError:  # not the main thread: no handler, no stopping by Ctrl-C
+            self.previous = None
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+
+
+class _Bar:
+    """A tqdm bar of the time limit on standard error, only when it is a terminal."""
+
+    def __init__(self) -> None:
+        self.bar: Any = None
+
+    def __enter__(self) -> _Bar:
+        if sys.stderr is not None and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=100, unit="%", file=sys.stderr, leave=False, bar_format="{l_bar}{bar}| {desc}")
+        return self
+
+    def __call__(self, fraction: float, message: str) -> None:
+        if self.bar is not None:
+            self.bar.n = round(100 * fraction)
+            self.bar.set_description_str(message, refresh=False)
+            self.bar.refresh()
+
+    def __exit__(self, *exc: object) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _quiet_at_exit() -> None:
+    """OMPL's bindings (nanobind) report "leaked instances" on standard error as the interpreter
+    shuts down; after the command's own output nothing else is said, so that noise is dropped."""
+    import atexit
+
+    def silence() -> None:
+        try:
+            sys.stderr.flush()
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, 2)
+        except (OSError, ValueError, AttributeError):
+            pass
+
+    atexit.register(silence)

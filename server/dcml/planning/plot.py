@@ -1,0 +1,142 @@
+"""The picture of a plan: on the left the plane — obstacles with their clearance (the robot's
+radius), the planner's tree drawn faintly, the path, the robot's discs at intervals along it with
+an arrow for each disc's heading (for BART: each steering unit's own angle, and the chassis
+between them), the start and the goal region; on the right, each extra constraint over time
+between its bounds (BART's chassis length), the angles, and the actions.
+
+matplotlib's object-oriented API on the Agg canvas only (no pyplot), as the simulation's plots.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from ..simulation.plot import format_of, save
+from . import geometry
+
+
+def plot_plan(result: Any, path: str | os.PathLike[str], *, footprints: int | None = None) -> Path:
+    """Draw `result` (a PlanResult) into `path` (.png or .svg), replaced atomically."""
+    return save(path, render(result, format_of(path), footprints=footprints))
+
+
+def headings(result: Any) -> list[str | None]:
+    """The angle drawn at each robot point: the angle configuration sharing the point's suffix
+    (x_front, y_front: phi_front), else the plot's heading."""
+    drawing = result.drawing
+    found = []
+    for xname, _ in drawing["points"]:
+        suffix = xname.partition("_")[2]
+        match = [a for a in drawing["periodic"] if suffix and a.endswith("_" + suffix)]
+        found.append(match[0] if match else drawing["heading"])
+    return found
+
+
+def render(result: Any, fmt: str = "png", *, footprints: int | None = None) -> bytes:
+    import matplotlib
+    import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import LineCollection
+    from matplotlib.figure import Figure
+
+    drawing = result.drawing
+    size, dpi = drawing["size"], drawing["dpi"]
+    figure = Figure(figsize=size, dpi=dpi, layout="constrained")
+    FigureCanvasAgg(figure)
+    side = [("constraint", k) for k in range(len(drawing["constraints"]))]
+    side += [("angles", None)] if drawing["periodic"] else []
+    side += [("actions", None)] if result.action_names else []
+    grid = figure.add_gridspec(max(1, len(side)), 3)
+    plane = figure.add_subplot(grid[:, :2])
+    t = np.asarray(result.times, dtype=float)
+    states = np.asarray(result.path, dtype=float).reshape(len(t), len(result.config_names))
+    column = {name: states[:, i] for i, name in enumerate(result.config_names)}
+    _plane(plane, result, drawing, column, footprints, np, LineCollection)
+    first = None
+    for row, (kind, k) in enumerate(side):
+        axes = figure.add_subplot(grid[row, 2], sharex=first)
+        first = first or axes
+        if kind == "constraint":
+            text, low, high = drawing["constraints"][k]
+            axes.plot(t, drawing["constraint_values"][k], color="tab:purple", linewidth=1.2)
+            for bound in (low, high):
+                if math.isfinite(bound):
+                    axes.axhline(bound, color="tab:red", linestyle="--", linewidth=0.8)
+            axes.set_title(text, fontsize="x-small")
+        elif kind == "angles":
+            for name in drawing["periodic"]:
+                axes.plot(t, np.unwrap(column[name]), linewidth=1.0, label=name)
+            axes.set_ylabel("angles [rad]", fontsize="small")
+            axes.legend(fontsize="xx-small", loc="best")
+        else:
+            for j, name in enumerate(result.action_names):
+                values = [result.actions_at(i)[j] for i in range(len(t))]
+                axes.plot(t, values, drawstyle="steps-post", linewidth=0.8, label=name)
+            axes.set_ylabel("actions", fontsize="small")
+            axes.legend(fontsize="xx-small", loc="best")
+        axes.grid(True, alpha=0.3)
+        axes.tick_params(labelsize="x-small")
+        if row == len(side) - 1:
+            axes.set_xlabel("t [s]", fontsize="small")
+    verdict = "solved" if result.solved else ("not solved: " + (result.check.first_problem or result.status))
+    figure.suptitle(f"{drawing['title'] or result.model_name + ': a plan'} — {result.planner}, {verdict}")
+    out = io.BytesIO()
+    metadata = {"Date": None} if fmt == "svg" else None
+    with matplotlib.rc_context({"svg.hashsalt": "dcml"}):
+        figure.savefig(out, format=fmt, dpi=dpi, metadata=metadata)
+    return out.getvalue()
+
+
+def _plane(axes: Any, result: Any, drawing: dict, column: dict, footprints: int | None, np: Any, lines: Any) -> None:
+    from matplotlib.patches import Circle, Polygon
+
+    radius = drawing["radius"]
+    if drawing["area"] is not None:  # the planning bounds of the robot's position
+        x0, x1, y0, y1 = drawing["area"]
+        axes.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], color="0.3", linewidth=1.0, label="bounds")
+    for kind, data in drawing["obstacles"]:
+        axes.add_patch(Polygon(geometry.outline(kind, data), closed=True, facecolor="0.55", edgecolor="0.3"))
+        if radius > 0:
+            ring = np.asarray(geometry.outline(kind, data, radius))
+            axes.plot(ring[:, 0], ring[:, 1], color="0.45", linestyle=":", linewidth=0.8)
+    if drawing["tree"]:
+        axes.add_collection(lines(drawing["tree"], colors="tab:blue", linewidths=0.4, alpha=0.12, label="tree"))
+    px, py = drawing["plane"]
+    axes.plot(column[px], column[py], color="tab:blue", linewidth=1.6, label=f"path ({px}, {py})")
+    count = footprints if footprints is not None else drawing["arrows"]
+    picks = np.unique(np.linspace(0, len(result.times) - 1, max(2, count)).round().astype(int))
+    angles = headings(result)
+    length = max(radius * 1.6, 0.05)
+    for k in picks:
+        centres = [(column[a][k], column[b][k]) for a, b in drawing["points"]]
+        if len(centres) > 1:
+            xs, ys = zip(*centres, strict=True)
+            axes.plot(xs, ys, color="tab:orange", linewidth=1.0, alpha=0.8)
+        for (cx, cy), angle in zip(centres, angles, strict=True):
+            if radius > 0:
+                axes.add_patch(Circle((cx, cy), radius, fill=False, edgecolor="tab:orange", linewidth=0.8))
+            if angle is not None:
+                a = column[angle][k]
+                axes.annotate(
+                    "",
+                    (cx + length * math.cos(a), cy + length * math.sin(a)),
+                    (cx, cy),
+                    arrowprops={"arrowstyle": "->", "color": "tab:red", "linewidth": 0.9},
+                )
+    axes.plot(column[px][0], column[py][0], "o", color="tab:green", markersize=8, label="start")
+    goal = drawing["goal"]
+    if px in goal and py in goal:
+        axes.add_patch(
+            Circle((goal[px], goal[py]), drawing["tolerance"], color="tab:green", alpha=0.25, label="goal region")
+        )
+        axes.plot(goal[px], goal[py], "*", color="tab:green", markersize=10)
+    axes.set_aspect("equal", adjustable="datalim")
+    axes.autoscale_view()
+    axes.set_xlabel(px)
+    axes.set_ylabel(py)
+    axes.grid(True, alpha=0.3)
+    axes.legend(fontsize="x-small", loc="best")
