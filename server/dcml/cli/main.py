@@ -19,6 +19,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "generate": ("generate", "generate Java, Python, C or C++ code (with Jacobians) from a DCML file"),
     "simulate": ("simulate", "simulate a model from a scenario or options; summary, CSV and plot"),
     "analyze": ("analyze", "control analysis: affine split, drift, Lie-bracket rank, constraints, linearization"),
+    "plan": ("plan", "plan a motion with OMPL from a scenario's [plan] table; summary, check, CSV and plot"),
 }
 
 
