@@ -69,6 +69,39 @@ def test_manifest_language_grammar_commands_and_settings():
     assert "onLanguage:dcml" in pkg["activationEvents"]
 
 
+def test_motion_commands_follow_the_servers_contract():
+    """The palette's DCML: Simulate / Plan / Analyze, and src/motion.ts's ids and titles equal to the
+    server's (dcml.motion_contract); the server's own ids are not the extension's commands."""
+    from dcml.motion_contract import COMMANDS
+
+    contributes = manifest()["contributes"]
+    titles = {c["command"]: f"{c['category']}: {c['title']}" for c in contributes["commands"]}
+    palette = {
+        "dcml.simulateModel": "dcml.simulate",
+        "dcml.planModel": "dcml.plan",
+        "dcml.analyzeModel": "dcml.analyze",
+    }
+    for command, server in palette.items():
+        assert titles[command] == f"DCML: {COMMANDS[server]}"
+        assert {"command": command, "when": "editorLangId == dcml"} in contributes["menus"]["commandPalette"]
+    assert not set(COMMANDS) & set(titles), "the server's command ids are the server's"
+    source = (VSCODE / "src" / "motion.ts").read_text(encoding="utf-8")
+    block = re.search(r"MOTION_COMMANDS: Record<string, string> = \{(.*?)\};", source, re.S).group(1)
+    assert dict(re.findall(r'"([\w.]+)": "(\w+)"', block)) == COMMANDS
+    block = re.search(r"PALETTE_COMMANDS: Record<string, string> = \{(.*?)\};", source, re.S).group(1)
+    assert dict(re.findall(r'"([\w.]+)": "([\w.]+)"', block)) == palette
+
+
+def test_server_path_setting_is_read_in_remote_windows_and_restricted_when_untrusted():
+    """`machine-overridable` (and `machine`) values in User settings are dropped in a remote window; `window` is
+    read from User, Remote and Workspace settings, and an untrusted workspace cannot set it."""
+    pkg = manifest()
+    setting = pkg["contributes"]["configuration"]["properties"]["dcml.server.path"]
+    assert setting["scope"] == "window"
+    untrusted = pkg["capabilities"]["untrustedWorkspaces"]
+    assert untrusted["supported"] == "limited" and untrusted["restrictedConfigurations"] == ["dcml.server.path"]
+
+
 def test_engines_and_pinned_tools():
     """vscode-languageclient 11 needs VS Code ≥ 1.91; @vscode/vsce 4 needs Node 22, so 3.9 is pinned."""
     pkg = manifest()

@@ -10,6 +10,8 @@ import {
 } from "vscode-languageclient/node";
 
 import { generateArguments, languageOf, offeredTargets, previewFiles, writtenPaths } from "./generated";
+import { MOTION_COMMANDS, MotionArguments, PALETTE_COMMANDS, isMotionPlot, isMotionResult, modelsIn } from "./motion";
+import { MotionPanel } from "./panel";
 import { resolveServer } from "./server";
 
 const LANGUAGE = "dcml";
@@ -33,7 +35,11 @@ function workspaceFolderPath(): string | undefined {
 
 async function startClient(context: vscode.ExtensionContext): Promise<void> {
   const configured = vscode.workspace.getConfiguration("dcml").get<string>("server.path", "dcml-lsp");
-  const resolution = resolveServer(configured, process.env, workspaceFolderPath());
+  // A workspace's own .venv is tried only in a trusted workspace: it is a program the workspace brings.
+  const venvFolders = vscode.workspace.isTrusted
+    ? (vscode.workspace.workspaceFolders ?? []).map((folder) => folder.uri.fsPath)
+    : [];
+  const resolution = resolveServer(configured, process.env, workspaceFolderPath(), venvFolders);
   if ("error" in resolution) {
     missing = resolution.error;
     output?.appendLine(missing);
@@ -56,8 +62,15 @@ async function startClient(context: vscode.ExtensionContext): Promise<void> {
       fileEvents: vscode.workspace.createFileSystemWatcher("**/*.dcml"),
     },
     middleware: {
+      window: {
+        // The motion commands' plots are shown in the result panel: not a second time as an editor.
+        showDocument: async (params, token, next) => (isMotionPlot(params.uri) ? { success: true } : next(params, token)),
+      },
       // The server's code lenses run `dcml.generate` and `dcml.preview` directly: show their answers too.
       executeCommand: async (command, args, next) => {
+        if (command in MOTION_COMMANDS) {
+          return runMotion(command, args, next);
+        }
         if ((command === SERVER_GENERATE || command === SERVER_PREVIEW) && args.length > 0) {
           const first = args[0] as Record<string, unknown> | undefined;
           if (first && typeof first === "object" && !first.target) {
@@ -87,6 +100,76 @@ async function startClient(context: vscode.ExtensionContext): Promise<void> {
     void vscode.window.showErrorMessage(message);
   }
   context.subscriptions.push({ dispose: () => void client?.stop() });
+}
+
+/** A motion command (a lens or the palette): its answer in the result panel, its failure as a message. */
+async function runMotion(
+  command: string,
+  args: unknown[],
+  next: (command: string, args: unknown[]) => vscode.ProviderResult<unknown>,
+): Promise<unknown> {
+  let result: unknown;
+  try {
+    result = await next(command, args);
+  } catch (error) {
+    const message = error instanceof Error ? error.message : String(error);
+    if (!/cancel/i.test(message)) {
+      void vscode.window.showErrorMessage(`DCML: ${message}`);
+    }
+    return undefined;
+  }
+  if (isMotionResult(result)) {
+    MotionPanel.show(result, command, args[0] as MotionArguments, (again, againArgs) =>
+      vscode.commands.executeCommand(again, againArgs),
+    );
+  }
+  return result;
+}
+
+/** DCML: Simulate / Plan / Analyze from the palette: the model (asked for when the file has several) and its scenario. */
+async function motionFromPalette(command: string, uriArg?: unknown, model?: unknown): Promise<void> {
+  const uri = documentUri(uriArg);
+  if (!uri || !requireClient()) {
+    return;
+  }
+  const document = await vscode.workspace.openTextDocument(uri);
+  const models = modelsIn(document.getText());
+  let name = typeof model === "string" ? model : models.length === 1 ? models[0] : undefined;
+  if (!name) {
+    if (models.length === 0) {
+      void vscode.window.showErrorMessage("DCML: this file has no model (BEGIN Name … END;).");
+      return;
+    }
+    name = await vscode.window.showQuickPick(models, { placeHolder: `${MOTION_COMMANDS[command]} which model?` });
+    if (!name) {
+      return;
+    }
+  }
+  const args: MotionArguments = { uri: uri.toString(), model: name };
+  const outputDir = vscode.workspace.getConfiguration("dcml", uri).get<string>("outputDirectory", "");
+  if (outputDir.trim() !== "") {
+    args.outputDir = outputDir.trim();
+  }
+  if (command !== "dcml.analyze") {
+    // The server's Simulate/Plan lenses carry the scenario it found for the model.
+    const lenses = (await vscode.commands.executeCommand<vscode.CodeLens[]>("vscode.executeCodeLensProvider", uri)) ?? [];
+    const lens = lenses.find((l) => l.command?.command === command && l.command.arguments?.[0]?.model === name);
+    const scenario = lens?.command?.arguments?.[0]?.scenario;
+    if (typeof scenario === "string") {
+      args.scenario = scenario;
+    } else if (command === "dcml.plan") {
+      const picked = await vscode.window.showOpenDialog({
+        canSelectMany: false,
+        filters: { Scenario: ["toml"] },
+        openLabel: "Plan with this scenario",
+      });
+      if (!picked?.[0]) {
+        return;
+      }
+      args.scenario = picked[0].fsPath;
+    }
+  }
+  await vscode.commands.executeCommand(command, args);
 }
 
 async function stopClient(): Promise<void> {
@@ -235,6 +318,9 @@ export async function activate(context: vscode.ExtensionContext): Promise<void> 
     output,
     vscode.commands.registerCommand("dcml.generateCode", generateCode),
     vscode.commands.registerCommand("dcml.showGeneratedCode", showGeneratedCode),
+    ...Object.entries(PALETTE_COMMANDS).map(([id, command]) =>
+      vscode.commands.registerCommand(id, (uri?: unknown, model?: unknown) => motionFromPalette(command, uri, model)),
+    ),
     vscode.commands.registerCommand("dcml.restartServer", async () => {
       await stopClient();
       await startClient(context);

@@ -38,14 +38,23 @@ export function expand(configured: string, workspaceFolder?: string): string {
   return value;
 }
 
+/** The server in a workspace folder's virtual environment: `.venv/bin/dcml-lsp` (`.venv\\Scripts\\dcml-lsp.exe`). */
+export function venvServer(folder: string, name: string = DEFAULT_SERVER): string {
+  return process.platform === "win32"
+    ? path.join(folder, ".venv", "Scripts", `${name}.exe`)
+    : path.join(folder, ".venv", "bin", name);
+}
+
 /**
  * The command that starts the server: `configured` (the `dcml.server.path` setting) as a path when it contains a
- * separator, else looked up on `PATH`. An `error` says what is missing and how to fix it.
+ * separator, else looked up on `PATH` (the extension host's: the login shell's, not that of a terminal where a venv
+ * was activated), then in each of `venvFolders`' `.venv`. An `error` says what is missing and how to fix it.
  */
 export function resolveServer(
   configured: string | undefined,
   env: NodeJS.ProcessEnv = process.env,
   workspaceFolder?: string,
+  venvFolders: string[] = [],
 ): Resolution {
   const wanted = expand(configured && configured.trim() !== "" ? configured : DEFAULT_SERVER, workspaceFolder);
   const hint =
@@ -70,5 +79,12 @@ export function resolveServer(
       }
     }
   }
-  return { error: `The DCML language server \`${wanted}\` was not found on PATH. ${hint}` };
+  for (const folder of venvFolders) {
+    const file = venvServer(folder, wanted);
+    if (isExecutableFile(file)) {
+      return { command: file };
+    }
+  }
+  const venv = venvFolders.length > 0 ? " nor in the workspace's .venv" : "";
+  return { error: `The DCML language server \`${wanted}\` was not found on PATH${venv}. ${hint}` };
 }

@@ -41,6 +41,7 @@ const stub = {
   },
   workspace: {
     workspaceFolders: undefined,
+    isTrusted: true,
     getConfiguration: () => ({ get: (key: string, fallback?: unknown) => settings[key] ?? fallback }),
     onDidChangeConfiguration: () => ({ dispose: () => undefined }),
   },
@@ -60,7 +61,14 @@ test("activate registers the commands and reports a missing server clearly", asy
   const extension = require("../extension") as { activate(context: unknown): Promise<void> };
   const context = { subscriptions: [] as unknown[] };
   await extension.activate(context);
-  assert.deepEqual([...commands.keys()].sort(), ["dcml.generateCode", "dcml.restartServer", "dcml.showGeneratedCode"]);
+  assert.deepEqual([...commands.keys()].sort(), [
+    "dcml.analyzeModel",
+    "dcml.generateCode",
+    "dcml.planModel",
+    "dcml.restartServer",
+    "dcml.showGeneratedCode",
+    "dcml.simulateModel",
+  ]);
   assert.equal(errors.length, 1, JSON.stringify(errors));
   assert.match(errors[0], /\/nonexistent\/bin\/dcml-lsp.*does not exist or is not executable/);
   assert.match(errors[0], /dcml\.server\.path/);
@@ -70,5 +78,8 @@ test("activate registers the commands and reports a missing server clearly", asy
   assert.equal(errors[1], "Open a .dcml file first.");
   await commands.get("dcml.showGeneratedCode")!("file:///w/a.dcml");
   assert.equal(errors[2], errors[0]);
+  // So do the motion commands.
+  await commands.get("dcml.simulateModel")!("file:///w/a.dcml");
+  assert.equal(errors[3], errors[0]);
   assert.ok(context.subscriptions.length >= 4);
 });

@@ -56,3 +56,15 @@ test("~ and ${userHome} expand to the home folder", () => {
   assert.equal(expand("~/bin/dcml-lsp"), path.join(os.homedir(), "bin", "dcml-lsp"));
   assert.equal(expand("${userHome}/x"), `${os.homedir()}/x`);
 });
+
+test("not on PATH, the server is found in a workspace folder's .venv", () => {
+  const empty = tempDir();
+  const folder = tempDir();
+  fs.mkdirSync(path.join(folder, ".venv", "bin"), { recursive: true });
+  const file = executable(path.join(folder, ".venv", "bin"), "dcml-lsp");
+  assert.deepEqual(resolveServer("dcml-lsp", { PATH: "" }, empty, [empty, folder]), { command: file });
+  const onPath = executable(tempDir(), "dcml-lsp");
+  assert.deepEqual(resolveServer("dcml-lsp", { PATH: path.dirname(onPath) }, empty, [folder]), { command: onPath });
+  const none = resolveServer("dcml-lsp", { PATH: "" }, empty, [empty]);
+  assert.ok("error" in none && /not found on PATH nor in the workspace's \.venv/.test(none.error));
+});

@@ -1,0 +1,53 @@
+import * as assert from "node:assert/strict";
+import { test } from "node:test";
+
+import { MOTION_COMMANDS, MotionResult, PALETTE_COMMANDS, isMotionPlot, isMotionResult, modelsIn, panelHtml } from "../motion";
+
+const result: MotionResult = {
+  command: "dcml.simulate",
+  model: "Bart",
+  uri: "file:///w/bart.dcml",
+  scenario: "/w/bart.toml",
+  summary: "Bart: simulated to t = 10 s\n  final configuration: x = <1>",
+  details: {},
+  files: { csv: "/w/generated/Bart.simulation.csv", plot: "/w/generated/Bart.simulation.svg" },
+  outputDir: "/w/generated",
+  svg: '<?xml version="1.0"?><svg xmlns="http://www.w3.org/2000/svg"><script>alert(1)</script></svg>',
+  cancelled: false,
+};
+
+test("the command ids and titles are the server's contract", () => {
+  assert.deepEqual(MOTION_COMMANDS, { "dcml.simulate": "Simulate", "dcml.plan": "Plan", "dcml.analyze": "Analyze" });
+  assert.deepEqual(Object.values(PALETTE_COMMANDS).sort(), Object.keys(MOTION_COMMANDS).sort());
+});
+
+test("a result is recognised by its shape", () => {
+  assert.ok(isMotionResult(result));
+  assert.ok(isMotionResult({ ...result, command: "dcml.analyze", svg: null }));
+  assert.ok(!isMotionResult({ ...result, command: "dcml.generate" }));
+  assert.ok(!isMotionResult({ files: [] }));
+  assert.ok(!isMotionResult(undefined));
+});
+
+test("the panel: strict CSP, the SVG as an image (its script never runs), the summary escaped, a button", () => {
+  const html = panelHtml(result, "vscode-webview://abc", "N0NCE");
+  const csp = /http-equiv="Content-Security-Policy" content="([^"]*)"/.exec(html)![1];
+  assert.equal(csp, "default-src 'none'; img-src vscode-webview://abc data:; style-src 'nonce-N0NCE'; script-src 'nonce-N0NCE'");
+  assert.ok(!html.includes("<svg"), "the SVG is not inlined");
+  const src = /<img id="plot" [^>]*src="data:image\/svg\+xml;base64,([^"]+)"/.exec(html)![1];
+  assert.equal(Buffer.from(src, "base64").toString("utf-8"), result.svg);
+  assert.ok(html.includes("x = &lt;1&gt;"));
+  assert.ok(html.includes('<button id="again" type="button">Simulate again</button>'));
+  assert.equal((html.match(/<script/g) ?? []).length, 1);
+  assert.ok(html.includes('<script nonce="N0NCE">'));
+  const analysis = panelHtml({ ...result, command: "dcml.analyze", svg: null }, "x", "n");
+  assert.ok(!analysis.includes("<img") && analysis.includes("Analyze again"));
+  assert.ok(panelHtml({ ...result, command: "dcml.plan", cancelled: true }, "x", "n").includes("Stopped early"));
+});
+
+test("models of a file, and the plots the panel shows", () => {
+  assert.deepEqual(modelsIn("BEGIN A\nEND;\n  BEGIN B_2\nEND;\n// BEGIN C\nBEGIN A\n"), ["A", "B_2"]);
+  assert.ok(isMotionPlot("file:///w/generated/Bart.simulation.svg"));
+  assert.ok(isMotionPlot("file:///w/generated/Bart.plan.svg"));
+  assert.ok(!isMotionPlot("file:///w/picture.svg"));
+});
