@@ -22,6 +22,7 @@ from pathlib import Path
 
 import dcml
 import pytest
+from dcml import codegen
 from dcml_test_helpers import EXAMPLES, clean_env
 from test_codegen_harness import require
 
@@ -98,6 +99,17 @@ def test_with_ompl_on_another_target_is_a_usage_error_with_the_fix(tmp_path, tar
     assert not list(tmp_path.iterdir())
 
 
+def test_the_python_api_takes_an_adapter_only_where_the_target_has_it():
+    document = dcml.analyze(with_limits(EXAMPLES / "differential-drive.dcml", {"x": (0, 4), "y": (0, 4)}))
+    files = codegen.generate(document, "cpp", adapters=("ompl",), source="dd.dcml")
+    assert list(files) == ["dd.hpp", "dd_ompl.hpp"]
+    assert "struct Adapter<::robotics::models::DifferentialDrive>" in files["dd_ompl.hpp"]
+    assert "DIFFERENTIAL = {{0, 1, 2}}" in files["dd_ompl.hpp"]
+    for target, adapter in (("c", "ompl"), ("cpp", "ros")):
+        with pytest.raises(ValueError, match=f"no adapter `{adapter}`"):
+            codegen.generate(document, target, adapters=(adapter,))
+
+
 def test_the_adapter_is_a_marked_file_beside_the_header_and_never_overwrites_an_edit(tmp_path):
     source = tmp_path / "differential-drive.dcml"
     source.write_text(with_limits(EXAMPLES / "differential-drive.dcml", {"x": (0, 4), "y": (0, 4)}))
@@ -107,7 +119,7 @@ def test_the_adapter_is_a_marked_file_beside_the_header_and_never_overwrites_an_
     assert first.returncode == 0, first.stderr
     header, adapter = out / "differential_drive.hpp", out / "differential_drive_ompl.hpp"
     assert first.stdout.split() == [str(header), str(adapter)]
-    assert dcml.codegen.is_marked(adapter.read_text().partition("\n")[0])
+    assert codegen.is_marked(adapter.read_text().partition("\n")[0])
     assert '#include "differential_drive.hpp"' in adapter.read_text()
     assert dcml_generate(*args).returncode == 0  # unchanged: rewritten as is
 
