@@ -248,8 +248,12 @@ def test_the_extension_in_real_vscode(tmp_path):
 
     if simulate:
         plot = report["simulate"]
-        assert plot["width"] > 100 and plot["height"] > 100 and plot["paths"] > 0, plot
-        assert "Simulate again" in plot["buttons"], plot["buttons"]
+        assert plot["width"] > 100 and plot["height"] > 100 and plot["lines"] > 0, plot
+        assert "Unicycle" in plot["heading"] and plot["summary"].strip(), plot
+        assert plot["again"] == "Simulate again" and plot["rerun"]["summary"].strip(), plot
+        panels = [tab for tab in plot["tabs"] if tab and "Simulate" in tab]
+        assert len(panels) == 1, f"the run again is shown in the same panel: {plot['tabs']}"
+        assert sorted(workspace.rglob("*.svg")), "the plot is written in the workspace"
     assert (OUT / "success.png").is_file()
 
 

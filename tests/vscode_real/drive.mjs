@@ -157,6 +157,37 @@ async function editorLines() {
   );
 }
 
+/** The motion commands' webview panel: its page is in nested iframes. Waits for the frame that shows a plot (an
+ * SVG, inline or as an image) and `accept(frame)`; returns what it shows and the frame. */
+async function panel(accept = async () => true) {
+  const deadline = Date.now() + 3 * TIMEOUT;
+  while (Date.now() < deadline) {
+    for (const frame of page.frames()) {
+      const shown = await frame
+        .evaluate(() => {
+          const image = document.querySelector('img[src^="data:image/svg+xml"]');
+          const svg = image ?? document.querySelector("svg");
+          if (!svg || (image && !(image.complete && image.naturalWidth > 0))) return null;
+          const source = image ? atob(image.src.split(",")[1]) : svg.outerHTML;
+          const box = svg.getBoundingClientRect();
+          return {
+            kind: image ? "img" : "svg",
+            width: box.width,
+            height: box.height,
+            lines: (source.match(/<(path|polyline)\b/g) ?? []).length,
+            heading: document.querySelector("h1, h2")?.textContent ?? "",
+            summary: document.querySelector("pre")?.textContent ?? document.body.innerText,
+            buttons: [...document.querySelectorAll("button")].map((b) => b.textContent.trim()),
+          };
+        })
+        .catch(() => null);
+      if (shown && shown.width > 0 && (await accept(frame).catch(() => false))) return { ...shown, frame };
+    }
+    await sleep(250);
+  }
+  throw new Error(`no webview with a plot appeared in ${(3 * TIMEOUT) / 1000} s`);
+}
+
 const browser = await puppeteer.launch({
   executablePath: opts.chromium,
   headless: true,
@@ -318,8 +349,7 @@ try {
 
   if (opts.simulate) {
     await step("simulate", async () => {
-      report.simulate_command = await hasCommand("DCML: Simulate");
-      if (!report.simulate_command) throw new Error('the palette has no "DCML: Simulate"');
+      if (!(await hasCommand("DCML: Simulate"))) throw new Error('the palette has no "DCML: Simulate"');
       await palette("DCML: Simulate", true);
       // Simulate may ask for a scenario when there are several: take the first.
       await sleep(1500);
@@ -327,41 +357,30 @@ try {
         const input = document.querySelector(".quick-input-widget .quick-input-box input");
         return Boolean(input?.offsetParent) && input.placeholder;
       });
-      report.simulate_picker = picker;
       if (picker) await press("Enter");
-      // The panel is a webview: its content is in a nested iframe. Find the frame that shows an SVG plot.
-      const deadline = Date.now() + 2 * TIMEOUT;
-      let found;
-      while (!found && Date.now() < deadline) {
-        for (const frame of page.frames()) {
-          const svg = await frame
-            .evaluate(() => {
-              const svg = document.querySelector("svg");
-              if (!svg) return null;
-              const box = svg.getBoundingClientRect();
-              return {
-                width: box.width,
-                height: box.height,
-                paths: svg.querySelectorAll("path, polyline").length,
-                text: document.body.innerText,
-                buttons: [...document.querySelectorAll("button")].map((b) => b.textContent.trim()),
-              };
-            })
-            .catch(() => null);
-          if (svg && svg.width > 0) {
-            found = svg;
-            break;
-          }
-        }
-        if (!found) await sleep(250);
+      const first = await panel();
+      // "Simulate again" runs it again in the same panel: a new page in the same tab.
+      const again = first.buttons.find((label) => / again$/.test(label));
+      let rerun = null;
+      if (again) {
+        await first.frame.evaluate(() => {
+          window.dcmlBefore = true;
+          [...document.querySelectorAll("button")].find((b) => / again$/.test(b.textContent.trim())).click();
+        });
+        rerun = await panel((frame) => frame.evaluate(() => !window.dcmlBefore));
       }
-      if (!found) throw new Error("no webview with an SVG plot appeared");
-      const tabs = await page.$$eval(".tabs-container .tab", (tabs) => tabs.map((tab) => tab.getAttribute("aria-label")));
       await sleep(500); // let the plot paint before the screenshot
-      return { ...found, tabs };
+      const tabs = await page.$$eval(".tabs-container .tab", (tabs) => tabs.map((tab) => tab.getAttribute("aria-label")));
+      const { frame, ...plot } = first;
+      return { picker, ...plot, again, rerun: rerun && { summary: rerun.summary }, tabs };
     });
   }
 
+  // The bottom panel closed (Ctrl+J) for the picture: the editor and the result panel get the height.
+  if (await page.$(".part.panel:not(.hidden)")) {
+    await press("Control", "j");
+    await sleep(300);
+  }
   await page.screenshot({ path: join(opts.out, "success.png") });
   report.ok = true;
   save();
