@@ -107,7 +107,7 @@ def test_a_new_builtin_reaches_the_symbolic_layer_and_every_printer():
         "print(sorted(p.functions['cbrt'] for p in DIALECTS.values()))\n"
     )
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "['cbrt', 'java.lang.Math.cbrt', 'math.cbrt', 'np.cbrt', 'std::cbrt']"
+    assert out.strip() == "['ca.cbrt', 'cbrt', 'java.lang.Math.cbrt', 'math.cbrt', 'np.cbrt', 'std::cbrt']"
 
 
 # -- the backends and the kernel registry --------------------------------------------------------
@@ -168,6 +168,12 @@ def test_a_backend_that_misses_a_kernel_is_refused_when_defined():
                 return {}
 
 
+def codegen_targets() -> tuple[str, ...]:
+    from dcml.codegen.targets import TARGETS
+
+    return TARGETS
+
+
 def test_a_new_kernel_in_the_registry_tells_every_backend():
     """Registering a kernel is the one edit that reaches every target: each backend's module then
     refuses to load until it prints the kernel."""
@@ -183,7 +189,7 @@ def test_a_new_kernel_in_the_registry_tells_every_backend():
     )
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
     lines = out.splitlines()
-    assert [line.split()[0] for line in lines] == ["java", "python", "c", "cpp"]
+    assert [line.split()[0] for line in lines] == list(codegen_targets())
     assert all("add rk4 to its `kernels`" in line for line in lines), out
 
 
@@ -248,4 +254,5 @@ def test_target_diagnostics_need_no_sympy():
         "print(found, sorted(m for m in sys.modules if m.split('.')[0] == 'sympy')[:1])\n"
     )
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[1, 0, 0, 1] []"
+    # the package segment `int` is a Java keyword and a C++ one; C and CasADi have no packages
+    assert out.strip() == "[1, 0, 0, 1, 0] []"

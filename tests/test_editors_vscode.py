@@ -15,6 +15,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from dcml.codegen.targets import TARGETS
 from dcml.language.builtins import CONSTANTS, FUNCTIONS, KEYWORDS
 from test_editors_support import EDITORS, EXAMPLES, REPO, VALUES_PROBES, VALUES_SAMPLE, missing, require_tool
 
@@ -63,7 +64,7 @@ def test_manifest_language_grammar_commands_and_settings():
     properties = contributes["configuration"]["properties"]
     assert set(SERVER_SETTINGS) <= set(properties)
     assert properties["dcml.server.path"]["default"] == "dcml-lsp"
-    assert properties["dcml.targets"]["items"]["enum"] == ["java", "python", "c", "cpp"]
+    assert properties["dcml.targets"]["items"]["enum"] == list(TARGETS)
     assert properties["dcml.trace.server"]["enum"] == ["off", "messages", "verbose"]
     assert pkg["main"] == "./out/extension.js"
     assert "onLanguage:dcml" in pkg["activationEvents"]

@@ -119,6 +119,12 @@ class Unit:
         return self.model.action_bounds
 
     @property
+    def param_bounds(self) -> tuple[tuple[float, float], ...]:
+        """(lo, hi) per parameter, ±inf where unbounded."""
+        inf = float("inf")
+        return tuple((-inf, inf) if p.range is None else p.range for p in self.model.params)
+
+    @property
     def config_bounds(self) -> tuple[tuple[float, float], ...]:
         """(lo, hi) per configuration, ±inf where unbounded; a periodic one's range ([-pi, pi)
         unless given), which the projection wraps into."""

@@ -28,6 +28,7 @@ ALL_TARGETS: tuple[Target, ...] = (
     Target("python", "Python"),
     Target("c", "C"),
     Target("cpp", "C++", adapters=("ompl",)),
+    Target("casadi", "CasADi"),
 )
 TARGETS: tuple[str, ...] = tuple(t.name for t in ALL_TARGETS)
 TITLES: dict[str, str] = {t.name: t.title for t in ALL_TARGETS}

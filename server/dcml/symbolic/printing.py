@@ -1,7 +1,7 @@
 """Printing kernels for each target language.
 
-Each dialect is a SymPy code printer (C99, C++17, Python or NumPy, and a Java one built on the C99
-printer, whose operators Java shares) with one shared layer on top that fixes what must mean the
+Each dialect is a SymPy code printer (C99, C++17, Python, NumPy or CasADi, and a Java one built on
+the C99 printer, whose operators Java shares) with one shared layer on top that fixes what must mean the
 same in every target:
 
 - every number is a double literal that reads back as the same double (`2.0`, `0.5`, never the
@@ -12,7 +12,7 @@ same in every target:
   so no DCML identifier is ever printed raw.
 
 Arithmetic (`+ - * /` and negation) is printed by `arithmetic`, identically in every dialect (all
-five share C's operators and precedence); the dialect printers print names (`read`), numbers
+six share C's operators and precedence); the dialect printers print names (`read`), numbers
 (`literal`) and calls (`with_placeholders`), which is all `arithmetic` asks of them.
 """
 
@@ -301,13 +301,25 @@ class NumpyPrinter(Dialect, NumPyPrinter):
         return f"np.heaviside({self._print(expr.args[0])}, 0.5)"
 
 
+class CasadiPrinter(PythonPrinter):
+    """CasADi's symbolic expressions (SX), imported as `ca`: Python's operators, CasADi's functions
+    (`ca.sign(0) = 0`, `ca.heaviside(0) = 1/2`, `ca.fmod` truncated as C's)."""
+
+    inline: ClassVar[frozenset[str]] = frozenset()
+    functions = _table("ca.", pow="ca.power")
+    fmod = "ca.fmod"
+
+    def _print_Step(self, expr) -> str:
+        return f"ca.heaviside({self._print(expr.args[0])})"
+
+
 def _operand(text: str) -> str:
     """`text` as an operand of a binary operator: parenthesized unless a name, an element or an
     unsigned number."""
     return text if re.fullmatch(r"[\w.\[\]]+", text) else f"({text})"
 
 
-for _cls in (CPrinter, CppPrinter, JavaPrinter, PythonPrinter, NumpyPrinter):
+for _cls in (CPrinter, CppPrinter, JavaPrinter, PythonPrinter, NumpyPrinter, CasadiPrinter):
     _install(_cls)
 
 DIALECTS: dict[str, type[Dialect]] = {
@@ -316,6 +328,7 @@ DIALECTS: dict[str, type[Dialect]] = {
     "java": JavaPrinter,
     "python": PythonPrinter,
     "numpy": NumpyPrinter,
+    "casadi": CasadiPrinter,
 }
 
 
