@@ -227,11 +227,11 @@ their indentation."
 (declare-function eglot--TextDocumentIdentifier "eglot")
 (declare-function jsonrpc-request "jsonrpc")
 
-(defconst dcml-targets '("java" "python" "c" "cpp")
+(defconst dcml-targets '("java" "python" "c" "cpp" "casadi")
   "The code generation targets of the language server.")
 
 (defconst dcml--target-modes
-  '(("java" . java-mode) ("python" . python-mode) ("c" . c-mode) ("cpp" . c++-mode))
+  '(("java" . java-mode) ("python" . python-mode) ("c" . c-mode) ("cpp" . c++-mode) ("casadi" . python-mode))
   "The major mode of the generated code of each target.")
 
 (defun dcml--read-target ()

@@ -23,6 +23,7 @@ const TARGET_LABELS: Record<string, string> = {
   python: "Python — NumPy / SciPy solve_ivp",
   c: "C99 — header and source",
   cpp: "C++17 — header-only, Boost.Odeint",
+  casadi: "CasADi — SX functions and RK4 step for MPC",
 };
 
 let client: LanguageClient | undefined;

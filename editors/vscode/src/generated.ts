@@ -1,6 +1,6 @@
 // Arguments of the server's commands and what their answers look like. No `vscode` import (unit-tested with Node).
 
-export const TARGETS = ["java", "python", "c", "cpp"] as const;
+export const TARGETS = ["java", "python", "c", "cpp", "casadi"] as const;
 export type Target = (typeof TARGETS)[number];
 
 /** The argument object of the server's `dcml.generate` and `dcml.preview` commands. */
@@ -97,5 +97,5 @@ export function languageOf(name: string, target: string): string {
   if (lower.endsWith(".py")) return "python";
   if (lower.endsWith(".c") || lower.endsWith(".h")) return target === "cpp" ? "cpp" : "c";
   if (/\.(cc|cpp|cxx|hh|hpp|hxx)$/.test(lower)) return "cpp";
-  return { java: "java", python: "python", c: "c", cpp: "cpp" }[target] ?? "plaintext";
+  return { java: "java", python: "python", c: "c", cpp: "cpp", casadi: "python" }[target] ?? "plaintext";
 }

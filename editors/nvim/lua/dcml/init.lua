@@ -4,10 +4,11 @@
 --
 -- Works on Neovim 0.7 (vim.lsp.start_client + vim.lsp.buf_attach_client, one client per root folder)
 -- and on Neovim 0.8 and later (vim.lsp.start, which reuses a client with the same name and root).
--- Commands: :DcmlGenerate [target], :DcmlPreview [target] (java, python, c, cpp), :DcmlRestart.
+-- Commands: :DcmlGenerate [target], :DcmlPreview [target] (java, python, c, cpp, casadi), :DcmlRestart,
+-- :DcmlSimulate [scenario], :DcmlPlan [scenario], :DcmlAnalyze [NAME=VALUE…] (summary in dcml-result://…, plot opened).
 local M = {}
 
-local TARGETS = { "java", "python", "c", "cpp" }
+local TARGETS = { "java", "python", "c", "cpp", "casadi" }
 -- How to install the language server (the same words as dcml/lsp/install.py; dcml is not on PyPI).
 M.INSTALL_HINT = "pip install -e '.[lsp]' in a clone of the dcml repository; or pip install '<dcml wheel file>[lsp]'; or pip install 'dcml[lsp] @ git+<repository URL>'"
 local uv = vim.uv or vim.loop
@@ -25,6 +26,8 @@ M.defaults = {
   capabilities = nil,
   on_attach = nil,
   name = "dcml",
+  -- How the motion commands' plots are opened: nil (vim.ui.open, else xdg-open/open), a function(path), or false.
+  open_image = nil,
 }
 
 M.config = vim.deepcopy(M.defaults)
@@ -76,6 +79,16 @@ local function client_config(root)
     init_options = cfg.init_options,
     capabilities = cfg.capabilities or vim.lsp.protocol.make_client_capabilities(),
     on_attach = cfg.on_attach,
+    handlers = {
+      -- The motion commands' plots are opened by show_result (as images, not as SVG text in a buffer).
+      ["window/showDocument"] = function(err, result, ctx, config)
+        if result and M.is_motion_plot(result.uri) then
+          return { success = true }
+        end
+        local default = vim.lsp.handlers["window/showDocument"]
+        return default and default(err, result, ctx, config) or { success = false }
+      end,
+    },
   }
 end
 
@@ -208,6 +221,178 @@ function M.execute(command, args, bufnr)
   end
 end
 
+-- The motion commands (the server's contract: dcml/motion_contract.py, docs/commands.md): ids and titles.
+M.MOTION = { ["dcml.simulate"] = "Simulate", ["dcml.plan"] = "Plan", ["dcml.analyze"] = "Analyze" }
+
+--- Whether a URI or path names a plot the motion commands wrote (shown by `show_result`, not by showDocument).
+function M.is_motion_plot(uri)
+  return type(uri) == "string" and (uri:match("%.simulation%.svg$") or uri:match("%.plan%.svg$")) ~= nil
+end
+
+--- The model under the cursor (the nearest `BEGIN Name` above `line`, 1-based), else the buffer's only model;
+--- and every model's name.
+function M.model_at(bufnr, line)
+  local names, here = {}, nil
+  for i, text in ipairs(vim.api.nvim_buf_get_lines(bufnr, 0, -1, false)) do
+    local name = text:match("^%s*BEGIN%s+([%a_][%w_]*)")
+    if name then
+      if not vim.tbl_contains(names, name) then
+        table.insert(names, name)
+      end
+      if i <= line then
+        here = name
+      end
+    end
+  end
+  return here or (#names == 1 and names[1] or nil), names
+end
+
+--- Opens an image: `config.open_image(path)` when set (false: never), else vim.ui.open (0.10+), else xdg-open or
+--- open. Returns whether something was started.
+function M.open_image(path)
+  local opener = M.config.open_image
+  if opener == false then
+    return false
+  elseif type(opener) == "function" then
+    return opener(path) ~= false
+  elseif vim.ui.open then
+    vim.ui.open(path)
+    return true
+  end
+  for _, program in ipairs({ "xdg-open", "open" }) do
+    if vim.fn.executable(program) == 1 then
+      vim.fn.jobstart({ program, path }, { detach = true })
+      return true
+    end
+  end
+  return false
+end
+
+local function result_buffer(name)
+  for _, b in ipairs(vim.api.nvim_list_bufs()) do
+    if vim.api.nvim_buf_get_name(b) == name then
+      return b
+    end
+  end
+  local buf = vim.api.nvim_create_buf(false, true)
+  vim.api.nvim_buf_set_name(buf, name)
+  vim.bo[buf].buftype = "nofile"
+  vim.bo[buf].bufhidden = "hide"
+  vim.bo[buf].swapfile = false
+  return buf
+end
+
+--- Shows a motion command's answer ({command, model, summary, files, cancelled, ...}) in the scratch buffer
+--- `dcml-result://<command>` (reused by the next run, shown in a split if it is not on screen), then opens the plot.
+function M.show_result(result)
+  if type(result) ~= "table" or type(result.summary) ~= "string" then
+    notify("the server answered without a summary", vim.log.levels.WARN)
+    return nil
+  end
+  local lines = {}
+  if result.cancelled then
+    table.insert(lines, "(stopped early: the best result so far)")
+  end
+  vim.list_extend(lines, vim.split(result.summary, "\n", { plain = true }))
+  local roles = vim.tbl_keys(result.files or {})
+  table.sort(roles)
+  if #roles > 0 then
+    table.insert(lines, "")
+    table.insert(lines, "written:")
+    for _, role in ipairs(roles) do
+      table.insert(lines, ("  %s: %s"):format(role, result.files[role]))
+    end
+  end
+  local buf = result_buffer("dcml-result://" .. tostring(result.command))
+  vim.bo[buf].modifiable = true
+  vim.api.nvim_buf_set_lines(buf, 0, -1, false, lines)
+  vim.bo[buf].modifiable = false
+  vim.bo[buf].modified = false
+  if vim.fn.bufwinnr(buf) == -1 then
+    vim.cmd("botright split")
+    vim.api.nvim_win_set_buf(0, buf)
+    vim.cmd("wincmd p")
+  end
+  local plot = result.files and result.files.plot
+  if plot and not M.open_image(plot) then
+    notify("the plot is " .. plot)
+  end
+  return buf
+end
+
+--- Runs `dcml.simulate`, `dcml.plan` or `dcml.analyze` ({model?, scenario?, at?}) for a buffer: the model under the
+--- cursor unless given (asked for when the buffer has several), the scenario the server's lens offers unless given.
+function M.motion(command, opts, bufnr)
+  bufnr = (bufnr == nil or bufnr == 0) and vim.api.nvim_get_current_buf() or bufnr
+  if #M.clients(bufnr) == 0 then
+    notify("the language server is not attached to this buffer", vim.log.levels.ERROR)
+    return
+  end
+  opts = vim.deepcopy(opts or {})
+  local args = { uri = opts.uri or vim.uri_from_bufnr(bufnr), model = opts.model, scenario = opts.scenario, at = opts.at }
+  local function run()
+    local params = { command = command, arguments = { args } }
+    vim.lsp.buf_request(bufnr, "workspace/executeCommand", params, function(err, result)
+      if err then
+        notify(err.message or tostring(err), vim.log.levels.ERROR)
+      else
+        M.show_result(result)
+      end
+    end)
+  end
+  local function with_scenario()
+    if args.scenario or command ~= "dcml.plan" then
+      return run()
+    end
+    local params = { textDocument = { uri = args.uri } }
+    vim.lsp.buf_request(bufnr, "textDocument/codeLens", params, function(_, lenses)
+      for _, lens in ipairs(lenses or {}) do
+        local given = lens.command and lens.command.arguments and lens.command.arguments[1]
+        if lens.command and lens.command.command == command and given and given.model == args.model then
+          args.scenario = given.scenario
+        end
+      end
+      if not args.scenario then
+        notify("no scenario with a [plan] table names " .. args.model .. ": :DcmlPlan path/to/scenario.toml",
+          vim.log.levels.ERROR)
+        return
+      end
+      run()
+    end)
+  end
+  if args.model then
+    return with_scenario()
+  end
+  local here, names = M.model_at(bufnr, vim.api.nvim_win_get_cursor(0)[1])
+  if here then
+    args.model = here
+    return with_scenario()
+  elseif #names == 0 then
+    notify("this buffer has no model (BEGIN Name … END;)", vim.log.levels.ERROR)
+    return
+  end
+  vim.ui.select(names, { prompt = M.MOTION[command] .. " which model?" }, function(choice)
+    if choice then
+      args.model = choice
+      with_scenario()
+    end
+  end)
+end
+
+--- `:DcmlAnalyze theta=0.5 x=1` → { theta = 0.5, x = 1 } (nil without words; an error for a word that is not one).
+function M.parse_point(text)
+  local point, any = {}, false
+  for word in (text or ""):gmatch("%S+") do
+    local name, value = word:match("^([%a_][%w_]*)=(.+)$")
+    local number = value and tonumber(value)
+    if not number then
+      error(("`%s` is not NAME=NUMBER, e.g. theta=0.5"):format(word), 0)
+    end
+    point[name], any = number, true
+  end
+  return any and point or nil
+end
+
 -- The server's code lenses run `dcml.generate` and `dcml.preview`: show their answers.
 local function lens_command(name)
   return function(command, ctx)
@@ -232,6 +417,11 @@ function M.setup(opts)
   end
   vim.lsp.commands["dcml.generate"] = lens_command("dcml.generate")
   vim.lsp.commands["dcml.preview"] = lens_command("dcml.preview")
+  for command in pairs(M.MOTION) do
+    vim.lsp.commands[command] = function(lens, ctx)
+      M.motion(command, lens.arguments and lens.arguments[1] or {}, ctx and ctx.bufnr)
+    end
+  end
 
   local group = vim.api.nvim_create_augroup("dcml_lsp", { clear = true })
   vim.api.nvim_create_autocmd("FileType", {
@@ -244,10 +434,27 @@ function M.setup(opts)
   local command_opts = { nargs = "?", complete = complete_targets }
   vim.api.nvim_create_user_command("DcmlGenerate", function(event)
     M.execute("dcml.generate", { target = event.args ~= "" and event.args or nil })
-  end, vim.tbl_extend("force", command_opts, { desc = "DCML: generate code for a target (java, python, c, cpp)" }))
+  end, vim.tbl_extend("force", command_opts, { desc = "DCML: generate code for a target (java, python, c, cpp, casadi)" }))
   vim.api.nvim_create_user_command("DcmlPreview", function(event)
     M.execute("dcml.preview", { target = event.args ~= "" and event.args or nil })
   end, vim.tbl_extend("force", command_opts, { desc = "DCML: show the generated code" }))
+  local function scenario_arg(event)
+    return event.args ~= "" and vim.fn.fnamemodify(event.args, ":p") or nil
+  end
+  vim.api.nvim_create_user_command("DcmlSimulate", function(event)
+    M.motion("dcml.simulate", { scenario = scenario_arg(event) })
+  end, { nargs = "?", complete = "file", desc = "DCML: simulate the model under the cursor [with this scenario]" })
+  vim.api.nvim_create_user_command("DcmlPlan", function(event)
+    M.motion("dcml.plan", { scenario = scenario_arg(event) })
+  end, { nargs = "?", complete = "file", desc = "DCML: plan a path for the model under the cursor [scenario]" })
+  vim.api.nvim_create_user_command("DcmlAnalyze", function(event)
+    local ok, point = pcall(M.parse_point, event.args)
+    if not ok then
+      notify(point, vim.log.levels.ERROR)
+      return
+    end
+    M.motion("dcml.analyze", { at = point })
+  end, { nargs = "*", desc = "DCML: analyse the model under the cursor [linearized at NAME=VALUE…]" })
   vim.api.nvim_create_user_command("DcmlRestart", function()
     for _, client in ipairs(M.clients(0)) do
       vim.lsp.stop_client(client.id)

@@ -14,9 +14,9 @@ test("dcml.generate arguments: {uri, target, model?, outputDir?}", () => {
   assert.deepEqual(generateArguments("u", "python", undefined, ""), { uri: "u", target: "python" });
 });
 
-test("targets offered: the setting's known targets, else all four", () => {
-  assert.deepEqual(offeredTargets(undefined), ["java", "python", "c", "cpp"]);
-  assert.deepEqual(offeredTargets([]), ["java", "python", "c", "cpp"]);
+test("targets offered: the setting's known targets, else all of them", () => {
+  assert.deepEqual(offeredTargets(undefined), ["java", "python", "c", "cpp", "casadi"]);
+  assert.deepEqual(offeredTargets([]), ["java", "python", "c", "cpp", "casadi"]);
   assert.deepEqual(offeredTargets(["cpp", "python", "cpp", "rust"]), ["cpp", "python"]);
 });
 
