@@ -161,11 +161,9 @@ class CppBackend(Backend[_Member]):
     def emit(self, units: list[Unit], ctx: Context) -> dict[str, str]:
         name = header_stem(units, ctx)
         guard = f"DCML_{name.upper()}_HPP"
-        out = [
-            c_line(ctx.header),
-            f"#ifndef {guard}",
-            f"#define {guard}",
-            "",
+        out = opening(
+            ctx,
+            guard,
             "#include <array>",
             "#include <cmath>",
             "#include <cstddef>",
@@ -173,7 +171,7 @@ class CppBackend(Backend[_Member]):
             "#include <iterator>",
             "#include <limits>",
             "#include <stdexcept>",
-        ]
+        )
         for unit in units:
             namespace = unit.package.replace(".", "::")
             out += ["", f"namespace {namespace} {{", "", *self._class(unit), "", f"}}  // namespace {namespace}"]
@@ -201,6 +199,11 @@ class CppBackend(Backend[_Member]):
         for spec, meaning, program in self.stepped(unit):
             out += _step(unit, spec.name, meaning, program)
         return out[:-1], helpers
+
+
+def opening(ctx: Context, guard: str, *lines: str) -> list[str]:
+    """A generated header's first lines: the marker, the include guard (closed by the caller), then `lines`."""
+    return [c_line(ctx.header), f"#ifndef {guard}", f"#define {guard}", "", *lines]
 
 
 def header_stem(units: list[Unit], ctx: Context) -> str:
