@@ -29,9 +29,9 @@ from __future__ import annotations
 import math
 
 from . import GenerationError
-from .cpp import header_stem
+from .cpp import header_stem, opening
 from .emitter import Context, Unit, indent
-from .text import c_block, c_line
+from .text import c_block
 
 ADAPTER = "ompl"
 
@@ -42,12 +42,10 @@ def emit(units: list[Unit], ctx: Context) -> dict[str, str]:
         _check(unit)
     stem = header_stem(units, ctx)
     guard = f"DCML_{stem.upper()}_OMPL_HPP"
-    out = [
-        c_line(ctx.header),
+    out = opening(
+        ctx,
+        guard,
         *c_block([f"OMPL adapters of the models of {stem}.hpp (see dcml_ompl::Adapter below)."]),
-        f"#ifndef {guard}",
-        f"#define {guard}",
-        "",
         f'#include "{stem}.hpp"',
         "",
         "#include <algorithm>",
@@ -68,7 +66,7 @@ def emit(units: list[Unit], ctx: Context) -> dict[str, str]:
         "template <class Model>",
         "struct Adapter;",
         "#endif",
-    ]
+    )
     for unit in units:
         out += ["", *_adapter(unit)]
     out += ["", "}  // namespace dcml_ompl", "", f"#endif  // {guard}", ""]
