@@ -77,6 +77,11 @@ def has_palette_command(title: str) -> bool:
     return any(c.get("category") == "DCML" and c["title"].rstrip("…") == title for c in commands)
 
 
+def server_path_scope() -> str:
+    """The scope the extension declares for `dcml.server.path` (VS Code's default: window)."""
+    return manifest()["contributes"]["configuration"]["properties"]["dcml.server.path"].get("scope", "window")
+
+
 class CodeServer:
     """code-server on 127.0.0.1 with its own user data, extensions, home and log; no marketplace."""
 
@@ -115,10 +120,10 @@ class CodeServer:
         )
         return listed.stdout
 
-    def settings(self, values: dict) -> None:
-        # A machine-scoped setting (dcml.server.path) is read from the Machine settings in a remote window, which
-        # code-server's is; the rest from the User settings.
-        for scope in ("User", "Machine"):
+    def settings(self, user: dict, machine: dict) -> None:
+        """The User settings, and the Machine settings: code-server's window is a remote one, where VS Code reads
+        machine-scoped settings only from the latter."""
+        for scope, values in (("User", user), ("Machine", machine)):
             (self.data / scope / "settings.json").write_text(json.dumps(values, indent=2), encoding="utf-8")
 
     def start(self, workspace: Path) -> str:
@@ -175,9 +180,13 @@ def test_the_extension_in_real_vscode(tmp_path):
     code = CodeServer(cache, tmp_path / "code-server")
     installed = code.install(vsix)
     assert "dcml.dcml@" in installed, installed
+    # Where a user puts the server's path: in the User settings, unless the extension declares the setting
+    # machine-scoped (then a remote window ignores it there, and only the Machine settings work).
+    path_setting = {"dcml.server.path": server[0]}
+    machine_scoped = server_path_scope().startswith("machine")
     code.settings(
         {
-            "dcml.server.path": server[0],
+            **({} if machine_scoped else path_setting),
             "security.workspace.trust.enabled": False,
             "workbench.startupEditor": "none",
             "workbench.tips.enabled": False,
@@ -192,7 +201,8 @@ def test_the_extension_in_real_vscode(tmp_path):
             "editor.minimap.enabled": False,
             "workbench.secondarySideBar.defaultVisibility": "hidden",
             "files.autoSave": "off",
-        }
+        },
+        path_setting if machine_scoped else {},
     )
     simulate = has_palette_command("Simulate")
     fix_line, fix_column = example.error_line + 1, example.error_columns[0] + 2
