@@ -10,6 +10,7 @@ import re
 import subprocess
 from pathlib import Path
 
+import pytest
 import test_editors_support as editors_support
 from dcml.language.builtins import CONSTANTS, FUNCTIONS, KEYWORDS
 from dcml.language.grammar import driver
@@ -19,7 +20,9 @@ from test_editors_support import (
     VALUES_PROBES,
     VALUES_SAMPLE,
     error_example,
+    motion_example,
     require_codegen,
+    require_motion,
     require_server,
     require_tool,
     run_editor,
@@ -156,6 +159,49 @@ def test_batch_preview_command_shows_generated_code(tmp_path):
     assert report["preview_managed"]
     assert report["preview_mode"] == "python-mode"
     assert "Unicycle" in report["preview_text"] and "def " in report["preview_text"]
+
+
+def test_batch_hover_is_plain_text_for_eglot_without_markdown_mode(tmp_path):
+    """eglot asks for markdown only when markdown-mode is there (gfm-view-mode); without it, it lists
+    plaintext alone, and the hover then has no Markdown markup on screen."""
+    server = require_server()
+    example = error_example(tmp_path / "project")
+    env = {
+        "DCML_TEST_FILE": str(example.path),
+        "DCML_TEST_HOVER": f"{example.hover[0]}:{example.hover[1]}",
+        "DCML_LSP_CMD": json.dumps(server),
+    }
+    report = batch("eglot-test.el", tmp_path, env).report
+    if report["markdown_mode"]:
+        pytest.skip("markdown-mode is installed: eglot asks for Markdown")
+    assert report["hover_formats"] == ["plaintext"]
+    assert report["hover_kind"] == "plaintext"
+    hover = report["hover"]
+    assert "theta" in hover and "y[2]" in hover, hover
+    assert "**" not in hover and "```" not in hover and "`" not in hover, hover
+
+
+def test_batch_simulate_and_analyze_show_the_summary(tmp_path):
+    server = require_server()
+    require_motion()
+    example = error_example(tmp_path / "project")
+    env = {
+        "DCML_TEST_FILE": str(example.path),
+        "DCML_TEST_HOVER": f"{example.hover[0]}:{example.hover[1]}",
+        "DCML_LSP_CMD": json.dumps(server),
+        "DCML_TEST_MOTION_FILE": str(motion_example(tmp_path / "project")),
+        "DCML_TEST_TIMEOUT": "60",
+    }
+    ran = batch("eglot-test.el", tmp_path, env)
+    report = ran.report
+    assert report.get("motion_managed"), ran.output
+    plot = tmp_path / "project" / "generated" / "DifferentialDrive.simulation.svg"
+    text = report.get("simulate_text", "")
+    assert text.startswith("DifferentialDrive ("), ran.output + str(report.get("lisp_error"))
+    assert "final configuration" in text and f"plot: {plot}" in text
+    assert plot.read_text(encoding="utf-8").lstrip().startswith("<?xml")
+    assert not report["graphic"] and report["svg_buffers"] == [], "no image buffer without a graphical frame"
+    assert report["analyze_text"].startswith("model DifferentialDrive: ") and "theta=0.5" in report["analyze_text"]
 
 
 def test_default_eglot_registration_is_dcml_lsp_stdio(tmp_path):

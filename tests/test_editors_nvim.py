@@ -26,7 +26,9 @@ from test_editors_support import (
     VALUES_SAMPLE,
     error_example,
     missing,
+    motion_example,
     require_codegen,
+    require_motion,
     require_server,
     run_editor,
     valid_example,
@@ -248,3 +250,31 @@ def test_headless_missing_server_is_reported_once(which, tmp_path):
     assert report["filetype"] == "dcml" and not report["attached"] and report["clients"] == 0
     assert report["messages"].count("`/nonexistent/bin/dcml-lsp` was not found") == 1, report["messages"]
     assert f"({INSTALL_HINT})" in report["messages"]
+
+
+@pytest.mark.parametrize("which", nvims())
+def test_headless_simulate_and_analyze_show_the_summary_and_open_the_plot(which, tmp_path):
+    nvim = nvim_binary(which)
+    server = require_server()
+    require_motion()
+    example = error_example(tmp_path / "project")
+    model = motion_example(tmp_path / "project")
+    spec = {
+        "file": str(example.path),
+        "motion_file": str(model),
+        "motion_line": 12,
+        "hover": {"line": example.hover[0], "character": example.hover[1]},
+        "completion": {"line": example.completion[0], "character": example.completion[1]},
+        "timeout_ms": 60000,
+    }
+    ran = headless(nvim, "lsp_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
+    report = ran.report
+    plot = tmp_path / "project" / "generated" / "DifferentialDrive.simulation.svg"
+    assert report.get("simulate_text"), ran.output + str(report.get("messages"))
+    assert report["simulate_text"].startswith("DifferentialDrive (")
+    assert "final configuration" in report["simulate_text"] and f"plot: {plot}" in report["simulate_text"]
+    assert report["opened"] == [str(plot)] and plot.read_text(encoding="utf-8").lstrip().startswith("<?xml")
+    assert report["analyze_text"].startswith("model DifferentialDrive: ")
+    assert "linearization at" in report["analyze_text"] and "theta=0.5" in report["analyze_text"]
+    assert report["result_windows"] == 3, "one window per result buffer beside the model's"
+    assert "rror" not in report["messages"], report["messages"]

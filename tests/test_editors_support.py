@@ -71,6 +71,25 @@ def valid_example(folder: Path) -> Path:
     return path
 
 
+def motion_example(folder: Path) -> Path:
+    """examples/differential-drive.dcml with its circle scenario beside it, in `folder` (a root): the
+    model that the Simulate command finds a scenario for."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / ".git").mkdir(exist_ok=True)
+    path = folder / "differential-drive.dcml"
+    path.write_text((EXAMPLES / "differential-drive.dcml").read_text(encoding="utf-8"), encoding="utf-8")
+    scenario = (EXAMPLES / "differential-drive-circle.toml").read_text(encoding="utf-8")
+    (folder / "differential-drive-circle.toml").write_text(scenario, encoding="utf-8")
+    return path
+
+
+def require_motion() -> None:
+    """The motion commands need the simulation and analysis layers (NumPy, SciPy, SymPy, matplotlib)."""
+    for module in ("numpy", "scipy", "sympy", "matplotlib"):
+        if importlib.util.find_spec(module) is None:
+            pytest.skip(f"the sim extra is not installed (`{module}` is not importable)")
+
+
 @dataclass
 class Ran:
     returncode: int

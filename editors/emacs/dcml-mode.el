@@ -226,6 +226,8 @@ their indentation."
 (declare-function eglot-current-server "eglot")
 (declare-function eglot--TextDocumentIdentifier "eglot")
 (declare-function jsonrpc-request "jsonrpc")
+(require 'cl-lib)
+(require 'seq)
 
 (defconst dcml-targets '("java" "python" "c" "cpp" "casadi")
   "The code generation targets of the language server.")
@@ -288,6 +290,135 @@ Nothing is written."
         (set-buffer-modified-p nil)))
     (display-buffer buffer)
     buffer))
+
+(defconst dcml-motion-commands
+  '(("dcml.simulate" . "Simulate") ("dcml.plan" . "Plan") ("dcml.analyze" . "Analyze"))
+  "The server's motion commands and their titles.
+The server's contract: dcml/motion_contract.py, docs/commands.md.")
+
+(defcustom dcml-motion-timeout 600
+  "Seconds to wait for a simulation, a plan or an analysis.
+\\[keyboard-quit] stops waiting."
+  :type 'number)
+
+(defconst dcml--model-regexp "^[ \t]*BEGIN[ \t]+\\([A-Za-z_][A-Za-z0-9_]*\\)"
+  "A model's first line; group 1 is its name.")
+
+(defun dcml--models ()
+  "The names of the models of this buffer, in order."
+  (let (names)
+    (save-excursion
+      (goto-char (point-min))
+      (while (re-search-forward dcml--model-regexp nil t)
+        (unless (dcml--in-comment-p (match-beginning 1))
+          (cl-pushnew (match-string-no-properties 1) names :test #'equal))))
+    (nreverse names)))
+
+(defun dcml--model-at-point ()
+  "The model around point (the nearest BEGIN above it).
+Else the buffer's only model, or one asked for."
+  (or (save-excursion
+        (end-of-line)
+        (and (re-search-backward dcml--model-regexp nil t) (match-string-no-properties 1)))
+      (let ((models (dcml--models)))
+        (cond ((null models) (user-error "DCML: this buffer has no model (BEGIN Name ... END;)"))
+              ((null (cdr models)) (car models))
+              (t (completing-read "DCML model: " models nil t))))))
+
+(defun dcml--lens-scenario (command model)
+  "The scenario the server's code lens for COMMAND on MODEL carries, or nil."
+  (let ((lenses (jsonrpc-request (eglot-current-server) :textDocument/codeLens
+                                 (list :textDocument (eglot--TextDocumentIdentifier))))
+        found)
+    (seq-doseq (lens lenses)
+      (let* ((cmd (plist-get lens :command))
+             (args (and cmd (plist-get cmd :arguments)))
+             (first (and args (> (length args) 0) (aref args 0))))
+        (when (and (not found) first (equal (plist-get cmd :command) command)
+                   (equal (plist-get first :model) model))
+          (setq found (plist-get first :scenario)))))
+    found))
+
+(defun dcml--point-plist (text)
+  "\"theta=0.5 x=1\" as (:theta 0.5 :x 1.0); nil for an empty TEXT."
+  (let (point)
+    (dolist (word (split-string (or text "")))
+      (unless (string-match "\\`\\([A-Za-z_][A-Za-z0-9_]*\\)=\\(.+\\)\\'" word)
+        (user-error "DCML: `%s' is not NAME=NUMBER, e.g. theta=0.5" word))
+      (let ((name (match-string 1 word)) (value (match-string 2 word)))
+        (unless (string-match-p "\\`[-+]?\\([0-9]+\\.?[0-9]*\\|\\.[0-9]+\\)\\([eE][-+]?[0-9]+\\)?\\'" value)
+          (user-error "DCML: `%s' is not a number" value))
+        (setq point (append point (list (intern (concat ":" name)) (float (string-to-number value)))))))
+    point))
+
+(defun dcml--run-motion (command arguments)
+  "Run the motion COMMAND with ARGUMENTS (a plist) on the model at point.
+Its answer is shown by `dcml-show-result'."
+  (let* ((server (and (fboundp 'eglot-current-server) (eglot-current-server)))
+         (model (dcml--model-at-point)))
+    (unless server
+      (user-error "The DCML language server is not connected (M-x eglot)"))
+    (when (and (equal command "dcml.plan") (not (plist-get arguments :scenario)))
+      (setq arguments (list :scenario (or (dcml--lens-scenario command model)
+                                          (expand-file-name (read-file-name "DCML plan scenario: " nil nil t))))))
+    (message "DCML: %s %s..." (cdr (assoc command dcml-motion-commands)) model)
+    (dcml-show-result
+     (jsonrpc-request server :workspace/executeCommand
+                      (list :command command
+                            :arguments (vector (append (eglot--TextDocumentIdentifier) (list :model model) arguments)))
+                      :timeout dcml-motion-timeout))))
+
+(defun dcml-show-result (answer)
+  "Show a motion command's ANSWER: its summary in the buffer *DCML <title>*.
+Its plot goes to an image buffer on a graphical frame that can show SVG;
+elsewhere the plot's file name is in the summary."
+  (let* ((title (or (cdr (assoc (plist-get answer :command) dcml-motion-commands)) "Result"))
+         (files (dcml--plist-pairs (plist-get answer :files)))
+         (plot (cdr (assoc "plot" files)))
+         (buffer (get-buffer-create (format "*DCML %s*" title))))
+    (with-current-buffer buffer
+      (let ((inhibit-read-only t))
+        (erase-buffer)
+        (when (eq (plist-get answer :cancelled) t)
+          (insert "(stopped early: the best result so far)\n"))
+        (insert (plist-get answer :summary) "\n")
+        (when files
+          (insert "\nwritten:\n")
+          (dolist (file files)
+            (insert (format "  %s: %s\n" (car file) (cdr file)))))
+        (goto-char (point-min))
+        (special-mode)))
+    (display-buffer buffer)
+    (if (and plot (display-graphic-p) (image-type-available-p 'svg))
+        (let ((image (find-file-noselect plot)))
+          (with-current-buffer image
+            (revert-buffer t t)
+            (unless (derived-mode-p 'image-mode) (image-mode)))
+          (display-buffer image))
+      (when plot (message "DCML: the plot is %s" plot)))
+    buffer))
+
+(defun dcml-simulate (&optional scenario)
+  "Simulate the model at point with SCENARIO (a .toml file).
+Without one, the scenario the server finds for the model: a .toml beside
+the file or under scenarios/ whose [model] names it.
+Shows the summary and the plot."
+  (interactive (list (and current-prefix-arg (read-file-name "DCML scenario: " nil nil t))))
+  (dcml--run-motion "dcml.simulate" (and scenario (list :scenario (expand-file-name scenario)))))
+
+(defun dcml-plan (&optional scenario)
+  "Plan a path for the model at point with SCENARIO.
+SCENARIO is a .toml file with a [plan] table.
+Without one, the scenario of the server's Plan lens, else one asked for."
+  (interactive (list (and current-prefix-arg (read-file-name "DCML plan scenario: " nil nil t))))
+  (dcml--run-motion "dcml.plan" (and scenario (list :scenario (expand-file-name scenario)))))
+
+(defun dcml-analyze (&optional at)
+  "Analyse the control properties of the model at point.
+AT, \"NAME=VALUE ...\", also linearizes it there (prefix argument: asked for)."
+  (interactive (list (and current-prefix-arg (read-string "DCML linearize at (NAME=VALUE ...): "))))
+  (let ((point (dcml--point-plist at)))
+    (dcml--run-motion "dcml.analyze" (and point (list :at point)))))
 
 (defun dcml-format-buffer ()
   "Format the buffer through the language server (eglot), as `dcml fmt' would."

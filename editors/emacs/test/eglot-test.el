@@ -68,7 +68,14 @@
       (let* ((answer (jsonrpc-request (eglot--current-server-or-lose) :textDocument/hover
                                       (eglot--TextDocumentPositionParams)))
              (contents (plist-get answer :contents)))
-        (dcml-test-put 'hover (if (stringp contents) contents (plist-get contents :value))))
+        (dcml-test-put 'hover (if (stringp contents) contents (plist-get contents :value)))
+        (dcml-test-put 'hover_kind (and (listp contents) (plist-get contents :kind)))
+        (dcml-test-put 'markdown_mode (and (fboundp 'gfm-view-mode) t))
+        (dcml-test-put 'hover_formats
+                       (plist-get (plist-get (plist-get (eglot-client-capabilities (eglot-current-server))
+                                                        :textDocument)
+                                             :hover)
+                                  :contentFormat)))
       ;; Completion, as completion-at-point asks for it.
       (let* ((capf (eglot-completion-at-point))
              (table (and capf (nth 2 capf))))
@@ -81,6 +88,21 @@
           (with-current-buffer (dcml-preview "python")
             (dcml-test-put 'preview_mode (symbol-name major-mode))
             (dcml-test-put 'preview_text (buffer-string)))))
+      ;; dcml-simulate and dcml-analyze on a model a scenario names: the summary in *DCML Simulate*.
+      (let ((motion-file (getenv "DCML_TEST_MOTION_FILE")))
+        (when motion-file
+          (find-file motion-file)
+          (dcml-test-put 'motion_managed (and (dcml-test-wait #'eglot-managed-p timeout) t))
+          (goto-char (point-max))
+          (with-current-buffer (dcml-simulate)
+            (dcml-test-put 'simulate_text (buffer-string)))
+          (dcml-test-put 'graphic (and (display-graphic-p) t))
+          (dcml-test-put 'svg_buffers
+                         (vconcat (delq nil (mapcar (lambda (b) (and (string-suffix-p ".svg" (buffer-name b))
+                                                                     (buffer-name b)))
+                                                    (buffer-list)))))
+          (with-current-buffer (dcml-analyze "theta=0.5")
+            (dcml-test-put 'analyze_text (buffer-string)))))
       (dcml-test-finish 0))
   (error
    (dcml-test-put 'lisp_error (error-message-string err))

@@ -103,6 +103,38 @@ local ok, err = xpcall(function()
       report.preview_text = table.concat(vim.api.nvim_buf_get_lines(preview, 0, -1, false), "\n")
     end
   end
+
+  -- :DcmlSimulate and :DcmlAnalyze on a model a scenario names: the summary in a scratch buffer, the plot opened.
+  if spec.motion_file then
+    vim.cmd("edit " .. vim.fn.fnameescape(spec.motion_file))
+    local buf = vim.api.nvim_get_current_buf()
+    vim.wait(timeout, function()
+      return #require("dcml").clients(buf) > 0
+    end, 20)
+    report.opened = {}
+    require("dcml").config.open_image = function(path)
+      table.insert(report.opened, path)
+    end
+    local function result_text(name)
+      local text
+      vim.wait(timeout, function()
+        for _, b in ipairs(vim.api.nvim_list_bufs()) do
+          if vim.api.nvim_buf_get_name(b) == name then
+            text = table.concat(vim.api.nvim_buf_get_lines(b, 0, -1, false), "\n")
+            return text ~= ""
+          end
+        end
+        return false
+      end, 50)
+      return text
+    end
+    vim.api.nvim_win_set_cursor(0, { spec.motion_line or 1, 0 })
+    vim.cmd("DcmlSimulate")
+    report.simulate_text = result_text("dcml-result://dcml.simulate")
+    vim.cmd("DcmlAnalyze theta=0.5")
+    report.analyze_text = result_text("dcml-result://dcml.analyze")
+    report.result_windows = #vim.api.nvim_list_wins()
+  end
 end, debug.traceback)
 
 if not ok then
