@@ -49,7 +49,7 @@ LIBRARIES: dict[str, set[str]] = {
     "analysis": {"sympy", "mpmath"},
     "codegen": set(),
     "numeric": {"numpy"},
-    "simulation": {"numpy", "scipy", "matplotlib"},
+    "simulation": {"numpy", "scipy", "matplotlib", "tqdm"},
     "planning": {"numpy", "matplotlib", "ompl"},
     "lsp": {"pygls", "lsprotocol"},
     "cli": set(),
