@@ -204,6 +204,16 @@ def test_batch_simulate_and_analyze_show_the_summary(tmp_path):
     assert report["analyze_text"].startswith("model DifferentialDrive: ") and "theta=0.5" in report["analyze_text"]
 
 
+def test_motion_commands_are_the_servers():
+    from dcml.motion_contract import COMMANDS
+
+    mode = MODE.read_text(encoding="utf-8")
+    block = re.search(r"\(defconst dcml-motion-commands\s+'\((.*?)\)\n", mode, re.S).group(1)
+    assert dict(re.findall(r'\("([\w.]+)" \. "(\w+)"\)', block)) == COMMANDS
+    for command in ("dcml-simulate", "dcml-plan", "dcml-analyze"):
+        assert f"(defun {command} " in mode
+
+
 def test_default_eglot_registration_is_dcml_lsp_stdio(tmp_path):
     """Without DCML_LSP_CMD the mode registers `dcml-lsp --stdio` (the README's promise)."""
     emacs = require_tool("emacs", "apt-get install emacs-nox elpa-eglot")

@@ -99,6 +99,16 @@ def test_syntax_file_declaration_words_equal_the_core_tables():
     assert alternation(end) == list(KEYWORDS)
 
 
+def test_motion_commands_are_the_servers():
+    from dcml.motion_contract import COMMANDS
+
+    init = (NVIM / "lua" / "dcml" / "init.lua").read_text(encoding="utf-8")
+    block = re.search(r"^M\.MOTION = \{(.*?)\}$", init, re.M).group(1)
+    assert dict(re.findall(r'\["([\w.]+)"\] = "(\w+)"', block)) == COMMANDS
+    for command in ("DcmlSimulate", "DcmlPlan", "DcmlAnalyze"):
+        assert f'nvim_create_user_command("{command}"' in init
+
+
 def test_plugin_layout():
     assert "setfiletype dcml" in (NVIM / "ftdetect" / "dcml.vim").read_text(encoding="utf-8")
     init = (NVIM / "lua" / "dcml" / "init.lua").read_text(encoding="utf-8")

@@ -120,9 +120,10 @@ async def test_unknown_model_and_missing_scenario_are_request_failed(client, mot
     uri = open_file(client, motion_workspace / "models" / "uni.dcml")
     with pytest.raises(JsonRpcException, match="no model `Nope`") as caught:
         await run(client, "dcml.analyze", {"uri": uri, "model": "Nope"})
-    assert caught.value.code == contract.REQUEST_FAILED
-    with pytest.raises(JsonRpcException, match="no scenario names the model `Unicycle`"):
+    assert caught.value.code == contract.REQUEST_FAILED and caught.value.data == {"kind": "document"}
+    with pytest.raises(JsonRpcException, match="no scenario names the model `Unicycle`") as caught:
         await run(client, "dcml.simulate", {"uri": uri, "model": "Unicycle"})
+    assert caught.value.data == {"kind": "scenario"}
 
 
 async def test_a_model_with_errors_is_refused_with_its_first_error(client):
