@@ -47,6 +47,18 @@ assert "tt_steer_offset = 0.05" in BART and "phi_rear periodic" in BART
 BART_X0 = {"x_front": 0.5, "y_front": 0.0, "phi_front": 0.0, "x_rear": -0.5, "y_rear": 0.0, "phi_rear": 0.0}
 
 
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def simulation_scenarios() -> list[Path]:
+    """The example scenarios `dcml simulate` runs: those with a [simulation] table (a planning
+    scenario, for `dcml plan`, has none)."""
+    import tomllib
+
+    paths = sorted(EXAMPLES.glob("*.toml"))
+    return [p for p in paths if "simulation" in tomllib.loads(p.read_text(encoding="utf-8"))]
+
+
 def model(text: str):
     (m,) = dcml.loads(text).models
     return m

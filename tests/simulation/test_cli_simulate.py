@@ -19,6 +19,8 @@ from dcml.cli import simulate as cli
 from dcml.cli.main import main
 from dcml.simulation import Trajectory
 
+from .models import simulation_scenarios
+
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 DRIVE = EXAMPLES / "differential-drive.dcml"
@@ -115,7 +117,7 @@ def test_an_action_given_as_an_expression_on_the_command_line():
     assert json.loads(result.stdout)["final"]["theta"] == pytest.approx(0.033 / 0.16 * (2 + math.sin(1)), abs=1e-7)
 
 
-@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.toml")), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", simulation_scenarios(), ids=lambda p: p.name)
 def test_every_example_scenario_runs(path, tmp_path, capsys):
     assert main(["simulate", "--scenario", str(path), "-o", str(tmp_path / "out.csv")]) == 0, capsys.readouterr().err
     assert "simulated to t = " in capsys.readouterr().out

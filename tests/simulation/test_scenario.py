@@ -12,6 +12,8 @@ import dcml
 import pytest
 from dcml.simulation import scenario as S
 
+from .models import simulation_scenarios
+
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 
@@ -427,9 +429,10 @@ def test_rk4_needs_an_output_step(tmp_path):
 
 
 def test_every_example_robot_has_a_scenario_that_binds():
-    """A scenario per example model, each naming a model file next to it and checking out against it."""
+    """A simulation scenario per example model, each naming a model file next to it and checking out
+    against it."""
     covered = set()
-    for path in sorted(EXAMPLES.glob("*.toml")):
+    for path in simulation_scenarios():
         scenario = S.read(path)
         model_path = S.locate_model(scenario)
         model = S.choose_model(scenario, list(dcml.load(model_path).models), str(model_path))

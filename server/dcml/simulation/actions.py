@@ -8,14 +8,19 @@ A schedule is a list of `(until_t, values)`: each segment holds from the previou
 start for the first) up to `until_t`; the last may say `math.inf`. Every segment names every
 action. The integrators restart at each switch, so a jump in an action is never smoothed over.
 Expressions see the configurations as a trajectory reports them (algebraic ones computed,
-periodic ones wrapped into their range) and the parameters by name.
+periodic ones wrapped into their range) and the parameters by name. An algebraic configuration
+whose equation reads an action is computed with that action's value: the expressions of a segment
+are evaluated in stages (`Segment.stages`), each after the actions it needs through the algebraic
+configurations it reads; a law that needs itself that way (an algebraic loop) is refused.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
+from typing import NoReturn
 
 from ..language.builtins import CONSTANTS
 from ..language.model import Model
@@ -39,10 +44,16 @@ class Expression:
 Value = float | Expression
 
 
+#: One stage of a segment's expressions: (project the state first?, the actions it computes).
+Stage = tuple[bool, tuple[int, ...]]
+
+
 @dataclass(frozen=True)
 class Segment:
     until: float
     values: tuple[Value, ...]  # in ACTION order
+    #: The expressions in evaluation order (see the module docstring); () when all are constants.
+    stages: tuple[Stage, ...] = ()
 
     @property
     def constant(self) -> bool:
@@ -70,7 +81,7 @@ class Actions:
         slots = _slots(model)
         names = tuple(a.name for a in model.actions)
         if isinstance(spec, Mapping):
-            return cls(model.name, names, (Segment(math.inf, _values(model, spec, slots, None)),), slots)
+            return cls(model.name, names, (_segment(model, math.inf, spec, slots, None),), slots)
         if isinstance(spec, str | bytes) or not isinstance(spec, Sequence):
             raise SimulationError(
                 "actions must be a mapping {name: value or expression} or a schedule [(until_t, {name: value}), …]"
@@ -88,7 +99,7 @@ class Actions:
                     f" ({previous:g}); list the segments in time order"
                 )
             previous = until
-            segments.append(Segment(until, _values(model, item[1], slots, number)))
+            segments.append(_segment(model, until, item[1], slots, number))
         return cls(model.name, names, tuple(segments), slots)
 
     @property
@@ -119,8 +130,8 @@ class Actions:
                 return index
         return len(self.segments) - 1
 
-    def evaluators(self):
-        """For each segment, each action's function (t, y, p) -> float (constants included)."""
+    @cached_property
+    def _evaluators(self) -> tuple[tuple[exprs.Evaluator, ...], ...]:
         resolve = self.slots.__getitem__
         out = []
         for segment in self.segments:
@@ -131,33 +142,63 @@ class Actions:
                 else:
                     row.append(lambda t, y, p, v=value: v)
             out.append(tuple(row))
-        return out
+        return tuple(out)
+
+    def evaluators(self) -> tuple[tuple[exprs.Evaluator, ...], ...]:
+        """For each segment, each action's function (t, y, p) -> float (constants included; built
+        once per Actions)."""
+        return self._evaluators
+
+    def values(self, segment: int, t: float, y, p, project: Callable[[object, list[float]], object]) -> list[float]:
+        """Every action of `segment` at time t in raw state y: the constants, then each stage of
+        expressions, a stage that reads the state seeing `project(y, u)` with the actions known so
+        far (NaN where one is still to come: no expression of the stage reads those)."""
+        u = list(self._constants[segment])
+        functions = self._evaluators[segment]
+        for needs_state, indices in self.segments[segment].stages:
+            state = project(y, u) if needs_state else y
+            for i in indices:
+                u[i] = functions[i](t, state, p)
+        return u
+
+    @cached_property
+    def _constants(self) -> tuple[tuple[float, ...], ...]:
+        return tuple(tuple(v if isinstance(v, float) else math.nan for v in s.values) for s in self.segments)
 
     def constants(self) -> list[list[float]]:
         """Each segment's values, NaN where an action is an expression (the native engine's table)."""
-        return [[v if isinstance(v, float) else math.nan for v in s.values] for s in self.segments]
+        return [list(row) for row in self._constants]
 
     def c_source(self) -> str:
-        """`dcml_actions(seg, t, y, p, u)`: writes each expression action of segment `seg` into u
-        (constants are in the table the engine is given)."""
+        """`dcml_actions(seg, t, y, p, u)`: writes each expression action of segment `seg` into u,
+        which holds the segment's constants (and NaN for the expressions) on entry, stage by stage
+        (a stage reading the state sees `y` projected with the actions known so far)."""
+        return self._c_source
+
+    @cached_property
+    def _c_source(self) -> str:
         resolve = self.slots.__getitem__
         cases = []
         for index, segment in enumerate(self.segments):
-            lines = [
-                f"        u[{i}] = {exprs.to_c(v.tree, resolve)};"
-                for i, v in enumerate(segment.values)
-                if isinstance(v, Expression)
-            ]
+            lines = []
+            for needs_state, indices in segment.stages:
+                if needs_state:
+                    lines.append("        memcpy(ys, y_raw, sizeof ys);\n        PROJECT(ys, u, p);")
+                source = "ys" if needs_state else "y_raw"
+                for i in indices:
+                    value = segment.values[i]
+                    assert isinstance(value, Expression)
+                    c_text = exprs.to_c(value.tree, resolve)
+                    lines.append(f"        {{ const double *y = {source}; u[{i}] = {c_text}; }}")
             if lines:
                 cases.append(f"    case {index}:\n" + "\n".join(lines) + "\n        break;")
         body = "\n".join(cases)
         return (
             exprs.C_HELPERS
-            + "static void dcml_actions(int seg, double t, const double *y, const double *p, double *u)\n{\n"
-            + "    (void)t; (void)y; (void)p; (void)u;\n"
+            + "static void dcml_actions(int seg, double t, const double *y_raw, const double *p, double *u)\n{\n"
+            + "    double ys[NX];\n    (void)t; (void)y_raw; (void)p; (void)u; (void)ys;\n"
             + (f"    switch (seg) {{\n{body}\n    default:\n        break;\n    }}\n" if cases else "    (void)seg;\n")
             + "}\n"
-            + f"#define DCML_ACTIONS_READ_STATE {int(self.reads_state)}\n"
         )
 
     def describe(self) -> str:
@@ -188,8 +229,58 @@ def _number(value: object, where: str) -> float:
     return float(value)
 
 
-def _values(model: Model, given: Mapping[str, object], slots: Mapping[str, tuple], segment: int | None):
-    where = "actions" if segment is None else f"schedule segment {segment}"
+def _segment(model: Model, until: float, given: object, slots: Mapping[str, tuple], number: int | None) -> Segment:
+    where = "actions" if number is None else f"schedule segment {number}"
+    values = _values(model, given, slots, where)
+    return Segment(until, values, _stages(model, values, where))
+
+
+def _stages(model: Model, values: tuple[Value, ...], where: str) -> tuple[Stage, ...]:
+    """The segment's expressions in stages: each stage's expressions read, through the algebraic
+    configurations, only actions that are constants or computed by an earlier stage."""
+    from .cache import action_reads
+
+    reads = action_reads(model)
+    names = [a.name for a in model.actions]
+    known = {names[i] for i, v in enumerate(values) if not isinstance(v, Expression)}
+    pending = [i for i, v in enumerate(values) if isinstance(v, Expression)]
+    needs: dict[int, set[str]] = {}
+    for i in pending:
+        value = values[i]
+        assert isinstance(value, Expression)
+        needs[i] = set().union(*(reads.get(n, frozenset()) for n in exprs.names(value.tree)))
+    stages: list[Stage] = []
+    while pending:
+        ready = tuple(i for i in pending if needs[i] <= known)
+        if not ready:
+            _loop(model, values, pending, reads, where)
+        reads_state = any(values[i].reads_state for i in ready)  # type: ignore[union-attr]
+        stages.append((reads_state, ready))
+        known.update(names[i] for i in ready)
+        pending = [i for i in pending if i not in ready]
+    return tuple(stages)
+
+
+def _loop(model: Model, values: tuple[Value, ...], pending: list[int], reads, where: str) -> NoReturn:
+    """Raise the error for expressions that need each other through algebraic configurations."""
+    names = [a.name for a in model.actions]
+    waiting = {names[i] for i in pending}
+    for i in pending:
+        value = values[i]
+        assert isinstance(value, Expression)
+        for config in exprs.names(value.tree):
+            needed = sorted(reads.get(config, frozenset()) & waiting)
+            if needed:
+                other = needed[0]
+                turn = "" if other == names[i] else ", whose expression needs this one in turn"
+                raise SimulationError(
+                    f"{where}: `{names[i]}` = `{value.text}` reads `{config}`, whose equation reads the action"
+                    f" `{other}`{turn}: an algebraic loop; write the law without `{config}`"
+                )
+    raise AssertionError("no stage is ready, so some expression reads an action still to come")
+
+
+def _values(model: Model, given: Mapping[str, object], slots: Mapping[str, tuple], where: str):
     names = [a.name for a in model.actions]
     for name in given:
         if name not in names:

@@ -30,12 +30,16 @@ def propagate(
     method: str = "rk4",
     engine: str = "auto",
     trajectory: bool = False,
+    progress: bool | None = None,
 ):
     """States after `steps` fixed steps of `dt`: X0 (N, n) every configuration (algebraic ones are
     recomputed), U (N, m) held, or (N, steps, m) one action per step (a single (m,) or (n,) row is
     broadcast). Returns (N, n), or (N, steps + 1, n) with `trajectory` (the start included).
     `engine`: "numpy", "native" or "auto" (native when a C compiler works). Non-finite values are
-    not errors here: a state that meets one stays NaN, for the planner to discard."""
+    not errors here: a state that meets one stays NaN, for the planner to discard.
+    `progress`: a progress bar on standard error — None (auto: only when standard error is a
+    terminal and the batch is long, N × steps ≥ LONG_RUN, once it has run PROGRESS_AFTER seconds),
+    True (always) or False (never). The steps then run in chunks, with the same results."""
     import numpy as np
 
     from .problem import numeric_model
@@ -48,6 +52,8 @@ def propagate(
         raise SimulationError(f"steps={steps!r} must be a whole number ≥ 0")
     if isinstance(dt, bool) or not isinstance(dt, int | float) or not np.isfinite(dt) or dt <= 0:
         raise SimulationError(f"dt={dt!r} must be a finite number > 0")
+    if progress not in (None, True, False):
+        raise SimulationError(f"progress={progress!r}: give None (on a terminal, for long runs), True or False")
     numeric = numeric_model(model, params)
     n, m = numeric.n, numeric.m
     X = np.atleast_2d(np.asarray(X0, dtype=float))
@@ -63,68 +69,131 @@ def propagate(
         per_step = True
     else:
         raise SimulationError(f"U must have shape ({N}, {m}) or ({N}, {steps}, {m}), got {U.shape}")
+    stepper = None
     if engine == "auto" or engine == "native":
         from . import native
 
         why = native.unavailable()
         if why is None:
-            return native.propagate(numeric, X, U, float(dt), steps, method, per_step, trajectory)
-        if engine == "native":
+            stepper = native.Stepper(numeric)
+        elif engine == "native":
             raise SimulationError(f"the native engine is unavailable: {why}; use engine='numpy'")
-    return propagate_numpy(numeric, X, U, float(dt), steps, method, per_step, trajectory)
-
-
-def propagate_numpy(numeric, X, U, dt: float, steps: int, method: str, per_step: bool, trajectory: bool):
-    """The NumPy path (see `propagate`)."""
-    import numpy as np
-
-    f, project = numeric.f, numeric.project
-    u = U if not per_step else None
-    X = project(X, U[:, 0] if per_step else U)
-    out = np.empty((X.shape[0], steps + 1, X.shape[1])) if trajectory else None
-    if trajectory:
-        out[:, 0] = X
-    half, sixth = 0.5 * dt, dt / 6.0
-    with np.errstate(all="ignore"):
-        for k in range(steps):
-            if per_step:
-                u = U[:, k]
-            k1 = f(X, u)
-            if method == "euler":
-                X = X + dt * k1
+    X = np.array(X, dtype=float, order="C")  # a copy: moved in place
+    U = np.ascontiguousarray(U, dtype=float)
+    out = np.empty((N, steps + 1, n)) if trajectory else None
+    # the start, projected with the first step's actions (zeros when there is no step)
+    U0 = U if not per_step else np.ascontiguousarray(U[:, 0]) if steps else np.zeros((N, m))
+    bar = _progress_bar(progress, N, steps, "native" if stepper else "numpy")
+    try:
+        with np.errstate(all="ignore"):
+            if stepper is not None:
+                stepper.project(X, U0)
             else:
-                k2 = f(X + half * k1, u)
-                k3 = f(X + half * k2, u)
-                k4 = f(X + dt * k3, u)
-                X = X + sixth * (k1 + 2.0 * (k2 + k3) + k4)
-            X = project(X, u)
-            if trajectory:
-                out[:, k + 1] = X
+                X = numeric.project(X, U0)
+            if out is not None:
+                out[:, 0] = X
+            chunk = max(1, steps if bar is None else -(-steps // PROGRESS_CHUNKS))
+            for first in range(0, steps, chunk):
+                last = min(steps, first + chunk)
+                if stepper is not None:
+                    stepper.steps(X, U, first, last, per_step, float(dt), method, out)
+                else:
+                    X = _numpy_steps(numeric, X, U, first, last, per_step, float(dt), method, out)
+                if bar is not None:
+                    bar.update(last - first)
+    finally:
+        if bar is not None:
+            bar.close()
     return out if trajectory else X
 
 
+#: A batch this long (N × steps) shows a progress bar on a terminal when `progress` is None...
+LONG_RUN = 1_000_000
+#: ...once it has run this long (seconds), in this many chunks.
+PROGRESS_AFTER = 0.5
+PROGRESS_CHUNKS = 100
+
+
+def _progress_bar(progress: bool | None, N: int, steps: int, engine: str):
+    """A tqdm bar on standard error, or None (see `propagate`)."""
+    import sys
+
+    if progress is False or steps == 0:
+        return None
+    stream = sys.stderr
+    if progress is None:
+        try:
+            terminal = stream is not None and stream.isatty()
+        except (ValueError, OSError):  # a closed stream
+            terminal = False
+        if not terminal or N * steps < LONG_RUN:
+            return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        if progress:
+            raise SimulationError("progress=True needs tqdm: pip install 'dcml[sim]'") from None
+        return None
+    return tqdm(
+        total=steps,
+        desc=f"propagate {N} states ({engine})",
+        unit="step",
+        file=stream,
+        delay=0.0 if progress else PROGRESS_AFTER,
+        leave=False,
+        dynamic_ncols=True,
+    )
+
+
+def _numpy_steps(numeric, X, U, first: int, last: int, per_step: bool, dt: float, method: str, out):
+    """Steps first..last-1 of every state with NumPy (see `propagate`); the states after them."""
+    f, project = numeric.f, numeric.project
+    u = U
+    half, sixth = 0.5 * dt, dt / 6.0
+    for k in range(first, last):
+        if per_step:
+            u = U[:, k]
+        k1 = f(X, u)
+        if method == "euler":
+            X = X + dt * k1
+        else:
+            k2 = f(X + half * k1, u)
+            k3 = f(X + half * k2, u)
+            k4 = f(X + dt * k3, u)
+            X = X + sixth * (k1 + 2.0 * (k2 + k3) + k4)
+        X = project(X, u)
+        if out is not None:
+            out[:, k + 1] = X
+    return X
+
+
 def run_fixed_step(problem) -> Any:
-    """`simulate` with method RK4 without the native engine: the same fixed steps on one state with
-    NumPy, the actions evaluated at each step's start, outputs and switches landed on exactly."""
+    """`simulate` with method RK4 without the native engine: the same fixed steps on one state as
+    the native engine's (the actions evaluated at each stage's time and state, in the piece's
+    segment), outputs and switches landed on exactly."""
     import numpy as np
 
     from .diagnose import bad_value
-    from .problem import RawRun, _actions_at
+    from .problem import RawRun
 
-    numeric = problem.numeric
+    acts, scalar, p = problem.actions, problem.scalar(), problem.numeric.params
     h = problem.step
     y = problem.y0.copy()
     times, states = [0.0], [y.copy()]
     steps = 0
     requested = problem.times.tolist()
-    for start, end, _segment in problem.actions.switches(0.0, problem.t_end):
+    for start, end, segment in acts.switches(0.0, problem.t_end):
+
+        def rate(t: float, y, segment: int = segment):
+            u = acts.values(segment, t, y, p, scalar.project)
+            return np.asarray(scalar.f(y, u), dtype=float), u
+
         t = start
         stops = [x for x in requested if start < x < end] + [end]
         for stop in stops:
             while t < stop:
                 step = h if t + h < stop - 1e-9 * h else stop - t
-                u = np.asarray(_actions_at(problem.actions, numeric, t, y), dtype=float)
-                new = rk4_step(numeric, y, u, step)
+                new, u = rk4_step(rate, t, y, step)
                 if not np.all(np.isfinite(new)):
                     raise bad_value(problem, "numpy", t, y, "nonfinite", u=u)
                 y, t = new, (stop if step == stop - t else t + step)
@@ -135,12 +204,12 @@ def run_fixed_step(problem) -> Any:
     return RawRun(np.array(times), np.array(states), steps, 4 * steps)
 
 
-def rk4_step(numeric, y, u, h: float):
+def rk4_step(rate, t: float, y, h: float):
     """One classical Runge–Kutta step of every configuration (not projected: the integrated
-    values stay continuous; outputs are projected)."""
-    f = numeric.f
-    k1 = f(y, u)
-    k2 = f(y + 0.5 * h * k1, u)
-    k3 = f(y + 0.5 * h * k2, u)
-    k4 = f(y + h * k3, u)
-    return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    values stay continuous; outputs are projected), `rate(t, y)` giving (f, the actions); the
+    new state and the actions at the step's start."""
+    k1, u = rate(t, y)
+    k2, _ = rate(t + 0.5 * h, y + 0.5 * h * k1)
+    k3, _ = rate(t + 0.5 * h, y + 0.5 * h * k2)
+    k4, _ = rate(t + h, y + h * k3)
+    return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4), u

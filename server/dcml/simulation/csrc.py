@@ -8,9 +8,16 @@ generated header and defines:
   RMS error norm, minimum step 10 ulp, restart at every switch), or fixed-step RK4; only the
   differential configurations are integrated; steps land exactly on each requested output time
   (the step size reached is carried on); f not finite stops the run with the time, state and actions.
-* `dcml_propagate`: N states × steps of RK4 or Euler on every configuration, projecting after
-  each step (the batch kernel of `propagate`).
+* `dcml_report`: a trajectory's outputs as `simulate` reports them — each row's actions (its
+  segment's constants and expressions) and the row projected with them.
+* `dcml_project_rows` and `dcml_step_rows`: N states projected, and moved in place through steps
+  of RK4 or Euler on every configuration, projecting after each step (the batch kernel of
+  `propagate`, called once or in chunks: the same operations either way).
+* `dcml_propagate`: both in one call (N states × steps from their start; used by `dcml.planning`).
 * `dcml_free`: frees what `dcml_simulate` allocated for its outputs.
+
+The action expressions (`Actions.c_source`) compute each stage from the state projected with the
+actions known so far, so an algebraic configuration that reads an action sees its value.
 """
 
 from __future__ import annotations
@@ -78,14 +85,7 @@ static int eval_f(ctx_t *c, double t, const double *z, double *dz)
 {
     set_state(c, z);
     for (int k = 0; k < NU_; k++) c->u[k] = c->useg[k];
-#if DCML_ACTIONS_READ_STATE
-    double ys[NX];
-    memcpy(ys, c->y, sizeof ys);
-    PROJECT(ys, c->u, c->p);
-    dcml_actions(c->seg, t, ys, c->p, c->u);
-#else
     dcml_actions(c->seg, t, c->y, c->p, c->u);
-#endif
     RHS(c->y, c->u, c->p, c->f);
     c->nfev++;
     int ok = 1;
@@ -303,37 +303,78 @@ int dcml_simulate(const double *p, const double *y0, int npieces, const double *
     return status;
 }
 
-/* N states through `steps` steps of dt (method 0: RK4, 1: Euler), every configuration, projected
-   after each step (and at the start). U: one row per state, or per state and step (per_step).
-   out: (N, NX), or (N, steps + 1, NX) with keep. */
+/* One step of dt (method 0: RK4, 1: Euler) of every configuration of x, then x projected. */
+static void advance(double *x, const double *u, const double *p, double dt, int method)
+{
+    double k1[NX], k2[NX], k3[NX], k4[NX], xt[NX];
+    RHS(x, u, p, k1);
+    if (method == 1) {
+        for (int j = 0; j < NX; j++) x[j] += dt * k1[j];
+    } else {
+        for (int j = 0; j < NX; j++) xt[j] = x[j] + 0.5 * dt * k1[j];
+        RHS(xt, u, p, k2);
+        for (int j = 0; j < NX; j++) xt[j] = x[j] + 0.5 * dt * k2[j];
+        RHS(xt, u, p, k3);
+        for (int j = 0; j < NX; j++) xt[j] = x[j] + dt * k3[j];
+        RHS(xt, u, p, k4);
+        for (int j = 0; j < NX; j++) x[j] += (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
+    }
+    PROJECT(x, u, p);
+}
+
+/* Rows of Y (n_rows, NX) at times t, in place: each projected with its actions, written to U
+   (n_rows, NU_): segment seg[r]'s constants (useg) and its expressions. project 0: Y kept as is. */
+void dcml_report(const double *p, long n_rows, const double *t, double *Y, const int *seg, const double *useg,
+                 int project, double *U)
+{
+    for (long r = 0; r < n_rows; r++) {
+        double u[NU];
+        double *y = Y + r * NX;
+        for (int k = 0; k < NU_; k++) u[k] = useg[(long)seg[r] * NU_ + k];
+        dcml_actions(seg[r], t[r], y, p, u);
+        if (project) PROJECT(y, u, p);
+        for (int k = 0; k < NU_; k++) U[r * NU_ + k] = u[k];
+    }
+}
+
+/* X (n_states, NX) projected in place, state i with the actions at U + i * u_state. */
+void dcml_project_rows(const double *p, long n_states, double *X, const double *U, long u_state)
+{
+    for (long i = 0; i < n_states; i++) PROJECT(X + i * NX, U + i * u_state, p);
+}
+
+/* X (n_states, NX) moved in place through `steps` steps of dt (method 0: RK4, 1: Euler); state i's
+   action at step s is at U + i * u_state + s * u_step (u_step 0: held). traj (not NULL): state i
+   after step s is written at traj + i * traj_state + s * NX. */
+void dcml_step_rows(const double *p, long n_states, double *X, const double *U, long u_state, long u_step,
+                    double dt, long steps, int method, double *traj, long traj_state)
+{
+    for (long i = 0; i < n_states; i++) {
+        double x[NX];
+        memcpy(x, X + i * NX, sizeof x);
+        for (long s = 0; s < steps; s++) {
+            advance(x, U + i * u_state + s * u_step, p, dt, method);
+            if (traj) memcpy(traj + i * traj_state + s * NX, x, sizeof x);
+        }
+        memcpy(X + i * NX, x, sizeof x);
+    }
+}
+
+/* N states through `steps` steps of dt from X0 (projected first, with the first step's actions),
+   out: (N, NX), or (N, steps + 1, NX) with keep (the start included). U: one row per state, or per
+   state and step (per_step). */
 void dcml_propagate(const double *p, long n_states, const double *X0, const double *U, int per_step, double dt,
                     long steps, int method, int keep, double *out)
 {
     static const double zeros[NU] = {0};
     for (long i = 0; i < n_states; i++) {
-        double x[NX], k1[NX], k2[NX], k3[NX], k4[NX], xt[NX];
+        double x[NX];
         memcpy(x, X0 + i * NX, sizeof x);
-        const double *u0 = per_step ? (steps > 0 ? U + (i * steps) * NU_ : zeros) : U + i * NU_;
-        PROJECT(x, u0, p);
+        const double *u = per_step ? (steps > 0 ? U + (i * steps) * NU_ : zeros) : U + i * NU_;
+        PROJECT(x, u, p);
         double *row = keep ? out + i * (steps + 1) * NX : out + i * NX;
         if (keep) memcpy(row, x, sizeof x);
-        for (long s = 0; s < steps; s++) {
-            const double *u = per_step ? U + (i * steps + s) * NU_ : U + i * NU_;
-            RHS(x, u, p, k1);
-            if (method == 1) {
-                for (int j = 0; j < NX; j++) x[j] += dt * k1[j];
-            } else {
-                for (int j = 0; j < NX; j++) xt[j] = x[j] + 0.5 * dt * k1[j];
-                RHS(xt, u, p, k2);
-                for (int j = 0; j < NX; j++) xt[j] = x[j] + 0.5 * dt * k2[j];
-                RHS(xt, u, p, k3);
-                for (int j = 0; j < NX; j++) xt[j] = x[j] + dt * k3[j];
-                RHS(xt, u, p, k4);
-                for (int j = 0; j < NX; j++) x[j] += (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
-            }
-            PROJECT(x, u, p);
-            if (keep) memcpy(row + (s + 1) * NX, x, sizeof x);
-        }
+        dcml_step_rows(p, 1, x, u, 0, per_step ? NU_ : 0, dt, steps, method, keep ? row + NX : NULL, 0);
         if (!keep) memcpy(row, x, sizeof x);
     }
 }

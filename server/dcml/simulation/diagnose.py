@@ -13,7 +13,7 @@ from ..language.builtins import CONSTANTS
 from ..language.syntax import Equation
 from . import exprs
 from .errors import SimulationError, describe_state
-from .problem import Problem, _actions_at
+from .problem import Problem, actions_at
 
 
 def _values(problem: Problem, y, u) -> dict[str, float]:
@@ -56,7 +56,7 @@ def bad_value(problem: Problem, engine: str, t: float, y, reason: str, u=None) -
     numeric = problem.numeric
     y = np.asarray(y, dtype=float)
     if u is None:
-        u = _actions_at(problem.actions, numeric, t, y)
+        u = actions_at(problem, t, y)
     with np.errstate(all="ignore"):
         state_y = numeric.project(y, u)
         f = numeric.f(state_y, np.asarray(u, dtype=float))

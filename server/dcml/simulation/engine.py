@@ -3,6 +3,7 @@ action at each output."""
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -49,19 +50,19 @@ def simulate(
         started = time.perf_counter()
         raw = _run(problem, chosen, lib)
         wall = time.perf_counter() - started
-        return _trajectory(problem, raw, chosen, note, wall)
+        return _trajectory(problem, raw, chosen, note, wall, lib)
 
 
 def _check_start(problem: Problem) -> None:
     """f must be finite at the initial state (e.g. BART with both units at one point is singular)."""
-    import numpy as np
-
     from .diagnose import bad_value
-    from .problem import _actions_at
+    from .problem import actions_at
 
-    u = np.asarray(_actions_at(problem.actions, problem.numeric, 0.0, problem.y0), dtype=float)
-    f = problem.numeric.f(problem.y0, u)
-    if not (np.all(np.isfinite(f)) and np.all(np.isfinite(u))):
+    scalar = problem.scalar()
+    y0 = problem.y0.tolist()
+    u = actions_at(problem, 0.0, y0, scalar)
+    isfinite = math.isfinite
+    if not (all(isfinite(v) for v in scalar.f(y0, u)) and all(isfinite(v) for v in u)):
         error = bad_value(problem, "the initial state", 0.0, problem.y0, "nonfinite", u=u)
         error.message = "the initial state is singular: " + error.message.split(": ", 1)[1]
         error.args = (error.message,)
@@ -109,33 +110,32 @@ def _run(problem: Problem, engine: str, lib: Any) -> RawRun:
     return run(problem)
 
 
-def _trajectory(problem: Problem, raw: RawRun, engine: str, note: str | None, wall: float) -> Trajectory:
+def _trajectory(problem: Problem, raw: RawRun, engine: str, note: str | None, wall: float, lib: Any) -> Trajectory:
     """Every configuration (algebraic ones from `project`) and the actions at each output."""
     import numpy as np
 
-    numeric = problem.numeric
-    acts = problem.actions
-    evaluators = acts.evaluators()
     t, y = raw.t, raw.y
     if not problem.with_start:
         t, y = t[1:], y[1:]
-    u = np.empty((len(t), numeric.m))
-    p = numeric.params
-    state_for_laws = numeric.project(y) if (acts.reads_state and len(t)) else y
-    segment_of = np.searchsorted([s.until for s in acts.segments], t, side="right")
-    segment_of = np.minimum(segment_of, len(acts.segments) - 1)
-    for index, segment in enumerate(acts.segments):
-        rows = np.flatnonzero(segment_of == index)
-        if segment.constant:
-            u[rows] = segment.values
-            continue
-        functions = evaluators[index]
-        for k in rows.tolist():
-            u[k] = [f(float(t[k]), state_for_laws[k], p) for f in functions]
-    projected = numeric.project(y, u) if len(t) else y
+    t, y = np.ascontiguousarray(t), np.ascontiguousarray(y)
+    acts = problem.actions
+    segments = acts.segments
+    if len(segments) == 1:
+        segment_of = np.zeros(len(t), dtype=np.intc)
+    else:
+        segment_of = np.searchsorted([s.until for s in segments], t, side="right").astype(np.intc)
+        np.minimum(segment_of, len(segments) - 1, out=segment_of)
+    if engine == "native":
+        from . import native
+
+        u = native.report(problem, lib, t, y, segment_of)  # y projected in place
+    else:
+        u = _actions(problem, t, y, segment_of)
+        if problem.cache.projects and len(t):
+            y = problem.numeric.project(y, u)
     return Trajectory(
-        t=np.ascontiguousarray(t),
-        y=np.ascontiguousarray(projected),
+        t=t,
+        y=y,
         u=u,
         config_names=problem.config_names,
         action_names=acts.names,
@@ -147,6 +147,31 @@ def _trajectory(problem: Problem, raw: RawRun, engine: str, note: str | None, wa
         engine_note=note,
         model_name=problem.model.name,
     )
+
+
+def _actions(problem: Problem, t, y, segment_of):
+    """The actions at each output (t, raw state y): a constant segment's rows at once; an
+    expression's stage by stage, each stage reading the states projected with the actions known."""
+    import numpy as np
+
+    numeric = problem.numeric
+    acts = problem.actions
+    u = np.empty((len(t), numeric.m))
+    p = numeric.params
+    evaluators = acts.evaluators()
+    constants = acts.constants()
+    for index, segment in enumerate(acts.segments):
+        rows = np.flatnonzero(segment_of == index) if len(acts.segments) > 1 else np.arange(len(t))
+        u[rows] = constants[index]
+        if segment.constant or not len(rows):
+            continue
+        functions = evaluators[index]
+        for needs_state, indices in segment.stages:
+            states = numeric.project(y[rows], u[rows]) if needs_state else y[rows]
+            times = t[rows].tolist()
+            for i in indices:
+                u[rows, i] = [functions[i](tk, state, p) for tk, state in zip(times, states, strict=True)]
+    return u
 
 
 __all__ = ["ENGINES", "SimulationError", "simulate"]

@@ -22,6 +22,7 @@ import shlex
 import shutil
 import subprocess
 import tempfile
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,6 +31,7 @@ from ..language import facts
 from ..language.document import Document
 from ..language.model import Model
 from ..language.tablecache import cache_root, open_private, private_folder
+from . import cache
 from .errors import SimulationError
 
 FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")
@@ -104,7 +106,7 @@ def _model_c(model: Model) -> tuple[str, str, str, str]:
 MODEL_C = facts.register("native-c", _model_c)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Library:
     """A loaded native library for one model and one set of action expressions."""
 
@@ -114,21 +116,38 @@ class Library:
     m: int
 
 
+#: Libraries loaded by this process, by the hash of their sources (models with the same code share one).
 _LOADED: dict[str, Library] = {}
-#: (model text, differential, actions' C, compiler) -> the key of `_LOADED`: skips hashing again.
-_KEYS: dict[tuple, str] = {}
+_LOAD_LOCK = threading.Lock()
 
 
 def library(model: Model, differential: tuple[int, ...], actions_c: str) -> Library:
-    """The compiled library (from this process, the cache, or built now); BuildError if it cannot be."""
-    from . import csrc
-
+    """The compiled library (from this process, the cache, or built now); BuildError if it cannot be.
+    The model's simulation cache keeps the hash of its sources, so a warm call hashes nothing."""
     command = compiler()
     if command is None:
         raise BuildError(unavailable() or "no C compiler")
-    known = _KEYS.get((model.text, differential, actions_c, tuple(command)))
-    if known is not None and known in _LOADED:
-        return _LOADED[known]
+    models = cache.of(model)
+    wanted = (differential, actions_c, tuple(command))
+    found = _LOADED.get(models.libraries.get(wanted, ""))
+    if found is not None:
+        return found
+    with models.build_lock:  # two threads asking for one library wait for one build
+        key, sources, n, m = _sources(model, differential, actions_c, command)
+        with _LOAD_LOCK:
+            found = _LOADED.get(key)
+        if found is None:  # built (or loaded from the disk cache) outside the process-wide lock
+            loaded = _load(command, sources, key, n, m)
+            with _LOAD_LOCK:
+                found = _LOADED.setdefault(key, loaded)
+        models.libraries[wanted] = key
+        return found
+
+
+def _sources(model: Model, differential: tuple[int, ...], actions_c: str, command: list[str]):
+    """(the hash naming the library, its sources by file name, n, m)."""
+    from . import csrc
+
     h_name, h_text, c_name, c_text = facts.get(model, MODEL_C)
     match = re.search(r"\bvoid (\w+)_rhs\(", h_text)
     if match is None:
@@ -139,9 +158,10 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str) -> Libr
     digest = hashlib.sha256()
     for part in (shlex.join(command), " ".join(FLAGS), platform.machine(), *sorted(sources), *sources.values()):
         digest.update(part.encode("utf-8") + b"\0")
-    key = digest.hexdigest()[:32]
-    if key in _LOADED:
-        return _LOADED[key]
+    return digest.hexdigest()[:32], sources, n, m
+
+
+def _load(command: list[str], sources: dict[str, str], key: str, n: int, m: int) -> Library:
     folder = _private_folder()
     if folder is not None:
         handle = _load_private(folder / f"dcml-{key}.so")
@@ -159,10 +179,7 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str) -> Libr
             raise BuildError("the library could not be loaded")
         path = str(scratch / "dcml.so")
     _declare(handle)
-    lib = Library(handle, path, n, m)
-    _LOADED[key] = lib
-    _KEYS[(model.text, differential, actions_c, tuple(command))] = key
-    return lib
+    return Library(handle, path, n, m)
 
 
 def cache_folder() -> Path | None:
@@ -213,20 +230,27 @@ def _build(command: list[str], sources: dict[str, str], target: Path, folder: Pa
 
 def _declare(handle: ctypes.CDLL) -> None:
     P = ctypes.POINTER
-    d, i, long_ = ctypes.c_double, ctypes.c_int, ctypes.c_long
+    d, i, long_, void = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.c_void_p
     handle.dcml_simulate.restype = i
     handle.dcml_simulate.argtypes = [
-        P(d), P(d), i, P(d), P(d), P(i), P(d), i, d, d, d, i, P(d),
-        P(P(d)), P(P(d)), P(long_), P(long_), P(d),
+        void, void, i, void, void, void, void, i, d, d, d, i, void, P(void), P(void), P(long_), void, void,
     ]  # fmt: skip
+    handle.dcml_report.restype = None
+    handle.dcml_report.argtypes = [void, long_, void, void, void, void, i, void]
+    handle.dcml_project_rows.restype = None
+    handle.dcml_project_rows.argtypes = [void, long_, void, void, long_]
+    handle.dcml_step_rows.restype = None
+    handle.dcml_step_rows.argtypes = [void, long_, void, void, long_, long_, d, long_, i, void, long_]
     handle.dcml_propagate.restype = None
     handle.dcml_propagate.argtypes = [P(d), long_, P(d), P(d), i, d, long_, i, i, P(d)]
     handle.dcml_free.restype = None
-    handle.dcml_free.argtypes = [ctypes.c_void_p]
+    handle.dcml_free.argtypes = [void]
 
 
-def _ptr(array, ctype=ctypes.c_double):
-    return array.ctypes.data_as(ctypes.POINTER(ctype))
+def _doubles(values) -> ctypes.Array:
+    """A C array of the values (one element at least, so that it has an address)."""
+    values = list(values) or [0.0]
+    return (ctypes.c_double * len(values))(*values)
 
 
 # -- simulate -----------------------------------------------------------------------------------------
@@ -235,6 +259,26 @@ def _ptr(array, ctype=ctypes.c_double):
 def prepare(problem) -> Library:
     """The library for this problem's model and action expressions; BuildError if none can be had."""
     return library(problem.model, problem.differential, problem.actions.c_source())
+
+
+@dataclass(frozen=True, eq=False)
+class _Inputs:
+    """What the native calls take for one set of parameters and actions, as C arrays (made once)."""
+
+    params: ctypes.Array
+    useg: ctypes.Array  # each segment's constant actions, NaN where an expression sets one
+    expressions: bool
+
+
+def _inputs(problem) -> _Inputs:
+    acts, params = problem.actions, problem.numeric.params
+    key = ("native", params, acts.c_source(), tuple(map(tuple, acts.constants())))
+
+    def make() -> _Inputs:
+        useg = [v for row in acts.constants() for v in row]
+        return _Inputs(_doubles(params), _doubles(useg), any(not s.constant for s in acts.segments))
+
+    return problem.cache.bound(key, make)
 
 
 def run(problem, lib: Library | None = None):
@@ -249,75 +293,103 @@ def run(problem, lib: Library | None = None):
             lib = prepare(problem)
         except BuildError as error:
             raise SimulationError(f"the native engine is unavailable: {error}; use engine='scipy'") from None
+    inputs = _inputs(problem)
     pieces = problem.actions.switches(0.0, problem.t_end)
-    start = np.array([p[0] for p in pieces], dtype=float)
-    end = np.array([p[1] for p in pieces], dtype=float)
-    seg = np.array([p[2] for p in pieces], dtype=np.intc)
-    useg = np.ascontiguousarray(problem.actions.constants(), dtype=float).reshape(-1)
-    if useg.size == 0:
-        useg = np.zeros(1)
-    params = np.ascontiguousarray(problem.numeric.params, dtype=float)
-    if params.size == 0:
-        params = np.zeros(1)
-    y0 = np.ascontiguousarray(problem.y0, dtype=float)
-    req = np.zeros(1) if problem.times is None else np.ascontiguousarray(problem.times, dtype=float)
-    nreq = 0 if problem.times is None else len(problem.times)
-    t_out, y_out = ctypes.POINTER(ctypes.c_double)(), ctypes.POINTER(ctypes.c_double)()
-    n_out = ctypes.c_long(0)
-    stats = np.zeros(2, dtype=np.int_ if ctypes.sizeof(ctypes.c_long) == 8 else np.int32)
-    fail = np.zeros(1 + lib.n + lib.m)
+    count = len(pieces)
+    start = (ctypes.c_double * count)(*[p[0] for p in pieces])
+    end = (ctypes.c_double * count)(*[p[1] for p in pieces])
+    seg = (ctypes.c_int * count)(*[p[2] for p in pieces])
+    y0 = _doubles(problem.y0.tolist())
+    times = problem.times
+    nreq = 0 if times is None else len(times)
+    req = times.ctypes.data if nreq else None
+    t_out, y_out, n_out = ctypes.c_void_p(), ctypes.c_void_p(), ctypes.c_long(0)
+    stats = (ctypes.c_long * 2)()
+    fail = (ctypes.c_double * (1 + lib.n + lib.m))()
     status = lib.handle.dcml_simulate(
-        _ptr(params), _ptr(y0), len(pieces), _ptr(start), _ptr(end), _ptr(seg, ctypes.c_int), _ptr(useg),
-        1 if problem.method == "RK4" else 0, problem.rtol, problem.atol, problem.step or 0.0, nreq, _ptr(req),
-        ctypes.byref(t_out), ctypes.byref(y_out), ctypes.byref(n_out), _ptr(stats, ctypes.c_long), _ptr(fail),
+        inputs.params, y0, count, start, end, seg, inputs.useg, 1 if problem.method == "RK4" else 0,
+        problem.rtol, problem.atol, problem.step or 0.0, nreq, req,
+        ctypes.byref(t_out), ctypes.byref(y_out), ctypes.byref(n_out), stats, fail,
     )  # fmt: skip
     try:
-        count = n_out.value
-        t = np.ctypeslib.as_array(t_out, shape=(count,)).copy() if count else np.zeros(0)
-        y = np.ctypeslib.as_array(y_out, shape=(count, lib.n)).copy() if count else np.zeros((0, lib.n))
+        rows = n_out.value
+        t = _copy(t_out.value, rows, (rows,))
+        y = _copy(y_out.value, rows * lib.n, (rows, lib.n))
     finally:
-        lib.handle.dcml_free(ctypes.cast(t_out, ctypes.c_void_p))
-        lib.handle.dcml_free(ctypes.cast(y_out, ctypes.c_void_p))
+        lib.handle.dcml_free(t_out)
+        lib.handle.dcml_free(y_out)
     if status == _STATUS_NO_MEMORY:
         raise SimulationError("native: out of memory for the outputs; ask for fewer (an output step)")
     if status in (_STATUS_NONFINITE, _STATUS_TOO_SMALL):
-        state = fail[1 : 1 + lib.n]
+        state = np.array(fail[1 : 1 + lib.n])
         if status == _STATUS_NONFINITE:
-            raise bad_value(problem, "native", float(fail[0]), state, "nonfinite", u=fail[1 + lib.n :])
+            raise bad_value(problem, "native", float(fail[0]), state, "nonfinite", u=list(fail[1 + lib.n :]))
         t_fail = float(t[-1]) if len(t) else 0.0
         raise bad_value(problem, "native", t_fail, y[-1] if len(y) else state, "required step size is too small")
     return RawRun(t, y, int(stats[0]), int(stats[1]))
 
 
+def _copy(address: int | None, count: int, shape: tuple[int, ...]):
+    """A NumPy copy of `count` doubles that C allocated at `address`."""
+    import numpy as np
+
+    if not count or not address:
+        return np.zeros(shape)
+    return np.frombuffer((ctypes.c_double * count).from_address(address), dtype=float).reshape(shape).copy()
+
+
+def report(problem, lib: Library, t, y, segment_of):
+    """The actions at each output (t, raw states y: rows of every configuration), and y projected
+    with them in place, in one call of `dcml_report`; the actions are returned."""
+    import numpy as np
+
+    inputs = _inputs(problem)
+    rows, m = len(t), lib.m
+    if not inputs.expressions and not (problem.cache.projects and rows):  # each row's segment's constants
+        table = np.asarray(problem.actions.constants(), dtype=float).reshape(-1, m)
+        return np.repeat(table[:1], rows, axis=0) if len(table) == 1 else table[segment_of]
+    u = np.empty((rows, m))
+    lib.handle.dcml_report(
+        inputs.params, rows, t.ctypes.data, y.ctypes.data, segment_of.ctypes.data, inputs.useg,
+        int(problem.cache.projects), u.ctypes.data if m else None,
+    )  # fmt: skip
+    return u
+
+
 # -- propagate ------------------------------------------------------------------------------------------
 
 
-def propagate(numeric, X, U, dt: float, steps: int, method: str, per_step: bool, trajectory: bool):
-    """`propagate` in one call of the batch kernel `dcml_propagate`."""
-    import numpy as np
+class Stepper:
+    """`propagate`'s native kernel for one model and parameter values: `project` and `steps` on
+    C-contiguous float arrays, in place."""
 
-    from .problem import Problem  # noqa: F401  (documentation: same library as simulate's)
+    def __init__(self, numeric) -> None:
+        from .actions import Actions
 
-    model = numeric.model
-    differential = tuple(i for i in range(numeric.n) if i not in set(numeric.algebraic))
-    from .actions import Actions
+        model = numeric.model
+        models = cache.of(model)
+        no_actions = Actions(model.name, models.action_names, (), {}).c_source()
+        try:
+            self.lib = library(model, models.differential, no_actions)
+        except BuildError as error:
+            raise SimulationError(f"the native engine is unavailable: {error}; use engine='numpy'") from None
+        self.params = models.bound(("native-params", numeric.params), lambda: _doubles(numeric.params))
+        self.n, self.m = numeric.n, numeric.m
 
-    no_actions = Actions(model.name, tuple(a.name for a in model.actions), (), {}).c_source()
-    try:
-        lib = library(model, differential, no_actions)
-    except BuildError as error:
-        raise SimulationError(f"the native engine is unavailable: {error}; use engine='numpy'") from None
-    N = X.shape[0]
-    X = np.ascontiguousarray(X, dtype=float)
-    U = np.ascontiguousarray(U, dtype=float)
-    if U.size == 0:
-        U = np.zeros(max(1, N * max(steps, 1)))
-    params = np.ascontiguousarray(numeric.params, dtype=float)
-    if params.size == 0:
-        params = np.zeros(1)
-    out = np.empty((N, steps + 1, numeric.n) if trajectory else (N, numeric.n))
-    lib.handle.dcml_propagate(
-        _ptr(params), N, _ptr(X), _ptr(U), int(per_step), dt, steps, 1 if method == "euler" else 0,
-        int(trajectory), _ptr(out),
-    )  # fmt: skip
-    return out
+    def project(self, X, U) -> None:
+        """Each row of X (N, n) projected in place with its row of U (N, m)."""
+        self.lib.handle.dcml_project_rows(self.params, X.shape[0], X.ctypes.data, U.ctypes.data, self.m)
+
+    def steps(self, X, U, first: int, last: int, per_step: bool, dt: float, method: str, out) -> None:
+        """Steps first..last-1 of every row of X, in place; the states after each written into
+        out[:, first + 1 : last + 1] when out (N, steps + 1, n) is given."""
+        m, n = self.m, self.n
+        total = U.shape[1] if per_step else 0
+        base = U.ctypes.data + (first * m * 8 if per_step else 0)
+        u_state, u_step = (total * m, m) if per_step else (m, 0)
+        traj = None if out is None else out.ctypes.data + (first + 1) * n * 8
+        traj_state = 0 if out is None else out.shape[1] * n
+        self.lib.handle.dcml_step_rows(
+            self.params, X.shape[0], X.ctypes.data, base, u_state, u_step, dt, last - first,
+            1 if method == "euler" else 0, traj, traj_state,
+        )  # fmt: skip

@@ -8,9 +8,11 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ..language import facts
 from ..language.model import Model
 from ..language.suggest import closest
 from .actions import Actions
+from .cache import ModelCache, of
 from .errors import SimulationError, describe_state
 
 #: Methods each engine has ("RK4" is fixed-step: its step is the output step).
@@ -36,28 +38,49 @@ class Problem:
     atol: float
     #: RK4's fixed step (the output step), else None.
     step: float | None
+    #: The model's simulation cache (names, differential configurations, libraries).
+    cache: ModelCache
 
     @property
     def config_names(self) -> tuple[str, ...]:
-        return tuple(c.name for c in self.model.configs)
+        return self.cache.config_names
 
     @property
     def differential(self) -> tuple[int, ...]:
-        algebraic = set(self.numeric.algebraic)
-        return tuple(i for i in range(self.numeric.n) if i not in algebraic)
+        return self.cache.differential
+
+    def scalar(self) -> Scalar:
+        return Scalar(self.model, self.numeric)
 
     def state(self, y) -> dict[str, float]:
         return {name: float(v) for name, v in zip(self.config_names, y, strict=True)}
 
 
-def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | None):
-    """`dcml.numeric.compile` with its ValueError (a missing or unknown parameter) as SimulationError."""
-    from .. import numeric
+class Scalar:
+    """The model's generated Python class on one state at a time (lists of floats): faster than the
+    NumPy batch functions for a single state, and the same formulas."""
 
+    def __init__(self, model: Model, numeric: Any) -> None:
+        from ..numeric.compiled import PYTHON_CLASS
+
+        self.generated = facts.get(model, PYTHON_CLASS)(numeric.params)
+
+    def project(self, y, u) -> list[float]:
+        self.generated.set_action(u)
+        return self.generated.project(y)
+
+    def f(self, y, u) -> list[float]:
+        self.generated.set_action(u)
+        return self.generated.rhs(0.0, y)
+
+
+def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | None):
+    """`dcml.numeric.compile` (kept per model and parameters) with its ValueError (a missing or
+    unknown parameter) as SimulationError."""
     if not isinstance(model, Model):
         raise SimulationError(f"expected a checked model (dcml.load(path).model(name)), got {type(model).__name__}")
     try:
-        return numeric.compile(model, params)
+        return of(model).numeric(model, params)
     except ValueError as error:
         raise SimulationError(f"{error}: give it with params={{name: value}} (or -p NAME=VALUE)") from None
 
@@ -75,7 +98,8 @@ def build(
     outputs: float | Sequence[float] | None,
 ) -> Problem:
     numeric = numeric_model(model, params)
-    acts = Actions.parse(model, actions)
+    cache = of(model)
+    acts = cache.actions(model, actions)
     t_end = _positive(t_end, "t_end")
     if not (isinstance(rtol, int | float) and 0 < rtol < 1):
         raise SimulationError(f"rtol={rtol!r} is out of range: give a relative tolerance in (0, 1), e.g. 1e-8")
@@ -93,8 +117,8 @@ def build(
         if not isinstance(outputs, int | float):
             raise SimulationError("RK4 takes a fixed step: give the output step as a number (outputs=0.01, --dt 0.01)")
         step = float(outputs)
-    y0 = _initial_state(model, numeric, x0, acts)
-    return Problem(model, numeric, acts, y0, t_end, times, with_start, method, float(rtol), float(atol), step)
+    y0 = _initial_state(model, numeric, x0, acts, cache)
+    return Problem(model, numeric, acts, y0, t_end, times, with_start, method, float(rtol), float(atol), step, cache)
 
 
 def _positive(value: object, name: str) -> float:
@@ -113,11 +137,13 @@ def _outputs(outputs: float | Sequence[float] | None, t_end: float):
     if isinstance(outputs, int | float) and not isinstance(outputs, bool):
         step = _positive(outputs, "the output step")
         count = math.floor(t_end / step * (1 + 1e-12))
-        times = [k * step for k in range(1, count + 1)]
-        if not times or times[-1] < t_end * (1 - 1e-12):
-            times.append(t_end)
+        times = np.arange(1, count + 2, dtype=float) * step  # k * step, one past the last
+        if count and times[count - 1] >= t_end * (1 - 1e-12):
+            times = times[:count]
+        else:
+            times[count] = t_end
         times[-1] = min(times[-1], t_end)
-        return np.array(times), True, step
+        return times, True, step
     try:
         times = np.array([float(v) for v in outputs], dtype=float)
     except (TypeError, ValueError):
@@ -132,15 +158,14 @@ def _outputs(outputs: float | Sequence[float] | None, t_end: float):
     return times[times > 0], with_start, None
 
 
-def _initial_state(model: Model, numeric, x0, acts: Actions):
+def _initial_state(model: Model, numeric, x0, acts: Actions, cache: ModelCache):
     """Every configuration at t = 0: the differential ones as given, the algebraic ones computed
-    (and checked against any given), periodic ones wrapped."""
+    with the actions at t = 0 (and checked against any given), periodic ones wrapped."""
     import numpy as np
 
-    names = [c.name for c in model.configs]
-    algebraic = set(numeric.algebraic)
-    differential = [names[i] for i in range(len(names)) if i not in algebraic]
-    y = np.zeros(len(names))
+    names = cache.config_names
+    algebraic = set(cache.algebraic)
+    differential = [names[i] for i in cache.differential]
     given: dict[str, float] = {}
     if isinstance(x0, Mapping):
         for name, value in x0.items():
@@ -162,38 +187,39 @@ def _initial_state(model: Model, numeric, x0, acts: Actions):
                 f" configurations ({', '.join(differential)}): give them in that order, or by name"
             )
         given = {n: _finite(v, f"x0: `{n}`") for n, v in zip(differential, values, strict=True)}
-    for name in differential:
-        y[names.index(name)] = given[name]
-    u0 = _actions_at(acts, numeric, 0.0, y)
-    projected = numeric.project(y, u0)
-    bounds, periodic = numeric.config_bounds, numeric.periodic
-    for name, value in given.items():
-        i = names.index(name)
-        if i not in algebraic:
-            continue
-        computed = float(projected[i])
-        difference = value - computed
-        if periodic[i]:
-            period = bounds[i, 1] - bounds[i, 0]
-            difference = math.remainder(difference, period)
-        if not abs(difference) <= 1e-9 * max(1.0, abs(computed)):
-            raise SimulationError(
-                f"x0: `{name}`={value:g} disagrees with its equation, which gives {computed:.12g} from the other"
-                f" configurations; leave `{name}` out (it is computed) or change them",
-                equation=name,
-                time=0.0,
-                state={n: float(v) for n, v in zip(names, projected, strict=True)},
-            )
-    if not np.all(np.isfinite(projected)):
-        bad = [names[i] for i in range(len(names)) if not math.isfinite(projected[i])]
+    y = [0.0 if i in algebraic else given[name] for i, name in enumerate(names)]
+    scalar = Scalar(model, numeric)
+    u0 = acts.values(acts.segment_at(0.0), 0.0, y, numeric.params, scalar.project)
+    projected = scalar.project(y, u0) if cache.projects else y
+    if len(given) > len(differential):
+        bounds, periodic = numeric.config_bounds, numeric.periodic
+        for name, value in given.items():
+            i = names.index(name)
+            if i not in algebraic:
+                continue
+            computed = float(projected[i])
+            difference = value - computed
+            if periodic[i]:
+                period = bounds[i, 1] - bounds[i, 0]
+                difference = math.remainder(difference, period)
+            if not abs(difference) <= 1e-9 * max(1.0, abs(computed)):
+                raise SimulationError(
+                    f"x0: `{name}`={value:g} disagrees with its equation, which gives {computed:.12g} from the other"
+                    f" configurations; leave `{name}` out (it is computed) or change them",
+                    equation=name,
+                    time=0.0,
+                    state=dict(zip(names, map(float, projected), strict=True)),
+                )
+    bad = [names[i] for i in range(len(names)) if not math.isfinite(projected[i])]
+    if bad:
         raise SimulationError(
             f"the initial state is singular: `{bad[0]}` cannot be computed"
-            f" ({describe_state(dict(zip(names, projected.tolist(), strict=True)))})",
+            f" ({describe_state(dict(zip(names, map(float, projected), strict=True)))})",
             equation=bad[0],
             time=0.0,
-            state=dict(zip(names, projected.tolist(), strict=True)),
+            state=dict(zip(names, map(float, projected), strict=True)),
         )
-    return projected
+    return np.array(projected, dtype=float)
 
 
 def _finite(value: object, where: str) -> float:
@@ -202,12 +228,12 @@ def _finite(value: object, where: str) -> float:
     return float(value)
 
 
-def _actions_at(acts: Actions, numeric, t: float, y):
-    """The actions at time t in state y (projected first when an expression reads the state)."""
-    segment = acts.segment_at(t)
-    functions = acts.evaluators()[segment]
-    state = numeric.project(y) if acts.reads_state else y
-    return [f(t, state, numeric.params) for f in functions]
+def actions_at(problem: Problem, t: float, y, scalar: Scalar | None = None) -> list[float]:
+    """The actions at time t in raw state y (each stage of expressions reading the state projected
+    with the actions known before it)."""
+    acts = problem.actions
+    project = (scalar or problem.scalar()).project
+    return acts.values(acts.segment_at(t), t, y, problem.numeric.params, project)
 
 
 @dataclass

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 
-from ..language import facts
 from .diagnose import bad_value
 from .errors import SimulationError
 from .problem import IMPLICIT, Problem, RawRun
@@ -22,27 +21,20 @@ class _NonFinite(Exception):
         self.t, self.y, self.u = t, y, u
 
 
-def _generated(problem: Problem):
-    """An instance of the model's generated Python class (the same one `dcml.numeric` runs)."""
-    from ..numeric.compiled import PYTHON_CLASS
-
-    return facts.get(problem.model, PYTHON_CLASS)(problem.numeric.params)
-
-
 def _functions(problem: Problem, segment: int):
     """(fun, jac) on the differential configurations for one segment of the actions."""
     import numpy as np
 
-    inst = _generated(problem)
+    scalar = problem.scalar()
+    inst = scalar.generated
     diff = list(problem.differential)
     n = problem.numeric.n
     acts = problem.actions
-    functions = acts.evaluators()[segment]
     constant = acts.segments[segment].constant
     reads_state = acts.reads_state
     p = problem.numeric.params
     base = problem.y0.tolist()
-    current = [f(0.0, (), p) for f in functions] if constant else [0.0] * len(functions)
+    current = acts.values(segment, 0.0, base, p, scalar.project) if constant else [0.0] * len(acts.names)
     inst.set_action(current)
     isfinite = math.isfinite
 
@@ -55,8 +47,7 @@ def _functions(problem: Problem, segment: int):
     def fun(t, z):
         y = full(z)
         if not constant:
-            state = inst.project(y) if reads_state else y
-            current[:] = [f(t, state, p) for f in functions]
+            current[:] = acts.values(segment, t, y, p, scalar.project)
             inst.set_action(current)
         dy = inst.rhs(t, y)
         for v in dy:
@@ -67,7 +58,7 @@ def _functions(problem: Problem, segment: int):
     def jac(t, z):
         y = full(z)
         if not constant:
-            inst.set_action([f(t, inst.project(y) if reads_state else y, p) for f in functions])
+            inst.set_action(acts.values(segment, t, y, p, scalar.project))
         return np.array(inst.jac(t, y), dtype=float).reshape(n, n)[np.ix_(diff, diff)]
 
     # A law that reads the state adds du/dy terms the generated Jacobian lacks: SciPy estimates it.

@@ -1,0 +1,180 @@
+"""What the simulation layer keeps per model, so that a second `simulate` or `propagate` of the same
+model does only the work its own inputs need: the compiled model for each set of parameter values,
+the checked actions for each action specification, the native library for each set of action
+expressions, and facts of the model itself (which configurations are integrated, which algebraic
+configurations read which actions).
+
+It is one of the model's stages in `dcml.language.facts` ("simulation"): kept by model text in the
+process's one cache, shared by every caller (the CLI, the language server's commands, the
+planners), dropped with the model's other stages. A `ModelCache` is thread-safe: its lookups take
+a lock; a library build takes another, so two threads asking for one library wait for one build.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections import OrderedDict
+from collections.abc import Callable, Hashable, Mapping, Sequence
+from typing import Any, Final
+
+from ..language import facts
+from ..language.model import Model
+from . import exprs
+
+#: How many parameter sets, action specifications and bound native inputs each model keeps.
+KEEP = 32
+
+
+class _Lru:
+    """A small least-recently-used map (the caller holds the lock)."""
+
+    def __init__(self, size: int = KEEP) -> None:
+        self.size = size
+        self.items: OrderedDict[Hashable, Any] = OrderedDict()
+
+    def get(self, key: Hashable) -> Any:
+        value = self.items.get(key)
+        if value is not None:
+            self.items.move_to_end(key)
+        return value
+
+    def put(self, key: Hashable, value: Any) -> Any:
+        self.items[key] = value
+        self.items.move_to_end(key)
+        while len(self.items) > self.size:
+            self.items.popitem(last=False)
+        return value
+
+
+class ModelCache:
+    """The simulation layer's facts and caches for one model text (see the module docstring)."""
+
+    def __init__(self, model: Model) -> None:
+        configs = model.configs
+        self.config_names: tuple[str, ...] = tuple(c.name for c in configs)
+        self.action_names: tuple[str, ...] = tuple(a.name for a in model.actions)
+        self.algebraic: tuple[int, ...] = tuple(i for i, c in enumerate(configs) if model.is_algebraic(c.name))
+        algebraic = set(self.algebraic)
+        #: The integrated configurations (the others are computed by `project`).
+        self.differential: tuple[int, ...] = tuple(i for i in range(len(configs)) if i not in algebraic)
+        #: Whether `project` changes anything: an algebraic configuration or a periodic one.
+        self.projects: bool = bool(self.algebraic) or any(c.periodic for c in configs)
+        self.action_reads: dict[str, frozenset[str]] = _action_reads(model)
+        self._lock = threading.Lock()
+        self.build_lock = threading.Lock()
+        self._numeric = _Lru()
+        self._actions = _Lru()
+        self._bound = _Lru()
+        #: (differential, actions' C, compiler command) -> the hash naming the native library
+        self.libraries: dict[tuple, str] = {}
+
+    def numeric(self, model: Model, params: Mapping[str, float] | Sequence[float] | None) -> Any:
+        """`dcml.numeric.compile(model, params)`, kept per parameter values (ValueError as it raises)."""
+        from .. import numeric
+
+        key = _key(params)
+        if key is not NO_KEY:
+            with self._lock:
+                found = self._numeric.get(key)
+            if found is not None:
+                return found
+        value = numeric.compile(model, params)
+        if key is not NO_KEY:
+            with self._lock:
+                self._numeric.put(key, value)
+        return value
+
+    def actions(self, model: Model, spec: Any) -> Any:
+        """`Actions.parse(model, spec)`, kept per specification (SimulationError as it raises)."""
+        from .actions import Actions
+
+        if isinstance(spec, Actions):
+            return Actions.parse(model, spec)
+        key = _key(spec)
+        if key is not NO_KEY:
+            with self._lock:
+                found = self._actions.get(key)
+            if found is not None:
+                return found
+        value = Actions.parse(model, spec)
+        if key is not NO_KEY:
+            with self._lock:
+                self._actions.put(key, value)
+        return value
+
+    def bound(self, key: Hashable, make: Callable[[], Any]) -> Any:
+        """A value derived from inputs that `key` identifies (e.g. the native engine's arrays for
+        one set of parameters and actions), made once."""
+        with self._lock:
+            found = self._bound.get(key)
+        if found is None:
+            found = make()
+            with self._lock:
+                self._bound.put(key, found)
+        return found
+
+
+SIMULATION = facts.register("simulation", ModelCache)
+
+
+def of(model: Model) -> ModelCache:
+    """The model's cache (one per model text in the process)."""
+    return facts.get(model, SIMULATION)
+
+
+def action_reads(model: Model) -> dict[str, frozenset[str]]:
+    """For each algebraic configuration, the actions its equation reads (through variables and
+    other algebraic configurations too)."""
+    return of(model).action_reads
+
+
+def _action_reads(model: Model) -> dict[str, frozenset[str]]:
+    actions = {a.name for a in model.actions}
+    memo: dict[str, frozenset[str]] = {}
+
+    def reads(name: str, path: frozenset[str]) -> frozenset[str]:
+        if name in actions:
+            return frozenset((name,))
+        equation = model.equation_for.get(name)
+        if equation is None or equation.derivative or equation.expr is None or name in path:
+            return frozenset()  # a parameter, a constant, a differential configuration (or a cycle: an error)
+        if name not in memo:
+            try:
+                used = exprs.names(equation.expr)
+            except exprs.ExpressionError:
+                used = []
+            memo[name] = frozenset().union(*(reads(n, path | {name}) for n in used))
+        return memo[name]
+
+    return {c.name: reads(c.name, frozenset()) for c in model.algebraic_configs}
+
+
+#: What `_key` gives for an input it cannot stand in for.
+NO_KEY: Final = object()
+
+
+def _key(value: Any) -> Hashable:
+    """A hashable stand-in for parameters or an action specification, equal only for inputs that
+    give the same result (so a value's type is part of it: True is not 1); NO_KEY when there is
+    none (the caller then computes without keeping the result)."""
+    if value is None or isinstance(value, str):
+        return (type(value), value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return NO_KEY
+        return (type(value), value, math.copysign(1.0, value))  # -0.0 is not 0.0 either
+    if isinstance(value, int):
+        return (type(value), value)
+    if isinstance(value, Mapping):
+        items = [(name, _key(item)) for name, item in value.items()]
+        if any(inner is NO_KEY or not isinstance(name, str) for name, inner in items):
+            return NO_KEY
+        return ("mapping", tuple(items))
+    if isinstance(value, Sequence) and not isinstance(value, bytes):
+        parts = tuple(_key(item) for item in value)
+        return NO_KEY if any(inner is NO_KEY for inner in parts) else ("sequence", parts)
+    return NO_KEY
+
+
+__all__ = ["KEEP", "SIMULATION", "ModelCache", "action_reads", "of"]
