@@ -37,11 +37,13 @@ def plan_scenario(
     seed: int | None = None,
     should_stop: Callable[[], bool] | None = None,
     progress: Callable[[float, str], None] | None = None,
+    engine: str = "auto",
 ) -> PlanResult:
     """Plan the scenario at `scenario_path` (a TOML file with a `[plan]` table); the keyword
     arguments override the scenario's values. `should_stop` is polled while solving (True: stop,
     and return the best path found so far); `progress(fraction, message)` hears how far the time
-    limit has run. Raises ScenarioError (a mistake in the scenario, named by key), PlanError
+    limit has run; `engine`: the propagator, "native" (compiled C), "python" or "auto" (native when
+    a C compiler works). Raises ScenarioError (a mistake in the scenario, named by key), PlanError
     (OMPL missing, a planner this OMPL cannot build, a seed it cannot take)."""
     from .run import plan_scenario as run
 
@@ -53,6 +55,7 @@ def plan_scenario(
         seed=seed,
         should_stop=should_stop,
         progress=progress,
+        engine=engine,
     )
 
 

@@ -239,20 +239,23 @@ def _constraints(scenario, table: PlanTable, names: tuple[str, ...], params: dic
                     f"did you mean `{suggestion}`?" if suggestion else fix,
                 )
         try:
-            evaluate = exprs.evaluator(tree, _resolver(names, params, CONSTANTS))
+            evaluate = exprs.evaluator(tree, resolver(names, params))
         except exprs.ExpressionError as e:
             raise scenario.fail(key, str(e), fix) from None
         found.append((constraint, lambda y, evaluate=evaluate: evaluate(0.0, y, ())))
     return tuple(found)
 
 
-def _resolver(names: tuple[str, ...], params: dict[str, float], constants: dict) -> Any:
+def resolver(names: tuple[str, ...], params: dict[str, float]) -> Any:
+    """Where a constraint's names are: a configuration in `y`, a parameter's or a constant's value."""
+    from ..language.builtins import CONSTANTS
+
     def resolve(name: str) -> tuple:
         if name in names:
             return ("y", names.index(name))
         if name in params:
             return ("value", params[name])
-        return ("value", constants[name].value)
+        return ("value", CONSTANTS[name].value)
 
     return resolve
 

@@ -1,8 +1,11 @@
 """The state propagator: a planner's step as `substeps` RK4 steps of the model, each followed by
-the algebraic configurations recomputed and the angles wrapped — the simulation layer's batch
-kernel `dcml_propagate` (compiled C, one ctypes call per planner step) or, without a C compiler,
-the same arithmetic in Python on the generated Python code. The states between the substeps are
-kept, so the validity checker judges the motion, not only where it ends."""
+the algebraic configurations recomputed and the angles wrapped, and every substep judged by the
+problem's validity rules.
+
+Native: the simulation layer's batch kernel `dcml_propagate` with the planner's C (`csrc`) in the
+same run-time-built library — one ctypes call per planner step, validity included. Without a C
+compiler: the same arithmetic in Python on the generated Python code, judged by `Problem.valid`.
+"""
 
 from __future__ import annotations
 
@@ -14,23 +17,26 @@ ENGINES = ("auto", "native", "python")
 
 
 class Stepper:
-    """`step(z, u, dt)` and `full(z)` on the differential configurations `z` (a sequence), for one
-    model with fixed parameters; `engine`: "native" or "python" (what "auto" chose)."""
+    """`step(z, u, dt)`, `full(z)` and `allowed(z)` on the differential configurations `z` (a
+    sequence) of `problem`; `engine`: "native" or "python" (what "auto" chose). `margin`: how much
+    room the planner keeps inside the validity rules."""
 
-    def __init__(self, model: Any, params: dict[str, float], engine: str = "auto", substeps: int = 4) -> None:
+    def __init__(self, problem: Any, engine: str = "auto", substeps: int = 4, margin: float = 0.0) -> None:
         from .. import numeric
         from ..language import facts
         from ..numeric.compiled import PYTHON_CLASS
 
-        self.numeric = numeric.compile(model, params=params)
+        model = problem.model
+        self.problem, self.margin = problem, margin
+        self.numeric = numeric.compile(model, params=problem.params)
         self._generated = facts.get(model, PYTHON_CLASS)(list(self.numeric.params))
         self.n, self.m = self.numeric.n, self.numeric.m
-        algebraic = set(self.numeric.algebraic)
-        self.differential = tuple(i for i in range(self.n) if i not in algebraic)
+        self.differential = tuple(problem.differential)
         self.substeps = substeps
         self.count = 0  # propagations (planner steps) made
-        #: every configuration at the start of the last step, after each substep (the last: its end)
+        #: every configuration along the last step (the last: its end; the native engine keeps the end only)
         self.motion: list[list[float]] = []
+        self.refused = False  # whether a substep of the last step (its end included) is not allowed
         self._end: list[float] = []
         self.engine = "python"
         if engine in ("auto", "native"):
@@ -44,37 +50,48 @@ class Stepper:
 
     def _native(self, native: Any, model: Any) -> None:
         from ..simulation.actions import Actions
+        from . import csrc
 
         no_actions = Actions(model.name, tuple(a.name for a in model.actions), (), {}).c_source()
-        lib = native.library(model, self.differential, no_actions)
-        double = ctypes.c_double
+        lib = native.library(model, self.differential, no_actions + csrc.source(self.problem))
+        double, P = ctypes.c_double, ctypes.POINTER(ctypes.c_double)
         self._p = (double * max(1, len(self.numeric.params)))(*self.numeric.params)
-        self._x = (double * self.n)()
+        self._z = (double * max(1, len(self.differential)))()
         self._u = (double * max(1, self.m))()
-        self._out = (double * (self.n * (self.substeps + 1)))()
+        self._traj = (double * (self.n * (self.substeps + 1)))()
+        self._y = (double * self.n)()
+        self._step = lib.handle.dcml_plan_step
+        self._step.restype = ctypes.c_int
+        self._step.argtypes = [P, P, P, double, ctypes.c_long, double, P]
+        self._valid = lib.handle.dcml_plan_valid
+        self._valid.restype = ctypes.c_int
+        self._valid.argtypes = [P, P, double]
         self._kernel = lib.handle.dcml_propagate
         self.engine = "native"
 
     def step(self, z: Sequence[float], u: Sequence[float], dt: float) -> list[float]:
-        """The differential configurations after `dt` from `z` under `u`; `motion` holds every
-        configuration along the way."""
+        """The differential configurations after `dt` from `z` under `u`; `refused`: whether one of
+        the substeps is not allowed."""
         self.count += 1
-        h, n = dt / self.substeps, self.n
+        n = self.n
         if self.engine == "native":
-            x, out = self._x, self._out
-            for k, i in enumerate(self.differential):
-                x[i] = z[k]
+            for k in range(len(self.differential)):
+                self._z[k] = z[k]
             for j in range(self.m):
                 self._u[j] = u[j]
-            self._kernel(self._p, 1, x, self._u, 0, h, self.substeps, 0, 1, out)
-            flat = out[:]
-            self.motion = [flat[s * n : (s + 1) * n] for s in range(self.substeps + 1)]
+            status = self._step(self._p, self._z, self._u, dt, self.substeps, self.margin, self._traj)
+            self.motion = [
+                self._traj[self.substeps * n : (self.substeps + 1) * n]
+            ]  # the end only: the C judged the rest
+            self.refused = status != 0
         else:
+            h = dt / self.substeps
             y = self._generated.project(self._expand(z))
             self.motion = [y]
             for _ in range(self.substeps):
                 y = self._rk4(y, u, h)
                 self.motion.append(y)
+            self.refused = any(self.problem.valid(y, self.margin) is not None for y in self.motion[1:])
         self._end = [self.motion[-1][i] for i in self.differential]
         return list(self._end)
 
@@ -84,12 +101,23 @@ class Stepper:
         if self._end == z:
             return list(self.motion[-1])
         if self.engine == "native":
-            x, out = self._x, self._out
+            x = self._y
             for k, i in enumerate(self.differential):
                 x[i] = z[k]
-            self._kernel(self._p, 1, x, self._u, 0, 0.0, 0, 0, 0, out)
-            return out[: self.n]
+            self._kernel(self._p, 1, x, self._u, 0, 0.0, 0, 0, 0, self._traj)
+            return self._traj[: self.n]
         return self._generated.project(self._expand(z))
+
+    def allowed(self, z: Sequence[float]) -> bool:
+        """Whether the state is allowed by the problem's rules (with the margin)."""
+        if self._end == z:
+            return not self.refused
+        y = self.full(z)
+        if self.engine == "native":
+            for i, v in enumerate(y):
+                self._y[i] = v
+            return self._valid(self._p, self._y, self.margin) == 0
+        return self.problem.valid(y, self.margin) is None
 
     def _expand(self, z: Sequence[float]) -> list[float]:
         y = [0.0] * self.n

@@ -31,7 +31,7 @@ class PlanResult:
     path_length: float  # in the plane, along the path's steps (nan without a plane)
     goal_distance: float  # of the planner's last state
     engine: str  # the propagator: "native" or "python"
-    seed: int | None
+    seed: int | None  # the seed OMPL took (None: not seeded, and the plan cannot be repeated)
     stopped: bool
     config_names: tuple[str, ...]
     action_names: tuple[str, ...]
@@ -40,6 +40,7 @@ class PlanResult:
     controls: list[tuple[dict[str, float], float]]
     #: what the plot draws besides the path: the problem and the tree's edges in the plane
     drawing: dict[str, Any] = field(default_factory=dict, repr=False)
+    note: str | None = None  # e.g. why the seed was not used
 
     @property
     def solved(self) -> bool:
@@ -95,6 +96,7 @@ class PlanResult:
             "goal_distance": self.goal_distance,
             "engine": self.engine,
             "seed": self.seed,
+            "note": self.note,
             "steps": max(0, len(self.path) - 1),
             "controls": [{"duration": d, **values} for values, d in self.controls],
             "check": self.check.summary(),

@@ -96,12 +96,11 @@ def plan(
     if not (math.isfinite(limit) and limit > 0):
         raise PlanError(f"the time limit must be a number of seconds > 0, not {time_limit}")
     chosen_seed = table.seed if seed is None else seed
-    if chosen_seed is not None:
-        solving.seed(chosen_seed)
+    note = None if chosen_seed is None else solving.seed(chosen_seed)
     if engine not in ENGINES:
         raise PlanError(f"unknown propagator engine `{engine}`; choose one of {', '.join(ENGINES)}")
     try:
-        stepper = Stepper(model, problem.params, engine)
+        stepper = Stepper(problem, engine, margin=solving.MARGIN)
     except RuntimeError as e:
         raise PlanError(str(e)) from None
     stopped = [False]
@@ -128,7 +127,8 @@ def plan(
         path_length=_length(problem, full),
         goal_distance=solution.goal_distance,
         engine=stepper.engine,
-        seed=chosen_seed,
+        seed=chosen_seed if note is None else None,
+        note=note,
         stopped=stopped[0],
         config_names=problem.config_names,
         action_names=problem.action_names,

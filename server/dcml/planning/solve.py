@@ -25,7 +25,7 @@ CLASSES = {"kpiece": "KPIECE1", "rrt": "RRT", "est": "EST", "sst": "SST", "pdst"
 #: The planner keeps this much more clearance (and room inside every constraint) than the check
 #: asks for, so that the check's own integration, a few 1e-6 away, does not land on the boundary.
 MARGIN = 1e-4
-_SEED: list[int] = []  # the seed this process's OMPL took (it takes one, once)
+_SEEDED: list[int] = []  # the seed this process's OMPL took (it takes one, once)
 
 
 def ompl() -> tuple[Any, Any, Any]:
@@ -56,20 +56,20 @@ def available_planners() -> tuple[str, ...]:
     return tuple(found)
 
 
-def seed(value: int) -> None:
-    """Seed OMPL's random numbers: possible once per process, before any planner exists."""
+def seed(value: int) -> str | None:
+    """Seed OMPL's random numbers; None when that took effect, else why not. OMPL takes a seed
+    only before it first draws a random number, so once per process in practice."""
     _, _, ou = ompl()
-    if _SEED:
-        if _SEED[0] == value:
-            return
-        raise PlanError(
-            f"OMPL takes one seed per process, and this one already has seed {_SEED[0]}; "
-            f"plan with seed {value} in a new process"
-        )
-    ou.RNG.setSeed(value)
-    if ou.RNG.getSeed() != value:
-        raise PlanError(f"OMPL did not take the seed {value} (a planner existed before it)")
-    _SEED.append(value)
+    if not _SEEDED:
+        level = ou.getLogLevel()
+        ou.setLogLevel(ou.LOG_NONE)  # a refused seed is reported here, not on OMPL's log
+        ou.RNG.setSeed(value)
+        ou.setLogLevel(level)
+        if ou.RNG.getSeed() == value:
+            _SEEDED.append(value)
+            return None
+    taken = f" (it took {_SEEDED[0]})" if _SEEDED else ""
+    return f"OMPL takes one seed per process{taken}: seed {value} is not used; plan in a new process to repeat a plan"
 
 
 @dataclass
@@ -122,16 +122,14 @@ def solve(
         z = [start[k] for k in range(nd)]  # all of start first: OMPL may pass result as start
         u = [control[j] for j in range(m)]
         end = stepper.step(z, u, duration)
-        if any(problem.valid(y, MARGIN) is not None for y in stepper.motion[1:-1]):
-            end = [math.nan] * nd  # the motion between two steps hits something: the validity checker refuses it
+        if stepper.refused:  # a substep hits something: NaN, which the validity checker refuses
+            end = [math.nan] * nd
         for k, v in enumerate(end):
             result[k] = v
 
     def valid(state: Any) -> bool:
         z = [state[k] for k in range(nd)]
-        if not all(map(math.isfinite, z)) or not si.satisfiesBounds(state):
-            return False
-        return problem.valid(stepper.full(z), MARGIN) is None
+        return all(map(math.isfinite, z)) and si.satisfiesBounds(state) and stepper.allowed(z)
 
     setup.setStatePropagator(propagate)
     setup.setStateValidityChecker(valid)

@@ -1,0 +1,221 @@
+"""Planning end to end with OMPL: the examples are solved for most seeds and every solution passes
+the independent check; a seed repeats a plan (in a new process: OMPL takes one seed per process);
+the native and Python propagators agree; the check catches a bad plan; stopping keeps the best path;
+what this OMPL build lacks is refused clearly."""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+
+import pytest
+from dcml.planning import PlanError, plan_scenario
+from dcml.planning import problem as problems
+from dcml.planning.check import check
+from dcml.planning.propagator import Stepper
+from dcml.planning.run import load
+from dcml.simulation.scenario import ScenarioError
+
+from .helpers import BART, DRIVE, DRIVE_TEXT, plan_command, require_ompl, scenario
+
+SEEDS = (1, 2, 3, 4, 5)
+
+
+@pytest.fixture(autouse=True)
+def _ompl():
+    require_ompl()
+
+
+def plans(path, seeds, folder) -> list[tuple[int, dict, str]]:
+    """`dcml plan --format json` once per seed, each in its own process (OMPL takes one seed per
+    process), one after the other (a plan has a time limit: it is not to share the processor);
+    (exit status, summary, CSV text) per seed."""
+    found = []
+    for i, s in enumerate(seeds):
+        csv = folder / f"{i}.csv"
+        child = plan_command("--scenario", str(path), "--seed", str(s), "--format", "json", "-o", str(csv))
+        out, err = child.communicate(timeout=300)
+        assert child.returncode in (0, 1), err
+        found.append((child.returncode, json.loads(out), csv.read_text(encoding="utf-8")))
+    return found
+
+
+@pytest.mark.parametrize("path", [BART, DRIVE], ids=["bart", "differential-drive"])
+def test_the_examples_are_solved_for_most_seeds_and_every_solution_passes_the_check(tmp_path, path):
+    results = plans(path, SEEDS, tmp_path)
+    solved = [summary for status, summary, _ in results if summary["solved"]]
+    assert len(solved) >= 4, [(s["seed"], s["status"], s["check"]["first_problem"]) for _, s, _ in results]
+    for status, summary, csv in results:
+        assert status == (0 if summary["solved"] else 1)
+        assert summary["seed"] in SEEDS and summary["engine"] == "native"
+        assert summary["propagations"] > 0 and summary["tree_size"] > 1
+        if summary["solved"]:
+            check = summary["check"]
+            assert summary["exact"] and check["passed"] and check["reaches_goal"]
+            assert check["clear_of_obstacles"] and check["constraints_satisfied"]
+            assert check["max_deviation"] < 1e-5  # RK4 substeps against an adaptive RK45 at rtol 1e-10
+            assert summary["time"] <= 1.5 * json_limit(path)
+            rows = csv.splitlines()
+            assert len(rows) == summary["steps"] + 2  # the header and the start
+
+
+def json_limit(path) -> float:
+    import tomllib
+
+    return tomllib.loads(path.read_text(encoding="utf-8"))["plan"]["time_limit"]
+
+
+def test_a_seed_repeats_a_plan_in_a_new_process(tmp_path):
+    (_, first, csv_a), (_, second, csv_b) = plans(DRIVE, (3, 3), tmp_path)
+    assert first["solved"] and second["solved"]
+    assert csv_a == csv_b  # the same path to the last digit (the planner stopped at its first solution)
+    assert first["propagations"] == second["propagations"] and first["tree_size"] == second["tree_size"]
+
+
+def test_in_one_process_only_the_first_seed_is_taken(tmp_path):
+    path = scenario(tmp_path, DRIVE_TEXT.replace("time_limit = 2", "time_limit = 0.5"))
+    plan_scenario(path, seed=11)
+    again = plan_scenario(path, seed=12)
+    assert again.seed is None and "one seed per process" in again.note and "seed 12 is not used" in again.note
+
+
+def test_native_and_python_propagators_agree():
+    s, model = load(BART)
+    problem = problems.bind(s, model)
+    native, python = Stepper(problem, "native"), Stepper(problem, "python")
+    assert (native.engine, python.engine) == ("native", "python")
+    rng = random.Random(7)
+    for _ in range(50):
+        z = [rng.uniform(-2, 2) for _ in problem.differential]
+        u = [rng.uniform(-10, 10) for _ in problem.action_names]
+        a, b = native.step(z, u, 0.1), python.step(z, u, 0.1)
+        assert max(abs(p - q) for p, q in zip(a, b, strict=True)) < 1e-12
+        assert max(abs(p - q) for p, q in zip(native.full(z), python.full(z), strict=True)) < 1e-12
+    assert native.count == python.count == 50
+
+
+@pytest.mark.parametrize("path", [BART, DRIVE], ids=["bart", "differential-drive"])
+def test_the_compiled_rules_agree_with_problem_valid(path):
+    """The planner's C validity (obstacles, constraints, bounds) and `Problem.valid`, which the
+    independent check uses, judge random configurations alike."""
+    s, model = load(path)
+    problem = problems.bind(s, model)
+    native = Stepper(problem, "native")
+    rng = random.Random(3)
+    verdicts = set()
+    for _ in range(2000):
+        z = [rng.uniform(low, high) for low, high in problem.state_bounds]
+        if path == BART:  # the rear unit near the front one, so that the chassis constraint is sometimes kept
+            z[3], z[4] = z[0] - rng.uniform(0.4, 0.6), z[1] + rng.uniform(-0.1, 0.1)
+        expected = problem.valid(native.full(z)) is None
+        assert native.allowed(z) == expected, z
+        verdicts.add(expected)
+    assert verdicts == {True, False}
+
+
+def test_the_python_propagator_plans_too(tmp_path):
+    result = plan_scenario(scenario(tmp_path, DRIVE_TEXT), engine="python")
+    assert result.engine == "python" and result.solved, result.summary()
+
+
+def straight(problem, seconds: float) -> tuple[list, list]:
+    """Both wheels at 5 rad/s for `seconds`: the controls and the planner-like states."""
+    stepper = Stepper(problem)
+    steps = round(seconds / problem.table.step)
+    z = [problem.start[i] for i in problem.differential]
+    states = [z]
+    for _ in range(steps):
+        z = stepper.step(z, [5.0, 5.0], problem.table.step)
+        states.append(z)
+    return [([5.0, 5.0], steps * problem.table.step)], states
+
+
+def test_the_check_passes_a_good_plan_and_catches_one_through_an_obstacle(tmp_path):
+    s, model = load(scenario(tmp_path, DRIVE_TEXT))
+    clear = problems.bind(s, model)
+    controls, states = straight(clear, 8.0)  # 0.165 m/s along y = 0.2: from x = 0.2 to 1.52
+    verdict = check(clear, controls, states, 4)
+    assert verdict.passed and verdict.reaches_goal and verdict.max_deviation < 1e-6
+    s, model = load(scenario(tmp_path, DRIVE_TEXT.replace("circle = [0.9, 0.8, 0.2]", "circle = [0.9, 0.2, 0.05]")))
+    blocked = problems.bind(s, model)
+    verdict = check(blocked, controls, states, 4)
+    assert verdict.reaches_goal and not verdict.clear_of_obstacles and not verdict.passed
+    assert "plan.obstacles[0]" in verdict.first_problem and verdict.first_problem.startswith("t = ")
+    tampered = [([5.0, 4.0], d) for _, d in controls]  # the planner's states no longer match these controls
+    verdict = check(clear, tampered, states, 4)
+    assert verdict.max_deviation > 0.01 and not verdict.reaches_goal
+
+
+def test_a_goal_inside_an_obstacle_is_refused_before_planning(tmp_path, monkeypatch):
+    from dcml.planning import solve
+
+    monkeypatch.setattr(solve, "solve", lambda *a, **k: pytest.fail("planned"))
+    path = scenario(tmp_path, DRIVE_TEXT.replace("circle = [0.9, 0.8, 0.2]", "box = [1.4, 0.1, 1.6, 0.3]"))
+    with pytest.raises(
+        ScenarioError, match=r"plan.goal: the goal \(x = 1.5, y = 0.2\) lies inside plan.obstacles\[0\]"
+    ):
+        plan_scenario(path)
+
+
+def test_stopping_keeps_the_best_path_and_progress_is_heard(tmp_path):
+    hard = DRIVE_TEXT.replace("x = 1.5\ny = 0.2\n", "x = 1.8\ny = 0.8\ntheta = 3\n").replace(
+        "time_limit = 2", "time_limit = 60"
+    )
+    calls, heard = [0], []
+
+    def stop() -> bool:
+        calls[0] += 1
+        return calls[0] > 3000
+
+    result = plan_scenario(
+        scenario(tmp_path, hard), planner="kpiece", should_stop=stop, progress=lambda f, m: heard.append(f)
+    )
+    assert result.stopped and result.time < 60
+    assert len(result.path) > 1 and result.controls  # the best path found so far
+    assert result.solved == (result.exact and result.check.passed)
+    assert all(0 <= f <= 1 for f in heard)
+
+
+@pytest.mark.parametrize("name", ["sst", "pdst"])
+def test_planners_this_ompl_cannot_construct_are_refused(tmp_path, name):
+    from dcml.planning.solve import available_planners
+
+    path = scenario(tmp_path, DRIVE_TEXT.replace("time_limit = 2", "time_limit = 0.5"))
+    if name in available_planners():
+        assert plan_scenario(path, planner=name).planner == name
+        return
+    with pytest.raises(
+        PlanError, match=rf"planner `{name}`: this OMPL build cannot construct .*; choose one of kpiece, rrt, est"
+    ):
+        plan_scenario(path, planner=name)
+
+
+def test_a_goal_bias_needs_a_planner_with_one_and_a_goal_to_sample(tmp_path):
+    from ompl import control as oc
+
+    biased = DRIVE_TEXT.replace('planner = "rrt"', 'planner = "rrt"\ngoal_bias = 0.2')
+    if not hasattr(oc.KPIECE1, "setGoalBias"):
+        with pytest.raises(PlanError, match="planner `kpiece` takes no goal bias"):
+            plan_scenario(scenario(tmp_path, biased), planner="kpiece")
+    bart = BART.read_text(encoding="utf-8").replace('planner = "rrt"', 'planner = "rrt"\ngoal_bias = 0.2')
+    (tmp_path / "bart.toml").write_text(
+        bart.replace('file = "', f'file = "{BART.parent.as_posix()}/'), encoding="utf-8"
+    )
+    with pytest.raises(PlanError, match="goal_bias needs a goal OMPL can sample"):
+        plan_scenario(tmp_path / "bart.toml")
+
+
+def test_the_result_as_data(tmp_path):
+    result = plan_scenario(scenario(tmp_path, DRIVE_TEXT))
+    summary = result.summary()
+    json.dumps(summary)  # plain data
+    assert summary["solved"] is result.solved and summary["steps"] == len(result.path) - 1
+    assert sum(c["duration"] for c in summary["controls"]) == pytest.approx(result.times[-1])
+    header, first, *_ = result.csv_text().splitlines()
+    assert header == "t,x,y,theta,u_l,u_r"
+    assert [float(v) for v in first.split(",")[:4]] == [0.0, 0.2, 0.2, 0.0]
+    assert result["x"][0] == 0.2 and len(result["t"]) == len(result.path)
+    assert math.isfinite(result.path_length) and result.path_length >= 1.3 - 0.2  # at least start to goal region
+    result.plot(tmp_path / "plan.svg")
+    assert (tmp_path / "plan.svg").read_text(encoding="utf-8").lstrip().startswith("<?xml")
