@@ -1,0 +1,132 @@
+"""`dcml plan` as a user runs it: the summary, the CSV and the plot, exit statuses, one-line
+errors, nothing written on an error, Ctrl-C stopping cleanly with the best path still written, and
+an install without OMPL naming the `plan` extra."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import textwrap
+import time
+
+import pytest
+from dcml.planning import MISSING_OMPL, PlanError, plan_scenario
+
+from .helpers import BART, DRIVE_TEXT, dcml_plan, plan_command, require_ompl, scenario
+
+
+def test_a_plan_gives_a_summary_a_csv_and_a_plot(tmp_path):
+    require_ompl()
+    path = scenario(tmp_path, DRIVE_TEXT)
+    out, picture = tmp_path / "plan.csv", tmp_path / "plan.png"
+    result = dcml_plan("--scenario", str(path), "--seed", "1", "-o", str(out), "--plot", str(picture))
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == ""  # no progress off a terminal, and none of the bindings' noise at exit
+    lines = result.stdout.splitlines()
+    assert lines[0].startswith("DifferentialDrive (") and ": solved — exact solution by rrt" in lines[0]
+    assert "propagations (native), tree of" in lines[1] and "seed 1" in lines[1]
+    assert "check (simulated again): passed — largest deviation" in result.stdout
+    assert f"  wrote {out}" in lines and f"  wrote {picture}" in lines
+    assert out.read_text().splitlines()[0] == "t,x,y,theta,u_l,u_r"
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_json_and_the_options_override_the_scenario(tmp_path):
+    require_ompl()
+    path = scenario(tmp_path, DRIVE_TEXT)
+    result = dcml_plan(
+        "--scenario", str(path), "--planner", "kpiece", "--time", "1.5", "--seed", "2", "--format", "json"
+    )
+    summary = json.loads(result.stdout)
+    assert summary["planner"] == "kpiece" and summary["seed"] == 2 and summary["time"] <= 1.5 + 0.5
+    assert result.returncode == (0 if summary["solved"] else 1)
+    assert set(summary["check"]) >= {"passed", "max_deviation", "reaches_goal", "clear_of_obstacles"}
+
+
+@pytest.mark.parametrize(
+    ("args", "status", "part"),
+    [
+        (["--plot", "out.txt"], 2, "--plot out.txt: a plot is written as .png or .svg"),
+        (["--time", "-1"], 2, "--time -1: give the time limit in seconds, > 0"),
+        (["--model", "Nope"], 1, "--model: no model `Nope` in"),
+    ],
+)
+def test_mistakes_are_one_line_and_nothing_is_written(tmp_path, args, status, part):
+    path = scenario(tmp_path, DRIVE_TEXT)
+    out = tmp_path / "plan.csv"
+    result = dcml_plan("--scenario", str(path), "-o", str(out), *args)
+    assert result.returncode == status, result.stderr
+    (line,) = result.stderr.strip().splitlines()
+    assert line.startswith("dcml plan: error: ") and part in line
+    assert not out.exists()
+
+
+def test_a_scenario_mistake_names_its_key(tmp_path):
+    path = scenario(tmp_path, DRIVE_TEXT.replace("tolerance = 0.2", "tolerence = 0.2"))
+    result = dcml_plan("--scenario", str(path))
+    assert result.returncode == 1
+    assert result.stderr.strip() == (
+        f"dcml plan: error: {path}: plan.goal.tolerence: unknown configuration `tolerence` of DifferentialDrive "
+        "(its configurations: x, y, theta); use one of DifferentialDrive's configurations"
+    )
+
+
+def test_a_missing_scenario_file_and_no_scenario_are_usage_errors(tmp_path):
+    result = dcml_plan("--scenario", str(tmp_path / "none.toml"))
+    assert result.returncode == 2 and "cannot read" in result.stderr
+    result = dcml_plan()
+    assert result.returncode == 2 and "--scenario" in result.stderr
+
+
+def test_ctrl_c_stops_the_planner_and_the_best_path_is_written(tmp_path):
+    require_ompl()
+    out = tmp_path / "best.csv"
+    child = plan_command("--scenario", str(BART), "--planner", "kpiece", "--time", "120", "-o", str(out))
+    time.sleep(6)  # started, and planning
+    started = time.monotonic()
+    child.send_signal(signal.SIGINT)
+    stdout, stderr = child.communicate(timeout=60)
+    assert time.monotonic() - started < 30
+    assert child.returncode in (0, 1), stderr
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
+    assert "(stopped)" in stdout.splitlines()[0]
+    rows = out.read_text().splitlines()
+    assert rows[0].startswith("t,x,y,theta,x_front") and len(rows) > 2
+
+
+NO_OMPL = textwrap.dedent(
+    """
+    import sys
+
+    class NoOmpl:
+        '''Acts as if OMPL were not installed (no `plan` extra).'''
+
+        def find_spec(self, name, path=None, target=None):
+            if name.split(".")[0] == "ompl":
+                raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+            return None
+
+    sys.meta_path.insert(0, NoOmpl())
+    """
+)
+
+
+def test_without_ompl_the_plan_extra_is_named(tmp_path):
+    (tmp_path / "sitecustomize.py").write_text(NO_OMPL)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    path = scenario(tmp_path, DRIVE_TEXT)
+    result = dcml_plan("--scenario", str(path), "-o", str(tmp_path / "out.csv"), env=env)
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.strip() == f"dcml plan: error: {MISSING_OMPL}"
+    assert "pip install -e '.[plan]'" in MISSING_OMPL and "`plan` extra" in MISSING_OMPL
+    assert not (tmp_path / "out.csv").exists()
+
+
+def test_without_ompl_the_api_raises_plan_error(tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "ompl", None)  # `import ompl` now fails
+    with pytest.raises(PlanError) as caught:
+        plan_scenario(scenario(tmp_path, DRIVE_TEXT))
+    assert caught.value.message == MISSING_OMPL
