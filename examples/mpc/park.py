@@ -199,8 +199,8 @@ def _rows(value, rows: int, cols: int) -> list[list[float]]:
 
 
 def resimulate(task: Task, model, start: list[float], actions: list[list[float]], times: list[float]):
-    """The optimal actions as a piecewise-constant schedule, simulated by dcml.simulation (RK45,
-    tight tolerances) with outputs at the node times."""
+    """The optimal actions as a piecewise-constant schedule, simulated by dcml.simulation (SciPy's
+    RK45, tight tolerances) with outputs at the node times."""
     import dcml
     from dcml.simulation import simulate
 
@@ -208,7 +208,8 @@ def resimulate(task: Task, model, start: list[float], actions: list[list[float]]
     differential = {d.name for d in dcml_model.differential_configs}
     x0 = {c: v for c, v in zip(model.CONFIGS, start, strict=True) if c in differential}
     schedule = [(t, dict(zip(model.ACTIONS, row, strict=True))) for t, row in zip(times[1:], actions, strict=True)]
-    run = simulate(dcml_model, x0, schedule, times[-1], outputs=times, rtol=1e-10, atol=1e-12)
+    # SciPy's engine: the reference, a solver and code path that share nothing with the NLP's
+    run = simulate(dcml_model, x0, schedule, times[-1], outputs=times, rtol=1e-10, atol=1e-12, engine="scipy")
     return run.y.tolist()
 
 
