@@ -1,0 +1,96 @@
+"""Benchmarks of the planning layer (targets and figures in bench/README.md), each a ratio or a
+median measured in this run (the machine is shared and noisy: absolute times are for the record).
+
+    python bench/bench_plan.py            # both rows
+    python bench/bench_plan.py --quick    # shorter runs, 3 seeds
+
+Rows:
+1. Propagations per second on BART (examples/bart-plan.toml) with KPIECE for a fixed time: the
+   native propagator (the model's C and the planner's validity in C, one ctypes call per step) vs
+   the Python RK4 fallback (the generated Python, validity by `Problem.valid`): target ≥ 3×.
+2. The median planning time over 5 seeds of each example scenario (each seed in its own process:
+   OMPL takes one seed per process), with how many seeds were solved and passed the check.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "server"))
+
+from dcml.planning import plan_scenario  # noqa: E402
+
+EXAMPLES = ROOT / "examples"
+BART = EXAMPLES / "bart-plan.toml"
+DRIVE = EXAMPLES / "differential-drive-plan.toml"
+
+
+def row_propagations(seconds: float, repeat: int) -> None:
+    rates = {}
+    for engine in ("native", "python"):
+        best = 0.0
+        for _ in range(repeat):
+            result = plan_scenario(BART, planner="kpiece", time_limit=seconds, engine=engine)
+            best = max(best, result.propagations / result.time)
+        rates[engine] = best
+    ratio = rates["native"] / rates["python"]
+    print(
+        f"BART, KPIECE, {seconds:g} s: native {rates['native']:,.0f} propagations/s "
+        f"({1e6 / rates['native']:.1f} µs each, planner included), Python RK4 {rates['python']:,.0f}/s "
+        f"({1e6 / rates['python']:.1f} µs): {ratio:.2f}× (target ≥ 3×) {'OK' if ratio >= 3 else 'MISSED'}"
+    )
+
+
+def row_seeds(path: Path, seeds: range) -> None:
+    times, solved = [], 0
+    for seed in seeds:
+        done = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "dcml.cli.main",
+                "plan",
+                "--scenario",
+                str(path),
+                "--seed",
+                str(seed),
+                "--format",
+                "json",
+            ],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        summary = json.loads(done.stdout)
+        times.append(summary["time"])
+        solved += summary["solved"]
+    limit = f"limit {_limit(path):g} s"
+    print(
+        f"{path.name}: median plan time {statistics.median(times):.2f} s over seeds {seeds.start}–{seeds.stop - 1} "
+        f"(min {min(times):.2f}, max {max(times):.2f}; {limit}), solved and checked: {solved}/{len(times)}"
+    )
+
+
+def _limit(path: Path) -> float:
+    import tomllib
+
+    return tomllib.loads(path.read_text(encoding="utf-8"))["plan"]["time_limit"]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter runs, 3 seeds")
+    quick = parser.parse_args().quick
+    row_propagations(1.5 if quick else 4.0, 1 if quick else 2)
+    for path in (BART, DRIVE):
+        row_seeds(path, range(1, 4 if quick else 6))
+
+
+if __name__ == "__main__":
+    main()
