@@ -1,4 +1,4 @@
-"""`dcml generate FILE... --target java|python|c|cpp|all [--with ADAPTER] [--model NAME] [-o DIR] [--force]`.
+"""`dcml generate FILE... --target java|python|c|cpp|casadi|all [--with ADAPTER] [--model NAME] [-o DIR] [--force]`.
 
 Every FILE (or every `*.dcml` below a folder) is generated for the target; `--target all` writes
 each target under `DIR/<target>`. Everything is generated in memory first: nothing is written
