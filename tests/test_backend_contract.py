@@ -57,6 +57,18 @@ def test_every_reader_of_the_targets_uses_the_one_table():
         assert '"java", "python"' not in source, name
 
 
+def test_the_documented_target_lists_are_the_one_table():
+    """The README's `dcml generate` heading and the command's docstring spell the list out: it is
+    the table's (a new target must be added there too)."""
+    from dcml.cli import generate as cli
+    from dcml.codegen.targets import TARGETS
+
+    spelled = "|".join([*TARGETS, "all"])
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert f"### `dcml generate FILE… --target {spelled} " in readme
+    assert f"--target {spelled} " in cli.__doc__
+
+
 def test_the_targets_are_read_without_sympy():
     probe = (
         "import sys\n"
