@@ -87,22 +87,11 @@ def run(args: argparse.Namespace) -> int:
         say(e.report)
         return 1
 
-    from ..simulation import SimulationError, simulate
+    from ..simulation import SimulationError
 
     try:
         with _Progress(f"simulating {model.name} to t = {setup.t_end:g} s"):
-            trajectory = simulate(
-                model,
-                setup.x0,
-                setup.actions,
-                setup.t_end,
-                params=setup.params,
-                method=setup.method,
-                rtol=setup.rtol,
-                atol=setup.atol,
-                outputs=setup.dt,
-                engine=setup.engine,
-            )
+            trajectory = simulate_setup(model, setup)
     except SimulationError as e:
         return _fail(e.message, 1)
     try:
@@ -112,6 +101,24 @@ def run(args: argparse.Namespace) -> int:
     summary = _summary(trajectory, model, shown, setup, written)
     write_out(json.dumps(summary, indent=2) + "\n" if args.format == "json" else _text(summary))
     return 0
+
+
+def simulate_setup(model: Any, setup: scenarios.Setup) -> Any:
+    """`simulate` with a bound scenario's values (this command's run and the editors' share it)."""
+    from ..simulation import simulate
+
+    return simulate(
+        model,
+        setup.x0,
+        setup.actions,
+        setup.t_end,
+        params=setup.params,
+        method=setup.method,
+        rtol=setup.rtol,
+        atol=setup.atol,
+        outputs=setup.dt,
+        engine=setup.engine,
+    )
 
 
 # -- the scenario and its overrides -------------------------------------------------------------
