@@ -82,10 +82,9 @@ def _svg(path: Path | None) -> str | None:
 
 def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     _extra(("numpy", "scipy", "sympy", "matplotlib"), "sim")
-    from ..cli.simulate import _summary, _text, _write  # the CLI's own summary, so both say the same
     from ..simulation import SimulationError
     from ..simulation import scenario as scenarios
-    from ..simulation import simulate as run
+    from .simulate import _summary, _text, _write, simulate_setup  # the CLI's own run, so both say the same
 
     model = _model(job)
     _progress("reading the scenario", 5)
@@ -98,18 +97,7 @@ def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
         raise Failure("scenario", e.message) from None
     _progress(f"simulating {model.name} to t = {setup.t_end:g} s", 20)
     try:
-        trajectory = run(
-            model,
-            setup.x0,
-            setup.actions,
-            setup.t_end,
-            params=setup.params,
-            method=setup.method,
-            rtol=setup.rtol,
-            atol=setup.atol,
-            outputs=setup.dt,
-            engine=setup.engine,
-        )
+        trajectory = simulate_setup(model, setup)
     except SimulationError as e:
         raise Failure("numerical", e.message) from None
     _progress("drawing the plot", 80)
@@ -120,7 +108,7 @@ def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
         model.name,
         job["uri"],
         job["scenario"],
-        _text(details).rstrip("\n"),
+        _text({**details, "written": {}}).rstrip("\n"),  # the files are the result's own list
         details,
         written,
         job["outDir"],
