@@ -7,17 +7,18 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test lint bench clean vsix
 
-# `make demo` needs the core, the code generators and the simulation layer (`.[sim]`: SymPy, NumPy,
-# SciPy, matplotlib); `make test` needs everything. Each stamp records one install, so the demo never
+# `make demo` needs the core, the code generators, the simulation layer and the planner (`.[plan]`:
+# `.[sim]` — SymPy, NumPy, SciPy, matplotlib — and OMPL's wheel); `make test` needs everything.
+# Each stamp records one install, so the demo never
 # pulls in the test tools, and pip shows what it fetches.
-DEMO_STAMP := $(VENV)/.installed-demo-sim  # a new name: a .venv made for the older, codegen-only demo gets .[sim]
+DEMO_STAMP := $(VENV)/.installed-demo-plan  # a new name: a .venv made for an older demo gets .[plan]
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
 
 $(DEMO_STAMP): pyproject.toml | $(VENV)/bin/python
-	@echo "==> installing dcml with its code generators and simulation into $(VENV) (first run only; a minute or two)"
-	$(PY) -m pip install --disable-pip-version-check --progress-bar on -e '.[sim]'
+	@echo "==> installing dcml with its code generators, simulation and planning into $(VENV) (first run only; a minute or two)"
+	$(PY) -m pip install --disable-pip-version-check --progress-bar on -e '.[plan]'
 	touch $(DEMO_STAMP)
 
 $(STAMP): pyproject.toml | $(VENV)/bin/python
@@ -44,6 +45,9 @@ demo: $(DEMO_STAMP)
 	@mkdir -p build
 	$(VENV)/bin/dcml simulate --scenario examples/bart-s-curve.toml -o build/bart-s-curve.csv --plot build/bart-s-curve.png
 	@echo "the plot of BART's run: $(CURDIR)/build/bart-s-curve.png"
+	@echo "==> planning BART through a corridor with OMPL (examples/bart-plan.toml; seeded, about a second)"
+	$(VENV)/bin/dcml plan --scenario examples/bart-plan.toml --time 5 -o build/bart-plan.csv --plot build/bart-plan.png
+	@echo "the plot of BART's plan: $(CURDIR)/build/bart-plan.png"
 
 test: $(STAMP)
 	$(PY) -m ruff check .
@@ -61,6 +65,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_lsp.py
 	$(PY) bench/bench_sim.py
 	$(PY) bench/bench_analysis.py
+	$(PY) bench/bench_plan.py
 	$(PY) bench/bench_mpc.py
 
 # The VS Code extension, as CI builds it (Node 20 and npm): editors/vscode/dcml-<version>.vsix.
