@@ -159,6 +159,8 @@ def _text(summary: dict) -> str:
         f"{check['max_deviation']:.3g}, reaches the goal: {_yes(check['reaches_goal'])}, clear of obstacles: "
         f"{_yes(check['clear_of_obstacles'])}, constraints: {_yes(check['constraints_satisfied'])}",
     ]
+    if summary["note"]:
+        lines.append(f"  note: {summary['note']}")
     if check["first_problem"]:
         lines.append(f"  first problem: {check['first_problem']}")
     lines += [f"  wrote {path}" for path in summary["written"].values()]
