@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import ctypes
 import math
+import subprocess
+import sys
 import textwrap
 from pathlib import Path
 
@@ -338,3 +340,54 @@ def test_java_steps_agree_with_python(python_models, tmp_path):
                 got[step] = (v[:n], v[n : n + n * n], v[n + n * n :])
                 assert len(got[step][2]) == n * m
             _close(got, _expected(model, y, u), f"Java {file}")
+
+
+def test_a_new_tableau_is_one_edit_that_every_target_prints(tmp_path):
+    """Heun's method registered as a tableau alone: every backend prints it (the C compiles), and
+    the Python one is Heun's step over the generated rhs."""
+    probe = textwrap.dedent(
+        f"""
+        from fractions import Fraction
+        from dcml.codegen import kernels
+        half = Fraction(1, 2)
+        kernels.STEPS += (kernels.StepSpec("step_heun", "one Heun step", ((), (Fraction(1),)), (half, half)),)
+        import dcml
+        from dcml import codegen
+        document = dcml.load({str(EXAMPLES / "differential-drive.dcml")!r})
+        for target in codegen.TARGETS:
+            files = codegen.generate(document, target, source="dd.dcml")
+            assert any("heun" in text.lower() for text in files.values()), target
+            codegen.write(files, {str(tmp_path)!r} + "/" + target)
+        """
+    )
+    subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True, text=True)
+    (path,) = (tmp_path / "python").glob("*.py")
+    model = python_module(path, "dcml_step_heun").DifferentialDrive()
+    y, u = np.array([0.1, 0.2, 0.3]), np.array([1.0, 2.0])
+    model.set_action(list(u))
+
+    def f(x):
+        return np.array(model.rhs(0.0, list(x)))
+
+    expected = y + H / 2 * (f(y) + f(y + H * f(y)))
+    out, dy, _ = python_step(model, "step_heun", y, u, H)
+    np.testing.assert_allclose(out, expected, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(dy, central(lambda x: np.array(model.step_heun(list(x), list(u), H)), y), atol=1e-7)
+    if have_gcc():
+        run(["gcc", *STRICT_C, "-c", *map(str, (tmp_path / "c").glob("*.c")), "-o", str(tmp_path / "heun.o")])
+
+
+def test_a_backend_without_an_entry_for_a_step_is_refused():
+    from dcml.codegen.backend import Backend
+    from dcml.codegen.kernels import KERNELS
+
+    with pytest.raises(TypeError, match="add step_rk4 to its `steps`"):
+
+        class Partial(Backend):
+            name = dialect = "c"
+            model_reserved = frozenset()
+            kernels = dict.fromkeys(spec.name for spec in KERNELS)
+            steps = {"step_euler": None}  # noqa: RUF012
+
+            def emit(self, units, ctx):
+                return {}
