@@ -40,7 +40,7 @@ demo: $(DEMO_STAMP)
 	@# share class names, so the listings go to a folder of their own
 	$(VENV)/bin/dcml generate $(filter-out examples/listing%,$(wildcard examples/*.dcml)) --target all -o build/generated >/dev/null
 	$(VENV)/bin/dcml generate examples/listing*.dcml --target all -o build/generated/paper >/dev/null
-	@echo "generated code for every example and target: build/generated/{java,python,c,cpp} (the paper's listings: build/generated/paper/)"
+	@echo "generated code for every example and target: build/generated/<target> (the paper's listings: build/generated/paper/)"
 	@echo "==> simulating BART driving an S-curve (examples/bart-s-curve.toml)"
 	@mkdir -p build
 	$(VENV)/bin/dcml simulate --scenario examples/bart-s-curve.toml -o build/bart-s-curve.csv --plot build/bart-s-curve.png
