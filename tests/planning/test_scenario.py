@@ -93,7 +93,7 @@ CASES = [
     (("x = [0, 2]", "x = [1]"), "plan.bounds.x", "needs two numbers"),
     (("x = [0, 2]", "x = [0, inf]"), "plan.bounds.x[1]", "must be a finite number"),
     ((BOUNDS, BOUNDS + "thetta = [0, 1]\n"), "plan.bounds.thetta", "did you mean `theta`?"),
-    (("x = [0, 2]\n", ""), "plan.bounds.x", "has no limits in DifferentialDrive"),
+    (("x = [0, 2]\n", ""), "plan.bounds.x", "`x` has no limits in DifferentialDrive, and a planner"),
     (("x = [0, 2]", "x = [0.5, 2]"), "initial.x", "outside the planning bounds [0.5, 2]"),
     (("x = 1.5\n", "x = 2.5\n"), "plan.goal.x", "outside the planning bounds [0, 2]"),
     ((BOUNDS, "[plan.actions]\nu_ll = [-1, 1]\n" + BOUNDS), "plan.actions.u_ll", "did you mean `u_l`?"),
@@ -169,3 +169,12 @@ def test_other_commands_accept_the_plan_table():
     assert scenarios.EXTENSIONS["plan"] == "dcml.planning.table:read"
     s = scenarios.read(EXAMPLES / "bart-plan.toml")
     assert s.tables["plan"].planner in ("rrt", "kpiece")
+
+
+def test_the_documented_example_is_a_valid_scenario(tmp_path):
+    """docs/scenarios.md's [plan] example binds against BART as written."""
+    text = (EXAMPLES.parent / "docs" / "scenarios.md").read_text(encoding="utf-8")
+    section = text[text.index("## Planning: the `[plan]` table") :]
+    example = section[section.index("```toml\n") + len("```toml\n") : section.index("```\n", section.index("```toml"))]
+    _, problem = bound(tmp_path, example)
+    assert problem.table.planner == "rrt" and len(problem.table.obstacles) == 3 and len(problem.constraints) == 1

@@ -123,7 +123,7 @@ def bind(scenario: scenarios.Scenario, model: Any) -> Problem:
         if not (math.isfinite(low) and math.isfinite(high)):
             raise scenario.fail(
                 f"plan.bounds.{names[i]}",
-                f"missing: the configuration `{names[i]}` has no limits in {model.name}; a planner samples in limits",
+                f"missing: `{names[i]}` has no limits in {model.name}, and a planner samples within limits",
                 f"give them: [plan.bounds] {names[i]} = [-1, 5]",
             )
         if not low <= start[i] <= high:
@@ -152,7 +152,7 @@ def bind(scenario: scenarios.Scenario, model: Any) -> Problem:
         if not (math.isfinite(low) and math.isfinite(high)):
             raise scenario.fail(
                 f"plan.actions.{name}",
-                f"missing: the action `{name}` has no limits in {model.name}; a planner samples actions within limits",
+                f"missing: the action `{name}` has no limits in {model.name}, and a planner samples within limits",
                 f"give them: [plan.actions] {name} = [-1, 1] (or `{name} in [-1, 1]` in the model)",
             )
         control_bounds.append((low, high))
