@@ -1,8 +1,8 @@
 """The VS Code extension in real VS Code: code-server (VS Code's own workbench, served to a browser) with the
 .vsix built from this checkout, driven by Debian's chromium through puppeteer-core (tests/vscode_real/drive.mjs).
 The model with an error is opened; the test sees its diagnostic in the Problems panel, a hover, the completion
-list, the quick fix applied and saved, "DCML: Generate code…" writing files, and "DCML: Simulate" showing its plot
-when the extension has that command.
+list, the quick fix applied and saved, "DCML: Generate code…" writing files, and, when the extension has them,
+"DCML: Analyze", "DCML: Plan" and "DCML: Simulate" showing their results (plots) in the one panel.
 
 code-server, Node 24 and puppeteer-core come from the npm registry into build/code-server
 (tests/vscode_real/install.sh; .ci/run calls it). Without them the test skips, and fails under
@@ -11,6 +11,7 @@ DCML_REQUIRE_TOOLCHAINS=1. Screenshots and the driver's report go to build/vscod
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import re
@@ -32,7 +33,9 @@ CACHE = REPO / "build" / "code-server"
 OUT = REPO / "build" / "vscode-real"
 README = REPO / "README.md"
 NPM_CACHE = REPO / "build" / "npm-cache"
+#: Beside the model with the error, so that Simulate finds its scenario; and a second model with a planning one.
 SCENARIO = "unicycle-slalom.toml"
+PLANNED = ("differential-drive.dcml", "differential-drive-plan.toml")
 
 
 def toolchain() -> Path:
@@ -176,7 +179,8 @@ def test_the_extension_in_real_vscode(tmp_path):
 
     workspace = tmp_path / "workspace"
     example = error_example(workspace)
-    shutil.copy2(EXAMPLES / SCENARIO, workspace / SCENARIO)
+    for name in (SCENARIO, *PLANNED):
+        shutil.copy2(EXAMPLES / name, workspace / name)
     code = CodeServer(cache, tmp_path / "code-server")
     installed = code.install(vsix)
     assert "dcml.dcml@" in installed, installed
@@ -204,13 +208,15 @@ def test_the_extension_in_real_vscode(tmp_path):
         },
         path_setting if machine_scoped else {},
     )
-    simulate = has_palette_command("Simulate")
+    # The motion commands, where the extension has them (Plan also needs OMPL in the server's environment).
+    analyze, simulate = has_palette_command("Analyze"), has_palette_command("Simulate")
+    plan = has_palette_command("Plan") and importlib.util.find_spec("ompl") is not None
     fix_line, fix_column = example.error_line + 1, example.error_columns[0] + 2
     args = ["--file", example.path.name, "--puppeteer", str(cache), "--out", str(OUT), "--target", "python"]
     args += ["--hover", "{}:{}".format(*(n + 1 for n in example.hover))]
     args += ["--completion", "{}:{}".format(*(n + 1 for n in example.completion))]
     args += ["--fix", f"{fix_line}:{fix_column}"]
-    args += ["--simulate"] if simulate else []
+    args += ["--analyze"] * analyze + ["--plan", PLANNED[0]] * plan + ["--simulate"] * simulate
     try:
         url = code.start(workspace)
         up = time.monotonic()
@@ -256,14 +262,28 @@ def test_the_extension_in_real_vscode(tmp_path):
     assert written and all(p.name in message for p in written), (message, written)
     assert "Unicycle" in written[0].read_text(encoding="utf-8")
 
+    panels = []
+    if analyze:
+        shown = report["analyze"]
+        assert shown["heading"] == "Analyze: Unicycle", shown
+        assert "controllable" in shown["summary"] and "[g_v, g_omega]" in shown["summary"], shown["summary"]
+        panels.append(shown)
+    if plan:
+        shown = report["plan"]
+        assert shown["heading"] == "Plan: DifferentialDrive" and shown["summary"].strip(), shown
+        assert shown["plot"]["width"] > 100 and shown["plot"]["lines"] > 0, shown["plot"]
+        panels.append(shown)
     if simulate:
-        plot = report["simulate"]
-        assert plot["width"] > 100 and plot["height"] > 100 and plot["lines"] > 0, plot
-        assert "Unicycle" in plot["heading"] and plot["summary"].strip(), plot
-        assert plot["again"] == "Simulate again" and plot["rerun"]["summary"].strip(), plot
-        panels = [tab for tab in plot["tabs"] if tab and "Simulate" in tab]
-        assert len(panels) == 1, f"the run again is shown in the same panel: {plot['tabs']}"
-        assert sorted(workspace.rglob("*.svg")), "the plot is written in the workspace"
+        shown = report["simulate"]
+        assert shown["heading"] == "Simulate: Unicycle" and shown["summary"].strip(), shown
+        assert shown["plot"]["width"] > 100 and shown["plot"]["height"] > 100 and shown["plot"]["lines"] > 0, shown
+        assert shown["again"] == "Simulate again" and shown["rerun"]["summary"].strip(), shown
+        assert sorted(workspace.rglob("*.simulation.svg")), "the plot is written in the workspace"
+        panels.append(shown)
+    for shown in panels:
+        # Every result is shown in the one panel, reopened in place.
+        results = [tab for tab in shown["tabs"] if tab and tab.startswith("DCML ")]
+        assert len(results) == 1, f"one result panel: {shown['tabs']}"
     assert (OUT / "success.png").is_file()
 
 

@@ -1,11 +1,13 @@
 // Drives a running code-server (real VS Code in the browser) with Debian's chromium through puppeteer-core, and
 // writes what it saw to <out>/report.json; tests/test_vscode_real.py starts code-server and asserts on the report.
 // It opens the workspace's model, reads the diagnostic in the Problems panel, a hover, the completion list, applies
-// the quick fix and saves, runs "DCML: Generate code…", and (with --simulate) "DCML: Simulate" and its panel's plot.
+// the quick fix and saves, runs "DCML: Generate code…", and then, when asked, "DCML: Analyze" (its panel), "DCML: Plan"
+// on the --plan model (the panel's plot) and "DCML: Simulate" (the plot; "Simulate again" in the same panel).
 // At the first step that fails it stops, keeps a screenshot <out>/<step>.png and exits 1; on success it keeps
 // <out>/success.png.
 //   node drive.mjs --url URL --file NAME --puppeteer DIR --chromium PATH --out DIR
-//     [--hover LINE:COL] [--completion LINE:COL] [--fix LINE:COL] [--target python] [--simulate]
+//     [--hover LINE:COL] [--completion LINE:COL] [--fix LINE:COL] [--target python] [--analyze] [--plan NAME]
+//     [--simulate]
 // Positions are 1-based, as VS Code's "Go to Line/Column" takes them.
 import { createRequire } from "node:module";
 import { mkdirSync, writeFileSync } from "node:fs";
@@ -23,6 +25,8 @@ const { values: opts } = parseArgs({
     completion: { type: "string" },
     fix: { type: "string" },
     target: { type: "string", default: "python" },
+    analyze: { type: "boolean", default: false },
+    plan: { type: "string" },
     simulate: { type: "boolean", default: false },
     timeout: { type: "string", default: "30000" },
   },
@@ -157,35 +161,83 @@ async function editorLines() {
   );
 }
 
-/** The motion commands' webview panel: its page is in nested iframes. Waits for the frame that shows a plot (an
- * SVG, inline or as an image) and `accept(frame)`; returns what it shows and the frame. */
-async function panel(accept = async () => true) {
+/** `fn` run in a frame, or null when the frame cannot run it (gone: webviews replace theirs; not ready). */
+async function inFrame(frame, fn, ...args) {
+  try {
+    return await frame.evaluate(fn, ...args);
+  } catch {
+    return null;
+  }
+}
+
+/** The motion commands' webview panel (its page is in nested iframes): waits for a frame with the heading
+ * "<title>: …" that was not there before `mark()`, and with a plot (an SVG, inline or as an image) when `plot`.
+ * Returns what it shows and the frame. */
+async function panel(title, plot) {
   const deadline = Date.now() + 3 * TIMEOUT;
   while (Date.now() < deadline) {
     for (const frame of page.frames()) {
-      const shown = await frame
-        .evaluate(() => {
-          const image = document.querySelector('img[src^="data:image/svg+xml"]');
-          const svg = image ?? document.querySelector("svg");
-          if (!svg || (image && !(image.complete && image.naturalWidth > 0))) return null;
-          const source = image ? atob(image.src.split(",")[1]) : svg.outerHTML;
-          const box = svg.getBoundingClientRect();
-          return {
+      const shown = await inFrame(frame, (title) => {
+        const heading = document.querySelector("h1, h2")?.textContent ?? "";
+        if (window.dcmlBefore || !heading.startsWith(`${title}:`)) return null;
+        const image = document.querySelector('img[src^="data:image/svg+xml"]');
+        const svg = image ?? document.querySelector("svg");
+        const loaded = svg && (!image || (image.complete && image.naturalWidth > 0));
+        const source = !loaded ? "" : image ? atob(image.src.split(",")[1]) : svg.outerHTML;
+        const box = loaded ? svg.getBoundingClientRect() : { width: 0, height: 0 };
+        return {
+          heading,
+          plot: loaded && {
             kind: image ? "img" : "svg",
             width: box.width,
             height: box.height,
             lines: (source.match(/<(path|polyline)\b/g) ?? []).length,
-            heading: document.querySelector("h1, h2")?.textContent ?? "",
-            summary: document.querySelector("pre")?.textContent ?? document.body.innerText,
-            buttons: [...document.querySelectorAll("button")].map((b) => b.textContent.trim()),
-          };
-        })
-        .catch(() => null);
-      if (shown && shown.width > 0 && (await accept(frame).catch(() => false))) return { ...shown, frame };
+          },
+          summary: document.querySelector("pre")?.textContent ?? document.body.innerText,
+          buttons: [...document.querySelectorAll("button")].map((b) => b.textContent.trim()),
+        };
+      }, title);
+      if (shown && (!plot || shown.plot?.width > 0)) return { ...shown, frame };
     }
     await sleep(250);
   }
-  throw new Error(`no webview with a plot appeared in ${(3 * TIMEOUT) / 1000} s`);
+  throw new Error(`no panel "${title}: …"${plot ? " with a plot" : ""} appeared in ${(3 * TIMEOUT) / 1000} s`);
+}
+
+/** Marks every page shown now, so that `panel` waits for a new one. */
+async function mark() {
+  await Promise.all(page.frames().map((frame) => inFrame(frame, () => (window.dcmlBefore = true))));
+}
+
+/** Runs "DCML: <title>" from the palette on the active editor and returns the panel it shows. */
+async function motion(title, plot) {
+  if (!(await hasCommand(`DCML: ${title}`))) throw new Error(`the palette has no "DCML: ${title}"`);
+  await mark();
+  await palette(`DCML: ${title}`, true);
+  // A picker (a model, a scenario) when there is a choice: take the first.
+  await sleep(1500);
+  const picker = await page.evaluate(() => {
+    const input = document.querySelector(".quick-input-widget .quick-input-box input");
+    return Boolean(input?.offsetParent) && input.placeholder;
+  });
+  if (picker) await press("Enter");
+  const shown = await panel(title, plot);
+  const tabs = await page.$$eval(".tabs-container .tab", (tabs) => tabs.map((tab) => tab.getAttribute("aria-label")));
+  return { ...shown, picker, tabs };
+}
+
+/** Opens a workspace file with Quick Open (Ctrl+P) and waits for its editor. */
+async function openFile(name) {
+  await press("Control", "p");
+  await quickInput(name, name);
+  await press("Enter");
+  await quickInputClosed();
+  await until(
+    (name) => document.querySelector(".tabs-container .tab.active")?.getAttribute("aria-label")?.includes(name),
+    `an editor tab for ${name}`,
+    name,
+  );
+  await page.waitForSelector(".editor-group-container.active .monaco-editor .view-line", { timeout: TIMEOUT });
 }
 
 const browser = await puppeteer.launch({
@@ -210,16 +262,7 @@ try {
   });
 
   await step("open", async () => {
-    await press("Control", "p");
-    await quickInput(opts.file, opts.file);
-    await press("Enter");
-    await quickInputClosed();
-    await until(
-      (name) => document.querySelector(".tabs-container .tab.active")?.getAttribute("aria-label")?.includes(name),
-      `an editor tab for ${opts.file}`,
-      opts.file,
-    );
-    await page.waitForSelector(".editor-group-container.active .monaco-editor .view-line", { timeout: TIMEOUT });
+    await openFile(opts.file);
     // The language mode in the status bar: the extension's `dcml` language is known to VS Code.
     const mode = await until(
       () => document.querySelector("#status\\.editor\\.mode")?.textContent?.trim(),
@@ -347,32 +390,35 @@ try {
     return { picked, message };
   });
 
+  const plain = ({ frame, ...shown }) => shown;
+  if (opts.analyze) {
+    await step("analyze", async () => plain(await motion("Analyze", false)));
+  }
+
+  if (opts.plan) {
+    await step("plan", async () => {
+      await openFile(opts.plan);
+      return plain(await motion("Plan", true));
+    });
+    await openFile(opts.file);
+  }
+
   if (opts.simulate) {
     await step("simulate", async () => {
-      if (!(await hasCommand("DCML: Simulate"))) throw new Error('the palette has no "DCML: Simulate"');
-      await palette("DCML: Simulate", true);
-      // Simulate may ask for a scenario when there are several: take the first.
-      await sleep(1500);
-      const picker = await page.evaluate(() => {
-        const input = document.querySelector(".quick-input-widget .quick-input-box input");
-        return Boolean(input?.offsetParent) && input.placeholder;
-      });
-      if (picker) await press("Enter");
-      const first = await panel();
+      const first = await motion("Simulate", true);
       // "Simulate again" runs it again in the same panel: a new page in the same tab.
       const again = first.buttons.find((label) => / again$/.test(label));
       let rerun = null;
       if (again) {
-        await first.frame.evaluate(() => {
-          window.dcmlBefore = true;
-          [...document.querySelectorAll("button")].find((b) => / again$/.test(b.textContent.trim())).click();
-        });
-        rerun = await panel((frame) => frame.evaluate(() => !window.dcmlBefore));
+        await mark();
+        await first.frame.evaluate(() =>
+          [...document.querySelectorAll("button")].find((b) => / again$/.test(b.textContent.trim())).click(),
+        );
+        rerun = plain(await panel("Simulate", true));
       }
-      await sleep(500); // let the plot paint before the screenshot
       const tabs = await page.$$eval(".tabs-container .tab", (tabs) => tabs.map((tab) => tab.getAttribute("aria-label")));
-      const { frame, ...plot } = first;
-      return { picker, ...plot, again, rerun: rerun && { summary: rerun.summary }, tabs };
+      await sleep(500); // let the plot paint before the screenshot
+      return { ...plain(first), again, rerun, tabs };
     });
   }
 
