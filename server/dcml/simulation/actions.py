@@ -153,7 +153,7 @@ class Actions:
         """Every action of `segment` at time t in raw state y: the constants, then each stage of
         expressions, a stage that reads the state seeing `project(y, u)` with the actions known so
         far (NaN where one is still to come: no expression of the stage reads those)."""
-        u = list(self._constants[segment])
+        u = list(self.constant_rows[segment])
         functions = self._evaluators[segment]
         for needs_state, indices in self.segments[segment].stages:
             state = project(y, u) if needs_state else y
@@ -162,12 +162,13 @@ class Actions:
         return u
 
     @cached_property
-    def _constants(self) -> tuple[tuple[float, ...], ...]:
+    def constant_rows(self) -> tuple[tuple[float, ...], ...]:
+        """Each segment's values, NaN where an action is an expression (the native engine's table)."""
         return tuple(tuple(v if isinstance(v, float) else math.nan for v in s.values) for s in self.segments)
 
     def constants(self) -> list[list[float]]:
-        """Each segment's values, NaN where an action is an expression (the native engine's table)."""
-        return [list(row) for row in self._constants]
+        """`constant_rows` as lists."""
+        return [list(row) for row in self.constant_rows]
 
     def c_source(self) -> str:
         """`dcml_actions(seg, t, y, p, u)`: writes each expression action of segment `seg` into u,

@@ -55,7 +55,8 @@ class ModelCache:
         self.config_names: tuple[str, ...] = tuple(c.name for c in configs)
         self.action_names: tuple[str, ...] = tuple(a.name for a in model.actions)
         self.algebraic: tuple[int, ...] = tuple(i for i, c in enumerate(configs) if model.is_algebraic(c.name))
-        algebraic = set(self.algebraic)
+        algebraic = self.algebraic_set = frozenset(self.algebraic)
+        self.config_index: dict[str, int] = {name: i for i, name in enumerate(self.config_names)}
         #: The integrated configurations (the others are computed by `project`).
         self.differential: tuple[int, ...] = tuple(i for i in range(len(configs)) if i not in algebraic)
         #: Whether `project` changes anything: an algebraic configuration or a periodic one.
@@ -102,6 +103,17 @@ class ModelCache:
             with self._lock:
                 self._actions.put(key, value)
         return value
+
+    def bind(self, model: Model, params: Any, spec: Any) -> tuple[Any, Any]:
+        """(`numeric(model, params)`, `actions(model, spec)`) with one look-up when both are known."""
+        key = (_key(params), _key(spec))
+        if NO_KEY in key:
+            return self.numeric(model, params), self.actions(model, spec)
+        with self._lock:
+            found = self._bound.get(key)
+        if found is None:
+            found = self.bound(key, lambda: (self.numeric(model, params), self.actions(model, spec)))
+        return found
 
     def bound(self, key: Hashable, make: Callable[[], Any]) -> Any:
         """A value derived from inputs that `key` identifies (e.g. the native engine's arrays for
@@ -158,6 +170,19 @@ def _key(value: Any) -> Hashable:
     """A hashable stand-in for parameters or an action specification, equal only for inputs that
     give the same result (so a value's type is part of it: True is not 1); NO_KEY when there is
     none (the caller then computes without keeping the result)."""
+    if value.__class__ is dict:  # the common case (names to numbers or text), without the recursion
+        parts = []
+        for name, item in value.items():
+            kind = item.__class__
+            if (kind is float and item == item and item != 0.0) or kind is int or kind is str:
+                parts.append((name, kind, item))
+            else:
+                return _key_of_any(value)
+        return ("dict", tuple(parts))
+    return _key_of_any(value)
+
+
+def _key_of_any(value: Any) -> Hashable:
     if value is None or isinstance(value, str):
         return (type(value), value)
     if isinstance(value, float):

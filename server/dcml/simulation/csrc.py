@@ -3,13 +3,12 @@
 `source(prefix, n, m, differential, actions_c)` is one translation unit that includes the model's
 generated header and defines:
 
-* `dcml_simulate`: the whole simulation in one call — Dormand–Prince 5(4) with exactly SciPy
+* `dcml_simulate`: the whole simulation in one call — the start projected, Dormand–Prince 5(4) with exactly SciPy
   RK45's step control (initial step selection, safety 0.9, factors 0.2…10, error exponent -1/5,
   RMS error norm, minimum step 10 ulp, restart at every switch), or fixed-step RK4; only the
   differential configurations are integrated; steps land exactly on each requested output time
-  (the step size reached is carried on); f not finite stops the run with the time, state and actions.
-* `dcml_report`: a trajectory's outputs as `simulate` reports them — each row's actions (its
-  segment's constants and expressions) and the row projected with them.
+  (the step size reached is carried on); f not finite stops the run with the time, state and actions;
+  the outputs come back as `simulate` reports them (each with its actions, projected with them).
 * `dcml_project_rows` and `dcml_step_rows`: N states projected, and moved in place through steps
   of RK4 or Euler on every configuration, projecting after each step (the batch kernel of
   `propagate`, called once or in chunks: the same operations either way).
@@ -88,10 +87,10 @@ static int eval_f(ctx_t *c, double t, const double *z, double *dz)
     dcml_actions(c->seg, t, c->y, c->p, c->u);
     RHS(c->y, c->u, c->p, c->f);
     c->nfev++;
-    int ok = 1;
-    for (int i = 0; i < NX; i++) ok &= isfinite(c->f[i]) ? 1 : 0;
-    for (int k = 0; k < NU_; k++) ok &= isfinite(c->u[k]) ? 1 : 0;
-    if (!ok) {
+    double nan_if_bad = 0.0; /* x - x is 0 for a finite x, NaN for inf or NaN */
+    for (int i = 0; i < NX; i++) nan_if_bad += c->f[i] - c->f[i];
+    for (int k = 0; k < NU_; k++) nan_if_bad += c->u[k] - c->u[k];
+    if (nan_if_bad != 0.0) {
         c->bad = 1;
         c->bad_t = t;
         return -1;
@@ -155,7 +154,7 @@ static double initial_step(ctx_t *c, double t0, const double *y0, const double *
     return fmin(fmin(100 * h0, h1), interval);
 }
 
-enum { OK = 0, NONFINITE = 1, TOO_SMALL = 2, NO_MEMORY = 3 };
+enum { OK = 0, NONFINITE = 1, TOO_SMALL = 2, NO_MEMORY = 3, SINGULAR = 4 };
 
 /* One accepted step from t towards bound (scipy's RK45._step_impl); z and f updated in place. */
 static int dopri_step(ctx_t *c, double *t, double *z, double *f, double *h_abs, double bound, double rtol,
@@ -221,18 +220,55 @@ static int rk4_step(ctx_t *c, double t, double *z, double h)
 
 void dcml_free(void *ptr) { free(ptr); }
 
-/* pieces: [start, end) of each stretch of one action segment (seg: its row of useg).
-   req: the requested output times (sorted), or nreq = 0 for every step. method 0: RK45, 1: RK4 (step hfix).
-   Outputs (t, every configuration) start with t = 0; *t_out and *y_out are to be freed with dcml_free.
-   fail (on error): t, then the state (NX) and the actions (NU) f was evaluated at. */
-int dcml_simulate(const double *p, const double *y0, int npieces, const double *piece_start,
-                  const double *piece_end, const int *piece_seg, const double *useg, int method, double rtol,
-                  double atol, double hfix, int nreq, const double *req, double **t_out, double **y_out,
-                  long *n_out, long *stats, double *fail)
+/* The actions of segment seg at time t in state y (raw), into u. */
+static void actions_at(int seg, double t, const double *y, const double *p, const double *useg, double *u)
+{
+    for (int k = 0; k < NU_; k++) u[k] = useg[(long)seg * NU_ + k];
+    dcml_actions(seg, t, y, p, u);
+}
+
+/* Every output as `simulate` reports it: row r's actions (the segment holding at t[r]: the first whose
+   `until` is later, else the last) into U, and the row projected with them (when project). */
+static void report(const double *p, long rows, const double *t, double *Y, const double *useg, int nseg,
+                   const double *until, int project, double *U)
+{
+    int seg = 0;
+    for (long r = 0; r < rows; r++) {
+        while (seg < nseg - 1 && t[r] >= until[seg]) seg++;
+        double u[NU];
+        actions_at(seg, t[r], Y + r * NX, p, useg, u);
+        if (project) PROJECT(Y + r * NX, u, p);
+        for (int k = 0; k < NU_; k++) U[r * NU_ + k] = u[k];
+    }
+}
+
+/* y0: every configuration at t = 0; with project & 1 the algebraic ones are computed here (y0 is
+   projected in place with the actions at t = 0), with project & 2 the outputs are projected.
+   pieces: [start, end) of each stretch of one action segment (seg: its row of useg, constants with
+   NaN where an expression sets one); until: each of the nseg segments' end. req: the requested
+   output times (sorted), or nreq = 0 for every step. method 0: RK45, 1: RK4 (step hfix).
+   *block (to free with dcml_free): the outputs, from t = 0, as one array of counts[0] times, then
+   the states (counts[0] x NX; projected, when OK), then the actions (counts[0] x NU_); counts[1],
+   counts[2]: accepted steps, evaluations of f. fail (on error): t, then the state (NX) and the
+   actions (NU) f was evaluated at. Returns OK, NONFINITE (f or an action not finite; at t = 0: a
+   singular start), TOO_SMALL, NO_MEMORY, or SINGULAR (the projected start is not finite: nothing
+   integrated). */
+int dcml_simulate(const double *p, double *y0, int npieces, const double *piece_start, const double *piece_end,
+                  const int *piece_seg, const double *useg, int nseg, const double *until, int project, int method,
+                  double rtol, double atol, double hfix, int nreq, const double *req, double **block,
+                  long *counts, double *fail)
 {
     ctx_t c;
     memset(&c, 0, sizeof c);
     c.p = p;
+    *block = NULL;
+    counts[0] = counts[1] = counts[2] = 0;
+    if ((project & 1) && npieces > 0) {
+        actions_at(piece_seg[0], 0.0, y0, p, useg, c.u);
+        PROJECT(y0, c.u, p);
+        for (int i = 0; i < NX; i++)
+            if (!isfinite(y0[i])) return SINGULAR;
+    }
     memcpy(c.y, y0, sizeof c.y);
     double z[ND], f[ND];
     for (int i = 0; i < ND_; i++) z[i] = y0[DIFF[i]];
@@ -295,11 +331,26 @@ int dcml_simulate(const double *p, const double *y0, int npieces, const double *
         memcpy(fail + 1, c.y, NX * sizeof(double));
         for (int j = 0; j < NU_; j++) fail[1 + NX + j] = c.u[j];
     }
-    *t_out = out.t;
-    *y_out = out.y;
-    *n_out = out.n;
-    stats[0] = steps;
-    stats[1] = c.nfev;
+    counts[1] = steps;
+    counts[2] = c.nfev;
+    if (status == NO_MEMORY) {
+        free(out.t);
+        free(out.y);
+        return status;
+    }
+    double *all = (double *)malloc((size_t)out.n * (1 + NX + NU_) * sizeof(double) + sizeof(double));
+    if (!all) {
+        free(out.t);
+        free(out.y);
+        return NO_MEMORY;
+    }
+    memcpy(all, out.t, (size_t)out.n * sizeof(double));
+    memcpy(all + out.n, out.y, (size_t)out.n * NX * sizeof(double));
+    free(out.t);
+    free(out.y);
+    if (status == OK) report(p, out.n, all, all + out.n, useg, nseg, until, project & 2, all + out.n * (1 + NX));
+    *block = all;
+    counts[0] = out.n;
     return status;
 }
 
@@ -320,21 +371,6 @@ static void advance(double *x, const double *u, const double *p, double dt, int 
         for (int j = 0; j < NX; j++) x[j] += (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
     }
     PROJECT(x, u, p);
-}
-
-/* Rows of Y (n_rows, NX) at times t, in place: each projected with its actions, written to U
-   (n_rows, NU_): segment seg[r]'s constants (useg) and its expressions. project 0: Y kept as is. */
-void dcml_report(const double *p, long n_rows, const double *t, double *Y, const int *seg, const double *useg,
-                 int project, double *U)
-{
-    for (long r = 0; r < n_rows; r++) {
-        double u[NU];
-        double *y = Y + r * NX;
-        for (int k = 0; k < NU_; k++) u[k] = useg[(long)seg[r] * NU_ + k];
-        dcml_actions(seg[r], t[r], y, p, u);
-        if (project) PROJECT(y, u, p);
-        for (int k = 0; k < NU_; k++) U[r * NU_ + k] = u[k];
-    }
 }
 
 /* X (n_states, NX) projected in place, state i with the actions at U + i * u_state. */

@@ -45,17 +45,19 @@ def simulate(
         raise SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
     with np.errstate(all="ignore"):  # bad values are found and reported, not warned about
         problem = build(model, x0, actions, t_end, params=params, method=method, rtol=rtol, atol=atol, outputs=outputs)
-        _check_start(problem)
         chosen, note, lib = _choose(problem, engine)
+        if chosen != "native" or problem.gives_algebraic:  # else the native engine computes the start
+            problem = problem.start()
+        if chosen != "native":  # the native engine checks f at the start as its first evaluation
+            _check_rates(problem)
         started = time.perf_counter()
         raw = _run(problem, chosen, lib)
         wall = time.perf_counter() - started
-        return _trajectory(problem, raw, chosen, note, wall, lib)
+        return _trajectory(problem, raw, chosen, note, wall)
 
 
-def _check_start(problem: Problem) -> None:
+def _check_rates(problem: Problem) -> None:
     """f must be finite at the initial state (e.g. BART with both units at one point is singular)."""
-    from .diagnose import bad_value
     from .problem import actions_at
 
     scalar = problem.scalar()
@@ -63,10 +65,17 @@ def _check_start(problem: Problem) -> None:
     u = actions_at(problem, 0.0, y0, scalar)
     isfinite = math.isfinite
     if not (all(isfinite(v) for v in scalar.f(y0, u)) and all(isfinite(v) for v in u)):
-        error = bad_value(problem, "the initial state", 0.0, problem.y0, "nonfinite", u=u)
-        error.message = "the initial state is singular: " + error.message.split(": ", 1)[1]
-        error.args = (error.message,)
-        raise error
+        raise singular_start(problem, problem.y0, u)
+
+
+def singular_start(problem: Problem, y0, u) -> SimulationError:
+    """The error for a start where f (or an action) is not finite."""
+    from .diagnose import bad_value
+
+    error = bad_value(problem, "the initial state", 0.0, y0, "nonfinite", u=u)
+    error.message = "the initial state is singular: " + error.message.split(": ", 1)[1]
+    error.args = (error.message,)
+    return error
 
 
 def _choose(problem: Problem, engine: str) -> tuple[str, str | None, Any]:
@@ -83,10 +92,11 @@ def _choose(problem: Problem, engine: str) -> tuple[str, str | None, Any]:
         )
     from . import native
 
-    why = native.unavailable()
+    command = native.compiler()
+    why = native.unavailable(command)
     if why is None:
         try:
-            lib = native.prepare(problem)
+            lib = native.prepare(problem, command)
         except native.BuildError as error:
             why = str(error)
         else:
@@ -110,26 +120,24 @@ def _run(problem: Problem, engine: str, lib: Any) -> RawRun:
     return run(problem)
 
 
-def _trajectory(problem: Problem, raw: RawRun, engine: str, note: str | None, wall: float, lib: Any) -> Trajectory:
-    """Every configuration (algebraic ones from `project`) and the actions at each output."""
+def _trajectory(problem: Problem, raw: RawRun, engine: str, note: str | None, wall: float) -> Trajectory:
+    """Every configuration (algebraic ones from `project`) and the actions at each output (the
+    native engine's outputs come so already)."""
     import numpy as np
 
-    t, y = raw.t, raw.y
+    t, y, u = raw.t, raw.y, raw.u
     if not problem.with_start:
         t, y = t[1:], y[1:]
-    t, y = np.ascontiguousarray(t), np.ascontiguousarray(y)
-    acts = problem.actions
-    segments = acts.segments
-    if len(segments) == 1:
-        segment_of = np.zeros(len(t), dtype=np.intc)
-    else:
-        segment_of = np.searchsorted([s.until for s in segments], t, side="right").astype(np.intc)
-        np.minimum(segment_of, len(segments) - 1, out=segment_of)
-    if engine == "native":
-        from . import native
-
-        u = native.report(problem, lib, t, y, segment_of)  # y projected in place
-    else:
+        u = None if u is None else u[1:]
+    if u is None:
+        t, y = np.ascontiguousarray(t), np.ascontiguousarray(y)
+        acts = problem.actions
+        segments = acts.segments
+        if len(segments) == 1:
+            segment_of = np.zeros(len(t), dtype=np.intc)
+        else:
+            segment_of = np.searchsorted([s.until for s in segments], t, side="right")
+            np.minimum(segment_of, len(segments) - 1, out=segment_of)
         u = _actions(problem, t, y, segment_of)
         if problem.cache.projects and len(t):
             y = problem.numeric.project(y, u)
@@ -138,7 +146,7 @@ def _trajectory(problem: Problem, raw: RawRun, engine: str, note: str | None, wa
         y=y,
         u=u,
         config_names=problem.config_names,
-        action_names=acts.names,
+        action_names=problem.actions.names,
         engine=engine,
         method=problem.method,
         steps=raw.steps,

@@ -34,8 +34,8 @@ from ..language.tablecache import cache_root, open_private, private_folder
 from . import cache
 from .errors import SimulationError
 
-FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")
-_STATUS_NONFINITE, _STATUS_TOO_SMALL, _STATUS_NO_MEMORY = 1, 2, 3
+FLAGS = ("-O3", "-shared", "-fPIC", "-ffp-contract=off")  # IEEE arithmetic kept: no fused or reordered operations
+_STATUS_NONFINITE, _STATUS_TOO_SMALL, _STATUS_NO_MEMORY, _STATUS_SINGULAR = 1, 2, 3, 4
 
 
 class BuildError(Exception):
@@ -58,10 +58,10 @@ def compiler() -> list[str] | None:
 _PROBES: dict[tuple[str, ...], str | None] = {}
 
 
-def unavailable() -> str | None:
-    """None when a C compiler works here, else why not (one line). A tiny probe is compiled once per
-    process and compiler."""
-    command = compiler()
+def unavailable(command: list[str] | None = None) -> str | None:
+    """None when a C compiler works here (`command`, default `compiler()`), else why not (one line).
+    A tiny probe is compiled once per process and compiler."""
+    command = command or compiler()
     if command is None:
         wanted = os.environ.get("CC") or "cc"
         return f"no C compiler: `{wanted}` is not on PATH (set CC to a C compiler)"
@@ -121,10 +121,11 @@ _LOADED: dict[str, Library] = {}
 _LOAD_LOCK = threading.Lock()
 
 
-def library(model: Model, differential: tuple[int, ...], actions_c: str) -> Library:
-    """The compiled library (from this process, the cache, or built now); BuildError if it cannot be.
-    The model's simulation cache keeps the hash of its sources, so a warm call hashes nothing."""
-    command = compiler()
+def library(model: Model, differential: tuple[int, ...], actions_c: str, command: list[str] | None = None) -> Library:
+    """The compiled library (from this process, the cache, or built now) for the compiler `command`
+    (default `compiler()`); BuildError if it cannot be. The model's simulation cache keeps the hash
+    of its sources, so a warm call hashes nothing."""
+    command = command or compiler()
     if command is None:
         raise BuildError(unavailable() or "no C compiler")
     models = cache.of(model)
@@ -233,10 +234,8 @@ def _declare(handle: ctypes.CDLL) -> None:
     d, i, long_, void = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.c_void_p
     handle.dcml_simulate.restype = i
     handle.dcml_simulate.argtypes = [
-        void, void, i, void, void, void, void, i, d, d, d, i, void, P(void), P(void), P(long_), void, void,
+        void, void, i, void, void, void, void, i, void, i, i, d, d, d, i, void, P(void), void, void,
     ]  # fmt: skip
-    handle.dcml_report.restype = None
-    handle.dcml_report.argtypes = [void, long_, void, void, void, void, i, void]
     handle.dcml_project_rows.restype = None
     handle.dcml_project_rows.argtypes = [void, long_, void, void, long_]
     handle.dcml_step_rows.restype = None
@@ -256,37 +255,39 @@ def _doubles(values) -> ctypes.Array:
 # -- simulate -----------------------------------------------------------------------------------------
 
 
-def prepare(problem) -> Library:
+def prepare(problem, command: list[str] | None = None) -> Library:
     """The library for this problem's model and action expressions; BuildError if none can be had."""
-    return library(problem.model, problem.differential, problem.actions.c_source())
+    return library(problem.model, problem.differential, problem.actions.c_source(), command)
 
 
 @dataclass(frozen=True, eq=False)
 class _Inputs:
-    """What the native calls take for one set of parameters and actions, as C arrays (made once)."""
+    """What `dcml_simulate` takes for one set of parameters and actions, as C arrays (made once)."""
 
     params: ctypes.Array
     useg: ctypes.Array  # each segment's constant actions, NaN where an expression sets one
-    expressions: bool
+    until: ctypes.Array  # each segment's end
+    segments: int
 
 
 def _inputs(problem) -> _Inputs:
     acts, params = problem.actions, problem.numeric.params
-    key = ("native", params, acts.c_source(), tuple(map(tuple, acts.constants())))
+    constants = acts.constant_rows
 
     def make() -> _Inputs:
-        useg = [v for row in acts.constants() for v in row]
-        return _Inputs(_doubles(params), _doubles(useg), any(not s.constant for s in acts.segments))
+        until = [s.until for s in acts.segments]
+        return _Inputs(_doubles(params), _doubles(v for row in constants for v in row), _doubles(until), len(until))
 
-    return problem.cache.bound(key, make)
+    return problem.cache.bound(("native", params, acts.c_source(), constants), make)
 
 
 def run(problem, lib: Library | None = None):
-    """The whole simulation in one call of `dcml_simulate` (see `csrc`)."""
+    """The whole simulation in one call of `dcml_simulate` (see `csrc`): the start computed (unless
+    `problem.started`), integrated, and the outputs projected with their actions."""
     import numpy as np
 
     from .diagnose import bad_value
-    from .problem import RawRun
+    from .problem import RawRun, check_start
 
     if lib is None:
         try:
@@ -294,66 +295,56 @@ def run(problem, lib: Library | None = None):
         except BuildError as error:
             raise SimulationError(f"the native engine is unavailable: {error}; use engine='scipy'") from None
     inputs = _inputs(problem)
+    n, m = lib.n, lib.m
     pieces = problem.actions.switches(0.0, problem.t_end)
     count = len(pieces)
-    start = (ctypes.c_double * count)(*[p[0] for p in pieces])
-    end = (ctypes.c_double * count)(*[p[1] for p in pieces])
+    # one array: the pieces' starts and ends, the start state (projected in place), the failure record
+    values = (ctypes.c_double * (2 * count + n + 1 + n + m))(
+        *[p[0] for p in pieces], *[p[1] for p in pieces], *problem.y0.tolist()
+    )
+    base = ctypes.addressof(values)
+    y0_at, fail_at = base + 16 * count, base + 8 * (2 * count + n)
     seg = (ctypes.c_int * count)(*[p[2] for p in pieces])
-    y0 = _doubles(problem.y0.tolist())
     times = problem.times
     nreq = 0 if times is None else len(times)
-    req = times.ctypes.data if nreq else None
-    t_out, y_out, n_out = ctypes.c_void_p(), ctypes.c_void_p(), ctypes.c_long(0)
-    stats = (ctypes.c_long * 2)()
-    fail = (ctypes.c_double * (1 + lib.n + lib.m))()
+    block, counts = ctypes.c_void_p(), (ctypes.c_long * 3)()
+    project = problem.cache.projects
     status = lib.handle.dcml_simulate(
-        inputs.params, y0, count, start, end, seg, inputs.useg, 1 if problem.method == "RK4" else 0,
-        problem.rtol, problem.atol, problem.step or 0.0, nreq, req,
-        ctypes.byref(t_out), ctypes.byref(y_out), ctypes.byref(n_out), stats, fail,
+        inputs.params, y0_at, count, base, base + 8 * count, seg, inputs.useg, inputs.segments, inputs.until,
+        int(project and not problem.started) | (2 if project else 0), 1 if problem.method == "RK4" else 0,
+        problem.rtol, problem.atol, problem.step or 0.0, nreq, times.ctypes.data if nreq else None,
+        ctypes.byref(block), counts, fail_at,
     )  # fmt: skip
+    if status == _STATUS_SINGULAR:
+        check_start(problem, values[2 * count : 2 * count + n])  # raises: the start is not finite
+    rows = counts[0]
     try:
-        rows = n_out.value
-        t = _copy(t_out.value, rows, (rows,))
-        y = _copy(y_out.value, rows * lib.n, (rows, lib.n))
+        if block.value and rows:
+            data = np.frombuffer((ctypes.c_double * (rows * (1 + n + m))).from_address(block.value), dtype=float)
+            data = data.copy()
+        else:
+            data = np.zeros(0)
     finally:
-        lib.handle.dcml_free(t_out)
-        lib.handle.dcml_free(y_out)
+        lib.handle.dcml_free(block)
+    t = data[:rows]
+    y = data[rows : rows * (1 + n)].reshape(rows, n)
+    u = data[rows * (1 + n) :].reshape(rows, m)
     if status == _STATUS_NO_MEMORY:
         raise SimulationError("native: out of memory for the outputs; ask for fewer (an output step)")
     if status in (_STATUS_NONFINITE, _STATUS_TOO_SMALL):
-        state = np.array(fail[1 : 1 + lib.n])
+        fail = values[2 * count + n :]
+        state = np.array(fail[1 : 1 + n])
         if status == _STATUS_NONFINITE:
-            raise bad_value(problem, "native", float(fail[0]), state, "nonfinite", u=list(fail[1 + lib.n :]))
+            if fail[0] == 0.0:  # the first evaluation of f
+                from .engine import singular_start
+
+                raise singular_start(problem, state, list(fail[1 + n :]))
+            raise bad_value(problem, "native", float(fail[0]), state, "nonfinite", u=list(fail[1 + n :]))
         t_fail = float(t[-1]) if len(t) else 0.0
         raise bad_value(problem, "native", t_fail, y[-1] if len(y) else state, "required step size is too small")
-    return RawRun(t, y, int(stats[0]), int(stats[1]))
-
-
-def _copy(address: int | None, count: int, shape: tuple[int, ...]):
-    """A NumPy copy of `count` doubles that C allocated at `address`."""
-    import numpy as np
-
-    if not count or not address:
-        return np.zeros(shape)
-    return np.frombuffer((ctypes.c_double * count).from_address(address), dtype=float).reshape(shape).copy()
-
-
-def report(problem, lib: Library, t, y, segment_of):
-    """The actions at each output (t, raw states y: rows of every configuration), and y projected
-    with them in place, in one call of `dcml_report`; the actions are returned."""
-    import numpy as np
-
-    inputs = _inputs(problem)
-    rows, m = len(t), lib.m
-    if not inputs.expressions and not (problem.cache.projects and rows):  # each row's segment's constants
-        table = np.asarray(problem.actions.constants(), dtype=float).reshape(-1, m)
-        return np.repeat(table[:1], rows, axis=0) if len(table) == 1 else table[segment_of]
-    u = np.empty((rows, m))
-    lib.handle.dcml_report(
-        inputs.params, rows, t.ctypes.data, y.ctypes.data, segment_of.ctypes.data, inputs.useg,
-        int(problem.cache.projects), u.ctypes.data if m else None,
-    )  # fmt: skip
-    return u
+    if not problem.started:
+        check_start(problem, y[0])  # the algebraic values x0 gave are checked before (problem.start)
+    return RawRun(t, y, counts[1], counts[2], u)
 
 
 # -- propagate ------------------------------------------------------------------------------------------

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from ..language import facts
@@ -22,12 +22,14 @@ METHODS = (*SCIPY_METHODS, "RK4")
 IMPLICIT = ("LSODA", "Radau", "BDF")
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Problem:
     model: Model
     numeric: Any  # dcml.numeric.NumericModel
     actions: Actions
-    y0: Any  # (n,) every configuration, consistent
+    #: (n,) every configuration at t = 0: consistent (algebraic ones computed, periodic ones wrapped)
+    #: when `started`; before, the differential ones as given and zeros (see `start`).
+    y0: Any
     t_end: float
     #: Requested output times in (0, t_end] (sorted); None: every step the solver takes.
     times: Any
@@ -40,6 +42,29 @@ class Problem:
     step: float | None
     #: The model's simulation cache (names, differential configurations, libraries).
     cache: ModelCache
+    #: The configurations x0 gave by name (algebraic ones among them must agree with their equations).
+    given: Mapping[str, float]
+    #: Whether y0 is consistent (`start` done); the native engine computes it in C otherwise.
+    started: bool = False
+
+    @property
+    def gives_algebraic(self) -> bool:
+        return len(self.given) > len(self.cache.differential)
+
+    def start(self) -> Problem:
+        """This problem with y0 consistent and checked (SimulationError for a given algebraic value
+        that disagrees, or one that cannot be computed)."""
+        if self.started:
+            return self
+        scalar = self.scalar()
+        y = self.y0.tolist()
+        acts = self.actions
+        u0 = acts.values(acts.segment_at(0.0), 0.0, y, self.numeric.params, scalar.project)
+        projected = scalar.project(y, u0) if self.cache.projects else y
+        check_start(self, projected)
+        import numpy as np
+
+        return replace(self, y0=np.array(projected, dtype=float), started=True)
 
     @property
     def config_names(self) -> tuple[str, ...]:
@@ -77,12 +102,11 @@ class Scalar:
 def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | None):
     """`dcml.numeric.compile` (kept per model and parameters) with its ValueError (a missing or
     unknown parameter) as SimulationError."""
-    if not isinstance(model, Model):
-        raise SimulationError(f"expected a checked model (dcml.load(path).model(name)), got {type(model).__name__}")
+    cache = _cache_of(model)
     try:
-        return of(model).numeric(model, params)
+        return cache.numeric(model, params)
     except ValueError as error:
-        raise SimulationError(f"{error}: give it with params={{name: value}} (or -p NAME=VALUE)") from None
+        raise _parameter_error(error) from None
 
 
 def build(
@@ -97,9 +121,8 @@ def build(
     atol: float,
     outputs: float | Sequence[float] | None,
 ) -> Problem:
-    numeric = numeric_model(model, params)
+    numeric, acts = _bind(model, params, actions)
     cache = of(model)
-    acts = cache.actions(model, actions)
     t_end = _positive(t_end, "t_end")
     if not (isinstance(rtol, int | float) and 0 < rtol < 1):
         raise SimulationError(f"rtol={rtol!r} is out of range: give a relative tolerance in (0, 1), e.g. 1e-8")
@@ -117,8 +140,30 @@ def build(
         if not isinstance(outputs, int | float):
             raise SimulationError("RK4 takes a fixed step: give the output step as a number (outputs=0.01, --dt 0.01)")
         step = float(outputs)
-    y0 = _initial_state(model, numeric, x0, acts, cache)
-    return Problem(model, numeric, acts, y0, t_end, times, with_start, method, float(rtol), float(atol), step, cache)
+    y0, given = _raw_start(model, x0, cache)
+    return Problem(
+        model, numeric, acts, y0, t_end, times, with_start, method, float(rtol), float(atol), step, cache, given
+    )
+
+
+def _bind(model: Model, params, actions):
+    """(the compiled model, the checked actions), kept per model, parameters and actions."""
+    cache = _cache_of(model)
+    try:
+        return cache.bind(model, params, actions)
+    except ValueError as error:
+        raise _parameter_error(error) from None
+
+
+def _cache_of(model: Model) -> ModelCache:
+    if not isinstance(model, Model):
+        raise SimulationError(f"expected a checked model (dcml.load(path).model(name)), got {type(model).__name__}")
+    return of(model)
+
+
+def _parameter_error(error: ValueError) -> SimulationError:
+    """`dcml.numeric.compile`'s ValueError (a missing or unknown parameter) as SimulationError."""
+    return SimulationError(f"{error}: give it with params={{name: value}} (or -p NAME=VALUE)")
 
 
 def _positive(value: object, name: str) -> float:
@@ -158,27 +203,24 @@ def _outputs(outputs: float | Sequence[float] | None, t_end: float):
     return times[times > 0], with_start, None
 
 
-def _initial_state(model: Model, numeric, x0, acts: Actions, cache: ModelCache):
-    """Every configuration at t = 0: the differential ones as given, the algebraic ones computed
-    with the actions at t = 0 (and checked against any given), periodic ones wrapped."""
+def _raw_start(model: Model, x0, cache: ModelCache):
+    """(y: the differential configurations as given, zeros for the algebraic ones; the values
+    given, by name), or SimulationError naming what is missing or unknown."""
     import numpy as np
 
     names = cache.config_names
-    algebraic = set(cache.algebraic)
     differential = [names[i] for i in cache.differential]
-    given: dict[str, float] = {}
     if isinstance(x0, Mapping):
+        given: dict[str, float] = {}
+        known = cache.config_index
         for name, value in x0.items():
-            if name not in names:
+            if name not in known:
                 hint = closest(str(name), names)
                 raise SimulationError(
                     f"x0: model `{model.name}` has no configuration `{name}`"
                     f"{f' (did you mean `{hint}`?)' if hint else ''}; its configurations: {', '.join(names)}"
                 )
             given[name] = _finite(value, f"x0: `{name}`")
-        missing = [n for n in differential if n not in given]
-        if missing:
-            raise SimulationError(f"x0: give a value for {', '.join(f'`{n}`' for n in missing)}")
     else:
         values = list(x0)
         if len(values) != len(differential):
@@ -187,42 +229,51 @@ def _initial_state(model: Model, numeric, x0, acts: Actions, cache: ModelCache):
                 f" configurations ({', '.join(differential)}): give them in that order, or by name"
             )
         given = {n: _finite(v, f"x0: `{n}`") for n, v in zip(differential, values, strict=True)}
-    y = [0.0 if i in algebraic else given[name] for i, name in enumerate(names)]
-    scalar = Scalar(model, numeric)
-    u0 = acts.values(acts.segment_at(0.0), 0.0, y, numeric.params, scalar.project)
-    projected = scalar.project(y, u0) if cache.projects else y
-    if len(given) > len(differential):
+    try:
+        y = np.array([0.0 if i in cache.algebraic_set else given[name] for i, name in enumerate(names)])
+    except KeyError:
+        missing = [n for n in differential if n not in given]
+        raise SimulationError(f"x0: give a value for {', '.join(f'`{n}`' for n in missing)}") from None
+    return y, given
+
+
+def check_start(problem: Problem, projected) -> None:
+    """The consistent start (`projected`, every configuration) agrees with the algebraic values x0
+    gave and is finite; SimulationError otherwise."""
+    names = problem.config_names
+    state = dict(zip(names, map(float, projected), strict=True))
+    if problem.gives_algebraic:
+        numeric = problem.numeric
         bounds, periodic = numeric.config_bounds, numeric.periodic
-        for name, value in given.items():
-            i = names.index(name)
-            if i not in algebraic:
+        for i in problem.cache.algebraic:
+            name = names[i]
+            if name not in problem.given:
                 continue
-            computed = float(projected[i])
+            value, computed = problem.given[name], float(projected[i])
             difference = value - computed
             if periodic[i]:
-                period = bounds[i, 1] - bounds[i, 0]
-                difference = math.remainder(difference, period)
+                difference = math.remainder(difference, bounds[i, 1] - bounds[i, 0])
             if not abs(difference) <= 1e-9 * max(1.0, abs(computed)):
                 raise SimulationError(
                     f"x0: `{name}`={value:g} disagrees with its equation, which gives {computed:.12g} from the other"
                     f" configurations; leave `{name}` out (it is computed) or change them",
                     equation=name,
                     time=0.0,
-                    state=dict(zip(names, map(float, projected), strict=True)),
+                    state=state,
                 )
-    bad = [names[i] for i in range(len(names)) if not math.isfinite(projected[i])]
+    bad = [name for name, value in state.items() if not math.isfinite(value)]
     if bad:
         raise SimulationError(
-            f"the initial state is singular: `{bad[0]}` cannot be computed"
-            f" ({describe_state(dict(zip(names, map(float, projected), strict=True)))})",
+            f"the initial state is singular: `{bad[0]}` cannot be computed ({describe_state(state)})",
             equation=bad[0],
             time=0.0,
-            state=dict(zip(names, map(float, projected), strict=True)),
+            state=state,
         )
-    return np.array(projected, dtype=float)
 
 
 def _finite(value: object, where: str) -> float:
+    if value.__class__ is float and math.isfinite(value):  # the common case first
+        return value
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise SimulationError(f"{where} must be a finite number, not {value!r}")
     return float(value)
@@ -245,3 +296,6 @@ class RawRun:
     y: Any
     steps: int
     nfev: int
+    #: The actions at each output, with y already projected with them (the native engine); None:
+    #: computed from t and y afterwards.
+    u: Any = None
