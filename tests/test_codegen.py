@@ -274,7 +274,7 @@ def test_header_escapes_the_source_name():
         for content in codegen.generate(document, target, source="evil*/\n#include <x>\\.dcml").values():
             first, second = content.splitlines()[:2]
             assert text.is_marked(first)
-            if target == "python":  # the name also goes into the module docstring, as inert text
+            if target in ("python", "casadi"):  # Python modules: the name also goes into the docstring, inert
                 ast.parse(content)
             else:
                 assert "#include <x>" not in second

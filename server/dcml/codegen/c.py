@@ -49,7 +49,7 @@ from .kernels import KERNELS, STEPS, Layout
 from .macros_table import C_MACROS
 from .naming import C_KEYWORDS, C_MATH_NAMES, CPP_KEYWORDS, c_family_diagnostics, identifier
 from .step_print import Loops
-from .steps import NEXT, NEXT_DU, NEXT_DY, STATE_IN, Call, Shape, rows_cols
+from .steps import NEXT, NEXT_DU, NEXT_DY, STATE_IN, Shape, rows_cols
 from .text import c_block, c_line
 
 NAME = "c"
@@ -237,28 +237,16 @@ def _step(unit: Unit, name: str, program) -> list[str]:
     """`M_<step>`: the program of the step's stages over local arrays (`dcml.codegen.steps`)."""
     m, n, nu = unit.ident, unit.n, unit.m
 
-    def var(v: str) -> str:
-        return _RESULTS.get(v, v)
-
-    def at(v: str, shape: Shape, i: str, j: str | None) -> str:
+    def element(v: str, shape: Shape, i: str, j: str | None) -> str:
         # row strides by name: no integer literal in arithmetic
         cols = f"{m}_NX" if shape is Shape.STATE else f"{m}_NU"
-        return f"{var(v)}[{i}]" if j is None else f"{var(v)}[{i} * {cols} + {j}]"
+        return f"{v}[{i}]" if j is None else f"{v}[{i} * {cols} + {j}]"
 
-    def call(op: Call) -> str:
-        return f"{m}_{op.kernel}({var(op.at)}, u, p, {var(op.out)});"
-
-    loops = Loops(
-        n,
-        nu,
-        at,
-        call,
-        lambda v: f"{m}_project({var(v)}, u, p);",
-        lambda block: ["if (sensitivities) {", *indent(block), "}"],
-    )
+    calls = {k: f"{m}_{k}({{at}}, u, p, {{out}});" for k in ("rhs", "jac_x", "jac_u", "jac_project")}
+    loops = Loops(n, nu, element, calls, f"{m}_project({{var}}, u, p);", _RESULTS)
     size = {shape: max(1, r * c) for shape in Shape for r, c in [rows_cols(shape, n, nu)]}
     body = ["const int sensitivities = dy_dy != NULL || dy_du != NULL;"]
-    body += [f"double {var(v)}[{size[shape]}];" for v, shape in program.variables if v != NEXT]
+    body += [f"double {loops.name(v)}[{size[shape]}];" for v, shape in program.variables if v != NEXT]
     body += loops.body(program)
     for out, local, count in (("dy_dy", "s_dy", n * n), ("dy_du", "s_du", n * nu)):
         body += [f"if ({out} != NULL)", f"    for (int i = 0; i < {count}; i++)", f"        {out}[i] = {local}[i];"]

@@ -36,7 +36,7 @@ from .naming import (
     package_diagnostics,
 )
 from .step_print import Loops
-from .steps import NEXT, NEXT_DU, NEXT_DY, Call, Shape, rows_cols
+from .steps import NEXT, NEXT_DU, NEXT_DY, Shape, rows_cols
 from .text import c_block, c_line
 
 NAME = "cpp"
@@ -225,24 +225,16 @@ def _step(unit: Unit, name: str, meaning: str, program) -> list[str]:
     """A step as a member function template: the program of its stages (`dcml.codegen.steps`)."""
     n, m = unit.n, unit.m
 
-    def var(v: str) -> str:
-        return _RESULTS.get(v, v)
-
-    def at(v: str, shape: Shape, i: str, j: str | None) -> str:
+    def element(v: str, shape: Shape, i: str, j: str | None) -> str:
         cols = "dimension" if shape is Shape.STATE else "action_dimension"  # no integer literal in arithmetic
-        return f"{var(v)}[{i}]" if j is None else f"{var(v)}[{i} * {cols} + {j}]"
+        return f"{v}[{i}]" if j is None else f"{v}[{i} * {cols} + {j}]"
 
-    def call(op: Call) -> str:
-        return _CALLS[op.kernel].format(at=var(op.at), out=var(op.out))
-
-    loops = Loops(
-        n, m, at, call, lambda v: f"project({var(v)});", lambda block: ["if (sensitivities) {", *indent(block), "}"]
-    )
+    loops = Loops(n, m, element, _CALLS, "project({var});", _RESULTS)
     body = ["set_action(u);", "const bool sensitivities = dy_dy != nullptr || dy_du != nullptr;"]
     for v, shape in program.variables:
         if v != NEXT:
             rows, cols = rows_cols(shape, n, m)
-            body.append(f"std::array<double, {rows * cols}> {var(v)}{{}};")
+            body.append(f"std::array<double, {rows * cols}> {loops.name(v)}{{}};")
     body += loops.body(program)
     for out, local, count in (("dy_dy", "s_dy", n * n), ("dy_du", "s_du", n * m)):
         body += [f"if ({out} != nullptr)", f"    for (int i = 0; i < {count}; i++)", f"        {out}[i] = {local}[i];"]

@@ -29,7 +29,7 @@ from .emitter import DEFAULT_PACKAGE, Context, Unit, indent, into, statements
 from .kernels import KERNELS, STEPS, KernelSpec, Layout
 from .naming import JAVA_KEYWORDS, Namer, package_diagnostics
 from .step_print import Loops
-from .steps import NEXT, NEXT_DU, NEXT_DY, Call, Shape, rows_cols
+from .steps import NEXT, NEXT_DU, NEXT_DY, Shape, rows_cols
 from .text import java_block, java_line
 
 if TYPE_CHECKING:
@@ -199,26 +199,19 @@ def _step(unit: Unit, program) -> list[str]:
     """A step's body: the program of its stages (`dcml.codegen.steps`) over local arrays."""
     n, m = unit.n, unit.m
 
-    def var(v: str) -> str:
-        return _RESULTS.get(v, v)
+    def element(v: str, shape: Shape, i: str, j: str | None) -> str:
+        return f"{v}[{i}]" if j is None else f"{v}[{i}][{j}]"
 
-    def at(v: str, shape: Shape, i: str, j: str | None) -> str:
-        return f"{var(v)}[{i}]" if j is None else f"{var(v)}[{i}][{j}]"
-
-    def call(op: Call) -> str:
-        return _CALLS[op.kernel].format(at=var(op.at), out=var(op.out))
-
-    loops = Loops(
-        n, m, at, call, lambda v: f"project({var(v)});", lambda block: ["if (sensitivities) {", *indent(block), "}"]
-    )
+    loops = Loops(n, m, element, _CALLS, "project({var});", _RESULTS)
     body = ["setAction(u);", "final boolean sensitivities = dYdY != null || dYdU != null;"]
     for v, shape in program.variables:
         if v != NEXT:
             rows, cols = rows_cols(shape, n, m)
+            name = loops.name(v)
             body.append(
-                f"double[] {var(v)} = new double[{rows}];"
+                f"double[] {name} = new double[{rows}];"
                 if shape is Shape.VECTOR
-                else f"double[][] {var(v)} = new double[{rows}][{cols}];"
+                else f"double[][] {name} = new double[{rows}][{cols}];"
             )
     body += loops.body(program)
     for out, local in (("dYdY", "sDy"), ("dYdU", "sDu")):

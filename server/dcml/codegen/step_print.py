@@ -9,7 +9,7 @@ under the backend's guard (`if (sensitivities) {…}`), or printed as they are w
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -42,28 +42,36 @@ def _guarded(program: Program, printed: Callable[[Operation], list[str]], guard:
 
 @dataclass(frozen=True)
 class Loops:
-    """A C-family target: `at(var, shape, i, j)` reads an element (j None for a vector),
-    `call(op)` and `project(var)` are statements, `guard(block)` wraps sensitivity statements."""
+    """A C-family target: `element(name, shape, i, j)` reads an element of a variable by its
+    target name (j None for a vector); `calls[kernel]` and `project` are statement templates
+    (`{at}`, `{out}`, `{var}`); `names` renames the program's variables (its results, say).
+    Sensitivity statements run under `if (sensitivities) {…}`."""
 
     n: int
     m: int
-    at: Callable[[str, Shape, str, str | None], str]
-    call: Callable[[Call], str]
-    project: Callable[[str], str]
-    guard: Callable[[list[str]], list[str]]
+    element: Callable[[str, Shape, str, str | None], str]
+    calls: Mapping[str, str]
+    project: str
+    names: Mapping[str, str]
     h: str = "h"
 
+    def name(self, var: str) -> str:
+        return self.names.get(var, var)
+
+    def at(self, var: str, shape: Shape, i: str, j: str | None) -> str:
+        return self.element(self.name(var), shape, i, j)
+
     def body(self, program: Program) -> list[str]:
-        return _guarded(program, self._op, self.guard)
+        return _guarded(program, self._op, lambda block: ["if (sensitivities) {", *("    " + b for b in block), "}"])
 
     def _loop(self, var: str, bound: int) -> str:
         return f"for (int {var} = 0; {var} < {bound}; {var}++)"
 
     def _op(self, op: Operation) -> list[str]:
         if isinstance(op, Call):
-            return [self.call(op)]
+            return [self.calls[op.kernel].format(at=self.name(op.at), out=self.name(op.out))]
         if isinstance(op, Project):
-            return [self.project(op.var)]
+            return [self.project.format(var=self.name(op.var))]
         rows, cols = rows_cols(op.shape, self.n, self.m)
         vector = op.shape is Shape.VECTOR
         j = None if vector else "j"
