@@ -4,9 +4,11 @@ an install without OMPL naming the `plan` extra."""
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import signal
+import sys
 import textwrap
 import time
 
@@ -124,9 +126,24 @@ def test_without_ompl_the_plan_extra_is_named(tmp_path):
 
 
 def test_without_ompl_the_api_raises_plan_error(tmp_path, monkeypatch):
-    import sys
-
     monkeypatch.setitem(sys.modules, "ompl", None)  # `import ompl` now fails
     with pytest.raises(PlanError) as caught:
         plan_scenario(scenario(tmp_path, DRIVE_TEXT))
     assert caught.value.message == MISSING_OMPL
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+@pytest.mark.parametrize("stream", [io.StringIO, _Terminal])
+def test_progress_is_drawn_on_a_terminal_only(monkeypatch, stream):
+    from dcml.planning.progress import TerminalBar
+
+    err = stream()
+    monkeypatch.setattr(sys, "stderr", err)
+    with TerminalBar() as bar:
+        bar(0.5, "rrt: 100 propagations")
+    shown = err.getvalue()
+    assert ("rrt: 100 propagations" in shown and "50%" in shown) if stream is _Terminal else shown == ""

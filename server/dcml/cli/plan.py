@@ -61,12 +61,13 @@ def run(args: argparse.Namespace) -> int:
     except _ModelErrors as e:
         say(e.report)
         return 1
+    from ..planning.progress import TerminalBar
     from ..planning.run import plan
 
     _quiet_at_exit()
     stop = _Interrupt()
     try:
-        with stop, _Bar() as bar:
+        with stop, TerminalBar() as bar:
             result = plan(
                 scenario,
                 model,
@@ -195,30 +196,6 @@ class _Interrupt:
     def __exit__(self, *exc: object) -> None:
         if self.previous is not None:
             signal.signal(signal.SIGINT, self.previous)
-
-
-class _Bar:
-    """A tqdm bar of the time limit on standard error, only when it is a terminal."""
-
-    def __init__(self) -> None:
-        self.bar: Any = None
-
-    def __enter__(self) -> _Bar:
-        if sys.stderr is not None and sys.stderr.isatty():
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=100, unit="%", file=sys.stderr, leave=False, bar_format="{l_bar}{bar}| {desc}")
-        return self
-
-    def __call__(self, fraction: float, message: str) -> None:
-        if self.bar is not None:
-            self.bar.n = round(100 * fraction)
-            self.bar.set_description_str(message, refresh=False)
-            self.bar.refresh()
-
-    def __exit__(self, *exc: object) -> None:
-        if self.bar is not None:
-            self.bar.close()
 
 
 def _quiet_at_exit() -> None:
