@@ -50,7 +50,7 @@ LIBRARIES: dict[str, set[str]] = {
     "codegen": set(),
     "numeric": {"numpy"},
     "simulation": {"numpy", "scipy", "matplotlib", "tqdm"},
-    "planning": {"numpy", "matplotlib", "ompl"},
+    "planning": {"numpy", "matplotlib", "ompl", "tqdm"},
     "lsp": {"pygls", "lsprotocol"},
     "cli": set(),
     "dcml": set(),
