@@ -63,21 +63,31 @@ def motion_workspace(tmp_path_factory) -> Path:
     return root
 
 
-@pytest_lsp.fixture(config=ClientServerConfig(server_command=SERVER, client_factory=make_client), scope="module")
+CONFIG = ClientServerConfig(server_command=SERVER, client_factory=make_client)
+
+
+@contextlib.asynccontextmanager
+async def session(lsp_client: LanguageClient, profile: str, root: Path):
+    await start(lsp_client, profile, root)
+    try:
+        yield
+    finally:
+        with contextlib.suppress(asyncio.TimeoutError):
+            await asyncio.wait_for(lsp_client.shutdown_session(), 10)
+
+
+@pytest_lsp.fixture(config=CONFIG, scope="module")
 async def client(lsp_client: LanguageClient, motion_workspace: Path):
-    await start(lsp_client, "neovim", motion_workspace)
-    yield
-    with contextlib.suppress(asyncio.TimeoutError):
-        await asyncio.wait_for(lsp_client.shutdown_session(), 10)
+    """Neovim's profile: work-done progress, showDocument, pulled diagnostics."""
+    async with session(lsp_client, "neovim", motion_workspace):
+        yield
 
 
-@pytest_lsp.fixture(config=ClientServerConfig(server_command=SERVER, client_factory=make_client), scope="module")
+@pytest_lsp.fixture(config=CONFIG, scope="module")
 async def push_client(lsp_client: LanguageClient, motion_workspace: Path):
     """Emacs's profile: diagnostics are pushed."""
-    await start(lsp_client, "emacs", motion_workspace)
-    yield
-    with contextlib.suppress(asyncio.TimeoutError):
-        await asyncio.wait_for(lsp_client.shutdown_session(), 10)
+    async with session(lsp_client, "emacs", motion_workspace):
+        yield
 
 
 def open_file(client: LanguageClient, path: Path) -> str:
