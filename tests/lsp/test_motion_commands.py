@@ -90,6 +90,13 @@ async def push_client(lsp_client: LanguageClient, motion_workspace: Path):
         yield
 
 
+@pytest_lsp.fixture(config=CONFIG, scope="module")
+async def vscode_client(lsp_client: LanguageClient, motion_workspace: Path):
+    """VS Code's profile: code lens refresh."""
+    async with session(lsp_client, "visual-studio-code", motion_workspace):
+        yield
+
+
 def open_file(client: LanguageClient, path: Path) -> str:
     uri = path.as_uri()
     item = types.TextDocumentItem(uri=uri, language_id="dcml", version=1, text=path.read_text("utf-8"))
@@ -372,3 +379,14 @@ async def test_a_cancelled_plan_answers_with_its_best_path(client, motion_worksp
     assert result["details"]["solved"] is False
     assert (motion_workspace / "tight" / "DifferentialDrive.plan.csv").is_file()
     assert "stopped early" in result["summary"]
+
+
+async def test_a_changed_scenario_refreshes_the_code_lenses(vscode_client, motion_workspace):
+    client = vscode_client
+    await asyncio.sleep(1)  # the refresh after the configuration at start is not this one
+    before = client.refreshes
+    uri = (motion_workspace / "scenarios" / "slow.toml").as_uri()
+    changes = [types.FileEvent(uri=uri, type=types.FileChangeType.Changed)]
+    client.workspace_did_change_watched_files(types.DidChangeWatchedFilesParams(changes=changes))
+    await _until(lambda: client.refreshes > before)
+    assert errors(client) == []
