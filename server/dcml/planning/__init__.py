@@ -17,51 +17,8 @@ to install it. Nothing heavy is imported by this module.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
-
 from .errors import MISSING_OMPL, PlanError
-
-if TYPE_CHECKING:
-    from .result import PlanResult
+from .result import PlanResult
+from .run import plan_scenario
 
 __all__ = ["MISSING_OMPL", "PlanError", "PlanResult", "plan_scenario"]
-
-
-def plan_scenario(
-    scenario_path: Any,
-    *,
-    model_name: str | None = None,
-    planner: str | None = None,
-    time_limit: float | None = None,
-    seed: int | None = None,
-    should_stop: Callable[[], bool] | None = None,
-    progress: Callable[[float, str], None] | None = None,
-    engine: str = "auto",
-) -> PlanResult:
-    """Plan the scenario at `scenario_path` (a TOML file with a `[plan]` table); the keyword
-    arguments override the scenario's values. `should_stop` is polled while solving (True: stop,
-    and return the best path found so far); `progress(fraction, message)` hears how far the time
-    limit has run; `engine`: the propagator, "native" (compiled C), "python" or "auto" (native when
-    a C compiler works). Raises ScenarioError (a mistake in the scenario, named by key), PlanError
-    (OMPL missing, a planner this OMPL cannot build, a seed it cannot take)."""
-    from .run import plan_scenario as run
-
-    return run(
-        scenario_path,
-        model_name=model_name,
-        planner=planner,
-        time_limit=time_limit,
-        seed=seed,
-        should_stop=should_stop,
-        progress=progress,
-        engine=engine,
-    )
-
-
-def __getattr__(name: str) -> Any:
-    if name == "PlanResult":
-        from .result import PlanResult
-
-        return PlanResult
-    raise AttributeError(name)

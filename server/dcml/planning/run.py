@@ -52,7 +52,12 @@ def plan_scenario(
     progress: Callable[[float, str], None] | None = None,
     engine: str = "auto",
 ) -> PlanResult:
-    """See `dcml.planning.plan_scenario`; `engine`: the propagator ("auto", "native", "python")."""
+    """Plan the scenario at `scenario_path` (a TOML file with a `[plan]` table); the keyword
+    arguments override the scenario's values. `should_stop` is polled while solving (True: stop,
+    and return the best path found so far); `progress(fraction, message)` hears how far the time
+    limit has run; `engine`: the propagator, "native" (compiled C), "python" or "auto" (native when
+    a C compiler works). Raises ScenarioError (a mistake in the scenario, named by key), PlanError
+    (OMPL missing, a planner this OMPL cannot build, a propagator that is unavailable)."""
     from .solve import ompl
 
     ompl()  # OMPL missing: say so before any work
