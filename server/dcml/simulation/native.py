@@ -317,6 +317,7 @@ def run(problem, lib: Library | None = None):
     )  # fmt: skip
     if status == _STATUS_SINGULAR:
         check_start(problem, values[2 * count : 2 * count + n])  # raises: the start is not finite
+        raise AssertionError("dcml_simulate found a finite start singular")
     rows = counts[0]
     try:
         if block.value and rows:
@@ -342,8 +343,7 @@ def run(problem, lib: Library | None = None):
             raise bad_value(problem, "native", float(fail[0]), state, "nonfinite", u=list(fail[1 + n :]))
         t_fail = float(t[-1]) if len(t) else 0.0
         raise bad_value(problem, "native", t_fail, y[-1] if len(y) else state, "required step size is too small")
-    if not problem.started:
-        check_start(problem, y[0])  # the algebraic values x0 gave are checked before (problem.start)
+    # a start not `started` gave no algebraic value to check, and C found it finite (else SINGULAR)
     return RawRun(t, y, counts[1], counts[2], u)
 
 

@@ -468,12 +468,13 @@ def bind(scenario: Scenario, model: Any, *, plotting: bool = False) -> Setup:
     x0, given_algebraic = _bind_initial(scenario, model)
     plan = _bind_actions(scenario, model, scenario.t_end)
     plot = _bind_plot(scenario, model, plotting)
-    algebraic = _algebraic(scenario, model, params, x0, given_algebraic)
+    actions = _parse_actions(scenario, model, plan)
+    algebraic = _algebraic(scenario, model, params, x0, given_algebraic, actions)
     return Setup(
         params=params,
         x0=x0,
         algebraic=algebraic,
-        actions=_parse_actions(scenario, model, plan),
+        actions=actions,
         t_end=scenario.t_end,
         dt=scenario.dt,
         method=scenario.method,
@@ -655,9 +656,15 @@ def _bind_plot(scenario: Scenario, model: Any, plotting: bool) -> PlotOptions:
 
 
 def _algebraic(
-    scenario: Scenario, model: Any, params: dict[str, float], x0: dict[str, float], given: dict[str, float]
+    scenario: Scenario,
+    model: Any,
+    params: dict[str, float],
+    x0: dict[str, float],
+    given: dict[str, float],
+    actions: Any = None,
 ) -> dict[str, float]:
-    """The algebraic configurations at the start; a given one must agree (angles up to full turns)."""
+    """The algebraic configurations at the start, computed with the actions at t = 0 (`actions`, an
+    `Actions`; none: zeros); a given one must agree (angles up to full turns)."""
     if not model.algebraic_configs:
         return {}
     import numpy as np  # the sim extra; imported only for a model with algebraic configurations
@@ -668,7 +675,14 @@ def _algebraic(
     state = np.zeros(len(model.configs))
     for i, c in enumerate(model.configs):
         state[i] = x0.get(c.name, 0.0)
-    projected = system.project(state)
+    if actions is None:
+        projected = system.project(state)
+    else:
+        from .problem import Scalar
+
+        scalar = Scalar(model, system)
+        u0 = actions.values(actions.segment_at(0.0), 0.0, state.tolist(), system.params, scalar.project)
+        projected = scalar.project(state.tolist(), u0)
     computed = {c.name: float(projected[model.state_index(c.name)]) for c in model.algebraic_configs}
     periodic = {c.name for c in model.periodic_configs}
     for name, value in given.items():
