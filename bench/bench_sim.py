@@ -1,6 +1,7 @@
 """Benchmarks of the simulation layer (targets and figures in bench/README.md), each printed as a
 ratio against its baseline measured in the same run (this machine is shared and noisy: absolute
-times are for the record only; each figure is the best of a few repetitions).
+times are for the record only; each figure is the best of several repetitions, timed in processor
+time of this process (`time.process_time`), which leaves out the time other jobs hold the cores).
 
     python bench/bench_sim.py            # both rows
     python bench/bench_sim.py --quick    # fewer repetitions, a smaller batch
@@ -8,7 +9,13 @@ times are for the record only; each figure is the best of a few repetitions).
 Rows, on the paper's BART model (9 configurations, 3 algebraic) with the values of examples/bart.dcml:
 1. `simulate(..., engine="native")` for 10 s at rtol 1e-8 (outputs at the solver's steps) vs
    `scipy.integrate.solve_ivp(RK45)` on the generated Python `rhs` over the whole state, same
-   tolerances: target ≥ 50×; the final states are compared too.
+   tolerances: target ≥ 50×; the final states are compared too. The figure is the WARM call: the
+   whole `simulate()` as a caller makes it again with the same model (every input checked, the
+   start computed, the outputs projected; the compiled model, the checked actions and the loaded
+   library come from the model's cache). Also printed: the C call alone (`Trajectory.wall_time`)
+   and the COLD first call of a fresh process (model checked beforehand; generating the model's
+   code and loading the library from the disk cache included), and with an empty library cache
+   (compiling included).
 2. `propagate` of 10^4 states × 1000 RK4 steps: the NumPy path vs a hand-written NumPy RK4 of the
    same equations with the same projection (target ≤ 1.2×), and the native path vs the NumPy path
    (target ≥ 3× faster).
@@ -35,13 +42,42 @@ X0 = {"x_front": 0.5, "y_front": 0.0, "phi_front": 0.0, "x_rear": -0.5, "y_rear"
 U = {"left_f_s": 2.0, "right_f_s": 9.0, "left_r_s": 9.0, "right_r_s": 1.0}  # the units turning, apart
 
 
-def best(fn, repeat: int) -> tuple[float, object]:
+def best(fn, repeat: int, number: int = 1) -> tuple[float, object]:
+    """The least processor time of `repeat` runs of `number` calls, per call (and the last result)."""
     times, result = [], None
     for _ in range(repeat):
-        start = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - start)
+        start = time.process_time()
+        for _ in range(number):
+            result = fn()
+        times.append((time.process_time() - start) / number)
     return min(times), result
+
+
+COLD = """
+import sys, time
+sys.path.insert(0, {server!r})
+import dcml
+from dcml.simulation import simulate
+bart = dcml.load({path!r}).model("Bart")
+start = time.perf_counter()
+simulate(bart, {x0!r}, {u!r}, 10.0, params={params!r}, engine="native")
+print(time.perf_counter() - start)
+"""
+
+
+def cold(empty_cache: bool) -> float:
+    """Seconds of the first `simulate` in a fresh process (wall time), the library cache kept or empty."""
+    import os
+    import subprocess
+    import tempfile
+
+    code = COLD.format(
+        server=str(ROOT / "server"), path=str(ROOT / "examples" / "bart.dcml"), x0=X0, u=U, params=PARAMS
+    )
+    with tempfile.TemporaryDirectory() as folder:
+        env = {**os.environ, **({"XDG_CACHE_HOME": folder} if empty_cache else {})}
+        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    return float(done.stdout.split()[-1])
 
 
 def row_simulate(bart, repeat: int) -> None:
@@ -52,17 +88,25 @@ def row_simulate(bart, repeat: int) -> None:
     tr0 = simulate(bart, X0, U, 10.0, params=PARAMS, engine="native")  # builds (or loads) the library
     y0 = tr0.y[0]
     fun, _ = sys_.ode([U[a.name] for a in bart.actions])
-    t_native, tr = best(lambda: simulate(bart, X0, U, 10.0, params=PARAMS, engine="native", rtol=1e-8), repeat)
+
+    def warm():
+        return simulate(bart, X0, U, 10.0, params=PARAMS, engine="native", rtol=1e-8)
+
+    t_native, tr = best(warm, repeat, 20)
     t_scipy, sol = best(lambda: solve_ivp(fun, (0, 10.0), y0, method="RK45", rtol=1e-8, atol=1e-10), repeat)
     # positions only: the trajectory reports angles wrapped into [-pi, pi), solve_ivp does not
     positions = [bart.state_index(n) for n in ("x_front", "y_front", "x_rear", "y_rear")]
     gap = np.abs(tr.y[-1, positions] - sol.y[positions, -1]).max()
-    engine_only = min(simulate(bart, X0, U, 10.0, params=PARAMS, engine="native").wall_time for _ in range(repeat))
+    engine_only = min(warm().wall_time for _ in range(repeat * 20))
+    first, first_empty = cold(False), cold(True)
     print(
-        f"simulate BART 10 s rtol 1e-8: native {t_native * 1e3:.2f} ms end to end ({tr.steps} steps, {tr.nfev} f;"
-        f" the C call alone {engine_only * 1e3:.2f} ms), solve_ivp RK45 {t_scipy * 1e3:.1f} ms ({sol.nfev} f): "
-        f"{t_scipy / t_native:.0f}x end to end, {t_scipy / engine_only:.0f}x the C call  "
-        f"[target >= 50x; final positions differ by {gap:.1e}]"
+        f"simulate BART 10 s rtol 1e-8 ({tr.steps} steps, {tr.nfev} f; solve_ivp {sol.nfev} f; final positions"
+        f" differ by {gap:.1e}):\n"
+        f"  warm simulate() end to end: {t_native * 1e6:.0f} us vs solve_ivp RK45 {t_scipy * 1e3:.2f} ms:"
+        f" {t_scipy / t_native:.0f}x  [target >= 50x]\n"
+        f"  the C call alone (Trajectory.wall_time, wall): {engine_only * 1e6:.0f} us: {t_scipy / engine_only:.0f}x\n"
+        f"  cold first call in a fresh process (wall): {first * 1e3:.0f} ms with the library on disk,"
+        f" {first_empty * 1e3:.0f} ms compiling it"
     )
 
 
