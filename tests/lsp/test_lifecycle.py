@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from dcml.motion_contract import COMMANDS as MOTION_COMMANDS
 from lsprotocol import types
 
 from .conftest import BART, open_doc
@@ -36,7 +37,7 @@ async def test_capabilities(client):
     assert caps.folding_range_provider and caps.document_formatting_provider and caps.inlay_hint_provider
     assert list(caps.code_action_provider.code_action_kinds) == [types.CodeActionKind.QuickFix]
     assert caps.code_lens_provider is not None and caps.diagnostic_provider.identifier == "dcml"
-    assert set(caps.execute_command_provider.commands) == {"dcml.generate", "dcml.preview"}
+    assert set(caps.execute_command_provider.commands) == {"dcml.generate", "dcml.preview", *MOTION_COMMANDS}
 
 
 async def test_bart_opens_clean(client):

@@ -10,6 +10,7 @@ import time
 
 import pytest
 from dcml import __version__
+from dcml.motion_contract import COMMANDS as MOTION_COMMANDS
 
 from .conftest import BART
 
@@ -76,7 +77,11 @@ def session(raw: Raw, tmp_path) -> None:
     assert init["result"]["serverInfo"] == {"name": "dcml-lsp", "version": __version__}
     assert capabilities["positionEncoding"] == "utf-16"
     assert capabilities["textDocumentSync"]["change"] == 2  # incremental
-    assert set(capabilities["executeCommandProvider"]["commands"]) == {"dcml.generate", "dcml.preview"}
+    assert set(capabilities["executeCommandProvider"]["commands"]) == {
+        "dcml.generate",
+        "dcml.preview",
+        *MOTION_COMMANDS,
+    }
     raw.notify("initialized", {})
     uri = (tmp_path / "bart.dcml").as_uri()
     raw.notify("textDocument/didOpen", {"textDocument": {"uri": uri, "languageId": "dcml", "version": 1, "text": BART}})
