@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from dcml.codegen.targets import TARGETS, TITLES
 from lsprotocol import types
 
 from .conftest import BART, open_doc
@@ -110,9 +111,10 @@ async def test_code_lens(client):
     lenses = await client.text_document_code_lens_async(types.CodeLensParams(text_document=doc.id))
     lenses = [lens for lens in lenses if lens.command.command]  # the control verdict's is a label
     titles = [lens.command.title for lens in lenses]
-    per_model = ["Generate Java", "Generate Python", "Generate C", "Generate C++", "Show generated code"]
+    per_model = [f"Generate {TITLES[t]}" for t in TARGETS] + ["Show generated code"]  # the one list
     assert titles == per_model * 2
-    assert [lens.range.start.line for lens in lenses] == [0] * 5 + [BART.count("\n") + 1] * 5
+    k = len(per_model)
+    assert [lens.range.start.line for lens in lenses] == [0] * k + [BART.count("\n") + 1] * k
     first = lenses[0].command
     assert first.command == "dcml.generate"
     assert list(first.arguments) == [{"uri": doc.uri, "target": "java", "model": "Bart"}]
