@@ -34,7 +34,7 @@ from ..language.tablecache import cache_root, open_private, private_folder
 from . import cache
 from .errors import SimulationError
 
-FLAGS = ("-O3", "-shared", "-fPIC", "-ffp-contract=off")  # IEEE arithmetic kept: no fused or reordered operations
+FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")  # IEEE arithmetic: no fused or reordered operations
 _STATUS_NONFINITE, _STATUS_TOO_SMALL, _STATUS_NO_MEMORY, _STATUS_SINGULAR = 1, 2, 3, 4
 
 
