@@ -21,6 +21,7 @@ from test_editors_support import (
     VALUES_SAMPLE,
     error_example,
     motion_example,
+    planning_installed,
     require_codegen,
     require_motion,
     require_server,
@@ -191,6 +192,7 @@ def test_batch_simulate_and_analyze_show_the_summary(tmp_path):
         "DCML_LSP_CMD": json.dumps(server),
         "DCML_TEST_MOTION_FILE": str(motion_example(tmp_path / "project")),
         "DCML_TEST_TIMEOUT": "60",
+        **({"DCML_TEST_PLAN": "1"} if planning_installed() else {}),
     }
     ran = batch("eglot-test.el", tmp_path, env)
     report = ran.report
@@ -202,6 +204,9 @@ def test_batch_simulate_and_analyze_show_the_summary(tmp_path):
     assert plot.read_text(encoding="utf-8").lstrip().startswith("<?xml")
     assert not report["graphic"] and report["svg_buffers"] == [], "no image buffer without a graphical frame"
     assert report["analyze_text"].startswith("model DifferentialDrive: ") and "theta=0.5" in report["analyze_text"]
+    if planning_installed():
+        assert report["plan_text"].startswith("DifferentialDrive: solved with rrt"), report["plan_text"]
+        assert "DifferentialDrive.plan.svg" in report["plan_text"]
 
 
 def test_motion_commands_are_the_servers():

@@ -27,6 +27,7 @@ from test_editors_support import (
     error_example,
     missing,
     motion_example,
+    planning_installed,
     require_codegen,
     require_motion,
     require_server,
@@ -276,6 +277,7 @@ def test_headless_simulate_and_analyze_show_the_summary_and_open_the_plot(which,
         "hover": {"line": example.hover[0], "character": example.hover[1]},
         "completion": {"line": example.completion[0], "character": example.completion[1]},
         "timeout_ms": 60000,
+        "plan": planning_installed(),
     }
     ran = headless(nvim, "lsp_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
     report = ran.report
@@ -283,8 +285,12 @@ def test_headless_simulate_and_analyze_show_the_summary_and_open_the_plot(which,
     assert report.get("simulate_text"), ran.output + str(report.get("messages"))
     assert report["simulate_text"].startswith("DifferentialDrive (")
     assert "final configuration" in report["simulate_text"] and f"plot: {plot}" in report["simulate_text"]
-    assert report["opened"] == [str(plot)] and plot.read_text(encoding="utf-8").lstrip().startswith("<?xml")
+    assert report["opened"][0] == str(plot) and plot.read_text(encoding="utf-8").lstrip().startswith("<?xml")
     assert report["analyze_text"].startswith("model DifferentialDrive: ")
     assert "linearization at" in report["analyze_text"] and "theta=0.5" in report["analyze_text"]
-    assert report["result_windows"] == 3, "one window per result buffer beside the model's"
+    if planning_installed():
+        assert report["plan_text"].startswith("DifferentialDrive: solved with rrt"), report["plan_text"]
+        assert "DifferentialDrive.plan.svg" in report["plan_text"]
+        assert report["opened"][-1].endswith("DifferentialDrive.plan.svg")
+    assert report["result_windows"] == (4 if planning_installed() else 3), "one window per result buffer"
     assert "rror" not in report["messages"], report["messages"]

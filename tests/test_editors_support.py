@@ -78,9 +78,14 @@ def motion_example(folder: Path) -> Path:
     (folder / ".git").mkdir(exist_ok=True)
     path = folder / "differential-drive.dcml"
     path.write_text((EXAMPLES / "differential-drive.dcml").read_text(encoding="utf-8"), encoding="utf-8")
-    scenario = (EXAMPLES / "differential-drive-circle.toml").read_text(encoding="utf-8")
-    (folder / "differential-drive-circle.toml").write_text(scenario, encoding="utf-8")
+    for name in ("differential-drive-circle.toml", "differential-drive-plan.toml"):
+        (folder / name).write_text((EXAMPLES / name).read_text(encoding="utf-8"), encoding="utf-8")
     return path
+
+
+def planning_installed() -> bool:
+    """OMPL's Python bindings (the `plan` extra): the Plan commands are tried only with them."""
+    return importlib.util.find_spec("ompl") is not None
 
 
 def require_motion() -> None:

@@ -102,7 +102,10 @@
                                                                      (buffer-name b)))
                                                     (buffer-list)))))
           (with-current-buffer (dcml-analyze "theta=0.5")
-            (dcml-test-put 'analyze_text (buffer-string)))))
+            (dcml-test-put 'analyze_text (buffer-string)))
+          (when (getenv "DCML_TEST_PLAN")  ; the scenario comes from the server's Plan lens
+            (with-current-buffer (dcml-plan)
+              (dcml-test-put 'plan_text (buffer-string))))))
       (dcml-test-finish 0))
   (error
    (dcml-test-put 'lisp_error (error-message-string err))

@@ -133,6 +133,10 @@ local ok, err = xpcall(function()
     report.simulate_text = result_text("dcml-result://dcml.simulate")
     vim.cmd("DcmlAnalyze theta=0.5")
     report.analyze_text = result_text("dcml-result://dcml.analyze")
+    if spec.plan then -- the scenario comes from the server's Plan lens
+      vim.cmd("DcmlPlan")
+      report.plan_text = result_text("dcml-result://dcml.plan")
+    end
     report.result_windows = #vim.api.nvim_list_wins()
   end
 end, debug.traceback)
