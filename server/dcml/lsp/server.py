@@ -333,6 +333,9 @@ class DcmlServer(LanguageServer):
 
     def report_server_error(self, error: Exception, source) -> None:
         # pygls shows these to the user as a popup; a log line is enough and never disrupts editing
+        if getattr(error, "code", None) == -32800:  # RequestCancelled: the user asked for it, not a fault
+            log.info("cancelled: %s", error)
+            return
         log.error("server error (%s): %s", getattr(source, "__name__", source), error)
         self.log(f"dcml-lsp: {error}", types.MessageType.Error)
 
