@@ -252,6 +252,8 @@ async def test_cancel_request_ends_a_running_simulation(client, motion_workspace
         await asyncio.wait_for(request, TIMEOUT)
     assert caught.value.code == contract.REQUEST_CANCELLED
     assert not (motion_workspace / "slow" / "DifferentialDrive.simulation.csv").exists()
+    await asyncio.sleep(0.2)
+    assert not [m for m in errors(client) if "cancelled" in m], "a cancellation is not an error to log"
 
 
 @needs_sim
