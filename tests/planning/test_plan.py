@@ -194,10 +194,10 @@ def test_planners_this_ompl_cannot_construct_are_refused(tmp_path, name):
 def test_a_goal_bias_needs_a_planner_with_one_and_a_goal_to_sample(tmp_path):
     from ompl import control as oc
 
-    biased = DRIVE_TEXT.replace('planner = "rrt"', 'planner = "rrt"\ngoal_bias = 0.2')
-    if not hasattr(oc.KPIECE1, "setGoalBias"):
+    biased = DRIVE_TEXT.replace('planner = "rrt"', 'planner = "kpiece"\ngoal_bias = 0.2')
+    if not hasattr(oc.KPIECE1, "setGoalBias"):  # the scenario chose both: a mistake
         with pytest.raises(PlanError, match="planner `kpiece` takes no goal bias"):
-            plan_scenario(scenario(tmp_path, biased), planner="kpiece")
+            plan_scenario(scenario(tmp_path, biased))
     bart = BART.read_text(encoding="utf-8").replace('planner = "rrt"', 'planner = "rrt"\ngoal_bias = 0.2')
     (tmp_path / "bart.toml").write_text(
         bart.replace('file = "', f'file = "{BART.parent.as_posix()}/'), encoding="utf-8"
@@ -219,3 +219,15 @@ def test_the_result_as_data(tmp_path):
     assert math.isfinite(result.path_length) and result.path_length >= 1.3 - 0.2  # at least start to goal region
     result.plot(tmp_path / "plan.svg")
     assert (tmp_path / "plan.svg").read_text(encoding="utf-8").lstrip().startswith("<?xml")
+
+
+def test_a_planner_chosen_by_the_caller_without_a_goal_bias_leaves_it_unused(tmp_path):
+    from ompl import control as oc
+
+    if hasattr(oc.KPIECE1, "setGoalBias"):
+        pytest.skip("this OMPL's KPIECE1 takes a goal bias")
+    biased = DRIVE_TEXT.replace('planner = "rrt"', 'planner = "rrt"\ngoal_bias = 0.2').replace(
+        "time_limit = 2", "time_limit = 0.5"
+    )
+    result = plan_scenario(scenario(tmp_path, biased), planner="kpiece")
+    assert result.planner == "kpiece" and "plan.goal_bias is not used" in result.note

@@ -115,7 +115,7 @@ def plan(
             stopped[0] = True
         return stopped[0]
 
-    solution = solving.solve(problem, stepper, planner, limit, stop, progress)
+    solution = solving.solve(problem, stepper, planner, limit, stop, progress, strict_bias=planner == table.planner)
     propagations = stepper.count
     verdict = check(problem, solution.controls, solution.states, stepper.substeps)
     full = [stepper.full(z) for z in solution.states] or [list(problem.start)]
@@ -133,7 +133,7 @@ def plan(
         goal_distance=solution.goal_distance,
         engine=stepper.engine,
         seed=chosen_seed if note is None else None,
-        note=note,
+        note="; ".join(n for n in (note, solution.note) if n) or None,
         stopped=stopped[0],
         config_names=problem.config_names,
         action_names=problem.action_names,

@@ -85,6 +85,7 @@ class Solution:
     tree: list[tuple[list[float], list[float]]]  # edges (from, to) between differential configurations
     tree_size: int
     goal_distance: float
+    note: str | None = None  # e.g. a goal bias the chosen planner does not use
 
 
 def solve(
@@ -94,7 +95,10 @@ def solve(
     time_limit: float,
     should_stop: Callable[[], bool] | None = None,
     progress: Callable[[float, str], None] | None = None,
+    strict_bias: bool = True,
 ) -> Solution:
+    """Plan; `strict_bias`: a goal bias the planner cannot take is an error (the scenario chose
+    both), else a note (the caller chose another planner than the scenario's)."""
     ob, oc, ou = ompl()
     ou.setLogLevel(ou.LOG_ERROR)
     table = problem.table
@@ -141,7 +145,7 @@ def solve(
         start[k] = problem.start[i]
     setup.addStartState(start)
     setup.setGoal(goal)
-    chosen = _planner(oc, si, planner, table.goal_bias, goal)
+    chosen, note = _planner(oc, si, planner, table.goal_bias, goal, strict_bias)
     setup.setPlanner(chosen)
     setup.setup()
     began = time.monotonic()
@@ -172,7 +176,7 @@ def solve(
         states = [[s[k] for k in range(nd)] for s in (dense.getState(i) for i in range(dense.getStateCount()))]
         distance = problem.goal_distance(stepper.full(states[-1]))
     tree, size = _tree(ob, si, setup, nd)
-    return Solution(text, exact, found, elapsed, plain_controls, states, tree, size, distance)
+    return Solution(text, exact, found, elapsed, plain_controls, states, tree, size, distance, note)
 
 
 def _projection(ob: Any, space: Any, problem: Problem) -> None:
@@ -187,7 +191,7 @@ def _projection(ob: Any, space: Any, problem: Problem) -> None:
             return
 
 
-def _planner(oc: Any, si: Any, name: str, goal_bias: float | None, goal: Any) -> Any:
+def _planner(oc: Any, si: Any, name: str, goal_bias: float | None, goal: Any, strict: bool) -> tuple[Any, str | None]:
     try:
         planner = getattr(oc, CLASSES[name])(si)
     except (TypeError, AttributeError):
@@ -197,14 +201,16 @@ def _planner(oc: Any, si: Any, name: str, goal_bias: float | None, goal: Any) ->
         ) from None
     if goal_bias is not None:
         if not hasattr(planner, "setGoalBias"):
-            raise PlanError(f"planner `{name}` takes no goal bias in this OMPL build; leave plan.goal_bias out")
+            if strict:
+                raise PlanError(f"planner `{name}` takes no goal bias in this OMPL build; leave plan.goal_bias out")
+            return planner, f"planner `{name}` has no goal bias: plan.goal_bias is not used"
         if not goal.couldSample():
             raise PlanError(
                 "plan.goal_bias needs a goal OMPL can sample: one over differential configurations only; "
                 "leave goal_bias out"
             )
         planner.setGoalBias(goal_bias)
-    return planner
+    return planner, None
 
 
 def _goal(ob: Any, ou: Any, si: Any, problem: Problem, stepper: Stepper, nd: int) -> Any:
