@@ -231,3 +231,11 @@ def test_a_planner_chosen_by_the_caller_without_a_goal_bias_leaves_it_unused(tmp
     )
     result = plan_scenario(scenario(tmp_path, biased), planner="kpiece")
     assert result.planner == "kpiece" and "plan.goal_bias is not used" in result.note
+
+
+@pytest.mark.parametrize("name", ["rrt", "kpiece", "est"])
+def test_the_planners_this_ompl_has_plan(tmp_path, name):
+    path = scenario(tmp_path, DRIVE_TEXT.replace("time_limit = 2", "time_limit = 0.5"))
+    result = plan_scenario(path, planner=name)
+    assert result.planner == name and result.propagations > 0 and result.tree_size > 1
+    assert result.solved == (result.exact and result.check.passed)
