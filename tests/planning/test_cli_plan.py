@@ -147,3 +147,15 @@ def test_progress_is_drawn_on_a_terminal_only(monkeypatch, stream):
         bar(0.5, "rrt: 100 propagations")
     shown = err.getvalue()
     assert ("rrt: 100 propagations" in shown and "50%" in shown) if stream is _Terminal else shown == ""
+
+
+def test_without_a_c_compiler_the_python_propagator_plans(tmp_path):
+    require_ompl()
+    env = {**os.environ, "CC": str(tmp_path / "no-such-cc")}
+    path = scenario(tmp_path, DRIVE_TEXT)
+    result = dcml_plan("--scenario", str(path), "--seed", "2", "--format", "json", env=env)
+    summary = json.loads(result.stdout)
+    assert summary["engine"] == "python" and summary["propagations"] > 0
+    assert result.returncode == (0 if summary["solved"] else 1)
+    result = dcml_plan("--scenario", str(path), "--engine", "native", env=env)
+    assert result.returncode == 1 and "the native engine is unavailable: no C compiler" in result.stderr
