@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import sys
 import threading
 from collections.abc import Callable
@@ -35,9 +36,16 @@ class Failure(Exception):
 Say = Callable[[str, int], None]
 
 
+#: The protocol's stream: the process's standard output as it was given. File descriptor 1 itself then
+#: leads to standard error, so that a library printing (Python or C++, such as OMPL's log) cannot
+#: break a message.
+_OUT: Any = None
+
+
 def _emit(message: dict[str, Any]) -> None:
-    sys.stdout.write(json.dumps(message) + "\n")
-    sys.stdout.flush()
+    out = _OUT if _OUT is not None else sys.stdout
+    out.write(json.dumps(message) + "\n")
+    out.flush()
 
 
 def _progress(message: str, percentage: int) -> None:
@@ -200,17 +208,25 @@ def analyze(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
 JOBS = {"simulate": simulate, "plan": plan, "analyze": analyze}
 
 
-def _listen(stop: threading.Event) -> None:
+def _listen(stop: threading.Event, kind: str) -> None:
     for line in sys.stdin:
         if line.strip() == "stop":
             stop.set()
-    stop.set()  # the server went away: nobody waits for the rest
+    # the server went away: a plan stops at once; nobody waits for the rest of the others
+    stop.set()
+    if kind != "plan":
+        os._exit(0)
 
 
 def main() -> int:
+    global _OUT
+    sys.stdout.flush()
+    _OUT = os.fdopen(os.dup(1), "w", encoding="utf-8")
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
     job = json.loads(sys.stdin.readline())
     stop = threading.Event()
-    threading.Thread(target=_listen, args=(stop,), daemon=True).start()
+    threading.Thread(target=_listen, args=(stop, job.get("kind")), daemon=True).start()
     try:
         _emit({"result": JOBS[job["kind"]](job, stop)})
     except Failure as e:

@@ -106,7 +106,11 @@ class Child:
         answer: dict[str, Any] | None = None
         try:
             async for line in self.process.stdout:
-                message = json.loads(line)
+                try:
+                    message = json.loads(line)
+                except ValueError:
+                    log.debug("dcml.%s: not a message: %r", self.kind, line[:200])
+                    continue
                 if "progress" in message:
                     report(message["progress"], message.get("percentage", 0))
                 else:

@@ -1,0 +1,58 @@
+"""The motion commands' child process (`python -m dcml.cli.motion_job`): its JSON-lines messages stay
+apart from what libraries print, and it does not outlive the server."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from .test_motion_commands import DIFF, TIMEOUT, needs_sympy
+
+NOISY = """
+import os, sys
+from dcml.cli import motion_job
+real = motion_job.JOBS["analyze"]
+def noisy(job, stop):
+    os.write(1, b"a C++ library's log line\\n")  # as OMPL's would be
+    print("a Python library's print")
+    return real(job, stop)
+motion_job.JOBS["analyze"] = noisy
+sys.exit(motion_job.main())
+"""
+
+
+def _job(tmp_path: Path, kind: str) -> bytes:
+    path = tmp_path / "diff.dcml"
+    path.write_text(DIFF, encoding="utf-8")
+    job = {"kind": kind, "uri": path.as_uri(), "path": str(path), "text": DIFF, "model": "DifferentialDrive"}
+    return (json.dumps({**job, "scenario": None, "at": None, "outDir": str(tmp_path / "out")}) + "\n").encode()
+
+
+@needs_sympy
+def test_the_child_keeps_its_messages_apart_from_what_libraries_print(tmp_path):
+    child = subprocess.Popen(
+        [sys.executable, "-c", NOISY], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    child.stdin.write(_job(tmp_path, "analyze"))
+    child.stdin.flush()
+    out = child.stdout.readline()
+    lines = [out]
+    while out and b'"result"' not in out and b'"error"' not in out:
+        out = child.stdout.readline()
+        lines.append(out)
+    child.stdin.close()
+    child.wait(TIMEOUT)
+    err = child.stderr.read()
+    messages = [json.loads(line) for line in lines if line]
+    assert "result" in messages[-1] and messages[-1]["result"]["model"] == "DifferentialDrive"
+    assert b"a C++ library's log line" in err and b"a Python library's print" in err
+
+
+def test_the_child_ends_when_the_server_goes_away(tmp_path):
+    """A simulation nobody waits for any more is not run to its end (stdin closed: the server is gone)."""
+    child = subprocess.run(
+        [sys.executable, "-m", "dcml.cli.motion_job"], input=_job(tmp_path, "analyze"), capture_output=True, timeout=60
+    )
+    assert child.returncode == 0 and b'"result"' not in child.stdout
