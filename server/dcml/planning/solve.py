@@ -103,22 +103,9 @@ def solve(
     ou.setLogLevel(ou.LOG_ERROR)
     table = problem.table
     nd = len(problem.differential)
-    space = ob.RealVectorStateSpace(nd)
-    bounds = ob.RealVectorBounds(nd)
-    for k, (low, high) in enumerate(problem.state_bounds):
-        bounds.setLow(k, low)
-        bounds.setHigh(k, high)
-    space.setBounds(bounds)
-    for k, i in enumerate(problem.differential):
-        space.setDimensionName(k, problem.config_names[i])
-    _projection(ob, space, problem)
+    space = _state_space(ob, problem)
     m = max(1, len(problem.action_names))
-    controls = oc.RealVectorControlSpace(space, m)
-    cbounds = ob.RealVectorBounds(m)
-    for j, (low, high) in enumerate(problem.control_bounds or [(0.0, 0.0)]):
-        cbounds.setLow(j, low)
-        cbounds.setHigh(j, high)
-    controls.setBounds(cbounds)
+    controls = _control_space(ob, oc, space, problem, m)
     setup = oc.SimpleSetup(controls)
     si = setup.getSpaceInformation()
 
@@ -161,7 +148,7 @@ def solve(
     status = setup.solve(ob.PlannerTerminationCondition(stop))
     elapsed = time.monotonic() - began
     text = status.asString()
-    exact = text == "Exact solution"
+    exact = status.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     found = setup.haveSolutionPath()
     plain_controls: list[tuple[list[float], float]] = []
     states: list[list[float]] = []
@@ -177,6 +164,32 @@ def solve(
         distance = problem.goal_distance(stepper.full(states[-1]))
     tree, size = _tree(ob, si, setup, nd)
     return Solution(text, exact, found, elapsed, plain_controls, states, tree, size, distance, note)
+
+
+def _state_space(ob: Any, problem: Problem) -> Any:
+    """The differential configurations, within their bounds, named."""
+    nd = len(problem.differential)
+    space = ob.RealVectorStateSpace(nd)
+    bounds = ob.RealVectorBounds(nd)
+    for k, (low, high) in enumerate(problem.state_bounds):
+        bounds.setLow(k, low)
+        bounds.setHigh(k, high)
+    space.setBounds(bounds)
+    for k, i in enumerate(problem.differential):
+        space.setDimensionName(k, problem.config_names[i])
+    _projection(ob, space, problem)
+    return space
+
+
+def _control_space(ob: Any, oc: Any, space: Any, problem: Problem, m: int) -> Any:
+    """The actions within their limits (one fixed dimension for a model without actions)."""
+    controls = oc.RealVectorControlSpace(space, m)
+    bounds = ob.RealVectorBounds(m)
+    for j, (low, high) in enumerate(problem.control_bounds or [(0.0, 0.0)]):
+        bounds.setLow(j, low)
+        bounds.setHigh(j, high)
+    controls.setBounds(bounds)
+    return controls
 
 
 def _projection(ob: Any, space: Any, problem: Problem) -> None:
