@@ -239,3 +239,8 @@ def test_the_planners_this_ompl_has_plan(tmp_path, name):
     result = plan_scenario(path, planner=name)
     assert result.planner == name and result.propagations > 0 and result.tree_size > 1
     assert result.solved == (result.exact and result.check.passed)
+
+
+def test_an_unreadable_scenario_is_a_scenario_error(tmp_path):
+    with pytest.raises(ScenarioError, match="none.toml: cannot read it"):
+        plan_scenario(tmp_path / "none.toml")

@@ -53,7 +53,7 @@ def check(
     """Simulate `controls` again and judge the result at `substeps` points per propagation step (where
     the planner judged its motion); `states` are the planner's differential configurations at every
     propagation step."""
-    from ..simulation import simulate
+    from ..simulation import SimulationError, simulate
 
     if not controls:
         return Check(0.0, problem.reaches(problem.start), True, True, problem.goal_distance(problem.start), None)
@@ -62,18 +62,21 @@ def check(
     total = round(t_end / problem.table.step)
     times = [min(t_end, k * problem.table.step / substeps) for k in range(total * substeps + 1)]
     x0 = {problem.config_names[i]: problem.start[i] for i in problem.differential}
-    trajectory = simulate(
-        problem.model,
-        x0,
-        pieces,
-        t_end,
-        params=problem.params,
-        method="RK45",
-        rtol=1e-10,
-        atol=1e-12,
-        outputs=times,
-        engine="auto",
-    )
+    try:
+        trajectory = simulate(
+            problem.model,
+            x0,
+            pieces,
+            t_end,
+            params=problem.params,
+            method="RK45",
+            rtol=1e-10,
+            atol=1e-12,
+            outputs=times,
+            engine="auto",
+        )
+    except SimulationError as e:
+        return Check(math.inf, False, False, False, math.inf, f"simulating the plan again failed: {e.message}")
     deviation = 0.0
     for k, planned in enumerate(states[: total + 1]):
         row = trajectory.y[k * substeps]

@@ -21,10 +21,13 @@ def load(
     model_name: str | None = None,
     shown: str | None = None,
 ) -> tuple[scenarios.Scenario, Any]:
-    """The scenario and its model (ScenarioError for a mistake in either, OSError if unreadable)."""
+    """The scenario and its model (ScenarioError for a mistake in either, or an unreadable file)."""
     import dcml
 
-    scenario = scenarios.read(scenario_path, shown)
+    try:
+        scenario = scenarios.read(scenario_path, shown)
+    except OSError as e:
+        raise scenarios.ScenarioError(str(scenario_path), None, f"cannot read it: {e.strerror or e}") from None
     if model_name is not None:
         scenario = scenarios.override(scenario, model_name=model_name)
     path = scenarios.locate_model(scenario)
