@@ -242,5 +242,5 @@ def test_the_planners_this_ompl_has_plan(tmp_path, name):
 
 
 def test_an_unreadable_scenario_is_a_scenario_error(tmp_path):
-    with pytest.raises(ScenarioError, match="none.toml: cannot read it"):
+    with pytest.raises(ScenarioError, match=r"none\.toml: cannot read it"):
         plan_scenario(tmp_path / "none.toml")
