@@ -170,16 +170,7 @@ def _scenario(args: argparse.Namespace) -> scenarios.Scenario:
         scenario = scenarios.Scenario(source="command line", folder=Path.cwd(), origins=_OptionNames())
     origins = dict(scenario.origins)
     changes: dict[str, Any] = {}
-    if args.path is not None:
-        if not os.path.isfile(args.path):
-            raise UsageError(
-                f"{args.path}: no such file" if not os.path.exists(args.path) else f"{args.path}: not a file"
-            )
-        changes["model_file"] = os.path.abspath(args.path)
-        origins["model.file"] = "FILE"
-    if args.model is not None:
-        changes["model_name"] = args.model
-        origins["model.name"] = "--model"
+    model_options(args, changes, origins)
     for option, table, dest in (("-p", "params", "params"), ("--x0", "initial", "initial")):
         pairs = _pairs(getattr(args, dest), option)
         if pairs:
@@ -219,6 +210,21 @@ def _scenario(args: argparse.Namespace) -> scenarios.Scenario:
         origins = _OptionNames(origins)
     changes["origins"] = origins
     return scenarios.override(scenario, **changes)
+
+
+def model_options(args: argparse.Namespace, changes: dict[str, Any], origins: dict[str, str]) -> None:
+    """FILE and --model over the scenario's [model] table, each remembered as where its value came
+    from (also for dcml plan)."""
+    if args.path is not None:
+        if not os.path.isfile(args.path):
+            raise UsageError(
+                f"{args.path}: no such file" if not os.path.exists(args.path) else f"{args.path}: not a file"
+            )
+        changes["model_file"] = os.path.abspath(args.path)
+        origins["model.file"] = "FILE"
+    if args.model is not None:
+        changes["model_name"] = args.model
+        origins["model.name"] = "--model"
 
 
 class _OptionNames(dict):
