@@ -26,7 +26,7 @@ from ..planning.errors import MISSING_OMPL, PlanError
 from ..planning.table import PLANNERS
 from ..simulation import scenario as scenarios
 from .files import UsageError
-from .simulate import MISSING_EXTRA, _model, _ModelErrors, _outputs, _seconds
+from .simulate import MISSING_EXTRA, _model, _ModelErrors, _outputs, _seconds, model_options
 from .streams import require_stdout, say, write_out
 
 PROG = "dcml plan"
@@ -115,16 +115,7 @@ def _scenario(args: argparse.Namespace) -> scenarios.Scenario:
         raise UsageError(f"cannot read {args.scenario}: {e.strerror or e}") from None
     changes: dict[str, Any] = {}
     origins = dict(scenario.origins)
-    if args.path is not None:
-        if not os.path.isfile(args.path):
-            raise UsageError(
-                f"{args.path}: no such file" if not os.path.exists(args.path) else f"{args.path}: not a file"
-            )
-        changes["model_file"] = os.path.abspath(args.path)
-        origins["model.file"] = "FILE"
-    if args.model is not None:
-        changes["model_name"] = args.model
-        origins["model.name"] = "--model"
+    model_options(args, changes, origins)
     return scenarios.override(scenario, origins=origins, **changes) if changes else scenario
 
 
