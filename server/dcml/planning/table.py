@@ -6,7 +6,7 @@ Registered in `dcml.simulation.scenario.EXTENSIONS`; only the standard library i
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -192,14 +192,18 @@ def _intervals(context: Any, value: Any, key: str, example: str) -> dict[str, tu
     return intervals
 
 
+def _entries(context: Any, value: Any, key: str, example: str) -> Iterator[tuple[str, Mapping[str, Any]]]:
+    """(dotted key, table) of each entry of an array of tables."""
+    for i, entry in enumerate(_array(context, value, key, example)):
+        if not isinstance(entry, dict):
+            raise context.fail(f"{key}[{i}]", "must be a table", f"write each entry as {example}")
+        yield f"{key}[{i}]", entry
+
+
 def _obstacles(context: Any, value: Any) -> list[Obstacle]:
     example = "[[plan.obstacles]] circle = [2, 0.5, 0.3]  (or box = [x0, y0, x1, y1], polygon = [[x, y], …])"
-    items = _array(context, value, "plan.obstacles", example)
     found = []
-    for i, entry in enumerate(items):
-        key = f"plan.obstacles[{i}]"
-        if not isinstance(entry, dict):
-            raise context.fail(key, "must be a table", f"write each obstacle as {example}")
+    for key, entry in _entries(context, value, "plan.obstacles", example):
         context.keys(entry, key, SHAPES)
         shapes = [s for s in SHAPES if s in entry]
         if len(shapes) != 1:
@@ -240,12 +244,8 @@ def _shape(context: Any, kind: str, value: Any, key: str) -> tuple:
 
 def _constraints(context: Any, value: Any) -> list[Constraint]:
     example = '[[plan.constraints]] expr = "hypot(x_front - x_rear, y_front - y_rear)", min = 0.45, max = 0.55'
-    items = _array(context, value, "plan.constraints", example)
     found = []
-    for i, entry in enumerate(items):
-        key = f"plan.constraints[{i}]"
-        if not isinstance(entry, dict):
-            raise context.fail(key, "must be a table", f"write each constraint as {example}")
+    for key, entry in _entries(context, value, "plan.constraints", example):
         context.keys(entry, key, CONSTRAINT_KEYS)
         if "expr" not in entry:
             raise context.fail(f"{key}.expr", "missing", f"give the expression: {example}")
