@@ -9,6 +9,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from ..language.model import Model
+from . import native
 from .actions import Actions
 from .errors import SimulationError
 from .problem import NATIVE_METHODS, Problem, RawRun, build
@@ -90,8 +91,6 @@ def _choose(problem: Problem, engine: str) -> tuple[str, str | None, Any]:
         raise SimulationError(
             f"the native engine has {', '.join(NATIVE_METHODS)}, not {method}: use engine='scipy' for {method}"
         )
-    from . import native
-
     command = native.compiler()
     why = native.unavailable(command)
     if why is None:
@@ -108,8 +107,6 @@ def _choose(problem: Problem, engine: str) -> tuple[str, str | None, Any]:
 
 def _run(problem: Problem, engine: str, lib: Any) -> RawRun:
     if engine == "native":
-        from . import native
-
         return native.run(problem, lib)
     if engine == "numpy":
         from .batch import run_fixed_step

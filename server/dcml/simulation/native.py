@@ -32,7 +32,9 @@ from ..language.document import Document
 from ..language.model import Model
 from ..language.tablecache import cache_root, open_private, private_folder
 from . import cache
+from .diagnose import bad_value
 from .errors import SimulationError
+from .problem import RawRun, check_start
 
 FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")  # IEEE arithmetic: no fused or reordered operations
 _STATUS_NONFINITE, _STATUS_TOO_SMALL, _STATUS_NO_MEMORY, _STATUS_SINGULAR = 1, 2, 3, 4
@@ -285,9 +287,6 @@ def run(problem, lib: Library | None = None):
     """The whole simulation in one call of `dcml_simulate` (see `csrc`): the start computed (unless
     `problem.started`), integrated, and the outputs projected with their actions."""
     import numpy as np
-
-    from .diagnose import bad_value
-    from .problem import RawRun, check_start
 
     if lib is None:
         try:
