@@ -107,6 +107,10 @@ def parent_of(pid: int) -> int | None:
     return None if state in ("Z", "X") else int(ppid)
 
 
+def niceness(pid: int) -> int:
+    return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[16])
+
+
 def is_analysis_child(pid: int) -> bool:
     """Whether the process is an analysis process (not another that got the pid of a dead one)."""
     try:
@@ -148,6 +152,7 @@ async def test_the_analysis_runs_in_a_child_process_pending_then_ready(tmp_path:
         [(pid, rate)] = await started(gate, 1)
         server = server_of(client).pid
         assert pid != server and parent_of(pid) == server and rate == "d(x) = v * cos(theta)"
+        assert niceness(pid) > niceness(server)  # background work: the server gets a shared core first
         assert f"*{ANALYSING}*" in await hover(doc)
         assert (await lens_titles(doc))[0] == ANALYSING
 

@@ -56,7 +56,13 @@ def one_line(error: BaseException) -> str:
     return text.splitlines()[0] if text else type(error).__name__
 
 
+#: The child's niceness: background work, so the server and the editor get a shared core first.
+NICENESS = 10
+
+
 def serve(hello: dict[str, Any]) -> None:
+    if hasattr(os, "nice"):  # (not on Windows)
+        os.nice(NICENESS)
     replies = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())  # a stray print goes to stderr, not into the replies
     jobs: queue.SimpleQueue[dict[str, Any]] = queue.SimpleQueue()
