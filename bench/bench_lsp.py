@@ -6,14 +6,21 @@ would (incremental didChange, pushed diagnostics, completion and hover requests)
     python bench/bench_lsp.py --quick    # fewer samples
 
 Latencies are wall-clock from sending a message to receiving its answer, debounce included. The
-first rows run with the control analysis switched off (setting `dcml.analysis.enabled`), the last
-ones with it on, while the analyses of a freshly opened document run on the server's stages thread.
+first rows run with the control analysis switched off (setting `dcml.analysis.enabled`): they are
+the baseline of the last ones, taken in the same run with it on, while the server's analysis process
+analyses the largest example and then the first models of a fresh copy of the large document. The
+ratio column compares each of those with its baseline (the machine may be shared: the ratio is the
+figure that means something there). The analysis process's start-up (the cost of a restart) is
+taken from the server's log.
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import os
+import re
+import signal
 import statistics
 import sys
 import tempfile
@@ -22,12 +29,15 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from corpus import bart, large_document
+from corpus import EXAMPLES, bart, large_document
 from lsprotocol import types
 from pygls.lsp.client import LanguageClient
 
 TARGETS = {"bart": 30.0, "large": 100.0, "completion": 20.0, "hover": 20.0}  # p95 in ms, the targets in bench/README.md
 ANALYSING = "analysing…"  # what a model's hover says while its control analysis runs
+LARGEST = EXAMPLES / "extensions.dcml"  # the largest example (SlopeRover)
+#: The server's log line when its analysis process is ready: its pid and start-up time.
+STARTED = re.compile(r"the control analysis runs in process (\d+) \(started in ([\d.]+) s\)")
 
 
 def p95(values: list[float]) -> float:
@@ -40,10 +50,16 @@ class Bench:
         self.client = LanguageClient("dcml-bench", "1")
         self.arrived: dict[tuple[str, int | None], float] = {}
         self.versions: dict[str, int] = {}
+        self.starts: list[tuple[int, float]] = []  # the analysis process's (pid, start-up seconds)
 
         @self.client.feature(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
         def published(params: types.PublishDiagnosticsParams) -> None:
             self.arrived[(params.uri, params.version)] = time.perf_counter()
+
+        @self.client.feature(types.WINDOW_LOG_MESSAGE)
+        def logged(params: types.LogMessageParams) -> None:
+            if found := STARTED.search(params.message):
+                self.starts.append((int(found[1]), float(found[2])))
 
     async def start(self, root: Path, **options) -> None:
         await self.client.start_io(sys.executable, "-m", "dcml.lsp", "--stdio")
@@ -152,9 +168,10 @@ async def hover_text(bench: Bench, uri: str, position: types.Position) -> str:
 
 
 async def while_analysing(bench: Bench, uri: str, text: str, samples: int) -> tuple[list[float], ...]:
-    """Completion, hover and an edit's diagnostics in the middle of `text` (just opened: the server
-    analyses its first models one after the other), each sample taken only while the analysis of
-    the last of them is still pending (its model's hover says so)."""
+    """Completion, hover and an edit's diagnostics in the middle of `text` (just opened after the
+    largest example: the server analyses that, then the first models of `text`, one after the
+    other), each sample taken only while the analysis of the last of them is still pending (its
+    model's hover says so)."""
     last = max(text.index(f"BEGIN {name}") for name in ("Bart31", "DifferentialDrive31"))
     line, column = where(text, "BEGIN", last)
     watched = types.Position(line, column + len("BEGIN "))
@@ -173,12 +190,28 @@ async def while_analysing(bench: Bench, uri: str, text: str, samples: int) -> tu
     return completion, hover, changes
 
 
-def report(name: str, times: list[float], target: float | None) -> tuple[str, float, float]:
+def report(name: str, times: list[float], target: float | None, baseline: list[float] | None = None) -> None:
     median, high = statistics.median(times) * 1000, p95(times) * 1000
     verdict = "" if target is None else ("✓" if high <= target else "✗")
     limit = f"≤ {target:g}" if target else "—"
-    print(f"| {name} | {median:.1f} | {high:.1f} | {limit} | {verdict} |", flush=True)
-    return name, median, high
+    ratio = f" | {high / (p95(baseline) * 1000):.2f}×" if baseline else ""
+    print(f"| {name} | {median:.1f} | {high:.1f} | {limit} | {verdict}{ratio} |", flush=True)
+
+
+async def restart(bench: Bench, uri: str, text: str) -> float | None:
+    """Kill the analysis process and hover a model not analysed yet: the server starts a new one
+    (lazily, for that request). Its start-up, seconds, from the server's log (None: no process)."""
+    if not bench.starts:
+        return None
+    known = len(bench.starts)
+    os.kill(bench.starts[-1][0], signal.SIGKILL)
+    line, column = where(text, "BEGIN", text.index("BEGIN Bart40"))
+    await asyncio.sleep(0.5)  # the server sees the child's end
+    await hover_text(bench, uri, types.Position(line, column + len("BEGIN ")))
+    deadline = time.perf_counter() + 120
+    while len(bench.starts) == known and time.perf_counter() < deadline:
+        await asyncio.sleep(0.05)
+    return bench.starts[-1][1] if len(bench.starts) > known else None
 
 
 async def main() -> None:
@@ -207,10 +240,12 @@ async def main() -> None:
             bench.client.workspace_did_change_configuration(
                 types.DidChangeConfigurationParams(settings={"dcml": {"analysis": {"enabled": True}}})
             )
+            await bench.open((root / "largest.dcml").as_uri(), LARGEST.read_text(encoding="utf-8"))
             analysed_uri = (root / "large-analysed.dcml").as_uri()
             await bench.open(analysed_uri, big)
             await asyncio.sleep(0.5)  # the server's pause after typing (0.3 s), then it analyses the first models
             busy_completion, busy_hover, busy_changes = await while_analysing(bench, analysed_uri, big, samples)
+            restarted = await restart(bench, analysed_uri, big)
         finally:
             await bench.stop()
 
@@ -226,10 +261,19 @@ async def main() -> None:
     if not busy_hover:
         print("(no sample while an analysis ran: is SymPy installed, and the analysis layer there?)")
         return
-    print(f"while the control analyses of a fresh copy's first models ran: {len(busy_hover)} samples per row")
-    report("completion, 10,000-line document, while an analysis runs", busy_completion, TARGETS["completion"])
-    report("hover, 10,000-line document, while an analysis runs", busy_hover, TARGETS["hover"])
-    report("didChange → publishDiagnostics, one model, while an analysis runs", busy_changes, TARGETS["large"])
+    print(f"while the control analyses of {LARGEST.name} and of a fresh copy's first models ran: {len(busy_hover)}")
+    print("samples per row; ratio: p95 over the same row's p95 without the analysis (above)")
+    print("| what | median ms | p95 ms | target p95 ms | | ratio |")
+    print("|---|---|---|---|---|---|")
+    busy = "while an analysis runs"
+    report(f"completion, 10,000-line document, {busy}", busy_completion, TARGETS["completion"], completion)
+    report(f"hover, 10,000-line document, {busy}", busy_hover, TARGETS["hover"], hover)
+    report(f"didChange → publishDiagnostics, one model, {busy}", busy_changes, TARGETS["large"], big_times)
+    if bench.starts:
+        print(f"analysis process start-up (interpreter + SymPy): {bench.starts[0][1]:.2f} s at first", end="")
+        print(f", {restarted:.2f} s when restarted after a kill -9" if restarted is not None else "")
+    else:
+        print("(the server analysed on its own thread: no analysis process was started)")
 
 
 if __name__ == "__main__":
