@@ -10,7 +10,6 @@ import re
 import subprocess
 from pathlib import Path
 
-import pytest
 import test_editors_support as editors_support
 from dcml.language.builtins import CONSTANTS, FUNCTIONS, KEYWORDS
 from dcml.language.grammar import driver
@@ -125,15 +124,20 @@ def test_batch_font_lock_comments_and_indentation(tmp_path):
         assert reindented == formatted, f"{Path(path).name}: indent-region does not keep the formatter's layout"
 
 
-def test_batch_eglot_diagnostics_from_the_server(tmp_path):
-    server = require_server()
-    example = error_example(tmp_path / "project")
-    env = {
+def eglot_env(example, server: list[str], **extra: str) -> dict[str, str]:
+    """The environment of eglot-test.el: the file with an error, where to hover, the server, and more."""
+    return {
         "DCML_TEST_FILE": str(example.path),
         "DCML_TEST_HOVER": f"{example.hover[0]}:{example.hover[1]}",
         "DCML_LSP_CMD": json.dumps(server),
+        **extra,
     }
-    ran = batch("eglot-test.el", tmp_path, env)
+
+
+def test_batch_eglot_diagnostics_from_the_server(tmp_path):
+    server = require_server()
+    example = error_example(tmp_path / "project")
+    ran = batch("eglot-test.el", tmp_path, eglot_env(example, server))
     report = ran.report
 
     assert report["major_mode"] == "dcml-mode"
@@ -144,56 +148,35 @@ def test_batch_eglot_diagnostics_from_the_server(tmp_path):
     assert "DCML302" in errors[0]["text"] and "did you mean `omega`" in errors[0]["text"]
     assert "y[2]" in report["hover"] and "theta" in report["hover"], report["hover"]
     assert {"cos", "omega", "theta"} <= set(report["completion"]), report["completion"]
+    # eglot asks for Markdown only when markdown-mode is there (gfm-view-mode); without it, it lists
+    # plaintext alone, and the hover then has no Markdown markup on screen
+    if not report["markdown_mode"]:
+        assert report["hover_formats"] == ["plaintext"] and report["hover_kind"] == "plaintext"
+        assert "**" not in report["hover"] and "`" not in report["hover"], report["hover"]
 
 
 def test_batch_preview_command_shows_generated_code(tmp_path):
     server = require_server()
     require_codegen()
     example = error_example(tmp_path / "project")
-    env = {
-        "DCML_TEST_FILE": str(example.path),
-        "DCML_TEST_HOVER": f"{example.hover[0]}:{example.hover[1]}",
-        "DCML_LSP_CMD": json.dumps(server),
-        "DCML_TEST_PREVIEW_FILE": str(valid_example(tmp_path / "project")),
-    }
-    report = batch("eglot-test.el", tmp_path, env).report
+    preview = str(valid_example(tmp_path / "project"))
+    report = batch("eglot-test.el", tmp_path, eglot_env(example, server, DCML_TEST_PREVIEW_FILE=preview)).report
     assert report["preview_managed"]
     assert report["preview_mode"] == "python-mode"
     assert "Unicycle" in report["preview_text"] and "def " in report["preview_text"]
-
-
-def test_batch_hover_is_plain_text_for_eglot_without_markdown_mode(tmp_path):
-    """eglot asks for markdown only when markdown-mode is there (gfm-view-mode); without it, it lists
-    plaintext alone, and the hover then has no Markdown markup on screen."""
-    server = require_server()
-    example = error_example(tmp_path / "project")
-    env = {
-        "DCML_TEST_FILE": str(example.path),
-        "DCML_TEST_HOVER": f"{example.hover[0]}:{example.hover[1]}",
-        "DCML_LSP_CMD": json.dumps(server),
-    }
-    report = batch("eglot-test.el", tmp_path, env).report
-    if report["markdown_mode"]:
-        pytest.skip("markdown-mode is installed: eglot asks for Markdown")
-    assert report["hover_formats"] == ["plaintext"]
-    assert report["hover_kind"] == "plaintext"
-    hover = report["hover"]
-    assert "theta" in hover and "y[2]" in hover, hover
-    assert "**" not in hover and "```" not in hover and "`" not in hover, hover
 
 
 def test_batch_simulate_and_analyze_show_the_summary(tmp_path):
     server = require_server()
     require_motion()
     example = error_example(tmp_path / "project")
-    env = {
-        "DCML_TEST_FILE": str(example.path),
-        "DCML_TEST_HOVER": f"{example.hover[0]}:{example.hover[1]}",
-        "DCML_LSP_CMD": json.dumps(server),
-        "DCML_TEST_MOTION_FILE": str(motion_example(tmp_path / "project")),
-        "DCML_TEST_TIMEOUT": "60",
+    env = eglot_env(
+        example,
+        server,
+        DCML_TEST_MOTION_FILE=str(motion_example(tmp_path / "project")),
+        DCML_TEST_TIMEOUT="60",
         **({"DCML_TEST_PLAN": "1"} if planning_installed() else {}),
-    }
+    )
     ran = batch("eglot-test.el", tmp_path, env)
     report = ran.report
     assert report.get("motion_managed"), ran.output

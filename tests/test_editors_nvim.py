@@ -188,6 +188,16 @@ def test_headless_in_and_periodic_are_keywords_only_in_declarations(which, tmp_p
     assert columns[2][word_column(lines[2], "pi")] == "dcmlConstant"
 
 
+def lsp_spec(example, **extra) -> dict:
+    """The spec of lsp_test.lua: the file with an error, where to hover and complete, and more."""
+    return {
+        "file": str(example.path),
+        "hover": {"line": example.hover[0], "character": example.hover[1]},
+        "completion": {"line": example.completion[0], "character": example.completion[1]},
+        **extra,
+    }
+
+
 @pytest.mark.parametrize("which", nvims())
 def test_headless_lsp_diagnostics_hover_completion(which, tmp_path):
     nvim = nvim_binary(which)
@@ -195,12 +205,7 @@ def test_headless_lsp_diagnostics_hover_completion(which, tmp_path):
     example = error_example(tmp_path / "project")
     second = tmp_path / "project" / "omni.dcml"
     second.write_text((EXAMPLES / "omni.dcml").read_text(encoding="utf-8"), encoding="utf-8")
-    spec = {
-        "file": str(example.path),
-        "second_file": str(second),
-        "hover": {"line": example.hover[0], "character": example.hover[1]},
-        "completion": {"line": example.completion[0], "character": example.completion[1]},
-    }
+    spec = lsp_spec(example, second_file=str(second))
     ran = headless(nvim, "lsp_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
     report = ran.report
 
@@ -234,12 +239,7 @@ def test_headless_preview_command_shows_generated_code(which, tmp_path):
     server = require_server()
     require_codegen()
     example = error_example(tmp_path / "project")
-    spec = {
-        "file": str(example.path),
-        "preview_file": str(valid_example(tmp_path / "project")),
-        "hover": {"line": example.hover[0], "character": example.hover[1]},
-        "completion": {"line": example.completion[0], "character": example.completion[1]},
-    }
+    spec = lsp_spec(example, preview_file=str(valid_example(tmp_path / "project")))
     ran = headless(nvim, "lsp_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
     assert ran.report.get("preview_filetype") == "python", ran.output + str(ran.report.get("messages"))
     assert "Unicycle" in ran.report["preview_text"] and "def " in ran.report["preview_text"]
@@ -270,15 +270,7 @@ def test_headless_simulate_and_analyze_show_the_summary_and_open_the_plot(which,
     require_motion()
     example = error_example(tmp_path / "project")
     model = motion_example(tmp_path / "project")
-    spec = {
-        "file": str(example.path),
-        "motion_file": str(model),
-        "motion_line": 12,
-        "hover": {"line": example.hover[0], "character": example.hover[1]},
-        "completion": {"line": example.completion[0], "character": example.completion[1]},
-        "timeout_ms": 60000,
-        "plan": planning_installed(),
-    }
+    spec = lsp_spec(example, motion_file=str(model), motion_line=12, timeout_ms=60000, plan=planning_installed())
     ran = headless(nvim, "lsp_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
     report = ran.report
     plot = tmp_path / "project" / "generated" / "DifferentialDrive.simulation.svg"
