@@ -218,8 +218,15 @@ def _listen(stop: threading.Event, kind: str) -> None:
         os._exit(0)
 
 
+#: The child's niceness: the user waits for this run, but typing in the editor comes first on a
+#: shared core (the background analyses run at 10).
+NICENESS = 5
+
+
 def main() -> int:
     global _OUT
+    if hasattr(os, "nice"):  # (not on Windows)
+        os.nice(NICENESS)
     sys.stdout.flush()
     _OUT = os.fdopen(os.dup(1), "w", encoding="utf-8")
     os.dup2(2, 1)
