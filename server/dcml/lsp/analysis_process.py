@@ -210,7 +210,7 @@ class AnalysisProcess:
             self._at_exit = True
         loop = asyncio.get_running_loop()
         try:
-            child.write({"path": sys.path, "target": TARGET})
+            child.write({"path": [str(entry) for entry in sys.path], "target": TARGET})
         except OSError:
             log.info("the analysis process %d ended at once", child.pid)  # its reader tells why
         child.timer = loop.call_later(STARTUP_TIMEOUT, self._slow_start, child)
