@@ -54,3 +54,22 @@ def test_no_message_offers_a_pypi_install_that_does_not_exist():
         for m in stale.finditer(text)
     ]
     assert not offenders, "installs that PyPI cannot satisfy:\n" + "\n".join(offenders)
+
+
+def test_the_extras_table_is_pyprojects_list():
+    from dcml.extras import EXTRAS
+
+    declared = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    assert set(EXTRAS) == set(declared) - {"dev"}
+
+
+def test_one_module_words_a_missing_extra():
+    """The CLI's, the planner's and the editors' child's messages come from `dcml.extras.missing_extra`."""
+    inline = re.compile(r"""pip install -e '\.\[""")
+    allowed = {REPO / "server/dcml/extras.py", REPO / "server/dcml/lsp/install.py"}
+    offenders = [
+        str(path.relative_to(REPO))
+        for path in (REPO / "server" / "dcml").rglob("*.py")
+        if path not in allowed and inline.search(path.read_text(encoding="utf-8"))
+    ]
+    assert not offenders, "write the hint with dcml.extras.missing_extra: " + ", ".join(offenders)

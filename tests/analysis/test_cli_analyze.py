@@ -178,6 +178,9 @@ def test_without_sympy_analyze_names_the_extra_and_info_says_how_to_get_it(tmp_p
     ]
     info = _core_only("info", EXAMPLES / "multi-model.dcml", cwd=tmp_path)
     assert info.returncode == 0 and "  control:" not in info.stdout
-    assert info.stdout.count("needs SymPy") == 1
+    assert info.stdout.count("needs the `analysis` extra") == 1
     last = info.stdout.rstrip().splitlines()[-1]
-    assert last == "control summary: needs SymPy, the `analysis` extra: pip install -e '.[analysis]'"
+    assert last == (
+        "the control summary needs the `analysis` extra (SymPy), which is not installed; "
+        "from a clone of dcml: pip install -e '.[analysis]'"
+    )

@@ -15,16 +15,14 @@ import io
 import json
 import math
 
+from ..extras import missing_extra
 from ..language import Analyzer, Model
 from .files import UsageError, read
 from .report import FileReport, write
 from .streams import require_stdout, say, write_out
 
 #: What a core-only install says instead of a ModuleNotFoundError.
-MISSING_EXTRA = (
-    "control analysis needs the `analysis` extra (SymPy), which is not installed; "
-    "from a clone of dcml: pip install -e '.[analysis]'"
-)
+MISSING_EXTRA = missing_extra("control analysis", "analysis")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -17,16 +17,14 @@ import sys
 from pathlib import Path, PurePosixPath
 
 from ..codegen.targets import ADAPTERS, TARGETS
+from ..extras import missing_extra
 from ..language import Analyzer, decode
 from .files import STDIN, UsageError, expand, read
 from .report import FileReport, write
 
 ALL = "all"
 #: What a core-only install says instead of a ModuleNotFoundError.
-MISSING_EXTRA = (
-    "code generation needs the `codegen` extra (SymPy), which is not installed; "
-    "from a clone of dcml: pip install -e '.[codegen]'"
-)
+MISSING_EXTRA = missing_extra("code generation", "codegen")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -9,6 +9,7 @@ import io
 import json
 import math
 
+from ..extras import missing_extra
 from ..language import Analyzer, Model
 from ..language.syntax import Decl
 from .files import UsageError, read
@@ -72,7 +73,7 @@ def describe(model: Model) -> str:
 #: How long `dcml info` lets the control analysis of one model run (it stays a quick look).
 SUMMARY_DEADLINE = 1.0
 #: The one line a core-only install prints instead of the summaries.
-NO_SYMPY = "control summary: needs SymPy, the `analysis` extra: pip install -e '.[analysis]'"
+NO_SYMPY = missing_extra("the control summary", "analysis")
 
 
 def control_summary(model: Model) -> str | None:

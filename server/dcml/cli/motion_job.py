@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import motion_contract as contract
+from ..extras import missing_extra
 from ..language import Analyzer
 
 
@@ -70,12 +71,12 @@ def _model(job: dict[str, Any]) -> Any:
     return model
 
 
-def _extra(names: tuple[str, ...], extra: str) -> None:
+def _extra(names: tuple[str, ...], extra: str, purpose: str) -> None:
     import importlib.util
 
     for name in names:
         if importlib.util.find_spec(name) is None:
-            raise Failure("extra", f"this needs the `{extra}` extra ({name} is missing): pip install -e '.[{extra}]'")
+            raise Failure("extra", f"{missing_extra(purpose, extra)} ({name} is missing)")
 
 
 def _files(job: dict[str, Any], kind: str) -> dict[str, Path]:
@@ -89,7 +90,7 @@ def _svg(path: Path | None) -> str | None:
 
 
 def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
-    _extra(("numpy", "scipy", "sympy", "matplotlib"), "sim")
+    _extra(("numpy", "scipy", "sympy", "matplotlib"), "sim", "simulation")
     from ..simulation import SimulationError
     from ..simulation import scenario as scenarios
     from .simulate import _summary, _text, _write, simulate_setup  # the CLI's own run, so both say the same
@@ -129,7 +130,7 @@ def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
         from ..planning import PlanError, plan_scenario
         from ..simulation.scenario import ScenarioError
     except ImportError as e:
-        raise Failure("extra", f"planning needs the `plan` extra (OMPL): pip install -e '.[plan]' ({e})") from None
+        raise Failure("extra", f"{missing_extra('planning', 'plan')} ({e})") from None
     _model(job)  # the document's errors are reported as for the other commands
 
     def progress(fraction: float, message: str) -> None:
@@ -177,7 +178,7 @@ def _plan_text(summary: dict[str, Any], stopped: bool) -> str:
 
 
 def analyze(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
-    _extra(("sympy",), "analysis")
+    _extra(("sympy",), "analysis", "control analysis")
     from ..analysis import DEFAULT_DEADLINE, AnalysisError, analyze_control, linearize
     from ..atomic import replace
     from ..cli.analyze import describe

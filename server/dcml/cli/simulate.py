@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 from typing import Any, ClassVar
 
+from ..extras import missing_extra
 from ..language import Analyzer
 from ..simulation import scenario as scenarios
 from ..simulation.plot import FORMATS
@@ -34,10 +35,7 @@ from .streams import require_stdout, say, write_out
 
 PROG = "dcml simulate"
 #: What a core-only install says instead of a ModuleNotFoundError.
-MISSING_EXTRA = (
-    "simulation needs the `sim` extra (NumPy, SciPy, SymPy, matplotlib), which is not installed; "
-    "from a clone of dcml: pip install -e '.[sim]'"
-)
+MISSING_EXTRA = missing_extra("simulation", "sim")
 #: A run longer than this shows its progress on a terminal.
 PROGRESS_AFTER = 0.5
 

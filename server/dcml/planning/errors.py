@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+from ..extras import missing_extra
+
 #: What an install without OMPL says (the `plan` extra), phrased as the other extras' hints are.
-MISSING_OMPL = (
-    "dcml plan needs OMPL, the `plan` extra, which is not installed; from a clone of dcml: pip install -e '.[plan]'"
-)
+MISSING_OMPL = missing_extra("dcml plan", "plan")
 
 
 class PlanError(Exception):

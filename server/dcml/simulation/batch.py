@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from ..extras import missing_extra
 from ..language.model import Model
 from .errors import SimulationError
 
@@ -132,7 +133,7 @@ def _progress_bar(progress: bool | None, N: int, steps: int, engine: str):
         from tqdm import tqdm
     except ImportError:
         if progress:
-            raise SimulationError("progress=True needs tqdm: pip install 'dcml[sim]'") from None
+            raise SimulationError(missing_extra("progress=True (tqdm)", "sim")) from None
         return None
     return tqdm(
         total=steps,
