@@ -37,6 +37,7 @@ PATIENCE = 90  # seconds: a loaded two-core machine starts interpreters slowly
 SCRIPT = """
 import os, sys
 sys.path.insert(0, {here!r})
+sys.path.append(__import__("pathlib").Path({here!r}))  # not a str: the child still gets plain data
 os.environ["DCML_FAKE_GATE"] = {gate!r}
 os.environ["DCML_FAKE_DEADLINE"] = {deadline!r}
 from dcml.lsp import analysis_process
