@@ -41,7 +41,7 @@ sys.path.append(__import__("pathlib").Path({here!r}))  # not a str: the child st
 os.environ["DCML_FAKE_GATE"] = {gate!r}
 os.environ["DCML_FAKE_DEADLINE"] = {deadline!r}
 from dcml.lsp import analysis_process
-analysis_process.TARGET = "analysis_fake"
+analysis_process.TARGET = {target!r}
 analysis_process.RESTART_SPACING = {spacing!r}
 analysis_process.GRACE = {grace!r}
 analysis_process.PYTHON = {python!r}
@@ -73,11 +73,23 @@ class Gate:
 
 @contextlib.asynccontextmanager
 async def session(
-    tmp_path: Path, *, spacing: float = 0.0, grace: float = 60.0, deadline: float = 5.0, python: str = sys.executable
+    tmp_path: Path,
+    *,
+    spacing: float = 0.0,
+    grace: float = 60.0,
+    deadline: float = 5.0,
+    python: str = sys.executable,
+    target: str = "analysis_fake",
 ) -> AsyncIterator[tuple[LanguageClient, Gate]]:
     gate = Gate(tmp_path / "gate")
     script = SCRIPT.format(
-        here=str(HERE), gate=str(gate.folder), deadline=str(deadline), spacing=spacing, grace=grace, python=python
+        here=str(HERE),
+        gate=str(gate.folder),
+        deadline=str(deadline),
+        spacing=spacing,
+        grace=grace,
+        python=python,
+        target=target,
     )
     client = await ClientServerConfig(server_command=[sys.executable, "-c", script], client_factory=make_client).start()
     try:
@@ -281,3 +293,13 @@ async def test_without_child_processes_the_analysis_runs_on_the_server_s_thread(
         assert logged(client, "the control analysis cannot run in a process of its own")
         assert logged(client, "runs on a thread of the server instead")
         assert gate.started() == []
+
+
+async def test_a_child_without_the_analysis_layer_turns_the_analysis_off(tmp_path: Path):
+    async with session(tmp_path, target="no_such_analysis_layer") as (client, _):
+        doc = await opened(client, UNICYCLE, "no-layer")
+        reason = "the analysis process has no analysis layer: No module named 'no_such_analysis_layer'"
+        await eventually(lambda: logged(client, reason), "the child to say it has no analysis layer")
+        text = await hover(doc)
+        assert "**model** `Unicycle`" in text and ANALYSING not in text and "**control**" not in text
+        assert [t for t in await lens_titles(doc) if not t.startswith(("Generate", "Show"))] == []
