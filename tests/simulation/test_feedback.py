@@ -108,5 +108,5 @@ def test_a_scenario_checks_an_initial_algebraic_value_with_the_actions(tmp_path)
     setup = S.bind(scenario, model(FEEDBACK))
     assert setup.algebraic == {"v": 2.0, "w": 6.0}
     (tmp_path / "bad.toml").write_text(toml.format(v=0), encoding="utf-8")
-    with pytest.raises(S.ScenarioError, match="initial.v: 0 disagrees with 2"):
+    with pytest.raises(S.ScenarioError, match=r"initial\.v: 0 disagrees with 2"):
         S.bind(S.read(tmp_path / "bad.toml"), model(FEEDBACK))
