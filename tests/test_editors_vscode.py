@@ -103,6 +103,13 @@ def test_server_path_setting_is_read_in_remote_windows_and_restricted_when_untru
     assert untrusted["supported"] == "limited" and untrusted["restrictedConfigurations"] == ["dcml.server.path"]
 
 
+def test_the_client_reports_changed_models_and_scenarios():
+    """The server re-checks models changed on disk and finds scenarios for its lenses: both need the events."""
+    source = (VSCODE / "src" / "extension.ts").read_text(encoding="utf-8")
+    watched = re.findall(r'createFileSystemWatcher\("([^"]+)"\)', source)
+    assert {"**/*.dcml", "**/*.toml"} <= set(watched)
+
+
 def test_engines_and_pinned_tools():
     """vscode-languageclient 11 needs VS Code ≥ 1.91; @vscode/vsce 4 needs Node 22, so 3.9 is pinned."""
     pkg = manifest()

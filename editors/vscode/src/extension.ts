@@ -60,7 +60,11 @@ async function startClient(context: vscode.ExtensionContext): Promise<void> {
     outputChannel: output,
     synchronize: {
       configurationSection: "dcml",
-      fileEvents: vscode.workspace.createFileSystemWatcher("**/*.dcml"),
+      // Models changed on disk are re-checked; scenarios (.toml) decide the Simulate and Plan lenses.
+      fileEvents: [
+        vscode.workspace.createFileSystemWatcher("**/*.dcml"),
+        vscode.workspace.createFileSystemWatcher("**/*.toml"),
+      ],
     },
     middleware: {
       window: {
