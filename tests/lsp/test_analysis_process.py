@@ -277,6 +277,18 @@ async def test_no_child_outlives_the_server(tmp_path: Path, ending: str):
         await eventually(lambda: parent_of(pid) is None, "the child to end with the server")
 
 
+async def test_the_child_ends_at_shutdown_not_only_at_exit(tmp_path: Path):
+    """After `shutdown` the server answers nothing more: a child left running would only cost a core."""
+    async with session(tmp_path, grace=10 * PATIENCE) as (client, gate):  # no hard timeout ends it meanwhile
+        await opened(client, UNICYCLE, "shutdown")
+        [(pid, _)] = await started(gate, 1)  # busy in the middle of an analysis
+        await asyncio.wait_for(client.shutdown_async(None), PATIENCE)
+        await eventually(lambda: parent_of(pid) is None, "the child to end at shutdown")
+        server = server_of(client)
+        client.exit(None)
+        await eventually(lambda: parent_of(server.pid) is None, "the server to exit")
+
+
 # -- the fallback ----------------------------------------------------------------------------------------
 
 

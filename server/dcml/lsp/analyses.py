@@ -161,6 +161,11 @@ class Analyses:
         for model in [m for m in models if m.text not in seen][:EAGER]:
             self.of(model)
 
+    def shut_down(self) -> None:
+        """`shutdown`: the child process ends now rather than at `exit` (a client may wait between them)."""
+        if self.process is not None:
+            self.process.shut_down()
+
     def closed(self, uri: str) -> None:
         timer = self._settling.pop(uri, None)
         if timer is not None:

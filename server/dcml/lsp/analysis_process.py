@@ -167,6 +167,12 @@ class AnalysisProcess:
         if self._child is None and self.broken is None and self.unavailable is None:
             self._start()
 
+    def shut_down(self) -> None:
+        """The client sent `shutdown`: nothing more will be asked, so end the child now and start none."""
+        self.unavailable = "the server is shutting down"
+        self._fail_all(Unavailable(self.unavailable))
+        self.close()
+
     def close(self) -> None:
         """Kill the child (the server is going away): no orphan is left behind."""
         child, self._child = self._child, None

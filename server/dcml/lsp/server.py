@@ -171,6 +171,7 @@ class DcmlProtocol(LanguageServerProtocol):
         for msg_id, future in list(self._request_futures.items()):
             if msg_id != current and not future.done():
                 future.cancel()
+        self._server.analyses.shut_down()
         self._shutdown = True
 
 
