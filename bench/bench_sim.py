@@ -1,7 +1,9 @@
 """Benchmarks of the simulation layer (targets and figures in bench/README.md), each printed as a
 ratio against its baseline measured in the same run (this machine is shared and noisy: absolute
 times are for the record only; each figure is the best of several repetitions, timed in processor
-time of this process (`time.process_time`), which leaves out the time other jobs hold the cores).
+time of the calling thread (`time.thread_time`), which leaves out the time other jobs hold the cores
+and the time NumPy's BLAS threads spin after a call — `process_time` counted those, and inflated
+both sides of the ratio by up to 1.6×).
 
     python bench/bench_sim.py            # both rows
     python bench/bench_sim.py --quick    # fewer repetitions, a smaller batch
@@ -46,10 +48,10 @@ def best(fn, repeat: int, number: int = 1) -> tuple[float, object]:
     """The least processor time of `repeat` runs of `number` calls, per call (and the last result)."""
     times, result = [], None
     for _ in range(repeat):
-        start = time.process_time()
+        start = time.thread_time()
         for _ in range(number):
             result = fn()
-        times.append((time.process_time() - start) / number)
+        times.append((time.thread_time() - start) / number)
     return min(times), result
 
 
