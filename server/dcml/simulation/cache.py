@@ -74,17 +74,7 @@ class ModelCache:
         """`dcml.numeric.compile(model, params)`, kept per parameter values (ValueError as it raises)."""
         from .. import numeric
 
-        key = _key(params)
-        if key is not NO_KEY:
-            with self._lock:
-                found = self._numeric.get(key)
-            if found is not None:
-                return found
-        value = numeric.compile(model, params)
-        if key is not NO_KEY:
-            with self._lock:
-                self._numeric.put(key, value)
-        return value
+        return self._kept(self._numeric, _key(params), lambda: numeric.compile(model, params))
 
     def actions(self, model: Model, spec: Any) -> Any:
         """`Actions.parse(model, spec)`, kept per specification (SimulationError as it raises)."""
@@ -92,38 +82,30 @@ class ModelCache:
 
         if isinstance(spec, Actions):
             return Actions.parse(model, spec)
-        key = _key(spec)
-        if key is not NO_KEY:
-            with self._lock:
-                found = self._actions.get(key)
-            if found is not None:
-                return found
-        value = Actions.parse(model, spec)
-        if key is not NO_KEY:
-            with self._lock:
-                self._actions.put(key, value)
-        return value
+        return self._kept(self._actions, _key(spec), lambda: Actions.parse(model, spec))
 
     def bind(self, model: Model, params: Any, spec: Any) -> tuple[Any, Any]:
         """(`numeric(model, params)`, `actions(model, spec)`) with one look-up when both are known."""
         key = (_key(params), _key(spec))
         if NO_KEY in key:
             return self.numeric(model, params), self.actions(model, spec)
-        with self._lock:
-            found = self._bound.get(key)
-        if found is None:
-            found = self.bound(key, lambda: (self.numeric(model, params), self.actions(model, spec)))
-        return found
+        return self.bound(key, lambda: (self.numeric(model, params), self.actions(model, spec)))
 
     def bound(self, key: Hashable, make: Callable[[], Any]) -> Any:
         """A value derived from inputs that `key` identifies (e.g. the native engine's arrays for
         one set of parameters and actions), made once."""
+        return self._kept(self._bound, key, make)
+
+    def _kept(self, kept: _Lru, key: Hashable, make: Callable[[], Any]) -> Any:
+        """`make()`, kept in `kept` under `key` (made again each time when the key is NO_KEY)."""
+        if key is NO_KEY:
+            return make()
         with self._lock:
-            found = self._bound.get(key)
+            found = kept.get(key)
         if found is None:
             found = make()
             with self._lock:
-                self._bound.put(key, found)
+                kept.put(key, found)
         return found
 
 
