@@ -94,7 +94,9 @@ def row_simulate(bart, repeat: int) -> None:
     def warm():
         return simulate(bart, X0, U, 10.0, params=PARAMS, engine="native", rtol=1e-8)
 
-    t_native, tr = best(warm, repeat, 20)
+    for _ in range(200):  # warm: the processor's caches and branch predictors too, not only the model's
+        warm()
+    t_native, tr = best(warm, repeat, 100)
     t_scipy, sol = best(lambda: solve_ivp(fun, (0, 10.0), y0, method="RK45", rtol=1e-8, atol=1e-10), repeat)
     # positions only: the trajectory reports angles wrapped into [-pi, pi), solve_ivp does not
     positions = [bart.state_index(n) for n in ("x_front", "y_front", "x_rear", "y_rear")]

@@ -59,6 +59,8 @@ class ModelCache:
         self.config_index: dict[str, int] = {name: i for i, name in enumerate(self.config_names)}
         #: The integrated configurations (the others are computed by `project`).
         self.differential: tuple[int, ...] = tuple(i for i in range(len(configs)) if i not in algebraic)
+        self.differential_names: tuple[str, ...] = tuple(self.config_names[i] for i in self.differential)
+        self.differential_set: frozenset[str] = frozenset(self.differential_names)
         #: Whether `project` changes anything: an algebraic configuration or a periodic one.
         self.projects: bool = bool(self.algebraic) or any(c.periodic for c in configs)
         self.action_reads: dict[str, frozenset[str]] = _action_reads(model)
@@ -91,18 +93,20 @@ class ModelCache:
             return self.numeric(model, params), self.actions(model, spec)
         return self.bound(key, lambda: (self.numeric(model, params), self.actions(model, spec)))
 
-    def bound(self, key: Hashable, make: Callable[[], Any]) -> Any:
-        """A value derived from inputs that `key` identifies (e.g. the native engine's arrays for
-        one set of parameters and actions), made once."""
-        return self._kept(self._bound, key, make)
+    def bound(self, key: Hashable, make: Callable[[], Any], valid: Callable[[Any], bool] | None = None) -> Any:
+        """A value derived from inputs that `key` identifies (e.g. a simulation's checked inputs but
+        its start), made once; made again when `valid` says a kept one is stale."""
+        return self._kept(self._bound, key, make, valid)
 
-    def _kept(self, kept: _Lru, key: Hashable, make: Callable[[], Any]) -> Any:
+    def _kept(
+        self, kept: _Lru, key: Hashable, make: Callable[[], Any], valid: Callable[[Any], bool] | None = None
+    ) -> Any:
         """`make()`, kept in `kept` under `key` (made again each time when the key is NO_KEY)."""
         if key is NO_KEY:
             return make()
         with self._lock:
             found = kept.get(key)
-        if found is None:
+        if found is None or (valid is not None and not valid(found)):
             found = make()
             with self._lock:
                 kept.put(key, found)
@@ -148,11 +152,23 @@ def _action_reads(model: Model) -> dict[str, frozenset[str]]:
 NO_KEY: Final = object()
 
 
+def key_of(*values: Any) -> Hashable:
+    """A hashable stand-in for several inputs together (see `_key`); NO_KEY when one has none."""
+    parts = tuple(map(_key, values))
+    return NO_KEY if NO_KEY in parts else parts
+
+
 def _key(value: Any) -> Hashable:
     """A hashable stand-in for parameters or an action specification, equal only for inputs that
     give the same result (so a value's type is part of it: True is not 1); NO_KEY when there is
     none (the caller then computes without keeping the result)."""
-    if value.__class__ is dict:  # the common case (names to numbers or text), without the recursion
+    kind = value.__class__
+    if kind is float:  # the common cases first, without the checks below
+        if value == value and value != 0.0:  # not NaN (no key), not ±0.0 (signed)
+            return (kind, value)
+    elif kind is str or kind is int or value is None:
+        return (kind, value)
+    elif kind is dict:  # names to numbers or text
         parts = []
         for name, item in value.items():
             kind = item.__class__
@@ -184,4 +200,4 @@ def _key_of_any(value: Any) -> Hashable:
     return NO_KEY
 
 
-__all__ = ["KEEP", "SIMULATION", "ModelCache", "action_reads", "of"]
+__all__ = ["KEEP", "NO_KEY", "SIMULATION", "ModelCache", "action_reads", "key_of", "of"]

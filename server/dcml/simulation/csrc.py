@@ -242,22 +242,37 @@ static void report(const double *p, long rows, const double *t, double *Y, const
     }
 }
 
+/* One simulation's inputs but its start (made once by the caller, only read here). pieces: [start, end)
+   of each stretch of one action segment (piece_seg: its row of useg, the segment's constant actions with
+   NaN where an expression sets one); until: each of the nseg segments' end. req: the requested output
+   times (sorted), or nreq = 0 for every step. method 0: RK45, 1: RK4 (step hfix). */
+typedef struct {
+    const double *p;
+    const double *piece_start, *piece_end;
+    const int *piece_seg;
+    const double *useg;
+    const double *until;
+    const double *req;
+    double rtol, atol, hfix;
+    int npieces, nseg, method, nreq;
+} dcml_sim_t;
+
 /* y0: every configuration at t = 0; with project & 1 the algebraic ones are computed here (y0 is
    projected in place with the actions at t = 0), with project & 2 the outputs are projected.
-   pieces: [start, end) of each stretch of one action segment (seg: its row of useg, constants with
-   NaN where an expression sets one); until: each of the nseg segments' end. req: the requested
-   output times (sorted), or nreq = 0 for every step. method 0: RK45, 1: RK4 (step hfix).
-   *block (to free with dcml_free): the outputs, from t = 0, as one array of counts[0] times, then
-   the states (counts[0] x NX; projected, when OK), then the actions (counts[0] x NU_); counts[1],
-   counts[2]: accepted steps, evaluations of f. fail (on error): t, then the state (NX) and the
-   actions (NU) f was evaluated at. Returns OK, NONFINITE (f or an action not finite; at t = 0: a
-   singular start), TOO_SMALL, NO_MEMORY, or SINGULAR (the projected start is not finite: nothing
-   integrated). */
-int dcml_simulate(const double *p, double *y0, int npieces, const double *piece_start, const double *piece_end,
-                  const int *piece_seg, const double *useg, int nseg, const double *until, int project, int method,
-                  double rtol, double atol, double hfix, int nreq, const double *req, double **block,
-                  long *counts, double *fail)
+   The outputs, from t = 0, are one array of counts[0] times, then the states (counts[0] x NX;
+   projected, when OK), then the actions (counts[0] x NU_): written into out when they fit in its cap
+   doubles (*block = NULL), else into *block (to free with dcml_free). counts[1], counts[2]: accepted
+   steps, evaluations of f. fail (on error): t, then the state (NX) and the actions (NU) f was
+   evaluated at. Returns OK, NONFINITE (f or an action not finite; at t = 0: a singular start),
+   TOO_SMALL, NO_MEMORY, or SINGULAR (the projected start is not finite: nothing integrated). */
+int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, double *out, long cap, double **block,
+                  long *counts)
 {
+    const double *p = s->p, *piece_start = s->piece_start, *piece_end = s->piece_end, *useg = s->useg;
+    const double *until = s->until, *req = s->req;
+    const int *piece_seg = s->piece_seg;
+    const int npieces = s->npieces, nseg = s->nseg, method = s->method, nreq = s->nreq;
+    const double rtol = s->rtol, atol = s->atol, hfix = s->hfix;
     ctx_t c;
     memset(&c, 0, sizeof c);
     c.p = p;
@@ -272,10 +287,10 @@ int dcml_simulate(const double *p, double *y0, int npieces, const double *piece_
     memcpy(c.y, y0, sizeof c.y);
     double z[ND], f[ND];
     for (int i = 0; i < ND_; i++) z[i] = y0[DIFF[i]];
-    out_t out = {0, 0, 0, 0};
+    out_t rec = {0, 0, 0, 0};
     long steps = 0;
     int status = OK, k = 0;
-    if (push(&out, 0.0, c.y)) status = NO_MEMORY;
+    if (push(&rec, 0.0, c.y)) status = NO_MEMORY;
     for (int piece = 0; piece < npieces && status == OK; piece++) {
         double t = piece_start[piece], end = piece_end[piece];
         c.seg = piece_seg[piece];
@@ -292,7 +307,7 @@ int dcml_simulate(const double *p, double *y0, int npieces, const double *piece_
                         t = (step == bound - t) ? bound : t + step;
                         steps++;
                         set_state(&c, z);
-                        if (nreq == 0 && push(&out, t, c.y)) status = NO_MEMORY;
+                        if (nreq == 0 && push(&rec, t, c.y)) status = NO_MEMORY;
                     }
                 }
             } else {
@@ -315,13 +330,13 @@ int dcml_simulate(const double *p, double *y0, int npieces, const double *piece_
                     if (status == OK) {
                         steps++;
                         set_state(&c, z);
-                        if (nreq == 0 && push(&out, t, c.y)) status = NO_MEMORY;
+                        if (nreq == 0 && push(&rec, t, c.y)) status = NO_MEMORY;
                     }
                 }
             }
             if (status == OK && k < nreq && t >= req[k]) {
                 set_state(&c, z);
-                if (push(&out, t, c.y)) status = NO_MEMORY;
+                if (push(&rec, t, c.y)) status = NO_MEMORY;
                 k++;
             }
         }
@@ -334,23 +349,24 @@ int dcml_simulate(const double *p, double *y0, int npieces, const double *piece_
     counts[1] = steps;
     counts[2] = c.nfev;
     if (status == NO_MEMORY) {
-        free(out.t);
-        free(out.y);
+        free(rec.t);
+        free(rec.y);
         return status;
     }
-    double *all = (double *)malloc((size_t)out.n * (1 + NX + NU_) * sizeof(double) + sizeof(double));
+    size_t size = (size_t)rec.n * (1 + NX + NU_);
+    double *all = cap > 0 && size <= (size_t)cap ? out : (double *)malloc(size * sizeof(double) + sizeof(double));
     if (!all) {
-        free(out.t);
-        free(out.y);
+        free(rec.t);
+        free(rec.y);
         return NO_MEMORY;
     }
-    memcpy(all, out.t, (size_t)out.n * sizeof(double));
-    memcpy(all + out.n, out.y, (size_t)out.n * NX * sizeof(double));
-    free(out.t);
-    free(out.y);
-    if (status == OK) report(p, out.n, all, all + out.n, useg, nseg, until, project & 2, all + out.n * (1 + NX));
-    *block = all;
-    counts[0] = out.n;
+    memcpy(all, rec.t, (size_t)rec.n * sizeof(double));
+    memcpy(all + rec.n, rec.y, (size_t)rec.n * NX * sizeof(double));
+    free(rec.t);
+    free(rec.y);
+    if (status == OK) report(p, rec.n, all, all + rec.n, useg, nseg, until, project & 2, all + rec.n * (1 + NX));
+    *block = all == out ? NULL : all;
+    counts[0] = rec.n;
     return status;
 }
 

@@ -4,15 +4,18 @@ action at each output."""
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from ..language.model import Model
 from . import native
 from .actions import Actions
+from .cache import key_of
 from .errors import SimulationError
-from .problem import NATIVE_METHODS, Problem, RawRun, build
+from .problem import NATIVE_METHODS, Problem, RawRun, model_cache, template
 from .trajectory import Trajectory
 
 ENGINES = ("auto", "native", "scipy")
@@ -45,16 +48,50 @@ def simulate(
     if engine not in ENGINES:
         raise SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
     with np.errstate(all="ignore"):  # bad values are found and reported, not warned about
-        problem = build(model, x0, actions, t_end, params=params, method=method, rtol=rtol, atol=atol, outputs=outputs)
-        chosen, note, lib = _choose(problem, engine)
+        setup = _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine)
+        problem = setup.problem.at(x0)
+        chosen = setup.engine
         if chosen != "native" or problem.gives_algebraic:  # else the native engine computes the start
             problem = problem.start()
         if chosen != "native":  # the native engine checks f at the start as its first evaluation
             _check_rates(problem)
         started = time.perf_counter()
-        raw = _run(problem, chosen, lib)
+        raw = native.run(problem, setup.call) if chosen == "native" else _run(problem, chosen)
         wall = time.perf_counter() - started
-        return _trajectory(problem, raw, chosen, note, wall)
+        return _trajectory(problem, raw, chosen, setup.note, wall)
+
+
+@dataclass(frozen=True, eq=False)
+class _Setup:
+    """A simulation's inputs but its start, checked, with the engine chosen (and the native
+    call's arrays made): kept in the model's cache, so that calls changing only the start (a
+    planner's, a sweep's) check and build nothing twice."""
+
+    problem: Problem  # a template: no start yet
+    engine: str
+    note: str | None
+    call: native.Call | None
+
+
+def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: str) -> _Setup:
+    """The setup for these inputs, from the model's cache when they were seen before with the same
+    compiler (`$CC`, `$PATH`) and its library is still the loaded one."""
+    models = model_cache(model)
+    environ = os.environ
+    key = key_of(
+        "simulate", params, actions, t_end, method, rtol, atol, outputs, engine, environ.get("CC"), environ.get("PATH")
+    )
+
+    def make() -> _Setup:
+        problem = template(model, actions, t_end, params=params, method=method, rtol=rtol, atol=atol, outputs=outputs)
+        chosen, note, lib = _choose(problem, engine)
+        return _Setup(problem, chosen, note, native.bind(problem, lib) if chosen == "native" else None)
+
+    return models.bound(key, make, _current)
+
+
+def _current(setup: _Setup) -> bool:
+    return setup.call is None or native.loaded(setup.call.lib)
 
 
 def _check_rates(problem: Problem) -> None:
@@ -105,9 +142,7 @@ def _choose(problem: Problem, engine: str) -> tuple[str, str | None, Any]:
     return python_engine, f"native engine unavailable ({why}): used {'NumPy' if method == 'RK4' else 'SciPy'}", None
 
 
-def _run(problem: Problem, engine: str, lib: Any) -> RawRun:
-    if engine == "native":
-        return native.run(problem, lib)
+def _run(problem: Problem, engine: str) -> RawRun:
     if engine == "numpy":
         from .batch import run_fixed_step
 

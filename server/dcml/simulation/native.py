@@ -116,6 +116,7 @@ class Library:
     path: str
     n: int
     m: int
+    key: str  # the hash of its sources
 
 
 #: Libraries loaded by this process, by the hash of their sources (models with the same code share one).
@@ -182,7 +183,7 @@ def _load(command: list[str], sources: dict[str, str], key: str, n: int, m: int)
             raise BuildError("the library could not be loaded")
         path = str(scratch / "dcml.so")
     _declare(handle)
-    return Library(handle, path, n, m)
+    return Library(handle, path, n, m, key)
 
 
 def cache_folder() -> Path | None:
@@ -235,9 +236,7 @@ def _declare(handle: ctypes.CDLL) -> None:
     P = ctypes.POINTER
     d, i, long_, void = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.c_void_p
     handle.dcml_simulate.restype = i
-    handle.dcml_simulate.argtypes = [
-        void, void, i, void, void, void, void, i, void, i, i, d, d, d, i, void, P(void), void, void,
-    ]  # fmt: skip
+    handle.dcml_simulate.argtypes = [P(_Sim), i, void, void, void, long_, P(void), void]
     handle.dcml_project_rows.restype = None
     handle.dcml_project_rows.argtypes = [void, long_, void, void, long_]
     handle.dcml_step_rows.restype = None
@@ -262,77 +261,106 @@ def prepare(problem, command: list[str] | None = None) -> Library:
     return library(problem.model, problem.differential, problem.actions.c_source(), command)
 
 
+class _Sim(ctypes.Structure):
+    """`dcml_sim_t`: one simulation's inputs but its start (see `csrc`)."""
+
+    _fields_ = [
+        ("p", ctypes.c_void_p),
+        ("piece_start", ctypes.c_void_p),
+        ("piece_end", ctypes.c_void_p),
+        ("piece_seg", ctypes.c_void_p),
+        ("useg", ctypes.c_void_p),
+        ("until", ctypes.c_void_p),
+        ("req", ctypes.c_void_p),
+        ("rtol", ctypes.c_double),
+        ("atol", ctypes.c_double),
+        ("hfix", ctypes.c_double),
+        ("npieces", ctypes.c_int),
+        ("nseg", ctypes.c_int),
+        ("method", ctypes.c_int),
+        ("nreq", ctypes.c_int),
+    ]
+
+
 @dataclass(frozen=True, eq=False)
-class _Inputs:
-    """What `dcml_simulate` takes for one set of parameters and actions, as C arrays (made once)."""
+class Call:
+    """`dcml_simulate`'s inputs for one problem but its start, made once: C only reads them, so
+    calls in several threads share one."""
 
-    params: ctypes.Array
-    useg: ctypes.Array  # each segment's constant actions, NaN where an expression sets one
-    until: ctypes.Array  # each segment's end
-    segments: int
-
-
-def _inputs(problem) -> _Inputs:
-    acts, params = problem.actions, problem.numeric.params
-    constants = acts.constant_rows
-
-    def make() -> _Inputs:
-        until = [s.until for s in acts.segments]
-        return _Inputs(_doubles(params), _doubles(v for row in constants for v in row), _doubles(until), len(until))
-
-    return problem.cache.bound(("native", params, acts.c_source(), constants), make)
+    lib: Library
+    sim: _Sim
+    arrays: tuple  # what `sim` points into, kept alive with it
+    #: The outputs' size (doubles) of the last run: the next run's buffer (C allocates when they outgrow it).
+    size_hint: list[int]
 
 
-def run(problem, lib: Library | None = None):
+def bind(problem, lib: Library) -> Call:
+    """The call for `problem` (a template: its start not needed) with `lib`."""
+    acts = problem.actions
+    pieces = acts.switches(0.0, problem.t_end)
+    starts, ends = _doubles(p[0] for p in pieces), _doubles(p[1] for p in pieces)
+    segment_of = (ctypes.c_int * len(pieces))(*[p[2] for p in pieces])
+    params = _doubles(problem.numeric.params)
+    useg = _doubles(v for row in acts.constant_rows for v in row)
+    until = _doubles(s.until for s in acts.segments)
+    times = problem.times
+    nreq = 0 if times is None else len(times)
+    address = ctypes.addressof
+    sim = _Sim(
+        address(params), address(starts), address(ends), address(segment_of), address(useg), address(until),
+        times.ctypes.data if nreq else None, problem.rtol, problem.atol, problem.step or 0.0,
+        len(pieces), len(acts.segments), 1 if problem.method == "RK4" else 0, nreq,
+    )  # fmt: skip
+    rows = nreq + 2 if nreq else 256
+    return Call(lib, sim, (params, starts, ends, segment_of, useg, until, times), [rows * (1 + lib.n + lib.m)])
+
+
+def loaded(lib: Library) -> bool:
+    """Whether `lib` is still this process's library for its sources (a bound call is stale otherwise)."""
+    return _LOADED.get(lib.key) is lib
+
+
+def run(problem, call: Call | None = None):
     """The whole simulation in one call of `dcml_simulate` (see `csrc`): the start computed (unless
     `problem.started`), integrated, and the outputs projected with their actions."""
     import numpy as np
 
-    if lib is None:
+    if call is None:
         try:
-            lib = prepare(problem)
+            call = bind(problem, prepare(problem))
         except BuildError as error:
             raise SimulationError(f"the native engine is unavailable: {error}; use engine='scipy'") from None
-    inputs = _inputs(problem)
+    lib = call.lib
     n, m = lib.n, lib.m
-    pieces = problem.actions.switches(0.0, problem.t_end)
-    count = len(pieces)
-    # one array: the pieces' starts and ends, the start state (projected in place), the failure record
-    values = (ctypes.c_double * (2 * count + n + 1 + n + m))(
-        *[p[0] for p in pieces], *[p[1] for p in pieces], *problem.y0.tolist()
-    )
-    base = ctypes.addressof(values)
-    y0_at, fail_at = base + 16 * count, base + 8 * (2 * count + n)
-    seg = (ctypes.c_int * count)(*[p[2] for p in pieces])
-    times = problem.times
-    nreq = 0 if times is None else len(times)
+    cap = call.size_hint[0]
+    # the start (projected in place), the failure record, then room for the outputs
+    values = (ctypes.c_double * (2 * n + 1 + m + cap))(*problem.y0.tolist())
+    at = ctypes.addressof(values)
+    fail_at, out_at = at + 8 * n, at + 8 * (2 * n + 1 + m)
     block, counts = ctypes.c_void_p(), (ctypes.c_long * 3)()
     project = problem.cache.projects
-    status = lib.handle.dcml_simulate(
-        inputs.params, y0_at, count, base, base + 8 * count, seg, inputs.useg, inputs.segments, inputs.until,
-        int(project and not problem.started) | (2 if project else 0), 1 if problem.method == "RK4" else 0,
-        problem.rtol, problem.atol, problem.step or 0.0, nreq, times.ctypes.data if nreq else None,
-        ctypes.byref(block), counts, fail_at,
-    )  # fmt: skip
+    flags = int(project and not problem.started) | (2 if project else 0)
+    status = lib.handle.dcml_simulate(call.sim, flags, at, fail_at, out_at, cap, ctypes.byref(block), counts)
     if status == _STATUS_SINGULAR:
-        check_start(problem, values[2 * count : 2 * count + n])  # raises: the start is not finite
+        check_start(problem, values[:n])  # raises: the start is not finite
         raise AssertionError("dcml_simulate found a finite start singular")
     rows = counts[0]
-    try:
-        if block.value and rows:
-            data = np.frombuffer((ctypes.c_double * (rows * (1 + n + m))).from_address(block.value), dtype=float)
-            data = data.copy()
-        else:
-            data = np.zeros(0)
-    finally:
-        lib.handle.dcml_free(block)
+    size = rows * (1 + n + m)
+    if block.value:  # the outputs outgrew the buffer: C allocated them
+        try:
+            data = np.frombuffer((ctypes.c_double * size).from_address(block.value), dtype=float).copy()
+        finally:
+            lib.handle.dcml_free(block)
+        call.size_hint[0] = size + size // 4
+    else:
+        data = np.frombuffer(values, dtype=float, count=size, offset=out_at - at)
     t = data[:rows]
     y = data[rows : rows * (1 + n)].reshape(rows, n)
     u = data[rows * (1 + n) :].reshape(rows, m)
     if status == _STATUS_NO_MEMORY:
         raise SimulationError("native: out of memory for the outputs; ask for fewer (an output step)")
     if status in (_STATUS_NONFINITE, _STATUS_TOO_SMALL):
-        fail = values[2 * count + n :]
+        fail = values[n : 2 * n + 1 + m]
         state = np.array(fail[1 : 1 + n])
         if status == _STATUS_NONFINITE:
             if fail[0] == 0.0:  # the first evaluation of f

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
+from math import isfinite
 from typing import Any
 
 from ..language import facts
@@ -46,6 +47,15 @@ class Problem:
     given: Mapping[str, float]
     #: Whether y0 is consistent (`start` done); the native engine computes it in C otherwise.
     started: bool = False
+
+    def at(self, x0: Mapping[str, float] | Sequence[float]) -> Problem:
+        """This problem (a `template`) starting at x0: the differential configurations by name or
+        in order, algebraic ones optional (SimulationError naming what is missing or unknown)."""
+        y0, given = _raw_start(self.model, x0, self.cache)
+        return Problem(
+            self.model, self.numeric, self.actions, y0, self.t_end, self.times, self.with_start, self.method,
+            self.rtol, self.atol, self.step, self.cache, given,
+        )  # fmt: skip
 
     @property
     def gives_algebraic(self) -> bool:
@@ -102,7 +112,7 @@ class Scalar:
 def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | None):
     """`dcml.numeric.compile` (kept per model and parameters) with its ValueError (a missing or
     unknown parameter) as SimulationError."""
-    cache = _cache_of(model)
+    cache = model_cache(model)
     try:
         return cache.numeric(model, params)
     except ValueError as error:
@@ -121,6 +131,24 @@ def build(
     atol: float,
     outputs: float | Sequence[float] | None,
 ) -> Problem:
+    """Every input checked: `template(...)` started at `x0`."""
+    problem = template(model, actions, t_end, params=params, method=method, rtol=rtol, atol=atol, outputs=outputs)
+    return problem.at(x0)
+
+
+def template(
+    model: Model,
+    actions: Any,
+    t_end: float,
+    *,
+    params: Mapping[str, float] | Sequence[float] | None,
+    method: str,
+    rtol: float,
+    atol: float,
+    outputs: float | Sequence[float] | None,
+) -> Problem:
+    """Every input but the start checked: a problem without y0 (`Problem.at` gives it one), which
+    `simulate` keeps for calls that change only the start."""
     numeric, acts = _bind(model, params, actions)
     cache = of(model)
     t_end = _positive(t_end, "t_end")
@@ -140,22 +168,22 @@ def build(
         if not isinstance(outputs, int | float):
             raise SimulationError("RK4 takes a fixed step: give the output step as a number (outputs=0.01, --dt 0.01)")
         step = float(outputs)
-    y0, given = _raw_start(model, x0, cache)
+    acts.switches(0.0, t_end)  # a schedule ending before t_end is an input error, found here
     return Problem(
-        model, numeric, acts, y0, t_end, times, with_start, method, float(rtol), float(atol), step, cache, given
+        model, numeric, acts, None, t_end, times, with_start, method, float(rtol), float(atol), step, cache, {}
     )
 
 
 def _bind(model: Model, params, actions):
     """(the compiled model, the checked actions), kept per model, parameters and actions."""
-    cache = _cache_of(model)
+    cache = model_cache(model)
     try:
         return cache.bind(model, params, actions)
     except ValueError as error:
         raise _parameter_error(error) from None
 
 
-def _cache_of(model: Model) -> ModelCache:
+def model_cache(model: Model) -> ModelCache:
     if not isinstance(model, Model):
         raise SimulationError(f"expected a checked model (dcml.load(path).model(name)), got {type(model).__name__}")
     return of(model)
@@ -209,8 +237,8 @@ def _raw_start(model: Model, x0, cache: ModelCache):
     import numpy as np
 
     names = cache.config_names
-    differential = [names[i] for i in cache.differential]
-    if isinstance(x0, Mapping):
+    differential = cache.differential_names
+    if x0.__class__ is dict or isinstance(x0, Mapping):
         given: dict[str, float] = {}
         known = cache.config_index
         for name, value in x0.items():
@@ -220,7 +248,12 @@ def _raw_start(model: Model, x0, cache: ModelCache):
                     f"x0: model `{model.name}` has no configuration `{name}`"
                     f"{f' (did you mean `{hint}`?)' if hint else ''}; its configurations: {', '.join(names)}"
                 )
-            given[name] = _finite(value, f"x0: `{name}`")
+            if value.__class__ is not float or not isfinite(value):  # the common case without a message
+                value = _finite(value, f"x0: `{name}`")
+            given[name] = value
+        if not given.keys() >= cache.differential_set:
+            missing = [n for n in differential if n not in given]
+            raise SimulationError(f"x0: give a value for {', '.join(f'`{n}`' for n in missing)}")
     else:
         values = list(x0)
         if len(values) != len(differential):
@@ -229,12 +262,10 @@ def _raw_start(model: Model, x0, cache: ModelCache):
                 f" configurations ({', '.join(differential)}): give them in that order, or by name"
             )
         given = {n: _finite(v, f"x0: `{n}`") for n, v in zip(differential, values, strict=True)}
-    try:
-        y = np.array([0.0 if i in cache.algebraic_set else given[name] for i, name in enumerate(names)])
-    except KeyError:
-        missing = [n for n in differential if n not in given]
-        raise SimulationError(f"x0: give a value for {', '.join(f'`{n}`' for n in missing)}") from None
-    return y, given
+    y = [0.0] * len(names)
+    for i, name in zip(cache.differential, differential, strict=True):
+        y[i] = given[name]
+    return np.array(y), given
 
 
 def check_start(problem: Problem, projected) -> None:
@@ -272,8 +303,6 @@ def check_start(problem: Problem, projected) -> None:
 
 
 def _finite(value: object, where: str) -> float:
-    if value.__class__ is float and math.isfinite(value):  # the common case first
-        return value
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise SimulationError(f"{where} must be a finite number, not {value!r}")
     return float(value)
