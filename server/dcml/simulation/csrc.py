@@ -87,10 +87,10 @@ static int eval_f(ctx_t *c, double t, const double *z, double *dz)
     dcml_actions(c->seg, t, c->y, c->p, c->u);
     RHS(c->y, c->u, c->p, c->f);
     c->nfev++;
-    double nan_if_bad = 0.0; /* x - x is 0 for a finite x, NaN for inf or NaN */
-    for (int i = 0; i < NX; i++) nan_if_bad += c->f[i] - c->f[i];
-    for (int k = 0; k < NU_; k++) nan_if_bad += c->u[k] - c->u[k];
-    if (nan_if_bad != 0.0) {
+    int bad = 0; /* x - x is 0 for a finite x, NaN for inf or NaN; tests apart, not one chain of sums */
+    for (int i = 0; i < NX; i++) bad |= !(c->f[i] - c->f[i] == 0.0);
+    for (int k = 0; k < NU_; k++) bad |= !(c->u[k] - c->u[k] == 0.0);
+    if (bad) {
         c->bad = 1;
         c->bad_t = t;
         return -1;

@@ -47,18 +47,24 @@ def simulate(
 
     if engine not in ENGINES:
         raise SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
+    setup = _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine)
+    problem = setup.problem.at(x0)
+    if setup.engine == "native" and not problem.gives_algebraic:
+        return _timed(problem, setup)  # C computes the start and checks f there: no NumPy arithmetic here
     with np.errstate(all="ignore"):  # bad values are found and reported, not warned about
-        setup = _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine)
-        problem = setup.problem.at(x0)
-        chosen = setup.engine
-        if chosen != "native" or problem.gives_algebraic:  # else the native engine computes the start
-            problem = problem.start()
-        if chosen != "native":  # the native engine checks f at the start as its first evaluation
+        problem = problem.start()
+        if setup.engine != "native":  # the native engine checks f at the start as its first evaluation
             _check_rates(problem)
-        started = time.perf_counter()
-        raw = native.run(problem, setup.call) if chosen == "native" else _run(problem, chosen)
-        wall = time.perf_counter() - started
-        return _trajectory(problem, raw, chosen, setup.note, wall)
+        return _timed(problem, setup)
+
+
+def _timed(problem: Problem, setup: _Setup) -> Trajectory:
+    """The run (its wall time measured) as a trajectory."""
+    chosen = setup.engine
+    started = time.perf_counter()
+    raw = native.run(problem, setup.call) if chosen == "native" else _run(problem, chosen)
+    wall = time.perf_counter() - started
+    return _trajectory(problem, raw, chosen, setup.note, wall)
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,7 +89,12 @@ def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: s
     )
 
     def make() -> _Setup:
-        problem = template(model, actions, t_end, params=params, method=method, rtol=rtol, atol=atol, outputs=outputs)
+        import numpy as np
+
+        with np.errstate(all="ignore"):
+            problem = template(
+                model, actions, t_end, params=params, method=method, rtol=rtol, atol=atol, outputs=outputs
+            )
         chosen, note, lib = _choose(problem, engine)
         return _Setup(problem, chosen, note, native.bind(problem, lib) if chosen == "native" else None)
 

@@ -290,8 +290,9 @@ class Call:
     lib: Library
     sim: _Sim
     arrays: tuple  # what `sim` points into, kept alive with it
-    #: The outputs' size (doubles) of the last run: the next run's buffer (C allocates when they outgrow it).
-    size_hint: list[int]
+    #: [room for the outputs (doubles), the C array type of a run's buffer]: the last run's size (C
+    #: allocates outputs that outgrow it), the type made once (making one costs more than the array).
+    buffer: list
 
 
 def bind(problem, lib: Library) -> Call:
@@ -311,8 +312,14 @@ def bind(problem, lib: Library) -> Call:
         times.ctypes.data if nreq else None, problem.rtol, problem.atol, problem.step or 0.0,
         len(pieces), len(acts.segments), 1 if problem.method == "RK4" else 0, nreq,
     )  # fmt: skip
-    rows = nreq + 2 if nreq else 256
-    return Call(lib, sim, (params, starts, ends, segment_of, useg, until, times), [rows * (1 + lib.n + lib.m)])
+    call = Call(lib, sim, (params, starts, ends, segment_of, useg, until, times), [])
+    _room(call, (nreq + 2 if nreq else 256) * (1 + lib.n + lib.m))
+    return call
+
+
+def _room(call: Call, size: int) -> None:
+    """Make the buffer of `call`'s runs hold `size` doubles of outputs (after the start and the failure record)."""
+    call.buffer[:] = [size, ctypes.c_double * (2 * call.lib.n + 1 + call.lib.m + size)]
 
 
 def loaded(lib: Library) -> bool:
@@ -332,9 +339,10 @@ def run(problem, call: Call | None = None):
             raise SimulationError(f"the native engine is unavailable: {error}; use engine='scipy'") from None
     lib = call.lib
     n, m = lib.n, lib.m
-    cap = call.size_hint[0]
+    cap, buffer = call.buffer
     # the start (projected in place), the failure record, then room for the outputs
-    values = (ctypes.c_double * (2 * n + 1 + m + cap))(*problem.y0.tolist())
+    values = buffer()
+    values[:n] = problem.y0.tolist()
     at = ctypes.addressof(values)
     fail_at, out_at = at + 8 * n, at + 8 * (2 * n + 1 + m)
     block, counts = ctypes.c_void_p(), (ctypes.c_long * 3)()
@@ -351,9 +359,9 @@ def run(problem, call: Call | None = None):
             data = np.frombuffer((ctypes.c_double * size).from_address(block.value), dtype=float).copy()
         finally:
             lib.handle.dcml_free(block)
-        call.size_hint[0] = size + size // 4
+        _room(call, size + size // 4)
     else:
-        data = np.frombuffer(values, dtype=float, count=size, offset=out_at - at)
+        data = np.frombuffer(values, dtype=float)[2 * n + 1 + m : 2 * n + 1 + m + size]
     t = data[:rows]
     y = data[rows : rows * (1 + n)].reshape(rows, n)
     u = data[rows * (1 + n) :].reshape(rows, m)

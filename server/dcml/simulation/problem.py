@@ -119,23 +119,6 @@ def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | 
         raise _parameter_error(error) from None
 
 
-def build(
-    model: Model,
-    x0: Mapping[str, float] | Sequence[float],
-    actions: Any,
-    t_end: float,
-    *,
-    params: Mapping[str, float] | Sequence[float] | None,
-    method: str,
-    rtol: float,
-    atol: float,
-    outputs: float | Sequence[float] | None,
-) -> Problem:
-    """Every input checked: `template(...)` started at `x0`."""
-    problem = template(model, actions, t_end, params=params, method=method, rtol=rtol, atol=atol, outputs=outputs)
-    return problem.at(x0)
-
-
 def template(
     model: Model,
     actions: Any,

@@ -1,0 +1,130 @@
+"""A warm `simulate` (the model's cache keeps every input's checks but the start, the engine chosen
+and the native call's arrays) gives what a first call gives, and never a result kept for other
+inputs: equal inputs only, the types and signs of zeros told apart, a mutated dict seen, a failed
+check never kept, threads sharing one kept call."""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import numpy as np
+import pytest
+from dcml.simulation import SimulationError, native, simulate
+
+from .models import BART, CAR, DIFF_DRIVE, model
+
+ENGINES = ["scipy", pytest.param("native", marks=pytest.mark.skipif(native.unavailable() is not None, reason="no cc"))]
+
+# theta0 = atan2(s, -1): pi for s = 0.0, -pi for s = -0.0 (the drive turns one way or the other)
+SIGNED = """
+BEGIN Signed
+ACTION : v;
+PARAM : s = 0.0;
+VAR : theta0;
+CONFIG : x, y;
+theta0 = atan2(s, -1);
+d(x) = v * cos(theta0 / 2 + 0.1);
+d(y) = v * sin(theta0 / 2 + 0.1);
+END;
+"""
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_warm_call_equals_the_first(engine):
+    m = model(BART)
+    x0 = {"x_front": 0.5, "y_front": 0.0, "phi_front": 0.0, "x_rear": -0.5, "y_rear": 0.0, "phi_rear": 0.0}
+    u = {"left_f_s": 2.0, "right_f_s": 9.0, "left_r_s": 9.0, "right_r_s": 1.0}
+    first = simulate(m, x0, u, 3.0, engine=engine)
+    for _ in range(3):
+        again = simulate(m, x0, u, 3.0, engine=engine)
+        assert again.t.tolist() == first.t.tolist()
+        assert again.y.tolist() == first.y.tolist() and again.u.tolist() == first.u.tolist()
+    # only the start changes: the new start is the one integrated
+    moved = simulate(m, {**x0, "x_front": 1.5, "x_rear": 0.5}, u, 3.0, engine=engine)
+    assert moved.final["x_front"] - 1.0 == pytest.approx(first.final["x_front"], abs=1e-6)  # t_end: outputs differ
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_each_input_is_part_of_what_is_kept(engine):
+    m = model(DIFF_DRIVE)
+    base = simulate(m, [0, 0, 0], {"u_l": 1.0, "u_r": 2.0}, 1.0, engine=engine)
+    params = {"L": 0.16, "r": 0.033}
+    same = simulate(m, [0, 0, 0], {"u_l": 1.0, "u_r": 2.0}, 1.0, params=params, engine=engine)
+    assert same.y.tolist() == base.y.tolist()
+    params["r"] = 0.066  # the same dict, changed: seen
+    doubled = simulate(m, [0, 0, 0], {"u_l": 1.0, "u_r": 2.0}, 1.0, params=params, engine=engine)
+    assert doubled.final["theta"] == pytest.approx(2 * base.final["theta"], rel=1e-7)
+    longer = simulate(m, [0, 0, 0], {"u_l": 1.0, "u_r": 2.0}, 2.0, engine=engine)
+    assert longer.t[-1] == 2.0
+    stepped = simulate(m, [0, 0, 0], {"u_l": 1.0, "u_r": 2.0}, 1.0, outputs=0.25, engine=engine)
+    assert stepped.t.tolist() == [0.0, 0.25, 0.5, 0.75, 1.0]
+    faster = simulate(m, [0, 0, 0], {"u_l": 2.0, "u_r": 4.0}, 1.0, engine=engine)
+    assert faster.final["theta"] == pytest.approx(2 * base.final["theta"], rel=1e-7)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_zeros_of_either_sign_and_type_are_told_apart(engine):
+    m = model(SIGNED)
+    up = simulate(m, [0, 0], {"v": 1.0}, 1.0, params={"s": 0.0}, engine=engine)
+    down = simulate(m, [0, 0], {"v": 1.0}, 1.0, params={"s": -0.0}, engine=engine)
+    assert up.final["y"] > 0.9 and down.final["y"] < -0.9
+    assert simulate(m, [0, 0], {"v": 1.0}, 1.0, params={"s": 0.0}, engine=engine).final["y"] > 0.9
+    with pytest.raises(SimulationError):
+        simulate(m, [0, 0], {"v": 1.0}, 1.0, params={"s": 0.0}, rtol=True, engine=engine)
+    integral = simulate(m, [0, 0], {"v": 1}, 1, params={"s": 0}, engine=engine)  # ints are numbers too
+    assert integral.y.tolist() == up.y.tolist()
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_failed_check_is_never_kept(engine):
+    m = model(CAR)
+    with pytest.raises(SimulationError, match="t_end"):
+        simulate(m, [0, 0, 0], {"v": 1.0, "phi": 0.1}, -1.0, engine=engine)
+    with pytest.raises(SimulationError, match="t_end"):
+        simulate(m, [0, 0, 0], {"v": 1.0, "phi": 0.1}, -1.0, engine=engine)
+    schedule = [(0.5, {"v": 1.0, "phi": 0.1})]
+    for _ in range(2):
+        with pytest.raises(SimulationError, match="schedule ends"):
+            simulate(m, [0, 0, 0], schedule, 1.0, engine=engine)
+    for _ in range(2):  # a wrong start, after a right one with the same other inputs
+        simulate(m, [0, 0, 0], {"v": 1.0, "phi": 0.1}, 1.0, engine=engine)
+        with pytest.raises(SimulationError, match="finite"):
+            simulate(m, [0, math.nan, 0], {"v": 1.0, "phi": 0.1}, 1.0, engine=engine)
+
+
+@pytest.mark.skipif(native.unavailable() is not None, reason="no cc")
+def test_outputs_outgrowing_the_kept_buffer_are_all_returned():
+    m = model(DIFF_DRIVE)
+    args = ([0, 0, 0], {"u_l": 1.0, "u_r": 2.0}, 400.0)
+    first = simulate(m, *args, engine="native", rtol=1e-12, atol=1e-14)  # every step: far more than 256 rows
+    again = simulate(m, *args, engine="native", rtol=1e-12, atol=1e-14)  # now within the grown buffer
+    reference = simulate(m, *args, engine="scipy", rtol=1e-12, atol=1e-14)
+    assert len(first) > 1000 and first.y.tolist() == again.y.tolist() and first.t.tolist() == again.t.tolist()
+    assert first.t[-1] == 400.0
+    np.testing.assert_allclose(first.final["x"], reference.final["x"], atol=1e-6)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_threads_share_a_kept_call(engine):
+    m = model(CAR)
+    u = {"v": 1.0, "phi": 0.3}
+    starts = [[float(k), -float(k), 0.1 * k] for k in range(8)]
+    expected = [simulate(m, x0, u, 2.0, engine=engine).y.tolist() for x0 in starts]
+    got: dict[int, list] = {}
+    errors: list[BaseException] = []
+
+    def work(k: int) -> None:
+        try:
+            for _ in range(20):
+                got[k] = simulate(m, starts[k], u, 2.0, engine=engine).y.tolist()
+                assert got[k] == expected[k]
+        except BaseException as error:
+            errors.append(error)
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(len(starts))]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert not errors and [got[k] for k in range(len(starts))] == expected
