@@ -169,16 +169,15 @@ def _key(value: Any) -> Hashable:
     elif kind is str or kind is int or value is None:
         return (kind, value)
     elif kind is dict:  # names to numbers or text
-        items = tuple(value.values())
-        kinds = tuple(map(type, items))
-        if _PLAIN.issuperset(kinds) and 0 not in items:  # a zero (±0.0, 0, False) is told apart below
-            return ("dict", tuple(value), items, kinds)
+        parts = []
+        for name, item in value.items():
+            kind = item.__class__
+            if (kind is float and item == item and item != 0.0) or kind is int or kind is str:
+                parts.append((name, kind, item))
+            else:  # ±0.0, NaN, another type: told apart below
+                return _key_of_any(value)
+        return ("dict", tuple(parts))
     return _key_of_any(value)
-
-
-#: The types a dict's values may have for the quick key (hashable; equal values give equal results,
-#: a zero aside).
-_PLAIN: Final = frozenset((float, int, str))
 
 
 def _key_of_any(value: Any) -> Hashable:

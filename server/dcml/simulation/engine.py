@@ -13,12 +13,13 @@ from typing import Any
 from ..language.model import Model
 from . import native
 from .actions import Actions
-from .cache import key_of
+from .cache import NO_KEY, key_of
 from .errors import SimulationError
 from .problem import NATIVE_METHODS, Problem, RawRun, model_cache, template
 from .trajectory import Trajectory
 
 ENGINES = ("auto", "native", "scipy")
+_NUMBER_TYPES = frozenset((float, int))
 
 
 def simulate(
@@ -84,9 +85,12 @@ def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: s
     compiler (`$CC`, `$PATH`) and its library is still the loaded one."""
     models = model_cache(model)
     environ = os.environ
-    key = key_of(
-        "simulate", params, actions, t_end, method, rtol, atol, outputs, engine, environ.get("CC"), environ.get("PATH")
-    )
+    numbers = t_end, rtol, atol
+    if not (_NUMBER_TYPES.issuperset(map(type, numbers)) and method.__class__ is str):
+        numbers = key_of(*numbers, method)  # else an int and a float give one result (bool is refused)
+    key = (key_of(params, actions, outputs), numbers, method, engine, environ.get("CC"), environ.get("PATH"))
+    if NO_KEY in key:
+        key = NO_KEY
 
     def make() -> _Setup:
         import numpy as np

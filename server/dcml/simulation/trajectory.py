@@ -14,7 +14,7 @@ if TYPE_CHECKING:
     import numpy as np
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False)  # not frozen: a frozen dataclass's __init__ costs 2 us more, a tenth of a warm call's Python
 class Trajectory:
     """`t` (k,), `y` (k, n: every configuration, algebraic ones computed and periodic ones wrapped
     into their range at each output) and `u` (k, m: the actions then). `tr["theta"]` is a column
