@@ -77,6 +77,34 @@ def test_bad_shapes_and_values_are_refused():
         ((np.zeros((4, 3)), np.zeros((4, 2)), 0.1, -1), {}, "steps=-1"),
         ((np.zeros((4, 3)), np.zeros((4, 2)), 0.1, 3), {"method": "rk45"}, "rk4 or euler"),
         ((np.zeros((4, 3)), np.zeros((4, 2)), 0.1, 3), {"engine": "gpu"}, "unknown engine"),
+        ((np.zeros((4, 3)), np.zeros((4, 2)), 0.1, 3), {"threads": 0}, "threads=0 must be a whole number"),
+        ((np.zeros((4, 3)), np.zeros((4, 2)), 0.1, 3), {"threads": 2.0}, "threads=2.0 must be"),
+        ((np.zeros((4, 3)), np.zeros((4, 2)), 0.1, 3), {"threads": True}, "threads=True must be"),
     ]:
         with pytest.raises(SimulationError, match=message):
             propagate(m, *args, **kwargs)
+
+
+@pytest.mark.skipif(not HAS_CC, reason="no working C compiler")
+@pytest.mark.parametrize("per_step", [False, True])
+def test_the_native_path_gives_the_same_bits_on_any_number_of_threads(per_step):
+    X0, U = _bart_states(301, seed=3)
+    if per_step:
+        U = np.repeat(U[:, None, :], 25, axis=1) * np.linspace(1.0, -1.0, 25)[None, :, None]
+    alone = propagate(model(BART), X0, U, 0.02, 25, engine="native", threads=1, trajectory=True)
+    assert np.isfinite(alone).all() and len({row.tobytes() for row in alone[:, -1]}) == 301  # every row its own
+    for threads in (2, 3, 7, 1000):  # more threads than rows: one row each at most
+        split = propagate(model(BART), X0, U, 0.02, 25, engine="native", threads=threads, trajectory=True)
+        np.testing.assert_array_equal(split, alone)
+    chunked = propagate(model(BART), X0, U, 0.02, 25, engine="native", threads=3, progress=True)
+    np.testing.assert_array_equal(chunked, alone[:, -1])
+
+
+def test_a_large_batch_runs_on_the_processors_available(monkeypatch):
+    monkeypatch.setattr(native.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
+    assert native.batch_threads(10_000, 1000) == 4
+    assert native.batch_threads(100, 10_000) == 1  # 64 rows a thread at least
+    assert native.batch_threads(1000, 100) == 1  # too small a batch to be worth a thread
+    assert native.batch_threads(256, 1000) == 4
+    monkeypatch.setattr(native.os, "sched_getaffinity", lambda pid: {0}, raising=False)
+    assert native.batch_threads(10_000, 1000) == 1

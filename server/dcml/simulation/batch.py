@@ -32,6 +32,7 @@ def propagate(
     engine: str = "auto",
     trajectory: bool = False,
     progress: bool | None = None,
+    threads: int | None = None,
 ):
     """States after `steps` fixed steps of `dt`: X0 (N, n) every configuration (algebraic ones are
     recomputed), U (N, m) held, or (N, steps, m) one action per step (a single (m,) or (n,) row is
@@ -40,7 +41,10 @@ def propagate(
     not errors here: a state that meets one stays NaN, for the planner to discard.
     `progress`: a progress bar on standard error — None (auto: only when standard error is a
     terminal and the batch is long, N × steps ≥ LONG_RUN, once it has run PROGRESS_AFTER seconds),
-    True (always) or False (never). The steps then run in chunks, with the same results."""
+    True (always) or False (never). The steps then run in chunks, with the same results.
+    `threads`: how many threads the native path runs the states on (None: the processors this
+    process may use, for a batch of N × steps ≥ 200,000; 1: the calling thread only). The result
+    is the same to the bit whatever the number; the NumPy path runs on the calling thread."""
     import numpy as np
 
     from .problem import numeric_model
@@ -53,6 +57,8 @@ def propagate(
         raise SimulationError(f"steps={steps!r} must be a whole number ≥ 0")
     if isinstance(dt, bool) or not isinstance(dt, int | float) or not np.isfinite(dt) or dt <= 0:
         raise SimulationError(f"dt={dt!r} must be a finite number > 0")
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+        raise SimulationError(f"threads={threads!r} must be a whole number ≥ 1 (or None: the processors available)")
     if progress not in (None, True, False):
         raise SimulationError(f"progress={progress!r}: give None (on a terminal, for long runs), True or False")
     numeric = numeric_model(model, params)
@@ -85,6 +91,8 @@ def propagate(
     # the start, projected with the first step's actions (zeros when there is no step)
     U0 = U if not per_step else np.ascontiguousarray(U[:, 0]) if steps else np.zeros((N, m))
     bar = _progress_bar(progress, N, steps, "native" if stepper else "numpy")
+    if stepper is not None and threads is None:
+        threads = native.batch_threads(N, steps)
     try:
         with np.errstate(all="ignore"):
             if stepper is not None:
@@ -97,7 +105,7 @@ def propagate(
             for first in range(0, steps, chunk):
                 last = min(steps, first + chunk)
                 if stepper is not None:
-                    stepper.steps(X, U, first, last, per_step, float(dt), method, out)
+                    stepper.steps(X, U, first, last, per_step, float(dt), method, out, threads or 1)
                 else:
                     X = _numpy_steps(numeric, X, U, first, last, per_step, float(dt), method, out)
                 if bar is not None:

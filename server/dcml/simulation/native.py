@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import itertools
 import os
 import platform
 import re
@@ -406,16 +407,53 @@ class Stepper:
         """Each row of X (N, n) projected in place with its row of U (N, m)."""
         self.lib.handle.dcml_project_rows(self.params, X.shape[0], X.ctypes.data, U.ctypes.data, self.m)
 
-    def steps(self, X, U, first: int, last: int, per_step: bool, dt: float, method: str, out) -> None:
+    def steps(self, X, U, first: int, last: int, per_step: bool, dt: float, method: str, out, threads: int = 1) -> None:
         """Steps first..last-1 of every row of X, in place; the states after each written into
-        out[:, first + 1 : last + 1] when out (N, steps + 1, n) is given."""
+        out[:, first + 1 : last + 1] when out (N, steps + 1, n) is given. With `threads` > 1 the
+        rows are split into that many blocks run at once (ctypes lets go of the GIL during a C
+        call; each row is computed alone, so the result is the same to the bit)."""
         m, n = self.m, self.n
         total = U.shape[1] if per_step else 0
         base = U.ctypes.data + (first * m * 8 if per_step else 0)
         u_state, u_step = (total * m, m) if per_step else (m, 0)
         traj = None if out is None else out.ctypes.data + (first + 1) * n * 8
         traj_state = 0 if out is None else out.shape[1] * n
-        self.lib.handle.dcml_step_rows(
-            self.params, X.shape[0], X.ctypes.data, base, u_state, u_step, dt, last - first,
-            1 if method == "euler" else 0, traj, traj_state,
-        )  # fmt: skip
+        at, euler, count = X.ctypes.data, 1 if method == "euler" else 0, last - first
+        step_rows = self.lib.handle.dcml_step_rows
+
+        def rows(start: int, stop: int) -> None:
+            step_rows(
+                self.params, stop - start, at + start * n * 8, base + start * u_state * 8, u_state, u_step, dt,
+                count, euler, None if traj is None else traj + start * traj_state * 8, traj_state,
+            )  # fmt: skip
+
+        blocks = _blocks(X.shape[0], threads)
+        workers = [threading.Thread(target=rows, args=block, daemon=True) for block in blocks[1:]]
+        for worker in workers:  # daemon threads: an interrupted caller's exit does not wait for them
+            worker.start()
+        rows(*blocks[0])
+        for worker in workers:
+            worker.join()
+
+
+def _blocks(rows: int, parts: int) -> list[tuple[int, int]]:
+    """`rows` split into at most `parts` contiguous (start, stop) blocks of nearly equal size."""
+    parts = max(1, min(parts, rows))
+    edges = [rows * k // parts for k in range(parts + 1)]
+    return list(itertools.pairwise(edges))
+
+
+#: A batch (N × steps) this large is split over the processors the process may use.
+THREADED_BATCH = 200_000
+
+
+def batch_threads(rows: int, steps: int) -> int:
+    """The threads `propagate`'s native path uses by default: the processors this process may run
+    on (its affinity), for a batch of at least THREADED_BATCH state-steps and 64 rows a thread."""
+    if rows * steps < THREADED_BATCH:
+        return 1
+    try:
+        processors = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not on Linux
+        processors = os.cpu_count() or 1
+    return max(1, min(processors, rows // 64))
