@@ -89,10 +89,10 @@ def test_libraries_are_cached_privately_and_built_once(monkeypatch, tmp_path, no
     assert stat.S_IMODE(os.stat(folder).st_mode) == 0o700
     assert not os.stat(library).st_mode & (stat.S_IWGRP | stat.S_IWOTH)
     assert [p.name for p in folder.iterdir()] == [library.name]  # no temporary left behind
-    built = os.stat(library).st_mtime_ns
+    built = os.stat(library).st_ino  # a build renames a new file into place
     monkeypatch.setattr(native, "_LOADED", {})  # a new process: the cached file is loaded, not rebuilt
     simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, engine="native")
-    assert os.stat(library).st_mtime_ns == built
+    assert os.stat(library).st_ino == built
     # another law of the actions is another library; the model's own stays
     simulate(m, [0, 0, 0], {"u_l": 1, "u_r": "2 * t"}, 1.0, engine="native")
     assert len(list(folder.glob("dcml-*.so"))) == 2
@@ -129,3 +129,50 @@ def test_a_shared_cache_folder_is_not_used(monkeypatch, tmp_path, no_cached_hand
     monkeypatch.setattr(native, "_LOADED", {})
     simulate(model(DIFF_DRIVE), [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, engine="native")
     assert list(link.iterdir()) == []  # a symbolic link is not followed
+
+
+def test_the_cache_keeps_the_most_recently_used_libraries(monkeypatch, tmp_path, no_cached_handles):
+    folder = _cache(monkeypatch, tmp_path)
+    monkeypatch.setattr(native, "KEEP_LIBRARIES", 2)
+    m = model(DIFF_DRIVE)
+    laws = ["1 + t", "1 + 2 * t", "1 + 3 * t"]  # another law, another library
+
+    def run(law: str) -> None:
+        simulate(m, [0, 0, 0], {"u_l": 1, "u_r": law}, 0.1, engine="native")
+
+    run(laws[0])
+    (first,) = folder.glob("dcml-*.so")
+    run(laws[1])
+    os.utime(first, ns=(1, 1))  # long unused
+    monkeypatch.setattr(native, "_LOADED", {})
+    run(laws[0])  # loaded from the cache: now the most recently used
+    assert first.exists() and os.stat(first).st_mtime_ns > 1
+    run(laws[2])  # a third library: the least recently used one (the second law's) goes
+    kept = set(folder.glob("dcml-*.so"))
+    assert len(kept) == 2 and first in kept
+    assert [p.name for p in folder.iterdir() if not p.name.startswith("dcml-")] == []
+    monkeypatch.setattr(native, "_LOADED", {})
+    run(laws[1])  # the removed one is built again when it is wanted
+    assert len(list(folder.glob("dcml-*.so"))) == 2
+
+
+def test_pruning_touches_only_this_users_libraries(tmp_path):
+    for name in ("dcml-a.so", "dcml-b.so", "dcml-c.so", "notes.txt"):
+        (tmp_path / name).write_bytes(b"x")
+    os.utime(tmp_path / "dcml-a.so", ns=(1, 1))
+    (tmp_path / "dcml-link.so").symlink_to(tmp_path / "notes.txt")
+    os.utime(tmp_path / "dcml-b.so", ns=(2, 2))
+    removed = native.prune(tmp_path, keep=tmp_path / "dcml-a.so", limit=2)  # a is kept although the oldest
+    assert [p.name for p in removed] == ["dcml-b.so"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dcml-a.so", "dcml-c.so", "dcml-link.so", "notes.txt"]
+
+
+def test_a_library_built_for_one_process_leaves_no_folder_behind(monkeypatch, tmp_path, no_cached_handles):
+    folder = _cache(monkeypatch, tmp_path)
+    folder.mkdir(parents=True)
+    folder.chmod(0o777)  # shared: not used
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(native.tempfile, "tempdir", str(scratch))
+    tr = simulate(model(DIFF_DRIVE), [0, 0, 0], {"u_l": 1, "u_r": "3 - t"}, 1.0, engine="native")
+    assert tr.engine == "native" and list(scratch.iterdir()) == []

@@ -8,11 +8,13 @@ command, so a model is compiled once. A shared library runs code when loaded, so
 when the folder and the file are owned by the current user and writable by nobody else, and neither
 is a symbolic link (the folder checked with `os.lstat`, the file on its open descriptor);
 otherwise the library is built in a private temporary folder for this process.
-A build goes to a temporary file renamed into place, so no reader sees half a library.
+A build goes to a temporary file renamed into place, so no reader sees half a library. The folder
+keeps the KEEP_LIBRARIES most recently used libraries (`prune`, after each build).
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import hashlib
 import itertools
@@ -21,6 +23,7 @@ import platform
 import re
 import shlex
 import shutil
+import stat
 import subprocess
 import tempfile
 import threading
@@ -169,22 +172,57 @@ def _sources(model: Model, differential: tuple[int, ...], actions_c: str, comman
 def _load(command: list[str], sources: dict[str, str], key: str, n: int, m: int) -> Library:
     folder = _private_folder()
     if folder is not None:
-        handle = _load_private(folder / f"dcml-{key}.so")
+        target = folder / f"dcml-{key}.so"
+        handle = _load_private(target)
         if handle is None:
-            _build(command, sources, folder / f"dcml-{key}.so", folder)
-            handle = _load_private(folder / f"dcml-{key}.so")
+            _build(command, sources, target, folder)
+            handle = _load_private(target)
+            prune(folder, keep=target)
+        else:
+            with contextlib.suppress(OSError):  # used now: the last to go when the cache is pruned
+                os.utime(target)
         if handle is None:
             raise BuildError(f"the library built into {folder} could not be loaded")
-        path = str(folder / f"dcml-{key}.so")
-    else:  # no private cache folder: build for this process only
+        path = str(target)
+    else:  # no private cache folder: build for this process only, and leave nothing behind
         scratch = Path(tempfile.mkdtemp(prefix="dcml-native-"))
-        _build(command, sources, scratch / "dcml.so", scratch)
-        handle = _load_private(scratch / "dcml.so")
+        try:
+            _build(command, sources, scratch / "dcml.so", scratch)
+            handle = _load_private(scratch / "dcml.so")
+        finally:  # a loaded library stays mapped without its file
+            shutil.rmtree(scratch, ignore_errors=True)
         if handle is None:
             raise BuildError("the library could not be loaded")
-        path = str(scratch / "dcml.so")
+        path = "(built for this process: no private cache folder)"
     _declare(handle)
     return Library(handle, path, n, m, key)
+
+
+#: How many libraries the cache folder keeps (about 30 kB each): the most recently used ones.
+KEEP_LIBRARIES = 256
+
+
+def prune(folder: Path, keep: Path | None = None, limit: int | None = None) -> list[Path]:
+    """Remove the least recently used libraries (`dcml-*.so`, by modification time: a load from
+    the cache touches its file) beyond `limit` (default KEEP_LIBRARIES), never `keep`; the paths
+    removed. A library another process has loaded stays mapped there; one it is about to load is
+    found missing and built again. Only this user's regular files are touched."""
+    limit = KEEP_LIBRARIES if limit is None else limit
+    found = []
+    for path in folder.glob("dcml-*.so"):
+        try:
+            st = path.lstat()
+        except OSError:
+            continue
+        if stat.S_ISREG(st.st_mode) and st.st_uid == os.getuid() and path != keep:
+            found.append((st.st_mtime_ns, path))
+    found.sort(reverse=True)
+    removed = []
+    for _, path in found[max(0, limit - (keep is not None)) :]:
+        with contextlib.suppress(OSError):
+            path.unlink()
+            removed.append(path)
+    return removed
 
 
 def cache_folder() -> Path | None:
