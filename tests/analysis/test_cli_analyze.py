@@ -103,8 +103,9 @@ def test_depth_and_deadline_give_partial_answers(capsys, tmp_path):
     ("args", "message"),
     [
         (["--model", "Nope"], "no model `Nope` in"),
-        (["--at", "v"], "--at `v`: expected NAME=VALUE, e.g. --at theta=0.5"),
-        (["--at", "v=fast"], "--at `v=fast`: `fast` is not a number"),
+        (["--at", "v"], "--at: `v` is not NAME=VALUE (write e.g. --at theta=0.5; FILE goes before the options)"),
+        (["--at", "v=fast"], "--at v=fast: `fast` is not a number"),
+        (["--at", "v=inf"], "--at v=inf: give a finite number"),
         (["--at", "speed=1"], "`speed` is not a configuration, action or parameter of `Unicycle`"),
     ],
 )

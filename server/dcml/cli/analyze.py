@@ -17,6 +17,7 @@ import math
 
 from ..extras import missing_extra
 from ..language import Analyzer, Model
+from . import assignments
 from .files import UsageError, read
 from .report import FileReport, write
 from .streams import require_stdout, say, write_out
@@ -65,22 +66,6 @@ def _seconds(text: str) -> float:
     return value
 
 
-def _point(words: list[str]) -> dict[str, float]:
-    point: dict[str, float] = {}
-    for word in words:
-        name, sep, value = word.partition("=")
-        if not sep or not name.strip():
-            raise UsageError(f"--at `{word}`: expected NAME=VALUE, e.g. --at theta=0.5")
-        try:
-            number = float(value)
-        except ValueError:
-            raise UsageError(f"--at `{word}`: `{value}` is not a number") from None
-        if not math.isfinite(number):
-            raise UsageError(f"--at `{word}`: the value must be finite")
-        point[name.strip()] = number
-    return point
-
-
 def run(args: argparse.Namespace) -> int:
     try:
         from ..analysis import DEFAULT_DEADLINE, AnalysisError, analyze_control, linearize
@@ -90,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     try:
         require_stdout()
-        point = _point(args.at) if args.at else None
+        point = assignments.numbers(args.at, "--at", "theta=0.5") if args.at else None
         source = read(args.path)
     except UsageError as e:
         say(f"dcml analyze: error: {e}")

@@ -29,6 +29,7 @@ from ..extras import missing_extra
 from ..language import Analyzer
 from ..simulation import scenario as scenarios
 from ..simulation.plot import FORMATS
+from . import assignments
 from .files import UsageError, read
 from .report import FileReport, write
 from .streams import require_stdout, say, write_out
@@ -133,30 +134,6 @@ def _require_extra(plotting: bool) -> None:
             raise UsageError(MISSING_EXTRA)
 
 
-def _pairs(items: list[str], option: str) -> list[tuple[str, str]]:
-    """NAME=VALUE words as (name, text), in order (a later one wins)."""
-    pairs = []
-    for item in items:
-        name, sep, value = item.partition("=")
-        name, value = name.strip(), value.strip()
-        if not sep or not name or not value:
-            raise UsageError(
-                f"{option}: `{item}` is not NAME=VALUE (write e.g. {option} x=0 y=0; FILE goes before the options)"
-            )
-        pairs.append((name, value))
-    return pairs
-
-
-def _number(text: str, option: str, name: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise UsageError(f"{option} {name}={text}: `{text}` is not a number") from None
-    if not math.isfinite(value):
-        raise UsageError(f"{option} {name}={text}: give a finite number")
-    return value
-
-
 def _scenario(args: argparse.Namespace) -> scenarios.Scenario:
     """The scenario file (or an empty one), with the command line's options applied over it."""
     if args.scenario is not None:
@@ -170,14 +147,14 @@ def _scenario(args: argparse.Namespace) -> scenarios.Scenario:
     changes: dict[str, Any] = {}
     model_options(args, changes, origins)
     for option, table, dest in (("-p", "params", "params"), ("--x0", "initial", "initial")):
-        pairs = _pairs(getattr(args, dest), option)
+        pairs = assignments.pairs(getattr(args, dest), option)
         if pairs:
             values = dict(getattr(scenario, table))
             for name, text in pairs:
-                values[name] = _number(text, option, name)
+                values[name] = assignments.number(text, option, name)
                 origins[f"{table}.{name}"] = f"{option} {name}={text}"
             changes[table] = values
-    pairs = _pairs(args.actions, "-u")
+    pairs = assignments.pairs(args.actions, "-u")
     if pairs:
         actions = dict(scenario.actions)
         for name, text in pairs:
