@@ -244,3 +244,36 @@ def test_the_planners_this_ompl_has_plan(tmp_path, name):
 def test_an_unreadable_scenario_is_a_scenario_error(tmp_path):
     with pytest.raises(ScenarioError, match=r"none\.toml: cannot read it"):
         plan_scenario(tmp_path / "none.toml")
+
+
+LEAKS = """
+import gc, sys
+from dcml.planning import plan_scenario
+for _ in range(3):
+    plan_scenario(sys.argv[1], time_limit=0.3, seed=1)
+gc.collect()
+print(sum(1 for o in gc.get_objects() if type(o).__module__.startswith("ompl") and type(o).__name__ == "SpaceInformation"))
+"""
+
+
+@pytest.mark.parametrize("path", [DRIVE, BART], ids=["drive", "bart"])
+def test_a_plan_leaves_nothing_of_ompl_behind(path):
+    """Every plan's OMPL objects (its tree of states among them) go when the plan is done: nothing
+    of OMPL is kept alive by a reference cycle through C++, and OMPL's bindings report no leak as
+    the process ends."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    server = Path(__file__).resolve().parents[2] / "server"
+    done = subprocess.run(
+        [sys.executable, "-c", LEAKS, str(path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**__import__("os").environ, "PYTHONPATH": str(server)},
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["0"]
+    assert "leaked" not in done.stderr, done.stderr[:2000]

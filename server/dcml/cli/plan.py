@@ -16,9 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import signal
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -64,7 +62,6 @@ def run(args: argparse.Namespace) -> int:
     from ..planning.progress import TerminalBar
     from ..planning.run import plan
 
-    _quiet_at_exit()
     stop = _Interrupt()
     try:
         with stop, TerminalBar() as bar:
@@ -187,19 +184,3 @@ class _Interrupt:
     def __exit__(self, *exc: object) -> None:
         if self.previous is not None:
             signal.signal(signal.SIGINT, self.previous)
-
-
-def _quiet_at_exit() -> None:
-    """OMPL's bindings (nanobind) report "leaked instances" on standard error as the interpreter
-    shuts down; after the command's own output nothing else is said, so that noise is dropped."""
-    import atexit
-
-    def silence() -> None:
-        try:
-            sys.stderr.flush()
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, 2)
-        except (OSError, ValueError, AttributeError):
-            pass
-
-    atexit.register(silence)

@@ -11,6 +11,7 @@ needs a `GoalSampleableRegion`; `ou.RNG.setSeed` takes effect once per process, 
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,6 +27,7 @@ CLASSES = {"kpiece": "KPIECE1", "rrt": "RRT", "est": "EST", "sst": "SST", "pdst"
 #: asks for, so that the check's own integration, a few 1e-6 away, does not land on the boundary.
 MARGIN = 1e-4
 _SEEDED: list[int] = []  # the seed this process's OMPL took (it takes one, once)
+_EPSILON = sys.float_info.epsilon  # RealVectorStateSpace::satisfiesBounds's slack
 
 
 def ompl() -> tuple[Any, Any, Any]:
@@ -118,9 +120,17 @@ def solve(
         for k, v in enumerate(end):
             result[k] = v
 
+    bounds = [(low - _EPSILON, high + _EPSILON) for low, high in problem.state_bounds]  # as OMPL's own check
+
     def valid(state: Any) -> bool:
+        # not si.satisfiesBounds: si keeps this function, so a reference to si here would be a cycle
+        # through C++ that Python's collector cannot see, and every plan's tree would stay in memory
         z = [state[k] for k in range(nd)]
-        return all(map(math.isfinite, z)) and si.satisfiesBounds(state) and stepper.allowed(z)
+        return (
+            all(map(math.isfinite, z))
+            and all(low <= v <= high for v, (low, high) in zip(z, bounds, strict=True))
+            and stepper.allowed(z)
+        )
 
     setup.setStatePropagator(propagate)
     setup.setStateValidityChecker(valid)
