@@ -128,3 +128,32 @@ def test_threads_share_a_kept_call(engine):
     for thread in threads:
         thread.join()
     assert not errors and [got[k] for k in range(len(starts))] == expected
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_arrays_of_output_times_and_parameters_are_kept_by_their_values(engine):
+    m = model(DIFF_DRIVE)
+    times = np.linspace(0.0, 1.0, 11)
+    first = simulate(m, [0, 0, 0], {"u_l": 1.0, "u_r": 2.0}, 1.0, outputs=times, engine=engine)
+    assert first.t.tolist() == times.tolist()
+    times[5] = 0.55  # the same array, changed: seen
+    again = simulate(m, [0, 0, 0], {"u_l": 1.0, "u_r": 2.0}, 1.0, outputs=times, engine=engine)
+    assert again.t.tolist() == times.tolist()
+    wide = simulate(m, [0, 0, 0], {"u_l": 1.0, "u_r": 2.0}, 1.0, params=np.array([0.16, 0.066]), engine=engine)
+    narrow = simulate(m, [0, 0, 0], {"u_l": 1.0, "u_r": 2.0}, 1.0, params=np.array([0.16, 0.033]), engine=engine)
+    assert wide.final["theta"] == pytest.approx(2 * narrow.final["theta"], rel=1e-7)
+
+
+def test_a_warm_call_checks_only_its_start(monkeypatch):
+    from dcml.simulation import engine
+
+    made = []
+    real = engine.template
+    monkeypatch.setattr(engine, "template", lambda *a, **k: made.append(1) or real(*a, **k))
+    m = model(CAR)
+    for k in range(3):  # equal inputs in new objects: one setup
+        simulate(m, [k, 0, 0], {"v": 1.0, "phi": 0.2}, 1.5, params={"L": 2.0}, outputs=np.linspace(0, 1.5, 4))
+    assert len(made) == 1
+    simulate(m, [0, 0, 0], {"v": 1.0, "phi": 0.2}, 1.5, params={"L": 2.5}, outputs=np.linspace(0, 1.5, 4))
+    simulate(m, [0, 0, 0], {"v": 1.0, "phi": 0.2}, 1.5, params={"L": 2.0}, outputs=np.linspace(0, 1.5, 5))
+    assert len(made) == 3

@@ -197,6 +197,9 @@ def _key_of_any(value: Any) -> Hashable:
     if isinstance(value, Sequence) and not isinstance(value, bytes):
         parts = tuple(_key(item) for item in value)
         return NO_KEY if any(inner is NO_KEY for inner in parts) else ("sequence", parts)
+    kind = getattr(getattr(value, "dtype", None), "kind", None)
+    if kind is not None and kind in "fiu" and hasattr(value, "tobytes"):  # a NumPy array of numbers
+        return ("array", value.dtype.str, value.shape, value.tobytes())  # its bits: -0.0 is not 0.0
     return NO_KEY
 
 
