@@ -160,6 +160,45 @@ def test_a_file_with_hard_links_is_refused_and_left_as_it_is(ugly: Path, capsys)
     assert fmt("--check", str(ugly)) == 1  # reading and checking it is fine
 
 
+def _xattrs_work(path: Path) -> bool:
+    try:
+        os.setxattr(path, "user.dcml.probe", b"1")
+        os.removexattr(path, "user.dcml.probe")
+    except (OSError, AttributeError):
+        return False
+    return True
+
+
+def test_extended_attributes_are_kept(ugly: Path) -> None:
+    """ACLs and security labels are extended attributes on Linux: a new file must carry them all."""
+    if not _xattrs_work(ugly):
+        pytest.skip("this file system keeps no user extended attributes")
+    os.setxattr(ugly, "user.origin", b"the user's own tag")
+    os.setxattr(ugly, "user.empty", b"")
+    assert fmt(str(ugly)) == 0
+    assert ugly.read_text(encoding="utf-8") == PRETTY
+    assert os.getxattr(ugly, "user.origin") == b"the user's own tag" and os.getxattr(ugly, "user.empty") == b""
+
+
+def test_extended_attributes_that_cannot_be_kept_refuse_the_rewrite(ugly: Path, monkeypatch, capsys) -> None:
+    if not _xattrs_work(ugly):
+        pytest.skip("this file system keeps no user extended attributes")
+    os.setxattr(ugly, "user.origin", b"kept")
+    real = os.setxattr
+
+    def refuse(target, name, value, *args, **kwargs):
+        if isinstance(target, int) and name == "user.origin":  # on the new file only
+            raise PermissionError(1, "Operation not permitted")
+        return real(target, name, value, *args, **kwargs)
+
+    monkeypatch.setattr(os, "setxattr", refuse)
+    assert fmt(str(ugly)) == 2
+    err = capsys.readouterr().err
+    assert "not rewritten: its extended attributes (user.origin) could not be kept" in err
+    assert ugly.read_text(encoding="utf-8") == UGLY and os.getxattr(ugly, "user.origin") == b"kept"
+    assert [p.name for p in ugly.parent.iterdir()] == [ugly.name]  # no temporary left behind
+
+
 AS_NOBODY = ["setpriv", "--reuid=65534", "--regid=4323", "--clear-groups"]
 
 

@@ -18,6 +18,26 @@ class OwnerNotKept(Exception):
     """The new file could not be given the owner and group asked for (only root may give a file away)."""
 
 
+class AttributesNotKept(Exception):
+    """The new file could not be given the extended attributes asked for (the message names them)."""
+
+
+def attributes(path: str | os.PathLike[str]) -> dict[str, bytes]:
+    """The extended attributes of the file at `path` (POSIX ACLs and security labels among them on
+    Linux), {} where the system or the file system has none."""
+    if not hasattr(os, "listxattr"):
+        return {}
+    try:
+        names = os.listxattr(path)
+    except OSError:  # not supported here
+        return {}
+    found = {}
+    for name in names:
+        with contextlib.suppress(OSError):  # gone meanwhile
+            found[name] = os.getxattr(path, name)
+    return found
+
+
 def replace(
     path: str | os.PathLike[str],
     data: bytes,
@@ -25,8 +45,10 @@ def replace(
     owner: tuple[int, int] | None = None,
     durable: bool = False,
     before_replace: Callable[[], None] | None = None,
+    xattrs: dict[str, bytes] | None = None,
 ) -> None:
-    """Make `path` hold `data`, with permissions `mode` and, if given, `owner` (uid, gid).
+    """Make `path` hold `data`, with permissions `mode` and, if given, `owner` (uid, gid) and
+    extended attributes `xattrs` (AttributesNotKept when one cannot be set: nothing is replaced).
 
     `durable`: the bytes reach the disk before the rename (so a crash cannot leave an empty file
     in place of a full one). `before_replace` runs last, just before the rename: an exception it
@@ -48,6 +70,7 @@ def replace(
                     except PermissionError:
                         raise OwnerNotKept(f"{owner[0]}:{owner[1]}") from None
             os.fchmod(f.fileno(), mode)  # after fchown, which clears the set-user-ID bits
+            _set_attributes(f.fileno(), xattrs or {})  # after fchmod: an ACL sets the group bits itself
         if before_replace is not None:
             before_replace()
         os.replace(temporary, path)
@@ -63,3 +86,14 @@ def move_into_place(built: str | os.PathLike[str], path: str | os.PathLike[str],
     one, never half of one."""
     os.chmod(built, mode)
     os.replace(built, path)
+
+
+def _set_attributes(fd: int, xattrs: dict[str, bytes]) -> None:
+    refused = []
+    for name, value in xattrs.items():
+        try:
+            os.setxattr(fd, name, value)
+        except OSError:
+            refused.append(name)
+    if refused:
+        raise AttributesNotKept(", ".join(refused))

@@ -131,7 +131,8 @@ def write_atomically(path: str, text: str, original: Source | None = None) -> No
     """Replace the file's contents all at once: a reader (or a crash) never sees half a file.
 
     The temporary file lives in the same folder (`os.replace` cannot cross file systems) and takes
-    the file's permissions, owner and group; a symbolic link is followed, not replaced. Refused
+    the file's permissions, owner, group and extended attributes (ACLs, security labels); a symbolic
+    link is followed, not replaced. Refused
     (NotRewritten), leaving the file as it is: a file that changed since `original` was read (an
     edit made while formatting; checked again just before the replace), a file with several hard
     links (a new inode would split them), and a file whose owner or group cannot be kept. A
@@ -151,11 +152,17 @@ def write_atomically(path: str, text: str, original: Source | None = None) -> No
         )
     # The last check runs once more, as late as possible: after the new text is on disk.
     last_check = (lambda: _unchanged(target, original)) if original is not None else None
+    xattrs = atomic.attributes(target)
     try:
-        atomic.replace(target, text.encode("utf-8"), mode, (st.st_uid, st.st_gid), True, last_check)
+        atomic.replace(target, text.encode("utf-8"), mode, (st.st_uid, st.st_gid), True, last_check, xattrs)
     except atomic.OwnerNotKept:
         raise NotRewritten(
             f"its owner and group ({st.st_uid}:{st.st_gid}) could not be kept; run dcml fmt as its owner"
+        ) from None
+    except atomic.AttributesNotKept as e:
+        raise NotRewritten(
+            f"its extended attributes ({e}) could not be kept on a new file; format a copy, or use"
+            f" `dcml fmt - < {path}` and write the result back yourself"
         ) from None
 
 
