@@ -252,7 +252,8 @@ from dcml.planning import plan_scenario
 for _ in range(3):
     plan_scenario(sys.argv[1], time_limit=0.3, seed=1)
 gc.collect()
-print(sum(1 for o in gc.get_objects() if type(o).__module__.startswith("ompl") and type(o).__name__ == "SpaceInformation"))
+kept = [o for o in gc.get_objects() if type(o).__module__.startswith("ompl")]
+print(sum(1 for o in kept if type(o).__name__ == "SpaceInformation"))
 """
 
 
