@@ -157,3 +157,23 @@ def test_a_warm_call_checks_only_its_start(monkeypatch):
     simulate(m, [0, 0, 0], {"v": 1.0, "phi": 0.2}, 1.5, params={"L": 2.5}, outputs=np.linspace(0, 1.5, 4))
     simulate(m, [0, 0, 0], {"v": 1.0, "phi": 0.2}, 1.5, params={"L": 2.0}, outputs=np.linspace(0, 1.5, 5))
     assert len(made) == 3
+
+
+@pytest.mark.parametrize(
+    ("keyword", "value", "message"),
+    [
+        ("method", ["RK45"], "unknown method"),
+        ("method", {"RK45": 1}, "unknown method"),
+        ("t_end", [1.0], "t_end=\\[1.0\\] must be a finite number"),
+        ("rtol", {1e-8}, "rtol=\\{1e-08\\} is out of range"),
+        ("params", {"L": [0.2]}, "parameter `L` must be a number, not \\[0.2\\]"),
+        ("params", [0.16, True], "parameter `r` must be a number, not True"),
+        ("outputs", [[0.5]], "outputs must be"),
+    ],
+)
+def test_an_input_of_any_type_is_an_error_not_a_traceback(keyword, value, message):
+    m = model(DIFF_DRIVE)
+    arguments = {"x0": [0, 0, 0], "actions": {"u_l": 1.0, "u_r": 2.0}, "t_end": 1.0, keyword: value}
+    for _ in range(2):
+        with pytest.raises(SimulationError, match=message):
+            simulate(m, **arguments)

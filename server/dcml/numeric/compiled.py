@@ -50,11 +50,21 @@ def _parameter_values(model: Model, params: Mapping[str, float] | Sequence[float
                 f"model `{model.name}` needs a value for {', '.join(map(repr, missing))} "
                 f"({'it has' if len(missing) == 1 else 'they have'} no default)"
             )
-        return tuple(float(given[n]) for n in names)
-    values = tuple(float(v) for v in params)
+        return tuple(_number(given[n], n) for n in names)
+    values = list(params)
     if len(values) != len(names):
         raise ValueError(f"model `{model.name}` has {len(names)} parameters ({', '.join(names)}), got {len(values)}")
-    return values
+    return tuple(_number(v, n) for v, n in zip(values, names, strict=True))
+
+
+def _number(value: object, name: str) -> float:
+    """A parameter's value as a float; ValueError for anything but a real number (or its text)."""
+    if not isinstance(value, bool):
+        try:
+            return float(value)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            pass
+    raise ValueError(f"parameter `{name}` must be a number, not {value!r}")
 
 
 @dataclass(frozen=True)

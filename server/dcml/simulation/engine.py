@@ -85,10 +85,10 @@ def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: s
     compiler (`$CC`, `$PATH`) and its library is still the loaded one."""
     models = model_cache(model)
     environ = os.environ
-    numbers = t_end, rtol, atol
-    if not (_NUMBER_TYPES.issuperset(map(type, numbers)) and method.__class__ is str):
-        numbers = key_of(*numbers, method)  # else an int and a float give one result (bool is refused)
-    key = (key_of(params, actions, outputs), numbers, method, engine, environ.get("CC"), environ.get("PATH"))
+    scalars = t_end, rtol, atol, method
+    if not (_NUMBER_TYPES.issuperset(map(type, scalars[:3])) and method.__class__ is str):
+        scalars = key_of(*scalars)  # else as they are: an int and a float give one result (bool is refused)
+    key = (key_of(params, actions, outputs), scalars, engine, environ.get("CC"), environ.get("PATH"))
     if NO_KEY in key:
         key = NO_KEY
 
