@@ -11,6 +11,8 @@ import threading
 import numpy as np
 import pytest
 from dcml.simulation import SimulationError, native, simulate
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from .models import BART, CAR, DIFF_DRIVE, model
 
@@ -177,3 +179,41 @@ def test_an_input_of_any_type_is_an_error_not_a_traceback(keyword, value, messag
     for _ in range(2):
         with pytest.raises(SimulationError, match=message):
             simulate(m, **arguments)
+
+
+JUNK = [None, True, 0, -0.0, math.nan, math.inf, -1.0, "x", "", [], [1.0], {}, {"a": 1}, {1.0}, b"x", object()]
+
+
+VALID = {
+    "x0": [[0, 0, 0], {"x": 0.0, "y": 0.0, "theta": 0.0}, np.zeros(3)],
+    "actions": [{"u_l": 1.0, "u_r": "2 + t"}, [(0.5, {"u_l": 1, "u_r": 2}), (2, {"u_l": 2, "u_r": 1})]],
+    "t_end": [0.5, 1],
+    "params": [None, {"L": 0.2}, [0.16, 0.033], np.array([0.16, 0.033])],
+    "method": ["auto", "RK4", "LSODA", "RK45"],
+    "rtol": [1e-6, 1e-9],
+    "outputs": [None, 0.1, [0.25, 0.5], np.array([0.0, 0.5])],
+    "engine": ["auto", "scipy", "native"],
+}
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_any_inputs_give_a_trajectory_or_a_simulation_error(data):
+    """Valid inputs with up to two of them replaced by anything: a trajectory or a SimulationError,
+    the same the second time (through the model's cache), never another exception."""
+    arguments = {name: data.draw(st.sampled_from(values), label=name) for name, values in VALID.items()}
+    for name in data.draw(st.sets(st.sampled_from(list(VALID)), max_size=2), label="replaced"):
+        arguments[name] = data.draw(st.sampled_from(JUNK), label=f"{name} replaced by")
+    if arguments["method"] == "RK4" and not isinstance(arguments["outputs"], float):
+        arguments["outputs"] = 0.1
+    m = model(DIFF_DRIVE)
+    outcomes = []
+    for _ in range(2):
+        try:
+            tr = simulate(m, **arguments)
+        except SimulationError as error:
+            outcomes.append(str(error))
+        else:
+            assert np.isfinite(tr.y).all() and 0 < tr.t[-1] <= float(arguments["t_end"])
+            outcomes.append(tr.y.tolist())
+    assert outcomes[0] == outcomes[1]

@@ -51,6 +51,11 @@ def _parameter_values(model: Model, params: Mapping[str, float] | Sequence[float
                 f"({'it has' if len(missing) == 1 else 'they have'} no default)"
             )
         return tuple(_number(given[n], n) for n in names)
+    if isinstance(params, str | bytes) or not hasattr(params, "__iter__"):
+        raise ValueError(
+            f"params must map parameter names to numbers, or list the values in PARAM order ({', '.join(names)});"
+            f" got {params!r}"
+        )
     values = list(params)
     if len(values) != len(names):
         raise ValueError(f"model `{model.name}` has {len(names)} parameters ({', '.join(names)}), got {len(values)}")

@@ -238,6 +238,11 @@ def _raw_start(model: Model, x0, cache: ModelCache):
             missing = [n for n in differential if n not in given]
             raise SimulationError(f"x0: give a value for {', '.join(f'`{n}`' for n in missing)}")
     else:
+        if isinstance(x0, str | bytes) or not hasattr(x0, "__iter__"):
+            raise SimulationError(
+                f"x0 must map configuration names to numbers, or list the differential configurations in order"
+                f" ({', '.join(differential)}); got {x0!r}"
+            )
         values = list(x0)
         if len(values) != len(differential):
             raise SimulationError(
