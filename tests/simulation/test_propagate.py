@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 from dcml.simulation import SimulationError, native, propagate
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from .models import BART, DIFF_DRIVE, model
 
@@ -108,3 +110,34 @@ def test_a_large_batch_runs_on_the_processors_available(monkeypatch):
     assert native.batch_threads(256, 1000) == 4
     monkeypatch.setattr(native.os, "sched_getaffinity", lambda pid: {0}, raising=False)
     assert native.batch_threads(10_000, 1000) == 1
+
+
+JUNK = [None, True, 0, -0.0, math.nan, math.inf, -1, 2.5, "x", "", [], [1.0], {}, {"a": 1}, b"x", object()]
+VALID = {
+    "X0": [np.zeros((4, 3)), [[0.0, 0.0, 0.1]], np.zeros(3), np.zeros((0, 3))],
+    "U": [np.ones((4, 2)), np.ones(2), np.ones((4, 5, 2))],
+    "dt": [0.1, 1],
+    "steps": [5, 0],
+    "params": [None, {"L": 0.2}, [0.16, 0.033]],
+    "method": ["rk4", "euler"],
+    "engine": ["auto", "numpy", "native"],
+    "trajectory": [False, True],
+    "progress": [None, False],
+    "threads": [None, 1, 3],
+}
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_any_inputs_give_states_or_a_simulation_error(data):
+    """Valid inputs with up to two of them replaced by anything: states or a SimulationError."""
+    arguments = {name: data.draw(st.sampled_from(values), label=name) for name, values in VALID.items()}
+    for name in data.draw(st.sets(st.sampled_from(list(VALID)), max_size=2), label="replaced"):
+        arguments[name] = data.draw(st.sampled_from(JUNK), label=f"{name} replaced by")
+    X0, U, dt, steps = (arguments.pop(k) for k in ("X0", "U", "dt", "steps"))
+    try:
+        X = propagate(model(DIFF_DRIVE), X0, U, dt, steps, **arguments)
+    except SimulationError as error:
+        assert str(error)
+    else:
+        assert X.shape[-1] == 3 and X.dtype == float

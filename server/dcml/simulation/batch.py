@@ -63,12 +63,12 @@ def propagate(
         raise SimulationError(f"progress={progress!r}: give None (on a terminal, for long runs), True or False")
     numeric = numeric_model(model, params)
     n, m = numeric.n, numeric.m
-    X = np.atleast_2d(np.asarray(X0, dtype=float))
+    X = np.atleast_2d(_numbers(X0, "X0", f"(N, {n})"))
     if X.ndim != 2 or X.shape[1] != n:
         raise SimulationError(f"X0 must have shape (N, {n}) (every configuration of `{model.name}`), got {X.shape}")
     N = X.shape[0]
-    U = np.asarray(U, dtype=float)
-    if U.ndim == 1:
+    U = _numbers(U, "U", f"({N}, {m}) or ({N}, {steps}, {m})")
+    if U.shape == (m,):  # one row for every state
         U = np.broadcast_to(U, (N, m))
     if U.ndim == 2 and U.shape == (N, m):
         per_step = False
@@ -114,6 +114,16 @@ def propagate(
         if bar is not None:
             bar.close()
     return out if trajectory else X
+
+
+def _numbers(value: Any, name: str, shape: str):
+    """`value` as a float array, or SimulationError saying what `name` must be."""
+    import numpy as np
+
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise SimulationError(f"{name} must be an array of numbers of shape {shape}, not {value!r:.60}") from None
 
 
 #: A batch this long (N × steps) shows a progress bar on a terminal when `progress` is None...
