@@ -370,3 +370,49 @@ def test_linearize_refuses_a_wrong_point_by_name(file, at, message):
     with pytest.raises(AnalysisError) as caught:
         linearize(example(file), at)
     assert message in str(caught.value)
+
+
+JUNK = [None, True, math.nan, math.inf, "x", "", [], [1.0], {}, b"x", object(), complex(1, 1)]
+
+
+@pytest.mark.parametrize("value", JUNK, ids=repr)
+def test_linearize_refuses_a_value_that_is_not_a_finite_number(value):
+    m = model_of(UNICYCLE)
+    with pytest.raises(AnalysisError, match="`theta` must be a finite number"):
+        linearize(m, {"theta": value})
+    with pytest.raises(AnalysisError, match="must be a finite number"):
+        linearize(model_of(BICYCLE), {}, params={"L": value})
+
+
+@pytest.mark.parametrize(("at", "params"), [(None, None), ("theta=1", None), ([("theta", 1.0)], None), ({}, 3)])
+def test_linearize_wants_names_to_values(at, params):
+    with pytest.raises(AnalysisError, match="give the point and the parameters by name"):
+        linearize(model_of(UNICYCLE), at, params=params)
+
+
+def test_numbers_of_any_real_type_are_taken():
+    import numpy as np
+
+    lin = linearize(model_of(UNICYCLE), {"theta": np.float64(0.5), "v": np.int64(1)})
+    assert lin.A[1][2] == pytest.approx(math.cos(0.5))
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"deadline": None}, "deadline=None must be a number of seconds > 0"),
+        ({"deadline": 0}, "deadline=0 must be"),
+        ({"deadline": math.nan}, "deadline=nan must be"),
+        ({"deadline": "5"}, "deadline='5' must be"),
+        ({"depth": -1}, "depth=-1 must be a whole number >= 0"),
+        ({"depth": 2.0}, "depth=2.0 must be"),
+        ({"depth": True}, "depth=True must be"),
+    ],
+)
+def test_analysis_options_of_the_wrong_kind_are_refused(options, message):
+    with pytest.raises(AnalysisError, match=message):
+        analyze_control(model_of(UNICYCLE), **options)
+
+
+def test_an_infinite_deadline_is_no_deadline():
+    assert analyze_control(model_of(UNICYCLE), deadline=math.inf).verdict == "controllable"

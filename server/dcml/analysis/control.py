@@ -18,6 +18,7 @@ Lie-bracket closure depth by depth, the verdict, and the Pfaffian constraints. T
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -31,7 +32,7 @@ from ..symbolic.system import deep_recursion
 from . import affine, constraints
 from .brackets import Field, closure
 from .deadline import Deadline
-from .sampling import DIGITS, RELATIVE_TOLERANCE, Sampler, symbol
+from .sampling import DIGITS, RELATIVE_TOLERANCE, AnalysisError, Sampler, symbol
 
 #: The options of the cached stage "analysed" (what the server and the CLI share).
 DEFAULT_DEADLINE = 5.0
@@ -87,7 +88,12 @@ class ControlAnalysis:
 
 def analyze_control(model: Model, *, depth: int | None = None, deadline: float = DEFAULT_DEADLINE) -> ControlAnalysis:
     """The control analysis of a checked model without errors (`SymbolicError` otherwise). With the
-    default options it is the facts stage "analysed": computed once per model text."""
+    default options it is the facts stage "analysed": computed once per model text. `depth`: the
+    deepest Lie brackets (None: until the rank settles); `deadline`: seconds (> 0, inf: none)."""
+    if depth is not None and (isinstance(depth, bool) or not isinstance(depth, int) or depth < 0):
+        raise AnalysisError(f"depth={depth!r:.40} must be a whole number >= 0 (or None: until the rank settles)")
+    if isinstance(deadline, bool) or not isinstance(deadline, numbers.Real) or not deadline > 0:
+        raise AnalysisError(f"deadline={deadline!r:.40} must be a number of seconds > 0 (inf: no deadline)")
     if depth is None and deadline == DEFAULT_DEADLINE and model.text:
         return facts.get(model, ANALYSED)
     return _analyze(model, depth, deadline)

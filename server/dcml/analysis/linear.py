@@ -11,6 +11,8 @@ fully actuated, whatever the Lie brackets say — the note says so.
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -57,13 +59,20 @@ def linearize(model: Model, at: Mapping[str, float], *, params: Mapping[str, flo
     """The linearization at `at` (names of configurations, actions or parameters → values; `params`
     overrides parameters). `AnalysisError` names a wrong or missing name; `SymbolicError` for a
     model with errors."""
+    if not isinstance(at, Mapping) or not isinstance(params, Mapping | None):
+        raise AnalysisError(
+            f"give the point and the parameters by name, e.g. linearize(model, {{'theta': 0.5}}, params={{...}});"
+            f" got at={at!r:.40}, params={params!r:.40}"
+        )
     given = dict(at)
     given.update(params or {})
     kinds = {c.name: "config" for c in model.configs} | {a.name: "action" for a in model.actions}
     kinds |= {p.name: "param" for p in model.params}
-    for name in given:
+    for name, value in given.items():
         if name not in kinds:
             raise AnalysisError(f"`{name}` is not a configuration, action or parameter of `{model.name}`")
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+            raise AnalysisError(f"`{name}` must be a finite number, not {value!r:.40}")
         if kinds[name] == "config" and model.is_algebraic(name):
             states = ", ".join(c.name for c in model.differential_configs)
             raise AnalysisError(
