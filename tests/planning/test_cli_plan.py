@@ -51,6 +51,8 @@ def test_json_and_the_options_override_the_scenario(tmp_path):
     [
         (["--plot", "out.txt"], 2, "--plot out.txt: a plot is written as .png or .svg"),
         (["--time", "-1"], 2, "--time -1: give the time limit in seconds, > 0"),
+        (["--seed", "-5"], 2, "--seed -5: give a whole number from 0 to 2147483647"),
+        (["--seed", "2147483648"], 2, "--seed 2147483648: give a whole number from 0 to 2147483647"),
         (["--model", "Nope"], 1, "--model: no model `Nope` in"),
     ],
 )

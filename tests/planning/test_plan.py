@@ -278,3 +278,26 @@ def test_a_plan_leaves_nothing_of_ompl_behind(path):
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["0"]
     assert "leaked" not in done.stderr, done.stderr[:2000]
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"seed": -5}, "the seed must be a whole number from 0 to 2147483647, not -5"),
+        ({"seed": "1"}, "the seed must be a whole number"),
+        ({"seed": 2**40}, "the seed must be a whole number"),
+        ({"seed": True}, "the seed must be a whole number"),
+        ({"time_limit": "1"}, "the time limit must be a number of seconds > 0, not '1'"),
+        ({"time_limit": [1]}, "the time limit must be a number"),
+        ({"model_name": 3}, "model_name must be a model's name"),
+    ],
+)
+def test_options_of_the_wrong_kind_are_plan_errors(options, message):
+    with pytest.raises(PlanError, match=message):
+        plan_scenario(DRIVE, **options)
+
+
+@pytest.mark.parametrize("path", [None, 3, b"drive.toml"])
+def test_a_scenario_path_of_the_wrong_kind_is_a_plan_error(path):
+    with pytest.raises(PlanError, match="scenario_path must be the path of a scenario file"):
+        plan_scenario(path)

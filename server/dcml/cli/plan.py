@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..planning.errors import MISSING_OMPL, PlanError
-from ..planning.table import PLANNERS
+from ..planning.table import MAX_SEED, PLANNERS
 from ..simulation import scenario as scenarios
 from .files import UsageError
 from .simulate import MISSING_EXTRA, _model, _ModelErrors, _outputs, _seconds, model_options
@@ -36,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", "-s", metavar="S.toml", required=True, help="a scenario with a [plan] table")
     parser.add_argument("--planner", choices=PLANNERS, help="the OMPL control planner (default: the scenario's)")
     parser.add_argument("--time", type=float, metavar="T", help="time limit [s] (default: the scenario's)")
-    parser.add_argument("--seed", type=int, metavar="N", help="seed of OMPL's random numbers")
+    parser.add_argument("--seed", type=int, metavar="N", help="seed of OMPL's random numbers (0 to 2147483647)")
     parser.add_argument("--engine", choices=("auto", "native", "python"), default="auto", help="the propagator")
     parser.add_argument("-o", "--output", metavar="PATH.csv", help="write the path (every configuration) as CSV")
     parser.add_argument("--plot", metavar="OUT.png|OUT.svg", help="draw the plan (PNG or SVG)")
@@ -51,6 +51,8 @@ def run(args: argparse.Namespace) -> int:
         outputs = _outputs(args, scenario)
         if args.time is not None and not 0 < args.time < float("inf"):
             raise UsageError(f"--time {args.time:g}: give the time limit in seconds, > 0")
+        if args.seed is not None and not 0 <= args.seed <= MAX_SEED:
+            raise UsageError(f"--seed {args.seed}: give a whole number from 0 to {MAX_SEED}")
         model, shown = _model(scenario)
     except UsageError as e:
         return _fail(str(e), 2)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import numbers
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -13,7 +14,7 @@ from typing import Any
 from ..simulation import scenario as scenarios
 from .errors import PlanError
 from .result import PlanResult
-from .table import PLANNERS
+from .table import MAX_SEED, PLANNERS
 
 
 def load(
@@ -63,6 +64,10 @@ def plan_scenario(
     (OMPL missing, a planner this OMPL cannot build, a propagator that is unavailable)."""
     from .solve import ompl
 
+    if not isinstance(scenario_path, str | os.PathLike):
+        raise PlanError(f"scenario_path must be the path of a scenario file (TOML), not {scenario_path!r:.40}")
+    if model_name is not None and not isinstance(model_name, str):
+        raise PlanError(f"model_name must be a model's name (text), not {model_name!r:.40}")
     ompl()  # OMPL missing: say so before any work
     scenario, model = load(scenario_path, model_name)
     return plan(
@@ -100,10 +105,15 @@ def plan(
     planner = table.planner if planner is None else planner
     if planner not in PLANNERS:
         raise PlanError(f"unknown planner `{planner}`; choose one of {', '.join(PLANNERS)}")
+    if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, numbers.Real)):
+        raise PlanError(f"the time limit must be a number of seconds > 0, not {time_limit!r:.40}")
     limit = table.time_limit if time_limit is None else float(time_limit)
     if not (math.isfinite(limit) and limit > 0):
         raise PlanError(f"the time limit must be a number of seconds > 0, not {time_limit}")
-    chosen_seed = table.seed if seed is None else seed
+    whole = isinstance(seed, numbers.Integral) and not isinstance(seed, bool)
+    if seed is not None and not (whole and 0 <= seed <= MAX_SEED):
+        raise PlanError(f"the seed must be a whole number from 0 to {MAX_SEED}, not {seed!r:.40}")
+    chosen_seed = table.seed if seed is None else int(seed)
     note = None if chosen_seed is None else solving.seed(chosen_seed)
     if engine not in ENGINES:
         raise PlanError(f"unknown propagator engine `{engine}`; choose one of {', '.join(ENGINES)}")
