@@ -11,6 +11,7 @@ from pathlib import Path
 
 import dcml
 import pytest
+from dcml.cli.main import main
 from dcml.language import CODES
 from dcml_test_helpers import clean_env, model
 
@@ -352,3 +353,16 @@ def test_dcml_info_on_a_broken_file_exits_1(files: Path) -> None:
     result = run([*DCML, "info", "bad.dcml"], files)
     assert result.returncode == 1
     assert "bad.dcml:4:9: error DCML104" in err(result)
+
+
+@pytest.mark.parametrize("command", [["info"], ["analyze"], ["generate", "--target", "c", "-o", "out"]])
+def test_a_folder_without_models_is_a_usage_error(tmp_path: Path, command: list[str], capsys) -> None:
+    """`dcml info` and `dcml analyze` read one file: a folder is refused (it was an IsADirectoryError
+    traceback); `dcml generate` searches a folder, and one without a .dcml file is an error (it
+    wrote nothing and exited 0)."""
+    folder = tmp_path / "models"
+    folder.mkdir()
+    code = main([command[0], str(folder), *command[1:]])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert f"{folder}: is a folder; give a .dcml file" in err or f"no .dcml files found in {folder}" in err

@@ -86,11 +86,16 @@ def read(path: str, regular_only: bool = False) -> Source:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except OSError as e:
         raise UsageError(f"{path}: cannot read: {e.strerror or e}") from None
+    try:
+        st = os.fstat(fd)
+    except OSError as e:
+        os.close(fd)
+        raise UsageError(f"{path}: cannot read: {e.strerror or e}") from None
+    if stat.S_ISDIR(st.st_mode):  # before open(), which refuses a folder with IsADirectoryError
+        os.close(fd)
+        raise UsageError(f"{path}: is a folder; give a .dcml file")
     with open(fd, "rb", closefd=True) as f:
         try:
-            st = os.fstat(fd)
-            if stat.S_ISDIR(st.st_mode):
-                raise UsageError(f"{path}: is a folder")
             if not stat.S_ISREG(st.st_mode) and regular_only:  # replaced since the stat above
                 raise UsageError(f"{path}: {_not_regular(st.st_mode)}")
             os.set_blocking(fd, True)  # a pipe with a writer is read to its end, as a file is

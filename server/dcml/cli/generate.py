@@ -63,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
         paths = expand(args.paths)
     except UsageError as e:
         return _fail(str(e), 2)
+    if not paths:  # only folders, without a model file below them
+        return _fail(f"no .dcml files found in {', '.join(args.paths)}", 2)
     if paths.count(STDIN) > 1:
         return _fail("standard input (-) can be given only once", 2)
     if args.model is not None and len(paths) != 1:

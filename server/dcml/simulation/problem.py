@@ -21,6 +21,8 @@ SCIPY_METHODS = ("RK45", "DOP853", "LSODA", "Radau", "BDF", "RK23")
 NATIVE_METHODS = ("RK45", "RK4")
 METHODS = (*SCIPY_METHODS, "RK4")
 IMPLICIT = ("LSODA", "Radau", "BDF")
+#: The most outputs (and RK4 steps) a simulation asks for: 5e6 rows of BART's 14 columns are 560 MB.
+MAX_OUTPUTS = 5_000_000
 
 
 @dataclass(slots=True)
@@ -192,7 +194,12 @@ def _outputs(outputs: float | Sequence[float] | None, t_end: float):
         return None, True, None
     if isinstance(outputs, int | float) and not isinstance(outputs, bool):
         step = _positive(outputs, "the output step")
-        count = math.floor(t_end / step * (1 + 1e-12))
+        count = math.floor(min(t_end / step, 2.0 * MAX_OUTPUTS) * (1 + 1e-12))
+        if count > MAX_OUTPUTS:
+            raise SimulationError(
+                f"the output step {step:g} gives {t_end / step:.3g} outputs up to t_end={t_end:g}, more than"
+                f" {MAX_OUTPUTS:,}: take a larger step (or give the times you need)"
+            )
         times = np.arange(1, count + 2, dtype=float) * step  # k * step, one past the last
         if count and times[count - 1] >= t_end * (1 - 1e-12):
             times = times[:count]
@@ -206,6 +213,8 @@ def _outputs(outputs: float | Sequence[float] | None, t_end: float):
         raise SimulationError("outputs must be None, an output step, or a sequence of times") from None
     if times.size == 0:
         raise SimulationError("outputs is an empty list of times: give at least one time, or an output step")
+    if times.size > MAX_OUTPUTS:
+        raise SimulationError(f"outputs lists {times.size:,} times, more than {MAX_OUTPUTS:,}: give fewer")
     if not np.all(np.isfinite(times)) or times.min() < 0 or times.max() > t_end:
         raise SimulationError(f"every output time must lie in [0, t_end={t_end:g}]")
     if np.any(np.diff(times) <= 0):
