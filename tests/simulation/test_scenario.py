@@ -9,6 +9,7 @@ import textwrap
 from pathlib import Path
 
 import dcml
+import numpy as np
 import pytest
 from dcml.simulation import scenario as S
 
@@ -82,6 +83,37 @@ def test_a_good_scenario_gives_every_value_by_name(tmp_path):
     assert (setup.plot.x, setup.plot.y, setup.plot.heading) == ("x", "y", "theta")
 
 
+def test_a_t_end_before_the_schedule_ends_simulates_its_first_entries(tmp_path):
+    """A shorter run of a scenario with a schedule (t_end before some entry's `until`) is no error:
+    the open last entry used to end at t_end, which then came before the entries it follows."""
+    from dcml.simulation import simulate
+
+    text = DRIVE.replace("[actions]\nu_l = 1\nu_r = 2\n", "") + textwrap.dedent(
+        """
+        [[actions.schedule]]
+        until = 2
+        u_l = 1
+        u_r = 3
+
+        [[actions.schedule]]
+        until = 4
+        u_l = 3
+        u_r = 1
+
+        [[actions.schedule]]
+        u_l = 2
+        u_r = 2
+        """
+    )
+    for t_end in (1.5, 3.0, 10.0):
+        setup = bound(tmp_path, text.replace("t_end = 5", f"t_end = {t_end}"))
+        model = dcml.load(tmp_path / "drive.dcml").models[0]
+        assert [s.until for s in setup.actions.segments] == [2.0, 4.0, math.inf]
+        tr = simulate(model, setup.x0, setup.actions, setup.t_end, params=setup.params, outputs=0.5)
+        assert tr.t[-1] == t_end
+        np.testing.assert_array_equal(tr["u_l"][tr.t < 2], 1.0)  # the first entry's values while it holds
+
+
 def test_given_values_win_over_defaults_and_a_schedule_takes_constants_for_every_entry(tmp_path):
     text = DRIVE.replace("[actions]\nu_l = 1\nu_r = 2\n", "") + textwrap.dedent(
         """
@@ -103,7 +135,7 @@ def test_given_values_win_over_defaults_and_a_schedule_takes_constants_for_every
     setup = bound(tmp_path, text)
     assert setup.params == {"L": 0.2, "r": 0.033}
     segments = setup.actions.segments
-    assert [s.until for s in segments] == [2.0, 5.0]  # the last holds to t_end
+    assert [s.until for s in segments] == [2.0, math.inf]  # the last holds to the end, whatever t_end
     assert segments[0].values == (1.0, 3.0)
     assert segments[1].values[0] == 2.0 and segments[1].values[1].text == "1 + sin(t)"
 

@@ -612,7 +612,7 @@ def _bind_actions(scenario: Scenario, model: Any, t_end: float) -> Any:
                     f"missing (the {_ordinal(i + 1)} [[actions.schedule]]): every action needs a value in every entry",
                     f"give it in that entry, or once for every entry under [actions]: {name} = 0",
                 )
-        pieces.append((t_end if segment.until is None else segment.until, values))
+        pieces.append((math.inf if segment.until is None else segment.until, values))  # t_end may be earlier
     last = scenario.schedule[-1].until
     if last is not None and last < t_end:
         n = len(scenario.schedule) - 1
@@ -713,7 +713,10 @@ def _parse_actions(scenario: Scenario, model: Any, plan: Any) -> Any:
             reason = e.message.removeprefix(f"actions: `{name}` = ")
             fix = "" if "write" in reason else "write a DCML expression of t, the configurations and the parameters"
             raise scenario.fail(key, reason, fix) from None
-    return Actions.parse(model, plan)
+    try:
+        return Actions.parse(model, plan)
+    except SimulationError as e:  # one that needs the whole schedule (an algebraic loop, say)
+        raise scenario.fail("actions", e.message, "") from None
 
 
 def _expressions(plan: Any) -> list[tuple[str, str, str]]:
