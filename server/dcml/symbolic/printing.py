@@ -18,6 +18,7 @@ six share C's operators and precedence); the dialect printers print names (`read
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -120,11 +121,30 @@ class Dialect:
         return super().parenthesize(item, level, strict)
 
     # -- numbers: always doubles that read back exactly ----------------------------------------
+    #: The dialect's infinity and NaN: a constant SymPy folds in a derived expression can overflow
+    #: (a Jacobian of `atan2(x, 1e300 * u)` holds (1e300 * u)^2), as the same double arithmetic
+    #: would at run time; printed as `inf`, it was a name the target does not know.
+    infinity: ClassVar[str] = "HUGE_VAL"  # <math.h>, <cmath>
+    not_a_number: ClassVar[str] = "NAN"
+
     def literal(self, value: float) -> str:
+        if math.isinf(value):
+            return self.infinity if value > 0 else f"(-{self.infinity})"
+        if math.isnan(value):
+            return self.not_a_number
         return double(value)
 
     def _print_Integer(self, expr) -> str:
         return self.literal(int(expr))
+
+    def _print_Infinity(self, expr) -> str:
+        return self.literal(math.inf)
+
+    def _print_NegativeInfinity(self, expr) -> str:
+        return self.literal(-math.inf)
+
+    def _print_NaN(self, expr) -> str:
+        return self.literal(math.nan)
 
     _print_Zero = _print_One = _print_NegativeOne = _print_Integer
 
@@ -233,6 +253,8 @@ class JavaPrinter(Dialect, C99CodePrinter):
     """Java shares C's expression syntax; only the library differs (java.lang.Math, as in the
     paper's Listing 3)."""
 
+    infinity = "Double.POSITIVE_INFINITY"
+    not_a_number = "Double.NaN"
     functions = _table(
         "java.lang.Math.",
         abs="java.lang.Math.abs",
@@ -260,6 +282,7 @@ class PythonPrinter(Dialect, PythonCodePrinter):
     inline = _SIGN
     functions = _table("math.", inline, abs="abs", max="max", min="min")
     fmod = "math.fmod"  # not %, which floors
+    infinity, not_a_number = "math.inf", "math.nan"
 
     def power(self, base, exp) -> str:
         if exp.is_Integer:
@@ -279,6 +302,7 @@ class PythonPrinter(Dialect, PythonCodePrinter):
 class NumpyPrinter(Dialect, NumPyPrinter):
     """Element-wise NumPy (the batched path), imported as `np`."""
 
+    infinity, not_a_number = "np.inf", "np.nan"
     functions = _table(
         "np.",
         asin="np.arcsin",
@@ -308,6 +332,7 @@ class CasadiPrinter(PythonPrinter):
     inline: ClassVar[frozenset[str]] = frozenset()
     functions = _table("ca.", pow="ca.power")
     fmod = "ca.fmod"
+    infinity, not_a_number = "ca.inf", 'float("nan")'  # CasADi has no nan
 
     def _print_Step(self, expr) -> str:
         return f"ca.heaviside({self._print(expr.args[0])})"
