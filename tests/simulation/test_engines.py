@@ -194,3 +194,18 @@ def test_csv_round_trip_is_exact(tmp_path):
     assert back["right_r_s"].tolist() == pytest.approx((2 + np.sin(tr.t)).tolist(), abs=1e-15)
     with pytest.raises(ValueError, match="give the model or the action names"):
         type(tr).from_csv(path)
+
+
+@pytest.mark.parametrize("method", ["BDF", "Radau", "LSODA"])
+def test_an_implicit_method_at_a_point_without_a_jacobian_names_the_entry(method):
+    """sqrt(x) at x = 0: f is finite, its derivative is not; an implicit method's LU of such a
+    Jacobian raised SciPy's ValueError out of simulate."""
+    m = model("BEGIN Root\nACTION : u;\nCONFIG : x, y;\nd(x) = sqrt(x) + u;\nd(y) = x;\nEND;\n")
+    try:
+        tr = simulate(m, [0.0, 0.0], {"u": 0.0}, 1.0, method=method, engine="scipy")
+    except SimulationError as error:
+        assert "∂d(x)/∂x is inf at t=0" in error.message and error.equation == "d(x)"
+        assert "use an explicit method" in error.message
+    else:  # LSODA may start non-stiff (explicit) and never factor the Jacobian: then x stays 0
+        assert method == "LSODA" and tr.final["x"] == 0.0
+    assert simulate(m, [0.0, 0.0], {"u": 0.0}, 1.0, method="RK45").final["x"] == 0.0

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 from .diagnose import bad_value
-from .errors import SimulationError
+from .errors import SimulationError, describe_state
 from .problem import IMPLICIT, Problem, RawRun
 
 
@@ -105,6 +105,23 @@ def run(problem: Problem) -> RawRun:
                 raise bad_value(problem, "scipy", stop.t, stop.y, "nonfinite", u=stop.u) from None
             except SimulationError:
                 raise
+            except (ValueError, ArithmeticError) as error:  # e.g. an implicit method's LU of a Jacobian with inf
+                here = locals().get("solver")
+                at = float(here.t) if here is not None else t
+                if here is not None:
+                    y[diff] = here.y
+                entry = _nonfinite_entry(problem, jac, at, y[diff]) if jac is not None else None
+                if entry is None:
+                    raise bad_value(problem, "scipy", at, y, f"{problem.method} failed: {error}") from None
+                equation, text = entry
+                state = problem.state(y)
+                raise SimulationError(
+                    f"scipy: {problem.method} needs the Jacobian, and {text} at t={at:.9g} ({describe_state(state)});"
+                    " the model is not differentiable there: use an explicit method (RK45, DOP853) or change it",
+                    equation=equation,
+                    time=at,
+                    state=state,
+                ) from None
             nfev += solver.nfev
             y[diff] = solver.y
             t = float(solver.t)
@@ -116,3 +133,20 @@ def run(problem: Problem) -> RawRun:
     import numpy as np
 
     return RawRun(np.array(times_out), np.array(states_out), steps, nfev)
+
+
+def _nonfinite_entry(problem: Problem, jac, t: float, z) -> tuple[str, str] | None:
+    """The first entry of the Jacobian that is not finite at (t, z): (its equation, `its ∂d(y)/∂x
+    is -inf`), or None."""
+    import numpy as np
+
+    names = [problem.config_names[i] for i in problem.differential]
+    try:
+        with np.errstate(all="ignore"):
+            matrix = np.asarray(jac(t, z), dtype=float)
+    except (ValueError, ArithmeticError):
+        return None
+    for (row, column), value in np.ndenumerate(matrix):
+        if not np.isfinite(value):
+            return f"d({names[row]})", f"its ∂d({names[row]})/∂{names[column]} is {value}"
+    return None
