@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from dcml.simulation import SimulationError, simulate
+from dcml.simulation import SimulationError, propagate, simulate
 
 from .models import BART, BART_X0, CAR, DIFF_DRIVE, model
 
@@ -209,3 +209,23 @@ def test_an_implicit_method_at_a_point_without_a_jacobian_names_the_entry(method
     else:  # LSODA may start non-stiff (explicit) and never factor the Jacobian: then x stays 0
         assert method == "LSODA" and tr.final["x"] == 0.0
     assert simulate(m, [0.0, 0.0], {"u": 0.0}, 1.0, method="RK45").final["x"] == 0.0
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_sympys_own_abs_from_its_rewrites_is_simulated(engine):
+    """(y*y)^abs(y): SymPy rewrites (y^2)^a as its own Abs(y)^(2a) for a real y, which no printer
+    knew (an internal error before); it is the language's abs now."""
+    m = model("BEGIN P\nACTION : u;\nCONFIG : y, w;\nd(y) = u * (y * y) ^ abs(y);\nw = (y * y) ^ abs(y);\nEND;\n")
+    tr = simulate(m, [0.5], {"u": 1.0}, 1.0, outputs=0.25, engine=engine, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(tr["w"], (tr["y"] ** 2) ** np.abs(tr["y"]), rtol=1e-12)
+    assert tr["y"][-1] > 1.0
+
+
+def test_a_model_whose_code_cannot_be_generated_is_a_simulation_error():
+    """It checks clean, but the generator finds a division by zero (it raised GenerationError)."""
+    m = model("BEGIN Z\nACTION : u;\nPARAM : p = 0.5;\nCONFIG : x;\nd(x) = sin(p / 0) + u;\nEND;\n")
+    for engine in ("auto", "scipy"):
+        with pytest.raises(SimulationError, match="model `Z` cannot be simulated: division by zero"):
+            simulate(m, [0.0], {"u": 1.0}, 1.0, engine=engine)
+    with pytest.raises(SimulationError, match="cannot be simulated: division by zero"):
+        propagate(m, np.zeros((2, 1)), np.ones((2, 1)), 0.1, 2)

@@ -141,7 +141,12 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str, command
     if found is not None:
         return found
     with models.build_lock:  # two threads asking for one library wait for one build
-        key, sources, n, m = _sources(model, differential, actions_c, command)
+        from ..codegen import GenerationError
+
+        try:
+            key, sources, n, m = _sources(model, differential, actions_c, command)
+        except GenerationError as error:
+            raise BuildError(f"the model's C code cannot be generated: {error}") from None
         with _LOAD_LOCK:
             found = _LOADED.get(key)
         if found is None:  # built (or loaded from the disk cache) outside the process-wide lock

@@ -114,11 +114,15 @@ class Scalar:
 def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | None):
     """`dcml.numeric.compile` (kept per model and parameters) with its ValueError (a missing or
     unknown parameter) as SimulationError."""
+    from ..codegen import GenerationError
+
     cache = model_cache(model)
     try:
         return cache.numeric(model, params)
     except ValueError as error:
         raise _parameter_error(error) from None
+    except GenerationError as error:
+        raise not_generated(model, error) from None
 
 
 def template(
@@ -161,11 +165,22 @@ def template(
 
 def _bind(model: Model, params, actions):
     """(the compiled model, the checked actions), kept per model, parameters and actions."""
+    from ..codegen import GenerationError
+
     cache = model_cache(model)
     try:
         return cache.bind(model, params, actions)
     except ValueError as error:
         raise _parameter_error(error) from None
+    except GenerationError as error:
+        raise not_generated(model, error) from None
+
+
+def not_generated(model: Model, error: Exception) -> SimulationError:
+    """The error for a model that checks clean but whose code cannot be generated (the generator
+    found, say, a division by zero once the equations are substituted into each other)."""
+    reason = str(error).removeprefix(f"model `{model.name}`: ")
+    return SimulationError(f"model `{model.name}` cannot be simulated: {reason}; `dcml generate` on it shows where")
 
 
 def model_cache(model: Model) -> ModelCache:

@@ -32,6 +32,8 @@ from ..language.builtins import Kind
 from ..language.model import Model
 from .convert import SymbolicError, convert
 from .functions import BUILTIN_OF, Fmod, Step, wrap
+from .functions import Abs as RealAbs
+from .functions import Sign as RealSign
 from .optimize import ACTION, PARAMETER, STATE, Plan, Program, plan
 
 #: Functions an expression may contain after lowering (the builtins', and the step that max and
@@ -195,7 +197,7 @@ class _Lowering:
         model = self.model
         for eq in model.order:
             self.current = eq
-            expr = convert(eq.expr, self.name, self.derivative)
+            expr = real_forms(convert(eq.expr, self.name, self.derivative))
             _check_real(self.substituted(expr), eq)
             if eq.derivative:
                 self.define(eq.target, expr)
@@ -265,6 +267,7 @@ def _projection(
     outputs: list[sympy.Expr] = []
     for i in algebraic:
         g = value(configs[i]).xreplace(wrapped)
+        g = real_forms(g)
         outputs.append(wrap(g, *ranges[i]) if i in periodic else g)
     differential = tuple(sorted(i for i in periodic if i not in algebraic))
     outputs += [wrapped[symbols[configs[i]]] for i in differential]
@@ -309,11 +312,21 @@ def _forward(
     return tuple(extra), derivative
 
 
+def real_forms(expr: sympy.Expr) -> sympy.Expr:
+    """`expr` with SymPy's own `Abs` and `sign`, which its rewrites bring in ((y*y)^a is
+    Abs(y)^(2*a) for a real y), as the language's real-valued ones (`functions`), which every
+    target prints and which differentiate without `re`/`im` terms."""
+    if expr.has(sympy.Abs, sympy.sign):
+        expr = expr.replace(sympy.Abs, RealAbs).replace(sympy.sign, RealSign)
+    return expr
+
+
 def _clean(expr: sympy.Expr) -> sympy.Expr:
     """Drop the Dirac deltas SymPy's own step functions differentiate into (they are zero almost
     everywhere), and refuse anything no target can print."""
     if expr.has(sympy.DiracDelta):
         expr = expr.replace(lambda e: isinstance(e, sympy.DiracDelta), lambda e: sympy.S.Zero)
+    expr = real_forms(expr)
     for node in sympy.preorder_traversal(expr):
         if isinstance(node, sympy.Function) and not isinstance(node, _ALLOWED):
             raise SymbolicError(f"internal: `{type(node).__name__}` cannot be generated")
