@@ -8,6 +8,7 @@ import io
 import json
 import math
 import os
+import stat
 import subprocess
 import sys
 import textwrap
@@ -203,6 +204,44 @@ def test_an_existing_output_is_replaced_whole_and_keeps_its_mode(tmp_path, capsy
     assert out.read_text().splitlines()[0] == "t,x,y,theta,u_l,u_r" and len(out.read_text().splitlines()) == 4
     assert out.stat().st_mode & 0o777 == 0o640
     assert [p.name for p in tmp_path.iterdir()] == ["out.csv"]  # no temporary file left
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="making a device file needs root")
+def test_a_device_is_written_into_never_replaced(tmp_path, capsys):
+    """`-o /dev/null` renamed a regular file over /dev/null for a user who may write in /dev (root,
+    a container): it must stay the device. Shown on a null device made in a private folder."""
+    null = tmp_path / "null"
+    os.mknod(null, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+    assert main(["simulate", str(DRIVE), *CIRCLE, "--dt", "1", "-o", str(null), "--plot", str(tmp_path / "p.png")]) == 0
+    assert stat.S_ISCHR(os.stat(null).st_mode) and os.stat(null).st_rdev == os.makedev(1, 3)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["null", "p.png"]  # no temporary beside it
+    full = tmp_path / "full"
+    os.mknod(full, 0o666 | stat.S_IFCHR, os.makedev(1, 7))
+    assert main(["simulate", str(DRIVE), *CIRCLE, "--dt", "1", "-o", str(full)]) == 2
+    assert f"cannot write {full}: No space left on device" in capsys.readouterr().err
+    assert stat.S_ISCHR(os.stat(full).st_mode)
+
+
+def test_a_named_pipe_is_written_into_and_one_nobody_reads_is_an_error(tmp_path, capsys):
+    import threading
+
+    pipe = tmp_path / "pipe.csv"
+    os.mkfifo(pipe)
+    assert main(["simulate", str(DRIVE), *CIRCLE, "--dt", "1", "-o", str(pipe)]) == 2  # no reader: at once
+    assert f"cannot write {pipe}: No such device or address" in capsys.readouterr().err
+    received: list[bytes] = []
+    reader = threading.Thread(target=lambda: received.append(pipe.read_bytes()))
+    reader.start()
+    import time
+
+    deadline = time.monotonic() + 10
+    status = 2
+    while status == 2 and time.monotonic() < deadline:  # until the reader has opened its end
+        status = main(["simulate", str(DRIVE), *CIRCLE, "--dt", "1", "-o", str(pipe)])
+        time.sleep(0.05)
+    reader.join(timeout=10)
+    assert status == 0 and received[0].decode().splitlines()[0] == "t,x,y,theta,u_l,u_r"
+    assert stat.S_ISFIFO(os.stat(pipe).st_mode)
 
 
 # -- progress -----------------------------------------------------------------------------------
