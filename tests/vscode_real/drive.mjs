@@ -338,11 +338,22 @@ try {
   if (opts.fix) {
     await step("quickfix", async () => {
       await goTo(opts.fix);
-      await press("Control", ".");
-      const titles = await until(() => {
+      // Ctrl+. before the server's code actions for the new cursor position are in shows "no code
+      // actions" (seen on a loaded machine): press it again, as a person would, until the menu opens.
+      const menu = () => {
         const rows = [...document.querySelectorAll(".action-widget .monaco-list-row.action")];
         return rows.length > 0 && rows.map((row) => row.getAttribute("aria-label") ?? row.textContent);
-      }, "the quick fix menu");
+      };
+      let titles = null;
+      for (const deadline = Date.now() + TIMEOUT; !titles && Date.now() < deadline; ) {
+        await press("Control", ".");
+        titles = await page
+          .waitForFunction(menu, { timeout: 5000, polling: 100 })
+          .then((handle) => handle.jsonValue())
+          .catch(() => null);
+        if (!titles) await press("Escape");
+      }
+      if (!titles) titles = await until(menu, "the quick fix menu");
       const before = await editorLines();
       // The first action is the preferred fix; it is focused: accept it.
       await press("Enter");
