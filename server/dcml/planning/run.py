@@ -105,11 +105,10 @@ def plan(
     planner = table.planner if planner is None else planner
     if planner not in PLANNERS:
         raise PlanError(f"unknown planner `{planner}`; choose one of {', '.join(PLANNERS)}")
-    if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, numbers.Real)):
+    real = isinstance(time_limit, numbers.Real) and not isinstance(time_limit, bool)
+    if time_limit is not None and not (real and math.isfinite(time_limit) and time_limit > 0):
         raise PlanError(f"the time limit must be a number of seconds > 0, not {time_limit!r:.40}")
-    limit = table.time_limit if time_limit is None else float(time_limit)
-    if not (math.isfinite(limit) and limit > 0):
-        raise PlanError(f"the time limit must be a number of seconds > 0, not {time_limit}")
+    limit = table.time_limit if time_limit is None else float(time_limit)  # the scenario's is checked
     whole = isinstance(seed, numbers.Integral) and not isinstance(seed, bool)
     if seed is not None and not (whole and 0 <= seed <= MAX_SEED):
         raise PlanError(f"the seed must be a whole number from 0 to {MAX_SEED}, not {seed!r:.40}")

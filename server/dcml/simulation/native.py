@@ -371,16 +371,12 @@ def loaded(lib: Library) -> bool:
     return _LOADED.get(lib.key) is lib
 
 
-def run(problem, call: Call | None = None):
-    """The whole simulation in one call of `dcml_simulate` (see `csrc`): the start computed (unless
-    `problem.started`), integrated, and the outputs projected with their actions."""
+def run(problem, call: Call):
+    """The whole simulation in one call of `dcml_simulate` (see `csrc`) with `call` (`bind`): the
+    start computed (unless `problem.started`), integrated, and the outputs projected with their
+    actions."""
     import numpy as np
 
-    if call is None:
-        try:
-            call = bind(problem, prepare(problem))
-        except BuildError as error:
-            raise SimulationError(f"the native engine is unavailable: {error}; use engine='scipy'") from None
     lib = call.lib
     n, m = lib.n, lib.m
     cap, buffer = call.buffer

@@ -112,17 +112,9 @@ class Scalar:
 
 
 def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | None):
-    """`dcml.numeric.compile` (kept per model and parameters) with its ValueError (a missing or
-    unknown parameter) as SimulationError."""
-    from ..codegen import GenerationError
-
+    """`dcml.numeric.compile` (kept per model and parameters), its errors as SimulationError."""
     cache = model_cache(model)
-    try:
-        return cache.numeric(model, params)
-    except ValueError as error:
-        raise _parameter_error(error) from None
-    except GenerationError as error:
-        raise not_generated(model, error) from None
+    return _compiled(model, lambda: cache.numeric(model, params))
 
 
 def template(
@@ -165,11 +157,17 @@ def template(
 
 def _bind(model: Model, params, actions):
     """(the compiled model, the checked actions), kept per model, parameters and actions."""
+    cache = model_cache(model)
+    return _compiled(model, lambda: cache.bind(model, params, actions))
+
+
+def _compiled(model: Model, compile_: Any) -> Any:
+    """`compile_()`, its ValueError (a missing or unknown parameter) and GenerationError (code the
+    generator refuses) as SimulationError."""
     from ..codegen import GenerationError
 
-    cache = model_cache(model)
     try:
-        return cache.bind(model, params, actions)
+        return compile_()
     except ValueError as error:
         raise _parameter_error(error) from None
     except GenerationError as error:

@@ -89,6 +89,7 @@ def run(problem: Problem) -> RawRun:
             else:
                 bound = end
             first = None if h is None else min(h, bound - t)
+            solver = None
             try:
                 solver = solver_class(fun, t, y[diff], bound, first_step=first, **options)
                 while solver.status == "running":
@@ -106,10 +107,9 @@ def run(problem: Problem) -> RawRun:
             except SimulationError:
                 raise
             except (ValueError, ArithmeticError) as error:  # e.g. an implicit method's LU of a Jacobian with inf
-                here = locals().get("solver")
-                at = float(here.t) if here is not None else t
-                if here is not None:
-                    y[diff] = here.y
+                at = float(solver.t) if solver is not None else t
+                if solver is not None:
+                    y[diff] = solver.y
                 entry = _nonfinite_entry(problem, jac, at, y[diff]) if jac is not None else None
                 if entry is None:
                     raise bad_value(problem, "scipy", at, y, f"{problem.method} failed: {error}") from None
