@@ -18,7 +18,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 IMAGES = REPO / "docs" / "images"
-SERVER = [sys.executable, "-m", "dcml.lsp", "--stdio"]
+SERVER = [sys.executable, "-I", "-m", "dcml.lsp", "--stdio"]  # -I: nothing of the current folder on sys.path
 COLUMNS, ROWS = 120, 40
 FONT = "/usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf"
 #: xterm's 16 colours

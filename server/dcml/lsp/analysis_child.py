@@ -3,7 +3,7 @@ here, so SymPy (pure Python) never holds the server's interpreter lock.
 
 One JSON object per line each way; plain data only:
 
-    server → child, first:  {"path": the server's sys.path, "target": module name}
+    server → child, first:  {"path": the server's trusted sys.path, "sites": site folders, "target": module name}
     child → server:         {"ready": pid, "deadline": seconds}  once the target is imported
                             {"unavailable": why}                  (no analysis layer) and it ends
     server → child:         {"id": n, "text": model text, "name": model name}
@@ -24,12 +24,13 @@ import sys
 import threading
 from typing import IO, Any
 
-#: What the interpreter runs (`python -c`): it takes the server's sys.path before importing this module.
+from .isolated import SETUP
+
+#: What the interpreter runs (`python -I -c`, see `isolated`): it takes the server's trusted sys.path
+#: before importing this module.
 BOOTSTRAP = (
     "import json, sys\n"
-    "hello = json.loads(sys.stdin.buffer.readline())\n"
-    "sys.path[:] = hello['path']\n"
-    "from dcml.lsp.analysis_child import serve\n"
+    "hello = json.loads(sys.stdin.buffer.readline())\n" + SETUP + "from dcml.lsp.analysis_child import serve\n"
     "serve(hello)\n"
 )
 

@@ -6,6 +6,8 @@ a core. Requests and answers are plain data (a model's text and name; the analys
 JSON line each way over the child's stdin and stdout (`subprocess`, not `multiprocessing`: the
 child never re-imports the server's `__main__`, and its stdin ending tells it the server is gone).
 
+- The child is isolated from the workspace (`isolated`: `python -I`, a private working folder, the
+  server's trusted sys.path).
 - The child is started lazily, for the first job (the first diagnostics warm it up), and again
   after it stopped, for the next job. Its start-up (an interpreter, then SymPy) is measured and
   logged: it is the price of a restart.
@@ -44,6 +46,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import IO, Any
 
+from . import isolated
 from .analysis_child import BOOTSTRAP
 
 log = logging.getLogger("dcml.lsp")
@@ -202,9 +205,10 @@ class AnalysisProcess:
     def _start(self) -> _Child | None:
         try:
             popen = subprocess.Popen(
-                [PYTHON, "-c", BOOTSTRAP],
+                [PYTHON, *isolated.FLAGS, "-c", BOOTSTRAP],  # nothing of the workspace on its sys.path
                 stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE,
+                cwd=isolated.folder(),
                 creationflags=getattr(subprocess, "CREATE_NO_WINDOW", 0),
             )
         except (OSError, ValueError) as exc:
@@ -216,7 +220,7 @@ class AnalysisProcess:
             self._at_exit = True
         loop = asyncio.get_running_loop()
         try:
-            child.write({"path": [str(entry) for entry in sys.path], "target": TARGET})
+            child.write({**isolated.hello(), "target": TARGET})
         except OSError:
             log.info("the analysis process %d ended at once", child.pid)  # its reader tells why
         child.timer = loop.call_later(STARTUP_TIMEOUT, self._slow_start, child)

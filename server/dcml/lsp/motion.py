@@ -15,7 +15,6 @@ import asyncio
 import contextlib
 import json
 import logging
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -24,13 +23,12 @@ from pygls.exceptions import JsonRpcException, JsonRpcInvalidParams
 from pygls.uris import from_fs_path, to_fs_path
 
 from .. import motion_contract as contract
-from . import scenario_files, workspace
+from . import isolated, scenario_files, workspace
 from .commands import Progress, check_names, local_folder, output_directory
 from .server import DcmlServer, RequestFailed
 
 log = logging.getLogger("dcml.lsp")
 
-CHILD = [sys.executable, "-m", "dcml.cli.motion_job"]
 #: Seconds a stopped plan has to answer with its best path before it is ended.
 STOP_GRACE = 10.0
 #: The longest line the child may write (a plot's SVG inside the result).
@@ -93,7 +91,8 @@ class Child:
 
     async def run(self, job: dict[str, Any], report) -> dict[str, Any]:
         self.process = await asyncio.create_subprocess_exec(
-            *CHILD,
+            *isolated.motion_job(),  # nothing of the workspace on its sys.path, nor as its working folder
+            cwd=isolated.folder(),
             stdin=asyncio.subprocess.PIPE,
             stdout=asyncio.subprocess.PIPE,
             stderr=asyncio.subprocess.DEVNULL,
