@@ -114,3 +114,23 @@ def test_installed_dcml_check_reports_errors(venv: Path, tmp_path: Path) -> None
     )
     assert result.returncode == 1
     assert result.stdout.splitlines()[0] == "bad.dcml:4:9: error DCML104 expected `;` after the equation for `d(x)`"
+
+
+def test_an_isolated_child_of_the_installed_server_imports_the_installed_dcml(venv: Path, tmp_path: Path) -> None:
+    """The language server's children run `python -I` (nothing of the current folder on sys.path) with
+    the server's sys.path: from a wheel, they import the installed package, never a planted one."""
+    planted = tmp_path / "planted"
+    (planted / "dcml").mkdir(parents=True)
+    (planted / "dcml" / "__init__.py").write_text("raise SystemExit('the planted dcml ran')\n", encoding="utf-8")
+    (planted / "json.py").write_text("raise SystemExit('the planted json ran')\n", encoding="utf-8")
+    probe = (
+        "import subprocess\n"
+        "from dcml.lsp import isolated\n"
+        "code = 'import dcml, json\\nprint(dcml.__file__)\\nprint(json.__file__)\\n'\n"
+        f"done = subprocess.run(isolated.command(code), cwd={str(planted)!r}, capture_output=True, text=True)\n"
+        "print(done.stdout + done.stderr, end='')\n"
+    )
+    result = sh([str(venv / "bin" / "python"), "-c", probe], cwd=tmp_path)
+    package, stdlib_json = result.stdout.splitlines()[:2]
+    assert Path(package).resolve().is_relative_to((venv / "lib").resolve()), result.stdout
+    assert not Path(stdlib_json).is_relative_to(planted), result.stdout

@@ -1,5 +1,5 @@
-"""The motion commands' child process (`python -m dcml.cli.motion_job`): its JSON-lines messages stay
-apart from what libraries print, and it does not outlive the server."""
+"""The motion commands' child process (`dcml.cli.motion_job`): its JSON-lines messages stay apart
+from what libraries print, it does not outlive the server, and it writes no output through a link."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+
+from dcml import motion_contract as contract
 
 from .test_motion_commands import DIFF, TIMEOUT, needs_sympy
 
@@ -56,3 +58,42 @@ def test_the_child_ends_when_the_server_goes_away(tmp_path):
         [sys.executable, "-m", "dcml.cli.motion_job"], input=_job(tmp_path, "analyze"), capture_output=True, timeout=60
     )
     assert child.returncode == 0 and b'"result"' not in child.stdout
+
+
+# -- outputs: checked again just before writing (issue 20, A2) -------------------------------------
+def motion_job(tmp_path: Path, kind: str) -> dict:
+    """The answer of one motion job run alone (its input kept open until it answers)."""
+    child = subprocess.Popen(
+        [sys.executable, "-m", "dcml.cli.motion_job"], stdin=subprocess.PIPE, stdout=subprocess.PIPE
+    )
+    try:
+        child.stdin.write(_job(tmp_path, kind))
+        child.stdin.flush()
+        while True:
+            message = json.loads(child.stdout.readline())
+            if "progress" not in message:
+                return message
+    finally:
+        child.stdin.close()
+        child.wait(120)
+
+
+@needs_sympy
+def test_the_motion_job_refuses_a_link_put_there_after_the_server_checked(tmp_path):
+    victim = tmp_path / "late.txt"
+    victim.write_text("the user's own file\n", encoding="utf-8")
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / contract.outputs("analyze", "DifferentialDrive")["report"]).symlink_to(victim)
+    answer = motion_job(tmp_path, "analyze")
+    assert answer["error"]["kind"] == "output" and "symbolic link" in answer["error"]["message"], answer
+    assert victim.read_text("utf-8") == "the user's own file\n"
+
+
+@needs_sympy
+def test_the_motion_job_refuses_an_output_folder_that_became_a_link(tmp_path):
+    outside = tmp_path / "elsewhere"
+    outside.mkdir()
+    (tmp_path / "out").symlink_to(outside, target_is_directory=True)
+    answer = motion_job(tmp_path, "analyze")
+    assert answer["error"]["kind"] == "output" and "leads to" in answer["error"]["message"], answer
+    assert not (outside / contract.outputs("analyze", "DifferentialDrive")["report"]).exists()

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import motion_contract as contract
+from .. import outputs
 from ..extras import missing_extra
 from ..language import Analyzer
 
@@ -80,9 +81,31 @@ def _extra(names: tuple[str, ...], extra: str, purpose: str) -> None:
 
 
 def _files(job: dict[str, Any], kind: str) -> dict[str, Path]:
+    """The files `kind` writes, checked by the editor's rules (`dcml.outputs`, strict): the folder the
+    server checked, still the same (no link put in its way since), and no link nor hard-linked file
+    at any name."""
     out = Path(job["outDir"])
-    out.mkdir(parents=True, exist_ok=True)
-    return {role: out / name for role, name in contract.outputs(kind, job["model"]).items()}
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise Failure("output", f"cannot create the output folder {out}: {e.strerror or e}") from None
+    if os.path.realpath(out) != str(out):
+        raise Failure("output", f"the output folder {out} leads to {os.path.realpath(out)} now; not written")
+    files = {role: out / name for role, name in contract.outputs(kind, job["model"]).items()}
+    for path in files.values():
+        try:
+            outputs.check(path, strict=True)
+        except OSError as e:
+            raise Failure("output", f"refused: {path}: {e.strerror or e}") from None
+    return files
+
+
+def _written(write: Callable[[], Any]) -> Any:
+    """`write()`, its refusal or I/O error a failure of kind "output" naming the file."""
+    try:
+        return write()
+    except OSError as e:
+        raise Failure("output", f"cannot write {e.filename or 'an output'}: {e.strerror or e}") from None
 
 
 def _svg(path: Path | None) -> str | None:
@@ -110,7 +133,8 @@ def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     except SimulationError as e:
         raise Failure("numerical", e.message) from None
     _progress("drawing the plot", 80)
-    written = _write(trajectory, model, setup, _files(job, "simulate"))
+    files = _files(job, "simulate")
+    written = _written(lambda: _write(trajectory, model, setup, files, strict=True))
     details = _summary(trajectory, model, job["path"], setup, written)
     return contract.result(
         "dcml.simulate",
@@ -143,10 +167,11 @@ def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
         raise Failure("scenario", e.message) from None
     except PlanError as e:
         raise Failure("extra" if "install" in e.message else "numerical", e.message) from None
+    from .plan import _write
+
     files = _files(job, "plan")
     _progress("drawing the plot", 95)
-    found.to_csv(files["csv"])
-    found.plot(files["plot"])
+    _written(lambda: _write(found, files, strict=True))
     details = found.summary()
     return contract.result(
         "dcml.plan",
@@ -180,7 +205,6 @@ def _plan_text(summary: dict[str, Any], stopped: bool) -> str:
 def analyze(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     _extra(("sympy",), "analysis", "control analysis")
     from ..analysis import DEFAULT_DEADLINE, AnalysisError, analyze_control, linearize
-    from ..atomic import replace
     from ..cli.analyze import describe
     from ..symbolic import SymbolicError
 
@@ -201,7 +225,7 @@ def analyze(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
         details["linearization"] = linear.to_json()
     text = describe(model, analysis, linear)
     report = _files(job, "analyze")["report"]
-    replace(report, (text + "\n").encode("utf-8"), 0o644)
+    _written(lambda: outputs.write(report, (text + "\n").encode("utf-8"), strict=True))
     files = {"report": str(report)}
     return contract.result("dcml.analyze", model.name, job["uri"], None, text, details, files, job["outDir"], None)
 

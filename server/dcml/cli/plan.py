@@ -118,8 +118,9 @@ def _scenario(args: argparse.Namespace) -> scenarios.Scenario:
     return scenarios.override(scenario, origins=origins, **changes) if changes else scenario
 
 
-def _write(result: Any, outputs: dict[str, Path]) -> dict[str, str]:
-    """Everything rendered first, then each file replaced at once."""
+def _write(result: Any, outputs: dict[str, Path], strict: bool = False) -> dict[str, str]:
+    """Everything rendered first, then each file replaced at once (`strict`: the editor's rules, see
+    `dcml.outputs`)."""
     from ..planning import plot
     from ..simulation.plot import save
 
@@ -129,7 +130,7 @@ def _write(result: Any, outputs: dict[str, Path]) -> dict[str, str]:
     if "plot" in outputs:
         data["plot"] = plot.render(result, plot.format_of(outputs["plot"]))
     for kind, payload in data.items():
-        save(outputs[kind], payload)
+        save(outputs[kind], payload, strict)
     return {kind: str(outputs[kind]) for kind in data}
 
 

@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 from typing import Any, ClassVar
 
+from .. import outputs as output_files
 from ..extras import missing_extra
 from ..language import Analyzer
 from ..simulation import scenario as scenarios
@@ -253,6 +254,10 @@ def _outputs(args: argparse.Namespace, scenario: scenarios.Scenario) -> dict[str
             raise UsageError(f"cannot write {path}: no such folder {folder}")
         if path.is_dir():
             raise UsageError(f"cannot write {path}: it is a folder")
+        try:
+            output_files.check(path)  # no link, no file with other hard links: refused before the run
+        except OSError as e:
+            raise UsageError(f"cannot write {path}: {e.strerror or e}") from None
     return outputs
 
 
@@ -325,8 +330,11 @@ class _Progress:
                 self._line("\r\033[K")
 
 
-def _write(trajectory: Any, model: Any, setup: scenarios.Setup, outputs: dict[str, Path]) -> dict[str, str]:
-    """Everything rendered first, then each file replaced at once."""
+def _write(
+    trajectory: Any, model: Any, setup: scenarios.Setup, outputs: dict[str, Path], strict: bool = False
+) -> dict[str, str]:
+    """Everything rendered first, then each file replaced at once (`strict`: the editor's rules, see
+    `dcml.outputs`)."""
     from ..simulation import plot
 
     data = {}
@@ -349,7 +357,7 @@ def _write(trajectory: Any, model: Any, setup: scenarios.Setup, outputs: dict[st
             dpi=options.dpi,
         )
     for kind, payload in data.items():
-        plot.save(outputs[kind], payload)
+        plot.save(outputs[kind], payload, strict)
     return {kind: str(outputs[kind]) for kind in data}
 
 

@@ -43,7 +43,8 @@ def write(files: Mapping[str, str], out_dir: str | os.PathLike, force: bool = Fa
 
     Every destination is checked before anything is written: an existing file whose first line
     is not exactly dcml's marker, one whose body no longer matches the digest in its marker (edited
-    by hand), or a symbolic link is never replaced unless `force`. Each file is
+    by hand), a symbolic link, or a file with other hard links is never replaced unless `force` (which
+    replaces the link or this name itself, never what it leads to). Each file is
     written to a temporary file beside it and renamed into place, so readers never see half a
     file; files whose content is unchanged are left untouched (their timestamps too)."""
     root = Path(out_dir)
@@ -53,6 +54,11 @@ def write(files: Mapping[str, str], out_dir: str | os.PathLike, force: bool = Fa
             raise WriteError(f"{path} is a symbolic link; not replacing it (use --force to replace it)")
         if path.exists() and not path.is_file():
             raise WriteError(f"{path} exists and is not a file")
+        links = path.lstat().st_nlink if path.is_file() and not path.is_symlink() else 1
+        if links > 1 and not force:  # replaced, its other names would keep the old text
+            raise WriteError(
+                f"{path} has {links} hard links; not replacing a file that has other names (use --force to replace it)"
+            )
         state = _state(path) if path.exists() and not force else "ours"
         if state == "foreign":
             raise WriteError(

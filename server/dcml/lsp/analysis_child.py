@@ -28,11 +28,8 @@ from .isolated import SETUP
 
 #: What the interpreter runs (`python -I -c`, see `isolated`): it takes the server's trusted sys.path
 #: before importing this module.
-BOOTSTRAP = (
-    "import json, sys\n"
-    "hello = json.loads(sys.stdin.buffer.readline())\n" + SETUP + "from dcml.lsp.analysis_child import serve\n"
-    "serve(hello)\n"
-)
+READ_HELLO = "import json, sys\nhello = json.loads(sys.stdin.buffer.readline())\n"
+BOOTSTRAP = READ_HELLO + SETUP + "from dcml.lsp.analysis_child import serve\nserve(hello)\n"
 
 
 def prepare() -> float:

@@ -16,7 +16,7 @@ import inspect
 import itertools
 import posixpath
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any
 from urllib.parse import urlsplit
@@ -25,6 +25,7 @@ from lsprotocol import types
 from pygls.exceptions import JsonRpcException, JsonRpcInvalidParams
 from pygls.uris import to_fs_path
 
+from .. import outputs
 from ..language import Analyzer, Document, decode
 from . import workspace
 from .server import DcmlServer, RequestFailed
@@ -129,11 +130,17 @@ def output_directory(ls: DcmlServer, uri: str, requested: str) -> tuple[Path, Pa
     return inside, resolved
 
 
-def check_names(files: dict[str, str], out_dir: Path) -> None:
-    for name in files:
+def check_names(names: Iterable[str], out_dir: Path) -> None:
+    """Refuse file names (relative to `out_dir`) that leave it, and any name that is a symbolic link
+    or a file with other hard links (`dcml.outputs`, the editor's rules): nothing is written through one."""
+    for name in names:
         pure = PurePosixPath(name)
         if pure.is_absolute() or ".." in pure.parts or ".." in PureWindowsPath(name).parts:
             raise RequestFailed(f"refused: generated file name `{name}` would leave the output directory")
+        try:
+            outputs.check(out_dir / name, strict=True)
+        except OSError as e:
+            raise RequestFailed(f"refused: {out_dir / name}: {e.strerror or e}") from None
         if not (out_dir / name).resolve().is_relative_to(out_dir):
             raise RequestFailed(f"refused: `{name}` resolves outside the output directory {out_dir}")
 

@@ -165,7 +165,7 @@ async def _run(ls: DcmlServer, command: str, value: dict[str, Any], child: Child
     path, text = document_text(ls, value["uri"])
     scenario = scenario_of(ls, value, path, plan=kind == "plan") if kind != "analyze" else None
     _, out_dir = output_directory(ls, value["uri"], value.get("outputDir") or ls.settings.output_directory)
-    check_names(contract.outputs(kind, value["model"]), out_dir)
+    check_names(contract.outputs(kind, value["model"]).values(), out_dir)  # the file names, not their roles
     job = {
         "kind": kind,
         "uri": value["uri"],

@@ -8,16 +8,14 @@ canvas: no pyplot, so drawing changes no global state (backend, open figures) of
 
 from __future__ import annotations
 
-import errno
 import io
 import math
 import os
-import stat
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from ..atomic import replace
+from .. import outputs
 
 FORMATS = {".png": "png", ".svg": "svg"}
 #: Time panels per column on the right of the path.
@@ -195,43 +193,8 @@ def _path(axes: Any, columns: dict, x: str, y: str, heading: str | None, arrows:
     axes.legend(fontsize="small", loc="best")
 
 
-def save(path: str | os.PathLike[str], data: bytes) -> Path:
-    """Replace `path` with `data` all at once (through a symbolic link, onto its target), keeping
-    an existing file's permissions; a new file gets the usual ones (0666 less the umask). A device
-    or a named pipe (`-o /dev/null`, `--plot /dev/stdout`) is written into, never replaced: renaming
-    over it replaced /dev/null itself with a regular file for a user allowed to write in /dev."""
-    try:
-        st = os.stat(path)  # through links: /dev/stdout is a link to this process's descriptor
-    except FileNotFoundError:
-        st = None
-    if st is not None and stat.S_ISDIR(st.st_mode):
-        raise IsADirectoryError(errno.EISDIR, "it is a folder", str(path))
-    if st is not None and not stat.S_ISREG(st.st_mode):
-        _write_into(path, data)
-        return Path(path)
-    target = Path(os.path.realpath(path))
-    replace(target, data, st.st_mode & 0o7777 if st is not None else 0o666 & ~_umask())
-    return Path(path)
-
-
-def _write_into(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write `data` into a device or a named pipe (OSError naming `path`: a pipe nobody reads is
-    ENXIO at once, not a wait; /dev/full is ENOSPC)."""
-    flags = os.O_WRONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0)
-    try:
-        fd = os.open(path, flags)
-        try:
-            os.set_blocking(fd, True)
-            view = memoryview(data)
-            while view:
-                view = view[os.write(fd, view) :]
-        finally:
-            os.close(fd)
-    except OSError as error:
-        raise OSError(error.errno, error.strerror, os.fspath(path)) from None
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+def save(path: str | os.PathLike[str], data: bytes, strict: bool = False) -> Path:
+    """Replace `path` with `data` all at once, keeping an existing file's permissions; never through a
+    symbolic link nor onto a file with other hard links; a device or a named pipe is written into
+    (`dcml.outputs.write`; `strict`: regular files only, as the editor's commands write)."""
+    return outputs.write(path, data, strict)

@@ -60,10 +60,14 @@ class Trajectory:
 
     def to_csv(self, target: str | os.PathLike[str] | io.TextIOBase) -> None:
         """Write the header (t, every configuration, every action) and one row per output, each
-        number with all its digits (`repr`), so `from_csv` reads back exactly the same values."""
+        number with all its digits (`repr`), so `from_csv` reads back exactly the same values. A path
+        is replaced all at once, never through a symbolic link (`dcml.outputs.write`)."""
         if isinstance(target, str | os.PathLike):
-            with open(target, "w", newline="", encoding="utf-8") as f:
-                self._write(f)
+            from .. import outputs
+
+            text = io.StringIO()
+            self._write(text)
+            outputs.write(target, text.getvalue().encode("utf-8"))
         else:
             self._write(target)
 
