@@ -150,3 +150,22 @@ def test_a_corrupt_cache_is_rebuilt(tmp_path: Path, marker: Path) -> None:
     os.chmod(path, 0o600)
     run_check(tmp_path, xdg)
     assert path.read_bytes() != b"not a pickle"
+
+
+@pytest.mark.parametrize(
+    ("mode", "loaded"),
+    [(0o755, True), (0o1777, True), (0o777, False), (0o770, False)],
+    ids=["private", "sticky", "world-writable", "group-writable"],
+)
+def test_a_cache_below_a_folder_others_can_write_is_not_loaded(tmp_path: Path, marker: Path, mode: int, loaded: bool):
+    """Whoever may write a folder above the cache (and the sticky bit does not stop them) can rename the
+    cache folder away and put their own, with their pickle, in its place."""
+    above = tmp_path / "above"
+    xdg = above / "xdg"
+    path = cache_file(xdg)
+    plant(path, marker)
+    os.chmod(path.parent, 0o700)
+    os.chmod(path, 0o600)
+    os.chmod(above, mode)
+    run_check(tmp_path, xdg)
+    assert marker.exists() is loaded

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import stat
+import time
 
 import numpy as np
 import pytest
@@ -176,3 +177,98 @@ def test_a_library_built_for_one_process_leaves_no_folder_behind(monkeypatch, tm
     monkeypatch.setattr(native.tempfile, "tempdir", str(scratch))
     tr = simulate(model(DIFF_DRIVE), [0, 0, 0], {"u_l": 1, "u_r": "3 - t"}, 1.0, engine="native")
     assert tr.engine == "native" and list(scratch.iterdir()) == []
+
+
+# -- every folder above the cache, and what killed builds leave (issue 20, A3) -------------------------
+OTHER_UID = 12345
+
+
+def _loaded_from(m, law: str) -> str:
+    """Where the library of this law of the actions came from: the cache's file, or a build for this process."""
+    simulate(m, [0, 0, 0], {"u_l": 1, "u_r": law}, 0.1, engine="native")
+    (lib,) = native._LOADED.values()
+    return lib.path
+
+
+@pytest.mark.parametrize(
+    ("mode", "owner", "used"),
+    [(0o755, None, True), (0o1777, None, True), (0o777, None, False), (0o775, None, False), (0o755, OTHER_UID, False)],
+    ids=["private", "sticky", "world-writable", "group-writable", "another-user-s"],
+)
+def test_the_cache_is_used_only_below_folders_nobody_else_can_change(
+    monkeypatch, tmp_path, no_cached_handles, mode, owner, used
+):
+    """Another user who may write a folder above the cache (without the sticky bit) can rename the
+    cache away and put a folder of their own, with their library, in its place."""
+    above = tmp_path / "above"
+    above.mkdir()
+    folder = _cache(monkeypatch, above / "xdg")
+    m = model(DIFF_DRIVE)
+    cached = _loaded_from(m, "1 + t")
+    assert cached.startswith(str(folder))  # the control: a trusted chain is used
+    os.chmod(above, mode)
+    if owner is not None:
+        os.chown(above, owner, owner)
+    try:
+        monkeypatch.setattr(native, "_LOADED", {})
+        path = _loaded_from(m, "1 + t")
+    finally:
+        os.chmod(above, 0o755)
+        os.chown(above, os.getuid(), os.getgid())
+    assert (path == cached) is used, path
+
+
+@pytest.mark.parametrize("target_mode", [0o755, 0o777], ids=["private-target", "world-writable-target"])
+def test_a_link_above_the_cache_is_checked_where_it_leads(monkeypatch, tmp_path, no_cached_handles, target_mode):
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "link").symlink_to(real, target_is_directory=True)
+    folder = _cache(monkeypatch, tmp_path / "link" / "xdg")
+    m = model(DIFF_DRIVE)
+    _loaded_from(m, "2 + t")  # built into the cache while the chain is trusted
+    os.chmod(real, target_mode)
+    try:
+        monkeypatch.setattr(native, "_LOADED", {})
+        path = _loaded_from(m, "2 + t")
+    finally:
+        os.chmod(real, 0o755)
+    assert path.startswith(str(folder)) is (target_mode == 0o755), path
+
+
+def test_leftover_build_folders_are_removed_when_old_and_this_user_s(monkeypatch, tmp_path, no_cached_handles):
+    """A build killed before its cleanup leaves `.build-*` behind; the next build removes the old ones
+    (not one under way, not another user's, not a link)."""
+    folder = _cache(monkeypatch, tmp_path)
+    m = model(DIFF_DRIVE)
+    _loaded_from(m, "3 + t")
+    old = time.time() - native.STALE_BUILD - 60
+    for name in (".build-killed", ".build-running", ".build-foreign"):
+        (folder / name).mkdir()
+        (folder / name / "dcml_sim.c").write_text("/* a part of a build */\n")
+    (folder / ".build-link").symlink_to(tmp_path / "elsewhere")
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "elsewhere" / "keep").write_text("x")
+    os.chown(folder / ".build-foreign", OTHER_UID, OTHER_UID)
+    for name in (".build-killed", ".build-foreign"):
+        os.utime(folder / name, (old, old))
+    os.utime(folder / ".build-link", (old, old), follow_symlinks=False)
+    monkeypatch.setattr(native, "_LOADED", {})
+    _loaded_from(m, "4 + t")  # a new library: built, then the folder pruned
+    left = sorted(p.name for p in folder.iterdir() if p.name.startswith(".build-"))
+    assert left == [".build-foreign", ".build-link", ".build-running"]
+    assert (tmp_path / "elsewhere" / "keep").exists()
+
+
+def test_without_a_safe_folder_to_build_in_the_native_engine_says_why(monkeypatch, tmp_path, no_cached_handles):
+    folder = _cache(monkeypatch, tmp_path / "xdg")
+    folder.mkdir(parents=True)
+    folder.chmod(0o777)  # the cache: not used
+    shared = tmp_path / "shared-tmp"
+    shared.mkdir()
+    shared.chmod(0o777)  # nor a temporary folder others may rename things in
+    monkeypatch.setattr(native.tempfile, "tempdir", str(shared))
+    with pytest.raises(SimulationError, match=r"nor the temporary folder .* is safe from other users"):
+        simulate(model(DIFF_DRIVE), [0, 0, 0], {"u_l": 1, "u_r": "5 - t"}, 1.0, engine="native")
+    assert list(shared.iterdir()) == []
+    tr = simulate(model(DIFF_DRIVE), [0, 0, 0], {"u_l": 1, "u_r": "5 - t"}, 1.0)
+    assert tr.engine == "scipy" and "safe from other users" in tr.engine_note

@@ -4,7 +4,8 @@ Building the table takes about as long as the rest of a `dcml-check` run, so it 
 cache is a pickle, and unpickling runs code: a file is read only when nobody but the current user
 could have written it. The folder (``$XDG_CACHE_HOME/dcml``, else ``~/.cache/dcml``, created 0700)
 and the file must both be owned by the current user, writable by nobody else, and neither may be a
-symbolic link; the folder is checked with `os.lstat`, the file on its open descriptor. Otherwise the
+symbolic link; the folder is checked with `os.lstat`, the file on its open descriptor; every folder
+above it must be the user's or root's and writable by nobody else unless sticky (`trusted_path`). Otherwise the
 parser is built without the cache. Writes go to a temporary file in the folder, renamed into place,
 so that a reader never sees half a file. Any failure just means building the parser.
 """
@@ -77,9 +78,63 @@ def is_private(st: os.stat_result) -> bool:
     return st.st_uid == os.getuid() and not st.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
 
 
+def is_trusted_folder(st: os.stat_result) -> bool:
+    """A folder no other user can change: owned by the current user or by root, and writable by its
+    group or by others only with the sticky bit (as /tmp: nobody may rename another's entries)."""
+    if not stat.S_ISDIR(st.st_mode) or st.st_uid not in (os.getuid(), 0):
+        return False
+    return not st.st_mode & (stat.S_IWGRP | stat.S_IWOTH) or bool(st.st_mode & stat.S_ISVTX)
+
+
+#: Symbolic links followed in one path before it is given up (the system's own limit is 40).
+_MAX_LINKS = 40
+
+
+def trusted_path(folder: str | os.PathLike[str]) -> bool:
+    """Whether every folder from / down to `folder` (itself included) is trusted
+    (`is_trusted_folder`), following symbolic links as the system does and checking each link's
+    target path the same way: nobody else could rename or replace one of them. A part that does not
+    exist yet is fine (this user creates it)."""
+    links = [0]
+
+    def walk(path: str) -> bool:
+        current = os.sep
+        if not is_trusted_folder(os.lstat(current)):
+            return False
+        for part in Path(path).parts[1:]:
+            if part in (".", ""):
+                continue
+            if part == "..":
+                current = os.path.dirname(current)  # `current` has no links in it: `..` is its parent
+                continue
+            step = os.path.join(current, part)
+            try:
+                st = os.lstat(step)
+            except FileNotFoundError:
+                return True
+            if stat.S_ISLNK(st.st_mode):
+                links[0] += 1
+                target = os.readlink(step)
+                if links[0] > _MAX_LINKS or not walk(os.path.join(current, target)):
+                    return False
+                current = os.path.realpath(step)
+            elif is_trusted_folder(st):
+                current = step
+            else:
+                return False
+        return True
+
+    try:
+        return walk(os.path.abspath(folder))
+    except OSError:
+        return False
+
+
 def private_folder(folder: Path) -> Path | None:
-    """The folder, created 0700 if missing, when it is a real folder the current user controls.
-    (Also used by the native simulation engine's cache of compiled libraries.)"""
+    """The folder, created 0700 if missing, when it is a real folder the current user controls and
+    every folder above it is trusted (`trusted_path`: a group- or world-writable parent without the
+    sticky bit would let another user swap it). (Also used by the native simulation engine's cache of
+    compiled libraries.)"""
     try:
         folder.parent.mkdir(parents=True, exist_ok=True)
         with contextlib.suppress(FileExistsError):
@@ -87,7 +142,9 @@ def private_folder(folder: Path) -> Path | None:
         st = os.lstat(folder)
     except OSError:
         return None
-    return folder if stat.S_ISDIR(st.st_mode) and is_private(st) else None
+    if not (stat.S_ISDIR(st.st_mode) and is_private(st)) or not trusted_path(folder.parent):
+        return None
+    return folder
 
 
 def open_private(path: Path) -> int | None:

@@ -6,10 +6,12 @@ Libraries are cached under the user's cache folder (`$XDG_CACHE_HOME/dcml/native
 `~/.cache/dcml/native`, created 0700), named by a hash of their sources and of the compiler
 command, so a model is compiled once. A shared library runs code when loaded, so one is loaded only
 when the folder and the file are owned by the current user and writable by nobody else, and neither
-is a symbolic link (the folder checked with `os.lstat`, the file on its open descriptor);
+is a symbolic link (the folder checked with `os.lstat`, the file on its open descriptor), and every
+folder above (from /) belongs to the user or root and is writable by nobody else unless sticky;
 otherwise the library is built in a private temporary folder for this process.
 A build goes to a temporary file renamed into place, so no reader sees half a library. The folder
-keeps the KEEP_LIBRARIES most recently used libraries (`prune`, after each build).
+keeps the KEEP_LIBRARIES most recently used libraries, and loses the `.build-*` folders a killed
+build left (`prune`, after each build).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import stat
 import subprocess
 import tempfile
 import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,7 +37,7 @@ from .. import atomic
 from ..language import facts
 from ..language.document import Document
 from ..language.model import Model
-from ..language.tablecache import cache_root, open_private, private_folder
+from ..language.tablecache import cache_root, open_private, private_folder, trusted_path
 from . import cache
 from .diagnose import bad_value
 from .errors import SimulationError
@@ -42,6 +45,12 @@ from .problem import RawRun, check_start
 
 FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")  # IEEE arithmetic: no fused or reordered operations
 _STATUS_NONFINITE, _STATUS_TOO_SMALL, _STATUS_NO_MEMORY, _STATUS_SINGULAR = 1, 2, 3, 4
+
+
+#: Seconds a compilation may take before it is given up.
+BUILD_TIMEOUT = 300
+#: Seconds after which a `.build-*` folder in the cache is a killed build's leftover (no build takes as long).
+STALE_BUILD = 2 * BUILD_TIMEOUT
 
 
 class BuildError(Exception):
@@ -87,7 +96,7 @@ def unavailable(command: list[str] | None = None) -> str | None:
 def _compile(command: list[str], sources: list[Path], output: Path, cwd: Path) -> None:
     argv = [*command, *FLAGS, "-o", str(output), *map(str, sources), "-lm"]
     try:
-        done = subprocess.run(argv, cwd=cwd, capture_output=True, text=True, timeout=300, check=False)
+        done = subprocess.run(argv, cwd=cwd, capture_output=True, text=True, timeout=BUILD_TIMEOUT, check=False)
     except (OSError, subprocess.TimeoutExpired) as error:
         raise BuildError(f"`{command[0]}` could not run: {error}") from None
     if done.returncode != 0:
@@ -191,6 +200,12 @@ def _load(command: list[str], sources: dict[str, str], key: str, n: int, m: int)
         path = str(target)
     else:  # no private cache folder: build for this process only, and leave nothing behind
         scratch = Path(tempfile.mkdtemp(prefix="dcml-native-"))
+        if not trusted_path(scratch.parent):  # another user could swap the folder before the load
+            shutil.rmtree(scratch, ignore_errors=True)
+            raise BuildError(
+                f"neither the cache folder nor the temporary folder {scratch.parent} is safe from other users "
+                "(set XDG_CACHE_HOME or TMPDIR to a folder only you can write)"
+            )
         try:
             _build(command, sources, scratch / "dcml.so", scratch)
             handle = _load_private(scratch / "dcml.so")
@@ -209,10 +224,13 @@ KEEP_LIBRARIES = 256
 
 def prune(folder: Path, keep: Path | None = None, limit: int | None = None) -> list[Path]:
     """Remove the least recently used libraries (`dcml-*.so`, by modification time: a load from
-    the cache touches its file) beyond `limit` (default KEEP_LIBRARIES), never `keep`; the paths
-    removed. A library another process has loaded stays mapped there; one it is about to load is
-    found missing and built again. Only this user's regular files are touched."""
+    the cache touches its file) beyond `limit` (default KEEP_LIBRARIES), never `keep`, and the
+    `.build-*` folders that killed builds left (older than STALE_BUILD seconds: a build under way is
+    younger); the paths removed. A library another process has loaded stays mapped there; one it is
+    about to load is found missing and built again. Only this user's regular files and real folders
+    are touched."""
     limit = KEEP_LIBRARIES if limit is None else limit
+    removed = _leftover_builds(folder)
     found = []
     for path in folder.glob("dcml-*.so"):
         try:
@@ -222,11 +240,27 @@ def prune(folder: Path, keep: Path | None = None, limit: int | None = None) -> l
         if stat.S_ISREG(st.st_mode) and st.st_uid == os.getuid() and path != keep:
             found.append((st.st_mtime_ns, path))
     found.sort(reverse=True)
-    removed = []
     for _, path in found[max(0, limit - (keep is not None)) :]:
         with contextlib.suppress(OSError):
             path.unlink()
             removed.append(path)
+    return removed
+
+
+def _leftover_builds(folder: Path) -> list[Path]:
+    """Remove this user's `.build-*` folders older than STALE_BUILD seconds (a build killed before
+    its cleanup left them); the folders removed."""
+    removed = []
+    now = time.time()
+    for path in folder.glob(".build-*"):
+        try:
+            st = path.lstat()
+        except OSError:
+            continue
+        if stat.S_ISDIR(st.st_mode) and st.st_uid == os.getuid() and now - st.st_mtime > STALE_BUILD:
+            shutil.rmtree(path, ignore_errors=True)  # does not follow links inside (fd-based on Linux)
+            if not os.path.lexists(path):
+                removed.append(path)
     return removed
 
 
