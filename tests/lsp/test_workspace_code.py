@@ -12,6 +12,8 @@ import asyncio
 import contextlib
 import importlib.util
 import json
+import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -116,6 +118,11 @@ async def test_opening_a_model_and_simulating_runs_nothing_from_the_workspace(ho
         doc, found = await analysed(client, root)
         assert "**control**" in found, found
         assert ran(markers) == []
+        said = [re.search(r"runs in process (\d+)", m.message) for m in client.log_messages]
+        (pid,) = {int(m.group(1)) for m in said if m}
+        if Path(f"/proc/{pid}/cwd").exists():  # Linux: the child works in a private folder of its own
+            here = Path(os.readlink(f"/proc/{pid}/cwd"))
+            assert not here.is_relative_to(root) and here.name.startswith("dcml-children-"), here
         params = {"uri": doc.uri, "model": "DifferentialDrive", "outputDir": "out"}
 
         asked = client.workspace_execute_command_async(
@@ -185,3 +192,45 @@ def test_the_trusted_path_drops_the_current_folder(monkeypatch, tmp_path: Path) 
     monkeypatch.chdir(other)  # the folder the server started in stays untrusted after a chdir
     monkeypatch.setattr(isolated, "_START_FOLDER", {str(workspace)})
     assert isolated.trusted_path() == [str(lib)]
+
+
+def test_an_editable_install_s_finder_in_the_user_site_works_in_the_child(tmp_path: Path) -> None:
+    """`-I` drops the user site; an editable install there whose `.pth` installs an import hook (as
+    setuptools' editable finder does) must still work in the child: the site folders the server
+    processed are processed again. Run with the base interpreter (a venv has no user site)."""
+    base = getattr(sys, "_base_executable", sys.executable)
+    user_base = tmp_path / "userbase"
+    site_packages = Path(
+        subprocess.run(
+            [base, "-c", "import site; print(site.getusersitepackages())"],
+            env=clean_env(PYTHONUSERBASE=str(user_base)), capture_output=True, text=True, check=True,
+        ).stdout.strip()
+    )  # fmt: skip
+    site_packages.mkdir(parents=True)
+    source = tmp_path / "src" / "editable_pkg"
+    source.mkdir(parents=True)
+    (source / "__init__.py").write_text("", encoding="utf-8")
+    (site_packages / "editable_finder.py").write_text(
+        "import importlib.machinery, sys\n"
+        "class Finder:\n"
+        "    @classmethod\n"
+        "    def find_spec(cls, name, path=None, target=None):\n"
+        f"        if name == 'editable_pkg':\n"
+        f"            return importlib.machinery.PathFinder.find_spec(name, [{str(source.parent)!r}])\n"
+        "sys.meta_path.append(Finder)\n",
+        encoding="utf-8",
+    )
+    (site_packages / "__editable__.editable_pkg.pth").write_text("import editable_finder\n", encoding="utf-8")
+    probe = (
+        "import importlib.util, subprocess\n"  # isolated.py alone: this interpreter has no lark for `dcml`
+        f"spec = importlib.util.spec_from_file_location('isolated', {str(Path(isolated.__file__))!r})\n"
+        "isolated = importlib.util.module_from_spec(spec); spec.loader.exec_module(isolated)\n"
+        "code = 'import editable_pkg\\nprint(editable_pkg.__file__)\\n'\n"
+        "done = subprocess.run(isolated.command(code), capture_output=True, text=True)\n"
+        "print(done.stdout + done.stderr, end='')\n"
+    )
+    done = subprocess.run(
+        [base, "-c", probe], cwd=tmp_path, env=clean_env(PYTHONUSERBASE=str(user_base)),
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert done.stdout.strip() == str(source / "__init__.py"), done.stdout + done.stderr

@@ -69,8 +69,8 @@ export function resolveServer(
   }
   const extensions = process.platform === "win32" ? (env.PATHEXT ?? ".EXE;.CMD;.BAT").split(";") : [""];
   for (const folder of (env.PATH ?? "").split(path.delimiter)) {
-    if (folder === "") {
-      continue;
+    if (folder === "" || !path.isAbsolute(folder)) {
+      continue; // an empty or relative entry would find a `dcml-lsp` in whatever folder is current
     }
     for (const extension of extensions) {
       const file = path.join(folder, wanted + extension);

@@ -24,6 +24,20 @@ test("the default server is found on PATH", () => {
   assert.deepEqual(resolveServer("", { PATH: folder }), { command: file });
 });
 
+test("a relative PATH entry never finds a server in the current folder (a cloned workspace's own)", () => {
+  const folder = tempDir();
+  executable(folder, "dcml-lsp");
+  const before = process.cwd();
+  process.chdir(folder);
+  try {
+    for (const entry of [".", "bin/..", ""]) {
+      assert.ok("error" in resolveServer("dcml-lsp", { PATH: entry }), `PATH=${entry}`);
+    }
+  } finally {
+    process.chdir(before);
+  }
+});
+
 test("a missing server gives a message that names it and says how to fix it", () => {
   const result = resolveServer("dcml-lsp", { PATH: tempDir() });
   assert.ok("error" in result);
