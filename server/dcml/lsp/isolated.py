@@ -106,7 +106,10 @@ def folder() -> str:
     it exits. A relative path in a child never reaches the workspace."""
     if _FOLDER and os.path.isdir(_FOLDER[0]):
         return _FOLDER[0]
-    made = tempfile.mkdtemp(prefix="dcml-children-")
+    try:
+        made = tempfile.mkdtemp(prefix="dcml-children-")
+    except OSError:  # no temporary folder can be made: the root folder holds nothing of the workspace
+        return os.path.abspath(os.sep)
     _FOLDER[:] = [made]
     atexit.register(shutil.rmtree, made, True)
     return made
