@@ -195,6 +195,14 @@ CASES = [
         "mark it `t periodic`",
     ),
     Case("half-open-not-periodic", "DCML708", model(sections="ACTION : u in [0, 1);\nCONFIG : x;"), 2, 20, "`]`"),
+    Case(
+        "periodic-not-a-full-turn",
+        "DCML709",
+        model(body="d(x) = u;", sections="ACTION : u;\nCONFIG : x periodic in [-0.6, 0.6);"),
+        3,
+        12,
+        "period 1.2",
+    ),
 ]
 
 EXERCISED = {case.code for case in CASES}
@@ -246,7 +254,7 @@ def test_code_table_is_grouped_by_area() -> None:
         assert key == code.code and re.fullmatch(r"DCML[1-7]\d\d", key), key
         assert code.area == areas[key[4]], key
         assert code.title
-        assert (code.severity is Severity.WARNING) == (code.area == "warnings" or key == "DCML207"), key
+        assert (code.severity is Severity.WARNING) == (code.area == "warnings" or key in ("DCML207", "DCML709")), key
         assert (code.severity is Severity.INFO) == (key == "DCML707"), key
 
 

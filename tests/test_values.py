@@ -223,6 +223,57 @@ def test_no_angle_hint_on_a_periodic_name_nor_in_a_model_without_values() -> Non
     assert analyze(text).diagnostics == ()
 
 
+def test_no_angle_hint_on_a_configuration_with_limits() -> None:
+    """`phi in [-0.6, 0.6]` read through tan is a bounded steering angle: marking it periodic would
+    wrap full left steering into nearly full right."""
+    assert angle_hints("d(x) = u * tan(t);\nd(t) = u;", configs="x, t in [-0.6, 0.6]") == []
+    assert angle_hints("d(x) = u * cos(t);\nd(t) = u;", configs="x, t in [-pi, pi]") == []
+
+
+def period_warnings(configs: str) -> list[str]:
+    text = (
+        f"BEGIN M\nACTION : u in [-1, 1];\nCONST : lim = 0.6;\nCONFIG : {configs};\n"
+        "d(x) = u * tan(t);\nd(t) = u;\nEND;\n"
+    )
+    return [d.message for d in analyze(text).diagnostics if d.code == "DCML709"]
+
+
+def test_a_periodic_range_short_of_a_full_turn_is_a_warning_that_states_the_wrap() -> None:
+    text = (
+        "BEGIN M\nACTION : u in [-1, 1];\nCONFIG : x, phi periodic in [-0.6, 0.6);\n"
+        "d(x) = u * tan(phi);\nd(phi) = u;\nEND;\n"
+    )
+    (d,) = analyze(text).diagnostics
+    assert (d.code, d.severity.value, d.span.line, d.span.column, d.data) == (
+        "DCML709",
+        "warning",
+        2,
+        16,
+        {"name": "phi"},
+    )
+    assert text[d.span.offset : d.span.end_offset] == "periodic"
+    assert d.message == (
+        "`phi` wraps with period 1.2, not a full turn (2*pi): a value of 0.7 becomes -0.5; for a limit write "
+        "`phi in [-0.6, 0.6]` without `periodic`"
+    )
+    # the limits as written, constants and all
+    (message,) = period_warnings("x, t periodic in [-lim, lim)")
+    assert "write `t in [-lim, lim]` without `periodic`" in message
+
+
+@pytest.mark.parametrize(
+    "configs",
+    [
+        "x, t periodic",
+        "x, t periodic in [-pi, pi)",
+        "x, t periodic in [0, 2 * pi)",
+        "x, t periodic in [-3.14159, 3.14159)",
+    ],
+)
+def test_a_full_turn_is_no_warning(configs: str) -> None:
+    assert period_warnings(configs) == []
+
+
 # -- dcml info ------------------------------------------------------------------------------------
 
 

@@ -1,6 +1,6 @@
 """Defaults, limits and `periodic` through the server, for every client profile: completion after a
 declared name and in a limit, hover, semantic tokens, rename across limits, and the quick fix that
-marks an angle periodic (DCML707)."""
+marks an angle periodic (DCML707) or unmarks a limit written as a wrap (DCML709)."""
 
 from __future__ import annotations
 
@@ -151,5 +151,35 @@ async def test_quick_fix_marks_an_angle_periodic(client):
     assert action.kind == types.CodeActionKind.QuickFix and action.diagnostics[0].code == "DCML707"
     doc.replace_all(apply_edits(doc.text, workspace_edits(action.edit, doc.uri), doc.encoding))
     assert "CONFIG : x, y, theta periodic;" in doc.text
+    assert await doc.diagnostics() == []
+    doc.close()
+
+
+STEERING = """BEGIN Car
+ACTION : v in [-1, 1], w;
+CONFIG : x, phi periodic in [-0.6, 0.6);
+d(x) = v * tan(phi);
+d(phi) = w;
+END;
+"""
+
+
+async def test_quick_fix_turns_a_short_periodic_range_into_a_limit(client):
+    doc = open_doc(client, STEERING, "values-steering")
+    diagnostics = await doc.diagnostics()
+    assert codes(diagnostics) == ["DCML709"]
+    (diag,) = diagnostics
+    assert diag.severity == types.DiagnosticSeverity.Warning
+    assert "period 1.2" in diag.message and "0.7 becomes -0.5" in diag.message
+    params = types.CodeActionParams(
+        text_document=doc.id,
+        range=doc.range(doc.find("periodic"), doc.find("periodic")),
+        context=types.CodeActionContext(diagnostics=diagnostics),
+    )
+    (action,) = await client.text_document_code_action_async(params)
+    assert action.title == "Remove `periodic`: limit `phi` instead of wrapping it" and action.is_preferred
+    assert action.kind == types.CodeActionKind.QuickFix and action.diagnostics[0].code == "DCML709"
+    doc.replace_all(apply_edits(doc.text, workspace_edits(action.edit, doc.uri), doc.encoding))
+    assert "CONFIG : x, phi in [-0.6, 0.6];" in doc.text
     assert await doc.diagnostics() == []
     doc.close()

@@ -264,13 +264,13 @@ def test_references_of_a_constant_include_its_uses_in_limits():
 
 
 def test_mark_periodic_puts_the_word_after_the_name_before_the_limits():
-    text = "BEGIN P\nACTION : w;\nCONFIG : theta, psi in [0, 6];\nd(theta) = w;\nd(psi) = w;\nEND;\n"
+    text = "BEGIN P\nACTION : w;\nCONFIG : theta, psi in [0, 2 * pi];\nd(theta) = w;\nd(psi) = w;\nEND;\n"
     document = analyze(text)
     model = document.models[0]
     theta = fixes.mark_periodic(document, model, model.symbols["theta"])
     assert theta.title == "Mark `theta` periodic"
     psi = fixes.mark_periodic(document, model, model.symbols["psi"])
-    assert "CONFIG : theta periodic, psi periodic in [0, 6];" in apply(apply(text, psi.edits), theta.edits)
+    assert "CONFIG : theta periodic, psi periodic in [0, 2 * pi];" in apply(apply(text, psi.edits), theta.edits)
     assert [d.periodic for d in analyze(apply(text, theta.edits)).models[0].configs] == [True, False]
 
 
@@ -288,17 +288,49 @@ def test_removing_an_unused_parameter_takes_its_default_and_limits():
 
 
 def test_the_angle_hint_offers_to_mark_it_periodic():
-    text = (
-        "BEGIN U\nACTION : v in [-1, 1], w;\nCONFIG : x, theta in [-4, 4];\n"
-        "d(x) = v * cos(theta);\nd(theta) = w;\nEND;\n"
-    )
+    text = "BEGIN U\nACTION : v in [-1, 1], w;\nCONFIG : x, theta;\nd(x) = v * cos(theta);\nd(theta) = w;\nEND;\n"
     document = analyze(text)
     (diag,) = [d for d in document.diagnostics if d.code == "DCML707"]
     (fix,) = fixes.fixes_for(document, diag)
     assert fix.preferred and fix.diagnostic is diag
     fixed = apply(text, fix.edits)
-    assert "CONFIG : x, theta periodic in [-4, 4];" in fixed
+    assert "CONFIG : x, theta periodic;" in fixed
     assert [d.code for d in analyze(fixed).diagnostics] == []
+
+
+def test_a_configuration_with_limits_gets_no_periodic_hint():
+    """A bounded steering angle read only through tan: limits say it must not wrap."""
+    text = (
+        "BEGIN Car\nACTION : v in [-1, 1], w;\nCONFIG : x, phi in [-0.6, 0.6];\n"
+        "d(x) = v * tan(phi);\nd(phi) = w;\nEND;\n"
+    )
+    document = analyze(text)
+    assert [d.code for d in document.diagnostics] == []
+    assert not any("periodic" in f.title for f in fixes.fixes(document, 0, len(text)))
+
+
+@pytest.mark.parametrize(
+    ("declared", "fixed"),
+    [
+        ("phi periodic in [-0.6, 0.6)", "phi in [-0.6, 0.6]"),
+        ("phi periodic in [-0.6, 0.6]", "phi in [-0.6, 0.6]"),
+        ("phi /* steering */ periodic in [-lim, lim)", "phi /* steering */ in [-lim, lim]"),
+    ],
+)
+def test_a_periodic_range_short_of_a_full_turn_is_fixed_by_removing_periodic(declared: str, fixed: str):
+    text = (
+        f"BEGIN Car\nACTION : v in [-1, 1], w;\nCONST : lim = 0.6;\nCONFIG : x, {declared};\n"
+        "d(x) = v * tan(phi);\nd(phi) = w * lim;\nEND;\n"
+    )
+    document = analyze(text)
+    (diag,) = document.diagnostics
+    assert diag.code == "DCML709"
+    (fix,) = fixes.fixes_for(document, diag)
+    assert fix.preferred and fix.diagnostic is diag
+    assert fix.title == "Remove `periodic`: limit `phi` instead of wrapping it"
+    after = apply(text, fix.edits)
+    assert f"CONFIG : x, {fixed};" in after
+    assert analyze(after).diagnostics == ()
 
 
 def test_an_undeclared_name_in_a_limit_can_only_be_declared_a_constant():

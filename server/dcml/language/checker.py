@@ -202,6 +202,7 @@ class _Checker:
                 )
             folded = replace(decl, default_value=default_value, bounds=bounds)
             self.check_limits(folded)
+            self.check_period(folded)
             if self.symbols.get(decl.name) is decl:
                 self.symbols[decl.name] = folded
             out.append(folded)
@@ -276,6 +277,35 @@ class _Checker:
                 decl.default.span,
                 name=decl.name,
             )
+
+    def check_period(self, decl: Decl) -> None:
+        """DCML709: a periodic configuration whose range is not a full turn. `periodic` marks an
+        angle, which wraps by 2*pi; a shorter range is almost always a limit written as a wrap
+        (`phi periodic in [-0.6, 0.6)` turns full left steering into nearly full right)."""
+        bounds = decl.bounds
+        if not decl.periodic or decl.kind is not Kind.CONFIG or bounds is None or decl.periodic_span is None:
+            return
+        lower, upper = bounds.lower_value, bounds.upper_value
+        if lower is None or upper is None or not lower < upper or not math.isfinite(upper - lower):
+            return
+        period = upper - lower
+        if abs(period - FULL_TURN) <= 1e-6 * FULL_TURN:
+            return
+        past = upper + period / 12  # a value just past the upper end, and where the wrap puts it
+        wrapped = lower + math.fmod(math.fmod(past - lower, period) + period, period)
+        written = f"[{self.source(bounds.lower, lower)}, {self.source(bounds.upper, upper)}]"
+        self.report(
+            "DCML709",
+            f"`{decl.name}` wraps with period {_number(period)}, not a full turn (2*pi): a value of {_number(past)} "
+            f"becomes {_number(wrapped)}; for a limit write `{decl.name} in {written}` without `periodic`",
+            decl.periodic_span,
+            name=decl.name,
+        )
+
+    def source(self, expr: Expr, value: float) -> str:
+        """What the user wrote for `expr` (a limit), else its value."""
+        written = self.text[expr.span.offset : expr.span.end_offset] if self.text else ""
+        return written if written and "\n" not in written and len(written) <= 40 else _number(value)
 
     def declared_value(self, decl: Decl, what: str, expr: Expr | None, constants: dict[str, float]) -> float | None:
         """The value of a default or limit expression (None when it has none), whose names join
@@ -495,7 +525,8 @@ class _Checker:
         equation is an atan2 (plus or minus constant terms) and every read of it is so.
 
         Only a model that describes values already (some default, limit or `periodic`) is hinted:
-        a model written without them, like the paper's listings, keeps exactly its diagnostics."""
+        a model written without them, like the paper's listings, keeps exactly its diagnostics. A
+        configuration with limits is never hinted: it is bounded, and must not wrap."""
         if any(eq.expr is None for eq in equations):
             return  # a broken expression may read it otherwise
         if not any(d.default is not None or d.bounds is not None or d.periodic for d in self.symbols.values()):
@@ -506,8 +537,8 @@ class _Checker:
             for name, is_angle in _value_reads(eq.expr):  # type: ignore[arg-type]
                 (angular if is_angle else other).add(name)
         for decl in self.symbols.values():
-            if decl.kind is not Kind.CONFIG or decl.periodic or decl.name in other:
-                continue
+            if decl.kind is not Kind.CONFIG or decl.periodic or decl.bounds is not None or decl.name in other:
+                continue  # a configuration with limits is bounded (a steering angle): it must not wrap
             eq = equation_for.get(decl.name)
             by_atan2 = eq is not None and not eq.derivative and _is_atan2(eq.expr, self.symbols)
             if decl.name not in angular and not by_atan2:
@@ -694,6 +725,9 @@ _NO_LIMITS = {Kind.CONST: "a constant has one value", Kind.VAR: "a variable's va
 
 
 _TRIG = frozenset({"sin", "cos", "tan"})
+
+#: The period of an angle (DCML709 reports a periodic configuration whose range is another).
+FULL_TURN = 2 * math.pi
 
 
 def _value_reads(expr: Expr) -> list[tuple[str, bool]]:

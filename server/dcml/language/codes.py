@@ -84,6 +84,7 @@ CODES: dict[str, Code] = _table(
     ("DCML706", "error", "values", "limit on a constant or variable"),
     ("DCML707", "info", "values", "angle not marked periodic"),
     ("DCML708", "error", "values", "half-open interval on a non-periodic name"),
+    ("DCML709", "warning", "values", "periodic range not a full turn"),
 )
 
 #: The warning for a declared name that nothing reads, by the kind of the name (a configuration

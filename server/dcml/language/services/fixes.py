@@ -87,6 +87,10 @@ def fixes_for(document: Document, diag: Diagnostic) -> list[Fix]:
         decl = model.symbols[data["name"]]
         if not decl.periodic:
             found.append(mark_periodic(document, model, decl, diag))
+    elif code == "DCML709" and data.get("name") in model.symbols:
+        fix = remove_periodic(document, model, model.symbols[data["name"]], diag)
+        if fix is not None:
+            found.append(fix)
     elif code == "DCML206":
         section = _item_at(model, diag.span.offset)
         if isinstance(section, Section):
@@ -308,6 +312,26 @@ def mark_periodic(document: Document, model: Model, decl: Decl, diag: Diagnostic
     before any limits, the order of a declaration."""
     at = model.absolute(decl.default.span if decl.default is not None else decl.span).end_offset
     return Fix(f"Mark `{decl.name}` periodic", (Edit(at, at, " periodic"),), diag, preferred=True)
+
+
+def remove_periodic(document: Document, model: Model, decl: Decl, diag: Diagnostic | None = None) -> Fix | None:
+    """`phi periodic in [-0.6, 0.6)` -> `phi in [-0.6, 0.6]`: the range becomes a closed limit (a
+    half-open interval is only a periodic name's, DCML708)."""
+    if decl.periodic_span is None:
+        return None
+    text = document.text
+    word = model.absolute(decl.periodic_span)
+    if text[word.offset : word.end_offset] != "periodic":
+        return None
+    start = word.offset
+    while start > 0 and text[start - 1] in " \t":
+        start -= 1
+    edits = [Edit(start, word.end_offset, "")]
+    if decl.bounds is not None and decl.bounds.upper_open:
+        close = model.absolute(decl.bounds.span).end_offset - 1
+        if text[close : close + 1] == ")":
+            edits.append(Edit(close, close + 1, "]"))
+    return Fix(f"Remove `periodic`: limit `{decl.name}` instead of wrapping it", tuple(edits), diag, preferred=True)
 
 
 # -- equations -------------------------------------------------------------------------------------
