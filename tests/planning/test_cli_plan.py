@@ -29,6 +29,7 @@ def test_a_plan_gives_a_summary_a_csv_and_a_plot(tmp_path):
     assert lines[0].startswith("DifferentialDrive (") and ": solved — exact solution by rrt" in lines[0]
     assert "propagations (native), tree of" in lines[1] and "seed 1" in lines[1]
     assert "check (simulated again): passed — largest deviation" in result.stdout
+    assert "(of x, y, theta), reaches the goal: yes" in result.stdout
     assert f"  wrote {out}" in lines and f"  wrote {picture}" in lines
     assert out.read_text().splitlines()[0] == "t,x,y,theta,u_l,u_r"
     assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -217,6 +217,7 @@ def test_the_result_as_data(tmp_path):
     assert [float(v) for v in first.split(",")[:4]] == [0.0, 0.2, 0.2, 0.0]
     assert result["x"][0] == 0.2 and len(result["t"]) == len(result.path)
     assert math.isfinite(result.path_length) and result.path_length >= 1.3 - 0.2  # at least start to goal region
+    assert result.check.compared == ("x", "y", "theta") and summary["check"]["compared"] == ["x", "y", "theta"]
     result.plot(tmp_path / "plan.svg")
     assert (tmp_path / "plan.svg").read_text(encoding="utf-8").lstrip().startswith("<?xml")
 
@@ -301,3 +302,73 @@ def test_options_of_the_wrong_kind_are_plan_errors(options, message):
 def test_a_scenario_path_of_the_wrong_kind_is_a_plan_error(path):
     with pytest.raises(PlanError, match="scenario_path must be the path of a scenario file"):
         plan_scenario(path)
+
+
+RING = """BEGIN Ring
+ACTION : v in [-1, 1], w in [-1, 1];
+CONFIG : x periodic, y, theta periodic;
+d(x) = v * cos(theta);
+d(y) = v * sin(theta);
+d(theta) = w;
+END;
+"""
+
+RING_PLAN = """
+[model]
+file = "ring.dcml"
+
+[initial]
+x = 3.0
+y = 0.5
+theta = 0
+
+[plan]
+time_limit = 1
+
+[plan.goal]
+x = -3.0
+y = 0.5
+tolerance = 0.1
+
+[plan.bounds]
+y = [0, 1]
+"""
+
+
+def test_path_length_does_not_count_the_seam_of_a_periodic_plane_coordinate(tmp_path):
+    """x wraps into [-pi, pi) (a robot on a cylinder): a step from 3.1 to -3.1 is 0.083 long, not 6.2."""
+    from dcml.planning.run import _length
+
+    (tmp_path / "ring.dcml").write_text(RING, encoding="utf-8")
+    (tmp_path / "ring.toml").write_text(RING_PLAN, encoding="utf-8")
+    s, model = load(tmp_path / "ring.toml")
+    problem = problems.bind(s, model)
+    path = [[3.0, 0.5, 0.0], [3.1, 0.5, 0.0], [-3.1, 0.5, 0.0], [-3.0, 0.6, 0.0]]
+    seam = 2 * math.pi - 6.2
+    assert _length(problem, path) == pytest.approx(0.1 + seam + math.hypot(0.1, 0.1), abs=1e-12)
+    assert problem.difference(0, 3.1, -3.1) == pytest.approx(seam)  # the check's deviation takes it too
+
+
+def test_the_check_compares_every_configuration_algebraic_ones_too():
+    """BART's x, y, theta are algebraic: the planner's values of them are compared too, and the
+    check says which configurations its largest deviation covers."""
+    s, model = load(BART)
+    problem = problems.bind(s, model)
+    stepper = Stepper(problem)
+    z = [problem.start[i] for i in problem.differential]
+    controls = [([0.0] * len(problem.action_names), 1.0)]
+    states = [z] * (round(1.0 / problem.table.step) + 1)
+    exact = check(problem, controls, states, 4, full=stepper.full)
+    assert exact.compared == problem.config_names and exact.max_deviation < 1e-9
+    assert exact.summary()["compared"] == list(problem.config_names)
+    x = problem.config_names.index("x")
+    assert x not in problem.differential
+
+    def drifted(state):  # the planner's algebraic x off by 0.3, its differential states exact
+        y = stepper.full(state)
+        y[x] += 0.3
+        return y
+
+    assert check(problem, controls, states, 4, full=drifted).max_deviation == pytest.approx(0.3, abs=1e-6)
+    alone = check(problem, controls, states, 4)
+    assert alone.compared == tuple(problem.config_names[i] for i in problem.differential)

@@ -147,7 +147,9 @@ def _text(summary: dict) -> str:
         + (f", {length:.4g} long in the plane" if length is not None else "")
         + f", ends {summary['goal_distance']:.3g} from the goal",
         f"  check (simulated again): {'passed' if check['passed'] else 'FAILED'} — largest deviation "
-        f"{check['max_deviation']:.3g}, reaches the goal: {_yes(check['reaches_goal'])}, clear of obstacles: "
+        f"{check['max_deviation']:.3g}"
+        + (f" (of {', '.join(check['compared'])})" if check["compared"] else "")
+        + f", reaches the goal: {_yes(check['reaches_goal'])}, clear of obstacles: "
         f"{_yes(check['clear_of_obstacles'])}, constraints: {_yes(check['constraints_satisfied'])}",
     ]
     if summary["note"]:

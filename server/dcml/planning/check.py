@@ -6,6 +6,7 @@ obstacle, keep every constraint and bound — and compared with the planner's pa
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -14,12 +15,13 @@ from .problem import Problem
 
 @dataclass(frozen=True)
 class Check:
-    max_deviation: float  # the largest difference, over the planner's steps and configurations
+    max_deviation: float  # the largest difference, over the planner's steps and the configurations `compared`
     reaches_goal: bool
     clear_of_obstacles: bool
     constraints_satisfied: bool  # the extra constraints and the bounds of the algebraic configurations
     goal_distance: float  # of the simulated end (≤ the tolerance: reached)
     first_problem: str | None  # the first failure, with its time
+    compared: tuple[str, ...] = ()  # the configurations max_deviation covers (every one when the plan has steps)
 
     @property
     def passed(self) -> bool:
@@ -29,6 +31,7 @@ class Check:
         return {
             "passed": self.passed,
             "max_deviation": self.max_deviation,
+            "compared": list(self.compared),
             "reaches_goal": self.reaches_goal,
             "clear_of_obstacles": self.clear_of_obstacles,
             "constraints_satisfied": self.constraints_satisfied,
@@ -48,11 +51,17 @@ def schedule(problem: Problem, controls: list[tuple[list[float], float]]) -> lis
 
 
 def check(
-    problem: Problem, controls: list[tuple[list[float], float]], states: list[list[float]], substeps: int
+    problem: Problem,
+    controls: list[tuple[list[float], float]],
+    states: list[list[float]],
+    substeps: int,
+    full: Callable[[list[float]], list[float]] | None = None,
 ) -> Check:
     """Simulate `controls` again and judge the result at `substeps` points per propagation step (where
     the planner judged its motion); `states` are the planner's differential configurations at every
-    propagation step."""
+    propagation step, and `full(state)` the planner's every configuration (algebraic ones computed)
+    from one. With `full` the deviation covers every configuration, without it the differential
+    ones; `Check.compared` names them."""
     from ..simulation import SimulationError, simulate
 
     if not controls:
@@ -77,12 +86,13 @@ def check(
         )
     except SimulationError as e:
         return Check(math.inf, False, False, False, math.inf, f"simulating the plan again failed: {e.message}")
+    compared = tuple(range(len(problem.config_names))) if full is not None else problem.differential
     deviation = 0.0
     for k, planned in enumerate(states[: total + 1]):
         row = trajectory.y[k * substeps]
-        for value, i in zip(planned, problem.differential, strict=True):
-            gap = value - float(row[i])
-            deviation = max(deviation, abs(math.remainder(gap, 2 * math.pi) if problem.periodic[i] else gap))
+        pairs = enumerate(full(list(planned))) if full is not None else zip(compared, planned, strict=True)
+        for i, value in pairs:
+            deviation = max(deviation, abs(problem.difference(i, float(row[i]), float(value))))
     clear = constraints = True
     first = None
     for t, row in zip(trajectory.t, trajectory.y, strict=True):
@@ -97,4 +107,5 @@ def check(
     reaches = distance <= problem.table.tolerance
     if not reaches and first is None:
         first = f"the simulated end is {distance:.3g} from the goal (tolerance {problem.table.tolerance:g})"
-    return Check(deviation, reaches, clear, constraints, distance, first)
+    names = tuple(problem.config_names[i] for i in compared)
+    return Check(deviation, reaches, clear, constraints, distance, first, names)

@@ -74,6 +74,18 @@ class Problem:
         """Each obstacle's bounding circle (the quick test before the exact distance)."""
         return tuple(geometry.bounding_circle(o.kind, o.data) for o in self.table.obstacles)
 
+    @functools.cached_property
+    def periods(self) -> tuple[float | None, ...]:
+        """Each configuration's period (its range's width) when periodic, else None."""
+        bounds = self.model.config_bounds
+        return tuple(bounds[i][1] - bounds[i][0] if p else None for i, p in enumerate(self.periodic))
+
+    def difference(self, i: int, a: float, b: float) -> float:
+        """b - a for configuration i; for a periodic one, the shortest way round (a step across its
+        seam is a small move, not a jump by the period)."""
+        period = self.periods[i]
+        return b - a if period is None else math.remainder(b - a, period)
+
     def goal_distance(self, y: Any) -> float:
         """Distance to the goal region's centre, scaled so that the region is `distance ≤ tolerance`:
         the Euclidean distance over the goal's plain configurations, its angles' differences
@@ -82,7 +94,7 @@ class Problem:
         angle = 0.0
         for i, value in self.goal:
             if self.periodic[i]:
-                angle = max(angle, abs(math.remainder(y[i] - value, 2 * math.pi)))
+                angle = max(angle, abs(self.difference(i, value, y[i])))
             else:
                 plain += (y[i] - value) ** 2
         return max(math.sqrt(plain), angle * self.table.tolerance / self.table.heading_tolerance)

@@ -129,7 +129,7 @@ def plan(
 
     solution = solving.solve(problem, stepper, planner, limit, stop, progress, strict_bias=planner == table.planner)
     propagations = stepper.count
-    verdict = check(problem, solution.controls, solution.states, stepper.substeps)
+    verdict = check(problem, solution.controls, solution.states, stepper.substeps, full=stepper.full)
     full = [stepper.full(z) for z in solution.states] or [list(problem.start)]
     times = [k * table.step for k in range(len(full))]
     return PlanResult(
@@ -157,10 +157,13 @@ def plan(
 
 
 def _length(problem: Any, full: list[list[float]]) -> float:
+    """Along the path's steps in the plane; a periodic plane coordinate's step across its seam
+    counts as the short move it is, not the jump by its period."""
     if problem.plane is None:
         return math.nan
     ix, iy = problem.plane
-    return sum(math.hypot(b[ix] - a[ix], b[iy] - a[iy]) for a, b in itertools.pairwise(full))
+    diff = problem.difference
+    return sum(math.hypot(diff(ix, a[ix], b[ix]), diff(iy, a[iy], b[iy])) for a, b in itertools.pairwise(full))
 
 
 def _drawing(problem: Any, scenario: scenarios.Scenario, stepper: Any, tree: list, full: list) -> dict[str, Any]:
