@@ -91,7 +91,7 @@ def _svg(path: Path | None) -> str | None:
 
 def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     _extra(("numpy", "scipy", "sympy", "matplotlib"), "sim", "simulation")
-    from ..simulation import SimulationError
+    from ..simulation import LimitError, SimulationError
     from ..simulation import scenario as scenarios
     from .simulate import _summary, _text, _write, simulate_setup  # the CLI's own run, so both say the same
 
@@ -105,13 +105,16 @@ def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     except scenarios.ScenarioError as e:
         raise Failure("scenario", e.message) from None
     _progress(f"simulating {model.name} to t = {setup.t_end:g} s", 20)
+    stopped = None
     try:
         trajectory = simulate_setup(model, setup)
+    except LimitError as e:  # the run up to the crossing is shown, with why it stopped
+        trajectory, stopped = e.trajectory, e.message
     except SimulationError as e:
         raise Failure("numerical", e.message) from None
     _progress("drawing the plot", 80)
     written = _write(trajectory, model, setup, _files(job, "simulate"))
-    details = _summary(trajectory, model, job["path"], setup, written)
+    details = _summary(trajectory, model, job["path"], setup, written, stopped)
     return contract.result(
         "dcml.simulate",
         model.name,

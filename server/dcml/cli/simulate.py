@@ -1,14 +1,18 @@
 """`dcml simulate [FILE] [--model NAME] (--scenario S.toml | -p NAME=VAL… --x0 NAME=VAL…
 -u NAME=VALUE_OR_EXPR… --t END) [--method M] [--engine auto|scipy|native] [--rtol R] [--atol A]
-[--dt OUT_STEP] [-o OUT.csv] [--plot OUT.png|OUT.svg] [--format text|json]`.
+[--dt OUT_STEP] [--on-limit stop|warn|ignore] [-o OUT.csv] [--plot OUT.png|OUT.svg] [--format text|json]`.
 
 The scenario (or the options alone) is read and checked against the model before anything runs;
 options override the scenario's values. The run's CSV and plot are computed in memory and only then
 written, each atomically, so a failure leaves no half-written file. Prints a summary: engine, steps,
 final configuration, distance travelled in the plane, wall time.
 
-Exit status: 0 simulated, 1 an error in the model or the scenario, or a numerical failure; 2 usage
-or I/O error, or the `sim` extra missing. Never a traceback.
+A start outside a configuration's limits is refused; a configuration or an action that leaves its
+limits during the run stops it there (its trajectory up to the crossing is still written), or with
+`--on-limit warn` is reported on standard error while the run goes on.
+
+Exit status: 0 simulated, 1 an error in the model or the scenario, a numerical failure, or a run
+stopped at a limit; 2 usage or I/O error, or the `sim` extra missing. Never a traceback.
 """
 
 from __future__ import annotations
@@ -62,6 +66,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rtol", type=float, help="relative tolerance (default 1e-8)")
     parser.add_argument("--atol", type=float, help="absolute tolerance (default 1e-10)")
     parser.add_argument("--dt", type=float, metavar="OUT_STEP", help="output step [s] (default: the solver's steps)")
+    parser.add_argument(
+        "--on-limit",
+        choices=scenarios.POLICIES,
+        help="when a configuration or an action leaves its limits: stop the run there (default), warn, or ignore",
+    )
     parser.add_argument("-o", "--output", metavar="OUT.csv", help="write the trajectory as CSV")
     parser.add_argument("--plot", metavar="OUT.png|OUT.svg", help="draw the trajectory (PNG or SVG)")
     parser.add_argument("--format", choices=("text", "json"), default="text", help="summary format (default: text)")
@@ -86,38 +95,49 @@ def run(args: argparse.Namespace) -> int:
         say(e.report)
         return 1
 
-    from ..simulation import SimulationError
+    from ..simulation import LimitError, SimulationError
 
+    stopped = None
     try:
         with _Progress(f"simulating {model.name} to t = {setup.t_end:g} s"):
             trajectory = simulate_setup(model, setup)
+    except LimitError as e:  # the run up to the crossing is still written and summarized
+        trajectory, stopped = e.trajectory, e.message
     except SimulationError as e:
         return _fail(e.message, 1)
     try:
         written = _write(trajectory, model, setup, outputs)
     except OSError as e:
         return _fail(f"cannot write {e.filename or 'the output'}: {e.strerror or e}", 2)
-    summary = _summary(trajectory, model, shown, setup, written)
+    summary = _summary(trajectory, model, shown, setup, written, stopped)
     write_out(json.dumps(summary, indent=2) + "\n" if args.format == "json" else _text(summary))
+    if stopped is not None:
+        return _fail(f"stopped: {stopped}", 1)
     return 0
 
 
 def simulate_setup(model: Any, setup: scenarios.Setup) -> Any:
-    """`simulate` with a bound scenario's values (this command's run and the editors' share it)."""
-    from ..simulation import simulate
+    """`simulate` with a bound scenario's values (this command's run and the editors' share it);
+    with on_limit "warn" the crossings are in the trajectory's `crossings`, not Python warnings."""
+    import warnings
 
-    return simulate(
-        model,
-        setup.x0,
-        setup.actions,
-        setup.t_end,
-        params=setup.params,
-        method=setup.method,
-        rtol=setup.rtol,
-        atol=setup.atol,
-        outputs=setup.dt,
-        engine=setup.engine,
-    )
+    from ..simulation import LimitWarning, simulate
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LimitWarning)
+        return simulate(
+            model,
+            setup.x0,
+            setup.actions,
+            setup.t_end,
+            params=setup.params,
+            method=setup.method,
+            rtol=setup.rtol,
+            atol=setup.atol,
+            outputs=setup.dt,
+            engine=setup.engine,
+            on_limit=setup.on_limit,
+        )
 
 
 # -- the scenario and its overrides -------------------------------------------------------------
@@ -176,6 +196,7 @@ def _scenario(args: argparse.Namespace) -> scenarios.Scenario:
         ("engine", "engine", "--engine"),
         ("rtol", "rtol", "--rtol"),
         ("atol", "atol", "--atol"),
+        ("on_limit", "on_limit", "--on-limit"),
     ):
         value = getattr(args, dest)
         if value is not None:
@@ -364,7 +385,10 @@ def _distance(trajectory: Any, setup: scenarios.Setup) -> float | None:
     return math.fsum(math.dist(p, q) for p, q in itertools.pairwise(points))
 
 
-def _summary(trajectory: Any, model: Any, shown: str, setup: scenarios.Setup, written: dict[str, str]) -> dict:
+def _summary(
+    trajectory: Any, model: Any, shown: str, setup: scenarios.Setup, written: dict[str, str], stopped: str | None = None
+) -> dict:
+    """`stopped`: why the run stopped at a limit (`LimitError`), else None."""
     x, y = setup.plot.x, setup.plot.y
     return {
         "model": model.name,
@@ -383,17 +407,28 @@ def _summary(trajectory: Any, model: Any, shown: str, setup: scenarios.Setup, wr
         "distance_in": [x, y] if x is not None and y is not None else None,
         "wall_time": trajectory.wall_time,
         "written": written,
+        "stopped": stopped,
+        "stopped_at": float(trajectory.t[-1]) if stopped is not None and len(trajectory) else None,
+        "limits_left": [c.message for c in trajectory.crossings] if stopped is None else [],
     }
 
 
 def _text(summary: dict) -> str:
     note = f" ({summary['engine_note']})" if summary["engine_note"] else ""
     lines = [
-        f"{summary['model']} ({summary['file']}): simulated to t = {summary['t_end']:g} s",
+        f"{summary['model']} ({summary['file']}): "
+        + (
+            f"stopped at t = {summary['stopped_at']:.6g} s (of {summary['t_end']:g} s): a limit was left"
+            if summary["stopped_at"] is not None
+            else f"simulated to t = {summary['t_end']:g} s"
+        ),
         f"  engine: {summary['engine']}, {summary['method']}, rtol {summary['rtol']:g}, atol {summary['atol']:g}{note}",
         f"  steps: {summary['steps']} ({summary['nfev']} evaluations of f, {summary['outputs']} outputs)",
         "  final configuration: " + ", ".join(f"{k} = {v:.6g}" for k, v in summary["final"].items()),
     ]
+    if summary["stopped"] is not None:
+        lines.append(f"  stopped: {summary['stopped']}")
+    lines += [f"  warning: {message}" for message in summary["limits_left"]]
     if summary["distance"] is not None:
         x, y = summary["distance_in"]
         lines.append(f"  distance travelled: {summary['distance']:.6g} (in the plane of {x}, {y})")

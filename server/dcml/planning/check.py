@@ -83,6 +83,7 @@ def check(
             atol=1e-12,
             outputs=times,
             engine="auto",
+            on_limit="ignore",  # judged below against the plan's bounds, which may differ from the model's limits
         )
     except SimulationError as e:
         return Check(math.inf, False, False, False, math.inf, f"simulating the plan again failed: {e.message}")

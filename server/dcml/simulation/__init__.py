@@ -19,6 +19,7 @@ from .actions import Actions
 from .batch import propagate
 from .engine import simulate
 from .errors import SimulationError
+from .limits import LimitError, LimitWarning
 from .trajectory import Trajectory
 
-__all__ = ["Actions", "SimulationError", "Trajectory", "propagate", "simulate"]
+__all__ = ["Actions", "LimitError", "LimitWarning", "SimulationError", "Trajectory", "propagate", "simulate"]

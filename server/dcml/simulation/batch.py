@@ -186,10 +186,11 @@ def _numpy_steps(numeric, X, U, first: int, last: int, per_step: bool, dt: float
     return X
 
 
-def run_fixed_step(problem) -> Any:
+def run_fixed_step(problem, watch=None) -> Any:
     """`simulate` with method RK4 without the native engine: the same fixed steps on one state as
     the native engine's (the actions evaluated at each stage's time and state, in the piece's
-    segment), outputs and switches landed on exactly."""
+    segment), outputs and switches landed on exactly; `watch` (a `limits.Watch`) hears every step
+    and stops the run when it says so."""
     import numpy as np
 
     from .diagnose import bad_value
@@ -215,8 +216,11 @@ def run_fixed_step(problem) -> Any:
                 new, u = rk4_step(rate, t, y, step)
                 if not np.all(np.isfinite(new)):
                     raise bad_value(problem, "numpy", t, y, "nonfinite", u=u)
+                before = t, y
                 y, t = new, (stop if step == stop - t else t + step)
                 steps += 1
+                if watch is not None and watch.step(before[0], before[1], t, y):
+                    return RawRun(np.array(times), np.array(states), steps, 4 * steps)
             if stop in requested:
                 times.append(t)
                 states.append(y.copy())

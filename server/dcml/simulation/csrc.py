@@ -154,7 +154,7 @@ static double initial_step(ctx_t *c, double t0, const double *y0, const double *
     return fmin(fmin(100 * h0, h1), interval);
 }
 
-enum { OK = 0, NONFINITE = 1, TOO_SMALL = 2, NO_MEMORY = 3, SINGULAR = 4 };
+enum { OK = 0, NONFINITE = 1, TOO_SMALL = 2, NO_MEMORY = 3, SINGULAR = 4, LIMIT = 5 };
 
 /* One accepted step from t towards bound (scipy's RK45._step_impl); z and f updated in place. */
 static int dopri_step(ctx_t *c, double *t, double *z, double *f, double *h_abs, double bound, double rtol,
@@ -255,7 +255,41 @@ typedef struct {
     const double *req;
     double rtol, atol, hfix;
     int npieces, nseg, method, nreq;
+    /* the watched values (see `dcml.simulation.limits`): watch_idx[k] < NX a configuration (as
+       reported: projected when watch_project), else the action watch_idx[k] - NX; inside when
+       watch_lo[k] <= value <= watch_hi[k]. watch_stop: the run stops at the first one outside. */
+    const int *watch_idx;
+    const double *watch_lo, *watch_hi;
+    int nwatch, watch_project, watch_stop;
 } dcml_sim_t;
+
+#define WREC (3 + NX) /* a watch record: t before the step, t after it, the value, the raw state before */
+
+/* Record each watched value outside its limits at (t, z) (segment seg) that has no record yet (its
+   rec[0] is NaN), with the step's start (t0, y0 raw); the number recorded. */
+static int watch(const dcml_sim_t *s, ctx_t *c, double t0, const double *y0, double t, const double *z,
+                 double *rec)
+{
+    double u[NU], ys[NX];
+    set_state(c, z);
+    actions_at(c->seg, t, c->y, s->p, s->useg, u);
+    memcpy(ys, c->y, sizeof ys);
+    if (s->watch_project) PROJECT(ys, u, s->p);
+    int found = 0;
+    for (int k = 0; k < s->nwatch; k++) {
+        double *r = rec + (long)k * WREC;
+        if (r[0] == r[0]) continue; /* recorded before */
+        int i = s->watch_idx[k];
+        double v = i < NX ? ys[i] : u[i - NX];
+        if (v >= s->watch_lo[k] && v <= s->watch_hi[k]) continue;
+        r[0] = t0;
+        r[1] = t;
+        r[2] = v;
+        memcpy(r + 3, y0, NX * sizeof(double));
+        found++;
+    }
+    return found;
+}
 
 /* y0: every configuration at t = 0; with project & 1 the algebraic ones are computed here (y0 is
    projected in place with the actions at t = 0), with project & 2 the outputs are projected.
@@ -264,9 +298,11 @@ typedef struct {
    doubles (*block = NULL), else into *block (to free with dcml_free). counts[1], counts[2]: accepted
    steps, evaluations of f. fail (on error): t, then the state (NX) and the actions (NU) f was
    evaluated at. Returns OK, NONFINITE (f or an action not finite; at t = 0: a singular start),
-   TOO_SMALL, NO_MEMORY, or SINGULAR (the projected start is not finite: nothing integrated). */
+   TOO_SMALL, NO_MEMORY, SINGULAR (the projected start is not finite: nothing integrated), or LIMIT (a
+   watched value outside its limits with watch_stop, or at the start: its record in rec, nwatch records
+   of WREC doubles whose first is NaN on entry; the outputs end before the step that left). */
 int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, double *out, long cap, double **block,
-                  long *counts)
+                  long *counts, double *rec)
 {
     const double *p = s->p, *piece_start = s->piece_start, *piece_end = s->piece_end, *useg = s->useg;
     const double *until = s->until, *req = s->req;
@@ -285,12 +321,17 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
             if (!isfinite(y0[i])) return SINGULAR;
     }
     memcpy(c.y, y0, sizeof c.y);
-    double z[ND], f[ND];
+    double z[ND], f[ND], y_before[NX], t_before = 0.0;
     for (int i = 0; i < ND_; i++) z[i] = y0[DIFF[i]];
-    out_t rec = {0, 0, 0, 0};
+    if (s->nwatch > 0 && npieces > 0) {
+        c.seg = piece_seg[0];
+        if (watch(s, &c, 0.0, y0, 0.0, z, rec)) return LIMIT;
+    }
+    out_t rec_ = {0, 0, 0, 0};
+    out_t *outs = &rec_;
     long steps = 0;
     int status = OK, k = 0;
-    if (push(&rec, 0.0, c.y)) status = NO_MEMORY;
+    if (push(outs, 0.0, c.y)) status = NO_MEMORY;
     for (int piece = 0; piece < npieces && status == OK; piece++) {
         double t = piece_start[piece], end = piece_end[piece];
         c.seg = piece_seg[piece];
@@ -302,12 +343,19 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
             if (method == 1) {
                 while (t < bound && status == OK) {
                     double step = (t + hfix < bound - 1e-9 * hfix) ? hfix : bound - t;
+                    if (s->nwatch > 0) {
+                        set_state(&c, z);
+                        memcpy(y_before, c.y, sizeof y_before);
+                        t_before = t;
+                    }
                     status = rk4_step(&c, t, z, step);
                     if (status == OK) {
                         t = (step == bound - t) ? bound : t + step;
                         steps++;
+                        if (s->nwatch > 0 && watch(s, &c, t_before, y_before, t, z, rec) && s->watch_stop)
+                            status = LIMIT;
                         set_state(&c, z);
-                        if (nreq == 0 && push(&rec, t, c.y)) status = NO_MEMORY;
+                        if (status == OK && nreq == 0 && push(outs, t, c.y)) status = NO_MEMORY;
                     }
                 }
             } else {
@@ -326,17 +374,24 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
                     h_abs = bound - t;
                 }
                 while (t < bound && status == OK) {
+                    if (s->nwatch > 0) {
+                        set_state(&c, z);
+                        memcpy(y_before, c.y, sizeof y_before);
+                        t_before = t;
+                    }
                     status = dopri_step(&c, &t, z, f, &h_abs, bound, rtol, atol);
                     if (status == OK) {
                         steps++;
+                        if (s->nwatch > 0 && watch(s, &c, t_before, y_before, t, z, rec) && s->watch_stop)
+                            status = LIMIT;
                         set_state(&c, z);
-                        if (nreq == 0 && push(&rec, t, c.y)) status = NO_MEMORY;
+                        if (status == OK && nreq == 0 && push(outs, t, c.y)) status = NO_MEMORY;
                     }
                 }
             }
             if (status == OK && k < nreq && t >= req[k]) {
                 set_state(&c, z);
-                if (push(&rec, t, c.y)) status = NO_MEMORY;
+                if (push(outs, t, c.y)) status = NO_MEMORY;
                 k++;
             }
         }
@@ -349,24 +404,25 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
     counts[1] = steps;
     counts[2] = c.nfev;
     if (status == NO_MEMORY) {
-        free(rec.t);
-        free(rec.y);
+        free(outs->t);
+        free(outs->y);
         return status;
     }
-    size_t size = (size_t)rec.n * (1 + NX + NU_);
+    size_t size = (size_t)outs->n * (1 + NX + NU_);
     double *all = cap > 0 && size <= (size_t)cap ? out : (double *)malloc(size * sizeof(double) + sizeof(double));
     if (!all) {
-        free(rec.t);
-        free(rec.y);
+        free(outs->t);
+        free(outs->y);
         return NO_MEMORY;
     }
-    memcpy(all, rec.t, (size_t)rec.n * sizeof(double));
-    memcpy(all + rec.n, rec.y, (size_t)rec.n * NX * sizeof(double));
-    free(rec.t);
-    free(rec.y);
-    if (status == OK) report(p, rec.n, all, all + rec.n, useg, nseg, until, project & 2, all + rec.n * (1 + NX));
+    memcpy(all, outs->t, (size_t)outs->n * sizeof(double));
+    memcpy(all + outs->n, outs->y, (size_t)outs->n * NX * sizeof(double));
+    free(outs->t);
+    free(outs->y);
+    if (status == OK || status == LIMIT)
+        report(p, outs->n, all, all + outs->n, useg, nseg, until, project & 2, all + outs->n * (1 + NX));
     *block = all == out ? NULL : all;
-    counts[0] = rec.n;
+    counts[0] = outs->n;
     return status;
 }
 

@@ -6,12 +6,13 @@ from __future__ import annotations
 import math
 import os
 import time
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from ..language.model import Model
-from . import native
+from . import limits, native
 from .actions import Actions
 from .cache import NO_KEY, key_of
 from .errors import SimulationError
@@ -34,6 +35,7 @@ def simulate(
     atol: float = 1e-10,
     outputs: float | Sequence[float] | None = None,
     engine: str = "auto",
+    on_limit: str = "stop",
 ) -> Trajectory:
     """Simulate `model` from `x0` (the differential configurations, by name or in order; algebraic
     ones may be given and must agree) under `actions` from t = 0 to `t_end`.
@@ -43,12 +45,19 @@ def simulate(
     output step). `outputs`: None (every solver step), an output step, or a list of times.
     `engine`: "native" (the model's C code and a C integrator, built once and cached), "scipy", or
     "auto" (native when a C compiler works and the method is one it has, else SciPy; the
-    trajectory's `engine` and `engine_note` say which and why). Raises SimulationError."""
+    trajectory's `engine` and `engine_note` say which and why).
+
+    Limits (`phi in [-0.6, 0.6]`, `v in [-0.8, 0.8]`): a start or a constant action outside them is
+    refused; a configuration (not periodic) or an expression action that leaves them during the
+    run is found after the step it happens in, and the time located (`dcml.simulation.limits`).
+    `on_limit`: "stop" (raise `LimitError`, whose `trajectory` ends at the crossing), "warn" (a
+    `LimitWarning`, and `Trajectory.crossings`) or "ignore". Raises SimulationError."""
     import numpy as np
 
     if engine not in ENGINES:
         raise SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
-    setup = _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine)
+    limits.check_policy(on_limit)
+    setup = _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit)
     problem = setup.problem.at(x0)
     if setup.engine == "native" and not problem.gives_algebraic:
         return _timed(problem, setup)  # C computes the start and checks f there: no NumPy arithmetic here
@@ -60,12 +69,30 @@ def simulate(
 
 
 def _timed(problem: Problem, setup: _Setup) -> Trajectory:
-    """The run (its wall time measured) as a trajectory."""
+    """The run (its wall time measured) as a trajectory; what left its limits reported."""
     chosen = setup.engine
+    watch = limits.watch(problem)
     started = time.perf_counter()
-    raw = native.run(problem, setup.call) if chosen == "native" else _run(problem, chosen)
+    raw = native.run(problem, setup.call, watch) if chosen == "native" else _run(problem, chosen, watch)
     wall = time.perf_counter() - started
-    return _trajectory(problem, raw, chosen, setup.note, wall)
+    trajectory = _trajectory(problem, raw, chosen, setup.note, wall)
+    if watch is None:
+        return trajectory
+    watch.finish()
+    trajectory.crossings = tuple(watch.crossings)
+    if watch.stopped is None:
+        for crossing in trajectory.crossings:  # seen where `simulate` was called
+            warnings.warn(crossing.message, limits.LimitWarning, stacklevel=3)
+        return trajectory
+    if watch.stop_state is not None:  # the last row: the crossing
+        import numpy as np
+
+        y, u = watch.observe(watch.stopped.time, watch.stop_state)
+        keep = trajectory.t < watch.stopped.time
+        trajectory.t = np.append(trajectory.t[keep], watch.stopped.time)
+        trajectory.y = np.vstack([trajectory.y[keep], np.asarray(y, dtype=float)])
+        trajectory.u = np.vstack([trajectory.u[keep], np.asarray(u, dtype=float).reshape(1, -1)])
+    raise limits.LimitError(watch.stopped, trajectory)
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,7 +107,7 @@ class _Setup:
     call: native.Call | None
 
 
-def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: str) -> _Setup:
+def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: str, on_limit: str) -> _Setup:
     """The setup for these inputs, from the model's cache when they were seen before with the same
     compiler (`$CC`, `$PATH`) and its library is still the loaded one."""
     models = model_cache(model)
@@ -88,7 +115,7 @@ def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: s
     scalars = t_end, rtol, atol, method
     if not (_NUMBER_TYPES.issuperset(map(type, scalars[:3])) and method.__class__ is str):
         scalars = key_of(*scalars)  # else as they are: an int and a float give one result (bool is refused)
-    key = (key_of(params, actions, outputs), scalars, engine, environ.get("CC"), environ.get("PATH"))
+    key = (key_of(params, actions, outputs), scalars, engine, on_limit, environ.get("CC"), environ.get("PATH"))
     if NO_KEY in key:
         key = NO_KEY
 
@@ -97,7 +124,15 @@ def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: s
 
         with np.errstate(all="ignore"):
             problem = template(
-                model, actions, t_end, params=params, method=method, rtol=rtol, atol=atol, outputs=outputs
+                model,
+                actions,
+                t_end,
+                params=params,
+                method=method,
+                rtol=rtol,
+                atol=atol,
+                outputs=outputs,
+                on_limit=on_limit,
             )
         chosen, note, lib = _choose(problem, engine)
         return _Setup(problem, chosen, note, native.bind(problem, lib) if chosen == "native" else None)
@@ -157,14 +192,14 @@ def _choose(problem: Problem, engine: str) -> tuple[str, str | None, Any]:
     return python_engine, f"native engine unavailable ({why}): used {'NumPy' if method == 'RK4' else 'SciPy'}", None
 
 
-def _run(problem: Problem, engine: str) -> RawRun:
+def _run(problem: Problem, engine: str, watch: limits.Watch | None) -> RawRun:
     if engine == "numpy":
         from .batch import run_fixed_step
 
-        return run_fixed_step(problem)
+        return run_fixed_step(problem, watch)
     from .scipy_engine import run
 
-    return run(problem)
+    return run(problem, watch)
 
 
 def _trajectory(problem: Problem, raw: RawRun, engine: str, note: str | None, wall: float) -> Trajectory:

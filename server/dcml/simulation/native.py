@@ -18,6 +18,7 @@ import contextlib
 import ctypes
 import hashlib
 import itertools
+import math
 import os
 import platform
 import re
@@ -35,13 +36,13 @@ from ..language import facts
 from ..language.document import Document
 from ..language.model import Model
 from ..language.tablecache import cache_root, open_private, private_folder
-from . import cache
+from . import cache, limits
 from .diagnose import bad_value
 from .errors import SimulationError
 from .problem import RawRun, check_start
 
 FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")  # IEEE arithmetic: no fused or reordered operations
-_STATUS_NONFINITE, _STATUS_TOO_SMALL, _STATUS_NO_MEMORY, _STATUS_SINGULAR = 1, 2, 3, 4
+_STATUS_NONFINITE, _STATUS_TOO_SMALL, _STATUS_NO_MEMORY, _STATUS_SINGULAR, _STATUS_LIMIT = 1, 2, 3, 4, 5
 
 
 class BuildError(Exception):
@@ -280,7 +281,7 @@ def _declare(handle: ctypes.CDLL) -> None:
     P = ctypes.POINTER
     d, i, long_, void = ctypes.c_double, ctypes.c_int, ctypes.c_long, ctypes.c_void_p
     handle.dcml_simulate.restype = i
-    handle.dcml_simulate.argtypes = [P(_Sim), i, void, void, void, long_, P(void), void]
+    handle.dcml_simulate.argtypes = [P(_Sim), i, void, void, void, long_, P(void), void, void]
     handle.dcml_project_rows.restype = None
     handle.dcml_project_rows.argtypes = [void, long_, void, void, long_]
     handle.dcml_step_rows.restype = None
@@ -323,6 +324,12 @@ class _Sim(ctypes.Structure):
         ("nseg", ctypes.c_int),
         ("method", ctypes.c_int),
         ("nreq", ctypes.c_int),
+        ("watch_idx", ctypes.c_void_p),
+        ("watch_lo", ctypes.c_void_p),
+        ("watch_hi", ctypes.c_void_p),
+        ("nwatch", ctypes.c_int),
+        ("watch_project", ctypes.c_int),
+        ("watch_stop", ctypes.c_int),
     ]
 
 
@@ -337,6 +344,8 @@ class Call:
     #: [room for the outputs (doubles), the C array type of a run's buffer]: the last run's size (C
     #: allocates outputs that outgrow it), the type made once (making one costs more than the array).
     buffer: list
+    #: the values watched against their limits (`limits.watched`; () with on_limit "ignore")
+    limits: tuple = ()
 
 
 def bind(problem, lib: Library) -> Call:
@@ -351,19 +360,32 @@ def bind(problem, lib: Library) -> Call:
     times = problem.times
     nreq = 0 if times is None else len(times)
     address = ctypes.addressof
+    watched = () if problem.on_limit == "ignore" else limits.watched(problem.model, acts)
+    n = lib.n
+    watch_idx = (ctypes.c_int * max(1, len(watched)))(
+        *[w.index if w.kind == "configuration" else n + w.index for w in watched]
+    )
+    watch_lo, watch_hi = _doubles(w.low for w in watched), _doubles(w.high for w in watched)
+    algebraic = problem.cache.algebraic_set
+    watch_project = any(w.kind == "configuration" and w.index in algebraic for w in watched)
     sim = _Sim(
         address(params), address(starts), address(ends), address(segment_of), address(useg), address(until),
         times.ctypes.data if nreq else None, problem.rtol, problem.atol, problem.step or 0.0,
         len(pieces), len(acts.segments), 1 if problem.method == "RK4" else 0, nreq,
+        address(watch_idx), address(watch_lo), address(watch_hi), len(watched), int(watch_project),
+        int(problem.on_limit == "stop"),
     )  # fmt: skip
-    call = Call(lib, sim, (params, starts, ends, segment_of, useg, until, times), [])
+    arrays = (params, starts, ends, segment_of, useg, until, times, watch_idx, watch_lo, watch_hi)
+    call = Call(lib, sim, arrays, [], watched)
     _room(call, (nreq + 2 if nreq else 256) * (1 + lib.n + lib.m))
     return call
 
 
 def _room(call: Call, size: int) -> None:
-    """Make the buffer of `call`'s runs hold `size` doubles of outputs (after the start and the failure record)."""
-    call.buffer[:] = [size, ctypes.c_double * (2 * call.lib.n + 1 + call.lib.m + size)]
+    """Make the buffer of `call`'s runs hold `size` doubles of outputs (after the start, the failure
+    record and the watch records)."""
+    n, m = call.lib.n, call.lib.m
+    call.buffer[:] = [size, ctypes.c_double * (2 * n + 1 + m + len(call.limits) * (3 + n) + size)]
 
 
 def loaded(lib: Library) -> bool:
@@ -371,24 +393,36 @@ def loaded(lib: Library) -> bool:
     return _LOADED.get(lib.key) is lib
 
 
-def run(problem, call: Call):
+def run(problem, call: Call, watch: limits.Watch | None = None):
     """The whole simulation in one call of `dcml_simulate` (see `csrc`) with `call` (`bind`): the
     start computed (unless `problem.started`), integrated, and the outputs projected with their
-    actions."""
+    actions. What left its limits goes to `watch` (made for `call.limits`)."""
     import numpy as np
 
     lib = call.lib
     n, m = lib.n, lib.m
     cap, buffer = call.buffer
-    # the start (projected in place), the failure record, then room for the outputs
+    # the start (projected in place), the failure record, the watch records, then room for the outputs
     values = buffer()
     values[:n] = problem.y0.tolist()
     at = ctypes.addressof(values)
-    fail_at, out_at = at + 8 * n, at + 8 * (2 * n + 1 + m)
+    records = 2 * n + 1 + m
+    nwatch, wrec = len(call.limits), 3 + n
+    for k in range(nwatch):
+        values[records + k * wrec] = math.nan
+    fail_at, rec_at, out_at = at + 8 * n, at + 8 * records, at + 8 * (records + nwatch * wrec)
     block, counts = ctypes.c_void_p(), (ctypes.c_long * 3)()
     project = problem.cache.projects
     flags = int(project and not problem.started) | (2 if project else 0)
-    status = lib.handle.dcml_simulate(call.sim, flags, at, fail_at, out_at, cap, ctypes.byref(block), counts)
+    status = lib.handle.dcml_simulate(call.sim, flags, at, fail_at, out_at, cap, ctypes.byref(block), counts, rec_at)
+    found = [
+        (k, values[records + k * wrec : records + (k + 1) * wrec])
+        for k in range(nwatch)
+        if values[records + k * wrec] == values[records + k * wrec]
+    ]
+    if status == _STATUS_LIMIT and counts[0] == 0:  # at the start
+        k, record = found[0]
+        raise limits.refuse_start(call.limits[k], record[2], problem.actions)
     if status == _STATUS_SINGULAR:
         check_start(problem, values[:n])  # raises: the start is not finite
         raise AssertionError("dcml_simulate found a finite start singular")
@@ -401,7 +435,8 @@ def run(problem, call: Call):
             lib.handle.dcml_free(block)
         _room(call, size + size // 4)
     else:
-        data = np.frombuffer(values, dtype=float)[2 * n + 1 + m : 2 * n + 1 + m + size]
+        start = records + nwatch * wrec
+        data = np.frombuffer(values, dtype=float)[start : start + size]
     t = data[:rows]
     y = data[rows : rows * (1 + n)].reshape(rows, n)
     u = data[rows * (1 + n) :].reshape(rows, m)
@@ -418,6 +453,9 @@ def run(problem, call: Call):
             raise bad_value(problem, "native", float(fail[0]), state, "nonfinite", u=list(fail[1 + n :]))
         t_fail = float(t[-1]) if len(t) else 0.0
         raise bad_value(problem, "native", t_fail, y[-1] if len(y) else state, "required step size is too small")
+    if watch is not None:
+        for k, record in found:
+            watch.left(k, record[0], record[3:], record[1], record[2], None)
     # a start not `started` gave no algebraic value to check, and C found it finite (else SINGULAR)
     return RawRun(t, y, counts[1], counts[2], u)
 

@@ -12,6 +12,7 @@ from typing import Any
 from ..language import facts
 from ..language.model import Model
 from ..language.suggest import closest
+from . import limits
 from .actions import Actions
 from .cache import ModelCache, of
 from .errors import SimulationError, describe_state
@@ -49,6 +50,8 @@ class Problem:
     given: Mapping[str, float]
     #: Whether y0 is consistent (`start` done); the native engine computes it in C otherwise.
     started: bool = False
+    #: What a value leaving its limits does: "stop", "warn" or "ignore" (`limits`).
+    on_limit: str = "stop"
 
     def at(self, x0: Mapping[str, float] | Sequence[float]) -> Problem:
         """This problem (a `template`) starting at x0: the differential configurations by name or
@@ -56,7 +59,7 @@ class Problem:
         y0, given = _raw_start(self.model, x0, self.cache)
         return Problem(
             self.model, self.numeric, self.actions, y0, self.t_end, self.times, self.with_start, self.method,
-            self.rtol, self.atol, self.step, self.cache, given,
+            self.rtol, self.atol, self.step, self.cache, given, False, self.on_limit,
         )  # fmt: skip
 
     @property
@@ -74,6 +77,11 @@ class Problem:
         u0 = acts.values(acts.segment_at(0.0), 0.0, y, self.numeric.params, scalar.project)
         projected = scalar.project(y, u0) if self.cache.projects else y
         check_start(self, projected)
+        if self.on_limit != "ignore":
+            for limit in limits.watched(self.model, acts):
+                value = limit.value(projected, u0)
+                if not limit.inside(value):
+                    raise limits.refuse_start(limit, value, acts)
         import numpy as np
 
         return replace(self, y0=np.array(projected, dtype=float), started=True)
@@ -127,10 +135,14 @@ def template(
     rtol: float,
     atol: float,
     outputs: float | Sequence[float] | None,
+    on_limit: str = "stop",
 ) -> Problem:
     """Every input but the start checked: a problem without y0 (`Problem.at` gives it one), which
     `simulate` keeps for calls that change only the start."""
+    on_limit = limits.check_policy(on_limit)
     numeric, acts = _bind(model, params, actions)
+    if on_limit != "ignore":
+        limits.check_constants(model, acts)
     cache = of(model)
     t_end = _positive(t_end, "t_end")
     if not (isinstance(rtol, int | float) and 0 < rtol < 1):
@@ -151,8 +163,9 @@ def template(
         step = float(outputs)
     acts.switches(0.0, t_end)  # a schedule ending before t_end is an input error, found here
     return Problem(
-        model, numeric, acts, None, t_end, times, with_start, method, float(rtol), float(atol), step, cache, {}
-    )
+        model, numeric, acts, None, t_end, times, with_start, method, float(rtol), float(atol), step, cache, {},
+        False, on_limit,
+    )  # fmt: skip
 
 
 def _bind(model: Model, params, actions):

@@ -31,6 +31,8 @@ from pathlib import Path
 from typing import Any
 
 from ..language.suggest import closest, did_you_mean
+from .limits import POLICIES, interval
+from .limits import show as exact
 from .problem import METHODS as SIMULATE_METHODS
 
 #: The engines `simulate` offers.
@@ -49,7 +51,7 @@ TABLES: dict[str, tuple[str, ...] | None] = {
     "params": None,
     "initial": None,
     "actions": None,
-    "simulation": ("t_end", "dt", "method", "engine", "rtol", "atol"),
+    "simulation": ("t_end", "dt", "method", "engine", "rtol", "atol", "on_limit"),
     "plot": ("x", "y", "heading", "arrows", "title", "size", "dpi"),
 }
 #: Tables read by other commands: name → "module:function" of their reader, called as
@@ -105,6 +107,7 @@ class Scenario:
     engine: str = DEFAULTS["engine"]
     rtol: float = DEFAULTS["rtol"]
     atol: float = DEFAULTS["atol"]
+    on_limit: str = "stop"  # what a value leaving its limits does (dcml.simulation.limits)
     plot: PlotOptions = field(default_factory=PlotOptions)
     tables: dict[str, Any] = field(default_factory=dict)  # the tables of other commands, as their readers made them
     #: dotted key → what to show instead of `source: key`, for a value given on the command line
@@ -136,6 +139,7 @@ class Setup:
     rtol: float
     atol: float
     plot: PlotOptions  # x, y and heading resolved to names of configurations (or None)
+    on_limit: str = "stop"
 
 
 # -- reading --------------------------------------------------------------------------------------
@@ -324,6 +328,8 @@ def _read_simulation(context: Context, table: dict[str, Any]) -> None:
         scenario.rtol = context.number(table["rtol"], "simulation.rtol", "rtol = 1e-8")
     if "atol" in table:
         scenario.atol = context.number(table["atol"], "simulation.atol", "atol = 1e-10")
+    if "on_limit" in table:
+        scenario.on_limit = context.choice(table["on_limit"], "simulation.on_limit", POLICIES)
     check_ranges(scenario)
 
 
@@ -470,6 +476,8 @@ def bind(scenario: Scenario, model: Any, *, plotting: bool = False) -> Setup:
     plot = _bind_plot(scenario, model, plotting)
     actions = _parse_actions(scenario, model, plan)
     algebraic = _algebraic(scenario, model, params, x0, given_algebraic, actions)
+    if scenario.on_limit != "ignore":
+        _check_start_limits(scenario, model, {**x0, **algebraic})
     return Setup(
         params=params,
         x0=x0,
@@ -482,7 +490,23 @@ def bind(scenario: Scenario, model: Any, *, plotting: bool = False) -> Setup:
         rtol=scenario.rtol,
         atol=scenario.atol,
         plot=plot,
+        on_limit=scenario.on_limit,
     )
+
+
+def _check_start_limits(scenario: Scenario, model: Any, start: dict[str, float]) -> None:
+    """Every configuration with limits (not periodic: its range is a wrap) starts inside them."""
+    for decl, (low, high) in zip(model.configs, model.config_bounds, strict=True):
+        value = start.get(decl.name)
+        if decl.periodic or value is None or low <= value <= high:
+            continue
+        computed = decl.name not in scenario.initial
+        raise scenario.fail(
+            "initial" if computed else f"initial.{decl.name}",
+            f"{'the computed ' if computed else ''}{exact(value)} is outside the limits {interval(low, high)}"
+            f" of `{decl.name}`",
+            "start inside them (or change the limits in the model)",
+        )
 
 
 def bind_start(scenario: Scenario, model: Any) -> tuple[dict[str, float], dict[str, float], dict[str, float]]:
@@ -532,7 +556,7 @@ def _bind_params(scenario: Scenario, model: Any) -> dict[str, float]:
             if limits is not None and not limits[0] <= value <= limits[1]:
                 raise scenario.fail(
                     key,
-                    f"{_show(value)} is outside the limits [{_show(limits[0])}, {_show(limits[1])}] of `{p.name}`",
+                    f"{exact(value)} is outside the limits {interval(*limits)} of `{p.name}`",
                     "give a value inside them (or change the limits in the model)",
                 )
             params[p.name] = value
@@ -584,7 +608,7 @@ def _bind_actions(scenario: Scenario, model: Any, t_end: float) -> Any:
         if isinstance(value, float) and not low <= value <= high:
             raise scenario.fail(
                 key,
-                f"{_show(value)} is outside the limits [{_show(low)}, {_show(high)}] of the action `{name}`",
+                f"{exact(value)} is outside the limits {interval(low, high)} of the action `{name}`",
                 "give a value inside them (or change the limits in the model)",
             )
         return value

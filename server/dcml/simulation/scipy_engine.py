@@ -65,7 +65,8 @@ def _functions(problem: Problem, segment: int):
     return fun, (None if reads_state else jac)
 
 
-def run(problem: Problem) -> RawRun:
+def run(problem: Problem, watch=None) -> RawRun:
+    """The run; `watch` (a `limits.Watch`) hears every accepted step, and stops the run when it says so."""
     from scipy import integrate
 
     solver_class = getattr(integrate, problem.method)
@@ -75,13 +76,16 @@ def run(problem: Problem) -> RawRun:
     steps = nfev = 0
     requested = None if problem.times is None else problem.times.tolist()
     k = 0  # next requested output
+    stopped = False
     for start, end, segment in problem.actions.switches(0.0, problem.t_end):
+        if stopped:
+            break
         fun, jac = _functions(problem, segment)
         options = {"rtol": problem.rtol, "atol": problem.atol}
         if problem.method in IMPLICIT and jac is not None:
             options["jac"] = jac
         t, h = start, None  # h: the step size reached, carried over output times (None: select anew)
-        while t < end:
+        while t < end and not stopped:
             if requested is not None:
                 while k < len(requested) and requested[k] <= t:
                     k += 1
@@ -93,11 +97,18 @@ def run(problem: Problem) -> RawRun:
             try:
                 solver = solver_class(fun, t, y[diff], bound, first_step=first, **options)
                 while solver.status == "running":
+                    before = (float(solver.t), y.copy()) if watch is not None else None
                     message = solver.step()
                     if solver.status == "failed":
                         y[diff] = solver.y
                         raise bad_value(problem, "scipy", float(solver.t), y, str(message))
                     steps += 1
+                    if before is not None:
+                        after = y.copy()
+                        after[diff] = solver.y
+                        if watch.step(before[0], before[1], float(solver.t), after):
+                            stopped = True
+                            break
                     if requested is None:
                         y[diff] = solver.y
                         times_out.append(float(solver.t))
@@ -123,6 +134,8 @@ def run(problem: Problem) -> RawRun:
                     state=state,
                 ) from None
             nfev += solver.nfev
+            if stopped:
+                break
             y[diff] = solver.y
             t = float(solver.t)
             h = getattr(solver, "h_abs", None) or solver.step_size

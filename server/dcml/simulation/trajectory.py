@@ -20,7 +20,8 @@ class Trajectory:
     into their range at each output) and `u` (k, m: the actions then). `tr["theta"]` is a column
     by name (a configuration, an action or "t"); `final` the last configuration. `engine` and
     `method` say what computed it ("native", "scipy" or "numpy"; "RK45", "RK4", …), `engine_note`
-    why that engine when `auto` chose; `steps` the accepted steps, `nfev` evaluations of f."""
+    why that engine when `auto` chose; `steps` the accepted steps, `nfev` evaluations of f;
+    `crossings` what left its limits (with on_limit="warn"; the one it stopped at with "stop")."""
 
     t: np.ndarray
     y: np.ndarray
@@ -35,6 +36,8 @@ class Trajectory:
     engine_note: str | None = None
     model_name: str = ""
     extra: dict[str, Any] = field(default_factory=dict, repr=False)
+    #: the values that left their limits (`dcml.simulation.limits.Crossing`), in time order
+    crossings: tuple[Any, ...] = ()
 
     def __len__(self) -> int:
         return len(self.t)
