@@ -146,6 +146,15 @@ def test_the_engines_report_the_same_crossing():
 
 
 @pytest.mark.parametrize(("engine", "method"), ENGINES, ids=ENGINE_IDS)
+def test_a_segment_whose_expression_starts_outside_stops_at_its_switch(engine, method):
+    schedule = [(1.0, {"v": "0.5", "w": 0}), (math.inf, {"v": "0.9 + 0 * t", "w": 0})]
+    with pytest.raises(LimitError) as caught:
+        run(CAR, START, schedule, 3.0, engine, method)
+    assert caught.value.crossing.time == 1.0 and caught.value.crossing.value == pytest.approx(0.9)
+    assert caught.value.trajectory.t[-1] == 1.0 and caught.value.trajectory["v"][-1] == pytest.approx(0.9)
+
+
+@pytest.mark.parametrize(("engine", "method"), ENGINES, ids=ENGINE_IDS)
 def test_an_algebraic_configuration_is_judged_as_computed(engine, method):
     with pytest.raises(LimitError) as caught:
         run(ARM, {"a": 0, "spin": 0}, {"w": 1}, 2.0, engine, method)

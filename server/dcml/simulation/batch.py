@@ -38,7 +38,8 @@ def propagate(
     recomputed), U (N, m) held, or (N, steps, m) one action per step (a single (m,) or (n,) row is
     broadcast). Returns (N, n), or (N, steps + 1, n) with `trajectory` (the start included).
     `engine`: "numpy", "native" or "auto" (native when a C compiler works). Non-finite values are
-    not errors here: a state that meets one stays NaN, for the planner to discard.
+    not errors here: a state that meets one stays NaN, for the planner to discard; nor are limits
+    (`simulate` keeps them): a planner judges its states by its own bounds.
     `progress`: a progress bar on standard error — None (auto: only when standard error is a
     terminal and the batch is long, N × steps ≥ LONG_RUN, once it has run PROGRESS_AFTER seconds),
     True (always) or False (never). The steps then run in chunks, with the same results.
@@ -209,6 +210,8 @@ def run_fixed_step(problem, watch=None) -> Any:
             return np.asarray(scalar.f(y, u), dtype=float), u
 
         t = start
+        if watch is not None and start > 0 and watch.step(start, y, start, y, segment):
+            return RawRun(np.array(times), np.array(states), steps, 4 * steps)
         stops = [x for x in requested if start < x < end] + [end]
         for stop in stops:
             while t < stop:
@@ -219,7 +222,7 @@ def run_fixed_step(problem, watch=None) -> Any:
                 before = t, y
                 y, t = new, (stop if step == stop - t else t + step)
                 steps += 1
-                if watch is not None and watch.step(before[0], before[1], t, y):
+                if watch is not None and watch.step(before[0], before[1], t, y, segment):
                     return RawRun(np.array(times), np.array(states), steps, 4 * steps)
             if stop in requested:
                 times.append(t)

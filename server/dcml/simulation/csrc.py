@@ -337,6 +337,11 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
         c.seg = piece_seg[piece];
         c.useg = useg + (long)c.seg * NU_;
         double h_abs = -1.0;
+        if (s->nwatch > 0 && piece > 0) { /* the new segment's actions, from the piece's start */
+            set_state(&c, z);
+            memcpy(y_before, c.y, sizeof y_before);
+            if (watch(s, &c, t, y_before, t, z, rec) && s->watch_stop) status = LIMIT;
+        }
         while (t < end && status == OK) {
             while (k < nreq && req[k] <= t) k++;
             double bound = (k < nreq && req[k] < end) ? req[k] : end;

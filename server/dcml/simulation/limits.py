@@ -160,39 +160,40 @@ class Watch:
     found: dict[int, tuple] = field(default_factory=dict)
     _scalar: Any = None
 
-    def observe(self, t: float, y) -> tuple[list[float], list[float]]:
-        """(every configuration as reported, the actions) at time t in raw state y."""
-        from .problem import actions_at
-
+    def observe(self, t: float, y, segment: int | None = None) -> tuple[list[float], list[float]]:
+        """(every configuration as reported, the actions) at time t in raw state y, with the
+        actions of `segment` (None: the one holding at t; a step's end at a switch is judged with
+        the segment of the step, the new segment's start on its own, as the engines do)."""
         problem = self.problem
         if self._scalar is None:
             self._scalar = problem.scalar()
-        scalar = self._scalar
+        scalar, acts = self._scalar, problem.actions
         y = [float(v) for v in y]
-        u = actions_at(problem, t, y, scalar)
+        segment = acts.segment_at(t) if segment is None else segment
+        u = acts.values(segment, t, y, problem.numeric.params, scalar.project)
         return (scalar.project(y, u) if problem.cache.projects else y), u
 
-    def step(self, t0: float, y0, t1: float, y1) -> bool:
-        """After an accepted step from (t0, raw y0) to (t1, raw y1): note what left its limits;
-        True when the run is to stop here."""
-        y, u = self.observe(t1, y1)
+    def step(self, t0: float, y0, t1: float, y1, segment: int) -> bool:
+        """After an accepted step of `segment` from (t0, raw y0) to (t1, raw y1), or at the start of
+        a segment's piece (t0 == t1): note what left its limits; True when the run is to stop here."""
+        y, u = self.observe(t1, y1, segment)
         for k, limit in enumerate(self.limits):
             if k not in self.found:
                 value = limit.value(y, u)
                 if not limit.inside(value):
-                    self.left(k, t0, y0, t1, value, y1)
+                    self.left(k, t0, y0, t1, value, y1, segment)
         return self.policy == "stop" and bool(self.found)
 
-    def left(self, k: int, t0: float, y0, t1: float, value: float, y1) -> None:
+    def left(self, k: int, t0: float, y0, t1: float, value: float, y1, segment: int) -> None:
         """`limits[k]` was found outside at t1 (value; raw state y1, None when unknown), after a
-        step from (t0, raw y0); only the first time counts."""
-        self.found.setdefault(k, (t0, [float(v) for v in y0], t1, value, y1))
+        step of `segment` from (t0, raw y0); only the first time counts."""
+        self.found.setdefault(k, (t0, [float(v) for v in y0], t1, value, y1, segment))
 
     def finish(self) -> None:
         """Locate each crossing found: `crossings` in time order, and `stopped` (the first) with "stop"."""
         located = []
-        for k, (t0, y0, t1, value, y1) in sorted(self.found.items()):
-            time, state = self.locate(self.limits[k], t0, y0, t1)
+        for k, (t0, y0, t1, value, y1, segment) in sorted(self.found.items()):
+            time, state = self.locate(self.limits[k], t0, y0, t1, segment)
             if state is None:
                 time, state = t1, y1
             located.append((time, Crossing(self.limits[k], time, value), state))
@@ -203,9 +204,10 @@ class Watch:
         else:
             self.crossings = [crossing for _, crossing, _ in located]
 
-    def locate(self, limit: Limit, t0: float, y0, t1: float):
+    def locate(self, limit: Limit, t0: float, y0, t1: float, segment: int):
         """(the time limit's value crosses out of its limits in (t0, t1], every raw configuration
-        then): the step integrated again from (t0, y0) by SciPy's RK45 with event location."""
+        then): the step (of `segment`) integrated again from (t0, y0) by SciPy's RK45 with event
+        location; (t0, y0) when t1 is t0 (a piece that starts outside)."""
         import dataclasses
 
         import numpy as np
@@ -217,7 +219,7 @@ class Watch:
         base = np.array([float(v) for v in y0])
         diff = list(problem.differential)
         local = dataclasses.replace(problem, y0=base)
-        fun, _ = _functions(local, problem.actions.segment_at(t0))
+        fun, _ = _functions(local, segment)
 
         def full(z):
             y = base.copy()
@@ -225,12 +227,12 @@ class Watch:
             return y
 
         def margin(t, z):
-            y, u = self.observe(t, full(z))
+            y, u = self.observe(t, full(z), segment)
             return limit.margin(limit.value(y, u))
 
         margin.terminal, margin.direction = True, -1  # type: ignore[attr-defined]
         if not t1 > t0:
-            return t1, base
+            return t0, base
         try:
             with np.errstate(all="ignore"):
                 solution = solve_ivp(

@@ -455,7 +455,7 @@ def run(problem, call: Call, watch: limits.Watch | None = None):
         raise bad_value(problem, "native", t_fail, y[-1] if len(y) else state, "required step size is too small")
     if watch is not None:
         for k, record in found:
-            watch.left(k, record[0], record[3:], record[1], record[2], None)
+            watch.left(k, record[0], record[3:], record[1], record[2], None, problem.actions.segment_at(record[0]))
     # a start not `started` gave no algebraic value to check, and C found it finite (else SINGULAR)
     return RawRun(t, y, counts[1], counts[2], u)
 

@@ -78,14 +78,14 @@ def run(problem: Problem, watch=None) -> RawRun:
     k = 0  # next requested output
     stopped = False
     for start, end, segment in problem.actions.switches(0.0, problem.t_end):
-        if stopped:
-            break
+        if watch is not None and start > 0 and watch.step(start, y, start, y, segment):
+            break  # the new segment's actions start outside their limits
         fun, jac = _functions(problem, segment)
         options = {"rtol": problem.rtol, "atol": problem.atol}
         if problem.method in IMPLICIT and jac is not None:
             options["jac"] = jac
         t, h = start, None  # h: the step size reached, carried over output times (None: select anew)
-        while t < end and not stopped:
+        while t < end:
             if requested is not None:
                 while k < len(requested) and requested[k] <= t:
                     k += 1
@@ -106,7 +106,7 @@ def run(problem: Problem, watch=None) -> RawRun:
                     if before is not None:
                         after = y.copy()
                         after[diff] = solver.y
-                        if watch.step(before[0], before[1], float(solver.t), after):
+                        if watch.step(before[0], before[1], float(solver.t), after, segment):
                             stopped = True
                             break
                     if requested is None:
@@ -143,6 +143,8 @@ def run(problem: Problem, watch=None) -> RawRun:
                 times_out.append(t)
                 states_out.append(y.copy())
                 k += 1
+        if stopped:
+            break
     import numpy as np
 
     return RawRun(np.array(times_out), np.array(states_out), steps, nfev)
