@@ -247,7 +247,4 @@ class Watch:
 
 def watch(problem: Any) -> Watch | None:
     """The watch for a run of `problem`, or None when it watches nothing."""
-    if problem.on_limit == "ignore":
-        return None
-    limits = watched(problem.model, problem.actions)
-    return Watch(problem, limits, problem.on_limit) if limits else None
+    return Watch(problem, problem.limits, problem.on_limit) if problem.limits else None

@@ -360,7 +360,7 @@ def bind(problem, lib: Library) -> Call:
     times = problem.times
     nreq = 0 if times is None else len(times)
     address = ctypes.addressof
-    watched = () if problem.on_limit == "ignore" else limits.watched(problem.model, acts)
+    watched = problem.limits
     n = lib.n
     watch_idx = (ctypes.c_int * max(1, len(watched)))(
         *[w.index if w.kind == "configuration" else n + w.index for w in watched]

@@ -52,6 +52,8 @@ class Problem:
     started: bool = False
     #: What a value leaving its limits does: "stop", "warn" or "ignore" (`limits`).
     on_limit: str = "stop"
+    #: The values the run watches (`limits.watched`; () with "ignore"), found once per template.
+    limits: tuple = ()
 
     def at(self, x0: Mapping[str, float] | Sequence[float]) -> Problem:
         """This problem (a `template`) starting at x0: the differential configurations by name or
@@ -59,7 +61,7 @@ class Problem:
         y0, given = _raw_start(self.model, x0, self.cache)
         return Problem(
             self.model, self.numeric, self.actions, y0, self.t_end, self.times, self.with_start, self.method,
-            self.rtol, self.atol, self.step, self.cache, given, False, self.on_limit,
+            self.rtol, self.atol, self.step, self.cache, given, False, self.on_limit, self.limits,
         )  # fmt: skip
 
     @property
@@ -77,11 +79,10 @@ class Problem:
         u0 = acts.values(acts.segment_at(0.0), 0.0, y, self.numeric.params, scalar.project)
         projected = scalar.project(y, u0) if self.cache.projects else y
         check_start(self, projected)
-        if self.on_limit != "ignore":
-            for limit in limits.watched(self.model, acts):
-                value = limit.value(projected, u0)
-                if not limit.inside(value):
-                    raise limits.refuse_start(limit, value, acts)
+        for limit in self.limits:
+            value = limit.value(projected, u0)
+            if not limit.inside(value):
+                raise limits.refuse_start(limit, value, acts)
         import numpy as np
 
         return replace(self, y0=np.array(projected, dtype=float), started=True)
@@ -141,6 +142,7 @@ def template(
     `simulate` keeps for calls that change only the start."""
     on_limit = limits.check_policy(on_limit)
     numeric, acts = _bind(model, params, actions)
+    watched = () if on_limit == "ignore" else limits.watched(model, acts)
     if on_limit != "ignore":
         limits.check_constants(model, acts)
     cache = of(model)
@@ -164,7 +166,7 @@ def template(
     acts.switches(0.0, t_end)  # a schedule ending before t_end is an input error, found here
     return Problem(
         model, numeric, acts, None, t_end, times, with_start, method, float(rtol), float(atol), step, cache, {},
-        False, on_limit,
+        False, on_limit, watched,
     )  # fmt: skip
 
 
