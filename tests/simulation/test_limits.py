@@ -294,3 +294,15 @@ def test_the_editors_simulate_shows_the_run_up_to_the_crossing_and_why(tmp_path,
     assert "stopped: the action `v` leaves its limits [-0.8, 0.8] at t = 0.411517 s" in text
     csv = next((tmp_path / "out").glob("*.csv"))
     assert Trajectory.from_csv(csv, model(CAR)).t[-1] == pytest.approx(math.asin(0.4), abs=1e-6)
+
+
+@pytest.mark.parametrize("engine", ["native", "scipy"])
+def test_the_crossing_is_located_from_the_step_that_left_between_two_outputs(engine):
+    """Sparse outputs (every 2 s) hold many solver steps: the crossing is located from the start of
+    the step that left, not from the last output."""
+    with pytest.raises(LimitError) as caught:
+        run(CAR, START, {"v": 0.5, "w": "0.3 * cos(t) + 0.2"}, 10.0, engine, "RK45", outputs=2.0)
+    with pytest.raises(LimitError) as dense:
+        run(CAR, START, {"v": 0.5, "w": "0.3 * cos(t) + 0.2"}, 10.0, "scipy", "RK45", outputs=None)
+    assert caught.value.crossing.time == pytest.approx(dense.value.crossing.time, abs=1e-7)
+    assert caught.value.trajectory["phi"][-1] == pytest.approx(0.6, abs=1e-7)

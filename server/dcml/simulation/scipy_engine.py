@@ -97,7 +97,10 @@ def run(problem: Problem, watch=None) -> RawRun:
             try:
                 solver = solver_class(fun, t, y[diff], bound, first_step=first, **options)
                 while solver.status == "running":
-                    before = (float(solver.t), y.copy()) if watch is not None else None
+                    before = None
+                    if watch is not None:  # y holds the start of this solver's run: the step's start is solver.y
+                        before = (float(solver.t), y.copy())
+                        before[1][diff] = solver.y
                     message = solver.step()
                     if solver.status == "failed":
                         y[diff] = solver.y
