@@ -223,6 +223,14 @@ def test_no_angle_hint_on_a_periodic_name_nor_in_a_model_without_values() -> Non
     assert analyze(text).diagnostics == ()
 
 
+def test_a_half_open_limit_on_a_configuration_suggests_periodic_only_for_a_full_turn() -> None:
+    text = "BEGIN M\nACTION : u;\nCONFIG : phi in [-0.6, 0.6);\nd(phi) = u;\nEND;\n"
+    (d,) = analyze(text).diagnostics
+    assert d.code == "DCML708" and d.message.endswith(
+        "close the limits of `phi` with `]`, or, for an angle that wraps by a full turn, mark `phi periodic`"
+    )
+
+
 def test_no_angle_hint_on_a_configuration_with_limits() -> None:
     """`phi in [-0.6, 0.6]` read through tan is a bounded steering angle: marking it periodic would
     wrap full left steering into nearly full right."""

@@ -240,7 +240,8 @@ class _Checker:
         elif bounds.upper_open and not decl.periodic:
             span = bounds.span
             close = Span(span.end_line, span.end_column - 1, span.end_offset - 1, *span[3:])
-            periodic = f", or mark `{decl.name} periodic`" if decl.kind is Kind.CONFIG else ""
+            periodic = f", or, for an angle that wraps by a full turn, mark `{decl.name} periodic`"
+            periodic = periodic if decl.kind is Kind.CONFIG else ""
             self.report(
                 "DCML708",
                 f"`[lower, upper)` leaves the upper limit out, which only the range of a periodic configuration "
