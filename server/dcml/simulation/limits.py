@@ -156,7 +156,7 @@ class Watch:
     #: with "stop": the crossing the run stopped at, and every configuration (raw) there
     stopped: Crossing | None = None
     stop_state: Any = None
-    #: k -> (t0, y0, t1, value, y1): limits[k] found outside at t1 after a step from (t0, y0)
+    #: k -> (t0, y0, t1, value, y1, segment): limits[k] found outside at t1 after a step from (t0, y0)
     found: dict[int, tuple] = field(default_factory=dict)
     _scalar: Any = None
 
