@@ -211,8 +211,11 @@ class Watch:
         import dataclasses
 
         import numpy as np
-        from scipy.integrate import solve_ivp
 
+        try:
+            from scipy.integrate import solve_ivp
+        except ImportError:  # the native engine runs without SciPy: the step's end is the answer
+            return t1, None
         from .scipy_engine import _functions, _NonFinite
 
         problem = self.problem
