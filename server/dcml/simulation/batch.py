@@ -38,7 +38,8 @@ def propagate(
     recomputed), U (N, m) held, or (N, steps, m) one action per step (a single (m,) or (n,) row is
     broadcast). Returns (N, n), or (N, steps + 1, n) with `trajectory` (the start included).
     `engine`: "numpy", "native" or "auto" (native when a C compiler works). Non-finite values are
-    not errors here: a state that meets one stays NaN, for the planner to discard.
+    not errors here: a state that meets one stays NaN, for the planner to discard; nor are limits
+    (`simulate` keeps them): a planner judges its states by its own bounds.
     `progress`: a progress bar on standard error — None (auto: only when standard error is a
     terminal and the batch is long, N × steps ≥ LONG_RUN, once it has run PROGRESS_AFTER seconds),
     True (always) or False (never). The steps then run in chunks, with the same results.
@@ -186,10 +187,11 @@ def _numpy_steps(numeric, X, U, first: int, last: int, per_step: bool, dt: float
     return X
 
 
-def run_fixed_step(problem) -> Any:
+def run_fixed_step(problem, watch=None) -> Any:
     """`simulate` with method RK4 without the native engine: the same fixed steps on one state as
     the native engine's (the actions evaluated at each stage's time and state, in the piece's
-    segment), outputs and switches landed on exactly."""
+    segment), outputs and switches landed on exactly; `watch` (a `limits.Watch`) hears every step
+    and stops the run when it says so."""
     import numpy as np
 
     from .diagnose import bad_value
@@ -208,6 +210,8 @@ def run_fixed_step(problem) -> Any:
             return np.asarray(scalar.f(y, u), dtype=float), u
 
         t = start
+        if watch is not None and start > 0 and watch.step(start, y, start, y, segment):
+            return RawRun(np.array(times), np.array(states), steps, 4 * steps)
         stops = [x for x in requested if start < x < end] + [end]
         for stop in stops:
             while t < stop:
@@ -215,8 +219,11 @@ def run_fixed_step(problem) -> Any:
                 new, u = rk4_step(rate, t, y, step)
                 if not np.all(np.isfinite(new)):
                     raise bad_value(problem, "numpy", t, y, "nonfinite", u=u)
+                before = t, y
                 y, t = new, (stop if step == stop - t else t + step)
                 steps += 1
+                if watch is not None and watch.step(before[0], before[1], t, y, segment):
+                    return RawRun(np.array(times), np.array(states), steps, 4 * steps)
             if stop in requested:
                 times.append(t)
                 states.append(y.copy())

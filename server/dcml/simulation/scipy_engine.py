@@ -65,7 +65,8 @@ def _functions(problem: Problem, segment: int):
     return fun, (None if reads_state else jac)
 
 
-def run(problem: Problem) -> RawRun:
+def run(problem: Problem, watch=None) -> RawRun:
+    """The run; `watch` (a `limits.Watch`) hears every accepted step, and stops the run when it says so."""
     from scipy import integrate
 
     solver_class = getattr(integrate, problem.method)
@@ -75,7 +76,10 @@ def run(problem: Problem) -> RawRun:
     steps = nfev = 0
     requested = None if problem.times is None else problem.times.tolist()
     k = 0  # next requested output
+    stopped = False
     for start, end, segment in problem.actions.switches(0.0, problem.t_end):
+        if watch is not None and start > 0 and watch.step(start, y, start, y, segment):
+            break  # the new segment's actions start outside their limits
         fun, jac = _functions(problem, segment)
         options = {"rtol": problem.rtol, "atol": problem.atol}
         if problem.method in IMPLICIT and jac is not None:
@@ -93,11 +97,21 @@ def run(problem: Problem) -> RawRun:
             try:
                 solver = solver_class(fun, t, y[diff], bound, first_step=first, **options)
                 while solver.status == "running":
+                    before = None
+                    if watch is not None:  # y holds the start of this solver's run: the step's start is solver.y
+                        before = (float(solver.t), y.copy())
+                        before[1][diff] = solver.y
                     message = solver.step()
                     if solver.status == "failed":
                         y[diff] = solver.y
                         raise bad_value(problem, "scipy", float(solver.t), y, str(message))
                     steps += 1
+                    if before is not None:
+                        after = y.copy()
+                        after[diff] = solver.y
+                        if watch.step(before[0], before[1], float(solver.t), after, segment):
+                            stopped = True
+                            break
                     if requested is None:
                         y[diff] = solver.y
                         times_out.append(float(solver.t))
@@ -123,6 +137,8 @@ def run(problem: Problem) -> RawRun:
                     state=state,
                 ) from None
             nfev += solver.nfev
+            if stopped:
+                break
             y[diff] = solver.y
             t = float(solver.t)
             h = getattr(solver, "h_abs", None) or solver.step_size
@@ -130,6 +146,8 @@ def run(problem: Problem) -> RawRun:
                 times_out.append(t)
                 states_out.append(y.copy())
                 k += 1
+        if stopped:
+            break
     import numpy as np
 
     return RawRun(np.array(times_out), np.array(states_out), steps, nfev)
