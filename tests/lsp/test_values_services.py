@@ -321,3 +321,12 @@ def test_hover_on_the_contextual_keywords():
     name = hover.hover(document, text.index("in in"))
     assert name is not None and name.markdown.startswith("**action** `in`")
     assert hover.hover(document, text.index("in;")).markdown.startswith("**action** `in`")
+
+
+def test_model_hover_counts_each_severity_as_the_diagnostics_show_it():
+    """An info (DCML707) is counted as an info, not as "1 warning"; an unused action is a warning."""
+    text = "BEGIN Turn\nACTION : v in [-1, 1], w, spare;\nCONFIG : x, theta;\nd(x) = v * cos(theta);\nd(theta) = w;\nEND;\n"
+    severities = sorted(d.severity.value for d in analyze(text).models[0].diagnostics)
+    assert severities == ["info", "warning"]
+    model = hover_of("Turn", text)
+    assert "1 warning, 1 info" in model and "2 warnings" not in model and "error" not in model

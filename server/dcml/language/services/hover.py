@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+from ..codes import Severity
 from ..builtins import CONSTANTS, FUNCTIONS, MODEL_KEYWORDS, Function, Kind
 from ..document import Document
 from ..facts import PENDING
@@ -235,12 +237,18 @@ def model_markdown(model: Model, analysis: ControlFacts | Any = None) -> str:
     algebraic = len(model.algebraic_configs)
     rows.append(f"- equations: {len(model.equations)} ({differential} differential, {algebraic} algebraic)")
     parts.append("\n".join(rows))
-    errors = sum(1 for d in model.diagnostics if d.is_error)
-    warnings = len(model.diagnostics) - errors
-    if errors or warnings:
-        parts.append(f"{errors} error{'s' if errors != 1 else ''}, {warnings} warning{'s' if warnings != 1 else ''}")
+    if model.diagnostics:
+        parts.append(severity_counts(model.diagnostics))
     parts += control_markdown(analysis)
     return "\n\n".join(parts)
+
+
+def severity_counts(diagnostics) -> str:
+    """ "1 error, 2 warnings, 1 info": counted by severity, as the diagnostics are shown (an info is
+    not a warning); a severity with none is left out."""
+    counts = Counter(d.severity for d in diagnostics)
+    names = ((Severity.ERROR, "error"), (Severity.WARNING, "warning"), (Severity.INFO, "info"))
+    return ", ".join(f"{counts[s]} {name}{'s' if counts[s] != 1 else ''}" for s, name in names if counts[s])
 
 
 def control_markdown(analysis: ControlFacts | Any) -> list[str]:
