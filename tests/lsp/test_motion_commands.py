@@ -312,6 +312,67 @@ async def test_simulate_lens_on_a_model_a_scenario_names_and_plan_lens_with_a_pl
     assert _motion(await _lenses(client, other)) == []  # no scenario names Unicycle
 
 
+def _warnings(client: LanguageClient) -> list[str]:
+    return [m.message for m in client.log_messages if m.type == types.MessageType.Warning]
+
+
+async def test_an_unreadable_scenario_is_skipped_alone_and_named_in_the_log(client, motion_workspace):
+    """Each bad file is skipped on its own: before, one of them removed every lens of the document."""
+    models, scenarios = motion_workspace / "models", motion_workspace / "scenarios"
+    bad = {
+        scenarios / "deep.toml": ('[model]\nname = "DifferentialDrive"\nx = ' + "[" * 3000 + "]" * 3000).encode(),
+        models / "nul.toml": b'[model]\nfile = "diff\\u0000.dcml"\n',
+        models / "latin.toml": b'[model]\nname = "Diff\xe9rentialDrive"\n',
+        models / os.fsdecode(b"bad\xff.toml"): b"[model]\n",  # a name that is not UTF-8
+    }
+    uri = open_file(client, models / "diff.dcml")
+    before = await _lenses(client, uri)
+    logged = len(client.log_messages)
+    try:
+        for path, data in bad.items():
+            path.write_bytes(data)
+        after = await _lenses(client, uri)
+    finally:
+        for path in bad:
+            path.unlink()
+    assert [lens.command.title for lens in after] == [lens.command.title for lens in before]
+    assert _motion(after) == [
+        (
+            "Simulate",
+            "dcml.simulate",
+            {"uri": uri, "model": "DifferentialDrive", "scenario": str(models / "circle.toml")},
+        )
+    ]
+    said = "\n".join(m.message for m in client.log_messages[logged:] if m.type == types.MessageType.Warning)
+    assert "deep.toml is skipped: it is nested too deeply" in said
+    assert "nul.toml is skipped: it names a `[model] file` with a NUL" in said
+    assert "latin.toml is skipped: it is not UTF-8 text" in said
+    assert "bad\\xff.toml is skipped: it has a name that is not UTF-8" in said
+    assert errors(client) == []
+
+
+async def test_the_simulate_lens_and_a_simulate_without_scenario_skip_a_plan_only_scenario(client, motion_workspace):
+    """A plan-only scenario sorts first (`a-plan.toml`) but has no [simulation] t_end: Simulate takes
+    the next one; Plan takes it. A model with only a plan scenario is told so, without a run."""
+    models = motion_workspace / "models"
+    plan_only = models / "a-plan.toml"
+    plan_only.write_text('[model]\nname = "DifferentialDrive"\n\n[plan]\n', "utf-8")
+    uni_plan = models / "uni-plan.toml"
+    uni_plan.write_text('[model]\nname = "Unicycle"\n\n[plan]\n', "utf-8")
+    try:
+        uri = open_file(client, models / "diff.dcml")
+        found = {title: arguments["scenario"] for title, _, arguments in _motion(await _lenses(client, uri))}
+        assert found == {"Simulate": str(models / "circle.toml"), "Plan": str(plan_only)}
+        other = open_file(client, models / "uni.dcml")
+        assert [title for title, _, _ in _motion(await _lenses(client, other))] == ["Plan"]
+        with pytest.raises(JsonRpcException, match=r"no scenario for `Unicycle` can be simulated \(uni-plan.toml") as e:
+            await run(client, "dcml.simulate", {"uri": other, "model": "Unicycle"})
+        assert e.value.code == contract.REQUEST_FAILED and e.value.data == {"kind": "scenario"}
+    finally:
+        plan_only.unlink()
+        uni_plan.unlink()
+
+
 # -- files changed on disk --------------------------------------------------------------------------
 async def test_a_file_changed_on_disk_gets_new_diagnostics_and_no_error_is_logged(push_client, motion_workspace):
     client = push_client

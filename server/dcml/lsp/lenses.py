@@ -29,17 +29,34 @@ def verdict_lens(ls: DcmlServer, model: Model, at: types.Range) -> types.CodeLen
     return types.CodeLens(range=at, command=types.Command(title=title, command=""))
 
 
+#: Unreadable scenario files already reported (each modification once), a bounded memory.
+_reported: dict[scenario_files.Broken, None] = {}
+
+
+def report_problems(ls: DcmlServer, problems: list[scenario_files.Broken]) -> None:
+    """Say each unreadable scenario file once (per modification) in the log: its lenses are missing."""
+    for problem in problems:
+        if problem not in _reported:
+            _reported[problem] = None
+            ls.log(f"dcml-lsp: {problem.message}", types.MessageType.Warning)
+    while len(_reported) > 256:
+        del _reported[next(iter(_reported))]
+
+
 def motion_lenses(ls: DcmlServer, uri: str, models: list[Model], lines) -> list[types.CodeLens]:
-    """ "Simulate" on each model a scenario names, "Plan" on each whose scenario has a [plan] table."""
+    """ "Simulate" on each model a scenario that can be simulated names (a [simulation] table with
+    t_end), "Plan" on each whose scenario has a [plan] table; each with the first such scenario."""
     path = to_fs_path(uri) if uri.startswith("file:") else None
     if not path:
         return []
-    found = scenario_files.scenarios(Path(path), [m.name for m in models], workspace.folders(ls))
+    problems: list[scenario_files.Broken] = []
+    found = scenario_files.scenarios(Path(path), [m.name for m in models], workspace.folders(ls), problems)
+    report_problems(ls, problems)
     lenses = []
     for model in models:
         at = lines.span_range(model.absolute(model.syntax.begin_span))
-        for command, wanted in (("dcml.simulate", False), ("dcml.plan", True)):
-            scenario = next((f for f in found[model.name] if f.plan or not wanted), None)
+        for command in ("dcml.simulate", "dcml.plan"):
+            scenario = scenario_files.best(found[model.name], plan=command == "dcml.plan")
             if scenario is not None:
                 args = [{"uri": uri, "model": model.name, "scenario": str(scenario.path)}]
                 lens = types.Command(title=COMMANDS[command], command=command, arguments=args)

@@ -60,7 +60,8 @@ def document_text(ls: DcmlServer, uri: str) -> tuple[str, str]:
 
 
 def scenario_of(ls: DcmlServer, value: dict[str, Any], path: str, plan: bool) -> str:
-    """The scenario file to run: the one given (relative to the document), else the model's first."""
+    """The scenario file to run: the one given (relative to the document), else the model's first
+    that can do it (see `scenario_files.best`)."""
     given = value.get("scenario")
     if given is not None:
         try:
@@ -71,16 +72,25 @@ def scenario_of(ls: DcmlServer, value: dict[str, Any], path: str, plan: bool) ->
         if not scenario.is_file():
             raise failed("scenario", f"no such scenario file: {scenario}")
         return str(scenario.resolve())
-    found = scenario_files.scenarios(Path(path), [value["model"]], workspace.folders(ls))[value["model"]]
-    found = [f for f in found if f.plan or not plan]
-    if not found:
+    problems: list[scenario_files.Broken] = []
+    model = value["model"]
+    found = scenario_files.scenarios(Path(path), [model], workspace.folders(ls), problems)[model]
+    chosen = scenario_files.best(found, plan)
+    if chosen is not None:
+        return str(chosen.path)
+    skipped = "".join(f"; {p.message}" for p in problems)
+    if found and not plan:  # only plan scenarios: say so, rather than run one and fail on `t_end`
+        names = ", ".join(f.path.name for f in found)
         raise failed(
             "scenario",
-            f"no scenario names the model `{value['model']}`: write a .toml beside the file or under "
-            "scenarios/ with [model] name = "
-            f'"{value["model"]}" (docs/scenarios.md), or give `scenario`',
+            f"no scenario for `{model}` can be simulated ({names}: no [simulation] t_end): add a [simulation] "
+            f"table with t_end (docs/scenarios.md), or give `scenario`{skipped}",
         )
-    return str(found[0].path)
+    raise failed(
+        "scenario",
+        f"no scenario names the model `{model}`: write a .toml beside the file or under scenarios/ with "
+        f'[model] name = "{model}" (docs/scenarios.md), or give `scenario`{skipped}',
+    )
 
 
 class Child:
