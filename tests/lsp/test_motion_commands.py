@@ -198,6 +198,7 @@ async def test_simulate_finds_the_scenario_writes_csv_and_svg_and_shows_the_plot
     assert "final configuration" in result["summary"]
     assert result["details"]["t_end"] == 16
     assert (out / "DifferentialDrive.simulation.csv").read_text("utf-8").startswith("t,")
+    await _until(lambda: len(client.shown_documents) > shown)  # shown after the answer
     assert [d.uri for d in client.shown_documents[shown:]] == [(out / "DifferentialDrive.simulation.svg").as_uri()]
 
 
@@ -312,10 +313,6 @@ async def test_simulate_lens_on_a_model_a_scenario_names_and_plan_lens_with_a_pl
     assert _motion(await _lenses(client, other)) == []  # no scenario names Unicycle
 
 
-def _warnings(client: LanguageClient) -> list[str]:
-    return [m.message for m in client.log_messages if m.type == types.MessageType.Warning]
-
-
 async def test_an_unreadable_scenario_is_skipped_alone_and_named_in_the_log(client, motion_workspace):
     """Each bad file is skipped on its own: before, one of them removed every lens of the document."""
     models, scenarios = motion_workspace / "models", motion_workspace / "scenarios"
@@ -348,7 +345,7 @@ async def test_an_unreadable_scenario_is_skipped_alone_and_named_in_the_log(clie
     assert "nul.toml is skipped: it names a `[model] file` with a NUL" in said
     assert "latin.toml is skipped: it is not UTF-8 text" in said
     assert "bad\\xff.toml is skipped: it has a name that is not UTF-8" in said
-    assert errors(client) == []
+    assert [m for m in client.log_messages[logged:] if m.type == types.MessageType.Error] == []
 
 
 async def test_the_simulate_lens_and_a_simulate_without_scenario_skip_a_plan_only_scenario(client, motion_workspace):

@@ -201,3 +201,12 @@ def test_settings_parse_leniently():
     assert (s.debounce_ms, s.targets, s.output_directory) == (25, ("c",), "gen")
     assert Settings.from_json("nonsense") == Settings()
     assert Settings.from_json({"dcml": {"codeLens": False}}).code_lens is False
+
+
+def test_the_motion_processes_setting_is_a_small_positive_number():
+    from dcml.lsp.settings import MAX_MOTION_PROCESSES, Settings
+
+    assert 1 <= Settings().motion_processes <= 2
+    assert Settings.from_json({"motion": {"maxProcesses": 3}}).motion_processes == 3
+    for wrong in (0, -1, MAX_MOTION_PROCESSES + 1, 1.5, True, "2", None):
+        assert Settings.from_json({"motion": {"maxProcesses": wrong}}).motion_processes == Settings().motion_processes

@@ -325,7 +325,8 @@ def test_hover_on_the_contextual_keywords():
 
 def test_model_hover_counts_each_severity_as_the_diagnostics_show_it():
     """An info (DCML707) is counted as an info, not as "1 warning"; an unused action is a warning."""
-    text = "BEGIN Turn\nACTION : v in [-1, 1], w, spare;\nCONFIG : x, theta;\nd(x) = v * cos(theta);\nd(theta) = w;\nEND;\n"
+    text = "BEGIN Turn\nACTION : v in [-1, 1], w, spare;\nCONFIG : x, theta;\n"
+    text += "d(x) = v * cos(theta);\nd(theta) = w;\nEND;\n"
     severities = sorted(d.severity.value for d in analyze(text).models[0].diagnostics)
     assert severities == ["info", "warning"]
     model = hover_of("Turn", text)

@@ -2,17 +2,22 @@
 `motion_contract`, described in docs/commands.md).
 
 Each run is a child process (`dcml.cli.motion_job`), so SymPy, SciPy and OMPL never hold the server's
-interpreter lock: hover and typing are answered meanwhile. The handler checks the arguments and the
-output folder on the event loop (`dcml.generate`'s rules: inside a workspace folder only), shows
-work-done progress (cancellable), and stops the child when the request is cancelled
-($/cancelRequest, the progress's cancel, shutdown): a plan is asked to stop and answers with its
-best path so far, the others are ended and answer RequestCancelled. The written plot is then shown
-with `window/showDocument` when the client can (and `showDocument` is not turned off)."""
+interpreter lock: hover and typing are answered meanwhile. At most `motion.maxProcesses` children
+run at once; the other requests wait their turn in `motion_queue` (progress "queued"), where a newer
+request for the same model and scenario supersedes a waiting one and a cancelled one leaves.
+
+The handler checks the arguments and the output folder on the event loop (`dcml.generate`'s rules:
+inside a workspace folder only), shows work-done progress (cancellable), and stops the child when
+the request is cancelled ($/cancelRequest, the progress's cancel, shutdown): a plan is asked to
+stop and answers with its best path so far, the others are ended and answer RequestCancelled. The
+written plot is then shown with `window/showDocument` when the client can, after the answer and
+without waiting for the client's (a client may answer null, an error, or never)."""
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import json
 import logging
 import sys
@@ -26,6 +31,7 @@ from pygls.uris import from_fs_path, to_fs_path
 from .. import motion_contract as contract
 from . import scenario_files, workspace
 from .commands import Progress, check_names, local_folder, output_directory
+from .motion_queue import MotionQueue, Superseded
 from .server import DcmlServer, RequestFailed
 
 log = logging.getLogger("dcml.lsp")
@@ -33,6 +39,8 @@ log = logging.getLogger("dcml.lsp")
 CHILD = [sys.executable, "-m", "dcml.cli.motion_job"]
 #: Seconds a stopped plan has to answer with its best path before it is ended.
 STOP_GRACE = 10.0
+#: Seconds the client has to answer `window/showDocument` (the command has its answer already).
+SHOW_TIMEOUT = 30.0
 #: The longest line the child may write (a plot's SVG inside the result).
 MAX_LINE = 64 << 20
 
@@ -93,22 +101,32 @@ def scenario_of(ls: DcmlServer, value: dict[str, Any], path: str, plan: bool) ->
     )
 
 
+async def spawn() -> asyncio.subprocess.Process:
+    """Start one `motion_job` child (its job is then written to its stdin)."""
+    return await asyncio.create_subprocess_exec(
+        *CHILD,
+        stdin=asyncio.subprocess.PIPE,
+        stdout=asyncio.subprocess.PIPE,
+        stderr=asyncio.subprocess.DEVNULL,
+        limit=MAX_LINE,
+    )
+
+
 class Child:
-    """One run of `motion_job`: progress lines to `report`, `stop()` to end it early."""
+    """One run of `motion_job`: progress lines to `report`, `stop()` to end it early (or, while
+    it waits in the queue, to withdraw it)."""
 
     def __init__(self, kind: str) -> None:
         self.kind = kind
         self.process: asyncio.subprocess.Process | None = None
         self.stopped = False
+        #: The queue's future while the request waits for its turn.
+        self.waiting: asyncio.Future[None] | None = None
 
     async def run(self, job: dict[str, Any], report) -> dict[str, Any]:
-        self.process = await asyncio.create_subprocess_exec(
-            *CHILD,
-            stdin=asyncio.subprocess.PIPE,
-            stdout=asyncio.subprocess.PIPE,
-            stderr=asyncio.subprocess.DEVNULL,
-            limit=MAX_LINE,
-        )
+        if self.stopped:  # cancelled just as its turn came
+            raise RequestCancelled(f"dcml.{self.kind} was cancelled")
+        self.process = await spawn()
         assert self.process.stdin is not None and self.process.stdout is not None
         self.process.stdin.write((json.dumps(job) + "\n").encode("utf-8"))
         if self.stopped:  # cancelled while starting
@@ -141,8 +159,11 @@ class Child:
         return answer["result"]
 
     def stop(self) -> None:
-        """A plan is asked to stop (it answers with its best path); the others are ended."""
+        """A plan is asked to stop (it answers with its best path); the others are ended; a request
+        still in the queue leaves it."""
         self.stopped = True
+        if self.waiting is not None and not self.waiting.done():
+            self.waiting.set_exception(RequestCancelled(f"dcml.{self.kind} was cancelled while queued"))
         process = self.process
         if process is None or process.returncode is not None:
             return
@@ -159,9 +180,17 @@ class Child:
                 self.process.kill()
 
 
-async def run_command(ls: DcmlServer, command: str, value: dict[str, Any], child: Child, msg_id: Any) -> dict[str, Any]:
+async def run_command(
+    ls: DcmlServer, queue: MotionQueue, command: str, value: dict[str, Any], child: Child, msg_id: Any
+) -> dict[str, Any]:
     try:
-        return await _run(ls, command, value, child)
+        return await _run(ls, queue, command, value, child)
+    except Superseded:
+        raise RequestCancelled(
+            f"{command} was cancelled: superseded by a newer request for `{value['model']}` with the same "
+            "scenario (a waiting request is replaced by the newest one)",
+            data={"kind": "superseded"},
+        ) from None
     except JsonRpcException:
         raise
     except Exception:
@@ -171,7 +200,7 @@ async def run_command(ls: DcmlServer, command: str, value: dict[str, Any], child
         ls.protocol.stoppable.pop(msg_id, None)
 
 
-async def _run(ls: DcmlServer, command: str, value: dict[str, Any], child: Child) -> dict[str, Any]:
+async def _run(ls: DcmlServer, queue: MotionQueue, command: str, value: dict[str, Any], child: Child) -> dict[str, Any]:
     kind = contract.KINDS[command]
     path, text = document_text(ls, value["uri"])
     scenario = scenario_of(ls, value, path, plan=kind == "plan") if kind != "analyze" else None
@@ -188,17 +217,53 @@ async def _run(ls: DcmlServer, command: str, value: dict[str, Any], child: Child
         "outDir": str(out_dir),
     }
     title = f"{contract.COMMANDS[command]} {value['model']}"
+    key = (command, value["uri"], value["model"], scenario, str(out_dir))
+
+    def waiting(future: asyncio.Future[None]) -> None:
+        child.waiting = future
+
     async with Progress(ls, title, on_cancel=child.stop) as progress:
-        result = await child.run(job, progress.report)
+        queued = functools.partial(_queued, progress)
+        async with queue.turn(key, queued, waiting):
+            child.waiting = None
+            result = await child.run(job, progress.report)
     plot = result["files"].get("plot")
     if plot and ls.capability("window.show_document.support", False):
-        uri = from_fs_path(plot) or Path(plot).as_uri()
-        with contextlib.suppress(Exception):  # showing is a courtesy: the answer stands
-            await ls.window_show_document_async(types.ShowDocumentParams(uri=uri, external=False, take_focus=False))
+        show_later(ls, from_fs_path(plot) or Path(plot).as_uri())
     return result
 
 
-def _handler(command: str):
+#: The showDocument requests under way (a task is kept until it ends).
+_showing: set[asyncio.Task[None]] = set()
+
+
+def show_later(ls: DcmlServer, uri: str) -> None:
+    """Ask the client to show the plot, without the command waiting for it: the command's answer
+    goes out at once, whatever the client answers (null, an error, or nothing at all)."""
+    task = asyncio.ensure_future(_show(ls, uri))
+    _showing.add(task)
+    task.add_done_callback(_showing.discard)
+
+
+async def _show(ls: DcmlServer, uri: str) -> None:
+    await asyncio.sleep(0)  # after the command's answer, which is sent when its handler returns
+    params = types.ShowDocumentParams(uri=uri, external=False, take_focus=False)
+    try:
+        answer = await asyncio.wait_for(ls.window_show_document_async(params), SHOW_TIMEOUT)
+    except TimeoutError:
+        log.info("window/showDocument for %s: no answer within %g s", uri, SHOW_TIMEOUT)
+    except Exception as e:  # showing is a courtesy: an error is the client's to say
+        log.info("window/showDocument for %s failed: %s", uri, e)
+    else:
+        if answer is None or not getattr(answer, "success", False):
+            log.info("window/showDocument for %s: not shown (%r)", uri, answer)
+
+
+def _queued(progress: Progress, ahead: int) -> None:
+    progress.report(f"queued ({ahead} ahead)", 0)
+
+
+def _handler(command: str, queue: MotionQueue):
     def handler(ls: DcmlServer, *args: Any):
         # a generator: this part runs at once, while the request being handled is this one
         try:
@@ -210,12 +275,13 @@ def _handler(command: str):
         ls.protocol.stoppable[msg_id] = child.stop
         if request is not None:  # shutdown cancels it
             request.add_done_callback(lambda done: child.stop() if done.cancelled() else None)
-        return (yield run_command, (ls, command, value, child, msg_id), None)
+        return (yield run_command, (ls, queue, command, value, child, msg_id), None)
 
     handler.__name__ = command.replace(".", "_")
     return handler
 
 
 def register(server: DcmlServer) -> None:
+    queue = MotionQueue(lambda: server.settings.motion_processes)
     for command in contract.COMMANDS:
-        server.command(command)(_handler(command))
+        server.command(command)(_handler(command, queue))

@@ -82,6 +82,13 @@ class _Malformed:
         self.id, self.method, self.reason = msg_id, method, reason
 
 
+class _BadAnswer:
+    """A response to the server's own request whose result did not match the request's type."""
+
+    def __init__(self, msg_id: Any, reason: str) -> None:
+        self.id, self.reason = msg_id, reason
+
+
 class DcmlProtocol(LanguageServerProtocol):
     """pygls' protocol, with the session's lifecycle rules (see `lifecycle`), malformed requests
     answered (pygls drops them, leaving the client waiting) and the text document store replaced
@@ -100,12 +107,23 @@ class DcmlProtocol(LanguageServerProtocol):
         try:
             return super().structure_message(data)
         except JsonRpcException as exc:
+            cause = exc.__cause__ or exc
+            reason = str(cause).splitlines()[0] if str(cause) else type(cause).__name__
             if isinstance(data, dict) and "id" in data and isinstance(data.get("method"), str):
-                cause = exc.__cause__ or exc
-                return _Malformed(data["id"], data["method"], str(cause).splitlines()[0] if str(cause) else "")
+                return _Malformed(data["id"], data["method"], reason)
+            if isinstance(data, dict) and "id" in data and "method" not in data:
+                return _BadAnswer(data["id"], reason)
             raise
 
     def handle_message(self, message):
+        if isinstance(message, _BadAnswer):
+            # an answer to one of our requests that does not fit its type (e.g. `null` for
+            # window/showDocument): the request fails, instead of waiting for ever
+            future = self._request_futures.pop(message.id, None)
+            log.info("the client's answer to request %s does not fit its type: %s", message.id, message.reason)
+            if future is not None and not future.done():
+                future.set_exception(JsonRpcException(f"the client's answer does not fit its type: {message.reason}"))
+            return
         verdict = self.lifecycle.refusal(message, malformed=isinstance(message, _Malformed))
         if verdict is False:
             return

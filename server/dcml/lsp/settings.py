@@ -3,10 +3,20 @@ falls back to its default instead of failing."""
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
 from ..codegen.targets import TARGETS
+
+#: The most motion children (`motion.maxProcesses`) a client may ask for.
+MAX_MOTION_PROCESSES = 16
+
+
+def default_motion_processes() -> int:
+    """One motion child on a machine of one or two cores (the server, the editor and the analysis
+    child need the other), two on a larger one."""
+    return 1 if (os.cpu_count() or 1) <= 2 else 2
 
 
 @dataclass(frozen=True)
@@ -23,6 +33,8 @@ class Settings:
     output_directory: str = "generated"
     #: Limit of .dcml files scanned for workspace symbols.
     max_workspace_files: int = 2000
+    #: Motion jobs (`dcml.simulate`, `dcml.plan`, `dcml.analyze`) running at once; the others queue.
+    motion_processes: int = default_motion_processes()
 
     @classmethod
     def from_json(cls, value: Any, base: Settings | None = None) -> Settings:
@@ -53,6 +65,10 @@ class Settings:
         limit = value.get("maxWorkspaceFiles")
         if isinstance(limit, int) and not isinstance(limit, bool) and limit >= 0:
             changes["max_workspace_files"] = limit
+        motion = value.get("motion")
+        processes = motion.get("maxProcesses") if isinstance(motion, dict) else None
+        if isinstance(processes, int) and not isinstance(processes, bool) and 1 <= processes <= MAX_MOTION_PROCESSES:
+            changes["motion_processes"] = processes
         return replace(base, **changes)
 
     def to_json(self) -> dict[str, Any]:

@@ -7,8 +7,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from ..codes import Severity
 from ..builtins import CONSTANTS, FUNCTIONS, MODEL_KEYWORDS, Function, Kind
+from ..codes import Severity
 from ..document import Document
 from ..facts import PENDING
 from ..model import Model, Role
