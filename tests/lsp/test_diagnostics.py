@@ -53,22 +53,60 @@ async def test_change_updates_diagnostics(client):
     doc.close()
 
 
+class _Corked:
+    """A client's writer that keeps what is written until `pop`: messages that arrive together."""
+
+    def __init__(self, writer) -> None:
+        self.writer, self.parts = writer, []
+
+    def write(self, data: bytes) -> None:
+        self.parts.append(data)
+
+    def pop(self):
+        return self.writer.write(b"".join(self.parts))
+
+
 async def test_burst_of_edits_publishes_the_latest_version(client):
+    """Edits that arrive together (here in one write) are one publication, however loaded the
+    machine: the server handles what has arrived before its debounce timer can run. (Sent one write
+    per keystroke and read line by line, on a loaded machine the timer ran between two of them.)"""
     if client.pull:
         pytest.skip("this client pulls diagnostics")
     doc = open_doc(client, BART, "burst")
     await doc.diagnostics()
     at = doc.find("k = ") + 4
-    for ch in "1 + 2 + 3 + 4 + ":  # one keystroke at a time, faster than the debounce
-        doc.edit(at, at, ch)
-        at += 1
+    writer = client.protocol.writer
+    client.protocol.writer = corked = _Corked(writer)
+    try:
+        for ch in "1 + 2 + 3 + 4 + ":  # one keystroke at a time, faster than the debounce
+            doc.edit(at, at, ch)
+            at += 1
+    finally:
+        client.protocol.writer = writer
+    corked.pop()
     final = await doc.diagnostics()
     assert final == []
     await asyncio.sleep(0.1)
     versions = [p.version for p in client.published[doc.uri]]
-    assert versions[-1] == doc.version
-    assert len(versions) < 8, versions  # intermediate versions were dropped, not all published
-    assert versions == sorted(versions)  # never an older version after a newer one
+    assert versions == [1, doc.version]  # the intermediate versions were dropped, not published
+    doc.close()
+
+
+async def test_edits_sent_apart_publish_in_order_and_end_with_the_latest(client):
+    """Keystrokes written one by one: however many are published, never an older version after a
+    newer one, and the last is the latest."""
+    if client.pull:
+        pytest.skip("this client pulls diagnostics")
+    doc = open_doc(client, BART, "apart")
+    await doc.diagnostics()
+    at = doc.find("k = ") + 4
+    for ch in "1 + 2 + ":
+        doc.edit(at, at, ch)
+        at += 1
+    assert await doc.diagnostics() == []
+    await asyncio.sleep(0.1)
+    versions = [p.version for p in client.published[doc.uri]]
+    assert versions[-1] == doc.version and versions == sorted(versions)
     doc.close()
 
 

@@ -36,6 +36,8 @@ MAX_BODY = 64 * 1024 * 1024
 MAX_BODY_TEXT = "64 MiB"
 #: Header lines are read in pieces of at most this size, so a stream without line breaks costs no memory.
 MAX_LINE = 64 * 1024
+#: The most bytes read from stdin at once (what has arrived, up to this).
+CHUNK = 64 * 1024
 PARSE_ERROR = -32700
 
 _LENGTH = re.compile(rb"content-length[ \t]*:[ \t]*([^\r\n]*)", re.IGNORECASE)
@@ -51,17 +53,47 @@ class Reader(Protocol):
 
 
 class StdinReader:
-    """Blocking reads of stdin on a thread of their own (never one of the server's workers)."""
+    """Blocking reads of stdin on a thread of their own (never one of the server's workers), by
+    the chunk that is there: what has arrived is then served without going back to the thread,
+    so messages that came together are handled together, in one turn of the event loop. (Read
+    line by line, each line a trip to the thread and back, a burst of edits was handled over many
+    turns, and on a loaded machine the debounce could run out between two edits of one burst.)"""
 
     def __init__(self, stream: BinaryIO) -> None:
         self.stream = stream
+        self.buffer = bytearray()
         self.executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="dcml-stdin")
 
+    def _some(self) -> bytes:
+        read1 = getattr(self.stream, "read1", None)
+        return read1(CHUNK) if read1 is not None else self.stream.readline(MAX_LINE)
+
+    async def _fill(self) -> bool:
+        chunk = await asyncio.get_running_loop().run_in_executor(self.executor, self._some)
+        self.buffer += chunk
+        return bool(chunk)
+
     async def readline(self) -> bytes:
-        return await asyncio.get_running_loop().run_in_executor(self.executor, self.stream.readline, MAX_LINE)
+        while True:
+            end = self.buffer.find(b"\n", 0, MAX_LINE)
+            if end >= 0:
+                return self._take(end + 1)
+            if len(self.buffer) >= MAX_LINE:
+                return self._take(MAX_LINE)
+            if not await self._fill():  # the end of the input: what is left, without a line break
+                return self._take(len(self.buffer))
 
     async def read(self, n: int) -> bytes:
-        return await asyncio.get_running_loop().run_in_executor(self.executor, self.stream.read, n)
+        if not self.buffer and n > 0:
+            if n >= CHUNK:  # a large body: read at once, not chunk by chunk
+                return await asyncio.get_running_loop().run_in_executor(self.executor, self.stream.read, n)
+            await self._fill()
+        return self._take(min(n, len(self.buffer)))
+
+    def _take(self, size: int) -> bytes:
+        data = bytes(self.buffer[:size])
+        del self.buffer[:size]
+        return data
 
     def close(self) -> None:
         self.executor.shutdown(wait=False, cancel_futures=True)
