@@ -86,3 +86,40 @@ def test_headers_in_any_case_and_with_content_type(server):
         b"content-length: %d\r\nContent-Type: application/vscode-jsonrpc; charset=utf-8\r\n\r\n" % len(body) + body
     )
     assert server.response(7)["result"] is None
+
+
+def test_the_stdin_reader_serves_what_arrived_together_without_going_back_to_its_thread():
+    """Three messages in one chunk: one read on the thread, then each line and body from the buffer
+    (a long line comes in pieces of MAX_LINE; a large body is read at once; the end gives the rest)."""
+    import asyncio
+    import io
+
+    from dcml.lsp import framing
+
+    messages = b"".join(b"Content-Length: 2\r\n\r\n{}" for _ in range(3))
+    long_line = b"x" * (framing.MAX_LINE + 5) + b"\n"
+    body = b"y" * (framing.CHUNK * 3)
+    stream = io.BufferedReader(io.BytesIO(messages + long_line + body + b"tail"), buffer_size=framing.CHUNK)
+    reader = framing.StdinReader(stream)
+    trips = []
+    some = reader._some
+    reader._some = lambda: trips.append(1) or some()
+
+    async def main() -> list[bytes]:
+        parts = []
+        for _ in range(3):
+            parts += [await reader.readline(), await reader.readline(), await reader.read(2)]
+        assert len(trips) == 1, "the three messages came in one read"
+        parts += [await reader.readline(), await reader.readline()]
+        reader.buffer.clear()  # (the rest of the chunk: the body's start)
+        stream.seek(len(messages) + len(long_line))
+        parts += [await reader.read(len(body)), await reader.readline(), await reader.readline()]
+        return parts
+
+    try:
+        parts = asyncio.run(main())
+    finally:
+        reader.close()
+    assert parts[:9] == [b"Content-Length: 2\r\n", b"\r\n", b"{}"] * 3
+    assert parts[9] == b"x" * framing.MAX_LINE and parts[10] == b"xxxxx\n"
+    assert parts[11] == body and parts[12:] == [b"tail", b""]
