@@ -19,6 +19,7 @@ GATE = Path(os.environ.get("DCML_FAKE_GATE", "."))
 
 
 def prepare() -> float:
+    time.sleep(float(os.environ.get("DCML_FAKE_PREPARE", "0")))  # a slow start that uses no processor
     return float(os.environ.get("DCML_FAKE_DEADLINE", "5"))
 
 

@@ -40,11 +40,13 @@ sys.path.insert(0, {here!r})
 sys.path.append(__import__("pathlib").Path({here!r}))  # not a str: the child still gets plain data
 os.environ["DCML_FAKE_GATE"] = {gate!r}
 os.environ["DCML_FAKE_DEADLINE"] = {deadline!r}
+os.environ["DCML_FAKE_PREPARE"] = {prepare!r}
 from dcml.lsp import analysis_process
 analysis_process.TARGET = {target!r}
 analysis_process.RESTART_SPACING = {spacing!r}
 analysis_process.GRACE = {grace!r}
 analysis_process.PYTHON = {python!r}
+analysis_process.STARTUP_TIMEOUT = {startup!r}
 from dcml.language import facts
 import analysis_fake
 facts.register("analysed", analysis_fake.in_thread)  # seen only by the fallback on the server's thread
@@ -80,6 +82,8 @@ async def session(
     deadline: float = 5.0,
     python: str = sys.executable,
     target: str = "analysis_fake",
+    startup: float = 60.0,
+    prepare: float = 0.0,
 ) -> AsyncIterator[tuple[LanguageClient, Gate]]:
     gate = Gate(tmp_path / "gate")
     script = SCRIPT.format(
@@ -90,6 +94,8 @@ async def session(
         grace=grace,
         python=python,
         target=target,
+        startup=startup,
+        prepare=str(prepare),
     )
     client = await ClientServerConfig(server_command=[sys.executable, "-c", script], client_factory=make_client).start()
     try:
@@ -287,6 +293,27 @@ async def test_the_child_ends_at_shutdown_not_only_at_exit(tmp_path: Path):
         server = server_of(client)
         client.exit(None)
         await eventually(lambda: parent_of(server.pid) is None, "the server to exit")
+
+
+# -- a slow start ----------------------------------------------------------------------------------------
+
+
+async def test_a_child_starved_while_starting_is_given_more_time_not_killed(tmp_path: Path):
+    """Its start takes four of the server's start-up timeouts but no processor (as a child at a low
+    priority on a loaded machine): it is waited for, not killed twice and given up for the thread."""
+    async with session(tmp_path, startup=1.0, prepare=4.0) as (client, gate):
+        doc = await opened(client, UNICYCLE, "starved")
+        [(pid, _)] = await started(gate, 1)
+        gate.release(1)
+
+        async def ready() -> str | None:
+            text = await hover(doc)
+            return text if "**control**" in text else None
+
+        text = await eventually(ready, "the analysis in the slowly started child")
+        assert f"fake verdict · Unicycle · in process {pid}" in text
+        assert not logged(client, "stopped the control analysis process")
+        assert not logged(client, "cannot run in a process of its own")
 
 
 # -- the fallback ----------------------------------------------------------------------------------------

@@ -15,7 +15,8 @@ child never re-imports the server's `__main__`, and its stdin ending tells it th
   makes the child restart over and over.
 - The analysis's deadline bounds the work in the child; the server kills a child that gives no
   answer `GRACE` seconds after it (the job fails with `Failed`), or that does not start within
-  `STARTUP_TIMEOUT`.
+  `STARTUP_TIMEOUT` (while it has used less than `STARTUP_CPU` of processor, as a child starved by
+  a loaded machine has, it is given more time, up to `STARTUP_LIMIT`).
 - A child that dies (crash, kill -9) is logged; its job fails with `Lost` (the next request asks
   again, in a new child).
 - When no child can be started (the interpreter cannot be run — a sandbox without subprocesses,
@@ -34,6 +35,7 @@ import contextlib
 import itertools
 import json
 import logging
+import os
 import signal
 import subprocess
 import sys
@@ -42,6 +44,7 @@ import time
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import IO, Any
 
 from .analysis_child import BOOTSTRAP
@@ -55,8 +58,13 @@ TARGET: str = "dcml.lsp.analysis_child"
 RESTART_SPACING: float = 5.0
 #: Seconds after the analysis's deadline before the server kills a child that has not answered.
 GRACE: float = 20.0
-#: Seconds for a child to start (interpreter and SymPy) before it is killed.
+#: Seconds for a child to start (interpreter and SymPy) before it is killed, unless the system
+#: says it has used less than `STARTUP_CPU` seconds of processor meanwhile (Linux: /proc): a child
+#: starved by a loaded machine (it runs at a lower priority than everything else) is waiting its
+#: turn, not stuck, and is given more time, up to `STARTUP_LIMIT` in all.
 STARTUP_TIMEOUT: float = 60.0
+STARTUP_CPU: float = 30.0
+STARTUP_LIMIT: float = 600.0
 #: Children dying one after the other before they are ready, before processes are given up.
 MAX_FAILED_STARTS: int = 2
 
@@ -303,6 +311,16 @@ class AnalysisProcess:
     def _slow_start(self, child: _Child) -> None:
         if child is not self._child or child.ready:
             return
+        used, waited = cpu_seconds(child.pid), time.monotonic() - child.started
+        if used is not None and used < STARTUP_CPU and waited + STARTUP_TIMEOUT <= STARTUP_LIMIT:
+            log.info(
+                "the analysis process %d is still starting after %.0f s (%.1f s of processor: a busy machine)",
+                child.pid,
+                waited,
+                used,
+            )
+            child.timer = asyncio.get_running_loop().call_later(STARTUP_TIMEOUT, self._slow_start, child)
+            return
         self._failed_starts += 1
         self._stop(child, f"not ready within {STARTUP_TIMEOUT:g} s")
         if self._failed_starts >= MAX_FAILED_STARTS:
@@ -338,6 +356,17 @@ class AnalysisProcess:
 
     def _on_exit(self) -> None:
         self.close()
+
+
+def cpu_seconds(pid: int) -> float | None:
+    """The processor time (user and system) process `pid` has used, from /proc; None where the
+    system does not say (not Linux)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        fields = stat[stat.rindex(")") + 2 :].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def _kill(popen: subprocess.Popen) -> None:
