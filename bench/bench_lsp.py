@@ -11,13 +11,17 @@ the baseline of the last ones, taken in the same run with it on, while the serve
 analyses the largest example and then the first models of a fresh copy of the large document. The
 ratio column compares each of those with its baseline (the machine may be shared: the ratio is the
 figure that means something there). The analysis process's start-up (the cost of a restart) is
-taken from the server's log.
+taken from the server's log; those rows wait for it to be ready first (on a loaded machine its
+start-up, at a low priority, takes tens of seconds). Two rows take completion and hover while 100
+`dcml.simulate` requests (each its own output folder) wait in the server's motion queue, with the
+most motion children seen at once (from /proc); the requests are then cancelled.
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import os
 import re
 import signal
@@ -30,6 +34,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from corpus import EXAMPLES, bart, large_document
+from dcml.lsp.analysis_process import STARTUP_LIMIT
 from lsprotocol import types
 from pygls.lsp.client import LanguageClient
 
@@ -38,6 +43,8 @@ ANALYSING = "analysing…"  # what a model's hover says while its control analys
 LARGEST = EXAMPLES / "extensions.dcml"  # the largest example (SlopeRover)
 #: The server's log line when its analysis process is ready: its pid and start-up time.
 STARTED = re.compile(r"the control analysis runs in process (\d+) \(started in ([\d.]+) s\)")
+#: The server's log lines when it analyses on its own thread instead.
+FALLBACK = ("cannot run in a process of its own", "runs on a thread of the server instead")
 
 
 def p95(values: list[float]) -> float:
@@ -51,6 +58,7 @@ class Bench:
         self.arrived: dict[tuple[str, int | None], float] = {}
         self.versions: dict[str, int] = {}
         self.starts: list[tuple[int, float]] = []  # the analysis process's (pid, start-up seconds)
+        self.logs: list[str] = []  # the server's log lines
 
         @self.client.feature(types.TEXT_DOCUMENT_PUBLISH_DIAGNOSTICS)
         def published(params: types.PublishDiagnosticsParams) -> None:
@@ -58,6 +66,7 @@ class Bench:
 
         @self.client.feature(types.WINDOW_LOG_MESSAGE)
         def logged(params: types.LogMessageParams) -> None:
+            self.logs.append(params.message)
             if found := STARTED.search(params.message):
                 self.starts.append((int(found[1]), float(found[2])))
 
@@ -190,6 +199,68 @@ async def while_analysing(bench: Bench, uri: str, text: str, samples: int) -> tu
     return completion, hover, changes
 
 
+def motion_children(server_pid: int) -> int:
+    """The server's children running a motion job, from /proc (Linux; 0 elsewhere)."""
+    count = 0
+    with contextlib.suppress(OSError):
+        for entry in Path("/proc").iterdir():
+            with contextlib.suppress(OSError, ValueError):
+                stat = (entry / "stat").read_text()
+                if int(stat[stat.rindex(")") + 2 :].split()[1]) == server_pid:
+                    count += b"motion_job" in (entry / "cmdline").read_bytes()
+    return count
+
+
+async def while_queued(
+    bench: Bench, root: Path, uri: str, text: str, after: int, samples: int, jobs: int = 100
+) -> tuple[list[float], list[float], int]:
+    """Completion and hover while `jobs` dcml.simulate requests (each its own output folder: none
+    supersedes another) wait in the server's queue; the most motion children seen at once. The
+    requests are then cancelled ($/cancelRequest) and their answers awaited."""
+    model = root / "diff.dcml"
+    model.write_text((EXAMPLES / "differential-drive.dcml").read_text("utf-8"), encoding="utf-8")
+    scenario = (EXAMPLES / "differential-drive-circle.toml").read_text("utf-8")
+    (root / "circle.toml").write_text(scenario.replace("differential-drive.dcml", "diff.dcml"), "utf-8")
+    ids = [f"queued-{i}" for i in range(jobs)]
+    requests = []
+    for i, msg_id in enumerate(ids):
+        arguments = {"uri": model.as_uri(), "model": "DifferentialDrive", "scenario": "circle.toml"}
+        params = types.ExecuteCommandParams(command="dcml.simulate", arguments=[arguments | {"outputDir": f"q/{i}"}])
+        request = bench.client.protocol.send_request_async(types.WORKSPACE_EXECUTE_COMMAND, params, msg_id=msg_id)
+        requests.append(asyncio.ensure_future(request))
+    server = bench.client._server.pid  # type: ignore[union-attr]
+    most = 0
+    completion, hover = [], []
+    for _ in range(samples):
+        most = max(most, motion_children(server))
+        found, more = await requests(bench, uri, text, after, 1)
+        completion += found
+        hover += more
+    most = max(most, motion_children(server))
+    for msg_id in ids:
+        bench.client.protocol.notify(types.CANCEL_REQUEST, types.CancelParams(id=msg_id))
+    answers = await asyncio.wait_for(asyncio.gather(*requests, return_exceptions=True), 300)
+    done = sum(1 for a in answers if not isinstance(a, BaseException))
+    print(f"({jobs} dcml.simulate requests: {done} ran to the end, the others were cancelled while queued)")
+    return completion, hover, most
+
+
+async def analysis_ready(bench: Bench, timeout: float) -> str | None:
+    """Wait for the server's analysis process to be ready (its log line): None once it is, else
+    what happened instead (the server fell back to its own thread, or the time ran out). On a
+    loaded machine its start-up (at a low priority) takes tens of seconds: the rows "while an
+    analysis runs" are taken only once it is there."""
+    deadline = time.perf_counter() + timeout
+    while not bench.starts:
+        said = [m for m in bench.logs if any(f in m for f in FALLBACK)]
+        if said:
+            return f"the server analysed on its own thread: {said[0]}"
+        if time.perf_counter() > deadline:
+            return f"the analysis process was not ready within {timeout:.0f} s"
+        await asyncio.sleep(0.05)
+    return None
+
+
 def report(name: str, times: list[float], target: float | None, baseline: list[float] | None = None) -> None:
     median, high = statistics.median(times) * 1000, p95(times) * 1000
     verdict = "" if target is None else ("✓" if high <= target else "✗")
@@ -235,6 +306,7 @@ async def main() -> None:
             await edits(bench, big_uri, big, middle, 3)
             big_times = await edits(bench, big_uri, big, middle, samples)
             completion, hover = await requests(bench, big_uri, big, middle, samples)
+            queued_completion, queued_hover, most = await while_queued(bench, root, big_uri, big, middle, samples)
             # the control analysis on: a second copy of the large document, whose models' analyses
             # then run on the server's stages thread while the requests below are answered
             bench.client.workspace_did_change_configuration(
@@ -243,6 +315,7 @@ async def main() -> None:
             await bench.open((root / "largest.dcml").as_uri(), LARGEST.read_text(encoding="utf-8"))
             analysed_uri = (root / "large-analysed.dcml").as_uri()
             await bench.open(analysed_uri, big)
+            not_ready = await analysis_ready(bench, STARTUP_LIMIT + 30)
             await asyncio.sleep(0.5)  # the server's pause after typing (0.3 s), then it analyses the first models
             busy_completion, busy_hover, busy_changes = await while_analysing(bench, analysed_uri, big, samples)
             restarted = await restart(bench, analysed_uri, big)
@@ -258,6 +331,10 @@ async def main() -> None:
     report("didChange → publishDiagnostics, one model of the 10,000-line document", big_times, TARGETS["large"])
     report("completion, 10,000-line document", completion, TARGETS["completion"])
     report("hover, 10,000-line document", hover, TARGETS["hover"])
+    queued = "while 100 dcml.simulate requests are queued"
+    report(f"completion, 10,000-line document, {queued}", queued_completion, TARGETS["completion"])
+    report(f"hover, 10,000-line document, {queued}", queued_hover, TARGETS["hover"])
+    print(f"(motion children seen at once meanwhile: at most {most})")
     if not busy_hover:
         print("(no sample while an analysis ran: is SymPy installed, and the analysis layer there?)")
         return
@@ -273,7 +350,7 @@ async def main() -> None:
         print(f"analysis process start-up (interpreter + SymPy): {bench.starts[0][1]:.2f} s at first", end="")
         print(f", {restarted:.2f} s when restarted after a kill -9" if restarted is not None else "")
     else:
-        print("(the server analysed on its own thread: no analysis process was started)")
+        print(f"({not_ready})")
 
 
 if __name__ == "__main__":
