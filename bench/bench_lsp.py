@@ -222,12 +222,12 @@ async def while_queued(
     scenario = (EXAMPLES / "differential-drive-circle.toml").read_text("utf-8")
     (root / "circle.toml").write_text(scenario.replace("differential-drive.dcml", "diff.dcml"), "utf-8")
     ids = [f"queued-{i}" for i in range(jobs)]
-    requests = []
+    pending = []
     for i, msg_id in enumerate(ids):
         arguments = {"uri": model.as_uri(), "model": "DifferentialDrive", "scenario": "circle.toml"}
         params = types.ExecuteCommandParams(command="dcml.simulate", arguments=[arguments | {"outputDir": f"q/{i}"}])
         request = bench.client.protocol.send_request_async(types.WORKSPACE_EXECUTE_COMMAND, params, msg_id=msg_id)
-        requests.append(asyncio.ensure_future(request))
+        pending.append(asyncio.ensure_future(request))
     server = bench.client._server.pid  # type: ignore[union-attr]
     most = 0
     completion, hover = [], []
@@ -239,7 +239,7 @@ async def while_queued(
     most = max(most, motion_children(server))
     for msg_id in ids:
         bench.client.protocol.notify(types.CANCEL_REQUEST, types.CancelParams(id=msg_id))
-    answers = await asyncio.wait_for(asyncio.gather(*requests, return_exceptions=True), 300)
+    answers = await asyncio.wait_for(asyncio.gather(*pending, return_exceptions=True), 300)
     done = sum(1 for a in answers if not isinstance(a, BaseException))
     print(f"({jobs} dcml.simulate requests: {done} ran to the end, the others were cancelled while queued)")
     return completion, hover, most

@@ -264,3 +264,47 @@ async def test_the_answer_does_not_wait_for_the_client_to_show_the_plot(client, 
         client.show = "ok"
         if getattr(client, "unanswered", None) is not None and not client.unanswered.done():
             client.unanswered.cancel()  # the handler ends (pygls cannot end a pending handler at exit)
+
+
+# -- the queue itself, in process ------------------------------------------------------------------------
+
+
+async def test_a_turn_given_to_a_request_cancelled_at_that_moment_is_passed_on():
+    """No turn is lost: the first holder ends, the next is given the turn and cancelled (shutdown)
+    before it runs; the one after it still runs. A raised limit lets the waiting ones in."""
+    from dcml.lsp.motion_queue import MotionQueue
+
+    limit = [1]
+    queue = MotionQueue(lambda: limit[0])
+    order: list[str] = []
+    release = asyncio.Event()
+
+    async def job(name: str, hold: bool = False, after=None) -> None:
+        async with queue.turn(name, lambda ahead: order.append(f"{name} waits ({ahead} ahead)"), lambda f: None):
+            order.append(f"{name} runs")
+            if hold:
+                await release.wait()
+        if after is not None:
+            after()  # at once, before the loop runs the one given the turn
+
+    first = asyncio.ensure_future(job("a", hold=True, after=lambda: second.cancel()))
+    await asyncio.sleep(0)
+    second, third = asyncio.ensure_future(job("b")), asyncio.ensure_future(job("c"))
+    await asyncio.sleep(0)
+    assert order == ["a runs", "b waits (1 ahead)", "c waits (2 ahead)"] and queue.waiting == 2
+    release.set()
+    # a's end gave b the turn, and b was cancelled before it ran
+    await asyncio.wait_for(asyncio.gather(first, second, third, return_exceptions=True), TIMEOUT)
+    assert order[3:] == ["c runs"] and queue.running == 0 and queue.waiting == 0
+
+    release.clear()
+    seen: list[int] = []
+    holders = [asyncio.ensure_future(job("d", hold=True, after=lambda: seen.append(queue.running)))]
+    holders += [asyncio.ensure_future(job(n, hold=True)) for n in ("e", "f")]
+    await asyncio.sleep(0)
+    assert queue.running == 1 and queue.waiting == 2
+    limit[0] = 3  # read when a turn ends
+    release.set()
+    await asyncio.wait_for(asyncio.gather(*holders), TIMEOUT)
+    assert seen == [2]  # d's end let both e and f in
+    assert queue.running == 0 and queue.waiting == 0

@@ -221,6 +221,8 @@ async def _run(ls: DcmlServer, queue: MotionQueue, command: str, value: dict[str
 
     def waiting(future: asyncio.Future[None]) -> None:
         child.waiting = future
+        if child.stopped:  # cancelled before it joined the line
+            child.stop()
 
     async with Progress(ls, title, on_cancel=child.stop) as progress:
         queued = functools.partial(_queued, progress)
