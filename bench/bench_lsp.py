@@ -72,6 +72,9 @@ class Bench:
 
     async def start(self, root: Path, **options) -> None:
         await self.client.start_io(sys.executable, "-m", "dcml.lsp", "--stdio")
+        # pygls' client pipes the server's stderr and never reads it: once the pipe is full, the
+        # server blocks on its next log line. Read it (and drop it).
+        self.drain = asyncio.ensure_future(drain(self.client._server.stderr))  # type: ignore[union-attr]
         capabilities = types.ClientCapabilities(
             general=types.GeneralClientCapabilities(position_encodings=[types.PositionEncodingKind.Utf16]),
             text_document=types.TextDocumentClientCapabilities(
@@ -131,6 +134,11 @@ class Bench:
         start = time.perf_counter()
         result = await request
         return time.perf_counter() - start, result
+
+
+async def drain(stream: asyncio.StreamReader) -> None:
+    while await stream.read(1 << 16):
+        pass
 
 
 def where(text: str, needle: str, after: int = 0) -> tuple[int, int]:

@@ -308,3 +308,29 @@ async def test_a_turn_given_to_a_request_cancelled_at_that_moment_is_passed_on()
     await asyncio.wait_for(asyncio.gather(*holders), TIMEOUT)
     assert seen == [2]  # d's end let both e and f in
     assert queue.running == 0 and queue.waiting == 0
+
+
+async def test_a_cancelled_request_is_one_log_line_not_a_traceback(tmp_path: Path):
+    """Cancelling (here two motion requests: one waiting, one running) answers RequestCancelled and
+    writes no traceback on the server's stderr (pygls wrote one per request: a hundred cancelled
+    requests filled a client's unread stderr pipe, and the server blocked on its next line)."""
+    from .raw_server import RawServer
+
+    (tmp_path / "diff.dcml").write_text(seed("differential-drive.dcml"), encoding="utf-8")
+    uri = (tmp_path / "diff.dcml").as_uri()
+    with RawServer() as server:
+        params = {"processId": None, "rootUri": tmp_path.as_uri(), "capabilities": {}}
+        server.request("init", "initialize", params | {"initializationOptions": {"motion": {"maxProcesses": 1}}})
+        server.notify("initialized", {})
+        for msg_id in ("running", "waiting"):
+            arguments = [{"uri": uri, "model": "DifferentialDrive", "outputDir": msg_id}]
+            command = {"command": "dcml.analyze", "arguments": arguments}
+            server.send({"jsonrpc": "2.0", "id": msg_id, "method": "workspace/executeCommand", "params": command})
+        for msg_id in ("waiting", "running"):
+            server.notify("$/cancelRequest", {"id": msg_id})
+            assert server.response(msg_id)["error"]["code"] == contract.REQUEST_CANCELLED
+        server.request("end", "shutdown")
+        server.notify("exit")
+        assert server.wait() == 0
+        log = server.stderr()
+    assert "Traceback" not in log and "Exception occurred" not in log, log

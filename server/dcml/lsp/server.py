@@ -37,6 +37,8 @@ from .settings import Settings
 from .worker import Worker
 
 log = logging.getLogger("dcml.lsp")
+#: LSP's RequestCancelled.
+REQUEST_CANCELLED = -32800
 F = TypeVar("F", bound=Callable[..., Any])
 
 
@@ -166,6 +168,17 @@ class DcmlProtocol(LanguageServerProtocol):
             super()._handle_cancel_notification(msg_id)
         else:
             stop()
+
+    def _send_handler_result(self, future, *, msg_id):
+        error = None if future.cancelled() else future.exception()
+        if isinstance(error, JsonRpcException) and error.code == REQUEST_CANCELLED:
+            # a cancellation is the client's own wish: answered, with one log line, not a traceback
+            # on stderr per request (a hundred queued requests cancelled at once)
+            self._request_futures.pop(msg_id, None)
+            log.info("request %s: %s", msg_id, error)
+            self._send_response(msg_id, error=error.to_response_error())
+            return
+        super()._send_handler_result(future, msg_id=msg_id)
 
     # -- bookkeeping of running handlers (see `offloaded`) -------------------------------------
     def _execute_handler(self, msg_id, handler, callback, args=None, kwargs=None):
@@ -352,7 +365,7 @@ class DcmlServer(LanguageServer):
 
     def report_server_error(self, error: Exception, source) -> None:
         # pygls shows these to the user as a popup; a log line is enough and never disrupts editing
-        if getattr(error, "code", None) == -32800:  # RequestCancelled: the user asked for it, not a fault
+        if getattr(error, "code", None) == REQUEST_CANCELLED:  # the user asked for it, not a fault
             log.info("cancelled: %s", error)
             return
         log.error("server error (%s): %s", getattr(source, "__name__", source), error)
