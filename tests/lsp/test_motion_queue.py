@@ -7,6 +7,7 @@ answered; and a client that answers `window/showDocument` with null, an error, o
 from __future__ import annotations
 
 import asyncio
+import atexit
 import contextlib
 import json
 import os
@@ -42,6 +43,7 @@ BOOT = (
     "sys.exit(main(['--stdio']))\n"
 )
 GATE = Path(tempfile.mkdtemp(prefix="dcml-motion-gate-"))
+atexit.register(shutil.rmtree, GATE, True)  # (also when no test here started the server)
 SCENARIO = '[model]\nname = "DifferentialDrive"\n\n[initial]\nx = 0\ny = 0\ntheta = 0\n\n[simulation]\nt_end = 1\n'
 
 
@@ -92,8 +94,7 @@ def queue_workspace(tmp_path_factory) -> Path:
     (root / "models" / "diff.dcml").write_text(seed("differential-drive.dcml"), encoding="utf-8")
     (root / "models" / "one.toml").write_text(SCENARIO, encoding="utf-8")
     (root / "models" / "two.toml").write_text(SCENARIO, encoding="utf-8")
-    yield root
-    shutil.rmtree(GATE, ignore_errors=True)
+    return root
 
 
 @pytest_lsp.fixture(config=CONFIG, scope="module")
