@@ -198,6 +198,7 @@ async def test_simulate_finds_the_scenario_writes_csv_and_svg_and_shows_the_plot
     assert "final configuration" in result["summary"]
     assert result["details"]["t_end"] == 16
     assert (out / "DifferentialDrive.simulation.csv").read_text("utf-8").startswith("t,")
+    await _until(lambda: len(client.shown_documents) > shown)  # shown after the answer
     assert [d.uri for d in client.shown_documents[shown:]] == [(out / "DifferentialDrive.simulation.svg").as_uri()]
 
 
@@ -310,6 +311,63 @@ async def test_simulate_lens_on_a_model_a_scenario_names_and_plan_lens_with_a_pl
         planned.unlink()
     other = open_file(client, motion_workspace / "models" / "uni.dcml")
     assert _motion(await _lenses(client, other)) == []  # no scenario names Unicycle
+
+
+async def test_an_unreadable_scenario_is_skipped_alone_and_named_in_the_log(client, motion_workspace):
+    """Each bad file is skipped on its own: before, one of them removed every lens of the document."""
+    models, scenarios = motion_workspace / "models", motion_workspace / "scenarios"
+    bad = {
+        scenarios / "deep.toml": ('[model]\nname = "DifferentialDrive"\nx = ' + "[" * 3000 + "]" * 3000).encode(),
+        models / "nul.toml": b'[model]\nfile = "diff\\u0000.dcml"\n',
+        models / "latin.toml": b'[model]\nname = "Diff\xe9rentialDrive"\n',
+        models / os.fsdecode(b"bad\xff.toml"): b"[model]\n",  # a name that is not UTF-8
+    }
+    uri = open_file(client, models / "diff.dcml")
+    before = await _lenses(client, uri)
+    logged = len(client.log_messages)
+    try:
+        for path, data in bad.items():
+            path.write_bytes(data)
+        after = await _lenses(client, uri)
+    finally:
+        for path in bad:
+            path.unlink()
+    assert [lens.command.title for lens in after] == [lens.command.title for lens in before]
+    assert _motion(after) == [
+        (
+            "Simulate",
+            "dcml.simulate",
+            {"uri": uri, "model": "DifferentialDrive", "scenario": str(models / "circle.toml")},
+        )
+    ]
+    said = "\n".join(m.message for m in client.log_messages[logged:] if m.type == types.MessageType.Warning)
+    assert "deep.toml is skipped: it is nested too deeply" in said
+    assert "nul.toml is skipped: it names a `[model] file` with a NUL" in said
+    assert "latin.toml is skipped: it is not UTF-8 text" in said
+    assert "bad\\xff.toml is skipped: it has a name that is not UTF-8" in said
+    assert [m for m in client.log_messages[logged:] if m.type == types.MessageType.Error] == []
+
+
+async def test_the_simulate_lens_and_a_simulate_without_scenario_skip_a_plan_only_scenario(client, motion_workspace):
+    """A plan-only scenario sorts first (`a-plan.toml`) but has no [simulation] t_end: Simulate takes
+    the next one; Plan takes it. A model with only a plan scenario is told so, without a run."""
+    models = motion_workspace / "models"
+    plan_only = models / "a-plan.toml"
+    plan_only.write_text('[model]\nname = "DifferentialDrive"\n\n[plan]\n', "utf-8")
+    uni_plan = models / "uni-plan.toml"
+    uni_plan.write_text('[model]\nname = "Unicycle"\n\n[plan]\n', "utf-8")
+    try:
+        uri = open_file(client, models / "diff.dcml")
+        found = {title: arguments["scenario"] for title, _, arguments in _motion(await _lenses(client, uri))}
+        assert found == {"Simulate": str(models / "circle.toml"), "Plan": str(plan_only)}
+        other = open_file(client, models / "uni.dcml")
+        assert [title for title, _, _ in _motion(await _lenses(client, other))] == ["Plan"]
+        with pytest.raises(JsonRpcException, match=r"no scenario for `Unicycle` can be simulated \(uni-plan.toml") as e:
+            await run(client, "dcml.simulate", {"uri": other, "model": "Unicycle"})
+        assert e.value.code == contract.REQUEST_FAILED and e.value.data == {"kind": "scenario"}
+    finally:
+        plan_only.unlink()
+        uni_plan.unlink()
 
 
 # -- files changed on disk --------------------------------------------------------------------------

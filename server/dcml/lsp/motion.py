@@ -2,17 +2,22 @@
 `motion_contract`, described in docs/commands.md).
 
 Each run is a child process (`dcml.cli.motion_job`), so SymPy, SciPy and OMPL never hold the server's
-interpreter lock: hover and typing are answered meanwhile. The handler checks the arguments and the
-output folder on the event loop (`dcml.generate`'s rules: inside a workspace folder only), shows
-work-done progress (cancellable), and stops the child when the request is cancelled
-($/cancelRequest, the progress's cancel, shutdown): a plan is asked to stop and answers with its
-best path so far, the others are ended and answer RequestCancelled. The written plot is then shown
-with `window/showDocument` when the client can (and `showDocument` is not turned off)."""
+interpreter lock: hover and typing are answered meanwhile. At most `motion.maxProcesses` children
+run at once; the other requests wait their turn in `motion_queue` (progress "queued"), where a newer
+request for the same model and scenario supersedes a waiting one and a cancelled one leaves.
+
+The handler checks the arguments and the output folder on the event loop (`dcml.generate`'s rules:
+inside a workspace folder only), shows work-done progress (cancellable), and stops the child when
+the request is cancelled ($/cancelRequest, the progress's cancel, shutdown): a plan is asked to
+stop and answers with its best path so far, the others are ended and answer RequestCancelled. The
+written plot is then shown with `window/showDocument` when the client can, after the answer and
+without waiting for the client's (a client may answer null, an error, or never)."""
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import json
 import logging
 from pathlib import Path
@@ -25,12 +30,15 @@ from pygls.uris import from_fs_path, to_fs_path
 from .. import motion_contract as contract
 from . import isolated, scenario_files, workspace
 from .commands import Progress, check_names, local_folder, output_directory
+from .motion_queue import MotionQueue, Superseded
 from .server import DcmlServer, RequestFailed
 
 log = logging.getLogger("dcml.lsp")
 
 #: Seconds a stopped plan has to answer with its best path before it is ended.
 STOP_GRACE = 10.0
+#: Seconds the client has to answer `window/showDocument` (the command has its answer already).
+SHOW_TIMEOUT = 30.0
 #: The longest line the child may write (a plot's SVG inside the result).
 MAX_LINE = 64 << 20
 
@@ -58,7 +66,8 @@ def document_text(ls: DcmlServer, uri: str) -> tuple[str, str]:
 
 
 def scenario_of(ls: DcmlServer, value: dict[str, Any], path: str, plan: bool) -> str:
-    """The scenario file to run: the one given (relative to the document), else the model's first."""
+    """The scenario file to run: the one given (relative to the document), else the model's first
+    that can do it (see `scenario_files.best`)."""
     given = value.get("scenario")
     if given is not None:
         try:
@@ -69,35 +78,54 @@ def scenario_of(ls: DcmlServer, value: dict[str, Any], path: str, plan: bool) ->
         if not scenario.is_file():
             raise failed("scenario", f"no such scenario file: {scenario}")
         return str(scenario.resolve())
-    found = scenario_files.scenarios(Path(path), [value["model"]], workspace.folders(ls))[value["model"]]
-    found = [f for f in found if f.plan or not plan]
-    if not found:
+    problems: list[scenario_files.Broken] = []
+    model = value["model"]
+    found = scenario_files.scenarios(Path(path), [model], workspace.folders(ls), problems)[model]
+    chosen = scenario_files.best(found, plan)
+    if chosen is not None:
+        return str(chosen.path)
+    skipped = "".join(f"; {p.message}" for p in problems)
+    if found and not plan:  # only plan scenarios: say so, rather than run one and fail on `t_end`
+        names = ", ".join(f.path.name for f in found)
         raise failed(
             "scenario",
-            f"no scenario names the model `{value['model']}`: write a .toml beside the file or under "
-            "scenarios/ with [model] name = "
-            f'"{value["model"]}" (docs/scenarios.md), or give `scenario`',
+            f"no scenario for `{model}` can be simulated ({names}: no [simulation] t_end): add a [simulation] "
+            f"table with t_end (docs/scenarios.md), or give `scenario`{skipped}",
         )
-    return str(found[0].path)
+    raise failed(
+        "scenario",
+        f"no scenario names the model `{model}`: write a .toml beside the file or under scenarios/ with "
+        f'[model] name = "{model}" (docs/scenarios.md), or give `scenario`{skipped}',
+    )
+
+
+async def spawn() -> asyncio.subprocess.Process:
+    """Start one `motion_job` child (its job is then written to its stdin)."""
+    return await asyncio.create_subprocess_exec(
+        *isolated.motion_job(),  # nothing of the workspace on its sys.path, nor as its working folder
+        cwd=isolated.folder(),
+        stdin=asyncio.subprocess.PIPE,
+        stdout=asyncio.subprocess.PIPE,
+        stderr=asyncio.subprocess.DEVNULL,
+        limit=MAX_LINE,
+    )
 
 
 class Child:
-    """One run of `motion_job`: progress lines to `report`, `stop()` to end it early."""
+    """One run of `motion_job`: progress lines to `report`, `stop()` to end it early (or, while
+    it waits in the queue, to withdraw it)."""
 
     def __init__(self, kind: str) -> None:
         self.kind = kind
         self.process: asyncio.subprocess.Process | None = None
         self.stopped = False
+        #: The queue's future while the request waits for its turn.
+        self.waiting: asyncio.Future[None] | None = None
 
     async def run(self, job: dict[str, Any], report) -> dict[str, Any]:
-        self.process = await asyncio.create_subprocess_exec(
-            *isolated.motion_job(),  # nothing of the workspace on its sys.path, nor as its working folder
-            cwd=isolated.folder(),
-            stdin=asyncio.subprocess.PIPE,
-            stdout=asyncio.subprocess.PIPE,
-            stderr=asyncio.subprocess.DEVNULL,
-            limit=MAX_LINE,
-        )
+        if self.stopped:  # cancelled just as its turn came
+            raise RequestCancelled(f"dcml.{self.kind} was cancelled")
+        self.process = await spawn()
         assert self.process.stdin is not None and self.process.stdout is not None
         self.process.stdin.write((json.dumps(job) + "\n").encode("utf-8"))
         if self.stopped:  # cancelled while starting
@@ -130,8 +158,11 @@ class Child:
         return answer["result"]
 
     def stop(self) -> None:
-        """A plan is asked to stop (it answers with its best path); the others are ended."""
+        """A plan is asked to stop (it answers with its best path); the others are ended; a request
+        still in the queue leaves it."""
         self.stopped = True
+        if self.waiting is not None and not self.waiting.done():
+            self.waiting.set_exception(RequestCancelled(f"dcml.{self.kind} was cancelled while queued"))
         process = self.process
         if process is None or process.returncode is not None:
             return
@@ -148,9 +179,17 @@ class Child:
                 self.process.kill()
 
 
-async def run_command(ls: DcmlServer, command: str, value: dict[str, Any], child: Child, msg_id: Any) -> dict[str, Any]:
+async def run_command(
+    ls: DcmlServer, queue: MotionQueue, command: str, value: dict[str, Any], child: Child, msg_id: Any
+) -> dict[str, Any]:
     try:
-        return await _run(ls, command, value, child)
+        return await _run(ls, queue, command, value, child)
+    except Superseded:
+        raise RequestCancelled(
+            f"{command} was cancelled: superseded by a newer request for `{value['model']}` with the same "
+            "scenario (a waiting request is replaced by the newest one)",
+            data={"kind": "superseded"},
+        ) from None
     except JsonRpcException:
         raise
     except Exception:
@@ -160,7 +199,7 @@ async def run_command(ls: DcmlServer, command: str, value: dict[str, Any], child
         ls.protocol.stoppable.pop(msg_id, None)
 
 
-async def _run(ls: DcmlServer, command: str, value: dict[str, Any], child: Child) -> dict[str, Any]:
+async def _run(ls: DcmlServer, queue: MotionQueue, command: str, value: dict[str, Any], child: Child) -> dict[str, Any]:
     kind = contract.KINDS[command]
     path, text = document_text(ls, value["uri"])
     scenario = scenario_of(ls, value, path, plan=kind == "plan") if kind != "analyze" else None
@@ -177,17 +216,55 @@ async def _run(ls: DcmlServer, command: str, value: dict[str, Any], child: Child
         "outDir": str(out_dir),
     }
     title = f"{contract.COMMANDS[command]} {value['model']}"
+    key = (command, value["uri"], value["model"], scenario, str(out_dir))
+
+    def waiting(future: asyncio.Future[None]) -> None:
+        child.waiting = future
+        if child.stopped:  # cancelled before it joined the line
+            child.stop()
+
     async with Progress(ls, title, on_cancel=child.stop) as progress:
-        result = await child.run(job, progress.report)
+        queued = functools.partial(_queued, progress)
+        async with queue.turn(key, queued, waiting):
+            child.waiting = None
+            result = await child.run(job, progress.report)
     plot = result["files"].get("plot")
     if plot and ls.capability("window.show_document.support", False):
-        uri = from_fs_path(plot) or Path(plot).as_uri()
-        with contextlib.suppress(Exception):  # showing is a courtesy: the answer stands
-            await ls.window_show_document_async(types.ShowDocumentParams(uri=uri, external=False, take_focus=False))
+        show_later(ls, from_fs_path(plot) or Path(plot).as_uri())
     return result
 
 
-def _handler(command: str):
+#: The showDocument requests under way (a task is kept until it ends).
+_showing: set[asyncio.Task[None]] = set()
+
+
+def show_later(ls: DcmlServer, uri: str) -> None:
+    """Ask the client to show the plot, without the command waiting for it: the command's answer
+    goes out at once, whatever the client answers (null, an error, or nothing at all)."""
+    task = asyncio.ensure_future(_show(ls, uri))
+    _showing.add(task)
+    task.add_done_callback(_showing.discard)
+
+
+async def _show(ls: DcmlServer, uri: str) -> None:
+    await asyncio.sleep(0)  # after the command's answer, which is sent when its handler returns
+    params = types.ShowDocumentParams(uri=uri, external=False, take_focus=False)
+    try:
+        answer = await asyncio.wait_for(ls.window_show_document_async(params), SHOW_TIMEOUT)
+    except TimeoutError:
+        log.info("window/showDocument for %s: no answer within %g s", uri, SHOW_TIMEOUT)
+    except Exception as e:  # showing is a courtesy: an error is the client's to say
+        log.info("window/showDocument for %s failed: %s", uri, e)
+    else:
+        if answer is None or not getattr(answer, "success", False):
+            log.info("window/showDocument for %s: not shown (%r)", uri, answer)
+
+
+def _queued(progress: Progress, ahead: int) -> None:
+    progress.report(f"queued ({ahead} ahead)", 0)
+
+
+def _handler(command: str, queue: MotionQueue):
     def handler(ls: DcmlServer, *args: Any):
         # a generator: this part runs at once, while the request being handled is this one
         try:
@@ -199,12 +276,13 @@ def _handler(command: str):
         ls.protocol.stoppable[msg_id] = child.stop
         if request is not None:  # shutdown cancels it
             request.add_done_callback(lambda done: child.stop() if done.cancelled() else None)
-        return (yield run_command, (ls, command, value, child, msg_id), None)
+        return (yield run_command, (ls, queue, command, value, child, msg_id), None)
 
     handler.__name__ = command.replace(".", "_")
     return handler
 
 
 def register(server: DcmlServer) -> None:
+    queue = MotionQueue(lambda: server.settings.motion_processes)
     for command in contract.COMMANDS:
-        server.command(command)(_handler(command))
+        server.command(command)(_handler(command, queue))

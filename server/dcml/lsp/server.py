@@ -37,6 +37,8 @@ from .settings import Settings
 from .worker import Worker
 
 log = logging.getLogger("dcml.lsp")
+#: LSP's RequestCancelled.
+REQUEST_CANCELLED = -32800
 F = TypeVar("F", bound=Callable[..., Any])
 
 
@@ -82,6 +84,13 @@ class _Malformed:
         self.id, self.method, self.reason = msg_id, method, reason
 
 
+class _BadAnswer:
+    """A response to the server's own request whose result did not match the request's type."""
+
+    def __init__(self, msg_id: Any, reason: str) -> None:
+        self.id, self.reason = msg_id, reason
+
+
 class DcmlProtocol(LanguageServerProtocol):
     """pygls' protocol, with the session's lifecycle rules (see `lifecycle`), malformed requests
     answered (pygls drops them, leaving the client waiting) and the text document store replaced
@@ -100,12 +109,23 @@ class DcmlProtocol(LanguageServerProtocol):
         try:
             return super().structure_message(data)
         except JsonRpcException as exc:
+            cause = exc.__cause__ or exc
+            reason = str(cause).splitlines()[0] if str(cause) else type(cause).__name__
             if isinstance(data, dict) and "id" in data and isinstance(data.get("method"), str):
-                cause = exc.__cause__ or exc
-                return _Malformed(data["id"], data["method"], str(cause).splitlines()[0] if str(cause) else "")
+                return _Malformed(data["id"], data["method"], reason)
+            if isinstance(data, dict) and "id" in data and "method" not in data:
+                return _BadAnswer(data["id"], reason)
             raise
 
     def handle_message(self, message):
+        if isinstance(message, _BadAnswer):
+            # an answer to one of our requests that does not fit its type (e.g. `null` for
+            # window/showDocument): the request fails, instead of waiting for ever
+            future = self._request_futures.pop(message.id, None)
+            log.info("the client's answer to request %s does not fit its type: %s", message.id, message.reason)
+            if future is not None and not future.done():
+                future.set_exception(JsonRpcException(f"the client's answer does not fit its type: {message.reason}"))
+            return
         verdict = self.lifecycle.refusal(message, malformed=isinstance(message, _Malformed))
         if verdict is False:
             return
@@ -148,6 +168,17 @@ class DcmlProtocol(LanguageServerProtocol):
             super()._handle_cancel_notification(msg_id)
         else:
             stop()
+
+    def _send_handler_result(self, future, *, msg_id):
+        error = None if future.cancelled() else future.exception()
+        if isinstance(error, JsonRpcException) and error.code == REQUEST_CANCELLED:
+            # a cancellation is the client's own wish: answered, with one log line, not a traceback
+            # on stderr per request (a hundred queued requests cancelled at once)
+            self._request_futures.pop(msg_id, None)
+            log.info("request %s: %s", msg_id, error)
+            self._send_response(msg_id, error=error.to_response_error())
+            return
+        super()._send_handler_result(future, msg_id=msg_id)
 
     # -- bookkeeping of running handlers (see `offloaded`) -------------------------------------
     def _execute_handler(self, msg_id, handler, callback, args=None, kwargs=None):
@@ -334,7 +365,7 @@ class DcmlServer(LanguageServer):
 
     def report_server_error(self, error: Exception, source) -> None:
         # pygls shows these to the user as a popup; a log line is enough and never disrupts editing
-        if getattr(error, "code", None) == -32800:  # RequestCancelled: the user asked for it, not a fault
+        if getattr(error, "code", None) == REQUEST_CANCELLED:  # the user asked for it, not a fault
             log.info("cancelled: %s", error)
             return
         log.error("server error (%s): %s", getattr(source, "__name__", source), error)
