@@ -9,7 +9,7 @@ import sys
 from types import ModuleType
 
 from .. import __version__
-from .streams import run_guarded
+from .streams import interrupted, run_guarded
 
 #: subcommand → (module under dcml.cli, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -25,11 +25,14 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    parser, modules = _parser(_command_word(argv))
-    args = parser.parse_args(argv)
-    if args.command not in modules:  # argparse read another word as the command: give it everything
-        parser, modules = _parser(*COMMANDS)
+    try:  # importing a command's module takes a while: Ctrl-C there is an interruption too
+        parser, modules = _parser(_command_word(argv))
         args = parser.parse_args(argv)
+        if args.command not in modules:  # argparse read another word as the command: give it everything
+            parser, modules = _parser(*COMMANDS)
+            args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        return interrupted("dcml")
     return run_guarded(f"dcml {args.command}", lambda: modules[args.command].run(args))
 
 

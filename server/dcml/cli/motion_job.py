@@ -99,6 +99,7 @@ def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     _progress("reading the scenario", 5)
     try:
         scenario = scenarios.read(job["scenario"])
+        _same_model(job, scenario)
         setup = scenarios.bind(scenario, model, plotting=True)
     except OSError as e:
         raise Failure("scenario", f"cannot read {job['scenario']}: {e.strerror or e}") from None
@@ -125,13 +126,38 @@ def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     )
 
 
+def _same_model(job: dict[str, Any], scenario: Any) -> None:
+    """The scenario's `[model] name`, when it gives one, is the model the job runs (a scenario for
+    another model, or for one that does not exist, is not run on this one: its t_end or plan would
+    not be this model's)."""
+    named = scenario.model_name
+    if named is None or named == job["model"]:
+        return
+    from ..simulation.scenario import ScenarioError
+
+    names = [m.name for m in Analyzer().analyze(job["text"]).models]
+    listed = f"the document's models: {', '.join(names) or 'none'}"
+    if named in names:
+        problem, fix = f"is `{named}`, another model of the document ({listed})", f"run it from `{named}`'s lens"
+    else:
+        problem, fix = f"`{named}` is no model of the document ({listed})", f'write name = "{job["model"]}"'
+    raise ScenarioError(scenario.source, "model.name", f"{problem}, not `{job['model']}`", fix)
+
+
 def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     try:
         from ..planning import PlanError, plan_scenario
+        from ..simulation import scenario as scenarios
         from ..simulation.scenario import ScenarioError
     except ImportError as e:
         raise Failure("extra", f"{missing_extra('planning', 'plan')} ({e})") from None
     _model(job)  # the document's errors are reported as for the other commands
+    try:
+        _same_model(job, scenarios.read(job["scenario"]))
+    except OSError as e:
+        raise Failure("scenario", f"cannot read {job['scenario']}: {e.strerror or e}") from None
+    except ScenarioError as e:
+        raise Failure("scenario", e.message) from None
 
     def progress(fraction: float, message: str) -> None:
         _progress(message or "planning", int(5 + 85 * max(0.0, min(1.0, fraction))))

@@ -1,14 +1,20 @@
 """The standard streams of a command, which may be closed (`>&-`), full (`>/dev/full`) or a pipe
 whose reader went away (`| head`): each such problem becomes one line on standard error and exit
-status 2, never a traceback and never Python's own complaint at exit."""
+status 2, never a traceback and never Python's own complaint at exit. Ctrl-C (SIGINT) is one line
+too, `PROG: interrupted`, and exit status 130 (128 + SIGINT, as a shell reports a killed command);
+every file is written atomically, so an interrupted command leaves none half-written."""
 
 from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import sys
 from collections.abc import Callable
 from typing import TextIO
+
+#: The exit status of an interrupted command: 128 + SIGINT.
+INTERRUPTED = 130
 
 
 class OutputError(Exception):
@@ -46,8 +52,27 @@ def say(line: str) -> None:
 
 
 def run_guarded(prog: str, run: Callable[[], int]) -> int:
-    """Run a command; an unwritable standard output gives `prog: error: …` and status 2. Both
-    output streams are flushed here, so nothing is left to fail when the interpreter exits."""
+    """Run a command; an unwritable standard output gives `prog: error: …` and status 2, Ctrl-C
+    `prog: interrupted` and status 130. Both output streams are flushed here, so nothing is left to
+    fail when the interpreter exits."""
+    try:
+        return _flushed(prog, run)
+    except KeyboardInterrupt:
+        return interrupted(prog)
+
+
+def interrupted(prog: str) -> int:
+    """The one line and the status of a command stopped by Ctrl-C (what it printed is dropped); a
+    second Ctrl-C while the interpreter exits is ignored, so that it cannot print a traceback."""
+    with contextlib.suppress(ValueError, OSError):  # ValueError: not the main thread
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.stdout is not None:
+        _silence(sys.stdout)
+    say(f"{prog}: interrupted")
+    return INTERRUPTED
+
+
+def _flushed(prog: str, run: Callable[[], int]) -> int:
     try:
         status = run()
         if sys.stdout is not None:

@@ -48,6 +48,23 @@ def _label(problem: Problem, row: int) -> str:
     return name if row in problem.numeric.algebraic else f"d({name})"
 
 
+def nonfinite_action(problem: Problem, t: float, u, where: str) -> str | None:
+    """ "the action `v` = `0/0` is nan at t=… (…): …" for the first action whose value at t is not
+    finite (its expression named), or None."""
+    from .actions import Expression
+
+    acts = problem.actions
+    for i, (name, value) in enumerate(zip(acts.names, u, strict=True)):
+        if not math.isfinite(value):
+            given = acts.segments[acts.segment_at(t)].values[i]
+            text = f" = `{given.text}`" if isinstance(given, Expression) else ""
+            return (
+                f"the action `{name}`{text} is {value} {where}, not a finite number: the model is not at fault;"
+                " change the action's expression"
+            )
+    return None
+
+
 def bad_value(problem: Problem, engine: str, t: float, y, reason: str, u=None) -> SimulationError:
     """The SimulationError for a run stopped at time t in raw state y (differential entries as
     integrated): `reason` is "nonfinite" (f gave NaN or inf) or the integrator's own message."""
@@ -62,6 +79,9 @@ def bad_value(problem: Problem, engine: str, t: float, y, reason: str, u=None) -
         f = numeric.f(state_y, np.asarray(u, dtype=float))
     state = problem.state(state_y)
     where = f"at t={t:.9g} ({describe_state(state)})"
+    action = nonfinite_action(problem, t, u, where)
+    if action is not None:  # before the equations: a NaN action makes every equation reading it NaN
+        return SimulationError(f"{engine}: {action}", time=t, state=state)
     found = first_nonfinite_equation(problem, state_y, u)
     if found is not None:
         equation, value = found
@@ -79,13 +99,6 @@ def bad_value(problem: Problem, engine: str, t: float, y, reason: str, u=None) -
             f"{engine}: the rate of `{problem.config_names[bad_rows[0]]}` (equation `{label}`) is {f[bad_rows[0]]}"
             f" {where}; the model is singular there",
             equation=label,
-            time=t,
-            state=state,
-        )
-    non_finite_u = [a.name for a, v in zip(problem.model.actions, u, strict=True) if not math.isfinite(v)]
-    if non_finite_u:
-        return SimulationError(
-            f"{engine}: the action `{non_finite_u[0]}` is not finite {where}; check its expression",
             time=t,
             state=state,
         )

@@ -126,7 +126,9 @@ def singular_start(problem: Problem, y0, u) -> SimulationError:
     from .diagnose import bad_value
 
     error = bad_value(problem, "the initial state", 0.0, y0, "nonfinite", u=u)
-    error.message = "the initial state is singular: " + error.message.split(": ", 1)[1]
+    reason = error.message.split(": ", 1)[1]
+    # an action that is not finite is its expression's fault, not the model's
+    error.message = reason if reason.startswith("the action") else "the initial state is singular: " + reason
     error.args = (error.message,)
     return error
 

@@ -47,6 +47,11 @@ def parse(text: str) -> Expr:
         raise ExpressionError(f"`{text}` is not a DCML expression (write e.g. `0.5 * sin(t)`)") from None
     if not isinstance(statement, Equation) or statement.expr is None:
         raise ExpressionError(f"`{text}` is not a DCML expression")
+    for node in walk(statement.expr):
+        if isinstance(node, Number) and not math.isfinite(node.value):
+            raise ExpressionError(
+                f"`{text}`: the number {node.text} is not finite (a double ends near 1.8e308): write a finite number"
+            )
     return statement.expr
 
 
@@ -167,8 +172,11 @@ def evaluator(expr: Expr, resolve: Callable[[str], Slot]) -> Evaluator:
             inner = build(node.operand)
             return (lambda t, y, p: -inner(t, y, p)) if node.op == "-" else inner
         if isinstance(node, Binary):
-            left, right, op = build(node.left), build(node.right), _ARITHMETIC[node.op]
-            return lambda t, y, p: op(left(t, y, p), right(t, y, p))
+            base, rest = chain(node)
+            if len(rest) == 1:
+                left, right, op = build(base), build(rest[0][1]), _ARITHMETIC[node.op]
+                return lambda t, y, p: op(left(t, y, p), right(t, y, p))
+            return _folded(build(base), [(_ARITHMETIC[o], build(r)) for o, r in rest])
         if isinstance(node, Call):
             args = [build(a) for a in node.args]
             function = _FUNCTIONS[node.function]
@@ -180,6 +188,36 @@ def evaluator(expr: Expr, resolve: Callable[[str], Slot]) -> Evaluator:
         raise ExpressionError(f"`d({node.name})` cannot be used here")  # Derivative
 
     return build(expr)
+
+
+def _folded(first: Evaluator, rest: list[tuple[Callable[[float, float], float], Evaluator]]) -> Evaluator:
+    """A chain `a + b - c + …` (or of `*` and `/`) evaluated left to right in a loop, as C groups it."""
+
+    def run(t, y, p) -> float:
+        value = first(t, y, p)
+        for op, term in rest:
+            value = op(value, term(t, y, p))
+        return value
+
+    return run
+
+
+#: Operators of one precedence level, whose left-associative chains are folded into one loop (the
+#: parser counts such a chain as one level of nesting, however long: a sum of 1,200 terms is flat).
+_LEVEL = {"+": 0, "-": 0, "*": 1, "/": 1}
+
+
+def chain(node: Binary) -> tuple[Expr, list[tuple[str, Expr]]]:
+    """`a + b - c` as (a, [("+", b), ("-", c)]): the left operands followed down while they are
+    operators of `node`'s level (without recursion), the right ones kept as they are."""
+    level = _LEVEL.get(node.op)
+    rest: list[tuple[str, Expr]] = []
+    current: Expr = node
+    while isinstance(current, Binary) and (current is node or (level is not None and _LEVEL.get(current.op) == level)):
+        rest.append((current.op, current.right))
+        current = current.left
+    rest.reverse()
+    return current, rest
 
 
 def evaluate(expr: Expr, values: Mapping[str, float]) -> float:
@@ -241,7 +279,8 @@ def to_c(expr: Expr, resolve: Callable[[str], Slot]) -> str:
         if isinstance(node, Binary):
             if node.op == "^":
                 return f"pow({build(node.left)}, {build(node.right)})"
-            return f"({build(node.left)} {node.op} {build(node.right)})"
+            base, rest = chain(node)  # C groups `a + b - c` as (a + b) - c, as the tree does
+            return "(" + build(base) + "".join(f" {op} {build(right)}" for op, right in rest) + ")"
         if isinstance(node, Call):
             args = ", ".join(build(a) for a in node.args)
             return f"{_C_FUNCTIONS.get(node.function, node.function)}({args})"

@@ -157,6 +157,10 @@ def loads(text: str, source: str = "<scenario>", folder: Path | None = None) -> 
         document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(source, None, f"not valid TOML: {e}", "fix the syntax at that place") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables by recursion
+        raise ScenarioError(
+            source, None, "nested too deeply to read (arrays or inline tables inside each other)", _FLAT
+        ) from None
     scenario = Scenario(source=source, folder=folder if folder is not None else Path.cwd())
     context = Context(scenario)
     known = (*TABLES, *EXTENSIONS)
@@ -179,6 +183,9 @@ def loads(text: str, source: str = "<scenario>", folder: Path | None = None) -> 
             module, function = where.split(":")
             scenario.tables[name] = getattr(importlib.import_module(module), function)(document[name], context)
     return scenario
+
+
+_FLAT = "a scenario's values are numbers, strings and short arrays: write them flat"
 
 
 class Context:
