@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..planning.errors import MISSING_OMPL, PlanError
-from ..planning.table import MAX_SEED, PLANNERS
+from ..planning.table import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
 from ..simulation import scenario as scenarios
 from .files import UsageError
 from .simulate import MISSING_EXTRA, _model, _ModelErrors, _outputs, _seconds, model_options
@@ -49,8 +49,8 @@ def run(args: argparse.Namespace) -> int:
         _require_extras()
         scenario = _scenario(args)
         outputs = _outputs(args, scenario)
-        if args.time is not None and not 0 < args.time < float("inf"):
-            raise UsageError(f"--time {args.time:g}: give the time limit in seconds, > 0")
+        if args.time is not None and not 0 < args.time <= MAX_TIME_LIMIT:
+            raise UsageError(f"--time {args.time:g}: give the time limit in seconds, > 0 and at most a day (86400)")
         if args.seed is not None and not 0 <= args.seed <= MAX_SEED:
             raise UsageError(f"--seed {args.seed}: give a whole number from 0 to {MAX_SEED}")
         model, shown = _model(scenario)

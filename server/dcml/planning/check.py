@@ -57,9 +57,14 @@ def check(
 
     if not controls:
         return Check(0.0, problem.reaches(problem.start), True, True, problem.goal_distance(problem.start), None)
+    from ..simulation.problem import MAX_OUTPUTS
+
     pieces = schedule(problem, controls)
     t_end = pieces[-1][0]
     total = round(t_end / problem.table.step)
+    if total * substeps + 1 > MAX_OUTPUTS:  # checked before the list of times is made
+        why = f"its {total:,} steps of {substeps} points each are more than the {MAX_OUTPUTS:,} outputs a check takes"
+        return Check(math.inf, False, False, False, math.inf, f"the plan was not checked: {why}")
     times = [min(t_end, k * problem.table.step / substeps) for k in range(total * substeps + 1)]
     x0 = {problem.config_names[i]: problem.start[i] for i in problem.differential}
     try:

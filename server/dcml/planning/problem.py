@@ -15,7 +15,7 @@ from typing import Any
 from ..language.suggest import closest
 from ..simulation import scenario as scenarios
 from . import geometry
-from .table import PlanTable
+from .table import MAX_COORDINATE, PlanTable
 
 
 @dataclass(frozen=True)
@@ -126,6 +126,7 @@ def bind(scenario: scenarios.Scenario, model: Any) -> Problem:
                 f"missing: `{names[i]}` has no limits in {model.name}, and a planner samples within limits",
                 f"give them: [plan.bounds] {names[i]} = [-1, 5]",
             )
+        _within(scenario, f"plan.bounds.{names[i]}", names[i], low, high, model.name)
         if not low <= start[i] <= high:
             raise scenario.fail(
                 f"initial.{names[i]}",
@@ -155,7 +156,9 @@ def bind(scenario: scenarios.Scenario, model: Any) -> Problem:
                 f"missing: the action `{name}` has no limits in {model.name}, and a planner samples within limits",
                 f"give them: [plan.actions] {name} = [-1, 1] (or `{name} in [-1, 1]` in the model)",
             )
+        _within(scenario, f"plan.actions.{name}", name, low, high, model.name)
         control_bounds.append((low, high))
+    _goal_region(scenario, table, names, periodic, dict(zip(differential, state_bounds, strict=True)))
     points = _points(scenario, table, names, model.name)
     problem = Problem(
         model=model,
@@ -177,6 +180,40 @@ def bind(scenario: scenarios.Scenario, model: Any) -> Problem:
     )
     _check_places(scenario, problem)
     return problem
+
+
+def _within(scenario, key: str, name: str, low: float, high: float, model: str) -> None:
+    """Limits taken from the model (the scenario gave none) within ±MAX_COORDINATE, as a scenario's are."""
+    if max(abs(low), abs(high)) > MAX_COORDINATE:
+        table, _, entry = key.partition(".")[2].partition(".")
+        raise scenario.fail(
+            key,
+            f"`{name}`'s limits [{low:g}, {high:g}] in {model} reach beyond ±{MAX_COORDINATE:g}, a plan's range",
+            f"give narrower ones: [plan.{table}] {entry} = [-1, 5]",
+        )
+
+
+def _goal_region(scenario, table: PlanTable, names, periodic, bounds: dict[int, tuple[float, float]]) -> None:
+    """The goal's tolerance smaller than the planning region across the goal's plain configurations
+    (when they all have planning bounds): one as large lets every state reach the goal, and
+    `tolerance = 1e308` reported "reaches the goal: yes" at a distance of 4.5e306."""
+    plain = [names.index(n) for n in table.goal if not periodic[names.index(n)]]
+    if not plain or not all(i in bounds for i in plain):
+        return
+    across = math.hypot(*(bounds[i][1] - bounds[i][0] for i in plain))
+    if table.tolerance >= across:
+        region = ", ".join(names[i] for i in plain)
+        raise scenario.fail(
+            "plan.goal.tolerance",
+            f"{table.tolerance:g} is not smaller than the planning region itself ({across:.4g} across {region}):"
+            " every state would reach the goal",
+            f"give a tolerance smaller than {across:.4g}, e.g. tolerance = {_round_down(across / 20)}",
+        )
+
+
+def _round_down(value: float) -> str:
+    """A short number no larger than `value` (for an example)."""
+    return f"{float(f'{value:.1g}'):g}"
 
 
 def _unknown(scenario, key: str, name: str, kind: str, known: tuple[str, ...], model: str) -> Exception:

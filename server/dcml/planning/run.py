@@ -14,7 +14,7 @@ from typing import Any
 from ..simulation import scenario as scenarios
 from .errors import PlanError
 from .result import PlanResult
-from .table import MAX_SEED, PLANNERS
+from .table import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
 
 
 def load(
@@ -108,6 +108,8 @@ def plan(
     real = isinstance(time_limit, numbers.Real) and not isinstance(time_limit, bool)
     if time_limit is not None and not (real and math.isfinite(time_limit) and time_limit > 0):
         raise PlanError(f"the time limit must be a number of seconds > 0, not {time_limit!r:.40}")
+    if time_limit is not None and time_limit > MAX_TIME_LIMIT:
+        raise PlanError(f"the time limit must be at most a day ({MAX_TIME_LIMIT:g} s), not {time_limit:g}")
     limit = table.time_limit if time_limit is None else float(time_limit)  # the scenario's is checked
     whole = isinstance(seed, numbers.Integral) and not isinstance(seed, bool)
     if seed is not None and not (whole and 0 <= seed <= MAX_SEED):

@@ -6,6 +6,7 @@ Registered in `dcml.simulation.scenario.EXTENSIONS`; only the standard library i
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -40,6 +41,22 @@ DEFAULTS: dict[str, Any] = {
     "heading_tolerance": 0.3,
 }
 MAX_SEED = 2**31 - 1
+#: Every length and coordinate of a plan (bounds, goal, obstacles, radius, tolerance) lies within
+#: ±MAX_COORDINATE: there a double still resolves 1.2e-7, a thousandth of the clearance the planner
+#: keeps (solve.MARGIN); far beyond, squared distances overflow (plan bounds of ±1e308 made OMPL
+#: refuse its own state space, a robot_radius of 1e308 overflowed the collision test).
+MAX_COORDINATE = 1e9
+#: The propagation step: OMPL silently replaces a step below 2.2e-16 s with one of its own (the
+#: check then counted 1e300 steps of the scenario's); a microsecond is far below any robot's.
+STEP_RANGE = (1e-6, 1e3)
+#: A day: a longer time limit is a mistake, not a plan (Ctrl-C stops a plan early anyway).
+MAX_TIME_LIMIT = 86_400.0
+#: Obstacles become C code in the planner's library, whose build time grows with their number:
+#: measured on a loaded 2-core machine, `dcml plan` took 6 s in all with 100 circles, 16 s with
+#: 2,000, 50 s with 5,000, 95 s with 10,000; 100,000 (a 21 MB C file) never compiled. Until
+#: obstacles are data, more are refused; polygons' corners are data (arrays): 20,000 built in 9 s.
+MAX_OBSTACLES = 2_000
+MAX_CORNERS = 20_000
 
 
 @dataclass(frozen=True)
@@ -87,9 +104,24 @@ def read(table: Mapping[str, Any], context: Any) -> PlanTable:
     if "planner" in table:
         values["planner"] = context.choice(table["planner"], "plan.planner", PLANNERS)
     if "time_limit" in table:
-        values["time_limit"] = context.positive(table["time_limit"], "plan.time_limit", "time_limit = 5")
+        limit = context.positive(table["time_limit"], "plan.time_limit", "time_limit = 5")
+        if limit > MAX_TIME_LIMIT:
+            raise context.fail(
+                "plan.time_limit",
+                f"{limit:g} s is longer than a day ({MAX_TIME_LIMIT:g} s)",
+                "write e.g. time_limit = 5",
+            )
+        values["time_limit"] = limit
     if "step" in table:
-        values["step"] = context.positive(table["step"], "plan.step", "step = 0.1")
+        step = context.positive(table["step"], "plan.step", "step = 0.1")
+        low, high = STEP_RANGE
+        if not low <= step <= high:
+            raise context.fail(
+                "plan.step",
+                f"{step:g} s is outside [{low:g}, {high:g}] s, the propagation steps a plan takes",
+                "write e.g. step = 0.1",
+            )
+        values["step"] = step
     if "control_duration" in table:
         values["control_duration"] = _duration(context, table["control_duration"])
     if "goal_bias" in table:
@@ -100,7 +132,7 @@ def read(table: Mapping[str, Any], context: Any) -> PlanTable:
     if "seed" in table:
         values["seed"] = context.integer(table["seed"], "plan.seed", 0, MAX_SEED, "seed = 1")
     if "robot_radius" in table:
-        radius = context.number(table["robot_radius"], "plan.robot_radius", "robot_radius = 0.2")
+        radius = _coordinate(context, table["robot_radius"], "plan.robot_radius", "robot_radius = 0.2")
         if radius < 0:
             raise context.fail(
                 "plan.robot_radius", f"must be 0 or more, not {radius:g}", "write e.g. robot_radius = 0.2"
@@ -111,9 +143,9 @@ def read(table: Mapping[str, Any], context: Any) -> PlanTable:
     if "goal" in table:
         values.update(_goal(context, table["goal"]))
     if "bounds" in table:
-        values["bounds"] = _intervals(context, table["bounds"], "plan.bounds", "x_front = [-1, 6]")
+        values["bounds"] = _intervals(context, table["bounds"], "plan.bounds", "x_front = [-1, 6]", _coordinate)
     if "actions" in table:
-        values["actions"] = _intervals(context, table["actions"], "plan.actions", "u_l = [-5, 5]")
+        values["actions"] = _intervals(context, table["actions"], "plan.actions", "u_l = [-5, 5]", _coordinate)
     if "obstacles" in table:
         values["obstacles"] = tuple(_obstacles(context, table["obstacles"]))
     if "constraints" in table:
@@ -163,16 +195,26 @@ def _goal(context: Any, value: Any) -> dict[str, Any]:
     found: dict[str, Any] = {"goal": {}}
     for name, item in goal.items():
         key = f"plan.goal.{name}"
-        if name in GOAL_KEYS:
-            found[name] = context.positive(item, key, f"{name} = 0.2")
+        if name == "heading_tolerance":
+            found[name] = context.positive(item, key, f"{name} = 0.3")
+            if found[name] > math.pi:
+                raise context.fail(
+                    key, f"{found[name]:g} is more than π: two headings differ by at most π", f"write e.g. {name} = 0.3"
+                )
+        elif name in GOAL_KEYS:
+            found[name] = context.positive(_coordinate(context, item, key, f"{name} = 0.2"), key, f"{name} = 0.2")
         else:
-            found["goal"][name] = context.number(item, key, f"{name} = 1.5")
+            found["goal"][name] = _coordinate(context, item, key, f"{name} = 1.5")
     if not found["goal"]:
         raise context.fail("plan.goal", "names no configuration", "give the goal's values, e.g. x = 4, y = 0")
     return found
 
 
-def _intervals(context: Any, value: Any, key: str, example: str) -> dict[str, tuple[float, float]]:
+def _intervals(
+    context: Any, value: Any, key: str, example: str, coordinate: Any = None
+) -> dict[str, tuple[float, float]]:
+    """name = [low, high] of each entry; `coordinate` reads each end (default: a finite number)."""
+    coordinate = coordinate or (lambda context, item, where, example: context.number(item, where, example))
     table = _table(context, value, key, example)
     intervals = {}
     for name, item in table.items():
@@ -182,14 +224,26 @@ def _intervals(context: Any, value: Any, key: str, example: str) -> dict[str, tu
             raise context.fail(
                 where, f"needs two numbers (low, high), not {len(items)} values", f"write e.g. {example}"
             )
-        low = context.number(items[0], f"{where}[0]", example)
-        high = context.number(items[1], f"{where}[1]", example)
+        low = coordinate(context, items[0], f"{where}[0]", example)
+        high = coordinate(context, items[1], f"{where}[1]", example)
         if not low < high:
             raise context.fail(
                 where, f"the low end {low:g} is not below the high end {high:g}", f"write e.g. {example}"
             )
         intervals[name] = (low, high)
     return intervals
+
+
+def _coordinate(context: Any, value: Any, key: str, example: str) -> float:
+    """A finite number within ±MAX_COORDINATE."""
+    number = context.number(value, key, example)
+    if not abs(number) <= MAX_COORDINATE:
+        raise context.fail(
+            key,
+            f"{number:g} is out of range: a plan's coordinates, lengths and limits lie within ±{MAX_COORDINATE:g}",
+            f"write e.g. {example} (in the model's units)",
+        )
+    return number
 
 
 def _entries(context: Any, value: Any, key: str, example: str) -> Iterator[tuple[str, Mapping[str, Any]]]:
@@ -202,14 +256,30 @@ def _entries(context: Any, value: Any, key: str, example: str) -> Iterator[tuple
 
 def _obstacles(context: Any, value: Any) -> list[Obstacle]:
     example = "[[plan.obstacles]] circle = [2, 0.5, 0.3]  (or box = [x0, y0, x1, y1], polygon = [[x, y], …])"
+    entries = _array(context, value, "plan.obstacles", example)
+    if len(entries) > MAX_OBSTACLES:
+        raise context.fail(
+            "plan.obstacles",
+            f"{len(entries):,} obstacles are more than the {MAX_OBSTACLES:,} a plan takes (each becomes C code the"
+            " planner's library is compiled from)",
+            "merge small obstacles into boxes or polygons, or plan in a smaller area",
+        )
     found = []
-    for key, entry in _entries(context, value, "plan.obstacles", example):
+    corners = 0
+    for key, entry in _entries(context, entries, "plan.obstacles", example):
         context.keys(entry, key, SHAPES)
         shapes = [s for s in SHAPES if s in entry]
         if len(shapes) != 1:
             raise context.fail(key, "must give exactly one shape: circle, box or polygon", f"write e.g. {example}")
         kind = shapes[0]
         found.append(Obstacle(kind, _shape(context, kind, entry[kind], f"{key}.{kind}"), key))
+        corners += len(found[-1].data) if kind == "polygon" else 0
+        if corners > MAX_CORNERS:
+            raise context.fail(
+                f"{key}.polygon",
+                f"the polygons have more than {MAX_CORNERS:,} corners altogether, more than a plan takes",
+                "simplify them (fewer corners), or cover them with boxes",
+            )
     return found
 
 
@@ -223,7 +293,7 @@ def _shape(context: Any, kind: str, value: Any, key: str) -> tuple:
         for j, corner in enumerate(corners):
             if not isinstance(corner, list) or len(corner) != 2:
                 raise context.fail(f"{key}[{j}]", "must be a corner [x, y]", f"write e.g. {example}")
-            points.append(tuple(context.number(c, f"{key}[{j}]", example) for c in corner))
+            points.append(tuple(_coordinate(context, c, f"{key}[{j}]", example) for c in corner))
         return tuple(points)
     example = {
         "circle": "circle = [2, 0.5, 0.3]  (centre x, y, radius)",
@@ -234,7 +304,7 @@ def _shape(context: Any, kind: str, value: Any, key: str) -> tuple:
         raise context.fail(
             key, f"needs {3 if kind == 'circle' else 4} numbers, not {len(numbers)}", f"write e.g. {example}"
         )
-    data = tuple(context.number(v, f"{key}[{j}]", example) for j, v in enumerate(numbers))
+    data = tuple(_coordinate(context, v, f"{key}[{j}]", example) for j, v in enumerate(numbers))
     if kind == "circle" and data[2] <= 0:
         raise context.fail(key, f"the radius must be greater than 0, not {data[2]:g}", f"write e.g. {example}")
     if kind == "box" and not (data[0] < data[2] and data[1] < data[3]):
