@@ -150,3 +150,82 @@ def test_the_motion_job_says_the_scenario_names_a_model_that_does_not_exist(tmp_
 def test_actions_parse_keeps_the_culprits_name():
     with pytest.raises(SimulationError, match=r"`u_l` = `1e999`: the number 1e999 is not finite"):
         Actions.parse(model(DIFF_DRIVE), {"u_l": "1e999", "u_r": 0.0})
+
+
+# -- bounded runs: t_end, outputs, steps ---------------------------------------------------------------
+def test_t_end_beyond_the_resolution_of_time_is_refused(tmp_path):
+    message = error(tmp_path, edit(DRIVE, "t_end = 5", "t_end = 1e300"))
+    assert ": simulation.t_end: 1e+300 s is later than 1e+09 s" in message
+    with pytest.raises(SimulationError, match=r"t_end=1e\+300 is later than 1e\+09 s"):
+        simulate(model(DIFF_DRIVE), X0, {"u_l": 4.0, "u_r": 6.0}, 1e300)
+
+
+def _fresh(tag: str):
+    """The drive, its text unique to the test (no setup or library kept from another test)."""
+    return model(DIFF_DRIVE.replace("END;", f"// {tag}\nEND;"))
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_every_solver_step_as_an_output_is_bounded(monkeypatch, engine):
+    """t_end = 1e300 without an output step grew to gigabytes (native) or ran on (SciPy)."""
+    from dcml.simulation import problem, scipy_engine
+
+    for where in (problem, native, scipy_engine):
+        monkeypatch.setattr(where, "MAX_OUTPUTS", 2000, raising=False)
+    with pytest.raises(SimulationError) as caught:
+        simulate(_fresh(f"outputs {engine}"), X0, {"u_l": 4.0, "u_r": 6.0}, 1e9, engine=engine)
+    message = caught.value.message
+    assert message.startswith(f"{engine}: more than 2,000 outputs by t=") and "of t_end=1e+09" in message
+    assert "give an output step" in message
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_the_steps_between_outputs_are_bounded(monkeypatch, engine):
+    from dcml.simulation import problem, scipy_engine
+
+    for where in (problem, native, scipy_engine):
+        monkeypatch.setattr(where, "MAX_STEPS", 3000, raising=False)
+    with pytest.raises(SimulationError) as caught:
+        simulate(_fresh(f"steps {engine}"), X0, {"u_l": 4.0, "u_r": 6.0}, 1e9, outputs=1e8, engine=engine)
+    assert caught.value.message.startswith(f"{engine}: 3,000 steps reached only t=")
+
+
+def test_a_trajectory_larger_than_the_machine_says_how_much_it_needs():
+    from dcml.simulation import propagate
+
+    with pytest.raises(SimulationError) as caught:
+        propagate(model(DIFF_DRIVE), [[0.0, 0.0, 0.0]], [1.0, 2.0], 0.01, 10**12, trajectory=True)
+    message = caught.value.message
+    assert message.startswith("trajectory=True needs 24 TB for (1, 1,000,000,000,001, 3) doubles, more than")
+    assert "trajectory=False" in message
+
+
+PROPAGATE = """
+import sys
+import dcml
+from dcml.simulation import propagate
+model = dcml.load(sys.argv[1]).model("DifferentialDrive")
+propagate(model, [[0.0, 0.0, 0.0]], [[1.0, 2.0]], 0.01, 10**12, engine=sys.argv[2])
+"""
+
+
+@pytest.mark.parametrize("engine", ["numpy", ENGINES[1]])
+def test_ctrl_c_stops_a_propagate_of_10_to_the_12_steps(tmp_path, engine):
+    """Before: the native path was one C call, and Ctrl-C waited for its end (minutes)."""
+    import signal
+    import time
+
+    child = subprocess.Popen(
+        [sys.executable, "-c", PROPAGATE, str(EXAMPLES / "differential-drive.dcml"), engine],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        time.sleep(8)  # imported, compiled, stepping
+        assert child.poll() is None
+        child.send_signal(signal.SIGINT)
+        _, err = child.communicate(timeout=60)
+    finally:
+        child.kill()
+    assert err.rstrip().endswith("KeyboardInterrupt"), err

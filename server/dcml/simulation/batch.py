@@ -87,7 +87,7 @@ def propagate(
             raise SimulationError(f"the native engine is unavailable: {why}; use engine='numpy'")
     X = np.array(X, dtype=float, order="C")  # a copy: moved in place
     U = np.ascontiguousarray(U, dtype=float)
-    out = np.empty((N, steps + 1, n)) if trajectory else None
+    out = _trajectory_array(N, steps, n) if trajectory else None
     # the start, projected with the first step's actions (zeros when there is no step)
     U0 = U if not per_step else np.ascontiguousarray(U[:, 0]) if steps else np.zeros((N, m))
     bar = _progress_bar(progress, N, steps, "native" if stepper else "numpy")
@@ -102,6 +102,8 @@ def propagate(
             if out is not None:
                 out[:, 0] = X
             chunk = max(1, steps if bar is None else -(-steps // PROGRESS_CHUNKS))
+            if stepper is not None:  # Python sees Ctrl-C between C calls only: keep each call short
+                chunk = min(chunk, max(1, NATIVE_CHUNK // max(1, N)))
             for first in range(0, steps, chunk):
                 last = min(steps, first + chunk)
                 if stepper is not None:
@@ -114,6 +116,52 @@ def propagate(
         if bar is not None:
             bar.close()
     return out if trajectory else X
+
+
+#: The most state-steps (N × steps) one call of the native kernel makes (some milliseconds): Ctrl-C
+#: is seen between calls, so 10^12 steps in one call ignored it for minutes. The result is the same
+#: to the bit in any chunks.
+NATIVE_CHUNK = 1 << 18
+
+
+def _trajectory_array(N: int, steps: int, n: int):
+    """The (N, steps + 1, n) array of `trajectory=True`, or SimulationError saying how much memory
+    it needs when that is more than this machine has (np.empty would promise it, and the process be
+    killed once the pages are written)."""
+    import numpy as np
+
+    size = N * (steps + 1) * n * 8
+    physical = _physical_memory()
+    shape = f"({N:,}, {steps + 1:,}, {n}) doubles"
+    if physical is not None and size > physical:
+        raise SimulationError(
+            f"trajectory=True needs {_bytes(size)} for {shape}, more than this machine's {_bytes(physical)}:"
+            " propagate fewer states or steps, or keep only the end states (trajectory=False)"
+        )
+    try:
+        return np.empty((N, steps + 1, n))
+    except (MemoryError, ValueError):
+        raise SimulationError(
+            f"trajectory=True needs {_bytes(size)} for {shape}, which cannot be allocated: propagate fewer"
+            " states or steps, or keep only the end states (trajectory=False)"
+        ) from None
+
+
+def _physical_memory() -> int | None:
+    import os
+
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def _bytes(size: float) -> str:
+    for unit in ("bytes", "kB", "MB", "GB", "TB", "PB"):
+        if size < 1000 or unit == "PB":
+            return f"{size:.3g} {unit}" if unit != "bytes" else f"{int(size)} bytes"
+        size /= 1000
+    return f"{size:.3g} EB"
 
 
 def _numbers(value: Any, name: str, shape: str):

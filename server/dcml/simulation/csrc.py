@@ -33,6 +33,11 @@ _TEMPLATE = r"""
 #define ND_ @ND@
 #define ND (ND_ > 0 ? ND_ : 1)
 #define RHS @PREFIX@_rhs
+/* A run keeps at most MAX_ROWS outputs and takes at most MAX_STEPS steps; it asks `interrupted`
+   every CHECK_EVERY steps whether to stop (Ctrl-C: Python's signal handlers run only between C calls). */
+#define MAX_ROWS @MAX_ROWS@L
+#define MAX_STEPS @MAX_STEPS@L
+#define CHECK_EVERY 65536L
 #define PROJECT @PREFIX@_project
 
 static const int DIFF[ND] = {@DIFF@};
@@ -56,22 +61,26 @@ typedef struct {
     long n, cap;
 } out_t;
 
+enum { OK = 0, NONFINITE = 1, TOO_SMALL = 2, NO_MEMORY = 3, SINGULAR = 4, TOO_MANY = 5, TOO_LONG = 6, STOPPED = 7 };
+
 static int push(out_t *o, double t, const double *y)
 {
     if (o->n == o->cap) {
+        if (o->n >= MAX_ROWS) return TOO_MANY;
         long cap = o->cap ? 2 * o->cap : 256;
+        if (cap > MAX_ROWS) cap = MAX_ROWS;
         double *nt = (double *)realloc(o->t, (size_t)cap * sizeof(double));
-        if (!nt) return -1;
+        if (!nt) return NO_MEMORY;
         o->t = nt;
         double *ny = (double *)realloc(o->y, (size_t)cap * NX * sizeof(double));
-        if (!ny) return -1;
+        if (!ny) return NO_MEMORY;
         o->y = ny;
         o->cap = cap;
     }
     o->t[o->n] = t;
     memcpy(o->y + o->n * NX, y, NX * sizeof(double));
     o->n++;
-    return 0;
+    return OK;
 }
 
 static void set_state(ctx_t *c, const double *z)
@@ -153,8 +162,6 @@ static double initial_step(ctx_t *c, double t0, const double *y0, const double *
         h1 = pow(0.01 / fmax(d1, d2), 1.0 / 5.0);
     return fmin(fmin(100 * h0, h1), interval);
 }
-
-enum { OK = 0, NONFINITE = 1, TOO_SMALL = 2, NO_MEMORY = 3, SINGULAR = 4 };
 
 /* One accepted step from t towards bound (scipy's RK45._step_impl); z and f updated in place. */
 static int dopri_step(ctx_t *c, double *t, double *z, double *f, double *h_abs, double bound, double rtol,
@@ -255,7 +262,16 @@ typedef struct {
     const double *req;
     double rtol, atol, hfix;
     int npieces, nseg, method, nreq;
+    int (*interrupted)(void); /* nonzero: stop (may be NULL) */
 } dcml_sim_t;
+
+/* After each accepted step: OK, or TOO_LONG past MAX_STEPS, or STOPPED when asked to. */
+static int counted(const dcml_sim_t *s, long steps)
+{
+    if (steps >= MAX_STEPS) return TOO_LONG;
+    if (steps % CHECK_EVERY == 0 && s->interrupted && s->interrupted()) return STOPPED;
+    return OK;
+}
 
 /* y0: every configuration at t = 0; with project & 1 the algebraic ones are computed here (y0 is
    projected in place with the actions at t = 0), with project & 2 the outputs are projected.
@@ -264,7 +280,8 @@ typedef struct {
    doubles (*block = NULL), else into *block (to free with dcml_free). counts[1], counts[2]: accepted
    steps, evaluations of f. fail (on error): t, then the state (NX) and the actions (NU) f was
    evaluated at. Returns OK, NONFINITE (f or an action not finite; at t = 0: a singular start),
-   TOO_SMALL, NO_MEMORY, or SINGULAR (the projected start is not finite: nothing integrated). */
+   TOO_SMALL, NO_MEMORY, SINGULAR (the projected start is not finite: nothing integrated), TOO_MANY (more
+   than MAX_ROWS outputs), TOO_LONG (MAX_STEPS steps) or STOPPED; fail[0] is then the time reached. */
 int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, double *out, long cap, double **block,
                   long *counts)
 {
@@ -290,7 +307,8 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
     out_t rec = {0, 0, 0, 0};
     long steps = 0;
     int status = OK, k = 0;
-    if (push(&rec, 0.0, c.y)) status = NO_MEMORY;
+    double reached = 0.0;
+    status = push(&rec, 0.0, c.y);
     for (int piece = 0; piece < npieces && status == OK; piece++) {
         double t = piece_start[piece], end = piece_end[piece];
         c.seg = piece_seg[piece];
@@ -305,9 +323,10 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
                     status = rk4_step(&c, t, z, step);
                     if (status == OK) {
                         t = (step == bound - t) ? bound : t + step;
-                        steps++;
+                        reached = t;
+                        status = counted(s, ++steps);
                         set_state(&c, z);
-                        if (nreq == 0 && push(&rec, t, c.y)) status = NO_MEMORY;
+                        if (status == OK && nreq == 0) status = push(&rec, t, c.y);
                     }
                 }
             } else {
@@ -328,15 +347,16 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
                 while (t < bound && status == OK) {
                     status = dopri_step(&c, &t, z, f, &h_abs, bound, rtol, atol);
                     if (status == OK) {
-                        steps++;
+                        reached = t;
+                        status = counted(s, ++steps);
                         set_state(&c, z);
-                        if (nreq == 0 && push(&rec, t, c.y)) status = NO_MEMORY;
+                        if (status == OK && nreq == 0) status = push(&rec, t, c.y);
                     }
                 }
             }
             if (status == OK && k < nreq && t >= req[k]) {
                 set_state(&c, z);
-                if (push(&rec, t, c.y)) status = NO_MEMORY;
+                status = push(&rec, t, c.y);
                 k++;
             }
         }
@@ -348,7 +368,8 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
     }
     counts[1] = steps;
     counts[2] = c.nfev;
-    if (status == NO_MEMORY) {
+    if (status == TOO_MANY || status == TOO_LONG || status == STOPPED) fail[0] = reached;
+    if (status == NO_MEMORY || status == TOO_MANY || status == TOO_LONG || status == STOPPED) {
         free(rec.t);
         free(rec.y);
         return status;
@@ -435,8 +456,12 @@ void dcml_propagate(const double *p, long n_states, const double *X0, const doub
 
 def source(header: str, prefix: str, n: int, m: int, differential: tuple[int, ...], actions_c: str) -> str:
     """The integrators' translation unit for one model (see the module docstring)."""
+    from .problem import MAX_OUTPUTS, MAX_STEPS
+
     diff = ", ".join(str(i) for i in differential) or "0"
     replacements = {
+        "@MAX_ROWS@": str(MAX_OUTPUTS + 1),  # the start and MAX_OUTPUTS outputs
+        "@MAX_STEPS@": str(MAX_STEPS),
         "@HEADER@": header,
         "@PREFIX@": prefix,
         "@N@": str(n),

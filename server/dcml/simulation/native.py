@@ -35,13 +35,14 @@ from ..language import facts
 from ..language.document import Document
 from ..language.model import Model
 from ..language.tablecache import cache_root, open_private, private_folder
-from . import cache
+from . import cache, interrupt
 from .diagnose import bad_value
 from .errors import SimulationError
-from .problem import RawRun, check_start
+from .problem import MAX_OUTPUTS, MAX_STEPS, RawRun, check_start
 
 FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")  # IEEE arithmetic: no fused or reordered operations
 _STATUS_NONFINITE, _STATUS_TOO_SMALL, _STATUS_NO_MEMORY, _STATUS_SINGULAR = 1, 2, 3, 4
+_STATUS_TOO_MANY, _STATUS_TOO_LONG, _STATUS_STOPPED = 5, 6, 7
 
 
 class BuildError(Exception):
@@ -323,6 +324,7 @@ class _Sim(ctypes.Structure):
         ("nseg", ctypes.c_int),
         ("method", ctypes.c_int),
         ("nreq", ctypes.c_int),
+        ("interrupted", ctypes.c_void_p),
     ]
 
 
@@ -354,7 +356,7 @@ def bind(problem, lib: Library) -> Call:
     sim = _Sim(
         address(params), address(starts), address(ends), address(segment_of), address(useg), address(until),
         times.ctypes.data if nreq else None, problem.rtol, problem.atol, problem.step or 0.0,
-        len(pieces), len(acts.segments), 1 if problem.method == "RK4" else 0, nreq,
+        len(pieces), len(acts.segments), 1 if problem.method == "RK4" else 0, nreq, _INTERRUPTED_ADDRESS,
     )  # fmt: skip
     call = Call(lib, sim, (params, starts, ends, segment_of, useg, until, times), [])
     _room(call, (nreq + 2 if nreq else 256) * (1 + lib.n + lib.m))
@@ -369,6 +371,30 @@ def _room(call: Call, size: int) -> None:
 def loaded(lib: Library) -> bool:
     """Whether `lib` is still this process's library for its sources (a bound call is stale otherwise)."""
     return _LOADED.get(lib.key) is lib
+
+
+#: `dcml_simulate`'s question "stop?" (a C function pointer to Python, made once): yes once Ctrl-C
+#: came during a run on the main thread (`interrupt.Deferred`); other threads are not asked.
+_WATCH: list = [None]
+_MAIN = threading.main_thread().ident
+
+
+@ctypes.CFUNCTYPE(ctypes.c_int)
+def _interrupted() -> int:
+    watch = _WATCH[0]
+    return int(watch is not None and threading.get_ident() == _MAIN and watch.pending)
+
+
+_INTERRUPTED_ADDRESS = ctypes.cast(_interrupted, ctypes.c_void_p).value
+
+
+def _call(watch, function, *args):
+    """`function(*args)` with `watch` (a Deferred) the one the C's question reads while it runs."""
+    _WATCH[0] = watch if watch.active else None
+    try:
+        return function(*args[:6], ctypes.byref(args[6]), args[7])
+    finally:
+        _WATCH[0] = None
 
 
 def run(problem, call: Call):
@@ -388,7 +414,21 @@ def run(problem, call: Call):
     block, counts = ctypes.c_void_p(), (ctypes.c_long * 3)()
     project = problem.cache.projects
     flags = int(project and not problem.started) | (2 if project else 0)
-    status = lib.handle.dcml_simulate(call.sim, flags, at, fail_at, out_at, cap, ctypes.byref(block), counts)
+    with interrupt.Deferred() as watch:  # Ctrl-C is asked for every 65,536 steps, then raised here
+        status = _call(watch, lib.handle.dcml_simulate, call.sim, flags, at, fail_at, out_at, cap, block, counts)
+    if status == _STATUS_STOPPED:  # (the block's exit raised the interrupt already)
+        raise KeyboardInterrupt
+    if status in (_STATUS_TOO_MANY, _STATUS_TOO_LONG):
+        reached, limit = values[n], problem.t_end
+        if status == _STATUS_TOO_MANY:
+            raise SimulationError(
+                f"native: more than {MAX_OUTPUTS:,} outputs by t={reached:.6g} of t_end={limit:g} (every step of the"
+                " solver is one without an output step): give an output step (--dt, outputs=…) or a shorter t_end"
+            )
+        raise SimulationError(
+            f"native: {MAX_STEPS:,} steps reached only t={reached:.6g} of t_end={limit:g}: give a shorter t_end"
+            " (or looser tolerances)"
+        )
     if status == _STATUS_SINGULAR:
         check_start(problem, values[:n])  # raises: the start is not finite
         raise AssertionError("dcml_simulate found a finite start singular")

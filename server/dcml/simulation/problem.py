@@ -22,7 +22,13 @@ NATIVE_METHODS = ("RK45", "RK4")
 METHODS = (*SCIPY_METHODS, "RK4")
 IMPLICIT = ("LSODA", "Radau", "BDF")
 #: The most outputs (and RK4 steps) a simulation asks for: 5e6 rows of BART's 14 columns are 560 MB.
+#: Without an output step every solver step is an output, and a run stops with an error past this.
 MAX_OUTPUTS = 5_000_000
+#: The most steps a simulation takes (with an output step, the steps between outputs are not kept).
+MAX_STEPS = 10 * MAX_OUTPUTS
+#: The latest end time: there a double still resolves 1.2e-7 s (t_end = 1e300 without an output step
+#: ran until memory ran out; the steps of a solver cannot be shorter than the resolution of t).
+MAX_T_END = 1e9
 
 
 @dataclass(slots=True)
@@ -133,6 +139,8 @@ def template(
     numeric, acts = _bind(model, params, actions)
     cache = of(model)
     t_end = _positive(t_end, "t_end")
+    if t_end > MAX_T_END:
+        raise SimulationError(f"t_end={t_end:g} is later than {MAX_T_END:g} s (31 years): simulate a shorter time")
     if not (isinstance(rtol, int | float) and 0 < rtol < 1):
         raise SimulationError(f"rtol={rtol!r} is out of range: give a relative tolerance in (0, 1), e.g. 1e-8")
     if not (isinstance(atol, int | float) and 0 < atol < math.inf):

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from ..language.suggest import closest, did_you_mean
+from .problem import MAX_T_END
 from .problem import METHODS as SIMULATE_METHODS
 
 #: The engines `simulate` offers.
@@ -340,6 +341,12 @@ def check_ranges(scenario: Scenario) -> None:
         raise scenario.fail(
             "simulation.t_end",
             f"must be greater than 0, not {_show(scenario.t_end)}",
+            "give the end time in s: t_end = 10",
+        )
+    if scenario.t_end is not None and scenario.t_end > MAX_T_END:
+        raise scenario.fail(
+            "simulation.t_end",
+            f"{_show(scenario.t_end)} s is later than {MAX_T_END:g} s (31 years)",
             "give the end time in s: t_end = 10",
         )
     if scenario.dt is not None:

@@ -13,7 +13,7 @@ import math
 
 from .diagnose import bad_value
 from .errors import SimulationError, describe_state
-from .problem import IMPLICIT, Problem, RawRun
+from .problem import IMPLICIT, MAX_OUTPUTS, MAX_STEPS, Problem, RawRun
 
 
 class _NonFinite(Exception):
@@ -71,7 +71,8 @@ def run(problem: Problem) -> RawRun:
     solver_class = getattr(integrate, problem.method)
     diff = list(problem.differential)
     y = problem.y0.copy()
-    times_out, states_out = [0.0], [y.copy()]
+    rows = _Rows(len(y))
+    rows.append(0.0, y)
     steps = nfev = 0
     requested = None if problem.times is None else problem.times.tolist()
     k = 0  # next requested output
@@ -98,10 +99,11 @@ def run(problem: Problem) -> RawRun:
                         y[diff] = solver.y
                         raise bad_value(problem, "scipy", float(solver.t), y, str(message))
                     steps += 1
+                    if steps >= MAX_STEPS or (requested is None and steps >= MAX_OUTPUTS):
+                        raise _too_long(problem, steps, float(solver.t), requested is None)
                     if requested is None:
                         y[diff] = solver.y
-                        times_out.append(float(solver.t))
-                        states_out.append(y.copy())
+                        rows.append(float(solver.t), y)
             except _NonFinite as stop:
                 raise bad_value(problem, "scipy", stop.t, stop.y, "nonfinite", u=stop.u) from None
             except SimulationError:
@@ -127,12 +129,46 @@ def run(problem: Problem) -> RawRun:
             t = float(solver.t)
             h = getattr(solver, "h_abs", None) or solver.step_size
             if requested is not None and k < len(requested) and t >= requested[k]:
-                times_out.append(t)
-                states_out.append(y.copy())
+                rows.append(t, y)
                 k += 1
-    import numpy as np
+    t_out, y_out = rows.arrays()
+    return RawRun(t_out, y_out, steps, nfev)
 
-    return RawRun(np.array(times_out), np.array(states_out), steps, nfev)
+
+class _Rows:
+    """The outputs in two NumPy arrays that double as they fill (a list of one array per step took
+    about 180 bytes a row for three configurations, 900 MB at the bound on outputs)."""
+
+    def __init__(self, n: int) -> None:
+        import numpy as np
+
+        self.t, self.y, self.count = np.empty(256), np.empty((256, n)), 0
+
+    def append(self, t: float, y) -> None:
+        import numpy as np
+
+        if self.count == len(self.t):
+            self.t = np.resize(self.t, 2 * len(self.t))
+            self.y = np.resize(self.y, (2 * len(self.y), self.y.shape[1]))
+        self.t[self.count] = t
+        self.y[self.count] = y
+        self.count += 1
+
+    def arrays(self):
+        return self.t[: self.count].copy(), self.y[: self.count].copy()
+
+
+def _too_long(problem: Problem, steps: int, t: float, every_step: bool) -> SimulationError:
+    """The error for a run stopped by its bound on steps (and so on memory), as the native engine's."""
+    if every_step:
+        return SimulationError(
+            f"scipy: more than {MAX_OUTPUTS:,} outputs by t={t:.6g} of t_end={problem.t_end:g} (every step of the"
+            " solver is one without an output step): give an output step (--dt, outputs=…) or a shorter t_end"
+        )
+    return SimulationError(
+        f"scipy: {steps:,} steps reached only t={t:.6g} of t_end={problem.t_end:g}: give a shorter t_end"
+        " (or looser tolerances)"
+    )
 
 
 def _nonfinite_entry(problem: Problem, jac, t: float, z) -> tuple[str, str] | None:
