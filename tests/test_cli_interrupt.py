@@ -1,0 +1,84 @@
+"""Ctrl-C in any command: SIGINT sent to a real `dcml` child mid-run gives one line on standard
+error (`dcml CMD: interrupted`), exit status 130, no traceback and no partial file (issue 20, item 7).
+
+The child is caught mid-run where it waits for its input (standard input, or a scenario that is a
+named pipe nobody writes), so the signal comes after its imports and inside the command; and in a
+native simulation, in the middle of one C call of seconds."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from dcml.simulation import native
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+#: Long enough to be imported and waiting (or working) on a loaded machine.
+SETTLE = 6.0
+
+
+def _interrupt(args: list[str], cwd: Path, settle: float = SETTLE) -> subprocess.CompletedProcess:
+    child = subprocess.Popen(
+        [sys.executable, "-m", "dcml.cli.main", *args],
+        stdin=subprocess.PIPE,  # kept open, never written: a command reading it waits there
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=cwd,
+    )
+    try:
+        time.sleep(settle)
+        assert child.poll() is None, child.communicate()
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=60)
+    finally:
+        child.kill()
+    return subprocess.CompletedProcess(child.args, child.returncode, out, err)
+
+
+def _assert_interrupted(result: subprocess.CompletedProcess, command: str) -> None:
+    assert result.returncode == 130, result.stderr
+    assert result.stderr == f"dcml {command}: interrupted\n"
+    assert result.stdout == ""
+
+
+@pytest.mark.parametrize(
+    ("command", "args"),
+    [
+        ("check", ["-"]),
+        ("fmt", ["-"]),
+        ("info", ["-"]),
+        ("analyze", ["-"]),
+        ("generate", ["-", "--target", "python", "-o", "out"]),
+    ],
+)
+def test_ctrl_c_while_a_command_reads_its_input(tmp_path, command, args):
+    result = _interrupt([command, *args], tmp_path)
+    _assert_interrupted(result, command)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # no output folder, no file
+
+
+@pytest.mark.parametrize("command", ["simulate", "plan"])
+def test_ctrl_c_while_a_scenario_is_opened(tmp_path, command):
+    fifo = tmp_path / "scenario.toml"
+    os.mkfifo(fifo)  # opening it waits for a writer that never comes
+    result = _interrupt([command, "--scenario", str(fifo), "-o", str(tmp_path / "out.csv")], tmp_path)
+    _assert_interrupted(result, command)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scenario.toml"]
+
+
+@pytest.mark.skipif(native.unavailable() is not None, reason="no C compiler: no native engine")
+def test_ctrl_c_in_the_middle_of_a_native_simulation(tmp_path):
+    """Before: one C call ran to its end (minutes for this run), Ctrl-C waiting for it."""
+    model = EXAMPLES / "differential-drive.dcml"
+    args = ["simulate", str(model), "--x0", "x=0", "y=0", "theta=0", "-u", "u_l=4", "u_r=6"]
+    args += ["--t", "1e8", "--dt", "100", "--engine", "native", "-o", str(tmp_path / "run.csv")]
+    result = _interrupt(args, tmp_path, settle=SETTLE + 2)
+    _assert_interrupted(result, "simulate")
+    assert not (tmp_path / "run.csv").exists() and not list(tmp_path.glob(".run.csv.*"))
