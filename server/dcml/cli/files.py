@@ -5,6 +5,7 @@ from something that is not a regular file (`/dev/zero`, a pipe, standard input).
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 import sys
@@ -138,3 +139,29 @@ def _not_regular(mode: int) -> str:
         else "not a regular file"
     )
     return f"is {kind}; only regular files are rewritten (pipe it through `dcml fmt -` instead)"
+
+
+def cannot_write(error: OSError, what: str = "the output") -> str:
+    """`cannot write PATH: why` for an output that could not be written, saying what a named pipe's
+    ENXIO (nobody reads it) or a non-folder's EEXIST means rather than only the system's words."""
+    path = error.filename or what
+    why = error.strerror or str(error)
+    try:
+        mode = os.stat(path).st_mode if error.filename else 0
+    except OSError:
+        mode = 0
+    if stat.S_ISFIFO(mode) and error.errno == errno.ENXIO:
+        why += " (a named pipe nobody is reading)"
+    elif mode and not stat.S_ISDIR(mode) and error.errno in (errno.EEXIST, errno.ENOTDIR):
+        why += f" ({_kind(mode)}, not a folder)"
+    return f"cannot write {path}: {why}"
+
+
+def _kind(mode: int) -> str:
+    if stat.S_ISFIFO(mode):
+        return "a named pipe"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "a file"

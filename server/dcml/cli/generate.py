@@ -19,7 +19,7 @@ from pathlib import Path, PurePosixPath
 from ..codegen.targets import ADAPTERS, TARGETS
 from ..extras import missing_extra
 from ..language import Analyzer, decode
-from .files import STDIN, UsageError, expand, read
+from .files import STDIN, UsageError, cannot_write, expand, read
 from .report import FileReport, write
 
 ALL = "all"
@@ -118,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     except WriteError as e:
         return _fail(str(e), 1)
     except OSError as e:
-        return _fail(f"cannot write to {args.output}: {e.strerror or e}", 2)
+        return _fail(cannot_write(e, args.output), 2)
     for path in written:
         print(path)
     return 0

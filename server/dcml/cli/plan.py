@@ -23,7 +23,7 @@ from typing import Any
 from ..planning.errors import MISSING_OMPL, PlanError
 from ..planning.table import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
 from ..simulation import scenario as scenarios
-from .files import UsageError
+from .files import UsageError, cannot_write
 from .simulate import MISSING_EXTRA, _model, _ModelErrors, _outputs, _seconds, model_options
 from .streams import require_stdout, say, write_out
 
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         written = _write(result, outputs)
     except OSError as e:
-        return _fail(f"cannot write {e.filename or 'the output'}: {e.strerror or e}", 2)
+        return _fail(cannot_write(e), 2)
     summary = {"file": shown, **result.summary(), "written": written}
     write_out(json.dumps(summary, indent=2) + "\n" if args.format == "json" else _text(summary))
     return 0 if result.solved else 1

@@ -30,7 +30,7 @@ from ..language import Analyzer
 from ..simulation import scenario as scenarios
 from ..simulation.plot import FORMATS
 from . import assignments
-from .files import UsageError, read
+from .files import UsageError, cannot_write, read
 from .report import FileReport, write
 from .streams import require_stdout, say, write_out
 
@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         written = _write(trajectory, model, setup, outputs)
     except OSError as e:
-        return _fail(f"cannot write {e.filename or 'the output'}: {e.strerror or e}", 2)
+        return _fail(cannot_write(e), 2)
     summary = _summary(trajectory, model, shown, setup, written)
     write_out(json.dumps(summary, indent=2) + "\n" if args.format == "json" else _text(summary))
     return 0
