@@ -42,6 +42,7 @@ CASES = [
     (("tolerance = 0.2", "tolerance = 5"), "plan.goal.tolerance", "not smaller than the planning region"),
     (("tolerance = 0.2", "tolerance = 0.2\nheading_tolerance = 7"), "plan.goal.heading_tolerance", "more than π"),
     (("x = 1.5\n", "x = 1e300\n"), "plan.goal.x", "out of range"),
+    (("x = 1.5\ny = 0.2\ntolerance = 0.2", "theta = 1\ntolerance = 1e9"), "plan.goal.tolerance", "angles only (theta)"),
     (("circle = [0.9, 0.8, 0.2]", "circle = [1e200, 0.8, 0.2]"), "plan.obstacles[0].circle[0]", "out of range"),
     (("circle = [0.9, 0.8, 0.2]", "polygon = [[0, 0], [1, 0], [0, 1e200]]"), "plan.obstacles[0].polygon[2]", "range"),
     (("[plan.bounds]", "[plan.actions]\nu_l = [-1e300, 1]\n\n[plan.bounds]"), "plan.actions.u_l[0]", "out of range"),

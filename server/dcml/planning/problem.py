@@ -15,7 +15,7 @@ from typing import Any
 from ..language.suggest import closest
 from ..simulation import scenario as scenarios
 from . import geometry
-from .table import MAX_COORDINATE, PlanTable
+from .table import DEFAULTS, MAX_COORDINATE, PlanTable
 
 
 @dataclass(frozen=True)
@@ -198,6 +198,14 @@ def _goal_region(scenario, table: PlanTable, names, periodic, bounds: dict[int, 
     (when they all have planning bounds): one as large lets every state reach the goal, and
     `tolerance = 1e308` reported "reaches the goal: yes" at a distance of 4.5e306."""
     plain = [names.index(n) for n in table.goal if not periodic[names.index(n)]]
+    if not plain and table.tolerance != DEFAULTS["tolerance"]:
+        angles = ", ".join(table.goal)
+        raise scenario.fail(
+            "plan.goal.tolerance",
+            f"the goal names angles only ({angles}), whose region heading_tolerance gives: tolerance"
+            " would only scale the distance reported (1e9 reported one of 4.46e+07 for a reached goal)",
+            "leave tolerance out, and give heading_tolerance",
+        )
     if not plain or not all(i in bounds for i in plain):
         return
     across = math.hypot(*(bounds[i][1] - bounds[i][0] for i in plain))
