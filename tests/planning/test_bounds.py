@@ -128,3 +128,12 @@ def test_a_constraint_of_1200_summed_terms_plans(tmp_path):
     result = dcml_plan("--scenario", str(scenario(tmp_path, text)), "--time", "1")
     assert "Traceback" not in result.stderr and "RecursionError" not in result.stderr
     assert result.returncode in (0, 1) and "check (simulated again)" in result.stdout, result.stderr
+
+
+def test_a_state_far_beyond_the_bounds_is_judged_without_overflow(tmp_path):
+    """The check judges the simulated motion, which may blow up: (1e200 - cx) ** 2 raised OverflowError."""
+    s, model = load(scenario(tmp_path, DRIVE_TEXT))
+    problem = problems.bind(s, model)
+    far = [1e200, 1e200, 0.0]
+    assert problem.collision(far) is None
+    assert problem.goal_distance(far) == float("inf") and not problem.reaches(far)

@@ -54,7 +54,8 @@ class Problem:
         for obstacle, (cx, cy, reach) in zip(self.table.obstacles, self.reaches_of, strict=True):
             for ix, iy in self.points:
                 px, py = y[ix], y[iy]
-                if (px - cx) ** 2 + (py - cy) ** 2 > (reach + radius) ** 2:
+                dx, dy, far = px - cx, py - cy, reach + radius  # products: inf, never OverflowError
+                if dx * dx + dy * dy > far * far:
                     continue
                 if geometry.distance(obstacle.kind, obstacle.data, px, py) <= radius:
                     return f"({self.config_names[ix]}, {self.config_names[iy]}) touches {obstacle.key}"
@@ -84,7 +85,7 @@ class Problem:
             if self.periodic[i]:
                 angle = max(angle, abs(math.remainder(y[i] - value, 2 * math.pi)))
             else:
-                plain += (y[i] - value) ** 2
+                plain += (y[i] - value) * (y[i] - value)  # inf for a state far away, never OverflowError
         return max(math.sqrt(plain), angle * self.table.tolerance / self.table.heading_tolerance)
 
     def reaches(self, y: Any) -> bool:
