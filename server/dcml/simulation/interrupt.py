@@ -1,49 +1,52 @@
-"""Ctrl-C during one long C call. Python runs its signal handlers only between bytecodes, so a
-native simulation of minutes ignored Ctrl-C to its end; and a KeyboardInterrupt raised inside a
-ctypes callback is printed and lost. So while the call runs, `Deferred` puts a handler in place that
-only records the signal (by calling the handler that was there: the default one raises, and that
-exception is kept); the C code asks `pending` through a callback at intervals (Python runs the
-handler as the callback starts) and returns early; leaving the block raises what was kept.
+"""Ctrl-C during one long C call (a native simulation). Python runs its signal handlers only
+between bytecodes, so a native run of minutes ignored Ctrl-C to its end.
 
-Only on the main thread (where Python runs signal handlers) and only when the handler there is a
-Python callable (not SIG_IGN or SIG_DFL); elsewhere `active` is False and nothing changes.
+The C code calls a Python callback at intervals (`asked`), and Python runs the pending signal
+handler as that callback starts: the default handler raises KeyboardInterrupt there, which ctypes
+cannot pass through C and hands to `sys.unraisablehook` instead. While the call runs, `Watch` is that
+hook: it keeps the KeyboardInterrupt (anything else goes to the hook that was there); the next
+callback answers "stop", the C returns early, and leaving the block raises what was kept. Nothing
+is changed before the call (a short run costs nothing: no signal handler is replaced), and nothing
+at all off the main thread, where Python runs no signal handlers.
 """
 
 from __future__ import annotations
 
-import signal
+import sys
 import threading
 from typing import Any
 
+_MAIN = threading.main_thread().ident
+#: The watch of the native call running on the main thread, if one is.
+_CURRENT: list[Watch | None] = [None]
 
-class Deferred:
+
+def asked() -> int:
+    """The C's question, "stop?": 1 once Ctrl-C came during the main thread's call."""
+    watch = _CURRENT[0]
+    return int(watch is not None and watch.error is not None and threading.get_ident() == _MAIN)
+
+
+class Watch:
     def __init__(self) -> None:
-        self.active = False
-        self.previous: Any = None
         self.error: BaseException | None = None
+        self.previous: Any = None
+        self.active = False
 
-    @property
-    def pending(self) -> bool:
-        return self.error is not None
+    def _hook(self, unraisable: Any) -> None:
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            self.error = unraisable.exc_value
+        else:
+            self.previous(unraisable)
 
-    def __enter__(self) -> Deferred:
-        if threading.current_thread() is threading.main_thread():
-            previous = signal.getsignal(signal.SIGINT)
-            if callable(previous):
-                self.previous = previous
-                signal.signal(signal.SIGINT, self._handle)
-                self.active = True
+    def __enter__(self) -> Watch:
+        if threading.get_ident() == _MAIN:
+            self.previous, sys.unraisablehook = sys.unraisablehook, self._hook
+            _CURRENT[0], self.active = self, True
         return self
-
-    def _handle(self, signum: int, frame: Any) -> None:
-        try:
-            self.previous(signum, frame)
-        except BaseException as error:  # KeyboardInterrupt from the default handler, kept for the exit
-            self.error = error
 
     def __exit__(self, kind: Any, value: Any, traceback: Any) -> None:
         if self.active:
-            signal.signal(signal.SIGINT, self.previous)
-            self.active = False
+            sys.unraisablehook, _CURRENT[0], self.active = self.previous, None, False
         if self.error is not None and kind is None:
-            raise self.error
+            raise self.error.with_traceback(None)

@@ -373,28 +373,9 @@ def loaded(lib: Library) -> bool:
     return _LOADED.get(lib.key) is lib
 
 
-#: `dcml_simulate`'s question "stop?" (a C function pointer to Python, made once): yes once Ctrl-C
-#: came during a run on the main thread (`interrupt.Deferred`); other threads are not asked.
-_WATCH: list = [None]
-_MAIN = threading.main_thread().ident
-
-
-@ctypes.CFUNCTYPE(ctypes.c_int)
-def _interrupted() -> int:
-    watch = _WATCH[0]
-    return int(watch is not None and threading.get_ident() == _MAIN and watch.pending)
-
-
-_INTERRUPTED_ADDRESS = ctypes.cast(_interrupted, ctypes.c_void_p).value
-
-
-def _call(watch, function, *args):
-    """`function(*args)` with `watch` (a Deferred) the one the C's question reads while it runs."""
-    _WATCH[0] = watch if watch.active else None
-    try:
-        return function(*args[:6], ctypes.byref(args[6]), args[7])
-    finally:
-        _WATCH[0] = None
+#: `dcml_simulate`'s question "stop?", a C function pointer to Python made once (see `interrupt`).
+_INTERRUPTED = ctypes.CFUNCTYPE(ctypes.c_int)(interrupt.asked)
+_INTERRUPTED_ADDRESS = ctypes.cast(_INTERRUPTED, ctypes.c_void_p).value
 
 
 def run(problem, call: Call):
@@ -414,8 +395,8 @@ def run(problem, call: Call):
     block, counts = ctypes.c_void_p(), (ctypes.c_long * 3)()
     project = problem.cache.projects
     flags = int(project and not problem.started) | (2 if project else 0)
-    with interrupt.Deferred() as watch:  # Ctrl-C is asked for every 65,536 steps, then raised here
-        status = _call(watch, lib.handle.dcml_simulate, call.sim, flags, at, fail_at, out_at, cap, block, counts)
+    with interrupt.Watch():  # Ctrl-C is asked for every 65,536 steps, and raised here
+        status = lib.handle.dcml_simulate(call.sim, flags, at, fail_at, out_at, cap, ctypes.byref(block), counts)
     if status == _STATUS_STOPPED:  # (the block's exit raised the interrupt already)
         raise KeyboardInterrupt
     if status in (_STATUS_TOO_MANY, _STATUS_TOO_LONG):
