@@ -7,7 +7,7 @@ import pytest
 from dcml.planning import problem as problems
 from dcml.planning.check import check
 from dcml.planning.run import load
-from dcml.planning.table import MAX_CORNERS, MAX_OBSTACLES
+from dcml.planning.table import MAX_CONSTRAINTS, MAX_CORNERS, MAX_OBSTACLES
 from dcml.simulation.problem import MAX_OUTPUTS
 from dcml.simulation.scenario import ScenarioError
 
@@ -55,6 +55,12 @@ def test_each_number_out_of_range_is_named_before_planning(tmp_path, edit, key, 
     error = _error(tmp_path, _edit(*edit))
     assert error.key == key, error.message
     assert part in error.message, error.message
+
+
+def test_too_many_constraints_are_refused(tmp_path):
+    constraint = '\n[[plan.constraints]]\nexpr = "x + y"\nmax = 100\n'
+    error = _error(tmp_path, DRIVE_TEXT + constraint * (MAX_CONSTRAINTS + 1))
+    assert error.key == "plan.constraints" and f"{MAX_CONSTRAINTS + 1:,} constraints are more than" in error.message
 
 
 def test_the_obstacle_limit_itself_is_accepted(tmp_path):

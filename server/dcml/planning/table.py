@@ -57,6 +57,8 @@ MAX_TIME_LIMIT = 86_400.0
 #: obstacles are data, more are refused; polygons' corners are data (arrays): 20,000 built in 9 s.
 MAX_OBSTACLES = 2_000
 MAX_CORNERS = 20_000
+#: Each constraint is C code too: 2,000 built and planned in 18 s, as many circles.
+MAX_CONSTRAINTS = 2_000
 
 
 @dataclass(frozen=True)
@@ -314,8 +316,16 @@ def _shape(context: Any, kind: str, value: Any, key: str) -> tuple:
 
 def _constraints(context: Any, value: Any) -> list[Constraint]:
     example = '[[plan.constraints]] expr = "hypot(x_front - x_rear, y_front - y_rear)", min = 0.45, max = 0.55'
+    entries = _array(context, value, "plan.constraints", example)
+    if len(entries) > MAX_CONSTRAINTS:
+        raise context.fail(
+            "plan.constraints",
+            f"{len(entries):,} constraints are more than the {MAX_CONSTRAINTS:,} a plan takes (each becomes C code"
+            " the planner's library is compiled from)",
+            "combine them (min and max of one expression), or keep those that can bind",
+        )
     found = []
-    for key, entry in _entries(context, value, "plan.constraints", example):
+    for key, entry in _entries(context, entries, "plan.constraints", example):
         context.keys(entry, key, CONSTRAINT_KEYS)
         if "expr" not in entry:
             raise context.fail(f"{key}.expr", "missing", f"give the expression: {example}")
