@@ -135,7 +135,7 @@ def _trajectory_array(N: int, steps: int, n: int):
     shape = f"({N:,}, {steps + 1:,}, {n}) doubles"
     if physical is not None and size > physical:
         raise SimulationError(
-            f"trajectory=True needs {_bytes(size)} for {shape}, more than this machine's {_bytes(physical)}:"
+            f"trajectory=True needs {_bytes(size)} for {shape}, more than the {_bytes(physical)} of memory available:"
             " propagate fewer states or steps, or keep only the end states (trajectory=False)"
         )
     try:
@@ -148,8 +148,16 @@ def _trajectory_array(N: int, steps: int, n: int):
 
 
 def _physical_memory() -> int | None:
+    """The memory a new allocation can have: Linux's MemAvailable, else the machine's physical memory."""
     import os
 
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
     try:
         return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (AttributeError, ValueError, OSError):
