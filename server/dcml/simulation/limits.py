@@ -52,7 +52,9 @@ class Limit:
         return float(y[self.index] if self.kind == "configuration" else u[self.index])
 
     def inside(self, value: float) -> bool:
-        return self.low <= value <= self.high
+        """Also True for a value that is not finite: that is the engines' error to report (naming
+        the action or equation), not a crossing of a limit."""
+        return self.low <= value <= self.high or not math.isfinite(value)
 
     def margin(self, value: float) -> float:
         """> 0 inside, < 0 outside (NaN outside too)."""

@@ -39,13 +39,14 @@ from ..language import facts
 from ..language.document import Document
 from ..language.model import Model
 from ..language.tablecache import cache_root, open_private, private_folder, trusted_path
-from . import cache, limits
+from . import cache, interrupt, limits
 from .diagnose import bad_value
 from .errors import SimulationError
-from .problem import RawRun, check_start
+from .problem import MAX_OUTPUTS, MAX_STEPS, RawRun, check_start
 
 FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")  # IEEE arithmetic: no fused or reordered operations
-_STATUS_NONFINITE, _STATUS_TOO_SMALL, _STATUS_NO_MEMORY, _STATUS_SINGULAR, _STATUS_LIMIT = 1, 2, 3, 4, 5
+_STATUS_NONFINITE, _STATUS_TOO_SMALL, _STATUS_NO_MEMORY, _STATUS_SINGULAR = 1, 2, 3, 4
+_STATUS_TOO_MANY, _STATUS_TOO_LONG, _STATUS_STOPPED, _STATUS_LIMIT = 5, 6, 7, 8
 
 
 #: Seconds a compilation may take before it is given up.
@@ -364,6 +365,7 @@ class _Sim(ctypes.Structure):
         ("nwatch", ctypes.c_int),
         ("watch_project", ctypes.c_int),
         ("watch_stop", ctypes.c_int),
+        ("interrupted", ctypes.c_void_p),
     ]
 
 
@@ -407,7 +409,7 @@ def bind(problem, lib: Library) -> Call:
         times.ctypes.data if nreq else None, problem.rtol, problem.atol, problem.step or 0.0,
         len(pieces), len(acts.segments), 1 if problem.method == "RK4" else 0, nreq,
         address(watch_idx), address(watch_lo), address(watch_hi), len(watched), int(watch_project),
-        int(problem.on_limit == "stop"),
+        int(problem.on_limit == "stop"), _INTERRUPTED_ADDRESS,
     )  # fmt: skip
     arrays = (params, starts, ends, segment_of, useg, until, times, watch_idx, watch_lo, watch_hi)
     call = Call(lib, sim, arrays, [], watched)
@@ -425,6 +427,11 @@ def _room(call: Call, size: int) -> None:
 def loaded(lib: Library) -> bool:
     """Whether `lib` is still this process's library for its sources (a bound call is stale otherwise)."""
     return _LOADED.get(lib.key) is lib
+
+
+#: `dcml_simulate`'s question "stop?", a C function pointer to Python made once (see `interrupt`).
+_INTERRUPTED = ctypes.CFUNCTYPE(ctypes.c_int)(interrupt.asked)
+_INTERRUPTED_ADDRESS = ctypes.cast(_INTERRUPTED, ctypes.c_void_p).value
 
 
 def run(problem, call: Call, watch: limits.Watch | None = None):
@@ -448,7 +455,23 @@ def run(problem, call: Call, watch: limits.Watch | None = None):
     block, counts = ctypes.c_void_p(), (ctypes.c_long * 3)()
     project = problem.cache.projects
     flags = int(project and not problem.started) | (2 if project else 0)
-    status = lib.handle.dcml_simulate(call.sim, flags, at, fail_at, out_at, cap, ctypes.byref(block), counts, rec_at)
+    with interrupt.Watch():  # Ctrl-C is asked for every 65,536 steps, and raised here
+        status = lib.handle.dcml_simulate(
+            call.sim, flags, at, fail_at, out_at, cap, ctypes.byref(block), counts, rec_at
+        )
+    if status == _STATUS_STOPPED:  # (the block's exit raised the interrupt already)
+        raise KeyboardInterrupt
+    if status in (_STATUS_TOO_MANY, _STATUS_TOO_LONG):
+        reached, limit = values[n], problem.t_end
+        if status == _STATUS_TOO_MANY:
+            raise SimulationError(
+                f"native: more than {MAX_OUTPUTS:,} outputs by t={reached:.6g} of t_end={limit:g} (every step of the"
+                " solver is one without an output step): give an output step (--dt, outputs=…) or a shorter t_end"
+            )
+        raise SimulationError(
+            f"native: {MAX_STEPS:,} steps reached only t={reached:.6g} of t_end={limit:g}: give a shorter t_end"
+            " (or looser tolerances)"
+        )
     found = [
         (k, values[records + k * wrec : records + (k + 1) * wrec])
         for k in range(nwatch)

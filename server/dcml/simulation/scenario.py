@@ -33,6 +33,7 @@ from typing import Any
 from ..language.suggest import closest, did_you_mean
 from .limits import POLICIES, interval
 from .limits import show as exact
+from .problem import MAX_T_END
 from .problem import METHODS as SIMULATE_METHODS
 
 #: The engines `simulate` offers.
@@ -161,6 +162,10 @@ def loads(text: str, source: str = "<scenario>", folder: Path | None = None) -> 
         document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(source, None, f"not valid TOML: {e}", "fix the syntax at that place") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables by recursion
+        raise ScenarioError(
+            source, None, "nested too deeply to read (arrays or inline tables inside each other)", _FLAT
+        ) from None
     scenario = Scenario(source=source, folder=folder if folder is not None else Path.cwd())
     context = Context(scenario)
     known = (*TABLES, *EXTENSIONS)
@@ -183,6 +188,9 @@ def loads(text: str, source: str = "<scenario>", folder: Path | None = None) -> 
             module, function = where.split(":")
             scenario.tables[name] = getattr(importlib.import_module(module), function)(document[name], context)
     return scenario
+
+
+_FLAT = "a scenario's values are numbers, strings and short arrays: write them flat"
 
 
 class Context:
@@ -339,6 +347,12 @@ def check_ranges(scenario: Scenario) -> None:
         raise scenario.fail(
             "simulation.t_end",
             f"must be greater than 0, not {_show(scenario.t_end)}",
+            "give the end time in s: t_end = 10",
+        )
+    if scenario.t_end is not None and scenario.t_end > MAX_T_END:
+        raise scenario.fail(
+            "simulation.t_end",
+            f"{_show(scenario.t_end)} s is later than {MAX_T_END:g} s (31 years)",
             "give the end time in s: t_end = 10",
         )
     if scenario.dt is not None:
