@@ -70,6 +70,46 @@ def test_manifest_language_grammar_commands_and_settings():
     assert "onLanguage:dcml" in pkg["activationEvents"]
 
 
+#: Each setting the server reads (`dcml.lsp.settings.Settings`) and the VS Code setting that gives it.
+VSCODE_SETTING_OF = {
+    "debounce_ms": "dcml.diagnostics.debounce",
+    "inlay_hints": "dcml.inlayHints.enabled",
+    "code_lens": "dcml.codeLens.enabled",
+    "analysis": "dcml.analysis.enabled",
+    "targets": "dcml.targets",
+    "output_directory": "dcml.outputDirectory",
+    "max_workspace_files": "dcml.maxWorkspaceFiles",
+    "motion_processes": "dcml.motion.maxProcesses",
+}
+
+
+def test_every_server_setting_is_a_vscode_setting_the_server_reads_back():
+    """A setting the server reads can be set in VS Code's settings UI (motion.maxProcesses and
+    maxWorkspaceFiles could not), and the value VS Code sends for it is the one the server takes."""
+    import dataclasses
+
+    from dcml.lsp.settings import MAX_MOTION_PROCESSES, Settings
+
+    assert {f.name for f in dataclasses.fields(Settings)} == set(VSCODE_SETTING_OF)
+    properties = manifest()["contributes"]["configuration"]["properties"]
+    assert set(VSCODE_SETTING_OF.values()) <= set(properties)
+    assert properties["dcml.motion.maxProcesses"]["maximum"] == MAX_MOTION_PROCESSES
+    for field, key in VSCODE_SETTING_OF.items():  # the section VS Code sends, nested by the key's dots
+        default = properties[key]["default"]
+        section: dict = {}
+        *outer, last = key.split(".")[1:]
+        node = section
+        for part in outer:
+            node = node.setdefault(part, {})
+        given = 3 if field == "motion_processes" else default  # its default (null) means the server's own
+        node[last] = given
+        expected = tuple(given) if field == "targets" else given
+        if field == "output_directory":
+            expected = given or Settings().output_directory  # empty: the server's default
+        assert getattr(Settings.from_json(section), field) == expected, key
+    assert Settings.from_json({"motion": {"maxProcesses": None}}).motion_processes == Settings().motion_processes
+
+
 def test_motion_commands_follow_the_servers_contract():
     """The palette's DCML: Simulate / Plan / Analyze, and src/motion.ts's ids and titles equal to the
     server's (dcml.motion_contract); the server's own ids are not the extension's commands."""
