@@ -190,13 +190,26 @@ def test_the_steps_between_outputs_are_bounded(monkeypatch, engine):
     assert caught.value.message.startswith(f"{engine}: 3,000 steps reached only t=")
 
 
+@pytest.mark.parametrize(("states", "steps"), [(1, 10**11 + 1), (10**6, 10**5 + 1), (10**12, 1)])
+def test_more_state_steps_than_one_call_takes_is_refused_before_work_starts(states, steps):
+    """Before: 10^12 steps ran for hours, 10^12 states tried to allocate them (every input bounded, SPEC §13)."""
+    import numpy as np
+    from dcml.simulation import propagate
+
+    X0 = np.broadcast_to(np.zeros(3), (states, 3))  # no memory of its own
+    with pytest.raises(SimulationError) as caught:
+        propagate(model(DIFF_DRIVE), X0, [1.0, 2.0], 0.01, steps)
+    assert f"{states:,} states × {steps:,} steps is {states * steps:,} state-steps" in caught.value.message
+    assert "split the states or the steps over several calls" in caught.value.message
+
+
 def test_a_trajectory_larger_than_the_machine_says_how_much_it_needs():
     from dcml.simulation import propagate
 
     with pytest.raises(SimulationError) as caught:
-        propagate(model(DIFF_DRIVE), [[0.0, 0.0, 0.0]], [1.0, 2.0], 0.01, 10**12, trajectory=True)
+        propagate(model(DIFF_DRIVE), [[0.0, 0.0, 0.0]], [1.0, 2.0], 0.01, 10**11, trajectory=True)
     message = caught.value.message
-    assert message.startswith("trajectory=True needs 24 TB for (1, 1,000,000,000,001, 3) doubles, more than")
+    assert message.startswith("trajectory=True needs 2.4 TB for (1, 100,000,000,001, 3) doubles, more than")
     assert "trajectory=False" in message
 
 
@@ -205,12 +218,12 @@ import sys
 import dcml
 from dcml.simulation import propagate
 model = dcml.load(sys.argv[1]).model("DifferentialDrive")
-propagate(model, [[0.0, 0.0, 0.0]], [[1.0, 2.0]], 0.01, 10**12, engine=sys.argv[2])
+propagate(model, [[0.0, 0.0, 0.0]], [[1.0, 2.0]], 0.01, 10**11, engine=sys.argv[2])
 """
 
 
 @pytest.mark.parametrize("engine", ["numpy", ENGINES[1]])
-def test_ctrl_c_stops_a_propagate_of_10_to_the_12_steps(tmp_path, engine):
+def test_ctrl_c_stops_a_propagate_of_10_to_the_11_steps(tmp_path, engine):
     """Before: the native path was one C call, and Ctrl-C waited for its end (minutes)."""
     import signal
     import time

@@ -18,6 +18,9 @@ from .errors import SimulationError
 
 BATCH_METHODS = ("rk4", "euler")
 BATCH_ENGINES = ("auto", "numpy", "native")
+#: The most states × steps one call takes (at ~0.15 µs a state-step for BART in C, about 4 hours):
+#: every input is bounded before work starts, and a longer run is better split by the caller.
+MAX_STATE_STEPS = 10**11
 
 
 def propagate(
@@ -68,6 +71,12 @@ def propagate(
     if X.ndim != 2 or X.shape[1] != n:
         raise SimulationError(f"X0 must have shape (N, {n}) (every configuration of `{model.name}`), got {X.shape}")
     N = X.shape[0]
+    if N * steps > MAX_STATE_STEPS:
+        raise SimulationError(
+            f"{N:,} states × {steps:,} steps is {N * steps:,} state-steps, more than one propagate call takes"
+            f" ({MAX_STATE_STEPS:,}, hours of work): split the states or the steps over several calls (the"
+            " states one call returns are the start of the next)"
+        )
     U = _numbers(U, "U", f"({N}, {m}) or ({N}, {steps}, {m})")
     if U.shape == (m,):  # one row for every state
         U = np.broadcast_to(U, (N, m))
