@@ -21,7 +21,7 @@ from .helpers import BART, DRIVE_TEXT, dcml_plan, plan_command, require_ompl, sc
 def test_a_plan_gives_a_summary_a_csv_and_a_plot(tmp_path):
     require_ompl()
     path = scenario(tmp_path, DRIVE_TEXT)
-    out, picture = tmp_path / "plan.csv", tmp_path / "plan.png"
+    out, picture = tmp_path / "out" / "plan.csv", tmp_path / "out" / "plots" / "plan.png"  # folders made
     result = dcml_plan("--scenario", str(path), "--seed", "1", "-o", str(out), "--plot", str(picture))
     assert result.returncode == 0, result.stderr
     assert result.stderr == ""  # no progress off a terminal, and none of the bindings' noise at exit

@@ -53,9 +53,15 @@ def test_a_scenario_gives_a_summary_and_a_csv(tmp_path):
     lines = result.stdout.splitlines()
     assert lines[0] == f"Bart ({EXAMPLES / 'bart.dcml'}): simulated to t = 12 s"
     text = result.stdout
-    for part in ("  engine: ", "RK45, rtol 1e-08, atol 1e-10", "  steps: ", "evaluations of f", "  wall time: "):
+    for part in ("  engine: ", "RK45, rtol 1e-08, atol 1e-10", "  steps: ", "evaluations of f"):
         assert part in text
     assert "  final configuration: x = " in text and "phi_rear = " in text
+    # the time shown is the integration's alone (the native library's build is not in it)
+    assert any(
+        line.startswith("  integration time: ")
+        and line.endswith(" (the run alone, without loading or building the model)")
+        for line in lines
+    )
     assert "  distance travelled: " in text and "(in the plane of x, y)" in text
     assert f"  wrote {out}" in lines
     header = out.read_text().splitlines()[0]
@@ -160,12 +166,12 @@ def test_a_model_with_errors_is_status_1_with_its_diagnostics(tmp_path):
 def test_a_numerical_failure_is_status_1_and_writes_nothing(tmp_path):
     model = tmp_path / "blow.dcml"
     model.write_text("BEGIN Blow\nACTION : u;\nCONFIG : x;\nd(x) = x * x + u;\nEND;\n")  # x = 1 / (1 - t)
-    out, picture = tmp_path / "out.csv", tmp_path / "out.png"
+    out, picture = tmp_path / "out.csv", tmp_path / "new" / "out.png"
     result = dcml(str(model), "--x0", "x=1", "-u", "u=0", "--t", "2", "-o", str(out), "--plot", str(picture))
     assert result.returncode == 1, result.stdout
     assert result.stderr.startswith("dcml simulate: error: ") and "d(x)" in result.stderr
     assert len(result.stderr.splitlines()) == 1 and result.stdout == ""
-    assert not out.exists() and not picture.exists()
+    assert not out.exists() and not picture.parent.exists()  # not even the folder the plot would have made
 
 
 @pytest.mark.parametrize(
@@ -177,7 +183,7 @@ def test_a_numerical_failure_is_status_1_and_writes_nothing(tmp_path):
         (["missing.dcml", *CIRCLE], "missing.dcml: no such file"),
         (["--scenario", "missing.toml"], "cannot read missing.toml: No such file or directory"),
         ([str(DRIVE), *CIRCLE, "--plot", "out.jpg"], "--plot out.jpg: a plot is written as .png or .svg"),
-        ([str(DRIVE), *CIRCLE, "-o", "no/such/folder/out.csv"], "cannot write no/such/folder/out.csv: no such folder"),
+        ([str(DRIVE), *CIRCLE, "-o", f"{DRIVE}/out.csv"], f"cannot write {DRIVE}/out.csv: {DRIVE} is not a folder"),
         ([str(DRIVE), *CIRCLE, "-o", str(DRIVE)], "refusing to overwrite an input of this run with the csv output"),
     ],
 )
@@ -220,6 +226,16 @@ def test_a_device_is_written_into_never_replaced(tmp_path, capsys):
     assert main(["simulate", str(DRIVE), *CIRCLE, "--dt", "1", "-o", str(full)]) == 2
     assert f"cannot write {full}: No space left on device" in capsys.readouterr().err
     assert stat.S_ISCHR(os.stat(full).st_mode)
+
+
+def test_missing_folders_of_the_outputs_are_made(tmp_path, monkeypatch, capsys):
+    """`-o out/x.csv` refused with "no such folder" where `dcml generate -o out` makes it."""
+    monkeypatch.chdir(tmp_path)
+    args = ["simulate", str(DRIVE), *CIRCLE, "--dt", "1", "-o", "out/x.csv", "--plot", "out/plots/x.svg"]
+    assert main(args) == 0, capsys.readouterr().err
+    assert Path("out/x.csv").read_text().splitlines()[0] == "t,x,y,theta,u_l,u_r"
+    assert Path("out/plots/x.svg").read_text().lstrip().startswith("<?xml")
+    assert "  wrote out/x.csv" in capsys.readouterr().out
 
 
 def test_a_named_pipe_is_written_into_and_one_nobody_reads_is_an_error(tmp_path, capsys):

@@ -24,7 +24,7 @@ from ..planning.errors import MISSING_OMPL, PlanError
 from ..planning.table import MAX_SEED, PLANNERS
 from ..simulation import scenario as scenarios
 from .files import UsageError
-from .simulate import MISSING_EXTRA, _model, _ModelErrors, _outputs, _seconds, model_options
+from .simulate import MISSING_EXTRA, _model, _ModelErrors, _outputs, _seconds, make_folders, model_options
 from .streams import require_stdout, say, write_out
 
 PROG = "dcml plan"
@@ -128,6 +128,7 @@ def _write(result: Any, outputs: dict[str, Path]) -> dict[str, str]:
         data["csv"] = result.csv_text().encode("utf-8")
     if "plot" in outputs:
         data["plot"] = plot.render(result, plot.format_of(outputs["plot"]))
+    make_folders({kind: outputs[kind] for kind in data})
     for kind, payload in data.items():
         save(outputs[kind], payload)
     return {kind: str(outputs[kind]) for kind in data}

@@ -5,7 +5,7 @@
 The scenario (or the options alone) is read and checked against the model before anything runs;
 options override the scenario's values. The run's CSV and plot are computed in memory and only then
 written, each atomically, so a failure leaves no half-written file. Prints a summary: engine, steps,
-final configuration, distance travelled in the plane, wall time.
+final configuration, distance travelled in the plane, the time of the integration alone.
 
 Exit status: 0 simulated, 1 an error in the model or the scenario, or a numerical failure; 2 usage
 or I/O error, or the `sim` extra missing. Never a traceback.
@@ -248,12 +248,26 @@ def _outputs(args: argparse.Namespace, scenario: scenarios.Scenario) -> dict[str
         if real in seen:
             raise UsageError(f"{path}: the CSV and the plot would be the same file")
         seen.add(real)
-        folder = Path(real).parent
-        if not folder.is_dir():
-            raise UsageError(f"cannot write {path}: no such folder {folder}")
+        _check_folder(path, Path(real).parent)
         if path.is_dir():
             raise UsageError(f"cannot write {path}: it is a folder")
     return outputs
+
+
+def _check_folder(path: Path, folder: Path) -> None:
+    """A missing folder is made when the output is written (as `dcml generate` does), so only the
+    nearest one that exists is checked here: it must be a folder, not a file."""
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise UsageError(f"cannot write {path}: {existing} is not a folder")
+
+
+def make_folders(outputs: dict[str, Path]) -> None:
+    """Make the missing folders of the outputs (after the run: a failed run leaves none behind)."""
+    for path in outputs.values():
+        os.makedirs(path.parent, exist_ok=True)
 
 
 class _ModelErrors(Exception):
@@ -348,6 +362,7 @@ def _write(trajectory: Any, model: Any, setup: scenarios.Setup, outputs: dict[st
             size=options.size,
             dpi=options.dpi,
         )
+    make_folders({kind: outputs[kind] for kind in data})
     for kind, payload in data.items():
         plot.save(outputs[kind], payload)
     return {kind: str(outputs[kind]) for kind in data}
@@ -397,7 +412,8 @@ def _text(summary: dict) -> str:
     if summary["distance"] is not None:
         x, y = summary["distance_in"]
         lines.append(f"  distance travelled: {summary['distance']:.6g} (in the plane of {x}, {y})")
-    lines.append(f"  wall time: {_seconds(summary['wall_time'])}")
+    time_taken = _seconds(summary["wall_time"])
+    lines.append(f"  integration time: {time_taken} (the run alone, without loading or building the model)")
     lines += [f"  wrote {path}" for path in summary["written"].values()]
     return "\n".join(lines) + "\n"
 
