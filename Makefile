@@ -46,7 +46,7 @@ demo: $(DEMO_STAMP)
 	$(VENV)/bin/dcml simulate --scenario examples/bart-s-curve.toml -o build/bart-s-curve.csv --plot build/bart-s-curve.png
 	@echo "the plot of BART's run: $(CURDIR)/build/bart-s-curve.png"
 	@echo "==> planning BART through a corridor with OMPL (examples/bart-plan.toml; seeded, about a second)"
-	$(VENV)/bin/dcml plan --scenario examples/bart-plan.toml --time 5 -o build/bart-plan.csv --plot build/bart-plan.png
+	$(VENV)/bin/dcml plan --scenario examples/bart-plan.toml -o build/bart-plan.csv --plot build/bart-plan.png
 	@echo "the plot of BART's plan: $(CURDIR)/build/bart-plan.png"
 
 test: $(STAMP)

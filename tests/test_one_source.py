@@ -309,3 +309,60 @@ def test_the_editors_list_the_section_keywords_of_the_core():
     grammar = json.loads((ROOT / "grammar" / "dcml.tmLanguage.json").read_text(encoding="utf-8"))
     words = re.search(r"\(([A-Z|]+)\)", grammar["repository"]["sections"]["match"])
     assert words is not None and set(words.group(1).split("|")) == set(SECTION_ORDER)
+
+
+# -- the lists of code-generation targets --------------------------------------------------------
+
+
+def target_lists(text: str) -> Iterator[tuple[int, set[str]]]:
+    """Every run of three or more target names or titles written as a list (`java, python, c`,
+    `Java, Python, C or C++`, `java|python|c`, `"java", "python"`…), by line, with the targets named."""
+    import re
+
+    from dcml.codegen.targets import ALL_TARGETS
+
+    words = {w.lower(): t.name for t in ALL_TARGETS for w in (t.name, t.title)}
+    name = "|".join(sorted((re.escape(w) for w in words), key=len, reverse=True))
+    token = rf"""[`"']?(?:{name})[`"']?"""
+    separator = r"""(?:\s*[,|/]\s*(?:or\s+|and\s+)?|\s+(?:or|and)\s+)"""
+    run = re.compile(rf"(?<![\w+.-]){token}(?:{separator}{token}){{2,}}(?![\w+])", re.I)
+    for found in run.finditer(text):
+        named = {words[w.lower()] for w in re.findall(rf"(?<![\w+])(?:{name})(?![\w+])", found[0], re.I)}
+        yield text.count("\n", 0, found.start()) + 1, named
+
+
+def test_every_list_of_the_targets_names_every_target():
+    """The CLI's help, the README and the docs, the editors' settings and READMEs listed "java,
+    python, c, cpp" after casadi became a target. A list naming all targets but one is a list that
+    forgot one (shorter ones compare a few targets and may stand)."""
+    from dcml.codegen.targets import TARGETS
+
+    places = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *sorted(PACKAGE.rglob("*.py"))]
+    editors = ROOT / "editors"
+    places += [p for p in sorted(editors.rglob("*")) if p.suffix in {".md", ".json", ".ts", ".el", ".lua", ".vim"}]
+    places = [p for p in places if "node_modules" not in p.parts and p.is_file()]
+    short = []
+    seen = 0
+    for path in places:
+        for line, named in target_lists(path.read_text(encoding="utf-8")):
+            seen += len(named) == len(TARGETS)
+            if len(named) == len(TARGETS) - 1:
+                missing = set(TARGETS) - named
+                short.append(f"{path.relative_to(ROOT)}:{line}: lists every target but {missing.pop()}")
+    assert not short, "\n".join(short)
+    assert seen >= 8  # the scan finds the lists it checks (the README's, VS Code's settings, Neovim's…)
+
+
+@pytest.mark.parametrize(
+    ("text", "named"),
+    [
+        ("generate Java, Python, C or C++ code", {"java", "python", "c", "cpp"}),
+        ("--target java|python|c|cpp|casadi|all", {"java", "python", "c", "cpp", "casadi"}),
+        ('["java", "python", "c"]', {"java", "python", "c"}),
+        ("in C and C++", None),  # two: no list
+        ("a, b, c, d", None),
+    ],
+)
+def test_the_scan_for_lists_of_targets(text: str, named: set[str] | None):
+    found = list(target_lists(text))
+    assert found == ([(1, named)] if named else [])

@@ -40,7 +40,7 @@ def load(path: str | Path, strict: bool = False) -> Document:
 
 
 def generate(source: str | Path | Document, target: str, model: str | None = None) -> dict[str, str]:
-    """Generated code for `target` ("java", "python", "c" or "cpp") as {relative path: text}.
+    """Generated code for `target` ("java", "python", "c", "cpp" or "casadi") as {relative path: text}.
     `source` is a Document, a path to a .dcml file, or DCML text. Raises DcmlError on errors in the
     document and dcml.codegen.GenerationError when the target cannot take the model."""
     from . import codegen  # imported here: SymPy is loaded only when code is generated

@@ -178,3 +178,34 @@ def test_the_documented_example_is_a_valid_scenario(tmp_path):
     example = section[section.index("```toml\n") + len("```toml\n") : section.index("```\n", section.index("```toml"))]
     _, problem = bound(tmp_path, example)
     assert problem.table.planner == "rrt" and len(problem.table.obstacles) == 3 and len(problem.constraints) == 1
+
+
+def test_the_bart_example_says_what_it_holds_and_how_make_demo_runs_it():
+    """bart-plan.toml's comments said "within 0.25 m" of a goal with tolerance 0.35 and a command
+    other than `make demo`'s: the numbers its comments state are its values, and its command is the
+    Makefile's (and the README's)."""
+    import re
+    import tomllib
+
+    path = EXAMPLES / "bart-plan.toml"
+    text = path.read_text(encoding="utf-8")
+    plan = tomllib.loads(text)["plan"]
+
+    def comment(key: str) -> str:
+        (found,) = re.findall(rf"^{re.escape(key)}(?:\s*=[^#\n]*)?\s*#\s*(.*)$", text, re.M)
+        return found
+
+    assert f"within {plan['goal']['tolerance']:g} m" in comment("[plan.goal]")
+    shortest, longest = (n * plan["step"] for n in plan["control_duration"])
+    assert f"holds {shortest:g} s to {longest:g} s" in comment("control_duration")
+    (constraint,) = plan["constraints"]
+    nominal, share = (
+        float(x) for x in re.findall(r"([\d.]+) m nominal, within (\d+) %", comment("[[plan.constraints]]"))[0]
+    )
+    assert (constraint["min"], constraint["max"]) == pytest.approx(
+        (nominal * (1 - share / 100), nominal * (1 + share / 100))
+    )
+    (command,) = re.findall(r"^# Plan it \(as `make demo` does\): (.*)$", text, re.M)
+    makefile = (EXAMPLES.parent / "Makefile").read_text(encoding="utf-8")
+    assert f"\t$(VENV)/bin/{command}\n" in makefile
+    assert f"\n{command}\n" in (EXAMPLES.parent / "README.md").read_text(encoding="utf-8")

@@ -9,14 +9,18 @@ import sys
 from types import ModuleType
 
 from .. import __version__
+from ..codegen.targets import ALL_TARGETS
 from .streams import run_guarded
+
+#: "Java, Python, C, C++ or CasADi", from the one table of targets (nothing heavy is imported).
+_LANGUAGES = ", ".join(t.title for t in ALL_TARGETS[:-1]) + f" or {ALL_TARGETS[-1].title}"
 
 #: subcommand → (module under dcml.cli, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "check": ("check", "check DCML files and report diagnostics (like dcml-check)"),
     "fmt": ("fmt", "rewrite DCML files in canonical layout"),
     "info": ("info", "describe the models of a DCML file"),
-    "generate": ("generate", "generate Java, Python, C or C++ code (with Jacobians) from a DCML file"),
+    "generate": ("generate", f"generate {_LANGUAGES} code (with Jacobians) from a DCML file"),
     "simulate": ("simulate", "simulate a model from a scenario or options; summary, CSV and plot"),
     "analyze": ("analyze", "control analysis: affine split, drift, Lie-bracket rank, constraints, linearization"),
     "plan": ("plan", "plan a motion with OMPL from a scenario's [plan] table; summary, check, CSV and plot"),
