@@ -77,6 +77,53 @@ def test_two_sources_writing_one_file_are_refused_naming_both(tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.parametrize("target", ["python", "c", "cpp", "casadi", "java"])
+def test_a_later_run_does_not_replace_the_file_of_another_source(tmp_path, capsys, target):
+    """`dcml generate my-model.dcml` then `dcml generate my_model.dcml` into one folder: the second
+    replaced the first's my_model.py (and .c/.h, .hpp; Java's class of a model of the same name)
+    silently. The marker names its source: another source's file is refused as in one run."""
+    a, b = tmp_path / "my-model.dcml", tmp_path / "my_model.dcml"
+    a.write_text(GOOD)
+    b.write_text(GOOD.replace("d(x) = u;", "d(x) = 2 * u;"))
+    out = tmp_path / "out"
+    assert main(["generate", str(a), "--target", target, "-o", str(out)]) == 0
+    first = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    capsys.readouterr()
+    assert main(["generate", str(b), "--target", target, "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "was generated from my-model.dcml; my_model.dcml would replace it" in err
+    assert "another output folder (-o)" in err and "--force" in err
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == first  # nothing written
+    assert main(["generate", str(a), "--target", target, "-o", str(out)]) == 0  # its own source: replaced
+    assert main(["generate", str(b), "--target", target, "-o", str(tmp_path / "other")]) == 0
+    assert main(["generate", str(b), "--target", target, "-o", str(out), "--force"]) == 0
+    assert all("from my_model.dcml" in p.read_text().splitlines()[0] for p in out.rglob("*.*") if p.name in first)
+
+
+def test_files_shared_by_documents_and_from_standard_input_name_no_source(tmp_path, monkeypatch):
+    """Java's interface (the same for every document) and a file generated from standard input
+    record no source: each may be replaced by another run's."""
+    import io
+
+    a, b = tmp_path / "a.dcml", tmp_path / "b.dcml"
+    a.write_text("BEGIN A\nPACKAGE : p.q;\nACTION : u;\nCONFIG : x;\nd(x) = u;\nEND;\n")
+    b.write_text("BEGIN B\nPACKAGE : p.q;\nACTION : u;\nCONFIG : x;\nd(x) = u;\nEND;\n")
+    out = tmp_path / "out"
+    assert main(["generate", str(a), "--target", "java", "-o", str(out)]) == 0
+    assert main(["generate", str(b), "--target", "java", "-o", str(out)]) == 0
+    assert sorted(p.name for p in (out / "p" / "q").iterdir()) == ["A.java", "B.java", "IFirstOrderModel.java"]
+    monkeypatch.setattr("sys.stdin", io.TextIOWrapper(io.BytesIO(GOOD.encode())))
+    assert main(["generate", "-", "--target", "python", "-o", str(out)]) == 0
+    (made,) = out.glob("*.py")
+    assert text.origin(made.read_text().splitlines()[0]) is None
+    other = tmp_path / "A.dcml"  # a named source whose file name is the one standard input's got
+    other.write_text(GOOD.replace("d(x) = u;", "d(x) = 3 * u;"))
+    assert made.name == "A.py"
+    assert main(["generate", str(other), "--target", "python", "-o", str(out)]) == 0
+    assert "from A.dcml" in made.read_text().splitlines()[0]
+
+
 def test_a_shared_java_interface_is_not_a_collision(tmp_path):
     # Two documents in one package both write IFirstOrderModel.java, with the same text.
     a, b = tmp_path / "a.dcml", tmp_path / "b.dcml"

@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 from lsprotocol import types
 from pygls.exceptions import JsonRpcException
+from pygls.uris import to_fs_path
 
-from .conftest import BART, open_doc
+from .conftest import BART, Doc, open_doc
 
 pytestmark = pytest.mark.asyncio(loop_scope="session")
 _dirs = itertools.count(1)
@@ -113,6 +114,52 @@ async def test_generate_never_overwrites_hand_written_files(client):
     with pytest.raises(JsonRpcException, match=r"dcml\.generate failed"):
         await run(client, "dcml.generate", {"uri": doc.uri, "target": "python", "outputDir": out})
     assert target.read_text(encoding="utf-8") == "# my own code\n"
+    doc.close()
+
+
+def open_named(client, name: str, text: str) -> Doc:
+    """A document whose file name is `name` (in a folder of its own in the workspace)."""
+    path = client.root / fresh(client) / name
+    path.parent.mkdir()
+    path.write_text(text, encoding="utf-8")
+    client.text_document_did_open(
+        types.DidOpenTextDocumentParams(
+            text_document=types.TextDocumentItem(uri=path.as_uri(), language_id="dcml", version=1, text=text)
+        )
+    )
+    return Doc(client, path.as_uri(), text)
+
+
+@needs_codegen
+async def test_generate_never_replaces_the_file_of_another_source(client):
+    """my-model.dcml and my_model.dcml both give my_model.py: the second replaced the first's."""
+    text = "BEGIN A\nACTION : u;\nCONFIG : x;\nd(x) = u;\nEND;\n"
+    first, second = open_named(client, "my-model.dcml", text), open_named(client, "my_model.dcml", text)
+    out = fresh(client)
+    written = await run(client, "dcml.generate", {"uri": first.uri, "target": "python", "outputDir": out})
+    (path,) = (Path(p) for p in written["files"])
+    before = path.read_bytes()
+    with pytest.raises(JsonRpcException, match=r"generated from my-model\.dcml; my_model\.dcml would replace it"):
+        await run(client, "dcml.generate", {"uri": second.uri, "target": "python", "outputDir": out})
+    assert path.read_bytes() == before
+    await run(client, "dcml.generate", {"uri": first.uri, "target": "python", "outputDir": out})  # its own: fine
+    first.close()
+    second.close()
+
+
+@needs_codegen
+async def test_the_marker_names_the_source_as_the_cli_does(client, tmp_path):
+    """A URI's file name is percent-encoded (`my%20model.dcml`): the marker names the file as the
+    CLI writes it, so the editor and `dcml generate` may replace each other's files."""
+    from dcml.cli.main import main
+
+    doc = open_named(client, "my model.dcml", "BEGIN A\nACTION : u;\nCONFIG : x;\nd(x) = u;\nEND;\n")
+    out = fresh(client)
+    written = await run(client, "dcml.generate", {"uri": doc.uri, "target": "python", "outputDir": out})
+    (path,) = (Path(p) for p in written["files"])
+    assert " from my model.dcml (" in path.read_text(encoding="utf-8").splitlines()[0]
+    source = Path(to_fs_path(doc.uri))
+    assert main(["generate", str(source), "--target", "python", "-o", str(client.root / out)]) == 0
     doc.close()
 
 

@@ -19,7 +19,7 @@ import re
 from collections.abc import Callable
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import Any
-from urllib.parse import urlsplit
+from urllib.parse import unquote, urlsplit
 
 from lsprotocol import types
 from pygls.exceptions import JsonRpcException, JsonRpcInvalidParams
@@ -140,7 +140,7 @@ def check_names(files: dict[str, str], out_dir: Path) -> None:
 
 def _generator(codegen, uri: str):
     """`codegen.generate` with the source file's name for the generated files' marker header."""
-    name = posixpath.basename(uri.split("?")[0]) or None
+    name = unquote(posixpath.basename(uri.split("?")[0])) or None  # as the CLI writes it
     if "source" in inspect.signature(codegen.generate).parameters:
         return functools.partial(codegen.generate, source=name)
     return codegen.generate
