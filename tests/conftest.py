@@ -9,7 +9,11 @@ from __future__ import annotations
 import functools
 import os
 import shutil
+import subprocess
 import sys
+import tempfile
+from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -164,6 +168,79 @@ def clean_env(**extra: str) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if not k.startswith("GIT_") and k not in ("PYTHONPATH", "NO_COLOR")}
     env.update(extra)
     return env
+
+
+# -- running the CLI as another user --------------------------------------------------------------
+
+#: The user the permission tests run the CLI as (a real permission problem needs a real user).
+NOBODY = 65534
+
+
+@dataclass(frozen=True)
+class NobodysPython:
+    """An interpreter the user `nobody` can run, and the environment that makes it find a copy of
+    dcml and lark that `nobody` can read (`python -m dcml.cli.main …` with `env`)."""
+
+    python: str
+    env: dict[str, str]
+
+
+def _prefix_as(python: str, user: int | None) -> str | None:
+    """What `python` takes for its installation (base prefix, version) when started as `user`."""
+    become = [] if user is None else ["setpriv", f"--reuid={user}", f"--regid={user}", "--clear-groups"]
+    probe = "import sys; print(sys.base_prefix, sys.version_info >= (3, 11))"
+    try:
+        ran = subprocess.run([*become, python, "-I", "-c", probe], capture_output=True, text=True, timeout=60)
+    except OSError:
+        return None
+    return ran.stdout.strip() if ran.returncode == 0 and ran.stdout.strip().endswith(" True") else None
+
+
+def _readable_copy(folder: Path) -> Path:
+    """dcml (with its grammar) and lark copied into `folder`, readable by everyone: a clone in a
+    private folder (a home of mode 0700, `mktemp -d`) and its .venv are out of another user's reach."""
+    import dcml
+    import lark
+    from dcml.language.grammar import grammar_path
+
+    site = folder / "site"
+    ignore = shutil.ignore_patterns("__pycache__")
+    shutil.copytree(Path(dcml.__file__).parent, site / "dcml", ignore=ignore)
+    (site / "dcml" / "grammar").mkdir(exist_ok=True)
+    shutil.copyfile(grammar_path(), site / "dcml" / "grammar" / grammar_path().name)
+    shutil.copytree(Path(lark.__file__).parent, site / "lark", ignore=ignore)
+    for path in [folder, *folder.rglob("*")]:
+        path.chmod(0o755 if path.is_dir() else 0o644)
+    return site
+
+
+@pytest.fixture(scope="session")
+def nobodys_python() -> Iterator[NobodysPython]:
+    """For the tests that run the CLI as `nobody` (root only). The interpreter running the tests
+    may sit where `nobody` cannot look (a venv in a private clone: it then starts without its
+    venv, "No module named 'dcml'"), so the CLI runs from a world-readable copy of the package, by
+    the first interpreter that `nobody` starts as root does (same installation, Python 3.11+).
+    Skipped, with the reason, where there is none."""
+    if os.geteuid() != 0 or not shutil.which("setpriv"):
+        pytest.skip("running a command as another user needs root and setpriv")
+    candidates = [sys.executable, os.path.realpath(sys.executable), getattr(sys, "_base_executable", "")]
+    candidates += [shutil.which("python3") or "", "/usr/bin/python3", "/usr/local/bin/python3"]
+    chosen = next(
+        (
+            c
+            for c in dict.fromkeys(candidates)
+            if c and os.path.isfile(c) and (prefix := _prefix_as(c, None)) and _prefix_as(c, NOBODY) == prefix
+        ),
+        None,
+    )
+    if chosen is None:
+        pytest.skip(f"no Python 3.11+ that the user nobody can run as root does (tried {', '.join(candidates)})")
+    folder = Path(tempfile.mkdtemp(prefix="dcml-as-nobody-"))
+    try:
+        site = _readable_copy(folder)
+        yield NobodysPython(chosen, clean_env(PYTHONPATH=str(site), PYTHONDONTWRITEBYTECODE="1"))
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 # Test modules import the helpers above as `from dcml_test_helpers import …`, not `from conftest import …`:

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import os
 import shlex
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -241,15 +240,17 @@ def test_an_unreadable_file_in_a_folder_does_not_stop_the_others(tree: Path, mon
     assert "2 files checked" in captured.out
 
 
-#: Runs a command as `nobody`; setpriv (util-linux) changes the user only at exec, so the
-#: interpreter, kept under root's private home, can still be started.
+#: Runs a command as `nobody` (setpriv, util-linux), with an interpreter and a copy of dcml that
+#: `nobody` can reach (the `nobodys_python` fixture: the clone may sit in a private folder).
 AS_NOBODY = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"]
 
 
-@pytest.mark.skipif(os.geteuid() != 0 or not shutil.which("setpriv"), reason="needs root and setpriv")
-@pytest.mark.parametrize("command", [CHECK, [*DCML, "fmt", "--check"]], ids=["check", "fmt-check"])
-def test_a_mode_000_folder_for_an_ordinary_user(command: list[str]) -> None:
+@pytest.mark.parametrize(
+    "module", [["dcml.cli.check"], ["dcml.cli.main", "fmt", "--check"]], ids=["check", "fmt-check"]
+)
+def test_a_mode_000_folder_for_an_ordinary_user(module: list[str], nobodys_python) -> None:
     """A real permission problem: the child runs as `nobody`, who cannot list a folder of mode 000."""
+    command = [nobodys_python.python, "-m", *module]
     with tempfile.TemporaryDirectory() as name:
         root = Path(name)
         root.chmod(0o755)  # pytest's own tmp_path is private to root
@@ -259,11 +260,15 @@ def test_a_mode_000_folder_for_an_ordinary_user(command: list[str]) -> None:
         (root / "locked").chmod(0)
         try:
             result = subprocess.run(
-                [*AS_NOBODY, *command, str(root)], cwd=root, capture_output=True, env=clean_env(), timeout=TIMEOUT
+                [*AS_NOBODY, *command, str(root)],
+                cwd=root,
+                capture_output=True,
+                env=nobodys_python.env,
+                timeout=TIMEOUT,
             )
         finally:
             (root / "locked").chmod(0o755)
     line = assert_one_line_error(result, f"{root / 'locked'}: cannot read folder: Permission denied")
     assert line.startswith("dcml")
-    if command == CHECK:
+    if module == ["dcml.cli.check"]:
         assert b"1 file checked: 0 errors, 0 warnings" in result.stdout

@@ -202,8 +202,7 @@ def test_extended_attributes_that_cannot_be_kept_refuse_the_rewrite(ugly: Path, 
 AS_NOBODY = ["setpriv", "--reuid=65534", "--regid=4323", "--clear-groups"]
 
 
-@pytest.mark.skipif(not IS_ROOT or not shutil.which("setpriv"), reason="needs root and setpriv")
-def test_a_user_who_cannot_keep_the_owner_is_refused() -> None:
+def test_a_user_who_cannot_keep_the_owner_is_refused(nobodys_python) -> None:
     """`nobody` may write the file (group-writable, in a shared folder) but cannot make a new file
     owned by its owner: the rewrite is refused instead of taking the file over."""
     with tempfile.TemporaryDirectory() as name:
@@ -215,10 +214,10 @@ def test_a_user_who_cannot_keep_the_owner_is_refused() -> None:
         os.chown(path, 4321, 4323)
         path.chmod(0o664)
         result = subprocess.run(
-            [*AS_NOBODY, sys.executable, "-m", "dcml.cli.main", "fmt", str(path)],
+            [*AS_NOBODY, nobodys_python.python, "-m", "dcml.cli.main", "fmt", str(path)],
             cwd=shared,
             capture_output=True,
-            env=clean_env(),
+            env=nobodys_python.env,
             timeout=60,
             check=False,
         )
