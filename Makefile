@@ -49,10 +49,15 @@ demo: $(DEMO_STAMP)
 	$(VENV)/bin/dcml plan --scenario examples/bart-plan.toml -o build/bart-plan.csv --plot build/bart-plan.png
 	@echo "the plot of BART's plan: $(CURDIR)/build/bart-plan.png"
 
+# The suite runs on TEST_JOBS workers (pytest-xdist; `auto`: one per processor, `make test TEST_JOBS=0`
+# runs it in this process). A module's tests that share a fixture of their own stay on one worker
+# (tests/conftest.py groups them for --dist loadgroup).
+TEST_JOBS ?= auto
+
 test: $(STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check server tests bench
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadgroup
 
 lint: $(STAMP)
 	$(PY) -m ruff check .

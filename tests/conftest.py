@@ -57,6 +57,25 @@ def examples_dir() -> Path:
     return EXAMPLES
 
 
+# -- running in parallel (pytest-xdist: `make test` runs `pytest -n auto --dist loadgroup`) -------------
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under `--dist loadgroup` every test goes to whichever worker is free, except the tests of a
+    module that has a fixture of its own wider than one test (a built extension, compiled harnesses,
+    a language server per module): they share one group, so that fixture is built once, by one
+    worker. The shared fixtures of a conftest (the editors' clients in tests/lsp) are each worker's."""
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)
+        if info is None or item.get_closest_marker("xdist_group"):
+            continue
+        module = item.nodeid.split("::", 1)[0]
+        shared = (d for defs in info.name2fixturedefs.values() for d in defs if d.scope != "function")
+        if any(d.baseid == module for d in shared):
+            item.add_marker(pytest.mark.xdist_group(module))
+
+
 # -- analysing text ---------------------------------------------------------------------------
 
 

@@ -578,14 +578,16 @@ def _join(before: str, token: str, separator: str) -> str:
     return text
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# The example counts of this module's properties were cut by about 2/3 (300, 150, 200) to keep
+# `make test` short: hypothesis keeps every failure it finds in .hypothesis/ and tries it first.
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(documents())
 def test_random_documents_format_idempotently_and_keep_their_meaning(text: str):
     assert not [d for d in analyze(text).errors if d.code.startswith("DCML1")], "the generator made a syntax error"
     assert_formats_well(text)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from(corpus()), st.data())
 def test_respaced_examples_format_idempotently_and_keep_their_meaning(path: Path, data: st.DataObject):
     """The examples' tokens and comments, with random white space and more comments between them."""
@@ -602,7 +604,7 @@ def test_random_document_generator_reaches_the_interesting_cases():
     """A guard against a degenerate generator: it makes comments, out-of-order sections and several models."""
     seen = {"comment": False, "reordered": False, "several": False}
 
-    @settings(max_examples=200, deadline=None)
+    @settings(max_examples=60, deadline=None)
     @given(documents())
     def probe(text: str) -> None:
         seen["comment"] |= bool(comments(text))

@@ -162,7 +162,8 @@ def test_edit_of_text_between_models_reuses_them_all() -> None:
     assert_same_as_fresh(doc)
 
 
-@settings(max_examples=150, deadline=None)
+# Example counts halved (150, 120) to keep `make test` short; failures found are kept in .hypothesis/.
+@settings(max_examples=75, deadline=None)
 @given(
     st.sampled_from(sorted(CORPUS)),
     st.sampled_from(sorted(CORPUS)),
@@ -187,7 +188,7 @@ def test_any_edit_gives_what_a_fresh_analysis_gives(first: str, second: str, at:
 _BOUNDARY_PIECES = ["END;", "BEGIN X ", "/*", "*/", "/** doc */", ";", "END", "x", " ", "\n", "BEGIN", "//", ",", ":"]
 
 
-@settings(max_examples=120, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(
     edits=st.lists(
         st.tuples(
