@@ -375,7 +375,8 @@ def test_linearize_refuses_a_wrong_point_by_name(file, at, message):
 JUNK = [None, True, math.nan, math.inf, "x", "", [], [1.0], {}, b"x", object(), complex(1, 1)]
 
 
-@pytest.mark.parametrize("value", JUNK, ids=repr)
+# ids the same in every process (pytest-xdist's workers must collect the same names): no address
+@pytest.mark.parametrize("value", JUNK, ids=lambda v: "object()" if type(v) is object else repr(v))
 def test_linearize_refuses_a_value_that_is_not_a_finite_number(value):
     m = model_of(UNICYCLE)
     with pytest.raises(AnalysisError, match="`theta` must be a finite number"):
