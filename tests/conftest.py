@@ -76,6 +76,21 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             item.add_marker(pytest.mark.xdist_group(module))
 
 
+class _LongFirst:
+    """The tests marked `slow` (a wheel, pre-commit's environments, real VS Code), then the grouped
+    ones (their module's fixture is mostly a build), then the rest, each in collection order: the
+    long work starts first, so that the workers finish together. Last of the reorderings (pytest's
+    own groups the instances of a module or session fixture)."""
+
+    @pytest.hookimpl(trylast=True)
+    def pytest_collection_modifyitems(self, items: list[pytest.Item]) -> None:
+        items.sort(key=lambda item: (not item.get_closest_marker("slow"), not item.get_closest_marker("xdist_group")))
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.pluginmanager.register(_LongFirst(), "dcml-long-first")
+
+
 # -- analysing text ---------------------------------------------------------------------------
 
 

@@ -26,6 +26,7 @@ import pytest
 from test_editors_support import EXAMPLES, REPO, REQUIRED, TYPO, error_example, missing, require_server, require_tool
 from test_editors_vscode import GRAMMAR, VSCODE, manifest, npm
 
+pytestmark = pytest.mark.slow  # minutes in CI: started first under `make test`
 HERE = REPO / "tests" / "vscode_real"
 INSTALL = HERE / "install.sh"
 DRIVER = HERE / "drive.mjs"
