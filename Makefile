@@ -46,13 +46,18 @@ demo: $(DEMO_STAMP)
 	$(VENV)/bin/dcml simulate --scenario examples/bart-s-curve.toml -o build/bart-s-curve.csv --plot build/bart-s-curve.png
 	@echo "the plot of BART's run: $(CURDIR)/build/bart-s-curve.png"
 	@echo "==> planning BART through a corridor with OMPL (examples/bart-plan.toml; seeded, about a second)"
-	$(VENV)/bin/dcml plan --scenario examples/bart-plan.toml --time 5 -o build/bart-plan.csv --plot build/bart-plan.png
+	$(VENV)/bin/dcml plan --scenario examples/bart-plan.toml -o build/bart-plan.csv --plot build/bart-plan.png
 	@echo "the plot of BART's plan: $(CURDIR)/build/bart-plan.png"
+
+# The suite runs on TEST_JOBS workers (pytest-xdist; `auto`: one per processor, `make test TEST_JOBS=0`
+# runs it in this process). A module's tests that share a fixture of their own stay on one worker
+# (tests/conftest.py groups them for --dist loadgroup).
+TEST_JOBS ?= auto
 
 test: $(STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check server tests bench
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadgroup
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
