@@ -33,14 +33,15 @@ class OutputRefused(OSError):
         return f"{self.filename}: {self.why}"
 
 
-def _kind(mode: int) -> str:
+def kind(mode: int, otherwise: str = "not a regular file") -> str:
+    """What a file of `mode` is, in words ("a named pipe", "a device", "a socket"), else `otherwise`."""
     if stat.S_ISFIFO(mode):
         return "a named pipe"
     if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
         return "a device"
     if stat.S_ISSOCK(mode):
         return "a socket"
-    return "not a regular file"
+    return otherwise
 
 
 def _stream(mode: int) -> bool:
@@ -86,7 +87,7 @@ def check(path: str | os.PathLike[str], strict: bool = False) -> tuple[os.stat_r
             )
         return st, False
     if strict:
-        raise OutputRefused(path, f"is {_kind(st.st_mode)}; the editor's commands write regular files only")
+        raise OutputRefused(path, f"is {kind(st.st_mode)}; the editor's commands write regular files only")
     return st, True
 
 

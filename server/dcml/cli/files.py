@@ -13,6 +13,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..outputs import kind
+
 STDIN = "-"
 #: The most read from a stream (a model is a few kilobytes; this only stops an endless input).
 MAX_STREAM_BYTES = 16 * 1024 * 1024
@@ -153,15 +155,5 @@ def cannot_write(error: OSError, what: str = "the output") -> str:
     if stat.S_ISFIFO(mode) and error.errno == errno.ENXIO:
         why += " (a named pipe nobody is reading)"
     elif mode and not stat.S_ISDIR(mode) and error.errno in (errno.EEXIST, errno.ENOTDIR):
-        why += f" ({_kind(mode)}, not a folder)"
+        why += f" ({kind(mode, 'a file')}, not a folder)"
     return f"cannot write {path}: {why}"
-
-
-def _kind(mode: int) -> str:
-    if stat.S_ISFIFO(mode):
-        return "a named pipe"
-    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
-        return "a device"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    return "a file"
