@@ -34,8 +34,8 @@ def test_parking_reaches_the_goal_within_the_limits(park, task, intervals):
     assert result.goal_error() < 1e-6
     assert result.goal_error(result.simulated) < 1e-4
     assert result.resimulation_error() < 1e-4
-    # every action inside the model's limits (to IPOPT's bound tolerance)
-    assert result.limit_use() <= 1 + 1e-6
+    # every action inside the model's limits, exactly (dcml.simulation refuses 6.70000006 for 6.7)
+    assert result.limit_use() <= 1
     start = [result.task.start.get(c) for c in result.config_names]
     for got, want in zip(result.states[0], start, strict=True):
         assert want is None or abs(got - want) < 1e-9

@@ -169,7 +169,13 @@ def solve(task: Task, intervals: int | None = None, horizon: float | None = None
         states, actions = opti.debug.value(X), opti.debug.value(U)
     solve_time = time.perf_counter() - started
     states = _rows(states, n, steps + 1)
-    actions = _rows(actions, m, steps)
+    # IPOPT meets the bounds only to its constraint tolerance (6.70000006 for a limit of 6.7), which
+    # dcml.simulation refuses: the actions are saturated at their limits, as the robot's actuators would
+    # be, and the re-simulation below checks that the saturated ones still reach the goal
+    actions = [
+        [min(max(v, lo), hi) for v, (lo, hi) in zip(row, model.ACTION_BOUNDS, strict=True)]
+        for row in _rows(actions, m, steps)
+    ]
     times = [k * h for k in range(steps + 1)]
     return Result(
         task,
