@@ -25,28 +25,25 @@ def _destination(root: Path, relative: str) -> Path:
     return path
 
 
-def _state(path: Path, text: str) -> str:
-    """ "ours" (a generated file as dcml wrote it), "edited" (generated, then changed by hand),
-    "other" (generated from another source than `text`, the new content: two sources whose names
-    map to one file, `my-model.dcml` and `my_model.dcml`) or "foreign" (anything else, including a
-    file that merely mentions the marker)."""
+def _state(path: Path, text: str) -> tuple[str, str | None]:
+    """(state, the source its marker names) of the file at `path`, which `text` would replace. The
+    state is "ours" (a generated file as dcml wrote it), "edited" (generated, then changed by hand),
+    "other" (generated from another source than `text`: two sources whose names map to one file,
+    `my-model.dcml` and `my_model.dcml`) or "foreign" (anything else, including a file that merely
+    mentions the marker)."""
     try:
         data = path.read_bytes()
     except OSError:
-        return "foreign"
+        return "foreign", None
     old = data.decode("utf-8", errors="replace")
     first = old.partition("\n")[0]
     if not is_marked(first):
-        return "foreign"
+        return "foreign", None
+    theirs = origin(first)
     if edited_by_hand(old):
-        return "edited"
-    ours, theirs = origin(text.partition("\n")[0]), origin(first)
-    return "other" if ours is not None and theirs is not None and ours != theirs else "ours"
-
-
-def _first_line(path: Path) -> str:
-    with path.open("rb") as f:
-        return f.readline().decode("utf-8", errors="replace")
+        return "edited", theirs
+    ours = origin(text.partition("\n")[0])
+    return ("other" if ours is not None and theirs is not None and ours != theirs else "ours"), theirs
 
 
 def write(files: Mapping[str, str], out_dir: str | os.PathLike, force: bool = False) -> list[Path]:
@@ -71,9 +68,9 @@ def write(files: Mapping[str, str], out_dir: str | os.PathLike, force: bool = Fa
             raise WriteError(
                 f"{path} has {links} hard links; not replacing a file that has other names (use --force to replace it)"
             )
-        state = _state(path, text) if path.exists() and not force else "ours"
+        state, theirs = _state(path, text) if path.exists() and not force else ("ours", None)
         if state == "other":
-            theirs, ours = origin(_first_line(path)), origin(text.partition("\n")[0])
+            ours = origin(text.partition("\n")[0])
             raise WriteError(
                 f"{path} was generated from {theirs}; {ours} would replace it (their names give one file "
                 f"name); not overwriting it (generate {ours} into another output folder (-o), rename one "
