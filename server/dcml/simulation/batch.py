@@ -175,11 +175,13 @@ def _physical_memory() -> int | None:
 
 
 def _bytes(size: float) -> str:
-    for unit in ("bytes", "kB", "MB", "GB", "TB", "PB"):
-        if size < 1000 or unit == "PB":
-            return f"{size:.3g} {unit}" if unit != "bytes" else f"{int(size)} bytes"
+    if size < 1000:
+        return f"{int(size)} bytes"
+    for unit in ("kB", "MB", "GB", "TB"):
         size /= 1000
-    return f"{size:.3g} EB"
+        if size < 1000:
+            return f"{size:.3g} {unit}"
+    return f"{size / 1000:.3g} PB"
 
 
 def _numbers(value: Any, name: str, shape: str):
