@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -120,9 +121,12 @@ def model(name: str = "M", body: str = "d(x) = u;", sections: str = "ACTION : u;
 
 
 def position(text: str, offset: int) -> tuple[int, int]:
-    """0-based line and column (in code points) of an offset, counting only `\\n` as a line break."""
-    line = text.count("\n", 0, offset)
-    return line, offset - (text.rfind("\n", 0, offset) + 1)
+    """0-based line and column (in code points) of an offset; lines end at `\\n`, `\\r\\n` or `\\r`,
+    as the editor (LSP) counts them. Written apart from `dcml.language.lines` on purpose."""
+    starts = [0, *(m.end() for m in re.finditer(r"\r\n|\r|\n", text[:offset]))]
+    if offset < len(text) and text[offset - 1 : offset + 1] == "\r\n":
+        starts.pop()  # between the \r and the \n of one line break: still on the line before it
+    return len(starts) - 1, offset - starts[-1]
 
 
 def find(text: str, needle: str, nth: int = 0, start: int = 0) -> int:
@@ -140,12 +144,16 @@ def assert_span_consistent(text: str, span: Span, what: str = "span") -> None:
     assert (span.end_line, span.end_column) == position(text, span.end_offset), f"{what} end {span} vs its offset"
 
 
-def assert_document_consistent(doc: Document) -> None:
+def assert_document_consistent(doc: Document, given: str | None = None) -> None:
     """Every diagnostic and every model (with its declarations and equation targets) has a span
-    that lies within the text and agrees with it."""
+    that lies within the text and agrees with it; with `given` (the text analysed), lines and
+    columns are the editor's in that text."""
     from dcml.language import CODES
 
     text = doc.text
+    if given is not None:  # the core reads lone `\r`s as `\n`s, keeping every offset
+        assert len(given) == len(text) and given.replace("\r", "\n") == text.replace("\r", "\n")
+        text = given
     for d in doc.diagnostics:
         assert d.code in CODES, d
         assert d.severity == CODES[d.code].severity, d

@@ -67,6 +67,7 @@ TOKENS = [
     "periodic",
     "\n",
     "\r\n",
+    "\r",
     "\t",
     " ",
     "\x00",
@@ -91,7 +92,7 @@ dcml_like = st.lists(st.sampled_from(TOKENS) | st.text(max_size=3), max_size=80)
 
 def check(text: str) -> None:
     doc = analyze(text)
-    assert_document_consistent(doc)
+    assert_document_consistent(doc, text)
 
 
 @SETTINGS

@@ -5,6 +5,9 @@ needs only the diagnostics, analyses each model and drops it). It keeps the chec
 model text it has seen in the previous call, so re-analysing a document after an edit only parses
 and checks the models whose text changed; the others are moved to their new origin. What the
 layers derive from a checked model is kept once per model text by `facts`.
+
+A text is read once through `lines.normalise` (a lone `\\r` is a line break, as in the editor):
+`Document.text` is that text, with the offsets of the text given.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from functools import cached_property
 
 from .checker import check
 from .diagnostics import Diagnostic
+from .lines import LineIndex, normalise
 from .model import Model, Occurrence, Origin
 from .parser import parse_model
 from .positions import Span
@@ -90,9 +94,10 @@ class Analyzer:
         document = self.analyze(text)
         if not problems:
             return document
-        return Document(text, document.models, _with_decoding(text, problems, document.diagnostics))
+        return Document(document.text, document.models, _with_decoding(document.text, problems, document.diagnostics))
 
     def analyze(self, text: str) -> Document:
+        text = normalise(text)
         collecting = gc.isenabled()
         gc.disable()  # parsing allocates many small objects; the cyclic collector would double its cost
         try:
@@ -143,6 +148,7 @@ def check_bytes(data: bytes) -> tuple[Diagnostic, ...]:
     and dropped at once, so that memory stays a small multiple of the text (a CLI checking big
     files needs the diagnostics only)."""
     text, problems = decode(data)
+    text = normalise(text)
     collecting = gc.isenabled()
     gc.disable()
     try:
@@ -239,10 +245,8 @@ def decode(data: bytes) -> tuple[str, list[Diagnostic]]:
     except UnicodeDecodeError as e:
         text = data.decode("utf-8-sig", errors="replace")
         body = e.object  # the bytes after the BOM: e.start counts from there
-        good = body[: e.start].decode("utf-8", errors="replace")
-        line = good.count("\n")
-        column = len(good) - (good.rfind("\n") + 1)
-        span = Span(line, column, len(good), line, column + 1, len(good) + 1)
+        good = len(body[: e.start].decode("utf-8", errors="replace"))
+        span = LineIndex(text).span(good, good + 1)
         return text, [
             Diagnostic.make("DCML109", f"byte 0x{body[e.start]:02x} is not valid UTF-8; save the file as UTF-8", span)
         ]

@@ -22,8 +22,8 @@ Layout:
   user's line breaks (and always breaks after a ``//`` comment) so that every comment stays next
   to the tokens it describes; a list's continuation lines line up under its first name (after
   ``ACTION : ``), an equation's are indented by four spaces.
-- Line endings: ``\\n``, or ``\\r\\n`` when every line of the input ends in ``\\r\\n``. The text ends
-  with exactly one line ending.
+- Line endings: ``\\n``, or ``\\r\\n`` (or ``\\r``) when every line of the input ends in it. The
+  text ends with exactly one line ending.
 
 A document with syntax errors is refused (`FormatError`): its layout cannot be known without
 risking the user's text. Semantic errors do not matter to the layout.
@@ -41,6 +41,7 @@ from lark import Token
 from .builtins import SECTION_KEYWORDS, section_rank
 from .diagnostics import DcmlError, Diagnostic
 from .grammar import lexer
+from .lines import ending, normalise
 from .parser import parse_model
 from .splitter import split
 from .statements import Cutter
@@ -66,9 +67,8 @@ def format_text(text: str) -> str:
     errors = syntax_errors(text)
     if errors:
         raise FormatError(errors)
-    crlf = "\r\n" in text and text.count("\n") == text.count("\r\n")
-    if crlf:
-        text = text.replace("\r\n", "\n")
+    eol = ending(text)
+    text = normalise(text).replace("\r\n", "\n") if eol == "\r\n" else normalise(text)
     # Model by model: the lexemes of one model at a time are in memory, not the whole document's.
     pieces: list[str] = []
     for index, part in enumerate(_group(_lex(text))):
@@ -83,13 +83,14 @@ def format_text(text: str) -> str:
         _verify(lexemes, piece)
         pieces.append(piece)
     formatted = "".join(pieces)
-    return formatted.replace("\n", "\r\n") if crlf else formatted
+    return formatted.replace("\n", eol) if eol != "\n" else formatted
 
 
 def syntax_errors(text: str) -> list[Diagnostic]:
     """What the model splitter and the parser report: every error that means the text does not
     parse (the DCML1xx codes, and the few structure or name codes that only error recovery
     emits, like an empty list). An empty list means that every model parsed cleanly."""
+    text = normalise(text)
     chunks, diagnostics = split(text)
     if not chunks:
         from .document import analyze  # no model at all: the document's own diagnostic says so

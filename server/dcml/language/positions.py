@@ -65,28 +65,3 @@ def token_span(token) -> Span:  # a lark Token; untyped to keep lark out of this
         token.end_pos,
     )
 
-
-class LineIndex:
-    """Maps offsets of one text to line and column."""
-
-    __slots__ = ("starts",)
-
-    def __init__(self, text: str) -> None:
-        starts = [0]
-        find = text.find
-        i = find("\n")
-        while i >= 0:
-            starts.append(i + 1)
-            i = find("\n", i + 1)
-        self.starts = starts
-
-    def position(self, offset: int) -> Position:
-        from bisect import bisect_right
-
-        line = bisect_right(self.starts, offset) - 1
-        return Position(line, offset - self.starts[line], offset)
-
-    def span(self, start: int, end: int) -> Span:
-        a = self.position(start)
-        b = self.position(end)
-        return Span(a.line, a.column, a.offset, b.line, b.column, b.offset)

@@ -2,7 +2,8 @@
 
 Models are independent, so each one is parsed and checked on its own; that is what makes error
 recovery local and re-analysis incremental. This scan only needs comments (so that a `BEGIN` in a
-comment is no model), `BEGIN` and `END;`.
+comment is no model), `BEGIN` and `END;`. The text is normalised (`lines.normalise`): every line
+ends with `\\n`.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from bisect import bisect_right
 from dataclasses import dataclass
 
 from .diagnostics import Diagnostic
-from .positions import LineIndex
+from .lines import LineIndex
 from .quoting import quote
 from .textdiff import common_ends
 

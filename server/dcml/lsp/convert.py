@@ -1,24 +1,21 @@
 """Offsets in code points ↔ LSP positions in the negotiated encoding, and core facts → LSP types.
 
-The core counts code points and ends lines at `\\n` only. LSP lines end at `\\n`, `\\r\\n` or `\\r`,
-and columns count UTF-16 code units unless the client negotiated UTF-8 or UTF-32. So every
-conversion starts from offsets: a `LineMap` per text version knows where LSP lines start and
-converts a column only on lines that are not pure ASCII.
+Lines are the core's (`language.lines.LineIndex`: they end at `\\n`, `\\r\\n` or `\\r`, as LSP's
+do), so the server converts columns only: the core counts code points, LSP columns count UTF-16
+code units unless the client negotiated UTF-8 or UTF-32. A `LineMap` per text version wraps the
+text's line index and converts a column only on lines that are not pure ASCII.
 """
 
 from __future__ import annotations
-
-import re
-from bisect import bisect_right
 
 from lsprotocol import types
 
 from ..language import Diagnostic, Severity
 from ..language.codes import UNUSED_CODES
+from ..language.lines import LineIndex
 from ..language.positions import Span
 
 UTF8, UTF16, UTF32 = "utf-8", "utf-16", "utf-32"
-_BREAK = re.compile(r"\r\n|\r|\n")
 
 _SEVERITY = {
     Severity.ERROR: types.DiagnosticSeverity.Error,
@@ -45,46 +42,25 @@ def _width(char: str, encoding: str) -> int:
 
 
 class LineMap:
-    """Line starts of one text, for conversions in one position encoding."""
+    """The core's line index of one text, with its columns in one position encoding."""
 
-    __slots__ = ("encoding", "starts", "text")
+    __slots__ = ("encoding", "index", "line_end", "starts", "text")
 
     def __init__(self, text: str, encoding: str = UTF16) -> None:
         self.text = text
         self.encoding = encoding
-        if "\r" in text:
-            self.starts = [0, *(m.end() for m in _BREAK.finditer(text))]
-        else:
-            starts = [0]
-            find = text.find
-            i = find("\n")
-            while i >= 0:
-                starts.append(i + 1)
-                i = find("\n", i + 1)
-            self.starts = starts
+        self.index = LineIndex(text)
+        self.starts = self.index.starts
+        self.line_end = self.index.line_end  # offset of the end of a line's content (before its break)
 
     @property
     def line_count(self) -> int:
         return len(self.starts)
 
-    def line_end(self, line: int) -> int:
-        """Offset of the end of a line's content (before its line break)."""
-        if line + 1 >= len(self.starts):
-            return len(self.text)
-        end = self.starts[line + 1]
-        text = self.text
-        if text[end - 1] == "\n":
-            end -= 1
-        if end > self.starts[line] and text[end - 1] == "\r":
-            end -= 1
-        return end
-
     def position(self, offset: int) -> types.Position:
-        offset = max(0, min(offset, len(self.text)))
-        line = bisect_right(self.starts, offset) - 1
-        start = self.starts[line]
-        column = offset - start
+        line, column, offset = self.index.position(offset)
         if column and self.encoding != UTF32:
+            start = self.starts[line]
             segment = self.text[start:offset]
             if not segment.isascii():
                 column = _units(segment, self.encoding)
@@ -99,15 +75,10 @@ class LineMap:
     def offset(self, position: types.Position) -> int:
         """The offset of a client position; out-of-range lines and columns are clamped (LSP: a
         column past the end of its line means the end of the line)."""
-        line = position.line
-        if line < 0:
-            return 0
-        if line >= len(self.starts):
-            return len(self.text)
+        line, wanted = position.line, max(0, position.character)
+        if self.encoding == UTF32 or not 0 <= line < len(self.starts):
+            return self.index.offset(line, wanted)
         start, end = self.starts[line], self.line_end(line)
-        wanted = max(0, position.character)
-        if self.encoding == UTF32:
-            return min(start + wanted, end)
         segment = self.text[start:end]
         if segment.isascii():
             return start + min(wanted, len(segment))

@@ -8,7 +8,6 @@ the comments that are its own (see `remove_declaration`); every other comment st
 
 from __future__ import annotations
 
-import bisect
 import itertools
 from dataclasses import dataclass
 
@@ -16,6 +15,7 @@ from ..builtins import SECTION_ORDER, SECTIONS, Kind
 from ..codes import UNUSED_CODES
 from ..diagnostics import Diagnostic
 from ..document import Document
+from ..lines import LineIndex
 from ..model import Model
 from ..parser import clean_doc
 from ..positions import Span
@@ -169,10 +169,7 @@ class _Removal:
         self.text, self.toks, self.end = text, toks, end
         self.gone: set[int] = set()
         self.replaced: dict[int, str] = {}
-        self._newlines = [i for i, ch in enumerate(text) if ch == "\n"]
-
-    def line(self, offset: int) -> int:
-        return bisect.bisect_left(self._newlines, offset)
+        self.line = LineIndex(text).line
 
     def index(self, offset: int) -> int:
         return next(i for i, t in enumerate(self.toks) if t.start == offset)
