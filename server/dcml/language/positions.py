@@ -64,4 +64,3 @@ def token_span(token) -> Span:  # a lark Token; untyped to keep lark out of this
         token.end_column - 1,
         token.end_pos,
     )
-
