@@ -14,7 +14,7 @@ import dcml.numeric
 import pytest
 import pytest_lsp
 from dcml.language import Analyzer, analyze, facts
-from dcml.language.facts import FACTS, MAX_MODELS, PENDING, Facts, UnknownStage
+from dcml.language.facts import FACTS, MAX_MODELS, PENDING, Facts, StageConflict, UnknownStage
 from dcml.symbolic import system
 from lsprotocol import types
 from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
@@ -183,6 +183,24 @@ def test_a_failed_stage_is_not_kept_and_a_stage_must_be_registered():
     assert cache.peek(model, "flaky") == "fine"
     with pytest.raises(UnknownStage, match="no stage 'nothing' is registered"):
         cache.get(model, "nothing")
+
+
+def test_a_stage_is_registered_by_one_function_only():
+    cache = Facts()
+
+    def first(model):
+        return "first"
+
+    assert cache.register("once", first) == "once"
+    assert cache.register("once", first) == "once"  # the same function again (a module imported twice): fine
+    with pytest.raises(StageConflict, match=r"stage 'once' is already registered by .*first; .* cannot register it"):
+        cache.register("once", lambda model: "second")
+    assert cache.get(models(1)[0], "once") == "first"  # the first registration stands
+    import dcml.symbolic.stages  # noqa: F401  (registers "lowered" in the process's cache)
+
+    with pytest.raises(StageConflict):  # a layer cannot replace another layer's stage either
+        facts.register("lowered", lambda model: None)
+    assert FACTS.registered("lowered")
 
 
 def test_a_stage_that_needs_itself_is_an_error_not_a_deadlock():

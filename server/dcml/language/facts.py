@@ -1,13 +1,9 @@
 """Per-model facts: what the layers derive from a checked model, computed once per model text.
 
-A model goes through these stages (as Langium's document states do):
-
-    parsed    its syntax tree                 the core's parser        } done by `Analyzer`, which keeps
-    checked   the `Model`, with diagnostics   the core's checker       } them per document, by model text
-    lowered   its symbolic `System`           registered by dcml.symbolic (`dcml.symbolic.stages`)
-    python-class  the generated Python class  registered by dcml.numeric (loaded in memory)
-    highlighted   semantic tokens             registered by services/highlight.py (callers without a cache)
-    analysed  control-affine split, brackets  registered by dcml.analysis (`dcml.analysis.control`)
+A model goes through stages (as Langium's documents go through theirs): "parsed" and "checked" are
+done by `Analyzer`, which keeps them per document by model text; the table of every later stage,
+and of the layer that registers it, is in docs/architecture.md ("A model's lifecycle"), which
+`tests/test_docs_truth.py` keeps equal to the stages registered here.
 
 The stages after "checked" live here, in ONE cache shared by every layer (code generation, numeric
 evaluation, analysis, the language server). Its key is the model's text (`Model.text`: from the
@@ -52,6 +48,14 @@ class UnknownStage(KeyError):
     """A stage nobody registered (its layer's module was not imported)."""
 
 
+class StageConflict(ValueError):
+    """A second function registered under a stage's name."""
+
+
+def _name(compute: Callable) -> str:
+    return f"{getattr(compute, '__module__', '?')}.{getattr(compute, '__qualname__', repr(compute))}"
+
+
 class Facts:
     """The stages registered by the layers, and an LRU of their results by model text."""
 
@@ -68,12 +72,17 @@ class Facts:
     # -- stages -----------------------------------------------------------------------------
     def register(self, stage: str, compute: Callable[[Model], Any]) -> str:
         """Make `stage` computable: `compute(model)` derives it from a checked model (and may ask
-        for other stages). Registering a stage again replaces its function and forgets its results."""
+        for other stages). A stage has one function: registering the same one again does nothing
+        (a module imported twice), another one for the same name is refused (`StageConflict`),
+        since two layers would otherwise replace each other's results silently."""
         with self._lock:
-            if self._stages.get(stage) is not compute:
-                self._stages[stage] = compute
-                for entry in self._entries.values():
-                    entry.pop(stage, None)
+            known = self._stages.get(stage)
+            if known is not None and known is not compute:
+                raise StageConflict(
+                    f"stage {stage!r} is already registered by {_name(known)}; {_name(compute)} cannot register it "
+                    "again: give the new stage a name of its own"
+                )
+            self._stages[stage] = compute
         return stage
 
     def registered(self, stage: str) -> bool:
@@ -124,11 +133,10 @@ class Facts:
         with self._lock:
             del self._running[key]
             self.computed[stage] += 1
-            if self._stages.get(stage) is compute:  # not re-registered meanwhile
-                self._entries.setdefault(text, {})[stage] = value
-                self._entries.move_to_end(text)
-                while len(self._entries) > self.max_models:
-                    self._entries.popitem(last=False)
+            self._entries.setdefault(text, {})[stage] = value
+            self._entries.move_to_end(text)
+            while len(self._entries) > self.max_models:
+                self._entries.popitem(last=False)
         future.set_result(value)
         return value
 
@@ -164,4 +172,4 @@ register = FACTS.register
 get = FACTS.get
 peek = FACTS.peek
 
-__all__ = ["FACTS", "MAX_MODELS", "PENDING", "Facts", "UnknownStage", "get", "peek", "register"]
+__all__ = ["FACTS", "MAX_MODELS", "PENDING", "Facts", "StageConflict", "UnknownStage", "get", "peek", "register"]
