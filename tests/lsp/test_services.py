@@ -7,8 +7,8 @@ import pytest
 from dcml.language import analyze
 from dcml.language.services import context, fixes, highlight, navigation, outline
 from dcml.language.services.lexer import T, comment_at, tokens, word_at
-from dcml.lsp.actions import minimal_edits
-from dcml.lsp.convert import LineMap
+from dcml.lsp.code_actions import minimal_edits
+from dcml.lsp.positions import LineMap
 from dcml.lsp.tokens import diff, encode
 from hypothesis import given
 from hypothesis import strategies as st

@@ -6,7 +6,7 @@ length and every offset stay the same, so the lexer's and the splitter's countin
 `//` comment's end and this index agree with the editor on every line. `\\r\\n` is kept (its
 `\\r` is white space at the end of a line). As in rust-analyzer's `LineIndex`, a text's index
 is the offsets of its line starts, and an offset's line is found by bisection; columns are code
-points here, and only the language server converts them (to UTF-16 or UTF-8, `lsp/convert.py`).
+points here, and only the language server converts them (to UTF-16 or UTF-8, `lsp/positions.py`).
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ import functools
 from lsprotocol import types
 
 from ..language.document import Document
-from . import convert
+from . import positions
 from .documents import Snapshot
 from .server import Background, DcmlServer, offloaded
 
@@ -81,7 +81,7 @@ def _pushed(snapshot: Snapshot, tags: bool) -> tuple[list[types.Diagnostic], Doc
 def diagnostics_of(snapshot: Snapshot, tags: bool) -> list[types.Diagnostic]:
     """The snapshot's diagnostics in LSP terms (on a worker thread)."""
     document = snapshot.analysis()
-    return [convert.diagnostic(snapshot.lines, d, tags) for d in document.diagnostics]
+    return [positions.diagnostic(snapshot.lines, d, tags) for d in document.diagnostics]
 
 
 def register(server: DcmlServer) -> None:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from lsprotocol import types
 
 from ..language import Analyzer, Document
-from .convert import UTF16, LineMap
+from .positions import UTF16, LineMap
 
 #: Semantic-token results kept per document for delta requests: the client asks for a delta
 #: against its last result, so a handful covers answers that crossed in flight.

@@ -450,7 +450,7 @@ def offloaded(default: Any = None) -> Callable[[F], F]:
 
 def create_server() -> DcmlServer:
     from . import (
-        actions,
+        code_actions,
         commands,
         completion,
         configuration,
@@ -475,7 +475,7 @@ def create_server() -> DcmlServer:
         navigation,
         symbols,
         tokens,
-        actions,
+        code_actions,
         lenses,
         commands,
         motion,

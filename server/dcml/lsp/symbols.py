@@ -8,7 +8,7 @@ from lsprotocol import types
 
 from ..language.services import outline
 from . import workspace
-from .convert import LineMap
+from .positions import LineMap
 from .server import Background, Cancelled, DcmlServer, offloaded
 
 KINDS = {

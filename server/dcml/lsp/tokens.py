@@ -9,8 +9,8 @@ from lsprotocol import types
 
 from ..language.services.highlight import TOKEN_MODIFIERS, TOKEN_TYPES, semantic_tokens
 from ..language.textdiff import common_ends
-from .convert import UTF32, LineMap, _units
 from .documents import Snapshot
+from .positions import UTF32, LineMap, _units
 from .server import Background, Cancelled, DcmlServer, never, offloaded
 
 LEGEND = types.SemanticTokensLegend(token_types=list(TOKEN_TYPES), token_modifiers=list(TOKEN_MODIFIERS))

@@ -15,7 +15,7 @@ from lsprotocol import types
 from pygls.uris import to_fs_path
 
 from ..language import Analyzer, decode
-from . import convert, workspace
+from . import positions, workspace
 from .diagnostics import tag_support
 from .server import DcmlServer, guarded
 
@@ -27,8 +27,8 @@ def _diagnostics(path: Path, roots: list[Path], encoding: str, tags: bool) -> li
     if got is None:
         return None
     text, _ = decode(got[1])
-    lines = convert.LineMap(text, encoding)
-    return [convert.diagnostic(lines, d, tags) for d in Analyzer().analyze(text).diagnostics]
+    lines = positions.LineMap(text, encoding)
+    return [positions.diagnostic(lines, d, tags) for d in Analyzer().analyze(text).diagnostics]
 
 
 def _publish(ls: DcmlServer, uri: str, future) -> None:

@@ -17,8 +17,8 @@ from pathlib import Path
 from pygls.uris import from_fs_path, to_fs_path
 
 from ..language import Analyzer, Document, decode
-from .convert import LineMap
 from .documents import Snapshot
+from .positions import LineMap
 from .server import Cancelled, DcmlServer, never
 
 log = logging.getLogger("dcml.lsp")

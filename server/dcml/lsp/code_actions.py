@@ -7,7 +7,7 @@ from lsprotocol import types
 
 from ..language.services.fixes import fixes
 from ..language.textdiff import common_ends
-from . import convert
+from . import positions
 from .navigation import edit_for
 from .server import Background, DcmlServer, guarded, offloaded
 
@@ -35,7 +35,7 @@ def register(server: DcmlServer) -> None:
         actions = []
         for fix in fixes(doc.analysis(), start, end):
             edits = [types.TextEdit(range=lines.range(e.start, e.end), new_text=e.text) for e in fix.edits]
-            diagnostics = [convert.diagnostic(lines, fix.diagnostic, tags)] if fix.diagnostic is not None else None
+            diagnostics = [positions.diagnostic(lines, fix.diagnostic, tags)] if fix.diagnostic is not None else None
             actions.append(
                 types.CodeAction(
                     title=fix.title,
@@ -79,7 +79,7 @@ def register(server: DcmlServer) -> None:
         return Background(work, stale, finish)
 
 
-def minimal_edits(lines: convert.LineMap, old: str, new: str) -> list[types.TextEdit]:
+def minimal_edits(lines: positions.LineMap, old: str, new: str) -> list[types.TextEdit]:
     """One edit covering what differs between `old` and `new` (cursor and folds elsewhere stay put)."""
     if old == new:
         return []
