@@ -1,10 +1,12 @@
 """The architecture's rules (docs/architecture.md, "Layers"): which layer may import which, and which
 third-party libraries each may import; the language core is pure Python on lark, and `dcml-check`
-runs without the heavy libraries."""
+runs without the heavy libraries. The rules are read from the table in docs/architecture.md: it is
+their one source, and a folder or top-level module without a row fails here."""
 
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -27,39 +29,46 @@ def imported_modules(path: Path) -> set[str]:
 
 
 PACKAGE = ROOT / "server" / "dcml"
+ARCHITECTURE = ROOT / "docs" / "architecture.md"
+#: The package itself: its top-level modules (`__init__.py`'s `__version__`, `atomic`, `outputs`…).
+PACKAGE_LAYER = "dcml"
 
-#: layer → the other dcml layers its modules may import (docs/architecture.md, "Layers"). "dcml" is the
-#: package's own `__init__.py` (the Python API, `__version__`); every layer but the core may import it.
+
+def _names(cell: str) -> set[str]:
+    """The `backticked` names of a table cell, leaving out the notes in parentheses."""
+    return set(re.findall(r"`([^`]+)`", re.sub(r"\([^()]*\)", "", cell)))
+
+
+def layer_table(text: str | None = None) -> list[tuple[str, set[str], set[str]]]:
+    """docs/architecture.md's Layers table, in its order: (row, dcml layers, libraries) of each row,
+    a row being a folder (`cli`) or a top-level module (`atomic.py`); the one source of the rules."""
+    text = ARCHITECTURE.read_text(encoding="utf-8") if text is None else text
+    section = text.split("\n## Layers\n", 1)[1].split("\n## ", 1)[0]
+    rows = []
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if not line.startswith("| `") or len(cells) != 4:
+            continue
+        (name,) = re.fullmatch(r"`([\w.]+?)/?`", cells[0]).groups()
+        rows.append((name, _names(cells[2]), _names(cells[3])))
+    return rows
+
+
+TABLE = layer_table()
+#: row → the other dcml layers its modules may import (docs/architecture.md, "Layers"), with the
+#: package itself (PACKAGE_LAYER) for every row but the core's.
 MAY_IMPORT: dict[str, set[str]] = {
-    "language": set(),
-    "symbolic": {"dcml", "language"},
-    "analysis": {"dcml", "language", "symbolic"},
-    "codegen": {"dcml", "language", "symbolic"},
-    "numeric": {"dcml", "language", "symbolic", "codegen"},
-    "simulation": {"dcml", "language", "symbolic", "codegen", "numeric"},
-    "planning": {"dcml", "language", "symbolic", "codegen", "numeric", "simulation"},
-    "lsp": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric"},
-    "cli": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric", "simulation", "planning"},
-    "dcml": {"language", "codegen"},
+    name: layers | ({PACKAGE_LAYER} if name != "language" else set()) for name, layers, _ in TABLE
 }
-#: layer → the libraries beyond the standard library it may import.
-LIBRARIES: dict[str, set[str]] = {
-    "language": {"lark"},
-    "symbolic": {"sympy"},
-    "analysis": {"sympy", "mpmath"},
-    "codegen": set(),
-    "numeric": {"numpy"},
-    "simulation": {"numpy", "scipy", "matplotlib", "tqdm"},
-    "planning": {"numpy", "matplotlib", "ompl", "tqdm"},
-    "lsp": {"pygls", "lsprotocol"},
-    "cli": set(),
-    "dcml": set(),
-}
+#: row → the libraries beyond the standard library it may import.
+LIBRARIES: dict[str, set[str]] = {name: libraries for name, _, libraries in TABLE}
+FOLDERS = {name for name in MAY_IMPORT if not name.endswith(".py")}
 
 
 def layer_of(path: Path) -> str:
+    """The row of a module: its folder, or its own name for a top-level module."""
     parts = path.relative_to(PACKAGE).parts
-    return parts[0] if len(parts) > 1 else "dcml"
+    return parts[0] if len(parts) > 1 else parts[0]
 
 
 def imports(path: Path, text: str | None = None) -> list[tuple[str, int, bool]]:
@@ -85,16 +94,48 @@ def imports(path: Path, text: str | None = None) -> list[tuple[str, int, bool]]:
 
 
 def imported_layer(module: str) -> str | None:
-    """The dcml layer a module name belongs to (None for a module outside dcml)."""
+    """The dcml layer a module name belongs to: a folder, or PACKAGE_LAYER for the package itself and
+    its top-level modules (None for a module outside dcml)."""
     parts = module.split(".")
     if parts[0] != "dcml":
         return None
-    return parts[1] if len(parts) > 1 and parts[1] in MAY_IMPORT else "dcml"
+    return parts[1] if len(parts) > 1 and parts[1] in FOLDERS else PACKAGE_LAYER
 
 
 def test_the_layer_table_covers_every_folder():
+    """Every folder of the package and every top-level module has its row, and every row its folder
+    or module: a new layer fails here until docs/architecture.md's table has its row."""
     folders = {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
-    assert folders | {"dcml"} == set(MAY_IMPORT) == set(LIBRARIES)
+    modules = {p.name for p in PACKAGE.glob("*.py")}
+    missing, gone = sorted((folders | modules) - set(MAY_IMPORT)), sorted(set(MAY_IMPORT) - folders - modules)
+    assert not missing, f"no row in docs/architecture.md's Layers table for {missing}: add one (and its rules)"
+    assert not gone, f"rows of docs/architecture.md's Layers table for nothing in server/dcml: {gone}"
+    assert len(TABLE) == len(MAY_IMPORT), "a row is written twice"
+
+
+def test_the_layers_form_a_ladder():
+    """Each folder imports only folders above it in the table; the names in the table are rows."""
+    above: set[str] = set()
+    for name, layers, _ in TABLE:
+        assert layers <= set(MAY_IMPORT), f"{name}: no row for {sorted(layers - set(MAY_IMPORT))}"
+        if not name.endswith(".py"):
+            assert layers <= above, f"{name} may import {sorted(layers - above)}, which are not above it"
+        above.add(name)
+    assert not {"lsp", "cli"} & (MAY_IMPORT["lsp"] | MAY_IMPORT["cli"]), "the front ends never import each other"
+
+
+def test_the_table_is_read_as_written():
+    """The reader of the table itself: names in backticks, notes in parentheses left out."""
+    text = (
+        "# Architecture\n\n## Layers\n\n| folder | what | may import (dcml) | may import (libraries) |\n|---|---|---|---|\n"
+        "| `planning/` | plans (a `[plan]` table) | `language`, `simulation` | `ompl` (inside `f`), `numpy` |\n"
+        "| `__init__.py` | the API | `language`, `codegen` (inside `generate` only) | none |\n\n## Next\n"
+        "| `ignored/` | after the section | `x` | `y` |\n"
+    )
+    assert layer_table(text) == [
+        ("planning", {"language", "simulation"}, {"ompl", "numpy"}),
+        ("__init__.py", {"language", "codegen"}, set()),
+    ]
 
 
 def test_each_layer_imports_only_the_layers_and_libraries_it_may():
@@ -109,6 +150,8 @@ def test_each_layer_imports_only_the_layers_and_libraries_it_may():
                 library = module.split(".")[0]
                 if library not in stdlib and library not in LIBRARIES[layer]:
                     problems.append(f"{where}: the {layer} layer imports {library}")
+            elif other == PACKAGE_LAYER and layer.endswith(".py"):
+                continue  # the top-level modules may import each other
             elif other != layer and other not in MAY_IMPORT[layer]:
                 problems.append(f"{where}: the {layer} layer imports dcml.{other} ({module})")
     assert problems == []
@@ -117,6 +160,7 @@ def test_each_layer_imports_only_the_layers_and_libraries_it_may():
 def test_the_package_itself_loads_only_the_core():
     """`import dcml` costs the core only: the package's other imports are inside the functions that need them."""
     eager = [m for m, _, top in imports(PACKAGE / "__init__.py") if top and imported_layer(m) not in (None, "language")]
+    assert "codegen" in MAY_IMPORT["__init__.py"]  # (inside `generate` only)
     assert eager == []
 
 
