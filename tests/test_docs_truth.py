@@ -102,7 +102,8 @@ def writes(source: str) -> list[tuple[int, str]]:
             mode = node.args[index] if len(node.args) > index else None
             mode = next((k.value for k in node.keywords if k.arg == "mode"), mode)
             constant = isinstance(mode, ast.Constant)
-            if (constant and any(c in str(mode.value) for c in "wax+")) or (builtin and mode is not None and not constant):
+            unknown = builtin and mode is not None and not constant  # a mode computed at run time: counted
+            if (constant and any(c in str(mode.value) for c in "wax+")) or unknown:
                 found.append((node.lineno, node.col_offset, "open"))
         elif (owner, name) in {("os", n) for n in _OS} | {("shutil", n) for n in _SHUTIL}:
             found.append((node.lineno, node.col_offset, f"{owner}.{name}"))
@@ -119,7 +120,8 @@ def test_the_scan_finds_every_kind_of_write():
         "flags = os.O_WRONLY | os.O_CREAT\n"
         "open(p, 'wb'); open(p); open(p, mode); path.open('a'); docs.open(item)\n"
         "os.open(p, flags); os.open(p, os.O_RDONLY); os.open(os.devnull, os.O_WRONLY)\n"
-        "os.replace(a, b); shutil.rmtree(d); tempfile.mkdtemp(); p.write_bytes(b''); p.mkdir(); text.replace('a', 'b')\n"
+        "os.replace(a, b); shutil.rmtree(d); tempfile.mkdtemp()\n"
+        "p.write_bytes(b''); p.mkdir(); text.replace('a', 'b')\n"
     )
     assert [call for _, call in writes(source)] == [
         "open",
@@ -177,9 +179,9 @@ def test_the_reader_of_target_lists():
 
 def test_every_list_of_targets_names_every_target():
     assert [t.name for t in ALL_TARGETS] == list(TARGETS)
-    wrong = [(name, found) for name, text in documents().items() for found in target_lists(text) if found != list(TARGETS)]
-    assert wrong == []
-    assert sum(len(target_lists(text)) for text in documents().values()) >= 5
+    found = [(name, names) for name, text in documents().items() for names in target_lists(text)]
+    assert [(name, names) for name, names in found if names != list(TARGETS)] == []
+    assert len(found) >= 5
 
 
 def test_every_paragraph_naming_the_c_family_and_java_names_casadi():

@@ -68,7 +68,7 @@ FOLDERS = {name for name in MAY_IMPORT if not name.endswith(".py")}
 def layer_of(path: Path) -> str:
     """The row of a module: its folder, or its own name for a top-level module."""
     parts = path.relative_to(PACKAGE).parts
-    return parts[0] if len(parts) > 1 else parts[0]
+    return parts[0]
 
 
 def imports(path: Path, text: str | None = None) -> list[tuple[str, int, bool]]:
@@ -127,7 +127,8 @@ def test_the_layers_form_a_ladder():
 def test_the_table_is_read_as_written():
     """The reader of the table itself: names in backticks, notes in parentheses left out."""
     text = (
-        "# Architecture\n\n## Layers\n\n| folder | what | may import (dcml) | may import (libraries) |\n|---|---|---|---|\n"
+        "# Architecture\n\n## Layers\n\n"
+        "| folder | what | may import (dcml) | may import (libraries) |\n|---|---|---|---|\n"
         "| `planning/` | plans (a `[plan]` table) | `language`, `simulation` | `ompl` (inside `f`), `numpy` |\n"
         "| `__init__.py` | the API | `language`, `codegen` (inside `generate` only) | none |\n\n## Next\n"
         "| `ignored/` | after the section | `x` | `y` |\n"
