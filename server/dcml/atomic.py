@@ -1,5 +1,6 @@
 """Replacing a file's contents all at once, for the commands that write files (`dcml generate`,
-`dcml fmt`); the language core never writes files.
+`dcml fmt`, every output through `dcml.outputs`), and moving a built library into place; the
+other modules that write files are listed in docs/architecture.md ("Who writes files").
 
 The new bytes go to a temporary file in the same folder (`os.replace` cannot cross file systems),
 which is then renamed over the old file: a reader, or a crash, never sees half a file, and a

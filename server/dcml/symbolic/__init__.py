@@ -1,4 +1,5 @@
-"""The symbolic layer: the only part of DCML that imports SymPy.
+"""The symbolic layer: a checked model lowered with SymPy (with `dcml.analysis`, the only layers that
+import it; docs/architecture.md).
 
 `lower(model)` turns a checked model into a `System` of kernels (f, ∂f/∂x, ∂f/∂u, projection);
 `render(kernel, dialect, names, temporaries)` prints a kernel for one target language as plain
