@@ -49,8 +49,9 @@ def layer_table(text: str | None = None) -> list[tuple[str, set[str], set[str]]]
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if not line.startswith("| `") or len(cells) != 4:
             continue
-        (name,) = re.fullmatch(r"`([\w.]+?)/?`", cells[0]).groups()
-        rows.append((name, _names(cells[2]), _names(cells[3])))
+        named = re.fullmatch(r"`([\w.]+?)/?`", cells[0])
+        assert named, f"a row of the Layers table names no folder nor module: {cells[0]}"
+        rows.append((named[1], _names(cells[2]), _names(cells[3])))
     return rows
 
 
