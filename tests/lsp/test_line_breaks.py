@@ -4,6 +4,7 @@ outside the BMP before it: the server's column, in the client's encoding, names 
 
 from __future__ import annotations
 
+import bisect
 import re
 import subprocess
 import sys
@@ -53,11 +54,7 @@ async def test_check_and_server_agree_on_line_and_column(client, kind: str, tmp_
     served = []
     for d in await doc.diagnostics():
         offset = offset_of(text, d.range.start, client.encoding)  # the character the client's column names
-        assert d.range.start.line == bisect_line(starts, offset)
+        assert d.range.start.line == bisect.bisect_right(starts, offset) - 1
         served.append((str(d.code), d.range.start.line, offset - starts[d.range.start.line]))
     assert sorted(served) == expected
     doc.close()
-
-
-def bisect_line(starts: list[int], offset: int) -> int:
-    return max(i for i, start in enumerate(starts) if start <= offset)
