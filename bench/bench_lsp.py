@@ -215,7 +215,7 @@ def motion_children(server_pid: int) -> int:
             with contextlib.suppress(OSError, ValueError):
                 stat = (entry / "stat").read_text()
                 if int(stat[stat.rindex(")") + 2 :].split()[1]) == server_pid:
-                    count += b"motion_job" in (entry / "cmdline").read_bytes()
+                    count += b"motion_child" in (entry / "cmdline").read_bytes()
     return count
 
 

@@ -5,6 +5,7 @@ runs without the heavy libraries."""
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -38,8 +39,10 @@ MAY_IMPORT: dict[str, set[str]] = {
     "numeric": {"dcml", "language", "symbolic", "codegen"},
     "simulation": {"dcml", "language", "symbolic", "codegen", "numeric"},
     "planning": {"dcml", "language", "symbolic", "codegen", "numeric", "simulation"},
+    # `scenario` (the scenario layer, being split out of simulation/) is allowed ahead of its folder
+    "jobs": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric", "simulation", "planning", "scenario"},
     "lsp": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric"},
-    "cli": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric", "simulation", "planning"},
+    "cli": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric", "simulation", "planning", "scenario", "jobs"},
     "dcml": {"language", "codegen"},
 }
 #: layer → the libraries beyond the standard library it may import.
@@ -51,6 +54,7 @@ LIBRARIES: dict[str, set[str]] = {
     "numeric": {"numpy"},
     "simulation": {"numpy", "scipy", "matplotlib", "tqdm"},
     "planning": {"numpy", "matplotlib", "ompl", "tqdm"},
+    "jobs": set(),
     "lsp": {"pygls", "lsprotocol"},
     "cli": set(),
     "dcml": set(),
@@ -64,7 +68,7 @@ def layer_of(path: Path) -> str:
 
 def imports(path: Path, text: str | None = None) -> list[tuple[str, int, bool]]:
     """(absolute module name, line, at module level) of every import in `path` (or in `text`, as if
-    it were that file's), relative ones resolved."""
+    it were that file's), relative ones resolved; imports by string too (`dynamic_imports`)."""
     package = ["dcml", *path.relative_to(PACKAGE).parts[:-1]]
     tree = ast.parse(path.read_text(encoding="utf-8") if text is None else text)
     top = {id(node) for node in tree.body}
@@ -81,6 +85,67 @@ def imports(path: Path, text: str | None = None) -> list[tuple[str, int, bool]]:
                 found.append((".".join([*base, node.module]), node.lineno, id(node) in top))
             else:  # `from .. import x`: x is a module or a name of the package
                 found += [(".".join([*base, alias.name]), node.lineno, id(node) in top) for alias in node.names]
+    return found + [(module, line, False) for module, line in dynamic_imports(path, tree)]
+
+
+#: A string that is a dotted module name, maybe with `:function` (an entry point's spelling).
+MODULE_TEXT = re.compile(r"dcml(\.[A-Za-z_]\w*)+(:[A-Za-z_]\w*)?")
+
+
+def is_module(name: str) -> bool:
+    """Whether `name` (dcml.x.y) is a module or a package of server/dcml."""
+    where = PACKAGE.joinpath(*name.split(".")[1:])
+    return where.with_suffix(".py").is_file() or (where / "__init__.py").is_file()
+
+
+def dynamic_imports(path: Path, tree: ast.Module) -> list[tuple[str, int]]:
+    """(module, line) of the modules `path` imports by string, so that a string cannot hide a step
+    down the ladder: `importlib.import_module` or `__import__` of a literal, of an f-string (its
+    literal beginning: `f"dcml.cli.{name}"` is dcml.cli; `import_module(f".{name}", __name__)` the
+    module's own package), and any other string naming a dcml module (a table of
+    `"dcml.x.y:function"` entries that a variable later imports). Docstrings are prose, not imports."""
+    parts = path.relative_to(PACKAGE).with_suffix("").parts
+    own = ["dcml", *(parts[:-1] if parts[-1] == "__init__" else parts)]  # what `__name__` names
+
+    def absolute(text: str) -> str:
+        level = len(text) - len(text.lstrip("."))
+        if not level:
+            return text
+        return ".".join([*own[: len(own) - level + 1], text[level:]]).rstrip(".")
+
+    docstrings = {
+        id(node.body[0].value)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef)
+        and node.body
+        and isinstance(node.body[0], ast.Expr)
+        and isinstance(node.body[0].value, ast.Constant)
+    }
+    found, seen = [], set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call) and node.args:
+            function = node.func.attr if isinstance(node.func, ast.Attribute) else getattr(node.func, "id", None)
+            argument = node.args[0]
+            if function in ("import_module", "__import__"):
+                if isinstance(argument, ast.JoinedStr):  # its literal beginning
+                    first = argument.values[0] if argument.values else None
+                    text = first.value if isinstance(first, ast.Constant) else ""
+                    seen.update(id(v) for v in argument.values)
+                else:
+                    text = argument.value if isinstance(argument, ast.Constant) else ""
+                    seen.add(id(argument))
+                if isinstance(text, str) and text:
+                    found.append((absolute(text.rstrip(".") if text.strip(".") else text), node.lineno))
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Constant)
+            and isinstance(node.value, str)
+            and id(node) not in docstrings | seen
+            and MODULE_TEXT.fullmatch(node.value)
+        ):
+            module = node.value.partition(":")[0]
+            if is_module(module):
+                found.append((module, node.lineno))
     return found
 
 
@@ -97,6 +162,11 @@ def test_the_layer_table_covers_every_folder():
     assert folders | {"dcml"} == set(MAY_IMPORT) == set(LIBRARIES)
 
 
+#: (file, module) of the one known step down the ladder: the scenario reader loads the `[plan]` table's
+#: reader by string. The scenario layer's branch (server/dcml/scenario/) removes it; drop this entry then.
+KNOWN_VIOLATIONS = {("server/dcml/simulation/scenario.py", "dcml.planning.table")}
+
+
 def test_each_layer_imports_only_the_layers_and_libraries_it_may():
     stdlib = set(sys.stdlib_module_names)
     problems = []
@@ -104,6 +174,8 @@ def test_each_layer_imports_only_the_layers_and_libraries_it_may():
         layer = layer_of(path)
         for module, line, _ in imports(path):
             where = f"{path.relative_to(ROOT)}:{line}"
+            if (str(path.relative_to(ROOT)), module) in KNOWN_VIOLATIONS:
+                continue
             other = imported_layer(module)
             if other is None:
                 library = module.split(".")[0]
@@ -126,6 +198,101 @@ def test_the_rules_catch_a_forbidden_import():
     found = [(m, imported_layer(m), top) for m, _, top in imports(PACKAGE / "codegen" / "probe.py", text)]
     assert found == [("dcml.lsp", "lsp", True), ("dcml.cli.main", "cli", True), ("sympy.core", None, False)]
     assert not {"lsp", "cli"} & MAY_IMPORT["codegen"] and "sympy" not in LIBRARIES["codegen"]
+
+
+def test_the_rules_see_imports_by_string():
+    """A module imported by string is an import too: a literal, an f-string's literal beginning, the
+    codegen's relative `import_module(f".{target}", __name__)`, and a table of "module:function"
+    entries; a docstring naming a module is not."""
+    text = (
+        '"""Mentions dcml.cli.main in prose."""\n'
+        "import importlib\n"
+        "from importlib import import_module\n"
+        'TABLE = {"plan": "dcml.lsp.server:create_server"}\n'
+        "def f(name):\n"
+        '    importlib.import_module("dcml.planning.table")\n'
+        '    import_module(f"dcml.cli.{name}")\n'
+        '    return import_module(f".{name}", __name__)\n'
+    )
+    found = [(m, line) for m, line, _ in imports(PACKAGE / "codegen" / "probe.py", text) if m.startswith("dcml")]
+    assert sorted(found) == [("dcml.cli", 7), ("dcml.codegen.probe", 8), ("dcml.lsp.server", 4), ("dcml.planning.table", 6)]
+    assert [imported_layer(m) for m, _ in sorted(found)] == ["cli", "codegen", "lsp", "planning"]
+
+
+def test_the_known_string_import_is_still_seen():
+    """The one known violation is found by the rules (not skipped by luck): while the scenario reader
+    still names the `[plan]` table's reader by string, the string import is seen."""
+    path = ROOT / "server/dcml/simulation/scenario.py"
+    if not path.is_file():  # moved to the scenario layer, which imports the table directly
+        return
+    found = {m for m, _, _ in imports(path)}
+    assert "dcml.planning.table" in found and "planning" not in MAY_IMPORT["simulation"]
+
+
+def private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+#: (file, name) of private names another module may use, each with its reason.
+PRIVATE_USES: dict[tuple[str, str], str] = {}
+
+
+def private_uses(path: Path, text: str | None = None) -> list[tuple[int, str, str]]:
+    """(line, the use, the name) of every private name of another dcml module that `path` (or `text`,
+    as if it were that file's) uses: `from x import _name`, or `_name` of a module it imported."""
+    package = ["dcml", *path.relative_to(PACKAGE).parts[:-1]]
+    tree = ast.parse(path.read_text(encoding="utf-8") if text is None else text)
+    modules: dict[str, str] = {}  # local name → the dcml module it is bound to
+    uses = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level == 0:
+                base = node.module or ""
+            else:
+                base = ".".join(package[: len(package) - node.level + 1] + ([node.module] if node.module else []))
+            if not base.startswith("dcml"):
+                continue
+            for alias in node.names:
+                if is_module(f"{base}.{alias.name}"):
+                    modules[alias.asname or alias.name] = f"{base}.{alias.name}"
+                if private(alias.name):
+                    uses.append((node.lineno, f"from {base} import {alias.name}", alias.name))
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.startswith("dcml") and alias.asname:
+                    modules[alias.asname] = alias.name
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and private(node.attr):
+            if node.value.id in modules:
+                uses.append((node.lineno, f"{modules[node.value.id]}.{node.attr}", node.attr))
+    return sorted(uses)
+
+
+def test_no_module_uses_another_modules_private_names():
+    """`from x import _name` and `module._name` across modules hide a module's real interface: what
+    another module needs is public (a name without the underscore), so a change to it is seen."""
+    problems = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        where = str(path.relative_to(ROOT))
+        problems += [
+            f"{where}:{line}: {use}" for line, use, name in private_uses(path) if (where, name) not in PRIVATE_USES
+        ]
+    assert problems == []
+
+
+def test_the_private_name_rule_catches_both_spellings():
+    """The rule itself: another module's private names, imported or reached through the module, are
+    found; its public names, a private name of a library, and a module's own are not."""
+    text = (
+        "import os\n"
+        "from . import files\n"
+        "from .files import _raise, read\n"
+        "from ..language import facts as v\n"
+        "_mine = os._exit\n"
+        "files._search, v._cache, files.read, _mine\n"
+    )
+    found = [use for _, use, _ in private_uses(PACKAGE / "cli" / "probe.py", text)]
+    assert found == ["from dcml.cli.files import _raise", "dcml.cli.files._search", "dcml.language.facts._cache"]
 
 
 def test_dcml_check_imports_no_other_subcommand():

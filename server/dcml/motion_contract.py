@@ -1,7 +1,7 @@
 """The contract of the motion commands `dcml.simulate`, `dcml.plan` and `dcml.analyze`: their
 arguments, their result and their errors, in one place (docs/commands.md describes the same; the
 editor clients and the tests use these names). Plain data, no LSP types: the server's
-`dcml.lsp.motion`, the child process that does the work (`dcml.cli.motion_job`) and the tests
+`dcml.lsp.motion`, the child process that does the work (`dcml.jobs.motion_child`) and the tests
 import it.
 
 Arguments (one object, `workspace/executeCommand`'s first argument):

@@ -1,4 +1,4 @@
-"""A stand-in for `dcml.cli.motion_job` (the motion commands' child process), for
+"""A stand-in for `dcml.jobs.motion_child` (the motion commands' child process), for
 test_motion_queue.py: the server under test runs this file instead (see `BOOT` there).
 
 It reads its job (one JSON line), counts the server's children that run this file at that moment

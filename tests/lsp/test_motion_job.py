@@ -1,4 +1,4 @@
-"""The motion commands' child process (`dcml.cli.motion_job`): its JSON-lines messages stay apart
+"""The motion commands' child process (`dcml.jobs.motion_child`): its JSON-lines messages stay apart
 from what libraries print, it does not outlive the server, and it writes no output through a link."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from .test_motion_commands import DIFF, TIMEOUT, needs_sympy
 
 NOISY = """
 import os, sys
-from dcml.cli import motion_job
+from dcml.jobs import motion_child as motion_job
 real = motion_job.JOBS["analyze"]
 def noisy(job, stop):
     os.write(1, b"a C++ library's log line\\n")  # as OMPL's would be
@@ -55,7 +55,7 @@ def test_the_child_keeps_its_messages_apart_from_what_libraries_print(tmp_path):
 def test_the_child_ends_when_the_server_goes_away(tmp_path):
     """A simulation nobody waits for any more is not run to its end (stdin closed: the server is gone)."""
     child = subprocess.run(
-        [sys.executable, "-m", "dcml.cli.motion_job"], input=_job(tmp_path, "analyze"), capture_output=True, timeout=60
+        [sys.executable, "-m", "dcml.jobs.motion_child"], input=_job(tmp_path, "analyze"), capture_output=True, timeout=60
     )
     assert child.returncode == 0 and b'"result"' not in child.stdout
 
@@ -64,7 +64,7 @@ def test_the_child_ends_when_the_server_goes_away(tmp_path):
 def motion_job(tmp_path: Path, kind: str) -> dict:
     """The answer of one motion job run alone (its input kept open until it answers)."""
     child = subprocess.Popen(
-        [sys.executable, "-m", "dcml.cli.motion_job"], stdin=subprocess.PIPE, stdout=subprocess.PIPE
+        [sys.executable, "-m", "dcml.jobs.motion_child"], stdin=subprocess.PIPE, stdout=subprocess.PIPE
     )
     try:
         child.stdin.write(_job(tmp_path, kind))

@@ -125,7 +125,7 @@ def test_the_motion_job_says_the_scenario_names_a_model_that_does_not_exist(tmp_
     scenario = tmp_path / "s.toml"
     scenario.write_text(text, encoding="utf-8")
     child = subprocess.Popen(
-        [sys.executable, "-m", "dcml.cli.motion_job"],
+        [sys.executable, "-m", "dcml.jobs.motion_child"],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

@@ -270,7 +270,7 @@ def test_progress_shows_on_a_terminal_and_is_cleared(monkeypatch):
     terminal = Terminal()
     monkeypatch.setattr(sys, "stderr", terminal)
     monkeypatch.setattr(cli, "PROGRESS_AFTER", 0.0)
-    with cli._Progress("simulating M to t = 5 s"):
+    with cli.Progress("simulating M to t = 5 s"):
         deadline = time.monotonic() + 30
         while "simulating M" not in terminal.getvalue() and time.monotonic() < deadline:
             time.sleep(0.02)
@@ -283,7 +283,7 @@ def test_no_progress_off_a_terminal(monkeypatch):
     stream = io.StringIO()
     monkeypatch.setattr(sys, "stderr", stream)
     monkeypatch.setattr(cli, "PROGRESS_AFTER", 0.0)
-    with cli._Progress("simulating"):
+    with cli.Progress("simulating"):
         time.sleep(0.3)
     assert stream.getvalue() == ""
 

@@ -273,7 +273,7 @@ def test_the_editors_simulate_shows_the_run_up_to_the_crossing_and_why(tmp_path,
     """The motion job (dcml.simulate in an editor) draws the run so far and says why it stopped."""
     import threading
 
-    from dcml.cli import motion_job
+    from dcml.jobs import motion_child as motion_job
 
     path = scenario_file(tmp_path)
     model_path = tmp_path / "car.dcml"

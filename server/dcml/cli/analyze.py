@@ -16,6 +16,7 @@ import json
 import math
 
 from ..extras import missing_extra
+from ..jobs.analyze import analyze, describe
 from ..language import Analyzer, Model
 from . import assignments
 from .files import UsageError, read
@@ -68,7 +69,7 @@ def _seconds(text: str) -> float:
 
 def run(args: argparse.Namespace) -> int:
     try:
-        from ..analysis import DEFAULT_DEADLINE, AnalysisError, analyze_control, linearize
+        from ..analysis import DEFAULT_DEADLINE, AnalysisError
         from ..symbolic import SymbolicError
     except ImportError:
         say(f"dcml analyze: error: {MISSING_EXTRA}")
@@ -99,8 +100,7 @@ def run(args: argparse.Namespace) -> int:
     results = []
     for model in models:
         try:
-            analysis = analyze_control(model, depth=args.depth, deadline=deadline)
-            linear = linearize(model, point) if point is not None else None
+            analysis, linear = analyze(model, depth=args.depth, deadline=deadline, at=point)
         except SymbolicError as e:
             span = model.absolute(e.span) if getattr(e, "span", None) is not None else None  # spans are per model
             where = f"{source.path}:{span.line + 1}:{span.column + 1}" if span else source.path
@@ -121,43 +121,3 @@ def run(args: argparse.Namespace) -> int:
     else:
         write_out("\n\n".join(describe(m, a, lin) for m, a, lin in results) + "\n")
     return 0
-
-
-def describe(model: Model, analysis, linear=None) -> str:
-    """The text report of one model."""
-    lines = [f"model {model.name}: {analysis.summary}"]
-    lines.append(f"  {analysis.notes[0]}")
-    if not analysis.affine:
-        lines.append(f"  control-affine: no — {analysis.not_affine}")
-    else:
-        lines.append(f"  control-affine: yes, {'with drift f0' if analysis.drift else 'driftless'}")
-        lines.append(f"  vector fields: {', '.join(analysis.fields) or 'none'}")
-        lines.append("  rank by depth: " + ", ".join(f"{d}: {r}" for d, r in enumerate(analysis.ranks)))
-        if analysis.raised_by:
-            lines.append("  brackets that raised the rank:")
-            lines += [f"    depth {d}: {b}" for d, b in analysis.raised_by]
-    shown = analysis.properties if analysis.properties != (analysis.verdict,) else ()
-    lines.append(f"  verdict: {analysis.verdict}" + (f" ({', '.join(shown)})" if shown else ""))
-    if analysis.stopped:
-        lines.append(f"  partial: {analysis.stopped}")
-    if analysis.affine:
-        lines.append("  velocity constraints:" + ("" if analysis.constraints else " none"))
-        lines += [f"    {c}" for c in analysis.constraints]
-    if analysis.notes[1:]:
-        lines.append("  notes:")
-        lines += [f"    {n}" for n in analysis.notes[1:]]
-    if linear is not None:
-        where = ", ".join(f"{k}={v:g}" for k, v in linear.at.items())
-        lines.append(f"  linearization at {where} (over {', '.join(linear.states)}):")
-        lines.append("    A = " + _matrix(linear.A, 8))
-        lines.append("    B = " + _matrix(linear.B, 8))
-        lines.append(f"    Kalman rank: {linear.kalman_rank} of {len(linear.states)}")
-        if linear.note:
-            lines.append(f"    {linear.note}")
-    return "\n".join(lines)
-
-
-def _matrix(rows: list[list[float]], indent: int) -> str:
-    if not rows or not rows[0]:
-        return "[]"
-    return ("\n" + " " * indent).join("[" + ", ".join(f"{v:.6g}" for v in row) + "]" for row in rows)

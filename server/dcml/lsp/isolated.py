@@ -97,8 +97,8 @@ def command(code: str) -> list[str]:
 
 
 def motion_job() -> list[str]:
-    """The command line of one motion job (`dcml.cli.motion_job`)."""
-    return command("from dcml.cli.motion_job import main\nsys.exit(main())\n")
+    """The command line of one motion job (`dcml.jobs.motion_child`)."""
+    return command("from dcml.jobs.motion_child import main\nsys.exit(main())\n")
 
 
 def folder() -> str:

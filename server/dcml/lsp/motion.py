@@ -1,7 +1,7 @@
 """`dcml.simulate`, `dcml.plan` and `dcml.analyze`: motion from the editor (the contract is
 `motion_contract`, described in docs/commands.md).
 
-Each run is a child process (`dcml.cli.motion_job`), so SymPy, SciPy and OMPL never hold the server's
+Each run is a child process (`dcml.jobs.motion_child`), so SymPy, SciPy and OMPL never hold the server's
 interpreter lock: hover and typing are answered meanwhile. At most `motion.maxProcesses` children
 run at once; the other requests wait their turn in `motion_queue` (progress "queued"), where a newer
 request for the same model and scenario supersedes a waiting one and a cancelled one leaves.

@@ -1,15 +1,16 @@
 """Motion planning with OMPL's control planners (the README's "Planning" section).
 
-    from dcml.planning import plan_scenario
+    from dcml.jobs import plan_scenario       # a scenario file, read and bound, then planned here
     result = plan_scenario("examples/bart-plan.toml", seed=1)
     result.solved, result.check.max_deviation, result.summary()
     result.to_csv("bart.plan.csv"); result.plot("bart.plan.png")
 
-A scenario's `[plan]` table (`docs/scenarios.md`) becomes an OMPL control `SimpleSetup`: a state
-space over the model's differential configurations, a control space over its actions, a state
-propagator on the simulation layer's native step (a Python RK4 fallback), a validity checker
-(bounds, obstacles with the robot's clearance, extra constraints as DCML expressions) and a goal
-region. The solution is then checked independently, by simulating its controls again.
+A bound problem (`problem.bind`: a scenario's `[plan]` table, docs/scenarios.md, checked against
+its model) becomes an OMPL control `SimpleSetup` in `plan(problem)`: a state space over the model's
+differential configurations, a control space over its actions, a state propagator on the simulation
+layer's native step (a Python RK4 fallback), a validity checker (bounds, obstacles with the robot's
+clearance, extra constraints as DCML expressions) and a goal region. The solution is then checked
+independently, by simulating its controls again. Nothing here reads a scenario file.
 
 OMPL (the `plan` extra) is imported only when a plan is made; without it, `PlanError` says how
 to install it. Nothing heavy is imported by this module.
@@ -19,6 +20,6 @@ from __future__ import annotations
 
 from .errors import MISSING_OMPL, PlanError
 from .result import PlanResult
-from .run import plan_scenario
+from .run import plan
 
-__all__ = ["MISSING_OMPL", "PlanError", "PlanResult", "plan_scenario"]
+__all__ = ["MISSING_OMPL", "PlanError", "PlanResult", "plan"]

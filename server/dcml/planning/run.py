@@ -1,91 +1,36 @@
-"""`plan_scenario`: read a scenario, check it against its model, plan with OMPL, check the plan by
-simulating it again, and give a `PlanResult`."""
+"""`plan(problem)`: plan a bound problem (`planning.problem.Problem`) with OMPL, check the plan by
+simulating it again, and give a `PlanResult`. Reading a scenario and binding it to its model is the
+caller's (`dcml.jobs.plan`); nothing here reads a file."""
 
 from __future__ import annotations
 
 import itertools
 import math
 import numbers
-import os
 from collections.abc import Callable
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol
 
-from ..simulation import scenario as scenarios
 from .errors import PlanError
 from .result import PlanResult
 from .table import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
 
-
-def load(
-    scenario_path: str | os.PathLike[str],
-    model_name: str | None = None,
-    shown: str | None = None,
-) -> tuple[scenarios.Scenario, Any]:
-    """The scenario and its model (ScenarioError for a mistake in either, or an unreadable file)."""
-    import dcml
-
-    try:
-        scenario = scenarios.read(scenario_path, shown)
-    except OSError as e:
-        raise scenarios.ScenarioError(str(scenario_path), None, f"cannot read it: {e.strerror or e}") from None
-    if model_name is not None:
-        scenario = scenarios.override(scenario, model_name=model_name)
-    path = scenarios.locate_model(scenario)
-    document = dcml.load(path)
-    errors = [d for d in document.diagnostics if d.is_error]
-    if errors:
-        first = errors[0]
-        raise scenarios.ScenarioError(
-            f"{path}:{first.span.line + 1}:{first.span.column + 1}",
-            None,
-            first.message,
-            "fix the model first (dcml check)",
-        )
-    return scenario, scenarios.choose_model(scenario, list(document.models), str(path))
+if TYPE_CHECKING:
+    from .problem import Problem
 
 
-def plan_scenario(
-    scenario_path: str | os.PathLike[str],
-    *,
-    model_name: str | None = None,
-    planner: str | None = None,
-    time_limit: float | None = None,
-    seed: int | None = None,
-    should_stop: Callable[[], bool] | None = None,
-    progress: Callable[[float, str], None] | None = None,
-    engine: str = "auto",
-) -> PlanResult:
-    """Plan the scenario at `scenario_path` (a TOML file with a `[plan]` table); the keyword
-    arguments override the scenario's values. `should_stop` is polled while solving (True: stop,
-    and return the best path found so far); `progress(fraction, message)` hears how far the time
-    limit has run; `engine`: the propagator, "native" (compiled C), "python" or "auto" (native when
-    a C compiler works). Raises ScenarioError (a mistake in the scenario, named by key), PlanError
-    (OMPL missing, a planner this OMPL cannot build, a propagator that is unavailable)."""
-    from .solve import ompl
+class Figure(Protocol):
+    """How the plan's plot is drawn (a scenario's `[plot]` table gives one)."""
 
-    if not isinstance(scenario_path, str | os.PathLike):
-        raise PlanError(f"scenario_path must be the path of a scenario file (TOML), not {scenario_path!r:.40}")
-    if model_name is not None and not isinstance(model_name, str):
-        raise PlanError(f"model_name must be a model's name (text), not {model_name!r:.40}")
-    ompl()  # OMPL missing: say so before any work
-    scenario, model = load(scenario_path, model_name)
-    return plan(
-        scenario,
-        model,
-        planner=planner,
-        time_limit=time_limit,
-        seed=seed,
-        should_stop=should_stop,
-        progress=progress,
-        engine=engine,
-    )
+    title: str | None
+    size: tuple[float, float]
+    dpi: int
+    arrows: int
 
 
 def plan(
-    scenario: scenarios.Scenario,
-    model: Any,
+    problem: Problem,
     *,
+    figure: Figure,
     planner: str | None = None,
     time_limit: float | None = None,
     seed: int | None = None,
@@ -93,14 +38,17 @@ def plan(
     progress: Callable[[float, str], None] | None = None,
     engine: str = "auto",
 ) -> PlanResult:
-    """Plan a scenario already read, for its model (see `plan_scenario`)."""
-    from . import problem as problems
+    """Plan `problem`; the keyword arguments override its `[plan]` table's values. `should_stop` is
+    polled while solving (True: stop, and return the best path found so far); `progress(fraction,
+    message)` hears how far the time limit has run; `engine`: the propagator, "native" (compiled
+    C), "python" or "auto" (native when a C compiler works). Raises PlanError (OMPL missing, a
+    planner this OMPL cannot build, a propagator that is unavailable, a wrong keyword argument)."""
     from . import solve as solving
     from .check import check
     from .propagator import ENGINES, Stepper
 
     solving.ompl()
-    problem = problems.bind(scenario, model)
+    model = problem.model
     table = problem.table
     planner = table.planner if planner is None else planner
     if planner not in PLANNERS:
@@ -154,11 +102,11 @@ def plan(
         times=times,
         path=full,
         controls=[(dict(zip(problem.action_names, v, strict=True)), d) for v, d in solution.controls],
-        drawing=_drawing(problem, scenario, stepper, solution.tree, full),
+        drawing=_drawing(problem, figure, stepper, solution.tree, full),
     )
 
 
-def _length(problem: Any, full: list[list[float]]) -> float:
+def _length(problem: Problem, full: list[list[float]]) -> float:
     """Along the path's steps in the plane; a periodic plane coordinate's step across its seam
     counts as the short move it is, not the jump by its period."""
     if problem.plane is None:
@@ -168,7 +116,7 @@ def _length(problem: Any, full: list[list[float]]) -> float:
     return sum(math.hypot(diff(ix, a[ix], b[ix]), diff(iy, a[iy], b[iy])) for a, b in itertools.pairwise(full))
 
 
-def _drawing(problem: Any, scenario: scenarios.Scenario, stepper: Any, tree: list, full: list) -> dict[str, Any]:
+def _drawing(problem: Problem, figure: Figure, stepper: Any, tree: list, full: list) -> dict[str, Any]:
     """What the plot needs besides the path, as plain data."""
     plane = problem.plane or problem.points[0]
     ix, iy = plane
@@ -192,9 +140,8 @@ def _drawing(problem: Any, scenario: scenarios.Scenario, stepper: Any, tree: lis
         "constraint_values": [[value(y) for y in full] for _, value in problem.constraints],
         "tree": edges,
         "periodic": [n for n, p in zip(names, problem.periodic, strict=True) if p],
-        "title": scenario.plot.title,
-        "size": scenario.plot.size,
-        "dpi": scenario.plot.dpi,
-        "arrows": scenario.plot.arrows,
-        "source": str(Path(scenario.source)),
+        "title": figure.title,
+        "size": figure.size,
+        "dpi": figure.dpi,
+        "arrows": figure.arrows,
     }

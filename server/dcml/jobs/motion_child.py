@@ -1,13 +1,14 @@
 """The child process that runs one motion command for the language server (`python -m
-dcml.cli.motion_job`): SymPy, SciPy and OMPL work in a process of its own, so the server's
+dcml.jobs.motion_child`): SymPy, SciPy and OMPL work in a process of its own, so the server's
 interpreter lock stays free for hover and typing, and a cancelled run is simply ended.
 
 Standard input: one JSON line, the job `{kind, uri, path, text, model, scenario, at, outDir}`
 (`kind`: simulate, plan or analyze; `text`: the document as the editor has it; `outDir`: the
 checked output folder); then, optionally, the line `stop` (a plan ends early with its best path).
 Standard output: JSON lines `{"progress": message, "percentage": n}`, then one `{"result": …}`
-(see `dcml.motion_contract.result`) or `{"error": {"kind": …, "message": …}}`. The CLI layer,
-so that it may use the simulation and planning layers (the server may not); no LSP types here.
+(see `dcml.motion_contract.result`) or `{"error": {"kind": …, "message": …}}`. The jobs layer,
+so that it may use the simulation and planning layers (the server may not), and runs the same jobs
+as the command line, so both say the same; no LSP types here.
 """
 
 from __future__ import annotations
@@ -24,7 +25,11 @@ from typing import Any
 from .. import motion_contract as contract
 from .. import outputs
 from ..extras import missing_extra
-from ..language import Analyzer
+from ..language import Analyzer, Model
+from ..simulation import scenario as scenarios
+from . import analyze as analyze_job
+from . import simulate as simulate_job
+from .needs import first_missing
 
 
 class Failure(Exception):
@@ -54,7 +59,7 @@ def _progress(message: str, percentage: int) -> None:
     _emit({"progress": message, "percentage": max(0, min(100, int(percentage)))})
 
 
-def _model(job: dict[str, Any]) -> Any:
+def _model(job: dict[str, Any]) -> Model:
     """The model, from the document's text as the editor has it; refused with its first error."""
     document = Analyzer().analyze(job["text"])
     models = [m for m in document.models if m.name == job["model"]]
@@ -73,11 +78,9 @@ def _model(job: dict[str, Any]) -> Any:
 
 
 def _extra(names: tuple[str, ...], extra: str, purpose: str) -> None:
-    import importlib.util
-
-    for name in names:
-        if importlib.util.find_spec(name) is None:
-            raise Failure("extra", f"{missing_extra(purpose, extra)} ({name} is missing)")
+    missing = first_missing(names)
+    if missing is not None:
+        raise Failure("extra", f"{missing_extra(purpose, extra)} ({missing} is missing)")
 
 
 def _files(job: dict[str, Any], kind: str) -> dict[str, Path]:
@@ -113,10 +116,8 @@ def _svg(path: Path | None) -> str | None:
 
 
 def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
-    _extra(("numpy", "scipy", "sympy", "matplotlib"), "sim", "simulation")
-    from ..simulation import LimitError, SimulationError
-    from ..simulation import scenario as scenarios
-    from .simulate import _summary, _text, _write, simulate_setup  # the CLI's own run, so both say the same
+    _extra(simulate_job.NEEDS_TO_DRAW, "sim", "simulation")
+    from ..simulation import SimulationError
 
     model = _model(job)
     _progress("reading the scenario", 5)
@@ -129,23 +130,20 @@ def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     except scenarios.ScenarioError as e:
         raise Failure("scenario", e.message) from None
     _progress(f"simulating {model.name} to t = {setup.t_end:g} s", 20)
-    stopped = None
     try:
-        trajectory = simulate_setup(model, setup)
-    except LimitError as e:  # the run up to the crossing is shown, with why it stopped
-        trajectory, stopped = e.trajectory, e.message
+        done = simulate_job.run(model, setup)  # a run stopped at a limit is shown, with why it stopped
     except SimulationError as e:
         raise Failure("numerical", e.message) from None
     _progress("drawing the plot", 80)
     files = _files(job, "simulate")
-    written = _written(lambda: _write(trajectory, model, setup, files, strict=True))
-    details = _summary(trajectory, model, job["path"], setup, written, stopped)
+    written = _written(lambda: simulate_job.write(done.trajectory, model, setup, files, strict=True))
+    details = simulate_job.summary(done.trajectory, model, job["path"], setup, written, done.stopped)
     return contract.result(
         "dcml.simulate",
         model.name,
         job["uri"],
         job["scenario"],
-        _text({**details, "written": {}}).rstrip("\n"),  # the files are the result's own list
+        simulate_job.text({**details, "written": {}}).rstrip("\n"),  # the files are the result's own list
         details,
         written,
         job["outDir"],
@@ -153,29 +151,26 @@ def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     )
 
 
-def _same_model(job: dict[str, Any], scenario: Any) -> None:
+def _same_model(job: dict[str, Any], scenario: scenarios.Scenario) -> None:
     """The scenario's `[model] name`, when it gives one, is the model the job runs (a scenario for
     another model, or for one that does not exist, is not run on this one: its t_end or plan would
     not be this model's)."""
     named = scenario.model_name
     if named is None or named == job["model"]:
         return
-    from ..simulation.scenario import ScenarioError
-
     names = [m.name for m in Analyzer().analyze(job["text"]).models]
     listed = f"the document's models: {', '.join(names) or 'none'}"
     if named in names:
         problem, fix = f"is `{named}`, another model of the document ({listed})", f"run it from `{named}`'s lens"
     else:
         problem, fix = f"`{named}` is no model of the document ({listed})", f'write name = "{job["model"]}"'
-    raise ScenarioError(scenario.source, "model.name", f"{problem}, not `{job['model']}`", fix)
+    raise scenarios.ScenarioError(scenario.source, "model.name", f"{problem}, not `{job['model']}`", fix)
 
 
 def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     try:
-        from ..planning import PlanError, plan_scenario
-        from ..simulation import scenario as scenarios
-        from ..simulation.scenario import ScenarioError
+        from ..planning import PlanError
+        from . import plan as plan_job
     except ImportError as e:
         raise Failure("extra", f"{missing_extra('planning', 'plan')} ({e})") from None
     _model(job)  # the document's errors are reported as for the other commands
@@ -183,7 +178,7 @@ def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
         _same_model(job, scenarios.read(job["scenario"]))
     except OSError as e:
         raise Failure("scenario", f"cannot read {job['scenario']}: {e.strerror or e}") from None
-    except ScenarioError as e:
+    except scenarios.ScenarioError as e:
         raise Failure("scenario", e.message) from None
 
     def progress(fraction: float, message: str) -> None:
@@ -191,23 +186,23 @@ def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
 
     _progress("planning", 5)
     try:
-        found = plan_scenario(job["scenario"], model_name=job["model"], should_stop=stop.is_set, progress=progress)
-    except ScenarioError as e:
+        found = plan_job.plan_scenario(
+            job["scenario"], model_name=job["model"], should_stop=stop.is_set, progress=progress
+        )
+    except scenarios.ScenarioError as e:
         raise Failure("scenario", e.message) from None
     except PlanError as e:
         raise Failure("extra" if "install" in e.message else "numerical", e.message) from None
-    from .plan import _write
-
     files = _files(job, "plan")
     _progress("drawing the plot", 95)
-    _written(lambda: _write(found, files, strict=True))
+    _written(lambda: plan_job.write(found, files, strict=True))
     details = found.summary()
     return contract.result(
         "dcml.plan",
         job["model"],
         job["uri"],
         job["scenario"],
-        _plan_text(details, found.stopped),
+        plan_job.brief(details, found.stopped),
         details,
         {role: str(path) for role, path in files.items()},
         job["outDir"],
@@ -216,35 +211,15 @@ def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     )
 
 
-def _plan_text(summary: dict[str, Any], stopped: bool) -> str:
-    verdict = "solved" if summary["solved"] else f"not solved ({summary['status']})"
-    lines = [f"{summary['model']}: {verdict} with {summary['planner']} in {summary['time']:.3g} s"]
-    if stopped:
-        lines.append("  stopped early: the best path found so far")
-    length = summary["path_length"]
-    lines.append(
-        f"  {summary['steps']} steps over {summary['duration']:.3g} s"
-        + (f", path length {length:.4g}" if length is not None else "")
-        + f", goal distance {summary['goal_distance']:.3g}"
-    )
-    lines.append(f"  {len(summary['controls'])} controls, {summary['propagations']} propagations ({summary['engine']})")
-    return "\n".join(lines)
-
-
 def analyze(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     _extra(("sympy",), "analysis", "control analysis")
-    from ..analysis import DEFAULT_DEADLINE, AnalysisError, analyze_control, linearize
-    from ..cli.analyze import describe
+    from ..analysis import AnalysisError
     from ..symbolic import SymbolicError
 
     model = _model(job)
     _progress(f"analysing {model.name}", 10)
     try:
-        analysis = analyze_control(model, deadline=DEFAULT_DEADLINE)
-        linear = None
-        if job.get("at") is not None:
-            _progress("linearizing", 70)
-            linear = linearize(model, job["at"])
+        analysis, linear = analyze_job.analyze(model, at=job.get("at"), progress=_progress)
     except SymbolicError as e:
         raise Failure("document", f"model `{model.name}` cannot be analysed: {e}") from None
     except AnalysisError as e:
@@ -252,7 +227,7 @@ def analyze(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     details = analysis.to_json()
     if linear is not None:
         details["linearization"] = linear.to_json()
-    text = describe(model, analysis, linear)
+    text = analyze_job.describe(model, analysis, linear)
     report = _files(job, "analyze")["report"]
     _written(lambda: outputs.write(report, (text + "\n").encode("utf-8"), strict=True))
     files = {"report": str(report)}
