@@ -24,7 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "server"))
 
-from dcml.planning import plan_scenario  # noqa: E402
+from dcml.jobs import plan_scenario  # noqa: E402
 
 EXAMPLES = ROOT / "examples"
 BART = EXAMPLES / "bart-plan.toml"

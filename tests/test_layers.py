@@ -42,7 +42,18 @@ MAY_IMPORT: dict[str, set[str]] = {
     # `scenario` (the scenario layer, being split out of simulation/) is allowed ahead of its folder
     "jobs": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric", "simulation", "planning", "scenario"},
     "lsp": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric"},
-    "cli": {"dcml", "language", "symbolic", "analysis", "codegen", "numeric", "simulation", "planning", "scenario", "jobs"},
+    "cli": {
+        "dcml",
+        "language",
+        "symbolic",
+        "analysis",
+        "codegen",
+        "numeric",
+        "simulation",
+        "planning",
+        "scenario",
+        "jobs",
+    },
     "dcml": {"language", "codegen"},
 }
 #: layer → the libraries beyond the standard library it may import.
@@ -215,7 +226,12 @@ def test_the_rules_see_imports_by_string():
         '    return import_module(f".{name}", __name__)\n'
     )
     found = [(m, line) for m, line, _ in imports(PACKAGE / "codegen" / "probe.py", text) if m.startswith("dcml")]
-    assert sorted(found) == [("dcml.cli", 7), ("dcml.codegen.probe", 8), ("dcml.lsp.server", 4), ("dcml.planning.table", 6)]
+    assert sorted(found) == [
+        ("dcml.cli", 7),
+        ("dcml.codegen.probe", 8),
+        ("dcml.lsp.server", 4),
+        ("dcml.planning.table", 6),
+    ]
     assert [imported_layer(m) for m, _ in sorted(found)] == ["cli", "codegen", "lsp", "planning"]
 
 
@@ -233,8 +249,17 @@ def private(name: str) -> bool:
     return name.startswith("_") and not name.startswith("__")
 
 
-#: (file, name) of private names another module may use, each with its reason.
-PRIVATE_USES: dict[tuple[str, str], str] = {}
+#: (file, name) of private names another module may use, each with its reason. These four and `_units`
+#: are held back only because other branches rewrite those files now (the core binder touches the
+#: generated classes' parameters, the one line index replaces convert.py's columns): make them public
+#: there, then drop the entries.
+PRIVATE_USES: dict[tuple[str, str], str] = {
+    **{
+        ("server/dcml/codegen/casadi.py", name): "the python backend's literals and parameter table, shared"
+        for name in ("_PARAMETERS", "_bounds", "_float", "_tuple")
+    },
+    ("server/dcml/lsp/tokens.py", "_units"): "convert.py's column counting, replaced by the one line index",
+}
 
 
 def private_uses(path: Path, text: str | None = None) -> list[tuple[int, str, str]]:
@@ -262,9 +287,9 @@ def private_uses(path: Path, text: str | None = None) -> list[tuple[int, str, st
                 if alias.name.startswith("dcml") and alias.asname:
                     modules[alias.asname] = alias.name
     for node in ast.walk(tree):
-        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and private(node.attr):
-            if node.value.id in modules:
-                uses.append((node.lineno, f"{modules[node.value.id]}.{node.attr}", node.attr))
+        attribute = isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and private(node.attr)
+        if attribute and node.value.id in modules:
+            uses.append((node.lineno, f"{modules[node.value.id]}.{node.attr}", node.attr))
     return sorted(uses)
 
 

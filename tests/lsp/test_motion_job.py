@@ -55,7 +55,10 @@ def test_the_child_keeps_its_messages_apart_from_what_libraries_print(tmp_path):
 def test_the_child_ends_when_the_server_goes_away(tmp_path):
     """A simulation nobody waits for any more is not run to its end (stdin closed: the server is gone)."""
     child = subprocess.run(
-        [sys.executable, "-m", "dcml.jobs.motion_child"], input=_job(tmp_path, "analyze"), capture_output=True, timeout=60
+        [sys.executable, "-m", "dcml.jobs.motion_child"],
+        input=_job(tmp_path, "analyze"),
+        capture_output=True,
+        timeout=60,
     )
     assert child.returncode == 0 and b'"result"' not in child.stdout
 

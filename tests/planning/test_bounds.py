@@ -4,9 +4,9 @@ line naming its key (issue 20, items 7 to 9), never a hang, an overflow or OMPL'
 from __future__ import annotations
 
 import pytest
+from dcml.jobs.plan import load
 from dcml.planning import problem as problems
 from dcml.planning.check import check
-from dcml.planning.run import load
 from dcml.planning.table import MAX_CONSTRAINTS, MAX_CORNERS, MAX_OBSTACLES
 from dcml.simulation.problem import MAX_OUTPUTS
 from dcml.simulation.scenario import ScenarioError

@@ -13,7 +13,8 @@ import textwrap
 import time
 
 import pytest
-from dcml.planning import MISSING_OMPL, PlanError, plan_scenario
+from dcml.jobs import plan_scenario
+from dcml.planning import MISSING_OMPL, PlanError
 
 from .helpers import BART, DRIVE_TEXT, dcml_plan, plan_command, require_ompl, scenario
 

@@ -10,11 +10,12 @@ import math
 import random
 
 import pytest
-from dcml.planning import PlanError, plan_scenario
+from dcml.jobs import plan_scenario
+from dcml.jobs.plan import load
+from dcml.planning import PlanError
 from dcml.planning import problem as problems
 from dcml.planning.check import check
 from dcml.planning.propagator import Stepper
-from dcml.planning.run import load
 from dcml.simulation.scenario import ScenarioError
 
 from .helpers import BART, DRIVE, DRIVE_TEXT, plan_command, require_ompl, scenario
@@ -249,7 +250,7 @@ def test_an_unreadable_scenario_is_a_scenario_error(tmp_path):
 
 LEAKS = """
 import gc, sys
-from dcml.planning import plan_scenario
+from dcml.jobs import plan_scenario
 for _ in range(3):
     plan_scenario(sys.argv[1], time_limit=0.3, seed=1)
 gc.collect()

@@ -6,8 +6,8 @@ from __future__ import annotations
 import math
 
 import pytest
+from dcml.jobs.plan import load
 from dcml.planning import problem as problems
-from dcml.planning.run import load
 from dcml.planning.table import DEFAULTS, PlanTable
 from dcml.simulation.scenario import ScenarioError
 

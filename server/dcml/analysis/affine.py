@@ -36,7 +36,8 @@ class Split:
 _SIMPLIFY_OPS = 200
 
 
-def _no_delta(expr: sympy.Expr) -> sympy.Expr:
+def no_delta(expr: sympy.Expr) -> sympy.Expr:
+    """`expr` with every DiracDelta (the derivative of a step, e.g. of abs or sign) taken as 0."""
     if expr.has(sympy.DiracDelta):
         expr = expr.replace(lambda e: isinstance(e, sympy.DiracDelta), lambda e: sympy.S.Zero)
     return expr
@@ -76,7 +77,7 @@ def split(
     columns: list[list[sympy.Expr]] = [[] for _ in actions]
     for name, rate in rows:
         for j, u in enumerate(actions):
-            entry = _independent(_no_delta(rate.diff(u)), actions, points)
+            entry = _independent(no_delta(rate.diff(u)), actions, points)
             if entry is None:
                 return _nonlinear(name, rate, actions)
             columns[j].append(entry)
@@ -99,7 +100,7 @@ def _vanishes(expr: sympy.Expr, points: list[dict[sympy.Symbol, sympy.Expr]]) ->
 def _nonlinear(name: str, rate: sympy.Expr, actions: list[sympy.Symbol]) -> Split:
     """Which action of this equation enters nonlinearly, and where."""
     for u in actions:
-        if u in _no_delta(rate.diff(u)).free_symbols:  # ∂²f/∂u² ≢ 0 (or a step in u)
+        if u in no_delta(rate.diff(u)).free_symbols:  # ∂²f/∂u² ≢ 0 (or a step in u)
             where = _smallest(rate, u, actions)
             text = dcml_text(where) if where is not None else dcml_text(rate)
             return Split(False, reason=f"`d({name})` uses `{text}` and `{u.name}` is an action", action=u.name)

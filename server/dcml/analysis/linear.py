@@ -117,7 +117,7 @@ def _matrix(rows: list[tuple[str, sympy.Expr]], wrt: list[sympy.Symbol], point: 
     for name, rate in rows:
         row = []
         for w in wrt:
-            value = evaluate(affine._no_delta(rate.diff(w)), point)
+            value = evaluate(affine.no_delta(rate.diff(w)), point)
             if value is None:
                 raise AnalysisError(f"∂d({name})/∂{w.name} has no finite real value at this point; choose another")
             row.append(value)

@@ -17,7 +17,7 @@ import math
 
 from ..extras import missing_extra
 from ..jobs.analyze import analyze, describe
-from ..language import Analyzer, Model
+from ..language import Analyzer
 from . import assignments
 from .files import UsageError, read
 from .report import FileReport, write

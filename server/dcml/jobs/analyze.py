@@ -4,7 +4,7 @@ and the text report the command line and the editors' child both show."""
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from ..language import Model
 

@@ -218,13 +218,13 @@ class Watch:
             from scipy.integrate import solve_ivp
         except ImportError:  # the native engine runs without SciPy: the step's end is the answer
             return t1, None
-        from .scipy_engine import _functions, _NonFinite
+        from .scipy_engine import NonFinite, functions
 
         problem = self.problem
         base = np.array([float(v) for v in y0])
         diff = list(problem.differential)
         local = dataclasses.replace(problem, y0=base)
-        fun, _ = _functions(local, segment)
+        fun, _ = functions(local, segment)
 
         def full(z):
             y = base.copy()
@@ -243,7 +243,7 @@ class Watch:
                 solution = solve_ivp(
                     fun, (t0, t1), base[diff], method="RK45", rtol=problem.rtol, atol=problem.atol, events=margin
                 )
-        except (_NonFinite, SimulationError, ValueError, ArithmeticError):  # a bad value: the step's end
+        except (NonFinite, SimulationError, ValueError, ArithmeticError):  # a bad value: the step's end
             return t1, None
         if solution.t_events and len(solution.t_events[0]):
             return float(solution.t_events[0][0]), full(solution.y_events[0][0])

@@ -16,13 +16,16 @@ from .errors import SimulationError, describe_state
 from .problem import IMPLICIT, MAX_OUTPUTS, MAX_STEPS, Problem, RawRun
 
 
-class _NonFinite(Exception):
+class NonFinite(Exception):
+    """A value that is not finite at (t, y, u): raised inside the right-hand side to stop the solver there."""
+
     def __init__(self, t: float, y, u) -> None:
         self.t, self.y, self.u = t, y, u
 
 
-def _functions(problem: Problem, segment: int):
-    """(fun, jac) on the differential configurations for one segment of the actions."""
+def functions(problem: Problem, segment: int):
+    """(fun, jac) on the differential configurations for one segment of the actions (also for the
+    limits' search of a crossing)."""
     import numpy as np
 
     scalar = problem.scalar()
@@ -52,7 +55,7 @@ def _functions(problem: Problem, segment: int):
         dy = inst.rhs(t, y)
         for v in dy:
             if not isfinite(v):
-                raise _NonFinite(t, y, list(current))
+                raise NonFinite(t, y, list(current))
         return np.array([dy[i] for i in diff])
 
     def jac(t, z):
@@ -81,7 +84,7 @@ def run(problem: Problem, watch=None) -> RawRun:
     for start, end, segment in problem.actions.switches(0.0, problem.t_end):
         if watch is not None and start > 0 and watch.step(start, y, start, y, segment):
             break  # the new segment's actions start outside their limits
-        fun, jac = _functions(problem, segment)
+        fun, jac = functions(problem, segment)
         options = {"rtol": problem.rtol, "atol": problem.atol}
         if problem.method in IMPLICIT and jac is not None:
             options["jac"] = jac
@@ -118,7 +121,7 @@ def run(problem: Problem, watch=None) -> RawRun:
                     if requested is None:
                         y[diff] = solver.y
                         rows.append(float(solver.t), y)
-            except _NonFinite as stop:
+            except NonFinite as stop:
                 raise bad_value(problem, "scipy", stop.t, stop.y, "nonfinite", u=stop.u) from None
             except SimulationError:
                 raise
