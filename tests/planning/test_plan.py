@@ -373,3 +373,25 @@ def test_the_check_compares_every_configuration_algebraic_ones_too():
     assert check(problem, controls, states, 4, full=drifted).max_deviation == pytest.approx(0.3, abs=1e-6)
     alone = check(problem, controls, states, 4)
     assert alone.compared == tuple(problem.config_names[i] for i in problem.differential)
+
+
+def test_planning_plans_a_bound_problem_and_reads_no_file(tmp_path):
+    """`dcml.planning.plan` takes a problem already bound (the jobs layer reads and binds the
+    scenario): with the scenario and the model files gone, it still plans; and its module imports
+    no scenario reader."""
+    import ast
+    from pathlib import Path
+
+    from dcml import planning
+
+    path = scenario(tmp_path, DRIVE_TEXT)
+    s, model = load(path)
+    problem = problems.bind(s, model)
+    for file in tmp_path.iterdir():
+        file.unlink()
+    result = planning.plan(problem, figure=s.plot, time_limit=0.5, engine="python")
+    assert result.model_name == model.name and result.path[0] == list(problem.start)
+    assert result.propagations > 0 and result.drawing["title"] == s.plot.title
+    source = Path(planning.run.__file__).read_text(encoding="utf-8")
+    names = {n.module for n in ast.walk(ast.parse(source)) if isinstance(n, ast.ImportFrom)}
+    assert not {m for m in names if m and "scenario" in m}, names

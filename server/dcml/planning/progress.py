@@ -8,7 +8,7 @@ from typing import Any
 
 
 class TerminalBar:
-    """`progress(fraction, message)` for `plan_scenario`, drawing on standard error only when it is
+    """`progress(fraction, message)` for `dcml.planning.plan`, drawing on standard error only when it is
     a terminal; a context manager that clears the bar at the end."""
 
     def __init__(self) -> None:
