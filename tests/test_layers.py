@@ -235,14 +235,15 @@ def test_the_rules_see_imports_by_string():
     assert [imported_layer(m) for m, _ in sorted(found)] == ["cli", "codegen", "lsp", "planning"]
 
 
-def test_the_known_string_import_is_still_seen():
-    """The one known violation is found by the rules (not skipped by luck): while the scenario reader
-    still names the `[plan]` table's reader by string, the string import is seen."""
-    path = ROOT / "server/dcml/simulation/scenario.py"
-    if not path.is_file():  # moved to the scenario layer, which imports the table directly
-        return
-    found = {m for m, _, _ in imports(path)}
-    assert "dcml.planning.table" in found and "planning" not in MAY_IMPORT["simulation"]
+def test_every_known_violation_still_occurs():
+    """An exception to the ladder is listed only while it is needed: once the import is gone (the
+    scenario layer imports the `[plan]` reader directly), its entry must go too."""
+    stale = [
+        (where, module)
+        for where, module in sorted(KNOWN_VIOLATIONS)
+        if not (ROOT / where).is_file() or module not in {m for m, _, _ in imports(ROOT / where)}
+    ]
+    assert stale == [], "drop these entries of KNOWN_VIOLATIONS"
 
 
 def private(name: str) -> bool:
@@ -303,6 +304,16 @@ def test_no_module_uses_another_modules_private_names():
             f"{where}:{line}: {use}" for line, use, name in private_uses(path) if (where, name) not in PRIVATE_USES
         ]
     assert problems == []
+
+
+def test_every_listed_private_use_still_occurs():
+    """A listed private use whose module no longer uses that name is dropped from PRIVATE_USES."""
+    stale = [
+        (where, name)
+        for where, name in sorted(PRIVATE_USES)
+        if not (ROOT / where).is_file() or name not in {n for _, _, n in private_uses(ROOT / where)}
+    ]
+    assert stale == [], "drop these entries of PRIVATE_USES"
 
 
 def test_the_private_name_rule_catches_both_spellings():
