@@ -296,6 +296,28 @@ def test_the_editors_simulate_shows_the_run_up_to_the_crossing_and_why(tmp_path,
     assert Trajectory.from_csv(csv, model(CAR)).t[-1] == pytest.approx(math.asin(0.4), abs=1e-6)
 
 
+def test_the_command_line_and_the_editors_child_report_one_run(tmp_path, capsys):
+    """`dcml simulate` and the editors' simulate run the same job (`dcml.jobs.simulate`): the same
+    summary of the same run, stopped at the same crossing, but for the file's name and the time."""
+    import threading
+
+    from dcml.cli.main import main
+    from dcml.jobs import motion_child
+
+    path = scenario_file(tmp_path)
+    model_path = tmp_path / "car.dcml"
+    assert main(["simulate", "--scenario", str(path), "--format", "json"]) == 1  # stopped at a limit
+    printed = json.loads(capsys.readouterr().out)
+    job = {"kind": "simulate", "uri": model_path.as_uri(), "path": str(model_path), "text": CAR, "model": "Car"}
+    result = motion_child.simulate({**job, "scenario": str(path), "outDir": str(tmp_path / "out")}, threading.Event())
+    capsys.readouterr()
+    shown = result["details"]
+    assert printed["stopped"] and printed["stopped"] == shown["stopped"]
+    for key in ("file", "written", "wall_time"):
+        printed.pop(key), shown.pop(key)
+    assert printed == shown
+
+
 @pytest.mark.parametrize("engine", ["native", "scipy"])
 def test_the_crossing_is_located_from_the_step_that_left_between_two_outputs(engine):
     """Sparse outputs (every 2 s) hold many solver steps: the crossing is located from the start of
