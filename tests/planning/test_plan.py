@@ -10,11 +10,12 @@ import math
 import random
 
 import pytest
-from dcml.planning import PlanError, plan_scenario
+from dcml.jobs import plan_scenario
+from dcml.jobs.plan import load
+from dcml.planning import PlanError
 from dcml.planning import problem as problems
 from dcml.planning.check import check
 from dcml.planning.propagator import Stepper
-from dcml.planning.run import load
 from dcml.simulation.scenario import ScenarioError
 
 from .helpers import BART, DRIVE, DRIVE_TEXT, plan_command, require_ompl, scenario
@@ -249,7 +250,7 @@ def test_an_unreadable_scenario_is_a_scenario_error(tmp_path):
 
 LEAKS = """
 import gc, sys
-from dcml.planning import plan_scenario
+from dcml.jobs import plan_scenario
 for _ in range(3):
     plan_scenario(sys.argv[1], time_limit=0.3, seed=1)
 gc.collect()
@@ -372,3 +373,25 @@ def test_the_check_compares_every_configuration_algebraic_ones_too():
     assert check(problem, controls, states, 4, full=drifted).max_deviation == pytest.approx(0.3, abs=1e-6)
     alone = check(problem, controls, states, 4)
     assert alone.compared == tuple(problem.config_names[i] for i in problem.differential)
+
+
+def test_planning_plans_a_bound_problem_and_reads_no_file(tmp_path):
+    """`dcml.planning.plan` takes a problem already bound (the jobs layer reads and binds the
+    scenario): with the scenario and the model files gone, it still plans; and its module imports
+    no scenario reader."""
+    import ast
+    from pathlib import Path
+
+    from dcml import planning
+
+    path = scenario(tmp_path, DRIVE_TEXT)
+    s, model = load(path)
+    problem = problems.bind(s, model)
+    for file in tmp_path.iterdir():
+        file.unlink()
+    result = planning.plan(problem, figure=s.plot, time_limit=0.5, engine="python")
+    assert result.model_name == model.name and result.path[0] == list(problem.start)
+    assert result.propagations > 0 and result.drawing["title"] == s.plot.title
+    source = Path(planning.run.__file__).read_text(encoding="utf-8")
+    names = {n.module for n in ast.walk(ast.parse(source)) if isinstance(n, ast.ImportFrom)}
+    assert not {m for m in names if m and "scenario" in m}, names

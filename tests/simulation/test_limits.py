@@ -273,7 +273,7 @@ def test_the_editors_simulate_shows_the_run_up_to_the_crossing_and_why(tmp_path,
     """The motion job (dcml.simulate in an editor) draws the run so far and says why it stopped."""
     import threading
 
-    from dcml.cli import motion_job
+    from dcml.jobs import motion_child as motion_job
 
     path = scenario_file(tmp_path)
     model_path = tmp_path / "car.dcml"
@@ -294,6 +294,28 @@ def test_the_editors_simulate_shows_the_run_up_to_the_crossing_and_why(tmp_path,
     assert "stopped: the action `v` leaves its limits [-0.8, 0.8] at t = 0.411517 s" in text
     csv = next((tmp_path / "out").glob("*.csv"))
     assert Trajectory.from_csv(csv, model(CAR)).t[-1] == pytest.approx(math.asin(0.4), abs=1e-6)
+
+
+def test_the_command_line_and_the_editors_child_report_one_run(tmp_path, capsys):
+    """`dcml simulate` and the editors' simulate run the same job (`dcml.jobs.simulate`): the same
+    summary of the same run, stopped at the same crossing, but for the file's name and the time."""
+    import threading
+
+    from dcml.cli.main import main
+    from dcml.jobs import motion_child
+
+    path = scenario_file(tmp_path)
+    model_path = tmp_path / "car.dcml"
+    assert main(["simulate", "--scenario", str(path), "--format", "json"]) == 1  # stopped at a limit
+    printed = json.loads(capsys.readouterr().out)
+    job = {"kind": "simulate", "uri": model_path.as_uri(), "path": str(model_path), "text": CAR, "model": "Car"}
+    result = motion_child.simulate({**job, "scenario": str(path), "outDir": str(tmp_path / "out")}, threading.Event())
+    capsys.readouterr()
+    shown = result["details"]
+    assert printed["stopped"] and printed["stopped"] == shown["stopped"]
+    for key in ("file", "written", "wall_time"):
+        printed.pop(key), shown.pop(key)
+    assert printed == shown
 
 
 @pytest.mark.parametrize("engine", ["native", "scipy"])
