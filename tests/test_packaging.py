@@ -46,6 +46,7 @@ def test_wheel_contains_the_grammar_and_the_package(wheel: Path) -> None:
         scripts = archive.read(entry_points).decode()
         metadata = archive.read(next(n for n in names if n.endswith(".dist-info/METADATA"))).decode()
     assert "dcml/grammar/dcml.lark" in names
+    assert "dcml/simulation/runtime/dcml_sim.c" in names  # the native engine's C runtime, package data
     assert {"dcml/__init__.py", "dcml/language/parser.py", "dcml/cli/check.py"} <= names
     assert not any(n.startswith(("tests/", "server/")) for n in names)
     assert "dcml-check = dcml.cli.check:main" in scripts and "dcml = dcml.cli.main:main" in scripts
@@ -99,6 +100,14 @@ def test_installed_package_reads_its_own_grammar(venv: Path, tmp_path: Path) -> 
     assert Path(package).resolve().is_relative_to(site), package  # not the editable checkout
     assert Path(grammar).resolve().is_relative_to(site) and grammar.endswith("dcml/grammar/dcml.lark"), grammar
     assert count == "1"
+
+
+def test_installed_package_reads_its_own_c_runtime(venv: Path, tmp_path: Path) -> None:
+    probe = "from dcml.simulation import csrc; text = csrc.runtime(); print(csrc.__file__); print('dcml_simulate(' in text)"
+    result = sh([str(venv / "bin" / "python"), "-c", probe], cwd=tmp_path)
+    module, found = result.stdout.split("\n")[:2]
+    assert Path(module).resolve().is_relative_to((venv / "lib").resolve()), module
+    assert found == "True"
 
 
 def test_installed_dcml_check_reports_errors(venv: Path, tmp_path: Path) -> None:

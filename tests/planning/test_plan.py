@@ -13,7 +13,7 @@ import pytest
 from dcml.planning import PlanError, plan_scenario
 from dcml.planning import problem as problems
 from dcml.planning.check import check
-from dcml.planning.propagator import Stepper
+from dcml.planning.propagator import StatePropagator
 from dcml.planning.run import load
 from dcml.simulation.scenario import ScenarioError
 
@@ -83,7 +83,7 @@ def test_in_one_process_only_the_first_seed_is_taken(tmp_path):
 def test_native_and_python_propagators_agree():
     s, model = load(BART)
     problem = problems.bind(s, model)
-    native, python = Stepper(problem, "native"), Stepper(problem, "python")
+    native, python = StatePropagator(problem, "native"), StatePropagator(problem, "python")
     assert (native.engine, python.engine) == ("native", "python")
     rng = random.Random(7)
     for _ in range(50):
@@ -101,7 +101,7 @@ def test_the_compiled_rules_agree_with_problem_valid(path):
     independent check uses, judge random configurations alike."""
     s, model = load(path)
     problem = problems.bind(s, model)
-    native = Stepper(problem, "native")
+    native = StatePropagator(problem, "native")
     rng = random.Random(3)
     verdicts = set()
     for _ in range(2000):
@@ -121,7 +121,7 @@ def test_the_python_propagator_plans_too(tmp_path):
 
 def straight(problem, seconds: float) -> tuple[list, list]:
     """Both wheels at 5 rad/s for `seconds`: the controls and the planner-like states."""
-    stepper = Stepper(problem)
+    stepper = StatePropagator(problem)
     steps = round(seconds / problem.table.step)
     z = [problem.start[i] for i in problem.differential]
     states = [z]
@@ -354,7 +354,7 @@ def test_the_check_compares_every_configuration_algebraic_ones_too():
     check says which configurations its largest deviation covers."""
     s, model = load(BART)
     problem = problems.bind(s, model)
-    stepper = Stepper(problem)
+    stepper = StatePropagator(problem)
     z = [problem.start[i] for i in problem.differential]
     controls = [([0.0] * len(problem.action_names), 1.0)]
     states = [z] * (round(1.0 / problem.table.step) + 1)

@@ -66,16 +66,15 @@ def _simulations() -> dict[str, np.ndarray]:
 
 def _planner() -> dict[str, np.ndarray]:
     from dcml.planning import problem as problems
-    from dcml.planning import propagator
+    from dcml.planning.propagator import StatePropagator
     from dcml.planning.run import load
 
     root = Path(__file__).resolve().parents[2] / "examples"
     s, m = load(root / "bart-plan.toml")
     problem = problems.bind(s, m)
-    kind = getattr(propagator, "StatePropagator", None) or propagator.Stepper
     out = {}
     for engine in ("native", "python"):
-        stepper = kind(problem, engine)
+        stepper = StatePropagator(problem, engine)
         rng = random.Random(7)
         rows = []
         for _ in range(20):

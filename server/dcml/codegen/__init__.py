@@ -120,13 +120,22 @@ def generate(
         raise GenerationError(f"the model cannot be generated for {target}", problems)
     try:
         units = build_units(models, module)
-        ctx = Context(document, source)
+        ctx = Context(document.text, source)
         files = module.emit(units, ctx)
         for adapter in adapters:
             files.update(import_module(f".{target}_{adapter}", __name__).emit(units, ctx))
     except SymbolicError as e:
         raise _located(e, getattr(e, "model", None)) from None
     return {path: stamp(text) for path, text in sorted(files.items())}
+
+
+def c_library(model: Model):
+    """The C of one model for a library built around it, with the names of the functions it defines
+    (`c.CLibrary`: header, source, prefix, `functions` by kernel and step name); GenerationError when
+    the model cannot be generated for C. The native engine builds on it."""
+    from .c import library
+
+    return library(model)
 
 
 def _located(error: Exception, model: Model | None) -> GenerationError:
@@ -146,6 +155,7 @@ __all__ = [
     "GenerationError",
     "WriteError",
     "backend",
+    "c_library",
     "generate",
     "is_marked",
     "target_diagnostics",

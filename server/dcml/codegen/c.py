@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import ClassVar
 
 from ..language.diagnostics import Diagnostic
@@ -304,3 +305,66 @@ def _reads(unit: Unit, uses: frozenset[str]) -> list[str]:
 
 
 BACKEND = CBackend()
+
+
+# -- the native runtime's view of a model's C ---------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CLibrary:
+    """One model's generated C for a library built around it: the header and the source (file name,
+    text), the model's prefix, and the C name of each function it defines, by kernel or step name
+    (`rhs`, `project`, `step_rk4`, … as in `kernels.KERNELS` and `kernels.STEPS`)."""
+
+    header_name: str
+    header: str
+    source_name: str
+    source: str
+    prefix: str
+    functions: dict[str, str]
+
+
+def library(model: Model) -> CLibrary:
+    """The C of `model` alone (its files named after it, no document digest in their marker), with
+    the names of its functions; GenerationError when the model cannot be generated for C."""
+    from . import GenerationError, stamp
+    from .emitter import build_units
+
+    backend = CBackend()
+    problems = [*backend.diagnostics(model), *backend.document_diagnostics([model])]
+    if model.has_errors or problems:
+        raise GenerationError("the model cannot be generated for c", problems)
+    units = build_units([model], backend)
+    files = backend.emit(units, Context("", None))
+    (h_name, h_text), (c_name, c_text) = sorted(files.items(), key=lambda item: not item[0].endswith(".h"))
+    prefix = units[0].ident
+    names = [spec.name for spec in KERNELS] + [spec.name for spec in STEPS]
+    return CLibrary(h_name, stamp(h_text), c_name, stamp(c_text), prefix, {k: f"{prefix}_{k}" for k in names})
+
+
+def fixed_step(step: str, signature: str, size: int, rate: str, state: str = "z") -> str:
+    """Registered step `step` (`kernels.STEPS`) as a C function `signature` that moves the `size`
+    values of `state` in place by one step of `h` from time `t`, each stage's rate computed by the
+    statement template `rate` ({t}: the stage's time, {at}: its values, {out}: the rate), which may
+    return. For a caller whose rates vary along the step (actions of time and state, as the native
+    `simulate`): the tableau's stages in the order every generated step has, without sensitivities or
+    a projection."""
+    from .step_print import coefficient
+    from .steps import Call, Combine, Program, program
+
+    spec = next(s for s in STEPS if s.name == step)
+    stages = {f"k{i}": sum(row, Fraction(0)) for i, row in enumerate(spec.a, start=1)}
+    names = {STATE_IN: state, NEXT: state}
+    loops = Loops(size, 0, lambda v, shape, i, j: f"{v}[{i}]", {}, "", names)
+    steps = program(spec, False, False)
+    body = [f"double {v}[{max(1, size)}];" for v, shape in steps.variables if v != NEXT and shape is Shape.VECTOR]
+    for op in steps.operations:
+        if op.sensitivity:
+            continue
+        if isinstance(op, Call):
+            c = stages[op.out]
+            t = "t" if c == 0 else "t + h" if c == 1 else f"t + {coefficient(c)} * h"
+            body.append(rate.format(t=t, at=loops.name(op.at), out=op.out))
+        elif isinstance(op, Combine):
+            body += loops.body(Program(spec, (op,), ()))
+    return "\n".join([signature, "{", *indent(body), "    return 0;", "}", ""])

@@ -15,7 +15,6 @@ from functools import cached_property
 from pathlib import PurePath
 from typing import TYPE_CHECKING
 
-from ..language.document import Document
 from ..language.model import Model
 from .naming import Namer
 from .text import header, lines
@@ -198,14 +197,15 @@ def _notes(notes) -> str:
 
 @dataclass(frozen=True)
 class Context:
-    """What the files of one generation share."""
+    """What the files of one generation share: the text they are generated from (its digest goes
+    into the marker header) and its file name."""
 
-    document: Document
+    text: str
     source: str | None
 
     @cached_property
     def digest(self) -> str:
-        return hashlib.sha256(self.document.text.encode("utf-8")).hexdigest()[:16]
+        return hashlib.sha256(self.text.encode("utf-8")).hexdigest()[:16]
 
     @property
     def header(self) -> str:

@@ -43,13 +43,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import ClassVar
 
 from .backend import Backend
 from .emitter import Context, Unit, indent
 from .kernels import KERNELS, STEPS, KernelSpec, Layout
 from .naming import PYTHON_KEYWORDS, identifier, python_reserved
-from .step_print import Arrays, linear
+from .step_print import Arrays, linear, scaled
 from .steps import IDENTITY, NEXT, NEXT_DU, NEXT_DY, STATE_IN, Call, Shape
 from .text import one_line, python_docstring, python_line
 
@@ -410,12 +411,13 @@ def _step(unit: Unit, name: str, meaning: str, program, batch: int) -> list[str]
     def call(op: Call) -> str:
         return calls[op.kernel].format(at=var(op.at))
 
-    def combine(base: str | None, terms: list[tuple[str | None, str]], shape: Shape) -> str:
+    def combine(base: str | None, terms: tuple[tuple[str, Fraction], ...], shape: Shape) -> str:
         if batch:
             return linear("I" if base == IDENTITY else base and var(base), terms)
-        pairs = ", ".join(f"({c or '1.0'}, {t})" for c, t in terms)
+        scale, groups = scaled(terms)
+        pairs = ", ".join(f"({c or '1.0'}, ({', '.join(names)},))" for c, names in groups)
         start = f"_eye({n})" if base == IDENTITY else base and var(base)
-        return f"_comb({start}, h, ({pairs},))"
+        return f"_comb({start}, {scale}, ({pairs},))"
 
     def product(left: str, right: str) -> str:
         return f"({left} @ {right})" if batch else f"_matmul({left}, {right})"
@@ -474,18 +476,26 @@ _STEP_HELPERS = [
     "    return [[1.0 if i == j else 0.0 for j in range(n)] for i in range(n)]",
     "",
     "",
-    "def _comb(base, h, terms):",
-    '    """base + h * (c1*t1 + c2*t2 + ...) over lists, or lists of rows (base None: zero), summed',
-    '    left to right as the C, C++ and Java steps do."""',
-    "    first = terms[0][1]",
+    "def _comb(base, h, groups):",
+    '    """base + h * (c1 * (t + ...) + c2 * (t + ...) + ...) over lists, or lists of rows (base None:',
+    '    zero), in the order of the C, C++ and Java steps: each group summed left to right, scaled by',
+    '    its coefficient (unless 1), the groups summed left to right."""',
+    "    first = groups[0][1][0]",
     "    if first and isinstance(first[0], list):",
     "        rows = range(len(first))",
-    "        return [_comb(None if base is None else base[i], h, [(c, t[i]) for c, t in terms]) for i in rows]",
+    "        return [",
+    "            _comb(None if base is None else base[i], h, [(c, [t[i] for t in ts]) for c, ts in groups]) for i in rows",
+    "        ]",
     "    out = []",
     "    for i in range(len(first)):",
-    "        s = terms[0][0] * terms[0][1][i]",
-    "        for c, t in terms[1:]:",
-    "            s += c * t[i]",
+    "        s = None",
+    "        for c, ts in groups:",
+    "            g = ts[0][i]",
+    "            for t in ts[1:]:",
+    "                g += t[i]",
+    "            if c != 1.0:",
+    "                g = c * g",
+    "            s = g if s is None else s + g",
     "        out.append(h * s if base is None else base[i] + h * s)",
     "    return out",
     "",

@@ -3,12 +3,14 @@
 `loops`: C, C++ and Java — statements over fixed-size arrays, one loop nest per operation;
 the backend says how a variable is declared and indexed and how a kernel is called. `arrays`:
 NumPy, CasADi and scalar Python — one whole-array expression per operation; the backend says how
-a linear combination, a matrix product and a kernel call look. Sensitivity operations are grouped
+a linear combination, a matrix product and a kernel call look. A linear combination h Σ c·t is
+written in one order everywhere (`weighted`), so every target's step gives the same bits. Sensitivity operations are grouped
 under the backend's guard (`if (sensitivities) {…}`), or printed as they are without one.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
@@ -21,6 +23,37 @@ def coefficient(c: Fraction) -> str | None:
     from ..symbolic.printing import double  # SymPy only once code is generated
 
     return None if c == 1 else double(float(c))
+
+
+def scaled(terms: tuple[tuple[str, Fraction], ...], h: str = "h") -> tuple[str, list[tuple[str | None, list[str]]]]:
+    """h Σ c·t as a scale and groups: the coefficients over their common denominator D, the scale
+    `(h / D)` (`h` when D is 1), and runs of equal numerators, each (its literal, None for 1; its
+    terms). RK4's update is then (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4): the classical order of
+    operations, which every target and the native runtime share to the bit."""
+    denominator = math.lcm(*(c.denominator for _, c in terms))
+    groups: list[tuple[Fraction, list[str]]] = []
+    for t, c in terms:
+        numerator = c * denominator
+        if groups and groups[-1][0] == numerator:
+            groups[-1][1].append(t)
+        else:
+            groups.append((numerator, [t]))
+    scale = h if denominator == 1 else f"({h} / {coefficient(Fraction(denominator))})"
+    return scale, [(coefficient(c), names) for c, names in groups]
+
+
+def weighted(terms: tuple[tuple[str, Fraction], ...], h: str = "h", element: Callable[[str], str] = str) -> str:
+    """The expression h Σ c·t of `scaled`, each term read by `element`."""
+    scale, groups = scaled(terms, h)
+    parts = []
+    for c, names in groups:
+        total = " + ".join(element(t) for t in names)
+        if len(names) > 1 and (c is not None or len(groups) > 1):
+            total = f"({total})"
+        parts.append(total if c is None else f"{c} * {total}")
+    total = " + ".join(parts)
+    alone = len(groups) == 1 and len(groups[0][1]) == 1 and groups[0][0] is None
+    return f"{scale} * {total}" if alone else f"{scale} * ({total})"
 
 
 def _guarded(program: Program, printed: Callable[[Operation], list[str]], guard: Callable[[list[str]], list[str]]):
@@ -78,16 +111,11 @@ class Loops:
         nest = [self._loop("i", rows)] + ([] if vector else [f"    {self._loop('j', cols)}"])
         pad = "    " * len(nest)
         if isinstance(op, Combine):
-            terms = " + ".join(
-                self.at(t, op.shape, "i", j)
-                if coefficient(c) is None
-                else f"{coefficient(c)} * {self.at(t, op.shape, 'i', j)}"
-                for t, c in op.terms
-            )
+            terms = weighted(op.terms, self.h, lambda t: self.at(t, op.shape, "i", j))
             base = {None: "", IDENTITY: "(i == j ? 1.0 : 0.0) + "}.get(op.base)
             if base is None:
                 base = f"{self.at(op.base, op.shape, 'i', j)} + "
-            return [*nest, f"{pad}{self.at(op.out, op.shape, 'i', j)} = {base}{self.h} * ({terms});"]
+            return [*nest, f"{pad}{self.at(op.out, op.shape, 'i', j)} = {base}{terms};"]
         plus = self.at(op.plus, op.shape, "i", "j") if op.plus else "0.0"
         return [
             *nest,
@@ -106,7 +134,7 @@ class Arrays:
     zero, `IDENTITY`: the identity of the shape given), `product(left, right)` the matrix product,
     `call(op)` a kernel's value; `guard` wraps sensitivity statements."""
 
-    combine: Callable[[str | None, list[tuple[str | None, str]], Shape], str]
+    combine: Callable[[str | None, tuple[tuple[str, Fraction], ...], Shape], str]
     product: Callable[[str, str], str]
     call: Callable[[Call], str]
     project: Callable[[str], str]
@@ -121,12 +149,11 @@ class Arrays:
         if isinstance(op, Project):
             return [f"{op.var} = {self.project(op.var)}"]
         if isinstance(op, Combine):
-            return [f"{op.out} = {self.combine(op.base, [(coefficient(c), t) for t, c in op.terms], op.shape)}"]
+            return [f"{op.out} = {self.combine(op.base, op.terms, op.shape)}"]
         value = self.product(op.left, op.right)
         return [f"{op.out} = {op.plus + ' + ' if op.plus else ''}{value}"]
 
 
-def linear(base: str | None, terms: list[tuple[str | None, str]], h: str = "h") -> str:
-    """base + h * (c1 * t1 + …) with operators (NumPy, CasADi)."""
-    total = " + ".join(t if c is None else f"{c} * {t}" for c, t in terms)
-    return f"{base + ' + ' if base else ''}{h} * ({total})"
+def linear(base: str | None, terms: tuple[tuple[str, Fraction], ...], h: str = "h") -> str:
+    """base + h Σ c·t with operators (NumPy, CasADi), in the order of `weighted`."""
+    return f"{base + ' + ' if base else ''}{weighted(terms, h)}"

@@ -163,6 +163,11 @@ class NumericModel:
             raise ValueError(f"states must have shape (..., {self.n}) and actions (..., {self.m})")
         return self._instance().project_batch(x, u)
 
+    def step_kernel(self, step: str) -> Callable:
+        """The generated batched step `step` (`step_rk4`, `step_euler`: `dcml.codegen.kernels.STEPS`)
+        with these parameters: (Y (..., n), U (..., m), h) -> Y⁺ (..., n), projected."""
+        return getattr(self._instance(), f"{step}_batch")
+
     def ode(self, u) -> tuple[Callable, Callable]:
         """(fun, jac) with the action held at `u`, for scipy.integrate.solve_ivp."""
         inst = self._instance(np.asarray(u, dtype=float).tolist())

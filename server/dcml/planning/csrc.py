@@ -57,7 +57,7 @@ int dcml_plan_step(const double *p, const double *z, const double *u, double dt,
     double x[NX];
     memset(x, 0, sizeof x);
     for (int k = 0; k < ND_; k++) x[DIFF[k]] = z[k];
-    dcml_propagate(p, 1, x, u, 0, dt / (double)substeps, substeps, 0, 1, traj);
+    dcml_propagate(p, 1, x, u, 0, dt / (double)substeps, substeps, METHOD_RK4, 1, traj);
     for (long s = 1; s <= substeps; s++)
         if (dcml_plan_valid(p, traj + s * NX, margin)) return (int)s;
     return 0;

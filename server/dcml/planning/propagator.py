@@ -4,7 +4,8 @@ problem's validity rules.
 
 Native: the simulation layer's batch kernel `dcml_propagate` with the planner's C (`csrc`) in the
 same run-time-built library — one ctypes call per planner step, validity included. Without a C
-compiler: the same arithmetic in Python on the generated Python code, judged by `Problem.valid`.
+compiler: the generated Python class's `step_rk4` (the same operations as the C kernel, so the same
+bits), judged by `Problem.valid`.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from typing import Any
 ENGINES = ("auto", "native", "python")
 
 
-class Stepper:
+class StatePropagator:
     """`step(z, u, dt)`, `full(z)` and `allowed(z)` on the differential configurations `z` (a
     sequence) of `problem`; `engine`: "native" or "python" (what "auto" chose). `margin`: how much
     room the planner keeps inside the validity rules."""
@@ -49,6 +50,7 @@ class Stepper:
                 raise RuntimeError(f"the native engine is unavailable: {why}")
 
     def _native(self, native: Any, model: Any) -> None:
+        from ..simulation import methods
         from ..simulation.actions import Actions
         from . import csrc
 
@@ -67,6 +69,7 @@ class Stepper:
         self._valid.restype = ctypes.c_int
         self._valid.argtypes = [P, P, double]
         self._kernel = lib.handle.dcml_propagate
+        self._rk4 = methods.BY_NAME["RK4"].native
         self.engine = "native"
 
     def step(self, z: Sequence[float], u: Sequence[float], dt: float) -> list[float]:
@@ -88,8 +91,8 @@ class Stepper:
             h = dt / self.substeps
             y = self._generated.project(self._expand(z))
             self.motion = [y]
-            for _ in range(self.substeps):
-                y = self._rk4(y, u, h)
+            for _ in range(self.substeps):  # the generated RK4 step, which projects
+                y = self._generated.step_rk4(y, list(u), h)
                 self.motion.append(y)
             self.refused = any(self.problem.valid(y, self.margin) is not None for y in self.motion[1:])
         self._end = [self.motion[-1][i] for i in self.differential]
@@ -104,7 +107,7 @@ class Stepper:
             x = self._y
             for k, i in enumerate(self.differential):
                 x[i] = z[k]
-            self._kernel(self._p, 1, x, self._u, 0, 0.0, 0, 0, 0, self._traj)
+            self._kernel(self._p, 1, x, self._u, 0, 0.0, 0, self._rk4, 0, self._traj)  # no step: projected
             return self._traj[: self.n]
         return self._generated.project(self._expand(z))
 
@@ -124,15 +127,3 @@ class Stepper:
         for k, i in enumerate(self.differential):
             y[i] = z[k]
         return y
-
-    def _rk4(self, y: list[float], u: Sequence[float], h: float) -> list[float]:
-        """The C kernel's step in Python, on the generated Python's scalar functions (same order of
-        operations, so the same numbers up to the last bits)."""
-        model = self._generated
-        model.set_action(list(u))
-        k1 = model.rhs(0.0, y)
-        k2 = model.rhs(0.0, [a + 0.5 * h * b for a, b in zip(y, k1, strict=True)])
-        k3 = model.rhs(0.0, [a + 0.5 * h * b for a, b in zip(y, k2, strict=True)])
-        k4 = model.rhs(0.0, [a + h * b for a, b in zip(y, k3, strict=True)])
-        y = [a + (h / 6.0) * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(y, k1, k2, k3, k4, strict=True)]
-        return model.project(y)

@@ -97,7 +97,7 @@ def plan(
     from . import problem as problems
     from . import solve as solving
     from .check import check
-    from .propagator import ENGINES, Stepper
+    from .propagator import ENGINES, StatePropagator
 
     solving.ompl()
     problem = problems.bind(scenario, model)
@@ -119,7 +119,7 @@ def plan(
     if engine not in ENGINES:
         raise PlanError(f"unknown propagator engine `{engine}`; choose one of {', '.join(ENGINES)}")
     try:
-        stepper = Stepper(problem, engine, margin=solving.MARGIN)
+        stepper = StatePropagator(problem, engine, margin=solving.MARGIN)
     except RuntimeError as e:
         raise PlanError(str(e)) from None
     stopped = [False]

@@ -19,7 +19,7 @@ from typing import Any
 
 from .errors import MISSING_OMPL, PlanError
 from .problem import Problem
-from .propagator import Stepper
+from .propagator import StatePropagator
 
 #: scenario's name → OMPL's control planner class
 CLASSES = {"kpiece": "KPIECE1", "rrt": "RRT", "est": "EST", "sst": "SST", "pdst": "PDST"}
@@ -92,7 +92,7 @@ class Solution:
 
 def solve(
     problem: Problem,
-    stepper: Stepper,
+    stepper: StatePropagator,
     planner: str,
     time_limit: float,
     should_stop: Callable[[], bool] | None = None,
@@ -236,7 +236,7 @@ def _planner(oc: Any, si: Any, name: str, goal_bias: float | None, goal: Any, st
     return planner, None
 
 
-def _goal(ob: Any, ou: Any, si: Any, problem: Problem, stepper: Stepper, nd: int) -> Any:
+def _goal(ob: Any, ou: Any, si: Any, problem: Problem, stepper: StatePropagator, nd: int) -> Any:
     """A goal region (`distanceGoal ≤ tolerance`), which samples itself when it names differential
     configurations only (a goal over algebraic ones, e.g. BART's x and y, cannot be sampled)."""
     position = {i: k for k, i in enumerate(problem.differential)}

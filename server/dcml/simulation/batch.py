@@ -14,9 +14,10 @@ from typing import Any
 
 from ..extras import missing_extra
 from ..language.model import Model
+from . import methods
 from .errors import SimulationError
 
-BATCH_METHODS = ("rk4", "euler")
+BATCH_METHODS = methods.BATCH
 BATCH_ENGINES = ("auto", "numpy", "native")
 #: The most states × steps one call takes (at ~0.15 µs a state-step for BART in C, about 4 hours):
 #: every input is bounded before work starts, and a longer run is better split by the caller.
@@ -92,7 +93,7 @@ def propagate(
 
         why = native.unavailable()
         if why is None:
-            stepper = native.Stepper(numeric)
+            stepper = native.BatchKernel(numeric)
         elif engine == "native":
             raise SimulationError(f"the native engine is unavailable: {why}; use engine='numpy'")
     X = np.array(X, dtype=float, order="C")  # a copy: moved in place
@@ -233,22 +234,14 @@ def _progress_bar(progress: bool | None, N: int, steps: int, engine: str):
 
 
 def _numpy_steps(numeric, X, U, first: int, last: int, per_step: bool, dt: float, method: str, out):
-    """Steps first..last-1 of every state with NumPy (see `propagate`); the states after them."""
-    f, project = numeric.f, numeric.project
+    """Steps first..last-1 of every state with NumPy (see `propagate`): the generated batched step
+    kernel of the method (`step_rk4_batch`, …), which projects after the step; the states after them."""
+    kernel = numeric.step_kernel(methods.batch(method).kernel)
     u = U
-    half, sixth = 0.5 * dt, dt / 6.0
     for k in range(first, last):
         if per_step:
             u = U[:, k]
-        k1 = f(X, u)
-        if method == "euler":
-            X = X + dt * k1
-        else:
-            k2 = f(X + half * k1, u)
-            k3 = f(X + half * k2, u)
-            k4 = f(X + dt * k3, u)
-            X = X + sixth * (k1 + 2.0 * (k2 + k3) + k4)
-        X = project(X, u)
+        X = kernel(X, u, dt)
         if out is not None:
             out[:, k + 1] = X
     return X

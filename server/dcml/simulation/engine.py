@@ -12,11 +12,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..language.model import Model
-from . import limits, native
+from . import limits, methods, native
 from .actions import Actions
 from .cache import NO_KEY, key_of
 from .errors import SimulationError
-from .problem import NATIVE_METHODS, Problem, RawRun, model_cache, template
+from .problem import Problem, RawRun, model_cache, template
 from .trajectory import Trajectory
 
 ENGINES = ("auto", "native", "scipy")
@@ -171,14 +171,15 @@ def singular_start(problem: Problem, y0, u) -> SimulationError:
 def _choose(problem: Problem, engine: str) -> tuple[str, str | None, Any]:
     """(engine, why, the native library when native): the library is built here, before the clock."""
     method = problem.method
-    python_engine = "numpy" if method == "RK4" else "scipy"
+    fixed = methods.BY_NAME[method].fixed  # a fixed step runs in NumPy without the native engine
+    python_engine = "numpy" if fixed else "scipy"
     if engine == "scipy":
         return python_engine, None, None
-    if engine == "auto" and method not in NATIVE_METHODS:
+    if engine == "auto" and method not in methods.NATIVE:
         return "scipy", f"the native engine has no {method}: used SciPy", None
-    if method not in NATIVE_METHODS:
+    if method not in methods.NATIVE:
         raise SimulationError(
-            f"the native engine has {', '.join(NATIVE_METHODS)}, not {method}: use engine='scipy' for {method}"
+            f"the native engine has {', '.join(methods.NATIVE)}, not {method}: use engine='scipy' for {method}"
         )
     command = native.compiler()
     why = native.unavailable(command)
@@ -191,7 +192,7 @@ def _choose(problem: Problem, engine: str) -> tuple[str, str | None, Any]:
             return "native", ("a C compiler works: used the native engine" if engine == "auto" else None), lib
     if engine == "native":
         raise SimulationError(f"the native engine is unavailable: {why}; use engine='scipy'")
-    return python_engine, f"native engine unavailable ({why}): used {'NumPy' if method == 'RK4' else 'SciPy'}", None
+    return python_engine, f"native engine unavailable ({why}): used {'NumPy' if fixed else 'SciPy'}", None
 
 
 def _run(problem: Problem, engine: str, watch: limits.Watch | None) -> RawRun:

@@ -23,7 +23,6 @@ import itertools
 import math
 import os
 import platform
-import re
 import shlex
 import shutil
 import stat
@@ -36,10 +35,9 @@ from pathlib import Path
 
 from .. import atomic
 from ..language import facts
-from ..language.document import Document
 from ..language.model import Model
 from ..language.tablecache import cache_root, open_private, private_folder, trusted_path
-from . import cache, interrupt, limits
+from . import cache, interrupt, limits, methods
 from .diagnose import bad_value
 from .errors import SimulationError
 from .problem import MAX_OUTPUTS, MAX_STEPS, RawRun, check_start
@@ -109,15 +107,12 @@ def _compile(command: list[str], sources: list[Path], output: Path, cwd: Path) -
 # -- the model's C and the library's sources --------------------------------------------------------
 
 
-def _model_c(model: Model) -> tuple[str, str, str, str]:
-    """(header name, header text, source name, source text) of the model's generated C: one of the
+def _model_c(model: Model):
+    """The model's generated C and the names of its functions (`codegen.c.CLibrary`): one of the
     model's stages, kept once per model text."""
-    from ..codegen import generate
+    from ..codegen import c_library
 
-    files = generate(Document("", (model,), ()), "c")
-    (h_name, h_text), *_ = [(p, t) for p, t in files.items() if p.endswith(".h")]
-    (c_name, c_text), *_ = [(p, t) for p, t in files.items() if p.endswith(".c")]
-    return h_name, h_text, c_name, c_text
+    return c_library(model)
 
 
 MODEL_C = facts.register("native-c", _model_c)
@@ -169,16 +164,12 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str, command
 
 
 def _sources(model: Model, differential: tuple[int, ...], actions_c: str, command: list[str]):
-    """(the hash naming the library, its sources by file name, n, m)."""
+    """(the hash naming the library, its sources by file name, n, m): the hash covers every file's
+    full text (the runtime's too, so a changed runtime builds a new library) and the compiler."""
     from . import csrc
 
-    h_name, h_text, c_name, c_text = facts.get(model, MODEL_C)
-    match = re.search(r"\bvoid (\w+)_rhs\(", h_text)
-    if match is None:
-        raise BuildError("the generated C header declares no rhs function")
     n, m = len(model.configs), len(model.actions)
-    sim_text = csrc.source(h_name, match.group(1), n, m, differential, actions_c)
-    sources = {h_name: h_text, c_name: c_text, "dcml_sim.c": sim_text}
+    sources = csrc.sources(facts.get(model, MODEL_C), n, m, differential, actions_c)
     digest = hashlib.sha256()
     for part in (shlex.join(command), " ".join(FLAGS), platform.machine(), *sorted(sources), *sources.values()):
         digest.update(part.encode("utf-8") + b"\0")
@@ -407,7 +398,7 @@ def bind(problem, lib: Library) -> Call:
     sim = _Sim(
         address(params), address(starts), address(ends), address(segment_of), address(useg), address(until),
         times.ctypes.data if nreq else None, problem.rtol, problem.atol, problem.step or 0.0,
-        len(pieces), len(acts.segments), 1 if problem.method == "RK4" else 0, nreq,
+        len(pieces), len(acts.segments), methods.BY_NAME[problem.method].native, nreq,
         address(watch_idx), address(watch_lo), address(watch_hi), len(watched), int(watch_project),
         int(problem.on_limit == "stop"), _INTERRUPTED_ADDRESS,
     )  # fmt: skip
@@ -520,7 +511,7 @@ def run(problem, call: Call, watch: limits.Watch | None = None):
 # -- propagate ------------------------------------------------------------------------------------------
 
 
-class Stepper:
+class BatchKernel:
     """`propagate`'s native kernel for one model and parameter values: `project` and `steps` on
     C-contiguous float arrays, in place."""
 
@@ -552,13 +543,13 @@ class Stepper:
         u_state, u_step = (total * m, m) if per_step else (m, 0)
         traj = None if out is None else out.ctypes.data + (first + 1) * n * 8
         traj_state = 0 if out is None else out.shape[1] * n
-        at, euler, count = X.ctypes.data, 1 if method == "euler" else 0, last - first
+        at, code, count = X.ctypes.data, methods.batch(method).native, last - first
         step_rows = self.lib.handle.dcml_step_rows
 
         def rows(start: int, stop: int) -> None:
             step_rows(
                 self.params, stop - start, at + start * n * 8, base + start * u_state * 8, u_state, u_step, dt,
-                count, euler, None if traj is None else traj + start * traj_state * 8, traj_state,
+                count, code, None if traj is None else traj + start * traj_state * 8, traj_state,
             )  # fmt: skip
 
         blocks = _blocks(X.shape[0], threads)

@@ -12,15 +12,11 @@ from typing import Any
 from ..language import facts
 from ..language.model import Model
 from ..language.suggest import closest
-from . import limits
+from . import limits, methods
 from .actions import Actions
 from .cache import ModelCache, of
 from .errors import SimulationError, describe_state
 
-#: Methods each engine has ("RK4" is fixed-step: its step is the output step).
-SCIPY_METHODS = ("RK45", "DOP853", "LSODA", "Radau", "BDF", "RK23")
-NATIVE_METHODS = ("RK45", "RK4")
-METHODS = (*SCIPY_METHODS, "RK4")
 IMPLICIT = ("LSODA", "Radau", "BDF")
 #: The most outputs (and RK4 steps) a simulation asks for: 5e6 rows of BART's 14 columns are 560 MB.
 #: Without an output step every solver step is an output, and a run stops with an error past this.
@@ -160,14 +156,14 @@ def template(
     if not (isinstance(atol, int | float) and 0 < atol < math.inf):
         raise SimulationError(f"atol={atol!r} is out of range: give an absolute tolerance > 0, e.g. 1e-10")
     method = "RK45" if method == "auto" else method
-    if method not in METHODS:
-        hint = closest(str(method), METHODS)
+    if method not in methods.SIMULATE:
+        hint = closest(str(method), methods.SIMULATE)
         raise SimulationError(
             f"unknown method `{method}`{f' (did you mean `{hint}`?)' if hint else ''}; choose one of"
-            f" {', '.join(('auto', *METHODS))}"
+            f" {', '.join(('auto', *methods.SIMULATE))}"
         )
     times, with_start, step = _outputs(outputs, t_end)
-    if method == "RK4":
+    if methods.BY_NAME[method].fixed:
         if not isinstance(outputs, int | float):
             raise SimulationError("RK4 takes a fixed step: give the output step as a number (outputs=0.01, --dt 0.01)")
         step = float(outputs)

@@ -34,7 +34,7 @@ from ..language.suggest import closest, did_you_mean
 from .limits import POLICIES, interval
 from .limits import show as exact
 from .problem import MAX_T_END
-from .problem import METHODS as SIMULATE_METHODS
+from .methods import SIMULATE as SIMULATE_METHODS
 
 #: The engines `simulate` offers.
 ENGINES = ("auto", "scipy", "native")

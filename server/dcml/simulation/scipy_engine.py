@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+from . import methods
 from .diagnose import bad_value
 from .errors import SimulationError, describe_state
 from .problem import IMPLICIT, MAX_OUTPUTS, MAX_STEPS, Problem, RawRun
@@ -69,7 +70,7 @@ def run(problem: Problem, watch=None) -> RawRun:
     """The run; `watch` (a `limits.Watch`) hears every accepted step, and stops the run when it says so."""
     from scipy import integrate
 
-    solver_class = getattr(integrate, problem.method)
+    solver_class = getattr(integrate, methods.BY_NAME[problem.method].scipy)
     diff = list(problem.differential)
     y = problem.y0.copy()
     rows = _Rows(len(y))
