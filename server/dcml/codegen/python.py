@@ -478,13 +478,14 @@ _STEP_HELPERS = [
     "",
     "def _comb(base, h, groups):",
     '    """base + h * (c1 * (t + ...) + c2 * (t + ...) + ...) over lists, or lists of rows (base None:',
-    '    zero), in the order of the C, C++ and Java steps: each group summed left to right, scaled by',
+    "    zero), in the order of the C, C++ and Java steps: each group summed left to right, scaled by",
     '    its coefficient (unless 1), the groups summed left to right."""',
     "    first = groups[0][1][0]",
     "    if first and isinstance(first[0], list):",
     "        rows = range(len(first))",
     "        return [",
-    "            _comb(None if base is None else base[i], h, [(c, [t[i] for t in ts]) for c, ts in groups]) for i in rows",
+    "            _comb(None if base is None else base[i], h, [(c, [t[i] for t in ts]) for c, ts in groups])",
+    "            for i in rows",
     "        ]",
     "    out = []",
     "    for i in range(len(first)):",
@@ -563,3 +564,27 @@ def _tuple(items, fmt=repr) -> str:
 
 
 BACKEND = PythonBackend()
+
+
+def fixed_step(step: str, name: str) -> str:
+    """Registered step `step` (`kernels.STEPS`) as the source of a Python function
+    `name(rate, t, y, h)` on NumPy vectors for a caller whose rates vary along the step (actions of
+    time and state, as `simulate`'s NumPy RK4): `rate(t, z)` gives (f, the actions); returns (y⁺,
+    the actions at the step's start), the stages in the order every generated step has, without
+    sensitivities or a projection."""
+    from .step_print import coefficient
+    from .steps import Combine, program
+
+    spec = next(s for s in STEPS if s.name == step)
+    stages = {f"k{i}": sum(row, Fraction(0)) for i, row in enumerate(spec.a, start=1)}
+    body = []
+    for op in program(spec, False, False).operations:
+        if op.sensitivity:
+            continue
+        if isinstance(op, Call):
+            c = stages[op.out]
+            t = "t" if c == 0 else "t + h" if c == 1 else f"t + {coefficient(c)} * h"
+            body.append(f"{op.out}, {'u' if op.out == 'k1' else '_'} = rate({t}, {op.at})")
+        elif isinstance(op, Combine):
+            body.append(f"{op.out} = {linear(op.base, op.terms)}")
+    return "\n".join([f"def {name}(rate, t, y, h):", *indent(body), f"    return {NEXT}, u", ""])

@@ -3,9 +3,10 @@
 `loops`: C, C++ and Java — statements over fixed-size arrays, one loop nest per operation;
 the backend says how a variable is declared and indexed and how a kernel is called. `arrays`:
 NumPy, CasADi and scalar Python — one whole-array expression per operation; the backend says how
-a linear combination, a matrix product and a kernel call look. A linear combination h Σ c·t is
-written in one order everywhere (`weighted`), so every target's step gives the same bits. Sensitivity operations are grouped
-under the backend's guard (`if (sensitivities) {…}`), or printed as they are without one.
+a linear combination, a matrix product and a kernel call look. Sensitivity operations are grouped
+under the backend's guard (`if (sensitivities) {…}`), or printed as they are without one. A linear
+combination h Σ c·t is written in one order everywhere (`weighted`), so every target's step, and the
+native runtime's, gives the same bits.
 """
 
 from __future__ import annotations

@@ -9,6 +9,7 @@ integrator, one call for all states and steps.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -259,6 +260,7 @@ def run_fixed_step(problem, watch=None) -> Any:
 
     acts, scalar, p = problem.actions, problem.scalar(), problem.numeric.params
     h = problem.step
+    step_of = fixed_step(problem.method)
     y = problem.y0.copy()
     times, states = [0.0], [y.copy()]
     steps = 0
@@ -276,7 +278,7 @@ def run_fixed_step(problem, watch=None) -> Any:
         for stop in stops:
             while t < stop:
                 step = h if t + h < stop - 1e-9 * h else stop - t
-                new, u = rk4_step(rate, t, y, step)
+                new, u = step_of(rate, t, y, step)
                 if not np.all(np.isfinite(new)):
                     raise bad_value(problem, "numpy", t, y, "nonfinite", u=u)
                 before = t, y
@@ -290,12 +292,16 @@ def run_fixed_step(problem, watch=None) -> Any:
     return RawRun(np.array(times), np.array(states), steps, 4 * steps)
 
 
-def rk4_step(rate, t: float, y, h: float):
-    """One classical Runge–Kutta step of every configuration (not projected: the integrated
-    values stay continuous; outputs are projected), `rate(t, y)` giving (f, the actions); the
-    new state and the actions at the step's start."""
-    k1, u = rate(t, y)
-    k2, _ = rate(t + 0.5 * h, y + 0.5 * h * k1)
-    k3, _ = rate(t + 0.5 * h, y + 0.5 * h * k2)
-    k4, _ = rate(t + h, y + h * k3)
-    return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4), u
+@functools.cache
+def fixed_step(method: str):
+    """The fixed step of `method` (a `methods.Method` name with a kernel) on one state whose rates vary
+    along the step: `step(rate, t, y, h)` -> (y⁺, the actions at the step's start), `rate(t, y)`
+    giving (f, the actions). Printed from the registered tableau (`dcml.codegen.python.fixed_step`),
+    in the operations of every generated step (not projected: the integrated values stay continuous;
+    outputs are projected)."""
+    from ..codegen.python import fixed_step as source
+
+    kernel = methods.BY_NAME[method].kernel
+    namespace: dict[str, Any] = {}
+    exec(compile(source(kernel, "step"), f"<dcml {kernel}>", "exec"), namespace)  # our own generated text
+    return namespace["step"]

@@ -33,8 +33,8 @@ from typing import Any
 from ..language.suggest import closest, did_you_mean
 from .limits import POLICIES, interval
 from .limits import show as exact
-from .problem import MAX_T_END
 from .methods import SIMULATE as SIMULATE_METHODS
+from .problem import MAX_T_END
 
 #: The engines `simulate` offers.
 ENGINES = ("auto", "scipy", "native")
