@@ -167,9 +167,9 @@ def test_algebraic_configurations_are_computed_and_may_be_given_when_they_agree(
 
 
 def test_the_methods_and_engines_are_the_engines_own():
-    from dcml.simulation import problem
+    from dcml.simulation import methods
 
-    assert ("auto", *problem.METHODS) == S.METHODS
+    assert ("auto", *methods.SIMULATE) == S.METHODS
 
 
 # -- mistakes found while reading ---------------------------------------------------------------
