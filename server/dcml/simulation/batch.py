@@ -56,7 +56,7 @@ def propagate(
     from .problem import numeric_model
 
     if method not in BATCH_METHODS:
-        raise SimulationError(f"unknown method `{method}` for propagate; choose rk4 or euler")
+        raise SimulationError(f"unknown method `{method}` for propagate; choose {' or '.join(BATCH_METHODS)}")
     if engine not in BATCH_ENGINES:
         raise SimulationError(f"unknown engine `{engine}` for propagate; choose one of {', '.join(BATCH_ENGINES)}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:

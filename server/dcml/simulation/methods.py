@@ -21,14 +21,16 @@ class Method:
     kernel: str | None
     #: whether `simulate` offers it (Euler is `propagate`'s only)
     simulate: bool = True
+    #: an implicit solver, which gets the generated Jacobian
+    implicit: bool = False
 
 
 METHODS: tuple[Method, ...] = (
     Method("RK45", False, "RK45", 0, None),  # the native runtime's Dormand–Prince 5(4), SciPy's step control
     Method("DOP853", False, "DOP853", None, None),
-    Method("LSODA", False, "LSODA", None, None),
-    Method("Radau", False, "Radau", None, None),
-    Method("BDF", False, "BDF", None, None),
+    Method("LSODA", False, "LSODA", None, None, implicit=True),
+    Method("Radau", False, "Radau", None, None, implicit=True),
+    Method("BDF", False, "BDF", None, None, implicit=True),
     Method("RK23", False, "RK23", None, None),
     Method("RK4", True, None, 1, "step_rk4"),
     Method("Euler", True, None, 2, "step_euler", simulate=False),

@@ -1,5 +1,6 @@
-"""The native engine: the model's generated C (the C backend's public generation) with the
-integrators of `csrc`, compiled at run time by the system C compiler and loaded with ctypes.
+"""The native engine: the model's generated C (`dcml.codegen.c_library`: the code and the names of
+its functions) with the C runtime `runtime/dcml_sim.c` (package data) and the two files `csrc`
+writes for it, compiled at run time by the system C compiler and loaded with ctypes.
 
 Compiler: `$CC` (split like a shell command line) or `cc` on PATH, with `-O2 -shared -fPIC`.
 Libraries are cached under the user's cache folder (`$XDG_CACHE_HOME/dcml/native`, else
@@ -136,7 +137,9 @@ _LOAD_LOCK = threading.Lock()
 
 def library(model: Model, differential: tuple[int, ...], actions_c: str, command: list[str] | None = None) -> Library:
     """The compiled library (from this process, the cache, or built now) for the compiler `command`
-    (default `compiler()`); BuildError if it cannot be. The model's simulation cache keeps the hash
+    (default `compiler()`); BuildError if it cannot be. `actions_c`: the action expressions'
+    `dcml_actions` and any C a caller adds (the planner's rules), placed in `dcml_model.h` after the
+    model's sizes, kernel names and METHOD_* codes (see `csrc`). The model's simulation cache keeps the hash
     of its sources, so a warm call hashes nothing."""
     command = command or compiler()
     if command is None:
@@ -333,7 +336,7 @@ def prepare(problem, command: list[str] | None = None) -> Library:
 
 
 class _Sim(ctypes.Structure):
-    """`dcml_sim_t`: one simulation's inputs but its start (see `csrc`)."""
+    """`dcml_sim_t`: one simulation's inputs but its start (see `runtime/dcml_sim.c`)."""
 
     _fields_ = [
         ("p", ctypes.c_void_p),
@@ -426,7 +429,7 @@ _INTERRUPTED_ADDRESS = ctypes.cast(_INTERRUPTED, ctypes.c_void_p).value
 
 
 def run(problem, call: Call, watch: limits.Watch | None = None):
-    """The whole simulation in one call of `dcml_simulate` (see `csrc`) with `call` (`bind`): the
+    """The whole simulation in one call of `dcml_simulate` (see `runtime/dcml_sim.c`) with `call` (`bind`): the
     start computed (unless `problem.started`), integrated, and the outputs projected with their
     actions. What left its limits goes to `watch` (made for `call.limits`)."""
     import numpy as np

@@ -17,7 +17,6 @@ from .actions import Actions
 from .cache import ModelCache, of
 from .errors import SimulationError, describe_state
 
-IMPLICIT = ("LSODA", "Radau", "BDF")
 #: The most outputs (and RK4 steps) a simulation asks for: 5e6 rows of BART's 14 columns are 560 MB.
 #: Without an output step every solver step is an output, and a run stops with an error past this.
 MAX_OUTPUTS = 5_000_000

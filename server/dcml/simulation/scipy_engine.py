@@ -14,7 +14,7 @@ import math
 from . import methods
 from .diagnose import bad_value
 from .errors import SimulationError, describe_state
-from .problem import IMPLICIT, MAX_OUTPUTS, MAX_STEPS, Problem, RawRun
+from .problem import MAX_OUTPUTS, MAX_STEPS, Problem, RawRun
 
 
 class _NonFinite(Exception):
@@ -84,7 +84,7 @@ def run(problem: Problem, watch=None) -> RawRun:
             break  # the new segment's actions start outside their limits
         fun, jac = _functions(problem, segment)
         options = {"rtol": problem.rtol, "atol": problem.atol}
-        if problem.method in IMPLICIT and jac is not None:
+        if methods.BY_NAME[problem.method].implicit and jac is not None:
             options["jac"] = jac
         t, h = start, None  # h: the step size reached, carried over output times (None: select anew)
         while t < end:
