@@ -14,7 +14,11 @@ import ctypes
 from collections.abc import Sequence
 from typing import Any
 
+from ..simulation.methods import BY_NAME
+
 ENGINES = ("auto", "native", "python")
+#: The runtime's code of the planner's substeps.
+_RK4 = BY_NAME["RK4"].native
 
 
 class StatePropagator:
@@ -50,7 +54,6 @@ class StatePropagator:
                 raise RuntimeError(f"the native engine is unavailable: {why}")
 
     def _native(self, native: Any, model: Any) -> None:
-        from ..simulation import methods
         from ..simulation.actions import Actions
         from . import csrc
 
@@ -69,7 +72,6 @@ class StatePropagator:
         self._valid.restype = ctypes.c_int
         self._valid.argtypes = [P, P, double]
         self._kernel = lib.handle.dcml_propagate
-        self._rk4 = methods.BY_NAME["RK4"].native
         self.engine = "native"
 
     def step(self, z: Sequence[float], u: Sequence[float], dt: float) -> list[float]:
@@ -107,7 +109,7 @@ class StatePropagator:
             x = self._y
             for k, i in enumerate(self.differential):
                 x[i] = z[k]
-            self._kernel(self._p, 1, x, self._u, 0, 0.0, 0, self._rk4, 0, self._traj)  # no step: projected
+            self._kernel(self._p, 1, x, self._u, 0, 0.0, 0, _RK4, 0, self._traj)  # no step: projected only
             return self._traj[: self.n]
         return self._generated.project(self._expand(z))
 
