@@ -4,6 +4,7 @@
     files = codegen.generate(document, "c", model=None, source="bart.dcml")  # {relative path: text}
     codegen.write(files, "build/generated", force=False)                      # -> [Path, ...]
     codegen.target_diagnostics(model, "java")                                 # DCML601 diagnostics
+    codegen.c_library(model)  # one model's C and the names of its functions (the native engine's input)
 
 Every target emits f over the whole configuration vector (algebraic configurations by the chain
 rule), ∂f/∂x, ∂f/∂u, the projection (which also wraps the periodic configurations, by one

@@ -314,7 +314,8 @@ BACKEND = CBackend()
 class CLibrary:
     """One model's generated C for a library built around it: the header and the source (file name,
     text), the model's prefix, and the C name of each function it defines, by kernel or step name
-    (`rhs`, `project`, `step_rk4`, … as in `kernels.KERNELS` and `kernels.STEPS`)."""
+    (`rhs`, `project`, `step_rk4`, … as in `kernels.KERNELS` and `kernels.STEPS`, and `jac_x_nz`, …
+    for the matrix kernels' structural nonzeros)."""
 
     header_name: str
     header: str
@@ -339,6 +340,7 @@ def library(model: Model) -> CLibrary:
     (h_name, h_text), (c_name, c_text) = sorted(files.items(), key=lambda item: not item[0].endswith(".h"))
     prefix = units[0].ident
     names = [spec.name for spec in KERNELS] + [spec.name for spec in STEPS]
+    names += [f"{name}_nz" for name, _ in backend._sparse()]
     return CLibrary(h_name, stamp(h_text), c_name, stamp(c_text), prefix, {k: f"{prefix}_{k}" for k in names})
 
 
