@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from fractions import Fraction
 from typing import ClassVar
 
 from ..language.diagnostics import Diagnostic
@@ -351,22 +350,17 @@ def fixed_step(step: str, signature: str, size: int, rate: str, state: str = "z"
     return. For a caller whose rates vary along the step (actions of time and state, as the native
     `simulate`): the tableau's stages in the order every generated step has, without sensitivities or
     a projection."""
-    from .step_print import coefficient
-    from .steps import Call, Combine, Program, program
+    from .step_print import stage_time
+    from .steps import Call, Program, fixed
 
     spec = next(s for s in STEPS if s.name == step)
-    stages = {f"k{i}": sum(row, Fraction(0)) for i, row in enumerate(spec.a, start=1)}
-    names = {STATE_IN: state, NEXT: state}
-    loops = Loops(size, 0, lambda v, shape, i, j: f"{v}[{i}]", {}, "", names)
-    steps = program(spec, False, False)
-    body = [f"double {v}[{max(1, size)}];" for v, shape in steps.variables if v != NEXT and shape is Shape.VECTOR]
-    for op in steps.operations:
-        if op.sensitivity:
-            continue
+    operations, offsets = fixed(spec)
+    loops = Loops(size, 0, lambda v, shape, i, j: f"{v}[{i}]", {}, "", {STATE_IN: state, NEXT: state})
+    outs = {op.out for op in operations if not isinstance(op, Call)} - {NEXT}
+    body = [f"double {v}[{max(1, size)}];" for v in [*offsets, *sorted(outs)]]
+    for op in operations:
         if isinstance(op, Call):
-            c = stages[op.out]
-            t = "t" if c == 0 else "t + h" if c == 1 else f"t + {coefficient(c)} * h"
-            body.append(rate.format(t=t, at=loops.name(op.at), out=op.out))
-        elif isinstance(op, Combine):
+            body.append(rate.format(t=stage_time(offsets[op.out]), at=loops.name(op.at), out=op.out))
+        else:
             body += loops.body(Program(spec, (op,), ()))
     return "\n".join([signature, "{", *indent(body), "    return 0;", "}", ""])

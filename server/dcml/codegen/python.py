@@ -572,19 +572,15 @@ def fixed_step(step: str, name: str) -> str:
     time and state, as `simulate`'s NumPy RK4): `rate(t, z)` gives (f, the actions); returns (y⁺,
     the actions at the step's start), the stages in the order every generated step has, without
     sensitivities or a projection."""
-    from .step_print import coefficient
-    from .steps import Combine, program
+    from .step_print import stage_time
+    from .steps import fixed
 
     spec = next(s for s in STEPS if s.name == step)
-    stages = {f"k{i}": sum(row, Fraction(0)) for i, row in enumerate(spec.a, start=1)}
+    operations, offsets = fixed(spec)
     body = []
-    for op in program(spec, False, False).operations:
-        if op.sensitivity:
-            continue
+    for op in operations:
         if isinstance(op, Call):
-            c = stages[op.out]
-            t = "t" if c == 0 else "t + h" if c == 1 else f"t + {coefficient(c)} * h"
-            body.append(f"{op.out}, {'u' if op.out == 'k1' else '_'} = rate({t}, {op.at})")
-        elif isinstance(op, Combine):
+            body.append(f"{op.out}, {'u' if op.out == 'k1' else '_'} = rate({stage_time(offsets[op.out])}, {op.at})")
+        else:
             body.append(f"{op.out} = {linear(op.base, op.terms)}")
     return "\n".join([f"def {name}(rate, t, y, h):", *indent(body), f"    return {NEXT}, u", ""])

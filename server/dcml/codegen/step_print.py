@@ -43,6 +43,11 @@ def scaled(terms: tuple[tuple[str, Fraction], ...], h: str = "h") -> tuple[str, 
     return scale, [(coefficient(c), names) for c, names in groups]
 
 
+def stage_time(offset: Fraction, t: str = "t", h: str = "h") -> str:
+    """The time of a stage offset by `offset` h (`steps.fixed`)."""
+    return t if offset == 0 else f"{t} + {h}" if offset == 1 else f"{t} + {coefficient(offset)} * {h}"
+
+
 def weighted(terms: tuple[tuple[str, Fraction], ...], h: str = "h", element: Callable[[str], str] = str) -> str:
     """The expression h Σ c·t of `scaled`, each term read by `element`."""
     scale, groups = scaled(terms, h)

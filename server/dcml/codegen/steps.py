@@ -143,6 +143,15 @@ def program(spec: StepSpec, algebraic: bool, periodic: bool) -> Program:
     return Program(spec, tuple(ops), tuple(variables.items()))
 
 
+def fixed(spec: StepSpec) -> tuple[tuple[Operation, ...], dict[str, Fraction]]:
+    """The operations of step `spec` for a caller that integrates along the step itself (no
+    sensitivities, no projection: `simulate`'s fixed step), and the time offset of each stage's
+    rate, by its name (`k2`: 1/2 for RK4), as a fraction of h."""
+    operations = tuple(op for op in program(spec, False, False).operations if not op.sensitivity)
+    offsets = {f"k{i}": sum(row, Fraction(0)) for i, row in enumerate(spec.a, start=1)}
+    return operations, offsets
+
+
 def rows_cols(shape: Shape, n: int, m: int) -> tuple[int, int]:
     """The size of a variable of `shape` (a vector is n x 1)."""
     return {Shape.VECTOR: (n, 1), Shape.STATE: (n, n), Shape.ACTION: (n, m)}[shape]
