@@ -4,6 +4,7 @@
     files = codegen.generate(document, "c", model=None, source="bart.dcml")  # {relative path: text}
     codegen.write(files, "build/generated", force=False)                      # -> [Path, ...]
     codegen.target_diagnostics(model, "java")                                 # DCML601 diagnostics
+    codegen.c_library(model)  # one model's C and the names of its functions (the native engine's input)
 
 Every target emits f over the whole configuration vector (algebraic configurations by the chain
 rule), ∂f/∂x, ∂f/∂u, the projection (which also wraps the periodic configurations, by one
@@ -120,13 +121,22 @@ def generate(
         raise GenerationError(f"the model cannot be generated for {target}", problems)
     try:
         units = build_units(models, module)
-        ctx = Context(document, source)
+        ctx = Context(document.text, source)
         files = module.emit(units, ctx)
         for adapter in adapters:
             files.update(import_module(f".{target}_{adapter}", __name__).emit(units, ctx))
     except SymbolicError as e:
         raise _located(e, getattr(e, "model", None)) from None
     return {path: stamp(text) for path, text in sorted(files.items())}
+
+
+def c_library(model: Model):
+    """The C of one model for a library built around it, with the names of the functions it defines
+    (`c.CLibrary`: header, source, prefix, `functions` by kernel and step name); GenerationError when
+    the model cannot be generated for C. The native engine builds on it."""
+    from .c import library
+
+    return library(model)
 
 
 def _located(error: Exception, model: Model | None) -> GenerationError:
@@ -146,6 +156,7 @@ __all__ = [
     "GenerationError",
     "WriteError",
     "backend",
+    "c_library",
     "generate",
     "is_marked",
     "target_diagnostics",

@@ -45,7 +45,7 @@ def plan(
     planner this OMPL cannot build, a propagator that is unavailable, a wrong keyword argument)."""
     from . import solve as solving
     from .check import check
-    from .propagator import ENGINES, Stepper
+    from .propagator import ENGINES, StatePropagator
 
     solving.ompl()
     model = problem.model
@@ -67,7 +67,7 @@ def plan(
     if engine not in ENGINES:
         raise PlanError(f"unknown propagator engine `{engine}`; choose one of {', '.join(ENGINES)}")
     try:
-        stepper = Stepper(problem, engine, margin=solving.MARGIN)
+        stepper = StatePropagator(problem, engine, margin=solving.MARGIN)
     except RuntimeError as e:
         raise PlanError(str(e)) from None
     stopped = [False]

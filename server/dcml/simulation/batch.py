@@ -9,14 +9,16 @@ integrator, one call for all states and steps.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 from ..extras import missing_extra
 from ..language.model import Model
+from . import methods
 from .errors import SimulationError
 
-BATCH_METHODS = ("rk4", "euler")
+BATCH_METHODS = methods.BATCH
 BATCH_ENGINES = ("auto", "numpy", "native")
 #: The most states × steps one call takes (at ~0.15 µs a state-step for BART in C, about 4 hours):
 #: every input is bounded before work starts, and a longer run is better split by the caller.
@@ -54,7 +56,7 @@ def propagate(
     from .problem import numeric_model
 
     if method not in BATCH_METHODS:
-        raise SimulationError(f"unknown method `{method}` for propagate; choose rk4 or euler")
+        raise SimulationError(f"unknown method `{method}` for propagate; choose {' or '.join(BATCH_METHODS)}")
     if engine not in BATCH_ENGINES:
         raise SimulationError(f"unknown engine `{engine}` for propagate; choose one of {', '.join(BATCH_ENGINES)}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
@@ -92,7 +94,7 @@ def propagate(
 
         why = native.unavailable()
         if why is None:
-            stepper = native.Stepper(numeric)
+            stepper = native.BatchKernel(numeric)
         elif engine == "native":
             raise SimulationError(f"the native engine is unavailable: {why}; use engine='numpy'")
     X = np.array(X, dtype=float, order="C")  # a copy: moved in place
@@ -233,22 +235,14 @@ def _progress_bar(progress: bool | None, N: int, steps: int, engine: str):
 
 
 def _numpy_steps(numeric, X, U, first: int, last: int, per_step: bool, dt: float, method: str, out):
-    """Steps first..last-1 of every state with NumPy (see `propagate`); the states after them."""
-    f, project = numeric.f, numeric.project
+    """Steps first..last-1 of every state with NumPy (see `propagate`): the generated batched step
+    kernel of the method (`step_rk4_batch`, …), which projects after the step; the states after them."""
+    kernel = numeric.step_kernel(methods.batch(method).kernel)
     u = U
-    half, sixth = 0.5 * dt, dt / 6.0
     for k in range(first, last):
         if per_step:
             u = U[:, k]
-        k1 = f(X, u)
-        if method == "euler":
-            X = X + dt * k1
-        else:
-            k2 = f(X + half * k1, u)
-            k3 = f(X + half * k2, u)
-            k4 = f(X + dt * k3, u)
-            X = X + sixth * (k1 + 2.0 * (k2 + k3) + k4)
-        X = project(X, u)
+        X = kernel(X, u, dt)
         if out is not None:
             out[:, k + 1] = X
     return X
@@ -266,6 +260,7 @@ def run_fixed_step(problem, watch=None) -> Any:
 
     acts, scalar, p = problem.actions, problem.scalar(), problem.numeric.params
     h = problem.step
+    step_of = fixed_step(problem.method)
     y = problem.y0.copy()
     times, states = [0.0], [y.copy()]
     steps = 0
@@ -283,7 +278,7 @@ def run_fixed_step(problem, watch=None) -> Any:
         for stop in stops:
             while t < stop:
                 step = h if t + h < stop - 1e-9 * h else stop - t
-                new, u = rk4_step(rate, t, y, step)
+                new, u = step_of(rate, t, y, step)
                 if not np.all(np.isfinite(new)):
                     raise bad_value(problem, "numpy", t, y, "nonfinite", u=u)
                 before = t, y
@@ -297,12 +292,16 @@ def run_fixed_step(problem, watch=None) -> Any:
     return RawRun(np.array(times), np.array(states), steps, 4 * steps)
 
 
-def rk4_step(rate, t: float, y, h: float):
-    """One classical Runge–Kutta step of every configuration (not projected: the integrated
-    values stay continuous; outputs are projected), `rate(t, y)` giving (f, the actions); the
-    new state and the actions at the step's start."""
-    k1, u = rate(t, y)
-    k2, _ = rate(t + 0.5 * h, y + 0.5 * h * k1)
-    k3, _ = rate(t + 0.5 * h, y + 0.5 * h * k2)
-    k4, _ = rate(t + h, y + h * k3)
-    return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4), u
+@functools.cache
+def fixed_step(method: str):
+    """The fixed step of `method` (a `methods.Method` name with a kernel) on one state whose rates vary
+    along the step: `step(rate, t, y, h)` -> (y⁺, the actions at the step's start), `rate(t, y)`
+    giving (f, the actions). Printed from the registered tableau (`dcml.codegen.python.fixed_step`),
+    in the operations of every generated step (not projected: the integrated values stay continuous;
+    outputs are projected)."""
+    from ..codegen.python import fixed_step as source
+
+    kernel = methods.BY_NAME[method].kernel
+    namespace: dict[str, Any] = {}
+    exec(compile(source(kernel, "step"), f"<dcml {kernel}>", "exec"), namespace)  # our own generated text
+    return namespace["step"]

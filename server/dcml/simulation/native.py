@@ -1,5 +1,6 @@
-"""The native engine: the model's generated C (the C backend's public generation) with the
-integrators of `csrc`, compiled at run time by the system C compiler and loaded with ctypes.
+"""The native engine: the model's generated C (`dcml.codegen.c_library`: the code and the names of
+its functions) with the C runtime `runtime/dcml_sim.c` (package data) and the two files `csrc`
+writes for it, compiled at run time by the system C compiler and loaded with ctypes.
 
 Compiler: `$CC` (split like a shell command line) or `cc` on PATH, with `-O2 -shared -fPIC`.
 Libraries are cached under the user's cache folder (`$XDG_CACHE_HOME/dcml/native`, else
@@ -23,7 +24,6 @@ import itertools
 import math
 import os
 import platform
-import re
 import shlex
 import shutil
 import stat
@@ -36,10 +36,9 @@ from pathlib import Path
 
 from .. import atomic
 from ..language import facts
-from ..language.document import Document
 from ..language.model import Model
 from ..language.tablecache import cache_root, open_private, private_folder, trusted_path
-from . import cache, interrupt, limits
+from . import cache, interrupt, limits, methods
 from .diagnose import bad_value
 from .errors import SimulationError
 from .problem import MAX_OUTPUTS, MAX_STEPS, RawRun, check_start
@@ -109,15 +108,12 @@ def _compile(command: list[str], sources: list[Path], output: Path, cwd: Path) -
 # -- the model's C and the library's sources --------------------------------------------------------
 
 
-def _model_c(model: Model) -> tuple[str, str, str, str]:
-    """(header name, header text, source name, source text) of the model's generated C: one of the
+def _model_c(model: Model):
+    """The model's generated C and the names of its functions (`codegen.c.CLibrary`): one of the
     model's stages, kept once per model text."""
-    from ..codegen import generate
+    from ..codegen import c_library
 
-    files = generate(Document("", (model,), ()), "c")
-    (h_name, h_text), *_ = [(p, t) for p, t in files.items() if p.endswith(".h")]
-    (c_name, c_text), *_ = [(p, t) for p, t in files.items() if p.endswith(".c")]
-    return h_name, h_text, c_name, c_text
+    return c_library(model)
 
 
 MODEL_C = facts.register("native-c", _model_c)
@@ -141,7 +137,9 @@ _LOAD_LOCK = threading.Lock()
 
 def library(model: Model, differential: tuple[int, ...], actions_c: str, command: list[str] | None = None) -> Library:
     """The compiled library (from this process, the cache, or built now) for the compiler `command`
-    (default `compiler()`); BuildError if it cannot be. The model's simulation cache keeps the hash
+    (default `compiler()`); BuildError if it cannot be. `actions_c`: the action expressions'
+    `dcml_actions` and any C a caller adds (the planner's rules), placed in `dcml_model.h` after the
+    model's sizes, kernel names and METHOD_* codes (see `csrc`). The model's simulation cache keeps the hash
     of its sources, so a warm call hashes nothing."""
     command = command or compiler()
     if command is None:
@@ -169,16 +167,12 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str, command
 
 
 def _sources(model: Model, differential: tuple[int, ...], actions_c: str, command: list[str]):
-    """(the hash naming the library, its sources by file name, n, m)."""
+    """(the hash naming the library, its sources by file name, n, m): the hash covers every file's
+    full text (the runtime's too, so a changed runtime builds a new library) and the compiler."""
     from . import csrc
 
-    h_name, h_text, c_name, c_text = facts.get(model, MODEL_C)
-    match = re.search(r"\bvoid (\w+)_rhs\(", h_text)
-    if match is None:
-        raise BuildError("the generated C header declares no rhs function")
     n, m = len(model.configs), len(model.actions)
-    sim_text = csrc.source(h_name, match.group(1), n, m, differential, actions_c)
-    sources = {h_name: h_text, c_name: c_text, "dcml_sim.c": sim_text}
+    sources = csrc.sources(facts.get(model, MODEL_C), n, m, differential, actions_c)
     digest = hashlib.sha256()
     for part in (shlex.join(command), " ".join(FLAGS), platform.machine(), *sorted(sources), *sources.values()):
         digest.update(part.encode("utf-8") + b"\0")
@@ -342,7 +336,7 @@ def prepare(problem, command: list[str] | None = None) -> Library:
 
 
 class _Sim(ctypes.Structure):
-    """`dcml_sim_t`: one simulation's inputs but its start (see `csrc`)."""
+    """`dcml_sim_t`: one simulation's inputs but its start (see `runtime/dcml_sim.c`)."""
 
     _fields_ = [
         ("p", ctypes.c_void_p),
@@ -407,7 +401,7 @@ def bind(problem, lib: Library) -> Call:
     sim = _Sim(
         address(params), address(starts), address(ends), address(segment_of), address(useg), address(until),
         times.ctypes.data if nreq else None, problem.rtol, problem.atol, problem.step or 0.0,
-        len(pieces), len(acts.segments), 1 if problem.method == "RK4" else 0, nreq,
+        len(pieces), len(acts.segments), methods.BY_NAME[problem.method].native, nreq,
         address(watch_idx), address(watch_lo), address(watch_hi), len(watched), int(watch_project),
         int(problem.on_limit == "stop"), _INTERRUPTED_ADDRESS,
     )  # fmt: skip
@@ -435,7 +429,7 @@ _INTERRUPTED_ADDRESS = ctypes.cast(_INTERRUPTED, ctypes.c_void_p).value
 
 
 def run(problem, call: Call, watch: limits.Watch | None = None):
-    """The whole simulation in one call of `dcml_simulate` (see `csrc`) with `call` (`bind`): the
+    """The whole simulation in one call of `dcml_simulate` (see `runtime/dcml_sim.c`) with `call` (`bind`): the
     start computed (unless `problem.started`), integrated, and the outputs projected with their
     actions. What left its limits goes to `watch` (made for `call.limits`)."""
     import numpy as np
@@ -520,7 +514,7 @@ def run(problem, call: Call, watch: limits.Watch | None = None):
 # -- propagate ------------------------------------------------------------------------------------------
 
 
-class Stepper:
+class BatchKernel:
     """`propagate`'s native kernel for one model and parameter values: `project` and `steps` on
     C-contiguous float arrays, in place."""
 
@@ -552,13 +546,13 @@ class Stepper:
         u_state, u_step = (total * m, m) if per_step else (m, 0)
         traj = None if out is None else out.ctypes.data + (first + 1) * n * 8
         traj_state = 0 if out is None else out.shape[1] * n
-        at, euler, count = X.ctypes.data, 1 if method == "euler" else 0, last - first
+        at, code, count = X.ctypes.data, methods.batch(method).native, last - first
         step_rows = self.lib.handle.dcml_step_rows
 
         def rows(start: int, stop: int) -> None:
             step_rows(
                 self.params, stop - start, at + start * n * 8, base + start * u_state * 8, u_state, u_step, dt,
-                count, euler, None if traj is None else traj + start * traj_state * 8, traj_state,
+                count, code, None if traj is None else traj + start * traj_state * 8, traj_state,
             )  # fmt: skip
 
         blocks = _blocks(X.shape[0], threads)

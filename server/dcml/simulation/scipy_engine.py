@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import math
 
+from . import methods
 from .diagnose import bad_value
 from .errors import SimulationError, describe_state
-from .problem import IMPLICIT, MAX_OUTPUTS, MAX_STEPS, Problem, RawRun
+from .problem import MAX_OUTPUTS, MAX_STEPS, Problem, RawRun
 
 
 class NonFinite(Exception):
@@ -72,7 +73,7 @@ def run(problem: Problem, watch=None) -> RawRun:
     """The run; `watch` (a `limits.Watch`) hears every accepted step, and stops the run when it says so."""
     from scipy import integrate
 
-    solver_class = getattr(integrate, problem.method)
+    solver_class = getattr(integrate, methods.BY_NAME[problem.method].scipy)
     diff = list(problem.differential)
     y = problem.y0.copy()
     rows = _Rows(len(y))
@@ -86,7 +87,7 @@ def run(problem: Problem, watch=None) -> RawRun:
             break  # the new segment's actions start outside their limits
         fun, jac = functions(problem, segment)
         options = {"rtol": problem.rtol, "atol": problem.atol}
-        if problem.method in IMPLICIT and jac is not None:
+        if methods.BY_NAME[problem.method].implicit and jac is not None:
             options["jac"] = jac
         t, h = start, None  # h: the step size reached, carried over output times (None: select anew)
         while t < end:
