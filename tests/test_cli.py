@@ -183,6 +183,7 @@ def test_sarif_format(files: Path) -> None:
     assert log["version"] == "2.1.0"
     assert "sarif" in log["$schema"] and "2.1.0" in log["$schema"]
     (run_,) = log["runs"]
+    assert run_["columnKind"] == "unicodeCodePoints"  # the columns printed are code points, not UTF-16 units
     driver = run_["tool"]["driver"]
     assert driver["name"] == "dcml-check" and driver["version"] == dcml.__version__
     rule_ids = [r["id"] for r in driver["rules"]]
@@ -379,3 +380,17 @@ def test_a_folder_without_models_is_a_usage_error(tmp_path: Path, command: list[
     err = capsys.readouterr().err
     assert code == 2 and "Traceback" not in err
     assert f"{folder}: is a folder; give a .dcml file" in err or f"no .dcml files found in {folder}" in err
+
+
+def test_sarif_columns_count_code_points(tmp_path: Path) -> None:
+    """After an astral character (two UTF-16 units, one code point) the column is the code point's."""
+    (tmp_path / "astral.dcml").write_text(
+        "BEGIN Astral\nBEGIN_CONFIG\n  x IN [0, 1];\nEND_CONFIG\nBEGIN_CONSTRAINTS\n  VAR x' = /* 🚗 */ nowhere;\n"
+        "END_CONSTRAINTS\nEND Astral\n",
+        encoding="utf-8",
+    )
+    result = run([*CHECK, "--format", "sarif", "astral.dcml"], tmp_path)
+    found = [r for r in json.loads(out(result))["runs"][0]["results"] if "nowhere" in r["message"]["text"]]
+    region = found[0]["locations"][0]["physicalLocation"]["region"]
+    line = (tmp_path / "astral.dcml").read_text(encoding="utf-8").splitlines()[region["startLine"] - 1]
+    assert line[region["startColumn"] - 1 : region["endColumn"] - 1] == "nowhere", (line, region)

@@ -114,7 +114,12 @@ def _sarif(reports: list[FileReport], out: TextIO, colour: bool) -> None:
         "$schema": "https://json.schemastore.org/sarif-2.1.0.json",
         "version": "2.1.0",
         "runs": [
-            {"tool": {"driver": {"name": "dcml-check", "version": __version__, "rules": rules}}, "results": results}
+            {
+                "tool": {"driver": {"name": "dcml-check", "version": __version__, "rules": rules}},
+                # the core's columns count code points; SARIF readers otherwise may assume UTF-16 units
+                "columnKind": "unicodeCodePoints",
+                "results": results,
+            }
         ],
     }
     json.dump(log, out, indent=2, ensure_ascii=False)
