@@ -1,101 +1,143 @@
-"""The planner's validity check and step in C: added to the native engine's translation unit (in
-the place of its action functions, after them), so that one ctypes call propagates a planner's
-step through its RK4 substeps and judges every substep — the algebraic configurations' bounds,
-the obstacles with the robot's radius and the extra constraints, the same rules as
-`Problem.valid` (which the independent check uses, and a test compares with this).
+"""The planner's native validity checker and step: the fixed C of `validity.c` and the generated C of
+the extra constraints in one small library (per constraint text and model: the constraint-free one
+serves every model), which reads everything else as data at run time — `Rules`, filled by `rules`:
+the model library's `dcml_propagate` (called through its address), the parameters, the algebraic
+configurations' bounds, the robot's discs, the obstacles and their grid (`obstacles`), the
+constraints' limits. So moving, adding or removing obstacles, or changing any bound or limit, builds
+nothing; the model's own library is the simulation engine's, shared with `simulate` and `propagate`.
 
-Defines `dcml_plan_valid(p, y, margin)` (0: allowed) and `dcml_plan_step(p, z, u, dt, substeps,
-margin, traj)` (0: every substep allowed; else the first refused substep, 1-based).
+Constraints are compiled rather than interpreted: an expression interpreter in C would be slower and
+would need its own copy of every function of the language, where `exprs.to_c` already spells them.
+Their parameters are read from the parameter array, so other parameter values build nothing either.
+
+`dcml_plan_valid(rules, y, margin)` (0: allowed) and `dcml_plan_step(rules, z, u, dt, substeps,
+margin, traj)` (0: every substep allowed; else the first refused substep, 1-based) judge by the
+rules of `Problem.valid` (which the independent check uses, and a test compares with these).
 """
 
 from __future__ import annotations
 
+import ctypes
+import functools
+from importlib import resources
+from typing import Any
+
+import numpy as np
+
 from ..simulation import exprs
-from .problem import Problem, resolver
+from .problem import Problem
 
-_COMMON = r"""
-void dcml_propagate(const double *p, long n_states, const double *X0, const double *U, int per_step, double dt,
-                    long steps, int method, int keep, double *out);
-
-static double plan_box(double x0, double y0, double x1, double y1, double x, double y)
-{
-    double dx = fmax(fmax(x0 - x, 0.0), x - x1), dy = fmax(fmax(y0 - y, 0.0), y - y1);
-    if (dx == 0.0 && dy == 0.0) return -fmin(fmin(x - x0, x1 - x), fmin(y - y0, y1 - y));
-    return hypot(dx, dy);
-}
-
-static double plan_polygon(const double *xs, const double *ys, int n, double x, double y)
-{
-    int inside = 0;
-    double nearest = HUGE_VAL;
-    for (int i = 0; i < n; i++) {
-        int j = (i + 1) % n;
-        double ax = xs[i], ay = ys[i], bx = xs[j], by = ys[j];
-        if (((ay > y) != (by > y)) && x < ax + (y - ay) * (bx - ax) / (by - ay)) inside = !inside;
-        double ex = bx - ax, ey = by - ay, length2 = ex * ex + ey * ey;
-        double s = length2 == 0 ? 0.0 : fmin(1.0, fmax(0.0, ((x - ax) * ex + (y - ay) * ey) / length2));
-        nearest = fmin(nearest, hypot(x - ax - s * ex, y - ay - s * ey));
-    }
-    return inside ? -nearest : nearest;
-}
-"""
-
-_FUNCTIONS = r"""
-int dcml_plan_valid(const double *p, const double *y, double margin)
-{
-    for (int i = 0; i < NX; i++)
-        if (!isfinite(y[i])) return 4;
-    (void)p;
-    (void)margin;
-@BODY@
-    return 0;
-}
-
-int dcml_plan_step(const double *p, const double *z, const double *u, double dt, long substeps, double margin,
-                   double *traj)
-{
-    double x[NX];
-    memset(x, 0, sizeof x);
-    for (int k = 0; k < ND_; k++) x[DIFF[k]] = z[k];
-    dcml_propagate(p, 1, x, u, 0, dt / (double)substeps, substeps, 0, 1, traj);
-    for (long s = 1; s <= substeps; s++)
-        if (dcml_plan_valid(p, traj + s * NX, margin)) return (int)s;
-    return 0;
-}
-"""
+#: `dcml_propagate`'s code for RK4 (its `method`; 1 is Euler).
+RK4 = 0
 
 
-def source(problem: Problem) -> str:
-    """The C text for this problem (numbers and checked names only, never text of the scenario)."""
-    c = exprs.c_double
-    lines = []
-    for i, low, high in problem.checked_bounds:
-        lines.append(f"    if (!(y[{i}] >= {c(low)} + margin && y[{i}] <= {c(high)} - margin)) return 1;")
-    radius = problem.table.robot_radius
-    tables = []
-    for k, (obstacle, (cx, cy, reach)) in enumerate(zip(problem.table.obstacles, problem.reaches_of, strict=True)):
-        if obstacle.kind == "circle":
-            ox, oy, r = obstacle.data
-            distance = f"hypot(px - {c(ox)}, py - {c(oy)}) - {c(r)}"
-        elif obstacle.kind == "box":
-            distance = "plan_box({}, {}, {}, {}, px, py)".format(*map(c, obstacle.data))
-        else:
-            xs = ", ".join(c(x) for x, _ in obstacle.data)
-            ys = ", ".join(c(y) for _, y in obstacle.data)
-            tables.append(f"static const double PLAN_X{k}[] = {{{xs}}}, PLAN_Y{k}[] = {{{ys}}};")
-            distance = f"plan_polygon(PLAN_X{k}, PLAN_Y{k}, {len(obstacle.data)}, px, py)"
-        for ix, iy in problem.points:
-            lines.append(
-                f"    {{ double px = y[{ix}], py = y[{iy}], r = {c(radius)} + margin;\n"
-                f"      double dx = px - {c(cx)}, dy = py - {c(cy)};\n"
-                f"      if (dx * dx + dy * dy <= ({c(reach)} + r) * ({c(reach)} + r) && {distance} <= r) return 2; }}"
-            )
+@functools.cache
+def fixed_source() -> str:
+    """The checker's fixed C (package data)."""
+    return resources.files(__package__).joinpath("validity.c").read_text(encoding="utf-8")
+
+
+def constraints_source(problem: Problem) -> str:
+    """`dcml_plan_constraints(y, p, low, high, margin)`: 3 when a constraint's value is outside its
+    limits (given at run time), else 0 — from numbers, indices and checked names only."""
     names = problem.config_names
-    for constraint, _ in problem.constraints:
-        tree = exprs.parse(constraint.text)
-        text = exprs.to_c(tree, resolver(names, problem.params))
-        lines.append(
-            f"    {{ double v = {text};\n"
-            f"      if (!(v >= {c(constraint.low)} + margin && v <= {c(constraint.high)} - margin)) return 3; }}"
-        )
-    return _COMMON + "\n".join(tables) + "\n" + _FUNCTIONS.replace("@BODY@", "\n".join(lines))
+    params = [p.name for p in problem.model.params]
+    lines = []
+    for k, (constraint, _) in enumerate(problem.constraints):
+        text = exprs.to_c(exprs.parse(constraint.text), c_resolver(names, params))
+        lines.append(f"    {{ double v = {text};\n      if (!(v >= low[{k}] + margin && v <= high[{k}] - margin)) return 3; }}")
+    return (
+        "#include <math.h>\n"
+        + exprs.C_HELPERS
+        + "int dcml_plan_constraints(const double *y, const double *p, const double *low, const double *high,"
+        + " double margin)\n{\n    (void)y; (void)p; (void)low; (void)high; (void)margin;\n"
+        + "".join(line + "\n" for line in lines)
+        + "    return 0;\n}\n"
+    )
+
+
+def c_resolver(names: tuple[str, ...], params: list[str]) -> Any:
+    """Where a constraint's names are in C: a configuration in `y`, a parameter in `p` (so that its
+    value is data), a constant's value."""
+    from ..language.builtins import CONSTANTS
+
+    def resolve(name: str) -> tuple:
+        if name in names:
+            return ("y", names.index(name))
+        if name in params:
+            return ("p", params.index(name))
+        return ("value", CONSTANTS[name].value)
+
+    return resolve
+
+
+def library(problem: Problem) -> Any:
+    """The checker's library for the problem's constraints (BuildError if it cannot be built)."""
+    from ..simulation import native
+
+    sources = {"dcml_plan_valid.c": fixed_source(), "dcml_plan_constraints.c": constraints_source(problem)}
+    lib = native.standalone(sources)
+    handle, P = lib.handle, ctypes.POINTER
+    handle.dcml_plan_step.restype = ctypes.c_int
+    handle.dcml_plan_step.argtypes = [
+        P(Rules), P(ctypes.c_double), P(ctypes.c_double), ctypes.c_double, ctypes.c_long, ctypes.c_double,
+        P(ctypes.c_double),
+    ]  # fmt: skip
+    handle.dcml_plan_valid.restype = ctypes.c_int
+    handle.dcml_plan_valid.argtypes = [P(Rules), P(ctypes.c_double), ctypes.c_double]
+    return lib
+
+
+_I32, _I64, _D, _V = ctypes.c_int32, ctypes.c_int64, ctypes.c_double, ctypes.c_void_p
+
+
+class Rules(ctypes.Structure):
+    """`dcml_plan_t` (see validity.c)."""
+
+    _fields_ = [
+        ("propagate", _V), ("p", _V), ("nx", _I32), ("nd", _I32), ("method", _I32), ("diff", _V),
+        ("nbounds", _I32), ("bound_index", _V), ("bound_low", _V), ("bound_high", _V),
+        ("footprint", _I32), ("npoints", _I32), ("points", _V), ("radius", _D),
+        ("nfootprint", _I32), ("footprint_data", _V),
+        ("nobstacles", _I64), ("kind", _V), ("offset", _V), ("size", _V), ("data", _V), ("reach", _V),
+        ("cells", _V), ("gx0", _D), ("gy0", _D), ("cell", _D), ("gnx", _I64), ("gny", _I64),
+        ("cell_start", _V), ("cell_items", _V),
+        ("nconstraints", _I32), ("c_low", _V), ("c_high", _V),
+    ]  # fmt: skip
+
+
+#: The robot's footprint codes (`PLAN_DISCS` in validity.c): a disc of the robot's radius at each point.
+DISCS = 0
+
+
+def rules(problem: Problem, propagate: int, params: ctypes.Array) -> tuple[Rules, tuple]:
+    """The checker's data for `problem`, with the model library's `dcml_propagate` at address
+    `propagate` and the parameter values `params`; (rules, the arrays it points into: keep them
+    as long as `rules` is used)."""
+
+    def array(values, dtype) -> np.ndarray:
+        return np.ascontiguousarray(np.array(values, dtype=dtype).reshape(-1) if len(values) else np.zeros(1, dtype))
+
+    grid = problem.obstacle_index
+    diff = array(problem.differential, np.int32)
+    bound_index = array([i for i, _, _ in problem.checked_bounds], np.int32)
+    bound_low = array([low for _, low, _ in problem.checked_bounds], np.float64)
+    bound_high = array([high for _, _, high in problem.checked_bounds], np.float64)
+    points = array([i for pair in problem.points for i in pair], np.int32)
+    footprint = np.zeros(1, np.float64)
+    low = array([c.low for c, _ in problem.constraints], np.float64)
+    high = array([c.high for c, _ in problem.constraints], np.float64)
+    arrays = (diff, bound_index, bound_low, bound_high, points, footprint, low, high, grid, params)
+
+    def at(a: np.ndarray) -> int:
+        return a.ctypes.data
+
+    made = Rules(
+        propagate, ctypes.addressof(params), len(problem.config_names), len(problem.differential), RK4, at(diff),
+        len(problem.checked_bounds), at(bound_index), at(bound_low), at(bound_high),
+        DISCS, len(problem.points), at(points), problem.table.robot_radius, 0, at(footprint),
+        grid.count, at(grid.kind), at(grid.offset), at(grid.size), at(grid.data), at(grid.reach), at(grid.cells),
+        grid.origin[0], grid.origin[1], grid.cell, grid.shape[0], grid.shape[1],
+        at(grid.cell_start), at(grid.cell_items), len(problem.constraints), at(low), at(high),
+    )  # fmt: skip
+    return made, arrays

@@ -14,7 +14,7 @@ from typing import Any
 
 from ..language.suggest import closest
 from ..simulation import scenario as scenarios
-from . import geometry
+from . import geometry, obstacles
 from .table import DEFAULTS, MAX_COORDINATE, PlanTable
 
 
@@ -51,7 +51,9 @@ class Problem:
     def collision(self, y: Any, margin: float = 0.0) -> str | None:
         """Which obstacle a disc of the robot touches (its radius included), if one does."""
         radius = self.table.robot_radius + margin
-        for obstacle, (cx, cy, reach) in zip(self.table.obstacles, self.reaches_of, strict=True):
+        shapes, reaches = self.table.obstacles, self.reaches_of
+        for k in self.obstacle_index.near(((y[ix], y[iy]) for ix, iy in self.points), radius):  # the grid's
+            obstacle, (cx, cy, reach) = shapes[k], reaches[k]
             for ix, iy in self.points:
                 px, py = y[ix], y[iy]
                 dx, dy, far = px - cx, py - cy, reach + radius  # products: inf, never OverflowError
@@ -74,6 +76,14 @@ class Problem:
     def reaches_of(self) -> tuple[tuple[float, float, float], ...]:
         """Each obstacle's bounding circle (the quick test before the exact distance)."""
         return tuple(geometry.bounding_circle(o.kind, o.data) for o in self.table.obstacles)
+
+    @functools.cached_property
+    def obstacle_index(self) -> obstacles.Obstacles:
+        """The obstacles as arrays, with a grid over their bounding circles (the native checker's
+        data, and where `collision` looks for the obstacles near a point)."""
+        table = self.table
+        kinds, data = [o.kind for o in table.obstacles], [o.data for o in table.obstacles]
+        return obstacles.index(kinds, data, self.reaches_of, table.robot_radius)
 
     @functools.cached_property
     def periods(self) -> tuple[float | None, ...]:

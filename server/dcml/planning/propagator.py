@@ -2,9 +2,10 @@
 the algebraic configurations recomputed and the angles wrapped, and every substep judged by the
 problem's validity rules.
 
-Native: the simulation layer's batch kernel `dcml_propagate` with the planner's C (`csrc`) in the
-same run-time-built library — one ctypes call per planner step, validity included. Without a C
-compiler: the same arithmetic in Python on the generated Python code, judged by `Problem.valid`.
+Native: the model's library (the simulation engine's own, with its batch kernel `dcml_propagate`)
+and the planner's checker (`csrc`: fixed C and the constraints' C, reading the obstacles, bounds and
+limits as data) — one ctypes call per planner step, validity included. Without a C compiler: the same
+arithmetic in Python on the generated Python code, judged by `Problem.valid`.
 """
 
 from __future__ import annotations
@@ -22,13 +23,13 @@ class Stepper:
     room the planner keeps inside the validity rules."""
 
     def __init__(self, problem: Any, engine: str = "auto", substeps: int = 4, margin: float = 0.0) -> None:
-        from .. import numeric
         from ..language import facts
         from ..numeric.compiled import PYTHON_CLASS
+        from ..simulation import cache
 
         model = problem.model
         self.problem, self.margin = problem, margin
-        self.numeric = numeric.compile(model, params=problem.params)
+        self.numeric = cache.of(model).numeric(model, problem.params)  # the one the check's simulation takes
         self._generated = facts.get(model, PYTHON_CLASS)(list(self.numeric.params))
         self.n, self.m = self.numeric.n, self.numeric.m
         self.differential = tuple(problem.differential)
@@ -49,24 +50,28 @@ class Stepper:
                 raise RuntimeError(f"the native engine is unavailable: {why}")
 
     def _native(self, native: Any, model: Any) -> None:
+        from ..simulation import cache
         from ..simulation.actions import Actions
         from . import csrc
 
-        no_actions = Actions(model.name, tuple(a.name for a in model.actions), (), {}).c_source()
-        lib = native.library(model, self.differential, no_actions + csrc.source(self.problem))
-        double, P = ctypes.c_double, ctypes.POINTER(ctypes.c_double)
+        models = cache.of(model)
+        # the simulation engine's library for the model (no action expressions: `simulate` of the
+        # plan's piecewise-constant controls takes the same one)
+        no_actions = Actions(model.name, models.action_names, (), {}).c_source()
+        self._model_lib = native.library(model, models.differential, no_actions)
+        self._checker = csrc.library(self.problem)
+        double = ctypes.c_double
         self._p = (double * max(1, len(self.numeric.params)))(*self.numeric.params)
         self._z = (double * max(1, len(self.differential)))()
         self._u = (double * max(1, self.m))()
         self._traj = (double * (self.n * (self.substeps + 1)))()
         self._y = (double * self.n)()
-        self._step = lib.handle.dcml_plan_step
-        self._step.restype = ctypes.c_int
-        self._step.argtypes = [P, P, P, double, ctypes.c_long, double, P]
-        self._valid = lib.handle.dcml_plan_valid
-        self._valid.restype = ctypes.c_int
-        self._valid.argtypes = [P, P, double]
-        self._kernel = lib.handle.dcml_propagate
+        kernel = self._model_lib.handle.dcml_propagate
+        rules, self._arrays = csrc.rules(self.problem, ctypes.cast(kernel, ctypes.c_void_p).value, self._p)
+        self._rules = ctypes.pointer(rules)  # the arrays it points into are held by self._arrays
+        self._step = self._checker.handle.dcml_plan_step
+        self._valid = self._checker.handle.dcml_plan_valid
+        self._kernel = kernel
         self.engine = "native"
 
     def step(self, z: Sequence[float], u: Sequence[float], dt: float) -> list[float]:
@@ -79,7 +84,7 @@ class Stepper:
                 self._z[k] = z[k]
             for j in range(self.m):
                 self._u[j] = u[j]
-            status = self._step(self._p, self._z, self._u, dt, self.substeps, self.margin, self._traj)
+            status = self._step(self._rules, self._z, self._u, dt, self.substeps, self.margin, self._traj)
             self.motion = [
                 self._traj[self.substeps * n : (self.substeps + 1) * n]
             ]  # the end only: the C judged the rest
@@ -116,7 +121,7 @@ class Stepper:
         if self.engine == "native":
             for i, v in enumerate(y):
                 self._y[i] = v
-            return self._valid(self._p, self._y, self.margin) == 0
+            return self._valid(self._rules, self._y, self.margin) == 0
         return self.problem.valid(y, self.margin) is None
 
     def _expand(self, z: Sequence[float]) -> list[float]:

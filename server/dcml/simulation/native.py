@@ -185,7 +185,31 @@ def _sources(model: Model, differential: tuple[int, ...], actions_c: str, comman
     return digest.hexdigest()[:32], sources, n, m
 
 
-def _load(command: list[str], sources: dict[str, str], key: str, n: int, m: int) -> Library:
+def standalone(sources: dict[str, str], command: list[str] | None = None) -> Library:
+    """A library of C `sources` that needs no model (the planner's validity checker): built, cached and
+    loaded as a model's is, named by the hash of its sources; its functions are the caller's to
+    declare. BuildError if it cannot be built."""
+    command = command or compiler()
+    if command is None:
+        raise BuildError(unavailable() or "no C compiler")
+    digest = hashlib.sha256()
+    for part in (shlex.join(command), " ".join(FLAGS), platform.machine(), *sorted(sources), *sources.values()):
+        digest.update(part.encode("utf-8") + b"\0")
+    key = digest.hexdigest()[:32]
+    with _STANDALONE_LOCK:  # two threads asking for one library wait for one build
+        with _LOAD_LOCK:
+            found = _LOADED.get(key)
+        if found is None:
+            loaded = _load(command, sources, key, 0, 0, declare=False)
+            with _LOAD_LOCK:
+                found = _LOADED.setdefault(key, loaded)
+    return found
+
+
+_STANDALONE_LOCK = threading.Lock()
+
+
+def _load(command: list[str], sources: dict[str, str], key: str, n: int, m: int, declare: bool = True) -> Library:
     folder = _private_folder()
     if folder is not None:
         target = folder / f"dcml-{key}.so"
@@ -216,7 +240,8 @@ def _load(command: list[str], sources: dict[str, str], key: str, n: int, m: int)
         if handle is None:
             raise BuildError("the library could not be loaded")
         path = "(built for this process: no private cache folder)"
-    _declare(handle)
+    if declare:
+        _declare(handle)
     return Library(handle, path, n, m, key)
 
 

@@ -707,9 +707,9 @@ def _algebraic(
         return {}
     import numpy as np  # the sim extra; imported only for a model with algebraic configurations
 
-    from .. import numeric
+    from . import cache
 
-    system = numeric.compile(model, params=params)
+    system = cache.of(model).numeric(model, params)  # kept: the plan or simulation that follows takes it
     state = np.zeros(len(model.configs))
     for i, c in enumerate(model.configs):
         state[i] = x0.get(c.name, 0.0)
