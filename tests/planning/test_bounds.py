@@ -46,7 +46,11 @@ CASES = [
     (("circle = [0.9, 0.8, 0.2]", "circle = [1e200, 0.8, 0.2]"), "plan.obstacles[0].circle[0]", "out of range"),
     (("circle = [0.9, 0.8, 0.2]", "polygon = [[0, 0], [1, 0], [0, 1e200]]"), "plan.obstacles[0].polygon[2]", "range"),
     (("[plan.bounds]", "[plan.actions]\nu_l = [-1e300, 1]\n\n[plan.bounds]"), "plan.actions.u_l[0]", "out of range"),
-    (("[[plan.obstacles]]\ncircle = [0.9, 0.8, 0.2]", CIRCLES + ONE_MORE), "plan.obstacles", "2,001 obstacles"),
+    (
+        ("[[plan.obstacles]]\ncircle = [0.9, 0.8, 0.2]", CIRCLES + ONE_MORE),
+        "plan.obstacles",
+        f"{MAX_OBSTACLES + 1:,} obstacles",
+    ),
 ]
 
 

@@ -45,7 +45,9 @@ def constraints_source(problem: Problem) -> str:
     lines = []
     for k, (constraint, _) in enumerate(problem.constraints):
         text = exprs.to_c(exprs.parse(constraint.text), c_resolver(names, params))
-        lines.append(f"    {{ double v = {text};\n      if (!(v >= low[{k}] + margin && v <= high[{k}] - margin)) return 3; }}")
+        lines.append(
+            f"    {{ double v = {text};\n      if (!(v >= low[{k}] + margin && v <= high[{k}] - margin)) return 3; }}"
+        )
     return (
         "#include <math.h>\n"
         + exprs.C_HELPERS

@@ -76,7 +76,7 @@ def _span(low: float, high: float, origin: float, cell: float, count: int) -> tu
 
 def index(kinds: Sequence[str], data: Sequence[Sequence], reaches: Sequence[tuple[float, float, float]], radius: float):
     """The arrays and grid of obstacles of `kinds` with `data` (as in a `[plan]` table: a polygon's
-    data its corners) and bounding circles `reaches`, for a robot of `radius` (the cells' least size)."""
+    data its corners) and bounding circles `reaches`, for a robot of `radius` (half of it: the cells' least size)."""
     n = len(kinds)
     flat: list[float] = []
     offset = np.zeros(max(1, n), dtype=np.int64)
@@ -95,14 +95,18 @@ def index(kinds: Sequence[str], data: Sequence[Sequence], reaches: Sequence[tupl
     if n == 0:
         empty = np.zeros(2, dtype=np.int64)
         cells = np.zeros((1, 4), dtype=np.int32)
-        return Obstacles(0, kind, offset, size, values, reach, cells, (0.0, 0.0), 1.0, (1, 1), empty, np.zeros(1, np.int32))
+        return Obstacles(
+            0, kind, offset, size, values, reach, cells, (0.0, 0.0), 1.0, (1, 1), empty, np.zeros(1, np.int32)
+        )
     cx, cy, r = reach[:, 0], reach[:, 1], reach[:, 2]
     slack = _SLACK * (np.abs(cx) + np.abs(cy) + r + radius + 1.0)
     low_x, high_x, low_y, high_y = cx - r - slack, cx + r + slack, cy - r - slack, cy + r + slack
     x0, y0 = float(low_x.min()), float(low_y.min())
     width, height = float(high_x.max()) - x0, float(high_y.max()) - y0
     tiny = 1e-12 * max(width, height, 1.0)
-    h = max(math.sqrt(width * height / n), max(width, height) / (CELLS_PER_OBSTACLE * n), radius, tiny)
+    # about one obstacle a cell, but cells no smaller than half the robot's radius (a disc's box then
+    # covers at most 5 × 5 of them), nor so thin a strip of obstacles makes too many
+    h = max(math.sqrt(width * height / n), max(width, height) / (CELLS_PER_OBSTACLE * n), radius / 2, tiny)
     while True:
         columns, rows = math.floor(width / h) + 1, math.floor(height / h) + 1
         i0, i1 = np.floor((low_x - x0) / h), np.floor((high_x - x0) / h)

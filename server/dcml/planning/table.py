@@ -51,12 +51,12 @@ MAX_COORDINATE = 1e9
 STEP_RANGE = (1e-6, 1e3)
 #: A day: a longer time limit is a mistake, not a plan (Ctrl-C stops a plan early anyway).
 MAX_TIME_LIMIT = 86_400.0
-#: Obstacles become C code in the planner's library, whose build time grows with their number:
-#: measured on a loaded 2-core machine, `dcml plan` took 6 s in all with 100 circles, 16 s with
-#: 2,000, 50 s with 5,000, 95 s with 10,000; 100,000 (a 21 MB C file) never compiled. Until
-#: obstacles are data, more are refused; polygons' corners are data (arrays): 20,000 built in 9 s.
-MAX_OBSTACLES = 2_000
-MAX_CORNERS = 20_000
+#: Obstacles are data of the planner's checker (arrays and a grid: a check costs about the same with
+#: 10 or 100,000); what grows with their number is reading them: on a loaded 2-core machine 100,000
+#: circles took 8 s to read (TOML) and about 140 MB; polygons' corners cost about as much per corner.
+#: More are refused, so that a scenario's memory and reading time stay bounded.
+MAX_OBSTACLES = 100_000
+MAX_CORNERS = 200_000
 #: Each constraint is C code too: 2,000 built and planned in 18 s, as many circles.
 MAX_CONSTRAINTS = 2_000
 
@@ -262,8 +262,8 @@ def _obstacles(context: Any, value: Any) -> list[Obstacle]:
     if len(entries) > MAX_OBSTACLES:
         raise context.fail(
             "plan.obstacles",
-            f"{len(entries):,} obstacles are more than the {MAX_OBSTACLES:,} a plan takes (each becomes C code the"
-            " planner's library is compiled from)",
+            f"{len(entries):,} obstacles are more than the {MAX_OBSTACLES:,} a plan takes (each is read into"
+            " memory, about 1.4 kB)",
             "merge small obstacles into boxes or polygons, or plan in a smaller area",
         )
     found = []
