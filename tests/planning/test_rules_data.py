@@ -19,7 +19,7 @@ from dcml.planning.propagator import Stepper
 from dcml.planning.run import load, plan
 from dcml.simulation import native
 
-from .helpers import DRIVE_TEXT, dcml_plan, require_ompl, scenario
+from .helpers import BART, DRIVE_TEXT, dcml_plan, require_ompl, scenario
 
 pytestmark = pytest.mark.skipif(native.unavailable() is not None, reason="no working C compiler")
 
@@ -201,3 +201,23 @@ def test_the_grid_lists_every_obstacle_a_disc_may_touch_even_when_huge_ones_over
         found = set(grid.near([(px, py)], r))
         assert set(wanted) <= found
     assert grid.near([(math.nan, 1.0), (math.inf, 0.0)], 1.0) == []
+
+
+def test_one_plan_binds_the_parameters_once(monkeypatch, tmp_path):
+    """The scenario's start (BART's algebraic configurations), the propagator and the check's
+    simulation take one compiled model for the parameter values (three compilations before)."""
+    from dcml import numeric
+
+    compiled = []
+    original = numeric.compile
+
+    def counted(*args, **kwargs):
+        compiled.append(args)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(numeric, "compile", counted)
+    text = BART.read_text(encoding="utf-8")
+    text += "\n[params]\ntt_steer_offset = 0.0512345\n"  # values no other test compiled
+    result = plan_scenario(scenario(tmp_path, text), time_limit=0.5)
+    assert result.controls, "no path: the check simulated nothing"
+    assert len(compiled) == 1
