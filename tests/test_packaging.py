@@ -47,6 +47,7 @@ def test_wheel_contains_the_grammar_and_the_package(wheel: Path) -> None:
         metadata = archive.read(next(n for n in names if n.endswith(".dist-info/METADATA"))).decode()
     assert "dcml/grammar/dcml.lark" in names
     assert {"dcml/__init__.py", "dcml/language/parser.py", "dcml/cli/check.py"} <= names
+    assert "dcml/planning/validity.c" in names  # the planner's checker, compiled at run time
     assert not any(n.startswith(("tests/", "server/")) for n in names)
     assert "dcml-check = dcml.cli.check:main" in scripts and "dcml = dcml.cli.main:main" in scripts
     assert "Requires-Dist: lark" in metadata
