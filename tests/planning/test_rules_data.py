@@ -87,15 +87,26 @@ def test_moving_or_adding_obstacles_or_planning_another_scenario_builds_nothing(
 
 
 def test_constraints_build_once_per_text_and_their_limits_are_data(folder, tmp_path):
-    constraint = '\n[[plan.constraints]]\nexpr = "x + y * L"\nmax = 5\n'
+    """A constraint reading a parameter: its limits and the parameter's value are data (and judged as
+    `Problem.valid` judges them); only another expression builds, and only the checker."""
+    constraint = '\n[[plan.constraints]]\nexpr = "x + y * L"\nmax = 1.5\n'
     Stepper(_problem(scenario(tmp_path, QUICK + constraint, "a.toml")), "native")
     built = libraries(folder)
     assert len(built) == 2, built
+    rng = random.Random(2)
     for i, text in enumerate(
-        [QUICK + constraint.replace("max = 5", "max = 4"), QUICK + constraint + "[params]\nL = 0.3\n"]
+        [QUICK + constraint.replace("max = 1.5", "max = 1.2"), QUICK + constraint + "[params]\nL = 0.9\n"]
     ):
-        Stepper(_problem(scenario(tmp_path, text, f"{i}.toml")), "native")
+        problem = _problem(scenario(tmp_path, text, f"{i}.toml"))
+        stepper = Stepper(problem, "native")
         assert libraries(folder) == built, i
+        verdicts = set()
+        for _ in range(300):
+            z = [rng.uniform(low, high) for low, high in problem.state_bounds]
+            expected = problem.broken(stepper.full(z)) is None
+            assert stepper.allowed(z) == (problem.valid(stepper.full(z)) is None), z
+            verdicts.add(expected)
+        assert verdicts == {True, False}, i  # the constraint binds somewhere
     Stepper(_problem(scenario(tmp_path, QUICK + constraint.replace("x + y", "x - y"), "other.toml")), "native")
     assert len(libraries(folder) - built) == 1  # another constraint text: the checker's library only
 
