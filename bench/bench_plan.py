@@ -1,7 +1,7 @@
 """Benchmarks of the planning layer (targets and figures in bench/README.md), each a ratio or a
 median measured in this run (the machine is shared and noisy: absolute times are for the record).
 
-    python bench/bench_plan.py            # both rows
+    python bench/bench_plan.py            # every row
     python bench/bench_plan.py --quick    # shorter runs, 3 seeds
 
 Rows:
@@ -10,6 +10,9 @@ Rows:
    the Python RK4 fallback (the generated Python, validity by `Problem.valid`): target ≥ 3×.
 2. The median planning time over 5 seeds of each example scenario (each seed in its own process:
    OMPL takes one seed per process), with how many seeds were solved and passed the check.
+3. The time per validity check at 10, 2,000 and 100,000 obstacles (small circles filling the upper
+   part of the differential drive's room, the lower part free; uniform random states): the native
+   checker (one ctypes call, which alone costs about 1.5 µs) and `Problem.valid` in Python.
 """
 
 from __future__ import annotations
@@ -77,6 +80,48 @@ def row_seeds(path: Path, seeds: range) -> None:
     )
 
 
+def row_checks(counts: tuple[int, ...], samples: int) -> None:
+    import ctypes
+    import dataclasses
+    import math
+    import random
+    import time
+
+    from dcml.planning import problem as problems
+    from dcml.planning.propagator import Stepper
+    from dcml.planning.run import load
+    from dcml.planning.table import Obstacle
+
+    scenario, model = load(DRIVE)
+    base = problems.bind(scenario, model)
+    rng = random.Random(1)
+    states = [[rng.uniform(low, high) for low, high in base.state_bounds] for _ in range(samples)]
+    parts = []
+    for count in counts:
+        columns = max(1, int(math.sqrt(count * 3)))
+        rows = math.ceil(count / columns)
+        band = tuple(
+            Obstacle("circle", (3 * (k % columns + 0.5) / columns, 1.2 + 0.8 * (k // columns + 0.5) / rows, 0.002), "")
+            for k in range(count)
+        )
+        problem = dataclasses.replace(base, table=dataclasses.replace(base.table, obstacles=band))
+        stepper = Stepper(problem, "native")
+        full = [stepper.full(z) for z in states]
+        arrays = [(ctypes.c_double * len(y))(*y) for y in full]
+        native = math.inf
+        for _ in range(5):
+            began = time.perf_counter()
+            for y in arrays:
+                stepper._valid(stepper._rules, y, 0.0)  # the checker alone (private: no planner step around it)
+            native = min(native, (time.perf_counter() - began) / len(arrays))
+        began = time.perf_counter()
+        for y in full[: samples // 10]:
+            problem.valid(y)
+        python = (time.perf_counter() - began) / (samples // 10)
+        parts.append(f"{count:,}: native {native * 1e6:.2f} µs, Python {python * 1e6:.0f} µs")
+    print("validity check per state (a band of circles, random states): " + "; ".join(parts))
+
+
 def _limit(path: Path) -> float:
     import tomllib
 
@@ -90,6 +135,7 @@ def main() -> None:
     row_propagations(1.5 if quick else 4.0, 1 if quick else 2)
     for path in (BART, DRIVE):
         row_seeds(path, range(1, 4 if quick else 6))
+    row_checks((10, 2_000, 100_000), 2_000 if quick else 20_000)
 
 
 if __name__ == "__main__":
