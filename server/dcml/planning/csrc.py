@@ -87,6 +87,9 @@ def library(problem: Problem) -> Any:
     ]  # fmt: skip
     handle.dcml_plan_valid.restype = ctypes.c_int
     handle.dcml_plan_valid.argtypes = [P(Rules), P(ctypes.c_double), ctypes.c_double]
+    handle.dcml_plan_size.restype = ctypes.c_long
+    if handle.dcml_plan_size() != ctypes.sizeof(Rules):  # a field added to one and not the other
+        raise AssertionError(f"dcml_plan_t has {handle.dcml_plan_size()} bytes, csrc.Rules {ctypes.sizeof(Rules)}")
     return lib
 
 
@@ -100,7 +103,7 @@ class Rules(ctypes.Structure):
         ("propagate", _V), ("p", _V), ("nx", _I32), ("nd", _I32), ("method", _I32), ("diff", _V),
         ("nbounds", _I32), ("bound_index", _V), ("bound_low", _V), ("bound_high", _V),
         ("footprint", _I32), ("npoints", _I32), ("points", _V), ("radius", _D),
-        ("nfootprint", _I32), ("footprint_data", _V),
+        ("nfootprint", _I32), ("footprint_heading", _I32), ("footprint_data", _V),
         ("nobstacles", _I64), ("kind", _V), ("offset", _V), ("size", _V), ("data", _V), ("reach", _V),
         ("cells", _V), ("gx0", _D), ("gy0", _D), ("cell", _D), ("gnx", _I64), ("gny", _I64),
         ("cell_start", _V), ("cell_items", _V),
@@ -137,7 +140,7 @@ def rules(problem: Problem, propagate: int, params: ctypes.Array) -> tuple[Rules
     made = Rules(
         propagate, ctypes.addressof(params), len(problem.config_names), len(problem.differential), RK4, at(diff),
         len(problem.checked_bounds), at(bound_index), at(bound_low), at(bound_high),
-        DISCS, len(problem.points), at(points), problem.table.robot_radius, 0, at(footprint),
+        DISCS, len(problem.points), at(points), problem.table.robot_radius, 0, -1, at(footprint),
         grid.count, at(grid.kind), at(grid.offset), at(grid.size), at(grid.data), at(grid.reach), at(grid.cells),
         grid.origin[0], grid.origin[1], grid.cell, grid.shape[0], grid.shape[1],
         at(grid.cell_start), at(grid.cell_items), len(problem.constraints), at(low), at(high),

@@ -13,7 +13,11 @@ typedef void (*dcml_propagate_t)(const double *p, long n_states, const double *X
                                  double dt, long steps, int method, int keep, double *out);
 
 enum { PLAN_CIRCLE = 0, PLAN_BOX = 1, PLAN_POLYGON = 2 };
-enum { PLAN_DISCS = 0 }; /* the robot's footprint: a disc of `radius` at each point (a polygon: to come) */
+/* The robot's footprint: a disc of `radius` at each point. A polygon footprint is to come as another
+   code: its corners (body frame) in `footprint_data`, turned by the configuration `footprint_heading`,
+   its bounding circle's radius as `radius` (so the grid query stays as it is), and its exact test
+   against each candidate obstacle in `plan_touches`. */
+enum { PLAN_DISCS = 0 };
 
 typedef struct {
     dcml_propagate_t propagate;
@@ -26,7 +30,7 @@ typedef struct {
     int32_t footprint, npoints; /* PLAN_DISCS; the points: (x, y) index pairs */
     const int32_t *points;
     double radius;
-    int32_t nfootprint;         /* a footprint's data (none for discs) */
+    int32_t nfootprint, footprint_heading; /* a footprint's data (none for discs) and its heading's index */
     const double *footprint_data;
     int64_t nobstacles;
     const int32_t *kind;       /* PLAN_CIRCLE (cx, cy, r), PLAN_BOX (x0, y0, x1, y1), PLAN_POLYGON (x, y pairs) */
@@ -42,6 +46,9 @@ typedef struct {
     int32_t nconstraints;
     const double *c_low, *c_high;
 } dcml_plan_t;
+
+/* The struct's size, which `csrc.Rules` (its ctypes twin) must have. */
+long dcml_plan_size(void) { return (long)sizeof(dcml_plan_t); }
 
 /* 3 when constraint k's value is outside [low[k] + margin, high[k] - margin] for some k, else 0. */
 int dcml_plan_constraints(const double *y, const double *p, const double *low, const double *high, double margin);
