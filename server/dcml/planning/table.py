@@ -53,7 +53,7 @@ STEP_RANGE = (1e-6, 1e3)
 MAX_TIME_LIMIT = 86_400.0
 #: Obstacles are data of the planner's checker (arrays and a grid: a check costs about the same with
 #: 10 or 100,000); what grows with their number is reading them: on a loaded 2-core machine 100,000
-#: circles took 8 s to read (TOML) and about 140 MB; polygons' corners cost about as much per corner.
+#: circles took 8 s to read (TOML) and about 140 MB, 200,000 polygon corners 3 s and about 110 MB.
 #: More are refused, so that a scenario's memory and reading time stay bounded.
 MAX_OBSTACLES = 100_000
 MAX_CORNERS = 200_000
