@@ -57,7 +57,8 @@ MAX_TIME_LIMIT = 86_400.0
 #: More are refused, so that a scenario's memory and reading time stay bounded.
 MAX_OBSTACLES = 100_000
 MAX_CORNERS = 200_000
-#: Each constraint is C code too: 2,000 built and planned in 18 s, as many circles.
+#: Each constraint is C code in the planner's checker (built once per model and constraint text): 2,000
+#: built and planned in 18 s.
 MAX_CONSTRAINTS = 2_000
 
 
