@@ -360,16 +360,20 @@ def test_linearize_bart_over_its_differential_configurations():
         ("listing1-differential-drive.dcml", {}, "parameter `L` of `DifferentialDrive` has no default"),
         ("unicycle.dcml", {"speed": 1}, "`speed` is not a configuration, action or parameter of `Unicycle`"),
         ("bart.dcml", {"x": 1}, "`x` is algebraic (a function of x_front, y_front"),
-        ("bicycle.dcml", {"delta": 1.5707963267948966}, None),
+        # the model's limits hold at a linearization point as everywhere (language.values)
+        ("bicycle.dcml", {"delta": 1.5707963267948966}, "is outside the limits [-0.6, 0.6] of the action `delta`"),
+        ("bicycle.dcml", {"L": 20}, "20 is outside the limits [0.5, 10] of `L`"),
     ],
 )
 def test_linearize_refuses_a_wrong_point_by_name(file, at, message):
-    if message is None:  # tan(pi/2) is huge but finite in doubles: still a number
-        assert linearize(example(file), at).kalman_rank >= 0
-        return
     with pytest.raises(AnalysisError) as caught:
         linearize(example(file), at)
     assert message in str(caught.value)
+
+
+def test_a_huge_but_finite_rate_is_still_a_number():
+    """tan(pi/2) is huge but finite in doubles (delta unlimited here, a configuration)."""
+    assert linearize(model_of(BICYCLE), {"delta": 1.5707963267948966}).kalman_rank >= 0
 
 
 JUNK = [None, True, math.nan, math.inf, "x", "", [], [1.0], {}, b"x", object(), complex(1, 1)]

@@ -19,6 +19,7 @@ from typing import Any
 
 import sympy
 
+from ..language import values as bound
 from ..language.model import Model
 from ..symbolic.system import deep_recursion
 from . import affine
@@ -66,30 +67,13 @@ def linearize(model: Model, at: Mapping[str, float], *, params: Mapping[str, flo
         )
     given = dict(at)
     given.update(params or {})
-    kinds = {c.name: "config" for c in model.configs} | {a.name: "action" for a in model.actions}
-    kinds |= {p.name: "param" for p in model.params}
     for name, value in given.items():
-        if name not in kinds:
-            raise AnalysisError(f"`{name}` is not a configuration, action or parameter of `{model.name}`")
         if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
             raise AnalysisError(f"`{name}` must be a finite number, not {value!r:.40}")
-        if kinds[name] == "config" and model.is_algebraic(name):
-            states = ", ".join(c.name for c in model.differential_configs)
-            raise AnalysisError(
-                f"`{name}` is algebraic (a function of {states}): give the differential configurations instead"
-            )
-    values: dict[str, float] = {}
-    for c in model.differential_configs:
-        values[c.name] = float(given.get(c.name, 0.0))
-    for a in model.actions:
-        values[a.name] = float(given.get(a.name, 0.0))
-    for p in model.params:
-        value = given.get(p.name, p.default_value)
-        if value is None:
-            raise AnalysisError(
-                f"parameter `{p.name}` of `{model.name}` has no default: give it a value ({p.name}=VAL)"
-            )
-        values[p.name] = float(value)
+    try:
+        values = bound.point(model, given)  # the core's rule: names, defaults and limits
+    except bound.ValuesError as e:
+        raise AnalysisError(python_message(model, e)) from None
     point = {symbol(k): _exact(v) for k, v in values.items()}
     point |= {symbol(c.name): _exact(float(c.value)) for c in model.constants}
     with deep_recursion():
@@ -110,6 +94,15 @@ def linearize(model: Model, at: Mapping[str, float], *, params: Mapping[str, flo
         note=note,
         at=values,
     )
+
+
+def python_message(model: Model, error: bound.ValuesError) -> str:
+    """A binding error in the words of `linearize`'s arguments."""
+    if error.reason == "missing":
+        return f"parameter `{error.name}` of `{model.name}` has no default: give it a value ({error.name}=VAL)"
+    if error.reason in ("unknown", "algebraic"):
+        return f"{error.problem}: {error.fix}" if error.reason == "algebraic" else str(error)
+    return str(error)
 
 
 def _matrix(rows: list[tuple[str, sympy.Expr]], wrt: list[sympy.Symbol], point: dict) -> sympy.Matrix:

@@ -16,7 +16,7 @@ import json
 import math
 
 from ..extras import missing_extra
-from ..language import Analyzer, Model
+from ..language import Analyzer, Model, values
 from . import assignments
 from .files import UsageError, read
 from .report import FileReport, write
@@ -95,6 +95,11 @@ def run(args: argparse.Namespace) -> int:
         names = ", ".join(m.name for m in models)
         say(f"dcml analyze: error: --at needs one model, and {source.path} has {names}: add --model NAME")
         return 2
+    if point is not None:
+        problem = _refused_point(models[0], point)
+        if problem is not None:
+            say(f"dcml analyze: error: {problem}")
+            return 2
     deadline = DEFAULT_DEADLINE if args.deadline is None else args.deadline
     results = []
     for model in models:
@@ -121,6 +126,19 @@ def run(args: argparse.Namespace) -> int:
     else:
         write_out("\n\n".join(describe(m, a, lin) for m, a, lin in results) + "\n")
     return 0
+
+
+def _refused_point(model: Model, point: dict[str, float]) -> str | None:
+    """Why `--at` names a point the model refuses (the core's rule, `dcml.language.values`), in the
+    option's words; None when it is a point of the model."""
+    try:
+        values.point(model, point)
+    except values.ValuesError as e:
+        if e.name in point:
+            return f"--at {e.name}={values.show(point[e.name])}: {e}"
+        fix = f"give it: --at {e.name}=VAL" if e.reason == "missing" else e.fix
+        return f"--at: {e.problem}; {fix}"
+    return None
 
 
 def describe(model: Model, analysis, linear=None) -> str:

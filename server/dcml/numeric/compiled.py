@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..language import facts
+from ..language import facts, values
 from ..language.document import Document
 from ..language.model import Model
 
@@ -33,43 +33,30 @@ PYTHON_CLASS = facts.register("python-class", _generated_class)
 
 
 def _parameter_values(model: Model, params: Mapping[str, float] | Sequence[float] | None) -> tuple[float, ...]:
-    """Values in PARAM order: a sequence as given, or a mapping by name (None: no names) with the
-    parameters' defaults filling the others; ValueError names any without either."""
-    names = [d.name for d in model.params]
-    if params is None:
-        params = {}
-    if isinstance(params, Mapping):
-        unknown = sorted(set(params) - set(names))
-        if unknown:
-            raise ValueError(f"model `{model.name}` has no parameter {', '.join(map(repr, unknown))}")
-        given = {d.name: d.default_value for d in model.params if d.default_value is not None}
-        given.update(params)
-        missing = [n for n in names if n not in given]
-        if missing:
-            raise ValueError(
-                f"model `{model.name}` needs a value for {', '.join(map(repr, missing))} "
-                f"({'it has' if len(missing) == 1 else 'they have'} no default)"
-            )
-        return tuple(_number(given[n], n) for n in names)
-    if isinstance(params, str | bytes) or not hasattr(params, "__iter__"):
-        raise ValueError(
-            f"params must map parameter names to numbers, or list the values in PARAM order ({', '.join(names)});"
-            f" got {params!r}"
+    """Values in PARAM order, bound by the core's rule (`dcml.language.values`: by name with the
+    defaults filling the others, or a sequence in PARAM order; within the limits), its errors as
+    ValueError in Python's words."""
+    try:
+        return tuple(values.parameters(model, params).values())
+    except values.ValuesError as error:
+        refused = ValueError(python_message(model, error))
+        refused.binding = error  # type: ignore[attr-defined]  # which rule, for callers that word it again
+        raise refused from None
+
+
+def python_message(model: Model, error: values.ValuesError) -> str:
+    """A binding error in the words of a Python call's `params=` argument."""
+    quoted = ", ".join(map(repr, error.names))
+    if error.reason == "missing":
+        return (
+            f"model `{model.name}` needs a value for {quoted} "
+            f"({'it has' if len(error.names) == 1 else 'they have'} no default)"
         )
-    values = list(params)
-    if len(values) != len(names):
-        raise ValueError(f"model `{model.name}` has {len(names)} parameters ({', '.join(names)}), got {len(values)}")
-    return tuple(_number(v, n) for v, n in zip(values, names, strict=True))
-
-
-def _number(value: object, name: str) -> float:
-    """A parameter's value as a float; ValueError for anything but a real number (or its text)."""
-    if not isinstance(value, bool):
-        try:
-            return float(value)  # type: ignore[arg-type]
-        except (TypeError, ValueError):
-            pass
-    raise ValueError(f"parameter `{name}` must be a number, not {value!r}")
+    if error.reason == "unknown" and error.actually is None:
+        return f"model `{model.name}` has no parameter {quoted}; {error.fix}"
+    if error.reason in ("number", "count"):
+        return error.problem
+    return f"params: {error}"
 
 
 @dataclass(frozen=True)

@@ -20,22 +20,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..language.values import inside, interval, show
 from .errors import SimulationError
 
 POLICIES = ("stop", "warn", "ignore")
-
-
-def show(value: float) -> str:
-    """A number as it is, the shortest text that reads back to the same double (`-0.8000001`, not
-    `-0.8`; `2`, not `2.0`)."""
-    value = float(value)
-    if math.isfinite(value) and value == int(value) and abs(value) < 1e16:
-        return str(int(value))
-    return repr(value)
-
-
-def interval(low: float, high: float) -> str:
-    return f"[{show(low)}, {show(high)}]"
 
 
 @dataclass(frozen=True)
@@ -118,7 +106,7 @@ def check_constants(model: Any, actions: Any) -> None:
     """A constant action outside its limits, refused (it would be so throughout its segment)."""
     for number, segment in enumerate(actions.segments, 1):
         for decl, value, (low, high) in zip(model.actions, segment.values, model.action_bounds, strict=True):
-            if isinstance(value, float) and not low <= value <= high:
+            if isinstance(value, float) and not inside(value, low, high):  # the core's rule (language.values)
                 where = "actions" if len(actions.segments) == 1 else f"schedule segment {number}"
                 raise SimulationError(
                     f"{where}: `{decl.name}` = {show(value)} is outside its limits {interval(low, high)};"

@@ -211,7 +211,11 @@ def model_cache(model: Model) -> ModelCache:
 
 
 def _parameter_error(error: ValueError) -> SimulationError:
-    """`dcml.numeric.compile`'s ValueError (a missing or unknown parameter) as SimulationError."""
+    """`dcml.numeric.compile`'s ValueError (a missing or unknown parameter, one outside its limits)
+    as SimulationError."""
+    binding = getattr(error, "binding", None)
+    if binding is not None and binding.reason in ("limits", "number"):
+        return SimulationError(str(error))
     return SimulationError(f"{error}: give it with params={{name: value}} (or -p NAME=VALUE)")
 
 

@@ -30,9 +30,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..language.suggest import closest, did_you_mean
-from .limits import POLICIES, interval
-from .limits import show as exact
+from ..language import values
+from ..language.model import Model
+from ..language.suggest import closest
+from .limits import POLICIES
 from .problem import MAX_T_END
 from .problem import METHODS as SIMULATE_METHODS
 
@@ -476,7 +477,7 @@ def _raise(error: Exception) -> Any:
 
 
 # -- binding to a model ---------------------------------------------------------------------------
-def bind(scenario: Scenario, model: Any, *, plotting: bool = False) -> Setup:
+def bind(scenario: Scenario, model: Model, *, plotting: bool = False) -> Setup:
     """Check the scenario against `model` (a checked `dcml.Model`) and give every value by name.
 
     `plotting`: a plot will be drawn, so its default configurations must exist."""
@@ -508,22 +509,17 @@ def bind(scenario: Scenario, model: Any, *, plotting: bool = False) -> Setup:
     )
 
 
-def _check_start_limits(scenario: Scenario, model: Any, start: dict[str, float]) -> None:
+def _check_start_limits(scenario: Scenario, model: Model, start: dict[str, float]) -> None:
     """Every configuration with limits (not periodic: its range is a wrap) starts inside them."""
-    for decl, (low, high) in zip(model.configs, model.config_bounds, strict=True):
-        value = start.get(decl.name)
-        if decl.periodic or value is None or low <= value <= high:
-            continue
-        computed = decl.name not in scenario.initial
+    try:
+        values.check_start(model, start, computed=[n for n in start if n not in scenario.initial])
+    except values.ValuesError as e:
         raise scenario.fail(
-            "initial" if computed else f"initial.{decl.name}",
-            f"{'the computed ' if computed else ''}{exact(value)} is outside the limits {interval(low, high)}"
-            f" of `{decl.name}`",
-            "start inside them (or change the limits in the model)",
-        )
+            f"initial.{e.name}" if e.name in scenario.initial else "initial", e.problem, e.fix
+        ) from None
 
 
-def bind_start(scenario: Scenario, model: Any) -> tuple[dict[str, float], dict[str, float], dict[str, float]]:
+def bind_start(scenario: Scenario, model: Model) -> tuple[dict[str, float], dict[str, float], dict[str, float]]:
     """The parameters, the differential start and the algebraic start (computed; a given one must
     agree): what a command without actions or an end time (`dcml plan`) binds."""
     params = _bind_params(scenario, model)
@@ -531,81 +527,40 @@ def bind_start(scenario: Scenario, model: Any) -> tuple[dict[str, float], dict[s
     return params, x0, _algebraic(scenario, model, params, x0, given_algebraic)
 
 
-def _kinds(model: Any) -> dict[str, str]:
-    """Every name a scenario may use, and what it is (for "`v` is an action, not a parameter")."""
-    kinds = {c.name: "configuration" for c in model.configs}
-    kinds.update({a.name: "action" for a in model.actions})
-    kinds.update({p.name: "parameter" for p in model.params})
-    return kinds
-
-
 _TABLE_OF = {"parameter": "params", "configuration": "initial", "action": "actions"}
 
 
-def _unknown(scenario: Scenario, model: Any, key: str, name: str, kind: str, names: list[str]) -> ScenarioError:
-    other = _kinds(model).get(name)
-    if other is not None and other != kind:
-        return scenario.fail(
-            key, f"`{name}` is {_a(other)} of {model.name}, not {_a(kind)}", f"move it to [{_TABLE_OF[other]}]"
-        )
-    listed = ", ".join(names) if names else "none"
-    problem = f"unknown {kind} `{name}` of {model.name} (its {kind}s: {listed})"
-    suggestion = closest(name, names)
-    return scenario.fail(
-        key, problem, did_you_mean(suggestion)[2:] if suggestion else f"use one of {model.name}'s {kind}s"
-    )
+def _worded(scenario: Scenario, key: str, error: values.ValuesError) -> ScenarioError:
+    """The core binder's error at the scenario's `key`, its fix in the scenario's words."""
+    fix = error.fix
+    if error.reason == "unknown" and error.actually is not None:
+        fix = f"move it to [{_TABLE_OF[error.actually]}]"
+    elif error.reason == "missing" and error.kind == "parameter":
+        fix = f"give its value: [params] {error.name} = … (or -p {error.name}=…)"
+    elif error.reason == "missing":
+        fix = f"give it: [initial] {error.name} = 0 (or --x0 {error.name}=0)"
+    return scenario.fail(key, error.problem, fix)
 
 
-def _bind_params(scenario: Scenario, model: Any) -> dict[str, float]:
-    names = [p.name for p in model.params]
-    for name in scenario.params:
-        if name not in names:
-            raise _unknown(scenario, model, f"params.{name}", name, "parameter", names)
-    params = {}
-    for p in model.params:
-        key = f"params.{p.name}"
-        if p.name in scenario.params:
-            value = scenario.params[p.name]
-            limits = p.range
-            if limits is not None and not limits[0] <= value <= limits[1]:
-                raise scenario.fail(
-                    key,
-                    f"{exact(value)} is outside the limits {interval(*limits)} of `{p.name}`",
-                    "give a value inside them (or change the limits in the model)",
-                )
-            params[p.name] = value
-        elif p.default_value is not None:
-            params[p.name] = p.default_value
-        else:
-            raise scenario.fail(
-                key,
-                f"missing: {model.name}'s parameter `{p.name}` has no default",
-                f"give its value: [params] {p.name} = … (or -p {p.name}=…)",
-            )
-    return params
+def _unknown(scenario: Scenario, model: Model, key: str, name: str, kind: str, names: list[str]) -> ScenarioError:
+    return _worded(scenario, key, values.unknown(model, name, kind, names))
 
 
-def _bind_initial(scenario: Scenario, model: Any) -> tuple[dict[str, float], dict[str, float]]:
-    names = [c.name for c in model.configs]
-    for name in scenario.initial:
-        if name not in names:
-            raise _unknown(scenario, model, f"initial.{name}", name, "configuration", names)
-    x0 = {}
-    for c in model.differential_configs:
-        if c.name not in scenario.initial:
-            algebraic = ", ".join(a.name for a in model.algebraic_configs)
-            note = f" ({algebraic}: computed from them)" if algebraic else ""
-            raise scenario.fail(
-                f"initial.{c.name}",
-                f"missing: the start value of every differential configuration is needed{note}",
-                f"give it: [initial] {c.name} = 0 (or --x0 {c.name}=0)",
-            )
-        x0[c.name] = scenario.initial[c.name]
-    given = {c.name: scenario.initial[c.name] for c in model.algebraic_configs if c.name in scenario.initial}
-    return x0, given
+def _bind_params(scenario: Scenario, model: Model) -> dict[str, float]:
+    try:
+        return values.parameters(model, scenario.params)
+    except values.ValuesError as e:
+        raise _worded(scenario, f"params.{e.name}", e) from None
 
 
-def _bind_actions(scenario: Scenario, model: Any, t_end: float) -> Any:
+def _bind_initial(scenario: Scenario, model: Model) -> tuple[dict[str, float], dict[str, float]]:
+    try:
+        return values.start(model, scenario.initial)
+    except values.ValuesError as e:
+        raise _worded(scenario, f"initial.{e.name}", e) from None
+
+
+def _bind_actions(scenario: Scenario, model: Model, t_end: float) -> Any:
     """The actions as `simulate` takes them: {name: value} or [(until, {name: value}), …]."""
     names = [a.name for a in model.actions]
     for name in scenario.actions:
@@ -615,17 +570,12 @@ def _bind_actions(scenario: Scenario, model: Any, t_end: float) -> Any:
         for name in segment.values:
             if name not in names:
                 raise _unknown(scenario, model, f"actions.schedule[{i}].{name}", name, "action", names)
-    bounds = dict(zip(names, model.action_bounds, strict=True))
 
     def checked(key: str, name: str, value: float | str) -> float | str:
-        low, high = bounds[name]
-        if isinstance(value, float) and not low <= value <= high:
-            raise scenario.fail(
-                key,
-                f"{exact(value)} is outside the limits {interval(low, high)} of the action `{name}`",
-                "give a value inside them (or change the limits in the model)",
-            )
-        return value
+        try:
+            return values.check_action(model, name, value)
+        except values.ValuesError as e:
+            raise _worded(scenario, key, e) from None
 
     if not scenario.schedule:
         for name in names:
@@ -638,19 +588,19 @@ def _bind_actions(scenario: Scenario, model: Any, t_end: float) -> Any:
         return {n: checked(f"actions.{n}", n, scenario.actions[n]) for n in names}
     pieces = []
     for i, segment in enumerate(scenario.schedule):
-        values = {}
+        row = {}
         for name in names:
             if name in segment.values:
-                values[name] = checked(f"actions.schedule[{i}].{name}", name, segment.values[name])
+                row[name] = checked(f"actions.schedule[{i}].{name}", name, segment.values[name])
             elif name in scenario.actions:
-                values[name] = checked(f"actions.{name}", name, scenario.actions[name])
+                row[name] = checked(f"actions.{name}", name, scenario.actions[name])
             else:
                 raise scenario.fail(
                     f"actions.schedule[{i}].{name}",
                     f"missing (the {_ordinal(i + 1)} [[actions.schedule]]): every action needs a value in every entry",
                     f"give it in that entry, or once for every entry under [actions]: {name} = 0",
                 )
-        pieces.append((math.inf if segment.until is None else segment.until, values))  # t_end may be earlier
+        pieces.append((math.inf if segment.until is None else segment.until, row))  # t_end may be earlier
     last = scenario.schedule[-1].until
     if last is not None and last < t_end:
         n = len(scenario.schedule) - 1
@@ -662,7 +612,7 @@ def _bind_actions(scenario: Scenario, model: Any, t_end: float) -> Any:
     return pieces
 
 
-def _bind_plot(scenario: Scenario, model: Any, plotting: bool) -> PlotOptions:
+def _bind_plot(scenario: Scenario, model: Model, plotting: bool) -> PlotOptions:
     """The names to plot: those the scenario gives (which must exist), else `x`, `y` and `theta`
     when the model has them. Without both axes there is no path panel, which is an error only when
     the scenario named one axis and a plot is drawn."""
@@ -695,7 +645,7 @@ def _bind_plot(scenario: Scenario, model: Any, plotting: bool) -> PlotOptions:
 
 def _algebraic(
     scenario: Scenario,
-    model: Any,
+    model: Model,
     params: dict[str, float],
     x0: dict[str, float],
     given: dict[str, float],
@@ -737,7 +687,7 @@ def _algebraic(
     return computed
 
 
-def _parse_actions(scenario: Scenario, model: Any, plan: Any) -> Any:
+def _parse_actions(scenario: Scenario, model: Model, plan: Any) -> Any:
     """The engine's Actions, parsed from `plan` (so a bad expression is refused before the run),
     each expression checked alone so that the error names its key."""
     from .actions import Actions
@@ -763,8 +713,8 @@ def _expressions(plan: Any) -> list[tuple[str, str, str]]:
     if isinstance(plan, dict):
         found = [(f"actions.{n}", n, v) for n, v in plan.items() if isinstance(v, str)]
     else:
-        for i, (_, values) in enumerate(plan):
-            found += [(f"actions.schedule[{i}].{n}", n, v) for n, v in values.items() if isinstance(v, str)]
+        for i, (_, row) in enumerate(plan):
+            found += [(f"actions.schedule[{i}].{n}", n, v) for n, v in row.items() if isinstance(v, str)]
     return found
 
 
