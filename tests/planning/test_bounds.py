@@ -4,12 +4,12 @@ line naming its key (issue 20, items 7 to 9), never a hang, an overflow or OMPL'
 from __future__ import annotations
 
 import pytest
-from dcml.planning import problem as problems
 from dcml.planning.check import check
 from dcml.planning.run import load
-from dcml.planning.table import MAX_CONSTRAINTS, MAX_CORNERS, MAX_OBSTACLES
+from dcml.scenario import ScenarioError
+from dcml.scenario import plan as problems
+from dcml.scenario.plan_table import MAX_CONSTRAINTS, MAX_CORNERS, MAX_OBSTACLES
 from dcml.simulation.problem import MAX_OUTPUTS
-from dcml.simulation.scenario import ScenarioError
 
 from .helpers import DRIVE_TEXT, dcml_plan, require_ompl, scenario
 
@@ -18,7 +18,7 @@ def _error(tmp_path, text: str) -> ScenarioError:
     path = scenario(tmp_path, text)
     with pytest.raises(ScenarioError) as caught:
         s, model = load(path)
-        problems.bind(s, model)
+        problems.bind_plan(s, model)
     assert "\n" not in caught.value.message and caught.value.fix
     return caught.value
 
@@ -66,7 +66,7 @@ def test_too_many_constraints_are_refused(tmp_path):
 def test_the_obstacle_limit_itself_is_accepted(tmp_path):
     path = scenario(tmp_path, _edit("[[plan.obstacles]]\ncircle = [0.9, 0.8, 0.2]", CIRCLES))
     s, model = load(path)
-    assert len(problems.bind(s, model).table.obstacles) == MAX_OBSTACLES
+    assert len(problems.bind_plan(s, model).table.obstacles) == MAX_OBSTACLES
 
 
 def test_polygons_of_too_many_corners_altogether_are_refused(tmp_path):
@@ -88,14 +88,14 @@ def test_limits_taken_from_the_model_are_bounded_too(tmp_path):
     (tmp_path / "s.toml").write_text(text, encoding="utf-8")
     s, m = load(tmp_path / "s.toml")
     with pytest.raises(ScenarioError) as caught:
-        problems.bind(s, m)
+        problems.bind_plan(s, m)
     assert caught.value.key == "plan.bounds.x" and "in Wide reach beyond ±1e+09" in caught.value.message
     assert "[plan.bounds] x = [-1, 5]" in caught.value.fix
 
 
 def test_a_plan_too_long_to_check_is_said_so_without_building_its_outputs(tmp_path):
     s, model = load(scenario(tmp_path, _edit("time_limit = 2", "time_limit = 2\nstep = 1000")))
-    problem = problems.bind(s, model)
+    problem = problems.bind_plan(s, model)
     steps = MAX_OUTPUTS // 4 + 1  # 4 points a step
     verdict = check(problem, [([0.0, 0.0], steps * 1000.0)], [list(problem.start[:3])], 4)
     assert not verdict.passed and verdict.first_problem.startswith("the plan was not checked: its ")
@@ -139,7 +139,7 @@ def test_a_constraint_of_1200_summed_terms_plans(tmp_path):
 def test_a_state_far_beyond_the_bounds_is_judged_without_overflow(tmp_path):
     """The check judges the simulated motion, which may blow up: (1e200 - cx) ** 2 raised OverflowError."""
     s, model = load(scenario(tmp_path, DRIVE_TEXT))
-    problem = problems.bind(s, model)
+    problem = problems.bind_plan(s, model)
     far = [1e200, 1e200, 0.0]
     assert problem.collision(far) is None
     assert problem.goal_distance(far) == float("inf") and not problem.reaches(far)

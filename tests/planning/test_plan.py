@@ -11,11 +11,11 @@ import random
 
 import pytest
 from dcml.planning import PlanError, plan_scenario
-from dcml.planning import problem as problems
 from dcml.planning.check import check
 from dcml.planning.propagator import Stepper
 from dcml.planning.run import load
-from dcml.simulation.scenario import ScenarioError
+from dcml.scenario import ScenarioError
+from dcml.scenario import plan as problems
 
 from .helpers import BART, DRIVE, DRIVE_TEXT, plan_command, require_ompl, scenario
 
@@ -82,7 +82,7 @@ def test_in_one_process_only_the_first_seed_is_taken(tmp_path):
 
 def test_native_and_python_propagators_agree():
     s, model = load(BART)
-    problem = problems.bind(s, model)
+    problem = problems.bind_plan(s, model)
     native, python = Stepper(problem, "native"), Stepper(problem, "python")
     assert (native.engine, python.engine) == ("native", "python")
     rng = random.Random(7)
@@ -100,7 +100,7 @@ def test_the_compiled_rules_agree_with_problem_valid(path):
     """The planner's C validity (obstacles, constraints, bounds) and `Problem.valid`, which the
     independent check uses, judge random configurations alike."""
     s, model = load(path)
-    problem = problems.bind(s, model)
+    problem = problems.bind_plan(s, model)
     native = Stepper(problem, "native")
     rng = random.Random(3)
     verdicts = set()
@@ -133,12 +133,12 @@ def straight(problem, seconds: float) -> tuple[list, list]:
 
 def test_the_check_passes_a_good_plan_and_catches_one_through_an_obstacle(tmp_path):
     s, model = load(scenario(tmp_path, DRIVE_TEXT))
-    clear = problems.bind(s, model)
+    clear = problems.bind_plan(s, model)
     controls, states = straight(clear, 8.0)  # 0.165 m/s along y = 0.2: from x = 0.2 to 1.52
     verdict = check(clear, controls, states, 4)
     assert verdict.passed and verdict.reaches_goal and verdict.max_deviation < 1e-6
     s, model = load(scenario(tmp_path, DRIVE_TEXT.replace("circle = [0.9, 0.8, 0.2]", "circle = [0.9, 0.2, 0.05]")))
-    blocked = problems.bind(s, model)
+    blocked = problems.bind_plan(s, model)
     verdict = check(blocked, controls, states, 4)
     assert verdict.reaches_goal and not verdict.clear_of_obstacles and not verdict.passed
     assert "plan.obstacles[0]" in verdict.first_problem and verdict.first_problem.startswith("t = ")
@@ -342,7 +342,7 @@ def test_path_length_does_not_count_the_seam_of_a_periodic_plane_coordinate(tmp_
     (tmp_path / "ring.dcml").write_text(RING, encoding="utf-8")
     (tmp_path / "ring.toml").write_text(RING_PLAN, encoding="utf-8")
     s, model = load(tmp_path / "ring.toml")
-    problem = problems.bind(s, model)
+    problem = problems.bind_plan(s, model)
     path = [[3.0, 0.5, 0.0], [3.1, 0.5, 0.0], [-3.1, 0.5, 0.0], [-3.0, 0.6, 0.0]]
     seam = 2 * math.pi - 6.2
     assert _length(problem, path) == pytest.approx(0.1 + seam + math.hypot(0.1, 0.1), abs=1e-12)
@@ -353,7 +353,7 @@ def test_the_check_compares_every_configuration_algebraic_ones_too():
     """BART's x, y, theta are algebraic: the planner's values of them are compared too, and the
     check says which configurations its largest deviation covers."""
     s, model = load(BART)
-    problem = problems.bind(s, model)
+    problem = problems.bind_plan(s, model)
     stepper = Stepper(problem)
     z = [problem.start[i] for i in problem.differential]
     controls = [([0.0] * len(problem.action_names), 1.0)]

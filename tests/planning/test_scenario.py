@@ -6,10 +6,10 @@ from __future__ import annotations
 import math
 
 import pytest
-from dcml.planning import problem as problems
 from dcml.planning.run import load
-from dcml.planning.table import DEFAULTS, PlanTable
-from dcml.simulation.scenario import ScenarioError
+from dcml.scenario import ScenarioError
+from dcml.scenario import plan as problems
+from dcml.scenario.plan_table import DEFAULTS, PlanTable
 
 from .helpers import DRIVE_TEXT, EXAMPLES, scenario
 
@@ -17,7 +17,7 @@ from .helpers import DRIVE_TEXT, EXAMPLES, scenario
 def bound(tmp_path, text: str):
     path = scenario(tmp_path, text)
     s, model = load(path)
-    return s, problems.bind(s, model)
+    return s, problems.bind_plan(s, model)
 
 
 def test_the_table_is_read_with_defaults(tmp_path):
@@ -35,7 +35,7 @@ def test_the_table_is_read_with_defaults(tmp_path):
 
 def test_every_key_of_the_bart_example_is_bound():
     s, model = load(EXAMPLES / "bart-plan.toml")
-    problem = problems.bind(s, model)
+    problem = problems.bind_plan(s, model)
     names = problem.config_names
     assert [names[i] for i in problem.differential] == [
         "x_front",
@@ -152,21 +152,22 @@ def test_an_action_without_limits_anywhere_is_named(tmp_path):
     (tmp_path / "s.toml").write_text(text, encoding="utf-8")
     s, model = load(tmp_path / "s.toml")
     with pytest.raises(ScenarioError) as caught:
-        problems.bind(s, model)
+        problems.bind_plan(s, model)
     assert caught.value.key == "plan.actions.w"
     assert "the action `w` has no limits in Free" in caught.value.message
     assert "[plan.actions] w = [-1, 1]" in caught.value.message
     fixed = text.replace("[plan.bounds]", "[plan.actions]\nw = [-2, 2]\n\n[plan.bounds]")
     (tmp_path / "s.toml").write_text(fixed, encoding="utf-8")
     s, model = load(tmp_path / "s.toml")
-    assert problems.bind(s, model).control_bounds == ((-1, 1), (-2, 2))
+    assert problems.bind_plan(s, model).control_bounds == ((-1, 1), (-2, 2))
 
 
 def test_other_commands_accept_the_plan_table():
     """`dcml simulate` reads a scenario with a [plan] table (registered in EXTENSIONS) and ignores it."""
-    from dcml.simulation import scenario as scenarios
+    from dcml import scenario as scenarios
+    from dcml.scenario import plan_table
 
-    assert scenarios.EXTENSIONS["plan"] == "dcml.planning.table:read"
+    assert scenarios.EXTENSIONS["plan"] is plan_table.read
     s = scenarios.read(EXAMPLES / "bart-plan.toml")
     assert s.tables["plan"].planner in ("rrt", "kpiece")
 

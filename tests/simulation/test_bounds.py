@@ -10,8 +10,8 @@ import sys
 from pathlib import Path
 
 import pytest
+from dcml import scenario as S
 from dcml.simulation import Actions, SimulationError, exprs, native, simulate
-from dcml.simulation import scenario as S
 
 from .models import DIFF_DRIVE, model
 from .test_scenario import DRIVE, EXAMPLES, edit, error, write

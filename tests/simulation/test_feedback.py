@@ -99,14 +99,14 @@ def test_propagate_projects_with_the_actions(engine):
 
 def test_a_scenario_checks_an_initial_algebraic_value_with_the_actions(tmp_path):
     """The scenario's [initial] v = 2 agrees with v = x + 2 a at a = 1 (not with a = 0)."""
-    from dcml.simulation import scenario as S
+    from dcml import scenario as S
 
     (tmp_path / "fb.dcml").write_text(FEEDBACK, encoding="utf-8")
     toml = '[model]\nfile = "fb.dcml"\n[initial]\nx = 0\nv = {v}\n[actions]\na = 1\nb = "-v"\n[simulation]\nt_end = 1\n'
     (tmp_path / "good.toml").write_text(toml.format(v=2), encoding="utf-8")
     scenario = S.read(tmp_path / "good.toml")
-    setup = S.bind(scenario, model(FEEDBACK))
+    setup = S.bind_simulation(scenario, model(FEEDBACK))
     assert setup.algebraic == {"v": 2.0, "w": 6.0}
     (tmp_path / "bad.toml").write_text(toml.format(v=0), encoding="utf-8")
     with pytest.raises(S.ScenarioError, match=r"initial\.v: 0 disagrees with 2"):
-        S.bind(S.read(tmp_path / "bad.toml"), model(FEEDBACK))
+        S.bind_simulation(S.read(tmp_path / "bad.toml"), model(FEEDBACK))

@@ -13,8 +13,8 @@ import warnings
 
 import dcml
 import pytest
+from dcml import scenario as S
 from dcml.simulation import LimitError, LimitWarning, SimulationError, Trajectory, simulate
-from dcml.simulation import scenario as S
 from dcml.simulation.limits import show
 
 CAR = """
@@ -207,7 +207,9 @@ def scenario_file(folder, text: str = SCENARIO):
 
 def bind(folder, text: str = SCENARIO) -> S.Setup:
     scenario = S.read(scenario_file(folder, text))
-    return S.bind(scenario, S.choose_model(scenario, list(dcml.load(folder / "car.dcml").models), "car.dcml"))
+    return S.bind_simulation(
+        scenario, S.choose_model(scenario, list(dcml.load(folder / "car.dcml").models), "car.dcml")
+    )
 
 
 def test_the_scenario_sets_the_policy(tmp_path):

@@ -11,7 +11,7 @@ from pathlib import Path
 import dcml
 import numpy as np
 import pytest
-from dcml.simulation import scenario as S
+from dcml import scenario as S
 
 from .models import simulation_scenarios
 
@@ -55,7 +55,7 @@ def bound(folder: Path, text: str, plotting: bool = False) -> S.Setup:
     scenario = S.read(write(folder, text))
     path = S.locate_model(scenario)
     model = S.choose_model(scenario, list(dcml.load(path).models), str(path))
-    return S.bind(scenario, model, plotting=plotting)
+    return S.bind_simulation(scenario, model, plotting=plotting)
 
 
 def error(folder: Path, text: str, plotting: bool = False) -> str:
@@ -468,7 +468,7 @@ def test_every_example_robot_has_a_scenario_that_binds():
         scenario = S.read(path)
         model_path = S.locate_model(scenario)
         model = S.choose_model(scenario, list(dcml.load(model_path).models), str(model_path))
-        S.bind(scenario, model, plotting=True)
+        S.bind_simulation(scenario, model, plotting=True)
         covered.add((model_path.name, model.name))
     models = {(p.name, m.name) for p in EXAMPLES.glob("*.dcml") for m in dcml.load(p).models}
     assert models - covered == set()

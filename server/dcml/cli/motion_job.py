@@ -114,8 +114,8 @@ def _svg(path: Path | None) -> str | None:
 
 def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     _extra(("numpy", "scipy", "sympy", "matplotlib"), "sim", "simulation")
+    from .. import scenario as scenarios
     from ..simulation import LimitError, SimulationError
-    from ..simulation import scenario as scenarios
     from .simulate import _summary, _text, _write, simulate_setup  # the CLI's own run, so both say the same
 
     model = _model(job)
@@ -123,7 +123,7 @@ def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     try:
         scenario = scenarios.read(job["scenario"])
         _same_model(job, scenario)
-        setup = scenarios.bind(scenario, model, plotting=True)
+        setup = scenarios.bind_simulation(scenario, model, plotting=True)
     except OSError as e:
         raise Failure("scenario", f"cannot read {job['scenario']}: {e.strerror or e}") from None
     except scenarios.ScenarioError as e:
@@ -160,7 +160,7 @@ def _same_model(job: dict[str, Any], scenario: Any) -> None:
     named = scenario.model_name
     if named is None or named == job["model"]:
         return
-    from ..simulation.scenario import ScenarioError
+    from ..scenario import ScenarioError
 
     names = [m.name for m in Analyzer().analyze(job["text"]).models]
     listed = f"the document's models: {', '.join(names) or 'none'}"
@@ -173,9 +173,9 @@ def _same_model(job: dict[str, Any], scenario: Any) -> None:
 
 def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     try:
+        from .. import scenario as scenarios
         from ..planning import PlanError, plan_scenario
-        from ..simulation import scenario as scenarios
-        from ..simulation.scenario import ScenarioError
+        from ..scenario import ScenarioError
     except ImportError as e:
         raise Failure("extra", f"{missing_extra('planning', 'plan')} ({e})") from None
     _model(job)  # the document's errors are reported as for the other commands

@@ -20,9 +20,9 @@ import signal
 from pathlib import Path
 from typing import Any
 
+from .. import scenario as scenarios
 from ..planning.errors import MISSING_OMPL, PlanError
-from ..planning.table import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
-from ..simulation import scenario as scenarios
+from ..scenario.plan_table import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
 from .files import UsageError, cannot_write
 from .simulate import MISSING_EXTRA, _model, _ModelErrors, _outputs, _seconds, make_folders, model_options
 from .streams import require_stdout, say, write_out

@@ -30,9 +30,9 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from .. import outputs as output_files
+from .. import scenario as scenarios
 from ..extras import missing_extra
 from ..language import Analyzer
-from ..simulation import scenario as scenarios
 from ..simulation.plot import FORMATS
 from . import assignments
 from .files import UsageError, cannot_write, read
@@ -87,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
         scenario = _scenario(args)
         outputs = _outputs(args, scenario)
         model, shown = _model(scenario)
-        setup = scenarios.bind(scenario, model, plotting=args.plot is not None)
+        setup = scenarios.bind_simulation(scenario, model, plotting=args.plot is not None)
     except UsageError as e:
         return _fail(str(e), 2)
     except scenarios.ScenarioError as e:

@@ -1,5 +1,5 @@
-"""A scenario's `[plan]` table checked against its model: every name resolved to an index, every
-bound finite, the start valid and the goal clear of the obstacles — all before OMPL is touched.
+"""A planning problem: a model with its `[plan]` table bound (`dcml.scenario.plan.bind_plan` makes
+one), every name resolved to an index, every bound finite.
 
 `Problem.valid` and `Problem.goal_distance` judge a full configuration (algebraic ones included);
 the OMPL validity checker and goal, and the independent check afterwards, all use these two.
@@ -12,16 +12,16 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ..language.suggest import closest
-from ..simulation import scenario as scenarios
+from ..language.model import Model
 from . import geometry
-from .table import DEFAULTS, MAX_COORDINATE, PlanTable
 
 
 @dataclass(frozen=True)
 class Problem:
-    model: Any
-    table: PlanTable
+    model: Model
+    #: the scenario's `[plan]` table as read (`dcml.scenario.plan_table.PlanTable`: the scenario layer
+    #: sits above this one, so it is read here by its fields only)
+    table: Any
     params: dict[str, float]
     config_names: tuple[str, ...]
     action_names: tuple[str, ...]
@@ -104,206 +104,6 @@ class Problem:
         return self.goal_distance(y) <= self.table.tolerance
 
 
-def bind(scenario: scenarios.Scenario, model: Any) -> Problem:
-    """Check the scenario's `[plan]` table against `model`; ScenarioError names the key of a mistake."""
-    table = scenario.tables.get("plan")
-    if table is None:
-        raise scenario.fail(
-            "plan", "missing: planning needs a [plan] table", "add one with at least a goal: [plan.goal] x = 2, y = 1"
-        )
-    if not table.goal:
-        raise scenario.fail("plan.goal", "missing", "say where to go: [plan.goal] x = 2, y = 1, tolerance = 0.2")
-    params, x0, algebraic = scenarios.bind_start(scenario, model)
-    names = tuple(c.name for c in model.configs)
-    actions = tuple(a.name for a in model.actions)
-    periodic = tuple(c.periodic for c in model.configs)
-    for key, given, known, kind in (
-        ("plan.goal", table.goal, names, "configuration"),
-        ("plan.bounds", table.bounds, names, "configuration"),
-        ("plan.actions", table.actions, actions, "action"),
-    ):
-        for name in given:
-            if name not in known:
-                raise _unknown(scenario, f"{key}.{name}", name, kind, known, model.name)
-    differential = tuple(names.index(c.name) for c in model.differential_configs)
-    start = [0.0] * len(names)
-    for name, value in {**x0, **algebraic}.items():
-        start[names.index(name)] = value
-    model_bounds = model.config_bounds
-    state_bounds = []
-    for i in differential:
-        low, high = table.bounds.get(names[i], model_bounds[i])
-        if not (math.isfinite(low) and math.isfinite(high)):
-            raise scenario.fail(
-                f"plan.bounds.{names[i]}",
-                f"missing: `{names[i]}` has no limits in {model.name}, and a planner samples within limits",
-                f"give them: [plan.bounds] {names[i]} = [-1, 5]",
-            )
-        _within(scenario, f"plan.bounds.{names[i]}", names[i], low, high, model.name)
-        if not low <= start[i] <= high:
-            raise scenario.fail(
-                f"initial.{names[i]}",
-                f"{start[i]:g} is outside the planning bounds [{low:g}, {high:g}] of `{names[i]}`",
-                "start inside them, or widen them under [plan.bounds]",
-            )
-        state_bounds.append((low, high))
-    checked = tuple(
-        (names.index(c.name), *table.bounds.get(c.name, model_bounds[names.index(c.name)]))
-        for c in model.algebraic_configs
-        if c.name in table.bounds or any(map(math.isfinite, model_bounds[names.index(c.name)]))
-    )
-    control_bounds = []
-    for name, (low, high) in zip(actions, model.action_bounds, strict=True):
-        if name in table.actions:
-            given_low, given_high = table.actions[name]
-            if given_low < low or given_high > high:
-                raise scenario.fail(
-                    f"plan.actions.{name}",
-                    f"[{given_low:g}, {given_high:g}] is outside `{name}`'s limits [{low:g}, {high:g}] in the model",
-                    "give limits inside the model's (or change the model)",
-                )
-            low, high = given_low, given_high
-        if not (math.isfinite(low) and math.isfinite(high)):
-            raise scenario.fail(
-                f"plan.actions.{name}",
-                f"missing: the action `{name}` has no limits in {model.name}, and a planner samples within limits",
-                f"give them: [plan.actions] {name} = [-1, 1] (or `{name} in [-1, 1]` in the model)",
-            )
-        _within(scenario, f"plan.actions.{name}", name, low, high, model.name)
-        control_bounds.append((low, high))
-    _goal_region(scenario, table, names, periodic, dict(zip(differential, state_bounds, strict=True)))
-    points = _points(scenario, table, names, model.name)
-    problem = Problem(
-        model=model,
-        table=table,
-        params=params,
-        config_names=names,
-        action_names=actions,
-        differential=differential,
-        periodic=periodic,
-        start=tuple(start),
-        state_bounds=tuple(state_bounds),
-        checked_bounds=checked,
-        control_bounds=tuple(control_bounds),
-        goal=tuple((names.index(n), v) for n, v in table.goal.items()),
-        points=points,
-        plane=_plane(scenario, names),
-        heading=_heading(scenario, names),
-        constraints=_constraints(scenario, table, names, params),
-    )
-    _check_places(scenario, problem)
-    return problem
-
-
-def _within(scenario, key: str, name: str, low: float, high: float, model: str) -> None:
-    """Limits taken from the model (the scenario gave none) within ±MAX_COORDINATE, as a scenario's are."""
-    if max(abs(low), abs(high)) > MAX_COORDINATE:
-        table, _, entry = key.partition(".")[2].partition(".")
-        raise scenario.fail(
-            key,
-            f"`{name}`'s limits [{low:g}, {high:g}] in {model} reach beyond ±{MAX_COORDINATE:g}, a plan's range",
-            f"give narrower ones: [plan.{table}] {entry} = [-1, 5]",
-        )
-
-
-def _goal_region(scenario, table: PlanTable, names, periodic, bounds: dict[int, tuple[float, float]]) -> None:
-    """The goal's tolerance smaller than the planning region across the goal's plain configurations
-    (when they all have planning bounds): one as large lets every state reach the goal, and
-    `tolerance = 1e308` reported "reaches the goal: yes" at a distance of 4.5e306."""
-    plain = [names.index(n) for n in table.goal if not periodic[names.index(n)]]
-    if not plain and table.tolerance != DEFAULTS["tolerance"]:
-        angles = ", ".join(table.goal)
-        raise scenario.fail(
-            "plan.goal.tolerance",
-            f"the goal names angles only ({angles}), whose region heading_tolerance gives: tolerance"
-            " would only scale the distance reported (1e9 reported one of 4.46e+07 for a reached goal)",
-            "leave tolerance out, and give heading_tolerance",
-        )
-    if not plain or not all(i in bounds for i in plain):
-        return
-    across = math.hypot(*(bounds[i][1] - bounds[i][0] for i in plain))
-    if table.tolerance >= across:
-        region = ", ".join(names[i] for i in plain)
-        raise scenario.fail(
-            "plan.goal.tolerance",
-            f"{table.tolerance:g} is not smaller than the planning region itself ({across:.4g} across {region}):"
-            " every state would reach the goal",
-            f"give a tolerance smaller than {across:.4g}, e.g. tolerance = {_round_down(across / 20)}",
-        )
-
-
-def _round_down(value: float) -> str:
-    """A short number no larger than `value` (for an example)."""
-    return f"{float(f'{value:.1g}'):g}"
-
-
-def _unknown(scenario, key: str, name: str, kind: str, known: tuple[str, ...], model: str) -> Exception:
-    suggestion = closest(name, known)
-    fix = f"did you mean `{suggestion}`?" if suggestion else f"use one of {model}'s {kind}s"
-    return scenario.fail(key, f"unknown {kind} `{name}` of {model} (its {kind}s: {', '.join(known) or 'none'})", fix)
-
-
-def _points(scenario, table: PlanTable, names: tuple[str, ...], model: str) -> tuple[tuple[int, int], ...]:
-    if table.robot_points is None:
-        pair = (scenario.plot.x or "x", scenario.plot.y or "y")
-        if not all(n in names for n in pair):
-            raise scenario.fail(
-                "plan.robot_points",
-                f"missing: {model} has no configurations `{pair[0]}` and `{pair[1]}` to place the robot in the plane",
-                'name them: robot_points = [["x_front", "y_front"]]',
-            )
-        return ((names.index(pair[0]), names.index(pair[1])),)
-    found = []
-    for i, pair in enumerate(table.robot_points):
-        for name in pair:
-            if name not in names:
-                raise _unknown(scenario, f"plan.robot_points[{i}]", name, "configuration", names, model)
-        found.append((names.index(pair[0]), names.index(pair[1])))
-    return tuple(found)
-
-
-def _plane(scenario, names: tuple[str, ...]) -> tuple[int, int] | None:
-    x, y = scenario.plot.x or "x", scenario.plot.y or "y"
-    return (names.index(x), names.index(y)) if x in names and y in names else None
-
-
-def _heading(scenario, names: tuple[str, ...]) -> int | None:
-    heading = scenario.plot.heading
-    if heading is False:
-        return None
-    name = "theta" if heading is None else heading
-    return names.index(name) if name in names else None
-
-
-def _constraints(scenario, table: PlanTable, names: tuple[str, ...], params: dict[str, float]) -> tuple:
-    from ..language.builtins import CONSTANTS
-    from ..simulation import exprs
-
-    found = []
-    fix = "write a DCML expression of the configurations and the parameters"
-    for constraint in table.constraints:
-        key = f"{constraint.key}.expr"
-        try:
-            tree = exprs.parse(constraint.text)
-            used = exprs.names(tree)
-        except exprs.ExpressionError as e:
-            raise scenario.fail(key, str(e), fix) from None
-        for name in used:
-            if name not in names and name not in params and name not in CONSTANTS:
-                suggestion = closest(name, [*names, *params])
-                raise scenario.fail(
-                    key,
-                    f"`{constraint.text}` reads `{name}`, which is no configuration or parameter",
-                    f"did you mean `{suggestion}`?" if suggestion else fix,
-                )
-        try:
-            evaluate = exprs.evaluator(tree, resolver(names, params))
-        except exprs.ExpressionError as e:
-            raise scenario.fail(key, str(e), fix) from None
-        found.append((constraint, lambda y, evaluate=evaluate: evaluate(0.0, y, ())))
-    return tuple(found)
-
-
 def resolver(names: tuple[str, ...], params: dict[str, float]) -> Any:
     """Where a constraint's names are: a configuration in `y`, a parameter's or a constant's value."""
     from ..language.builtins import CONSTANTS
@@ -316,37 +116,3 @@ def resolver(names: tuple[str, ...], params: dict[str, float]) -> Any:
         return ("value", CONSTANTS[name].value)
 
     return resolve
-
-
-def _check_places(scenario, problem: Problem) -> None:
-    """The start valid; the goal inside the bounds and clear of every obstacle."""
-    why = problem.valid(problem.start)
-    if why is not None:
-        raise scenario.fail(
-            "initial", f"the start is not allowed: {why}", "move the start, or the obstacle or constraint"
-        )
-    goal = dict(problem.goal)
-    bounds = dict(zip(problem.differential, problem.state_bounds, strict=True))
-    for i, value in goal.items():
-        low, high = bounds.get(i, (-math.inf, math.inf))
-        if not problem.periodic[i] and not low <= value <= high:
-            name = problem.config_names[i]
-            raise scenario.fail(
-                f"plan.goal.{name}",
-                f"{value:g} is outside the planning bounds [{low:g}, {high:g}] of `{name}`",
-                "move the goal inside them, or widen them under [plan.bounds]",
-            )
-    pairs = [*problem.points] + ([problem.plane] if problem.plane else [])
-    radius = problem.table.robot_radius
-    for ix, iy in pairs:
-        if ix in goal and iy in goal:
-            gx, gy = goal[ix], goal[iy]
-            for obstacle in problem.table.obstacles:
-                if geometry.distance(obstacle.kind, obstacle.data, gx, gy) <= radius:
-                    nx, ny = problem.config_names[ix], problem.config_names[iy]
-                    raise scenario.fail(
-                        "plan.goal",
-                        f"the goal ({nx} = {gx:g}, {ny} = {gy:g}) lies inside {obstacle.key}"
-                        + (f" or within the robot's radius {radius:g} of it" if radius else ""),
-                        "move the goal, or the obstacle",
-                    )

@@ -11,10 +11,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from ..simulation import scenario as scenarios
+from .. import scenario as scenarios  # until `plan` takes a bound problem (issue 21, step 4)
+from ..scenario.plan_table import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
 from .errors import PlanError
 from .result import PlanResult
-from .table import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
 
 
 def load(
@@ -94,13 +94,13 @@ def plan(
     engine: str = "auto",
 ) -> PlanResult:
     """Plan a scenario already read, for its model (see `plan_scenario`)."""
-    from . import problem as problems
+    from ..scenario.plan import bind_plan
     from . import solve as solving
     from .check import check
     from .propagator import ENGINES, Stepper
 
     solving.ompl()
-    problem = problems.bind(scenario, model)
+    problem = bind_plan(scenario, model)
     table = problem.table
     planner = table.planner if planner is None else planner
     if planner not in PLANNERS:

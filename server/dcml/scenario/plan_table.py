@@ -1,7 +1,8 @@
 """The `[plan]` table of a scenario: read and checked for shape (no model needed), with every
 mistake named by its dotted key (`plan.obstacles[2].circle`) and a fix, like the rest of the schema.
 
-Registered in `dcml.simulation.scenario.EXTENSIONS`; only the standard library is imported here.
+Read by `dcml.scenario.read` (its `EXTENSIONS`); only the standard library is imported here. The
+planning layer reads the result by its fields (`dcml.planning.problem.Problem.table`).
 """
 
 from __future__ import annotations
