@@ -117,6 +117,33 @@ def linearize(model, tmp_path):
     return str(caught.value)
 
 
+def _generated(target: str, tmp_path: Path):
+    from dcml import codegen
+    from test_codegen_harness import python_module
+
+    folder = tmp_path / target
+    codegen.write(codegen.generate(dcml.load(DRIVE), target, source=DRIVE.name), folder)
+    (path,) = folder.glob("*.py")
+    return python_module(path, f"dcml_binding_{target}").DifferentialDrive
+
+
+def generated_class(model, tmp_path):
+    cls = _generated("python", tmp_path)
+    with pytest.raises(ValueError) as by_name:
+        cls(L=5)
+    with pytest.raises(ValueError) as in_order:
+        cls([5, 0.033])
+    assert str(by_name.value) == str(in_order.value)
+    return str(by_name.value)
+
+
+def casadi_class(model, tmp_path):
+    pytest.importorskip("casadi", reason="the mpc extra (casadi) is not installed")
+    with pytest.raises(ValueError) as caught:
+        _generated("casadi", tmp_path)().parameters(L=5)
+    return str(caught.value)
+
+
 @pytest.mark.parametrize(
     ("entry", "frame"),
     [
@@ -128,6 +155,8 @@ def linearize(model, tmp_path):
         (planner, "params.L: "),
         (analyze_option, "--at L=5: "),
         (linearize, ""),
+        (generated_class, "DifferentialDrive(): "),
+        (casadi_class, "DifferentialDrive(): "),
     ],
     ids=lambda v: getattr(v, "__name__", None),
 )

@@ -235,12 +235,15 @@ def test_python_constructor_by_name(document, tmp_path):
     assert rover.PARAMS == ("L", "r", "m") and rover.PARAM_DEFAULTS == {"L": 2.5, "r": 0.05}
     assert rover.CONFIGS == ("x", "theta", "psi", "phi", "c") and rover.ACTIONS == ("v", "w")
     assert rover(m=3.0)._p == (2.5, 0.05, 3.0)
-    assert rover([1, 2, 3])._p == (1.0, 2.0, 3.0)  # the positional form stays
-    assert rover(parameters=[1, 2, 3], action=[1, 0])._u == (1.0, 0.0)
+    assert rover([1, 0.125, 3])._p == (1.0, 0.125, 3.0)  # the positional form stays
+    assert rover(parameters=[1, 0.125, 3], action=[1, 0])._u == (1.0, 0.0)
+    for outside in ({"parameters": [1, 2, 3]}, {"r": 2, "m": 3}):  # r in [0.01, 0.2], by either form
+        with pytest.raises(ValueError, match=r"Rover\(\): 2 is outside the limits \[0.01, 0.2\] of `r`"):
+            rover(**outside)
     with pytest.raises(TypeError, match=r"Rover\(\) has no parameter 'q'"):
         rover(m=1, q=2)
     with pytest.raises(TypeError, match="as a sequence or by name, not both"):
-        rover([1, 2, 3], m=1)
+        rover([1, 0.125, 3], m=1)
     cart = module["Cart"]
     assert cart()._p == (2.0, 0.5)
     assert module["Spinner"]()._p == ()

@@ -11,7 +11,7 @@ Generating the module needs no CasADi; importing it does. For each model M:
     model.jac_project(y, u, p) -> dpdy   # its derivative (a wrap counts 1)
     model.step_euler(y, u, p, h) -> (y_next, dy_next_dy, dy_next_du)
     model.step_rk4(y, u, p, h)   -> (y_next, dy_next_dy, dy_next_du)
-    model.parameters(L=0.2) -> list      # PARAM order, PARAM_DEFAULTS filling the others
+    model.parameters(L=0.2) -> list      # PARAM order, PARAM_DEFAULTS filling the others, within PARAM_BOUNDS
 
 The SX symbols carry the model's names (`model.y` is vertcat(x, y, theta) for a differential
 drive), and the functions are named `M_<kernel>`. The steps are the stages of `dcml.codegen.steps`
@@ -102,7 +102,8 @@ class CasadiBackend(Backend[_Function]):
             "",
             "def parameters(self, parameters=None, **values):",
             '    """Parameter values in PARAM order: `parameters` as given, or by name with PARAM_DEFAULTS',
-            '    filling the others (TypeError names any that has neither, or is unknown)."""',
+            "    filling the others (TypeError names any that has neither, or is unknown; ValueError one",
+            '    outside PARAM_BOUNDS, the rule of dcml.language.values)."""',
             "    return [float(v) for v in _parameters(type(self), parameters, values)]",
             "",
             "def _kernels(self):",

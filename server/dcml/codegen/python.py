@@ -15,11 +15,14 @@ which is what makes scalar Python fast):
     model.step_euler(...)                              # the same for one explicit Euler step
 
 Values, limits and angles are class attributes: `CONFIGS`, `ACTIONS`, `PARAMS` (names, in order),
-`PARAM_DEFAULTS` (name → default, only the parameters that have one), `ACTION_BOUNDS` and
-`CONFIG_BOUNDS` ((lo, hi) per name, ±math.inf where unbounded; a periodic configuration's range,
-which `project` wraps into, [lo, hi)) and `PERIODIC` (a bool per configuration). The constructor
-raises TypeError naming the parameters that have neither a default nor a value (an instance never
-computes with an unset parameter), and naming a parameter the model does not have.
+`PARAM_DEFAULTS` (name → default, only the parameters that have one), `PARAM_BOUNDS`,
+`ACTION_BOUNDS` and `CONFIG_BOUNDS` ((lo, hi) per name, ±math.inf where unbounded; a periodic
+configuration's range, which `project` wraps into, [lo, hi)) and `PERIODIC` (a bool per
+configuration). The constructor raises TypeError naming the parameters that have neither a default
+nor a value (an instance never computes with an unset parameter), and naming a parameter the model
+does not have; ValueError for a parameter outside its limits (the rule of `dcml.language.values`,
+which `dcml.numeric.compile`, `simulate` and the scenarios follow). Actions and configurations are
+not checked here: `simulate` watches them.
 
 Batched path on NumPy (imported only when called), for N states at once: `Y` has shape (..., n),
 `U` shape (..., m) (default: the current action); leading dimensions broadcast. Results are
@@ -172,6 +175,7 @@ def _class(unit: Unit, methods: list[str]) -> list[str]:
         "PARAM_DEFAULTS = {"
         + ", ".join(f"{p!r}: {_float(v)}" for p, v in zip(s.params, unit.defaults, strict=True) if v is not None)
         + "}",
+        f"PARAM_BOUNDS = {_tuple(unit.param_bounds, _bounds)}",
         f"ACTION_BOUNDS = {_tuple(unit.action_bounds, _bounds)}",
         f"CONFIG_BOUNDS = {_tuple(unit.config_bounds, _bounds)}",
         f"PERIODIC = {_tuple(unit.periodic)}",
@@ -355,7 +359,7 @@ _PARAMETERS = [
     "    if parameters is not None:",
     "        if values:",
     '            raise TypeError(f"{cls.__name__}() takes the parameters as a sequence or by name, not both")',
-    "        return parameters",
+    "        return _within(cls, [float(v) for v in parameters])",
     "    unknown = [name for name in values if name not in cls.PARAMS]",
     "    if unknown:",
     "        raise TypeError(f\"{cls.__name__}() has no parameter {', '.join(map(repr, unknown))}\")",
@@ -367,7 +371,21 @@ _PARAMETERS = [
     '            f"{cls.__name__}() needs a value for {names}: "',
     '            + ("it has no default" if len(missing) == 1 else "they have no default")',
     "        )",
-    "    return [given[name] for name in cls.PARAMS]",
+    "    return _within(cls, [given[name] for name in cls.PARAMS])",
+    "",
+    "",
+    "def _within(cls, parameters):",
+    '    """`parameters` (PARAM order), each inside PARAM_BOUNDS (closed at both ends; ValueError names',
+    '    the first outside, in the words of dcml.language.values)."""',
+    "    for name, value, (lo, hi) in zip(cls.PARAMS, parameters, cls.PARAM_BOUNDS):",
+    "        if not lo <= value <= hi and (lo, hi) != (-math.inf, math.inf):  # NaN is outside any limit",
+    "            shown = str(int(value)) if math.isfinite(value) and value == int(value) else repr(float(value))",
+    "            ends = [str(int(v)) if math.isfinite(v) and v == int(v) else repr(float(v)) for v in (lo, hi)]",
+    "            raise ValueError(",
+    '                f"{cls.__name__}(): {shown} is outside the limits [{ends[0]}, {ends[1]}] of `{name}`;"',
+    '                " give a value inside them (or change the limits in the model)"',
+    "            )",
+    "    return parameters",
 ]
 
 _BLOCKS = [

@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..language.model import Model
 from ..language.values import inside, interval, show
 from .errors import SimulationError
 
@@ -89,7 +90,7 @@ def check_policy(on_limit: object) -> str:
     return on_limit  # type: ignore[return-value]
 
 
-def watched(model: Any, actions: Any) -> tuple[Limit, ...]:
+def watched(model: Model, actions: Any) -> tuple[Limit, ...]:
     """The values a run watches (see the module docstring)."""
     found = []
     for i, (decl, (low, high)) in enumerate(zip(model.configs, model.config_bounds, strict=True)):
@@ -102,7 +103,7 @@ def watched(model: Any, actions: Any) -> tuple[Limit, ...]:
     return tuple(found)
 
 
-def check_constants(model: Any, actions: Any) -> None:
+def check_constants(model: Model, actions: Any) -> None:
     """A constant action outside its limits, refused (it would be so throughout its segment)."""
     for number, segment in enumerate(actions.segments, 1):
         for decl, value, (low, high) in zip(model.actions, segment.values, model.action_bounds, strict=True):

@@ -147,7 +147,7 @@ def template(
     """Every input but the start checked: a problem without y0 (`Problem.at` gives it one), which
     `simulate` keeps for calls that change only the start."""
     on_limit = limits.check_policy(on_limit)
-    numeric, acts = _bind(model, params, actions)
+    numeric, acts = _numeric_and_actions(model, params, actions)
     watched = () if on_limit == "ignore" else limits.watched(model, acts)
     if on_limit != "ignore":
         limits.check_constants(model, acts)
@@ -178,7 +178,7 @@ def template(
     )  # fmt: skip
 
 
-def _bind(model: Model, params, actions):
+def _numeric_and_actions(model: Model, params, actions):
     """(the compiled model, the checked actions), kept per model, parameters and actions."""
     cache = model_cache(model)
     return _compiled(model, lambda: cache.bind(model, params, actions))
