@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import math
 
+from ..language import values
 from ..language.model import Model
 from ..language.suggest import closest
 from ..planning import geometry
 from ..planning.problem import Problem, resolver
 from .bind import bind_start
 from .plan_table import DEFAULTS, MAX_COORDINATE, PlanTable
-from .schema import Scenario
+from .schema import Scenario, ScenarioError
 
 
 def bind_plan(scenario: Scenario, model: Model) -> Problem:
@@ -36,7 +37,7 @@ def bind_plan(scenario: Scenario, model: Model) -> Problem:
     ):
         for name in given:
             if name not in known:
-                raise _unknown(scenario, f"{key}.{name}", name, kind, known, model.name)
+                raise _unknown(scenario, f"{key}.{name}", name, kind, model)
     differential = tuple(names.index(c.name) for c in model.differential_configs)
     start = [0.0] * len(names)
     for name, value in {**x0, **algebraic}.items():
@@ -84,7 +85,7 @@ def bind_plan(scenario: Scenario, model: Model) -> Problem:
         _within(scenario, f"plan.actions.{name}", name, low, high, model.name)
         control_bounds.append((low, high))
     _goal_region(scenario, table, names, periodic, dict(zip(differential, state_bounds, strict=True)))
-    points = _points(scenario, table, names, model.name)
+    points = _points(scenario, table, names, model)
     problem = Problem(
         model=model,
         table=table,
@@ -107,7 +108,7 @@ def bind_plan(scenario: Scenario, model: Model) -> Problem:
     return problem
 
 
-def _within(scenario, key: str, name: str, low: float, high: float, model: str) -> None:
+def _within(scenario: Scenario, key: str, name: str, low: float, high: float, model: str) -> None:
     """Limits taken from the model (the scenario gave none) within ±MAX_COORDINATE, as a scenario's are."""
     if max(abs(low), abs(high)) > MAX_COORDINATE:
         table, _, entry = key.partition(".")[2].partition(".")
@@ -118,7 +119,7 @@ def _within(scenario, key: str, name: str, low: float, high: float, model: str) 
         )
 
 
-def _goal_region(scenario, table: PlanTable, names, periodic, bounds: dict[int, tuple[float, float]]) -> None:
+def _goal_region(scenario: Scenario, table: PlanTable, names, periodic, bounds: dict[int, tuple[float, float]]) -> None:
     """The goal's tolerance smaller than the planning region across the goal's plain configurations
     (when they all have planning bounds): one as large lets every state reach the goal, and
     `tolerance = 1e308` reported "reaches the goal: yes" at a distance of 4.5e306."""
@@ -149,19 +150,25 @@ def _round_down(value: float) -> str:
     return f"{float(f'{value:.1g}'):g}"
 
 
-def _unknown(scenario, key: str, name: str, kind: str, known: tuple[str, ...], model: str) -> Exception:
+def _unknown(scenario: Scenario, key: str, name: str, kind: str, model: Model) -> ScenarioError:
+    """A name the model does not have as a `kind`, in the plan's words: a goal or a bound names a
+    configuration whatever else the name is (the core binder's "is an action" fix is for [params]
+    and [initial])."""
+    known = values.names_of(model, kind)
     suggestion = closest(name, known)
-    fix = f"did you mean `{suggestion}`?" if suggestion else f"use one of {model}'s {kind}s"
-    return scenario.fail(key, f"unknown {kind} `{name}` of {model} (its {kind}s: {', '.join(known) or 'none'})", fix)
+    fix = f"did you mean `{suggestion}`?" if suggestion else f"use one of {model.name}'s {kind}s"
+    listed = ", ".join(known) or "none"
+    return scenario.fail(key, f"unknown {kind} `{name}` of {model.name} (its {kind}s: {listed})", fix)
 
 
-def _points(scenario, table: PlanTable, names: tuple[str, ...], model: str) -> tuple[tuple[int, int], ...]:
+def _points(scenario: Scenario, table: PlanTable, names: tuple[str, ...], model: Model) -> tuple[tuple[int, int], ...]:
     if table.robot_points is None:
         pair = (scenario.plot.x or "x", scenario.plot.y or "y")
         if not all(n in names for n in pair):
             raise scenario.fail(
                 "plan.robot_points",
-                f"missing: {model} has no configurations `{pair[0]}` and `{pair[1]}` to place the robot in the plane",
+                f"missing: {model.name} has no configurations `{pair[0]}` and `{pair[1]}` to place the robot in"
+                " the plane",
                 'name them: robot_points = [["x_front", "y_front"]]',
             )
         return ((names.index(pair[0]), names.index(pair[1])),)
@@ -169,17 +176,17 @@ def _points(scenario, table: PlanTable, names: tuple[str, ...], model: str) -> t
     for i, pair in enumerate(table.robot_points):
         for name in pair:
             if name not in names:
-                raise _unknown(scenario, f"plan.robot_points[{i}]", name, "configuration", names, model)
+                raise _unknown(scenario, f"plan.robot_points[{i}]", name, "configuration", model)
         found.append((names.index(pair[0]), names.index(pair[1])))
     return tuple(found)
 
 
-def _plane(scenario, names: tuple[str, ...]) -> tuple[int, int] | None:
+def _plane(scenario: Scenario, names: tuple[str, ...]) -> tuple[int, int] | None:
     x, y = scenario.plot.x or "x", scenario.plot.y or "y"
     return (names.index(x), names.index(y)) if x in names and y in names else None
 
 
-def _heading(scenario, names: tuple[str, ...]) -> int | None:
+def _heading(scenario: Scenario, names: tuple[str, ...]) -> int | None:
     heading = scenario.plot.heading
     if heading is False:
         return None
@@ -187,7 +194,7 @@ def _heading(scenario, names: tuple[str, ...]) -> int | None:
     return names.index(name) if name in names else None
 
 
-def _constraints(scenario, table: PlanTable, names: tuple[str, ...], params: dict[str, float]) -> tuple:
+def _constraints(scenario: Scenario, table: PlanTable, names: tuple[str, ...], params: dict[str, float]) -> tuple:
     from ..language.builtins import CONSTANTS
     from ..simulation import exprs
 
@@ -216,7 +223,7 @@ def _constraints(scenario, table: PlanTable, names: tuple[str, ...], params: dic
     return tuple(found)
 
 
-def _check_places(scenario, problem: Problem) -> None:
+def _check_places(scenario: Scenario, problem: Problem) -> None:
     """The start valid; the goal inside the bounds and clear of every obstacle."""
     why = problem.valid(problem.start)
     if why is not None:
