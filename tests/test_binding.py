@@ -203,3 +203,13 @@ def test_a_periodic_start_wraps_and_a_limited_one_is_refused():
     with pytest.raises(values.ValuesError) as caught:
         values.check_start(model, {"theta": 0.0, "phi": 0.7})
     assert caught.value.problem == "0.7 is outside the limits [-0.6, 0.6] of `phi`"
+
+
+def test_simulate_says_what_a_misplaced_start_value_is(drive):
+    """x0 names an action: `simulate` says so in the core binder's words, as a scenario does."""
+    from dcml.simulation import SimulationError
+    from dcml.simulation import simulate as run
+
+    with pytest.raises(SimulationError) as caught:
+        run(drive, {"x": 0, "y": 0, "u_l": 0}, {"u_l": 1, "u_r": 1}, 1.0)
+    assert str(caught.value) == "x0: `u_l` is an action of DifferentialDrive, not a configuration; give it in actions"

@@ -10,6 +10,7 @@ from math import isfinite
 from typing import Any
 
 from ..language import facts
+from ..language import values as binder
 from ..language.model import Model
 from ..language.suggest import closest
 from . import limits
@@ -274,12 +275,8 @@ def _raw_start(model: Model, x0, cache: ModelCache):
         given: dict[str, float] = {}
         known = cache.config_index
         for name, value in x0.items():
-            if name not in known:
-                hint = closest(str(name), names)
-                raise SimulationError(
-                    f"x0: model `{model.name}` has no configuration `{name}`"
-                    f"{f' (did you mean `{hint}`?)' if hint else ''}; its configurations: {', '.join(names)}"
-                )
+            if name not in known:  # the core binder's words ("`v` is an action of M, not a configuration")
+                raise _unknown_start(model, str(name))
             if value.__class__ is not float or not isfinite(value):  # the common case without a message
                 value = _finite(value, f"x0: `{name}`")
             given[name] = value
@@ -303,6 +300,13 @@ def _raw_start(model: Model, x0, cache: ModelCache):
     for i, name in zip(cache.differential, differential, strict=True):
         y[i] = given[name]
     return np.array(y), given
+
+
+def _unknown_start(model: Model, name: str) -> SimulationError:
+    """x0 names what is no configuration: the core binder's words, its fix in `simulate`'s arguments."""
+    error = binder.unknown(model, name, "configuration")
+    fix = {"action": "give it in actions", "parameter": "give it in params"}.get(error.actually or "", error.fix)
+    return SimulationError(f"x0: {error.problem}; {fix}")
 
 
 def check_start(problem: Problem, projected) -> None:
