@@ -73,24 +73,28 @@ def test_a_start_outside_a_configurations_limits_is_refused(engine):
     with pytest.raises(SimulationError) as caught:
         simulate(model(), {**START, "phi": -0.6000001}, {"v": 0.5, "w": 0}, 1.0, engine=engine)
     assert caught.value.message == (
-        "x0: `phi` = -0.6000001 is outside its limits [-0.6, 0.6]; start inside them"
+        "x0: -0.6000001 is outside the limits [-0.6, 0.6] of `phi`; start inside them"
         " (or change the limits in the model)"
     )
     assert not isinstance(caught.value, LimitError)
 
 
 def test_a_computed_start_outside_an_algebraic_configurations_limits_is_refused():
-    with pytest.raises(SimulationError, match=r"x0: `h` = 0\.5646424733950354 is outside its limits \[-0\.5, 0\.5\]"):
+    with pytest.raises(SimulationError, match=r"x0: 0\.5646424733950354 is outside the limits \[-0\.5, 0\.5\] of `h`"):
         simulate(model(ARM), {"a": 0.6, "spin": 0}, {"w": 0}, 1.0)
 
 
 def test_a_constant_or_expression_action_outside_its_limits_is_refused():
-    with pytest.raises(SimulationError, match=r"^actions: `v` = -0\.8000001 is outside its limits \[-0\.8, 0\.8\];"):
+    with pytest.raises(
+        SimulationError, match=r"^actions: -0\.8000001 is outside the limits \[-0\.8, 0\.8\] of the action `v`;"
+    ):
         simulate(model(), START, {"v": -0.8000001, "w": 0}, 1.0)
     with pytest.raises(SimulationError, match=r"^actions: `v` = `0\.9 \+ t` is 0\.9 at t = 0, outside its limits"):
         simulate(model(), START, {"v": "0.9 + t", "w": 0}, 1.0)
     schedule = [(0.5, {"v": 0.5, "w": 0}), (math.inf, {"v": 0.85, "w": 0})]
-    with pytest.raises(SimulationError, match=r"^schedule segment 2: `v` = 0\.85 is outside its limits"):
+    with pytest.raises(
+        SimulationError, match=r"^schedule segment 2: 0\.85 is outside the limits \[-0\.8, 0\.8\] of the action `v`"
+    ):
         simulate(model(), START, schedule, 1.0)
 
 

@@ -23,6 +23,7 @@ from .suggest import closest
 KINDS = ("parameter", "configuration", "action")
 #: The fix for a value outside its limits (a start's says "start inside them").
 INSIDE = "give a value inside them (or change the limits in the model)"
+START = "start inside them (or change the limits in the model)"
 
 
 class ValuesError(Exception):
@@ -209,9 +210,7 @@ def check_start(model: Model, values: Mapping[str, float], computed: Collection[
         value = values.get(decl.name)
         if decl.periodic or value is None or inside(value, low, high):
             continue
-        error = limit_error(
-            "configuration", decl.name, value, low, high, "start inside them (or change the limits in the model)"
-        )
+        error = limit_error("configuration", decl.name, value, low, high, START)
         if decl.name in computed:
             error.problem = f"the computed {error.problem}"
             error.args = (f"{error.problem}; {error.fix}",)

@@ -20,8 +20,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..language import values
 from ..language.model import Model
-from ..language.values import inside, interval, show
+from ..language.values import interval, show
 from .errors import SimulationError
 
 POLICIES = ("stop", "warn", "ignore")
@@ -107,22 +108,18 @@ def check_constants(model: Model, actions: Any) -> None:
     """A constant action outside its limits, refused (it would be so throughout its segment)."""
     for number, segment in enumerate(actions.segments, 1):
         for decl, value, (low, high) in zip(model.actions, segment.values, model.action_bounds, strict=True):
-            if isinstance(value, float) and not inside(value, low, high):  # the core's rule (language.values)
+            if isinstance(value, float) and not values.inside(value, low, high):
                 where = "actions" if len(actions.segments) == 1 else f"schedule segment {number}"
                 raise SimulationError(
-                    f"{where}: `{decl.name}` = {show(value)} is outside its limits {interval(low, high)};"
-                    " give a value inside them (or change the limits in the model)"
+                    f"{where}: {values.limit_error('action', decl.name, value, low, high, values.INSIDE)}"
                 )
 
 
 def refuse_start(limit: Limit, value: float, actions: Any = None) -> SimulationError:
     """The error for a start with a value outside its limits."""
-    if limit.kind == "configuration":
-        return SimulationError(
-            f"x0: `{limit.name}` = {show(value)} is outside its limits {interval(limit.low, limit.high)};"
-            " start inside them (or change the limits in the model)",
-            time=0.0,
-        )
+    if limit.kind == "configuration":  # the core binder's words, as a scenario's
+        error = values.limit_error("configuration", limit.name, value, limit.low, limit.high, values.START)
+        return SimulationError(f"x0: {error}", time=0.0)
     text = ""
     if actions is not None:
         expression = actions.segments[actions.segment_at(0.0)].values[limit.index]
