@@ -13,6 +13,7 @@ from typing import Any
 
 from ..language import values
 from ..language.model import Model
+from ..simulation.actions import Actions
 from .schema import PlotOptions, Scenario, ScenarioError, Setup, ordinal, show_number
 
 
@@ -188,7 +189,7 @@ def _algebraic(
     params: dict[str, float],
     x0: dict[str, float],
     given: dict[str, float],
-    actions: Any = None,
+    actions: Actions | None = None,
 ) -> dict[str, float]:
     """The algebraic configurations at the start, computed with the actions at t = 0 (`actions`, an
     `Actions`; none: zeros); a given one must agree (angles up to full turns)."""
@@ -254,10 +255,9 @@ def _wrap(value: float, lower: float, upper: float) -> float:
     return lower + math.fmod(math.fmod(value - lower, period) + period, period)
 
 
-def _parse_actions(scenario: Scenario, model: Model, plan: Any) -> Any:
+def _parse_actions(scenario: Scenario, model: Model, plan: Any) -> Actions:
     """The engine's Actions, parsed from `plan` (so a bad expression is refused before the run),
     each expression checked alone so that the error names its key."""
-    from ..simulation.actions import Actions
     from ..simulation.errors import SimulationError
 
     names = [a.name for a in model.actions]

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from ..language.suggest import closest
+from ..simulation.actions import Actions
 from ..simulation.limits import POLICIES
 from ..simulation.problem import MAX_T_END
 from ..simulation.problem import METHODS as SIMULATE_METHODS
@@ -109,7 +110,7 @@ class Setup:
     params: dict[str, float]  # every parameter
     x0: dict[str, float]  # every differential configuration
     algebraic: dict[str, float]  # the algebraic configurations at the start, computed
-    actions: Any  # a dcml.simulation.actions.Actions
+    actions: Actions
     t_end: float
     dt: float | None
     method: str
