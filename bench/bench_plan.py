@@ -87,13 +87,13 @@ def row_checks(counts: tuple[int, ...], samples: int) -> None:
     import random
     import time
 
-    from dcml.planning import problem as problems
     from dcml.planning.propagator import Stepper
     from dcml.planning.run import load
-    from dcml.planning.table import Obstacle
+    from dcml.scenario.plan import bind_plan
+    from dcml.scenario.plan_table import Obstacle
 
     scenario, model = load(DRIVE)
-    base = problems.bind(scenario, model)
+    base = bind_plan(scenario, model)
     rng = random.Random(1)
     states = [[rng.uniform(low, high) for low, high in base.state_bounds] for _ in range(samples)]
     parts = []

@@ -201,11 +201,6 @@ def test_the_table_is_read_as_written():
     ]
 
 
-#: (file, module) of the one known step down the ladder: the scenario reader loads the `[plan]` table's
-#: reader by string. The scenario layer's branch (server/dcml/scenario/) removes it; drop this entry then.
-KNOWN_VIOLATIONS = {("server/dcml/simulation/scenario.py", "dcml.planning.table")}
-
-
 def test_each_layer_imports_only_the_layers_and_libraries_it_may():
     stdlib = set(sys.stdlib_module_names)
     problems = []
@@ -213,8 +208,6 @@ def test_each_layer_imports_only_the_layers_and_libraries_it_may():
         layer = layer_of(path)
         for module, line, _ in imports(path):
             where = f"{path.relative_to(ROOT)}:{line}"
-            if (str(path.relative_to(ROOT)), module) in KNOWN_VIOLATIONS:
-                continue
             other = imported_layer(module)
             if other is None:
                 library = module.split(".")[0]
@@ -236,9 +229,17 @@ def test_the_package_itself_loads_only_the_core():
 
 def test_the_rules_catch_a_forbidden_import():
     """The checker of the rules itself: imports that break them are resolved like real ones and found."""
-    text = "from ..lsp import server\nfrom ..cli.main import main\n\ndef f():\n    import sympy.core\n"
+    text = (
+        "from ..lsp import server\nfrom ..cli.main import main\n\ndef f():\n    import sympy.core\n"
+        'READERS = {"plan": "dcml.planning.solve:ompl"}\n'
+    )
     found = [(m, imported_layer(m), top) for m, _, top in imports(PACKAGE / "codegen" / "probe.py", text)]
-    assert found == [("dcml.lsp", "lsp", True), ("dcml.cli.main", "cli", True), ("sympy.core", None, False)]
+    assert found == [
+        ("dcml.lsp", "lsp", True),
+        ("dcml.cli.main", "cli", True),
+        ("sympy.core", None, False),
+        ("dcml.planning.solve", "planning", False),
+    ]
     assert not {"lsp", "cli"} & MAY_IMPORT["codegen"] and "sympy" not in LIBRARIES["codegen"]
 
 
@@ -264,17 +265,6 @@ def test_the_rules_see_imports_by_string():
         ("dcml.planning.table", 6),
     ]
     assert [imported_layer(m) for m, _ in sorted(found)] == ["cli", "codegen", "lsp", "planning"]
-
-
-def test_every_known_violation_still_occurs():
-    """An exception to the ladder is listed only while it is needed: once the import is gone (the
-    scenario layer imports the `[plan]` reader directly), its entry must go too."""
-    stale = [
-        (where, module)
-        for where, module in sorted(KNOWN_VIOLATIONS)
-        if not (ROOT / where).is_file() or module not in {m for m, _, _ in imports(ROOT / where)}
-    ]
-    assert stale == [], "drop these entries of KNOWN_VIOLATIONS"
 
 
 def private(name: str) -> bool:
@@ -441,3 +431,31 @@ def test_listings_match_the_paper():
         pytest.skip("no reference copy of the paper's listings beside this clone (normal for a user's clone)")
     for name in ("listing1-differential-drive.dcml", "listing4-bart.dcml"):
         assert (ROOT / "examples" / name).read_bytes() == (reference / name).read_bytes(), name
+
+
+def _loaded_after(code: str, prefixes: tuple[str, ...]) -> list[str]:
+    """The modules starting with one of `prefixes` that a fresh interpreter has loaded after `code`."""
+    probe = f"import sys\n{code}\nprint('LOADED', sorted(m for m in sys.modules if m.startswith({prefixes!r})))\n"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True, cwd=ROOT).stdout
+    return ast.literal_eval(out.split("LOADED ", 1)[1].strip())
+
+
+def test_reading_a_plan_scenario_imports_no_planning_module():
+    """The `[plan]` table's reader is imported directly by the scenario layer: reading a plan scenario
+    loads none of the planner but its accepted options (it loaded eight planning modules by name
+    through importlib)."""
+    code = "from dcml import scenario\nassert scenario.read('examples/bart-plan.toml').tables['plan'].goal"
+    assert _loaded_after(code, ("dcml.planning",)) == ["dcml.planning", "dcml.planning.planners"]
+
+
+def test_binding_a_scenario_generates_no_code():
+    """BART's algebraic start is computed by walking its equations: binding a scenario, for a
+    simulation or for the planner, generates and compiles no code (it generated the Python class)."""
+    code = (
+        "import dcml\nfrom dcml import scenario\nfrom dcml.scenario.plan import bind_plan\n"
+        "s = scenario.read('examples/bart-s-curve.toml')\npath = scenario.locate_model(s)\n"
+        "model = scenario.choose_model(s, list(dcml.load(path).models), str(path))\n"
+        "assert scenario.bind_simulation(s, model).algebraic['theta'] == 0.7853981633974492\n"
+        "assert bind_plan(scenario.read('examples/bart-plan.toml'), model).start\n"
+    )
+    assert _loaded_after(code, ("dcml.codegen", "dcml.numeric", "dcml.symbolic", "sympy")) == []

@@ -12,11 +12,12 @@ import random
 
 import numpy as np
 import pytest
-from dcml.planning import geometry, plan_scenario
+from dcml.jobs import plan_scenario
+from dcml.jobs.plan import load, plan
+from dcml.planning import geometry
 from dcml.planning import obstacles as grids
-from dcml.planning import problem as problems
-from dcml.planning.propagator import Stepper
-from dcml.planning.run import load, plan
+from dcml.planning.propagator import StatePropagator
+from dcml.scenario.plan import bind_plan
 from dcml.simulation import native
 
 from .helpers import BART, DRIVE_TEXT, dcml_plan, require_ompl, scenario
@@ -90,7 +91,7 @@ def test_constraints_build_once_per_text_and_their_limits_are_data(folder, tmp_p
     """A constraint reading a parameter: its limits and the parameter's value are data (and judged as
     `Problem.valid` judges them); only another expression builds, and only the checker."""
     constraint = '\n[[plan.constraints]]\nexpr = "x + y * L"\nmax = 1.5\n'
-    Stepper(_problem(scenario(tmp_path, QUICK + constraint, "a.toml")), "native")
+    StatePropagator(_problem(scenario(tmp_path, QUICK + constraint, "a.toml")), "native")
     built = libraries(folder)
     assert len(built) == 2, built
     rng = random.Random(2)
@@ -98,7 +99,7 @@ def test_constraints_build_once_per_text_and_their_limits_are_data(folder, tmp_p
         [QUICK + constraint.replace("max = 1.5", "max = 1.2"), QUICK + constraint + "[params]\nL = 0.9\n"]
     ):
         problem = _problem(scenario(tmp_path, text, f"{i}.toml"))
-        stepper = Stepper(problem, "native")
+        stepper = StatePropagator(problem, "native")
         assert libraries(folder) == built, i
         verdicts = set()
         for _ in range(300):
@@ -107,13 +108,13 @@ def test_constraints_build_once_per_text_and_their_limits_are_data(folder, tmp_p
             assert stepper.allowed(z) == (problem.valid(stepper.full(z)) is None), z
             verdicts.add(expected)
         assert verdicts == {True, False}, i  # the constraint binds somewhere
-    Stepper(_problem(scenario(tmp_path, QUICK + constraint.replace("x + y", "x - y"), "other.toml")), "native")
+    StatePropagator(_problem(scenario(tmp_path, QUICK + constraint.replace("x + y", "x - y"), "other.toml")), "native")
     assert len(libraries(folder) - built) == 1  # another constraint text: the checker's library only
 
 
 def _problem(path):
     s, model = load(path)
-    return problems.bind(s, model)
+    return bind_plan(s, model)
 
 
 def band(count: int) -> str:
@@ -169,7 +170,7 @@ def test_the_compiled_rules_agree_with_problem_valid_on_a_grid_of_3000_obstacles
         text = edit(old, new, text)
     problem = _problem(scenario(tmp_path, text))
     assert problem.obstacle_index.shape[0] * problem.obstacle_index.shape[1] > 100  # a grid, not one cell
-    stepper = Stepper(problem, "native")
+    stepper = StatePropagator(problem, "native")
     radius = problem.table.robot_radius
     states = [[rng.uniform(-0.3, 2.3), rng.uniform(-0.3, 1.3), 0.0] for _ in range(3000)]
     for cx, cy, reach in rng.sample(problem.reaches_of, 1000):  # a hair inside or outside a bounding circle

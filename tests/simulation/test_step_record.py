@@ -65,13 +65,13 @@ def _simulations() -> dict[str, np.ndarray]:
 
 
 def _planner() -> dict[str, np.ndarray]:
-    from dcml.planning import problem as problems
     from dcml.planning.propagator import StatePropagator
     from dcml.planning.run import load
+    from dcml.scenario.plan import bind_plan
 
     root = Path(__file__).resolve().parents[2] / "examples"
     s, m = load(root / "bart-plan.toml")
-    problem = problems.bind(s, m)
+    problem = bind_plan(s, m)
     out = {}
     for engine in ("native", "python"):
         stepper = StatePropagator(problem, engine)

@@ -24,12 +24,12 @@ import sys
 import threading
 import time
 
+from .. import scenario as scenarios
 from ..extras import missing_extra
 from ..jobs import InputError, ModelErrors, model, needs, options
 from ..jobs import simulate as job
 from ..jobs.files import check_outputs
 from ..language import Model
-from ..simulation import scenario as scenarios
 from . import assignments
 from .files import UsageError, cannot_write, read
 from .report import FileReport, write
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
         scenario = _scenario(args)
         outputs = check_outputs(args.output, args.plot, [args.scenario, scenario.model_path])
         chosen, shown = load_model(scenario)
-        setup = scenarios.bind(scenario, chosen, plotting=args.plot is not None)
+        setup = scenarios.bind_simulation(scenario, chosen, plotting=args.plot is not None)
     except (UsageError, InputError) as e:
         return fail(str(e), 2)
     except scenarios.ScenarioError as e:

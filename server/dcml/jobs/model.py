@@ -5,8 +5,8 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 
+from .. import scenario as scenarios
 from ..language import Analyzer, Model
-from ..simulation import scenario as scenarios
 from .errors import InputError, ModelErrors
 
 

@@ -24,9 +24,9 @@ from typing import Any
 
 from .. import motion_contract as contract
 from .. import outputs
+from .. import scenario as scenarios
 from ..extras import missing_extra
 from ..language import Analyzer, Model
-from ..simulation import scenario as scenarios
 from . import analyze as analyze_job
 from . import simulate as simulate_job
 from .needs import first_missing
@@ -124,7 +124,7 @@ def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     try:
         scenario = scenarios.read(job["scenario"])
         _same_model(job, scenario)
-        setup = scenarios.bind(scenario, model, plotting=True)
+        setup = scenarios.bind_simulation(scenario, model, plotting=True)
     except OSError as e:
         raise Failure("scenario", f"cannot read {job['scenario']}: {e.strerror or e}") from None
     except scenarios.ScenarioError as e:

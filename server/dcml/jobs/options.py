@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
-from ..simulation import scenario as scenarios
+from .. import scenario as scenarios
 from .errors import InputError
 
 

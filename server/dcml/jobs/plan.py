@@ -8,10 +8,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from .. import scenario as scenarios
 from ..language import Model
 from ..planning.errors import PlanError
 from ..planning.result import PlanResult
-from ..simulation import scenario as scenarios
 from .errors import InputError
 from .files import make_folders
 from .options import choose_model
@@ -110,11 +110,11 @@ def plan(
     """Plan a scenario already read, for its model: its `[plan]` table bound to the model, then
     planned (see `plan_scenario`)."""
     from .. import planning
-    from ..planning import problem as problems
     from ..planning.solve import ompl
+    from ..scenario.plan import bind_plan
 
     ompl()  # OMPL missing: said before the scenario's mistakes
-    problem = problems.bind(scenario, model)
+    problem = bind_plan(scenario, model)
     return planning.plan(
         problem,
         figure=scenario.plot,

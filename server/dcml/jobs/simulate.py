@@ -10,8 +10,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .. import scenario as scenarios
 from ..language import Model
-from ..simulation import scenario as scenarios
 from .files import make_folders
 
 if TYPE_CHECKING:

@@ -5,21 +5,34 @@
     result.solved, result.check.max_deviation, result.summary()
     result.to_csv("bart.plan.csv"); result.plot("bart.plan.png")
 
-A bound problem (`problem.bind`: a scenario's `[plan]` table, docs/scenarios.md, checked against
-its model) becomes an OMPL control `SimpleSetup` in `plan(problem)`: a state space over the model's
+A bound problem (`dcml.scenario.plan.bind_plan`: a scenario's `[plan]` table, docs/scenarios.md,
+checked against its model) becomes an OMPL control `SimpleSetup` in `plan(problem)`: a state space over the model's
 differential configurations, a control space over its actions, a state propagator on the simulation
 layer's native step (a Python RK4 fallback), a validity checker (bounds, obstacles with the robot's
 clearance, extra constraints as DCML expressions) and a goal region. The solution is then checked
 independently, by simulating its controls again. Nothing here reads a scenario file.
 
 OMPL (the `plan` extra) is imported only when a plan is made; without it, `PlanError` says how
-to install it. Nothing heavy is imported by this module.
+to install it. This module imports nothing until one of its names is used, so that the scenario
+layer's `[plan]` reader can take the planner's accepted options (`planners`) without the rest.
 """
 
 from __future__ import annotations
 
-from .errors import MISSING_OMPL, PlanError
-from .result import PlanResult
-from .run import plan
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from .errors import MISSING_OMPL, PlanError
+    from .result import PlanResult
+    from .run import plan
 
 __all__ = ["MISSING_OMPL", "PlanError", "PlanResult", "plan"]
+_HOME = {"MISSING_OMPL": "errors", "PlanError": "errors", "PlanResult": "result", "plan": "run"}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _HOME:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from importlib import import_module
+
+    return getattr(import_module(f".{_HOME[name]}", __name__), name)

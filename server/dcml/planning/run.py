@@ -11,8 +11,8 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Protocol
 
 from .errors import PlanError
+from .planners import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
 from .result import PlanResult
-from .table import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
 
 if TYPE_CHECKING:
     from .problem import Problem

@@ -10,6 +10,7 @@ from math import isfinite
 from typing import Any
 
 from ..language import facts
+from ..language import values as binder
 from ..language.model import Model
 from ..language.suggest import closest
 from . import limits, methods
@@ -142,7 +143,7 @@ def template(
     """Every input but the start checked: a problem without y0 (`Problem.at` gives it one), which
     `simulate` keeps for calls that change only the start."""
     on_limit = limits.check_policy(on_limit)
-    numeric, acts = _bind(model, params, actions)
+    numeric, acts = _numeric_and_actions(model, params, actions)
     watched = () if on_limit == "ignore" else limits.watched(model, acts)
     if on_limit != "ignore":
         limits.check_constants(model, acts)
@@ -173,7 +174,7 @@ def template(
     )  # fmt: skip
 
 
-def _bind(model: Model, params, actions):
+def _numeric_and_actions(model: Model, params, actions):
     """(the compiled model, the checked actions), kept per model, parameters and actions."""
     cache = model_cache(model)
     return _compiled(model, lambda: cache.bind(model, params, actions))
@@ -206,7 +207,11 @@ def model_cache(model: Model) -> ModelCache:
 
 
 def _parameter_error(error: ValueError) -> SimulationError:
-    """`dcml.numeric.compile`'s ValueError (a missing or unknown parameter) as SimulationError."""
+    """`dcml.numeric.compile`'s ValueError (a missing or unknown parameter, one outside its limits)
+    as SimulationError."""
+    binding = getattr(error, "binding", None)
+    if binding is not None and binding.reason in ("limits", "number"):
+        return SimulationError(str(error))
     return SimulationError(f"{error}: give it with params={{name: value}} (or -p NAME=VALUE)")
 
 
@@ -265,12 +270,8 @@ def _raw_start(model: Model, x0, cache: ModelCache):
         given: dict[str, float] = {}
         known = cache.config_index
         for name, value in x0.items():
-            if name not in known:
-                hint = closest(str(name), names)
-                raise SimulationError(
-                    f"x0: model `{model.name}` has no configuration `{name}`"
-                    f"{f' (did you mean `{hint}`?)' if hint else ''}; its configurations: {', '.join(names)}"
-                )
+            if name not in known:  # the core binder's words ("`v` is an action of M, not a configuration")
+                raise _unknown_start(model, str(name))
             if value.__class__ is not float or not isfinite(value):  # the common case without a message
                 value = _finite(value, f"x0: `{name}`")
             given[name] = value
@@ -294,6 +295,13 @@ def _raw_start(model: Model, x0, cache: ModelCache):
     for i, name in zip(cache.differential, differential, strict=True):
         y[i] = given[name]
     return np.array(y), given
+
+
+def _unknown_start(model: Model, name: str) -> SimulationError:
+    """x0 names what is no configuration: the core binder's words, its fix in `simulate`'s arguments."""
+    error = binder.unknown(model, name, "configuration")
+    fix = {"action": "give it in actions", "parameter": "give it in params"}.get(error.actually or "", error.fix)
+    return SimulationError(f"x0: {error.problem}; {fix}")
 
 
 def check_start(problem: Problem, projected) -> None:

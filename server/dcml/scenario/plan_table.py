@@ -1,7 +1,9 @@
 """The `[plan]` table of a scenario: read and checked for shape (no model needed), with every
 mistake named by its dotted key (`plan.obstacles[2].circle`) and a fix, like the rest of the schema.
 
-Registered in `dcml.simulation.scenario.EXTENSIONS`; only the standard library is imported here.
+Read by `dcml.scenario.read` (its `EXTENSIONS`); only the standard library and the planner's
+accepted options (`dcml.planning.planners`) are imported here. The planning layer reads the result
+by its fields (`dcml.planning.problem.Problem.table`).
 """
 
 from __future__ import annotations
@@ -11,8 +13,8 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-#: The planners offered; `sst` and `pdst` only where the installed OMPL constructs them.
-PLANNERS = ("kpiece", "rrt", "est", "sst", "pdst")
+from ..planning.planners import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
+
 KEYS = (
     "planner",
     "time_limit",
@@ -40,7 +42,6 @@ DEFAULTS: dict[str, Any] = {
     "tolerance": 0.1,
     "heading_tolerance": 0.3,
 }
-MAX_SEED = 2**31 - 1
 #: Every length and coordinate of a plan (bounds, goal, obstacles, radius, tolerance) lies within
 #: ±MAX_COORDINATE: there a double still resolves 1.2e-7, a thousandth of the clearance the planner
 #: keeps (solve.MARGIN); far beyond, squared distances overflow (plan bounds of ±1e308 made OMPL
@@ -49,8 +50,6 @@ MAX_COORDINATE = 1e9
 #: The propagation step: OMPL silently replaces a step below 2.2e-16 s with one of its own (the
 #: check then counted 1e300 steps of the scenario's); a microsecond is far below any robot's.
 STEP_RANGE = (1e-6, 1e3)
-#: A day: a longer time limit is a mistake, not a plan (Ctrl-C stops a plan early anyway).
-MAX_TIME_LIMIT = 86_400.0
 #: Obstacles are data of the planner's checker (arrays and a grid: a check costs about the same with
 #: 10 or 100,000); what grows with their number is reading them: on a loaded 2-core machine 100,000
 #: circles took 8 s to read (TOML) and about 140 MB, 200,000 polygon corners 3 s and about 110 MB.

@@ -1,0 +1,8 @@
+"""What the planner accepts as run options: the planners offered and the bounds of a seed and a
+time limit (checked by `plan`, and by the scenario layer's `[plan]` reader, which imports them)."""
+
+#: The planners offered; `sst` and `pdst` only where the installed OMPL constructs them.
+PLANNERS = ("kpiece", "rrt", "est", "sst", "pdst")
+MAX_SEED = 2**31 - 1
+#: A day: a longer time limit is a mistake, not a plan (Ctrl-C stops a plan early anyway).
+MAX_TIME_LIMIT = 86_400.0
