@@ -88,7 +88,7 @@ def row_checks(counts: tuple[int, ...], samples: int) -> None:
     import time
 
     from dcml.planning.propagator import Stepper
-    from dcml.planning.run import load
+    from dcml.jobs.plan import load
     from dcml.scenario.plan import bind_plan
     from dcml.scenario.plan_table import Obstacle
 

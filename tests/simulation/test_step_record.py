@@ -66,7 +66,7 @@ def _simulations() -> dict[str, np.ndarray]:
 
 def _planner() -> dict[str, np.ndarray]:
     from dcml.planning.propagator import StatePropagator
-    from dcml.planning.run import load
+    from dcml.jobs.plan import load
     from dcml.scenario.plan import bind_plan
 
     root = Path(__file__).resolve().parents[2] / "examples"
