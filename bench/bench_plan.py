@@ -87,8 +87,8 @@ def row_checks(counts: tuple[int, ...], samples: int) -> None:
     import random
     import time
 
-    from dcml.planning.propagator import Stepper
     from dcml.jobs.plan import load
+    from dcml.planning.propagator import StatePropagator
     from dcml.scenario.plan import bind_plan
     from dcml.scenario.plan_table import Obstacle
 
@@ -105,7 +105,7 @@ def row_checks(counts: tuple[int, ...], samples: int) -> None:
             for k in range(count)
         )
         problem = dataclasses.replace(base, table=dataclasses.replace(base.table, obstacles=band))
-        stepper = Stepper(problem, "native")
+        stepper = StatePropagator(problem, "native")
         full = [stepper.full(z) for z in states]
         arrays = [(ctypes.c_double * len(y))(*y) for y in full]
         native = math.inf

@@ -65,8 +65,8 @@ def _simulations() -> dict[str, np.ndarray]:
 
 
 def _planner() -> dict[str, np.ndarray]:
-    from dcml.planning.propagator import StatePropagator
     from dcml.jobs.plan import load
+    from dcml.planning.propagator import StatePropagator
     from dcml.scenario.plan import bind_plan
 
     root = Path(__file__).resolve().parents[2] / "examples"
