@@ -81,8 +81,15 @@ def cases() -> list[Case]:
 
 
 def random_point(case: Case, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Parameters in [0.5, 1.5] (positive, as physical constants are), states and actions in [-1, 1]."""
-    return rng.uniform(0.5, 1.5, case.k), rng.uniform(-1, 1, case.m), rng.uniform(-1, 1, case.n)
+    """Parameters in [0.5, 1.5] (positive, as physical constants are) or, for one with limits that
+    leave no room there, inside its limits (the generated classes refuse others); states and actions
+    in [-1, 1]."""
+    low, high = np.full(case.k, 0.5), np.full(case.k, 1.5)
+    for i, p in enumerate(case.model.params):
+        if p.range is not None:
+            a, b = max(p.range[0], 0.5), min(p.range[1], 1.5)
+            low[i], high[i] = (a, b) if a <= b else p.range
+    return rng.uniform(low, high), rng.uniform(-1, 1, case.m), rng.uniform(-1, 1, case.n)
 
 
 # -- the independent reference ---------------------------------------------------------------
