@@ -101,10 +101,12 @@ def test_algebraic_configurations_in_x0_are_computed_and_checked():
     actions = {"left_f_s": 0, "right_f_s": 0, "left_r_s": 0, "right_r_s": 0}
     tr = simulate(m, {**BART_X0, "x": 0.0, "theta": math.pi / 4}, actions, 1.0, engine="scipy")
     assert tr.y[0, :3].tolist() == pytest.approx([0.0, 0.0, math.pi / 4])
-    with pytest.raises(SimulationError, match=r"`theta`=0\.3 disagrees with its equation") as error:
+    with pytest.raises(
+        SimulationError, match=r"^x0: 0\.3 disagrees with 0\.78539816339744\d+, the value Bart's equation for `theta`"
+    ) as error:
         simulate(m, {**BART_X0, "theta": 0.3}, actions, 1.0, engine="scipy")
     assert error.value.equation == "theta"
-    with pytest.raises(SimulationError, match="give a value for `phi_rear`"):
+    with pytest.raises(SimulationError, match=r"x0: missing: .*; give `phi_rear` a value"):
         simulate(m, {k: v for k, v in BART_X0.items() if k != "phi_rear"}, actions, 1.0)
     with pytest.raises(SimulationError, match="did you mean `x_front`"):
         simulate(m, {**BART_X0, "x_frnt": 1.0}, actions, 1.0)

@@ -64,7 +64,7 @@ def test_an_initial_algebraic_value_is_checked_with_the_actions():
     m = model(FEEDBACK)
     tr = simulate(m, {"x": 0.0, "v": 2.0}, {"a": 1.0, "b": "-v"}, 1.0, outputs=1.0)
     assert tr["v"][0] == 2.0
-    with pytest.raises(SimulationError, match="`v`=0 disagrees"):
+    with pytest.raises(SimulationError, match=r"x0: 0 disagrees with 2, the value Feedback's equation for `v`"):
         simulate(m, {"x": 0.0, "v": 0.0}, {"a": 1.0, "b": "-v"}, 1.0)
 
 

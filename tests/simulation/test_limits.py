@@ -80,7 +80,9 @@ def test_a_start_outside_a_configurations_limits_is_refused(engine):
 
 
 def test_a_computed_start_outside_an_algebraic_configurations_limits_is_refused():
-    with pytest.raises(SimulationError, match=r"x0: 0\.5646424733950354 is outside the limits \[-0\.5, 0\.5\] of `h`"):
+    with pytest.raises(
+        SimulationError, match=r"x0: the computed 0\.5646424733950354 is outside the limits \[-0\.5, 0\.5\] of `h`"
+    ):
         simulate(model(ARM), {"a": 0.6, "spin": 0}, {"w": 0}, 1.0)
 
 

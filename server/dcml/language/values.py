@@ -30,7 +30,8 @@ class ValuesError(Exception):
     """A value the model refuses. `reason` says which rule: "unknown" (no such name; `actually` is
     the kind it has when it names something else), "missing", "limits", "number" (not a number),
     "count" (a sequence of the wrong length), "algebraic" (a computed configuration given where
-    only differential ones are taken)."""
+    only differential ones are taken), "disagrees" (a given algebraic start its equation does not
+    give)."""
 
     def __init__(
         self,
@@ -215,6 +216,28 @@ def check_start(model: Model, values: Mapping[str, float], computed: Collection[
             error.problem = f"the computed {error.problem}"
             error.args = (f"{error.problem}; {error.fix}",)
         raise error
+
+
+def check_agreement(model: Model, name: str, given: float, computed: float) -> None:
+    """A given start of the algebraic configuration `name` agrees with the value its equation
+    computes (`computed`): equal within 1e-9 of the computed value (at least 1e-9), a periodic one
+    up to whole periods of its range (its range is its period: `spin periodic in [0, 1)` agrees
+    with itself plus 1, not plus 2π). A computed value that is not finite agrees with nothing."""
+    index = names_of(model, "configuration").index(name)
+    low, high = model.config_bounds[index]
+    difference = given - computed
+    if model.configs[index].periodic and math.isfinite(difference):  # remainder refuses inf
+        difference = math.remainder(difference, high - low)
+    if abs(difference) <= 1e-9 * max(1.0, abs(computed)):  # False for NaN and inf
+        return
+    raise ValuesError(
+        "configuration",
+        name,
+        "disagrees",
+        f"{show(given)} disagrees with {show(computed)}, the value {model.name}'s equation for `{name}` gives from"
+        " the other configurations",
+        f"leave `{name}` out (it is computed), or change the configurations it is computed from",
+    )
 
 
 # -- actions ----------------------------------------------------------------------------------------

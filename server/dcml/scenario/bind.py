@@ -192,7 +192,7 @@ def _algebraic(
     actions: Actions | None = None,
 ) -> dict[str, float]:
     """The algebraic configurations at the start, computed with the actions at t = 0 (`actions`, an
-    `Actions`; none: zeros); a given one must agree (angles up to full turns)."""
+    `Actions`; none: zeros); a given one must agree (`values.check_agreement`)."""
     if not model.algebraic_configs:
         return {}
     state = [float(x0.get(c.name, 0.0)) for c in model.configs]
@@ -206,18 +206,11 @@ def _algebraic(
         u0 = actions.values(actions.segment_at(0.0), 0.0, state, p, project)
     projected = project(state, u0)
     computed = {c.name: float(projected[model.state_index(c.name)]) for c in model.algebraic_configs}
-    periodic = {c.name for c in model.periodic_configs}
     for name, value in given.items():
-        difference = value - computed[name]
-        if name in periodic:
-            difference = math.remainder(difference, 2 * math.pi)
-        if not math.isfinite(computed[name]) or abs(difference) > 1e-9 * max(1.0, abs(value)):
-            raise scenario.fail(
-                f"initial.{name}",
-                f"{show_number(value)} disagrees with {show_number(computed[name])}, the value {model.name}'s"
-                f" equation for `{name}` gives from the other configurations",
-                f"leave `{name}` out (it is computed), or change the configurations it is computed from",
-            )
+        try:
+            values.check_agreement(model, name, value, computed[name])
+        except values.ValuesError as e:
+            raise scenario.fail(f"initial.{name}", e.problem, e.fix) from None
     return computed
 
 

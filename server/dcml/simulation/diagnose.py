@@ -8,6 +8,7 @@ finite, the derivative growing fastest."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from ..language.builtins import CONSTANTS
 from ..language.syntax import Equation
@@ -65,9 +66,31 @@ def nonfinite_action(problem: Problem, t: float, u, where: str) -> str | None:
     return None
 
 
+@dataclass(frozen=True)
+class Diagnosis:
+    """Why a run stopped at `time` (in `state`), as data: `cause` is "action" (an action's value is
+    not finite: its expression's fault, not the model's), "equation" (an equation's value is not
+    finite), "rate" (a configuration's rate is not, every equation being finite) or "integrator"
+    (the integrator gave up with every value finite); `text` says it, without the engine's name."""
+
+    cause: str
+    text: str
+    equation: str | None
+    time: float
+    state: dict[str, float]
+
+    def error(self, engine: str) -> SimulationError:
+        return SimulationError(f"{engine}: {self.text}", equation=self.equation, time=self.time, state=self.state)
+
+
 def bad_value(problem: Problem, engine: str, t: float, y, reason: str, u=None) -> SimulationError:
     """The SimulationError for a run stopped at time t in raw state y (differential entries as
     integrated): `reason` is "nonfinite" (f gave NaN or inf) or the integrator's own message."""
+    return diagnose(problem, t, y, reason, u).error(engine)
+
+
+def diagnose(problem: Problem, t: float, y, reason: str, u=None) -> Diagnosis:
+    """Why a run stopped at time t in raw state y (see `bad_value`)."""
     import numpy as np
 
     numeric = problem.numeric
@@ -81,34 +104,28 @@ def bad_value(problem: Problem, engine: str, t: float, y, reason: str, u=None) -
     where = f"at t={t:.9g} ({describe_state(state)})"
     action = nonfinite_action(problem, t, u, where)
     if action is not None:  # before the equations: a NaN action makes every equation reading it NaN
-        return SimulationError(f"{engine}: {action}", time=t, state=state)
+        return Diagnosis("action", action, None, t, state)
     found = first_nonfinite_equation(problem, state_y, u)
     if found is not None:
         equation, value = found
-        return SimulationError(
-            f"{engine}: the equation `{equation.label}` gives {value} {where}; the model is singular there,"
-            " or the state left its valid range",
-            equation=equation.label,
-            time=t,
-            state=state,
+        text = (
+            f"the equation `{equation.label}` gives {value} {where}; the model is singular there,"
+            " or the state left its valid range"
         )
+        return Diagnosis("equation", text, equation.label, t, state)
     bad_rows = [i for i in range(numeric.n) if not math.isfinite(f[i])]
     if bad_rows:
         label = _label(problem, bad_rows[0])
-        return SimulationError(
-            f"{engine}: the rate of `{problem.config_names[bad_rows[0]]}` (equation `{label}`) is {f[bad_rows[0]]}"
-            f" {where}; the model is singular there",
-            equation=label,
-            time=t,
-            state=state,
+        text = (
+            f"the rate of `{problem.config_names[bad_rows[0]]}` (equation `{label}`) is {f[bad_rows[0]]}"
+            f" {where}; the model is singular there"
         )
+        return Diagnosis("rate", text, label, t, state)
     differential = problem.differential
     row = max(differential, key=lambda i: abs(f[i])) if differential else 0
     why = "f is not finite" if reason == "nonfinite" else reason.rstrip(".")
-    return SimulationError(
-        f"{engine}: the integrator gave up ({why}) {where}; `{_label(problem, row)}` grows fastest"
-        f" ({f[row]:.6g}): the solution may blow up there",
-        equation=_label(problem, row),
-        time=t,
-        state=state,
+    text = (
+        f"the integrator gave up ({why}) {where}; `{_label(problem, row)}` grows fastest"
+        f" ({f[row]:.6g}): the solution may blow up there"
     )
+    return Diagnosis("integrator", text, _label(problem, row), t, state)

@@ -56,7 +56,6 @@ def simulate(
 
     if engine not in ENGINES:
         raise SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
-    limits.check_policy(on_limit)
     setup = _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit)
     problem = setup.problem.at(x0)
     if setup.engine == "native" and not problem.gives_algebraic:
@@ -115,7 +114,8 @@ def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: s
     scalars = t_end, rtol, atol, method
     if not (_NUMBER_TYPES.issuperset(map(type, scalars[:3])) and method.__class__ is str):
         scalars = key_of(*scalars)  # else as they are: an int and a float give one result (bool is refused)
-    key = (key_of(params, actions, outputs), scalars, engine, on_limit, environ.get("CC"), environ.get("PATH"))
+    policy = on_limit if on_limit.__class__ is str else key_of(on_limit)  # `template` checks it
+    key = (key_of(params, actions, outputs), scalars, engine, policy, environ.get("CC"), environ.get("PATH"))
     if NO_KEY in key:
         key = NO_KEY
 
@@ -158,14 +158,12 @@ def _check_rates(problem: Problem) -> None:
 
 def singular_start(problem: Problem, y0, u) -> SimulationError:
     """The error for a start where f (or an action) is not finite."""
-    from .diagnose import bad_value
+    from .diagnose import diagnose
 
-    error = bad_value(problem, "the initial state", 0.0, y0, "nonfinite", u=u)
-    reason = error.message.split(": ", 1)[1]
+    found = diagnose(problem, 0.0, y0, "nonfinite", u=u)
     # an action that is not finite is its expression's fault, not the model's
-    error.message = reason if reason.startswith("the action") else "the initial state is singular: " + reason
-    error.args = (error.message,)
-    return error
+    message = found.text if found.cause == "action" else "the initial state is singular: " + found.text
+    return SimulationError(message, equation=found.equation, time=found.time, state=found.state)
 
 
 def _choose(problem: Problem, engine: str) -> tuple[str, str | None, Any]:

@@ -105,25 +105,32 @@ def watched(model: Model, actions: Any) -> tuple[Limit, ...]:
 
 
 def check_constants(model: Model, actions: Any) -> None:
-    """A constant action outside its limits, refused (it would be so throughout its segment)."""
+    """A constant action outside its limits, refused by the core's rule (it would be so throughout
+    its segment)."""
     for number, segment in enumerate(actions.segments, 1):
-        for decl, value, (low, high) in zip(model.actions, segment.values, model.action_bounds, strict=True):
-            if isinstance(value, float) and not values.inside(value, low, high):
-                where = "actions" if len(actions.segments) == 1 else f"schedule segment {number}"
-                raise SimulationError(
-                    f"{where}: {values.limit_error('action', decl.name, value, low, high, values.INSIDE)}"
-                )
+        for decl, value in zip(model.actions, segment.values, strict=True):
+            if isinstance(value, float):
+                try:
+                    values.check_action(model, decl.name, value)
+                except values.ValuesError as error:
+                    where = "actions" if len(actions.segments) == 1 else f"schedule segment {number}"
+                    raise SimulationError(f"{where}: {error}") from None
 
 
-def refuse_start(limit: Limit, value: float, actions: Any = None) -> SimulationError:
-    """The error for a start with a value outside its limits."""
-    if limit.kind == "configuration":  # the core binder's words, as a scenario's
-        error = values.limit_error("configuration", limit.name, value, limit.low, limit.high, values.START)
-        return SimulationError(f"x0: {error}", time=0.0)
-    text = ""
-    if actions is not None:
-        expression = actions.segments[actions.segment_at(0.0)].values[limit.index]
-        text = f" = `{getattr(expression, 'text', expression)}`"
+def refuse_start(problem: Any, limit: Limit, value: float) -> SimulationError:
+    """The error for `problem`'s start with `limit`'s value outside it: a configuration by the core
+    binder's rule and words, as a scenario's (an algebraic one x0 did not give is "the computed"
+    value), an action's expression by its value at t = 0."""
+    if limit.kind == "configuration":
+        computed = problem.model.is_algebraic(limit.name) and limit.name not in problem.given
+        try:
+            values.check_start(problem.model, {limit.name: value}, computed=(limit.name,) if computed else ())
+        except values.ValuesError as error:
+            return SimulationError(f"x0: {error}", time=0.0)
+        raise AssertionError(f"`{limit.name}` = {value!r} is inside its limits")  # watched() keeps the same rule
+    actions = problem.actions
+    expression = actions.segments[actions.segment_at(0.0)].values[limit.index]
+    text = f" = `{getattr(expression, 'text', expression)}`"
     return SimulationError(
         f"actions: `{limit.name}`{text} is {show(value)} at t = 0, outside its limits"
         f" {interval(limit.low, limit.high)}; change the expression (or the limits in the model)",

@@ -498,7 +498,7 @@ def run(problem, call: Call, watch: limits.Watch | None = None):
     ]
     if status == _STATUS_LIMIT and counts[0] == 0:  # at the start
         k, record = found[0]
-        raise limits.refuse_start(call.limits[k], record[2], problem.actions)
+        raise limits.refuse_start(problem, call.limits[k], record[2])
     if status == _STATUS_SINGULAR:
         check_start(problem, values[:n])  # raises: the start is not finite
         raise AssertionError("dcml_simulate found a finite start singular")

@@ -84,7 +84,7 @@ class Problem:
         for limit in self.limits:
             value = limit.value(projected, u0)
             if not limit.inside(value):
-                raise limits.refuse_start(limit, value, acts)
+                raise limits.refuse_start(self, limit, value)
         import numpy as np
 
         return replace(self, y0=np.array(projected, dtype=float), started=True)
@@ -275,9 +275,11 @@ def _raw_start(model: Model, x0, cache: ModelCache):
             if value.__class__ is not float or not isfinite(value):  # the common case without a message
                 value = _finite(value, f"x0: `{name}`")
             given[name] = value
-        if not given.keys() >= cache.differential_set:
-            missing = [n for n in differential if n not in given]
-            raise SimulationError(f"x0: give a value for {', '.join(f'`{n}`' for n in missing)}")
+        if not given.keys() >= cache.differential_set:  # the core binder's rule and words
+            try:
+                binder.start(model, given)
+            except binder.ValuesError as error:
+                raise SimulationError(f"x0: {error}") from None
     else:
         if isinstance(x0, str | bytes) or not hasattr(x0, "__iter__"):
             raise SimulationError(
@@ -310,24 +312,14 @@ def check_start(problem: Problem, projected) -> None:
     names = problem.config_names
     state = dict(zip(names, map(float, projected), strict=True))
     if problem.gives_algebraic:
-        numeric = problem.numeric
-        bounds, periodic = numeric.config_bounds, numeric.periodic
         for i in problem.cache.algebraic:
             name = names[i]
             if name not in problem.given:
                 continue
-            value, computed = problem.given[name], float(projected[i])
-            difference = value - computed
-            if periodic[i]:
-                difference = math.remainder(difference, bounds[i, 1] - bounds[i, 0])
-            if not abs(difference) <= 1e-9 * max(1.0, abs(computed)):
-                raise SimulationError(
-                    f"x0: `{name}`={value:g} disagrees with its equation, which gives {computed:.12g} from the other"
-                    f" configurations; leave `{name}` out (it is computed) or change them",
-                    equation=name,
-                    time=0.0,
-                    state=state,
-                )
+            try:  # the core binder's rule and words, as a scenario's
+                binder.check_agreement(problem.model, name, problem.given[name], float(projected[i]))
+            except binder.ValuesError as error:
+                raise SimulationError(f"x0: {error}", equation=name, time=0.0, state=state) from None
     bad = [name for name, value in state.items() if not math.isfinite(value)]
     if bad:
         raise SimulationError(
