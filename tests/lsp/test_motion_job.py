@@ -3,11 +3,13 @@ from what libraries print, it does not outlive the server, and it writes no outp
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from dcml import motion_contract as contract
 
 from .test_motion_commands import DIFF, TIMEOUT, needs_sympy
@@ -100,3 +102,57 @@ def test_the_motion_job_refuses_an_output_folder_that_became_a_link(tmp_path):
     answer = motion_job(tmp_path, "analyze")
     assert answer["error"]["kind"] == "output" and "leads to" in answer["error"]["message"], answer
     assert not (outside / contract.outputs("analyze", "DifferentialDrive")["report"]).exists()
+
+
+# -- the document as the editor has it (issue 21) ---------------------------------------------------
+needs_ompl = pytest.mark.skipif(importlib.util.find_spec("ompl") is None, reason="the plan extra (OMPL)")
+PLAN = (Path(__file__).resolve().parents[2] / "examples" / "differential-drive-plan.toml").read_text("utf-8")
+
+
+def _plan_job(tmp_path: Path, wait: bool) -> dict:
+    """The answer of the plan job on the document's text (`DIFF`) while the file on disk is an older,
+    broken version; `wait`: its input kept open until it answers (else closed at once: the server
+    went away, so the plan stops before its first control)."""
+    path = tmp_path / "differential-drive.dcml"
+    path.write_text(DIFF.replace("END;", "d(x) = ;\nEND;", 1), encoding="utf-8")  # unsaved: the fix
+    scenario = tmp_path / "plan.toml"
+    scenario.write_text(PLAN.replace("time_limit = 3", "time_limit = 0.5"), encoding="utf-8")
+    job = {"kind": "plan", "uri": path.as_uri(), "path": str(path), "text": DIFF, "model": "DifferentialDrive"}
+    job = {**job, "scenario": str(scenario), "at": None, "outDir": str(tmp_path / "out")}
+    child = subprocess.Popen(
+        [sys.executable, "-m", "dcml.jobs.motion_child"], stdin=subprocess.PIPE, stdout=subprocess.PIPE
+    )
+    try:
+        child.stdin.write((json.dumps(job) + "\n").encode())
+        child.stdin.flush()
+        if not wait:
+            child.stdin.close()
+        while True:
+            message = json.loads(child.stdout.readline())
+            if "progress" not in message:
+                return message
+    finally:
+        if not child.stdin.closed:
+            child.stdin.close()
+        child.wait(TIMEOUT)
+
+
+@needs_ompl
+def test_the_plan_job_plans_the_documents_text_not_the_file_on_disk(tmp_path):
+    """The buffer's text is the model planned, as for simulate: the file on disk is not read; the
+    scenario's other paths are its own."""
+    answer = _plan_job(tmp_path, wait=True)
+    assert "result" in answer, answer
+    result = answer["result"]
+    assert result["model"] == "DifferentialDrive" and result["details"]["planner"] == "rrt"
+    assert result["details"]["steps"] > 0 and not result["cancelled"]
+    assert (tmp_path / "out" / contract.outputs("plan", "DifferentialDrive")["csv"]).is_file()
+
+
+@needs_ompl
+def test_a_plan_stopped_before_its_first_control_is_drawn(tmp_path):
+    """Stopped at once, the plan is the start alone: drawn and written, not an internal error."""
+    answer = _plan_job(tmp_path, wait=False)
+    assert "result" in answer, answer
+    assert answer["result"]["cancelled"] and answer["result"]["details"]["controls"] == []
+    assert answer["result"]["svg"].lstrip().startswith("<?xml")

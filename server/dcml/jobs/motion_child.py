@@ -173,9 +173,10 @@ def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
         from . import plan as plan_job
     except ImportError as e:
         raise Failure("extra", f"{missing_extra('planning', 'plan')} ({e})") from None
-    _model(job)  # the document's errors are reported as for the other commands
+    model = _model(job)  # the document as the editor has it (as simulate runs it), not the file on disk
     try:
-        _same_model(job, scenarios.read(job["scenario"]))
+        scenario = scenarios.read(job["scenario"])
+        _same_model(job, scenario)
     except OSError as e:
         raise Failure("scenario", f"cannot read {job['scenario']}: {e.strerror or e}") from None
     except scenarios.ScenarioError as e:
@@ -186,9 +187,7 @@ def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
 
     _progress("planning", 5)
     try:
-        found = plan_job.plan_scenario(
-            job["scenario"], model_name=job["model"], should_stop=stop.is_set, progress=progress
-        )
+        found = plan_job.plan(scenario, model, should_stop=stop.is_set, progress=progress)
     except scenarios.ScenarioError as e:
         raise Failure("scenario", e.message) from None
     except PlanError as e:

@@ -73,8 +73,9 @@ def render(result: Any, fmt: str = "png", *, footprints: int | None = None) -> b
             axes.set_ylabel("angles [rad]", fontsize="small")
             axes.legend(fontsize="xx-small", loc="best")
         else:
+            nothing = [math.nan] * len(result.action_names)  # a plan stopped before its first control
             for j, name in enumerate(result.action_names):
-                values = [result.actions_at(i)[j] for i in range(len(t))]
+                values = [(result.actions_at(i) or nothing)[j] for i in range(len(t))]
                 axes.plot(t, values, drawstyle="steps-post", linewidth=0.8, label=name)
             axes.set_ylabel("actions", fontsize="small")
             axes.legend(fontsize="xx-small", loc="best")
