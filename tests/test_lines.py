@@ -104,3 +104,44 @@ def test_a_fix_finds_the_lines_of_a_cr_text():
         fixed = fixed[: edit.start] + edit.text + fixed[edit.end :]
     assert analyze(fixed).diagnostics == ()
     assert normalise(fixed) == "BEGIN R\nACTION : v;\nCONFIG : x;\nd(x) = v;\nEND;\n"
+
+
+# A quick fix writes the document's own line break (issue 21): each case is (lines before, the
+# fix's title, lines after), joined with `\n`, `\r` or `\r\n`.
+FIX_CASES = {
+    "remove": (["BEGIN R", "ACTION : v,", "    w;", "CONFIG : x;", "d(x) = v;", "END;", ""], "Remove unused",
+               ["BEGIN R", "ACTION : v;", "CONFIG : x;", "d(x) = v;", "END;", ""]),
+    "declare": (["BEGIN R", "ACTION : v;", "CONFIG : x;", "d(x) = v * r;", "END;", ""], "Declare `r` as parameter",
+                ["BEGIN R", "ACTION : v;", "PARAM : r;", "CONFIG : x;", "d(x) = v * r;", "END;", ""]),
+    "equation": (["BEGIN R", "ACTION : v;", "CONFIG : x, y;", "d(x) = v;", "END;", ""], "Add a differential",
+                 ["BEGIN R", "ACTION : v;", "CONFIG : x, y;", "d(x) = v;", "d(y) = 0;", "END;", ""]),
+    "reorder": (["BEGIN R", "// the state", "CONFIG : x;", "d(x) = v;", "ACTION : v;", "END;", ""], "Reorder",
+                ["BEGIN R", "ACTION : v;", "// the state", "CONFIG : x;", "d(x) = v;", "END;", ""]),
+    "end": (["BEGIN R", "ACTION : v;", "CONFIG : x;", "d(x) = v;"], "Insert `END;`",
+            ["BEGIN R", "ACTION : v;", "CONFIG : x;", "d(x) = v;", "END;"]),
+}  # fmt: skip
+
+
+def applied(text: str, title: str) -> str:
+    document = analyze(text)
+    (fix,) = [f for f in fixes(document, 0, len(text)) if f.title.startswith(title)]
+    for edit in sorted(fix.edits, key=lambda e: e.start, reverse=True):
+        text = text[: edit.start] + edit.text + text[edit.end :]
+    return text
+
+
+@pytest.mark.parametrize("eol", ["\n", "\r", "\r\n"], ids=["lf", "cr", "crlf"])
+@pytest.mark.parametrize("case", sorted(FIX_CASES))
+def test_a_fix_writes_the_documents_own_line_break(case: str, eol: str):
+    before, title, after = FIX_CASES[case]
+    fixed = applied(eol.join(before), title)
+    assert fixed == eol.join(after)
+    assert analyze(fixed).diagnostics == ()
+
+
+def test_a_fix_in_a_mixed_text_writes_lf():
+    text = "BEGIN R\r\nACTION : v;\nCONFIG : x, y;\r\nd(x) = v;\r\nEND;\r\n"
+    assert (
+        applied(text, "Add a differential")
+        == "BEGIN R\r\nACTION : v;\nCONFIG : x, y;\r\nd(x) = v;\nd(y) = 0;\r\nEND;\r\n"
+    )

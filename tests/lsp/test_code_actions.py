@@ -170,3 +170,17 @@ async def test_formatting(client):
     )
     doc.close()
     broken.close()
+
+
+@pytest.mark.parametrize("eol", ["\r", "\r\n"], ids=["cr", "crlf"])
+async def test_a_fix_keeps_the_documents_line_breaks(client, eol):
+    """A CR-only or CRLF document gets its own line break from a fix that adds or removes lines."""
+    lines = ["BEGIN Uni", "ACTION : v,", "    w;", "CONFIG : x, y;", "d(x) = v;", "END;", ""]
+    doc = open_doc(client, eol.join(lines), f"eol-{len(eol)}")
+    (remove,) = await actions_at(client, doc, doc.find(" w;") + 1)
+    assert await apply(client, doc, remove) == ["DCML405"]
+    assert doc.text == eol.join(["BEGIN Uni", "ACTION : v;", "CONFIG : x, y;", "d(x) = v;", "END;", ""])
+    add = next(a for a in await actions_at(client, doc, doc.find("y;")) if "differential" in a.title)
+    assert await apply(client, doc, add) == []
+    assert doc.text == eol.join(["BEGIN Uni", "ACTION : v;", "CONFIG : x, y;", "d(x) = v;", "d(y) = 0;", "END;", ""])
+    doc.close()

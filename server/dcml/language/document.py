@@ -7,7 +7,8 @@ and checks the models whose text changed; the others are moved to their new orig
 layers derive from a checked model is kept once per model text by `facts`.
 
 A text is read once through `lines.normalise` (a lone `\\r` is a line break, as in the editor):
-`Document.text` is that text, with the offsets of the text given.
+`Document.text` is that text, with the offsets of the text given; `Document.ending` the line
+break the text given had (`lines.ending`), for edits that write new lines.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from functools import cached_property
 
 from .checker import check
 from .diagnostics import Diagnostic
-from .lines import LineIndex, normalise
+from .lines import LineIndex, ending, normalise
 from .model import Model, Occurrence, Origin
 from .parser import parse_model
 from .positions import Span
@@ -31,6 +32,9 @@ class Document:
     text: str
     models: tuple[Model, ...]
     diagnostics: tuple[Diagnostic, ...]
+    #: the line break of the text as given (`lines.ending`): `\r` for a CR-only text, whose
+    #: `text` reads each as `\n`
+    ending: str = "\n"
 
     @property
     def has_errors(self) -> bool:
@@ -94,19 +98,21 @@ class Analyzer:
         document = self.analyze(text)
         if not problems:
             return document
-        return Document(document.text, document.models, _with_decoding(document.text, problems, document.diagnostics))
+        diagnostics = _with_decoding(document.text, problems, document.diagnostics)
+        return Document(document.text, document.models, diagnostics, document.ending)
 
     def analyze(self, text: str) -> Document:
+        eol = ending(text) if "\r" in text else "\n"
         text = normalise(text)
         collecting = gc.isenabled()
         gc.disable()  # parsing allocates many small objects; the cyclic collector would double its cost
         try:
-            return self._analyze(text)
+            return self._analyze(text, eol)
         finally:
             if collecting:
                 gc.enable()
 
-    def _analyze(self, text: str) -> Document:
+    def _analyze(self, text: str, eol: str) -> Document:
         if self._split is None:
             chunks, split_diagnostics = split(text)
         else:
@@ -140,7 +146,7 @@ class Analyzer:
         self._placed = placed
         self._cache = new
         names = [(m.name, m.absolute(m.syntax.name_span)) for m in models]
-        return Document(text, tuple(models), _finished(diagnostics, names, bool(chunks)))
+        return Document(text, tuple(models), _finished(diagnostics, names, bool(chunks)), eol)
 
 
 def check_bytes(data: bytes) -> tuple[Diagnostic, ...]:

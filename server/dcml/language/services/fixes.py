@@ -8,6 +8,7 @@ the comments that are its own (see `remove_declaration`); every other comment st
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from dataclasses import dataclass
 
@@ -49,8 +50,23 @@ def fixes(document: Document, start: int, end: int) -> list[Fix]:
 
 
 def fixes_for(document: Document, diag: Diagnostic) -> list[Fix]:
+    """The fixes for `diag`, in the document's own line break (`Document.ending`): a new line is
+    written with it, and in a CR-only text, which the core reads with `\n`s, the pieces of the text
+    a fix moves or keeps get their `\r`s back."""
+    found = _fixes_for(document, diag)
+    if document.ending != "\r":
+        return found
+    return [
+        dataclasses.replace(
+            fix, edits=tuple(dataclasses.replace(e, text=e.text.replace("\n", "\r")) for e in fix.edits)
+        )
+        for fix in found
+    ]
+
+
+def _fixes_for(document: Document, diag: Diagnostic) -> list[Fix]:
     model = document.model_at(diag.span.offset)
-    text = document.text
+    text, eol = document.text, document.ending
     code, data = diag.code, diag.data
     found: list[Fix] = []
     if code in ("DCML302", "DCML306") and data.get("suggestion"):
@@ -60,10 +76,10 @@ def fixes_for(document: Document, diag: Diagnostic) -> list[Fix]:
         found.append(Fix("Insert `;`", (Edit(diag.span.end_offset, diag.span.end_offset, ";"),), diag, True))
     if code == "DCML103":
         if "model" in data:
-            edit = Edit(diag.span.end_offset, diag.span.end_offset, "\nEND;")
+            edit = Edit(diag.span.end_offset, diag.span.end_offset, f"{eol}END;")
         else:
             start = _line_start(text, diag.span.offset)
-            edit = Edit(start, start, "END;\n\n")
+            edit = Edit(start, start, f"END;{eol}{eol}")
         found.append(Fix("Insert `END;`", (edit,), diag, True))
     if model is None:
         return found
@@ -124,7 +140,7 @@ def declare(document: Document, model: Model, name: str, kind: Kind, diag: Diagn
     before = [i for i in model.syntax.items if isinstance(i, Section) and i.rank < rank]
     anchor = max(before, key=lambda i: (i.rank, i.span.offset), default=None)
     pos, indent = _after(document, model, anchor)
-    return Fix(title, (Edit(pos, pos, f"\n{indent}{kind.value} : {entry};"),), diag)
+    return Fix(title, (Edit(pos, pos, f"{document.ending}{indent}{kind.value} : {entry};"),), diag)
 
 
 # -- remove ----------------------------------------------------------------------------------------
@@ -345,7 +361,7 @@ def add_equation(document: Document, model: Model, name: str, derivative: bool, 
         title = f"Add the equation `{label} = …;`"
     else:
         title = f"Add {what} equation `{label} = …;`"
-    return Fix(title, (Edit(pos, pos, f"\n{indent}{label} = 0;"),), diag, preferred=derivative)
+    return Fix(title, (Edit(pos, pos, f"{document.ending}{indent}{label} = 0;"),), diag, preferred=derivative)
 
 
 # -- reorder ---------------------------------------------------------------------------------------
@@ -391,8 +407,11 @@ def _line_start(text: str, pos: int) -> int:
 
 
 def _line_end(text: str, pos: int) -> int:
+    """The end of the line holding `pos`: before its line break (the `\r` of a `\r\n` too)."""
     end = text.find("\n", pos)
-    return len(text) if end < 0 else end
+    if end < 0:
+        return len(text)
+    return end - 1 if end > pos and text[end - 1] == "\r" else end
 
 
 def _blank_or_comment(rest: str) -> bool:
@@ -427,5 +446,6 @@ def _remove_statement(text: str, start: int, end: int) -> Edit:
     """Remove [start, end), and its whole line when nothing else stands on it."""
     line_start, line_end = _line_start(text, start), _line_end(text, end)
     if not text[line_start:start].strip() and not text[end:line_end].strip():
-        return Edit(line_start, min(line_end + 1, len(text)), "")
+        after = text.find("\n", line_end)  # the line break goes too
+        return Edit(line_start, len(text) if after < 0 else after + 1, "")
     return Edit(start, end, "")
