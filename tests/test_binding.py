@@ -205,6 +205,23 @@ def test_a_periodic_start_wraps_and_a_limited_one_is_refused():
     assert caught.value.problem == "0.7 is outside the limits [-0.6, 0.6] of `phi`"
 
 
+def test_a_given_algebraic_start_agrees_up_to_whole_periods_of_its_range():
+    """`s periodic in [0, 1)`: 0.25 and 1.25 agree, 0.25 + 2*pi does not; nothing agrees with a
+    value the equation cannot compute."""
+    import math
+
+    from dcml.language import values
+
+    model = dcml.loads("BEGIN Spin\nACTION : w;\nCONFIG : a, s periodic in [0, 1);\nd(a) = w;\ns = a / 4;\nEND;\n")
+    spin = model.models[0]
+    values.check_agreement(spin, "s", 1.25, 0.25)
+    values.check_agreement(spin, "s", 0.25 + 1e-10, 0.25)
+    for computed in (0.25 - 2 * math.pi, math.nan, math.inf):
+        with pytest.raises(values.ValuesError) as caught:
+            values.check_agreement(spin, "s", 0.25, computed)
+        assert caught.value.reason == "disagrees" and caught.value.name == "s"
+
+
 def test_simulate_says_what_a_misplaced_start_value_is(drive):
     """x0 names an action: `simulate` says so in the core binder's words, as a scenario does."""
     from dcml.simulation import SimulationError

@@ -228,7 +228,7 @@ def check_agreement(model: Model, name: str, given: float, computed: float) -> N
     difference = given - computed
     if model.configs[index].periodic and math.isfinite(difference):  # remainder refuses inf
         difference = math.remainder(difference, high - low)
-    if abs(difference) <= 1e-9 * max(1.0, abs(computed)):  # False for NaN and inf
+    if math.isfinite(computed) and abs(difference) <= 1e-9 * max(1.0, abs(computed)):
         return
     raise ValuesError(
         "configuration",
