@@ -18,12 +18,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..language import values
 from ..language.model import Model
 from ..language.values import interval, show
 from .errors import SimulationError
+
+if TYPE_CHECKING:
+    from .problem import Problem
 
 POLICIES = ("stop", "warn", "ignore")
 
@@ -117,7 +120,7 @@ def check_constants(model: Model, actions: Any) -> None:
                     raise SimulationError(f"{where}: {error}") from None
 
 
-def refuse_start(problem: Any, limit: Limit, value: float) -> SimulationError:
+def refuse_start(problem: Problem, limit: Limit, value: float) -> SimulationError:
     """The error for `problem`'s start with `limit`'s value outside it: a configuration by the core
     binder's rule and words, as a scenario's (an algebraic one x0 did not give is "the computed"
     value), an action's expression by its value at t = 0."""
