@@ -7,12 +7,12 @@ median measured in this run (the machine is shared and noisy: absolute times are
 Rows:
 1. Propagations per second on BART (examples/bart-plan.toml) with KPIECE for a fixed time: the
    native propagator (the model's C and the planner's validity in C, one ctypes call per step) vs
-   the Python RK4 fallback (the generated Python, validity by `Problem.valid`): target ≥ 3×.
+   the Python RK4 fallback (the generated Python, validity by `PlanningProblem.valid`): target ≥ 3×.
 2. The median planning time over 5 seeds of each example scenario (each seed in its own process:
    OMPL takes one seed per process), with how many seeds were solved and passed the check.
 3. The time per validity check at 10, 2,000 and 100,000 obstacles (small circles filling the upper
    part of the differential drive's room, the lower part free; uniform random states): the native
-   checker (one ctypes call, which alone costs about 1.5 µs) and `Problem.valid` in Python.
+   checker (one ctypes call, which alone costs about 1.5 µs) and `PlanningProblem.valid` in Python.
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ def row_checks(counts: tuple[int, ...], samples: int) -> None:
 
     from dcml.jobs.plan import load
     from dcml.planning.propagator import StatePropagator
-    from dcml.scenario.plan import bind_plan
+    from dcml.scenario.plan_binding import bind_plan
     from dcml.scenario.plan_table import Obstacle
 
     scenario, model = load(DRIVE)

@@ -224,13 +224,13 @@ def test_an_unreadable_folder_given_as_argument(locked_scandir: Path, capsys) ->
 
 
 def test_an_unreadable_file_in_a_folder_does_not_stop_the_others(tree: Path, monkeypatch, capsys) -> None:
-    from dcml.cli import files
+    from dcml.cli import input_files
 
-    real = files.read
+    real = input_files.read
 
-    def read(path: str, regular_only: bool = False) -> files.Source:
+    def read(path: str, regular_only: bool = False) -> input_files.Source:
         if path.endswith("hidden.dcml"):
-            raise files.UsageError(f"{path}: cannot read: Permission denied")
+            raise input_files.UsageError(f"{path}: cannot read: Permission denied")
         return real(path, regular_only)
 
     monkeypatch.setattr(check_cli, "read", read)

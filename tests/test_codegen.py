@@ -14,7 +14,7 @@ import dcml
 import pytest
 from dcml import codegen
 from dcml.cli.main import main
-from dcml.codegen import text
+from dcml.codegen import doc_text
 
 ROOT = Path(__file__).resolve().parents[1]
 BART = ROOT / "examples" / "listing4-bart.dcml"
@@ -29,7 +29,7 @@ def test_generate_returns_relative_paths_with_marker_for_every_target():
         assert files, target
         for path, content in files.items():
             assert not Path(path).is_absolute() and ".." not in Path(path).parts
-            assert text.is_marked(content.splitlines()[0]), (target, path)
+            assert doc_text.is_marked(content.splitlines()[0]), (target, path)
 
 
 def test_file_layout_per_target():
@@ -245,16 +245,16 @@ NASTY = 'a */ b /* c """ d \\ e ??/ f \\u002a\\u002f g @param <b> & π 🤖 \x07
 
 @pytest.mark.parametrize("line", [NASTY, "*/", "\\", '"""', "*\\", '"'])
 def test_escaped_comments_cannot_be_broken_out_of(line):
-    (c,) = text.lines(line)
-    safe_c = text.c_safe(c)
+    (c,) = doc_text.lines(line)
+    safe_c = doc_text.c_safe(c)
     assert "*/" not in safe_c and "/*" not in safe_c and "??" not in safe_c and not safe_c.endswith("\\")
-    safe_java = text.java_safe(c)
+    safe_java = doc_text.java_safe(c)
     assert safe_java.isascii() and "*/" not in safe_java
     # Java translates \uXXXX before lexing: the only escapes left are ours, for `\` and non-ASCII.
     escapes = re.findall(r"\\u([0-9a-fA-F]{4})", safe_java)
     assert all(int(h, 16) >= 0x80 or int(h, 16) == 0x5C for h in escapes)
     assert safe_java.count("\\") == len(escapes)
-    docstring = "\n".join(text.python_docstring([c, c]))
+    docstring = "\n".join(doc_text.python_docstring([c, c]))
     assert ast.literal_eval(docstring) == f"{c}\n{c}\n"
     assert all(ch.isprintable() for ch in c)
 
@@ -273,7 +273,7 @@ def test_header_escapes_the_source_name():
     for target in codegen.TARGETS:
         for content in codegen.generate(document, target, source="evil*/\n#include <x>\\.dcml").values():
             first, second = content.splitlines()[:2]
-            assert text.is_marked(first)
+            assert doc_text.is_marked(first)
             if target in ("python", "casadi"):  # Python modules: the name also goes into the docstring, inert
                 ast.parse(content)
             else:

@@ -9,8 +9,8 @@ import re
 
 import pytest
 from dcml.language import analyze
+from dcml.language.services.editor_lexer import T, tokens
 from dcml.language.services.fixes import Fix, fixes_for
-from dcml.language.services.lexer import T, tokens
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

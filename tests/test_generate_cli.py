@@ -14,7 +14,7 @@ import dcml
 import pytest
 from dcml import codegen
 from dcml.cli.main import main
-from dcml.codegen import text
+from dcml.codegen import doc_text
 
 ROOT = Path(__file__).resolve().parents[1]
 DRIVE = ROOT / "examples" / "listing1-differential-drive.dcml"
@@ -116,7 +116,7 @@ def test_files_shared_by_documents_and_from_standard_input_name_no_source(tmp_pa
     monkeypatch.setattr("sys.stdin", io.TextIOWrapper(io.BytesIO(GOOD.encode())))
     assert main(["generate", "-", "--target", "python", "-o", str(out)]) == 0
     (made,) = out.glob("*.py")
-    assert text.origin(made.read_text().splitlines()[0]) is None
+    assert doc_text.origin(made.read_text().splitlines()[0]) is None
     other = tmp_path / "A.dcml"  # a named source whose file name is the one standard input's got
     other.write_text(GOOD.replace("d(x) = u;", "d(x) = 3 * u;"))
     assert made.name == "A.py"
@@ -175,11 +175,11 @@ def test_the_marker_is_the_exact_first_line_and_records_the_body():
     for target in codegen.TARGETS:
         for name, content in codegen.generate(dcml.load(BART), target, source=BART.name).items():
             first, _, body = content.partition("\n")
-            assert text.is_marked(first), (target, name)
-            assert f"body sha256 {text.body_digest(body)}" in first
-            assert not text.edited_by_hand(content)
-            assert text.edited_by_hand(content + " ")
-            assert not text.is_marked("x" + first) and not text.is_marked(first + " x")
+            assert doc_text.is_marked(first), (target, name)
+            assert f"body sha256 {doc_text.body_digest(body)}" in first
+            assert not doc_text.edited_by_hand(content)
+            assert doc_text.edited_by_hand(content + " ")
+            assert not doc_text.is_marked("x" + first) and not doc_text.is_marked(first + " x")
 
 
 def test_files_from_before_the_body_digest_are_still_ours(tmp_path):
@@ -212,7 +212,7 @@ def test_control_characters_in_the_source_name_stay_inert(name, tmp_path):
     document = dcml.load(DRIVE)
     for target in codegen.TARGETS:
         for path, content in codegen.generate(document, target, source=name).items():
-            assert text.is_marked(content.partition("\n")[0]), (target, path)
+            assert doc_text.is_marked(content.partition("\n")[0]), (target, path)
             assert not any(ch in content for ch in "\x00\u2028\u202e"), (target, path)
             if target == "python":
                 module: dict = {}

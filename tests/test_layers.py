@@ -342,14 +342,18 @@ def test_the_private_name_rule_catches_both_spellings():
     found; its public names, a private name of a library, and a module's own are not."""
     text = (
         "import os\n"
-        "from . import files\n"
-        "from .files import _raise, read\n"
+        "from . import input_files\n"
+        "from .input_files import _raise, read\n"
         "from ..language import facts as v\n"
         "_mine = os._exit\n"
-        "files._search, v._cache, files.read, _mine\n"
+        "input_files._search, v._cache, input_files.read, _mine\n"
     )
     found = [use for _, use, _ in private_uses(PACKAGE / "cli" / "probe.py", text)]
-    assert found == ["from dcml.cli.files import _raise", "dcml.cli.files._search", "dcml.language.facts._cache"]
+    assert found == [
+        "from dcml.cli.input_files import _raise",
+        "dcml.cli.input_files._search",
+        "dcml.language.facts._cache",
+    ]
 
 
 def test_dcml_check_imports_no_other_subcommand():
@@ -452,7 +456,7 @@ def test_binding_a_scenario_generates_no_code():
     """BART's algebraic start is computed by walking its equations: binding a scenario, for a
     simulation or for the planner, generates and compiles no code (it generated the Python class)."""
     code = (
-        "import dcml\nfrom dcml import scenario\nfrom dcml.scenario.plan import bind_plan\n"
+        "import dcml\nfrom dcml import scenario\nfrom dcml.scenario.plan_binding import bind_plan\n"
         "s = scenario.read('examples/bart-s-curve.toml')\npath = scenario.locate_model(s)\n"
         "model = scenario.choose_model(s, list(dcml.load(path).models), str(path))\n"
         "assert scenario.bind_simulation(s, model).algebraic['theta'] == 0.7853981633974492\n"

@@ -104,7 +104,7 @@ def test_installed_package_reads_its_own_grammar(venv: Path, tmp_path: Path) -> 
 
 
 def test_installed_package_reads_its_own_c_runtime(venv: Path, tmp_path: Path) -> None:
-    probe = "from dcml.simulation import csrc; print(csrc.__file__); print('dcml_simulate(' in csrc.runtime())"
+    probe = "from dcml.simulation import native_source as s; print(s.__file__); print('dcml_simulate(' in s.runtime())"
     result = sh([str(venv / "bin" / "python"), "-c", probe], cwd=tmp_path)
     module, found = result.stdout.split("\n")[:2]
     assert Path(module).resolve().is_relative_to((venv / "lib").resolve()), module

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from dcml.language import analyze
 from dcml.language.services import context, fixes, highlight, navigation, outline
-from dcml.language.services.lexer import T, comment_at, tokens, word_at
+from dcml.language.services.editor_lexer import T, comment_at, tokens, word_at
 from dcml.lsp.code_actions import minimal_edits
 from dcml.lsp.positions import LineMap
 from dcml.lsp.tokens import diff, encode

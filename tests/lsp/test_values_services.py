@@ -25,7 +25,7 @@ END;
 """
 
 
-def ctx_at_end(text: str) -> context.Context:
+def ctx_at_end(text: str) -> context.CursorContext:
     return context.context_at(analyze(text), len(text))
 
 

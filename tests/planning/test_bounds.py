@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import pytest
 from dcml.jobs.plan import load
-from dcml.planning.check import check
+from dcml.planning.independent_check import check
 from dcml.scenario import ScenarioError
-from dcml.scenario import plan as problems
+from dcml.scenario import plan_binding as problems
 from dcml.scenario.plan_table import MAX_CONSTRAINTS, MAX_CORNERS, MAX_OBSTACLES
-from dcml.simulation.problem import MAX_OUTPUTS
+from dcml.simulation.inputs import MAX_OUTPUTS
 
 from .helpers import DRIVE_TEXT, dcml_plan, require_ompl, scenario
 

@@ -13,10 +13,10 @@ import pytest
 from dcml.jobs import plan_scenario
 from dcml.jobs.plan import load
 from dcml.planning import PlanError
-from dcml.planning.check import check
+from dcml.planning.independent_check import check
 from dcml.planning.propagator import StatePropagator
 from dcml.scenario import ScenarioError
-from dcml.scenario import plan as problems
+from dcml.scenario import plan_binding as problems
 
 from .helpers import BART, DRIVE, DRIVE_TEXT, plan_command, require_ompl, scenario
 
@@ -98,7 +98,7 @@ def test_native_and_python_propagators_agree():
 
 @pytest.mark.parametrize("path", [BART, DRIVE], ids=["bart", "differential-drive"])
 def test_the_compiled_rules_agree_with_problem_valid(path):
-    """The planner's C validity (obstacles, constraints, bounds) and `Problem.valid`, which the
+    """The planner's C validity (obstacles, constraints, bounds) and `PlanningProblem.valid`, which the
     independent check uses, judge random configurations alike."""
     s, model = load(path)
     problem = problems.bind_plan(s, model)

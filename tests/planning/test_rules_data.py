@@ -17,7 +17,7 @@ from dcml.jobs.plan import load, plan
 from dcml.planning import geometry
 from dcml.planning import obstacles as grids
 from dcml.planning.propagator import StatePropagator
-from dcml.scenario.plan import bind_plan
+from dcml.scenario.plan_binding import bind_plan
 from dcml.simulation import native
 
 from .helpers import BART, DRIVE_TEXT, dcml_plan, require_ompl, scenario
@@ -89,7 +89,7 @@ def test_moving_or_adding_obstacles_or_planning_another_scenario_builds_nothing(
 
 def test_constraints_build_once_per_text_and_their_limits_are_data(folder, tmp_path):
     """A constraint reading a parameter: its limits and the parameter's value are data (and judged as
-    `Problem.valid` judges them); only another expression builds, and only the checker."""
+    `PlanningProblem.valid` judges them); only another expression builds, and only the checker."""
     constraint = '\n[[plan.constraints]]\nexpr = "x + y * L"\nmax = 1.5\n'
     StatePropagator(_problem(scenario(tmp_path, QUICK + constraint, "a.toml")), "native")
     built = libraries(folder)
@@ -155,7 +155,7 @@ def obstacle_field(rng: random.Random, count: int) -> str:
 
 
 def test_the_compiled_rules_agree_with_problem_valid_on_a_grid_of_3000_obstacles(tmp_path):
-    """The native checker's grid and `Problem.valid`'s judge alike, and as the plain rule over every
+    """The native checker's grid and `PlanningProblem.valid`'s judge alike, and as the plain rule over every
     obstacle does (the grid misses none), at random states and at states a hair inside or outside
     an obstacle's reach."""
     rng = random.Random(5)

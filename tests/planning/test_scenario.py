@@ -8,7 +8,7 @@ import math
 import pytest
 from dcml.jobs.plan import load
 from dcml.scenario import ScenarioError
-from dcml.scenario import plan as problems
+from dcml.scenario import plan_binding as problems
 from dcml.scenario.plan_table import DEFAULTS, PlanTable
 
 from .helpers import DRIVE_TEXT, EXAMPLES, scenario

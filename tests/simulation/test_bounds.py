@@ -168,9 +168,9 @@ def _fresh(tag: str):
 @pytest.mark.parametrize("engine", ENGINES)
 def test_every_solver_step_as_an_output_is_bounded(monkeypatch, engine):
     """t_end = 1e300 without an output step grew to gigabytes (native) or ran on (SciPy)."""
-    from dcml.simulation import problem, scipy_engine
+    from dcml.simulation import inputs, scipy_engine
 
-    for where in (problem, native, scipy_engine):
+    for where in (inputs, native, scipy_engine):
         monkeypatch.setattr(where, "MAX_OUTPUTS", 2000, raising=False)
     with pytest.raises(SimulationError) as caught:
         simulate(_fresh(f"outputs {engine}"), X0, {"u_l": 4.0, "u_r": 6.0}, 1e9, engine=engine)
@@ -181,9 +181,9 @@ def test_every_solver_step_as_an_output_is_bounded(monkeypatch, engine):
 
 @pytest.mark.parametrize("engine", ENGINES)
 def test_the_steps_between_outputs_are_bounded(monkeypatch, engine):
-    from dcml.simulation import problem, scipy_engine
+    from dcml.simulation import inputs, scipy_engine
 
-    for where in (problem, native, scipy_engine):
+    for where in (inputs, native, scipy_engine):
         monkeypatch.setattr(where, "MAX_STEPS", 3000, raising=False)
     with pytest.raises(SimulationError) as caught:
         simulate(_fresh(f"steps {engine}"), X0, {"u_l": 4.0, "u_r": 6.0}, 1e9, outputs=1e8, engine=engine)

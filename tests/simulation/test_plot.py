@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from dcml.cli.main import main
 from dcml.simulation import Trajectory, simulate
-from dcml.simulation import plot as P
+from dcml.simulation import trajectory_plot as P
 
 ROOT = Path(__file__).resolve().parents[2]
 DRIVE = ROOT / "examples" / "differential-drive.dcml"

@@ -9,7 +9,7 @@ import re
 import pytest
 from dcml.codegen import c_library
 from dcml.codegen.kernels import STEPS
-from dcml.simulation import csrc, methods, native, propagate, simulate
+from dcml.simulation import methods, native, native_source, propagate, simulate
 
 from .models import BART, DIFF_DRIVE, model
 
@@ -26,12 +26,12 @@ def test_the_code_generator_names_the_functions_it_defines():
 
 def test_the_runtime_is_a_c_file_of_the_package_and_part_of_the_library_s_name(monkeypatch):
     m = model(DIFF_DRIVE)
-    text = csrc.runtime()
+    text = native_source.runtime()
     assert "int dcml_simulate(" in text and "@" not in text  # a C file, no template left
     key, sources, _, _ = native._sources(m, (0, 1, 2), "", ["cc"])
-    assert sources[csrc.RUNTIME] == text
+    assert sources[native_source.RUNTIME] == text
     assert "#define STEP_RK4 DifferentialDrive_step_rk4" in sources["dcml_model.h"]
-    monkeypatch.setattr(csrc, "runtime", lambda: text + "\n/* changed */\n")
+    monkeypatch.setattr(native_source, "runtime", lambda: text + "\n/* changed */\n")
     assert native._sources(m, (0, 1, 2), "", ["cc"])[0] != key  # a changed runtime is a new library
 
 
@@ -45,7 +45,7 @@ def test_one_table_of_methods():
     defines = methods.defines()
     for line in ("#define METHOD_RK45 0", "#define METHOD_RK4 1", "#define METHOD_EULER 2"):
         assert line in defines
-    runtime = csrc.runtime()  # the runtime compares with the table's names, never with a number
+    runtime = native_source.runtime()  # the runtime compares with the table's names, never with a number
     assert not re.search(r"method\s*==\s*\d", runtime)
 
 

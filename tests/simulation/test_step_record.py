@@ -67,7 +67,7 @@ def _simulations() -> dict[str, np.ndarray]:
 def _planner() -> dict[str, np.ndarray]:
     from dcml.jobs.plan import load
     from dcml.planning.propagator import StatePropagator
-    from dcml.scenario.plan import bind_plan
+    from dcml.scenario.plan_binding import bind_plan
 
     root = Path(__file__).resolve().parents[2] / "examples"
     s, m = load(root / "bart-plan.toml")

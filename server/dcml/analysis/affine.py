@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import sympy
 
+from .expression_text import dcml_text
 from .sampling import RELATIVE_TOLERANCE, evaluate
-from .text import dcml_text
 
 
 @dataclass(frozen=True)

@@ -15,8 +15,8 @@ from functools import reduce
 import sympy
 
 from .deadline import Deadline
+from .expression_text import dcml_text, linear_form
 from .sampling import Sampler, rank
-from .text import dcml_text, linear_form
 
 
 def pfaffian(

@@ -19,7 +19,7 @@ from ..extras import missing_extra
 from ..jobs.analyze import analyze, describe
 from ..language import Analyzer, Model, values
 from . import assignments
-from .files import UsageError, read
+from .input_files import UsageError, read
 from .report import FileReport, write
 from .streams import require_stdout, say, write_out
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from .files import UsageError
+from .input_files import UsageError
 
 
 def pairs(items: list[str], option: str, example: str = "x=0 y=0") -> list[tuple[str, str]]:

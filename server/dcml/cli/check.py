@@ -13,7 +13,7 @@ import sys
 
 from .. import __version__
 from ..language.document import check_bytes
-from .files import UsageError, expand, read
+from .input_files import UsageError, expand, read
 from .report import FORMATS, FileReport, use_colour, write
 from .streams import require_stdout, run_guarded, say, write_out
 

@@ -31,7 +31,7 @@ from enum import Enum
 from .. import atomic
 from ..language import Diagnostic, decode
 from ..language.formatter import FormatError, format_text
-from .files import STDIN, Identity, Source, UsageError, expand, read
+from .input_files import STDIN, Identity, Source, UsageError, expand, read
 from .streams import require_stdout, say, write_out
 
 _WRITABLE = stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH

@@ -19,7 +19,7 @@ from pathlib import Path, PurePosixPath
 from ..codegen.targets import ADAPTERS, TARGETS
 from ..extras import missing_extra
 from ..language import Analyzer, decode
-from .files import STDIN, UsageError, cannot_write, expand, read
+from .input_files import STDIN, UsageError, cannot_write, expand, read
 from .report import FileReport, write
 
 ALL = "all"

@@ -12,7 +12,7 @@ import math
 from ..extras import missing_extra
 from ..language import Analyzer, Model
 from ..language.syntax import Decl
-from .files import UsageError, read
+from .input_files import UsageError, read
 from .report import FileReport, write
 from .streams import require_stdout, say, write_out
 

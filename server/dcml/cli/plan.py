@@ -22,10 +22,10 @@ from typing import Any
 from .. import scenario as scenarios
 from ..jobs import InputError, ModelErrors, needs
 from ..jobs import plan as job
-from ..jobs.files import check_outputs
-from ..planning.errors import MISSING_OMPL, PlanError
+from ..jobs.output_paths import check_outputs
+from ..planning.plan_errors import MISSING_OMPL, PlanError
 from ..planning.planners import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
-from .files import UsageError, cannot_write
+from .input_files import UsageError, cannot_write
 from .simulate import MISSING_EXTRA, load_model, model_report
 from .streams import require_stdout, say, write_out
 

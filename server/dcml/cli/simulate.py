@@ -26,12 +26,12 @@ import time
 
 from .. import scenario as scenarios
 from ..extras import missing_extra
-from ..jobs import InputError, ModelErrors, model, needs, options
+from ..jobs import InputError, ModelErrors, needs, options, scenario_model
 from ..jobs import simulate as job
-from ..jobs.files import check_outputs
+from ..jobs.output_paths import check_outputs
 from ..language import Model
 from . import assignments
-from .files import UsageError, cannot_write, read
+from .input_files import UsageError, cannot_write, read
 from .report import FileReport, write
 from .streams import require_stdout, say, write_out
 
@@ -132,7 +132,7 @@ def _numbers(words: list[str], option: str) -> list[tuple[str, float, str]]:
 
 def load_model(scenario: scenarios.Scenario) -> tuple[Model, str]:
     """The model to run and its file as shown (also for dcml plan), read as every command reads."""
-    return model.load(scenario, lambda path: read(path).data)
+    return scenario_model.load(scenario, lambda path: read(path).data)
 
 
 def model_report(error: ModelErrors) -> str:

@@ -54,9 +54,9 @@ from ..language.diagnostics import Diagnostic
 from ..language.document import Document
 from ..language.model import Model
 from .backend import Backend
-from .files import WriteError, write
+from .doc_text import MARKER, is_marked, stamp
+from .output_folder import WriteError, write
 from .targets import ADAPTERS, TARGETS
-from .text import MARKER, is_marked, stamp
 
 
 class GenerationError(Exception):
@@ -98,7 +98,7 @@ def generate(
     model does not exist, a name is unusable in the target (DCML601) or an equation cannot be
     computed (e.g. a literal division by zero)."""
     from ..symbolic import SymbolicError
-    from .emitter import Context, build_units
+    from .emitter import Generation, build_units
 
     module = backend(target)
     unknown = [a for a in adapters if a not in ADAPTERS or target not in ADAPTERS[a]]
@@ -121,7 +121,7 @@ def generate(
         raise GenerationError(f"the model cannot be generated for {target}", problems)
     try:
         units = build_units(models, module)
-        ctx = Context(document.text, source)
+        ctx = Generation(document.text, source)
         files = module.emit(units, ctx)
         for adapter in adapters:
             files.update(import_module(f".{target}_{adapter}", __name__).emit(units, ctx))

@@ -32,7 +32,7 @@ from .naming import Reserved
 
 if TYPE_CHECKING:
     from ..symbolic import Code
-    from .emitter import Context, Unit
+    from .emitter import Generation, Unit
     from .steps import Program
 
 #: What a backend knows about printing one kernel (a signature, the array written, …).
@@ -63,7 +63,7 @@ class Backend(ABC, Generic[P]):
         return []
 
     @abstractmethod
-    def emit(self, units: list[Unit], ctx: Context) -> dict[str, str]: ...
+    def emit(self, units: list[Unit], ctx: Generation) -> dict[str, str]: ...
 
     def printed(self, unit: Unit, access: Mapping[str, str]) -> Iterator[tuple[KernelSpec, P, Code]]:
         """Every kernel of the registry, in its order: (spec, this backend's entry, the code

@@ -44,13 +44,13 @@ from typing import ClassVar
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .backend import Backend
-from .emitter import Context, Unit, indent, into, statements
+from .doc_text import c_block, c_line
+from .emitter import Generation, Unit, indent, into, statements
 from .kernels import KERNELS, STEPS, Layout
 from .macros_table import C_MACROS
 from .naming import C_KEYWORDS, C_MATH_NAMES, CPP_KEYWORDS, c_family_diagnostics, identifier
 from .step_print import Loops
 from .steps import NEXT, NEXT_DU, NEXT_DY, STATE_IN, Shape, rows_cols
-from .text import c_block, c_line
 
 NAME = "c"
 _HELPERS = {
@@ -101,7 +101,7 @@ class CBackend(Backend[_Function]):
     def diagnostics(self, model: Model) -> list[Diagnostic]:
         return c_family_diagnostics(model, NAME, "C", file_scope_prefix=True)
 
-    def emit(self, units: list[Unit], ctx: Context) -> dict[str, str]:
+    def emit(self, units: list[Unit], ctx: Generation) -> dict[str, str]:
         name = identifier(ctx.stem(units), C_KEYWORDS)
         guard = f"DCML_{name.upper()}_H"
         header = [
@@ -335,7 +335,7 @@ def library(model: Model) -> CLibrary:
     if model.has_errors or problems:
         raise GenerationError("the model cannot be generated for c", problems)
     units = build_units([model], backend)
-    files = backend.emit(units, Context("", None))
+    files = backend.emit(units, Generation("", None))
     (h_name, h_text), (c_name, c_text) = sorted(files.items(), key=lambda item: not item[0].endswith(".h"))
     prefix = units[0].ident
     names = [spec.name for spec in KERNELS] + [spec.name for spec in STEPS]

@@ -28,13 +28,13 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from .backend import Backend
-from .emitter import Context, Unit, indent
+from .doc_text import python_docstring
+from .emitter import Generation, Unit, indent
 from .kernels import STEPS, Layout
 from .naming import PYTHON_KEYWORDS, python_reserved
 from .python import _PARAMETERS, _bounds, _float, _tuple, module_head
 from .step_print import Arrays, linear
 from .steps import IDENTITY, STATE_IN, Call
-from .text import python_docstring
 
 NAME = "casadi"
 _USED = frozenset(["ca", "math", "self", "Y", "U", "P", "h", "out", "I", "_parameters"])
@@ -62,7 +62,7 @@ class CasadiBackend(Backend[_Function]):
     }
     steps: ClassVar[dict[str, str]] = {spec.name: spec.meaning for spec in STEPS}
 
-    def emit(self, units: list[Unit], ctx: Context) -> dict[str, str]:
+    def emit(self, units: list[Unit], ctx: Generation) -> dict[str, str]:
         module, out = module_head(
             units,
             ctx,

@@ -24,7 +24,8 @@ from typing import ClassVar
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .backend import Backend
-from .emitter import Context, Unit, indent, into, statements
+from .doc_text import c_block, c_line
+from .emitter import Generation, Unit, indent, into, statements
 from .kernels import STEPS
 from .macros_table import CPP_MACROS
 from .naming import (
@@ -37,7 +38,6 @@ from .naming import (
 )
 from .step_print import Loops
 from .steps import NEXT, NEXT_DU, NEXT_DY, Shape, rows_cols
-from .text import c_block, c_line
 
 NAME = "cpp"
 _MEMBERS = frozenset(
@@ -158,7 +158,7 @@ class CppBackend(Backend[_Member]):
         found = c_family_diagnostics(model, NAME, "C++", file_scope_prefix=False)
         return found + package_diagnostics(model, NAME, "be a C++ namespace", _package_problems)
 
-    def emit(self, units: list[Unit], ctx: Context) -> dict[str, str]:
+    def emit(self, units: list[Unit], ctx: Generation) -> dict[str, str]:
         name = header_stem(units, ctx)
         guard = f"DCML_{name.upper()}_HPP"
         out = opening(
@@ -201,12 +201,12 @@ class CppBackend(Backend[_Member]):
         return out[:-1], helpers
 
 
-def opening(ctx: Context, guard: str, *lines: str) -> list[str]:
+def opening(ctx: Generation, guard: str, *lines: str) -> list[str]:
     """A generated header's first lines: the marker, the include guard (closed by the caller), then `lines`."""
     return [c_line(ctx.header), f"#ifndef {guard}", f"#define {guard}", "", *lines]
 
 
-def header_stem(units: list[Unit], ctx: Context) -> str:
+def header_stem(units: list[Unit], ctx: Generation) -> str:
     """The document's header is `<stem>.hpp`; adapters (`dcml.codegen.cpp_ompl`) name theirs after it."""
     return identifier(ctx.stem(units), CPP_KEYWORDS)
 

@@ -30,13 +30,13 @@ import math
 
 from . import GenerationError
 from .cpp import header_stem, opening
-from .emitter import Context, Unit, indent
-from .text import c_block
+from .doc_text import c_block
+from .emitter import Generation, Unit, indent
 
 ADAPTER = "ompl"
 
 
-def emit(units: list[Unit], ctx: Context) -> dict[str, str]:
+def emit(units: list[Unit], ctx: Generation) -> dict[str, str]:
     """{`<stem>_ompl.hpp`: text}; GenerationError when a model lacks a limit or anything to plan."""
     for unit in units:
         _check(unit)

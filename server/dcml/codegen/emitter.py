@@ -16,8 +16,8 @@ from pathlib import PurePath
 from typing import TYPE_CHECKING
 
 from ..language.model import Model
+from .doc_text import header, lines
 from .naming import Namer
-from .text import header, lines
 
 if TYPE_CHECKING:  # SymPy is imported only when code is generated, not for target diagnostics
     from ..symbolic import Code, System
@@ -196,7 +196,7 @@ def _notes(notes) -> str:
 
 
 @dataclass(frozen=True)
-class Context:
+class Generation:
     """What the files of one generation share: the text they are generated from (its digest goes
     into the marker header) and its file name."""
 

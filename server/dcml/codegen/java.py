@@ -25,12 +25,12 @@ from typing import TYPE_CHECKING, ClassVar
 from ..language.diagnostics import Diagnostic
 from ..language.model import Model
 from .backend import Backend
-from .emitter import DEFAULT_PACKAGE, Context, Unit, indent, into, statements
+from .doc_text import java_block, java_line
+from .emitter import DEFAULT_PACKAGE, Generation, Unit, indent, into, statements
 from .kernels import KERNELS, STEPS, KernelSpec, Layout
 from .naming import JAVA_KEYWORDS, Namer, package_diagnostics
 from .step_print import Loops
 from .steps import NEXT, NEXT_DU, NEXT_DY, Shape, rows_cols
-from .text import java_block, java_line
 
 if TYPE_CHECKING:
     from ..symbolic import Code
@@ -145,7 +145,7 @@ class JavaBackend(Backend[_Method]):
     def document_diagnostics(self, models: list[Model]) -> list[Diagnostic]:
         return _document_diagnostics(models)
 
-    def emit(self, units: list[Unit], ctx: Context) -> dict[str, str]:
+    def emit(self, units: list[Unit], ctx: Generation) -> dict[str, str]:
         files: dict[str, str] = {}
         for unit in units:
             folder = unit.package.replace(".", "/")
@@ -169,7 +169,7 @@ class JavaBackend(Backend[_Method]):
             ]
         return out
 
-    def _model(self, unit: Unit, ctx: Context) -> str:
+    def _model(self, unit: Unit, ctx: Generation) -> str:
         access = unit.access({c: f"y[{i}]" for i, c in enumerate(unit.system.configs)})
         methods: list[str] = []
         for spec, method, code in self.printed(unit, access):
@@ -241,7 +241,7 @@ def _assign(array: str, spec: KernelSpec, code: Code):
     return into(array, code)
 
 
-def _interface(package: str, ctx: Context, declarations: list[str]) -> str:
+def _interface(package: str, ctx: Generation, declarations: list[str]) -> str:
     out = [
         java_line(ctx.shared_header),
         f"package {package};",
@@ -283,7 +283,7 @@ def _interface(package: str, ctx: Context, declarations: list[str]) -> str:
     return "\n".join(out)
 
 
-def _model(unit: Unit, ctx: Context, methods: list[str]) -> str:
+def _model(unit: Unit, ctx: Generation, methods: list[str]) -> str:
     s = unit.system
     names = unit.names
     fields = [names[p] for p in s.params] + [names[a] for a in s.actions]

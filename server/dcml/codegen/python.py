@@ -50,12 +50,12 @@ from fractions import Fraction
 from typing import ClassVar
 
 from .backend import Backend
-from .emitter import Context, Unit, indent
+from .doc_text import one_line, python_docstring, python_line
+from .emitter import Generation, Unit, indent
 from .kernels import KERNELS, STEPS, KernelSpec, Layout
 from .naming import PYTHON_KEYWORDS, identifier, python_reserved
 from .step_print import Arrays, linear, scaled
 from .steps import IDENTITY, NEXT, NEXT_DU, NEXT_DY, STATE_IN, Call, Shape
-from .text import one_line, python_docstring, python_line
 
 NAME = "python"
 _USED = frozenset(
@@ -115,7 +115,7 @@ class PythonBackend(Backend[_Methods]):
     }
     steps: ClassVar[dict[str, str]] = {spec.name: spec.meaning for spec in STEPS}
 
-    def emit(self, units: list[Unit], ctx: Context) -> dict[str, str]:
+    def emit(self, units: list[Unit], ctx: Generation) -> dict[str, str]:
         module, out = module_head(
             units,
             ctx,
@@ -143,7 +143,7 @@ class PythonBackend(Backend[_Methods]):
 
 
 def module_head(
-    units: list[Unit], ctx: Context, reserved, title: str, summary: list[str], imports: list[str]
+    units: list[Unit], ctx: Generation, reserved, title: str, summary: list[str], imports: list[str]
 ) -> tuple[str, list[str]]:
     """A generated module's name and first lines: the marker, its docstring (`title` with
     `{origin}`, then `summary`), `imports`, and `__all__` (the models' classes)."""

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .errors import InputError, ModelErrors
+from .job_errors import InputError, ModelErrors
 
 __all__ = ["InputError", "ModelErrors", "plan_scenario"]
 

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from .. import scenario as scenarios
-from .errors import InputError
+from .job_errors import InputError
 
 
 @dataclass(frozen=True)

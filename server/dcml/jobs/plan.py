@@ -10,11 +10,11 @@ from typing import Any
 
 from .. import scenario as scenarios
 from ..language import Model
-from ..planning.errors import PlanError
+from ..planning.plan_errors import PlanError
 from ..planning.result import PlanResult
-from .errors import InputError
-from .files import make_folders
+from .job_errors import InputError
 from .options import choose_model
+from .output_paths import make_folders
 from .simulate import seconds
 
 #: The libraries a plan needs (OMPL is the `plan` extra, the others the `sim` extra).
@@ -111,7 +111,7 @@ def plan(
     planned (see `plan_scenario`)."""
     from .. import planning
     from ..planning.solve import ompl
-    from ..scenario.plan import bind_plan
+    from ..scenario.plan_binding import bind_plan
 
     ompl()  # OMPL missing: said before the scenario's mistakes
     problem = bind_plan(scenario, model)
@@ -130,14 +130,14 @@ def plan(
 def write(result: PlanResult, outputs: dict[str, Path], strict: bool = False) -> dict[str, str]:
     """Everything rendered first, then each file replaced at once (`strict`: the editor's rules, see
     `dcml.outputs`); the files written by kind."""
-    from ..planning import plot
-    from ..simulation.plot import save
+    from ..planning import plan_plot
+    from ..simulation.trajectory_plot import save
 
     data = {}
     if "csv" in outputs:
         data["csv"] = result.csv_text().encode("utf-8")
     if "plot" in outputs:
-        data["plot"] = plot.render(result, plot.format_of(outputs["plot"]))
+        data["plot"] = plan_plot.render(result, plan_plot.format_of(outputs["plot"]))
     make_folders({kind: outputs[kind] for kind in data})
     for kind, payload in data.items():
         save(outputs[kind], payload, strict)

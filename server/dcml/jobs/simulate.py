@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 from .. import scenario as scenarios
 from ..language import Model
-from .files import make_folders
+from .output_paths import make_folders
 
 if TYPE_CHECKING:
     from ..simulation.trajectory import Trajectory
@@ -66,7 +66,7 @@ def write(
 ) -> dict[str, str]:
     """Everything rendered first, then each file replaced at once (`strict`: the editor's rules, see
     `dcml.outputs`); the files written by kind."""
-    from ..simulation import plot
+    from ..simulation import trajectory_plot
 
     data = {}
     if "csv" in outputs:
@@ -75,9 +75,9 @@ def write(
         data["csv"] = text.getvalue().encode("utf-8")
     if "plot" in outputs:
         options = setup.plot
-        data["plot"] = plot.render(
+        data["plot"] = trajectory_plot.render(
             trajectory,
-            plot.format_of(outputs["plot"]),
+            trajectory_plot.format_of(outputs["plot"]),
             x=options.x,
             y=options.y,
             heading=options.heading or False,
@@ -89,7 +89,7 @@ def write(
         )
     make_folders({kind: outputs[kind] for kind in data})
     for kind, payload in data.items():
-        plot.save(outputs[kind], payload, strict)
+        trajectory_plot.save(outputs[kind], payload, strict)
     return {kind: str(outputs[kind]) for kind in data}
 
 

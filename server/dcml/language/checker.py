@@ -14,7 +14,7 @@ from types import MappingProxyType
 from .builtins import CONSTANTS, DERIVATIVE, FUNCTIONS, REQUIRED_SECTIONS, SECTION_ORDER, Kind
 from .codes import UNUSED_BY_KIND
 from .diagnostics import Diagnostic
-from .folding import LARGEST, Problem, evaluate, fold
+from .folding import LARGEST, FoldFailure, evaluate, fold
 from .model import Model, Occurrence, PositionIndex, Role
 from .positions import Span
 from .quoting import quote
@@ -358,7 +358,7 @@ class _Checker:
     def check_values(self, nodes: list[Expr], constants: dict[str, float]) -> None:
         self.report_folding(fold(nodes, constants))
 
-    def report_folding(self, problems: list[Problem]) -> None:
+    def report_folding(self, problems: list[FoldFailure]) -> None:
         for node, reason in problems:
             if isinstance(node, Number):
                 self.report(

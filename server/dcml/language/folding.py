@@ -19,7 +19,7 @@ from .syntax import Binary, Call, Expr, Name, Number, Unary
 LARGEST = "about 1.8e308, the largest double"
 
 
-class Problem(NamedTuple):
+class FoldFailure(NamedTuple):
     node: Expr  # the smallest part of the expression that fails
     reason: str  # what is wrong, in words, to follow the quoted expression
 
@@ -60,17 +60,17 @@ _BINARY: dict[str, Callable[[float, float], float]] = {
 }
 
 
-def fold(nodes: list[Expr], constants: Mapping[str, float]) -> list[Problem]:
+def fold(nodes: list[Expr], constants: Mapping[str, float]) -> list[FoldFailure]:
     """The parts of an expression that have no finite real value; `nodes` is the expression's
     `walk` (parents before children). Each failure is reported once: an expression around a failed
     part is not reported again. A division by a literal zero is left to its own warning."""
     return evaluate(nodes, constants)[1]
 
 
-def evaluate(nodes: list[Expr], constants: Mapping[str, float]) -> tuple[float | None, list[Problem]]:
+def evaluate(nodes: list[Expr], constants: Mapping[str, float]) -> tuple[float | None, list[FoldFailure]]:
     """The value of a whole expression (`nodes`, its `walk`), None when some part of it is not a
     constant or has no finite real value, and the problems `fold` reports."""
-    problems: list[Problem] = []
+    problems: list[FoldFailure] = []
     # In reverse, a walk lists every node after all of its descendants, and a node's children
     # come out of a stack in their order: a stack machine evaluates it in one pass, no recursion.
     stack: list[float | None] = []
@@ -84,7 +84,7 @@ def evaluate(nodes: list[Expr], constants: Mapping[str, float]) -> tuple[float |
                 push(node.value)  # type: ignore[union-attr]
             else:
                 push(None)
-                problems.append(Problem(node, f"is out of range (larger than {LARGEST})"))
+                problems.append(FoldFailure(node, f"is out of range (larger than {LARGEST})"))
         elif kind is Binary:
             left, right = pop(), pop()
             if left is None or right is None:
@@ -93,7 +93,7 @@ def evaluate(nodes: list[Expr], constants: Mapping[str, float]) -> tuple[float |
             value, reason = _apply(node, [left, right])
             push(value)
             if reason:
-                problems.append(Problem(node, reason))
+                problems.append(FoldFailure(node, reason))
         elif kind is Unary:
             operand = pop()
             push(None if operand is None else -operand if node.op == "-" else operand)  # type: ignore[union-attr]
@@ -105,7 +105,7 @@ def evaluate(nodes: list[Expr], constants: Mapping[str, float]) -> tuple[float |
             value, reason = _apply(node, args)  # type: ignore[arg-type]
             push(value)
             if reason:
-                problems.append(Problem(node, reason))
+                problems.append(FoldFailure(node, reason))
         else:  # d(x)
             push(None)
     return (stack[0] if len(stack) == 1 else None), problems

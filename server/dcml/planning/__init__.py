@@ -5,7 +5,7 @@
     result.solved, result.check.max_deviation, result.summary()
     result.to_csv("bart.plan.csv"); result.plot("bart.plan.png")
 
-A bound problem (`dcml.scenario.plan.bind_plan`: a scenario's `[plan]` table, docs/scenarios.md,
+A bound problem (`dcml.scenario.plan_binding.bind_plan`: a scenario's `[plan]` table, docs/scenarios.md,
 checked against its model) becomes an OMPL control `SimpleSetup` in `plan(problem)`: a state space over the model's
 differential configurations, a control space over its actions, a state propagator on the simulation
 layer's native step (a Python RK4 fallback), a validity checker (bounds, obstacles with the robot's
@@ -22,7 +22,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .errors import MISSING_OMPL, PlanError
+    from .plan_errors import MISSING_OMPL, PlanError
     from .result import PlanResult
     from .run import plan
 

@@ -1,5 +1,5 @@
 """A plan's obstacles as arrays, with a uniform grid over their bounding circles: the data the native
-validity checker (`validity.c`) reads at run time, and the index `Problem.collision` searches, so
+validity checker (`validity.c`) reads at run time, and the index `PlanningProblem.collision` searches, so
 that a check costs about the same with 10 obstacles or 100,000 and no obstacle is ever C code.
 
 The grid only narrows the candidates: each obstacle sits in every cell its bounding box (its

@@ -3,10 +3,10 @@ the algebraic configurations recomputed and the angles wrapped, and every subste
 problem's validity rules.
 
 Native: the model's library (the simulation engine's own, with its batch kernel `dcml_propagate`)
-and the planner's checker (`csrc`: fixed C and the constraints' C, reading the obstacles, bounds and
+and the planner's checker (`native_checker`: fixed C and the constraints' C, reading the obstacles, bounds and
 limits as data) — one ctypes call per planner step, validity included. Without a C compiler: the
 generated Python class's `step_rk4` (the same operations as the C kernel, so the same bits), judged
-by `Problem.valid`.
+by `PlanningProblem.valid`.
 """
 
 from __future__ import annotations
@@ -57,14 +57,14 @@ class StatePropagator:
     def _native(self, native: Any, model: Any) -> None:
         from ..simulation import cache
         from ..simulation.actions import Actions
-        from . import csrc
+        from . import native_checker
 
         models = cache.of(model)
         # the simulation engine's library for the model (no action expressions: `simulate` of the
         # plan's piecewise-constant controls takes the same one)
         no_actions = Actions(model.name, models.action_names, (), {}).c_source()
         self._model_lib = native.library(model, models.differential, no_actions)
-        self._checker = csrc.library(self.problem)
+        self._checker = native_checker.library(self.problem)
         double = ctypes.c_double
         self._p = (double * max(1, len(self.numeric.params)))(*self.numeric.params)
         self._z = (double * max(1, len(self.differential)))()
@@ -72,7 +72,7 @@ class StatePropagator:
         self._traj = (double * (self.n * (self.substeps + 1)))()
         self._y = (double * self.n)()
         kernel = self._model_lib.handle.dcml_propagate
-        rules, self._arrays = csrc.rules(self.problem, ctypes.cast(kernel, ctypes.c_void_p).value, self._p)
+        rules, self._arrays = native_checker.rules(self.problem, ctypes.cast(kernel, ctypes.c_void_p).value, self._p)
         self._rules = ctypes.pointer(rules)  # the arrays it points into are held by self._arrays
         self._step = self._checker.handle.dcml_plan_step
         self._valid = self._checker.handle.dcml_plan_valid

@@ -9,7 +9,7 @@ import os
 from dataclasses import dataclass, field
 from typing import Any
 
-from .check import Check
+from .independent_check import Check
 
 
 @dataclass
@@ -73,7 +73,7 @@ class PlanResult:
     def to_csv(self, target: str | os.PathLike[str] | io.TextIOBase) -> None:
         """Write `csv_text()` to a stream, or replace the file at a path atomically."""
         if isinstance(target, str | os.PathLike):
-            from ..simulation.plot import save
+            from ..simulation.trajectory_plot import save
 
             save(target, self.csv_text().encode("utf-8"))
         else:
@@ -103,7 +103,7 @@ class PlanResult:
         }
 
     def plot(self, path: str | os.PathLike[str], **options: Any) -> Any:
-        """Draw the plan (see `dcml.planning.plot`) into a .png or .svg, replaced atomically."""
-        from . import plot
+        """Draw the plan (see `dcml.planning.plan_plot`) into a .png or .svg, replaced atomically."""
+        from . import plan_plot
 
-        return plot.plot_plan(self, path, **options)
+        return plan_plot.plot_plan(self, path, **options)

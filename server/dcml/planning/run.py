@@ -1,4 +1,4 @@
-"""`plan(problem)`: plan a bound problem (`planning.problem.Problem`) with OMPL, check the plan by
+"""`plan(problem)`: plan a bound problem (`planning.planning_problem.PlanningProblem`) with OMPL, check the plan by
 simulating it again, and give a `PlanResult`. Reading a scenario and binding it to its model is the
 caller's (`dcml.jobs.plan`); nothing here reads a file."""
 
@@ -10,12 +10,12 @@ import numbers
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Protocol
 
-from .errors import PlanError
+from .plan_errors import PlanError
 from .planners import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
 from .result import PlanResult
 
 if TYPE_CHECKING:
-    from .problem import Problem
+    from .planning_problem import PlanningProblem
 
 
 class Figure(Protocol):
@@ -28,7 +28,7 @@ class Figure(Protocol):
 
 
 def plan(
-    problem: Problem,
+    problem: PlanningProblem,
     *,
     figure: Figure,
     planner: str | None = None,
@@ -44,7 +44,7 @@ def plan(
     C), "python" or "auto" (native when a C compiler works). Raises PlanError (OMPL missing, a
     planner this OMPL cannot build, a propagator that is unavailable, a wrong keyword argument)."""
     from . import solve as solving
-    from .check import check
+    from .independent_check import check
     from .propagator import ENGINES, StatePropagator
 
     solving.ompl()
@@ -106,7 +106,7 @@ def plan(
     )
 
 
-def _length(problem: Problem, full: list[list[float]]) -> float:
+def _length(problem: PlanningProblem, full: list[list[float]]) -> float:
     """Along the path's steps in the plane; a periodic plane coordinate's step across its seam
     counts as the short move it is, not the jump by its period."""
     if problem.plane is None:
@@ -116,7 +116,7 @@ def _length(problem: Problem, full: list[list[float]]) -> float:
     return sum(math.hypot(diff(ix, a[ix], b[ix]), diff(iy, a[iy], b[iy])) for a, b in itertools.pairwise(full))
 
 
-def _drawing(problem: Problem, figure: Figure, stepper: Any, tree: list, full: list) -> dict[str, Any]:
+def _drawing(problem: PlanningProblem, figure: Figure, stepper: Any, tree: list, full: list) -> dict[str, Any]:
     """What the plot needs besides the path, as plain data."""
     plane = problem.plane or problem.points[0]
     ix, iy = plane

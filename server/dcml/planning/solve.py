@@ -1,4 +1,4 @@
-"""The OMPL part: a control `SimpleSetup` from a `Problem`, solved under a termination condition,
+"""The OMPL part: a control `SimpleSetup` from a `PlanningProblem`, solved under a termination condition,
 and what came out as plain data. OMPL is imported here only, inside the functions.
 
 Facts of the OMPL 2 wheel's bindings (nanobind) this relies on, detected rather than assumed from a
@@ -17,8 +17,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from .errors import MISSING_OMPL, PlanError
-from .problem import Problem
+from .plan_errors import MISSING_OMPL, PlanError
+from .planning_problem import PlanningProblem
 from .propagator import StatePropagator
 
 #: scenario's name → OMPL's control planner class
@@ -91,7 +91,7 @@ class Solution:
 
 
 def solve(
-    problem: Problem,
+    problem: PlanningProblem,
     stepper: StatePropagator,
     planner: str,
     time_limit: float,
@@ -176,7 +176,7 @@ def solve(
     return Solution(text, exact, found, elapsed, plain_controls, states, tree, size, distance, note)
 
 
-def _state_space(ob: Any, problem: Problem) -> Any:
+def _state_space(ob: Any, problem: PlanningProblem) -> Any:
     """The differential configurations, within their bounds, named."""
     nd = len(problem.differential)
     space = ob.RealVectorStateSpace(nd)
@@ -191,7 +191,7 @@ def _state_space(ob: Any, problem: Problem) -> Any:
     return space
 
 
-def _control_space(ob: Any, oc: Any, space: Any, problem: Problem, m: int) -> Any:
+def _control_space(ob: Any, oc: Any, space: Any, problem: PlanningProblem, m: int) -> Any:
     """The actions within their limits (one fixed dimension for a model without actions)."""
     controls = oc.RealVectorControlSpace(space, m)
     bounds = ob.RealVectorBounds(m)
@@ -202,7 +202,7 @@ def _control_space(ob: Any, oc: Any, space: Any, problem: Problem, m: int) -> An
     return controls
 
 
-def _projection(ob: Any, space: Any, problem: Problem) -> None:
+def _projection(ob: Any, space: Any, problem: PlanningProblem) -> None:
     """KPIECE and EST grow their trees over a projection of the state: the robot's place in the
     plane (its first point's configurations, when both are differential) rather than OMPL's
     default, a random linear projection."""
@@ -236,7 +236,7 @@ def _planner(oc: Any, si: Any, name: str, goal_bias: float | None, goal: Any, st
     return planner, None
 
 
-def _goal(ob: Any, ou: Any, si: Any, problem: Problem, stepper: StatePropagator, nd: int) -> Any:
+def _goal(ob: Any, ou: Any, si: Any, problem: PlanningProblem, stepper: StatePropagator, nd: int) -> Any:
     """A goal region (`distanceGoal ≤ tolerance`), which samples itself when it names differential
     configurations only (a goal over algebraic ones, e.g. BART's x and y, cannot be sampled)."""
     position = {i: k for k, i in enumerate(problem.differential)}

@@ -3,7 +3,7 @@
    model library's `dcml_propagate`, by address), the algebraic configurations' bounds, the robot's
    discs, the obstacles with a uniform grid over their bounding circles, and the limits of the extra
    constraints, whose values `dcml_plan_constraints` (generated per model and constraint text, in the
-   same library) computes. The rules are those of `Problem.valid`, which a test compares with these. */
+   same library) computes. The rules are those of `PlanningProblem.valid`, which a test compares with these. */
 
 #include <math.h>
 #include <stdint.h>
@@ -47,7 +47,7 @@ typedef struct {
     const double *c_low, *c_high;
 } dcml_plan_t;
 
-/* The struct's size, which `csrc.Rules` (its ctypes twin) must have. */
+/* The struct's size, which `native_checker.Rules` (its ctypes twin) must have. */
 long dcml_plan_size(void) { return (long)sizeof(dcml_plan_t); }
 
 /* 3 when constraint k's value is outside [low[k] + margin, high[k] - margin] for some k, else 0. */

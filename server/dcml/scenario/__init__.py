@@ -7,7 +7,7 @@ Reading happens in two steps, both before anything runs or is written:
   known tables and keys, the type of every value, numbers in their ranges. It needs no model.
 - `bind_simulation(scenario, model)` checks it against the model through the core's binder
   (`dcml.language.values`) and gives a `Setup`, what `simulate` takes (`bind`);
-  `plan.bind_plan(scenario, model)` gives the planner's `Problem`.
+  `plan_binding.bind_plan(scenario, model)` gives the planner's `PlanningProblem`.
 
 Every mistake is a `ScenarioError` whose message names the file, the dotted key
 (`actions.schedule[2].until`) and the fix. Importing this package costs the standard library, the
@@ -25,10 +25,10 @@ from .schema import (
     METHODS,
     POLICIES,
     TABLES,
-    Context,
     PlotOptions,
     Reader,
     Scenario,
+    ScenarioChecks,
     ScenarioError,
     Segment,
     Setup,
@@ -41,10 +41,10 @@ __all__ = [
     "METHODS",
     "POLICIES",
     "TABLES",
-    "Context",
     "PlotOptions",
     "Reader",
     "Scenario",
+    "ScenarioChecks",
     "ScenarioError",
     "Segment",
     "Setup",

@@ -258,7 +258,7 @@ def _wrap(value: float, lower: float, upper: float) -> float:
 def _parse_actions(scenario: Scenario, model: Model, plan: Any) -> Actions:
     """The engine's Actions, parsed from `plan` (so a bad expression is refused before the run),
     each expression checked alone so that the error names its key."""
-    from ..simulation.errors import SimulationError
+    from ..simulation.simulation_error import SimulationError
 
     names = [a.name for a in model.actions]
     for key, name, text in _expressions(plan):

@@ -3,7 +3,7 @@ mistake named by its dotted key (`plan.obstacles[2].circle`) and a fix, like the
 
 Read by `dcml.scenario.read` (its `EXTENSIONS`); only the standard library and the planner's
 accepted options (`dcml.planning.planners`) are imported here. The planning layer reads the result
-by its fields (`dcml.planning.problem.Problem.table`).
+by its fields (`dcml.planning.planning_problem.PlanningProblem.table`).
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ class PlanTable:
 
 
 def read(table: Mapping[str, Any], context: Any) -> PlanTable:
-    """The reader `scenario.loads` calls with the `[plan]` table and its `Context`."""
+    """The reader `scenario.loads` calls with the `[plan]` table and its `ScenarioChecks`."""
     context.keys(table, "plan", KEYS)
     values: dict[str, Any] = {}
     if "planner" in table:

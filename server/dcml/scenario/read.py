@@ -22,9 +22,9 @@ from .schema import (
     MIN_RTOL,
     POLICIES,
     TABLES,
-    Context,
     Reader,
     Scenario,
+    ScenarioChecks,
     ScenarioError,
     Segment,
     home_of,
@@ -62,7 +62,7 @@ def loads(text: str, source: str = "<scenario>", folder: Path | None = None) -> 
             source, None, "nested too deeply to read (arrays or inline tables inside each other)", FLAT
         ) from None
     scenario = Scenario(source=source, folder=folder if folder is not None else Path.cwd())
-    context = Context(scenario)
+    context = ScenarioChecks(scenario)
     known = (*TABLES, *EXTENSIONS)
     for key, value in document.items():
         if key not in known:
@@ -84,7 +84,7 @@ def loads(text: str, source: str = "<scenario>", folder: Path | None = None) -> 
     return scenario
 
 
-def _read_model(context: Context, table: dict[str, Any]) -> None:
+def _read_model(context: ScenarioChecks, table: dict[str, Any]) -> None:
     context.keys(table, "model", TABLES["model"])  # type: ignore[arg-type]
     scenario = context.scenario
     if "file" in table:
@@ -97,7 +97,7 @@ def _read_model(context: Context, table: dict[str, Any]) -> None:
         scenario.model_name = context.string(table["name"], "model.name", 'name = "Bart"')
 
 
-def _read_numbers(context: Context, table_name: str, table: dict[str, Any]) -> dict[str, float]:
+def _read_numbers(context: ScenarioChecks, table_name: str, table: dict[str, Any]) -> dict[str, float]:
     """A table of name = number (parameters, initial configuration)."""
     example = {"params": "L = 0.5", "initial": "x = 0"}[table_name]
     values = {}
@@ -109,7 +109,7 @@ def _read_numbers(context: Context, table_name: str, table: dict[str, Any]) -> d
     return values
 
 
-def _action_value(context: Context, value: Any, key: str) -> float | str:
+def _action_value(context: ScenarioChecks, value: Any, key: str) -> float | str:
     """A number, or an expression of t and the configurations (a string, parsed in `bind`)."""
     if isinstance(value, str):
         if not value.strip():
@@ -122,7 +122,7 @@ def _action_value(context: Context, value: Any, key: str) -> float | str:
     return context.number(value, key, "0.5")
 
 
-def _read_actions(context: Context, table: dict[str, Any]) -> None:
+def _read_actions(context: ScenarioChecks, table: dict[str, Any]) -> None:
     scenario = context.scenario
     for name, value in table.items():
         if name == "schedule":
@@ -164,7 +164,7 @@ def _read_actions(context: Context, table: dict[str, Any]) -> None:
         scenario.schedule.append(Segment(until, values))
 
 
-def _read_simulation(context: Context, table: dict[str, Any]) -> None:
+def _read_simulation(context: ScenarioChecks, table: dict[str, Any]) -> None:
     context.keys(table, "simulation", TABLES["simulation"])  # type: ignore[arg-type]
     scenario = context.scenario
     if "t_end" in table:
@@ -231,7 +231,7 @@ def check_ranges(scenario: Scenario) -> None:
         )
 
 
-def _read_plot(context: Context, table: dict[str, Any]) -> None:
+def _read_plot(context: ScenarioChecks, table: dict[str, Any]) -> None:
     context.keys(table, "plot", TABLES["plot"])  # type: ignore[arg-type]
     plot = context.scenario.plot
     for axis in ("x", "y"):

@@ -1,5 +1,5 @@
 """A scenario's schema: its tables and keys, the values they hold once read (`Scenario`) and once
-bound to a model (`Setup`), `ScenarioError`, and `Context`, the checks every table's reader shares
+bound to a model (`Setup`), `ScenarioError`, and `ScenarioChecks`, the checks every table's reader shares
 (each failing with the value's dotted key and a fix). Only the standard library is imported."""
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ from typing import Any
 
 from ..language.suggest import closest
 from ..simulation.actions import Actions
+from ..simulation.inputs import MAX_T_END
 from ..simulation.limits import POLICIES
 from ..simulation.methods import SIMULATE as SIMULATE_METHODS
-from ..simulation.problem import MAX_T_END
 
 __all__ = ["MAX_T_END", "POLICIES"]
 
@@ -121,7 +121,7 @@ class Setup:
     on_limit: str = "stop"
 
 
-class Context:
+class ScenarioChecks:
     """Checks of one scenario's values, each failing with the value's dotted key (also for the
     readers of other commands' tables)."""
 
@@ -170,7 +170,7 @@ class Context:
 
 
 #: The reader of a table of its own (`[plan]`): `reader(table, context)`, its result kept in `Scenario.tables`.
-Reader = Callable[[Mapping[str, Any], Context], Any]
+Reader = Callable[[Mapping[str, Any], ScenarioChecks], Any]
 
 FLAT = "a scenario's values are numbers, strings and short arrays: write them flat"
 

@@ -18,8 +18,8 @@ system C compiler and cached per user). NumPy and SciPy are imported only when a
 from .actions import Actions
 from .batch import propagate
 from .engine import simulate
-from .errors import SimulationError
 from .limits import LimitError, LimitWarning
+from .simulation_error import SimulationError
 from .trajectory import Trajectory
 
 __all__ = ["Actions", "LimitError", "LimitWarning", "SimulationError", "Trajectory", "propagate", "simulate"]

@@ -27,7 +27,7 @@ from ..language.model import Model
 from ..language.suggest import closest
 from ..language.syntax import Expr
 from . import exprs
-from .errors import SimulationError
+from .simulation_error import SimulationError
 
 ActionSpec = Mapping[str, "float | str"] | Sequence[tuple[float, Mapping[str, "float | str"]]]
 

@@ -16,7 +16,7 @@ from typing import Any
 from ..extras import missing_extra
 from ..language.model import Model
 from . import methods
-from .errors import SimulationError
+from .simulation_error import SimulationError
 
 BATCH_METHODS = methods.BATCH
 BATCH_ENGINES = ("auto", "numpy", "native")
@@ -53,7 +53,7 @@ def propagate(
     is the same to the bit whatever the number; the NumPy path runs on the calling thread."""
     import numpy as np
 
-    from .problem import numeric_model
+    from .inputs import numeric_model
 
     if method not in BATCH_METHODS:
         raise SimulationError(f"unknown method `{method}` for propagate; choose {' or '.join(BATCH_METHODS)}")
@@ -256,7 +256,7 @@ def run_fixed_step(problem, watch=None) -> Any:
     import numpy as np
 
     from .diagnose import bad_value
-    from .problem import RawRun
+    from .inputs import RawRun
 
     acts, scalar, p = problem.actions, problem.scalar(), problem.numeric.params
     h = problem.step

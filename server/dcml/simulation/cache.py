@@ -86,7 +86,7 @@ class ModelCache:
             return Actions.parse(model, spec)
         return self._kept(self._actions, _key(spec), lambda: Actions.parse(model, spec))
 
-    def bind(self, model: Model, params: Any, spec: Any) -> tuple[Any, Any]:
+    def numeric_and_actions(self, model: Model, params: Any, spec: Any) -> tuple[Any, Any]:
         """(`numeric(model, params)`, `actions(model, spec)`) with one look-up when both are known."""
         key = (_key(params), _key(spec))
         if NO_KEY in key:

@@ -12,11 +12,11 @@ import math
 from ..language.builtins import CONSTANTS
 from ..language.syntax import Equation
 from . import exprs
-from .errors import SimulationError, describe_state
-from .problem import Problem, actions_at
+from .inputs import SimulationInputs, actions_at
+from .simulation_error import SimulationError, describe_state
 
 
-def _values(problem: Problem, y, u) -> dict[str, float]:
+def _values(problem: SimulationInputs, y, u) -> dict[str, float]:
     model = problem.model
     values: dict[str, float] = {name: c.value for name, c in CONSTANTS.items()}
     values.update({c.name: c.value for c in model.constants if c.value is not None})
@@ -26,7 +26,7 @@ def _values(problem: Problem, y, u) -> dict[str, float]:
     return values
 
 
-def first_nonfinite_equation(problem: Problem, y, u) -> tuple[Equation, float] | None:
+def first_nonfinite_equation(problem: SimulationInputs, y, u) -> tuple[Equation, float] | None:
     """The first equation (in computation order) whose value is NaN or infinite, and that value."""
     values = _values(problem, y, u)
     for equation in problem.model.order:
@@ -43,12 +43,12 @@ def first_nonfinite_equation(problem: Problem, y, u) -> tuple[Equation, float] |
     return None
 
 
-def _label(problem: Problem, row: int) -> str:
+def _label(problem: SimulationInputs, row: int) -> str:
     name = problem.config_names[row]
     return name if row in problem.numeric.algebraic else f"d({name})"
 
 
-def nonfinite_action(problem: Problem, t: float, u, where: str) -> str | None:
+def nonfinite_action(problem: SimulationInputs, t: float, u, where: str) -> str | None:
     """ "the action `v` = `0/0` is nan at t=… (…): …" for the first action whose value at t is not
     finite (its expression named), or None."""
     from .actions import Expression
@@ -65,7 +65,7 @@ def nonfinite_action(problem: Problem, t: float, u, where: str) -> str | None:
     return None
 
 
-def bad_value(problem: Problem, engine: str, t: float, y, reason: str, u=None) -> SimulationError:
+def bad_value(problem: SimulationInputs, engine: str, t: float, y, reason: str, u=None) -> SimulationError:
     """The SimulationError for a run stopped at time t in raw state y (differential entries as
     integrated): `reason` is "nonfinite" (f gave NaN or inf) or the integrator's own message."""
     import numpy as np

@@ -15,8 +15,8 @@ from ..language.model import Model
 from . import limits, methods, native
 from .actions import Actions
 from .cache import NO_KEY, key_of
-from .errors import SimulationError
-from .problem import Problem, RawRun, model_cache, template
+from .inputs import RawRun, SimulationInputs, model_cache, template
+from .simulation_error import SimulationError
 from .trajectory import Trajectory
 
 ENGINES = ("auto", "native", "scipy")
@@ -68,7 +68,7 @@ def simulate(
         return _timed(problem, setup)
 
 
-def _timed(problem: Problem, setup: _Setup) -> Trajectory:
+def _timed(problem: SimulationInputs, setup: _Setup) -> Trajectory:
     """The run (its wall time measured) as a trajectory; what left its limits reported."""
     chosen = setup.engine
     watch = limits.watch(problem)
@@ -101,7 +101,7 @@ class _Setup:
     call's arrays made): kept in the model's cache, so that calls changing only the start (a
     planner's, a sweep's) check and build nothing twice."""
 
-    problem: Problem  # a template: no start yet
+    problem: SimulationInputs  # a template: no start yet
     engine: str
     note: str | None
     call: native.Call | None
@@ -135,7 +135,7 @@ def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: s
                 on_limit=on_limit,
             )
         chosen, note, lib = _choose(problem, engine)
-        return _Setup(problem, chosen, note, native.bind(problem, lib) if chosen == "native" else None)
+        return _Setup(problem, chosen, note, native.make_call(problem, lib) if chosen == "native" else None)
 
     return models.bound(key, make, _current)
 
@@ -144,9 +144,9 @@ def _current(setup: _Setup) -> bool:
     return setup.call is None or native.loaded(setup.call.lib)
 
 
-def _check_rates(problem: Problem) -> None:
+def _check_rates(problem: SimulationInputs) -> None:
     """f must be finite at the initial state (e.g. BART with both units at one point is singular)."""
-    from .problem import actions_at
+    from .inputs import actions_at
 
     scalar = problem.scalar()
     y0 = problem.y0.tolist()
@@ -156,7 +156,7 @@ def _check_rates(problem: Problem) -> None:
         raise singular_start(problem, problem.y0, u)
 
 
-def singular_start(problem: Problem, y0, u) -> SimulationError:
+def singular_start(problem: SimulationInputs, y0, u) -> SimulationError:
     """The error for a start where f (or an action) is not finite."""
     from .diagnose import bad_value
 
@@ -168,7 +168,7 @@ def singular_start(problem: Problem, y0, u) -> SimulationError:
     return error
 
 
-def _choose(problem: Problem, engine: str) -> tuple[str, str | None, Any]:
+def _choose(problem: SimulationInputs, engine: str) -> tuple[str, str | None, Any]:
     """(engine, why, the native library when native): the library is built here, before the clock."""
     method = problem.method
     fixed = methods.BY_NAME[method].fixed  # a fixed step runs in NumPy without the native engine
@@ -195,7 +195,7 @@ def _choose(problem: Problem, engine: str) -> tuple[str, str | None, Any]:
     return python_engine, f"native engine unavailable ({why}): used {'NumPy' if fixed else 'SciPy'}", None
 
 
-def _run(problem: Problem, engine: str, watch: limits.Watch | None) -> RawRun:
+def _run(problem: SimulationInputs, engine: str, watch: limits.Watch | None) -> RawRun:
     if engine == "numpy":
         from .batch import run_fixed_step
 
@@ -205,7 +205,7 @@ def _run(problem: Problem, engine: str, watch: limits.Watch | None) -> RawRun:
     return run(problem, watch)
 
 
-def _trajectory(problem: Problem, raw: RawRun, engine: str, note: str | None, wall: float) -> Trajectory:
+def _trajectory(problem: SimulationInputs, raw: RawRun, engine: str, note: str | None, wall: float) -> Trajectory:
     """Every configuration (algebraic ones from `project`) and the actions at each output (the
     native engine's outputs come so already)."""
     import numpy as np
@@ -242,7 +242,7 @@ def _trajectory(problem: Problem, raw: RawRun, engine: str, note: str | None, wa
     )
 
 
-def _actions(problem: Problem, t, y, segment_of):
+def _actions(problem: SimulationInputs, t, y, segment_of):
     """The actions at each output (t, raw state y): a constant segment's rows at once; an
     expression's stage by stage, each stage reading the states projected with the actions known."""
     import numpy as np

@@ -23,7 +23,7 @@ from typing import Any
 from ..language import values
 from ..language.model import Model
 from ..language.values import interval, show
-from .errors import SimulationError
+from .simulation_error import SimulationError
 
 POLICIES = ("stop", "warn", "ignore")
 

@@ -1,5 +1,5 @@
 """The native engine: the model's generated C (`dcml.codegen.c_library`: the code and the names of
-its functions) with the C runtime `runtime/dcml_sim.c` (package data) and the two files `csrc`
+its functions) with the C runtime `runtime/dcml_sim.c` (package data) and the two files `native_source`
 writes for it, compiled at run time by the system C compiler and loaded with ctypes.
 
 Compiler: `$CC` (split like a shell command line) or `cc` on PATH, with `-O2 -shared -fPIC`.
@@ -40,8 +40,8 @@ from ..language.model import Model
 from ..language.tablecache import cache_root, open_private, private_folder, trusted_path
 from . import cache, interrupt, limits, methods
 from .diagnose import bad_value
-from .errors import SimulationError
-from .problem import MAX_OUTPUTS, MAX_STEPS, RawRun, check_start
+from .inputs import MAX_OUTPUTS, MAX_STEPS, RawRun, check_start
+from .simulation_error import SimulationError
 
 FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")  # IEEE arithmetic: no fused or reordered operations
 _STATUS_NONFINITE, _STATUS_TOO_SMALL, _STATUS_NO_MEMORY, _STATUS_SINGULAR = 1, 2, 3, 4
@@ -139,7 +139,7 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str, command
     """The compiled library (from this process, the cache, or built now) for the compiler `command`
     (default `compiler()`); BuildError if it cannot be. `actions_c`: the action expressions'
     `dcml_actions` and any C a caller adds (the planner's rules), placed in `dcml_model.h` after the
-    model's sizes, kernel names and METHOD_* codes (see `csrc`). The model's simulation cache keeps the hash
+    model's sizes, kernel names and METHOD_* codes (see `native_source`). The model's simulation cache keeps the hash
     of its sources, so a warm call hashes nothing."""
     command = command or compiler()
     if command is None:
@@ -169,10 +169,10 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str, command
 def _sources(model: Model, differential: tuple[int, ...], actions_c: str, command: list[str]):
     """(the hash naming the library, its sources by file name, n, m): the hash covers every file's
     full text (the runtime's too, so a changed runtime builds a new library) and the compiler."""
-    from . import csrc
+    from . import native_source
 
     n, m = len(model.configs), len(model.actions)
-    sources = csrc.sources(facts.get(model, MODEL_C), n, m, differential, actions_c)
+    sources = native_source.sources(facts.get(model, MODEL_C), n, m, differential, actions_c)
     digest = hashlib.sha256()
     for part in (shlex.join(command), " ".join(FLAGS), platform.machine(), *sorted(sources), *sources.values()):
         digest.update(part.encode("utf-8") + b"\0")
@@ -403,7 +403,7 @@ class Call:
     limits: tuple = ()
 
 
-def bind(problem, lib: Library) -> Call:
+def make_call(problem, lib: Library) -> Call:
     """The call for `problem` (a template: its start not needed) with `lib`."""
     acts = problem.actions
     pieces = acts.switches(0.0, problem.t_end)
@@ -454,7 +454,7 @@ _INTERRUPTED_ADDRESS = ctypes.cast(_INTERRUPTED, ctypes.c_void_p).value
 
 
 def run(problem, call: Call, watch: limits.Watch | None = None):
-    """The whole simulation in one call of `dcml_simulate` (see `runtime/dcml_sim.c`) with `call` (`bind`): the
+    """The whole simulation in one call of `dcml_simulate` (see `runtime/dcml_sim.c`) with `call` (`make_call`): the
     start computed (unless `problem.started`), integrated, and the outputs projected with their
     actions. What left its limits goes to `watch` (made for `call.limits`)."""
     import numpy as np

@@ -13,8 +13,8 @@ import math
 
 from . import methods
 from .diagnose import bad_value
-from .errors import SimulationError, describe_state
-from .problem import MAX_OUTPUTS, MAX_STEPS, Problem, RawRun
+from .inputs import MAX_OUTPUTS, MAX_STEPS, RawRun, SimulationInputs
+from .simulation_error import SimulationError, describe_state
 
 
 class NonFinite(Exception):
@@ -24,7 +24,7 @@ class NonFinite(Exception):
         self.t, self.y, self.u = t, y, u
 
 
-def functions(problem: Problem, segment: int):
+def functions(problem: SimulationInputs, segment: int):
     """(fun, jac) on the differential configurations for one segment of the actions (also for the
     limits' search of a crossing)."""
     import numpy as np
@@ -69,7 +69,7 @@ def functions(problem: Problem, segment: int):
     return fun, (None if reads_state else jac)
 
 
-def run(problem: Problem, watch=None) -> RawRun:
+def run(problem: SimulationInputs, watch=None) -> RawRun:
     """The run; `watch` (a `limits.Watch`) hears every accepted step, and stops the run when it says so."""
     from scipy import integrate
 
@@ -180,7 +180,7 @@ class _Rows:
         return self.t[: self.count].copy(), self.y[: self.count].copy()
 
 
-def _too_long(problem: Problem, steps: int, t: float, every_step: bool) -> SimulationError:
+def _too_long(problem: SimulationInputs, steps: int, t: float, every_step: bool) -> SimulationError:
     """The error for a run stopped by its bound on steps (and so on memory), as the native engine's."""
     if every_step:
         return SimulationError(
@@ -193,7 +193,7 @@ def _too_long(problem: Problem, steps: int, t: float, every_step: bool) -> Simul
     )
 
 
-def _nonfinite_entry(problem: Problem, jac, t: float, z) -> tuple[str, str] | None:
+def _nonfinite_entry(problem: SimulationInputs, jac, t: float, z) -> tuple[str, str] | None:
     """The first entry of the Jacobian that is not finite at (t, z): (its equation, `its ∂d(y)/∂x
     is -inf`), or None."""
     import numpy as np

@@ -125,7 +125,7 @@ class Trajectory:
         return cls(data[:, 0], data[:, 1 : 1 + n], data[:, 1 + n :], configs, action_names, engine="csv")
 
     def plot(self, path: str | os.PathLike[str], **options: Any) -> Any:
-        """Draw the trajectory into `path` (PNG or SVG); see `dcml.simulation.plot.plot_trajectory`."""
-        from .plot import plot_trajectory
+        """Draw the trajectory into `path` (PNG or SVG); see `dcml.simulation.trajectory_plot.plot_trajectory`."""
+        from .trajectory_plot import plot_trajectory
 
         return plot_trajectory(self, path, **options)

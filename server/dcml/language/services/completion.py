@@ -17,7 +17,7 @@ from ..builtins import CONSTANTS, EQUATIONS_RANK, FUNCTIONS, SECTIONS, Kind
 from ..document import Document
 from ..model import Model
 from ..syntax import Section
-from .context import Context, Place, context_at
+from .context import CursorContext, Place, context_at
 from .describe import kind_label, undeclared_uses
 
 
@@ -76,7 +76,7 @@ def completions(document: Document, offset: int) -> list[Completion]:
     return completions_for(document, context_at(document, offset))
 
 
-def completions_for(document: Document, ctx: Context) -> list[Completion]:
+def completions_for(document: Document, ctx: CursorContext) -> list[Completion]:
     place = ctx.place
     if place is Place.TOP:
         return [SKELETON, Completion("BEGIN", ItemKind.KEYWORD, "start a model", text="BEGIN ", group=1)]
@@ -261,7 +261,7 @@ def _name(decl, model: Model) -> Completion:
     return Completion(decl.name, _DECL_KINDS[decl.kind], kind_label(model, decl), decl.doc or "")
 
 
-def _operands(model: Model, ctx: Context) -> list[Completion]:
+def _operands(model: Model, ctx: CursorContext) -> list[Completion]:
     # An algebraic equation or a VAR may not read its own value (a cycle); `d(x) = … x …` may.
     own = ctx.target if not ctx.derivative else None
     items = [_name(d, model) for d in model.symbols.values() if d.name != own]

@@ -15,7 +15,7 @@ from ..builtins import SECTIONS
 from ..document import Document
 from ..model import Model
 from ..statements import split
-from .lexer import T, Token, code_tokens, comment_at
+from .editor_lexer import T, Token, code_tokens, comment_at
 
 
 class Place(StrEnum):
@@ -41,7 +41,7 @@ class Call:
 
 
 @dataclass(frozen=True)
-class Context:
+class CursorContext:
     place: Place
     offset: int
     model: Model | None = None
@@ -80,12 +80,12 @@ def model_before(document: Document, offset: int) -> tuple[Model | None, int, bo
     return model, end_offset, False
 
 
-def context_at(document: Document, offset: int) -> Context:
+def context_at(document: Document, offset: int) -> CursorContext:
     text = document.text
     offset = max(0, min(offset, len(text)))
     model, start, inside = model_before(document, offset)
     if comment_at(text, start, offset):
-        return Context(Place.NOTHING, offset, model)
+        return CursorContext(Place.NOTHING, offset, model)
     toks = code_tokens(text, start, offset)
     prefix, prefix_start = "", offset
     if toks and toks[-1].end == offset:
@@ -94,7 +94,7 @@ def context_at(document: Document, offset: int) -> Context:
             prefix, prefix_start = last.text, last.start
             toks.pop()
         elif last.type is T.NUMBER or last.text == ".":
-            return Context(Place.NOTHING, offset, model)
+            return CursorContext(Place.NOTHING, offset, model)
     in_model, statement = _statement(toks, inside)
     found = _classify(statement, in_model)
     return replace(found, offset=offset, model=model if inside else None, prefix=prefix, prefix_start=prefix_start)
@@ -120,30 +120,30 @@ def _terminal(tok: Token) -> str:
     return tok.terminal
 
 
-def _classify(st: list[Token], in_model: bool) -> Context:
+def _classify(st: list[Token], in_model: bool) -> CursorContext:
     """Where the end of statement `st` is (offset, model and prefix are filled in by the caller)."""
     if not in_model:
-        return Context(Place.TOP, 0)
+        return CursorContext(Place.TOP, 0)
     if not st:
-        return Context(Place.STATEMENT, 0)
+        return CursorContext(Place.STATEMENT, 0)
     head = st[0].text
     section = SECTIONS.get(head)
     if section is not None:
         if len(st) >= 2 and st[1].text == ":" and section.kind is not None:
             return _declaration(head, st[2:])
-        return Context(Place.NOTHING, 0)
+        return CursorContext(Place.NOTHING, 0)
     if st[0].type is not T.NAME or st[0].is_keyword:
-        return Context(Place.NOTHING, 0)
+        return CursorContext(Place.NOTHING, 0)
     derivative = head == "d" and len(st) >= 2 and st[1].text == "("
     if derivative:
         if len(st) == 2:
-            return Context(Place.DERIVATIVE_TARGET, 0, derivative=True)
+            return CursorContext(Place.DERIVATIVE_TARGET, 0, derivative=True)
         target = st[2].text if st[2].type is T.NAME else None
     else:
         target = head
     equal = next((i for i, t in enumerate(st) if t.text == "="), None)
     if equal is None:
-        return Context(Place.NOTHING, 0)
+        return CursorContext(Place.NOTHING, 0)
     expr = st[equal + 1 :]
     call = _call(expr)
     last = expr[-1] if expr else st[equal]
@@ -153,7 +153,7 @@ def _classify(st: list[Token], in_model: bool) -> Context:
         place = Place.DERIVATIVE
     else:
         place = Place.EXPRESSION
-    return Context(place, 0, target=target, derivative=derivative, call=call)
+    return CursorContext(place, 0, target=target, derivative=derivative, call=call)
 
 
 #: What may follow each part of a declaration, `name [= default] [periodic] [in interval]`.
@@ -161,7 +161,7 @@ _FOLLOWS = {"name": ("=", "periodic", "in"), "default": ("periodic", "in"), "per
 _CONTEXTUAL = ("periodic", "in")
 
 
-def _declaration(section: str, toks: list[Token]) -> Context:
+def _declaration(section: str, toks: list[Token]) -> CursorContext:
     """The end of a declaration list (the tokens after `SECTION :`), read as the parser reads it:
     entries separated by top-level commas, `in` and `periodic` keywords only right after a name or
     a complete default, a comma inside `(…)` or `[…]` separating arguments or the two limits."""
@@ -199,18 +199,18 @@ def _declaration(section: str, toks: list[Token]) -> Context:
             part = "broken"
     if brackets:
         if not expr or expr[-1].text in _OPERAND_BEFORE or expr[-1].text == "[":
-            return Context(Place.VALUE, 0, section=section, declared=name, call=_call(expr))
-        return Context(Place.NOTHING, 0, section=section, declared=name, call=_call(expr))
+            return CursorContext(Place.VALUE, 0, section=section, declared=name, call=_call(expr))
+        return CursorContext(Place.NOTHING, 0, section=section, declared=name, call=_call(expr))
     if part == "start":
-        return Context(Place.DECLARATION, 0, section=section)
+        return CursorContext(Place.DECLARATION, 0, section=section)
     if part == "default" and not _complete(part, expr):
         # A constant's value is a number, not an expression: nothing to offer there.
         operand = section != "CONST" and (not expr or expr[-1].text in _OPERAND_BEFORE)
         place = Place.VALUE if operand else Place.NOTHING
-        return Context(place, 0, section=section, declared=name)
+        return CursorContext(place, 0, section=section, declared=name)
     if part in _FOLLOWS:
-        return Context(Place.DECLARED, 0, section=section, declared=name, follows=_FOLLOWS[part])
-    return Context(Place.NOTHING, 0, section=section, declared=name)
+        return CursorContext(Place.DECLARED, 0, section=section, declared=name, follows=_FOLLOWS[part])
+    return CursorContext(Place.NOTHING, 0, section=section, declared=name)
 
 
 def _complete(part: str, expr: list[Token]) -> bool:

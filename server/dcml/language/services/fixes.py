@@ -21,7 +21,7 @@ from ..parser import clean_doc
 from ..positions import Span
 from ..syntax import Decl, Equation, Item, Section
 from .describe import undeclared_uses
-from .lexer import T, Token, code_tokens, tokens
+from .editor_lexer import T, Token, code_tokens, tokens
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from ..builtins import KEYWORDS, Kind
 from ..document import Document
 from ..model import Role
 from .describe import keyword_offsets
-from .lexer import T, tokens
+from .editor_lexer import T, tokens
 
 
 class TokenType(IntEnum):

@@ -15,7 +15,7 @@ from ..model import Model, Role
 from ..syntax import Decl, Number, Unary
 from .context import model_before
 from .describe import keyword_offsets, uses
-from .lexer import comment_at, word_at
+from .editor_lexer import comment_at, word_at
 
 KEYWORD_DOCS = {
     "BEGIN": "starts a model: `BEGIN Name … END;`",

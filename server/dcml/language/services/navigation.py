@@ -11,7 +11,7 @@ from ..document import Document
 from ..model import Model, Role
 from ..positions import Span
 from .context import model_before
-from .lexer import comment_at, word_at
+from .editor_lexer import comment_at, word_at
 
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _WRITES = frozenset({Role.DECLARATION, Role.TARGET, Role.DERIVATIVE_TARGET})

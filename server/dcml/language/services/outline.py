@@ -8,7 +8,7 @@ from enum import StrEnum
 from ..document import Document
 from ..model import Model
 from ..syntax import Equation, Section
-from .lexer import T, tokens
+from .editor_lexer import T, tokens
 
 
 class SymbolKind(StrEnum):

@@ -1,4 +1,4 @@
-/* The native engine's integrators around one model's generated C (see dcml/simulation/csrc.py, which
+/* The native engine's integrators around one model's generated C (see dcml/simulation/native_source.py, which
    writes the two files included here for each model):
 
    dcml_model.h: the model's generated header, NX (configurations), NU_ (actions), ND_ (differential

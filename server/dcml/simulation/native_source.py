@@ -29,12 +29,12 @@ def sources(lib, n: int, m: int, differential: tuple[int, ...], actions_c: str) 
     """The runtime's files for the model's C `lib` (`codegen.c.CLibrary`), by file name."""
     from ..codegen.c import fixed_step
     from . import methods
-    from .problem import MAX_OUTPUTS, MAX_STEPS
+    from .inputs import MAX_OUTPUTS, MAX_STEPS
 
     names = lib.functions
     model_h = "\n".join(
         [
-            "/* The model's part of the native runtime (written by dcml.simulation.csrc). */",
+            "/* The model's part of the native runtime (written by dcml.simulation.native_source). */",
             f'#include "{lib.header_name}"',
             "",
             f"#define NX {n}",

@@ -1,7 +1,7 @@
-"""A planning problem: a model with its `[plan]` table bound (`dcml.scenario.plan.bind_plan` makes
+"""A planning problem: a model with its `[plan]` table bound (`dcml.scenario.plan_binding.bind_plan` makes
 one), every name resolved to an index, every bound finite.
 
-`Problem.valid` and `Problem.goal_distance` judge a full configuration (algebraic ones included);
+`PlanningProblem.valid` and `PlanningProblem.goal_distance` judge a full configuration (algebraic ones included);
 the OMPL validity checker and goal, and the independent check afterwards, all use these two.
 """
 
@@ -17,7 +17,7 @@ from . import geometry, obstacles
 
 
 @dataclass(frozen=True)
-class Problem:
+class PlanningProblem:
     model: Model
     #: the scenario's `[plan]` table as read (`dcml.scenario.plan_table.PlanTable`: the scenario layer
     #: sits above this one, so it is read here by its fields only)

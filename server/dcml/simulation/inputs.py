@@ -16,7 +16,7 @@ from ..language.suggest import closest
 from . import limits, methods
 from .actions import Actions
 from .cache import ModelCache, of
-from .errors import SimulationError, describe_state
+from .simulation_error import SimulationError, describe_state
 
 #: The most outputs (and RK4 steps) a simulation asks for: 5e6 rows of BART's 14 columns are 560 MB.
 #: Without an output step every solver step is an output, and a run stops with an error past this.
@@ -29,7 +29,7 @@ MAX_T_END = 1e9
 
 
 @dataclass(slots=True)
-class Problem:
+class SimulationInputs:
     model: Model
     numeric: Any  # dcml.numeric.NumericModel
     actions: Actions
@@ -57,11 +57,11 @@ class Problem:
     #: The values the run watches (`limits.watched`; () with "ignore"), found once per template.
     limits: tuple = ()
 
-    def at(self, x0: Mapping[str, float] | Sequence[float]) -> Problem:
+    def at(self, x0: Mapping[str, float] | Sequence[float]) -> SimulationInputs:
         """This problem (a `template`) starting at x0: the differential configurations by name or
         in order, algebraic ones optional (SimulationError naming what is missing or unknown)."""
         y0, given = _raw_start(self.model, x0, self.cache)
-        return Problem(
+        return SimulationInputs(
             self.model, self.numeric, self.actions, y0, self.t_end, self.times, self.with_start, self.method,
             self.rtol, self.atol, self.step, self.cache, given, False, self.on_limit, self.limits,
         )  # fmt: skip
@@ -70,7 +70,7 @@ class Problem:
     def gives_algebraic(self) -> bool:
         return len(self.given) > len(self.cache.differential)
 
-    def start(self) -> Problem:
+    def start(self) -> SimulationInputs:
         """This problem with y0 consistent and checked (SimulationError for a given algebraic value
         that disagrees, or one that cannot be computed)."""
         if self.started:
@@ -139,8 +139,8 @@ def template(
     atol: float,
     outputs: float | Sequence[float] | None,
     on_limit: str = "stop",
-) -> Problem:
-    """Every input but the start checked: a problem without y0 (`Problem.at` gives it one), which
+) -> SimulationInputs:
+    """Every input but the start checked: a problem without y0 (`SimulationInputs.at` gives it one), which
     `simulate` keeps for calls that change only the start."""
     on_limit = limits.check_policy(on_limit)
     numeric, acts = _numeric_and_actions(model, params, actions)
@@ -168,7 +168,7 @@ def template(
             raise SimulationError("RK4 takes a fixed step: give the output step as a number (outputs=0.01, --dt 0.01)")
         step = float(outputs)
     acts.switches(0.0, t_end)  # a schedule ending before t_end is an input error, found here
-    return Problem(
+    return SimulationInputs(
         model, numeric, acts, None, t_end, times, with_start, method, float(rtol), float(atol), step, cache, {},
         False, on_limit, watched,
     )  # fmt: skip
@@ -177,7 +177,7 @@ def template(
 def _numeric_and_actions(model: Model, params, actions):
     """(the compiled model, the checked actions), kept per model, parameters and actions."""
     cache = model_cache(model)
-    return _compiled(model, lambda: cache.bind(model, params, actions))
+    return _compiled(model, lambda: cache.numeric_and_actions(model, params, actions))
 
 
 def _compiled(model: Model, compile_: Any) -> Any:
@@ -304,7 +304,7 @@ def _unknown_start(model: Model, name: str) -> SimulationError:
     return SimulationError(f"x0: {error.problem}; {fix}")
 
 
-def check_start(problem: Problem, projected) -> None:
+def check_start(problem: SimulationInputs, projected) -> None:
     """The consistent start (`projected`, every configuration) agrees with the algebraic values x0
     gave and is finite; SimulationError otherwise."""
     names = problem.config_names
@@ -344,7 +344,7 @@ def _finite(value: object, where: str) -> float:
     return float(value)
 
 
-def actions_at(problem: Problem, t: float, y, scalar: Scalar | None = None) -> list[float]:
+def actions_at(problem: SimulationInputs, t: float, y, scalar: Scalar | None = None) -> list[float]:
     """The actions at time t in raw state y (each stage of expressions reading the state projected
     with the actions known before it)."""
     acts = problem.actions

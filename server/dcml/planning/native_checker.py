@@ -12,7 +12,7 @@ Their parameters are read from the parameter array, so other parameter values bu
 
 `dcml_plan_valid(rules, y, margin)` (0: allowed) and `dcml_plan_step(rules, z, u, dt, substeps,
 margin, traj)` (0: every substep allowed; else the first refused substep, 1-based) judge by the
-rules of `Problem.valid` (which the independent check uses, and a test compares with these).
+rules of `PlanningProblem.valid` (which the independent check uses, and a test compares with these).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..simulation import exprs, methods
-from .problem import Problem
+from .planning_problem import PlanningProblem
 
 #: `dcml_propagate`'s code for RK4 (its `method`), from the one table of methods.
 RK4 = methods.BY_NAME["RK4"].native
@@ -37,7 +37,7 @@ def fixed_source() -> str:
     return resources.files(__package__).joinpath("validity.c").read_text(encoding="utf-8")
 
 
-def constraints_source(problem: Problem) -> str:
+def constraints_source(problem: PlanningProblem) -> str:
     """`dcml_plan_constraints(y, p, low, high, margin)`: 3 when a constraint's value is outside its
     limits (given at run time), else 0 — from numbers, indices and checked names only."""
     names = problem.config_names
@@ -73,7 +73,7 @@ def c_resolver(names: tuple[str, ...], params: list[str]) -> Any:
     return resolve
 
 
-def library(problem: Problem) -> Any:
+def library(problem: PlanningProblem) -> Any:
     """The checker's library for the problem's constraints (BuildError if it cannot be built)."""
     from ..simulation import native
 
@@ -89,7 +89,9 @@ def library(problem: Problem) -> Any:
     handle.dcml_plan_valid.argtypes = [P(Rules), P(ctypes.c_double), ctypes.c_double]
     handle.dcml_plan_size.restype = ctypes.c_long
     if handle.dcml_plan_size() != ctypes.sizeof(Rules):  # a field added to one and not the other
-        raise AssertionError(f"dcml_plan_t has {handle.dcml_plan_size()} bytes, csrc.Rules {ctypes.sizeof(Rules)}")
+        raise AssertionError(
+            f"dcml_plan_t has {handle.dcml_plan_size()} bytes, native_checker.Rules {ctypes.sizeof(Rules)}"
+        )
     return lib
 
 
@@ -115,7 +117,7 @@ class Rules(ctypes.Structure):
 DISCS = 0
 
 
-def rules(problem: Problem, propagate: int, params: ctypes.Array) -> tuple[Rules, tuple]:
+def rules(problem: PlanningProblem, propagate: int, params: ctypes.Array) -> tuple[Rules, tuple]:
     """The checker's data for `problem`, with the model library's `dcml_propagate` at address
     `propagate` and the parameter values `params`; (rules, the arrays it points into: keep them
     as long as `rules` is used)."""

@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 from .. import scenario as scenarios
 from ..language import Analyzer, Model
-from .errors import InputError, ModelErrors
+from .job_errors import InputError, ModelErrors
 
 
 def load(scenario: scenarios.Scenario, read: Callable[[str], bytes]) -> tuple[Model, str]:

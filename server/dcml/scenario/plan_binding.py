@@ -1,6 +1,6 @@
 """A scenario's `[plan]` table bound to its model: every name resolved to an index, every bound
 finite, the start valid and the goal clear of the obstacles — all before OMPL is touched. The
-result is the planning layer's `Problem`; the parameters and the start are bound as for a
+result is the planning layer's `PlanningProblem`; the parameters and the start are bound as for a
 simulation (`bind.bind_start`, through the core's binder)."""
 
 from __future__ import annotations
@@ -11,13 +11,13 @@ from ..language import values
 from ..language.model import Model
 from ..language.suggest import closest
 from ..planning import geometry
-from ..planning.problem import Problem, resolver
+from ..planning.planning_problem import PlanningProblem, resolver
 from .bind import bind_start
 from .plan_table import DEFAULTS, MAX_COORDINATE, PlanTable
 from .schema import Scenario, ScenarioError
 
 
-def bind_plan(scenario: Scenario, model: Model) -> Problem:
+def bind_plan(scenario: Scenario, model: Model) -> PlanningProblem:
     """Check the scenario's `[plan]` table against `model`; ScenarioError names the key of a mistake."""
     table = scenario.tables.get("plan")
     if table is None:
@@ -86,7 +86,7 @@ def bind_plan(scenario: Scenario, model: Model) -> Problem:
         control_bounds.append((low, high))
     _goal_region(scenario, table, names, periodic, dict(zip(differential, state_bounds, strict=True)))
     points = _points(scenario, table, names, model)
-    problem = Problem(
+    problem = PlanningProblem(
         model=model,
         table=table,
         params=params,
@@ -223,7 +223,7 @@ def _constraints(scenario: Scenario, table: PlanTable, names: tuple[str, ...], p
     return tuple(found)
 
 
-def _check_places(scenario: Scenario, problem: Problem) -> None:
+def _check_places(scenario: Scenario, problem: PlanningProblem) -> None:
     """The start valid; the goal inside the bounds and clear of every obstacle."""
     why = problem.valid(problem.start)
     if why is not None:

@@ -15,7 +15,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ..simulation.plot import format_of, save
+from ..simulation.trajectory_plot import format_of, save
 from . import geometry
 
 

@@ -7,7 +7,7 @@ from collections.abc import Mapping
 from pathlib import Path, PurePosixPath
 
 from .. import atomic
-from .text import edited_by_hand, is_marked, origin
+from .doc_text import edited_by_hand, is_marked, origin
 
 
 class WriteError(Exception):

@@ -7,8 +7,8 @@ import os
 from pathlib import Path
 
 from .. import outputs as output_files
-from ..simulation.plot import FORMATS
-from .errors import InputError
+from ..simulation.trajectory_plot import FORMATS
+from .job_errors import InputError
 
 
 def check_outputs(csv: str | None, plot: str | None, inputs: list[str | os.PathLike[str] | None]) -> dict[str, Path]:

@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from .problem import Problem
+from .planning_problem import PlanningProblem
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,9 @@ class Check:
         }
 
 
-def schedule(problem: Problem, controls: list[tuple[list[float], float]]) -> list[tuple[float, dict[str, float]]]:
+def schedule(
+    problem: PlanningProblem, controls: list[tuple[list[float], float]]
+) -> list[tuple[float, dict[str, float]]]:
     """The controls as the simulation layer's piecewise-constant schedule [(until, {action: value})]."""
     step = problem.table.step
     pieces, steps = [], 0
@@ -51,7 +53,7 @@ def schedule(problem: Problem, controls: list[tuple[list[float], float]]) -> lis
 
 
 def check(
-    problem: Problem,
+    problem: PlanningProblem,
     controls: list[tuple[list[float], float]],
     states: list[list[float]],
     substeps: int,
@@ -66,7 +68,7 @@ def check(
 
     if not controls:
         return Check(0.0, problem.reaches(problem.start), True, True, problem.goal_distance(problem.start), None)
-    from ..simulation.problem import MAX_OUTPUTS
+    from ..simulation.inputs import MAX_OUTPUTS
 
     pieces = schedule(problem, controls)
     t_end = pieces[-1][0]
