@@ -271,17 +271,9 @@ def private(name: str) -> bool:
     return name.startswith("_") and not name.startswith("__")
 
 
-#: (file, name) of private names another module may use, each with its reason. These four and `_units`
-#: are held back only because other branches rewrite those files now (the core binder touches the
-#: generated classes' parameters, the one line index replaces convert.py's columns): make them public
-#: there, then drop the entries.
-PRIVATE_USES: dict[tuple[str, str], str] = {
-    **{
-        ("server/dcml/codegen/casadi.py", name): "the python backend's literals and parameter table, shared"
-        for name in ("_PARAMETERS", "_bounds", "_float", "_tuple")
-    },
-    ("server/dcml/lsp/tokens.py", "_units"): "convert.py's column counting, replaced by the one line index",
-}
+#: (file, name) of private names another module may use, each with its reason: none (what another
+#: module needs is public); an entry here is a debt to pay, not a pattern.
+PRIVATE_USES: dict[tuple[str, str], str] = {}
 
 
 def private_uses(path: Path, text: str | None = None) -> list[tuple[int, str, str]]:

@@ -32,7 +32,7 @@ from .doc_text import python_docstring
 from .emitter import Generation, Unit, indent
 from .kernels import STEPS, Layout
 from .naming import PYTHON_KEYWORDS, python_reserved
-from .python import _PARAMETERS, _bounds, _float, _tuple, module_head
+from .python import PARAMETERS_HELPER, bounds_literal, float_literal, module_head, tuple_literal
 from .step_print import Arrays, linear
 from .steps import IDENTITY, STATE_IN, Call
 
@@ -76,7 +76,7 @@ class CasadiBackend(Backend[_Function]):
         )
         for unit in units:
             out += ["", "", *self._class(unit)]
-        out += ["", "", *_PARAMETERS]
+        out += ["", "", *PARAMETERS_HELPER]
         return {f"{module}.py": "\n".join(out) + "\n"}
 
     def _class(self, unit: Unit) -> list[str]:
@@ -84,17 +84,19 @@ class CasadiBackend(Backend[_Function]):
         body = python_docstring(unit.describe())
         body += [
             "",
-            f"CONFIGS = {_tuple(s.configs)}",
-            f"ACTIONS = {_tuple(s.actions)}",
-            f"PARAMS = {_tuple(s.params)}",
+            f"CONFIGS = {tuple_literal(s.configs)}",
+            f"ACTIONS = {tuple_literal(s.actions)}",
+            f"PARAMS = {tuple_literal(s.params)}",
             "PARAM_DEFAULTS = {"
-            + ", ".join(f"{p!r}: {_float(v)}" for p, v in zip(s.params, unit.defaults, strict=True) if v is not None)
+            + ", ".join(
+                f"{p!r}: {float_literal(v)}" for p, v in zip(s.params, unit.defaults, strict=True) if v is not None
+            )
             + "}",
-            f"PARAM_BOUNDS = {_tuple(unit.param_bounds, _bounds)}",
-            f"ACTION_BOUNDS = {_tuple(unit.action_bounds, _bounds)}",
-            f"CONFIG_BOUNDS = {_tuple(unit.config_bounds, _bounds)}",
-            f"PERIODIC = {_tuple(unit.periodic)}",
-            f"ALGEBRAIC = {_tuple(s.algebraic)}",
+            f"PARAM_BOUNDS = {tuple_literal(unit.param_bounds, bounds_literal)}",
+            f"ACTION_BOUNDS = {tuple_literal(unit.action_bounds, bounds_literal)}",
+            f"CONFIG_BOUNDS = {tuple_literal(unit.config_bounds, bounds_literal)}",
+            f"PERIODIC = {tuple_literal(unit.periodic)}",
+            f"ALGEBRAIC = {tuple_literal(s.algebraic)}",
             "",
             "def __init__(self):",
             "    self._kernels()",

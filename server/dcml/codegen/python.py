@@ -129,7 +129,7 @@ class PythonBackend(Backend[_Methods]):
         )
         for unit in units:
             out += ["", "", *_class(unit, self._methods(unit))]
-        out += ["", "", *_PARAMETERS, "", "", *_IEEE, "", "", *_BLOCKS, "", "", *_STEP_HELPERS]
+        out += ["", "", *PARAMETERS_HELPER, "", "", *_IEEE, "", "", *_BLOCKS, "", "", *_STEP_HELPERS]
         return {f"{module}.py": "\n".join(out) + "\n"}
 
     def _methods(self, unit: Unit) -> list[str]:
@@ -165,21 +165,21 @@ def _class(unit: Unit, methods: list[str]) -> list[str]:
     body = python_docstring(unit.describe())
     body += [
         "",
-        f"configurations = {_tuple(s.configs)}",
-        f"actions = {_tuple(s.actions)}",
-        f"parameters = {_tuple(s.params)}",
-        f"algebraic = {_tuple(s.algebraic, repr)}",
+        f"configurations = {tuple_literal(s.configs)}",
+        f"actions = {tuple_literal(s.actions)}",
+        f"parameters = {tuple_literal(s.params)}",
+        f"algebraic = {tuple_literal(s.algebraic, repr)}",
         f"dimension = {n}",
         "CONFIGS = configurations",
         "ACTIONS = actions",
         "PARAMS = parameters",
         "PARAM_DEFAULTS = {"
-        + ", ".join(f"{p!r}: {_float(v)}" for p, v in zip(s.params, unit.defaults, strict=True) if v is not None)
+        + ", ".join(f"{p!r}: {float_literal(v)}" for p, v in zip(s.params, unit.defaults, strict=True) if v is not None)
         + "}",
-        f"PARAM_BOUNDS = {_tuple(unit.param_bounds, _bounds)}",
-        f"ACTION_BOUNDS = {_tuple(unit.action_bounds, _bounds)}",
-        f"CONFIG_BOUNDS = {_tuple(unit.config_bounds, _bounds)}",
-        f"PERIODIC = {_tuple(unit.periodic)}",
+        f"PARAM_BOUNDS = {tuple_literal(unit.param_bounds, bounds_literal)}",
+        f"ACTION_BOUNDS = {tuple_literal(unit.action_bounds, bounds_literal)}",
+        f"CONFIG_BOUNDS = {tuple_literal(unit.config_bounds, bounds_literal)}",
+        f"PERIODIC = {tuple_literal(unit.periodic)}",
         "",
         "def __init__(self, parameters=None, action=None, **values):",
         '    """Parameters as a sequence in PARAM order, or by name with PARAM_DEFAULTS filling the',
@@ -243,7 +243,8 @@ def _wraps(unit: Unit, spec: KernelSpec) -> str:
     return " Periodic configurations are wrapped into CONFIG_BOUNDS, [lo, hi)."
 
 
-def _float(value: float) -> str:
+def float_literal(value: float) -> str:
+    """`value` as Python source that reads back as the same double (`math.inf` for infinity)."""
     from ..symbolic.printing import double
 
     if value in (math.inf, -math.inf):
@@ -251,8 +252,9 @@ def _float(value: float) -> str:
     return double(value)
 
 
-def _bounds(bounds: tuple[float, float]) -> str:
-    return f"({_float(bounds[0])}, {_float(bounds[1])})"
+def bounds_literal(bounds: tuple[float, float]) -> str:
+    """A (low, high) pair as a Python tuple literal."""
+    return f"({float_literal(bounds[0])}, {float_literal(bounds[1])})"
 
 
 def _as_list() -> list[str]:
@@ -353,7 +355,8 @@ _IEEE = [
     "    return batch([float(v) for v in y]).tolist()",
 ]
 
-_PARAMETERS = [
+#: The generated classes' `_parameters` helper (defaults, names, limits), shared with the CasADi target.
+PARAMETERS_HELPER = [
     "def _parameters(cls, parameters, values):",
     '    """The parameter values of a new instance of `cls`: the sequence `parameters`, or `values` by',
     '    name with the defaults filling the others (TypeError names the missing and the unknown ones)."""',
@@ -576,7 +579,8 @@ def _targets(names: list[str]) -> str:
     return names[0] + "," if len(names) == 1 else ", ".join(names)
 
 
-def _tuple(items, fmt=repr) -> str:
+def tuple_literal(items, fmt=repr) -> str:
+    """`items` as a Python tuple literal, each written by `fmt` (a one-item tuple keeps its comma)."""
     inner = ", ".join(fmt(x) for x in items)
     return f"({inner},)" if len(items) == 1 else f"({inner})"
 

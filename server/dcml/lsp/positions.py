@@ -24,7 +24,8 @@ _SEVERITY = {
 }
 
 
-def _units(text: str, encoding: str) -> int:
+def code_units(text: str, encoding: str) -> int:
+    """The length of `text` in the client's position encoding's code units (UTF-16, UTF-8 or UTF-32)."""
     if encoding == UTF16:
         return len(text.encode("utf-16-le", "surrogatepass")) // 2
     if encoding == UTF8:
@@ -63,7 +64,7 @@ class LineMap:
             start = self.starts[line]
             segment = self.text[start:offset]
             if not segment.isascii():
-                column = _units(segment, self.encoding)
+                column = code_units(segment, self.encoding)
         return types.Position(line=line, character=column)
 
     def range(self, start: int, end: int) -> types.Range:

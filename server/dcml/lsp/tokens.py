@@ -10,7 +10,7 @@ from lsprotocol import types
 from ..language.services.highlight import TOKEN_MODIFIERS, TOKEN_TYPES, semantic_tokens
 from ..language.textdiff import common_ends
 from .documents import Snapshot
-from .positions import UTF32, LineMap, _units
+from .positions import UTF32, LineMap, code_units
 from .server import Background, Cancelled, DcmlServer, never, offloaded
 
 LEGEND = types.SemanticTokensLegend(token_types=list(TOKEN_TYPES), token_modifiers=list(TOKEN_MODIFIERS))
@@ -33,7 +33,7 @@ def encode(lines: LineMap, found: list[tuple[int, int, int, int]], multiline: bo
             return offset - starts[line]
         if offset < mark_offset:
             mark_offset, mark_units = starts[line], 0
-        mark_units += _units(text[mark_offset:offset], encoding)
+        mark_units += code_units(text[mark_offset:offset], encoding)
         mark_offset = offset
         return mark_units
 
@@ -63,7 +63,7 @@ def encode(lines: LineMap, found: list[tuple[int, int, int, int]], multiline: bo
         for a, b in pieces:
             goto(a)
             col = column(a)
-            width = column(b) - col if b <= lines.line_end(line) else _units(text[a:b], encoding)
+            width = column(b) - col if b <= lines.line_end(line) else code_units(text[a:b], encoding)
             delta_line = line - prev_line
             data += [delta_line, col - prev_col if delta_line == 0 else col, width, kind, modifiers]
             prev_line, prev_col = line, col

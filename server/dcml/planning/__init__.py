@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from .run import plan
 
 __all__ = ["MISSING_OMPL", "PlanError", "PlanResult", "plan"]
-_HOME = {"MISSING_OMPL": "errors", "PlanError": "errors", "PlanResult": "result", "plan": "run"}
+_HOME = {"MISSING_OMPL": "plan_errors", "PlanError": "plan_errors", "PlanResult": "result", "plan": "run"}
 
 
 def __getattr__(name: str) -> Any:
