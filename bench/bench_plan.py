@@ -89,8 +89,8 @@ def row_checks(counts: tuple[int, ...], samples: int) -> None:
 
     from dcml.jobs.plan import load
     from dcml.planning.propagator import StatePropagator
+    from dcml.planning.request import Obstacle
     from dcml.scenario.plan_binding import bind_plan
-    from dcml.scenario.plan_table import Obstacle
 
     scenario, model = load(DRIVE)
     base = bind_plan(scenario, model)

@@ -7,9 +7,9 @@ import math
 
 import pytest
 from dcml.jobs.plan import load
+from dcml.planning.request import DEFAULTS, PlanRequest
 from dcml.scenario import ScenarioError
 from dcml.scenario import plan_binding as problems
-from dcml.scenario.plan_table import DEFAULTS, PlanTable
 
 from .helpers import DRIVE_TEXT, EXAMPLES, scenario
 
@@ -23,7 +23,7 @@ def bound(tmp_path, text: str):
 def test_the_table_is_read_with_defaults(tmp_path):
     s, problem = bound(tmp_path, DRIVE_TEXT)
     table = s.tables["plan"]
-    assert isinstance(table, PlanTable)
+    assert isinstance(table, PlanRequest)
     assert table.planner == "rrt" and table.time_limit == 2 and table.step == DEFAULTS["step"]
     assert table.control_duration == DEFAULTS["control_duration"] and table.seed is None
     assert table.goal == {"x": 1.5, "y": 0.2} and table.tolerance == 0.2

@@ -20,7 +20,7 @@ import sys
 import threading
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO, TypeVar
 
 from .. import motion_contract as contract
 from .. import outputs
@@ -46,7 +46,8 @@ Say = Callable[[str, int], None]
 #: The protocol's stream: the process's standard output as it was given. File descriptor 1 itself then
 #: leads to standard error, so that a library printing (Python or C++, such as OMPL's log) cannot
 #: break a message.
-_OUT: Any = None
+_OUT: TextIO | None = None
+T = TypeVar("T")
 
 
 def _emit(message: dict[str, Any]) -> None:
@@ -103,7 +104,7 @@ def _files(job: dict[str, Any], kind: str) -> dict[str, Path]:
     return files
 
 
-def _written(write: Callable[[], Any]) -> Any:
+def _written(write: Callable[[], T]) -> T:
     """`write()`, its refusal or I/O error a failure of kind "output" naming the file."""
     try:
         return write()

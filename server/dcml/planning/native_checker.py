@@ -19,13 +19,18 @@ from __future__ import annotations
 
 import ctypes
 import functools
+from collections.abc import Callable
 from importlib import resources
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..simulation import exprs, methods
 from .planning_problem import PlanningProblem
+
+if TYPE_CHECKING:
+    from ..simulation.exprs import Slot
+    from ..simulation.native import Library
 
 #: `dcml_propagate`'s code for RK4 (its `method`), from the one table of methods.
 RK4 = methods.BY_NAME["RK4"].native
@@ -58,12 +63,12 @@ def constraints_source(problem: PlanningProblem) -> str:
     )
 
 
-def c_resolver(names: tuple[str, ...], params: list[str]) -> Any:
+def c_resolver(names: tuple[str, ...], params: list[str]) -> Callable[[str], Slot]:
     """Where a constraint's names are in C: a configuration in `y`, a parameter in `p` (so that its
     value is data), a constant's value."""
     from ..language.builtins import CONSTANTS
 
-    def resolve(name: str) -> tuple:
+    def resolve(name: str) -> Slot:
         if name in names:
             return ("y", names.index(name))
         if name in params:
@@ -73,7 +78,7 @@ def c_resolver(names: tuple[str, ...], params: list[str]) -> Any:
     return resolve
 
 
-def library(problem: PlanningProblem) -> Any:
+def library(problem: PlanningProblem) -> Library:
     """The checker's library for the problem's constraints (BuildError if it cannot be built)."""
     from ..simulation import native
 

@@ -13,18 +13,25 @@ import io
 import math
 import os
 from pathlib import Path
-from typing import Any
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 from ..simulation.trajectory_plot import format_of, save
 from . import geometry
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.collections import LineCollection
 
-def plot_plan(result: Any, path: str | os.PathLike[str], *, footprints: int | None = None) -> Path:
+    from .result import PlanResult
+
+
+def plot_plan(result: PlanResult, path: str | os.PathLike[str], *, footprints: int | None = None) -> Path:
     """Draw `result` (a PlanResult) into `path` (.png or .svg), replaced atomically."""
     return save(path, render(result, format_of(path), footprints=footprints))
 
 
-def headings(result: Any) -> list[str | None]:
+def headings(result: PlanResult) -> list[str | None]:
     """The angle drawn at each robot point: the angle configuration sharing the point's suffix
     (x_front, y_front: phi_front), else the plot's heading."""
     drawing = result.drawing
@@ -36,7 +43,7 @@ def headings(result: Any) -> list[str | None]:
     return found
 
 
-def render(result: Any, fmt: str = "png", *, footprints: int | None = None) -> bytes:
+def render(result: PlanResult, fmt: str = "png", *, footprints: int | None = None) -> bytes:
     import matplotlib
     import numpy as np
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -91,7 +98,15 @@ def render(result: Any, fmt: str = "png", *, footprints: int | None = None) -> b
     return out.getvalue()
 
 
-def _plane(axes: Any, result: Any, drawing: dict, column: dict, footprints: int | None, np: Any, lines: Any) -> None:
+def _plane(
+    axes: Axes,
+    result: PlanResult,
+    drawing: dict,
+    column: dict,
+    footprints: int | None,
+    np: ModuleType,
+    lines: type[LineCollection],
+) -> None:
     from matplotlib.patches import Circle, Polygon
 
     radius = drawing["radius"]

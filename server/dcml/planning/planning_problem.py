@@ -9,19 +9,30 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, TypeAlias
 
 from ..language.model import Model
 from . import geometry, obstacles
+from .request import Constraint, PlanRequest
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+    from ..simulation.exprs import Slot
+
+#: A full configuration, every configuration's value in the model's order (a list from OMPL, a row
+#: of an array from the check).
+Configuration: TypeAlias = "Sequence[float] | NDArray[np.float64]"
 
 
 @dataclass(frozen=True)
 class PlanningProblem:
     model: Model
-    #: the scenario's `[plan]` table as read (`dcml.scenario.plan_table.PlanTable`: the scenario layer
-    #: sits above this one, so it is read here by its fields only)
-    table: Any
+    #: what the plan is asked, by names (the scenario layer reads it from a `[plan]` table)
+    table: PlanRequest
     params: dict[str, float]
     config_names: tuple[str, ...]
     action_names: tuple[str, ...]
@@ -35,20 +46,20 @@ class PlanningProblem:
     points: tuple[tuple[int, int], ...]  # (x, y) indices of the robot's discs
     plane: tuple[int, int] | None  # the plot's x and y
     heading: int | None  # the plot's heading
-    constraints: tuple[tuple[Any, Any], ...]  # (table.Constraint, evaluator of y)
+    constraints: tuple[tuple[Constraint, Callable[[Configuration], float]], ...]  # (constraint, its value at y)
 
-    def valid(self, y: Any, margin: float = 0.0) -> str | None:
+    def valid(self, y: Configuration, margin: float = 0.0) -> str | None:
         """None when the full configuration `y` is allowed (with `margin` to spare), else why not."""
         return self.outside(y, margin) or self.collision(y, margin) or self.broken(y, margin)
 
-    def outside(self, y: Any, margin: float = 0.0) -> str | None:
+    def outside(self, y: Configuration, margin: float = 0.0) -> str | None:
         """Which algebraic configuration is outside its bounds, if one is."""
         for i, low, high in self.checked_bounds:
             if not low + margin <= y[i] <= high - margin:
                 return f"{self.config_names[i]} = {y[i]:.4g} is outside [{low:g}, {high:g}]"
         return None
 
-    def collision(self, y: Any, margin: float = 0.0) -> str | None:
+    def collision(self, y: Configuration, margin: float = 0.0) -> str | None:
         """Which obstacle a disc of the robot touches (its radius included), if one does."""
         radius = self.table.robot_radius + margin
         shapes, reaches = self.table.obstacles, self.reaches_of
@@ -63,7 +74,7 @@ class PlanningProblem:
                     return f"({self.config_names[ix]}, {self.config_names[iy]}) touches {obstacle.key}"
         return None
 
-    def broken(self, y: Any, margin: float = 0.0) -> str | None:
+    def broken(self, y: Configuration, margin: float = 0.0) -> str | None:
         """Which extra constraint `y` breaks, if one."""
         for constraint, value in self.constraints:
             v = value(y)
@@ -97,7 +108,7 @@ class PlanningProblem:
         period = self.periods[i]
         return b - a if period is None else math.remainder(b - a, period)
 
-    def goal_distance(self, y: Any) -> float:
+    def goal_distance(self, y: Configuration) -> float:
         """Distance to the goal region's centre, scaled so that the region is `distance ≤ tolerance`:
         the Euclidean distance over the goal's plain configurations, its angles' differences
         (tolerance / heading_tolerance times the angle) when larger."""
@@ -110,15 +121,15 @@ class PlanningProblem:
                 plain += (y[i] - value) * (y[i] - value)  # inf for a state far away, never OverflowError
         return max(math.sqrt(plain), angle * self.table.tolerance / self.table.heading_tolerance)
 
-    def reaches(self, y: Any) -> bool:
+    def reaches(self, y: Configuration) -> bool:
         return self.goal_distance(y) <= self.table.tolerance
 
 
-def resolver(names: tuple[str, ...], params: dict[str, float]) -> Any:
+def resolver(names: tuple[str, ...], params: dict[str, float]) -> Callable[[str], Slot]:
     """Where a constraint's names are: a configuration in `y`, a parameter's or a constant's value."""
     from ..language.builtins import CONSTANTS
 
-    def resolve(name: str) -> tuple:
+    def resolve(name: str) -> Slot:
         if name in names:
             return ("y", names.index(name))
         if name in params:

@@ -4,7 +4,10 @@ propagations so far (tqdm, imported only when standard error is a terminal; with
 from __future__ import annotations
 
 import sys
-from typing import Any
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 
 class TerminalBar:
@@ -12,7 +15,7 @@ class TerminalBar:
     a terminal; a context manager that clears the bar at the end."""
 
     def __init__(self) -> None:
-        self.bar: Any = None
+        self.bar: tqdm | None = None
 
     def __enter__(self) -> TerminalBar:
         stream = sys.stderr

@@ -13,9 +13,14 @@ from __future__ import annotations
 
 import ctypes
 from collections.abc import Sequence
-from typing import Any
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 from ..simulation.methods import BY_NAME
+
+if TYPE_CHECKING:
+    from ..language.model import Model
+    from .planning_problem import PlanningProblem
 
 ENGINES = ("auto", "native", "python")
 #: The runtime's code of the planner's substeps.
@@ -27,7 +32,7 @@ class StatePropagator:
     sequence) of `problem`; `engine`: "native" or "python" (what "auto" chose). `margin`: how much
     room the planner keeps inside the validity rules."""
 
-    def __init__(self, problem: Any, engine: str = "auto", substeps: int = 4, margin: float = 0.0) -> None:
+    def __init__(self, problem: PlanningProblem, engine: str = "auto", substeps: int = 4, margin: float = 0.0) -> None:
         from ..language import facts
         from ..numeric.compiled import PYTHON_CLASS
         from ..simulation import cache
@@ -54,7 +59,7 @@ class StatePropagator:
             elif engine == "native":
                 raise RuntimeError(f"the native engine is unavailable: {why}")
 
-    def _native(self, native: Any, model: Any) -> None:
+    def _native(self, native: ModuleType, model: Model) -> None:
         from ..simulation import cache
         from ..simulation.actions import Actions
         from . import native_checker

@@ -7,6 +7,7 @@ import io
 import math
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from .independent_check import Check
@@ -102,8 +103,8 @@ class PlanResult:
             "check": self.check.summary(),
         }
 
-    def plot(self, path: str | os.PathLike[str], **options: Any) -> Any:
+    def plot(self, path: str | os.PathLike[str], *, footprints: int | None = None) -> Path:
         """Draw the plan (see `dcml.planning.plan_plot`) into a .png or .svg, replaced atomically."""
         from . import plan_plot
 
-        return plan_plot.plot_plan(self, path, **options)
+        return plan_plot.plot_plan(self, path, footprints=footprints)

@@ -16,6 +16,7 @@ from .result import PlanResult
 
 if TYPE_CHECKING:
     from .planning_problem import PlanningProblem
+    from .propagator import StatePropagator
 
 
 class Figure(Protocol):
@@ -116,7 +117,9 @@ def _length(problem: PlanningProblem, full: list[list[float]]) -> float:
     return sum(math.hypot(diff(ix, a[ix], b[ix]), diff(iy, a[iy], b[iy])) for a, b in itertools.pairwise(full))
 
 
-def _drawing(problem: PlanningProblem, figure: Figure, stepper: Any, tree: list, full: list) -> dict[str, Any]:
+def _drawing(
+    problem: PlanningProblem, figure: Figure, stepper: StatePropagator, tree: list, full: list
+) -> dict[str, Any]:
     """What the plot needs besides the path, as plain data."""
     plane = problem.plane or problem.points[0]
     ix, iy = plane

@@ -15,6 +15,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from types import ModuleType
 from typing import Any
 
 from .plan_errors import MISSING_OMPL, PlanError
@@ -30,7 +31,7 @@ _SEEDED: list[int] = []  # the seed this process's OMPL took (it takes one, once
 _EPSILON = sys.float_info.epsilon  # RealVectorStateSpace::satisfiesBounds's slack
 
 
-def ompl() -> tuple[Any, Any, Any]:
+def ompl() -> tuple[ModuleType, ModuleType, ModuleType]:
     """(base, control, util) of OMPL, or PlanError naming the `plan` extra."""
     try:
         from ompl import base, control, util
@@ -176,7 +177,7 @@ def solve(
     return Solution(text, exact, found, elapsed, plain_controls, states, tree, size, distance, note)
 
 
-def _state_space(ob: Any, problem: PlanningProblem) -> Any:
+def _state_space(ob: ModuleType, problem: PlanningProblem) -> Any:
     """The differential configurations, within their bounds, named."""
     nd = len(problem.differential)
     space = ob.RealVectorStateSpace(nd)
@@ -191,7 +192,7 @@ def _state_space(ob: Any, problem: PlanningProblem) -> Any:
     return space
 
 
-def _control_space(ob: Any, oc: Any, space: Any, problem: PlanningProblem, m: int) -> Any:
+def _control_space(ob: ModuleType, oc: ModuleType, space: Any, problem: PlanningProblem, m: int) -> Any:
     """The actions within their limits (one fixed dimension for a model without actions)."""
     controls = oc.RealVectorControlSpace(space, m)
     bounds = ob.RealVectorBounds(m)
@@ -202,7 +203,7 @@ def _control_space(ob: Any, oc: Any, space: Any, problem: PlanningProblem, m: in
     return controls
 
 
-def _projection(ob: Any, space: Any, problem: PlanningProblem) -> None:
+def _projection(ob: ModuleType, space: Any, problem: PlanningProblem) -> None:
     """KPIECE and EST grow their trees over a projection of the state: the robot's place in the
     plane (its first point's configurations, when both are differential) rather than OMPL's
     default, a random linear projection."""
@@ -214,7 +215,9 @@ def _projection(ob: Any, space: Any, problem: PlanningProblem) -> None:
             return
 
 
-def _planner(oc: Any, si: Any, name: str, goal_bias: float | None, goal: Any, strict: bool) -> tuple[Any, str | None]:
+def _planner(
+    oc: ModuleType, si: Any, name: str, goal_bias: float | None, goal: Any, strict: bool
+) -> tuple[Any, str | None]:
     try:
         planner = getattr(oc, CLASSES[name])(si)
     except (TypeError, AttributeError):
@@ -236,7 +239,7 @@ def _planner(oc: Any, si: Any, name: str, goal_bias: float | None, goal: Any, st
     return planner, None
 
 
-def _goal(ob: Any, ou: Any, si: Any, problem: PlanningProblem, stepper: StatePropagator, nd: int) -> Any:
+def _goal(ob: ModuleType, ou: ModuleType, si: Any, problem: PlanningProblem, stepper: StatePropagator, nd: int) -> Any:
     """A goal region (`distanceGoal ≤ tolerance`), which samples itself when it names differential
     configurations only (a goal over algebraic ones, e.g. BART's x and y, cannot be sampled)."""
     position = {i: k for k, i in enumerate(problem.differential)}
@@ -269,7 +272,7 @@ def _goal(ob: Any, ou: Any, si: Any, problem: PlanningProblem, stepper: StatePro
     return Goal()
 
 
-def _tree(ob: Any, si: Any, setup: Any, nd: int) -> tuple[list[tuple[list[float], list[float]]], int]:
+def _tree(ob: ModuleType, si: Any, setup: Any, nd: int) -> tuple[list[tuple[list[float], list[float]]], int]:
     data = ob.PlannerData(si)
     setup.getPlannerData(data)
     count = data.numVertices()

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from collections.abc import Sequence
 
 from ..language import values
 from ..language.model import Model
-from ..simulation.actions import Actions
+from ..simulation.actions import Actions, ActionSpec
 from .schema import PlotOptions, Scenario, ScenarioError, Setup, ordinal, show_number
 
 
@@ -100,7 +100,7 @@ def _bind_initial(scenario: Scenario, model: Model) -> tuple[dict[str, float], d
         raise _worded(scenario, f"initial.{e.name}", e) from None
 
 
-def _bind_actions(scenario: Scenario, model: Model, t_end: float) -> Any:
+def _bind_actions(scenario: Scenario, model: Model, t_end: float) -> ActionSpec:
     """The actions as `simulate` takes them: {name: value} or [(until, {name: value}), …]."""
     names = [a.name for a in model.actions]
     for name in scenario.actions:
@@ -198,7 +198,7 @@ def _algebraic(
     state = [float(x0.get(c.name, 0.0)) for c in model.configs]
     p = tuple(params[d.name] for d in model.params)
 
-    def project(y: Any, u: list[float]) -> list[float]:
+    def project(y: Sequence[float], u: list[float]) -> list[float]:
         return project_start(model, params, y, u)
 
     u0 = [0.0] * len(model.actions)
@@ -221,7 +221,7 @@ def _algebraic(
     return computed
 
 
-def project_start(model: Model, params: dict[str, float], y: Any, u: Any) -> list[float]:
+def project_start(model: Model, params: dict[str, float], y: Sequence[float], u: Sequence[float]) -> list[float]:
     """`y` projected as every target's `project` does (the periodic differential configurations
     wrapped, the algebraic ones computed from them, then wrapped where periodic), by walking the
     model's equations in their computation order: binding a scenario generates no code."""
@@ -255,7 +255,7 @@ def _wrap(value: float, lower: float, upper: float) -> float:
     return lower + math.fmod(math.fmod(value - lower, period) + period, period)
 
 
-def _parse_actions(scenario: Scenario, model: Model, plan: Any) -> Actions:
+def _parse_actions(scenario: Scenario, model: Model, plan: ActionSpec) -> Actions:
     """The engine's Actions, parsed from `plan` (so a bad expression is refused before the run),
     each expression checked alone so that the error names its key."""
     from ..simulation.simulation_error import SimulationError
@@ -274,7 +274,7 @@ def _parse_actions(scenario: Scenario, model: Model, plan: Any) -> Actions:
         raise scenario.fail("actions", e.message, "") from None
 
 
-def _expressions(plan: Any) -> list[tuple[str, str, str]]:
+def _expressions(plan: ActionSpec) -> list[tuple[str, str, str]]:
     """(key, action, text) of every expression in the specification, keyed as in the scenario."""
     found = []
     if isinstance(plan, dict):

@@ -6,14 +6,16 @@ simulation (`bind.bind_start`, through the core's binder)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from ..language import values
 from ..language.model import Model
 from ..language.suggest import closest
 from ..planning import geometry
-from ..planning.planning_problem import PlanningProblem, resolver
+from ..planning.planning_problem import Configuration, PlanningProblem, resolver
+from ..planning.request import DEFAULTS, Constraint, PlanRequest
 from .bind import bind_start
-from .plan_table import DEFAULTS, MAX_COORDINATE, PlanTable
+from .plan_table import MAX_COORDINATE
 from .schema import Scenario, ScenarioError
 
 
@@ -119,7 +121,9 @@ def _within(scenario: Scenario, key: str, name: str, low: float, high: float, mo
         )
 
 
-def _goal_region(scenario: Scenario, table: PlanTable, names, periodic, bounds: dict[int, tuple[float, float]]) -> None:
+def _goal_region(
+    scenario: Scenario, table: PlanRequest, names, periodic, bounds: dict[int, tuple[float, float]]
+) -> None:
     """The goal's tolerance smaller than the planning region across the goal's plain configurations
     (when they all have planning bounds): one as large lets every state reach the goal, and
     `tolerance = 1e308` reported "reaches the goal: yes" at a distance of 4.5e306."""
@@ -161,7 +165,9 @@ def _unknown(scenario: Scenario, key: str, name: str, kind: str, model: Model) -
     return scenario.fail(key, f"unknown {kind} `{name}` of {model.name} (its {kind}s: {listed})", fix)
 
 
-def _points(scenario: Scenario, table: PlanTable, names: tuple[str, ...], model: Model) -> tuple[tuple[int, int], ...]:
+def _points(
+    scenario: Scenario, table: PlanRequest, names: tuple[str, ...], model: Model
+) -> tuple[tuple[int, int], ...]:
     if table.robot_points is None:
         pair = (scenario.plot.x or "x", scenario.plot.y or "y")
         if not all(n in names for n in pair):
@@ -194,7 +200,9 @@ def _heading(scenario: Scenario, names: tuple[str, ...]) -> int | None:
     return names.index(name) if name in names else None
 
 
-def _constraints(scenario: Scenario, table: PlanTable, names: tuple[str, ...], params: dict[str, float]) -> tuple:
+def _constraints(
+    scenario: Scenario, table: PlanRequest, names: tuple[str, ...], params: dict[str, float]
+) -> tuple[tuple[Constraint, Callable[[Configuration], float]], ...]:
     from ..language.builtins import CONSTANTS
     from ..simulation import exprs
 

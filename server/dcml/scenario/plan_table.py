@@ -1,19 +1,22 @@
 """The `[plan]` table of a scenario: read and checked for shape (no model needed), with every
 mistake named by its dotted key (`plan.obstacles[2].circle`) and a fix, like the rest of the schema.
 
-Read by `dcml.scenario.read` (its `EXTENSIONS`); only the standard library and the planner's
-accepted options (`dcml.planning.planners`) are imported here. The planning layer reads the result
-by its fields (`dcml.planning.planning_problem.PlanningProblem.table`).
+Read by `dcml.scenario.read` (its `EXTENSIONS`); only the standard library and the planning layer's
+plain data are imported here: the accepted options (`dcml.planning.planners`) and what a plan is
+asked, `dcml.planning.request.PlanRequest`, which the reader builds.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Callable, Iterator, Mapping
+from typing import TYPE_CHECKING, Any
 
 from ..planning.planners import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
+from ..planning.request import Constraint, Obstacle, PlanRequest
+
+if TYPE_CHECKING:
+    from .schema import ScenarioChecks
 
 KEYS = (
     "planner",
@@ -33,15 +36,6 @@ KEYS = (
 GOAL_KEYS = ("tolerance", "heading_tolerance")  # besides the names of configurations
 SHAPES = ("circle", "box", "polygon")
 CONSTRAINT_KEYS = ("expr", "min", "max")
-DEFAULTS: dict[str, Any] = {
-    "planner": "kpiece",
-    "time_limit": 5.0,
-    "step": 0.1,
-    "control_duration": (1, 10),
-    "robot_radius": 0.0,
-    "tolerance": 0.1,
-    "heading_tolerance": 0.3,
-}
 #: Every length and coordinate of a plan (bounds, goal, obstacles, radius, tolerance) lies within
 #: ±MAX_COORDINATE: there a double still resolves 1.2e-7, a thousandth of the clearance the planner
 #: keeps (solve.MARGIN); far beyond, squared distances overflow (plan bounds of ±1e308 made OMPL
@@ -61,45 +55,7 @@ MAX_CORNERS = 200_000
 MAX_CONSTRAINTS = 2_000
 
 
-@dataclass(frozen=True)
-class Obstacle:
-    """A shape in the plane: ("circle", (cx, cy, r)), ("box", (x0, y0, x1, y1)) or ("polygon", ((x, y), …))."""
-
-    kind: str
-    data: tuple
-    key: str  # where it was written, e.g. plan.obstacles[1]
-
-
-@dataclass(frozen=True)
-class Constraint:
-    text: str  # a DCML expression of the configurations and the parameters
-    low: float  # -inf when no min
-    high: float  # +inf when no max
-    key: str
-
-
-@dataclass(frozen=True)
-class PlanTable:
-    """The `[plan]` table as written (defaults filled in), not yet checked against a model."""
-
-    planner: str = DEFAULTS["planner"]
-    time_limit: float = DEFAULTS["time_limit"]
-    step: float = DEFAULTS["step"]
-    control_duration: tuple[int, int] = DEFAULTS["control_duration"]  # in propagation steps
-    goal_bias: float | None = None
-    seed: int | None = None
-    robot_radius: float = DEFAULTS["robot_radius"]
-    robot_points: tuple[tuple[str, str], ...] | None = None  # None: the plot's x and y
-    goal: dict[str, float] = field(default_factory=dict)  # configuration → value
-    tolerance: float = DEFAULTS["tolerance"]
-    heading_tolerance: float = DEFAULTS["heading_tolerance"]
-    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
-    actions: dict[str, tuple[float, float]] = field(default_factory=dict)
-    obstacles: tuple[Obstacle, ...] = ()
-    constraints: tuple[Constraint, ...] = ()
-
-
-def read(table: Mapping[str, Any], context: Any) -> PlanTable:
+def read(table: Mapping[str, Any], context: ScenarioChecks) -> PlanRequest:
     """The reader `scenario.loads` calls with the `[plan]` table and its `ScenarioChecks`."""
     context.keys(table, "plan", KEYS)
     values: dict[str, Any] = {}
@@ -152,22 +108,22 @@ def read(table: Mapping[str, Any], context: Any) -> PlanTable:
         values["obstacles"] = tuple(_obstacles(context, table["obstacles"]))
     if "constraints" in table:
         values["constraints"] = tuple(_constraints(context, table["constraints"]))
-    return PlanTable(**values)
+    return PlanRequest(**values)
 
 
-def _table(context: Any, value: Any, key: str, example: str) -> Mapping[str, Any]:
+def _table(context: ScenarioChecks, value: Any, key: str, example: str) -> Mapping[str, Any]:
     if not isinstance(value, dict):
         raise context.fail(key, "must be a table", f"write it as a [{key}] header with e.g. {example}")
     return value
 
 
-def _array(context: Any, value: Any, key: str, example: str) -> list[Any]:
+def _array(context: ScenarioChecks, value: Any, key: str, example: str) -> list[Any]:
     if not isinstance(value, list):
         raise context.fail(key, "must be an array", f"write e.g. {example}")
     return value
 
 
-def _duration(context: Any, value: Any) -> tuple[int, int]:
+def _duration(context: ScenarioChecks, value: Any) -> tuple[int, int]:
     key, example = "plan.control_duration", "control_duration = [1, 10]"
     items = _array(context, value, key, example)
     if len(items) != 2:
@@ -179,7 +135,7 @@ def _duration(context: Any, value: Any) -> tuple[int, int]:
     return low, high
 
 
-def _points(context: Any, value: Any) -> tuple[tuple[str, str], ...]:
+def _points(context: ScenarioChecks, value: Any) -> tuple[tuple[str, str], ...]:
     key, example = "plan.robot_points", 'robot_points = [["x_front", "y_front"], ["x_rear", "y_rear"]]'
     items = _array(context, value, key, example)
     if not items:
@@ -192,7 +148,7 @@ def _points(context: Any, value: Any) -> tuple[tuple[str, str], ...]:
     return tuple(pairs)  # type: ignore[return-value]
 
 
-def _goal(context: Any, value: Any) -> dict[str, Any]:
+def _goal(context: ScenarioChecks, value: Any) -> dict[str, Any]:
     goal = _table(context, value, "plan.goal", "x = 4, y = 0, tolerance = 0.2")
     found: dict[str, Any] = {"goal": {}}
     for name, item in goal.items():
@@ -213,7 +169,11 @@ def _goal(context: Any, value: Any) -> dict[str, Any]:
 
 
 def _intervals(
-    context: Any, value: Any, key: str, example: str, coordinate: Any = None
+    context: ScenarioChecks,
+    value: Any,
+    key: str,
+    example: str,
+    coordinate: Callable[[ScenarioChecks, Any, str, str], float] | None = None,
 ) -> dict[str, tuple[float, float]]:
     """name = [low, high] of each entry; `coordinate` reads each end (default: a finite number)."""
     coordinate = coordinate or (lambda context, item, where, example: context.number(item, where, example))
@@ -236,7 +196,7 @@ def _intervals(
     return intervals
 
 
-def _coordinate(context: Any, value: Any, key: str, example: str) -> float:
+def _coordinate(context: ScenarioChecks, value: Any, key: str, example: str) -> float:
     """A finite number within ±MAX_COORDINATE."""
     number = context.number(value, key, example)
     if not abs(number) <= MAX_COORDINATE:
@@ -248,7 +208,7 @@ def _coordinate(context: Any, value: Any, key: str, example: str) -> float:
     return number
 
 
-def _entries(context: Any, value: Any, key: str, example: str) -> Iterator[tuple[str, Mapping[str, Any]]]:
+def _entries(context: ScenarioChecks, value: Any, key: str, example: str) -> Iterator[tuple[str, Mapping[str, Any]]]:
     """(dotted key, table) of each entry of an array of tables."""
     for i, entry in enumerate(_array(context, value, key, example)):
         if not isinstance(entry, dict):
@@ -256,7 +216,7 @@ def _entries(context: Any, value: Any, key: str, example: str) -> Iterator[tuple
         yield f"{key}[{i}]", entry
 
 
-def _obstacles(context: Any, value: Any) -> list[Obstacle]:
+def _obstacles(context: ScenarioChecks, value: Any) -> list[Obstacle]:
     example = "[[plan.obstacles]] circle = [2, 0.5, 0.3]  (or box = [x0, y0, x1, y1], polygon = [[x, y], …])"
     entries = _array(context, value, "plan.obstacles", example)
     if len(entries) > MAX_OBSTACLES:
@@ -285,7 +245,7 @@ def _obstacles(context: Any, value: Any) -> list[Obstacle]:
     return found
 
 
-def _shape(context: Any, kind: str, value: Any, key: str) -> tuple:
+def _shape(context: ScenarioChecks, kind: str, value: Any, key: str) -> tuple:
     if kind == "polygon":
         example = "polygon = [[0, 0], [1, 0], [0.5, 1]]"
         corners = _array(context, value, key, example)
@@ -314,7 +274,7 @@ def _shape(context: Any, kind: str, value: Any, key: str) -> tuple:
     return data
 
 
-def _constraints(context: Any, value: Any) -> list[Constraint]:
+def _constraints(context: ScenarioChecks, value: Any) -> list[Constraint]:
     example = '[[plan.constraints]] expr = "hypot(x_front - x_rear, y_front - y_rear)", min = 0.45, max = 0.55'
     entries = _array(context, value, "plan.constraints", example)
     if len(entries) > MAX_CONSTRAINTS:

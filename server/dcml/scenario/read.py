@@ -9,7 +9,7 @@ import math
 import os
 import tomllib
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from ..language.model import Model
 from ..language.suggest import closest
@@ -314,5 +314,5 @@ def choose_model(scenario: Scenario, models: list[Model], shown: str) -> Model:
     )
 
 
-def _raise(error: Exception) -> Any:
+def _raise(error: Exception) -> NoReturn:
     raise error

@@ -11,12 +11,18 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..extras import missing_extra
 from ..language.model import Model
 from . import methods
 from .simulation_error import SimulationError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .inputs import RawRun, SimulationInputs
+    from .limits import Watch
 
 BATCH_METHODS = methods.BATCH
 BATCH_ENGINES = ("auto", "numpy", "native")
@@ -27,8 +33,8 @@ MAX_STATE_STEPS = 10**11
 
 def propagate(
     model: Model,
-    X0: Any,
-    U: Any,
+    X0: ArrayLike,
+    U: ArrayLike,
     dt: float,
     steps: int,
     *,
@@ -186,7 +192,7 @@ def _bytes(size: float) -> str:
     return f"{size / 1000:.3g} PB"
 
 
-def _numbers(value: Any, name: str, shape: str):
+def _numbers(value: ArrayLike, name: str, shape: str):
     """`value` as a float array, or SimulationError saying what `name` must be."""
     import numpy as np
 
@@ -248,7 +254,7 @@ def _numpy_steps(numeric, X, U, first: int, last: int, per_step: bool, dt: float
     return X
 
 
-def run_fixed_step(problem, watch=None) -> Any:
+def run_fixed_step(problem: SimulationInputs, watch: Watch | None = None) -> RawRun:
     """`simulate` with method RK4 without the native engine: the same fixed steps on one state as
     the native engine's (the actions evaluated at each stage's time and state, in the piece's
     segment), outputs and switches landed on exactly; `watch` (a `limits.Watch`) hears every step
@@ -302,6 +308,6 @@ def fixed_step(method: str):
     from ..codegen.python import fixed_step as source
 
     kernel = methods.BY_NAME[method].kernel
-    namespace: dict[str, Any] = {}
+    namespace: dict[str, Any] = {}  # exec's globals: whatever the generated text defines
     exec(compile(source(kernel, "step"), f"<dcml {kernel}>", "exec"), namespace)  # our own generated text
     return namespace["step"]

@@ -16,30 +16,36 @@ import math
 import threading
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Mapping, Sequence
-from typing import Any, Final
+from typing import TYPE_CHECKING, Any, Final, Generic, TypeVar
 
 from ..language import facts
 from ..language.model import Model
 from . import exprs
 
+if TYPE_CHECKING:
+    from ..numeric import NumericModel
+    from .actions import Actions, ActionSpec
+
+T = TypeVar("T")
+
 #: How many parameter sets, action specifications and bound native inputs each model keeps.
 KEEP = 32
 
 
-class _Lru:
+class _Lru(Generic[T]):
     """A small least-recently-used map (the caller holds the lock)."""
 
     def __init__(self, size: int = KEEP) -> None:
         self.size = size
-        self.items: OrderedDict[Hashable, Any] = OrderedDict()
+        self.items: OrderedDict[Hashable, T] = OrderedDict()
 
-    def get(self, key: Hashable) -> Any:
+    def get(self, key: Hashable) -> T | None:
         value = self.items.get(key)
         if value is not None:
             self.items.move_to_end(key)
         return value
 
-    def put(self, key: Hashable, value: Any) -> Any:
+    def put(self, key: Hashable, value: T) -> T:
         self.items[key] = value
         self.items.move_to_end(key)
         while len(self.items) > self.size:
@@ -66,19 +72,19 @@ class ModelCache:
         self.action_reads: dict[str, frozenset[str]] = _action_reads(model)
         self._lock = threading.Lock()
         self.build_lock = threading.Lock()
-        self._numeric = _Lru()
-        self._actions = _Lru()
-        self._bound = _Lru()
+        self._numeric: _Lru[NumericModel] = _Lru()
+        self._actions: _Lru[Actions] = _Lru()
+        self._bound: _Lru[Any] = _Lru()  # whatever a caller derives (`bound`): really any value
         #: (differential, actions' C, compiler command) -> the hash naming the native library
         self.libraries: dict[tuple, str] = {}
 
-    def numeric(self, model: Model, params: Mapping[str, float] | Sequence[float] | None) -> Any:
+    def numeric(self, model: Model, params: Mapping[str, float] | Sequence[float] | None) -> NumericModel:
         """`dcml.numeric.compile(model, params)`, kept per parameter values (ValueError as it raises)."""
         from .. import numeric
 
         return self._kept(self._numeric, _key(params), lambda: numeric.compile(model, params))
 
-    def actions(self, model: Model, spec: Any) -> Any:
+    def actions(self, model: Model, spec: Actions | ActionSpec) -> Actions:
         """`Actions.parse(model, spec)`, kept per specification (SimulationError as it raises)."""
         from .actions import Actions
 
@@ -86,21 +92,21 @@ class ModelCache:
             return Actions.parse(model, spec)
         return self._kept(self._actions, _key(spec), lambda: Actions.parse(model, spec))
 
-    def numeric_and_actions(self, model: Model, params: Any, spec: Any) -> tuple[Any, Any]:
+    def numeric_and_actions(
+        self, model: Model, params: Mapping[str, float] | Sequence[float] | None, spec: Actions | ActionSpec
+    ) -> tuple[NumericModel, Actions]:
         """(`numeric(model, params)`, `actions(model, spec)`) with one look-up when both are known."""
         key = (_key(params), _key(spec))
         if NO_KEY in key:
             return self.numeric(model, params), self.actions(model, spec)
         return self.bound(key, lambda: (self.numeric(model, params), self.actions(model, spec)))
 
-    def bound(self, key: Hashable, make: Callable[[], Any], valid: Callable[[Any], bool] | None = None) -> Any:
+    def bound(self, key: Hashable, make: Callable[[], T], valid: Callable[[T], bool] | None = None) -> T:
         """A value derived from inputs that `key` identifies (e.g. a simulation's checked inputs but
         its start), made once; made again when `valid` says a kept one is stale."""
         return self._kept(self._bound, key, make, valid)
 
-    def _kept(
-        self, kept: _Lru, key: Hashable, make: Callable[[], Any], valid: Callable[[Any], bool] | None = None
-    ) -> Any:
+    def _kept(self, kept: _Lru[T], key: Hashable, make: Callable[[], T], valid: Callable[[T], bool] | None = None) -> T:
         """`make()`, kept in `kept` under `key` (made again each time when the key is NO_KEY)."""
         if key is NO_KEY:
             return make()

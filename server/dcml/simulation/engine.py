@@ -9,7 +9,6 @@ import time
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from ..language.model import Model
 from . import limits, methods, native
@@ -168,7 +167,7 @@ def singular_start(problem: SimulationInputs, y0, u) -> SimulationError:
     return error
 
 
-def _choose(problem: SimulationInputs, engine: str) -> tuple[str, str | None, Any]:
+def _choose(problem: SimulationInputs, engine: str) -> tuple[str, str | None, native.Library | None]:
     """(engine, why, the native library when native): the library is built here, before the clock."""
     method = problem.method
     fixed = methods.BY_NAME[method].fixed  # a fixed step runs in NumPy without the native engine

@@ -4,10 +4,10 @@ values, the consistent initial state, the actions, the output times and the tole
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from math import isfinite
-from typing import Any
+from typing import TYPE_CHECKING, TypeAlias, TypeVar
 
 from ..language import facts
 from ..language import values as binder
@@ -17,6 +17,17 @@ from . import limits, methods
 from .actions import Actions
 from .cache import ModelCache, of
 from .simulation_error import SimulationError, describe_state
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+    from ..numeric import NumericModel
+    from .actions import ActionSpec
+
+T = TypeVar("T")
+#: A vector of numbers (a state, a row of actions): a list, or a row of an array.
+Vector: TypeAlias = "Sequence[float] | NDArray[np.float64]"
 
 #: The most outputs (and RK4 steps) a simulation asks for: 5e6 rows of BART's 14 columns are 560 MB.
 #: Without an output step every solver step is an output, and a run stops with an error past this.
@@ -31,14 +42,14 @@ MAX_T_END = 1e9
 @dataclass(slots=True)
 class SimulationInputs:
     model: Model
-    numeric: Any  # dcml.numeric.NumericModel
+    numeric: NumericModel
     actions: Actions
     #: (n,) every configuration at t = 0: consistent (algebraic ones computed, periodic ones wrapped)
     #: when `started`; before, the differential ones as given and zeros (see `start`).
-    y0: Any
+    y0: NDArray[np.float64] | None
     t_end: float
     #: Requested output times in (0, t_end] (sorted); None: every step the solver takes.
-    times: Any
+    times: NDArray[np.float64] | None
     #: Whether the output starts with the row at t = 0.
     with_start: bool
     method: str
@@ -108,7 +119,7 @@ class Scalar:
     """The model's generated Python class on one state at a time (lists of floats): faster than the
     NumPy batch functions for a single state, and the same formulas."""
 
-    def __init__(self, model: Model, numeric: Any) -> None:
+    def __init__(self, model: Model, numeric: NumericModel) -> None:
         from ..numeric.compiled import PYTHON_CLASS
 
         self.generated = facts.get(model, PYTHON_CLASS)(numeric.params)
@@ -122,7 +133,7 @@ class Scalar:
         return self.generated.rhs(0.0, y)
 
 
-def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | None):
+def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | None) -> NumericModel:
     """`dcml.numeric.compile` (kept per model and parameters), its errors as SimulationError."""
     cache = model_cache(model)
     return _compiled(model, lambda: cache.numeric(model, params))
@@ -130,7 +141,7 @@ def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | 
 
 def template(
     model: Model,
-    actions: Any,
+    actions: Actions | ActionSpec,
     t_end: float,
     *,
     params: Mapping[str, float] | Sequence[float] | None,
@@ -174,13 +185,15 @@ def template(
     )  # fmt: skip
 
 
-def _numeric_and_actions(model: Model, params, actions):
+def _numeric_and_actions(
+    model: Model, params: Mapping[str, float] | Sequence[float] | None, actions: Actions | ActionSpec
+) -> tuple[NumericModel, Actions]:
     """(the compiled model, the checked actions), kept per model, parameters and actions."""
     cache = model_cache(model)
     return _compiled(model, lambda: cache.numeric_and_actions(model, params, actions))
 
 
-def _compiled(model: Model, compile_: Any) -> Any:
+def _compiled(model: Model, compile_: Callable[[], T]) -> T:
     """`compile_()`, its ValueError (a missing or unknown parameter) and GenerationError (code the
     generator refuses) as SimulationError."""
     from ..codegen import GenerationError
@@ -357,10 +370,10 @@ class RawRun:
     """What an engine returns: output times and raw states (every configuration, the differential
     entries as integrated), accepted steps and evaluations of f."""
 
-    t: Any
-    y: Any
+    t: NDArray[np.float64]  # (k,)
+    y: NDArray[np.float64]  # (k, n)
     steps: int
     nfev: int
     #: The actions at each output, with y already projected with them (the native engine); None:
     #: computed from t and y afterwards.
-    u: Any = None
+    u: NDArray[np.float64] | None = None  # (k, m)

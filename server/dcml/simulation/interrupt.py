@@ -14,7 +14,12 @@ from __future__ import annotations
 
 import sys
 import threading
-from typing import Any
+from collections.abc import Callable
+from types import TracebackType
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from sys import UnraisableHookArgs
 
 _MAIN = threading.main_thread().ident
 #: The watch of the native call running on the main thread, if one is.
@@ -30,10 +35,10 @@ def asked() -> int:
 class Watch:
     def __init__(self) -> None:
         self.error: BaseException | None = None
-        self.previous: Any = None
+        self.previous: Callable[[UnraisableHookArgs], object] | None = None
         self.active = False
 
-    def _hook(self, unraisable: Any) -> None:
+    def _hook(self, unraisable: UnraisableHookArgs) -> None:
         if isinstance(unraisable.exc_value, KeyboardInterrupt):
             self.error = unraisable.exc_value
         else:
@@ -45,7 +50,9 @@ class Watch:
             _CURRENT[0], self.active = self, True
         return self
 
-    def __exit__(self, kind: Any, value: Any, traceback: Any) -> None:
+    def __exit__(
+        self, kind: type[BaseException] | None, value: BaseException | None, traceback: TracebackType | None
+    ) -> None:
         if self.active:
             sys.unraisablehook, _CURRENT[0], self.active = self.previous, None, False
         if self.error is not None and kind is None:

@@ -18,12 +18,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING
 
 from ..language import values
 from ..language.model import Model
 from ..language.values import interval, show
 from .simulation_error import SimulationError
+
+if TYPE_CHECKING:
+    from .actions import Actions
+    from .inputs import Scalar, SimulationInputs, Vector
+    from .trajectory import Trajectory
 
 POLICIES = ("stop", "warn", "ignore")
 
@@ -78,7 +83,7 @@ class LimitError(SimulationError):
     """A simulation with on_limit="stop" stopped where a value left its limits; `trajectory` is the
     run up to there (its last row at the crossing), `crossing` what left."""
 
-    def __init__(self, crossing: Crossing, trajectory: Any) -> None:
+    def __init__(self, crossing: Crossing, trajectory: Trajectory) -> None:
         message = f'{crossing.message}: the run stops there (on_limit = "warn", or --on-limit warn, lets it go on)'
         super().__init__(message, time=crossing.time, state=trajectory.final if len(trajectory) else {})
         self.crossing = crossing
@@ -91,7 +96,7 @@ def check_policy(on_limit: object) -> str:
     return on_limit  # type: ignore[return-value]
 
 
-def watched(model: Model, actions: Any) -> tuple[Limit, ...]:
+def watched(model: Model, actions: Actions) -> tuple[Limit, ...]:
     """The values a run watches (see the module docstring)."""
     found = []
     for i, (decl, (low, high)) in enumerate(zip(model.configs, model.config_bounds, strict=True)):
@@ -104,7 +109,7 @@ def watched(model: Model, actions: Any) -> tuple[Limit, ...]:
     return tuple(found)
 
 
-def check_constants(model: Model, actions: Any) -> None:
+def check_constants(model: Model, actions: Actions) -> None:
     """A constant action outside its limits, refused (it would be so throughout its segment)."""
     for number, segment in enumerate(actions.segments, 1):
         for decl, value, (low, high) in zip(model.actions, segment.values, model.action_bounds, strict=True):
@@ -115,7 +120,7 @@ def check_constants(model: Model, actions: Any) -> None:
                 )
 
 
-def refuse_start(limit: Limit, value: float, actions: Any = None) -> SimulationError:
+def refuse_start(limit: Limit, value: float, actions: Actions | None = None) -> SimulationError:
     """The error for a start with a value outside its limits."""
     if limit.kind == "configuration":  # the core binder's words, as a scenario's
         error = values.limit_error("configuration", limit.name, value, limit.low, limit.high, values.START)
@@ -137,16 +142,16 @@ class Watch:
     accepted step (or `left` with what C found), then `finish` locates the crossings (after the
     run's clock: the repeat is not the run's time) and gives `crossings` and `stopped`."""
 
-    problem: Any
+    problem: SimulationInputs
     limits: tuple[Limit, ...]
     policy: str
     crossings: list[Crossing] = field(default_factory=list)
     #: with "stop": the crossing the run stopped at, and every configuration (raw) there
     stopped: Crossing | None = None
-    stop_state: Any = None
+    stop_state: Vector | None = None
     #: k -> (t0, y0, t1, value, y1, segment): limits[k] found outside at t1 after a step from (t0, y0)
     found: dict[int, tuple] = field(default_factory=dict)
-    _scalar: Any = None
+    _scalar: Scalar | None = None
 
     def observe(self, t: float, y, segment: int | None = None) -> tuple[list[float], list[float]]:
         """(every configuration as reported, the actions) at time t in raw state y, with the
@@ -236,6 +241,6 @@ class Watch:
         return t1, full(solution.y[:, -1])
 
 
-def watch(problem: Any) -> Watch | None:
+def watch(problem: SimulationInputs) -> Watch | None:
     """The watch for a run of `problem`, or None when it watches nothing."""
     return Watch(problem, problem.limits, problem.on_limit) if problem.limits else None

@@ -11,7 +11,13 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     import numpy as np
+
+    from ..language.model import Model
+    from ..numeric import NumericModel
+    from .limits import Crossing
 
 
 @dataclass(eq=False)  # not frozen: a frozen dataclass's __init__ costs 2 us more, a tenth of a warm call's Python
@@ -35,9 +41,9 @@ class Trajectory:
     wall_time: float = 0.0
     engine_note: str | None = None
     model_name: str = ""
-    extra: dict[str, Any] = field(default_factory=dict, repr=False)
+    extra: dict[str, Any] = field(default_factory=dict, repr=False)  # an engine's own notes, JSON-ish
     #: the values that left their limits (`dcml.simulation.limits.Crossing`), in time order
-    crossings: tuple[Any, ...] = ()
+    crossings: tuple[Crossing, ...] = ()
 
     def __len__(self) -> int:
         return len(self.t)
@@ -84,7 +90,7 @@ class Trajectory:
     def from_csv(
         cls,
         source: str | os.PathLike[str] | io.TextIOBase,
-        model: Any = None,
+        model: Model | NumericModel | None = None,
         *,
         actions: Sequence[str] | None = None,
     ) -> Trajectory:
@@ -124,7 +130,7 @@ class Trajectory:
         n = len(configs)
         return cls(data[:, 0], data[:, 1 : 1 + n], data[:, 1 + n :], configs, action_names, engine="csv")
 
-    def plot(self, path: str | os.PathLike[str], **options: Any) -> Any:
+    def plot(self, path: str | os.PathLike[str], **options: Any) -> Path:  # options: plot_trajectory's
         """Draw the trajectory into `path` (PNG or SVG); see `dcml.simulation.trajectory_plot.plot_trajectory`."""
         from .trajectory_plot import plot_trajectory
 

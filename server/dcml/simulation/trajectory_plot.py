@@ -13,9 +13,15 @@ import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 from .. import outputs
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from .trajectory import Trajectory
 
 FORMATS = {".png": "png", ".svg": "svg"}
 #: Time panels per column on the right of the path.
@@ -35,7 +41,7 @@ def format_of(path: str | os.PathLike[str]) -> str:
 
 
 def plot_trajectory(
-    trajectory: Any,
+    trajectory: Trajectory,
     path: str | os.PathLike[str],
     *,
     x: str | None = None,
@@ -70,7 +76,7 @@ def plot_trajectory(
 
 
 def render(
-    trajectory: Any,
+    trajectory: Trajectory,
     fmt: str = "png",
     *,
     x: str | None = None,
@@ -157,7 +163,7 @@ def _names(
     return x, y, heading or None
 
 
-def _path(axes: Any, columns: dict, x: str, y: str, heading: str | None, arrows: int, np: Any) -> None:
+def _path(axes: Axes, columns: dict, x: str, y: str, heading: str | None, arrows: int, np: ModuleType) -> None:
     """The path in the plane, heading arrows spread along it, start and end marked."""
     px, py = columns[x], columns[y]
     axes.plot(px, py, color="tab:blue", linewidth=1.5, label="path")
