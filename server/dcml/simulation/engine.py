@@ -103,7 +103,7 @@ class _Setup:
     problem: SimulationInputs  # a template: no start yet
     engine: str
     note: str | None
-    call: native.Call | None
+    call: native.NativeCall | None
 
 
 def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: str, on_limit: str) -> _Setup:

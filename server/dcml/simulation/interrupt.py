@@ -3,7 +3,7 @@ between bytecodes, so a native run of minutes ignored Ctrl-C to its end.
 
 The C code calls a Python callback at intervals (`asked`), and Python runs the pending signal
 handler as that callback starts: the default handler raises KeyboardInterrupt there, which ctypes
-cannot pass through C and hands to `sys.unraisablehook` instead. While the call runs, `Watch` is that
+cannot pass through C and hands to `sys.unraisablehook` instead. While the call runs, `InterruptWatch` is that
 hook: it keeps the KeyboardInterrupt (anything else goes to the hook that was there); the next
 callback answers "stop", the C returns early, and leaving the block raises what was kept. Nothing
 is changed before the call (a short run costs nothing: no signal handler is replaced), and nothing
@@ -23,7 +23,7 @@ if TYPE_CHECKING:
 
 _MAIN = threading.main_thread().ident
 #: The watch of the native call running on the main thread, if one is.
-_CURRENT: list[Watch | None] = [None]
+_CURRENT: list[InterruptWatch | None] = [None]
 
 
 def asked() -> int:
@@ -32,7 +32,7 @@ def asked() -> int:
     return int(watch is not None and watch.error is not None and threading.get_ident() == _MAIN)
 
 
-class Watch:
+class InterruptWatch:
     def __init__(self) -> None:
         self.error: BaseException | None = None
         self.previous: Callable[[UnraisableHookArgs], object] | None = None
@@ -44,7 +44,7 @@ class Watch:
         else:
             self.previous(unraisable)
 
-    def __enter__(self) -> Watch:
+    def __enter__(self) -> InterruptWatch:
         if threading.get_ident() == _MAIN:
             self.previous, sys.unraisablehook = sys.unraisablehook, self._hook
             _CURRENT[0], self.active = self, True

@@ -40,7 +40,7 @@ from ..language.model import Model
 from ..language.tablecache import cache_root, open_private, private_folder, trusted_path
 from . import cache, interrupt, limits, methods
 from .diagnose import bad_value
-from .inputs import MAX_OUTPUTS, MAX_STEPS, RawRun, check_start
+from .inputs import MAX_OUTPUTS, MAX_STEPS, RawRun, SimulationInputs, check_start
 from .simulation_error import SimulationError
 
 FLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off")  # IEEE arithmetic: no fused or reordered operations
@@ -355,7 +355,7 @@ def _doubles(values) -> ctypes.Array:
 # -- simulate -----------------------------------------------------------------------------------------
 
 
-def prepare(problem, command: list[str] | None = None) -> Library:
+def prepare(problem: SimulationInputs, command: list[str] | None = None) -> Library:
     """The library for this problem's model and action expressions; BuildError if none can be had."""
     return library(problem.model, problem.differential, problem.actions.c_source(), command)
 
@@ -389,7 +389,7 @@ class _Sim(ctypes.Structure):
 
 
 @dataclass(frozen=True, eq=False)
-class Call:
+class NativeCall:
     """`dcml_simulate`'s inputs for one problem but its start, made once: C only reads them, so
     calls in several threads share one."""
 
@@ -403,7 +403,7 @@ class Call:
     limits: tuple = ()
 
 
-def make_call(problem, lib: Library) -> Call:
+def make_call(problem: SimulationInputs, lib: Library) -> NativeCall:
     """The call for `problem` (a template: its start not needed) with `lib`."""
     acts = problem.actions
     pieces = acts.switches(0.0, problem.t_end)
@@ -431,12 +431,12 @@ def make_call(problem, lib: Library) -> Call:
         int(problem.on_limit == "stop"), _INTERRUPTED_ADDRESS,
     )  # fmt: skip
     arrays = (params, starts, ends, segment_of, useg, until, times, watch_idx, watch_lo, watch_hi)
-    call = Call(lib, sim, arrays, [], watched)
+    call = NativeCall(lib, sim, arrays, [], watched)
     _room(call, (nreq + 2 if nreq else 256) * (1 + lib.n + lib.m))
     return call
 
 
-def _room(call: Call, size: int) -> None:
+def _room(call: NativeCall, size: int) -> None:
     """Make the buffer of `call`'s runs hold `size` doubles of outputs (after the start, the failure
     record and the watch records)."""
     n, m = call.lib.n, call.lib.m
@@ -453,7 +453,7 @@ _INTERRUPTED = ctypes.CFUNCTYPE(ctypes.c_int)(interrupt.asked)
 _INTERRUPTED_ADDRESS = ctypes.cast(_INTERRUPTED, ctypes.c_void_p).value
 
 
-def run(problem, call: Call, watch: limits.Watch | None = None):
+def run(problem: SimulationInputs, call: NativeCall, watch: limits.Watch | None = None) -> RawRun:
     """The whole simulation in one call of `dcml_simulate` (see `runtime/dcml_sim.c`) with `call` (`make_call`): the
     start computed (unless `problem.started`), integrated, and the outputs projected with their
     actions. What left its limits goes to `watch` (made for `call.limits`)."""
@@ -474,7 +474,7 @@ def run(problem, call: Call, watch: limits.Watch | None = None):
     block, counts = ctypes.c_void_p(), (ctypes.c_long * 3)()
     project = problem.cache.projects
     flags = int(project and not problem.started) | (2 if project else 0)
-    with interrupt.Watch():  # Ctrl-C is asked for every 65,536 steps, and raised here
+    with interrupt.InterruptWatch():  # Ctrl-C is asked for every 65,536 steps, and raised here
         status = lib.handle.dcml_simulate(
             call.sim, flags, at, fail_at, out_at, cap, ctypes.byref(block), counts, rec_at
         )
