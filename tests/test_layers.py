@@ -438,10 +438,11 @@ def _loaded_after(code: str, prefixes: tuple[str, ...]) -> list[str]:
 
 def test_reading_a_plan_scenario_imports_no_planning_module():
     """The `[plan]` table's reader is imported directly by the scenario layer: reading a plan scenario
-    loads none of the planner but its accepted options (it loaded eight planning modules by name
-    through importlib)."""
+    loads none of the planner but its plain data, the accepted options and what a plan is asked
+    (`request`, which the reader builds; it loaded eight planning modules by name through importlib)."""
     code = "from dcml import scenario\nassert scenario.read('examples/bart-plan.toml').tables['plan'].goal"
-    assert _loaded_after(code, ("dcml.planning",)) == ["dcml.planning", "dcml.planning.planners"]
+    loaded = _loaded_after(code, ("dcml.planning",))
+    assert loaded == ["dcml.planning", "dcml.planning.planners", "dcml.planning.request"]
 
 
 def test_binding_a_scenario_generates_no_code():
