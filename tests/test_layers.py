@@ -271,17 +271,9 @@ def private(name: str) -> bool:
     return name.startswith("_") and not name.startswith("__")
 
 
-#: (file, name) of private names another module may use, each with its reason. These four and `_units`
-#: are held back only because other branches rewrite those files now (the core binder touches the
-#: generated classes' parameters, the one line index replaces convert.py's columns): make them public
-#: there, then drop the entries.
-PRIVATE_USES: dict[tuple[str, str], str] = {
-    **{
-        ("server/dcml/codegen/casadi.py", name): "the python backend's literals and parameter table, shared"
-        for name in ("_PARAMETERS", "_bounds", "_float", "_tuple")
-    },
-    ("server/dcml/lsp/tokens.py", "_units"): "convert.py's column counting, replaced by the one line index",
-}
+#: (file, name) of private names another module may use, each with its reason: none (what another
+#: module needs is public); an entry here is a debt to pay, not a pattern.
+PRIVATE_USES: dict[tuple[str, str], str] = {}
 
 
 def private_uses(path: Path, text: str | None = None) -> list[tuple[int, str, str]]:
@@ -342,14 +334,18 @@ def test_the_private_name_rule_catches_both_spellings():
     found; its public names, a private name of a library, and a module's own are not."""
     text = (
         "import os\n"
-        "from . import files\n"
-        "from .files import _raise, read\n"
+        "from . import input_files\n"
+        "from .input_files import _raise, read\n"
         "from ..language import facts as v\n"
         "_mine = os._exit\n"
-        "files._search, v._cache, files.read, _mine\n"
+        "input_files._search, v._cache, input_files.read, _mine\n"
     )
     found = [use for _, use, _ in private_uses(PACKAGE / "cli" / "probe.py", text)]
-    assert found == ["from dcml.cli.files import _raise", "dcml.cli.files._search", "dcml.language.facts._cache"]
+    assert found == [
+        "from dcml.cli.input_files import _raise",
+        "dcml.cli.input_files._search",
+        "dcml.language.facts._cache",
+    ]
 
 
 def test_dcml_check_imports_no_other_subcommand():
@@ -442,17 +438,18 @@ def _loaded_after(code: str, prefixes: tuple[str, ...]) -> list[str]:
 
 def test_reading_a_plan_scenario_imports_no_planning_module():
     """The `[plan]` table's reader is imported directly by the scenario layer: reading a plan scenario
-    loads none of the planner but its accepted options (it loaded eight planning modules by name
-    through importlib)."""
+    loads none of the planner but its plain data, the accepted options and what a plan is asked
+    (`request`, which the reader builds; it loaded eight planning modules by name through importlib)."""
     code = "from dcml import scenario\nassert scenario.read('examples/bart-plan.toml').tables['plan'].goal"
-    assert _loaded_after(code, ("dcml.planning",)) == ["dcml.planning", "dcml.planning.planners"]
+    loaded = _loaded_after(code, ("dcml.planning",))
+    assert loaded == ["dcml.planning", "dcml.planning.planners", "dcml.planning.request"]
 
 
 def test_binding_a_scenario_generates_no_code():
     """BART's algebraic start is computed by walking its equations: binding a scenario, for a
     simulation or for the planner, generates and compiles no code (it generated the Python class)."""
     code = (
-        "import dcml\nfrom dcml import scenario\nfrom dcml.scenario.plan import bind_plan\n"
+        "import dcml\nfrom dcml import scenario\nfrom dcml.scenario.plan_binding import bind_plan\n"
         "s = scenario.read('examples/bart-s-curve.toml')\npath = scenario.locate_model(s)\n"
         "model = scenario.choose_model(s, list(dcml.load(path).models), str(path))\n"
         "assert scenario.bind_simulation(s, model).algebraic['theta'] == 0.7853981633974492\n"

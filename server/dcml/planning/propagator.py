@@ -3,19 +3,24 @@ the algebraic configurations recomputed and the angles wrapped, and every subste
 problem's validity rules.
 
 Native: the model's library (the simulation engine's own, with its batch kernel `dcml_propagate`)
-and the planner's checker (`csrc`: fixed C and the constraints' C, reading the obstacles, bounds and
+and the planner's checker (`native_checker`: fixed C and the constraints' C, reading the obstacles, bounds and
 limits as data) — one ctypes call per planner step, validity included. Without a C compiler: the
 generated Python class's `step_rk4` (the same operations as the C kernel, so the same bits), judged
-by `Problem.valid`.
+by `PlanningProblem.valid`.
 """
 
 from __future__ import annotations
 
 import ctypes
 from collections.abc import Sequence
-from typing import Any
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 from ..simulation.methods import BY_NAME
+
+if TYPE_CHECKING:
+    from ..language.model import Model
+    from .planning_problem import PlanningProblem
 
 ENGINES = ("auto", "native", "python")
 #: The runtime's code of the planner's substeps.
@@ -27,7 +32,7 @@ class StatePropagator:
     sequence) of `problem`; `engine`: "native" or "python" (what "auto" chose). `margin`: how much
     room the planner keeps inside the validity rules."""
 
-    def __init__(self, problem: Any, engine: str = "auto", substeps: int = 4, margin: float = 0.0) -> None:
+    def __init__(self, problem: PlanningProblem, engine: str = "auto", substeps: int = 4, margin: float = 0.0) -> None:
         from ..language import facts
         from ..numeric.compiled import PYTHON_CLASS
         from ..simulation import cache
@@ -54,17 +59,17 @@ class StatePropagator:
             elif engine == "native":
                 raise RuntimeError(f"the native engine is unavailable: {why}")
 
-    def _native(self, native: Any, model: Any) -> None:
+    def _native(self, native: ModuleType, model: Model) -> None:
         from ..simulation import cache
         from ..simulation.actions import Actions
-        from . import csrc
+        from . import native_checker
 
         models = cache.of(model)
         # the simulation engine's library for the model (no action expressions: `simulate` of the
         # plan's piecewise-constant controls takes the same one)
         no_actions = Actions(model.name, models.action_names, (), {}).c_source()
         self._model_lib = native.library(model, models.differential, no_actions)
-        self._checker = csrc.library(self.problem)
+        self._checker = native_checker.library(self.problem)
         double = ctypes.c_double
         self._p = (double * max(1, len(self.numeric.params)))(*self.numeric.params)
         self._z = (double * max(1, len(self.differential)))()
@@ -72,7 +77,7 @@ class StatePropagator:
         self._traj = (double * (self.n * (self.substeps + 1)))()
         self._y = (double * self.n)()
         kernel = self._model_lib.handle.dcml_propagate
-        rules, self._arrays = csrc.rules(self.problem, ctypes.cast(kernel, ctypes.c_void_p).value, self._p)
+        rules, self._arrays = native_checker.rules(self.problem, ctypes.cast(kernel, ctypes.c_void_p).value, self._p)
         self._rules = ctypes.pointer(rules)  # the arrays it points into are held by self._arrays
         self._step = self._checker.handle.dcml_plan_step
         self._valid = self._checker.handle.dcml_plan_valid

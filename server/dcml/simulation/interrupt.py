@@ -3,7 +3,7 @@ between bytecodes, so a native run of minutes ignored Ctrl-C to its end.
 
 The C code calls a Python callback at intervals (`asked`), and Python runs the pending signal
 handler as that callback starts: the default handler raises KeyboardInterrupt there, which ctypes
-cannot pass through C and hands to `sys.unraisablehook` instead. While the call runs, `Watch` is that
+cannot pass through C and hands to `sys.unraisablehook` instead. While the call runs, `InterruptWatch` is that
 hook: it keeps the KeyboardInterrupt (anything else goes to the hook that was there); the next
 callback answers "stop", the C returns early, and leaving the block raises what was kept. Nothing
 is changed before the call (a short run costs nothing: no signal handler is replaced), and nothing
@@ -14,11 +14,16 @@ from __future__ import annotations
 
 import sys
 import threading
-from typing import Any
+from collections.abc import Callable
+from types import TracebackType
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from sys import UnraisableHookArgs
 
 _MAIN = threading.main_thread().ident
 #: The watch of the native call running on the main thread, if one is.
-_CURRENT: list[Watch | None] = [None]
+_CURRENT: list[InterruptWatch | None] = [None]
 
 
 def asked() -> int:
@@ -27,25 +32,27 @@ def asked() -> int:
     return int(watch is not None and watch.error is not None and threading.get_ident() == _MAIN)
 
 
-class Watch:
+class InterruptWatch:
     def __init__(self) -> None:
         self.error: BaseException | None = None
-        self.previous: Any = None
+        self.previous: Callable[[UnraisableHookArgs], object] | None = None
         self.active = False
 
-    def _hook(self, unraisable: Any) -> None:
+    def _hook(self, unraisable: UnraisableHookArgs) -> None:
         if isinstance(unraisable.exc_value, KeyboardInterrupt):
             self.error = unraisable.exc_value
         else:
             self.previous(unraisable)
 
-    def __enter__(self) -> Watch:
+    def __enter__(self) -> InterruptWatch:
         if threading.get_ident() == _MAIN:
             self.previous, sys.unraisablehook = sys.unraisablehook, self._hook
             _CURRENT[0], self.active = self, True
         return self
 
-    def __exit__(self, kind: Any, value: Any, traceback: Any) -> None:
+    def __exit__(
+        self, kind: type[BaseException] | None, value: BaseException | None, traceback: TracebackType | None
+    ) -> None:
         if self.active:
             sys.unraisablehook, _CURRENT[0], self.active = self.previous, None, False
         if self.error is not None and kind is None:

@@ -1,23 +1,25 @@
 """A scenario's `[plan]` table bound to its model: every name resolved to an index, every bound
 finite, the start valid and the goal clear of the obstacles — all before OMPL is touched. The
-result is the planning layer's `Problem`; the parameters and the start are bound as for a
+result is the planning layer's `PlanningProblem`; the parameters and the start are bound as for a
 simulation (`bind.bind_start`, through the core's binder)."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from ..language import values
 from ..language.model import Model
 from ..language.suggest import closest
 from ..planning import geometry
-from ..planning.problem import Problem, resolver
+from ..planning.planning_problem import Configuration, PlanningProblem, resolver
+from ..planning.request import DEFAULTS, Constraint, PlanRequest
 from .bind import bind_start
-from .plan_table import DEFAULTS, MAX_COORDINATE, PlanTable
+from .plan_table import MAX_COORDINATE
 from .schema import Scenario, ScenarioError
 
 
-def bind_plan(scenario: Scenario, model: Model) -> Problem:
+def bind_plan(scenario: Scenario, model: Model) -> PlanningProblem:
     """Check the scenario's `[plan]` table against `model`; ScenarioError names the key of a mistake."""
     table = scenario.tables.get("plan")
     if table is None:
@@ -86,7 +88,7 @@ def bind_plan(scenario: Scenario, model: Model) -> Problem:
         control_bounds.append((low, high))
     _goal_region(scenario, table, names, periodic, dict(zip(differential, state_bounds, strict=True)))
     points = _points(scenario, table, names, model)
-    problem = Problem(
+    problem = PlanningProblem(
         model=model,
         table=table,
         params=params,
@@ -119,7 +121,9 @@ def _within(scenario: Scenario, key: str, name: str, low: float, high: float, mo
         )
 
 
-def _goal_region(scenario: Scenario, table: PlanTable, names, periodic, bounds: dict[int, tuple[float, float]]) -> None:
+def _goal_region(
+    scenario: Scenario, table: PlanRequest, names, periodic, bounds: dict[int, tuple[float, float]]
+) -> None:
     """The goal's tolerance smaller than the planning region across the goal's plain configurations
     (when they all have planning bounds): one as large lets every state reach the goal, and
     `tolerance = 1e308` reported "reaches the goal: yes" at a distance of 4.5e306."""
@@ -161,7 +165,9 @@ def _unknown(scenario: Scenario, key: str, name: str, kind: str, model: Model) -
     return scenario.fail(key, f"unknown {kind} `{name}` of {model.name} (its {kind}s: {listed})", fix)
 
 
-def _points(scenario: Scenario, table: PlanTable, names: tuple[str, ...], model: Model) -> tuple[tuple[int, int], ...]:
+def _points(
+    scenario: Scenario, table: PlanRequest, names: tuple[str, ...], model: Model
+) -> tuple[tuple[int, int], ...]:
     if table.robot_points is None:
         pair = (scenario.plot.x or "x", scenario.plot.y or "y")
         if not all(n in names for n in pair):
@@ -194,7 +200,9 @@ def _heading(scenario: Scenario, names: tuple[str, ...]) -> int | None:
     return names.index(name) if name in names else None
 
 
-def _constraints(scenario: Scenario, table: PlanTable, names: tuple[str, ...], params: dict[str, float]) -> tuple:
+def _constraints(
+    scenario: Scenario, table: PlanRequest, names: tuple[str, ...], params: dict[str, float]
+) -> tuple[tuple[Constraint, Callable[[Configuration], float]], ...]:
     from ..language.builtins import CONSTANTS
     from ..simulation import exprs
 
@@ -223,7 +231,7 @@ def _constraints(scenario: Scenario, table: PlanTable, names: tuple[str, ...], p
     return tuple(found)
 
 
-def _check_places(scenario: Scenario, problem: Problem) -> None:
+def _check_places(scenario: Scenario, problem: PlanningProblem) -> None:
     """The start valid; the goal inside the bounds and clear of every obstacle."""
     why = problem.valid(problem.start)
     if why is not None:

@@ -4,10 +4,10 @@ values, the consistent initial state, the actions, the output times and the tole
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from math import isfinite
-from typing import Any
+from typing import TYPE_CHECKING, TypeAlias, TypeVar
 
 from ..language import facts
 from ..language import values as binder
@@ -16,7 +16,18 @@ from ..language.suggest import closest
 from . import limits, methods
 from .actions import Actions
 from .cache import ModelCache, of
-from .errors import SimulationError, describe_state
+from .simulation_error import SimulationError, describe_state
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+    from ..numeric import NumericModel
+    from .actions import ActionSpec
+
+T = TypeVar("T")
+#: A vector of numbers (a state, a row of actions): a list, or a row of an array.
+Vector: TypeAlias = "Sequence[float] | NDArray[np.float64]"
 
 #: The most outputs (and RK4 steps) a simulation asks for: 5e6 rows of BART's 14 columns are 560 MB.
 #: Without an output step every solver step is an output, and a run stops with an error past this.
@@ -29,16 +40,16 @@ MAX_T_END = 1e9
 
 
 @dataclass(slots=True)
-class Problem:
+class SimulationInputs:
     model: Model
-    numeric: Any  # dcml.numeric.NumericModel
+    numeric: NumericModel
     actions: Actions
     #: (n,) every configuration at t = 0: consistent (algebraic ones computed, periodic ones wrapped)
     #: when `started`; before, the differential ones as given and zeros (see `start`).
-    y0: Any
+    y0: NDArray[np.float64] | None
     t_end: float
     #: Requested output times in (0, t_end] (sorted); None: every step the solver takes.
-    times: Any
+    times: NDArray[np.float64] | None
     #: Whether the output starts with the row at t = 0.
     with_start: bool
     method: str
@@ -57,11 +68,11 @@ class Problem:
     #: The values the run watches (`limits.watched`; () with "ignore"), found once per template.
     limits: tuple = ()
 
-    def at(self, x0: Mapping[str, float] | Sequence[float]) -> Problem:
+    def at(self, x0: Mapping[str, float] | Sequence[float]) -> SimulationInputs:
         """This problem (a `template`) starting at x0: the differential configurations by name or
         in order, algebraic ones optional (SimulationError naming what is missing or unknown)."""
         y0, given = _raw_start(self.model, x0, self.cache)
-        return Problem(
+        return SimulationInputs(
             self.model, self.numeric, self.actions, y0, self.t_end, self.times, self.with_start, self.method,
             self.rtol, self.atol, self.step, self.cache, given, False, self.on_limit, self.limits,
         )  # fmt: skip
@@ -70,7 +81,7 @@ class Problem:
     def gives_algebraic(self) -> bool:
         return len(self.given) > len(self.cache.differential)
 
-    def start(self) -> Problem:
+    def start(self) -> SimulationInputs:
         """This problem with y0 consistent and checked (SimulationError for a given algebraic value
         that disagrees, or one that cannot be computed)."""
         if self.started:
@@ -108,7 +119,7 @@ class Scalar:
     """The model's generated Python class on one state at a time (lists of floats): faster than the
     NumPy batch functions for a single state, and the same formulas."""
 
-    def __init__(self, model: Model, numeric: Any) -> None:
+    def __init__(self, model: Model, numeric: NumericModel) -> None:
         from ..numeric.compiled import PYTHON_CLASS
 
         self.generated = facts.get(model, PYTHON_CLASS)(numeric.params)
@@ -122,7 +133,7 @@ class Scalar:
         return self.generated.rhs(0.0, y)
 
 
-def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | None):
+def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | None) -> NumericModel:
     """`dcml.numeric.compile` (kept per model and parameters), its errors as SimulationError."""
     cache = model_cache(model)
     return _compiled(model, lambda: cache.numeric(model, params))
@@ -130,7 +141,7 @@ def numeric_model(model: Model, params: Mapping[str, float] | Sequence[float] | 
 
 def template(
     model: Model,
-    actions: Any,
+    actions: Actions | ActionSpec,
     t_end: float,
     *,
     params: Mapping[str, float] | Sequence[float] | None,
@@ -139,8 +150,8 @@ def template(
     atol: float,
     outputs: float | Sequence[float] | None,
     on_limit: str = "stop",
-) -> Problem:
-    """Every input but the start checked: a problem without y0 (`Problem.at` gives it one), which
+) -> SimulationInputs:
+    """Every input but the start checked: a problem without y0 (`SimulationInputs.at` gives it one), which
     `simulate` keeps for calls that change only the start."""
     on_limit = limits.check_policy(on_limit)
     numeric, acts = _numeric_and_actions(model, params, actions)
@@ -168,19 +179,21 @@ def template(
             raise SimulationError("RK4 takes a fixed step: give the output step as a number (outputs=0.01, --dt 0.01)")
         step = float(outputs)
     acts.switches(0.0, t_end)  # a schedule ending before t_end is an input error, found here
-    return Problem(
+    return SimulationInputs(
         model, numeric, acts, None, t_end, times, with_start, method, float(rtol), float(atol), step, cache, {},
         False, on_limit, watched,
     )  # fmt: skip
 
 
-def _numeric_and_actions(model: Model, params, actions):
+def _numeric_and_actions(
+    model: Model, params: Mapping[str, float] | Sequence[float] | None, actions: Actions | ActionSpec
+) -> tuple[NumericModel, Actions]:
     """(the compiled model, the checked actions), kept per model, parameters and actions."""
     cache = model_cache(model)
-    return _compiled(model, lambda: cache.bind(model, params, actions))
+    return _compiled(model, lambda: cache.numeric_and_actions(model, params, actions))
 
 
-def _compiled(model: Model, compile_: Any) -> Any:
+def _compiled(model: Model, compile_: Callable[[], T]) -> T:
     """`compile_()`, its ValueError (a missing or unknown parameter) and GenerationError (code the
     generator refuses) as SimulationError."""
     from ..codegen import GenerationError
@@ -306,7 +319,7 @@ def _unknown_start(model: Model, name: str) -> SimulationError:
     return SimulationError(f"x0: {error.problem}; {fix}")
 
 
-def check_start(problem: Problem, projected) -> None:
+def check_start(problem: SimulationInputs, projected) -> None:
     """The consistent start (`projected`, every configuration) agrees with the algebraic values x0
     gave and is finite; SimulationError otherwise."""
     names = problem.config_names
@@ -336,7 +349,7 @@ def _finite(value: object, where: str) -> float:
     return float(value)
 
 
-def actions_at(problem: Problem, t: float, y, scalar: Scalar | None = None) -> list[float]:
+def actions_at(problem: SimulationInputs, t: float, y, scalar: Scalar | None = None) -> list[float]:
     """The actions at time t in raw state y (each stage of expressions reading the state projected
     with the actions known before it)."""
     acts = problem.actions
@@ -349,10 +362,10 @@ class RawRun:
     """What an engine returns: output times and raw states (every configuration, the differential
     entries as integrated), accepted steps and evaluations of f."""
 
-    t: Any
-    y: Any
+    t: NDArray[np.float64]  # (k,)
+    y: NDArray[np.float64]  # (k, n)
     steps: int
     nfev: int
     #: The actions at each output, with y already projected with them (the native engine); None:
     #: computed from t and y afterwards.
-    u: Any = None
+    u: NDArray[np.float64] | None = None  # (k, m)
