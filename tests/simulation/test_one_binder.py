@@ -154,7 +154,7 @@ SINGULAR = "BEGIN Sing\nACTION : w;\nCONFIG : a;\nd(a) = w + 1 / a;\nEND;\n"
 
 def test_a_singular_start_has_a_structured_cause():
     from dcml.simulation.diagnose import diagnose
-    from dcml.simulation.problem import template
+    from dcml.simulation.inputs import template
 
     problem = template(
         model(SINGULAR), {"w": 0.0}, 1.0, params=None, method="RK45", rtol=1e-8, atol=1e-10, outputs=None
