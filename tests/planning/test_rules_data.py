@@ -18,7 +18,7 @@ from dcml.planning import geometry
 from dcml.planning import obstacles as grids
 from dcml.planning.propagator import StatePropagator
 from dcml.scenario.plan_binding import bind_plan
-from dcml.simulation import native
+from dcml.simulation import native, native_build
 
 from .helpers import BART, DRIVE_TEXT, dcml_plan, require_ompl, scenario
 
@@ -34,7 +34,7 @@ def _ompl():
 def folder(monkeypatch, tmp_path):
     """A private native cache folder, empty, and no library loaded yet by this process."""
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
-    monkeypatch.setattr(native, "_LOADED", {})
+    monkeypatch.setattr(native_build, "_LOADED", {})
     return tmp_path / "cache" / "dcml" / "native"
 
 

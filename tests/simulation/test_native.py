@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from dcml.simulation import SimulationError, native, propagate, simulate
+from dcml.simulation import SimulationError, native, native_build, propagate, simulate
 
 from .models import BART, BART_X0, DIFF_DRIVE, model
 
@@ -43,8 +43,8 @@ def test_auto_takes_native_and_says_so():
 
 @pytest.fixture
 def no_cached_handles(monkeypatch):
-    monkeypatch.setattr(native, "_LOADED", {})
-    monkeypatch.setattr(native, "_PROBES", {})
+    monkeypatch.setattr(native_build, "_LOADED", {})
+    monkeypatch.setattr(native_build, "_PROBES", {})
 
 
 @pytest.mark.parametrize("how", ["no cc on PATH", "CC=/nonexistent"])
@@ -91,7 +91,7 @@ def test_libraries_are_cached_privately_and_built_once(monkeypatch, tmp_path, no
     assert not os.stat(library).st_mode & (stat.S_IWGRP | stat.S_IWOTH)
     assert [p.name for p in folder.iterdir()] == [library.name]  # no temporary left behind
     built = os.stat(library).st_ino  # a build renames a new file into place
-    monkeypatch.setattr(native, "_LOADED", {})  # a new process: the cached file is loaded, not rebuilt
+    monkeypatch.setattr(native_build, "_LOADED", {})  # a new process: the cached file is loaded, not rebuilt
     simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, engine="native")
     assert os.stat(library).st_ino == built
     # another law of the actions is another library; the model's own stays
@@ -108,7 +108,7 @@ def test_a_library_others_could_have_written_is_never_loaded(monkeypatch, tmp_pa
     planted.write_bytes(b"not a library")  # what another user could have put there
     planted.chmod(0o666)
     os.replace(planted, library)  # a new file: the loaded library's pages stay as they were
-    monkeypatch.setattr(native, "_LOADED", {})
+    monkeypatch.setattr(native_build, "_LOADED", {})
     tr = simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, engine="native")
     assert tr.engine == "native"
     assert library.read_bytes()[:4] == b"\x7fELF"  # rebuilt in place, private again
@@ -127,14 +127,14 @@ def test_a_shared_cache_folder_is_not_used(monkeypatch, tmp_path, no_cached_hand
     folder.rmdir()
     link.mkdir(mode=0o700)
     folder.symlink_to(link)
-    monkeypatch.setattr(native, "_LOADED", {})
+    monkeypatch.setattr(native_build, "_LOADED", {})
     simulate(model(DIFF_DRIVE), [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0, engine="native")
     assert list(link.iterdir()) == []  # a symbolic link is not followed
 
 
 def test_the_cache_keeps_the_most_recently_used_libraries(monkeypatch, tmp_path, no_cached_handles):
     folder = _cache(monkeypatch, tmp_path)
-    monkeypatch.setattr(native, "KEEP_LIBRARIES", 2)
+    monkeypatch.setattr(native_build, "KEEP_LIBRARIES", 2)
     m = model(DIFF_DRIVE)
     laws = ["1 + t", "1 + 2 * t", "1 + 3 * t"]  # another law, another library
 
@@ -145,14 +145,14 @@ def test_the_cache_keeps_the_most_recently_used_libraries(monkeypatch, tmp_path,
     (first,) = folder.glob("dcml-*.so")
     run(laws[1])
     os.utime(first, ns=(1, 1))  # long unused
-    monkeypatch.setattr(native, "_LOADED", {})
+    monkeypatch.setattr(native_build, "_LOADED", {})
     run(laws[0])  # loaded from the cache: now the most recently used
     assert first.exists() and os.stat(first).st_mtime_ns > 1
     run(laws[2])  # a third library: the least recently used one (the second law's) goes
     kept = set(folder.glob("dcml-*.so"))
     assert len(kept) == 2 and first in kept
     assert [p.name for p in folder.iterdir() if not p.name.startswith("dcml-")] == []
-    monkeypatch.setattr(native, "_LOADED", {})
+    monkeypatch.setattr(native_build, "_LOADED", {})
     run(laws[1])  # the removed one is built again when it is wanted
     assert len(list(folder.glob("dcml-*.so"))) == 2
 
@@ -163,7 +163,7 @@ def test_pruning_touches_only_this_users_libraries(tmp_path):
     os.utime(tmp_path / "dcml-a.so", ns=(1, 1))
     (tmp_path / "dcml-link.so").symlink_to(tmp_path / "notes.txt")
     os.utime(tmp_path / "dcml-b.so", ns=(2, 2))
-    removed = native.prune(tmp_path, keep=tmp_path / "dcml-a.so", limit=2)  # a is kept although the oldest
+    removed = native_build.prune(tmp_path, keep=tmp_path / "dcml-a.so", limit=2)  # a is kept although the oldest
     assert [p.name for p in removed] == ["dcml-b.so"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dcml-a.so", "dcml-c.so", "dcml-link.so", "notes.txt"]
 
@@ -174,7 +174,7 @@ def test_a_library_built_for_one_process_leaves_no_folder_behind(monkeypatch, tm
     folder.chmod(0o777)  # shared: not used
     scratch = tmp_path / "tmp"
     scratch.mkdir()
-    monkeypatch.setattr(native.tempfile, "tempdir", str(scratch))
+    monkeypatch.setattr(native_build.tempfile, "tempdir", str(scratch))
     tr = simulate(model(DIFF_DRIVE), [0, 0, 0], {"u_l": 1, "u_r": "3 - t"}, 1.0, engine="native")
     assert tr.engine == "native" and list(scratch.iterdir()) == []
 
@@ -186,7 +186,7 @@ OTHER_UID = 12345
 def _loaded_from(m, law: str) -> str:
     """Where the library of this law of the actions came from: the cache's file, or a build for this process."""
     simulate(m, [0, 0, 0], {"u_l": 1, "u_r": law}, 0.1, engine="native")
-    (lib,) = native._LOADED.values()
+    (lib,) = native_build._LOADED.values()
     return lib.path
 
 
@@ -210,7 +210,7 @@ def test_the_cache_is_used_only_below_folders_nobody_else_can_change(
     if owner is not None:
         os.chown(above, owner, owner)
     try:
-        monkeypatch.setattr(native, "_LOADED", {})
+        monkeypatch.setattr(native_build, "_LOADED", {})
         path = _loaded_from(m, "1 + t")
     finally:
         os.chmod(above, 0o755)
@@ -228,7 +228,7 @@ def test_a_link_above_the_cache_is_checked_where_it_leads(monkeypatch, tmp_path,
     _loaded_from(m, "2 + t")  # built into the cache while the chain is trusted
     os.chmod(real, target_mode)
     try:
-        monkeypatch.setattr(native, "_LOADED", {})
+        monkeypatch.setattr(native_build, "_LOADED", {})
         path = _loaded_from(m, "2 + t")
     finally:
         os.chmod(real, 0o755)
@@ -241,7 +241,7 @@ def test_leftover_build_folders_are_removed_when_old_and_this_user_s(monkeypatch
     folder = _cache(monkeypatch, tmp_path)
     m = model(DIFF_DRIVE)
     _loaded_from(m, "3 + t")
-    old = time.time() - native.STALE_BUILD - 60
+    old = time.time() - native_build.STALE_BUILD - 60
     for name in (".build-killed", ".build-running", ".build-foreign"):
         (folder / name).mkdir()
         (folder / name / "dcml_sim.c").write_text("/* a part of a build */\n")
@@ -252,7 +252,7 @@ def test_leftover_build_folders_are_removed_when_old_and_this_user_s(monkeypatch
     for name in (".build-killed", ".build-foreign"):
         os.utime(folder / name, (old, old))
     os.utime(folder / ".build-link", (old, old), follow_symlinks=False)
-    monkeypatch.setattr(native, "_LOADED", {})
+    monkeypatch.setattr(native_build, "_LOADED", {})
     _loaded_from(m, "4 + t")  # a new library: built, then the folder pruned
     left = sorted(p.name for p in folder.iterdir() if p.name.startswith(".build-"))
     assert left == [".build-foreign", ".build-link", ".build-running"]
@@ -266,7 +266,7 @@ def test_without_a_safe_folder_to_build_in_the_native_engine_says_why(monkeypatc
     shared = tmp_path / "shared-tmp"
     shared.mkdir()
     shared.chmod(0o777)  # nor a temporary folder others may rename things in
-    monkeypatch.setattr(native.tempfile, "tempdir", str(shared))
+    monkeypatch.setattr(native_build.tempfile, "tempdir", str(shared))
     with pytest.raises(SimulationError, match=r"nor the temporary folder .* is safe from other users"):
         simulate(model(DIFF_DRIVE), [0, 0, 0], {"u_l": 1, "u_r": "5 - t"}, 1.0, engine="native")
     assert list(shared.iterdir()) == []

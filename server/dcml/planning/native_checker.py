@@ -80,10 +80,10 @@ def c_resolver(names: tuple[str, ...], params: list[str]) -> Callable[[str], Slo
 
 def library(problem: PlanningProblem) -> Library:
     """The checker's library for the problem's constraints (BuildError if it cannot be built)."""
-    from ..simulation import native
+    from ..simulation import native_build
 
     sources = {"dcml_plan_valid.c": fixed_source(), "dcml_plan_constraints.c": constraints_source(problem)}
-    lib = native.standalone(sources)
+    lib = native_build.standalone(sources)
     handle, P = lib.handle, ctypes.POINTER
     handle.dcml_plan_step.restype = ctypes.c_int
     handle.dcml_plan_step.argtypes = [
