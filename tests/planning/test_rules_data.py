@@ -169,7 +169,7 @@ def test_the_compiled_rules_agree_with_problem_valid_on_a_grid_of_3000_obstacles
     ]:
         text = edit(old, new, text)
     problem = _problem(scenario(tmp_path, text))
-    assert problem.obstacle_index.shape[0] * problem.obstacle_index.shape[1] > 100  # a grid, not one cell
+    assert len(problem.obstacle_index.cell_key) > 100  # cells, not one
     stepper = StatePropagator(problem, "native")
     radius = problem.table.robot_radius
     states = [[rng.uniform(-0.3, 2.3), rng.uniform(-0.3, 1.3), 0.0] for _ in range(3000)]
@@ -192,7 +192,7 @@ def test_the_compiled_rules_agree_with_problem_valid_on_a_grid_of_3000_obstacles
 
 
 def test_the_grid_lists_every_obstacle_a_disc_may_touch_even_when_huge_ones_overlap():
-    """Huge boxes over many small circles make the grid's cells grow (entries bounded); `near`
+    """Huge boxes over many small circles sit on a level of large cells (a few entries each); `near`
     still lists every obstacle whose bounding circle a disc reaches."""
     rng = random.Random(11)
     kinds, data, reaches = [], [], []
@@ -204,9 +204,7 @@ def test_the_grid_lists_every_obstacle_a_disc_may_touch_even_when_huge_ones_over
         data.append(shape)
         reaches.append(geometry.bounding_circle(kind, shape))
     grid = grids.index(kinds, data, reaches, 0.3)
-    columns, rows = grid.shape
-    assert columns * rows <= grids.CELLS_PER_OBSTACLE * 2000 + 16
-    assert len(grid.cell_items) <= grids.ENTRIES_PER_OBSTACLE * 2000 + 1024
+    assert len(grid.levels) > 1 and len(grid.cell_items) <= 4 * 2000
     for _ in range(500):
         px, py, r = rng.uniform(-10, 110), rng.uniform(-10, 110), rng.choice([0.0, 0.3, 2.0])
         wanted = [k for k, (cx, cy, reach) in enumerate(reaches) if math.hypot(px - cx, py - cy) <= reach + r]

@@ -2,7 +2,7 @@
 the extra constraints in one small library (per constraint text and model: the constraint-free one
 serves every model), which reads everything else as data at run time — `Rules`, filled by `rules`:
 the model library's `dcml_propagate` (called through its address), the parameters, the algebraic
-configurations' bounds, the robot's discs, the obstacles and their grid (`obstacles`), the
+configurations' bounds, the robot's discs, the obstacles and their index (`obstacles`), the
 constraints' limits. So moving, adding or removing obstacles, or changing any bound or limit, builds
 nothing; the model's own library is the simulation engine's, shared with `simulate` and `propagate`.
 
@@ -105,8 +105,9 @@ class Rules(ctypes.Structure):
         ("footprint", _I32), ("npoints", _I32), ("points", _V), ("radius", _D),
         ("nfootprint", _I32), ("footprint_heading", _I32), ("footprint_data", _V),
         ("nobstacles", _I64), ("kind", _V), ("offset", _V), ("size", _V), ("data", _V), ("reach", _V),
-        ("cells", _V), ("gx0", _D), ("gy0", _D), ("cell", _D), ("gnx", _I64), ("gny", _I64),
-        ("cell_start", _V), ("cell_items", _V),
+        ("first", _V), ("gx0", _D), ("gy0", _D), ("cell", _D), ("nlevels", _I32), ("levels", _V),
+        ("level_range", _V), ("level_cells", _V), ("cell_key", _V), ("cell_start", _V), ("cell_items", _V),
+        ("mask", _I64), ("bucket_start", _V), ("bucket_cells", _V), ("examined", _V),
         ("nconstraints", _I32), ("c_low", _V), ("c_high", _V),
     ]  # fmt: skip
 
@@ -141,8 +142,9 @@ def rules(problem: Problem, propagate: int, params: ctypes.Array) -> tuple[Rules
         propagate, ctypes.addressof(params), len(problem.config_names), len(problem.differential), RK4, at(diff),
         len(problem.checked_bounds), at(bound_index), at(bound_low), at(bound_high),
         DISCS, len(problem.points), at(points), problem.table.robot_radius, 0, -1, at(footprint),
-        grid.count, at(grid.kind), at(grid.offset), at(grid.size), at(grid.data), at(grid.reach), at(grid.cells),
-        grid.origin[0], grid.origin[1], grid.cell, grid.shape[0], grid.shape[1],
-        at(grid.cell_start), at(grid.cell_items), len(problem.constraints), at(low), at(high),
+        grid.count, at(grid.kind), at(grid.offset), at(grid.size), at(grid.data), at(grid.reach), at(grid.first),
+        grid.origin[0], grid.origin[1], grid.cell, len(grid.levels), at(grid.levels), at(grid.level_range),
+        at(grid.level_cells), at(grid.cell_key), at(grid.cell_start), at(grid.cell_items), grid.mask,
+        at(grid.bucket_start), at(grid.bucket_cells), None, len(problem.constraints), at(low), at(high),
     )  # fmt: skip
     return made, arrays

@@ -1,8 +1,8 @@
 /* The planner's validity checker and step: fixed C, the same for every model and scenario. Everything
    it judges is data in a `dcml_plan_t` filled by `dcml.planning.rules` — the model's propagator (the
    model library's `dcml_propagate`, by address), the algebraic configurations' bounds, the robot's
-   discs, the obstacles with a uniform grid over their bounding circles, and the limits of the extra
-   constraints, whose values `dcml_plan_constraints` (generated per model and constraint text, in the
+   discs, the obstacles with a hashed grid of levels over their bounding circles (`obstacles.py`),
+   and the limits of the extra constraints, whose values `dcml_plan_constraints` (generated per model and constraint text, in the
    same library) computes. The rules are those of `Problem.valid`, which a test compares with these. */
 
 #include <math.h>
@@ -38,11 +38,19 @@ typedef struct {
     const int32_t *size;       /* how many numbers it has */
     const double *data;
     const double *reach;       /* (cx, cy, r) per obstacle: its bounding circle */
-    const int32_t *cells;      /* (i0, j0, i1, j1) per obstacle: the grid cells its bounding box covers */
-    double gx0, gy0, cell;     /* the grid: origin and cell size */
-    int64_t gnx, gny;
-    const int64_t *cell_start; /* gnx * gny + 1: cell k holds cell_items[cell_start[k] .. cell_start[k + 1]) */
+    const int64_t *first;      /* (i, j) per obstacle: the first cell its bounding box covers, on its level */
+    double gx0, gy0, cell;     /* the cells' origin, level 0's side (level L's: cell * 2^L) */
+    int32_t nlevels;
+    const int32_t *levels;       /* the occupied levels, ascending */
+    const int64_t *level_range;  /* (i0, j0, i1, j1) per level: the span of its occupied cells */
+    const int64_t *level_cells;  /* nlevels + 1: level l's cells are level_cells[l] .. level_cells[l + 1]) */
+    const int64_t *cell_key;     /* (i, j) per cell */
+    const int64_t *cell_start;   /* cell e holds cell_items[cell_start[e] .. cell_start[e + 1]) */
     const int32_t *cell_items;
+    int64_t mask;                /* buckets - 1 (buckets: a power of two) */
+    const int64_t *bucket_start; /* bucket b holds bucket_cells[bucket_start[b] .. bucket_start[b + 1]) */
+    const int32_t *bucket_cells;
+    int64_t *examined;           /* when not NULL: counts the candidates judged (for the tests) */
     int32_t nconstraints;
     const double *c_low, *c_high;
 } dcml_plan_t;
@@ -93,34 +101,76 @@ static int plan_touches(const dcml_plan_t *c, int64_t k, double px, double py, d
     return distance <= r;
 }
 
-/* The first and last grid cell along one axis that a span [low, high] covers, clamped; 0 if none. */
-static int plan_span(double low, double high, double origin, double cell, int64_t count, int64_t *first,
+/* The first and last cell along one axis that a span [low, high] covers, clamped to [lo, hi]; 0 if none
+   (as `_span` in obstacles.py). */
+static int plan_span(double low, double high, double origin, double cell, int64_t lo, int64_t hi, int64_t *first,
                      int64_t *last)
 {
     double a = floor((low - origin) / cell), b = floor((high - origin) / cell);
-    if (!(b >= 0.0) || !(a < (double)count)) return 0;
-    *first = a < 0.0 ? 0 : (int64_t)a;
-    *last = b >= (double)count ? count - 1 : (int64_t)b;
+    if (!(b >= (double)lo) || !(a <= (double)hi)) return 0;
+    *first = a < (double)lo ? lo : (int64_t)a;
+    *last = b > (double)hi ? hi : (int64_t)b;
     return 1;
 }
 
-/* Whether the disc touches any obstacle: the obstacles of the grid cells its box covers, each judged
-   once (in the first of those cells that it covers too). */
+/* Cell (i, j) of level l's bucket (as `_buckets` in obstacles.py). */
+static int64_t plan_hash(const dcml_plan_t *c, int32_t level, int64_t i, int64_t j)
+{
+    uint64_t h = (uint64_t)level * 0x165667B19E3779F9u + (uint64_t)i * 0x9E3779B97F4A7C15u +
+                 (uint64_t)j * 0xC2B2AE3D27D4EB4Fu;
+    return (int64_t)((h ^ (h >> 31)) & (uint64_t)c->mask);
+}
+
+/* The number of cell (i, j) of level l, or -1 when no obstacle is in it. */
+static int64_t plan_find(const dcml_plan_t *c, int32_t l, int64_t i, int64_t j)
+{
+    int64_t b = plan_hash(c, c->levels[l], i, j), begin = c->level_cells[l], end = c->level_cells[l + 1];
+    for (int64_t e = c->bucket_start[b]; e < c->bucket_start[b + 1]; e++) {
+        int64_t cell = c->bucket_cells[e];
+        if (cell >= begin && cell < end && c->cell_key[2 * cell] == i && c->cell_key[2 * cell + 1] == j) return cell;
+    }
+    return -1;
+}
+
+/* Whether the disc touches an obstacle of cell e (i, j), judging those whose first cell in the disc's box
+   (which starts at i0, j0) it is: each candidate once. */
+static int plan_cell(const dcml_plan_t *c, int64_t e, int64_t i, int64_t j, int64_t i0, int64_t j0, double px,
+                     double py, double r)
+{
+    for (int64_t m = c->cell_start[e]; m < c->cell_start[e + 1]; m++) {
+        int32_t k = c->cell_items[m];
+        const int64_t *first = c->first + 2 * (int64_t)k;
+        if (i != (first[0] > i0 ? first[0] : i0) || j != (first[1] > j0 ? first[1] : j0)) continue;
+        if (c->examined) ++*c->examined;
+        if (plan_touches(c, k, px, py, r)) return 1;
+    }
+    return 0;
+}
+
+/* Whether the disc touches any obstacle: on each level, those of the cells its box covers (or of the
+   level's cells inside the box, when they are fewer). */
 static int plan_collides(const dcml_plan_t *c, double px, double py, double r)
 {
-    int64_t i0, i1, j0, j1;
-    if (!plan_span(px - r, px + r, c->gx0, c->cell, c->gnx, &i0, &i1)) return 0;
-    if (!plan_span(py - r, py + r, c->gy0, c->cell, c->gny, &j0, &j1)) return 0;
-    for (int64_t j = j0; j <= j1; j++)
-        for (int64_t i = i0; i <= i1; i++) {
-            int64_t cell = j * c->gnx + i;
-            for (int64_t e = c->cell_start[cell]; e < c->cell_start[cell + 1]; e++) {
-                int32_t k = c->cell_items[e];
-                const int32_t *box = c->cells + 4 * (int64_t)k;
-                if (i != (box[0] > i0 ? box[0] : i0) || j != (box[1] > j0 ? box[1] : j0)) continue;
-                if (plan_touches(c, k, px, py, r)) return 1;
+    for (int32_t l = 0; l < c->nlevels; l++) {
+        const int64_t *range = c->level_range + 4 * l;
+        double side = ldexp(c->cell, c->levels[l]);
+        int64_t i0, i1, j0, j1;
+        if (!plan_span(px - r, px + r, c->gx0, side, range[0], range[2], &i0, &i1)) continue;
+        if (!plan_span(py - r, py + r, c->gy0, side, range[1], range[3], &j0, &j1)) continue;
+        int64_t begin = c->level_cells[l], end = c->level_cells[l + 1];
+        if ((double)(i1 - i0 + 1) * (double)(j1 - j0 + 1) > (double)(end - begin)) {
+            for (int64_t e = begin; e < end; e++) {
+                int64_t i = c->cell_key[2 * e], j = c->cell_key[2 * e + 1];
+                if (i >= i0 && i <= i1 && j >= j0 && j <= j1 && plan_cell(c, e, i, j, i0, j0, px, py, r)) return 1;
             }
+            continue;
         }
+        for (int64_t j = j0; j <= j1; j++)
+            for (int64_t i = i0; i <= i1; i++) {
+                int64_t e = plan_find(c, l, i, j);
+                if (e >= 0 && plan_cell(c, e, i, j, i0, j0, px, py, r)) return 1;
+            }
+    }
     return 0;
 }
 
