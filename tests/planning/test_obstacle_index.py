@@ -128,9 +128,9 @@ def test_the_index_agrees_with_the_plain_rule_and_judges_only_near_obstacles(bas
             if allowed:  # no early exit: the checker judged each candidate once, as many as Python found
                 assert counted.value == len(candidates), z
             # each candidate is near: in a cell the disc's box covers, on a level of cells at most
-            # twice as wide as its box (or level 0's)
+            # twice as wide as its box, or level 0's (half the robot's radius)
             cx, cy, reach = centres[candidates].T
-            near = math.sqrt(2) * (radius + reach + np.maximum(index.cell, 4.0001 * reach)) + 1e-6
+            near = math.sqrt(2) * (radius + reach + np.maximum(RADIUS / 2, 4.0001 * reach)) + 1e-6
             assert np.all(np.hypot(y[0] - cx, y[1] - cy) <= near), (layout, z)
             if margin == 0 and allowed:
                 most = max(most, counted.value)
