@@ -69,7 +69,9 @@ def _one_point(rng: random.Random) -> list[Obstacle]:
 
 def _line(rng: random.Random) -> list[Obstacle]:
     """A line 2 km long, a circle every 2 cm."""
-    return [Obstacle("circle", (-1000 + 2000 * k / N, 0.5 + 1e-4 * k / N, rng.uniform(0.001, 0.02)), "") for k in range(N)]
+    return [
+        Obstacle("circle", (-1000 + 2000 * k / N, 0.5 + 1e-4 * k / N, rng.uniform(0.001, 0.02)), "") for k in range(N)
+    ]
 
 
 LAYOUTS = {"outlier": _outlier, "huge": _huge, "one point": _one_point, "line": _line}

@@ -22,6 +22,7 @@ touching obstacle is missed.
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -83,11 +84,15 @@ class Obstacles:
                 continue
             (i0, i1), (j0, j1) = across, up
             if (i1 - i0 + 1) * (j1 - j0 + 1) > end - begin:  # fewer cells on the level than in the box
-                keys = self.cell_key[begin:end]
-                inside = np.flatnonzero(
-                    (keys[:, 0] >= i0) & (keys[:, 0] <= i1) & (keys[:, 1] >= j0) & (keys[:, 1] <= j1)
-                )
-                for e in (inside + begin).tolist():
+                if end - begin > 64:
+                    keys = self.cell_key[begin:end]
+                    inside = (keys[:, 0] >= i0) & (keys[:, 0] <= i1) & (keys[:, 1] >= j0) & (keys[:, 1] <= j1)
+                    chosen = (np.flatnonzero(inside) + begin).tolist()
+                else:
+                    chosen = [
+                        e for e in range(begin, end) if i0 <= self._keys[e][0] <= i1 and j0 <= self._keys[e][1] <= j1
+                    ]
+                for e in chosen:
                     found.update(items[self._starts[e] : self._starts[e + 1]])
                 continue
             for j in range(j0, j1 + 1):
@@ -110,8 +115,13 @@ class Obstacles:
     @functools.cached_property
     def _cells(self) -> dict[tuple[int, int, int], int]:
         level_of = np.repeat(self.levels, np.diff(self.level_cells)).tolist()
-        keys = zip(level_of, self.cell_key[: len(level_of), 0].tolist(), self.cell_key[: len(level_of), 1].tolist())
-        return dict(zip(keys, range(len(level_of))))
+        cells = self.cell_key[: len(level_of)]
+        keys = zip(level_of, cells[:, 0].tolist(), cells[:, 1].tolist(), strict=True)
+        return dict(zip(keys, range(len(level_of)), strict=True))
+
+    @functools.cached_property
+    def _keys(self) -> list[list[int]]:
+        return self.cell_key.tolist()
 
     @functools.cached_property
     def _starts(self) -> list[int]:
@@ -194,7 +204,7 @@ def index(kinds: Sequence[str], data: Sequence[Sequence], reaches: Sequence[tupl
     level_range = np.array(
         [
             (cell_i[a:b].min(), cell_j[a:b].min(), cell_i[a:b].max(), cell_j[a:b].max())
-            for a, b in zip(level_cells[:-1], level_cells[1:], strict=True)
+            for a, b in itertools.pairwise(level_cells)
         ],
         dtype=np.int64,
     )
