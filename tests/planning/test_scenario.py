@@ -210,3 +210,22 @@ def test_the_bart_example_says_what_it_holds_and_how_make_demo_runs_it():
     makefile = (EXAMPLES.parent / "Makefile").read_text(encoding="utf-8")
     assert f"\t$(VENV)/bin/{command}\n" in makefile
     assert f"\n{command}\n" in (EXAMPLES.parent / "README.md").read_text(encoding="utf-8")
+
+
+def test_the_goal_check_judges_only_the_obstacles_near_the_goal(tmp_path, monkeypatch):
+    """20,000 circles away from the goal and one over it, last: the scenario is refused naming that
+    one, and the check measured the distance to a few obstacles (the index's), not to each of them."""
+    circles = "".join(
+        f"[[plan.obstacles]]\ncircle = [{2 * (k % 200 + 0.5) / 200:.5f}, {0.6 + 0.4 * (k // 200) / 100:.5f}, 0.001]\n"
+        for k in range(20_000)
+    )
+    text = DRIVE_TEXT.replace("[[plan.obstacles]]\n", circles + "[[plan.obstacles]]\ncircle = [1.5, 0.2, 0.05]\n#", 1)
+    s, model = load(scenario(tmp_path, text))
+    measured = []
+    distance = problems.geometry.distance
+    monkeypatch.setattr(problems.geometry, "distance", lambda *a: measured.append(a) or distance(*a))
+    with pytest.raises(
+        ScenarioError, match=r"plan.goal: the goal \(x = 1.5, y = 0.2\) lies inside plan.obstacles\[20000\]"
+    ):
+        problems.bind_plan(s, model)
+    assert 0 < len(measured) < 50, len(measured)

@@ -246,7 +246,8 @@ def _check_places(scenario: Scenario, problem: Problem) -> None:
     for ix, iy in pairs:
         if ix in goal and iy in goal:
             gx, gy = goal[ix], goal[iy]
-            for obstacle in problem.table.obstacles:
+            for k in problem.obstacle_index.near([(gx, gy)], radius):  # every one it touches, in order
+                obstacle = problem.table.obstacles[k]
                 if geometry.distance(obstacle.kind, obstacle.data, gx, gy) <= radius:
                     nx, ny = problem.config_names[ix], problem.config_names[iy]
                     raise scenario.fail(
