@@ -18,6 +18,9 @@ from typing import Any
 from ..simulation.plot import format_of, save
 from . import geometry
 
+#: Above this many obstacles the plot rasterizes them (in an SVG too).
+RASTER_ABOVE = 2_000
+
 
 def plot_plan(result: Any, path: str | os.PathLike[str], *, footprints: int | None = None) -> Path:
     """Draw `result` (a PlanResult) into `path` (.png or .svg), replaced atomically."""
@@ -91,18 +94,51 @@ def render(result: Any, fmt: str = "png", *, footprints: int | None = None) -> b
     return out.getvalue()
 
 
+def _obstacles(axes: Any, shapes: list, radius: float, lines: Any) -> None:
+    """The obstacles filled and their clearance dotted, as two collections (one artist each, not two
+    per obstacle: 100,000 obstacles drew in ten minutes and 3 GB); beyond RASTER_ABOVE of them both
+    are rasterized, so that an SVG holds one image of them rather than millions of vertices."""
+    from matplotlib.collections import PolyCollection
+
+    if not shapes:
+        return
+    many = len(shapes) > RASTER_ABOVE
+    body = PolyCollection(_outlines(shapes, 0.0), closed=True, facecolors="0.55", edgecolors="0.3")
+    body.set_rasterized(many)
+    axes.add_collection(body)
+    if radius > 0:
+        clearance = lines(_outlines(shapes, radius), colors="0.45", linestyles=":", linewidths=0.8, zorder=2)
+        clearance.set_rasterized(many)
+        axes.add_collection(clearance)
+
+
+def _outlines(shapes: list, clearance: float) -> list:
+    """`geometry.outline` of each shape grown by `clearance`; the circles' all at once (NumPy)."""
+    import numpy as np
+
+    found: list = [None] * len(shapes)
+    circles = [k for k, (kind, _) in enumerate(shapes) if kind == "circle"]
+    if circles:
+        cx, cy, r = np.array([shapes[k][1] for k in circles], dtype=float).T
+        angles = 2 * np.pi * np.arange(97) / 96  # as geometry.outline
+        r = r[:, None] + clearance
+        rings = np.stack([cx[:, None] + r * np.cos(angles), cy[:, None] + r * np.sin(angles)], axis=2)
+        for k, ring in zip(circles, rings, strict=True):
+            found[k] = ring
+    for k, (kind, data) in enumerate(shapes):
+        if kind != "circle":
+            found[k] = geometry.outline(kind, data, clearance)
+    return found
+
+
 def _plane(axes: Any, result: Any, drawing: dict, column: dict, footprints: int | None, np: Any, lines: Any) -> None:
-    from matplotlib.patches import Circle, Polygon
+    from matplotlib.patches import Circle
 
     radius = drawing["radius"]
     if drawing["area"] is not None:  # the planning bounds of the robot's position
         x0, x1, y0, y1 = drawing["area"]
         axes.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], color="0.3", linewidth=1.0, label="bounds")
-    for kind, data in drawing["obstacles"]:
-        axes.add_patch(Polygon(geometry.outline(kind, data), closed=True, facecolor="0.55", edgecolor="0.3"))
-        if radius > 0:
-            ring = np.asarray(geometry.outline(kind, data, radius))
-            axes.plot(ring[:, 0], ring[:, 1], color="0.45", linestyle=":", linewidth=0.8)
+    _obstacles(axes, drawing["obstacles"], radius, lines)
     if drawing["tree"]:
         axes.add_collection(lines(drawing["tree"], colors="tab:blue", linewidths=0.4, alpha=0.12, label="tree"))
     px, py = drawing["plane"]
@@ -139,4 +175,5 @@ def _plane(axes: Any, result: Any, drawing: dict, column: dict, footprints: int 
     axes.set_xlabel(px)
     axes.set_ylabel(py)
     axes.grid(True, alpha=0.3)
-    axes.legend(fontsize="x-small", loc="best")
+    # "best" weighs every vertex drawn (55 s for 100,000 obstacles): a fixed corner beyond RASTER_ABOVE
+    axes.legend(fontsize="x-small", loc="best" if len(drawing["obstacles"]) <= RASTER_ABOVE else "upper right")
