@@ -36,6 +36,24 @@ def test_a_plan_gives_a_summary_a_csv_and_a_plot(tmp_path):
     assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_a_plot_of_many_obstacles_draws_them_as_images(tmp_path):
+    """3,000 obstacles in an SVG: two raster images, the obstacles and their clearance (below 2,000 every obstacle is a vector
+    shape, as the example's picture), not 6,000 paths of 96 corners each (4.5 MB and minutes)."""
+    require_ompl()
+    from dcml.planning import plot
+
+    circles = "".join(
+        f"[[plan.obstacles]]\ncircle = [{2 * (k % 100 + 0.5) / 100:.4f}, {0.6 + 0.3 * (k // 100) / 30:.4f}, 0.002]\n"
+        for k in range(3000)
+    )
+    text = DRIVE_TEXT.replace("[[plan.obstacles]]\n", circles + "[[plan.obstacles]]\n", 1)
+    result = plan_scenario(scenario(tmp_path, text), time_limit=0.5, seed=1)
+    many = plot.render(result, "svg").decode()
+    few = plot.render(plan_scenario(scenario(tmp_path, DRIVE_TEXT, "few.toml"), time_limit=0.5, seed=1), "svg")
+    assert many.count("<image") == 2 and b"<image" not in few
+    assert len(many) < 1_000_000, len(many)
+
+
 def test_json_and_the_options_override_the_scenario(tmp_path):
     require_ompl()
     path = scenario(tmp_path, DRIVE_TEXT)
