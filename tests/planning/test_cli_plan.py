@@ -37,8 +37,8 @@ def test_a_plan_gives_a_summary_a_csv_and_a_plot(tmp_path):
 
 
 def test_a_plot_of_many_obstacles_draws_them_as_images(tmp_path):
-    """3,000 obstacles in an SVG: two raster images, the obstacles and their clearance (below 2,000 every obstacle is a vector
-    shape, as the example's picture), not 6,000 paths of 96 corners each (4.5 MB and minutes)."""
+    """3,000 obstacles in an SVG: two raster images, the obstacles and their clearance (up to 2,000
+    every obstacle is a vector shape, as in the example's picture), not 6,000 paths of 96 corners."""
     require_ompl()
     from dcml.planning import plot
 

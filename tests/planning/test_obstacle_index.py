@@ -152,3 +152,16 @@ def test_the_index_stores_a_few_entries_an_obstacle_and_only_occupied_cells(base
         assert len(index.cell_items) <= 4 * len(shapes)
         assert np.all(np.diff(index.cell_start) > 0)
         assert len(index.bucket_cells) == len(index.cell_key)
+
+
+def test_a_point_far_beyond_the_cells_finds_nothing_and_raises_nothing():
+    """A robot of radius 0 makes level 0's cells tiny (a 2**-50 of the spread); a state at 1e300 is
+    then an infinite number of cells away, found clear, not an OverflowError."""
+    from dcml.planning import obstacles
+
+    kinds, data = ["circle", "box"], [(0.0, 0.0, 1e-3), (1.0, 1.0, 2.0, 2.0)]
+    reaches = [geometry.bounding_circle(k, d) for k, d in zip(kinds, data, strict=True)]
+    index = obstacles.index(kinds, data, reaches, 0.0)
+    for point in [(1e300, 0.0), (-1e300, 1e300), (0.0, -1e308), (math.nan, 0.0)]:
+        assert index.near([point], 0.0) == []
+    assert 0 in index.near([(0.0, 0.0)], 0.0)

@@ -135,10 +135,10 @@ class Obstacles:
 def _span(low: float, high: float, origin: float, cell: float, first: int, last: int) -> tuple[int, int] | None:
     """The first and last cell along one axis that [low, high] covers, clamped to [first, last] (as
     `plan_span` in C)."""
-    a, b = math.floor((low - origin) / cell), math.floor((high - origin) / cell)
-    if b < first or a > last:
+    a, b = (low - origin) / cell, (high - origin) / cell  # inf far away: clamped before floor
+    if not (b >= first and a < last + 1):
         return None
-    return max(a, first), min(b, last)
+    return math.floor(max(a, first)), math.floor(min(b, last))
 
 
 def _buckets(level: np.ndarray, i: np.ndarray, j: np.ndarray, mask: int) -> np.ndarray:
