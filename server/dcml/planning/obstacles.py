@@ -1,7 +1,7 @@
 """A plan's obstacles as arrays, with a hashed grid of levels over their bounding circles: the data
 the native validity checker (`validity.c`) reads at run time, and the index
-`PlanningProblem.collision` searches, so that a check costs about the same with 10 obstacles or 100,000, however they lie, and
-no obstacle is ever C code.
+`PlanningProblem.collision` searches, so that a check costs about the same with 10 obstacles or
+100,000, however they lie, and no obstacle is ever C code.
 
 The index: level L has square cells of side `cell · 2**L` from a common origin (level 0's side is
 half the robot's radius, so a disc's box covers at most 5 × 5 of its cells, or smaller when the
