@@ -163,5 +163,21 @@ def test_a_point_far_beyond_the_cells_finds_nothing_and_raises_nothing():
     reaches = [geometry.bounding_circle(k, d) for k, d in zip(kinds, data, strict=True)]
     index = obstacles.index(kinds, data, reaches, 0.0)
     for point in [(1e300, 0.0), (-1e300, 1e300), (0.0, -1e308), (math.nan, 0.0)]:
-        assert index.near([point], 0.0) == []
-    assert 0 in index.near([(0.0, 0.0)], 0.0)
+        assert index.candidates(*point, 0.0) == set()  # the search itself (`near` gives a few obstacles all)
+    assert 0 in index.candidates(0.0, 0.0, 0.0)
+
+
+def test_a_few_obstacles_are_all_judged():
+    """Up to SCAN_BELOW obstacles `near` gives every one (in index order, so the first touching one
+    is the one the search would find); beyond, only those the search finds."""
+    from dcml.planning import obstacles
+
+    def made(count: int):
+        kinds, data = ["circle"] * count, [(float(k), 0.0, 0.1) for k in range(count)]
+        reaches = [geometry.bounding_circle(k, d) for k, d in zip(kinds, data, strict=True)]
+        return obstacles.index(kinds, data, reaches, 0.05)
+
+    few, many = made(obstacles.SCAN_BELOW), made(obstacles.SCAN_BELOW + 1)
+    assert few.near([(0.0, 50.0)], 0.05) == list(range(obstacles.SCAN_BELOW))
+    assert many.near([(0.0, 50.0)], 0.05) == []
+    assert many.near([(3.0, 0.0)], 0.05) == [3]

@@ -419,6 +419,26 @@ _CALLS = (
 )
 
 
+def _vector_combination(base: str | None, scale: str, groups: list[tuple[str | None, list[str]]]) -> str:
+    """base + scale * (c1 * (t + ...) + ...) over lists, element by element, as one comprehension
+    summed in `_comb`'s order (each group left to right, scaled unless 1, the groups left to right),
+    so the bits are the same."""
+    names = [name for _, group in groups for name in group]
+    items = [f"_t{k}" for k in range(len(names))]
+    parts, k = [], 0
+    for c, group in groups:
+        inner = " + ".join(items[k : k + len(group)])
+        k += len(group)
+        if len(group) > 1:
+            inner = f"({inner})"
+        parts.append(inner if c is None else f"{c} * {inner}")
+    value = f"{scale} * ({' + '.join(parts)})"
+    if base is None:
+        loop = f"{items[0]} in {names[0]}" if len(names) == 1 else f"{', '.join(items)} in zip({', '.join(names)})"
+        return f"[{value} for {loop}]"
+    return f"[_b + {value} for _b, {', '.join(items)} in zip({base}, {', '.join(names)})]"
+
+
 def _step(unit: Unit, name: str, meaning: str, program, batch: int) -> list[str]:
     """A step as a method: the program of its stages (`dcml.codegen.steps`), on lists through the
     scalar kernels (`batch` 0) or on NumPy arrays through the batched ones (1)."""
@@ -436,6 +456,8 @@ def _step(unit: Unit, name: str, meaning: str, program, batch: int) -> list[str]
         if batch:
             return linear("I" if base == IDENTITY else base and var(base), terms)
         scale, groups = scaled(terms)
+        if shape is Shape.VECTOR and base != IDENTITY:  # one comprehension: no call per stage
+            return _vector_combination(base and var(base), scale, groups)
         pairs = ", ".join(f"({c or '1.0'}, ({', '.join(names)},))" for c, names in groups)
         start = f"_eye({n})" if base == IDENTITY else base and var(base)
         return f"_comb({start}, {scale}, ({pairs},))"
@@ -508,18 +530,20 @@ _STEP_HELPERS = [
     "            _comb(None if base is None else base[i], h, [(c, [t[i] for t in ts]) for c, ts in groups])",
     "            for i in rows",
     "        ]",
-    "    out = []",
-    "    for i in range(len(first)):",
-    "        s = None",
-    "        for c, ts in groups:",
-    "            g = ts[0][i]",
-    "            for t in ts[1:]:",
-    "                g += t[i]",
-    "            if c != 1.0:",
-    "                g = c * g",
-    "            s = g if s is None else s + g",
-    "        out.append(h * s if base is None else base[i] + h * s)",
-    "    return out",
+    "    if len(groups) == 1 and len(groups[0][1]) == 1 and groups[0][0] == 1.0:  # a stage's y + h * k",
+    "        t = groups[0][1][0]",
+    "        return [h * a for a in t] if base is None else [b + h * a for b, a in zip(base, t)]",
+    "    s = None  # whole lists at a time (a planner's Python fallback steps in here), each element",
+    "    for c, ts in groups:  # summed in the same order as one at a time",
+    "        g = ts[0]",
+    "        for t in ts[1:]:",
+    "            g = [a + b for a, b in zip(g, t)]",
+    "        if c != 1.0:",
+    "            g = [c * a for a in g]",
+    "        s = g if s is None else [a + b for a, b in zip(s, g)]",
+    "    if base is None:",
+    "        return [h * a for a in s]",
+    "    return [b + h * a for b, a in zip(base, s)]",
     "",
     "",
     "def _matmul(a, b, plus=None):",

@@ -39,6 +39,11 @@ _SLACK = 1e-9  # relative widening of each bounding box (rounding in the queries
 _HASH = (0x165667B19E3779F9, 0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F)
 
 
+#: Up to this many obstacles `near` gives them all: each is judged by the exact rule anyway, in index
+#: order, so the first touching one is the same; the index's Python search costs more than that.
+SCAN_BELOW = 16
+
+
 @dataclass(frozen=True, eq=False)
 class Obstacles:
     """The obstacles' arrays and their index (each array with one element at least, so that it has an address)."""
@@ -65,6 +70,8 @@ class Obstacles:
     def near(self, points: Iterable[tuple[float, float]], r: float) -> list[int]:
         """The obstacles (indices, in order) that a disc of radius `r` at one of `points` may touch:
         every one it touches among them (see the module docstring). Points not finite touch none."""
+        if self.count <= SCAN_BELOW:  # judging a few obstacles costs less than finding the near ones
+            return list(range(self.count))
         found: set[int] = set()
         for px, py in points:
             found.update(self.candidates(px, py, r))
