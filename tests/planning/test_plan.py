@@ -160,8 +160,14 @@ def test_a_goal_inside_an_obstacle_is_refused_before_planning(tmp_path, monkeypa
 
 
 def test_stopping_keeps_the_best_path_and_progress_is_heard(tmp_path):
-    hard = DRIVE_TEXT.replace("x = 1.5\ny = 0.2\n", "x = 1.8\ny = 0.8\ntheta = 3\n").replace(
-        "time_limit = 2", "time_limit = 60"
+    """A goal behind a wall across the room: no planner reaches it (it solved a merely hard goal
+    before the 3,000th poll on a quiet machine now and then), so the plan ends by being stopped."""
+    walled = "[[plan.obstacles]]\nbox = [1.5, -0.5, 1.6, 1.5]\n"
+    hard = (
+        DRIVE_TEXT.replace("x = 1.5\ny = 0.2\n", "x = 1.8\ny = 0.8\ntheta = 3\n").replace(
+            "time_limit = 2", "time_limit = 60"
+        )
+        + walled
     )
     calls, heard = [0], []
 
