@@ -17,6 +17,19 @@ d(theta) = (r / L) * (u_r - u_l);
 END;
 """
 
+# A car whose actions and steering angle have limits (the limits' tests).
+LIMITED_CAR = """
+BEGIN Car
+ACTION : v in [-0.8, 0.8], w in [-1, 1];
+PARAM : L = 2.5;
+CONFIG : x, y, theta periodic, phi in [-0.6, 0.6];
+d(x) = v * cos(theta);
+d(y) = v * sin(theta);
+d(theta) = v * tan(phi) / L;
+d(phi) = w;
+END;
+"""
+
 # A kinematic car (bicycle model): rear axle at (x, y), wheelbase L, steering angle phi as an action.
 CAR = """
 BEGIN Car

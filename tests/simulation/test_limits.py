@@ -17,17 +17,7 @@ from dcml import scenario as S
 from dcml.simulation import LimitError, LimitWarning, SimulationError, Trajectory, simulate
 from dcml.simulation.limits import show
 
-CAR = """
-BEGIN Car
-ACTION : v in [-0.8, 0.8], w in [-1, 1];
-PARAM : L = 2.5;
-CONFIG : x, y, theta periodic, phi in [-0.6, 0.6];
-d(x) = v * cos(theta);
-d(y) = v * sin(theta);
-d(theta) = v * tan(phi) / L;
-d(phi) = w;
-END;
-"""
+from .models import LIMITED_CAR as CAR
 
 # An algebraic configuration with limits (a validity constraint): h = sin(a) leaves [-0.5, 0.5] at a = pi/6.
 ARM = """

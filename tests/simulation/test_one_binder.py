@@ -13,6 +13,8 @@ import pytest
 from dcml import scenario as S
 from dcml.simulation import SimulationError, limits, simulate
 
+from .models import LIMITED_CAR as CAR
+
 #: `s` is computed and periodic with a period of 1, not 2π: at a = 1 it is 0.25.
 SPIN = """
 BEGIN Spin
@@ -30,18 +32,6 @@ ACTION : w in [-1, 1];
 CONFIG : a, h in [-0.5, 0.5];
 d(a) = w;
 h = sin(a);
-END;
-"""
-
-CAR = """
-BEGIN Car
-ACTION : v in [-0.8, 0.8], w in [-1, 1];
-PARAM : L = 2.5;
-CONFIG : x, y, theta periodic, phi in [-0.6, 0.6];
-d(x) = v * cos(theta);
-d(y) = v * sin(theta);
-d(theta) = v * tan(phi) / L;
-d(phi) = w;
 END;
 """
 
