@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import itertools
 from collections.abc import Callable
 from importlib import resources
 from typing import TYPE_CHECKING
@@ -26,6 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..simulation import exprs, methods
+from . import footprint, obstacles
 from .planning_problem import PlanningProblem
 
 if TYPE_CHECKING:
@@ -53,6 +55,10 @@ def constraints_source(problem: PlanningProblem) -> str:
         lines.append(
             f"    {{ double v = {text};\n      if (!(v >= low[{k}] + margin && v <= high[{k}] - margin)) return 3; }}"
         )
+    poses = []
+    for k, body in enumerate(problem.bodies):
+        for j, text in enumerate(body.texts):
+            poses.append(f"    pose[{3 * k + j}] = {exprs.to_c(exprs.parse(text), c_resolver(names, params))};")
     return (
         "#include <math.h>\n"
         + exprs.C_HELPERS
@@ -60,6 +66,10 @@ def constraints_source(problem: PlanningProblem) -> str:
         + " double margin)\n{\n    (void)y; (void)p; (void)low; (void)high; (void)margin;\n"
         + "".join(line + "\n" for line in lines)
         + "    return 0;\n}\n"
+        + "void dcml_plan_poses(const double *y, const double *p, double *pose)\n{\n"
+        + "    (void)y; (void)p; (void)pose;\n"
+        + "".join(line + "\n" for line in poses)
+        + "}\n"
     )
 
 
@@ -110,7 +120,8 @@ class Rules(ctypes.Structure):
         ("propagate", _V), ("p", _V), ("nx", _I32), ("nd", _I32), ("method", _I32), ("diff", _V),
         ("nbounds", _I32), ("bound_index", _V), ("bound_low", _V), ("bound_high", _V),
         ("footprint", _I32), ("npoints", _I32), ("points", _V), ("radius", _D),
-        ("nfootprint", _I32), ("footprint_heading", _I32), ("footprint_data", _V),
+        ("nbodies", _I32), ("body_kind", _V), ("body_offset", _V), ("body_size", _V), ("body_data", _V),
+        ("body_reach", _V), ("has_workspace", _I32), ("sweep", _I32), ("workspace", _D * 4),
         ("nobstacles", _I64), ("kind", _V), ("offset", _V), ("size", _V), ("data", _V), ("reach", _V),
         ("first", _V), ("gx0", _D), ("gy0", _D), ("cell", _D), ("nlevels", _I32), ("levels", _V),
         ("level_range", _V), ("level_cells", _V), ("cell_key", _V), ("cell_start", _V), ("cell_items", _V),
@@ -119,8 +130,9 @@ class Rules(ctypes.Structure):
     ]  # fmt: skip
 
 
-#: The robot's footprint codes (`PLAN_DISCS` in validity.c): a disc of the robot's radius at each point.
-DISCS = 0
+#: The robot's footprint codes (`PLAN_DISCS` in validity.c): a disc of the robot's radius at each point;
+#: `PLAN_BODIES`: bodies too.
+DISCS, BODIES = 0, 1
 
 
 def rules(problem: PlanningProblem, propagate: int, params: ctypes.Array) -> tuple[Rules, tuple]:
@@ -137,10 +149,18 @@ def rules(problem: PlanningProblem, propagate: int, params: ctypes.Array) -> tup
     bound_low = array([low for _, low, _ in problem.checked_bounds], np.float64)
     bound_high = array([high for _, _, high in problem.checked_bounds], np.float64)
     points = array([i for pair in problem.points for i in pair], np.int32)
-    footprint = np.zeros(1, np.float64)
+    bodies = problem.bodies
+    body_kind = array([obstacles.KINDS[b.kind] for b in bodies], np.int32)
+    body_numbers = [[v for item in b.data for v in (item if isinstance(item, tuple) else (item,))] for b in bodies]
+    body_size = array([len(n) for n in body_numbers], np.int32)
+    body_offset = array(list(itertools.accumulate([0, *map(len, body_numbers)]))[:-1], np.int64)
+    body_data = array([v for n in body_numbers for v in n], np.float64)
+    body_reach = array([(*b.circle, b.reach) for b in bodies], np.float64)
+    workspace = problem.workspace
     low = array([c.low for c, _ in problem.constraints], np.float64)
     high = array([c.high for c, _ in problem.constraints], np.float64)
-    arrays = (diff, bound_index, bound_low, bound_high, points, footprint, low, high, grid, params)
+    arrays = (diff, bound_index, bound_low, bound_high, points, body_kind, body_size, body_offset, body_data)
+    arrays += (body_reach, low, high, grid, params)
 
     def at(a: np.ndarray) -> int:
         return a.ctypes.data
@@ -148,7 +168,9 @@ def rules(problem: PlanningProblem, propagate: int, params: ctypes.Array) -> tup
     made = Rules(
         propagate, ctypes.addressof(params), len(problem.config_names), len(problem.differential), RK4, at(diff),
         len(problem.checked_bounds), at(bound_index), at(bound_low), at(bound_high),
-        DISCS, len(problem.points), at(points), problem.table.robot_radius, 0, -1, at(footprint),
+        BODIES if bodies else DISCS, len(problem.points), at(points), problem.table.robot_radius,
+        len(bodies), at(body_kind), at(body_offset), at(body_size), at(body_data), at(body_reach),
+        int(workspace is not None), int(footprint.judged(problem)), (ctypes.c_double * 4)(*(workspace or (0, 0, 0, 0))),
         grid.count, at(grid.kind), at(grid.offset), at(grid.size), at(grid.data), at(grid.reach), at(grid.first),
         grid.origin[0], grid.origin[1], grid.cell, len(grid.levels), at(grid.levels), at(grid.level_range),
         at(grid.level_cells), at(grid.cell_key), at(grid.cell_start), at(grid.cell_items), grid.mask,

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, TypeAlias
 
 from ..language.model import Model
-from . import geometry, obstacles
+from . import footprint, geometry, obstacles
 from .request import Constraint, PlanRequest
 
 if TYPE_CHECKING:
@@ -47,20 +47,58 @@ class PlanningProblem:
     plane: tuple[int, int] | None  # the plot's x and y
     heading: int | None  # the plot's heading
     constraints: tuple[tuple[Constraint, Callable[[Configuration], float]], ...]  # (constraint, its value at y)
+    bodies: tuple[footprint.BoundBody, ...] = ()  # the robot's bodies, placed by their poses
+    workspace: tuple[float, float, float, float] | None = None  # (x0, y0, x1, y1): every disc and body inside
 
     def valid(self, y: Configuration, margin: float = 0.0) -> str | None:
         """None when the full configuration `y` is allowed (with `margin` to spare), else why not."""
         return self.outside(y, margin) or self.collision(y, margin) or self.broken(y, margin)
 
     def outside(self, y: Configuration, margin: float = 0.0) -> str | None:
-        """Which algebraic configuration is outside its bounds, if one is."""
+        """Which algebraic configuration is outside its bounds, or which part of the robot leaves the
+        workspace (every point of it inside, `margin` to spare), if one does."""
         for i, low, high in self.checked_bounds:
             if not low + margin <= y[i] <= high - margin:
                 return f"{self.config_names[i]} = {y[i]:.4g} is outside [{low:g}, {high:g}]"
+        poses = footprint.poses(self, y)
+        for pose, body in zip(poses, self.bodies, strict=True):
+            if not all(map(math.isfinite, pose)):
+                return f"{body.body.key} is placed at {pose}, not a finite pose"
+        if self.workspace is None:
+            return None
+        where = f"outside the workspace {list(self.workspace)}"
+        for ix, iy in self.points:
+            if not geometry.inside_box("circle", (y[ix], y[iy], self.table.robot_radius), self.workspace) >= margin:
+                return f"the disc at ({self.config_names[ix]}, {self.config_names[iy]}) reaches {where}"
+        for pose, body in zip(poses, self.bodies, strict=True):
+            kind, shape, _ = footprint.placed(body, pose)
+            if not geometry.inside_box(kind, shape, self.workspace) >= margin:
+                return f"{body.body.key} reaches {where}"
         return None
 
     def collision(self, y: Configuration, margin: float = 0.0) -> str | None:
-        """Which obstacle a disc of the robot touches (its radius included), if one does."""
+        """Which obstacle a disc or a body of the robot touches (a disc's radius included; touching
+        counts), if one does."""
+        return self._disc_collision(y, margin) or self._body_collision(y, margin)
+
+    def _body_collision(self, y: Configuration, margin: float) -> str | None:
+        shapes, reaches = self.table.obstacles, self.reaches_of
+        if not shapes:
+            return None
+        for body in self.bodies:
+            kind, shape, (qx, qy, qr) = footprint.placed(body, body.pose(y))
+            qr += margin
+            for k in self.obstacle_index.near([(qx, qy)], qr):
+                cx, cy, reach = reaches[k]
+                dx, dy, far = qx - cx, qy - cy, reach + qr
+                if not dx * dx + dy * dy <= far * far:
+                    continue
+                obstacle = shapes[k]
+                if geometry.shapes(kind, shape, obstacle.kind, obstacle.data) <= margin:
+                    return f"{body.body.key} touches {obstacle.key}"
+        return None
+
+    def _disc_collision(self, y: Configuration, margin: float) -> str | None:
         radius = self.table.robot_radius + margin
         shapes, reaches = self.table.obstacles, self.reaches_of
         for k in self.obstacle_index.near(((y[ix], y[iy]) for ix, iy in self.points), radius):  # the grid's
@@ -94,7 +132,8 @@ class PlanningProblem:
         data, and where `collision` looks for the obstacles near a point)."""
         table = self.table
         kinds, data = [o.kind for o in table.obstacles], [o.data for o in table.obstacles]
-        return obstacles.index(kinds, data, self.reaches_of, table.robot_radius)
+        reach = max([table.robot_radius, *(b.circle[2] for b in self.bodies)])  # the largest query's
+        return obstacles.index(kinds, data, self.reaches_of, reach)
 
     @functools.cached_property
     def periods(self) -> tuple[float | None, ...]:

@@ -17,6 +17,7 @@ from types import ModuleType
 from typing import TYPE_CHECKING
 
 from ..simulation.methods import BY_NAME
+from . import footprint
 
 if TYPE_CHECKING:
     from ..language.model import Model
@@ -103,10 +104,18 @@ class StatePropagator:
             h = dt / self.substeps
             y = self._generated.project(self._expand(z))
             self.motion = [y]
-            for _ in range(self.substeps):  # the generated RK4 step, which projects
-                y = self._generated.step_rk4(y, list(u), h)
+            self.refused = False
+
+            def step(y: list[float], h: float) -> list[float]:  # the generated RK4 step, which projects
+                return self._generated.step_rk4(y, list(u), h)
+
+            for _ in range(self.substeps):  # each substep and the motion to it judged (footprint.substep)
+                if self.refused:  # the rest in plain substeps, as the C does (a refused step's end is not used)
+                    y = step(y, h)
+                else:
+                    y, allowed = footprint.substep(self.problem, y, step, h, self.margin)
+                    self.refused = not allowed
                 self.motion.append(y)
-            self.refused = any(self.problem.valid(y, self.margin) is not None for y in self.motion[1:])
         self._end = [self.motion[-1][i] for i in self.differential]
         return list(self._end)
 

@@ -121,7 +121,7 @@ def _drawing(
     problem: PlanningProblem, figure: Figure, stepper: StatePropagator, tree: list, full: list
 ) -> dict[str, Any]:
     """What the plot needs besides the path, as plain data."""
-    plane = problem.plane or problem.points[0]
+    plane = problem.plane or problem.points[0]  # the binder refuses bodies without the plot's plane
     ix, iy = plane
     edges = []
     for a, b in tree:

@@ -208,7 +208,7 @@ def _projection(ob: ModuleType, space: Any, problem: PlanningProblem) -> None:
     plane (its first point's configurations, when both are differential) rather than OMPL's
     default, a random linear projection."""
     position = {i: k for k, i in enumerate(problem.differential)}
-    for pair in (problem.points[0], problem.plane):
+    for pair in (*problem.points[:1], problem.plane):
         if pair is not None and all(i in position for i in pair):
             components = [position[i] for i in pair]
             space.registerDefaultProjection(ob.RealVectorOrthogonalProjectionEvaluator(space, components))

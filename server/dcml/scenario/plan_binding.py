@@ -11,7 +11,7 @@ from collections.abc import Callable
 from ..language import values
 from ..language.model import Model
 from ..language.suggest import closest
-from ..planning import geometry
+from ..planning import footprint, geometry
 from ..planning.planning_problem import Configuration, PlanningProblem, resolver
 from ..planning.request import DEFAULTS, Constraint, PlanRequest
 from .bind import bind_start
@@ -87,7 +87,7 @@ def bind_plan(scenario: Scenario, model: Model) -> PlanningProblem:
         _within(scenario, f"plan.actions.{name}", name, low, high, model.name)
         control_bounds.append((low, high))
     _goal_region(scenario, table, names, periodic, dict(zip(differential, state_bounds, strict=True)))
-    points = _points(scenario, table, names, model)
+    points = () if table.bodies and table.robot_points is None else _points(scenario, table, names, model)
     problem = PlanningProblem(
         model=model,
         table=table,
@@ -105,8 +105,11 @@ def bind_plan(scenario: Scenario, model: Model) -> PlanningProblem:
         plane=_plane(scenario, names),
         heading=_heading(scenario, names),
         constraints=_constraints(scenario, table, names, params),
+        bodies=_bodies(scenario, table, names, params, model),
+        workspace=table.workspace,
     )
     _check_places(scenario, problem)
+    _check_bodies_at_goal(scenario, problem)
     return problem
 
 
@@ -264,3 +267,99 @@ def _check_places(scenario: Scenario, problem: PlanningProblem) -> None:
                         + (f" or within the robot's radius {radius:g} of it" if radius else ""),
                         "move the goal, or the obstacle",
                     )
+
+
+def _bodies(
+    scenario: Scenario, table: PlanRequest, names: tuple[str, ...], params: dict[str, float], model: Model
+) -> tuple[footprint.BoundBody, ...]:
+    """Each body's pose expressions parsed and checked against the model's configurations, parameters
+    and constants (as the constraints are), the plot's x, y and heading where none is given."""
+    found = []
+    heading = _heading(scenario, names)
+    defaults = {"x": scenario.plot.x or "x", "y": scenario.plot.y or "y"}
+    if table.bodies and table.robot_points is None and _plane(scenario, names) is None:
+        raise scenario.fail(
+            "plan.bodies",
+            f"{model.name} has no configurations `{defaults['x']}` and `{defaults['y']}` to draw the plan in the plane",
+            "name them: [plot] x = …, y = … (or give robot_points)",
+        )
+    for body in table.bodies:
+        texts, evaluators = [], []
+        for part, text in (("x", body.x), ("y", body.y), ("heading", body.heading)):
+            key = f"{body.key}.{part}"
+            if text is None and part == "heading":
+                text = "0" if heading is None else names[heading]
+            elif text is None:
+                if defaults[part] not in names:
+                    raise scenario.fail(
+                        key,
+                        f"missing: {model.name} has no configuration `{defaults[part]}` to place the body at",
+                        f'give its {part} as an expression, e.g. {part} = "{names[0] if names else part}"',
+                    )
+                text = defaults[part]
+            texts.append(text)
+            evaluators.append(_pose_expression(scenario, key, text, names, params))
+        ex, ey, eh = evaluators
+
+        def pose(y: Configuration, ex=ex, ey=ey, eh=eh) -> tuple[float, float, float]:
+            return ex(0.0, y, ()), ey(0.0, y, ()), eh(0.0, y, ())
+
+        found.append(footprint.BoundBody(body, tuple(texts), pose))  # type: ignore[arg-type]
+    return tuple(found)
+
+
+def _pose_expression(scenario: Scenario, key: str, text: str, names: tuple[str, ...], params: dict[str, float]):
+    """A body's pose expression as an evaluator, or ScenarioError at `key` naming the closest name."""
+    from ..language.builtins import CONSTANTS
+    from ..simulation import exprs
+
+    fix = "write a DCML expression of the configurations and the parameters, e.g. x - L1*cos(theta1)"
+    try:
+        tree = exprs.parse(text)
+        used = exprs.names(tree)
+    except exprs.ExpressionError as e:
+        raise scenario.fail(key, str(e), fix) from None
+    for name in used:
+        if name not in names and name not in params and name not in CONSTANTS:
+            suggestion = closest(name, [*names, *params])
+            raise scenario.fail(
+                key,
+                f"`{text}` reads `{name}`, which is no configuration or parameter",
+                f"did you mean `{suggestion}`?" if suggestion else fix,
+            )
+    try:
+        return exprs.evaluator(tree, resolver(names, params))
+    except exprs.ExpressionError as e:
+        raise scenario.fail(key, str(e), fix) from None
+
+
+def _check_bodies_at_goal(scenario: Scenario, problem: PlanningProblem) -> None:
+    """A goal that places a body wholly (its pose reads only configurations the goal gives, and
+    parameters) puts it clear of the obstacles and inside the workspace."""
+    from ..simulation import exprs
+
+    goal = dict(problem.goal)
+    y = list(problem.start)
+    for i, value in goal.items():
+        y[i] = value
+    given = {problem.config_names[i] for i in goal}
+    configurations = set(problem.config_names)
+    for body in problem.bodies:
+        read = {n for text in body.texts for n in exprs.names(exprs.parse(text))} & configurations
+        if not read <= given:
+            continue
+        kind, shape, (qx, qy, qr) = footprint.placed(body, body.pose(y))
+        if problem.workspace is not None and not geometry.inside_box(kind, shape, problem.workspace) >= 0:
+            raise scenario.fail(
+                "plan.goal",
+                f"at the goal {body.body.key} reaches outside the workspace {list(problem.workspace)}",
+                "move the goal, or widen plan.workspace",
+            )
+        for k in problem.obstacle_index.near([(qx, qy)], qr):
+            obstacle = problem.table.obstacles[k]
+            if geometry.shapes(kind, shape, obstacle.kind, obstacle.data) <= 0:
+                raise scenario.fail(
+                    "plan.goal",
+                    f"at the goal {body.body.key} touches {obstacle.key}",
+                    "move the goal, or the obstacle",
+                )

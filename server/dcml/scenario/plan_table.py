@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any
 
 from ..planning.planners import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
-from ..planning.request import Constraint, Obstacle, PlanRequest
+from ..planning.request import Body, Constraint, Obstacle, PlanRequest
 
 if TYPE_CHECKING:
     from .schema import ScenarioChecks
@@ -32,10 +32,17 @@ KEYS = (
     "actions",
     "obstacles",
     "constraints",
+    "bodies",
+    "workspace",
 )
 GOAL_KEYS = ("tolerance", "heading_tolerance")  # besides the names of configurations
 SHAPES = ("circle", "box", "polygon")
 CONSTRAINT_KEYS = ("expr", "min", "max")
+BODY_KEYS = ("x", "y", "heading")  # besides its one shape
+#: A robot's parts are judged one by one at every check: a few dozen at most.
+MAX_BODIES = 64
+#: A body's polygon: its corners are tested against each near obstacle's edges.
+MAX_BODY_CORNERS = 256
 #: Every length and coordinate of a plan (bounds, goal, obstacles, radius, tolerance) lies within
 #: ±MAX_COORDINATE: there a double still resolves 1.2e-7, a thousandth of the clearance the planner
 #: keeps (solve.MARGIN); far beyond, squared distances overflow (plan bounds of ±1e308 made OMPL
@@ -108,6 +115,7 @@ def read(table: Mapping[str, Any], context: ScenarioChecks) -> PlanRequest:
         values["obstacles"] = tuple(_obstacles(context, table["obstacles"]))
     if "constraints" in table:
         values["constraints"] = tuple(_constraints(context, table["constraints"]))
+    values.update(_bodies_and_workspace(context, table))
     return PlanRequest(**values)
 
 
@@ -297,4 +305,57 @@ def _constraints(context: ScenarioChecks, value: Any) -> list[Constraint]:
         if not low < high:
             raise context.fail(key, f"min {low:g} is not below max {high:g}", "write e.g. min = 0.45, max = 0.55")
         found.append(Constraint(text, low, high, key))
+    return found
+
+
+def _bodies_and_workspace(context: ScenarioChecks, table: Mapping[str, Any]) -> dict[str, Any]:
+    """`bodies` and `workspace`, when given."""
+    found: dict[str, Any] = {}
+    if "bodies" in table:
+        found["bodies"] = tuple(_bodies(context, table["bodies"]))
+    if "workspace" in table:
+        example = "workspace = [-1, -1, 6, 1]  (x0, y0, x1, y1)"
+        numbers = _array(context, table["workspace"], "plan.workspace", example)
+        if len(numbers) != 4:
+            raise context.fail("plan.workspace", f"needs 4 numbers, not {len(numbers)}", f"write e.g. {example}")
+        box = tuple(_coordinate(context, v, f"plan.workspace[{j}]", example) for j, v in enumerate(numbers))
+        if not (box[0] < box[2] and box[1] < box[3]):
+            raise context.fail(
+                "plan.workspace", "the first corner must lie below and left of the second", f"write e.g. {example}"
+            )
+        found["workspace"] = box
+    return found
+
+
+def _bodies(context: ScenarioChecks, value: Any) -> list[Body]:
+    example = '[[plan.bodies]] box = [-0.25, -0.125, 0.25, 0.125], x = "x", y = "y", heading = "theta"'
+    entries = _array(context, value, "plan.bodies", example)
+    if not entries:
+        raise context.fail("plan.bodies", "is empty", f"give at least one body: {example}")
+    if len(entries) > MAX_BODIES:
+        raise context.fail(
+            "plan.bodies",
+            f"{len(entries):,} bodies are more than the {MAX_BODIES} a plan takes (each is judged at every check)",
+            "merge bodies into polygons",
+        )
+    found = []
+    for key, entry in _entries(context, entries, "plan.bodies", example):
+        context.keys(entry, key, (*SHAPES, *BODY_KEYS))
+        shapes = [s for s in SHAPES if s in entry]
+        if len(shapes) != 1:
+            raise context.fail(key, "must give exactly one shape: box, polygon or circle", f"write e.g. {example}")
+        kind = shapes[0]
+        data = _shape(context, kind, entry[kind], f"{key}.{kind}")
+        if kind == "polygon" and len(data) > MAX_BODY_CORNERS:
+            raise context.fail(
+                f"{key}.polygon",
+                f"{len(data)} corners are more than the {MAX_BODY_CORNERS} a body takes",
+                "simplify it (fewer corners)",
+            )
+        places = {
+            name: context.string(entry[name], f"{key}.{name}", f'{name} = "{name if name != "heading" else "theta"}"')
+            for name in BODY_KEYS
+            if name in entry
+        }
+        found.append(Body(kind, data, places.get("x"), places.get("y"), places.get("heading"), key))
     return found
