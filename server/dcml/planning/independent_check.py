@@ -10,7 +10,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from . import footprint
 from .planning_problem import PlanningProblem
+
+#: Between two samples the rule does not clear, the motion is simulated again at PIECES points, and so on
+#: DEPTH times (64**2 = 4,096 points per sample interval at the most) before the check gives up.
+PIECES, DEPTH = 64, 2
 
 
 @dataclass(frozen=True)
@@ -103,13 +108,17 @@ def check(
             deviation = max(deviation, abs(problem.difference(i, float(row[i]), float(value))))
     clear = constraints = True
     first = None
+    previous: tuple[float, list[float]] | None = None
     for t, row in zip(trajectory.t, trajectory.y, strict=True):
         y = [float(v) for v in row]
         hit, broken = problem.collision(y), problem.outside(y) or problem.broken(y)
+        if hit is None and previous is not None and clear:  # the motion since the last sample (footprint.py's rule)
+            hit = _between(problem, pieces, previous, (float(t), y), DEPTH)
         if hit or broken:
             first = first or f"t = {t:.3f} s: {hit or broken}"
         clear = clear and hit is None
         constraints = constraints and broken is None
+        previous = (float(t), y) if hit is None else None
     end = [float(v) for v in trajectory.y[-1]]
     distance = problem.goal_distance(end)
     reaches = distance <= problem.table.tolerance
@@ -117,3 +126,46 @@ def check(
         first = f"the simulated end is {distance:.3g} from the goal (tolerance {problem.table.tolerance:g})"
     names = tuple(problem.config_names[i] for i in compared)
     return Check(deviation, reaches, clear, constraints, distance, first, names)
+
+
+def _between(
+    problem: PlanningProblem,
+    pieces: list[tuple[float, dict[str, float]]],
+    a: tuple[float, list[float]],
+    b: tuple[float, list[float]],
+    depth: int,
+) -> str | None:
+    """None when the motion from sample a to sample b (both allowed) is clear by the clearance rule,
+    the interval simulated again more finely where the rule does not clear it; else why not."""
+    from ..simulation import SimulationError, simulate
+
+    (ta, ya), (tb, yb) = a, b
+    if not footprint.judged(problem) or footprint.swept(problem, ya, yb):
+        return None
+    if depth == 0 or not tb > ta:
+        return f"the motion from t = {ta:.6f} s to {tb:.6f} s may clip an obstacle (clearance not confirmed)"
+    span = tb - ta
+    later = [(until - ta, values) for until, values in pieces if until > ta]
+    times = [min(span, span * k / PIECES) for k in range(PIECES + 1)]
+    x0 = {problem.config_names[i]: ya[i] for i in problem.differential}
+    try:
+        fine = simulate(
+            problem.model, x0, later, span, params=problem.params, method="RK45", rtol=1e-10, atol=1e-12,
+            outputs=times, engine="auto", on_limit="ignore",
+        )  # fmt: skip
+    except SimulationError as e:
+        return f"simulating the plan again from t = {ta:.3f} s failed: {e.message}"
+    last = (ta, ya)
+    for t, row in zip(fine.t[1:], fine.y[1:], strict=True):
+        y = [float(v) for v in row]
+        now = ta + float(t)
+        why = problem.collision(y) or _outside(problem, y) or _between(problem, pieces, last, (now, y), depth - 1)
+        if why:
+            return why if why.startswith("the motion") else f"at t = {now:.6f} s: {why}"
+        last = (now, y)
+    return None
+
+
+def _outside(problem: PlanningProblem, y: list[float]) -> str | None:
+    """Whether a part of the robot leaves the workspace (the bounds are judged at the samples)."""
+    return problem.outside(y) if problem.workspace is not None else None
