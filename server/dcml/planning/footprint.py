@@ -169,3 +169,13 @@ def substep(
         if clear:
             return y, True
     return end, False
+
+
+def drawing(problem: PlanningProblem, full: list) -> dict:
+    """What the plot needs of the bodies and the workspace, as plain data: each body's shape (in its
+    frame) and its pose at every state of the path."""
+    bodies = [
+        {"key": b.body.key, "kind": b.body.kind, "data": b.body.data, "poses": [list(b.pose(y)) for y in full]}
+        for b in problem.bodies
+    ]
+    return {"bodies": bodies, "workspace": problem.workspace}

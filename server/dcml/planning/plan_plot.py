@@ -151,6 +151,10 @@ def _plane(
     from matplotlib.patches import Circle
 
     radius = drawing["radius"]
+    workspace = drawing.get("workspace")
+    if workspace is not None:  # every body stays inside it
+        x0, y0, x1, y1 = workspace
+        axes.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], color="0.1", linewidth=1.6, label="workspace")
     if drawing["area"] is not None:  # the planning bounds of the robot's position
         x0, x1, y0, y1 = drawing["area"]
         axes.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], color="0.3", linewidth=1.0, label="bounds")
@@ -179,6 +183,7 @@ def _plane(
                     (cx, cy),
                     arrowprops={"arrowstyle": "->", "color": "tab:red", "linewidth": 0.9},
                 )
+    _bodies(axes, drawing, picks)
     axes.plot(column[px][0], column[py][0], "o", color="tab:green", markersize=8, label="start")
     goal = drawing["goal"]
     if px in goal and py in goal:
@@ -186,10 +191,54 @@ def _plane(
             Circle((goal[px], goal[py]), drawing["tolerance"], color="tab:green", alpha=0.25, label="goal region")
         )
         axes.plot(goal[px], goal[py], "*", color="tab:green", markersize=10)
-    axes.set_aspect("equal", adjustable="datalim")
-    axes.autoscale_view()
+    _limits(axes, drawing)
     axes.set_xlabel(px)
     axes.set_ylabel(py)
     axes.grid(True, alpha=0.3)
     # "best" weighs every vertex drawn (55 s for 100,000 obstacles): a fixed corner beyond RASTER_ABOVE
     axes.legend(fontsize="x-small", loc="best" if len(drawing["obstacles"]) <= RASTER_ABOVE else "upper right")
+
+
+def _bodies(axes: Axes, drawing: dict, picks) -> None:
+    """Each body as its true shape at the picked states (the start and the end among them): the
+    start's and end's drawn stronger."""
+    from matplotlib.collections import PolyCollection
+
+    bodies = drawing.get("bodies") or []
+    if not bodies:
+        return
+    last = int(picks[-1]) if len(picks) else 0
+    for n, body in enumerate(bodies):
+        outlines, strong = [], []
+        for k in picks:
+            kind, shape = geometry.place(body["kind"], body["data"], *body["poses"][int(k)])
+            ring = geometry.outline(kind, shape) if kind == "circle" else list(shape)
+            (strong if int(k) in (0, last) else outlines).append(ring)
+        colour = f"C{(n + 1) % 10}"
+        axes.add_collection(
+            PolyCollection(outlines, closed=True, facecolors="none", edgecolors=colour, linewidths=0.7, alpha=0.7)
+        )
+        axes.add_collection(
+            PolyCollection(
+                strong, closed=True, facecolors=colour, edgecolors=colour, linewidths=1.0, alpha=0.35,
+                label=body["key"],
+            )
+        )  # fmt: skip
+
+
+def _limits(axes: Axes, drawing: dict) -> None:
+    """Equal scales, the limits fitting the workspace (or the planning bounds of the robot's
+    position) with a little room, else the data."""
+    box = drawing.get("workspace")
+    if box is None and drawing["area"] is not None:
+        x0, x1, y0, y1 = drawing["area"]
+        box = (x0, y0, x1, y1)
+    if box is None:
+        axes.set_aspect("equal", adjustable="datalim")
+        axes.autoscale_view()
+        return
+    x0, y0, x1, y1 = box
+    pad = 0.03 * max(x1 - x0, y1 - y0)
+    axes.set_xlim(x0 - pad, x1 + pad)
+    axes.set_ylim(y0 - pad, y1 + pad)
+    axes.set_aspect("equal", adjustable="box")

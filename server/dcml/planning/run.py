@@ -127,6 +127,8 @@ def _drawing(
     for a, b in tree:
         fa, fb = stepper.full(a), stepper.full(b)
         edges.append(((fa[ix], fa[iy]), (fb[ix], fb[iy])))
+    from . import footprint
+
     names = problem.config_names
     bounds = dict(zip(problem.differential, problem.state_bounds, strict=True))
     area = next(((*bounds[a], *bounds[b]) for a, b in [plane, *problem.points] if a in bounds and b in bounds), None)
@@ -147,4 +149,5 @@ def _drawing(
         "size": figure.size,
         "dpi": figure.dpi,
         "arrows": figure.arrows,
+        **footprint.drawing(problem, full),
     }
