@@ -6,6 +6,7 @@ the independent check."""
 
 from __future__ import annotations
 
+import json
 import math
 import random
 
@@ -18,7 +19,7 @@ from dcml.scenario import ScenarioError
 from dcml.scenario import plan_binding as problems
 from dcml.simulation import native
 
-from .helpers import scenario
+from .helpers import EXAMPLES, dcml_plan, require_ompl, scenario
 
 NATIVE = pytest.mark.skipif(native.unavailable() is not None, reason="no working C compiler")
 
@@ -135,7 +136,11 @@ CASES = [
     (("workspace = [-1, -1, 4, 1.5]", "workspace = [-1, -1, 4, 2e9]"), "plan.workspace[3]", "out of range"),
     (("workspace = [-1, -1, 4, 1.5]", "workspace = [-0.2, -1, 4, 1.5]"), "initial", "outside the workspace"),
     (("box = [1.2, -1, 1.6, 0.6]", "box = [0.2, -1, 1.6, 0.6]"), "initial", "plan.bodies[0] touches"),
-    (("x = 3\ny = 0\n", "x = 3\ny = 0\ntheta = 0\n", "box = [1.2, -1, 1.6", "box = [2.8, -1, 2.9"), "plan.goal", "at the goal"),
+    (
+        ("x = 3\ny = 0\n", "x = 3\ny = 0\ntheta = 0\n", "box = [1.2, -1, 1.6", "box = [2.8, -1, 2.9"),
+        "plan.goal",
+        "at the goal",
+    ),
     (("x = 3\ny = 0\n", "x = 3.9\ny = 0\ntheta = 0\n"), "plan.goal", "outside the workspace"),
 ]
 
@@ -179,12 +184,18 @@ def test_the_exact_distance_agrees_with_a_dense_sampling_of_the_body():
     meet, otherwise the nearest sampled point's distance, from above."""
     rng = random.Random(2)
     obstacles = [("circle", (0.5, 0.5, 0.3)), ("box", (0.2, 0.1, 0.9, 0.6)), ("polygon", U_SHAPE)]
-    bodies = [("box", (-0.3, -0.1, 0.3, 0.1)), ("polygon", ((0, 0), (0.3, 0.05), (0.1, 0.25))), ("circle", (0.1, 0, 0.1))]
+    bodies = [
+        ("box", (-0.3, -0.1, 0.3, 0.1)),
+        ("polygon", ((0, 0), (0.3, 0.05), (0.1, 0.25))),
+        ("circle", (0.1, 0, 0.1)),
+    ]
     touching = clear = 0
     for _ in range(3000):
         kind, data = rng.choice(bodies)
         okind, odata = rng.choice(obstacles)
-        placed_kind, shape = geometry.place(kind, data, rng.uniform(-0.5, 1.5), rng.uniform(-0.5, 1.5), rng.uniform(-4, 4))
+        placed_kind, shape = geometry.place(
+            kind, data, rng.uniform(-0.5, 1.5), rng.uniform(-0.5, 1.5), rng.uniform(-4, 4)
+        )
         exact = geometry.shapes(placed_kind, shape, okind, odata)
         sampled = min(geometry.distance(okind, odata, x, y) for x, y in samples(placed_kind, shape))
         if exact <= 0:
@@ -374,3 +385,41 @@ def test_native_and_python_propagators_agree_with_bodies(tmp_path):
         refused += python.refused
         allowed += not python.refused
     assert refused > 20 and allowed > 20
+
+
+# --- the example and the plot ------------------------------------------------------------------------
+
+
+def test_the_car_trailer_park_example_is_planned_and_verified(tmp_path):
+    require_ompl()
+    picture = tmp_path / "park.png"
+    result = dcml_plan(
+        "--scenario", str(EXAMPLES / "car-trailer-park.toml"), "--format", "json", "--plot", str(picture)
+    )
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["solved"] and summary["check"]["passed"] and summary["check"]["clear_of_obstacles"]
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_plot_draws_each_body_as_its_shape_and_fits_the_workspace():
+    from dcml.planning import plan_plot
+    from matplotlib.figure import Figure
+
+    axes = Figure().add_subplot()
+    poses = [[0.0, 0.0, 0.0], [1.0, 0.5, math.pi / 2], [2.0, 1.0, math.pi]]
+    drawing = {
+        "bodies": [{"key": "plan.bodies[0]", "kind": "box", "data": (-0.5, -0.25, 0.5, 0.25), "poses": poses}],
+        "workspace": (-1.0, -1.0, 4.0, 2.0),
+        "area": None,
+    }
+    plan_plot._bodies(axes, drawing, [0, 1, 2])
+    drawn = [path.vertices[:4].tolist() for c in axes.collections for path in c.get_paths()]
+    expected = [list(map(list, geometry.place("box", (-0.5, -0.25, 0.5, 0.25), *p)[1])) for p in poses]
+    assert sorted(map(str, drawn)) == sorted(map(str, expected))  # the middle one faint, start and end strong
+    plan_plot._limits(axes, drawing)
+    pad = 0.03 * 5
+    assert axes.get_xlim() == pytest.approx((-1 - pad, 4 + pad)) and axes.get_ylim() == pytest.approx(
+        (-1 - pad, 2 + pad)
+    )
+    assert axes.get_aspect() == 1.0

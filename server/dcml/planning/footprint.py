@@ -47,7 +47,7 @@ class BoundBody:
 
     @property
     def kind(self) -> str:
-        """"circle", or "polygon" (a box as its four corners)."""
+        """ "circle", or "polygon" (a box as its four corners)."""
         return "circle" if self.body.kind == "circle" else "polygon"
 
     @property

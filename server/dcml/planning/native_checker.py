@@ -1,18 +1,20 @@
 """The planner's native validity checker and step: the fixed C of `validity.c` and the generated C of
-the extra constraints in one small library (per constraint text and model: the constraint-free one
-serves every model), which reads everything else as data at run time — `Rules`, filled by `rules`:
-the model library's `dcml_propagate` (called through its address), the parameters, the algebraic
-configurations' bounds, the robot's discs, the obstacles and their index (`obstacles`), the
-constraints' limits. So moving, adding or removing obstacles, or changing any bound or limit, builds
-nothing; the model's own library is the simulation engine's, shared with `simulate` and `propagate`.
+the extra constraints and the bodies' poses in one small library (per constraint and pose text and
+model: the one without either serves every model), which reads everything else as data at run time —
+`Rules`, filled by `rules`: the model library's `dcml_propagate` (called through its address), the
+parameters, the algebraic configurations' bounds, the robot's discs and bodies' shapes, the workspace,
+the obstacles and their index (`obstacles`), the constraints' limits. So moving, adding or removing
+obstacles, or changing any bound or limit, builds nothing; the model's own library is the simulation
+engine's, shared with `simulate` and `propagate`.
 
 Constraints are compiled rather than interpreted: an expression interpreter in C would be slower and
 would need its own copy of every function of the language, where `exprs.to_c` already spells them.
 Their parameters are read from the parameter array, so other parameter values build nothing either.
 
 `dcml_plan_valid(rules, y, margin)` (0: allowed) and `dcml_plan_step(rules, z, u, dt, substeps,
-margin, traj)` (0: every substep allowed; else the first refused substep, 1-based) judge by the
-rules of `PlanningProblem.valid` (which the independent check uses, and a test compares with these).
+margin, traj)` (0: every substep allowed and the motion between them clear by `footprint`'s
+clearance rule; else the first refused substep, 1-based) judge by the rules of
+`PlanningProblem.valid` (which the independent check uses, and a test compares with these).
 """
 
 from __future__ import annotations

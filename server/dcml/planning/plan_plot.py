@@ -1,5 +1,7 @@
-"""The picture of a plan: on the left the plane — obstacles with their clearance (the robot's
-radius), the planner's tree drawn faintly, the path, the robot's discs at intervals along it with
+"""The picture of a plan: on the left the plane (equal scales, fitting the workspace or the planning
+bounds) — obstacles with their clearance (the robot's radius), the workspace, the planner's tree
+drawn faintly, the path, the bodies as their true shapes at intervals along it (the start and the
+end stronger), the robot's discs at intervals along it with
 an arrow for each disc's heading (for BART: each steering unit's own angle, and the chassis
 between them), the start and the goal region; on the right, each extra constraint over time
 between its bounds (BART's chassis length), the angles, and the actions.

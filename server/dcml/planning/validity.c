@@ -1,10 +1,11 @@
 /* The planner's validity checker and step: fixed C, the same for every model and scenario. Everything
    it judges is data in a `dcml_plan_t` filled by `dcml.planning.rules` — the model's propagator (the
    model library's `dcml_propagate`, by address), the algebraic configurations' bounds, the robot's
-   discs, the obstacles with a hashed grid of levels over their bounding circles (`obstacles.py`),
-   and the limits of the extra constraints, whose values `dcml_plan_constraints` (generated per
-   model and constraint text, in the same library) computes. The rules are those of
-   `PlanningProblem.valid`, which a test compares with these. */
+   discs and bodies (shapes in their own frames), the workspace, the obstacles with a hashed grid of
+   levels over their bounding circles (`obstacles.py`), and the limits of the extra constraints, whose
+   values `dcml_plan_constraints` — and the bodies' poses, `dcml_plan_poses` — (generated per model and
+   expression text, in the same library) compute. The rules are those of `PlanningProblem.valid`, and
+   between two substeps the clearance rule of `footprint.py`, which tests compare with these. */
 
 #include <math.h>
 #include <stdint.h>
