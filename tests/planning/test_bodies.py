@@ -374,17 +374,22 @@ def test_the_rule_subdivides_near_an_obstacle_and_allows_a_clear_pass(tmp_path):
 def test_native_and_python_propagators_agree_with_bodies(tmp_path):
     problem = bound(tmp_path, UNICYCLE)
     native_stepper, python = StatePropagator(problem, "native"), StatePropagator(problem, "python")
+    generated = python._generated
     rng = random.Random(9)
-    refused = allowed = 0
-    for _ in range(300):
+    refused = allowed = split = 0
+    for _ in range(600):
         z = [rng.uniform(-1, 4), rng.uniform(-1, 1.5), rng.uniform(-3, 3)]
         u = [rng.uniform(-1, 1), rng.uniform(-2, 2)]
         a, b = native_stepper.step(z, u, 0.3), python.step(z, u, 0.3)
         assert native_stepper.refused == python.refused, z
         assert max(abs(p - q) for p, q in zip(a, b, strict=True)) < 1e-12
+        plain = generated.project(list(z))
+        for _ in range(4):
+            plain = generated.step_rk4(plain, u, 0.075)
         refused += python.refused
         allowed += not python.refused
-    assert refused > 20 and allowed > 20
+        split += not python.refused and plain != b  # a substep integrated again more finely
+    assert refused > 20 and allowed > 20 and split > 5, (refused, allowed, split)
 
 
 # --- the example and the plot ------------------------------------------------------------------------
@@ -423,3 +428,39 @@ def test_the_plot_draws_each_body_as_its_shape_and_fits_the_workspace():
         (-1 - pad, 2 + pad)
     )
     assert axes.get_aspect() == 1.0
+
+
+MORE = """[[plan.obstacles]]
+circle = [2.5, 0.8, 0.3]
+
+[[plan.obstacles]]  # non-convex
+polygon = [[2.2, -1], [3.2, -1], [3.2, -0.4], [2.7, -0.8], [2.2, -0.4]]
+
+[[plan.obstacles]]"""
+
+
+def test_a_step_the_rule_allows_is_clear_at_every_point_of_a_fine_integration(tmp_path):
+    """Steps of a box body turning and driving near obstacles (the substeps often integrated again more
+    finely): every allowed one, integrated again at 128 points per substep, is clear at each of them."""
+    problem = bound(tmp_path, edit(UNICYCLE, "[[plan.obstacles]]", MORE))
+    stepper = StatePropagator(problem, "python", margin=1e-4)
+    generated = stepper._generated
+    rng = random.Random(12)
+    checked = 0
+    while checked < 40:
+        z = [rng.uniform(0.5, 3.5), rng.uniform(-0.8, 1.3), rng.uniform(-3, 3)]
+        if problem.valid(z, 1e-4) is not None:
+            continue
+        u = [rng.choice([-1, 1]), rng.uniform(-2, 2)]
+        stepper.step(z, u, 0.2)
+        if stepper.refused:
+            continue
+        near = min(footprint.clearance(problem, y, footprint.poses(problem, y), 0, 0.0, 1.0) for y in stepper.motion)
+        if near > 0.05:  # far from everything: not this test's point
+            continue
+        for a in stepper.motion[:-1]:
+            y = a
+            for _ in range(128):
+                y = generated.step_rk4(y, u, 0.05 / 128)
+                assert problem.valid(y) is None, (z, u, problem.valid(y))
+        checked += 1

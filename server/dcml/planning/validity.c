@@ -427,14 +427,13 @@ static int plan_swept(const dcml_plan_t *c, const double *a, const double *b, do
     return 1;
 }
 
-/* One substep of h from `from` into `to` (both nx); with the sweep judged, integrated again in 2, 4, …
-   2^PLAN_SPLITS pieces until every piece is allowed and clear (its end then the finer one's). 0: allowed. */
+/* Whether the substep from `from` to `to` (just integrated, in traj) is allowed and, with the sweep judged, its
+   motion clear; where the clearance rule does not clear it, integrated again in 2, 4, … 2^PLAN_SPLITS pieces until
+   every piece is allowed and clear (`to` then the finer one's end: *changed = 1). 0: allowed. */
 static int plan_substep(const dcml_plan_t *c, const double *from, const double *u, double h, double margin,
-                        double *to, double *fine)
+                        double *to, double *fine, int *changed)
 {
-    double pair[2 * (c->nx > 0 ? c->nx : 1)];
-    c->propagate(c->p, 1, from, u, 0, h, 1, c->method, 1, pair);
-    memcpy(to, pair + c->nx, sizeof(double) * (size_t)c->nx);
+    *changed = 0;
     if (dcml_plan_valid(c, to, margin)) return 1;
     if (!c->sweep || plan_swept(c, from, to, margin)) return 0;
     for (int level = 1; level <= PLAN_SPLITS; level++) {
@@ -446,6 +445,7 @@ static int plan_substep(const dcml_plan_t *c, const double *from, const double *
                     plan_swept(c, fine + (s - 1) * c->nx, fine + s * c->nx, margin);
         if (clear) {
             memcpy(to, fine + pieces * c->nx, sizeof(double) * (size_t)c->nx);
+            *changed = 1;
             return 0;
         }
     }
@@ -455,7 +455,8 @@ static int plan_substep(const dcml_plan_t *c, const double *from, const double *
 /* A planner's step: from the differential configurations z under u for dt, in `substeps` steps of the
    model's integrator, every configuration after each written into traj ((substeps + 1) * nx, the start
    first); 0: every substep allowed (and, with `sweep`, the motion between them clear), else the first refused
-   one (1-based; the rest then in plain substeps). */
+   one (1-based). A substep integrated again more finely changes the rest, which is then integrated again from
+   its end (in the model's substeps, as the Python propagator does them one by one). */
 int dcml_plan_step(const dcml_plan_t *c, const double *z, const double *u, double dt, long substeps, double margin,
                    double *traj)
 {
@@ -463,17 +464,13 @@ int dcml_plan_step(const dcml_plan_t *c, const double *z, const double *u, doubl
     double fine[((1L << PLAN_SPLITS) + 1) * (c->nx > 0 ? c->nx : 1)];
     memset(x, 0, sizeof x);
     for (int k = 0; k < c->nd; k++) x[c->diff[k]] = z[k];
-    c->propagate(c->p, 1, x, u, 0, 0.0, 0, c->method, 1, traj); /* the start, projected */
     double h = dt / (double)substeps;
-    int refused = 0;
+    c->propagate(c->p, 1, x, u, 0, h, substeps, c->method, 1, traj);
     for (long s = 1; s <= substeps; s++) {
-        double *from = traj + (s - 1) * c->nx, *to = traj + s * c->nx;
-        if (refused) {
-            double pair[2 * (c->nx > 0 ? c->nx : 1)];
-            c->propagate(c->p, 1, from, u, 0, h, 1, c->method, 1, pair);
-            memcpy(to, pair + c->nx, sizeof(double) * (size_t)c->nx);
-        } else if (plan_substep(c, from, u, h, margin, to, fine))
-            refused = (int)s;
+        int changed;
+        if (plan_substep(c, traj + (s - 1) * c->nx, u, h, margin, traj + s * c->nx, fine, &changed)) return (int)s;
+        if (changed && s < substeps)
+            c->propagate(c->p, 1, traj + s * c->nx, u, 0, h, substeps - s, c->method, 1, traj + s * c->nx);
     }
-    return refused;
+    return 0;
 }
