@@ -121,6 +121,7 @@ def test_bodies_and_the_workspace_are_read_and_bound(tmp_path):
 
 
 BODY = "[[plan.bodies]]\nbox = [-0.25, -0.125, 0.25, 0.125]"
+CORNERS_257 = str([[math.cos(k / 41), math.sin(k / 41)] for k in range(257)])
 CASES = [
     ((BODY, BODY + '\nheading = "thetta"'), "plan.bodies[0].heading", "did you mean `theta`?"),
     ((BODY, BODY + '\nx = "x +"'), "plan.bodies[0].x", "not a DCML"),
@@ -131,6 +132,8 @@ CASES = [
     ((BODY, "[[plan.bodies]]\npolygon = [[0, 0], [1, 0]]"), "plan.bodies[0].polygon", "at least 3 corners"),
     ((BODY, "[[plan.bodies]]\nbox = [-1e10, 0, 1, 1]"), "plan.bodies[0].box[0]", "out of range"),
     ((BODY, "[[plan.bodies]]\nsphere = [0, 0, 1]"), "plan.bodies[0].sphere", "unknown key"),
+    ((BODY, f"[[plan.bodies]]\npolygon = {CORNERS_257}"), "plan.bodies[0].polygon", "more than the 256"),
+    ((BODY, "", "seed = 1", "seed = 1\nbodies = []"), "plan.bodies", "is empty"),
     (("workspace = [-1, -1, 4, 1.5]", "workspace = [4, -1, -1, 1.5]"), "plan.workspace", "below and left"),
     (("workspace = [-1, -1, 4, 1.5]", "workspace = [-1, -1, 4]"), "plan.workspace", "needs 4 numbers"),
     (("workspace = [-1, -1, 4, 1.5]", "workspace = [-1, -1, 4, 2e9]"), "plan.workspace[3]", "out of range"),
@@ -258,7 +261,7 @@ def test_the_c_checker_agrees_with_problem_valid_on_bodies_including_grazing_one
         "[[plan.obstacles]]\ncircle = [4, 4, 0.5]\n",
         "".join(f"\n[[plan.obstacles]]\n{p}\n" for p in parts),
         "seed = 1",
-        "seed = 1\nworkspace = [-6, -6, 12, 6]",
+        'seed = 1\nworkspace = [-6, -6, 12, 6]\nrobot_radius = 0.3\nrobot_points = [["x", "y"]]',
         "[[plan.bodies]]   # the car",
         '[[plan.bodies]]\ncircle = [0.5, 0.2, 0.3]\nx = "x + 1"\n\n[[plan.bodies]]   # the car',
         "x = 0\ny = 0\ntheta = 0\ntheta1 = 0",
