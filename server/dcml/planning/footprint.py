@@ -8,16 +8,19 @@ planner's step, or consecutive samples of the check), a part's points move at mo
     D = |Δorigin| + R · |Δheading|
 
 (R: the part's farthest point from its frame's origin; a disc: its centre, R = 0; Δheading the
-turn the short way round, at most π), *assuming the pose moves monotonically between the two: a
-point's distance from where it was grows with the fraction s of the way, at most s·D from a and
-(1 - s)·D from b* — true for a straight move and a steady turn, and for any motion along an RK4
-substep short against its curvature. The motion is clear when, for every part, its clearances at
+turn the short way round, at most π). *The rule assumes that at a fraction s of the interval every
+point is within s·D of where it was and (1 - s)·D of where it will be*: exactly so when the origin
+moves along the straight line and the heading turns at steady rates (|Δp| ≤ |ΔO| + |q|·|Δh| for a
+point q of the body, as |R(h1) - R(h0)| = 2|sin(Δh/2)| ≤ |Δh|), and nearly so for an RK4 substep
+short against the motion's curvature. The motion is clear when, for every part, its clearances at
 both ends (its least distance to an obstacle or to the workspace's sides, less the margin) add up
 to more than D: at any fraction s the part is then at least max(c_a - s·D, c_b - (1 - s)·D) > 0
 from everything. A substep that fails the rule is integrated again in 2, 4, … 64 pieces (each piece
 allowed and clear, its end then the finer integration's); when none clears, it is refused. The C
 checker (`validity.c`: `plan_swept`, `plan_substep`) and the Python propagator apply the same rule
-in the same order; the independent check applies it between its samples of the re-simulated motion.
+in the same order; the independent check applies it between its samples of the re-simulated motion
+(simulating an interval again at 64 points where the rule does not clear it). Bounds and constraints
+are judged at the checked configurations only.
 """
 
 from __future__ import annotations
