@@ -74,7 +74,7 @@ void dcml_plan_poses(const double *y, const double *p, double *pose);
 
 /* What the grid is asked about: a disc (px, py, r: its radius with the margin) or a placed body (`shape`: a
    circle's cx, cy, r or a polygon's n corners), its query circle (qx, qy, qr); either whether it touches an
-   obstacle (`clearance` < 0: collide mode) or its clearance up to `cap` (the least distance minus the margin). */
+   obstacle, or (`measure`) its clearance: the least distance minus the margin, from a cap in `clearance` down. */
 typedef struct {
     int body;
     int32_t kind, n;
@@ -82,7 +82,7 @@ typedef struct {
     double px, py, r, margin;
     double qx, qy, qr;
     int measure;
-    double cap, clearance;
+    double clearance;
 } plan_query_t;
 
 static double plan_box(const double *b, double x, double y)
@@ -354,7 +354,7 @@ int dcml_plan_valid(const dcml_plan_t *c, const double *y, double margin)
         double r = c->radius + margin;
         for (int k = 0; k < c->npoints; k++) {
             double px = y[c->points[2 * k]], py = y[c->points[2 * k + 1]];
-            plan_query_t q = {0, PLAN_CIRCLE, 0, NULL, px, py, r, margin, px, py, r, 0, 0.0, 0.0};
+            plan_query_t q = {0, PLAN_CIRCLE, 0, NULL, px, py, r, margin, px, py, r, 0, 0.0};
             if (plan_collides(c, &q)) return 2;
         }
         for (int32_t b = 0; b < c->nbodies; b++) {
@@ -390,7 +390,6 @@ static double plan_clearance(const dcml_plan_t *c, const double *y, const double
     }
     q.margin = margin;
     q.measure = 1;
-    q.cap = cap;
     q.clearance = cap;
     if (c->has_workspace) q.clearance = fmin(q.clearance, plan_inside_box(c->workspace, q.kind, q.n, q.shape) - margin);
     if (c->nobstacles > 0 && q.clearance > 0) plan_collides(c, &q);
