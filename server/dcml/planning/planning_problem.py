@@ -47,6 +47,8 @@ class PlanningProblem:
     plane: tuple[int, int] | None  # the plot's x and y
     heading: int | None  # the plot's heading
     constraints: tuple[tuple[Constraint, Callable[[Configuration], float]], ...]  # (constraint, its value at y)
+    goal_tolerances: tuple[tuple[int, float], ...] = ()  # (index, its own tolerance) of goal configurations
+    weights: tuple[tuple[int, float], ...] = ()  # (index, distance weight) given (see `distance_weights`)
 
     def valid(self, y: Configuration, margin: float = 0.0) -> str | None:
         """None when the full configuration `y` is allowed (with `margin` to spare), else why not."""
@@ -108,18 +110,58 @@ class PlanningProblem:
         period = self.periods[i]
         return b - a if period is None else math.remainder(b - a, period)
 
+    @functools.cached_property
+    def goal_terms(self) -> tuple[tuple[tuple[int, float], ...], tuple[tuple[int, float, float], ...]]:
+        """The goal's (index, value) in the ball of `tolerance`, and (index, value, tolerance / its own
+        bound) of the others: those with a tolerance of their own, and angles within `heading_tolerance`."""
+        own = dict(self.goal_tolerances)
+        tolerance, heading = self.table.tolerance, self.table.heading_tolerance
+        ball, scaled = [], []
+        for i, value in self.goal:
+            if i in own:
+                scaled.append((i, value, tolerance / own[i]))
+            elif self.periodic[i]:
+                scaled.append((i, value, tolerance / heading))
+            else:
+                ball.append((i, value))
+        return tuple(ball), tuple(scaled)
+
+    @functools.cached_property
+    def circular(self) -> tuple[bool, ...]:
+        """Per differential configuration, whether the planner's state space holds it as a circle (SO(2)):
+        periodic, and its planning bounds no narrower than its period (narrower ones make it an interval)."""
+        periods = self.periods
+        return tuple(
+            periods[i] is not None and high - low >= periods[i]  # type: ignore[operator]
+            for i, (low, high) in zip(self.differential, self.state_bounds, strict=True)
+        )
+
+    @functools.cached_property
+    def distance_weights(self) -> tuple[float, ...]:
+        """Per differential configuration, its weight in the planner's distance: as given, else 1/span of
+        its planning bounds (a circle's span is its period), so metres, radians and m/s weigh alike."""
+        given = dict(self.weights)
+        return tuple(
+            given.get(i) or 1.0 / (self.periods[i] if circle else high - low)  # type: ignore[operator]
+            for i, circle, (low, high) in zip(self.differential, self.circular, self.state_bounds, strict=True)
+        )
+
     def goal_distance(self, y: Configuration) -> float:
         """Distance to the goal region's centre, scaled so that the region is `distance ≤ tolerance`:
-        the Euclidean distance over the goal's plain configurations, its angles' differences
-        (tolerance / heading_tolerance times the angle) when larger."""
+        the Euclidean distance over the goal's plain configurations without a tolerance of their own,
+        or each other configuration's difference scaled by tolerance / its own tolerance (angles without
+        one: tolerance / heading_tolerance), whichever is largest."""
+        ball, scaled = self.goal_terms
         plain = 0.0
-        angle = 0.0
-        for i, value in self.goal:
-            if self.periodic[i]:
-                angle = max(angle, abs(self.difference(i, value, y[i])))
-            else:
-                plain += (y[i] - value) * (y[i] - value)  # inf for a state far away, never OverflowError
-        return max(math.sqrt(plain), angle * self.table.tolerance / self.table.heading_tolerance)
+        for i, value in ball:
+            d = y[i] - value
+            plain += d * d  # inf for a state far away, never OverflowError
+        worst = math.sqrt(plain)
+        for i, value, scale in scaled:
+            d = abs(self.difference(i, value, y[i])) * scale
+            if d > worst or math.isnan(d):  # a NaN, once there, stays: no number reaches the goal
+                worst = d
+        return worst
 
     def reaches(self, y: Configuration) -> bool:
         return self.goal_distance(y) <= self.table.tolerance

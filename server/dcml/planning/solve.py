@@ -6,6 +6,17 @@ version: no ODESolver, so the propagator is a Python callable OMPL calls once pe
 the same object as `start` and `result`: everything is read before anything is written);
 `oc.SST` and `oc.PDST` may have no constructor; only some planners have `setGoalBias`, and that
 needs a `GoalSampleableRegion`; `ou.RNG.setSeed` takes effect once per process, before any planner.
+
+The state space is a `CompoundStateSpace` of one subspace per differential configuration (an
+`SO2StateSpace` for a periodic one, a 1-dimensional `RealVectorStateSpace` with its bounds for the
+others), each weighted by the configuration's distance weight, so the planners' distance is the
+weighted sum of each configuration's difference, an angle's the short way round. The wheel reads a
+compound state's values one call each (`getValueAddressAtIndex`, about as fast as indexing a real
+vector state) and writes them in one (`copyFromReals`, which needs the space set up first); a
+compound state's `state[k]` is the subspace's own state (`[0]`, `.value`). The projection KPIECE and
+EST grow their trees over is a Python `ProjectionEvaluator` that reads `state[k]` rather than the
+space: the space keeps its projection, so a reference back to the space would be a cycle through
+C++ that Python's collector cannot see.
 """
 
 from __future__ import annotations
@@ -13,7 +24,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
@@ -105,42 +116,41 @@ def solve(
     ob, oc, ou = ompl()
     ou.setLogLevel(ou.LOG_ERROR)
     table = problem.table
-    nd = len(problem.differential)
-    space = _state_space(ob, problem)
+    space, layout = state_space(ob, problem)
+    read, write = access(space, layout)
     m = max(1, len(problem.action_names))
     controls = _control_space(ob, oc, space, problem, m)
     setup = oc.SimpleSetup(controls)
     si = setup.getSpaceInformation()
+    nd = len(problem.differential)
+    refused = [math.nan] * nd
 
     def propagate(start: Any, control: Any, duration: float, result: Any) -> None:
-        z = [start[k] for k in range(nd)]  # all of start first: OMPL may pass result as start
+        z = read(start)  # all of start first: OMPL may pass result as start
         u = [control[j] for j in range(m)]
         end = stepper.step(z, u, duration)
-        if stepper.refused:  # a substep hits something: NaN, which the validity checker refuses
-            end = [math.nan] * nd
-        for k, v in enumerate(end):
-            result[k] = v
+        write(result, refused if stepper.refused else end)  # a substep hits something: NaN, which valid refuses
 
-    bounds = [(low - _EPSILON, high + _EPSILON) for low, high in problem.state_bounds]  # as OMPL's own check
+    # as OMPL's own check of the intervals' bounds; every angle of a circle is in bounds
+    bounds = [
+        (k, low - _EPSILON, high + _EPSILON)
+        for k, ((low, high), circle) in enumerate(zip(problem.state_bounds, layout.circular, strict=True))
+        if not circle
+    ]
 
     def valid(state: Any) -> bool:
         # not si.satisfiesBounds: si keeps this function, so a reference to si here would be a cycle
         # through C++ that Python's collector cannot see, and every plan's tree would stay in memory
-        z = [state[k] for k in range(nd)]
-        return (
-            all(map(math.isfinite, z))
-            and all(low <= v <= high for v, (low, high) in zip(z, bounds, strict=True))
-            and stepper.allowed(z)
-        )
+        z = read(state)
+        return all(map(math.isfinite, z)) and all(low <= z[k] <= high for k, low, high in bounds) and stepper.allowed(z)
 
     setup.setStatePropagator(propagate)
     setup.setStateValidityChecker(valid)
     si.setPropagationStepSize(table.step)
     si.setMinMaxControlDuration(*table.control_duration)
-    goal = _goal(ob, ou, si, problem, stepper, nd)
+    goal = _goal(ob, ou, si, problem, stepper, layout, read, write)
     start = space.allocState()
-    for k, i in enumerate(problem.differential):
-        start[k] = problem.start[i]
+    write(start, [problem.start[i] for i in problem.differential])
     setup.addStartState(start)
     setup.setGoal(goal)
     chosen, note = _planner(oc, si, planner, table.goal_bias, goal, strict_bias)
@@ -171,25 +181,84 @@ def solve(
             plain_controls.append(([c[j] for j in range(len(problem.action_names))], path.getControlDuration(i)))
         dense = oc.PathControl(path)
         dense.interpolate()
-        states = [[s[k] for k in range(nd)] for s in (dense.getState(i) for i in range(dense.getStateCount()))]
+        states = [read(dense.getState(i)) for i in range(dense.getStateCount())]
         distance = problem.goal_distance(stepper.full(states[-1]))
-    tree, size = _tree(ob, si, setup, nd)
+    tree, size = _tree(ob, si, setup, read)
     return Solution(text, exact, found, elapsed, plain_controls, states, tree, size, distance, note)
 
 
-def _state_space(ob: ModuleType, problem: PlanningProblem) -> Any:
-    """The differential configurations, within their bounds, named."""
-    nd = len(problem.differential)
-    space = ob.RealVectorStateSpace(nd)
-    bounds = ob.RealVectorBounds(nd)
-    for k, (low, high) in enumerate(problem.state_bounds):
-        bounds.setLow(k, low)
-        bounds.setHigh(k, high)
-    space.setBounds(bounds)
+@dataclass(frozen=True)
+class Layout:
+    """Where the differential configurations sit in OMPL's compound state: subspace k holds
+    differential configuration k, a circle (`SO2StateSpace`, OMPL's angle in [-π, π]) where
+    `circular[k]`; `turns`: (k, centre, period / 2π) of the circles whose range is not [-π, π),
+    whose value is centre + OMPL's angle · period / 2π (empty for the usual angles: no conversion)."""
+
+    circular: tuple[bool, ...]
+    turns: tuple[tuple[int, float, float], ...] = ()
+
+    def plain(self, values: list[float]) -> list[float]:
+        """OMPL's values → the configurations' (in place)."""
+        for k, centre, scale in self.turns:
+            values[k] = centre + values[k] * scale
+        return values
+
+    def ompl(self, values: Sequence[float]) -> list[float]:
+        """The configurations' values → OMPL's (each circle's wrapped into [-π, π])."""
+        found = list(values)
+        for k, centre, scale in self.turns:
+            found[k] = math.remainder((found[k] - centre) / scale, math.tau)
+        return found
+
+
+def state_space(ob: ModuleType, problem: PlanningProblem) -> tuple[Any, Layout]:
+    """The differential configurations as a compound space (set up, with its projection), and where they sit."""
+    space = ob.CompoundStateSpace()
+    turns = []
+    weights = problem.distance_weights
     for k, i in enumerate(problem.differential):
-        space.setDimensionName(k, problem.config_names[i])
-    _projection(ob, space, problem)
-    return space
+        name = problem.config_names[i]
+        if problem.circular[k]:
+            low, high = problem.model.config_bounds[i]
+            scale = (high - low) / math.tau
+            if (low, high) != (-math.pi, math.pi):
+                turns.append((k, (low + high) / 2, scale))
+            sub = ob.SO2StateSpace()
+            weight = weights[k] * scale  # OMPL's SO2 distance is in its own radians
+        else:
+            low, high = problem.state_bounds[k]
+            sub = ob.RealVectorStateSpace(1)
+            bounds = ob.RealVectorBounds(1)
+            bounds.setLow(0, low)
+            bounds.setHigh(0, high)
+            sub.setBounds(bounds)
+            sub.setDimensionName(0, name)
+            weight = weights[k]
+        sub.setName(name)
+        space.addSubspace(sub, weight)
+    layout = Layout(problem.circular, tuple(turns))
+    _projection(ob, space, problem, layout)
+    space.setup()  # before copyFromReals, which reads the locations setup computes
+    return space, layout
+
+
+def access(space: Any, layout: Layout) -> tuple[Callable[[Any], list[float]], Callable[[Any, Sequence[float]], None]]:
+    """read(state) → the differential configurations' values; write(state, values)."""
+    get, put, dims = space.getValueAddressAtIndex, space.copyFromReals, range(len(layout.circular))
+    if not layout.turns:
+
+        def read(state: Any) -> list[float]:
+            return [get(state, k) for k in dims]
+
+        return read, put
+
+    def read_turns(state: Any) -> list[float]:
+        return layout.plain([get(state, k) for k in dims])
+
+    def write(state: Any, values: Sequence[float]) -> None:
+        put(state, layout.ompl(values))
+
+    return read_turns, write
 
 
 def _control_space(ob: ModuleType, oc: ModuleType, space: Any, problem: PlanningProblem, m: int) -> Any:
@@ -203,16 +272,37 @@ def _control_space(ob: ModuleType, oc: ModuleType, space: Any, problem: Planning
     return controls
 
 
-def _projection(ob: ModuleType, space: Any, problem: PlanningProblem) -> None:
+def _projection(ob: ModuleType, space: Any, problem: PlanningProblem, layout: Layout) -> None:
     """KPIECE and EST grow their trees over a projection of the state: the robot's place in the
-    plane (its first point's configurations, when both are differential) rather than OMPL's
-    default, a random linear projection."""
+    plane (its first point's configurations, or the plot's, when both are differential), else its
+    first two intervals (or configurations); cells of a 20th of each one's span, as OMPL's own."""
     position = {i: k for k, i in enumerate(problem.differential)}
-    for pair in (problem.points[0], problem.plane):
-        if pair is not None and all(i in position for i in pair):
-            components = [position[i] for i in pair]
-            space.registerDefaultProjection(ob.RealVectorOrthogonalProjectionEvaluator(space, components))
-            return
+    nd = len(problem.differential)
+    pairs = [pair for pair in (problem.points[0], problem.plane) if pair is not None]
+    chosen = next(([position[i] for i in pair] for pair in pairs if all(i in position for i in pair)), None)
+    if chosen is None:
+        chosen = sorted(range(nd), key=lambda k: layout.circular[k])[:2]
+    reals = tuple((j, k) for j, k in enumerate(chosen) if not layout.circular[k])
+    circles = tuple((j, k) for j, k in enumerate(chosen) if layout.circular[k])
+
+    class Projection(ob.ProjectionEvaluator):
+        def getDimension(self) -> int:
+            return len(chosen)
+
+        def project(self, state: Any, out: Any) -> None:
+            for j, k in reals:
+                out[j] = state[k][0]
+            for j, k in circles:
+                out[j] = state[k].value
+
+    projection = Projection(space)
+    bounds = ob.RealVectorBounds(len(chosen))
+    for j, k in enumerate(chosen):
+        low, high = (-math.pi, math.pi) if layout.circular[k] else problem.state_bounds[k]
+        bounds.setLow(j, low)
+        bounds.setHigh(j, high)
+    projection.setBounds(bounds)  # OMPL infers the cells from them
+    space.registerDefaultProjection(projection)
 
 
 def _planner(
@@ -239,12 +329,35 @@ def _planner(
     return planner, None
 
 
-def _goal(ob: ModuleType, ou: ModuleType, si: Any, problem: PlanningProblem, stepper: StatePropagator, nd: int) -> Any:
+def _goal(
+    ob: ModuleType,
+    ou: ModuleType,
+    si: Any,
+    problem: PlanningProblem,
+    stepper: StatePropagator,
+    layout: Layout,
+    read: Callable[[Any], list[float]],
+    write: Callable[[Any, Sequence[float]], None],
+) -> Any:
     """A goal region (`distanceGoal ≤ tolerance`), which samples itself when it names differential
-    configurations only (a goal over algebraic ones, e.g. BART's x and y, cannot be sampled)."""
+    configurations only (a goal over algebraic ones, e.g. BART's x and y, cannot be sampled):
+    uniformly within each configuration's own tolerance, angles without one within
+    heading_tolerance, the others in the ball of `tolerance`, each clamped to its bounds."""
     position = {i: k for k, i in enumerate(problem.differential)}
     sampleable = all(i in position for i, _ in problem.goal)
     tolerance, heading = problem.table.tolerance, problem.table.heading_tolerance
+    own = dict(problem.goal_tolerances)
+    ball = [(position.get(i), value) for i, value in problem.goal if i not in own and not problem.periodic[i]]
+    boxed = [
+        (position.get(i), value, own.get(i, heading)) for i, value in problem.goal if i in own or problem.periodic[i]
+    ]
+    # how each sampled value is brought back: a circle's wrapped (centre, period), an interval's clamped
+    keep = []
+    for k in sorted({k for k, *_ in [*ball, *boxed]} if sampleable else ()):
+        low, high = problem.model.config_bounds[problem.differential[k]]
+        keep.append(
+            (k, True, (low + high) / 2, high - low) if layout.circular[k] else (k, False, *problem.state_bounds[k])
+        )
 
     class Goal(ob.GoalSampleableRegion):
         def __init__(self) -> None:
@@ -254,14 +367,22 @@ def _goal(ob: ModuleType, ou: ModuleType, si: Any, problem: PlanningProblem, ste
             self.rng = ou.RNG()  # seeded from OMPL's seed, so a seeded plan repeats
 
         def distanceGoal(self, state: Any) -> float:
-            return problem.goal_distance(stepper.full([state[k] for k in range(nd)]))
+            return problem.goal_distance(stepper.full(read(state)))
 
         def sampleGoal(self, state: Any) -> None:
             self.sampler.sampleUniform(state)
-            for i, value in problem.goal:
-                spread = 0.99 * (heading if problem.periodic[i] else tolerance / math.sqrt(len(problem.goal)))
-                low, high = problem.state_bounds[position[i]]
-                state[position[i]] = min(high, max(low, value + self.rng.uniformReal(-spread, spread)))
+            z, rng = read(state), self.rng
+            if ball:  # uniform in the ball: a Gaussian direction, a radius of density ∝ r^(n-1)
+                direction = [rng.gaussian01() for _ in ball]
+                norm = math.hypot(*direction) or 1.0
+                radius = 0.99 * tolerance * rng.uniform01() ** (1 / len(ball)) / norm
+                for (k, value), d in zip(ball, direction, strict=True):
+                    z[k] = value + d * radius
+            for k, value, spread in boxed:
+                z[k] = value + rng.uniformReal(-0.99 * spread, 0.99 * spread)
+            for k, circle, a, b in keep:
+                z[k] = a + math.remainder(z[k] - a, b) if circle else min(b, max(a, z[k]))
+            write(state, z)
 
         def maxSampleCount(self) -> int:
             return 2**31 - 1 if sampleable else 0
@@ -272,10 +393,12 @@ def _goal(ob: ModuleType, ou: ModuleType, si: Any, problem: PlanningProblem, ste
     return Goal()
 
 
-def _tree(ob: ModuleType, si: Any, setup: Any, nd: int) -> tuple[list[tuple[list[float], list[float]]], int]:
+def _tree(
+    ob: ModuleType, si: Any, setup: Any, read: Callable[[Any], list[float]]
+) -> tuple[list[tuple[list[float], list[float]]], int]:
     data = ob.PlannerData(si)
     setup.getPlannerData(data)
     count = data.numVertices()
-    vertices = [[s[k] for k in range(nd)] for s in (data.getVertex(i).getState() for i in range(count))]
+    vertices = [read(data.getVertex(i).getState()) for i in range(count)]
     edges = [(vertices[i], vertices[j]) for i in range(count) for j in data.getEdges(i)]
     return edges, count
