@@ -104,9 +104,14 @@ def test_a_missing_scenario_file_and_no_scenario_are_usage_errors(tmp_path):
 
 
 def test_ctrl_c_stops_the_planner_and_the_best_path_is_written(tmp_path):
+    """BART's corridor walled off before its end: no planner finishes before the Ctrl-C (KPIECE over
+    the SO(2) state space solves the open corridor within the 6 s)."""
     require_ompl()
     out = tmp_path / "best.csv"
-    child = plan_command("--scenario", str(BART), "--planner", "kpiece", "--time", "120", "-o", str(out))
+    walled = scenario(
+        tmp_path, BART.read_text(encoding="utf-8") + "\n[[plan.obstacles]]\nbox = [5.0, -1.2, 5.1, 1.2]\n"
+    )
+    child = plan_command("--scenario", str(walled), "--planner", "kpiece", "--time", "120", "-o", str(out))
     time.sleep(6)  # started, and planning
     started = time.monotonic()
     child.send_signal(signal.SIGINT)

@@ -189,76 +189,77 @@ def solve(
 
 @dataclass(frozen=True)
 class Layout:
-    """Where the differential configurations sit in OMPL's compound state: subspace k holds
-    differential configuration k, a circle (`SO2StateSpace`, OMPL's angle in [-π, π]) where
-    `circular[k]`; `turns`: (k, centre, period / 2π) of the circles whose range is not [-π, π),
-    whose value is centre + OMPL's angle · period / 2π (empty for the usual angles: no conversion)."""
+    """Where the differential configurations sit in OMPL's compound state, whose values run: the
+    intervals (one `RealVectorStateSpace`, each value times its weight, so that the distance among
+    them is the weighted Euclidean one), then one `SO2StateSpace` per circle (OMPL's angle in
+    [-π, π], weighted as a subspace). `slots[k]`: configuration k's (flat index, offset, scale),
+    its value = offset + OMPL's value · scale; `places[j]`: the same by flat index, for writing."""
 
     circular: tuple[bool, ...]
-    turns: tuple[tuple[int, float, float], ...] = ()
+    slots: tuple[tuple[int, float, float], ...]
+    places: tuple[tuple[int, float, float], ...]
 
-    def plain(self, values: list[float]) -> list[float]:
-        """OMPL's values → the configurations' (in place)."""
-        for k, centre, scale in self.turns:
-            values[k] = centre + values[k] * scale
-        return values
+    def plain(self, flat: Sequence[float]) -> list[float]:
+        """OMPL's values → the configurations'."""
+        return [offset + flat[j] * scale for j, offset, scale in self.slots]
 
     def ompl(self, values: Sequence[float]) -> list[float]:
-        """The configurations' values → OMPL's (each circle's wrapped into [-π, π])."""
-        found = list(values)
-        for k, centre, scale in self.turns:
-            found[k] = math.remainder((found[k] - centre) / scale, math.tau)
-        return found
+        """The configurations' values (circles' within their range) → OMPL's."""
+        return [(values[k] - offset) / scale for k, offset, scale in self.places]
 
 
 def state_space(ob: ModuleType, problem: PlanningProblem) -> tuple[Any, Layout]:
     """The differential configurations as a compound space (set up, with its projection), and where they sit."""
     space = ob.CompoundStateSpace()
-    turns = []
-    weights = problem.distance_weights
-    for k, i in enumerate(problem.differential):
-        name = problem.config_names[i]
-        if problem.circular[k]:
-            low, high = problem.model.config_bounds[i]
-            scale = (high - low) / math.tau
-            if (low, high) != (-math.pi, math.pi):
-                turns.append((k, (low + high) / 2, scale))
-            sub = ob.SO2StateSpace()
-            weight = weights[k] * scale  # OMPL's SO2 distance is in its own radians
-        else:
+    weights, circular = problem.distance_weights, problem.circular
+    reals = [k for k, circle in enumerate(circular) if not circle]
+    circles = [k for k, circle in enumerate(circular) if circle]
+    slots: list[tuple[int, float, float]] = [(0, 0.0, 1.0)] * len(circular)
+    if reals:
+        sub = ob.RealVectorStateSpace(len(reals))
+        bounds = ob.RealVectorBounds(len(reals))
+        for j, k in enumerate(reals):
             low, high = problem.state_bounds[k]
-            sub = ob.RealVectorStateSpace(1)
-            bounds = ob.RealVectorBounds(1)
-            bounds.setLow(0, low)
-            bounds.setHigh(0, high)
-            sub.setBounds(bounds)
-            sub.setDimensionName(0, name)
-            weight = weights[k]
-        sub.setName(name)
-        space.addSubspace(sub, weight)
-    layout = Layout(problem.circular, tuple(turns))
+            bounds.setLow(j, low * weights[k])
+            bounds.setHigh(j, high * weights[k])
+            sub.setDimensionName(j, problem.config_names[problem.differential[k]])
+            slots[k] = (j, 0.0, 1.0 / weights[k])
+        sub.setBounds(bounds)
+        space.addSubspace(sub, 1.0)
+    for j, k in enumerate(circles, start=len(reals)):
+        low, high = problem.model.config_bounds[problem.differential[k]]
+        scale = (high - low) / math.tau  # 1 for the usual [-π, π)
+        sub = ob.SO2StateSpace()
+        sub.setName(problem.config_names[problem.differential[k]])
+        space.addSubspace(sub, weights[k] * scale)  # OMPL's SO2 distance is in its own radians
+        slots[k] = (j, (low + high) / 2, scale)
+    places = sorted((j, k, offset, scale) for k, (j, offset, scale) in enumerate(slots))
+    layout = Layout(circular, tuple(slots), tuple((k, offset, scale) for _, k, offset, scale in places))
     _projection(ob, space, problem, layout)
     space.setup()  # before copyFromReals, which reads the locations setup computes
     return space, layout
 
 
 def access(space: Any, layout: Layout) -> tuple[Callable[[Any], list[float]], Callable[[Any, Sequence[float]], None]]:
-    """read(state) → the differential configurations' values; write(state, values)."""
-    get, put, dims = space.getValueAddressAtIndex, space.copyFromReals, range(len(layout.circular))
-    if not layout.turns:
+    """read(state) → the differential configurations' values; write(state, values). The values last
+    written are read back as they were given (not through a division that may round them), so the
+    validity checker and the goal, which read the propagator's result, find the propagator's own."""
+    get, put, dims = space.getValueAddressAtIndex, space.copyFromReals, range(len(layout.slots))
+    slots, places = layout.slots, layout.places
+    last: list[list[float]] = [[], []]  # OMPL's values last written, and the configurations' they came from
 
-        def read(state: Any) -> list[float]:
-            return [get(state, k) for k in dims]
-
-        return read, put
-
-    def read_turns(state: Any) -> list[float]:
-        return layout.plain([get(state, k) for k in dims])
+    def read(state: Any) -> list[float]:
+        flat = [get(state, j) for j in dims]
+        if flat == last[0]:
+            return list(last[1])
+        return [offset + flat[j] * scale for j, offset, scale in slots]
 
     def write(state: Any, values: Sequence[float]) -> None:
-        put(state, layout.ompl(values))
+        flat = [(values[k] - offset) / scale for k, offset, scale in places]
+        put(state, flat)
+        last[0], last[1] = flat, list(values)
 
-    return read_turns, write
+    return read, write
 
 
 def _control_space(ob: ModuleType, oc: ModuleType, space: Any, problem: PlanningProblem, m: int) -> Any:
@@ -277,28 +278,33 @@ def _projection(ob: ModuleType, space: Any, problem: PlanningProblem, layout: La
     plane (its first point's configurations, or the plot's, when both are differential), else its
     first two intervals (or configurations); cells of a 20th of each one's span, as OMPL's own."""
     position = {i: k for k, i in enumerate(problem.differential)}
-    nd = len(problem.differential)
     pairs = [pair for pair in (problem.points[0], problem.plane) if pair is not None]
     chosen = next(([position[i] for i in pair] for pair in pairs if all(i in position for i in pair)), None)
     if chosen is None:
-        chosen = sorted(range(nd), key=lambda k: layout.circular[k])[:2]
-    reals = tuple((j, k) for j, k in enumerate(chosen) if not layout.circular[k])
-    circles = tuple((j, k) for j, k in enumerate(chosen) if layout.circular[k])
+        chosen = sorted(range(len(layout.circular)), key=lambda k: layout.circular[k])[:2]
+    reals = len(layout.circular) - sum(layout.circular)  # the intervals' subspace holds the first values
+    # (j, flat index) of each projected interval, (j, subspace) of each circle
+    intervals = tuple((j, layout.slots[k][0]) for j, k in enumerate(chosen) if not layout.circular[k])
+    circles = tuple((j, layout.slots[k][0] - reals + bool(reals)) for j, k in enumerate(chosen) if layout.circular[k])
 
     class Projection(ob.ProjectionEvaluator):
         def getDimension(self) -> int:
             return len(chosen)
 
         def project(self, state: Any, out: Any) -> None:
-            for j, k in reals:
-                out[j] = state[k][0]
-            for j, k in circles:
-                out[j] = state[k].value
+            if intervals:
+                values = state[0]
+                for j, index in intervals:
+                    out[j] = values[index]
+            for j, subspace in circles:
+                out[j] = state[subspace].value
 
     projection = Projection(space)
     bounds = ob.RealVectorBounds(len(chosen))
     for j, k in enumerate(chosen):
-        low, high = (-math.pi, math.pi) if layout.circular[k] else problem.state_bounds[k]
+        low, high = problem.state_bounds[k]
+        w = problem.distance_weights[k]
+        low, high = (-math.pi, math.pi) if layout.circular[k] else (low * w, high * w)
         bounds.setLow(j, low)
         bounds.setHigh(j, high)
     projection.setBounds(bounds)  # OMPL infers the cells from them

@@ -105,6 +105,8 @@ def bind_plan(scenario: Scenario, model: Model) -> PlanningProblem:
         plane=_plane(scenario, names),
         heading=_heading(scenario, names),
         constraints=_constraints(scenario, table, names, params),
+        goal_tolerances=_goal_tolerances(scenario, table, model, dict(zip(differential, state_bounds, strict=True))),
+        weights=_weights(scenario, table, names, differential, model),
     )
     _check_places(scenario, problem)
     return problem
@@ -127,14 +129,21 @@ def _goal_region(
     """The goal's tolerance smaller than the planning region across the goal's plain configurations
     (when they all have planning bounds): one as large lets every state reach the goal, and
     `tolerance = 1e308` reported "reaches the goal: yes" at a distance of 4.5e306."""
-    plain = [names.index(n) for n in table.goal if not periodic[names.index(n)]]
+    plain = [names.index(n) for n in table.goal if not periodic[names.index(n)] and n not in table.goal_tolerances]
     if not plain and table.tolerance != DEFAULTS["tolerance"]:
-        angles = ", ".join(table.goal)
+        if not table.goal_tolerances:
+            angles = ", ".join(table.goal)
+            raise scenario.fail(
+                "plan.goal.tolerance",
+                f"the goal names angles only ({angles}), whose region heading_tolerance gives: tolerance"
+                " would only scale the distance reported (1e9 reported one of 4.46e+07 for a reached goal)",
+                "leave tolerance out, and give heading_tolerance",
+            )
         raise scenario.fail(
             "plan.goal.tolerance",
-            f"the goal names angles only ({angles}), whose region heading_tolerance gives: tolerance"
-            " would only scale the distance reported (1e9 reported one of 4.46e+07 for a reached goal)",
-            "leave tolerance out, and give heading_tolerance",
+            "every configuration of the goal has a tolerance of its own or is an angle: tolerance would only"
+            " scale the distance reported",
+            "leave tolerance out",
         )
     if not plain or not all(i in bounds for i in plain):
         return
@@ -147,6 +156,49 @@ def _goal_region(
             " every state would reach the goal",
             f"give a tolerance smaller than {across:.4g}, e.g. tolerance = {_round_down(across / 20)}",
         )
+
+
+def _goal_tolerances(
+    scenario: Scenario, table: PlanRequest, model: Model, bounds: dict[int, tuple[float, float]]
+) -> tuple[tuple[int, float], ...]:
+    """(index, tolerance) of the goal's configurations with a tolerance of their own, each smaller than
+    what it bounds: half an angle's period, an interval's planning span (else every state is within)."""
+    names = tuple(c.name for c in model.configs)
+    found = []
+    for name, tolerance in table.goal_tolerances.items():
+        i = names.index(name)
+        periodic = model.configs[i].periodic
+        low, high = model.config_bounds[i] if periodic else bounds.get(i, (-math.inf, math.inf))
+        across = (high - low) / 2 if periodic else high - low
+        if tolerance >= across:
+            what = "half the period" if periodic else "the planning bounds' span"
+            raise scenario.fail(
+                f"plan.goal.{name}.tolerance",
+                f"{tolerance:g} is not smaller than {what} of `{name}` ({across:.4g}): every state would be within it",
+                f"give a tolerance smaller than {across:.4g}, e.g. tolerance = {_round_down(across / 20)}",
+            )
+        found.append((i, tolerance))
+    return tuple(found)
+
+
+def _weights(
+    scenario: Scenario, table: PlanRequest, names: tuple[str, ...], differential: tuple[int, ...], model: Model
+) -> tuple[tuple[int, float], ...]:
+    """(index, weight) of `[plan.weights]`, each a configuration of the planner's state space."""
+    found = []
+    for name, weight in table.weights.items():
+        key = f"plan.weights.{name}"
+        if name not in names:
+            raise _unknown(scenario, key, name, "configuration", model)
+        if names.index(name) not in differential:
+            raise scenario.fail(
+                key,
+                f"`{name}` is computed from the other configurations (algebraic), so it has no place in the"
+                " planner's state space to weigh",
+                "weigh the configurations it is computed from, or leave it out",
+            )
+        found.append((names.index(name), weight))
+    return tuple(found)
 
 
 def _round_down(value: float) -> str:

@@ -32,8 +32,10 @@ KEYS = (
     "actions",
     "obstacles",
     "constraints",
+    "weights",
 )
 GOAL_KEYS = ("tolerance", "heading_tolerance")  # besides the names of configurations
+OWN_GOAL_KEYS = ("value", "tolerance")  # of a configuration's goal with its own tolerance
 SHAPES = ("circle", "box", "polygon")
 CONSTRAINT_KEYS = ("expr", "min", "max")
 #: Every length and coordinate of a plan (bounds, goal, obstacles, radius, tolerance) lies within
@@ -108,6 +110,8 @@ def read(table: Mapping[str, Any], context: ScenarioChecks) -> PlanRequest:
         values["obstacles"] = tuple(_obstacles(context, table["obstacles"]))
     if "constraints" in table:
         values["constraints"] = tuple(_constraints(context, table["constraints"]))
+    if "weights" in table:
+        values["weights"] = _weights(context, table["weights"])
     return PlanRequest(**values)
 
 
@@ -150,7 +154,7 @@ def _points(context: ScenarioChecks, value: Any) -> tuple[tuple[str, str], ...]:
 
 def _goal(context: ScenarioChecks, value: Any) -> dict[str, Any]:
     goal = _table(context, value, "plan.goal", "x = 4, y = 0, tolerance = 0.2")
-    found: dict[str, Any] = {"goal": {}}
+    found: dict[str, Any] = {"goal": {}, "goal_tolerances": {}}
     for name, item in goal.items():
         key = f"plan.goal.{name}"
         if name == "heading_tolerance":
@@ -161,11 +165,35 @@ def _goal(context: ScenarioChecks, value: Any) -> dict[str, Any]:
                 )
         elif name in GOAL_KEYS:
             found[name] = context.positive(_coordinate(context, item, key, f"{name} = 0.2"), key, f"{name} = 0.2")
+        elif isinstance(item, dict):
+            found["goal"][name], found["goal_tolerances"][name] = _own_goal(context, item, key, name)
         else:
             found["goal"][name] = _coordinate(context, item, key, f"{name} = 1.5")
     if not found["goal"]:
         raise context.fail("plan.goal", "names no configuration", "give the goal's values, e.g. x = 4, y = 0")
     return found
+
+
+def _own_goal(context: ScenarioChecks, item: Mapping[str, Any], key: str, name: str) -> tuple[float, float]:
+    """`name = { value = 0, tolerance = 0.05 }`: a configuration's goal within a tolerance of its own."""
+    example = f"{name} = {{ value = 0, tolerance = 0.05 }}"
+    context.keys(item, key, OWN_GOAL_KEYS)
+    for part in OWN_GOAL_KEYS:
+        if part not in item:
+            raise context.fail(f"{key}.{part}", "missing", f"write {example} (or {name} = 0 for the shared tolerance)")
+    value = _coordinate(context, item["value"], f"{key}.value", example)
+    where = f"{key}.tolerance"
+    return value, context.positive(_coordinate(context, item["tolerance"], where, example), where, example)
+
+
+def _weights(context: ScenarioChecks, value: Any) -> dict[str, float]:
+    """`[plan.weights]` name = a positive number: the configurations' weights in the planner's distance."""
+    table = _table(context, value, "plan.weights", "theta = 0.5")
+    weights = {}
+    for name, item in table.items():
+        key = f"plan.weights.{name}"
+        weights[name] = context.positive(_coordinate(context, item, key, f"{name} = 0.5"), key, f"{name} = 0.5")
+    return weights
 
 
 def _intervals(
