@@ -269,3 +269,31 @@ def test_the_bart_example_weighs_its_headings_little():
     names = [problem.config_names[i] for i in problem.differential]
     weights = dict(zip(names, problem.distance_weights, strict=True))
     assert weights["phi_front"] == weights["phi_rear"] == 0.1 and weights["x_front"] == 1
+
+
+def test_the_goal_samples_uniformly_within_each_tolerance_and_the_ball(tmp_path):
+    """OMPL's goal bias draws from the goal region: every sample reaches the goal; v and w spread
+    over their own ±0.05, x and y over the disc of 0.2 (uniform: 3/4 of them beyond half its radius)."""
+    require_ompl()
+    from dcml.planning import solve
+    from dcml.planning.propagator import StatePropagator
+
+    problem = bound(rest_problem(tmp_path))
+    ob, oc, ou = solve.ompl()
+    space, layout = solve.state_space(ob, problem)
+    read, write = solve.access(space, layout)
+    si = oc.SpaceInformation(space, oc.RealVectorControlSpace(space, 2))
+    stepper = StatePropagator(problem, "python")
+    goal = solve._goal(ob, ou, si, problem, stepper, layout, read, write)
+    assert goal.couldSample()
+    state = space.allocState()
+    samples = []
+    for _ in range(4000):
+        goal.sampleGoal(state)
+        samples.append(read(state))
+    assert all(problem.reaches(z) for z in samples)
+    far = sum(math.hypot(x - 1, y) > 0.1 for x, y, *_ in samples) / len(samples)
+    assert far == pytest.approx(0.75, abs=0.04)
+    speeds = [v for _, _, _, v, _ in samples]
+    assert max(speeds) > 0.045 and min(speeds) < -0.045
+    assert sum(abs(v) > 0.025 for v in speeds) / len(speeds) == pytest.approx(0.5, abs=0.04)

@@ -7,16 +7,18 @@ the same object as `start` and `result`: everything is read before anything is w
 `oc.SST` and `oc.PDST` may have no constructor; only some planners have `setGoalBias`, and that
 needs a `GoalSampleableRegion`; `ou.RNG.setSeed` takes effect once per process, before any planner.
 
-The state space is a `CompoundStateSpace` of one subspace per differential configuration (an
-`SO2StateSpace` for a periodic one, a 1-dimensional `RealVectorStateSpace` with its bounds for the
-others), each weighted by the configuration's distance weight, so the planners' distance is the
-weighted sum of each configuration's difference, an angle's the short way round. The wheel reads a
-compound state's values one call each (`getValueAddressAtIndex`, about as fast as indexing a real
-vector state) and writes them in one (`copyFromReals`, which needs the space set up first); a
-compound state's `state[k]` is the subspace's own state (`[0]`, `.value`). The projection KPIECE and
-EST grow their trees over is a Python `ProjectionEvaluator` that reads `state[k]` rather than the
-space: the space keeps its projection, so a reference back to the space would be a cycle through
-C++ that Python's collector cannot see.
+The state space is a `CompoundStateSpace`: the intervals (differential configurations that are not
+circles, `PlanningProblem.circular`) in one `RealVectorStateSpace`, each value times its distance weight, and one
+`SO2StateSpace` per periodic configuration, weighted as a subspace — so the planners' distance is
+the weighted Euclidean one over the intervals plus each angle's weighted difference the short way
+round. (Measured on BART's RRT, propagations per CPU second against the old real-vector space:
+one weighted subspace per configuration 0.57×, this layout 0.83×; each subspace costs OMPL's C++.)
+The wheel reads a compound state's values one call each (`getValueAddressAtIndex`, about as fast as
+indexing a real-vector state) and writes them in one (`copyFromReals`, which needs the space set up
+first); `state[k]` is subspace k's own state (`[j]`, `.value`). The projection KPIECE and EST grow
+their trees over is a Python `ProjectionEvaluator` reading `state[k]` rather than the space: the
+space keeps its projection, so a reference back to the space would be a cycle through C++ that
+Python's collector cannot see.
 """
 
 from __future__ import annotations
@@ -286,6 +288,11 @@ def _projection(ob: ModuleType, space: Any, problem: PlanningProblem, layout: La
     # (j, flat index) of each projected interval, (j, subspace) of each circle
     intervals = tuple((j, layout.slots[k][0]) for j, k in enumerate(chosen) if not layout.circular[k])
     circles = tuple((j, layout.slots[k][0] - reals + bool(reals)) for j, k in enumerate(chosen) if layout.circular[k])
+
+    if not circles:  # OMPL's own, in C++: the intervals' subspace projected onto two of its values
+        inner = ob.RealVectorOrthogonalProjectionEvaluator(space.getSubspace(0), [index for _, index in intervals])
+        space.registerDefaultProjection(ob.SubspaceProjectionEvaluator(space, 0, inner))
+        return
 
     class Projection(ob.ProjectionEvaluator):
         def getDimension(self) -> int:
