@@ -297,3 +297,40 @@ def test_the_goal_samples_uniformly_within_each_tolerance_and_the_ball(tmp_path)
     speeds = [v for _, _, _, v, _ in samples]
     assert max(speeds) > 0.045 and min(speeds) < -0.045
     assert sum(abs(v) > 0.025 for v in speeds) / len(speeds) == pytest.approx(0.5, abs=0.04)
+
+
+TURNS = """
+/** A unicycle whose heading counts turns: periodic with period 1. */
+BEGIN Turns
+ACTION : v in [-1, 1], omega in [-0.3, 0.3];
+CONFIG : x, y, theta periodic in [0, 1];
+d(x) = v * cos(2 * pi * theta);
+d(y) = v * sin(2 * pi * theta);
+d(theta) = omega;
+END;
+"""
+
+
+def test_a_circle_of_any_period_is_measured_in_its_own_units(tmp_path):
+    """θ in [0, 1) wraps at 1: 0.95 and 0.05 are 0.1 apart (times θ's weight), and a state written
+    to OMPL's SO(2) reads back as it was."""
+    require_ompl()
+    from dcml.planning import solve
+
+    (tmp_path / "turns.dcml").write_text(TURNS, encoding="utf-8")
+    text = DRIVE_TEXT.replace('file = "differential-drive.dcml"', 'file = "turns.dcml"').replace(
+        "theta = 0\n", "theta = 0.5\n", 1
+    )
+    path = tmp_path / "turns.toml"
+    path.write_text(text + "\n[plan.weights]\ntheta = 2\n", encoding="utf-8")
+    problem = bound(path)
+    assert problem.circular == (False, False, True)
+    assert distance(problem, [1, 0.5, 0.95], [1, 0.5, 0.05]) == pytest.approx(2 * 0.1)
+    ob, _, _ = solve.ompl()
+    space, layout = solve.state_space(ob, problem)
+    read, write = solve.access(space, layout)
+    first, second = space.allocState(), space.allocState()
+    write(first, [1.25, 0.5, 0.95])
+    write(second, [0.5, 0.25, 0.3])  # read() recalls the last values written: read the first one afterwards
+    assert read(first) == pytest.approx([1.25, 0.5, 0.95])
+    assert space.getSubspace(1).getName() == "theta" and -math.pi <= space.getValueAddressAtIndex(first, 2) <= math.pi

@@ -201,14 +201,6 @@ class Layout:
     slots: tuple[tuple[int, float, float], ...]
     places: tuple[tuple[int, float, float], ...]
 
-    def plain(self, flat: Sequence[float]) -> list[float]:
-        """OMPL's values → the configurations'."""
-        return [offset + flat[j] * scale for j, offset, scale in self.slots]
-
-    def ompl(self, values: Sequence[float]) -> list[float]:
-        """The configurations' values (circles' within their range) → OMPL's."""
-        return [(values[k] - offset) / scale for k, offset, scale in self.places]
-
 
 def state_space(ob: ModuleType, problem: PlanningProblem) -> tuple[Any, Layout]:
     """The differential configurations as a compound space (set up, with its projection), and where they sit."""
