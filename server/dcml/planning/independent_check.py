@@ -10,6 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from . import timing
 from .planning_problem import PlanningProblem
 
 
@@ -43,13 +44,10 @@ class Check:
 def schedule(
     problem: PlanningProblem, controls: list[tuple[list[float], float]]
 ) -> list[tuple[float, dict[str, float]]]:
-    """The controls as the simulation layer's piecewise-constant schedule [(until, {action: value})]."""
-    step = problem.table.step
-    pieces, steps = [], 0
-    for values, duration in controls:
-        steps += max(1, round(duration / step))
-        pieces.append((steps * step, dict(zip(problem.action_names, values, strict=True))))
-    return pieces
+    """The controls as the simulation layer's piecewise-constant schedule [(until, {action: value})]:
+    a planner's whole steps as k·step, any other durations as they are (`timing.ends`)."""
+    ends = timing.ends(controls, problem.table.step)
+    return [(t, dict(zip(problem.action_names, v, strict=True))) for t, (v, _) in zip(ends, controls, strict=True)]
 
 
 def check(
@@ -72,11 +70,11 @@ def check(
 
     pieces = schedule(problem, controls)
     t_end = pieces[-1][0]
-    total = round(t_end / problem.table.step)
+    total = sum(timing.pieces(d, problem.table.step) for _, d in controls)
     if total * substeps + 1 > MAX_OUTPUTS:  # checked before the list of times is made
         why = f"its {total:,} steps of {substeps} points each are more than the {MAX_OUTPUTS:,} outputs a check takes"
         return Check(math.inf, False, False, False, math.inf, f"the plan was not checked: {why}")
-    times = [min(t_end, k * problem.table.step / substeps) for k in range(total * substeps + 1)]
+    times = timing.sample_times(controls, problem.table.step, substeps)
     x0 = {problem.config_names[i]: problem.start[i] for i in problem.differential}
     try:
         trajectory = simulate(

@@ -13,13 +13,37 @@ from typing import Any
 from .independent_check import Check
 
 
+@dataclass(frozen=True)
+class Phase:
+    """One step of the anytime pipeline: "planner" (the sampling-based planner's first solution),
+    "shortcut" or "optimize"; the cost of the best plan after it, whether that plan passed the
+    independent check, the time it took [s], and a note when it was skipped, failed or gained nothing."""
+
+    name: str
+    cost: float  # inf: no plan (yet)
+    verified: bool
+    time: float
+    note: str | None = None
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "cost": self.cost if math.isfinite(self.cost) else None,
+            "verified": self.verified,
+            "time": self.time,
+            "note": self.note,
+        }
+
+
 @dataclass
 class PlanResult:
     """`solved`: OMPL found an exact solution and the independent check passed (an approximate or
     unchecked path is never reported as solved). `path` holds every configuration (algebraic ones
-    computed) at each of the planner's propagation steps, `times` their times; `controls` the
-    action values with their durations [s]. `stopped`: the caller stopped the planner before its
-    time limit (the best path found so far is kept)."""
+    computed) at each of the plan's propagation steps, `times` their times; `controls` the action
+    values with their durations [s] (a planner's last whole numbers of `step`; an optimized plan's
+    any duration, its steps then shorter than `step`). `cost` is the plan's under `objective`;
+    `phases` say what each phase of the pipeline gave, `phase` names the one reported. `stopped`:
+    the caller stopped the planner before its time limit (the best path found so far is kept)."""
 
     model_name: str
     planner: str
@@ -42,6 +66,12 @@ class PlanResult:
     #: what the plot draws besides the path: the problem and the tree's edges in the plane
     drawing: dict[str, Any] = field(default_factory=dict, repr=False)
     note: str | None = None  # e.g. why the seed was not used
+    #: the plan's cost under `objective` (term → weight, `dcml.planning.cost`; nan when a term is
+    #: undefined, e.g. a length without a plane)
+    cost: float = math.nan
+    objective: dict[str, float] = field(default_factory=lambda: {"time": 1.0})
+    phases: list[Phase] = field(default_factory=list)
+    phase: str = "planner"  # the phase whose plan this is (the best verified one)
 
     @property
     def solved(self) -> bool:
@@ -101,6 +131,10 @@ class PlanResult:
             "steps": max(0, len(self.path) - 1),
             "controls": [{"duration": d, **values} for values, d in self.controls],
             "check": self.check.summary(),
+            "cost": None if math.isnan(self.cost) else self.cost,
+            "objective": dict(self.objective),
+            "phase": self.phase,
+            "phases": [p.summary() for p in self.phases],
         }
 
     def plot(self, path: str | os.PathLike[str], *, footprints: int | None = None) -> Path:

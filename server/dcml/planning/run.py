@@ -4,19 +4,23 @@ caller's (`dcml.jobs.plan`); nothing here reads a file."""
 
 from __future__ import annotations
 
-import itertools
 import math
 import numbers
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Protocol
 
+from . import cost, timing
 from .plan_errors import PlanError
 from .planners import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
-from .result import PlanResult
+from .result import Phase, PlanResult
 
 if TYPE_CHECKING:
+    from .independent_check import Check
     from .planning_problem import PlanningProblem
     from .propagator import StatePropagator
+    from .shortcut import Candidate
+    from .solve import Solution
 
 
 class Figure(Protocol):
@@ -78,22 +82,24 @@ def plan(
             stopped[0] = True
         return stopped[0]
 
+    began = time.monotonic()
     solution = solving.solve(problem, stepper, planner, limit, stop, progress, strict_bias=planner == table.planner)
-    propagations = stepper.count
     verdict = check(problem, solution.controls, solution.states, stepper.substeps, full=stepper.full)
-    full = [stepper.full(z) for z in solution.states] or [list(problem.start)]
-    times = [k * table.step for k in range(len(full))]
+    best, verdict, phase, phases = _pipeline(problem, stepper, solution, verdict, began + limit, stop, chosen_seed)
+    propagations = stepper.count
+    full = best.full or [list(problem.start)]
+    times = timing.step_times(best.controls, table.step) if best.controls else [0.0]
     return PlanResult(
         model_name=model.name,
         planner=planner,
         status=solution.status,
         exact=solution.exact,
         check=verdict,
-        time=solution.time,
+        time=time.monotonic() - began,
         propagations=propagations,
         tree_size=solution.tree_size,
         path_length=_length(problem, full),
-        goal_distance=solution.goal_distance,
+        goal_distance=solution.goal_distance if phase == "planner" else problem.goal_distance(full[-1]),
         engine=stepper.engine,
         seed=chosen_seed if note is None else None,
         note="; ".join(n for n in (note, solution.note) if n) or None,
@@ -102,19 +108,82 @@ def plan(
         action_names=problem.action_names,
         times=times,
         path=full,
-        controls=[(dict(zip(problem.action_names, v, strict=True)), d) for v, d in solution.controls],
+        controls=[(dict(zip(problem.action_names, v, strict=True)), d) for v, d in best.controls],
         drawing=_drawing(problem, figure, stepper, solution.tree, full),
+        cost=best.cost,
+        objective=dict(table.objective),
+        phases=phases,
+        phase=phase,
     )
+
+
+def _pipeline(
+    problem: PlanningProblem,
+    stepper: StatePropagator,
+    solution: Solution,
+    verdict: Check,
+    deadline: float,
+    stop: Callable[[], bool],
+    seed: int | None,
+) -> tuple[Candidate, Check, str, list[Phase]]:
+    """The anytime pipeline after the planner's first solution, within the time limit: shortcut it,
+    then optimize it (`dcml.planning.optimize`); each phase's plan is kept only when it is cheaper and
+    passes the independent check. Returns the best verified plan (the planner's when none is better,
+    or when the planner's is not verified), its check, the phase that made it, and every phase."""
+    from .independent_check import check
+    from .shortcut import Candidate, objective_cost, shortcut
+
+    objective = problem.table.objective
+    price = objective_cost(problem, objective)
+    full = [stepper.full(z) for z in solution.states]
+    first = Candidate(solution.controls, solution.states, full, price(solution.controls, full) if full else math.nan)
+    verified = solution.exact and verdict.passed
+    phases = [Phase("planner", first.cost, verified, solution.time)]
+    best, best_check, phase = first, verdict, "planner"
+    if not problem.table.optimize:
+        return best, best_check, phase, phases
+    why = None if verified else "skipped: the planner's plan is not verified"
+    why = "skipped: stopped" if stop() else why
+    if why is None:
+        began = time.monotonic()
+        budget = max(0.0, 0.25 * (deadline - began))
+        found = shortcut(problem, stepper, first, price, budget=budget, seed=seed or 0, should_stop=stop)
+        note = None
+        if found is not first:
+            judged = check(problem, found.controls, found.states, stepper.substeps, full=stepper.full)
+            if judged.passed:
+                best, best_check, phase = found, judged, "shortcut"
+            else:
+                note = f"its plan failed the check ({judged.first_problem}); the planner's is kept"
+        else:
+            note = "no change made the plan cheaper"
+        phases.append(Phase("shortcut", best.cost, True, time.monotonic() - began, note))
+    else:
+        phases.append(Phase("shortcut", best.cost, verified, 0.0, why))
+    why = why or ("skipped: stopped" if stop() else None)
+    if why is None:
+        from .optimize import optimize
+
+        began = time.monotonic()
+        found, note = optimize(problem, stepper, best, price, deadline=deadline, should_stop=stop)
+        if found is not None:
+            judged = check(problem, found.controls, found.states, stepper.substeps, full=stepper.full)
+            if not judged.passed:
+                note = f"its plan failed the check ({judged.first_problem}); the {phase}'s is kept"
+            elif found.cost >= best.cost:
+                note = f"its plan ({found.cost:.6g}) is no cheaper; the {phase}'s is kept"
+            else:
+                best, best_check, phase = found, judged, "optimize"
+        phases.append(Phase("optimize", best.cost, True, time.monotonic() - began, note))
+    else:
+        phases.append(Phase("optimize", best.cost, verified, 0.0, why))
+    return best, best_check, phase, phases
 
 
 def _length(problem: PlanningProblem, full: list[list[float]]) -> float:
     """Along the path's steps in the plane; a periodic plane coordinate's step across its seam
     counts as the short move it is, not the jump by its period."""
-    if problem.plane is None:
-        return math.nan
-    ix, iy = problem.plane
-    diff = problem.difference
-    return sum(math.hypot(diff(ix, a[ix], b[ix]), diff(iy, a[iy], b[iy])) for a, b in itertools.pairwise(full))
+    return cost.length(full, problem.plane, problem.difference)
 
 
 def _drawing(

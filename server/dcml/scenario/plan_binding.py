@@ -36,6 +36,7 @@ def bind_plan(scenario: Scenario, model: Model) -> PlanningProblem:
         ("plan.goal", table.goal, names, "configuration"),
         ("plan.bounds", table.bounds, names, "configuration"),
         ("plan.actions", table.actions, actions, "action"),
+        ("plan.action_rates", table.action_rates, actions, "action"),
     ):
         for name in given:
             if name not in known:

@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any
 
 from ..planning.planners import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
-from ..planning.request import Constraint, Obstacle, PlanRequest
+from ..planning.request import OBJECTIVES, Constraint, Obstacle, PlanRequest
 
 if TYPE_CHECKING:
     from .schema import ScenarioChecks
@@ -32,6 +32,9 @@ KEYS = (
     "actions",
     "obstacles",
     "constraints",
+    "objective",
+    "optimize",
+    "action_rates",
 )
 GOAL_KEYS = ("tolerance", "heading_tolerance")  # besides the names of configurations
 SHAPES = ("circle", "box", "polygon")
@@ -108,6 +111,7 @@ def read(table: Mapping[str, Any], context: ScenarioChecks) -> PlanRequest:
         values["obstacles"] = tuple(_obstacles(context, table["obstacles"]))
     if "constraints" in table:
         values["constraints"] = tuple(_constraints(context, table["constraints"]))
+    values.update(_optimization(context, table))
     return PlanRequest(**values)
 
 
@@ -298,3 +302,45 @@ def _constraints(context: ScenarioChecks, value: Any) -> list[Constraint]:
             raise context.fail(key, f"min {low:g} is not below max {high:g}", "write e.g. min = 0.45, max = 0.55")
         found.append(Constraint(text, low, high, key))
     return found
+
+
+def _optimization(context: ScenarioChecks, table: Mapping[str, Any]) -> dict[str, Any]:
+    """`objective` (a term of OBJECTIVES, or a table of their weights), `optimize` (a boolean) and
+    `[plan.action_rates]` (action → the largest |du/dt|, > 0), the options of the anytime pipeline."""
+    found: dict[str, Any] = {}
+    if "objective" in table:
+        found["objective"] = _objective(context, table["objective"])
+    if "optimize" in table:
+        if not isinstance(table["optimize"], bool):
+            raise context.fail("plan.optimize", "must be true or false", "write optimize = true (or false)")
+        found["optimize"] = table["optimize"]
+    if "action_rates" in table:
+        example = "v = 1.0  (the largest |dv/dt|, in the action's unit per second)"
+        rates = _table(context, table["action_rates"], "plan.action_rates", example)
+        found["action_rates"] = {
+            name: context.positive(
+                _coordinate(context, v, f"plan.action_rates.{name}", example), f"plan.action_rates.{name}", example
+            )
+            for name, v in rates.items()
+        }
+    return found
+
+
+def _objective(context: ScenarioChecks, value: Any) -> dict[str, float]:
+    key, example = "plan.objective", 'objective = "time" (or "length", "effort", or { time = 1, effort = 0.1 })'
+    if isinstance(value, str):
+        return {context.choice(value, key, OBJECTIVES): 1.0}
+    if not isinstance(value, dict):
+        raise context.fail(key, "must be a string or a table of weights", f"write e.g. {example}")
+    context.keys(value, key, OBJECTIVES)
+    weights = {}
+    for term, weight in value.items():
+        w = context.number(weight, f"{key}.{term}", f"{term} = 1")
+        if w < 0 or w > MAX_COORDINATE:
+            raise context.fail(
+                f"{key}.{term}", f"must lie in [0, {MAX_COORDINATE:g}], not {w:g}", f"write e.g. {term} = 1"
+            )
+        weights[term] = w
+    if not any(weights.values()):
+        raise context.fail(key, "weighs nothing: every weight is 0 (or none is given)", f"write e.g. {example}")
+    return weights
