@@ -12,6 +12,11 @@ Generating the module needs no CasADi; importing it does. For each model M:
     model.step_euler(y, u, p, h) -> (y_next, dy_next_dy, dy_next_du)
     model.step_rk4(y, u, p, h)   -> (y_next, dy_next_dy, dy_next_du)
     model.parameters(L=0.2) -> list      # PARAM order, PARAM_DEFAULTS filling the others, within PARAM_BOUNDS
+    M(wrap=False)                        # project and the steps leave periodic configurations unwrapped
+
+`M(wrap=False)` is for the defect constraints of a shooting method, x_{k+1} = step(x_k, u_k): there
+a wrap (θ = 3.132 stepping to -3.102) is a jump by the period; unwrapped, θ steps to 3.181 and the
+step is smooth (wrap only the values you output). The sensitivities are the same either way.
 
 The SX symbols carry the model's names (`model.y` is vertcat(x, y, theta) for a differential
 drive), and the functions are named `M_<kernel>`. The steps are the stages of `dcml.codegen.steps`
@@ -98,8 +103,8 @@ class CasadiBackend(Backend[_Function]):
             f"PERIODIC = {tuple_literal(unit.periodic)}",
             f"ALGEBRAIC = {tuple_literal(s.algebraic)}",
             "",
-            "def __init__(self):",
-            "    self._kernels()",
+            "def __init__(self, wrap=True):",
+            "    self._kernels(wrap)",
             *(f"    self._{spec.name}()" for spec in STEPS),
             "",
             "def parameters(self, parameters=None, **values):",
@@ -108,7 +113,7 @@ class CasadiBackend(Backend[_Function]):
             '    outside PARAM_BOUNDS, the rule of dcml.language.values)."""',
             "    return [float(v) for v in _parameters(type(self), parameters, values)]",
             "",
-            "def _kernels(self):",
+            "def _kernels(self, wrap):",
             *indent(self._kernel_body(unit)),
             "",
         ]
@@ -128,15 +133,17 @@ class CasadiBackend(Backend[_Function]):
         out += [f"self.{a} = {v}" for a, v in (("y", "Y"), ("u", "U"), ("p", "P"))]
         out += [f"{ident} = {value}" for ident, value in unit.constants]
         for spec, function, code in self.printed(unit, unit.access()):
-            out += [f"# {function.doc}", *(f"{t} = {e}" for t, e in code.temporaries)]
+            out.append(f"# {function.doc}")
             if spec.layout is Layout.VECTOR:
-                out.append(f"out = {_vector(list(code.outputs))}")
+                out += [*(f"{t} = {e}" for t, e in code.temporaries), f"out = {_vector(list(code.outputs))}"]
             elif spec.layout is Layout.STATE:
-                entries = [names[c] for c in s.configs]
-                for i, e in zip(code.indices, code.outputs, strict=True):
-                    entries[i] = e
-                out.append(f"out = {_vector(entries)}")
+                unwrapped = _unwrapped(unit, code, self.dialect)
+                if unwrapped is None:
+                    out += _state(unit, code)
+                else:  # M(wrap=False): the periodic configurations left as they are
+                    out += ["if wrap:", *indent(_state(unit, code)), "else:", *indent(_state(unit, unwrapped))]
             else:
+                out += [f"{t} = {e}" for t, e in code.temporaries]
                 out.append(f"out = ca.SX({unit.n}, {code.cols})")
                 out += [
                     f"out[{k // code.cols}, {k % code.cols}] = {e}"
@@ -148,6 +155,39 @@ class CasadiBackend(Backend[_Function]):
                 f'["y", "u", "p"], [{function.output!r}])'
             )
         return out
+
+
+def _state(unit: Unit, code) -> list[str]:
+    """The projection's statements: y with the entries it recomputes replaced."""
+    entries = [unit.names[c] for c in unit.system.configs]
+    for i, e in zip(code.indices, code.outputs, strict=True):
+        entries[i] = e
+    return [*(f"{t} = {e}" for t, e in code.temporaries), f"out = {_vector(entries)}"]
+
+
+def _unwrapped(unit: Unit, code, dialect: str):
+    """The projection printed without its wraps (None when it has none): each wrap of a periodic
+    configuration, lower + fmod(fmod(v - lower, P) + P, P) (`symbolic.functions.wrap`, the only use
+    of Fmod), replaced by v, so that a step stays continuous across the seam (a wrap inside a defect
+    constraint of a shooting method is a jump by the period)."""
+    from ..symbolic import render
+    from ..symbolic.functions import Fmod
+    from ..symbolic.system import Kernel
+
+    kernel = unit.system.project
+    if not any(e.has(Fmod) for e in kernel.exprs):
+        return None
+
+    def outer(e) -> bool:
+        return isinstance(e, Fmod) and any(isinstance(t, Fmod) for t in e.args[0].args)
+
+    def inner(e):
+        (wrapped,) = (t for t in e.args[0].args if isinstance(t, Fmod))
+        return wrapped.args[0]  # v - lower: the sum lower + (v - lower) is v
+
+    exprs = tuple(e.replace(outer, inner) for e in kernel.exprs)
+    plain = Kernel(kernel.name, kernel.rows, kernel.cols, exprs, kernel.indices, None, kernel.ranks)
+    return render(plain, dialect, unit.access(), unit.namer.temporary)
 
 
 def _vector(items: list[str]) -> str:

@@ -165,15 +165,18 @@ def _pipeline(
         from .optimize import optimize
 
         began = time.monotonic()
-        found, note = optimize(problem, stepper, best, price, deadline=deadline, should_stop=stop)
+
+        def verify(plan: Candidate) -> Check:
+            return check(problem, plan.controls, plan.states, stepper.substeps, full=stepper.full)
+
+        found, note = optimize(problem, stepper, best, price, verify, deadline=deadline, should_stop=stop)
         if found is not None:
-            judged = check(problem, found.controls, found.states, stepper.substeps, full=stepper.full)
-            if not judged.passed:
-                note = f"its plan failed the check ({judged.first_problem}); the {phase}'s is kept"
-            elif found.cost >= best.cost:
-                note = f"its plan ({found.cost:.6g}) is no cheaper; the {phase}'s is kept"
+            if found[0].cost >= best.cost:
+                note = f"{note}; no cheaper than the {phase}'s plan, which is kept"
             else:
-                best, best_check, phase = found, judged, "optimize"
+                (best, best_check), phase = found, "optimize"
+        elif note is None or not note.startswith("skipped"):
+            note = f"no verified plan: {note}; the {phase}'s is kept"
         phases.append(Phase("optimize", best.cost, True, time.monotonic() - began, note))
     else:
         phases.append(Phase("optimize", best.cost, verified, 0.0, why))
