@@ -164,6 +164,7 @@ def text(summary: dict[str, Any]) -> str:
         + f", reaches the goal: {_yes(check['reaches_goal'])}, clear of obstacles: "
         f"{_yes(check['clear_of_obstacles'])}, constraints: {_yes(check['constraints_satisfied'])}",
     ]
+    lines += _phases(summary)
     if summary["note"]:
         lines.append(f"  note: {summary['note']}")
     if check["first_problem"]:
@@ -186,6 +187,20 @@ def brief(summary: dict[str, Any], stopped: bool) -> str:
     )
     lines.append(f"  {len(summary['controls'])} controls, {summary['propagations']} propagations ({summary['engine']})")
     return "\n".join(lines)
+
+
+def _phases(summary: dict[str, Any]) -> list[str]:
+    """The cost under the objective, and what each phase of the pipeline gave."""
+    if summary.get("cost") is None:
+        return []
+    objective = " + ".join(f"{w:g}·{t}" if w != 1 else t for t, w in summary["objective"].items() if w)
+    lines = [f"  cost ({objective}): {summary['cost']:.6g}, from the {summary['phase']}"]
+    for phase in summary["phases"]:
+        cost = "none" if phase["cost"] is None else f"{phase['cost']:.6g}"
+        verified = "verified" if phase["verified"] else "not verified"
+        note = f" — {phase['note']}" if phase["note"] else ""
+        lines.append(f"    {phase['name']}: {cost} ({verified}, {seconds(phase['time'])}){note}")
+    return lines
 
 
 def _yes(value: bool) -> str:

@@ -36,8 +36,11 @@ if TYPE_CHECKING:
 #: met only to IPOPT's tolerance failed one).
 BOUND_SHRINK = 1e-6
 #: Room kept inside constraints and algebraic bounds: the planner's margin (`solve.MARGIN`, which
-#: its propagator judges by) twice over.
+#: its propagator judges by) twice over, and a hundredth of the allowed range when it has one (the
+#: propagator judges at finer substeps than the NLP's, between which a value may dip: BART's chassis
+#: length dipped 2e-4 below the NLP's points while its wheels spun at their limits).
 ROOM = 2e-4 + 1e-6
+ROOM_SHARE = 1e-2
 #: The clearance between the robot and an obstacle the NLP asks for, judged at every substep (a
 #: corner between two substeps may cut closer; the check at its own points decides).
 CLEARANCE = 2e-3
@@ -157,9 +160,8 @@ class _Builder:
         self.nd = len(problem.differential)
         step = problem.table.step
         self.T0 = timing_total = sum(d for _, d in plan.controls)
-        self.N = settings.intervals or max(20, min(100, math.ceil(timing_total / (2 * step))))
-        self.k = timing.pieces(timing_total / self.N, step)  # propagation steps per interval
-        self.S = self.k * 4  # substeps per interval: the propagator's 4 per step
+        self.N = settings.intervals or max(20, min(50, math.ceil(timing_total / (4 * step))))
+        self.S = 4  # substeps per interval (the propagator takes 4 per step: as fine or finer)
         self.free_time = problem.table.objective.get("time", 0.0) > 0
         self.shapes = _robot_shapes(ca, problem, self._symbols())
 
@@ -235,16 +237,17 @@ class _Builder:
         smooth = sum(ca.sumsqr(ca.diff(U[j, :] / scale[j], 1, 1)) for j in range(m)) if N > 1 else 0
         opti.minimize(cost + 1e-3 * self.T0 / N * smooth)
         if self.free_time:
-            opti.subject_to(opti.bounded(0.02 * self.T0, T, N * self.k * problem.table.step))
+            opti.subject_to(opti.bounded(0.02 * self.T0, T, self.T0))
             opti.set_initial(T, T_guess)
         opti.set_initial(Z, ca.DM(nodes).T)
         opti.set_initial(U, ca.DM(actions).T)
         if L is not None:
             opti.set_initial(L, _line_guess(pairs, nodes, self, N))
         options = {"print_level": 0, "sb": "yes", "max_iter": self.settings.max_iter, "tol": 1e-8}
-        options["max_wall_time"] = max(0.1, time_left - (time.monotonic() - began))
+        # IPOPT's clock starts after CasADi expands the graph built so far, which takes about as long again
+        options["max_wall_time"] = max(0.1, time_left - 2 * (time.monotonic() - began))
         options["mu_strategy"] = "adaptive"
-        opti.solver("ipopt", {"print_time": False}, options)
+        opti.solver("ipopt", {"print_time": False, "expand": True}, options)
         try:
             solution = opti.solve()
             stats, values = solution.stats(), solution.value
@@ -290,20 +293,22 @@ class _Builder:
         problem = self.problem
         g = []
         for i, low, high in problem.checked_bounds:
+            room = _room(low, high)
             if math.isfinite(low):
-                g.append(y[i] - (low + ROOM))
+                g.append(y[i] - (low + room))
             if math.isfinite(high):
-                g.append(high - ROOM - y[i])
+                g.append(high - room - y[i])
         for k, i in enumerate(problem.differential):
             low, high = problem.state_bounds[k]
             if not _periodic_range(problem, i, low, high):
                 g += [y[i] - (low + BOUND_SHRINK), high - BOUND_SHRINK - y[i]]
         for constraint, _ in problem.constraints:
             value = _expression(self.ca, constraint.text, problem, y)
+            room = _room(constraint.low, constraint.high)
             if math.isfinite(constraint.low):
-                g.append(value - (constraint.low + ROOM))
+                g.append(value - (constraint.low + room))
             if math.isfinite(constraint.high):
-                g.append(constraint.high - ROOM - value)
+                g.append(constraint.high - room - value)
         workspace = problem.table.workspace
         if workspace is not None:
             x0, y0, x1, y1 = workspace
@@ -349,6 +354,11 @@ class _Builder:
                 plain += (y[i] - value) ** 2
         if not isinstance(plain, int):
             opti.subject_to(plain <= (table.tolerance * (1 - 1e-3)) ** 2)
+
+
+def _room(low: float, high: float) -> float:
+    span = high - low
+    return ROOM + (ROOM_SHARE * span if math.isfinite(span) else 0.0)
 
 
 def _periodic_range(problem: PlanningProblem, i: int, low: float, high: float) -> bool:

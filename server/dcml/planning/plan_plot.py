@@ -94,6 +94,7 @@ def render(result: PlanResult, fmt: str = "png", *, footprints: int | None = Non
         if row == len(side) - 1:
             axes.set_xlabel("t [s]", fontsize="small")
     verdict = "solved" if result.solved else ("not solved: " + (result.check.first_problem or result.status))
+    verdict += result.cost_label()
     figure.suptitle(f"{drawing['title'] or result.model_name + ': a plan'} — {result.planner}, {verdict}")
     out = io.BytesIO()
     metadata = {"Date": None} if fmt == "svg" else None

@@ -92,6 +92,17 @@ class PlanResult:
                 return [values[a] for a in self.action_names]
         return [self.controls[-1][0][a] for a in self.action_names] if self.controls else []
 
+    def cost_label(self) -> str:
+        """ ", time 8.23 s (optimize)": the cost and the phase that gave the plan, for a title ("" without a cost)."""
+        if math.isnan(self.cost):
+            return ""
+        terms = [t for t, w in self.objective.items() if w]
+        if len(terms) == 1 and self.objective[terms[0]] == 1:
+            name = terms[0] + (f" {self.cost:.4g} s" if terms[0] == "time" else f" {self.cost:.4g}")
+        else:
+            name = f"cost {self.cost:.4g}"
+        return f", {name} ({self.phase})"
+
     def csv_text(self) -> str:
         """Header (t, every configuration, every action) and one row per step, all digits."""
         out = io.StringIO()
