@@ -44,6 +44,11 @@ ROOM_SHARE = 1e-2
 #: The clearance between the robot and an obstacle the NLP asks for, judged at every substep (a
 #: corner between two substeps may cut closer; the check at its own points decides).
 CLEARANCE = 2e-3
+#: The obstacles nearest a shape's path in the guess it keeps clear of in the NLP (its size and
+#: memory grow with them; the check judges every one).
+MAX_OBSTACLES = 24
+#: Too little time left for the NLP to be built and solved: the phase is skipped.
+MIN_TIME = 1.0
 MISSING_CASADI = "skipped: CasADi is not installed (pip install 'dcml[plan]')"
 
 
@@ -101,6 +106,8 @@ def optimize(
     except ImportError:
         return None, MISSING_CASADI
     settings = settings or Settings()
+    if deadline - time.monotonic() < MIN_TIME:
+        return None, f"skipped: less than {MIN_TIME:g} s of the time limit left"
     if not plan.controls:
         return None, "skipped: the plan has no controls"
     try:
@@ -481,16 +488,19 @@ def _pairs(problem: PlanningProblem, shapes: list, builder: _Builder, nodes: lis
     ys = [c[1] for track in centres for c in track]
     extent = math.hypot(max(xs) - min(xs), max(ys) - min(ys)) if xs else 0.0
     circles, lines = [], []
-    for k, obstacle in enumerate(problem.table.obstacles):
-        cx, cy, reach = problem.reaches_of[k]
-        corners, radius = _obstacle_shape(obstacle)
-        for s, (vertices, r) in enumerate(shapes):
-            near = min((math.hypot(px - cx, py - cy) for px, py in centres[s]), default=math.inf)
-            if near > reach + 0.25 * extent + 4 * max(r, 0.1) + 1.0:
-                continue
-            single = len(vertices(ca.SX.sym("y", builder.n))) == 1
+    for s, (vertices, r) in enumerate(shapes):
+        single = len(vertices(ca.SX.sym("y", builder.n))) == 1
+        track = centres[s][:: max(1, len(centres[s]) // 25)] + centres[s][-1:]
+        near = []
+        for k, (cx, cy, reach) in enumerate(problem.reaches_of):
+            gap = min(math.hypot(px - cx, py - cy) for px, py in track) - reach
+            if gap <= 0.25 * extent + 4 * max(r, 0.1) + 1.0:
+                near.append((gap, k))
+        for _, k in sorted(near)[:MAX_OBSTACLES]:
+            obstacle = problem.table.obstacles[k]
+            corners, radius = _obstacle_shape(obstacle)
             if single and obstacle.kind == "circle":
-                circles.append((s, (cx, cy), r + radius))
+                circles.append((s, problem.reaches_of[k][:2], r + radius))
             else:
                 lines.append((s, corners, radius))
     return _Pairs(shapes, circles, lines)

@@ -1,0 +1,264 @@
+"""The anytime pipeline: shortcutting never makes a plan dearer and keeps it valid; trajectory
+optimization (CasADi multiple shooting) of a first-order unicycle around an obstacle lowers the
+time well below the RRT plan's and passes the independent check, with controls of any duration;
+an optimized plan that fails verification gives way to the verified earlier one; a heading that
+crosses ±π inside the optimizer is no jump; the scenario's keys are read and checked."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+
+import pytest
+from dcml import planning
+from dcml.jobs.plan import load
+from dcml.planning import optimize as optimizing
+from dcml.planning import solve as solving
+from dcml.planning import timing
+from dcml.planning.independent_check import check
+from dcml.planning.propagator import StatePropagator
+from dcml.planning.shortcut import Candidate, objective_cost, propagate, shortcut
+from dcml.scenario import ScenarioError
+from dcml.scenario import plan_binding as problems
+
+from .helpers import require_ompl
+
+UNICYCLE = """
+BEGIN Uni
+ACTION : v in [-0.5, 0.5], omega in [-0.5, 0.5];
+CONFIG : x, y, theta periodic;
+d(x) = v * cos(theta);
+d(y) = v * sin(theta);
+d(theta) = omega;
+END;
+"""
+
+AROUND = """
+[model]
+file = "uni.dcml"
+
+[initial]
+x = 0
+y = 0
+theta = 0
+
+[plan]
+planner = "rrt"
+time_limit = 40
+seed = 1
+robot_radius = 0.1
+
+[plan.goal]
+x = 4
+y = 0
+tolerance = 0.1
+
+[plan.bounds]
+x = [-1, 5]
+y = [-2, 2]
+
+[[plan.obstacles]]
+circle = [2, 0, 0.5]
+"""
+
+
+def bound(tmp_path, text: str):
+    (tmp_path / "uni.dcml").write_text(UNICYCLE, encoding="utf-8")
+    (tmp_path / "uni.toml").write_text(text, encoding="utf-8")
+    s, model = load(tmp_path / "uni.toml")
+    return s, problems.bind_plan(s, model)
+
+
+def candidate(problem, stepper, controls) -> Candidate:
+    z0 = [problem.start[i] for i in problem.differential]
+    kept, states, full = propagate(problem, stepper, z0, controls, stop_at_goal=False)
+    return Candidate(kept, states, full, objective_cost(problem, problem.table.objective)(kept, full))
+
+
+def verified(problem, stepper, plan: Candidate):
+    return check(problem, plan.controls, plan.states, stepper.substeps, full=stepper.full)
+
+
+# a wasteful plan around the obstacle's lower side: a wiggle, a pause, a detour
+DETOUR = [
+    ([0.5, -0.5], 1.5),
+    ([0.5, 0.5], 0.5),  # a wiggle back
+    ([0.0, 0.0], 2.0),  # standing still
+    ([0.5, 0.0], 2.0),
+    ([0.5, 0.5], 2.0),
+    ([0.5, 0.0], 2.5),  # ends 0.35 from the goal
+]
+
+
+def test_shortcutting_never_makes_a_plan_dearer_and_keeps_it_valid(tmp_path):
+    _, problem = bound(tmp_path, AROUND.replace("y = 0\ntolerance = 0.1", "y = 0\ntolerance = 0.5"))
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    plan = candidate(problem, stepper, DETOUR)
+    assert verified(problem, stepper, plan).passed
+    price = objective_cost(problem, problem.table.objective)
+    for seed in range(4):
+        found = shortcut(problem, stepper, plan, price, tries=200, seed=seed)
+        assert found.cost <= plan.cost
+        assert found.cost == pytest.approx(price(found.controls, found.full))
+        assert all(timing.whole(d, problem.table.step) for _, d in found.controls)  # still the planner's steps
+        assert verified(problem, stepper, found).passed
+    assert found.cost < plan.cost - 2.0  # the pause, at least, is gone
+
+
+def test_shortcut_tries_are_seeded_so_a_plan_repeats(tmp_path):
+    _, problem = bound(tmp_path, AROUND.replace("y = 0\ntolerance = 0.1", "y = 0\ntolerance = 0.5"))
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    plan = candidate(problem, stepper, DETOUR)
+    price = objective_cost(problem, problem.table.objective)
+    first, again = (shortcut(problem, stepper, plan, price, tries=100, seed=3) for _ in range(2))
+    assert first.controls == again.controls
+
+
+def test_optimizing_a_unicycle_around_an_obstacle_beats_the_rrt_plan_and_passes_the_check(tmp_path):
+    require_ompl()
+    pytest.importorskip("casadi", reason="the plan extra's casadi is not installed")
+    s, problem = bound(tmp_path, AROUND)
+    result = planning.plan(problem, figure=s.plot)
+    names = [p.name for p in result.phases]
+    assert names == ["planner", "shortcut", "optimize"], result.phases
+    planner, shortcut_phase, optimize_phase = result.phases
+    assert planner.verified and shortcut_phase.cost <= planner.cost
+    assert result.phase == "optimize" and result.solved and result.check.passed, optimize_phase.note
+    assert result.cost < 0.6 * planner.cost, result.phases  # markedly: RRT's took 37 s, the optimum about 10
+    assert result.cost == pytest.approx(result.times[-1]) and result.objective == {"time": 1.0}
+    # piecewise constant on intervals of T/N, not multiples of the step: times, path and CSV follow
+    durations = [d for _, d in result.controls]
+    assert not all(timing.whole(d, problem.table.step) for d in durations)
+    assert sum(durations) == pytest.approx(result.times[-1], abs=1e-12)
+    assert len(result.times) == len(result.path) and all(b > a for a, b in itertools.pairwise(result.times))
+    assert max(b - a for a, b in itertools.pairwise(result.times)) <= problem.table.step + 1e-12
+    assert len(result.csv_text().splitlines()) == len(result.path) + 1
+    summary = json.loads(json.dumps(result.summary()))
+    assert summary["phase"] == "optimize" and summary["cost"] == result.cost
+    assert [p["name"] for p in summary["phases"]] == names and summary["phases"][2]["verified"]
+    assert summary["duration"] == pytest.approx(result.times[-1])
+    # the check again, from the reported controls alone
+    controls = [([c[a] for a in problem.action_names], d) for c, d in result.controls]
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    again = candidate(problem, stepper, controls)
+    assert verified(problem, stepper, again).passed
+
+
+def test_an_optimized_plan_that_fails_verification_gives_way_to_the_verified_earlier_one(tmp_path, monkeypatch):
+    require_ompl()
+    pytest.importorskip("casadi", reason="the plan extra's casadi is not installed")
+    monkeypatch.setattr(optimizing, "CLEARANCE", -0.05)  # the optimizer lets the robot cut into the obstacle
+    s, problem = bound(tmp_path, AROUND.replace("time_limit = 40", "time_limit = 25"))
+    result = planning.plan(problem, figure=s.plot)
+    optimize_phase = result.phases[-1]
+    assert optimize_phase.name == "optimize" and optimize_phase.note, result.phases
+    assert result.phase in ("planner", "shortcut") and result.solved and result.check.passed
+    assert "the shortcut's is kept" in optimize_phase.note or "the planner's is kept" in optimize_phase.note
+    assert "refuse" in optimize_phase.note or "failed the check" in optimize_phase.note
+    assert result.cost == result.phases[-2].cost == pytest.approx(result.times[-1])
+
+
+def test_a_heading_crossing_pi_inside_the_optimizer_is_no_jump(tmp_path):
+    """From θ = 2.9 the robot turns left past π (θ wraps to -π and on): with the wrapped step a
+    defect across the seam would be off by 2π and IPOPT would not converge."""
+    pytest.importorskip("casadi", reason="the plan extra's casadi is not installed")
+    text = AROUND.replace("theta = 0", "theta = 2.9").replace("[[plan.obstacles]]\ncircle = [2, 0, 0.5]", "")
+    text = text.replace("x = 4\ny = 0\ntolerance = 0.1", "x = -2.49\ny = -0.79\ntheta = -2.28\ntolerance = 0.1")
+    text = text.replace("x = [-1, 5]", "x = [-3, 5]")
+    _, problem = bound(tmp_path, text)
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    slow = candidate(problem, stepper, [([0.25, 0.1], 11.0)])  # θ: 2.9 → 4.0, i.e. -2.28 wrapped
+    thetas = [y[2] for y in slow.full]
+    assert max(thetas) > 3.0 and min(thetas) < -3.0  # the warm start itself crosses the seam
+    assert problem.reaches(slow.full[-1]) and verified(problem, stepper, slow).passed
+    price = objective_cost(problem, problem.table.objective)
+    found, note = optimizing.optimize(
+        problem,
+        stepper,
+        slow,
+        price,
+        lambda plan: verified(problem, stepper, plan),
+        deadline=math.inf,
+        settings=optimizing.Settings(starts=("plan",)),
+    )
+    assert found is not None, note
+    plan, judged = found
+    assert judged.passed and plan.cost < 0.7 * slow.cost, note
+    thetas = [y[2] for y in plan.full]
+    assert max(thetas) > 3.0 and min(thetas) < -3.0  # it crossed the seam too, wrapped in the output
+
+
+def test_action_rates_bound_the_optimized_controls(tmp_path):
+    pytest.importorskip("casadi", reason="the plan extra's casadi is not installed")
+    text = AROUND.replace("[[plan.obstacles]]\ncircle = [2, 0, 0.5]", "[plan.action_rates]\nv = 0.2\nomega = 0.4")
+    text = text.replace("x = 4\ny = 0\ntolerance = 0.1", "x = 1\ny = 1\ntolerance = 0.1")
+    _, problem = bound(tmp_path, text)
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    start = candidate(problem, stepper, [([0.25, 0.0], 4.0), ([0.0, 0.5], math.pi), ([0.25, 0.0], 4.0)])
+    assert problem.reaches(start.full[-1])
+    found, note = optimizing.optimize(
+        problem,
+        stepper,
+        start,
+        objective_cost(problem, problem.table.objective),
+        lambda plan: verified(problem, stepper, plan),
+        deadline=math.inf,
+        settings=optimizing.Settings(starts=("plan",)),
+    )
+    assert found is not None, note
+    plan, _ = found
+    assert plan.cost < start.cost
+    for (a, d), (b, _) in itertools.pairwise(plan.controls):
+        assert abs(b[0] - a[0]) <= 0.2 * d * (1 + 1e-6) + 1e-9
+        assert abs(b[1] - a[1]) <= 0.4 * d * (1 + 1e-6) + 1e-9
+
+
+def test_without_casadi_the_optimize_phase_is_skipped_with_a_note(tmp_path, monkeypatch):
+    import builtins
+
+    _, problem = bound(tmp_path, AROUND)
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    plan = candidate(problem, stepper, DETOUR)
+    real = builtins.__import__
+
+    def no_casadi(name, *args, **kwargs):
+        if name == "casadi" or name.startswith("casadi."):
+            raise ImportError("No module named 'casadi'")
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_casadi)
+    found, note = optimizing.optimize(problem, stepper, plan, lambda c, f: 0.0, lambda p: None, deadline=math.inf)
+    assert found is None and note == optimizing.MISSING_CASADI and "dcml[plan]" in note
+
+
+def test_the_objective_optimize_and_action_rates_are_read(tmp_path):
+    _, problem = bound(tmp_path, AROUND.replace("seed = 1", 'seed = 1\nobjective = "effort"\noptimize = false'))
+    assert problem.table.objective == {"effort": 1.0} and problem.table.optimize is False
+    _, problem = bound(tmp_path, AROUND.replace("seed = 1", "seed = 1\nobjective = { time = 1, effort = 0.1 }"))
+    assert problem.table.objective == {"time": 1.0, "effort": 0.1} and problem.table.optimize is True
+    _, problem = bound(tmp_path, AROUND + "\n[plan.action_rates]\nv = 1.0\n")
+    assert problem.table.action_rates == {"v": 1.0}
+    assert bound(tmp_path, AROUND)[1].table.objective == {"time": 1.0}  # the default
+
+
+@pytest.mark.parametrize(
+    ("edit", "key", "part"),
+    [
+        ('objective = "speed"', "plan.objective", "unknown value `speed`"),
+        ("objective = 3", "plan.objective", "a string or a table"),
+        ("objective = { time = 1, efort = 1 }", "plan.objective.efort", "did you mean `effort`"),
+        ("objective = { time = -1 }", "plan.objective.time", "must lie in"),
+        ("objective = { time = 0 }", "plan.objective", "weighs nothing"),
+        ('optimize = "yes"', "plan.optimize", "true or false"),
+        ("action_rates = 2", "plan.action_rates", "must be a table"),
+        ("[plan.action_rates]\nomgea = 1", "plan.action_rates.omgea", "did you mean `omega`"),
+        ("[plan.action_rates]\nv = 0", "plan.action_rates.v", "greater than 0"),
+    ],
+)
+def test_mistakes_in_the_new_keys_name_the_key_and_a_fix(tmp_path, edit, key, part):
+    text = AROUND.replace("seed = 1", f"seed = 1\n{edit}") if not edit.startswith("[") else AROUND + edit
+    with pytest.raises(ScenarioError) as caught:
+        bound(tmp_path, text)
+    assert caught.value.key == key and part in caught.value.message, caught.value.message
+    assert caught.value.fix and "\n" not in caught.value.message
