@@ -5,6 +5,7 @@ step; inputs, outputs and symbols carry the model's names; defaults and bounds a
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -120,3 +121,38 @@ def test_names_defaults_and_bounds_are_the_models(pairs):
     assert bart.ALGEBRAIC == (0, 1, 2)
     # the Jacobians keep the structural zeros: what an NLP solver's sparsity sees
     assert sx.jac_x.sparsity_out(0).nnz() == 2
+
+
+@pytest.mark.parametrize("step", ["step_euler", "step_rk4"])
+def test_an_unwrapped_step_for_defect_constraints(pairs, step):
+    """M(wrap=False): project and the steps leave the periodic configurations unwrapped (a defect
+    constraint of a shooting method sees no jump by the period at ±π); everything else, the
+    sensitivities included, is the wrapped step's, and M() is unchanged."""
+    crossed = []
+    for file, sx, py, p in pairs:
+        plain = type(sx)(wrap=False)
+        periodic = [i for i, flag in enumerate(sx.PERIODIC) if flag]
+        for y, u in _points(py):
+            y = y.copy()
+            for i in periodic:
+                y[i] = 3.132  # just below π: a step with a positive rate crosses it
+            wrapped = [_dense(v) for v in getattr(sx, step)(list(y), list(u), p, 0.05)]
+            unwrapped = [_dense(v) for v in getattr(plain, step)(list(y), list(u), p, 0.05)]
+            for a, b in zip(wrapped[1:], unwrapped[1:], strict=True):
+                assert np.allclose(a, b, rtol=0, atol=1e-12), file
+            for i, (a, b) in enumerate(zip(wrapped[0].ravel(), unwrapped[0].ravel(), strict=True)):
+                if i in periodic:
+                    assert abs(math.remainder(b - a, 2 * math.pi)) < 1e-12, file
+                    assert -math.pi <= a < math.pi, file  # M() still wraps
+                else:
+                    assert abs(a - b) < 1e-12, file
+        if periodic:  # turning left across π (wheel speeds -5, 5, …): wrapped it jumps, unwrapped it does not
+            y = [0.0] * len(sx.CONFIGS)
+            i = periodic[-1]
+            y[i] = 3.132
+            u = [5.0 * (-1) ** (j + 1) for j in range(len(sx.ACTIONS))]
+            moved = [_dense(getattr(m, step)(y, u, p, 0.05)[0]).ravel()[i] for m in (sx, plain)]
+            if moved[1] > math.pi:
+                crossed.append(file)
+                assert moved[0] < 0 and moved[1] - moved[0] == pytest.approx(2 * math.pi), file
+    assert "differential-drive.dcml" in crossed and "bart.dcml" in crossed, crossed
