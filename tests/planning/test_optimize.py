@@ -262,3 +262,29 @@ def test_mistakes_in_the_new_keys_name_the_key_and_a_fix(tmp_path, edit, key, pa
         bound(tmp_path, text)
     assert caught.value.key == key and part in caught.value.message, caught.value.message
     assert caught.value.fix and "\n" not in caught.value.message
+
+
+def test_stopping_stops_ipopt_too(tmp_path):
+    pytest.importorskip("casadi", reason="the plan extra's casadi is not installed")
+    text = AROUND.replace("theta = 0", "theta = 2.9").replace("[[plan.obstacles]]\ncircle = [2, 0, 0.5]", "")
+    text = text.replace("x = 4\ny = 0\ntolerance = 0.1", "x = -2.49\ny = -0.79\ntheta = -2.28\ntolerance = 0.1")
+    _, problem = bound(tmp_path, text.replace("x = [-1, 5]", "x = [-3, 5]"))
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    slow = candidate(problem, stepper, [([0.25, 0.1], 11.0)])
+    asked = []
+
+    def stop() -> bool:
+        asked.append(1)
+        return len(asked) > 3  # the optimizer's own question first, then IPOPT's after each iteration
+
+    found, note = optimizing.optimize(
+        problem,
+        stepper,
+        slow,
+        objective_cost(problem, problem.table.objective),
+        lambda plan: verified(problem, stepper, plan),
+        deadline=math.inf,
+        should_stop=stop,
+        settings=optimizing.Settings(starts=("plan",)),
+    )
+    assert found is None and "User_Requested_Stop" in note and len(asked) == 4, note

@@ -125,7 +125,7 @@ def optimize(
         if guess is None:
             continue
         began = time.monotonic()
-        controls, status = builder.solve(guess, left)
+        controls, status = builder.solve(guess, left, should_stop)
         status = f"{status}, {time.monotonic() - began:.1f} s"
         if controls is None:
             notes.append(f"{name} start: IPOPT failed ({status})")
@@ -207,7 +207,7 @@ class _Builder:
         actions = [[0.2 * hi if math.isfinite(hi) else 0.1 for _, hi in problem.control_bounds] for _ in range(N)]
         return nodes, actions, T
 
-    def solve(self, guess, time_left: float):
+    def solve(self, guess, time_left: float, should_stop: Callable[[], bool] | None = None):
         """IPOPT from `guess`: the piecewise-constant controls [(actions, T/N)], and IPOPT's status."""
         began = time.monotonic()
         ca, problem = self.ca, self.problem
@@ -254,7 +254,12 @@ class _Builder:
         # IPOPT's clock starts after CasADi expands the graph built so far, which takes about as long again
         options["max_wall_time"] = max(0.1, time_left - 2 * (time.monotonic() - began))
         options["mu_strategy"] = "adaptive"
-        opti.solver("ipopt", {"print_time": False, "expand": True}, options)
+        plugin = {"print_time": False, "expand": True}
+        stopper = None
+        if should_stop is not None:  # IPOPT asks after every iteration (kept alive until solved)
+            stopper = _stopper(ca, should_stop, opti.nx, opti.ng, opti.np)
+            plugin["iteration_callback"] = stopper
+        opti.solver("ipopt", plugin, options)
         try:
             solution = opti.solve()
             stats, values = solution.stats(), solution.value
@@ -361,6 +366,36 @@ class _Builder:
                 plain += (y[i] - value) ** 2
         if not isinstance(plain, int):
             opti.subject_to(plain <= (table.tolerance * (1 - 1e-3)) ** 2)
+
+
+def _stopper(ca, should_stop: Callable[[], bool], nx: int, ng: int, np: int):
+    """IPOPT's iteration callback: nonzero (stop: "User_Requested_Stop") once `should_stop` is true."""
+
+    class Stop(ca.Callback):
+        def __init__(self) -> None:
+            ca.Callback.__init__(self)
+            self.construct("dcml_stop", {})
+
+        def get_n_in(self) -> int:
+            return ca.nlpsol_n_out()
+
+        def get_n_out(self) -> int:
+            return 1
+
+        def get_name_in(self, i: int) -> str:
+            return ca.nlpsol_out(i)
+
+        def get_name_out(self, i: int) -> str:
+            return "ret"
+
+        def get_sparsity_in(self, i: int):
+            size = {"f": 1, "x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "p": np, "lam_p": np}
+            return ca.Sparsity.dense(size.get(ca.nlpsol_out(i), 0), 1)
+
+        def eval(self, arg):
+            return [1 if should_stop() else 0]
+
+    return Stop()
 
 
 def _room(low: float, high: float) -> float:

@@ -146,7 +146,7 @@ def _pipeline(
     why = "skipped: stopped" if stop() else why
     if why is None:
         began = time.monotonic()
-        budget = max(0.0, 0.25 * (deadline - began))
+        budget = max(0.0, 0.5 * (deadline - began))  # a safety: the tries are counted
         found = shortcut(problem, stepper, first, price, budget=budget, seed=seed or 0, should_stop=stop)
         note = None
         if found is not first:

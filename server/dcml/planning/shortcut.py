@@ -87,7 +87,7 @@ def shortcut(
     plan: Candidate,
     price: Callable[[Controls, list], float],
     *,
-    tries: int = 1000,
+    tries: int = 300,
     budget: float = math.inf,
     seed: int = 0,
     should_stop: Callable[[], bool] | None = None,
