@@ -186,6 +186,8 @@ def brief(summary: dict[str, Any], stopped: bool) -> str:
         + f", goal distance {summary['goal_distance']:.3g}"
     )
     lines.append(f"  {len(summary['controls'])} controls, {summary['propagations']} propagations ({summary['engine']})")
+    if summary.get("cost") is not None:
+        lines.append(f"  cost {summary['cost']:.4g} from the {summary['phase']}")
     return "\n".join(lines)
 
 

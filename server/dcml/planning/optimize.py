@@ -125,29 +125,43 @@ def optimize(
         if guess is None:
             continue
         began = time.monotonic()
-        controls, status = builder.solve(guess, left, should_stop)
+        controls, status, warm = builder.solve(guess, left, should_stop)
         status = f"{status}, {time.monotonic() - began:.1f} s"
         if controls is None:
             notes.append(f"{name} start: IPOPT failed ({status})")
             continue
-        z0 = [problem.start[i] for i in problem.differential]
-        found = propagate(problem, stepper, z0, controls, stop_at_goal=True)
+        found, why = _judge(problem, stepper, controls, price, verify)
+        left = deadline - time.monotonic()
+        if found is None and left > 0.2 and not (should_stop is not None and should_stop()):
+            # again from there on the propagator's own substeps (a value dipped between the NLP's)
+            began = time.monotonic()
+            controls, again, _ = builder.solve(warm, left, should_stop, aligned=True)
+            status = f"{status}; {why}; aligned: {again}, {time.monotonic() - began:.1f} s"
+            if controls is not None:
+                found, why = _judge(problem, stepper, controls, price, verify)
         if found is None:
-            notes.append(f"{name} start ({status}): the planner's rules refuse its motion")
+            notes.append(f"{name} start ({status}): {why}")
             continue
-        kept, states, full = found
-        if not inside_goal(problem, full[-1]):
-            notes.append(f"{name} start ({status}): its motion ends outside the goal region")
-            continue
-        candidate = Candidate(kept, states, full, price(kept, full))
-        judged = verify(candidate)
-        if not judged.passed:
-            notes.append(f"{name} start ({status}): failed the check ({judged.first_problem})")
-            continue
-        notes.append(f"{name} start: {candidate.cost:.6g} ({status})")
-        if best is None or candidate.cost < best[0].cost:
-            best = candidate, judged
+        notes.append(f"{name} start: {found[0].cost:.6g} ({status})")
+        if best is None or found[0].cost < best[0].cost:
+            best = found
     return best, "; ".join(notes) or None
+
+
+def _judge(problem, stepper, controls, price, verify) -> tuple[tuple[Candidate, Check] | None, str | None]:
+    """The optimized controls propagated by the planner's propagator and checked; None and why not."""
+    z0 = [problem.start[i] for i in problem.differential]
+    found = propagate(problem, stepper, z0, controls, stop_at_goal=True)
+    if found is None:
+        return None, "the planner's rules refuse its motion"
+    kept, states, full = found
+    if not inside_goal(problem, full[-1]):
+        return None, "its motion ends outside the goal region"
+    candidate = Candidate(kept, states, full, price(kept, full))
+    judged = verify(candidate)
+    if not judged.passed:
+        return None, f"failed the check ({judged.first_problem})"
+    return (candidate, judged), None
 
 
 class _Unsupported(Exception):
@@ -168,7 +182,6 @@ class _Builder:
         step = problem.table.step
         self.T0 = timing_total = sum(d for _, d in plan.controls)
         self.N = settings.intervals or max(20, min(50, math.ceil(timing_total / (4 * step))))
-        self.S = 4  # substeps per interval (the propagator takes 4 per step: as fine or finer)
         self.free_time = problem.table.objective.get("time", 0.0) > 0
         self.shapes = _robot_shapes(ca, problem, self._symbols())
 
@@ -199,28 +212,35 @@ class _Builder:
                 t = (k + 0.5) * T / N
                 index = next((i for i, e in enumerate(ends) if t < e), len(ends) - 1)
                 actions.append(list(plan.controls[index][0]))
-            return nodes, actions, T
+            return nodes, actions, T, None
         target = _straight_target(problem, states[0], states[-1])
         if target is None:
             return None
         nodes = [[a + (b - a) * k / N for a, b in zip(states[0], target, strict=True)] for k in range(N + 1)]
         actions = [[0.2 * hi if math.isfinite(hi) else 0.1 for _, hi in problem.control_bounds] for _ in range(N)]
-        return nodes, actions, T
+        return nodes, actions, T, None
 
-    def solve(self, guess, time_left: float, should_stop: Callable[[], bool] | None = None):
-        """IPOPT from `guess`: the piecewise-constant controls [(actions, T/N)], and IPOPT's status."""
+    def solve(
+        self, guess, time_left: float, should_stop: Callable[[], bool] | None = None, aligned: bool = False
+    ) -> tuple[list | None, str, tuple]:
+        """IPOPT from `guess` (node states, actions, T, and separating lines or None): the
+        piecewise-constant controls [(actions, T/N)] (None when IPOPT failed), its status, and the
+        solution as a guess. `aligned`: the NLP's substeps are the propagator's (T kept where each
+        interval takes the guess's number of propagation steps), so the check sees what it saw."""
         began = time.monotonic()
         ca, problem = self.ca, self.problem
         N, nd, m = self.N, self.nd, self.m
-        nodes, actions, T_guess = guess
+        nodes, actions, T_guess, line_guess = guess
+        step = problem.table.step
+        K = timing.pieces(T_guess / N, step) if aligned else 1
         opti = ca.Opti()
         Z = opti.variable(nd, N + 1)
         U = opti.variable(m, N)
         T = opti.variable() if self.free_time else T_guess
         h = T / N
-        pairs = _pairs(problem, self.shapes, self, nodes)
+        pairs = line_guess[0] if line_guess is not None else _pairs(problem, self.shapes, self, nodes)
         L = opti.variable(2, max(1, len(pairs.lines)) * N) if pairs.lines else None
-        interval = self._interval(pairs)
+        interval = self._interval(pairs, 4 * K)
         z0 = [problem.start[i] for i in problem.differential]
         opti.subject_to(Z[:, 0] == z0)
         lines = L if L is not None else ca.DM.zeros(2, N)
@@ -244,12 +264,15 @@ class _Builder:
         smooth = sum(ca.sumsqr(ca.diff(U[j, :] / scale[j], 1, 1)) for j in range(m)) if N > 1 else 0
         opti.minimize(cost + 1e-3 * self.T0 / N * smooth)
         if self.free_time:
-            opti.subject_to(opti.bounded(0.02 * self.T0, T, self.T0))
-            opti.set_initial(T, T_guess)
+            low, high = 0.02 * self.T0, self.T0
+            if aligned:  # every interval K propagation steps of 4 substeps: the NLP's own
+                low, high = max(low, N * (K - 1) * step * (1 + 1e-6)), min(high, N * K * step)
+            opti.subject_to(opti.bounded(low, T, high))
+            opti.set_initial(T, min(max(T_guess, low), high))
         opti.set_initial(Z, ca.DM(nodes).T)
         opti.set_initial(U, ca.DM(actions).T)
         if L is not None:
-            opti.set_initial(L, _line_guess(pairs, nodes, self, N))
+            opti.set_initial(L, line_guess[1] if line_guess is not None else _line_guess(pairs, nodes, self, N))
         options = {"print_level": 0, "sb": "yes", "max_iter": self.settings.max_iter, "tol": 1e-8}
         # IPOPT's clock starts after CasADi expands the graph built so far, which takes about as long again
         options["max_wall_time"] = max(0.1, time_left - 2 * (time.monotonic() - began))
@@ -267,18 +290,26 @@ class _Builder:
             stats, values = opti.stats(), opti.debug.value
         status = stats.get("return_status", "unknown")
         if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
-            return None, status
+            return None, status, guess
         u = ca.DM(values(U)).full().reshape(m, N)
-        duration = float(values(T)) / N if self.free_time else T_guess / N
+        total = float(values(T)) if self.free_time else T_guess
+        duration = total / N
         controls = []
         for k in range(N):
             row = [min(max(float(u[j, k]), lo), hi) for j, (lo, hi) in enumerate(problem.control_bounds)]
             controls.append((row, duration))
-        return controls, status
+        z = ca.DM(values(Z)).full().reshape(nd, N + 1)
+        warm = (
+            z.T.tolist(),
+            u.T.tolist(),
+            total,
+            (pairs, ca.DM(values(L)) if L is not None else None),
+        )
+        return controls, status, warm
 
-    def _interval(self, pairs):
-        """One interval as a Function: (z, u, h, lines) -> (z_next, constraints ≥ 0, length)."""
-        ca, problem, S = self.ca, self.problem, self.S
+    def _interval(self, pairs, S: int):
+        """One interval of S substeps as a Function: (z, u, h, lines) -> (z_next, constraints ≥ 0, length)."""
+        ca, problem = self.ca, self.problem
         z = ca.SX.sym("z", self.nd)
         u = ca.SX.sym("u", self.m)
         h = ca.SX.sym("h")
