@@ -181,7 +181,7 @@ class _Builder:
         self.nd = len(problem.differential)
         step = problem.table.step
         self.T0 = timing_total = sum(d for _, d in plan.controls)
-        self.N = settings.intervals or max(20, min(50, math.ceil(timing_total / (4 * step))))
+        self.N = settings.intervals or max(20, min(40, math.ceil(timing_total / (8 * step))))
         self.free_time = problem.table.objective.get("time", 0.0) > 0
         self.shapes = _robot_shapes(ca, problem, self._symbols())
 
