@@ -288,3 +288,69 @@ def test_stopping_stops_ipopt_too(tmp_path):
         settings=optimizing.Settings(starts=("plan",)),
     )
     assert found is None and "User_Requested_Stop" in note and len(asked) == 4, note
+
+
+def _corners(x, y, heading, box):
+    x0, y0, x1, y1 = box
+    c, s = math.cos(heading), math.sin(heading)
+    return [(x + c * px - s * py, y + s * px + c * py) for px, py in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))]
+
+
+def _overlap(a, b) -> bool:
+    """Whether two convex polygons overlap (no separating axis among their edges' normals)."""
+    for polygon in (a, b):
+        for (px, py), (qx, qy) in zip(polygon, polygon[1:] + polygon[:1], strict=True):
+            nx, ny = qy - py, px - qx
+            pa, pb = [nx * u + ny * v for u, v in a], [nx * u + ny * v for u, v in b]
+            if max(pa) < min(pb) or max(pb) < min(pa):
+                return False
+    return True
+
+
+def test_a_box_body_is_kept_clear_of_a_box_obstacle_by_separating_lines(tmp_path):
+    """A 0.5 × 0.25 m box body (`request.Body`, placed at the plot's x, y, heading) round a box
+    obstacle: the optimized motion keeps every corner out, at each of the propagator's steps."""
+    import dataclasses
+
+    from dcml.planning.request import Body
+
+    pytest.importorskip("casadi", reason="the plan extra's casadi is not installed")
+    text = AROUND.replace("circle = [2, 0, 0.5]", "box = [1.3, -1.0, 1.7, 0.3]").replace("robot_radius = 0.1", "")
+    _, problem = bound(tmp_path, text.replace("x = 4\ny = 0\ntolerance = 0.1", "x = 3.46\ny = 0\ntolerance = 0.1"))
+    box = (-0.25, -0.125, 0.25, 0.125)
+    body = Body("box", box, None, None, None, "plan.bodies[0]")
+    problem = dataclasses.replace(problem, table=dataclasses.replace(problem.table, bodies=(body,)))
+    obstacle = _corners(1.5, -0.35, 0.0, (-0.2, -0.65, 0.2, 0.65))  # the box obstacle's corners
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    over = [([0.5, 0.5], 1.5), ([0.5, 0.0], 1.0), ([0.5, -0.5], 3.0), ([0.5, 0.0], 1.0), ([0.5, 0.5], 1.5)]
+    start = candidate(problem, stepper, over)
+    assert problem.reaches(start.full[-1])
+
+    def clear(plan) -> bool:
+        return not any(_overlap(_corners(y[0], y[1], y[2], box), obstacle) for y in plan.full)
+
+    assert clear(start)
+    found, note = optimizing.optimize(
+        problem,
+        stepper,
+        start,
+        objective_cost(problem, problem.table.objective),
+        lambda plan: verified(problem, stepper, plan),
+        deadline=math.inf,
+        settings=optimizing.Settings(starts=("plan",)),
+    )
+    assert found is not None, note
+    plan, _ = found
+    assert plan.cost < 0.9 * start.cost and clear(plan), note
+    # the same motion with the robot a point (no body): the optimizer cuts closer to the box
+    point = dataclasses.replace(problem, table=dataclasses.replace(problem.table, bodies=()))
+    found, note = optimizing.optimize(
+        point,
+        stepper,
+        start,
+        objective_cost(point, point.table.objective),
+        lambda plan: verified(point, stepper, plan),
+        deadline=math.inf,
+        settings=optimizing.Settings(starts=("plan",)),
+    )
+    assert found is not None and not clear(found[0]) and found[0].cost < plan.cost, note

@@ -214,8 +214,6 @@ class _Builder:
                 actions.append(list(plan.controls[index][0]))
             return nodes, actions, T, None
         target = _straight_target(problem, states[0], states[-1])
-        if target is None:
-            return None
         nodes = [[a + (b - a) * k / N for a, b in zip(states[0], target, strict=True)] for k in range(N + 1)]
         actions = [[0.2 * hi if math.isfinite(hi) else 0.1 for _, hi in problem.control_bounds] for _ in range(N)]
         return nodes, actions, T, None
@@ -676,9 +674,9 @@ def _interpolate(times: list[float], states: list[list[float]], t: float) -> lis
     return [p + (q - p) * w for p, q in zip(states[j - 1], states[j], strict=True)]
 
 
-def _straight_target(problem: PlanningProblem, start: list[float], end: list[float]) -> list[float] | None:
-    """Where a straight-line guess goes: the plan's end moved onto the goal's values of the
-    differential configurations it names; None when the plan has no plane to move in."""
+def _straight_target(problem: PlanningProblem, start: list[float], end: list[float]) -> list[float]:
+    """Where a straight-line guess goes: the plan's end (inside the goal region), moved onto the
+    goal's values of the plain differential configurations the goal names."""
     position = {i: k for k, i in enumerate(problem.differential)}
     target = list(end)
     for i, value in problem.goal:
