@@ -354,3 +354,20 @@ def test_a_box_body_is_kept_clear_of_a_box_obstacle_by_separating_lines(tmp_path
         settings=optimizing.Settings(starts=("plan",)),
     )
     assert found is not None and not clear(found[0]) and found[0].cost < plan.cost, note
+
+
+def test_the_check_takes_controls_of_any_duration(tmp_path):
+    """An optimized plan's controls last T/N, not whole steps: the schedule keeps them as they are
+    (it rounded 0.25 s to 0.2 and 0.37 to 0.4 before) and the check compares at the right times."""
+    from dcml.planning.independent_check import schedule
+
+    _, problem = bound(tmp_path, AROUND)
+    controls = [([0.5, 0.0], 0.25), ([0.5, 0.2], 0.37)]
+    assert [t for t, _ in schedule(problem, controls)] == [0.25, 0.62]
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    plan = candidate(problem, stepper, controls)
+    assert len(plan.states) == 1 + 3 + 4  # steps of at most 0.1 s: 3 of 0.0833 s, 4 of 0.0925 s
+    verdict = check(problem, plan.controls, plan.states, stepper.substeps, full=stepper.full)
+    assert verdict.max_deviation < 1e-9 and verdict.clear_of_obstacles
+    whole = [([0.5, 0.0], 0.30000000000000004), ([0.5, 0.2], 0.2)]  # OMPL's durations: as ever
+    assert [t for t, _ in schedule(problem, whole)] == [3 * 0.1, 5 * 0.1]
