@@ -13,7 +13,7 @@ EXTRAS: dict[str, str] = {
     "analysis": "SymPy",
     "numeric": "SymPy, NumPy",
     "sim": "NumPy, SciPy, SymPy, matplotlib, tqdm",
-    "plan": "OMPL and the `sim` extra",
+    "plan": "OMPL, CasADi and the `sim` extra",
     "mpc": "CasADi and the `sim` extra",
     "lsp": "pygls, lsprotocol",
 }

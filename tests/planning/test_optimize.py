@@ -13,7 +13,7 @@ import math
 import pytest
 from dcml import planning
 from dcml.jobs.plan import load
-from dcml.planning import optimize as optimizing
+from dcml.planning import shooting as optimizing
 from dcml.planning import solve as solving
 from dcml.planning import timing
 from dcml.planning.independent_check import check
@@ -229,7 +229,7 @@ def test_without_casadi_the_optimize_phase_is_skipped_with_a_note(tmp_path, monk
 
     monkeypatch.setattr(builtins, "__import__", no_casadi)
     found, note = optimizing.optimize(problem, stepper, plan, lambda c, f: 0.0, lambda p: None, deadline=math.inf)
-    assert found is None and note == optimizing.MISSING_CASADI and "dcml[plan]" in note
+    assert found is None and note == optimizing.MISSING_CASADI and "pip install -e '.[plan]'" in note
 
 
 def test_the_objective_optimize_and_action_rates_are_read(tmp_path):

@@ -127,7 +127,7 @@ def _pipeline(
     seed: int | None,
 ) -> tuple[Candidate, Check, str, list[Phase]]:
     """The anytime pipeline after the planner's first solution, within the time limit: shortcut it,
-    then optimize it (`dcml.planning.optimize`); each phase's plan is kept only when it is cheaper and
+    then optimize it (`dcml.planning.shooting`); each phase's plan is kept only when it is cheaper and
     passes the independent check. Returns the best verified plan (the planner's when none is better,
     or when the planner's is not verified), its check, the phase that made it, and every phase."""
     from .independent_check import check
@@ -162,7 +162,7 @@ def _pipeline(
         phases.append(Phase("shortcut", best.cost, verified, 0.0, why))
     why = why or ("skipped: stopped" if stop() else None)
     if why is None:
-        from .optimize import optimize
+        from .shooting import optimize
 
         began = time.monotonic()
 

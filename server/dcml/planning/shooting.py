@@ -24,6 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from ..extras import missing_extra
 from . import timing
 from .shortcut import Candidate, inside_goal, propagate
 
@@ -49,7 +50,7 @@ CLEARANCE = 2e-3
 MAX_OBSTACLES = 24
 #: Too little time left for the NLP to be built and solved: the phase is skipped.
 MIN_TIME = 1.0
-MISSING_CASADI = "skipped: CasADi is not installed (pip install 'dcml[plan]')"
+MISSING_CASADI = "skipped: " + missing_extra("trajectory optimization (CasADi)", "plan")
 
 
 @dataclass(frozen=True)
@@ -258,6 +259,9 @@ class _Builder:
             cost += objective["effort"] * ca.sumsqr(U) * h
         if objective.get("length"):
             cost += objective["length"] * ca.sum2(length)
+            if not objective.get("effort"):  # any speed along the same path is as short: prefer gentle ones
+                scale_u = [max(hi - lo, 1e-9) ** 2 for lo, hi in problem.control_bounds]
+                cost += 1e-3 * objective["length"] * sum(ca.sumsqr(U[j, :]) / scale_u[j] for j in range(m)) * h
         scale = [max(hi - lo, 1e-9) for lo, hi in problem.control_bounds]
         smooth = sum(ca.sumsqr(ca.diff(U[j, :] / scale[j], 1, 1)) for j in range(m)) if N > 1 else 0
         opti.minimize(cost + 1e-3 * self.T0 / N * smooth)
@@ -325,7 +329,7 @@ class _Builder:
         if problem.plane is not None:
             ix, iy = problem.plane
             for a, b in itertools.pairwise(ys):
-                length += ca.sqrt((b[ix] - a[ix]) ** 2 + (b[iy] - a[iy]) ** 2 + 1e-12)
+                length += ca.sqrt((b[ix] - a[ix]) ** 2 + (b[iy] - a[iy]) ** 2 + 1e-8)  # smooth at rest
         z_next = ca.vertcat(*[y[i] for i in problem.differential])
         return ca.Function("interval", [z, u, h, lines], [z_next, ca.vertcat(*g) if g else ca.SX(0, 1), length])
 
