@@ -10,7 +10,10 @@ checked against its model) becomes an OMPL control `SimpleSetup` in `plan(proble
 differential configurations, a control space over its actions, a state propagator on the simulation
 layer's native step (a Python RK4 fallback), a validity checker (bounds, obstacles with the robot's
 clearance, extra constraints as DCML expressions) and a goal region. The solution is then checked
-independently, by simulating its controls again. Nothing here reads a scenario file.
+independently, by simulating its controls again, and improved within the time limit under the plan's
+objective (`cost`): shortcut (`shortcut`), then optimized by multiple shooting over the generated
+CasADi step (`shooting`), each phase's plan kept only when cheaper and verified. Nothing here reads
+a scenario file.
 
 OMPL (the `plan` extra) is imported only when a plan is made; without it, `PlanError` says how
 to install it. This module imports nothing until one of its names is used, so that the scenario
