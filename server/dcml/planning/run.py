@@ -85,7 +85,14 @@ def plan(
     began = time.monotonic()
     solution = solving.solve(problem, stepper, planner, limit, stop, progress, strict_bias=planner == table.planner)
     verdict = check(problem, solution.controls, solution.states, stepper.substeps, full=stepper.full)
-    best, verdict, phase, phases = _pipeline(problem, stepper, solution, verdict, began + limit, stop, chosen_seed)
+
+    def heard(message: str) -> None:
+        if progress is not None:
+            progress(min(1.0, (time.monotonic() - began) / limit), message)
+
+    best, verdict, phase, phases = _pipeline(
+        problem, stepper, solution, verdict, began + limit, stop, chosen_seed, heard
+    )
     propagations = stepper.count
     full = best.full or [list(problem.start)]
     times = timing.step_times(best.controls, table.step) if best.controls else [0.0]
@@ -125,6 +132,7 @@ def _pipeline(
     deadline: float,
     stop: Callable[[], bool],
     seed: int | None,
+    heard: Callable[[str], None],
 ) -> tuple[Candidate, Check, str, list[Phase]]:
     """The anytime pipeline after the planner's first solution, within the time limit: shortcut it,
     then optimize it (`dcml.planning.shooting`); each phase's plan is kept only when it is cheaper and
@@ -145,6 +153,7 @@ def _pipeline(
     why = None if verified else "skipped: the planner's plan is not verified"
     why = "skipped: stopped" if stop() else why
     if why is None:
+        heard("shortcutting")
         began = time.monotonic()
         budget = max(0.0, 0.5 * (deadline - began))  # a safety: the tries are counted
         found = shortcut(problem, stepper, first, price, budget=budget, seed=seed or 0, should_stop=stop)
@@ -164,6 +173,7 @@ def _pipeline(
     if why is None:
         from .shooting import optimize
 
+        heard("optimizing (CasADi, IPOPT)")
         began = time.monotonic()
 
         def verify(plan: Candidate) -> Check:
