@@ -242,6 +242,13 @@ def test_the_objective_optimize_and_action_rates_are_read(tmp_path):
     assert bound(tmp_path, AROUND)[1].table.objective == {"time": 1.0}  # the default
 
 
+def test_a_length_needs_a_plane(tmp_path):
+    text = AROUND.replace("seed = 1", 'seed = 1\nobjective = "length"') + '\n[plot]\nx = "theta"\ny = "omega"\n'
+    with pytest.raises(ScenarioError) as caught:
+        bound(tmp_path, text.replace("robot_radius = 0.1", 'robot_radius = 0.1\nrobot_points = [["x", "y"]]'))
+    assert caught.value.key == "plan.objective" and "length in the plane" in caught.value.message
+
+
 @pytest.mark.parametrize(
     ("edit", "key", "part"),
     [

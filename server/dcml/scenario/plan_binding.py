@@ -108,7 +108,18 @@ def bind_plan(scenario: Scenario, model: Model) -> PlanningProblem:
         constraints=_constraints(scenario, table, names, params),
     )
     _check_places(scenario, problem)
+    _objective(scenario, problem)
     return problem
+
+
+def _objective(scenario: Scenario, problem: PlanningProblem) -> None:
+    """A length needs the plane it is measured in (the plot's x and y)."""
+    if problem.table.objective.get("length") and problem.plane is None:
+        raise scenario.fail(
+            "plan.objective",
+            "weighs the length in the plane, but the model has no configurations `x`, `y` (nor [plot] x and y)",
+            "name the plane under [plot] (x = ..., y = ...), or choose time or effort",
+        )
 
 
 def _within(scenario: Scenario, key: str, name: str, low: float, high: float, model: str) -> None:
