@@ -84,6 +84,19 @@ class StatePropagator:
         self._kernel = kernel
         self.engine = "native"
 
+    def native_parts(self) -> tuple[ctypes.c_void_p, int, int, int, ctypes.Array]:
+        """The native engine's step as addresses, for a caller in C or C++ (the C++ engine): the
+        checker's rules (a pointer to `dcml_plan_t`, whose arrays this propagator holds),
+        `dcml_plan_step`, `dcml_plan_valid`, the model library's `dcml_propagate`, and the parameters."""
+        if self.engine != "native":
+            raise RuntimeError("the native engine is not in use")
+
+        def address(f: object) -> int:
+            return ctypes.cast(f, ctypes.c_void_p).value or 0
+
+        rules = ctypes.cast(self._rules, ctypes.c_void_p)
+        return rules, address(self._step), address(self._valid), address(self._kernel), self._p
+
     def step(self, z: Sequence[float], u: Sequence[float], dt: float) -> list[float]:
         """The differential configurations after `dt` from `z` under `u`; `refused`: whether one of
         the substeps is not allowed."""

@@ -37,20 +37,28 @@ def plan(
     seed: int | None = None,
     should_stop: Callable[[], bool] | None = None,
     progress: Callable[[float, str], None] | None = None,
-    engine: str = "auto",
+    engine: str | None = None,
 ) -> PlanResult:
     """Plan `problem`; the keyword arguments override its `[plan]` table's values. `should_stop` is
     polled while solving (True: stop, and return the best path found so far); `progress(fraction,
-    message)` hears how far the time limit has run; `engine`: the propagator, "native" (compiled
-    C), "python" or "auto" (native when a C compiler works). Raises PlanError (OMPL missing, a
-    planner this OMPL cannot build, a propagator that is unavailable, a wrong keyword argument)."""
+    message)` hears how far the time limit has run; `engine` (default: the scenario's): "cpp" (the
+    system's OMPL in C++), the Python wheel with the propagator "native" (compiled C) or "python", or
+    "auto" (cpp when it works, else native when a C compiler works). Raises PlanError (OMPL missing, a
+    planner this OMPL cannot build, an engine that is unavailable, a wrong keyword argument)."""
+    from . import cpp_engine
     from . import solve as solving
     from .independent_check import check
-    from .propagator import ENGINES, StatePropagator
+    from .propagator import StatePropagator
+    from .request import PLAN_ENGINES
 
-    solving.ompl()
     model = problem.model
     table = problem.table
+    engine = table.engine if engine is None else engine
+    if engine not in PLAN_ENGINES:
+        raise PlanError(f"unknown engine `{engine}`; choose one of {', '.join(PLAN_ENGINES)}")
+    in_cpp = cpp_engine.wanted(engine)  # PlanError when "cpp" cannot work
+    if not in_cpp:
+        solving.ompl()
     planner = table.planner if planner is None else planner
     if planner not in PLANNERS:
         raise PlanError(f"unknown planner `{planner}`; choose one of {', '.join(PLANNERS)}")
@@ -64,11 +72,9 @@ def plan(
     if seed is not None and not (whole and 0 <= seed <= MAX_SEED):
         raise PlanError(f"the seed must be a whole number from 0 to {MAX_SEED}, not {seed!r:.40}")
     chosen_seed = table.seed if seed is None else int(seed)
-    note = None if chosen_seed is None else solving.seed(chosen_seed)
-    if engine not in ENGINES:
-        raise PlanError(f"unknown propagator engine `{engine}`; choose one of {', '.join(ENGINES)}")
+    note = None if chosen_seed is None or in_cpp else solving.seed(chosen_seed)
     try:
-        stepper = StatePropagator(problem, engine, margin=solving.MARGIN)
+        stepper = StatePropagator(problem, "native" if in_cpp else engine, margin=solving.MARGIN)
     except RuntimeError as e:
         raise PlanError(str(e)) from None
     stopped = [False]
@@ -78,7 +84,10 @@ def plan(
             stopped[0] = True
         return stopped[0]
 
-    solution = solving.solve(problem, stepper, planner, limit, stop, progress, strict_bias=planner == table.planner)
+    if in_cpp:
+        solution = cpp_engine.solve(problem, stepper, planner, limit, stop, progress, seed=chosen_seed)
+    else:
+        solution = solving.solve(problem, stepper, planner, limit, stop, progress, strict_bias=planner == table.planner)
     propagations = stepper.count
     verdict = check(problem, solution.controls, solution.states, stepper.substeps, full=stepper.full)
     full = [stepper.full(z) for z in solution.states] or [list(problem.start)]

@@ -84,8 +84,8 @@ def unavailable(command: list[str] | None = None) -> str | None:
     return _PROBES[key]
 
 
-def _compile(command: list[str], sources: list[Path], output: Path, cwd: Path) -> None:
-    argv = [*command, *FLAGS, "-o", str(output), *map(str, sources), "-lm"]
+def _compile(command: list[str], sources: list[Path], output: Path, cwd: Path, libs: tuple[str, ...] = ("-lm",)) -> None:
+    argv = [*command, *FLAGS, "-o", str(output), *map(str, sources), *libs]
     try:
         done = subprocess.run(argv, cwd=cwd, capture_output=True, text=True, timeout=BUILD_TIMEOUT, check=False)
     except (OSError, subprocess.TimeoutExpired) as error:
@@ -156,15 +156,17 @@ def load(
     n: int,
     m: int,
     declare: Callable[[ctypes.CDLL], None] | None = None,
+    libs: tuple[str, ...] = ("-lm",),
 ) -> Library:
     """The library of `sources` named `key`: loaded from the private cache folder, or built there
-    (or, without one, for this process only); `declare` gives its functions their C types."""
+    (or, without one, for this process only); `declare` gives its functions their C types; `libs`:
+    what it links (after the sources: C++ ones take a C++ compiler as `command`)."""
     folder = _private_folder()
     if folder is not None:
         target = folder / f"dcml-{key}.so"
         handle = _load_private(target)
         if handle is None:
-            _build(command, sources, target, folder)
+            _build(command, sources, target, folder, libs)
             handle = _load_private(target)
             prune(folder, keep=target)
         else:
@@ -182,7 +184,7 @@ def load(
                 "(set XDG_CACHE_HOME or TMPDIR to a folder only you can write)"
             )
         try:
-            _build(command, sources, scratch / "dcml.so", scratch)
+            _build(command, sources, scratch / "dcml.so", scratch, libs)
             handle = _load_private(scratch / "dcml.so")
         finally:  # a loaded library stays mapped without its file
             shutil.rmtree(scratch, ignore_errors=True)
@@ -270,17 +272,20 @@ def _load_private(path: Path) -> ctypes.CDLL | None:
         return None
 
 
-def _build(command: list[str], sources: dict[str, str], target: Path, folder: Path) -> None:
-    """Compile `sources` into `target`: in a private temporary folder, then renamed into place."""
+def _build(
+    command: list[str], sources: dict[str, str], target: Path, folder: Path, libs: tuple[str, ...] = ("-lm",)
+) -> None:
+    """Compile `sources` (the `.c` and `.cpp` files among them) into `target`: in a private temporary
+    folder, then renamed into place."""
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
     try:
         paths = []
         for name, text in sources.items():
             (work / name).write_text(text, encoding="utf-8")
-            if name.endswith(".c"):
+            if name.endswith((".c", ".cpp")):
                 paths.append(work / name)
         built = work / "out.so"
-        _compile(command, paths, built, work)
+        _compile(command, paths, built, work, libs)
         atomic.move_into_place(built, target, 0o700)
     finally:
         shutil.rmtree(work, ignore_errors=True)

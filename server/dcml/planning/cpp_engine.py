@@ -1,0 +1,314 @@
+"""The C++ engine: the whole plan in C++ against the system's OMPL (`libompl-dev`), for `[plan] engine =
+"cpp"` (and "auto" where it works).
+
+One fixed C++ source (`cpp_engine.cpp`, package data) serves every model and scenario: it is built once
+by the C++ compiler (`$CXX`, else `c++` or `g++` on PATH) with OMPL's headers and `-lompl`, and kept in the
+user's private cache of native libraries (`simulation.native_build`: ownership checks, pruning), named by
+the hash of its source and command line. What varies is data (`Problem`, filled here from a
+`PlanningProblem`) and the native engine's step: the checker's `dcml_plan_t` rules, `dcml_plan_step` and
+`dcml_plan_valid` of `validity.c` and the model library's `dcml_propagate`, passed by address from the
+`StatePropagator` of the native engine — so each propagation is the Python engine's native one, the
+model's own library is the one `simulate` builds, and the same independent check applies unchanged.
+Its tree, path and controls come back as plain numbers in a `solve.Solution`.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import glob
+import math
+import os
+import shlex
+import shutil
+import threading
+import time
+from collections.abc import Callable
+from importlib import resources
+from typing import TYPE_CHECKING
+
+from .plan_errors import PlanError
+from .planners import PLANNERS
+
+if TYPE_CHECKING:
+    from ..simulation.native_build import Library
+    from .planning_problem import PlanningProblem
+    from .propagator import StatePropagator
+    from .solve import Solution
+
+#: The planners' codes in cpp_engine.cpp.
+CODES = {name: k for k, name in enumerate(PLANNERS)}
+#: The C++ standard and OMPL's library; OMPL 1.5's headers need Eigen's.
+STANDARD = "-std=c++17"
+LIBS = ("-lompl", "-lm")
+#: Seconds between two polls of the cancel flag and the progress (on a thread of OMPL's).
+POLL_PERIOD = 0.05
+#: Where OMPL's and Eigen's headers are looked for (the first prefix holding them).
+PREFIXES = ("/usr/include", "/usr/local/include", "/opt/homebrew/include")
+
+
+@functools.cache
+def fixed_source() -> str:
+    """The engine's fixed C++ (package data)."""
+    return resources.files(__package__).joinpath("cpp_engine.cpp").read_text(encoding="utf-8")
+
+
+def compiler() -> list[str] | None:
+    """The C++ compiler's command line: `$CXX` (split like a shell's), else `c++` or `g++` on PATH."""
+    wanted = os.environ.get("CXX", "")
+    for command in [shlex.split(wanted)] if wanted else [["c++"], ["g++"]]:
+        if command and shutil.which(command[0]) is not None:
+            return command
+    return None
+
+
+def include_flags() -> list[str] | None:
+    """-I flags of OMPL's and Eigen's headers, or None when OMPL's are not found."""
+    for prefix in PREFIXES:
+        found = sorted(glob.glob(os.path.join(prefix, "ompl-*", "ompl", "control", "SimpleSetup.h")))
+        if found:
+            ompl_dir = os.path.dirname(os.path.dirname(os.path.dirname(found[-1])))
+            flags = [f"-I{ompl_dir}"]
+            eigen = os.path.join(prefix, "eigen3")
+            return flags + ([f"-I{eigen}"] if os.path.isdir(eigen) else [])
+    return None
+
+
+_BUILT: dict[tuple[str, str], Library | str] = {}
+_LOCK = threading.Lock()
+
+
+def library() -> Library:
+    """The engine's library, built (once per machine: cached) or loaded; PlanError saying why not."""
+    from ..simulation import native_build
+
+    key = (os.environ.get("CXX", ""), os.environ.get("PATH", ""))
+    with _LOCK:
+        if key not in _BUILT:
+            _BUILT[key] = _build(native_build)
+    found = _BUILT[key]
+    if isinstance(found, str):
+        raise PlanError(f"the cpp engine is unavailable: {found}")
+    return found
+
+
+def _build(native_build) -> Library | str:  # noqa: ANN001 - the module, imported lazily
+    command = compiler()
+    if command is None:
+        wanted = os.environ.get("CXX") or "c++"
+        return f"no C++ compiler: `{wanted}` is not on PATH (set CXX to a C++ compiler)"
+    flags = include_flags()
+    if flags is None:
+        return "OMPL's C++ headers are not installed (install libompl-dev)"
+    why = native_build.unavailable()  # the native checker and the model's library need the C compiler
+    if why is not None:
+        return why
+    full = [*command, STANDARD, *flags]
+    sources = {"dcml_cpp_engine.cpp": fixed_source()}
+    key = native_build.source_key([*full, *LIBS], sources)
+    try:
+        lib = native_build.load(full, sources, key, 0, 0, declare=_declare, libs=LIBS)
+    except native_build.BuildError as error:
+        return str(error)
+    if lib.handle.dcml_cpp_problem_size() != ctypes.sizeof(Problem):
+        return f"dcml_cpp_problem_t has {lib.handle.dcml_cpp_problem_size()} bytes, Problem {ctypes.sizeof(Problem)}"
+    return lib
+
+
+def unavailable() -> str | None:
+    """None when the cpp engine works here, else why not (one line; built and cached once)."""
+    try:
+        library()
+    except PlanError as error:
+        return error.message
+    return None
+
+
+def wanted(engine: str) -> bool:
+    """Whether `engine` (one of PLAN_ENGINES) plans in C++: "cpp" (PlanError when it cannot), "auto"
+    when it works here; else False (the Python wheel)."""
+    if engine == "cpp":
+        library()
+        return True
+    return engine == "auto" and unavailable() is None
+
+
+POLL = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_long)
+_I32, _I64, _D, _V = ctypes.c_int32, ctypes.c_int64, ctypes.c_double, ctypes.c_void_p
+
+
+class Problem(ctypes.Structure):
+    """`dcml_cpp_problem_t` (see cpp_engine.cpp)."""
+
+    _fields_ = [
+        ("rules", _V), ("step", _V), ("valid", _V), ("propagate", _V), ("p", _V),
+        ("nx", _I32), ("nd", _I32), ("m", _I32), ("method", _I32), ("diff", _V),
+        ("low", _V), ("high", _V), ("periodic", _V), ("weight", _V), ("ulow", _V), ("uhigh", _V), ("start", _V),
+        ("ngoal", _I32), ("goal_index", _V), ("goal_position", _V), ("goal_value", _V), ("goal_period", _V),
+        ("goal_tolerance", _V), ("tolerance", _D), ("heading_tolerance", _D),
+        ("proj_x", _I32), ("proj_y", _I32), ("cell_x", _D), ("cell_y", _D),
+        ("step_size", _D), ("min_steps", _I32), ("max_steps", _I32), ("substeps", _I32), ("margin", _D),
+        ("planner", _I32), ("goal_bias", _D), ("time_limit", _D), ("seed", _I64), ("timed", _I32),
+        ("poll", POLL), ("poll_period", _D),
+    ]  # fmt: skip
+
+
+def _declare(handle: ctypes.CDLL) -> None:
+    P = ctypes.POINTER
+    handle.dcml_cpp_problem_size.restype = ctypes.c_long
+    handle.dcml_cpp_plan.restype = _V
+    handle.dcml_cpp_plan.argtypes = [P(Problem)]
+    handle.dcml_cpp_sizes.argtypes = [_V, P(ctypes.c_long), P(_D)]
+    handle.dcml_cpp_status.restype = ctypes.c_char_p
+    handle.dcml_cpp_status.argtypes = [_V]
+    handle.dcml_cpp_error.restype = ctypes.c_char_p
+    handle.dcml_cpp_error.argtypes = [_V]
+    handle.dcml_cpp_copy.argtypes = [_V, P(_D), P(_D), P(_D), P(_D), P(_I64)]
+    handle.dcml_cpp_free.argtypes = [_V]
+    handle.dcml_cpp_goal_distance.restype = _D
+    handle.dcml_cpp_goal_distance.argtypes = [P(Problem), P(_D)]
+    handle.dcml_cpp_valid.restype = ctypes.c_int
+    handle.dcml_cpp_valid.argtypes = [P(Problem), P(_D)]
+
+
+def _doubles(values: list[float]) -> ctypes.Array:
+    return (_D * max(1, len(values)))(*values)
+
+
+def _ints(values: list[int]) -> ctypes.Array:
+    return (_I32 * max(1, len(values)))(*values)
+
+
+def problem_data(
+    problem: PlanningProblem,
+    stepper: StatePropagator,
+    planner: str = "kpiece",
+    time_limit: float = 1.0,
+    seed: int | None = None,
+) -> tuple[Problem, list]:
+    """The engine's data for `problem` over the native `stepper`; (the struct, what it points into:
+    keep it while the struct is used)."""
+    from .solve import MARGIN
+
+    table = problem.table
+    names = problem.config_names
+    differential = list(problem.differential)
+    position = {i: k for k, i in enumerate(differential)}
+    rules, step, valid, propagate, params = stepper.native_parts()
+    low = [lo for lo, _ in problem.state_bounds]
+    high = [hi for _, hi in problem.state_bounds]
+    periodic = [int(problem.periodic[i]) for i in differential]
+    weights = []
+    for k, i in enumerate(differential):
+        span = high[k] - low[k]
+        weights.append(float(table.weights.get(names[i], 1.0)))
+    ulow = [lo for lo, _ in problem.control_bounds]
+    uhigh = [hi for _, hi in problem.control_bounds]
+    start = [problem.start[i] for i in differential]
+    goal = list(problem.goal)
+    own = table.goal_tolerances
+    proj, cells = _projection(problem)
+    bias = math.nan if table.goal_bias is None else float(table.goal_bias)
+    timed = planner == "sst" and table.objective.get("time", 0.0) > 0
+    arrays = [
+        _ints(differential), _doubles(low), _doubles(high), _ints(periodic), _doubles(weights), _doubles(ulow),
+        _doubles(uhigh), _doubles(start), _ints([i for i, _ in goal]), _ints([position.get(i, -1) for i, _ in goal]),
+        _doubles([v for _, v in goal]), _doubles([problem.periods[i] or 0.0 for i, _ in goal]),
+        _doubles([float(own.get(names[i], math.nan)) for i, _ in goal]), params,
+    ]  # fmt: skip
+    addr = [ctypes.addressof(a) for a in arrays]
+    made = Problem(
+        rules.value, step, valid, propagate, addr[13], len(names), len(differential), len(problem.action_names),
+        stepper_method(), addr[0], addr[1], addr[2], addr[3], addr[4], addr[5], addr[6], addr[7],
+        len(goal), addr[8], addr[9], addr[10], addr[11], addr[12], table.tolerance, table.heading_tolerance,
+        proj[0], proj[1], cells[0], cells[1], table.step, table.control_duration[0], table.control_duration[1],
+        stepper.substeps, MARGIN, CODES[planner], bias, time_limit, -1 if seed is None else seed, int(timed),
+        POLL(0), POLL_PERIOD,
+    )  # fmt: skip
+    return made, [*arrays, stepper]
+
+
+def stepper_method() -> int:
+    from .native_checker import RK4
+
+    return RK4
+
+
+def _projection(problem: PlanningProblem) -> tuple[tuple[int, int], tuple[float, float]]:
+    """The two configurations KPIECE, EST and PDST grow their trees over — the robot's first point,
+    else the plot's plane, when both have bounds (differential or checked ones), else the first two
+    differential configurations — and their cells (a twentieth of each span, as OMPL's default)."""
+    spans = {i: (lo, hi) for i, (lo, hi) in zip(problem.differential, problem.state_bounds, strict=True)}
+    for i, lo, hi in problem.checked_bounds:
+        spans.setdefault(i, (lo, hi))
+    for pair in (problem.points[0] if problem.points else None, problem.plane):
+        if pair is not None and all(i in spans for i in pair):
+            return pair, tuple((spans[i][1] - spans[i][0]) / 20 for i in pair)  # type: ignore[return-value]
+    first = problem.differential[0]
+    second = problem.differential[1] if len(problem.differential) > 1 else first
+    return (first, second), ((spans[first][1] - spans[first][0]) / 20, (spans[second][1] - spans[second][0]) / 20)
+
+
+def solve(
+    problem: PlanningProblem,
+    stepper: StatePropagator,
+    planner: str,
+    time_limit: float,
+    should_stop: Callable[[], bool] | None = None,
+    progress: Callable[[float, str], None] | None = None,
+    strict_bias: bool = True,
+    seed: int | None = None,
+) -> Solution:
+    """Plan in C++ (see `solve.solve`: the same Solution); `stepper` (the native engine's) gets the
+    propagation count and the engine's name. A seed is taken by every plan, so a seeded plan repeats
+    in one process too."""
+    from .solve import Solution
+
+    handle = library().handle
+    note = None
+    table = problem.table
+    data, keep = problem_data(problem, stepper, planner, time_limit, seed)
+    sampleable = bool(problem.goal) and all(i in problem.differential for i, _ in problem.goal)
+    if table.goal_bias is not None and not sampleable:
+        raise PlanError(
+            "plan.goal_bias needs a goal OMPL can sample: one over differential configurations only; "
+            "leave goal_bias out"
+        )
+    began = time.monotonic()
+
+    def poll(count: int) -> int:
+        try:
+            if progress is not None:
+                fraction = min(1.0, (time.monotonic() - began) / time_limit)
+                progress(fraction, f"{planner}: {count} propagations")
+            return int(should_stop is not None and bool(should_stop()))
+        except Exception:  # noqa: BLE001 - never into C++; a failing callback stops the plan
+            return 1
+
+    data.poll = POLL(poll)
+    result = handle.dcml_cpp_plan(ctypes.byref(data))
+    if not result:
+        raise PlanError("the cpp engine ran out of memory")
+    try:
+        error = handle.dcml_cpp_error(result).decode("utf-8", "replace")
+        if error:
+            raise PlanError(f"the cpp engine failed: {error}")
+        sizes, elapsed = (ctypes.c_long * 7)(), _D()
+        handle.dcml_cpp_sizes(result, sizes, ctypes.byref(elapsed))
+        ncontrols, nstates, nvertices, nedges, count, exact, found = list(sizes)
+        nd, m = len(problem.differential), len(problem.action_names)
+        controls, durations = (_D * max(1, ncontrols * m))(), (_D * max(1, ncontrols))()
+        states, vertices, edges = (_D * max(1, nstates))(), (_D * max(1, nvertices))(), (_I64 * max(1, 2 * nedges))()
+        handle.dcml_cpp_copy(result, controls, durations, states, vertices, edges)
+        text = handle.dcml_cpp_status(result).decode("utf-8", "replace")
+    finally:
+        handle.dcml_cpp_free(result)
+    del keep
+    stepper.count = count
+    stepper.engine = "cpp"
+    plain = [(list(controls[k * m : (k + 1) * m]), durations[k]) for k in range(ncontrols)]
+    path = [list(states[k : k + nd]) for k in range(0, nstates, nd)]
+    nodes = [list(vertices[k : k + nd]) for k in range(0, nvertices, nd)]
+    tree = [(nodes[edges[2 * e]], nodes[edges[2 * e + 1]]) for e in range(nedges)]
+    distance = problem.goal_distance(stepper.full(path[-1])) if path else math.inf
+    return Solution(text, bool(exact), bool(found), elapsed.value, plain, path, tree, len(nodes), distance, note)
