@@ -1,5 +1,5 @@
 """`dcml plan [FILE] [--model NAME] --scenario S.toml [--planner P] [--time T] [--seed N]
-[--engine auto|native|python] [-o PATH.csv] [--plot OUT.png|OUT.svg] [--format text|json]`.
+[--engine auto|cpp|native|python] [-o PATH.csv] [--plot OUT.png|OUT.svg] [--format text|json]`.
 
 Reads the scenario (its `[plan]` table: docs/scenarios.md) and checks it against the model before
 OMPL runs; plans; checks the plan by simulating its controls again; prints a summary (planner,
@@ -25,6 +25,7 @@ from ..jobs import plan as job
 from ..jobs.output_paths import check_outputs
 from ..planning.plan_errors import MISSING_OMPL, PlanError
 from ..planning.planners import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
+from ..planning.request import PLAN_ENGINES
 from .input_files import UsageError, cannot_write
 from .simulate import MISSING_EXTRA, load_model, model_report
 from .streams import require_stdout, say, write_out
@@ -39,7 +40,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--planner", choices=PLANNERS, help="the OMPL control planner (default: the scenario's)")
     parser.add_argument("--time", type=float, metavar="T", help="time limit [s] (default: the scenario's)")
     parser.add_argument("--seed", type=int, metavar="N", help="seed of OMPL's random numbers (0 to 2147483647)")
-    parser.add_argument("--engine", choices=("auto", "native", "python"), default="auto", help="the propagator")
+    parser.add_argument(
+        "--engine",
+        choices=PLAN_ENGINES,
+        help="cpp: the system's OMPL in C++; native/python: the Python wheel with that propagator; "
+        "auto: cpp where it works, else native, else python (default: the scenario's, else auto)",
+    )
     parser.add_argument("-o", "--output", metavar="PATH.csv", help="write the path (every configuration) as CSV")
     parser.add_argument("--plot", metavar="OUT.png|OUT.svg", help="draw the plan (PNG or SVG)")
     parser.add_argument("--format", choices=("text", "json"), default="text", help="summary format (default: text)")

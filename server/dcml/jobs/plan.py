@@ -70,7 +70,7 @@ def plan_scenario(
     seed: int | None = None,
     should_stop: Callable[[], bool] | None = None,
     progress: Callable[[float, str], None] | None = None,
-    engine: str = "auto",
+    engine: str | None = None,
 ) -> PlanResult:
     """Plan the scenario at `scenario_path` (a TOML file with a `[plan]` table); the keyword
     arguments override the scenario's values (see `dcml.planning.plan`). Raises ScenarioError (a
@@ -105,7 +105,7 @@ def plan(
     seed: int | None = None,
     should_stop: Callable[[], bool] | None = None,
     progress: Callable[[float, str], None] | None = None,
-    engine: str = "auto",
+    engine: str | None = None,
 ) -> PlanResult:
     """Plan a scenario already read, for its model: its `[plan]` table bound to the model, then
     planned (see `plan_scenario`)."""

@@ -106,42 +106,59 @@ struct Result {
     std::vector<int64_t> edges;
 };
 
-// Values of the differential configurations <-> OMPL's compound state.
+// Values of the differential configurations <-> OMPL's compound state: the plain ones in the first
+// subspace (a real vector, each value times its weight, so that its Euclidean distance is the weighted
+// one), each periodic one an SO2 subspace of its own after it, the elapsed time (`timed`) the last.
 struct Mapping {
     const dcml_cpp_problem_t *c;
-    std::vector<double> centre, scale;  // periodic: so2 = remainder((v - centre) * scale, 2 pi)
+    int nplain = 0, nangles = 0;
+    std::vector<int> sub, slot;         // per configuration: its subspace, its place in the real vector
+    std::vector<double> centre, scale;  // periodic: so2 = remainder((v - centre) * scale, 2 pi); plain: v * scale
 
-    explicit Mapping(const dcml_cpp_problem_t *problem) : c(problem), centre(problem->nd), scale(problem->nd)
+    explicit Mapping(const dcml_cpp_problem_t *problem)
+      : c(problem), sub(problem->nd), slot(problem->nd), centre(problem->nd), scale(problem->nd)
     {
+        for (int k = 0; k < c->nd; k++)
+            if (!c->periodic[k]) slot[k] = nplain++;
         for (int k = 0; k < c->nd; k++) {
             centre[k] = 0.5 * (c->low[k] + c->high[k]);
-            scale[k] = c->periodic[k] ? 2.0 * PI / (c->high[k] - c->low[k]) : 1.0;
+            if (c->periodic[k]) {
+                sub[k] = (nplain > 0) + nangles++;
+                scale[k] = 2.0 * PI / (c->high[k] - c->low[k]);
+            } else {
+                sub[k] = 0;
+                scale[k] = c->weight[k] > 0 ? c->weight[k] : 1.0;  // a weight of 0 would lose the value
+            }
         }
     }
+    int clock() const { return (nplain > 0) + nangles; }
     void read(const ob::State *state, double *z) const
     {
         const auto *s = state->as<ob::CompoundState>();
+        const double *plain = nplain > 0 ? s->as<ob::RealVectorStateSpace::StateType>(0)->values : nullptr;
         for (int k = 0; k < c->nd; k++)
-            z[k] = c->periodic[k] ? centre[k] + s->as<ob::SO2StateSpace::StateType>(k)->value / scale[k]
-                                  : s->as<ob::RealVectorStateSpace::StateType>(k)->values[0];
+            z[k] = c->periodic[k] ? centre[k] + s->as<ob::SO2StateSpace::StateType>(sub[k])->value / scale[k]
+                                  : plain[slot[k]] / scale[k];
     }
     void write(const double *z, ob::State *state) const
     {
         auto *s = state->as<ob::CompoundState>();
+        double *plain = nplain > 0 ? s->as<ob::RealVectorStateSpace::StateType>(0)->values : nullptr;
         for (int k = 0; k < c->nd; k++) {
             if (c->periodic[k])
-                s->as<ob::SO2StateSpace::StateType>(k)->value = std::remainder((z[k] - centre[k]) * scale[k], 2.0 * PI);
+                s->as<ob::SO2StateSpace::StateType>(sub[k])->value =
+                    std::remainder((z[k] - centre[k]) * scale[k], 2.0 * PI);
             else
-                s->as<ob::RealVectorStateSpace::StateType>(k)->values[0] = z[k];
+                plain[slot[k]] = z[k] * scale[k];
         }
     }
     double &elapsed(ob::State *state) const
     {
-        return state->as<ob::CompoundState>()->as<ob::RealVectorStateSpace::StateType>(c->nd)->values[0];
+        return state->as<ob::CompoundState>()->as<ob::RealVectorStateSpace::StateType>(clock())->values[0];
     }
     double elapsed(const ob::State *state) const
     {
-        return state->as<ob::CompoundState>()->as<ob::RealVectorStateSpace::StateType>(c->nd)->values[0];
+        return state->as<ob::CompoundState>()->as<ob::RealVectorStateSpace::StateType>(clock())->values[0];
     }
     // Every configuration (algebraic ones computed) from the differential ones.
     void full(const double *z, double *y) const
@@ -319,19 +336,57 @@ class Elapsed : public ob::OptimizationObjective {
     const Mapping &map_;
 };
 
+// A compound space whose distance is the Euclidean one over its weighted subspaces' distances (OMPL's
+// compound distance adds them up: then an angle weighs as much as all the plain configurations together,
+// which made RRT on BART's corridor solve 1 seed of 5 where the Euclidean one solves 5).
+// (Inline for the layout Mapping gives it, rather than through each subspace's virtual distance: RRT's
+// nearest-neighbour search is most of its time.)
+class EuclideanCompound : public ob::CompoundStateSpace {
+  public:
+    EuclideanCompound(int nplain, int nangles) : nplain_(nplain), nangles_(nangles) {}
+    double distance(const ob::State *a, const ob::State *b) const override
+    {
+        const auto *s1 = a->as<ob::CompoundState>();
+        const auto *s2 = b->as<ob::CompoundState>();
+        double sum = 0.0;
+        int first = 0;
+        if (nplain_ > 0) {
+            const double *p = s1->as<ob::RealVectorStateSpace::StateType>(0)->values;
+            const double *q = s2->as<ob::RealVectorStateSpace::StateType>(0)->values;
+            for (int i = 0; i < nplain_; i++) sum += (p[i] - q[i]) * (p[i] - q[i]);
+            first = 1;
+        }
+        for (int i = first; i < first + nangles_; i++) {
+            double d = std::fabs(s1->as<ob::SO2StateSpace::StateType>(i)->value -
+                                 s2->as<ob::SO2StateSpace::StateType>(i)->value);
+            d = (d > PI ? 2.0 * PI - d : d) * weights_[i];  // as SO2StateSpace::distance
+            sum += d * d;
+        }
+        return std::sqrt(sum);  // the clock (timed), if any, is out of the distance
+    }
+
+  private:
+    int nplain_, nangles_;
+};
+
 ob::StateSpacePtr state_space(const dcml_cpp_problem_t *c)
 {
-    auto space = std::make_shared<ob::CompoundStateSpace>();
-    for (int k = 0; k < c->nd; k++) {
-        if (c->periodic[k]) {  // a distance of an angle a: a / scale in the configuration's units
-            double per_radian = (c->high[k] - c->low[k]) / (2.0 * PI);
-            space->addSubspace(std::make_shared<ob::SO2StateSpace>(), c->weight[k] * per_radian);
-        } else {
-            auto line = std::make_shared<ob::RealVectorStateSpace>(1);
-            line->setBounds(c->low[k], c->high[k]);
-            space->addSubspace(line, c->weight[k]);
-        }
+    Mapping map(c);
+    auto space = std::make_shared<EuclideanCompound>(map.nplain, map.nangles);
+    if (map.nplain > 0) {
+        auto plain = std::make_shared<ob::RealVectorStateSpace>(map.nplain);
+        ob::RealVectorBounds bounds(map.nplain);
+        for (int k = 0; k < c->nd; k++)
+            if (!c->periodic[k]) {
+                bounds.setLow(map.slot[k], c->low[k] * map.scale[k]);
+                bounds.setHigh(map.slot[k], c->high[k] * map.scale[k]);
+            }
+        plain->setBounds(bounds);
+        space->addSubspace(plain, 1.0);
     }
+    for (int k = 0; k < c->nd; k++)
+        if (c->periodic[k])  // an angle's distance a, in the configuration's units a / scale, weighed
+            space->addSubspace(std::make_shared<ob::SO2StateSpace>(), c->weight[k] / map.scale[k]);
     if (c->timed) {
         auto clock = std::make_shared<ob::RealVectorStateSpace>(1);
         clock->setBounds(0.0, 1e12);

@@ -198,10 +198,9 @@ def problem_data(
     low = [lo for lo, _ in problem.state_bounds]
     high = [hi for _, hi in problem.state_bounds]
     periodic = [int(problem.periodic[i]) for i in differential]
-    weights = []
-    for k, i in enumerate(differential):
-        span = high[k] - low[k]
-        weights.append(float(table.weights.get(names[i], 1.0)))
+    # per unit of each configuration; unweighted by default, as the Python engine's space (1 / span
+    # made RRT solve BART's corridor in 0 seeds of 5 in 5 s, against 5 of 5 unweighted)
+    weights = [float(table.weights.get(names[i], 1.0)) for i in differential]
     ulow = [lo for lo, _ in problem.control_bounds]
     uhigh = [hi for _, hi in problem.control_bounds]
     start = [problem.start[i] for i in differential]

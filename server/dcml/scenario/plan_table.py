@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any
 
 from ..planning.planners import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
-from ..planning.request import Constraint, Obstacle, PlanRequest
+from ..planning.request import PLAN_ENGINES, Constraint, Obstacle, PlanRequest
 
 if TYPE_CHECKING:
     from .schema import ScenarioChecks
@@ -32,6 +32,7 @@ KEYS = (
     "actions",
     "obstacles",
     "constraints",
+    "engine",
 )
 GOAL_KEYS = ("tolerance", "heading_tolerance")  # besides the names of configurations
 SHAPES = ("circle", "box", "polygon")
@@ -108,7 +109,13 @@ def read(table: Mapping[str, Any], context: ScenarioChecks) -> PlanRequest:
         values["obstacles"] = tuple(_obstacles(context, table["obstacles"]))
     if "constraints" in table:
         values["constraints"] = tuple(_constraints(context, table["constraints"]))
+    values.update(_engine(context, table))
     return PlanRequest(**values)
+
+
+def _engine(context: ScenarioChecks, table: Mapping[str, Any]) -> dict[str, str]:
+    """`engine`: who plans (auto, cpp, native, python), when given."""
+    return {"engine": context.choice(table["engine"], "plan.engine", PLAN_ENGINES)} if "engine" in table else {}
 
 
 def _table(context: ScenarioChecks, value: Any, key: str, example: str) -> Mapping[str, Any]:
