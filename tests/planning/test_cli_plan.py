@@ -14,7 +14,7 @@ import time
 
 import pytest
 from dcml.jobs import plan_scenario
-from dcml.planning import MISSING_OMPL, PlanError
+from dcml.planning import MISSING_OMPL, PlanError, cpp_engine
 
 from .helpers import BART, DRIVE_TEXT, dcml_plan, plan_command, require_ompl, scenario
 
@@ -28,7 +28,8 @@ def test_a_plan_gives_a_summary_a_csv_and_a_plot(tmp_path):
     assert result.stderr == ""  # no progress off a terminal, and none of the bindings' noise at exit
     lines = result.stdout.splitlines()
     assert lines[0].startswith("DifferentialDrive (") and ": solved — exact solution by rrt" in lines[0]
-    assert "propagations (native), tree of" in lines[1] and "seed 1" in lines[1]
+    engine = "cpp" if cpp_engine.unavailable() is None else "native"  # auto: cpp where it works
+    assert f"propagations ({engine}), tree of" in lines[1] and "seed 1" in lines[1]
     assert "check (simulated again): passed — largest deviation" in result.stdout
     assert "(of x, y, theta), reaches the goal: yes" in result.stdout
     assert f"  wrote {out}" in lines and f"  wrote {picture}" in lines

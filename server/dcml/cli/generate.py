@@ -45,6 +45,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="ADAPTER",
         help="also generate an adapter: " + "; ".join(f"{a} (--target {', '.join(t)})" for a, t in ADAPTERS.items()),
     )
+    parser.add_argument(
+        "--scenario",
+        "-s",
+        metavar="S.toml",
+        help="with --with ompl: the planner's limits from the scenario's [plan] bounds, actions and workspace",
+    )
     parser.add_argument("--model", "-m", help="only this model (default: every model of the file; one FILE only)")
     parser.add_argument("-o", "--output", default=".", metavar="DIR", help="output folder (default: .)")
     parser.add_argument(
@@ -76,6 +82,17 @@ def run(args: argparse.Namespace) -> int:
             allowed = " or ".join(f"--target {t}" for t in ADAPTERS[adapter])
             return _fail(f"--with {adapter} is an adapter of {allowed} only; use {allowed}", 2)
 
+    from ..scenario import ScenarioError
+
+    if args.scenario is not None and "ompl" not in adapters:
+        return _fail("--scenario gives the OMPL adapter its limits: use it with --with ompl", 2)
+    try:
+        limits = None if args.scenario is None else scenario_limits(args.scenario)
+    except UsageError as e:
+        return _fail(str(e), 2)
+    except ScenarioError as e:
+        return _fail(e.message, 1)
+
     plan: dict[str, tuple[str, str]] = {}  # output path → (text, source shown to the user)
     failed = False
     for path in paths:
@@ -96,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
         name = None if path == STDIN else Path(path).name
         for target in targets:
             try:
-                files = generate(document, target, args.model, source=name, adapters=adapters)
+                files = generate(document, target, args.model, source=name, adapters=adapters, limits=limits)
             except GenerationError as e:
                 _report(source.path, e)
                 failed = True
@@ -122,6 +139,26 @@ def run(args: argparse.Namespace) -> int:
     for path in written:
         print(path)
     return 0
+
+
+def scenario_limits(path: str) -> dict[str, tuple[float, float]]:
+    """The planner's limits a scenario gives, by name: its [plan.bounds] and [plan.actions], and its
+    workspace as the bounds of the plot's x and y (where [plan.bounds] does not bound them)."""
+    from .. import scenario as scenarios
+
+    try:
+        read = scenarios.read(path)
+    except OSError as e:
+        raise UsageError(f"cannot read {path}: {e.strerror or e}") from None
+    request = read.tables.get("plan")
+    if request is None:
+        raise read.fail("plan", "missing: --scenario needs a [plan] table", "add one with e.g. [plan.bounds] x = [0, 4]")
+    limits: dict[str, tuple[float, float]] = {}
+    workspace = getattr(request, "workspace", None)
+    if workspace is not None:
+        x0, y0, x1, y1 = workspace
+        limits[read.plot.x or "x"], limits[read.plot.y or "y"] = (x0, x1), (y0, y1)
+    return {**limits, **request.bounds, **request.actions}
 
 
 def _report(shown: str, e: Exception) -> None:

@@ -88,11 +88,13 @@ def generate(
     *,
     source: str | None = None,
     adapters: tuple[str, ...] = (),
+    limits: dict[str, tuple[float, float]] | None = None,
 ) -> dict[str, str]:
     """Generate `target` code for every model of `document`, or only `model`; returns
     {relative path: text}, sorted by path. `source` (a file name) goes into the marker header and
     names per-document files; without it they are named after the first model. Each of `adapters`
-    (`targets.Target.adapters`, e.g. cpp's "ompl") adds its files, from `dcml.codegen.<target>_<adapter>`.
+    (`targets.Target.adapters`, e.g. cpp's "ompl") adds its files, from `dcml.codegen.<target>_<adapter>`;
+    `limits` (name → (low, high), a scenario's plan bounds) replace the model's in the ompl adapter.
 
     Raises ValueError for an unknown target and GenerationError when the document has errors, the
     model does not exist, a name is unusable in the target (DCML601) or an equation cannot be
@@ -124,7 +126,8 @@ def generate(
         ctx = Generation(document.text, source)
         files = module.emit(units, ctx)
         for adapter in adapters:
-            files.update(import_module(f".{target}_{adapter}", __name__).emit(units, ctx))
+            extra = {"limits": limits} if limits and adapter == "ompl" else {}
+            files.update(import_module(f".{target}_{adapter}", __name__).emit(units, ctx, **extra))
     except SymbolicError as e:
         raise _located(e, getattr(e, "model", None)) from None
     return {path: stamp(text) for path, text in sorted(files.items())}

@@ -6,9 +6,17 @@ Beside `<stem>.hpp`, one header that makes each model a system for OMPL's contro
 program) with static members:
 
 - `dimension`, `DIFFERENTIAL` (the OMPL state's i-th value is `y[DIFFERENTIAL[i]]`), `NAMES`;
-- `state_space()`: a `RealVectorStateSpace` over the differential configurations with the model's
-  limits (a periodic configuration's range) and their names; `control_space(space)`: a
-  `RealVectorControlSpace` over the actions with the model's limits;
+- `LOW`/`HIGH` (per differential configuration), `U_LOW`/`U_HIGH` (per action): the planner's limits,
+  the model's unless a scenario gives others (`--scenario S.toml`: its `[plan.bounds]`, `[plan.actions]`
+  and `workspace`, which bounds the plot's x and y), so a model without limits on its positions plans
+  in the scenario's world; `PERIODIC`, `CENTRE`, `SCALE`: an angle's place in SO(2);
+- `state_space()`: a `RealVectorStateSpace` over the differential configurations within `LOW`/`HIGH`
+  (a periodic configuration's range) and their names; `control_space(space)`: a
+  `RealVectorControlSpace` over the actions within `U_LOW`/`U_HIGH`;
+- `so2_state_space()`: a compound space instead, a periodic configuration as an `SO2StateSpace`
+  (its value `remainder((y - CENTRE) * SCALE, 2 pi)`), each other one a bounded real line;
+  `read(state, values)` / `write(values, state)` between its states and the configurations' values,
+  `so2_state_propagator<Solver>(si, model, step)` its propagator (the same ODE, through SO(2));
 - `configurations(model, state)`: the whole configuration vector of a state, the algebraic
   configurations computed by the model's `project`;
 - `ode(model)`: an `ODESolver::ODE` (the control's values are the actions; the model, copied into
@@ -36,10 +44,12 @@ from .emitter import Generation, Unit, indent
 ADAPTER = "ompl"
 
 
-def emit(units: list[Unit], ctx: Generation) -> dict[str, str]:
-    """{`<stem>_ompl.hpp`: text}; GenerationError when a model lacks a limit or anything to plan."""
+def emit(units: list[Unit], ctx: Generation, limits: dict[str, tuple[float, float]] | None = None) -> dict[str, str]:
+    """{`<stem>_ompl.hpp`: text}; GenerationError when a model lacks a limit (`limits`: a scenario's, by
+    the name of a configuration or action, over the model's) or anything to plan."""
+    limits = limits or {}
     for unit in units:
-        _check(unit)
+        _check(unit, limits)
     stem = header_stem(units, ctx)
     guard = f"DCML_{stem.upper()}_OMPL_HPP"
     out = opening(
@@ -50,11 +60,13 @@ def emit(units: list[Unit], ctx: Generation) -> dict[str, str]:
         "",
         "#include <algorithm>",
         "#include <array>",
+        "#include <cmath>",
         "#include <cstddef>",
         "#include <memory>",
         "#include <vector>",
         "",
         "#include <ompl/base/spaces/RealVectorStateSpace.h>",
+        "#include <ompl/base/spaces/SO2StateSpace.h>",
         "#include <ompl/control/ODESolver.h>",
         "#include <ompl/control/spaces/RealVectorControlSpace.h>",
         "",
@@ -68,19 +80,19 @@ def emit(units: list[Unit], ctx: Generation) -> dict[str, str]:
         "#endif",
     )
     for unit in units:
-        out += ["", *_adapter(unit)]
+        out += ["", *_adapter(unit, limits)]
     out += ["", "}  // namespace dcml_ompl", "", f"#endif  // {guard}", ""]
     return {f"{stem}_ompl.hpp": "\n".join(out)}
 
 
-def _check(unit: Unit) -> None:
+def _check(unit: Unit, limits: dict[str, tuple[float, float]]) -> None:
     model = unit.model
     algebraic = set(unit.system.algebraic)
-    unbounded = [a for a, (lo, hi) in zip(model.actions, unit.action_bounds, strict=True) if _infinite(lo, hi)]
+    actions = _bounds(model.actions, unit.action_bounds, limits)
+    configs = _bounds(model.configs, unit.config_bounds, limits)
+    unbounded = [a for a, (lo, hi) in zip(model.actions, actions, strict=True) if _infinite(lo, hi)]
     unbounded += [
-        c
-        for i, (c, (lo, hi)) in enumerate(zip(model.configs, unit.config_bounds, strict=True))
-        if i not in algebraic and _infinite(lo, hi)
+        c for i, (c, (lo, hi)) in enumerate(zip(model.configs, configs, strict=True)) if i not in algebraic and _infinite(lo, hi)
     ]
     if unbounded:
         names = ", ".join(f"`{d.name}`" for d in unbounded)
@@ -89,7 +101,7 @@ def _check(unit: Unit) -> None:
             f"model `{model.name}`: --with {ADAPTER} needs limits on every action and differential "
             f"configuration (OMPL's state and control bounds); {names} {'has' if len(unbounded) == 1 else 'have'} "
             f"none: give {'it' if len(unbounded) == 1 else 'each'} `in [lo, hi]` in the model, "
-            f"e.g. `{first.name} in [-10, 10]`",
+            f"e.g. `{first.name} in [-10, 10]`, or plan bounds in a scenario (--scenario S.toml)",
             span=model.absolute(first.span),
         )
     if not unit.m or len(algebraic) == unit.n:
@@ -104,9 +116,33 @@ def _infinite(lo: float, hi: float) -> bool:
     return math.isinf(lo) or math.isinf(hi)
 
 
-def _adapter(unit: Unit) -> list[str]:
+def _bounds(declarations, bounds, limits: dict[str, tuple[float, float]]) -> list[tuple[float, float]]:  # noqa: ANN001
+    """Each declaration's limits: the scenario's when it gives them, else the model's."""
+    return [limits.get(d.name, b) for d, b in zip(declarations, bounds, strict=True)]
+
+
+def _numbers(values) -> str:  # noqa: ANN001
+    return ", ".join(repr(float(v)) for v in values)
+
+
+def _adapter(unit: Unit, limits: dict[str, tuple[float, float]]) -> list[str]:
     algebraic = set(unit.system.algebraic)
     differential = [i for i in range(unit.n) if i not in algebraic]
+    configs = _bounds(unit.model.configs, unit.config_bounds, limits)
+    actions = _bounds(unit.model.actions, unit.action_bounds, limits)
+    periodic = [bool(unit.model.configs[i].periodic) for i in differential]
+    low, high = [configs[i][0] for i in differential], [configs[i][1] for i in differential]
+    centre = [(lo + hi) / 2 if p else 0.0 for lo, hi, p in zip(low, high, periodic, strict=True)]
+    scale = [2 * math.pi / (hi - lo) if p else 1.0 for lo, hi, p in zip(low, high, periodic, strict=True)]
+    arrays = {
+        "low": _numbers(low),
+        "high": _numbers(high),
+        "u_low": _numbers(lo for lo, _ in actions),
+        "u_high": _numbers(hi for _, hi in actions),
+        "periodic": ", ".join("true" if p else "false" for p in periodic),
+        "centre": _numbers(centre),
+        "scale": _numbers(scale),
+    }
     cls = f"::{unit.package.replace('.', '::')}::{unit.ident}"
     names = ", ".join(f'"{unit.system.configs[i]}"' for i in differential)
     indices = ", ".join(str(i) for i in differential)
@@ -119,7 +155,7 @@ def _adapter(unit: Unit) -> list[str]:
         *c_block(doc),
         "template <>",
         f"struct Adapter<{cls}> {{",
-        *indent(_BODY.format(cls=cls, n=len(differential), names=names, indices=indices).split("\n")),
+        *indent(_BODY.format(cls=cls, n=len(differential), names=names, indices=indices, **arrays).split("\n")),
         "};",
     ]
 
@@ -134,14 +170,23 @@ using Bounds = ompl::base::RealVectorBounds;
 static constexpr std::size_t dimension = {n};
 static constexpr std::array<std::size_t, dimension> DIFFERENTIAL = {{{{{indices}}}}};
 static constexpr std::array<const char *, dimension> NAMES = {{{{{names}}}}};
+// The planner's limits: the model's, or a scenario's where it gives them (a periodic one's range).
+static constexpr std::array<double, dimension> LOW = {{{{{low}}}}};
+static constexpr std::array<double, dimension> HIGH = {{{{{high}}}}};
+static constexpr std::array<double, Model::action_dimension> U_LOW = {{{{{u_low}}}}};
+static constexpr std::array<double, Model::action_dimension> U_HIGH = {{{{{u_high}}}}};
+// A periodic configuration y in SO(2): remainder((y - CENTRE) * SCALE, 2 pi).
+static constexpr std::array<bool, dimension> PERIODIC = {{{{{periodic}}}}};
+static constexpr std::array<double, dimension> CENTRE = {{{{{centre}}}}};
+static constexpr std::array<double, dimension> SCALE = {{{{{scale}}}}};
 
-// The differential configurations, within the model's limits (a periodic one's range), named.
+// The differential configurations, within LOW and HIGH, named.
 static std::shared_ptr<ompl::base::RealVectorStateSpace> state_space() {{
     auto space = std::make_shared<ompl::base::RealVectorStateSpace>(dimension);
     Bounds bounds(dimension);
     for (std::size_t i = 0; i < dimension; ++i) {{
-        bounds.setLow(i, Model::Y_LO[DIFFERENTIAL[i]]);
-        bounds.setHigh(i, Model::Y_HI[DIFFERENTIAL[i]]);
+        bounds.setLow(i, LOW[i]);
+        bounds.setHigh(i, HIGH[i]);
         space->setDimensionName(static_cast<unsigned int>(i), NAMES[i]);
     }}
     space->setBounds(bounds);
@@ -154,8 +199,8 @@ static std::shared_ptr<ompl::control::RealVectorControlSpace> control_space(cons
         space, static_cast<unsigned int>(Model::action_dimension));
     Bounds bounds(Model::action_dimension);
     for (std::size_t k = 0; k < Model::action_dimension; ++k) {{
-        bounds.setLow(k, Model::U_LO[k]);
-        bounds.setHigh(k, Model::U_HI[k]);
+        bounds.setLow(k, U_LOW[k]);
+        bounds.setHigh(k, U_HIGH[k]);
     }}
     controls->setBounds(bounds);
     return controls;
@@ -206,9 +251,78 @@ static ompl::control::ODESolver::PostPropagationEvent post_propagation(const Mod
         model.project(y);
         for (std::size_t i = 0; i < dimension; ++i) {{
             const std::size_t c = DIFFERENTIAL[i];
-            q[i] = clamp && !Model::Y_PERIODIC[c] ? std::clamp(y[c], Model::Y_LO[c], Model::Y_HI[c]) : y[c];
+            q[i] = clamp && !Model::Y_PERIODIC[c] ? std::clamp(y[c], LOW[i], HIGH[i]) : y[c];
         }}
     }};
+}}
+
+// The same configurations as a compound space: each periodic one an SO2StateSpace, each other one a
+// real line within LOW and HIGH (subspace i is configuration DIFFERENTIAL[i], named NAMES[i]).
+static std::shared_ptr<ompl::base::CompoundStateSpace> so2_state_space() {{
+    auto space = std::make_shared<ompl::base::CompoundStateSpace>();
+    for (std::size_t i = 0; i < dimension; ++i) {{
+        ompl::base::StateSpacePtr sub;
+        if (PERIODIC[i]) {{
+            sub = std::make_shared<ompl::base::SO2StateSpace>();
+        }} else {{
+            auto line = std::make_shared<ompl::base::RealVectorStateSpace>(1);
+            line->setBounds(LOW[i], HIGH[i]);
+            sub = line;
+        }}
+        sub->setName(NAMES[i]);
+        space->addSubspace(sub, 1.0);
+    }}
+    space->lock();
+    return space;
+}}
+
+// The configurations' values of an so2_state_space() state, and back.
+static void read(const ompl::base::State *state, double *values) {{
+    const auto *s = state->as<ompl::base::CompoundState>();
+    for (std::size_t i = 0; i < dimension; ++i)
+        values[i] = PERIODIC[i] ? CENTRE[i] + s->as<ompl::base::SO2StateSpace::StateType>(i)->value / SCALE[i]
+                                : s->as<ompl::base::RealVectorStateSpace::StateType>(i)->values[0];
+}}
+static void write(const double *values, ompl::base::State *state) {{
+    auto *s = state->as<ompl::base::CompoundState>();
+    for (std::size_t i = 0; i < dimension; ++i) {{
+        if (PERIODIC[i])
+            s->as<ompl::base::SO2StateSpace::StateType>(i)->value =
+                std::remainder((values[i] - CENTRE[i]) * SCALE[i], 6.283185307179586);
+        else
+            s->as<ompl::base::RealVectorStateSpace::StateType>(i)->values[0] = values[i];
+    }}
+}}
+
+// A ready state propagator for so2_state_space(): ode(model) through SO(2) (ODESolver integrates the
+// space's reals, an angle's SO2 value among them), each step's end wrapped by the model's project.
+template <class Solver = ompl::control::ODEBasicSolver<>>
+static ompl::control::StatePropagatorPtr so2_state_propagator(const ompl::control::SpaceInformationPtr &si,
+                                                              const Model &model = Model(), double step = 0.01) {{
+    auto f = ode(model);
+    ompl::control::ODESolver::ODE through = [f](const StateType &q, const ompl::control::Control *control,
+                                                StateType &dq) {{
+        StateType y(dimension);
+        for (std::size_t i = 0; i < dimension; ++i)
+            y[i] = PERIODIC[i] ? CENTRE[i] + q[i] / SCALE[i] : q[i];
+        f(y, control, dq);
+        for (std::size_t i = 0; i < dimension; ++i)
+            dq[i] *= SCALE[i];
+    }};
+    auto solver = std::make_shared<Solver>(si, through, step);
+    auto wrap = [model](const ompl::base::State *, const ompl::control::Control *, double,
+                        ompl::base::State *result) {{
+        double values[dimension];
+        read(result, values);
+        Model::state_type y{{}};
+        for (std::size_t i = 0; i < dimension; ++i)
+            y[DIFFERENTIAL[i]] = values[i];
+        model.project(y);
+        for (std::size_t i = 0; i < dimension; ++i)
+            values[i] = y[DIFFERENTIAL[i]];
+        write(values, result);
+    }};
+    return ompl::control::ODESolver::getStatePropagator(solver, wrap);
 }}
 
 // A ready state propagator: Solver (ODEBasicSolver<>: RK4 with a fixed step; or ODEAdaptiveSolver<>)

@@ -74,7 +74,7 @@ def include_flags() -> list[str] | None:
     return None
 
 
-_BUILT: dict[tuple[str, str], Library | str] = {}
+_BUILT: dict[tuple[str, str, str], Library | str] = {}
 _LOCK = threading.Lock()
 
 
@@ -82,7 +82,7 @@ def library() -> Library:
     """The engine's library, built (once per machine: cached) or loaded; PlanError saying why not."""
     from ..simulation import native_build
 
-    key = (os.environ.get("CXX", ""), os.environ.get("PATH", ""))
+    key = (os.environ.get("CXX", ""), os.environ.get("CC", ""), os.environ.get("PATH", ""))
     with _LOCK:
         if key not in _BUILT:
             _BUILT[key] = _build(native_build)
