@@ -107,7 +107,9 @@ def test_a_missing_scenario_file_and_no_scenario_are_usage_errors(tmp_path):
 def test_ctrl_c_stops_the_planner_and_the_best_path_is_written(tmp_path):
     require_ompl()
     out = tmp_path / "best.csv"
-    child = plan_command("--scenario", str(BART), "--planner", "kpiece", "--time", "120", "-o", str(out))
+    child = plan_command(  # the wheel's KPIECE does not solve BART (the cpp engine's: test_cpp_engine)
+        "--scenario", str(BART), "--planner", "kpiece", "--time", "120", "--engine", "native", "-o", str(out)
+    )
     time.sleep(6)  # started, and planning
     started = time.monotonic()
     child.send_signal(signal.SIGINT)

@@ -10,6 +10,8 @@ import ctypes
 import math
 import os
 import random
+import signal
+import time
 
 import pytest
 from dcml import planning
@@ -19,7 +21,7 @@ from dcml.planning.propagator import StatePropagator
 from dcml.scenario import ScenarioError
 from dcml.scenario import plan_binding as problems
 
-from .helpers import BART, DRIVE, DRIVE_TEXT, dcml_plan, scenario
+from .helpers import BART, DRIVE, DRIVE_TEXT, dcml_plan, plan_command, scenario
 
 
 def require_cpp() -> None:
@@ -192,3 +194,21 @@ def test_dcml_plan_engine_cpp(tmp_path):
     result = dcml_plan("--scenario", str(path), "--engine", "cpp", "--planner", "kpiece", "--seed", "1")
     assert result.returncode == 0, result.stderr
     assert "propagations (cpp)" in result.stdout
+
+
+def test_ctrl_c_stops_the_cpp_planner_and_the_best_path_is_written(tmp_path):
+    """The plan runs on a thread of its own, so the CLI's SIGINT handler runs meanwhile and the
+    planner, polling its flag, stops."""
+    require_cpp()
+    walled = "[[plan.obstacles]]\nbox = [1.5, -0.5, 1.6, 1.5]\n"
+    path = scenario(tmp_path, DRIVE_TEXT.replace("x = 1.5\ny = 0.2\n", "x = 1.8\ny = 0.8\n") + walled)
+    out = tmp_path / "best.csv"
+    child = plan_command("--scenario", str(path), "--engine", "cpp", "--time", "120", "-o", str(out))
+    time.sleep(4)  # started, and planning
+    child.send_signal(signal.SIGINT)
+    stdout, stderr = child.communicate(timeout=60)
+    assert child.returncode == 1, stderr
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
+    assert "(stopped)" in stdout.splitlines()[0] and "propagations (cpp)" in stdout
+    rows = out.read_text().splitlines()
+    assert rows[0] == "t,x,y,theta,u_l,u_r" and len(rows) > 2

@@ -12,7 +12,7 @@ import random
 import pytest
 from dcml.jobs import plan_scenario
 from dcml.jobs.plan import load
-from dcml.planning import PlanError
+from dcml.planning import PlanError, cpp_engine
 from dcml.planning.independent_check import check
 from dcml.planning.propagator import StatePropagator
 from dcml.scenario import ScenarioError
@@ -21,6 +21,8 @@ from dcml.scenario import plan_binding as problems
 from .helpers import BART, DRIVE, DRIVE_TEXT, plan_command, require_ompl, scenario
 
 SEEDS = (1, 2, 3, 4, 5)
+#: Who plans under `auto`: the C++ engine where it works (libompl-dev and a C++ compiler), else the wheel.
+ENGINE = "cpp" if cpp_engine.unavailable() is None else "native"
 
 
 @pytest.fixture(autouse=True)
@@ -49,7 +51,7 @@ def test_the_examples_are_solved_for_most_seeds_and_every_solution_passes_the_ch
     assert len(solved) >= 4, [(s["seed"], s["status"], s["check"]["first_problem"]) for _, s, _ in results]
     for status, summary, csv in results:
         assert status == (0 if summary["solved"] else 1)
-        assert summary["seed"] in SEEDS and summary["engine"] == "native"
+        assert summary["seed"] in SEEDS and summary["engine"] == ENGINE
         assert summary["propagations"] > 0 and summary["tree_size"] > 1
         if summary["solved"]:
             check = summary["check"]
@@ -76,8 +78,8 @@ def test_a_seed_repeats_a_plan_in_a_new_process(tmp_path):
 
 def test_in_one_process_only_the_first_seed_is_taken(tmp_path):
     path = scenario(tmp_path, DRIVE_TEXT.replace("time_limit = 2", "time_limit = 0.5"))
-    plan_scenario(path, seed=11)
-    again = plan_scenario(path, seed=12)
+    plan_scenario(path, seed=11, engine="native")  # the wheel's rule (the cpp engine takes every seed)
+    again = plan_scenario(path, seed=12, engine="native")
     assert again.seed is None and "one seed per process" in again.note and "seed 12 is not used" in again.note
 
 
@@ -175,8 +177,12 @@ def test_stopping_keeps_the_best_path_and_progress_is_heard(tmp_path):
         calls[0] += 1
         return calls[0] > 3000
 
-    result = plan_scenario(
-        scenario(tmp_path, hard), planner="kpiece", should_stop=stop, progress=lambda f, m: heard.append(f)
+    result = plan_scenario(  # the wheel polls at every iteration (the cpp engine: test_cpp_engine)
+        scenario(tmp_path, hard),
+        planner="kpiece",
+        should_stop=stop,
+        progress=lambda f, m: heard.append(f),
+        engine="native",
     )
     assert result.stopped and result.time < 60
     assert len(result.path) > 1 and result.controls  # the best path found so far
@@ -190,12 +196,12 @@ def test_planners_this_ompl_cannot_construct_are_refused(tmp_path, name):
 
     path = scenario(tmp_path, DRIVE_TEXT.replace("time_limit = 2", "time_limit = 0.5"))
     if name in available_planners():
-        assert plan_scenario(path, planner=name).planner == name
+        assert plan_scenario(path, planner=name, engine="native").planner == name
         return
     with pytest.raises(
         PlanError, match=rf"planner `{name}`: this OMPL build cannot construct .*; choose one of kpiece, rrt, est"
     ):
-        plan_scenario(path, planner=name)
+        plan_scenario(path, planner=name, engine="native")  # the wheel's (the cpp engine has every planner)
 
 
 def test_a_goal_bias_needs_a_planner_with_one_and_a_goal_to_sample(tmp_path):
@@ -204,13 +210,14 @@ def test_a_goal_bias_needs_a_planner_with_one_and_a_goal_to_sample(tmp_path):
     biased = DRIVE_TEXT.replace('planner = "rrt"', 'planner = "kpiece"\ngoal_bias = 0.2')
     if not hasattr(oc.KPIECE1, "setGoalBias"):  # the scenario chose both: a mistake
         with pytest.raises(PlanError, match="planner `kpiece` takes no goal bias"):
-            plan_scenario(scenario(tmp_path, biased))
+            plan_scenario(scenario(tmp_path, biased), engine="native")  # the wheel's KPIECE1
     bart = BART.read_text(encoding="utf-8").replace('planner = "rrt"', 'planner = "rrt"\ngoal_bias = 0.2')
     (tmp_path / "bart.toml").write_text(
         bart.replace('file = "', f'file = "{BART.parent.as_posix()}/'), encoding="utf-8"
     )
-    with pytest.raises(PlanError, match="goal_bias needs a goal OMPL can sample"):
-        plan_scenario(tmp_path / "bart.toml")
+    for engine in ("native", "auto"):
+        with pytest.raises(PlanError, match="goal_bias needs a goal OMPL can sample"):
+            plan_scenario(tmp_path / "bart.toml", engine=engine)
 
 
 def test_the_result_as_data(tmp_path):
@@ -237,7 +244,7 @@ def test_a_planner_chosen_by_the_caller_without_a_goal_bias_leaves_it_unused(tmp
     biased = DRIVE_TEXT.replace('planner = "rrt"', 'planner = "rrt"\ngoal_bias = 0.2').replace(
         "time_limit = 2", "time_limit = 0.5"
     )
-    result = plan_scenario(scenario(tmp_path, biased), planner="kpiece")
+    result = plan_scenario(scenario(tmp_path, biased), planner="kpiece", engine="native")
     assert result.planner == "kpiece" and "plan.goal_bias is not used" in result.note
 
 

@@ -14,13 +14,16 @@ import numpy as np
 import pytest
 from dcml.jobs import plan_scenario
 from dcml.jobs.plan import load, plan
-from dcml.planning import geometry
+from dcml.planning import cpp_engine, geometry
 from dcml.planning import obstacles as grids
 from dcml.planning.propagator import StatePropagator
 from dcml.scenario.plan_binding import bind_plan
 from dcml.simulation import native, native_build
 
 from .helpers import BART, DRIVE_TEXT, dcml_plan, require_ompl, scenario
+
+#: Who plans under `auto`: the C++ engine where it works (libompl-dev and a C++ compiler), else the wheel.
+ENGINE = "cpp" if cpp_engine.unavailable() is None else "native"
 
 pytestmark = pytest.mark.skipif(native.unavailable() is not None, reason="no working C compiler")
 
@@ -39,7 +42,9 @@ def folder(monkeypatch, tmp_path):
 
 
 def libraries(folder) -> set[str]:
-    return {p.name for p in folder.glob("dcml-*.so")}
+    """The native libraries in the cache folder but the cpp engine's (one for every model, built once)."""
+    engine = {f"dcml-{cpp_engine.library().key}.so"} if ENGINE == "cpp" else set()
+    return {p.name for p in folder.glob("dcml-*.so")} - engine
 
 
 def edit(old: str, new: str, text: str = DRIVE_TEXT) -> str:
@@ -72,7 +77,7 @@ def test_one_plan_builds_two_libraries_and_a_changed_scenario_none(tmp_path):
 
 def test_moving_or_adding_obstacles_or_planning_another_scenario_builds_nothing(folder, tmp_path):
     first = plan_scenario(scenario(tmp_path, QUICK, "a.toml"), time_limit=0.3)
-    assert first.engine == "native"
+    assert first.engine == ENGINE
     built = libraries(folder)
     assert len(built) == 2, built  # the model's and the checker's: the check simulated with the model's
     variants = [
@@ -83,7 +88,7 @@ def test_moving_or_adding_obstacles_or_planning_another_scenario_builds_nothing(
     ]
     for i, text in enumerate(variants):
         result = plan_scenario(scenario(tmp_path, text, f"{i}.toml"), time_limit=0.3)
-        assert result.engine == "native"
+        assert result.engine == ENGINE
         assert libraries(folder) == built, i
 
 
@@ -132,7 +137,7 @@ def test_100000_obstacles_plan_without_a_new_build(folder, tmp_path):
     s, model = load(scenario(tmp_path, edit("time_limit = 2", "time_limit = 10", band(100_000)), "band.toml"))
     result = plan(s, model)
     assert libraries(folder) == built
-    assert result.engine == "native" and result.solved, result.summary()
+    assert result.engine == ENGINE and result.solved, result.summary()
     assert result.check.passed and result.check.clear_of_obstacles
 
 

@@ -248,6 +248,23 @@ def _projection(problem: PlanningProblem) -> tuple[tuple[int, int], tuple[float,
     return (first, second), ((spans[first][1] - spans[first][0]) / 20, (spans[second][1] - spans[second][0]) / 20)
 
 
+def _run(handle: ctypes.CDLL, data: Problem) -> int | None:
+    """`dcml_cpp_plan` on a thread of its own while this one waits in short joins, so that a signal
+    (Ctrl-C: the CLI's handler sets its stop flag, which `poll` reads) is handled meanwhile: Python
+    runs signal handlers on the main thread only, between its own instructions, never during a
+    foreign call."""
+    out: list[int | None] = [None]
+
+    def work() -> None:
+        out[0] = handle.dcml_cpp_plan(ctypes.byref(data))
+
+    worker = threading.Thread(target=work, name="dcml-cpp-plan", daemon=True)
+    worker.start()
+    while worker.is_alive():
+        worker.join(POLL_PERIOD)
+    return out[0]
+
+
 def solve(
     problem: PlanningProblem,
     stepper: StatePropagator,
@@ -285,7 +302,7 @@ def solve(
             return 1
 
     data.poll = POLL(poll)
-    result = handle.dcml_cpp_plan(ctypes.byref(data))
+    result = _run(handle, data)
     if not result:
         raise PlanError("the cpp engine ran out of memory")
     try:
