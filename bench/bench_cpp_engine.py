@@ -87,7 +87,8 @@ static Model::state_type full(const ob::State *state) {
 
 class Counting : public oc::StatePropagator {
 public:
-    Counting(const oc::SpaceInformationPtr &si, oc::StatePropagatorPtr inner) : oc::StatePropagator(si), inner_(inner) {}
+    Counting(const oc::SpaceInformationPtr &si, oc::StatePropagatorPtr inner)
+        : oc::StatePropagator(si), inner_(inner) {}
     void propagate(const ob::State *s, const oc::Control *c, double d, ob::State *r) const override {
         ++count;
         inner_->propagate(s, c, d, r);

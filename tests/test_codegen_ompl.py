@@ -445,3 +445,103 @@ def test_the_post_propagation_event_clamps_only_when_asked(planners, problem):
     assert int(clamp["kept"]) == others, f"without clamp a state outside its limits was moved: {clamp}"
     assert int(clamp["clamped"]) == others, f"with clamp a state was left outside its limits: {clamp}"
     assert int(clamp["wrapped"]) == 2 * sum(c.periodic for c in differential), clamp
+
+
+# -- limits from a scenario, angles as SO(2) ---------------------------------------------------
+
+SO2_PROGRAM = r"""
+#include "bart_ompl.hpp"
+
+#include <ompl/base/ScopedState.h>
+#include <ompl/control/SpaceInformation.h>
+
+#include <cmath>
+#include <cstdio>
+
+namespace ob = ompl::base;
+namespace oc = ompl::control;
+using Model = ::robotics::models::Bart;
+using A = dcml_ompl::Adapter<Model>;
+
+// One step turning across the seam (both phi just below pi), by the real-vector space's propagator
+// and by the SO(2) one: the same configurations (the SO(2) ones read back into the model's range).
+int main() {
+    const Model model;
+    double worst = 0.0;
+    int wrapped = 0;
+    auto plain = A::state_space();
+    auto so2 = A::so2_state_space();
+    auto a = std::make_shared<oc::SpaceInformation>(plain, A::control_space(plain));
+    auto b = std::make_shared<oc::SpaceInformation>(so2, A::control_space(so2));
+    a->setStatePropagator(A::state_propagator(a, model, 0.025));
+    b->setStatePropagator(A::so2_state_propagator(b, model, 0.025));
+    for (auto si : {a, b}) {
+        si->setStateValidityChecker([](const ob::State *) { return true; });
+        si->setPropagationStepSize(0.1);
+        si->setMinMaxControlDuration(1, 1);
+        si->setup();
+    }
+    const double start[A::dimension] = {1.0, 0.0, 3.1, 0.5, 0.0, 3.1};
+    ob::ScopedState<> from_a(plain), from_b(so2);
+    for (std::size_t i = 0; i < A::dimension; ++i) from_a[i] = start[i];
+    A::write(start, from_b.get());
+    oc::Control *ca = a->allocControl(), *cb = b->allocControl();
+    const double u[4] = {-4.0, 6.0, -4.0, 6.0};  // each unit turning left
+    for (int k = 0; k < 4; ++k) {
+        ca->as<oc::RealVectorControlSpace::ControlType>()->values[k] = u[k];
+        cb->as<oc::RealVectorControlSpace::ControlType>()->values[k] = u[k];
+    }
+    ob::State *to_a = a->allocState(), *to_b = b->allocState();
+    a->propagate(from_a.get(), ca, 3, to_a);
+    b->propagate(from_b.get(), cb, 3, to_b);
+    double values[A::dimension];
+    A::read(to_b, values);
+    const double *q = to_a->as<ob::RealVectorStateSpace::StateType>()->values;
+    for (std::size_t i = 0; i < A::dimension; ++i) {
+        double d = std::remainder(values[i] - q[i], 2 * 3.141592653589793);
+        worst = std::fmax(worst, std::fabs(d));
+        wrapped += A::PERIODIC[i] && q[i] < 0 ? 1 : 0;
+    }
+    std::printf("so2 wrapped=%d deviation=%.3g low=%g,%g high=%g,%g\n", wrapped, worst, A::LOW[0], A::LOW[1],
+                A::HIGH[0], A::HIGH[1]);
+    return 0;
+}
+"""
+
+
+def test_a_scenario_gives_the_adapter_its_limits_and_so2_plans_the_same_steps(tmp_path):
+    """BART has no limits on its positions: refused alone, generated with the scenario's [plan.bounds];
+    its SO(2) space steps across the seam as the real-vector one does."""
+    require(have_ompl(), "libompl-dev (OMPL 1.5 headers with Eigen)")
+    refused = dcml_generate(str(EXAMPLES / "bart.dcml"), "--target", "cpp", "--with", "ompl", "-o", str(tmp_path))
+    assert refused.returncode == 1 and "or plan bounds in a scenario (--scenario S.toml)" in refused.stderr
+    scenario = EXAMPLES / "bart-plan.toml"
+    args = [str(EXAMPLES / "bart.dcml"), "--target", "cpp", "--with", "ompl", "--scenario", str(scenario)]
+    generated = dcml_generate(*args, "-o", str(tmp_path))
+    assert generated.returncode == 0, generated.stderr
+    program = tmp_path / "so2.cpp"
+    program.write_text(SO2_PROGRAM, encoding="utf-8")
+    binary = tmp_path / "so2"
+    compiled = subprocess.run(
+        [*COMPILE, "-I", str(tmp_path), str(program), "-o", str(binary), *LIBRARIES], capture_output=True, text=True
+    )
+    assert compiled.returncode == 0, compiled.stderr[-4000:]
+    done = subprocess.run([str(binary)], capture_output=True, text=True, timeout=60, check=True)
+    (found,) = [
+        dict(f.split("=") for f in m["fields"].split()) for m in re.finditer(r"^so2 (?P<fields>.*)$", done.stdout, re.M)
+    ]
+    assert found["low"] == "-0.6,-1.2" and found["high"] == "6.2,1.2"  # the scenario's bounds of x_front, y_front
+    assert found["wrapped"] == "2" and float(found["deviation"]) <= 1e-9, found
+
+
+def test_scenario_is_an_option_of_the_ompl_adapter(tmp_path):
+    alone = dcml_generate(str(EXAMPLES / "bart.dcml"), "--target", "cpp", "--scenario", "x.toml", "-o", str(tmp_path))
+    assert (
+        alone.returncode == 2
+        and "--scenario gives the OMPL adapter its limits: use it with --with ompl" in alone.stderr
+    )
+    bare = tmp_path / "bare.toml"
+    bare.write_text("[initial]\nx_front = 0\n", encoding="utf-8")
+    args = ["--target", "cpp", "--with", "ompl", "--scenario", str(bare), "-o", str(tmp_path)]
+    missing = dcml_generate(str(EXAMPLES / "bart.dcml"), *args)
+    assert missing.returncode == 1 and "plan: missing: --scenario needs a [plan] table" in missing.stderr

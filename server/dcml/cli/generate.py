@@ -152,7 +152,9 @@ def scenario_limits(path: str) -> dict[str, tuple[float, float]]:
         raise UsageError(f"cannot read {path}: {e.strerror or e}") from None
     request = read.tables.get("plan")
     if request is None:
-        raise read.fail("plan", "missing: --scenario needs a [plan] table", "add one with e.g. [plan.bounds] x = [0, 4]")
+        raise read.fail(
+            "plan", "missing: --scenario needs a [plan] table", "add one with e.g. [plan.bounds] x = [0, 4]"
+        )
     limits: dict[str, tuple[float, float]] = {}
     workspace = getattr(request, "workspace", None)
     if workspace is not None:

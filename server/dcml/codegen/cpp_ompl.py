@@ -35,11 +35,16 @@ limits: generation refuses, naming each one without, before anything is written.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING
 
 from . import GenerationError
 from .cpp import header_stem, opening
 from .doc_text import c_block
 from .emitter import Generation, Unit, indent
+
+if TYPE_CHECKING:
+    from ..language.syntax import Decl
 
 ADAPTER = "ompl"
 
@@ -92,7 +97,9 @@ def _check(unit: Unit, limits: dict[str, tuple[float, float]]) -> None:
     configs = _bounds(model.configs, unit.config_bounds, limits)
     unbounded = [a for a, (lo, hi) in zip(model.actions, actions, strict=True) if _infinite(lo, hi)]
     unbounded += [
-        c for i, (c, (lo, hi)) in enumerate(zip(model.configs, configs, strict=True)) if i not in algebraic and _infinite(lo, hi)
+        c
+        for i, (c, (lo, hi)) in enumerate(zip(model.configs, configs, strict=True))
+        if i not in algebraic and _infinite(lo, hi)
     ]
     if unbounded:
         names = ", ".join(f"`{d.name}`" for d in unbounded)
@@ -116,12 +123,14 @@ def _infinite(lo: float, hi: float) -> bool:
     return math.isinf(lo) or math.isinf(hi)
 
 
-def _bounds(declarations, bounds, limits: dict[str, tuple[float, float]]) -> list[tuple[float, float]]:  # noqa: ANN001
+def _bounds(
+    declarations: Sequence[Decl], bounds: Sequence[tuple[float, float]], limits: dict[str, tuple[float, float]]
+) -> list[tuple[float, float]]:
     """Each declaration's limits: the scenario's when it gives them, else the model's."""
     return [limits.get(d.name, b) for d, b in zip(declarations, bounds, strict=True)]
 
 
-def _numbers(values) -> str:  # noqa: ANN001
+def _numbers(values: Iterable[float]) -> str:
     return ", ".join(repr(float(v)) for v in values)
 
 

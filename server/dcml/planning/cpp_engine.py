@@ -25,6 +25,7 @@ import threading
 import time
 from collections.abc import Callable
 from importlib import resources
+from types import ModuleType
 from typing import TYPE_CHECKING
 
 from .plan_errors import PlanError
@@ -92,7 +93,7 @@ def library() -> Library:
     return found
 
 
-def _build(native_build) -> Library | str:  # noqa: ANN001 - the module, imported lazily
+def _build(native_build: ModuleType) -> Library | str:
     command = compiler()
     if command is None:
         wanted = os.environ.get("CXX") or "c++"
@@ -298,7 +299,7 @@ def solve(
                 fraction = min(1.0, (time.monotonic() - began) / time_limit)
                 progress(fraction, f"{planner}: {count} propagations")
             return int(should_stop is not None and bool(should_stop()))
-        except Exception:  # noqa: BLE001 - never into C++; a failing callback stops the plan
+        except Exception:  # never into C++: a failing callback stops the plan
             return 1
 
     data.poll = POLL(poll)

@@ -84,7 +84,9 @@ def unavailable(command: list[str] | None = None) -> str | None:
     return _PROBES[key]
 
 
-def _compile(command: list[str], sources: list[Path], output: Path, cwd: Path, libs: tuple[str, ...] = ("-lm",)) -> None:
+def _compile(
+    command: list[str], sources: list[Path], output: Path, cwd: Path, libs: tuple[str, ...] = ("-lm",)
+) -> None:
     argv = [*command, *FLAGS, "-o", str(output), *map(str, sources), *libs]
     try:
         done = subprocess.run(argv, cwd=cwd, capture_output=True, text=True, timeout=BUILD_TIMEOUT, check=False)
