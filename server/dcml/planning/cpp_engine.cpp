@@ -445,7 +445,9 @@ void plan(const dcml_cpp_problem_t *c, Result &out)
         c->poll_period);
     ob::PlannerTerminationCondition ptc =
         ob::plannerOrTerminationCondition(ob::timedPlannerTerminationCondition(c->time_limit), polled);
-    ob::PlannerStatus status = setup.solve(ptc);
+    // asked to stop before it starts (the polling thread's first look may come after a quick solution)
+    bool early = poll != nullptr && poll(0) != 0;
+    ob::PlannerStatus status = early ? ob::PlannerStatus(ob::PlannerStatus::TIMEOUT) : setup.solve(ptc);
     polled.terminate();
     out.time = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
     out.status = status.asString();
