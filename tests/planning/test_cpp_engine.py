@@ -128,11 +128,13 @@ def test_without_a_cpp_compiler_auto_falls_back_and_cpp_says_why(monkeypatch, tm
     assert "no C++ compiler" in cpp_engine.unavailable()
     with pytest.raises(PlanError, match="the cpp engine is unavailable: no C\\+\\+ compiler"):
         plan(DRIVE, engine="cpp")
-    result = plan(DRIVE, planner="kpiece", time_limit=0.5)  # auto: the wheel
+    result = plan(DRIVE, planner="kpiece", time_limit=0.5)  # auto: the wheel, saying why
     assert result.engine == ("python" if how == "no compiler on PATH" else "native")
+    assert "engine auto: the cpp engine is unavailable: no C++ compiler" in result.note
 
 
 def test_without_ompl_headers_cpp_says_why(monkeypatch):
+    monkeypatch.setattr(cpp_engine, "compiler", lambda: ["c++"])  # a compiler, found or not
     monkeypatch.setattr(cpp_engine, "PREFIXES", ("/nonexistent",))
     monkeypatch.setattr(cpp_engine, "_BUILT", {})
     assert cpp_engine.unavailable() == "the cpp engine is unavailable: OMPL's C++ headers are not installed " + (

@@ -125,13 +125,16 @@ def unavailable() -> str | None:
     return None
 
 
-def wanted(engine: str) -> bool:
-    """Whether `engine` (one of PLAN_ENGINES) plans in C++: "cpp" (PlanError when it cannot), "auto"
-    when it works here; else False (the Python wheel)."""
+def choose(engine: str) -> tuple[bool, str | None]:
+    """Whether `engine` (one of PLAN_ENGINES) plans in C++ — "cpp" (PlanError when it cannot), "auto"
+    when it works here — and, when "auto" cannot, why (a note for the result)."""
     if engine == "cpp":
         library()
-        return True
-    return engine == "auto" and unavailable() is None
+        return True, None
+    if engine != "auto":
+        return False, None
+    why = unavailable()
+    return why is None, None if why is None else f"engine auto: {why}; planned with OMPL's Python wheel"
 
 
 POLL = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_long)

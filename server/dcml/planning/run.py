@@ -56,7 +56,7 @@ def plan(
     engine = table.engine if engine is None else engine
     if engine not in PLAN_ENGINES:
         raise PlanError(f"unknown engine `{engine}`; choose one of {', '.join(PLAN_ENGINES)}")
-    in_cpp = cpp_engine.wanted(engine)  # PlanError when "cpp" cannot work
+    in_cpp, fallback = cpp_engine.choose(engine)  # PlanError when "cpp" cannot work
     if not in_cpp:
         solving.ompl()
     planner = table.planner if planner is None else planner
@@ -105,7 +105,7 @@ def plan(
         goal_distance=solution.goal_distance,
         engine=stepper.engine,
         seed=chosen_seed if note is None else None,
-        note="; ".join(n for n in (note, solution.note) if n) or None,
+        note="; ".join(n for n in (note, solution.note, fallback) if n) or None,
         stopped=stopped[0],
         config_names=problem.config_names,
         action_names=problem.action_names,
