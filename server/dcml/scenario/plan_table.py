@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any
 
 from ..planning.planners import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
-from ..planning.request import OBJECTIVES, Body, Constraint, Obstacle, PlanRequest
+from ..planning.request import OBJECTIVES, PLAN_ENGINES, Body, Constraint, Obstacle, PlanRequest
 
 if TYPE_CHECKING:
     from .schema import ScenarioChecks
@@ -38,6 +38,7 @@ KEYS = (
     "objective",
     "optimize",
     "action_rates",
+    "engine",
 )
 GOAL_KEYS = ("tolerance", "heading_tolerance")  # besides the names of configurations
 OWN_GOAL_KEYS = ("value", "tolerance")  # of a configuration's goal with its own tolerance
@@ -124,7 +125,13 @@ def read(table: Mapping[str, Any], context: ScenarioChecks) -> PlanRequest:
     if "weights" in table:
         values["weights"] = _weights(context, table["weights"])
     values.update(_optimization(context, table))
+    values.update(_engine(context, table))
     return PlanRequest(**values)
+
+
+def _engine(context: ScenarioChecks, table: Mapping[str, Any]) -> dict[str, str]:
+    """`engine`: who plans (auto, cpp, native, python), when given."""
+    return {"engine": context.choice(table["engine"], "plan.engine", PLAN_ENGINES)} if "engine" in table else {}
 
 
 def _table(context: ScenarioChecks, value: Any, key: str, example: str) -> Mapping[str, Any]:
