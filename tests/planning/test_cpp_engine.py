@@ -55,7 +55,10 @@ def test_bart_is_planned_in_cpp_and_passes_the_independent_check(planner):
     assert result.exact and result.check.passed and result.solved, result.summary()
     assert result.check.max_deviation < 1e-6  # the same step as the check's simulation
     assert result.propagations > 0 and result.tree_size > 1 and result.drawing["tree"]
-    assert len(result.path) == round(sum(d for _, d in result.controls) / 0.1) + 1
+    # the path at every step of its controls (an optimized plan's steps are T/N, not the scenario's 0.1 s)
+    assert len(result.path) == len(result.times) and result.times[-1] == pytest.approx(
+        sum(d for _, d in result.controls)
+    )
 
 
 def test_auto_plans_in_cpp_where_it_works_and_the_scenario_chooses_the_engine(tmp_path):
