@@ -32,6 +32,8 @@ from test_editors_support import (
     require_motion,
     require_server,
     run_editor,
+    tight_plan,
+    typo_scenario,
     valid_example,
     word_column,
 )
@@ -286,3 +288,92 @@ def test_headless_simulate_and_analyze_show_the_summary_and_open_the_plot(which,
         assert report["opened"][-1].endswith("DifferentialDrive.plan.svg")
     assert report["result_windows"] == (4 if planning_installed() else 3), "one window per result buffer"
     assert "rror" not in report["messages"], report["messages"]
+
+
+def motion_spec(tmp_path: Path, **steps) -> tuple[dict, Path]:
+    """The spec of motion_test.lua: the differential drive (with its scenarios) in a project, the cursor in it."""
+    model = motion_example(tmp_path / "project")
+    return {"file": str(model), "line": 12, "timeout_ms": 60000, **steps}, model.parent
+
+
+def notes(report: dict, needle: str) -> list[dict]:
+    return [note for note in report["notes"] if needle in note["message"]]
+
+
+@pytest.mark.parametrize("which", nvims())
+def test_headless_plan_shows_progress_and_dcml_cancel_keeps_the_best_path(which, tmp_path):
+    """A plan that would run for ten minutes: it is said to start, its progress reaches the LspProgress events
+    (what fidget-style plugins read), the message area and M.status(), and :DcmlCancel stops it with the best
+    path so far in the result buffer."""
+    nvim = nvim_binary(which)
+    server = require_server()
+    require_motion()
+    if not planning_installed():
+        pytest.skip("OMPL's Python bindings (the plan extra) are not installed")
+    spec, project = motion_spec(tmp_path)
+    spec["plan_cancel"] = str(tight_plan(project))
+    ran = headless(nvim, "motion_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
+    report = ran.report
+    assert report["attached"], ran.output
+    started = notes(report, "Plan DifferentialDrive…")
+    assert len(started) == 1 and ":DcmlCancel" in started[0]["message"], report["notes"]
+    assert report["running_at_start"] == 1
+    assert "Plan DifferentialDrive" in report["status_while_planning"], report
+    assert re.search(r"\d+% rrt: \d+ propagations", report["status_while_planning"]), report["status_while_planning"]
+    assert len(report["progress_events"]) >= 3, report["progress_events"]
+    if report["progress_events"][0] != "update":  # 0.10+: LspProgress with the kind as its pattern
+        assert report["progress_events"][0] == "begin" and "report" in report["progress_events"]
+    assert any("rrt:" in echo and "propagations" in echo for echo in report["echoes"]), report["echoes"]
+    assert notes(report, "stopping Plan DifferentialDrive"), report["notes"]
+    text = report["plan_text"] or ""
+    assert text.startswith("(stopped early: the best result so far)\nDifferentialDrive: "), text
+    assert "stopped early: the best path found so far" in text and "DifferentialDrive.plan.svg" in text, text
+    assert (project / "generated" / "DifferentialDrive.plan.csv").is_file()
+    assert report["running_after"] == 0 and report["status_after"] == "", "the request was answered"
+    assert not [n for n in report["notes"] if n["level"] >= 4], report["notes"]  # no error
+
+
+@pytest.mark.parametrize("which", nvims())
+def test_headless_a_failed_command_says_the_servers_message_once(which, tmp_path):
+    """A scenario with a misspelt key: the start is said, then the server's one-line message, once, at the error
+    level; nothing else (no error code, no table, no second copy)."""
+    nvim = nvim_binary(which)
+    server = require_server()
+    require_motion()
+    spec, project = motion_spec(tmp_path)
+    spec["typo"] = str(typo_scenario(project))
+    ran = headless(nvim, "motion_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
+    report = ran.report
+    assert len(notes(report, "Simulate DifferentialDrive…")) == 1, report["notes"]
+    errors = [n for n in report["notes"] if n["level"] >= 4]
+    assert len(errors) == 1, report["notes"]
+    message = errors[0]["message"]
+    assert "typo.toml" in message and "t_edn" in message and "did you mean `t_end`" in message, message
+    assert "\n" not in message and not message.startswith("dcml: dcml"), message
+    assert "-32803" not in message and "table:" not in message, message
+    assert report["messages"].count("t_edn") == 1, report["messages"]
+    assert report["running_after_error"] == 0
+
+
+@pytest.mark.parametrize("which", nvims())
+def test_headless_a_plot_that_cannot_be_opened_is_reported_with_its_path(which, tmp_path):
+    """vim.ui.open / xdg-open that fails (exit status 3, as xdg-open without a viewer) or is not there at all (ssh):
+    the user is told, with the plot's path."""
+    nvim = nvim_binary(which)
+    server = require_server()
+    require_motion()
+    failing, none = tmp_path / "failing-bin", tmp_path / "no-bin"
+    failing.mkdir()
+    none.mkdir()
+    (failing / "xdg-open").write_text("#!/bin/sh\nexit 3\n", encoding="utf-8")
+    (failing / "xdg-open").chmod(0o755)
+    spec, project = motion_spec(tmp_path, open_failing=str(failing), open_none=str(none))
+    ran = headless(nvim, "motion_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
+    report = ran.report
+    plot = project / "generated" / "DifferentialDrive.simulation.svg"
+    assert report["simulate_text"] and f"plot: {plot}" in report["simulate_text"], ran.output
+    failed = notes(report, "could not open the plot")
+    assert len(failed) == 2, report["notes"]
+    assert all(str(plot) in n["message"] for n in failed), failed
+    assert "exited with status 3" in failed[0]["message"], failed[0]
+    assert "no viewer" in failed[1]["message"] or "no handler" in failed[1]["message"], failed[1]

@@ -83,6 +83,26 @@ def motion_example(folder: Path) -> Path:
     return path
 
 
+def tight_plan(folder: Path) -> Path:
+    """The room plan of examples/differential-drive-plan.toml with a goal too tight to reach and a time limit of
+    10 minutes, beside `motion_example`'s model: a plan that runs until it is cancelled (then its best path)."""
+    text = (EXAMPLES / "differential-drive-plan.toml").read_text(encoding="utf-8")
+    assert "time_limit = 3 " in text and "tolerance = 0.15" in text, "the plan example changed: update tight_plan"
+    path = folder / "tight-plan.toml"
+    text = text.replace("time_limit = 3 ", "time_limit = 600 ").replace("tolerance = 0.15", "tolerance = 1e-4")
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def typo_scenario(folder: Path) -> Path:
+    """The circle scenario of `motion_example` with a misspelt key (`t_edn`): the server refuses it."""
+    text = (EXAMPLES / "differential-drive-circle.toml").read_text(encoding="utf-8")
+    assert "t_end = " in text, "the circle example changed: update typo_scenario"
+    path = folder / "typo.toml"
+    path.write_text(text.replace("t_end = ", "t_edn = "), encoding="utf-8")
+    return path
+
+
 def planning_installed() -> bool:
     """OMPL's Python bindings (the `plan` extra): the Plan commands are tried only with them."""
     return importlib.util.find_spec("ompl") is not None

@@ -5,7 +5,8 @@
 -- Works on Neovim 0.7 (vim.lsp.start_client + vim.lsp.buf_attach_client, one client per root folder)
 -- and on Neovim 0.8 and later (vim.lsp.start, which reuses a client with the same name and root).
 -- Commands: :DcmlGenerate [target], :DcmlPreview [target] (java, python, c, cpp, casadi), :DcmlRestart,
--- :DcmlSimulate [scenario], :DcmlPlan [scenario], :DcmlAnalyze [NAME=VALUE…] (summary in dcml-result://…, plot opened).
+-- :DcmlSimulate [scenario], :DcmlPlan [scenario], :DcmlAnalyze [NAME=VALUE…] (summary in dcml-result://…, plot opened),
+-- :DcmlCancel (stops the running motion commands: a plan answers with its best path so far).
 local M = {}
 
 local TARGETS = { "java", "python", "c", "cpp", "casadi" }
@@ -28,6 +29,10 @@ M.defaults = {
   name = "dcml",
   -- How the motion commands' plots are opened: nil (vim.ui.open, else xdg-open/open), a function(path), or false.
   open_image = nil,
+  -- The server's progress of a motion command: true (in the message area, not kept in :messages), "notify"
+  -- (vim.notify), false (nothing; e.g. with fidget.nvim, which reads the LspProgress events). M.status() for a
+  -- statusline either way.
+  progress = true,
 }
 
 M.config = vim.deepcopy(M.defaults)
@@ -38,6 +43,89 @@ local warned_missing = false
 
 local function notify(message, level)
   vim.notify("dcml: " .. message, level or vim.log.levels.INFO)
+end
+
+-- JSON-RPC's RequestCancelled (motion_contract.REQUEST_CANCELLED).
+local REQUEST_CANCELLED = -32800
+
+--- The server's message of a failed request, on one line (nil for none).
+function M.error_message(err)
+  local message = type(err) == "table" and err.message or err
+  if type(message) ~= "string" then
+    return nil
+  end
+  message = vim.trim(message:gsub("%s*\n%s*", " "))
+  return message ~= "" and message or nil
+end
+
+-- A failed request: the server's message once, as it wrote it ("dcml.plan failed: …" keeps no second prefix).
+local function report_error(err, what)
+  local message = M.error_message(err) or (what .. " failed")
+  if type(err) == "table" and err.code == REQUEST_CANCELLED then
+    notify(message)
+  elseif message:match("^dcml[%.%s:]") then
+    vim.notify(message, vim.log.levels.ERROR)
+  else
+    notify(message, vim.log.levels.ERROR)
+  end
+end
+
+-- Progress the server reports ($/progress), by token: { title, message, percentage }.
+local progress = {}
+local last_progress_text
+
+--- The motion commands' progress as one line ("Plan Robot 40% rrt: 1200 propagations"), "" when none runs.
+function M.status()
+  local parts = {}
+  for _, p in pairs(progress) do
+    local text = p.title or ""
+    if p.percentage then
+      text = text .. (" %d%%"):format(p.percentage)
+    end
+    if p.message and p.message ~= "" then
+      text = text .. " " .. p.message
+    end
+    table.insert(parts, text)
+  end
+  table.sort(parts)
+  return table.concat(parts, "; ")
+end
+
+local function show_progress()
+  local text = M.status()
+  if text == "" or text == last_progress_text or not M.config.progress then
+    return
+  end
+  last_progress_text = text
+  if M.config.progress == "notify" then
+    notify(text)
+  else -- the message area only: a long plan would fill :messages
+    vim.api.nvim_echo({ { "dcml: " .. text } }, false, {})
+  end
+end
+
+-- $/progress: Neovim's own handler first (client.progress / client.messages, the LspProgress autocommand on 0.10+,
+-- User LspProgressUpdate before: what fidget-style plugins read), then the plugin's own display.
+local function progress_handler(err, result, ctx, config)
+  local default = vim.lsp.handlers["$/progress"]
+  local answer = default and default(err, result, ctx, config)
+  local value = type(result) == "table" and result.value
+  if type(value) == "table" and value.kind then
+    local token = result.token
+    if value.kind == "begin" then
+      progress[token] = { title = value.title, message = value.message, percentage = value.percentage }
+    elseif value.kind == "report" and progress[token] then
+      progress[token].message = value.message or progress[token].message
+      progress[token].percentage = value.percentage or progress[token].percentage
+    elseif value.kind == "end" then
+      progress[token] = nil
+    end
+    show_progress()
+    if vim.tbl_isempty(progress) then
+      last_progress_text = nil
+    end
+  end
+  return answer
 end
 
 local function exists(path)
@@ -80,6 +168,7 @@ local function client_config(root)
     capabilities = cfg.capabilities or vim.lsp.protocol.make_client_capabilities(),
     on_attach = cfg.on_attach,
     handlers = {
+      ["$/progress"] = progress_handler,
       -- The motion commands' plots are opened by show_result (as images, not as SVG text in a buffer).
       ["window/showDocument"] = function(err, result, ctx, config)
         if result and M.is_motion_plot(result.uri) then
@@ -201,7 +290,7 @@ function M.execute(command, args, bufnr)
     local params = { command = command, arguments = { args } }
     vim.lsp.buf_request(bufnr, "workspace/executeCommand", params, function(err, result)
       if err then
-        notify(err.message or tostring(err), vim.log.levels.ERROR)
+        report_error(err, command)
       elseif command == "dcml.preview" then
         M.show_preview(result, target)
       else
@@ -247,8 +336,36 @@ function M.model_at(bufnr, line)
   return here or (#names == 1 and names[1] or nil), names
 end
 
+-- Says that the plot could not be opened, with its path (and why).
+local function open_failed(path, why)
+  notify(("could not open the plot %s (%s)"):format(path, why), vim.log.levels.WARN)
+end
+
+-- Watches a viewer started by vim.ui.open (a vim.SystemObj, 0.10+): an exit status other than 0 is reported.
+local function watch_viewer(process, program, path)
+  local timer = uv.new_timer()
+  local waited = 0
+  timer:start(100, 100, vim.schedule_wrap(function()
+    waited = waited + 100
+    if timer:is_closing() then
+      return
+    end
+    if not process:is_closing() then
+      if waited >= 30000 then -- still running: a viewer that stays open
+        timer:close()
+      end
+      return
+    end
+    timer:close()
+    local done = process:wait() -- it has ended: at once
+    if done and done.code ~= 0 then
+      open_failed(path, ("%s exited with status %d"):format(program, done.code))
+    end
+  end))
+end
+
 --- Opens an image: `config.open_image(path)` when set (false: never), else vim.ui.open (0.10+), else xdg-open or
---- open. Returns whether something was started.
+--- open. Returns whether something was started; a viewer that cannot be found or fails says so, with the path.
 function M.open_image(path)
   local opener = M.config.open_image
   if opener == false then
@@ -256,15 +373,35 @@ function M.open_image(path)
   elseif type(opener) == "function" then
     return opener(path) ~= false
   elseif vim.ui.open then
-    vim.ui.open(path)
+    local ok, process, err = pcall(vim.ui.open, path)
+    if not ok or not process then
+      local why = tostring((ok and err) or (not ok and process) or "no viewer")
+      open_failed(path, (why:gsub("^vim%.ui%.open: ", "")))
+      return false
+    end
+    if type(process) == "table" and process.is_closing then
+      watch_viewer(process, "the viewer", path)
+    end
     return true
   end
   for _, program in ipairs({ "xdg-open", "open" }) do
     if vim.fn.executable(program) == 1 then
-      vim.fn.jobstart({ program, path }, { detach = true })
-      return true
+      local job = vim.fn.jobstart({ program, path }, {
+        detach = true,
+        on_exit = function(_, code)
+          if code ~= 0 then
+            open_failed(path, ("%s exited with status %d"):format(program, code))
+          end
+        end,
+      })
+      if job > 0 then
+        return true
+      end
+      open_failed(path, program .. " could not be started")
+      return false
     end
   end
+  open_failed(path, "no viewer found: xdg-open or open")
   return false
 end
 
@@ -314,10 +451,57 @@ function M.show_result(result)
     vim.cmd("wincmd p")
   end
   local plot = result.files and result.files.plot
-  if plot and not M.open_image(plot) then
+  -- (a viewer that is missing or fails is reported by open_image itself, with the path)
+  if plot and not M.open_image(plot) and M.config.open_image ~= nil then
     notify("the plot is " .. plot)
   end
   return buf
+end
+
+-- The motion requests under way, by request id: { client, command, title, cancelling }.
+M.running = {}
+
+-- client.request (0.7–0.10) or client:request (0.11 and later, where the first form is deprecated).
+local colon_methods = vim.fn.has("nvim-0.11") == 1
+
+local function client_request(client, method, params, handler, bufnr)
+  if colon_methods then
+    return client:request(method, params, handler, bufnr)
+  end
+  return client.request(method, params, handler, bufnr)
+end
+
+local function client_cancel(client, id)
+  if colon_methods then
+    return client:cancel_request(id)
+  end
+  return client.cancel_request(id)
+end
+
+--- Cancels the running motion commands (`$/cancelRequest`): a plan stops and answers with its best path so far, the
+--- others end. A second :DcmlCancel stops waiting for a plan that has not answered. Returns how many were cancelled.
+function M.cancel()
+  local count = 0
+  for id, run in pairs(M.running) do
+    count = count + 1
+    if run.cancelling then
+      M.running[id] = nil
+      notify(("stopped waiting for %s"):format(run.title))
+    else
+      run.cancelling = true
+      client_cancel(run.client, id)
+      if run.command == "dcml.plan" then
+        notify(("stopping %s: the best path so far follows"):format(run.title))
+      else -- RequestCancelled is the client's own business: no answer comes to the handler
+        M.running[id] = nil
+        notify(("%s cancelled"):format(run.title))
+      end
+    end
+  end
+  if count == 0 then
+    notify("no simulation, plan or analysis is running")
+  end
+  return count
 end
 
 --- Runs `dcml.simulate`, `dcml.plan` or `dcml.analyze` ({model?, scenario?, at?}) for a buffer: the model under the
@@ -331,14 +515,29 @@ function M.motion(command, opts, bufnr)
   opts = vim.deepcopy(opts or {})
   local args = { uri = opts.uri or vim.uri_from_bufnr(bufnr), model = opts.model, scenario = opts.scenario, at = opts.at }
   local function run()
+    local client = M.clients(bufnr)[1]
+    if not client then
+      notify("the language server is not attached to this buffer", vim.log.levels.ERROR)
+      return
+    end
     local params = { command = command, arguments = { args } }
-    vim.lsp.buf_request(bufnr, "workspace/executeCommand", params, function(err, result)
+    local title = ("%s %s"):format(M.MOTION[command], args.model)
+    local id
+    local ok, request_id = client_request(client, "workspace/executeCommand", params, function(err, result)
+      M.running[id] = nil
       if err then
-        notify(err.message or tostring(err), vim.log.levels.ERROR)
+        report_error(err, title)
       else
         M.show_result(result)
       end
-    end)
+    end, bufnr)
+    if not ok or not request_id then
+      notify(("%s: the language server is not running (:DcmlRestart)"):format(title), vim.log.levels.ERROR)
+      return
+    end
+    id = request_id
+    M.running[id] = { client = client, command = command, title = title }
+    notify(("%s…%s"):format(title, command == "dcml.analyze" and "" or " (:DcmlCancel stops it)"))
   end
   local function with_scenario()
     if args.scenario or command ~= "dcml.plan" then
@@ -455,6 +654,9 @@ function M.setup(opts)
     end
     M.motion("dcml.analyze", { at = point })
   end, { nargs = "*", desc = "DCML: analyse the model under the cursor [linearized at NAME=VALUE…]" })
+  vim.api.nvim_create_user_command("DcmlCancel", function()
+    M.cancel()
+  end, { desc = "DCML: stop the running simulation, plan or analysis (a plan keeps its best path)" })
   vim.api.nvim_create_user_command("DcmlRestart", function()
     for _, client in ipairs(M.clients(0)) do
       vim.lsp.stop_client(client.id)
