@@ -7,9 +7,12 @@ from __future__ import annotations
 import json
 import os
 import re
+import shlex
+import shutil
 import subprocess
 from pathlib import Path
 
+import pytest
 import test_editors_support as editors_support
 from dcml.language.builtins import CONSTANTS, FUNCTIONS, KEYWORDS
 from dcml.language.grammar import driver
@@ -26,6 +29,8 @@ from test_editors_support import (
     require_server,
     require_tool,
     run_editor,
+    tight_plan,
+    typo_scenario,
     valid_example,
     word_column,
 )
@@ -34,10 +39,16 @@ EMACS_DIR = EDITORS / "emacs"
 MODE = EMACS_DIR / "dcml-mode.el"
 
 
-def batch(script: str, tmp_path: Path, env: dict[str, str]):
+def batch(script: str, tmp_path: Path, env: dict[str, str], terminal: bool = False):
+    """Emacs in batch mode; `terminal`: in a terminal frame instead (`script` gives it a pseudo-terminal), where
+    the mode line is drawn (in batch mode `format-mode-line` is always empty)."""
     emacs = require_tool("emacs", "apt-get install emacs-nox elpa-eglot")
     out = tmp_path / f"{Path(script).stem}.json"
     cmd = [emacs, "--batch", "-Q", "-l", str(MODE), "-l", str(EMACS_DIR / "test" / script)]
+    if terminal:
+        pty = require_tool("script", "apt-get install util-linux")
+        cmd = [pty, "-qec", shlex.join([emacs, "-nw", *cmd[2:]]), "/dev/null"]
+        env = {"TERM": "xterm", **env}
     return run_editor(cmd, out, {"DCML_TEST_OUT": str(out), **env})
 
 
@@ -141,7 +152,7 @@ def test_batch_eglot_diagnostics_from_the_server(tmp_path):
     report = ran.report
 
     assert report["major_mode"] == "dcml-mode"
-    assert report["server_program"] == server
+    assert report["server_program"] == ["dcml-eglot-server", *server], "dcml-lsp as eglot's dcml-eglot-server class"
     assert report["connected"] and report["managed"], ran.output
     errors = [d for d in report["diagnostics"] if d["type"] == "eglot-error"]
     assert [(d["line"], d["column"]) for d in errors] == [(example.error_line + 1, example.error_columns[0])], report
@@ -218,7 +229,7 @@ def test_default_eglot_registration_is_dcml_lsp_stdio(tmp_path):
     (bin_dir / "dcml-lsp").chmod(0o755)
     env = {"DCML_TEST_OUT": str(out), "PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}"}
     ran = run_editor([emacs, "--batch", "-Q", "-l", str(MODE), "--eval", probe], out, env)
-    assert ran.report["program"] == ["dcml-lsp", "--stdio"]
+    assert ran.report["program"] == ["dcml-eglot-server", "dcml-lsp", "--stdio"]
 
 
 def test_mode_byte_compiles_without_warnings(tmp_path):
@@ -247,3 +258,87 @@ def test_missing_server_gives_a_clear_error(tmp_path):
     assert re.search(r"[`‘]/nonexistent/bin/dcml-lsp['’] was not found", ran.report["error"]), ran.report
     assert f"({INSTALL_HINT})" in ran.report["error"]
     assert "dcml-lsp-command" in ran.report["error"]
+
+
+def motion_env(tmp_path: Path, server: list[str], **extra: str) -> tuple[dict[str, str], Path]:
+    """The environment of motion-test.el: the differential drive with its scenarios in a project."""
+    model = motion_example(tmp_path / "project")
+    env = {"DCML_TEST_FILE": str(model), "DCML_LSP_CMD": json.dumps(server), "DCML_TEST_TIMEOUT": "60", **extra}
+    return env, model.parent
+
+
+def test_batch_plan_progress_in_the_mode_line_and_cancel_keeps_the_best_path(tmp_path):
+    """A plan that would run for ten minutes: its progress is in the mode line (eglot 1.9 shows none of its
+    own), C-g while `dcml-plan' waits stops it with the best path so far, and so does `dcml-cancel' on a plan
+    running in the background; each request is answered."""
+    server = require_server()
+    require_motion()
+    if not planning_installed():
+        pytest.skip("OMPL's Python bindings (the plan extra) are not installed")
+    project = tmp_path / "project"
+    project.mkdir()
+    env, project = motion_env(tmp_path, server, DCML_TEST_PLAN_CANCEL=str(tight_plan(project)))
+    ran = batch("motion-test.el", tmp_path, env, terminal=True)
+    report = ran.report
+    assert report["managed"], report
+    assert re.search(r"\[Plan DifferentialDrive \d+% rrt: \d+ propagations\]", report["mode_line"]), report["mode_line"]
+    assert "DCML: Plan DifferentialDrive... (C-g stops it)" in report["messages"], report["messages"]
+    assert "stopping Plan DifferentialDrive: the best path so far follows" in report["messages"]
+    for key in ("quit_text", "cancel_text"):
+        text = report[key] or ""
+        assert text.startswith("(stopped early: the best result so far)\nDifferentialDrive: "), (key, text)
+        assert "stopped early: the best path found so far" in text and "DifferentialDrive.plan.svg" in text, text
+    assert report["running_after_quit"] == 0 and report["progress_after_quit"] is None
+    assert report["background_returned"] and report["running_in_background"] == 1
+    assert report["planning"] and report["cancelled"] == 1
+    assert report["progress_after_cancel"] is None, "the progress ended"
+    assert "jsonrpc" not in report["messages"] and "rror" not in report["messages"], report["messages"]
+
+
+def test_batch_a_failed_command_is_the_servers_message_once(tmp_path):
+    """A scenario with a misspelt key: one line, the server's, as a user-error; no raw jsonrpc-error, no code."""
+    server = require_server()
+    require_motion()
+    project = tmp_path / "project"
+    project.mkdir()
+    env, project = motion_env(tmp_path, server, DCML_TEST_TYPO=str(typo_scenario(project)))
+    report = batch("motion-test.el", tmp_path, env).report
+    error = report["typo_error"]
+    assert "typo.toml" in error and "t_edn" in error and "did you mean `t_end`" in error, error
+    assert "\n" not in error and "-32803" not in error and "jsonrpc" not in error, error
+    assert not error.startswith("DCML: dcml"), error
+    assert "t_edn" not in report["messages"], "said once: by the error, not also as a message"
+    assert report["running_after_error"] == 0
+
+
+def test_batch_the_plot_goes_to_an_image_buffer_on_a_graphical_frame(tmp_path):
+    """On a graphical frame (Xvfb) the plot opens in an image buffer; a terminal frame names the file instead
+    (test_batch_simulate_and_analyze_show_the_summary)."""
+    emacs = require_tool("emacs", "apt-get install emacs-nox elpa-eglot")
+    xvfb = shutil.which("xvfb-run")
+    if not xvfb:
+        pytest.skip("xvfb-run is not installed (apt-get install xvfb): no graphical frame to test on")
+    probe = subprocess.run(
+        [
+            emacs,
+            "--batch",
+            "-Q",
+            "--eval",
+            "(princ (if (and (fboundp 'x-open-connection) (image-type-available-p 'svg)) 1 0))",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    if probe.stdout.strip() != "1":
+        pytest.skip("this Emacs has no X frames or no SVG (emacs-nox): apt-get install emacs-gtk")
+    server = require_server()
+    require_motion()
+    example = error_example(tmp_path / "project")
+    env = eglot_env(example, server, DCML_TEST_MOTION_FILE=str(motion_example(tmp_path / "project")))
+    out = tmp_path / "eglot-test.json"
+    cmd = [xvfb, "-a", emacs, "-Q", "-l", str(MODE), "-l", str(EMACS_DIR / "test" / "eglot-test.el")]
+    report = run_editor(cmd, out, {"DCML_TEST_OUT": str(out), **env}, timeout=120).report
+    assert report["graphic"], report
+    assert report["svg_buffers"] == ["DifferentialDrive.simulation.svg"], report["svg_buffers"]
+    assert report["svg_modes"] == ["image-mode"], report

@@ -84,6 +84,7 @@ It follows a character that is not part of a name.")
     (define-key map (kbd "C-c C-s") #'dcml-simulate)
     (define-key map (kbd "C-c C-l") #'dcml-plan)
     (define-key map (kbd "C-c C-a") #'dcml-analyze)
+    (define-key map (kbd "C-c C-k") #'dcml-cancel)
     map)
   "Keymap of `dcml-mode'.")
 
@@ -229,6 +230,9 @@ their indentation."
 (declare-function eglot-current-server "eglot")
 (declare-function eglot--TextDocumentIdentifier "eglot")
 (declare-function jsonrpc-request "jsonrpc")
+(declare-function jsonrpc-notify "jsonrpc")
+(declare-function jsonrpc-async-request "jsonrpc")
+(declare-function jsonrpc--async-request-1 "jsonrpc")
 (require 'cl-lib)
 (require 'seq)
 
@@ -243,14 +247,31 @@ their indentation."
   "Ask for a code generation target."
   (completing-read "DCML target: " dcml-targets nil t nil nil (car dcml-targets)))
 
+(defun dcml--error-text (message)
+  "The server's MESSAGE of a failed request as one line.
+A message that names dcml already gets no second \"DCML:\"."
+  (let ((line (string-trim (replace-regexp-in-string "[ \t]*\n[ \t]*" " " (format "%s" (or message ""))))))
+    (cond ((string= line "") "DCML: the request failed")
+          ((string-match-p "\\`dcml[.: ]" line) line)
+          (t (concat "DCML: " line)))))
+
+(defun dcml--request (server method params)
+  "`jsonrpc-request' of METHOD with PARAMS to SERVER.
+A failure signals a `user-error' with the server's one-line message, not a
+raw `jsonrpc-error'."
+  (condition-case err
+      (jsonrpc-request server method params)
+    (jsonrpc-error
+     (user-error "%s" (dcml--error-text (alist-get 'jsonrpc-error-message (cdr err)))))))
+
 (defun dcml--execute (command arguments)
   "Run the server's COMMAND with ARGUMENTS (a plist) for the current buffer."
   (let ((server (and (fboundp 'eglot-current-server) (eglot-current-server))))
     (unless server
       (user-error "The DCML language server is not connected (M-x eglot)"))
-    (jsonrpc-request server :workspace/executeCommand
-                     (list :command command
-                           :arguments (vector (append (eglot--TextDocumentIdentifier) arguments))))))
+    (dcml--request server :workspace/executeCommand
+                   (list :command command
+                         :arguments (vector (append (eglot--TextDocumentIdentifier) arguments))))))
 
 (defun dcml--plist-pairs (plist)
   "Return the (NAME . VALUE) pairs of PLIST, a JSON object with keyword keys."
@@ -300,9 +321,59 @@ Nothing is written."
 The server's contract: dcml/motion_contract.py, docs/commands.md.")
 
 (defcustom dcml-motion-timeout 600
-  "Seconds to wait for a simulation, a plan or an analysis.
-\\[keyboard-quit] stops waiting."
+  "Seconds to wait for a simulation, a plan or an analysis."
   :type 'number)
+
+(defcustom dcml-motion-wait t
+  "Whether the motion commands wait for their answer.
+t: they wait; \\[keyboard-quit] cancels the command (a plan stops and shows its
+best path so far), a second \\[keyboard-quit] stops waiting (the answer is shown
+when it comes).  nil: they return at once, the answer is shown when it comes,
+and \\[dcml-cancel] cancels.  Either way the server's progress is in the mode line."
+  :type 'boolean)
+
+(cl-defstruct (dcml--run (:constructor dcml--run-create))
+  "A motion request under way."
+  server id command title done answer error waiting cancelling)
+
+(defvar dcml--running nil
+  "The motion requests under way (`dcml--run' objects), newest first.")
+
+(defvar dcml--progress nil
+  "The server's work-done progress: (TOKEN TITLE PERCENTAGE MESSAGE) lists.")
+
+(defvar dcml-mode-line-progress nil
+  "The motion commands' progress in the mode line (the server's $/progress).")
+(put 'dcml-mode-line-progress 'risky-local-variable t)
+
+(add-to-list 'mode-line-misc-info '(dcml-mode-line-progress (" [" dcml-mode-line-progress "] ")) t)
+
+(defconst dcml--request-cancelled -32800
+  "JSON-RPC's RequestCancelled (motion_contract.REQUEST_CANCELLED).")
+
+(defun dcml--progress-update (token value)
+  "Record the $/progress VALUE (a plist) of TOKEN; show it in the mode line."
+  (let ((kind (plist-get value :kind))
+        (entry (assoc token dcml--progress)))
+    (cond ((equal kind "begin")
+           (setq dcml--progress (cons (list token (plist-get value :title) (plist-get value :percentage)
+                                            (plist-get value :message))
+                                      (assoc-delete-all token dcml--progress))))
+          ((and (equal kind "report") entry)
+           (when (plist-get value :percentage) (setf (nth 2 entry) (plist-get value :percentage)))
+           (when (plist-get value :message) (setf (nth 3 entry) (plist-get value :message))))
+          ((equal kind "end")
+           (setq dcml--progress (assoc-delete-all token dcml--progress)))))
+  (setq dcml-mode-line-progress
+        (and dcml--progress
+             (mapconcat (lambda (entry)
+                          (concat (nth 1 entry)
+                                  (if (numberp (nth 2 entry)) (format " %d%%" (nth 2 entry)) "")
+                                  (if (and (stringp (nth 3 entry)) (not (string= (nth 3 entry) "")))
+                                      (concat " " (nth 3 entry))
+                                    "")))
+                        (reverse dcml--progress) "; ")))
+  (force-mode-line-update t))
 
 (defconst dcml--model-regexp "^[ \t]*BEGIN[ \t]+\\([A-Za-z_][A-Za-z0-9_]*\\)"
   "A model's first line; group 1 is its name.")
@@ -330,8 +401,8 @@ Else the buffer's only model, or one asked for."
 
 (defun dcml--lens-scenario (command model)
   "The scenario the server's code lens for COMMAND on MODEL carries, or nil."
-  (let ((lenses (jsonrpc-request (eglot-current-server) :textDocument/codeLens
-                                 (list :textDocument (eglot--TextDocumentIdentifier))))
+  (let ((lenses (dcml--request (eglot-current-server) :textDocument/codeLens
+                               (list :textDocument (eglot--TextDocumentIdentifier))))
         found)
     (seq-doseq (lens lenses)
       (let* ((cmd (plist-get lens :command))
@@ -354,9 +425,76 @@ Else the buffer's only model, or one asked for."
         (setq point (append point (list (intern (concat ":" name)) (float (string-to-number value)))))))
     point))
 
+(defun dcml--send (server method params success error)
+  "Send METHOD with PARAMS to SERVER, without waiting.
+SUCCESS is called with the result, ERROR with (CODE MESSAGE).  Return the
+request's id (nil when this jsonrpc does not tell it: no cancel then)."
+  (let ((on-error (lambda (e) (funcall error (list (plist-get e :code) (plist-get e :message)))))
+        (on-timeout (lambda () (funcall error (list nil (format "no answer in %s s (`dcml-motion-timeout')"
+                                                               dcml-motion-timeout))))))
+    (if (fboundp 'jsonrpc--async-request-1)  ; it returns (ID TIMER)
+        (car (jsonrpc--async-request-1 server method params :success-fn success :error-fn on-error
+                                       :timeout-fn on-timeout :timeout dcml-motion-timeout))
+      (jsonrpc-async-request server method params :success-fn success :error-fn on-error
+                             :timeout-fn on-timeout :timeout dcml-motion-timeout)
+      nil)))
+
+(defun dcml--cancel-run (run)
+  "Ask the server to cancel RUN ($/cancelRequest).
+A plan answers with its best path so far."
+  (cond ((null (dcml--run-id run))
+         (message "DCML: %s cannot be cancelled from here (this jsonrpc gives no request id)" (dcml--run-title run)))
+        ((dcml--run-cancelling run)
+         (message "DCML: %s is stopping already" (dcml--run-title run)))
+        (t
+         (setf (dcml--run-cancelling run) t)
+         (jsonrpc-notify (dcml--run-server run) :$/cancelRequest (list :id (dcml--run-id run)))
+         (message "DCML: %s" (if (equal (dcml--run-command run) "dcml.plan")
+                                 (format "stopping %s: the best path so far follows" (dcml--run-title run))
+                               (format "cancelling %s" (dcml--run-title run)))))))
+
+(defun dcml-cancel ()
+  "Cancel the running simulations, plans and analyses.
+A plan stops and shows its best path so far; the others end."
+  (interactive)
+  (if (null dcml--running)
+      (message "DCML: no simulation, plan or analysis is running")
+    (mapc #'dcml--cancel-run dcml--running))
+  (length dcml--running))
+
+(defun dcml--finish (run)
+  "Show RUN's answer: its result buffer (returned), or the server's message.
+A failure signals a `user-error' when the command waited for it, else it is
+a message."
+  (let ((err (dcml--run-error run)))
+    (cond ((null err) (dcml-show-result (dcml--run-answer run)))
+          ((eql (car err) dcml--request-cancelled)
+           (message "DCML: %s cancelled" (dcml--run-title run))
+           nil)
+          ((dcml--run-waiting run) (user-error "%s" (dcml--error-text (cadr err))))
+          (t (message "%s" (propertize (dcml--error-text (cadr err)) 'face 'error)) nil))))
+
+(defun dcml--wait (run)
+  "Wait for RUN's answer and show it.
+\\[keyboard-quit] cancels RUN (a plan answers with its best path); a second one
+stops waiting, and the answer is shown when it comes."
+  (let ((quits 0))
+    (while (not (dcml--run-done run))
+      (condition-case nil
+          (accept-process-output nil 0.1)
+        (quit
+         (setq quits (1+ quits))
+         (when (or (> quits 1) (null (dcml--run-id run)))
+           (setf (dcml--run-waiting run) nil)
+           (message "DCML: stopped waiting for %s; its answer is shown when it comes" (dcml--run-title run))
+           (signal 'quit nil))
+         (dcml--cancel-run run))))
+    (dcml--finish run)))
+
 (defun dcml--run-motion (command arguments)
   "Run the motion COMMAND with ARGUMENTS (a plist) on the model at point.
-Its answer is shown by `dcml-show-result'."
+Its answer is shown by `dcml-show-result': waited for (and returned) when
+`dcml-motion-wait' is t, else when it comes."
   (let* ((server (and (fboundp 'eglot-current-server) (eglot-current-server)))
          (model (dcml--model-at-point)))
     (unless server
@@ -364,12 +502,29 @@ Its answer is shown by `dcml-show-result'."
     (when (and (equal command "dcml.plan") (not (plist-get arguments :scenario)))
       (setq arguments (list :scenario (or (dcml--lens-scenario command model)
                                           (expand-file-name (read-file-name "DCML plan scenario: " nil nil t))))))
-    (message "DCML: %s %s..." (cdr (assoc command dcml-motion-commands)) model)
-    (dcml-show-result
-     (jsonrpc-request server :workspace/executeCommand
-                      (list :command command
-                            :arguments (vector (append (eglot--TextDocumentIdentifier) (list :model model) arguments)))
-                      :timeout dcml-motion-timeout))))
+    (let* ((title (format "%s %s" (cdr (assoc command dcml-motion-commands)) model))
+           (run (dcml--run-create :server server :command command :title title :waiting dcml-motion-wait))
+           (done (lambda ()
+                   (setf (dcml--run-done run) t)
+                   (setq dcml--running (delq run dcml--running))
+                   (unless (dcml--run-waiting run)
+                     (dcml--finish run)))))
+      (setf (dcml--run-id run)
+            (dcml--send server :workspace/executeCommand
+                        (list :command command
+                              :arguments (vector (append (eglot--TextDocumentIdentifier) (list :model model)
+                                                         arguments)))
+                        (lambda (answer) (setf (dcml--run-answer run) answer) (funcall done))
+                        (lambda (err) (setf (dcml--run-error run) err) (funcall done))))
+      (unless (dcml--run-done run)
+        (push run dcml--running))
+      (message "DCML: %s...%s" title
+               (cond ((equal command "dcml.analyze") "")
+                     (dcml-motion-wait " (C-g stops it)")
+                     (t (substitute-command-keys " (\\[dcml-cancel] stops it)"))))
+      (if dcml-motion-wait
+          (dcml--wait run)
+        run))))
 
 (defun dcml-show-result (answer)
   "Show a motion command's ANSWER: its summary in the buffer *DCML <title>*.
@@ -455,18 +610,53 @@ AT, \"NAME=VALUE ...\", also linearizes it there (prefix argument: asked for)."
 
 ;;;###autoload
 (defun dcml-eglot-contact (&optional _interactive)
-  "Return `dcml-lsp-command', the server's command line for eglot.
+  "Return eglot's contact: `dcml-eglot-server' and `dcml-lsp-command'.
 Signal a clear error when its program is missing."
   (let ((program (car dcml-lsp-command)))
     (unless (and program (executable-find program))
       (user-error "DCML: the language server `%s' was not found; install it (%s) \
 or set `dcml-lsp-command' to its full path" program dcml-lsp-install-hint))
-    dcml-lsp-command))
+    (if (and (fboundp 'cl-find-class) (cl-find-class 'dcml-eglot-server))
+        (cons 'dcml-eglot-server dcml-lsp-command)
+      dcml-lsp-command)))
+
+(defun dcml--eglot-reports-progress-p ()
+  "Non-nil when eglot shows $/progress itself (eglot 1.10 and later)."
+  (boundp 'eglot-report-progress))
+
+(defun dcml--define-eglot-server ()
+  "Define `dcml-eglot-server', eglot's server class for dcml-lsp.
+Where eglot shows no work-done progress (eglot 1.9, Emacs 28), it asks for
+it and shows it in the mode line (`dcml-mode-line-progress'); elsewhere
+eglot's own display is used."
+  ;; Evaluated when eglot is loaded: eglot need not be there when this file is compiled.
+  (eval
+   '(progn
+      (defclass dcml-eglot-server (eglot-lsp-server) ()
+        :documentation "The DCML language server, dcml-lsp.")
+      (cl-defmethod eglot-client-capabilities ((_server dcml-eglot-server))
+        (let* ((capabilities (cl-call-next-method))
+               (window (plist-get capabilities :window)))
+          (if (plist-get window :workDoneProgress)
+              capabilities
+            (plist-put capabilities :window (plist-put (copy-sequence window) :workDoneProgress t)))))
+      (cl-defmethod eglot-handle-request
+        ((_server dcml-eglot-server) (_method (eql window/workDoneProgress/create)) &rest _params)
+        (if (dcml--eglot-reports-progress-p) (cl-call-next-method) nil))
+      (cl-defmethod eglot-handle-notification
+        ((_server dcml-eglot-server) (_method (eql $/progress)) &key token value &allow-other-keys)
+        (if (dcml--eglot-reports-progress-p)
+            (cl-call-next-method)
+          (dcml--progress-update token value))))
+   t))
 
 ;;;###autoload
 (defun dcml-eglot-register ()
   "Register `dcml-lsp' with eglot for `dcml-mode'.
 Eglot reads `dcml-lsp-command' each time it connects."
+  (when (and (boundp 'eglot-server-programs) (cl-find-class 'eglot-lsp-server)
+             (not (cl-find-class 'dcml-eglot-server)))
+    (dcml--define-eglot-server))
   (when (boundp 'eglot-server-programs)
     (setq eglot-server-programs
           (cons '(dcml-mode . dcml-eglot-contact)

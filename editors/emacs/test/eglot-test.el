@@ -101,6 +101,11 @@
                          (vconcat (delq nil (mapcar (lambda (b) (and (string-suffix-p ".svg" (buffer-name b))
                                                                      (buffer-name b)))
                                                     (buffer-list)))))
+          (dcml-test-put 'svg_modes
+                         (vconcat (delq nil (mapcar (lambda (b) (and (string-suffix-p ".svg" (buffer-name b))
+                                                                     (with-current-buffer b
+                                                                       (symbol-name major-mode))))
+                                                    (buffer-list)))))
           (with-current-buffer (dcml-analyze "theta=0.5")
             (dcml-test-put 'analyze_text (buffer-string)))
           (when (getenv "DCML_TEST_PLAN")  ; the scenario comes from the server's Plan lens
