@@ -548,7 +548,8 @@ elsewhere the plot's file name is in the summary."
         (special-mode)))
     (display-buffer buffer)
     (if (and plot (display-graphic-p) (image-type-available-p 'svg))
-        (let ((image (find-file-noselect plot)))
+        ;; The buffer of an earlier run is reverted without asking (find-file-noselect would ask).
+        (let ((image (or (get-file-buffer plot) (find-file-noselect plot))))
           (with-current-buffer image
             (revert-buffer t t)
             (unless (derived-mode-p 'image-mode) (image-mode)))
