@@ -519,9 +519,7 @@ Its answer is shown by `dcml-show-result': waited for (and returned) when
       (unless (dcml--run-done run)
         (push run dcml--running))
       (message "DCML: %s...%s" title
-               (cond ((equal command "dcml.analyze") "")
-                     (dcml-motion-wait " (C-g stops it)")
-                     (t (substitute-command-keys " (\\[dcml-cancel] stops it)"))))
+               (if dcml-motion-wait " (C-g stops it)" (substitute-command-keys " (\\[dcml-cancel] stops it)")))
       (if dcml-motion-wait
           (dcml--wait run)
         run))))

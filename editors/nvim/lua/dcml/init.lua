@@ -458,7 +458,7 @@ function M.show_result(result)
   return buf
 end
 
--- The motion requests under way, by request id: { client, command, title, cancelling }.
+-- The motion requests under way, by "client id:request id": { client, id, command, title, cancelling }.
 M.running = {}
 
 -- client.request (0.7–0.10) or client:request (0.11 and later, where the first form is deprecated).
@@ -478,22 +478,32 @@ local function client_cancel(client, id)
   return client.cancel_request(id)
 end
 
+local function client_stopped(client)
+  if colon_methods then
+    return client:is_stopped()
+  end
+  return client.is_stopped()
+end
+
 --- Cancels the running motion commands (`$/cancelRequest`): a plan stops and answers with its best path so far, the
 --- others end. A second :DcmlCancel stops waiting for a plan that has not answered. Returns how many were cancelled.
 function M.cancel()
   local count = 0
-  for id, run in pairs(M.running) do
+  for key, run in pairs(M.running) do
     count = count + 1
-    if run.cancelling then
-      M.running[id] = nil
+    if client_stopped(run.client) then
+      M.running[key] = nil
+      notify(("%s: the language server has stopped"):format(run.title))
+    elseif run.cancelling then
+      M.running[key] = nil
       notify(("stopped waiting for %s"):format(run.title))
     else
       run.cancelling = true
-      client_cancel(run.client, id)
+      client_cancel(run.client, run.id)
       if run.command == "dcml.plan" then
         notify(("stopping %s: the best path so far follows"):format(run.title))
       else -- RequestCancelled is the client's own business: no answer comes to the handler
-        M.running[id] = nil
+        M.running[key] = nil
         notify(("%s cancelled"):format(run.title))
       end
     end
@@ -522,9 +532,9 @@ function M.motion(command, opts, bufnr)
     end
     local params = { command = command, arguments = { args } }
     local title = ("%s %s"):format(M.MOTION[command], args.model)
-    local id
+    local key
     local ok, request_id = client_request(client, "workspace/executeCommand", params, function(err, result)
-      M.running[id] = nil
+      M.running[key] = nil
       if err then
         report_error(err, title)
       else
@@ -535,9 +545,9 @@ function M.motion(command, opts, bufnr)
       notify(("%s: the language server is not running (:DcmlRestart)"):format(title), vim.log.levels.ERROR)
       return
     end
-    id = request_id
-    M.running[id] = { client = client, command = command, title = title }
-    notify(("%s…%s"):format(title, command == "dcml.analyze" and "" or " (:DcmlCancel stops it)"))
+    key = ("%d:%d"):format(client.id, request_id)
+    M.running[key] = { client = client, id = request_id, command = command, title = title }
+    notify(("%s… (:DcmlCancel stops it)"):format(title))
   end
   local function with_scenario()
     if args.scenario or command ~= "dcml.plan" then
