@@ -309,6 +309,8 @@ def test_batch_a_failed_command_is_the_servers_message_once(tmp_path):
     assert not error.startswith("DCML: dcml"), error
     assert "t_edn" not in report["messages"], "said once: by the error, not also as a message"
     assert report["running_after_error"] == 0
+    preview = report["preview_error"]  # a request waited for with jsonrpc-request: the same
+    assert "unknown target `no-such-target`" in preview and "jsonrpc" not in preview and "\n" not in preview, preview
 
 
 def test_batch_the_plot_goes_to_an_image_buffer_on_a_graphical_frame(tmp_path):

@@ -90,7 +90,13 @@
                            (progn (dcml-simulate typo) "no error")
                          (user-error (error-message-string e))
                          (error (format "not a user-error: %S" e))))
-        (dcml-test-put 'running_after_error (length dcml--running)))
+        (dcml-test-put 'running_after_error (length dcml--running))
+        ;; A waited-for request (not a motion one) that fails: the same one line.
+        (dcml-test-put 'preview_error
+                       (condition-case e
+                           (progn (dcml-preview "no-such-target") "no error")
+                         (user-error (error-message-string e))
+                         (error (format "not a user-error: %S" e)))))
       (dcml-test-finish 0))
   (error
    (dcml-test-put 'lisp_error (error-message-string err))
