@@ -99,9 +99,9 @@ def plan(
         if progress is not None:
             progress(min(1.0, (time.monotonic() - began) / limit), message)
 
-    best, verdict, phase, phases = _pipeline(
-        problem, stepper, solution, verdict, began + limit, stop, chosen_seed, heard
-    )
+    # The pipeline is bounded by its work (counted shortcut tries, IPOPT's iterations, two starts), so
+    # that a seeded plan repeats; the clock (a time limit for each of its phases) is only its safety.
+    best, verdict, phase, phases = _pipeline(problem, stepper, solution, verdict, limit, stop, chosen_seed, heard)
     propagations = stepper.count
     full = best.full or [list(problem.start)]
     times = timing.step_times(best.controls, table.step) if best.controls else [0.0]
@@ -138,15 +138,16 @@ def _pipeline(
     stepper: StatePropagator,
     solution: Solution,
     verdict: Check,
-    deadline: float,
+    safety: float,
     stop: Callable[[], bool],
     seed: int | None,
     heard: Callable[[str], None],
 ) -> tuple[Candidate, Check, str, list[Phase]]:
-    """The anytime pipeline after the planner's first solution, within the time limit: shortcut it,
-    then optimize it (`dcml.planning.shooting`); each phase's plan is kept only when it is cheaper and
-    passes the independent check. Returns the best verified plan (the planner's when none is better,
-    or when the planner's is not verified), its check, the phase that made it, and every phase."""
+    """The pipeline after the planner's first solution, bounded by its work, each phase by `safety`
+    seconds of the clock at most: shortcut it, then optimize it (`dcml.planning.shooting`); each
+    phase's plan is kept only when it is cheaper and passes the independent check. Returns the best
+    verified plan (the planner's when none is better, or when the planner's is not verified), its
+    check, the phase that made it, and every phase."""
     from .independent_check import check
     from .shortcut import Candidate, objective_cost, shortcut
 
@@ -164,8 +165,7 @@ def _pipeline(
     if why is None:
         heard("shortcutting")
         began = time.monotonic()
-        budget = max(0.0, 0.5 * (deadline - began))  # a safety: the tries are counted
-        found = shortcut(problem, stepper, first, price, budget=budget, seed=seed or 0, should_stop=stop)
+        found = shortcut(problem, stepper, first, price, budget=safety, seed=seed or 0, should_stop=stop)
         note = None
         if found is not first:
             judged = check(problem, found.controls, found.states, stepper.substeps, full=stepper.full)
@@ -188,6 +188,7 @@ def _pipeline(
         def verify(plan: Candidate) -> Check:
             return check(problem, plan.controls, plan.states, stepper.substeps, full=stepper.full)
 
+        deadline = time.monotonic() + safety
         found, note = optimize(problem, stepper, best, price, verify, deadline=deadline, should_stop=stop)
         if found is not None:
             if found[0].cost >= best.cost:
