@@ -1,9 +1,22 @@
-"""Benchmarks of the planning layer (targets and figures in bench/README.md), each a ratio or a
-median measured in this run (the machine is shared and noisy: absolute times are for the record).
+"""Benchmarks of the planning layer (targets and figures in bench/README.md).
 
-    python bench/bench_plan.py            # every row
-    python bench/bench_plan.py --quick    # shorter runs, 3 seeds
-    python bench/bench_plan.py --checks   # row 3 only
+The benchmark of standard kinodynamic problems (issue 22; the problems: bench/problems), every run
+in its own process, JSON lines of every run and a summary table:
+
+    python bench/bench_plan.py                                 # every problem × planner, seeds 1-10, 30 s
+    python bench/bench_plan.py --discs --planners kpiece,rrt,est --seeds 1-3 --time 10 --jobs 1
+    python bench/bench_plan.py --budget-factor 10 --out ref.jsonl   # the reference: 10× the budget
+    python bench/bench_plan.py --summarize runs.jsonl --reference ref.jsonl
+    python bench/bench_plan.py --write-problems DIR [--discs]  # the models and scenarios, to read
+
+`--discs`: the problems as today's planner reads them (discs over the boxes, the workspace's edges
+as walls, goal tolerances folded into one), for a baseline before the scenario keys of issue 22.
+
+The earlier rows (propagations per second, the examples' seeds, the validity check's time):
+
+    python bench/bench_plan.py --rows            # every row (about two minutes)
+    python bench/bench_plan.py --rows --quick    # shorter runs, 3 seeds
+    python bench/bench_plan.py --checks          # row 3 only
 
 Rows:
 1. Propagations per second on BART (examples/bart-plan.toml) with KPIECE for a fixed time: the
@@ -26,6 +39,7 @@ import random
 import statistics
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -149,19 +163,91 @@ def _limit(path: Path) -> float:
     return tomllib.loads(path.read_text(encoding="utf-8"))["plan"]["time_limit"]
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="shorter runs, 3 seeds")
-    parser.add_argument("--checks", action="store_true", help="row 3 only")
-    arguments = parser.parse_args()
-    quick = arguments.quick
-    if arguments.checks:
+def rows_main(quick: bool, checks: bool) -> None:
+    if checks:
         row_checks((10, 2_000, 100_000), 2_000 if quick else 20_000)
         return
     row_propagations(1.5 if quick else 4.0, 1 if quick else 2)
     for path in (BART, DRIVE):
         row_seeds(path, range(1, 4 if quick else 6))
     row_checks((10, 2_000, 100_000), 2_000 if quick else 20_000)
+
+
+def seeds(text: str) -> list[int]:
+    """`1-10`, `1,2,5` or `3`."""
+    found: list[int] = []
+    for part in text.split(","):
+        low, _, high = part.partition("-")
+        found += range(int(low), int(high or low) + 1)
+    if not found:
+        raise argparse.ArgumentTypeError("give seeds as 1-10 or 1,2,5")
+    return found
+
+
+def names(text: str) -> list[str]:
+    return [n.strip() for n in text.split(",") if n.strip()]
+
+
+def main() -> None:
+    import plan_runs
+    import problems
+    from dcml.planning.planners import PLANNERS
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rows", action="store_true", help="the earlier rows instead of the kinodynamic benchmark")
+    parser.add_argument("--quick", action="store_true", help="rows: shorter runs, 3 seeds")
+    parser.add_argument("--checks", action="store_true", help="row 3 only")
+    known = ", ".join(problems.problems())
+    parser.add_argument("--problems", type=names, default=list(problems.problems()), help=f"a list of: {known}")
+    parser.add_argument("--planners", type=names, default=list(PLANNERS), help=f"a list of: {', '.join(PLANNERS)}")
+    parser.add_argument("--seeds", type=seeds, default=list(range(1, 11)), help="e.g. 1-10 (default) or 1,2,5")
+    parser.add_argument("--time", type=float, default=30.0, help="time limit per run [s] (default 30)")
+    parser.add_argument("--budget-factor", type=float, default=1.0, help="multiply the time limit (10: the reference)")
+    parser.add_argument("--engine", default="auto", help="the plan's engine (default auto)")
+    parser.add_argument("--jobs", type=int, default=1, help="runs at a time, each its own process (default 1)")
+    parser.add_argument("--discs", action="store_true", help="today's equivalent: discs, walls, one goal ball")
+    parser.add_argument("--out", type=Path, help="the JSON lines of every run (default build/bench-plan/runs-*.jsonl)")
+    parser.add_argument("--reference", type=Path, nargs="*", help="JSON lines whose best costs the ratio is to")
+    parser.add_argument("--summarize", type=Path, nargs="+", help="print the summary of these JSON lines, no runs")
+    parser.add_argument("--write-problems", type=Path, metavar="DIR", help="write the models and scenarios, no runs")
+    arguments = parser.parse_args()
+    if arguments.rows or arguments.quick or arguments.checks:
+        rows_main(arguments.quick, arguments.checks)
+        return
+    mode = "discs" if arguments.discs else "full"
+    if arguments.write_problems:
+        for name, path in problems.write(arguments.write_problems, mode).items():
+            print(f"{name}: {path}")
+        return
+    reference = plan_runs.best_costs(plan_runs.read(arguments.reference)) if arguments.reference else None
+    if arguments.summarize:
+        print(plan_runs.summary(plan_runs.read(arguments.summarize), reference), end="")
+        return
+    unknown = [n for n in arguments.problems if n not in problems.problems()]
+    if unknown or arguments.jobs < 1 or not arguments.time * arguments.budget_factor > 0:
+        parser.error(f"unknown problem {', '.join(unknown)} (known: {known})" if unknown else "--jobs ≥ 1, --time > 0")
+    limit = arguments.time * arguments.budget_factor
+    out = arguments.out or ROOT / "build" / "bench-plan" / f"runs-{mode}-{time.strftime('%Y%m%d-%H%M%S')}.jsonl"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    folder = ROOT / "build" / "bench-plan" / "problems" / mode
+    print(
+        f"{len(arguments.problems)} problems × {len(arguments.planners)} planners × {len(arguments.seeds)} seeds,"
+        f" {limit:g} s each, {arguments.jobs} at a time ({mode} mode, engine {arguments.engine}); runs: {out}",
+        file=sys.stderr,
+    )
+    with out.open("w", encoding="utf-8") as stream:
+        records = plan_runs.run(
+            arguments.problems,
+            arguments.planners,
+            arguments.seeds,
+            limit,
+            arguments.engine,
+            mode,
+            arguments.jobs,
+            stream,
+            folder,
+        )
+    print(plan_runs.summary(records, reference), end="")
 
 
 if __name__ == "__main__":
