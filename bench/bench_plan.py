@@ -224,8 +224,13 @@ def main() -> None:
         print(plan_runs.summary(plan_runs.read(arguments.summarize), reference), end="")
         return
     unknown = [n for n in arguments.problems if n not in problems.problems()]
-    if unknown or arguments.jobs < 1 or not arguments.time * arguments.budget_factor > 0:
-        parser.error(f"unknown problem {', '.join(unknown)} (known: {known})" if unknown else "--jobs ≥ 1, --time > 0")
+    if unknown:
+        parser.error(f"--problems: unknown {', '.join(unknown)} (known: {known})")
+    unknown = [n for n in arguments.planners if n not in PLANNERS]
+    if unknown:
+        parser.error(f"--planners: unknown {', '.join(unknown)} (known: {', '.join(PLANNERS)})")
+    if arguments.jobs < 1 or not arguments.time * arguments.budget_factor > 0:
+        parser.error("give --jobs 1 or more, and a --time and --budget-factor above 0")
     limit = arguments.time * arguments.budget_factor
     out = arguments.out or ROOT / "build" / "bench-plan" / f"runs-{mode}-{time.strftime('%Y%m%d-%H%M%S')}.jsonl"
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -66,7 +66,8 @@ def run(
     paths = table.write(folder, mode)
     todo = tasks(names, planners, seeds)
     records: list[dict[str, Any]] = []
-    with tempfile.TemporaryDirectory(prefix="bench-plan-") as empty, ThreadPoolExecutor(max_workers=jobs) as pool:
+    with tempfile.TemporaryDirectory(prefix="bench-plan-") as empty:
+        pool = ThreadPoolExecutor(max_workers=jobs)
 
         def one(task: tuple[str, str, int]) -> dict[str, Any]:
             name, planner, seed = task
@@ -74,14 +75,21 @@ def run(
             figures["seed_taken"] = figures.pop("seed", None)  # the seed OMPL took (None: it could not)
             return {"problem": name, "planner": planner, "seed": seed, "mode": mode, "budget": limit, **figures}
 
-        for i, record in enumerate(pool.map(one, todo), 1):
-            records.append(record)
-            out.write(json.dumps(record) + "\n")
-            out.flush()
-            verdict = "solved" if record["solved"] else "NOT solved"
-            detail = record.get("error") or f"{record.get('time', 0):.2f} s, cost {record.get('cost', 0):.4g}"
-            which = f"{record['problem']} {record['planner']} seed {record['seed']}"
-            print(f"[{i}/{len(todo)}] {which}: {verdict} ({detail})", file=sys.stderr, flush=True)
+        futures = [pool.submit(one, task) for task in todo]
+        try:
+            for i, future in enumerate(futures, 1):
+                record = future.result()
+                records.append(record)
+                out.write(json.dumps(record) + "\n")
+                out.flush()
+                verdict = "solved" if record["solved"] else "NOT solved"
+                detail = record.get("error") or f"{record.get('time', 0):.2f} s, cost {record.get('cost', 0):.4g}"
+                which = f"{record['problem']} {record['planner']} seed {record['seed']}"
+                print(f"[{i}/{len(todo)}] {which}: {verdict} ({detail})", file=sys.stderr, flush=True)
+        except KeyboardInterrupt:  # Ctrl-C: no new runs (the running children had it too); the runs so far
+            print(f"interrupted: {len(records)} of {len(todo)} runs done", file=sys.stderr, flush=True)
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
     return records
 
 
