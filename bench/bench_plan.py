@@ -234,7 +234,6 @@ def main() -> None:
     limit = arguments.time * arguments.budget_factor
     out = arguments.out or ROOT / "build" / "bench-plan" / f"runs-{mode}-{time.strftime('%Y%m%d-%H%M%S')}.jsonl"
     out.parent.mkdir(parents=True, exist_ok=True)
-    folder = ROOT / "build" / "bench-plan" / "problems" / mode
     print(
         f"{len(arguments.problems)} problems × {len(arguments.planners)} planners × {len(arguments.seeds)} seeds,"
         f" {limit:g} s each, {arguments.jobs} at a time ({mode} mode, engine {arguments.engine}); runs: {out}",
@@ -250,7 +249,6 @@ def main() -> None:
             mode,
             arguments.jobs,
             stream,
-            folder,
         )
     print(plan_runs.summary(records, reference), end="")
 

@@ -31,7 +31,7 @@ def tasks(names: Iterable[str], planners: Iterable[str], seeds: Iterable[int]) -
     return [(name, planner, seed) for name in names for planner in planners for seed in seeds]
 
 
-def run_one(scenario: Path, planner: str, seed: int, limit: float, engine: str, folder: str) -> dict[str, Any]:
+def run_one(scenario: Path, planner: str, seed: int, limit: float, engine: str, folder: Path) -> dict[str, Any]:
     """One run in a child process: its figures, or a failed run that says why."""
     job = {"scenario": str(scenario), "planner": planner, "seed": seed, "time": limit, "engine": engine}
     command = [sys.executable, "-I", str(CHILD), json.dumps(job)]
@@ -60,13 +60,16 @@ def run(
     mode: str,
     jobs: int,
     out: TextIO,
-    folder: Path,
 ) -> list[dict[str, Any]]:
-    """Every run, each line written to `out` as it finishes; the records."""
-    paths = table.write(folder, mode)
+    """Every run, each line written to `out` as it finishes; the records. The problems are written
+    into a private temporary folder (another run at the same time writes its own), the children
+    run in an empty one."""
     todo = tasks(names, planners, seeds)
     records: list[dict[str, Any]] = []
-    with tempfile.TemporaryDirectory(prefix="bench-plan-") as empty:
+    with tempfile.TemporaryDirectory(prefix="bench-plan-") as private:
+        paths = table.write(Path(private) / "problems", mode)
+        empty = Path(private) / "work"
+        empty.mkdir()
         pool = ThreadPoolExecutor(max_workers=jobs)
 
         def one(task: tuple[str, str, int]) -> dict[str, Any]:
