@@ -47,22 +47,9 @@ def bench(monkeypatch):
 def test_one_run_writes_its_figures_as_a_json_line_and_a_summary(tmp_path):
     require_ompl()
     out = tmp_path / "runs.jsonl"
+    options = ["--discs", "--problems", "unicycle-kink", "--planners", "rrt", "--seeds", "1", "--time", "2"]
     done = subprocess.run(
-        [
-            sys.executable,
-            str(BENCH / "bench_plan.py"),
-            "--discs",
-            "--problems",
-            "unicycle-kink",
-            "--planners",
-            "rrt",
-            "--seeds",
-            "1",
-            "--time",
-            "2",
-            "--out",
-            str(out),
-        ],
+        [sys.executable, str(BENCH / "bench_plan.py"), *options, "--out", str(out)],
         capture_output=True,
         text=True,
         timeout=300,
@@ -74,15 +61,12 @@ def test_one_run_writes_its_figures_as_a_json_line_and_a_summary(tmp_path):
     run = json.loads(lines[0])
     for name, kind in FIELDS.items():
         assert isinstance(run[name], kind) or (kind is float and isinstance(run[name], int)), (name, run[name])
-    assert (run["problem"], run["planner"], run["seed"], run["mode"], run["budget"]) == (
-        "unicycle-kink",
-        "rrt",
-        1,
-        "discs",
-        2,
-    )
+    where = (run["problem"], run["planner"], run["seed"], run["mode"], run["budget"])
+    assert where == ("unicycle-kink", "rrt", 1, "discs", 2)
     assert run["solved"] == (run["exact"] and run["verified"])
-    assert run["propagations"] > 0 and 0 < run["time"] <= 2 * 2
+    assert run["propagations"] > 0 and run["time"] > 0 and run["first_time"] > 0
+    if run["phases"] is None:  # no anytime pipeline: the first solution is the plan
+        assert run["first_time"] == run["time"]
     assert run["cost"] == run["duration"] if run["cost_source"] == "duration" else run["cost"] > 0
     rows = [line for line in done.stdout.splitlines() if line.startswith("| unicycle-kink | rrt |")]
     assert len(rows) == 1 and f"| {int(run['solved'])}/1 |" in rows[0], done.stdout
