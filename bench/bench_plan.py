@@ -208,6 +208,7 @@ def main() -> None:
     parser.add_argument("--discs", action="store_true", help="today's equivalent: discs, walls, one goal ball")
     parser.add_argument("--out", type=Path, help="the JSON lines of every run (default build/bench-plan/runs-*.jsonl)")
     parser.add_argument("--reference", type=Path, nargs="*", help="JSON lines whose best costs the ratio is to")
+    parser.add_argument("--baseline", type=Path, nargs="*", help="JSON lines whose median costs to compare with")
     parser.add_argument("--summarize", type=Path, nargs="+", help="print the summary of these JSON lines, no runs")
     parser.add_argument("--write-problems", type=Path, metavar="DIR", help="write the models and scenarios, no runs")
     arguments = parser.parse_args()
@@ -220,8 +221,9 @@ def main() -> None:
             print(f"{name}: {path}")
         return
     reference = plan_runs.best_costs(plan_runs.read(arguments.reference)) if arguments.reference else None
+    baseline = plan_runs.median_costs(plan_runs.read(arguments.baseline)) if arguments.baseline else None
     if arguments.summarize:
-        print(plan_runs.summary(plan_runs.read(arguments.summarize), reference), end="")
+        print(plan_runs.summary(plan_runs.read(arguments.summarize), reference, baseline), end="")
         return
     unknown = [n for n in arguments.problems if n not in problems.problems()]
     if unknown:
@@ -250,7 +252,7 @@ def main() -> None:
             arguments.jobs,
             stream,
         )
-    print(plan_runs.summary(records, reference), end="")
+    print(plan_runs.summary(records, reference, baseline), end="")
 
 
 if __name__ == "__main__":

@@ -114,6 +114,15 @@ def best_costs(records: Iterable[dict[str, Any]]) -> dict[str, float]:
     return best
 
 
+def median_costs(records: Iterable[dict[str, Any]]) -> dict[str, float]:
+    """The median final cost of the solved (verified) runs per problem (e.g. today's first solutions)."""
+    costs: dict[str, list[float]] = {}
+    for r in records:
+        if r.get("solved") and r.get("cost") is not None:
+            costs.setdefault(r["problem"], []).append(r["cost"])
+    return {problem: statistics.median(values) for problem, values in costs.items()}
+
+
 def _median(values: list[float]) -> float | None:
     return statistics.median(values) if values else None
 
@@ -122,8 +131,13 @@ def _fmt(value: float | None, spec: str = ".3g", suffix: str = "") -> str:
     return "—" if value is None else f"{value:{spec}}{suffix}"
 
 
-def rows(records: list[dict[str, Any]], reference: dict[str, float] | None = None) -> Iterator[dict[str, Any]]:
-    """One row per problem and planner, in the order first seen; then one per planner over all problems."""
+def rows(
+    records: list[dict[str, Any]], reference: dict[str, float] | None = None, baseline: dict[str, float] | None = None
+) -> Iterator[dict[str, Any]]:
+    """One row per problem and planner, in the order first seen; then one per planner over all problems.
+    `reference`: the best cost per problem (default: of `records`); `baseline`: a median cost per
+    problem to compare with (`gain`: the median of baseline over each solved run's cost)."""
+    baseline = baseline or {}
     best = reference if reference is not None else best_costs(records)
     bounds = {name: p.lower_bound for name, p in table.problems().items()}
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
@@ -136,6 +150,7 @@ def rows(records: list[dict[str, Any]], reference: dict[str, float] | None = Non
         cost = _median([r["cost"] for r in solved])
         ratios = [r["cost"] / best[r["problem"]] for r in solved if best.get(r["problem"])]
         durations = [r["duration"] / bounds[r["problem"]] for r in solved if r["problem"] in bounds]
+        gains = [baseline[r["problem"]] / r["cost"] for r in solved if r["problem"] in baseline and r["cost"] > 0]
         yield {
             "problem": problem,
             "planner": planner,
@@ -146,21 +161,26 @@ def rows(records: list[dict[str, Any]], reference: dict[str, float] | None = Non
             "best": best.get(problem),
             "ratio": _median(ratios),
             "duration_ratio": _median(durations),
+            "gain": _median(gains),
         }
 
 
-def summary(records: list[dict[str, Any]], reference: dict[str, float] | None = None) -> str:
+def summary(
+    records: list[dict[str, Any]], reference: dict[str, float] | None = None, baseline: dict[str, float] | None = None
+) -> str:
     """The table (Markdown) of `rows`: medians over the solved and verified runs."""
     head = (
         "| problem | planner | solved+verified | median time to first verified [s] | median final cost | best cost |"
         " median cost / best | median duration / (distance / top speed) |"
     )
-    lines = [head, "|---|---|---|---|---|---|---|---|"]
-    for row in rows(records, reference):
+    head += " baseline's median cost / cost |" if baseline else ""
+    lines = [head, "|---|---|---|---|---|---|---|---|" + ("---|" if baseline else "")]
+    for row in rows(records, reference, baseline):
         lines.append(
             f"| {row['problem']} | {row['planner']} | {row['solved']}/{row['runs']} | {_fmt(row['first_time'])} |"
             f" {_fmt(row['cost'], '.4g')} | {_fmt(row['best'], '.4g')} | {_fmt(row['ratio'], '.2f', '×')} |"
             f" {_fmt(row['duration_ratio'], '.2f', '×')} |"
+            + (f" {_fmt(row['gain'], '.2f', '×')} |" if baseline else "")
         )
     errors = sorted({r["error"] for r in records if r.get("error")})
     lines += [f"\nerror: {e}" for e in errors[:10]]

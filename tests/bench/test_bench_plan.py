@@ -119,6 +119,8 @@ def test_the_summary_counts_a_plan_failing_the_check_as_a_failure(bench):
     row = next(plan_runs.rows(records))
     assert (row["solved"], row["runs"], row["first_time"], row["cost"], row["best"]) == (2, 3, 2.0, 15.0, 10.0)
     assert row["ratio"] == 1.5 and row["duration_ratio"] == pytest.approx(10 / 5.6)
-    referenced = next(plan_runs.rows(records, {"bart": 5.0}))
-    assert referenced["ratio"] == 3.0
+    referenced = next(
+        plan_runs.rows(records, {"bart": 5.0}, plan_runs.median_costs([{**base, "solved": True, "cost": 30.0}]))
+    )
+    assert referenced["ratio"] == 3.0 and referenced["gain"] == 2.25  # median of 30 / 10 and 30 / 20
     assert "| bart | rrt | 2/3 | 2 | 15 | 10 | 1.50× | 1.79× |" in plan_runs.summary(records)
