@@ -12,8 +12,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
-
-from tests.planning.helpers import require_ompl
+from planning.helpers import require_ompl  # tests/ is on sys.path (pytest: the first folder without __init__.py)
 
 ROOT = Path(__file__).resolve().parents[2]
 BENCH = ROOT / "bench"
