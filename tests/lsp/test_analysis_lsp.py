@@ -173,13 +173,13 @@ async def test_hover_and_lens_say_analysing_then_show_the_result_and_the_lens_is
     assert "**model** `Unicycle`" in text and f"*{ANALYSING}*" in text
     assert "**control**" not in text
     titles = await lens_titles(doc)
-    assert titles[0] == ANALYSING and "Generate Java" in titles
+    assert titles[-1] == ANALYSING and "Generate…" in titles
 
     before = client.refreshes  # type: ignore[attr-defined]
     await command(client, "test.release")
     await refreshed(client, before)
     text = await hover(doc)
-    summary = (await lens_titles(doc))[0]
+    summary = (await lens_titles(doc))[-1]
     assert summary.startswith("fake verdict · Unicycle · ")
     assert f"**control** · {summary}" in text and ANALYSING not in text
     assert "```dcml\nd(x) = v * cos(theta)\nd(y) = v * sin(theta)\nd(theta) = omega\n```" in text
@@ -227,7 +227,7 @@ async def test_an_edit_makes_the_old_result_disappear(fake, tmp_path: Path):
         return "**control**" in await hover(doc)
 
     await until(ready, "the first analysis")
-    old_summary = (await lens_titles(doc))[0]
+    old_summary = (await lens_titles(doc))[-1]
     assert old_summary.startswith("fake verdict · Unicycle")
 
     replace(doc, "d(x) = v * cos(theta)", "d(x) = 2 * v * cos(theta)")
@@ -241,7 +241,7 @@ async def test_an_edit_makes_the_old_result_disappear(fake, tmp_path: Path):
     await refreshed(client, before)
     text = await hover(doc)
     assert "d(x) = 2 * v * cos(theta)" in text and "d(x) = v * cos(theta)\n" not in text
-    new_summary = (await lens_titles(doc))[0]
+    new_summary = (await lens_titles(doc))[-1]
     assert new_summary != old_summary and new_summary.startswith("fake verdict · Unicycle")
 
 
@@ -314,14 +314,14 @@ async def test_a_client_without_lens_refresh_gets_no_analysing_lens_and_no_refre
     doc = await opened(client, UNICYCLE, "nvim")
     assert ANALYSING in await hover(doc)
     titles = await lens_titles(doc)
-    assert ANALYSING not in titles and "Generate Java" in titles
+    assert ANALYSING not in titles and "Generate…" in titles
     await command(client, "test.release")
 
     async def ready() -> bool:
         return "**control**" in await hover(doc)
 
     await until(ready, "the analysis")
-    assert (await lens_titles(doc))[0].startswith("fake verdict · Unicycle")
+    assert (await lens_titles(doc))[-1].startswith("fake verdict · Unicycle")
     assert client.refreshes == 0  # type: ignore[attr-defined]  (sending one would fail the test too)
 
 
@@ -368,7 +368,7 @@ async def test_the_unicycle_s_analysis_in_its_hover_and_lens(client):
     assert "sin(theta) * d(x) - cos(theta) * d(y) = 0" in text
     if client.server_capabilities.code_lens_provider and client.capabilities.text_document.code_lens:  # type: ignore[attr-defined]
         titles = await lens_titles(doc)
-        assert "nonholonomic" in titles[0] and "controllable" in titles[0]
+        assert "nonholonomic" in titles[-1] and "controllable" in titles[-1]
     doc.close()
 
 

@@ -173,13 +173,13 @@ async def test_the_analysis_runs_in_a_child_process_pending_then_ready(tmp_path:
         assert pid != server and parent_of(pid) == server and rate == "d(x) = v * cos(theta)"
         assert niceness(pid) > niceness(server)  # background work: the server gets a shared core first
         assert f"*{ANALYSING}*" in await hover(doc)
-        assert (await lens_titles(doc))[0] == ANALYSING
+        assert (await lens_titles(doc))[-1] == ANALYSING
 
         before = client.refreshes  # type: ignore[attr-defined]
         gate.release(1)
         await refreshed(client, before)
         text = await hover(doc)
-        summary = (await lens_titles(doc))[0]
+        summary = (await lens_titles(doc))[-1]
         assert summary == f"fake verdict · Unicycle · in process {pid}"
         assert f"**control** · {summary}" in text and "```dcml\nd(x) = v * cos(theta)\n" in text
         assert logged(client, f"the control analysis runs in process {pid} (started in ")

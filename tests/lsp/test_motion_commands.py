@@ -313,6 +313,25 @@ async def test_simulate_lens_on_a_model_a_scenario_names_and_plan_lens_with_a_pl
     assert _motion(await _lenses(client, other)) == []  # no scenario names Unicycle
 
 
+async def test_the_lenses_a_user_clicks_come_first_on_a_short_line(vscode_client, motion_workspace):
+    """Simulate and Plan first, one "Generate…" (not one lens per target), the verdict label last: before,
+    Simulate and Plan were the last of eight lenses and ended up off-screen beside the result panel."""
+    client = vscode_client
+    planned = motion_workspace / "scenarios" / "planned-order.toml"
+    planned.write_text('[model]\nname = "DifferentialDrive"\n\n[plan]\n', "utf-8")
+    try:
+        uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+        lenses = await _lenses(client, uri)
+    finally:
+        planned.unlink()
+    titles = [lens.command.title for lens in lenses]
+    assert titles[:4] == ["Simulate", "Plan", "Generate…", "Show generated code"], titles
+    assert len(titles) <= 5 and all(lens.command.command for lens in lenses[:4]), titles  # then the verdict label
+    assert {lens.range.start.line for lens in lenses} == {lenses[0].range.start.line}
+    (generate,) = lenses[2].command.arguments
+    assert generate["targets"][0] == generate["target"] and len(generate["targets"]) > 1
+
+
 async def test_an_unreadable_scenario_is_skipped_alone_and_named_in_the_log(client, motion_workspace):
     """Each bad file is skipped on its own: before, one of them removed every lens of the document."""
     models, scenarios = motion_workspace / "models", motion_workspace / "scenarios"

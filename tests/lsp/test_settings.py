@@ -68,7 +68,7 @@ async def test_configuration_is_read_and_refreshed(configured, tmp_path):
         return await hints(client, doc) == []
 
     await eventually(disabled)  # workspace/configuration answered after `initialized`
-    assert await lens_titles(client, doc) == ["Generate Python", "Generate C", "Show generated code"]
+    assert await lens_titles(client, doc) == ["Generate…", "Show generated code"]  # python or c
 
     client.set_configuration({"inlayHints": {"enabled": True}, "codeLens": {"enabled": False}}, section="dcml")
     client.workspace_did_change_configuration(types.DidChangeConfigurationParams(settings=None))

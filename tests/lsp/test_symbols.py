@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from dcml.codegen.targets import TARGETS, TITLES
+from dcml.codegen.targets import TARGETS
 from lsprotocol import types
 
 from .conftest import BART, open_doc
@@ -111,13 +111,14 @@ async def test_code_lens(client):
     lenses = await client.text_document_code_lens_async(types.CodeLensParams(text_document=doc.id))
     lenses = [lens for lens in lenses if lens.command.command]  # the control verdict's is a label
     titles = [lens.command.title for lens in lenses]
-    per_model = [f"Generate {TITLES[t]}" for t in TARGETS] + ["Show generated code"]  # the one list
+    per_model = ["Generate…", "Show generated code"]  # one lens for every target: the line stays short
     assert titles == per_model * 2
     k = len(per_model)
     assert [lens.range.start.line for lens in lenses] == [0] * k + [BART.count("\n") + 1] * k
     first = lenses[0].command
     assert first.command == "dcml.generate"
-    assert list(first.arguments) == [{"uri": doc.uri, "target": "java", "model": "Bart"}]
+    # the first target for a client that cannot ask; all of them for one that offers a pick (VS Code)
+    assert list(first.arguments) == [{"uri": doc.uri, "target": "java", "model": "Bart", "targets": list(TARGETS)}]
     doc.replace_all(doc.text + "BEGIN Broken\nEND;\n")
     lenses = await client.text_document_code_lens_async(types.CodeLensParams(text_document=doc.id))
     assert [lens for lens in lenses if lens.command.command] == []  # no code generation with errors

@@ -3,8 +3,10 @@ import * as vscode from "vscode";
 import {
   ExecuteCommandParams,
   ExecuteCommandRequest,
+  LSPErrorCodes,
   LanguageClient,
   LanguageClientOptions,
+  ResponseError,
   ServerOptions,
   TransportKind,
 } from "vscode-languageclient/node";
@@ -12,6 +14,7 @@ import {
 import { generateArguments, languageOf, offeredTargets, previewFiles, writtenPaths } from "./generated";
 import { MOTION_COMMANDS, MotionArguments, PALETTE_COMMANDS, isMotionPlot, isMotionResult, modelsIn } from "./motion";
 import { MotionPanel } from "./panel";
+import { MotionProgress, ProgressValue, progressTitle } from "./progress";
 import { resolveServer } from "./server";
 
 const LANGUAGE = "dcml";
@@ -29,6 +32,8 @@ const TARGET_LABELS: Record<string, string> = {
 let client: LanguageClient | undefined;
 let output: vscode.LogOutputChannel | undefined;
 let missing: string | undefined;
+/** The motion runs' progress, shown in their own notifications (see `runMotion`). */
+const motionProgress = new MotionProgress();
 
 function workspaceFolderPath(): string | undefined {
   return vscode.workspace.workspaceFolders?.[0]?.uri.fsPath;
@@ -67,6 +72,13 @@ async function startClient(context: vscode.ExtensionContext): Promise<void> {
       ],
     },
     middleware: {
+      // A motion run's progress goes to its notification (with Cancel), not to a status-bar spinner; its end still
+      // reaches languageclient, which then forgets the token.
+      handleWorkDoneProgress: (token, params, next) => {
+        if (!motionProgress.handle(token, params as ProgressValue) || params.kind === "end") {
+          next(token, params);
+        }
+      },
       window: {
         // The motion commands' plots are shown in the result panel: not a second time as an editor.
         showDocument: async (params, token, next) => (isMotionPlot(params.uri) ? { success: true } : next(params, token)),
@@ -74,16 +86,18 @@ async function startClient(context: vscode.ExtensionContext): Promise<void> {
       // The server's code lenses run `dcml.generate` and `dcml.preview` directly: show their answers too.
       executeCommand: async (command, args, next) => {
         if (command in MOTION_COMMANDS) {
-          return runMotion(command, args, next);
+          return runMotion(command, args);
         }
         if ((command === SERVER_GENERATE || command === SERVER_PREVIEW) && args.length > 0) {
           const first = args[0] as Record<string, unknown> | undefined;
-          if (first && typeof first === "object" && !first.target) {
+          // No target, or the server's one "Generate…" lens (its `targets`): the user picks one.
+          if (first && typeof first === "object" && (!first.target || Array.isArray(first.targets))) {
             const target = await pickTarget();
             if (!target) {
               return undefined;
             }
-            args = [{ ...first, target }, ...args.slice(1)];
+            const { targets: _offered, ...rest } = first;
+            args = [{ ...rest, target }, ...args.slice(1)];
           }
         }
         const result = await next(command, args);
@@ -107,26 +121,54 @@ async function startClient(context: vscode.ExtensionContext): Promise<void> {
   context.subscriptions.push({ dispose: () => void client?.stop() });
 }
 
-/** A motion command (a lens or the palette): its answer in the result panel, its failure as a message. */
-async function runMotion(
-  command: string,
-  args: unknown[],
-  next: (command: string, args: unknown[]) => vscode.ProviderResult<unknown>,
-): Promise<unknown> {
+/**
+ * A motion command (a lens, the palette, the panel's "again"): the panel shows it running at once; a notification shows
+ * the server's progress and has Cancel (so has the panel), which sends $/cancelRequest — a plan then answers with its
+ * best path so far. Its answer goes to the panel, its failure is said once: the request is sent here rather than
+ * through languageclient's executeCommand, whose own error handling shows a second, raw message ("Request
+ * workspace/executeCommand failed", the error's data as [object Object]).
+ */
+async function runMotion(command: string, args: unknown[]): Promise<unknown> {
+  const running = requireClient();
+  if (!running) {
+    return undefined;
+  }
+  const motionArgs = (args[0] ?? {}) as MotionArguments;
+  const title = MOTION_COMMANDS[command];
+  const stop = new vscode.CancellationTokenSource();
+  const rerun = (again: string, againArgs: MotionArguments) => vscode.commands.executeCommand(again, againArgs);
+  const run = MotionPanel.running(command, motionArgs, () => stop.cancel(), rerun);
+  const params: ExecuteCommandParams = { command, arguments: args };
   let result: unknown;
   try {
-    result = await next(command, args);
+    result = await vscode.window.withProgress(
+      { location: vscode.ProgressLocation.Notification, title: `DCML: ${title} ${motionArgs.model ?? ""}`, cancellable: true },
+      async (progress, token) => {
+        const cancelled = token.onCancellationRequested(() => stop.cancel());
+        const forget = motionProgress.expect(progressTitle(title, String(motionArgs.model)), (step) => progress.report(step));
+        try {
+          return await running.sendRequest(ExecuteCommandRequest.type, params, stop.token);
+        } finally {
+          forget();
+          cancelled.dispose();
+        }
+      },
+    );
   } catch (error) {
+    const cancelledRun = error instanceof ResponseError && error.code === LSPErrorCodes.RequestCancelled;
     const message = error instanceof Error ? error.message : String(error);
-    if (!/cancel/i.test(message)) {
+    if (cancelledRun || stop.token.isCancellationRequested) {
+      MotionPanel.ended(run, command, motionArgs, `${title} was cancelled.`, false);
+    } else {
+      MotionPanel.ended(run, command, motionArgs, message, true);
       void vscode.window.showErrorMessage(`DCML: ${message}`);
     }
     return undefined;
+  } finally {
+    stop.dispose();
   }
   if (isMotionResult(result)) {
-    MotionPanel.show(result, command, args[0] as MotionArguments, (again, againArgs) =>
-      vscode.commands.executeCommand(again, againArgs),
-    );
+    MotionPanel.show(result, command, motionArgs, rerun);
   }
   return result;
 }

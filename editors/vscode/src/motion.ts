@@ -83,51 +83,91 @@ export function nonce(random: () => number = Math.random): string {
   return text;
 }
 
-/**
- * The panel: the plot (the SVG as a `data:` image, so that no script inside it can run), the summary, the files written
- * and a button to run the command again. Strict CSP: no network, only this nonce's style and script.
- */
-export function panelHtml(result: MotionResult, cspSource: string, once: string): string {
-  const title = MOTION_COMMANDS[result.command] ?? "Result";
-  const again = `${title} again`;
+/** The panel's page: strict CSP (no network, only this nonce's style and script), VS Code's colours, `body` below the
+ * heading, and buttons that post `{type: <their data-post>}` to the extension. */
+function page(heading: string, body: string, cspSource: string, once: string): string {
   const csp = [
     "default-src 'none'",
     `img-src ${cspSource} data:`,
     `style-src 'nonce-${once}'`,
     `script-src 'nonce-${once}'`,
   ].join("; ");
-  const plot = result.svg
-    ? `<img id="plot" alt="${escapeHtml(`${title}: ${result.model}`)}" src="data:image/svg+xml;base64,${Buffer.from(result.svg, "utf-8").toString("base64")}">`
-    : "";
-  const files = Object.entries(result.files)
-    .map(([role, file]) => `<li><code>${escapeHtml(role)}</code> ${escapeHtml(file)}</li>`)
-    .join("");
-  const note = result.cancelled ? `<p id="cancelled">Stopped early: the best result so far.</p>` : "";
   return `<!DOCTYPE html>
 <html lang="en">
 <head>
 <meta charset="UTF-8">
 <meta http-equiv="Content-Security-Policy" content="${csp}">
 <meta name="viewport" content="width=device-width, initial-scale=1.0">
-<title>${escapeHtml(`DCML ${title}: ${result.model}`)}</title>
+<title>${escapeHtml(`DCML ${heading}`)}</title>
 <style nonce="${once}">
   body { font-family: var(--vscode-font-family); color: var(--vscode-foreground); }
-  #plot { max-width: 100%; background: white; }
+  #plot { width: 100%; height: auto; background: white; cursor: zoom-in; }
+  #plot.full { width: auto; max-width: none; cursor: zoom-out; }
+  /* A dark theme (the webview's body says which): the white figure inverted, its colours' hues kept. */
+  body.vscode-dark #plot, body.vscode-high-contrast:not(.vscode-high-contrast-light) #plot {
+    filter: invert(0.9) hue-rotate(180deg);
+  }
+  #figure { overflow: auto; }
   pre { white-space: pre-wrap; font-family: var(--vscode-editor-font-family); }
-  button { margin: 0.5em 0; }
+  button { margin: 0.5em 0.5em 0.5em 0; }
+  #failed { color: var(--vscode-errorForeground); }
 </style>
 </head>
 <body>
-<h2>${escapeHtml(`${title}: ${result.model}`)}</h2>
-<button id="again" type="button">${escapeHtml(again)}</button>
-${note}
-${plot}
-<pre id="summary">${escapeHtml(result.summary)}</pre>
-<ul id="files">${files}</ul>
+<h2>${escapeHtml(heading)}</h2>
+${body}
 <script nonce="${once}">
   const vscode = acquireVsCodeApi();
-  document.getElementById("again").addEventListener("click", () => vscode.postMessage({ type: "again" }));
+  for (const button of document.querySelectorAll("button[data-post]")) {
+    button.addEventListener("click", () => vscode.postMessage({ type: button.dataset.post }));
+  }
+  const plot = document.getElementById("plot");
+  if (plot) plot.addEventListener("click", () => plot.classList.toggle("full"));
 </script>
 </body>
 </html>`;
+}
+
+function headingOf(command: string, model: string): string {
+  return `${MOTION_COMMANDS[command] ?? "Result"}: ${model}`;
+}
+
+/**
+ * The panel: the plot (the SVG as a `data:` image, so that no script inside it can run; as wide as the panel, at its
+ * own size on a click, "Open full size" in an editor of its own), the summary, the files written and a button to run
+ * the command again.
+ */
+export function panelHtml(result: MotionResult, cspSource: string, once: string): string {
+  const title = MOTION_COMMANDS[result.command] ?? "Result";
+  const again = `${title} again`;
+  const plot = result.svg
+    ? `<div id="figure"><img id="plot" alt="${escapeHtml(`${title}: ${result.model}`)}" title="Click: the plot at its own size" src="data:image/svg+xml;base64,${Buffer.from(result.svg, "utf-8").toString("base64")}"></div>`
+    : "";
+  const full = result.svg && result.files.plot ? `<button id="full" type="button" data-post="open">Open full size</button>` : "";
+  const files = Object.entries(result.files)
+    .map(([role, file]) => `<li><code>${escapeHtml(role)}</code> ${escapeHtml(file)}</li>`)
+    .join("");
+  const note = result.cancelled ? `<p id="cancelled">Stopped early: the best result so far.</p>` : "";
+  const body = `<button id="again" type="button" data-post="again">${escapeHtml(again)}</button>${full}
+${note}
+${plot}
+<pre id="summary">${escapeHtml(result.summary)}</pre>
+<ul id="files">${files}</ul>`;
+  return page(headingOf(result.command, result.model), body, cspSource, once);
+}
+
+/** The panel while a run is under way (it replaces the previous result at once), with a Cancel button. */
+export function runningHtml(command: string, model: string, cspSource: string, once: string): string {
+  const stop = command === "dcml.plan" ? "Cancel (keeps the best path so far)" : "Cancel";
+  const body = `<p id="running">Running ${escapeHtml(MOTION_COMMANDS[command] ?? command)} on ${escapeHtml(model)}…</p>
+<button id="cancel" type="button" data-post="cancel">${escapeHtml(stop)}</button>`;
+  return page(headingOf(command, model), body, cspSource, once);
+}
+
+/** The panel after a run that failed or was cancelled: what happened (the one line a notification also says). */
+export function endedHtml(command: string, model: string, text: string, failed: boolean, cspSource: string, once: string): string {
+  const again = `${MOTION_COMMANDS[command] ?? "Run"} again`;
+  const body = `<p id="${failed ? "failed" : "stopped"}">${escapeHtml(text)}</p>
+<button id="again" type="button" data-post="again">${escapeHtml(again)}</button>`;
+  return page(headingOf(command, model), body, cspSource, once);
 }

@@ -1,5 +1,8 @@
-"""Code lenses per model (the control verdict, generate, show generated code, Simulate and Plan when
-a scenario names the model: see `scenario_files`) and inlay hints (state indices y[i])."""
+"""Code lenses per model and inlay hints (state indices y[i]). A model's lens line puts what a user
+clicks first first, and stays short: Simulate and Plan when a scenario names the model (see
+`scenario_files`), one "Generate…" (the client picks a target; see `generate_lens`), "Show generated
+code", and last the control verdict, a label whose length changes when the analysis ends (it is in the
+model's hover too)."""
 
 from __future__ import annotations
 
@@ -43,16 +46,16 @@ def report_problems(ls: DcmlServer, problems: list[scenario_files.Broken]) -> No
         del _reported[next(iter(_reported))]
 
 
-def motion_lenses(ls: DcmlServer, uri: str, models: list[Model], lines) -> list[types.CodeLens]:
-    """ "Simulate" on each model a scenario that can be simulated names (a [simulation] table with
-    t_end), "Plan" on each whose scenario has a [plan] table; each with the first such scenario."""
+def motion_lenses(ls: DcmlServer, uri: str, models: list[Model], lines) -> dict[str, list[types.CodeLens]]:
+    """Model name → its lenses "Simulate" (a scenario that can be simulated names it: a [simulation]
+    table with t_end) and "Plan" (its scenario has a [plan] table); each with the first such scenario."""
     path = to_fs_path(uri) if uri.startswith("file:") else None
     if not path:
-        return []
+        return {}
     problems: list[scenario_files.Broken] = []
     found = scenario_files.scenarios(Path(path), [m.name for m in models], workspace.folders(ls), problems)
     report_problems(ls, problems)
-    lenses = []
+    lenses: dict[str, list[types.CodeLens]] = {}
     for model in models:
         at = lines.span_range(model.absolute(model.syntax.begin_span))
         for command in ("dcml.simulate", "dcml.plan"):
@@ -60,8 +63,19 @@ def motion_lenses(ls: DcmlServer, uri: str, models: list[Model], lines) -> list[
             if scenario is not None:
                 args = [{"uri": uri, "model": model.name, "scenario": str(scenario.path)}]
                 lens = types.Command(title=COMMANDS[command], command=command, arguments=args)
-                lenses.append(types.CodeLens(range=at, command=lens))
+                lenses.setdefault(model.name, []).append(types.CodeLens(range=at, command=lens))
     return lenses
+
+
+def generate_lens(uri: str, model: str, targets: list[str], at: types.Range) -> types.CodeLens:
+    """One lens for code generation, however many targets are offered: "Generate…" runs `dcml.generate`
+    for the first target, and lists them all in `targets`, so that a client that can ask (VS Code's
+    extension) offers a pick of them; with one target its title names it."""
+    title = f"Generate {TITLES.get(targets[0], targets[0])}" if len(targets) == 1 else "Generate…"
+    args: dict[str, object] = {"uri": uri, "target": targets[0], "model": model}
+    if len(targets) > 1:
+        args["targets"] = list(targets)
+    return types.CodeLens(range=at, command=types.Command(title=title, command="dcml.generate", arguments=[args]))
 
 
 def register(server: DcmlServer) -> None:
@@ -72,26 +86,22 @@ def register(server: DcmlServer) -> None:
         if doc is None or not ls.settings.code_lens:
             return []
         document = doc.analysis()
-        lenses = []
         targets = ls.settings.targets
+        clean = [m for m in document.models if not any(d.is_error for d in m.diagnostics)]
+        motion = motion_lenses(ls, doc.uri, clean, doc.lines)
+        lenses: list[types.CodeLens] = []
         for model in document.models:
             at = doc.lines.span_range(model.absolute(model.syntax.begin_span))
+            lenses += motion.get(model.name, [])
+            if not document.has_errors:  # code generation refuses documents with errors
+                lenses.append(generate_lens(doc.uri, model.name, targets, at))
+                args = [{"uri": doc.uri, "target": targets[0], "model": model.name}]
+                command = types.Command(title="Show generated code", command="dcml.preview", arguments=args)
+                lenses.append(types.CodeLens(range=at, command=command))
             verdict = verdict_lens(ls, model, at)
             if verdict is not None:
                 lenses.append(verdict)
-            if document.has_errors:
-                continue  # code generation refuses documents with errors
-            for target in targets:
-                args = [{"uri": doc.uri, "target": target, "model": model.name}]
-                command = types.Command(
-                    title=f"Generate {TITLES.get(target, target)}", command="dcml.generate", arguments=args
-                )
-                lenses.append(types.CodeLens(range=at, command=command))
-            args = [{"uri": doc.uri, "target": targets[0], "model": model.name}]
-            command = types.Command(title="Show generated code", command="dcml.preview", arguments=args)
-            lenses.append(types.CodeLens(range=at, command=command))
-        clean = [m for m in document.models if not any(d.is_error for d in m.diagnostics)]
-        return lenses + motion_lenses(ls, doc.uri, clean, doc.lines)
+        return lenses
 
     @server.feature(types.TEXT_DOCUMENT_INLAY_HINT, types.InlayHintOptions(resolve_provider=False))
     @guarded(list)

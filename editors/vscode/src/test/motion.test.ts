@@ -1,7 +1,17 @@
 import * as assert from "node:assert/strict";
 import { test } from "node:test";
 
-import { MOTION_COMMANDS, MotionResult, PALETTE_COMMANDS, isMotionPlot, isMotionResult, modelsIn, panelHtml } from "../motion";
+import {
+  MOTION_COMMANDS,
+  MotionResult,
+  PALETTE_COMMANDS,
+  endedHtml,
+  isMotionPlot,
+  isMotionResult,
+  modelsIn,
+  panelHtml,
+  runningHtml,
+} from "../motion";
 
 const result: MotionResult = {
   command: "dcml.simulate",
@@ -37,7 +47,8 @@ test("the panel: strict CSP, the SVG as an image (its script never runs), the su
   const src = /<img id="plot" [^>]*src="data:image\/svg\+xml;base64,([^"]+)"/.exec(html)![1];
   assert.equal(Buffer.from(src, "base64").toString("utf-8"), result.svg);
   assert.ok(html.includes("x = &lt;1&gt;"));
-  assert.ok(html.includes('<button id="again" type="button">Simulate again</button>'));
+  assert.ok(html.includes('<button id="again" type="button" data-post="again">Simulate again</button>'));
+  assert.ok(html.includes('<button id="full" type="button" data-post="open">Open full size</button>'));
   assert.equal((html.match(/<script/g) ?? []).length, 1);
   assert.ok(html.includes('<script nonce="N0NCE">'));
   const analysis = panelHtml({ ...result, command: "dcml.analyze", svg: null }, "x", "n");
@@ -50,4 +61,23 @@ test("models of a file, and the plots the panel shows", () => {
   assert.ok(isMotionPlot("file:///w/generated/Bart.simulation.svg"));
   assert.ok(isMotionPlot("file:///w/generated/Bart.plan.svg"));
   assert.ok(!isMotionPlot("file:///w/picture.svg"));
+});
+
+test("a run shows at once as running, with Cancel; then its failure in place of the old result", () => {
+  const html = runningHtml("dcml.plan", "Car", "x", "N");
+  assert.match(html, /<h2>Plan: Car<\/h2>/);
+  assert.match(html, /<p id="running">Running Plan on Car…<\/p>/);
+  assert.match(html, /<button id="cancel" type="button" data-post="cancel">Cancel \(keeps the best path so far\)<\/button>/);
+  assert.ok(!html.includes("<img"), "no old plot");
+  const failed = endedHtml("dcml.simulate", "Car", "dcml.simulate failed: <x>", true, "x", "N");
+  assert.match(failed, /<p id="failed">dcml.simulate failed: &lt;x&gt;<\/p>/);
+  assert.ok(failed.includes('data-post="again">Simulate again</button>') && !failed.includes('id="running"'));
+  assert.match(endedHtml("dcml.plan", "Car", "Plan was cancelled.", false, "x", "N"), /<p id="stopped">/);
+});
+
+test("the plot follows a dark theme and fills the panel's width (its own size on a click)", () => {
+  const html = panelHtml(result, "x", "N");
+  assert.match(html, /body\.vscode-dark #plot[^{]*\{\s*filter: invert/);
+  assert.match(html, /#plot \{ width: 100%;/);
+  assert.match(html, /classList\.toggle\("full"\)/);
 });
