@@ -2,7 +2,10 @@
 .vsix built from this checkout, driven by Debian's chromium through puppeteer-core (tests/vscode_real/drive.mjs).
 The model with an error is opened; the test sees its diagnostic in the Problems panel, a hover, the completion
 list, the quick fix applied and saved, "DCML: Generate code…" writing files, and, when the extension has them,
-"DCML: Analyze", "DCML: Plan" and "DCML: Simulate" showing their results (plots) in the one panel.
+"DCML: Analyze", "DCML: Plan" and "DCML: Simulate" showing their results (plots) in the one panel. Then, at
+1280×800 with that panel beside the editor: every code lens on screen and clickable (Simulate and Plan are clicked),
+a long plan shown running at once and cancelled from its notification (which carries the server's progress),
+keeping its best path; a scenario's typo said in one message; no "periodic" quick fix for a bounded steering angle.
 
 code-server, Node 24 and puppeteer-core come from the npm registry into build/code-server
 (tests/vscode_real/install.sh; .ci/run calls it). Without them the test skips, and fails under
@@ -36,7 +39,38 @@ README = REPO / "README.md"
 NPM_CACHE = REPO / "build" / "npm-cache"
 #: Beside the model with the error, so that Simulate finds its scenario; and a second model with a planning one.
 SCENARIO = "unicycle-slalom.toml"
-PLANNED = ("differential-drive.dcml", "differential-drive-plan.toml")
+PLANNED = ("differential-drive.dcml", "differential-drive-plan.toml", "differential-drive-circle.toml")
+#: A plan that runs for minutes (a goal it cannot reach exactly), for Cancel; a scenario with a typo.
+LONG, TYPO_MODEL = "dd-long.dcml", "uni-typo.dcml"
+#: A steering angle with limits (DCML707 must not call it a heading), and where `delta` is (1-based).
+STEERING = (
+    "steering.dcml",
+    """BEGIN Car
+ACTION : v in [-1, 1], w;
+PARAM : L = 2.7;
+CONFIG : x, y, theta periodic, delta in [-0.6, 0.6];
+d(x) = v * cos(theta);
+d(y) = v * sin(theta);
+d(theta) = v / L * tan(delta);
+d(delta) = w;
+END;
+""",
+    "4:33",
+)
+
+
+def extra_files(workspace: Path) -> None:
+    """The long plan, the scenario with a typo and the steering model, beside the others."""
+    (workspace / LONG).write_text((EXAMPLES / PLANNED[0]).read_text(encoding="utf-8"), encoding="utf-8")
+    plan = (EXAMPLES / PLANNED[1]).read_text(encoding="utf-8").replace(f'"{PLANNED[0]}"', f'"{LONG}"')
+    plan = re.sub(r"^time_limit = .*$", "time_limit = 300", plan, flags=re.M)
+    plan = re.sub(r"^tolerance = .*$", "tolerance = 0.001", plan, flags=re.M)
+    plan = re.sub(r"^heading_tolerance = .*$", "heading_tolerance = 0.001", plan, flags=re.M)
+    (workspace / "dd-long-plan.toml").write_text(plan, encoding="utf-8")
+    (workspace / TYPO_MODEL).write_text((EXAMPLES / "unicycle.dcml").read_text(encoding="utf-8"), encoding="utf-8")
+    typo = (EXAMPLES / SCENARIO).read_text(encoding="utf-8").replace('"unicycle.dcml"', f'"{TYPO_MODEL}"')
+    (workspace / "uni-typo.toml").write_text(re.sub(r"^omega =", "omegaa =", typo, flags=re.M), encoding="utf-8")
+    (workspace / STEERING[0]).write_text(STEERING[1], encoding="utf-8")
 
 
 def toolchain() -> Path:
@@ -182,6 +216,7 @@ def test_the_extension_in_real_vscode(tmp_path):
     example = error_example(workspace)
     for name in (SCENARIO, *PLANNED):
         shutil.copy2(EXAMPLES / name, workspace / name)
+    extra_files(workspace)
     code = CodeServer(cache, tmp_path / "code-server")
     installed = code.install(vsix)
     assert "dcml.dcml@" in installed, installed
@@ -218,6 +253,9 @@ def test_the_extension_in_real_vscode(tmp_path):
     args += ["--completion", "{}:{}".format(*(n + 1 for n in example.completion))]
     args += ["--fix", f"{fix_line}:{fix_column}"]
     args += ["--analyze"] * analyze + ["--plan", PLANNED[0]] * plan + ["--simulate"] * simulate
+    if plan and simulate:
+        args += ["--lenses", PLANNED[0], "--cancel", LONG, "--error", TYPO_MODEL]
+    args += ["--nofix", f"{STEERING[0]}:{STEERING[2]}"]
     try:
         url = code.start(workspace)
         up = time.monotonic()
@@ -226,7 +264,7 @@ def test_the_extension_in_real_vscode(tmp_path):
             env=code.env,
             capture_output=True,
             text=True,
-            timeout=240,
+            timeout=420,
         )
     finally:
         code.stop()
@@ -285,7 +323,47 @@ def test_the_extension_in_real_vscode(tmp_path):
         # Every result is shown in the one panel, reopened in place.
         results = [tab for tab in shown["tabs"] if tab and tab.startswith("DCML ")]
         assert len(results) == 1, f"one result panel: {shown['tabs']}"
+    if plan and simulate:
+        check_lenses(report["lenses"])
+        check_cancel(report["cancel"])
+        check_one_error(report["error"])
+    nofix = report["nofix"]
+    assert not [t for t in nofix["titles"] if "periodic" in t], nofix  # DCML707's wrong hint is not offered
     assert (OUT / "success.png").is_file()
+
+
+def check_lenses(lenses: dict) -> None:
+    """With the result panel open, the actions come first and every lens is on screen; both clicks ran."""
+    for when in ("before", "after"):
+        shown = lenses[when]
+        titles = [lens["text"] for lens in shown]
+        assert titles[:4] == ["Simulate", "Plan", "Generate…", "Show generated code"], titles
+        off = [lens for lens in shown if lens["command"] and not lens["onScreen"]]
+        assert not off, f"lenses off-screen or covered ({when}): {off}"
+    assert lenses["simulated"]["heading"] == "Simulate: DifferentialDrive" and lenses["simulated"]["plot"], lenses
+    assert lenses["planned"]["heading"] == "Plan: DifferentialDrive" and lenses["planned"]["plot"], lenses
+
+
+def check_cancel(cancel: dict) -> None:
+    """The panel ran at once (no old plot), the notification had Cancel and the server's count; Cancel kept the best
+    path so far."""
+    running = cancel["running"]
+    assert running["heading"] == "Plan: DifferentialDrive" and not running["plot"], running
+    assert any(b.startswith("Cancel") for b in running["buttons"]), running
+    assert cancel["toast"]["message"].startswith("DCML: Plan DifferentialDrive"), cancel["toast"]
+    assert "Cancel" in cancel["toast"]["buttons"], cancel["toast"]
+    assert re.search(r"\d+ propagations", cancel["progress"]), cancel["progress"]
+    stopped = cancel["stopped"]
+    assert stopped["cancelled"] and "best" in stopped["cancelled"] and stopped["plot"]["lines"] > 0, stopped
+
+
+def check_one_error(error: dict) -> None:
+    """A scenario's typo: the server's one line, once; not languageclient's "Request … failed" as well."""
+    messages = [n["message"] for n in error["all"]]
+    typo = [m for m in messages if "omegaa" in m]
+    assert len(typo) == 1 and "unknown action `omegaa`" in typo[0], messages
+    assert not [m for m in messages if "executeCommand failed" in m or "[object Object]" in m], messages
+    assert "unknown action `omegaa`" in error["failed"]["text"], error["failed"]
 
 
 def test_readme_names_the_installed_code_server():

@@ -183,3 +183,37 @@ async def test_quick_fix_turns_a_short_periodic_range_into_a_limit(client):
     assert "CONFIG : x, phi in [-0.6, 0.6];" in doc.text
     assert await doc.diagnostics() == []
     doc.close()
+
+
+BOUNDED_STEERING = """BEGIN Car
+ACTION : v in [-1, 1], w;
+PARAM : L = 2.7;
+CONFIG : x, y, theta periodic, delta in [-0.6, 0.6];
+d(x) = v * cos(theta);
+d(y) = v * sin(theta);
+d(theta) = v / L * tan(delta);
+d(delta) = w;
+END;
+"""
+
+
+async def test_no_periodic_quick_fix_for_a_bounded_steering_angle(client):
+    """`delta in [-0.6, 0.6]` is a steering angle with limits, not a heading: no DCML707 and no
+    "Mark `delta` periodic" for any editor (every profile runs this); without its limits it gets both."""
+
+    async def actions(text: str, name: str) -> tuple[list[str], list[str]]:
+        doc = open_doc(client, text, name)
+        diagnostics = await doc.diagnostics()
+        params = types.CodeActionParams(
+            text_document=doc.id,
+            range=doc.range(doc.find("delta"), doc.find("delta") + len("delta")),
+            context=types.CodeActionContext(diagnostics=diagnostics),
+        )
+        found = await client.text_document_code_action_async(params) or []
+        doc.close()
+        return codes(diagnostics), [a.title for a in found]
+
+    diagnostics, titles = await actions(BOUNDED_STEERING, "values-bounded-steering")
+    assert "DCML707" not in diagnostics and not [t for t in titles if "periodic" in t], titles
+    diagnostics, titles = await actions(BOUNDED_STEERING.replace(" in [-0.6, 0.6]", ""), "values-free-steering")
+    assert diagnostics == ["DCML707"] and "Mark `delta` periodic" in titles, titles

@@ -3,11 +3,16 @@
 // It opens the workspace's model, reads the diagnostic in the Problems panel, a hover, the completion list, applies
 // the quick fix and saves, runs "DCML: Generate code…", and then, when asked, "DCML: Analyze" (its panel), "DCML: Plan"
 // on the --plan model (the panel's plot) and "DCML: Simulate" (the plot; "Simulate again" in the same panel).
+// With the result panel open it then reads the code lenses of --lenses NAME (where they are, whether each is on
+// screen and on top) and clicks its Simulate and Plan lenses; clicks the Plan lens of --cancel NAME (a long plan),
+// reads the panel's running state and the notification's progress, and presses the notification's Cancel; clicks
+// the Simulate lens of --error NAME (a scenario with a typo) and reads every notification; and asks for the quick
+// fixes at --nofix NAME:LINE:COL.
 // At the first step that fails it stops, keeps a screenshot <out>/<step>.png and exits 1; on success it keeps
-// <out>/success.png.
+// <out>/success.png (and <out>/<step>.png of the steps that take one). The window is 1280×800.
 //   node drive.mjs --url URL --file NAME --puppeteer DIR --chromium PATH --out DIR
 //     [--hover LINE:COL] [--completion LINE:COL] [--fix LINE:COL] [--target python] [--analyze] [--plan NAME]
-//     [--simulate]
+//     [--simulate] [--lenses NAME] [--cancel NAME] [--error NAME] [--nofix NAME:LINE:COL]
 // Positions are 1-based, as VS Code's "Go to Line/Column" takes them.
 import { createRequire } from "node:module";
 import { mkdirSync, writeFileSync } from "node:fs";
@@ -28,6 +33,10 @@ const { values: opts } = parseArgs({
     analyze: { type: "boolean", default: false },
     plan: { type: "string" },
     simulate: { type: "boolean", default: false },
+    lenses: { type: "string" },
+    cancel: { type: "string" },
+    error: { type: "string" },
+    nofix: { type: "string" },
     timeout: { type: "string", default: "30000" },
   },
 });
@@ -180,6 +189,7 @@ async function panel(title, plot) {
       const shown = await inFrame(frame, (title) => {
         const heading = document.querySelector("h1, h2")?.textContent ?? "";
         if (window.dcmlBefore || !heading.startsWith(`${title}:`)) return null;
+        if (document.querySelector("#running, #failed, #stopped")) return null; // not a result (see `panelState`)
         const image = document.querySelector('img[src^="data:image/svg+xml"]');
         const svg = image ?? document.querySelector("svg");
         const loaded = svg && (!image || (image.complete && image.naturalWidth > 0));
@@ -194,6 +204,7 @@ async function panel(title, plot) {
             lines: (source.match(/<(path|polyline)\b/g) ?? []).length,
           },
           summary: document.querySelector("pre")?.textContent ?? document.body.innerText,
+          cancelled: document.querySelector("#cancelled")?.textContent ?? null,
           buttons: [...document.querySelectorAll("button")].map((b) => b.textContent.trim()),
         };
       }, title);
@@ -202,6 +213,103 @@ async function panel(title, plot) {
     await sleep(250);
   }
   throw new Error(`no panel "${title}: …"${plot ? " with a plot" : ""} appeared in ${(3 * TIMEOUT) / 1000} s`);
+}
+
+/** The panel's page with the heading "<title>: …" and the element `selector` (its running state: #running; a failed
+ * run: #failed), waited for; what it says and its buttons. */
+async function panelState(title, selector, timeout = TIMEOUT) {
+  const deadline = Date.now() + timeout;
+  while (Date.now() < deadline) {
+    for (const frame of page.frames()) {
+      const shown = await inFrame(
+        frame,
+        (title, selector) => {
+          const heading = document.querySelector("h2")?.textContent ?? "";
+          const element = heading.startsWith(`${title}:`) && document.querySelector(selector);
+          return element
+            ? {
+                heading,
+                text: element.textContent,
+                plot: Boolean(document.querySelector("#plot")),
+                buttons: [...document.querySelectorAll("button")].map((b) => b.textContent.trim()),
+              }
+            : null;
+        },
+        title,
+        selector,
+      );
+      if (shown) return shown;
+    }
+    await sleep(100);
+  }
+  throw new Error(`no panel "${title}: …" with ${selector} in ${timeout / 1000} s`);
+}
+
+/** The code lenses of the active editor: text, box, whether a command (a link) and whether it is on screen: inside
+ * the editor's visible part (not under its scrollbar or the panel beside) and the topmost element at its centre. */
+async function lenses() {
+  return await page.$$eval(".editor-group-container.active .monaco-editor .codelens-decoration", (decorations) => {
+    const editor = document
+      .querySelector(".editor-group-container.active .monaco-editor .monaco-scrollable-element")
+      .getBoundingClientRect();
+    const scrollbar = document.querySelector(".editor-group-container.active .monaco-editor .scrollbar.vertical");
+    const right = Math.min(editor.right, scrollbar ? scrollbar.getBoundingClientRect().left : editor.right);
+    return decorations.flatMap((decoration) =>
+      [...decoration.querySelectorAll(":scope > a, :scope > span")].map((item) => {
+        const box = item.getBoundingClientRect();
+        const x = box.left + box.width / 2, y = box.top + box.height / 2;
+        const top = document.elementFromPoint(x, y);
+        return {
+          text: item.textContent.trim(),
+          command: item.tagName === "A",
+          left: box.left,
+          right: box.right,
+          top: box.top,
+          x,
+          y,
+          editorRight: right,
+          onScreen: box.width > 0 && box.left >= editor.left && box.right <= right && (top === item || item.contains(top)),
+        };
+      }),
+    );
+  });
+}
+
+/** Waits for the active editor's lens `title` (the lenses arrive after the server's check) and clicks it. */
+async function clickLens(title) {
+  const lens = await until(
+    (title) => {
+      const links = [...document.querySelectorAll(".editor-group-container.active .monaco-editor .codelens-decoration a")];
+      const link = links.find((a) => a.textContent.trim() === title);
+      if (!link) return null;
+      const box = link.getBoundingClientRect();
+      return { x: box.left + box.width / 2, y: box.top + box.height / 2 };
+    },
+    `the code lens "${title}"`,
+    title,
+  );
+  await page.mouse.click(lens.x, lens.y);
+  return lens;
+}
+
+/** The notifications' texts: the toasts shown now, or, with `center`, every one of the session's (the centre). */
+async function notifications(center = false) {
+  if (center) {
+    await palette("Notifications: Show Notifications");
+    await sleep(500);
+  }
+  const texts = await page.$$eval(
+    center ? ".notifications-center .notification-list-item" : ".notification-toast .notification-list-item",
+    (items) =>
+      items.map((item) => ({
+        message: item.querySelector(".notification-list-item-message")?.textContent ?? "",
+        buttons: [...item.querySelectorAll(".monaco-button")].map((b) => b.textContent.trim()),
+      })),
+  );
+  if (center) {
+    await palette("Notifications: Hide Notifications");
+  }
+  return texts;
 }
 
 /** Marks every page shown now, so that `panel` waits for a new one. */
@@ -244,8 +352,8 @@ const browser = await puppeteer.launch({
   executablePath: opts.chromium,
   headless: true,
   // Root in a container: no sandbox; no GPU; a fixed size for the screenshots.
-  args: ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1400,900", "--lang=en-US"],
-  defaultViewport: { width: 1400, height: 900 },
+  args: ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1280,800", "--lang=en-US"],
+  defaultViewport: { width: 1280, height: 800 },
 });
 try {
   page = await browser.newPage();
@@ -430,6 +538,113 @@ try {
       const tabs = await page.$$eval(".tabs-container .tab", (tabs) => tabs.map((tab) => tab.getAttribute("aria-label")));
       await sleep(500); // let the plot paint before the screenshot
       return { ...plain(first), again, rerun, tabs };
+    });
+  }
+
+  // The rest runs with the result panel beside the editor, as a user has it after a first run.
+  if (opts.lenses) {
+    await step("lenses", async () => {
+      await openFile(opts.lenses);
+      await until(
+        () => document.querySelectorAll(".editor-group-container.active .monaco-editor .codelens-decoration a").length >= 2,
+        "the code lenses",
+      );
+      await sleep(1000); // the verdict replaces "analysing…" when the analysis ends: the line as it then is
+      const before = await lenses();
+      await mark();
+      await clickLens("Simulate");
+      const simulated = plain(await panel("Simulate", true));
+      await openFile(opts.lenses);
+      const after = await lenses();
+      await mark();
+      await clickLens("Plan");
+      const planned = plain(await panel("Plan", true));
+      await openFile(opts.lenses);
+      await page.screenshot({ path: join(opts.out, "lenses.png") });
+      return { before, after, simulated, planned };
+    });
+  }
+
+  if (opts.cancel) {
+    await step("cancel", async () => {
+      await openFile(opts.cancel);
+      await mark();
+      await clickLens("Plan");
+      // At once: the panel says the plan runs (the previous result is gone), with a Cancel button.
+      const running = await panelState("Plan", "#running");
+      // The notification: the run's title, a Cancel button, the server's progress.
+      const toast = await until(
+        () => {
+          const items = [...document.querySelectorAll(".notification-toast .notification-list-item")];
+          const item = items.find((i) => /^DCML: Plan /.test(i.querySelector(".notification-list-item-message")?.textContent ?? ""));
+          return item && {
+            message: item.querySelector(".notification-list-item-message").textContent,
+            buttons: [...item.querySelectorAll(".monaco-button")].map((b) => b.textContent.trim()),
+            progress: item.innerText,
+          };
+        },
+        "the plan's notification",
+      );
+      // The server's progress arrives in it (its propagation count), then Cancel is pressed.
+      const progress = await until(
+        () => {
+          const item = [...document.querySelectorAll(".notification-toast .notification-list-item")].find((i) =>
+            /^DCML: Plan /.test(i.querySelector(".notification-list-item-message")?.textContent ?? ""),
+          );
+          const text = item?.querySelector(".notification-list-item-message")?.textContent ?? "";
+          return /\d+ propagations/.test(text) && text;
+        },
+        "the server's progress in the notification",
+      );
+      await page.screenshot({ path: join(opts.out, "running.png") });
+      const cancel = await page.evaluateHandle(() =>
+        [...document.querySelectorAll(".notification-toast .notification-list-item")]
+          .find((i) => /^DCML: Plan /.test(i.querySelector(".notification-list-item-message")?.textContent ?? ""))
+          ?.querySelector(".monaco-button"),
+      );
+      await cancel.asElement().click();
+      // The plan stops and shows its best path so far.
+      const stopped = plain(await panel("Plan", true));
+      return { running, toast, progress, stopped };
+    });
+  }
+
+  if (opts.error) {
+    await step("error", async () => {
+      await openFile(opts.error);
+      await clickLens("Simulate");
+      const failed = await panelState("Simulate", "#failed");
+      await until(
+        () => [...document.querySelectorAll(".notification-toast .notification-list-item-message")].some((m) =>
+          /omegaa/.test(m.textContent ?? ""),
+        ),
+        "the failure's notification",
+      );
+      await sleep(2000); // a second message would come now
+      const toasts = await notifications();
+      const all = await notifications(true);
+      return { failed, toasts, all };
+    });
+  }
+
+  if (opts.nofix) {
+    await step("nofix", async () => {
+      const [name, line, column] = opts.nofix.split(":");
+      await openFile(name);
+      await until(
+        () => document.querySelectorAll(".editor-group-container.active .monaco-editor .codelens-decoration a").length > 0,
+        "the code lenses (the server has checked the file)",
+      );
+      await goTo(`${line}:${column}`);
+      await press("Control", ".");
+      // The menu of actions, or VS Code's "No code actions available".
+      const shown = await until(() => {
+        const rows = [...document.querySelectorAll(".action-widget .monaco-list-row.action")];
+        const none = document.querySelector(".monaco-editor-overlaymessage")?.textContent ?? "";
+        return (rows.length > 0 || none !== "") && { titles: rows.map((r) => r.getAttribute("aria-label") ?? r.textContent), none };
+      }, "the code action menu or its absence");
+      await press("Escape");
+      return shown;
     });
   }
 
