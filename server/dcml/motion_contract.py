@@ -73,8 +73,8 @@ def arguments(command: str, args: tuple[Any, ...] | list[Any]) -> dict[str, Any]
     """The command's argument object, checked: a dict with the documented keys (`BadArguments`
     otherwise). A scenario is required for `dcml.plan` only."""
     shape = {
-        "dcml.simulate": "{uri, model, scenario?, outputDir?}",
-        "dcml.plan": "{uri, model, scenario, outputDir?}",
+        "dcml.simulate": "{uri, model, scenario?, outputDir?, panelWidth?}",
+        "dcml.plan": "{uri, model, scenario, outputDir?, panelWidth?}",
         "dcml.analyze": "{uri, model, at?, outputDir?}",
     }[command]
     if len(args) != 1 or not isinstance(args[0], dict):
@@ -96,10 +96,27 @@ def arguments(command: str, args: tuple[Any, ...] | list[Any]) -> dict[str, Any]
         for name, number in at.items():
             if isinstance(number, bool) or not isinstance(number, int | float) or not math.isfinite(number):
                 raise BadArguments(f"dcml.analyze: `at.{name}` must be a finite number")
-    unknown = sorted(set(value) - {"uri", "model", "scenario", "at", "outputDir"})
+    check_panel_width(command, value.get("panelWidth"))
+    unknown = sorted(set(value) - {"uri", "model", "scenario", "at", "outputDir", "panelWidth"})
     if unknown:
         raise BadArguments(f"{command}: unknown argument `{unknown[0]}`; arguments: {shape}")
     return value
+
+
+#: The widths (CSS pixels) a client may ask the result's plot to be drawn for (see `panelWidth`).
+PANEL_WIDTHS = (200, 8000)
+
+
+def check_panel_width(command: str, width: Any) -> None:
+    """`panelWidth`: the width the client shows the plot at (simulate and plan); the result's `svg` is
+    then drawn for it, so that its labels keep their size (the file written keeps the scenario's)."""
+    if width is None:
+        return
+    low, high = PANEL_WIDTHS
+    if command == "dcml.analyze":
+        raise BadArguments("dcml.analyze: `panelWidth` is for the commands that plot (simulate, plan)")
+    if isinstance(width, bool) or not isinstance(width, int | float) or not low <= width <= high:
+        raise BadArguments(f"{command}: `panelWidth` must be a number of pixels from {low} to {high}")
 
 
 def outputs(kind: str, model: str) -> dict[str, str]:

@@ -8,6 +8,7 @@ import asyncio
 import contextlib
 import importlib.util
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -125,6 +126,9 @@ def errors(client: LanguageClient) -> list[str]:
         ("dcml.plan", [{"uri": "file:///x.dcml", "model": "M"}], "`scenario` is required"),
         ("dcml.analyze", [{"uri": "file:///x.dcml", "model": "M", "at": [1]}], "`at` must be an object"),
         ("dcml.analyze", [{"uri": "file:///x.dcml", "model": "M", "at": {"x": "one"}}], "`at.x` must be"),
+        ("dcml.simulate", [{"uri": "file:///x.dcml", "model": "M", "panelWidth": "wide"}], "`panelWidth` must be"),
+        ("dcml.plan", [{"uri": "file:///x.dcml", "model": "M", "scenario": "s", "panelWidth": 1e9}], "from 200 to"),
+        ("dcml.analyze", [{"uri": "file:///x.dcml", "model": "M", "panelWidth": 500}], "commands that plot"),
     ],
 )
 async def test_bad_arguments_are_invalid_params(client, command, arguments, complaint):
@@ -200,6 +204,23 @@ async def test_simulate_finds_the_scenario_writes_csv_and_svg_and_shows_the_plot
     assert (out / "DifferentialDrive.simulation.csv").read_text("utf-8").startswith("t,")
     await _until(lambda: len(client.shown_documents) > shown)  # shown after the answer
     assert [d.uri for d in client.shown_documents[shown:]] == [(out / "DifferentialDrive.simulation.svg").as_uri()]
+
+
+def _svg_width(svg: str) -> float:
+    return float(re.search(r'<svg[^>]*\swidth="([\d.]+)pt"', svg).group(1))
+
+
+@needs_sim
+async def test_the_plot_for_the_panel_is_drawn_for_its_width_and_the_file_keeps_its_size(client, motion_workspace):
+    """`panelWidth` (VS Code's result panel): the answer's SVG is drawn as wide as the panel (its labels at
+    their size there, not scaled to 5 px), the file written keeps the scenario's size (10 inches)."""
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    args = {"uri": uri, "model": "DifferentialDrive", "outputDir": "out/panel", "panelWidth": 480}
+    result = await run(client, "dcml.simulate", args)
+    written = Path(result["files"]["plot"]).read_text("utf-8")
+    assert _svg_width(written) == 720  # 10 in
+    assert _svg_width(result["svg"]) == 360  # 480 CSS px: 5 in
+    assert result["svg"] != written
 
 
 @needs_sim
@@ -431,6 +452,20 @@ async def test_plan_writes_its_path_and_plot(client, motion_workspace):
     assert result["details"]["solved"] is True and result["summary"].startswith("DifferentialDrive: solved")
     assert Path(result["files"]["csv"]).read_text("utf-8").startswith("t,")
     assert result["svg"] == Path(result["files"]["plot"]).read_text("utf-8")
+
+
+@needs_ompl
+async def test_a_plan_for_the_panel_is_drawn_for_its_width(client, motion_workspace):
+    scenario = motion_workspace / "models" / "room-panel.toml"
+    scenario.write_text(PLAN.replace("differential-drive.dcml", "diff.dcml"), "utf-8")
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    try:
+        args = {"uri": uri, "model": "DifferentialDrive", "scenario": str(scenario), "panelWidth": 600}
+        result = await run(client, "dcml.plan", {**args, "outputDir": "out/plan-panel"})
+    finally:
+        scenario.unlink()
+    assert _svg_width(result["svg"]) == 450  # 600 CSS px: 6.25 in
+    assert _svg_width(Path(result["files"]["plot"]).read_text("utf-8")) > 450  # the scenario's size
 
 
 @needs_ompl

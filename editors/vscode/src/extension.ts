@@ -12,7 +12,15 @@ import {
 } from "vscode-languageclient/node";
 
 import { generateArguments, languageOf, offeredTargets, previewFiles, writtenPaths } from "./generated";
-import { MOTION_COMMANDS, MotionArguments, PALETTE_COMMANDS, isMotionPlot, isMotionResult, modelsIn } from "./motion";
+import {
+  MOTION_COMMANDS,
+  MotionArguments,
+  PALETTE_COMMANDS,
+  isMotionPlot,
+  isMotionResult,
+  modelsIn,
+  withPanelWidth,
+} from "./motion";
 import { MotionPanel } from "./panel";
 import { MotionProgress, ProgressValue, progressTitle } from "./progress";
 import { resolveServer } from "./server";
@@ -138,7 +146,9 @@ async function runMotion(command: string, args: unknown[]): Promise<unknown> {
   const stop = new vscode.CancellationTokenSource();
   const rerun = (again: string, againArgs: MotionArguments) => vscode.commands.executeCommand(again, againArgs);
   const run = MotionPanel.running(command, motionArgs, () => stop.cancel(), rerun);
-  const params: ExecuteCommandParams = { command, arguments: args };
+  // The plot is drawn for the panel's width (a new panel says it within moments).
+  const sent = withPanelWidth(command, motionArgs, await MotionPanel.plotWidth(1000));
+  const params: ExecuteCommandParams = { command, arguments: [sent, ...args.slice(1)] };
   let result: unknown;
   try {
     result = await vscode.window.withProgress(

@@ -21,6 +21,19 @@ export interface MotionArguments {
   scenario?: string;
   at?: Record<string, number>;
   outputDir?: string;
+  /** Simulate, Plan: the result panel's width (CSS px): the answer's plot is drawn for it. */
+  panelWidth?: number;
+}
+
+/** The server's range for `panelWidth` (motion_contract.PANEL_WIDTHS). */
+export const PANEL_WIDTHS: [number, number] = [200, 8000];
+
+/** `args` with the panel's width for a command that plots (within the server's range), else as they are. */
+export function withPanelWidth(command: string, args: MotionArguments, width: number | undefined): MotionArguments {
+  if (command === "dcml.analyze" || width === undefined || !Number.isFinite(width)) {
+    return args;
+  }
+  return { ...args, panelWidth: Math.round(Math.min(PANEL_WIDTHS[1], Math.max(PANEL_WIDTHS[0], width))) };
 }
 
 /** A command's answer (the keys of RESULT_KEYS in dcml/motion_contract.py). */
@@ -115,9 +128,19 @@ function page(heading: string, body: string, cspSource: string, once: string): s
 </head>
 <body>
 <h2>${escapeHtml(heading)}</h2>
+<div id="measure"></div>
 ${body}
 <script nonce="${once}">
   const vscode = acquireVsCodeApi();
+  // The width a plot has here: the server draws the next one for it (its labels keep their size).
+  const measure = document.getElementById("measure");
+  const size = () => vscode.postMessage({ type: "size", width: measure.clientWidth });
+  size();
+  let resized;
+  window.addEventListener("resize", () => {
+    clearTimeout(resized);
+    resized = setTimeout(size, 200);
+  });
   for (const button of document.querySelectorAll("button[data-post]")) {
     button.addEventListener("click", () => vscode.postMessage({ type: button.dataset.post }));
   }

@@ -17,6 +17,9 @@ export class MotionPanel {
   /** The run the panel shows (see `running`). */
   private run = 0;
   private static runs = 0;
+  /** The width the panel's page last said its plot has, and who waits for it. */
+  private width: number | undefined;
+  private widthWaiters: ((width: number) => void)[] = [];
 
   private constructor(
     private readonly panel: vscode.WebviewPanel,
@@ -27,8 +30,11 @@ export class MotionPanel {
         MotionPanel.current = undefined;
       }
     });
-    panel.webview.onDidReceiveMessage((message: { type?: string }) => {
-      if (message?.type === "again" && this.last) {
+    panel.webview.onDidReceiveMessage((message: { type?: string; width?: unknown }) => {
+      if (message?.type === "size" && typeof message.width === "number" && message.width > 0) {
+        this.width = message.width;
+        this.widthWaiters.splice(0).forEach((resolve) => resolve(message.width as number));
+      } else if (message?.type === "again" && this.last) {
         void this.rerun(this.last.command, this.last.args);
       } else if (message?.type === "cancel") {
         this.cancel?.();
@@ -68,6 +74,25 @@ export class MotionPanel {
     view.plot = undefined;
     view.render(command, args, args.model, (csp, once) => runningHtml(command, args.model, csp, once));
     return view.run;
+  }
+
+  /** The width of the panel's plot (CSS px): the one its page said last, else (a new panel) the one its first page
+   * says, waited for at most `wait` ms; undefined without a panel or an answer. */
+  static async plotWidth(wait: number): Promise<number | undefined> {
+    const view = MotionPanel.current;
+    if (!view) {
+      return undefined;
+    }
+    if (view.width !== undefined) {
+      return view.width;
+    }
+    return await new Promise<number | undefined>((resolve) => {
+      const timer = setTimeout(() => resolve(view.width), wait);
+      view.widthWaiters.push((width) => {
+        clearTimeout(timer);
+        resolve(width);
+      });
+    });
   }
 
   /** Show `result` of `command` run with `args`. */

@@ -116,6 +116,15 @@ def _svg(path: Path | None) -> str | None:
     return path.read_text(encoding="utf-8") if path is not None and path.is_file() else None
 
 
+def _panel_svg(job: dict[str, Any], draw) -> str | None:
+    """The plot drawn for the client's panel (`panelWidth`), else None (the written file is shown)."""
+    width = job.get("panelWidth")
+    if not width:
+        return None
+    _progress("drawing the plot for the panel", 97)
+    return draw(float(width)).decode("utf-8")
+
+
 def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     _extra(simulate_job.NEEDS_TO_DRAW, "sim", "simulation")
     from ..simulation import SimulationError
@@ -148,7 +157,8 @@ def simulate(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
         details,
         written,
         job["outDir"],
-        _svg(Path(written["plot"])),
+        _panel_svg(job, lambda width: simulate_job.panel_svg(done.trajectory, model, setup, width))
+        or _svg(Path(written["plot"])),
     )
 
 
@@ -206,7 +216,7 @@ def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
         details,
         {role: str(path) for role, path in files.items()},
         job["outDir"],
-        _svg(files["plot"]),
+        _panel_svg(job, lambda width: plan_job.panel_svg(found, width)) or _svg(files["plot"]),
         cancelled=found.stopped,
     )
 

@@ -144,6 +144,17 @@ def write(result: PlanResult, outputs: dict[str, Path], strict: bool = False) ->
     return {kind: str(outputs[kind]) for kind in data}
 
 
+def panel_svg(result: PlanResult, width: float) -> bytes:
+    """The plot as `write` draws it, as an SVG for an editor's panel `width` pixels wide."""
+    import dataclasses
+
+    from ..planning import plan_plot
+    from .simulate import panel_size
+
+    drawing = {**result.drawing, "size": panel_size(tuple(result.drawing["size"]), width)}
+    return plan_plot.render(dataclasses.replace(result, drawing=drawing), "svg")
+
+
 def text(summary: dict[str, Any]) -> str:
     """The summary as `dcml plan` prints it."""
     check = summary["check"]

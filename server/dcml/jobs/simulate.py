@@ -61,6 +61,32 @@ def run(model: Model, setup: scenarios.Setup) -> Run:
         return Run(e.trajectory, e.message)
 
 
+def panel_size(size: tuple[float, float], width: float) -> tuple[float, float]:
+    """A figure `width` CSS pixels wide (an SVG inch shows as 96 of them; no narrower than 4 inches, where
+    the panels would crowd), of the aspect of `size` (inches)."""
+    inches = max(4.0, width / 96)
+    return inches, inches * size[1] / size[0]
+
+
+def panel_svg(trajectory: Trajectory, model: Model, setup: scenarios.Setup, width: float) -> bytes:
+    """The plot as `write` draws it, as an SVG for an editor's panel `width` pixels wide."""
+    from ..simulation import trajectory_plot
+
+    options = setup.plot
+    return trajectory_plot.render(
+        trajectory,
+        "svg",
+        x=options.x,
+        y=options.y,
+        heading=options.heading or False,
+        angles=[c.name for c in model.periodic_configs],
+        arrows=options.arrows,
+        title=options.title or f"{model.name}: simulated to t = {setup.t_end:g} s",
+        size=panel_size(options.size, width),
+        dpi=options.dpi,
+    )
+
+
 def write(
     trajectory: Trajectory, model: Model, setup: scenarios.Setup, outputs: dict[str, Path], strict: bool = False
 ) -> dict[str, str]:

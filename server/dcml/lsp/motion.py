@@ -214,6 +214,7 @@ async def _run(ls: DcmlServer, queue: MotionQueue, command: str, value: dict[str
         "scenario": scenario,
         "at": value.get("at"),
         "outDir": str(out_dir),
+        "panelWidth": value.get("panelWidth"),
     }
     title = f"{contract.COMMANDS[command]} {value['model']}"
     key = (command, value["uri"], value["model"], scenario, str(out_dir))

@@ -11,6 +11,7 @@ import {
   modelsIn,
   panelHtml,
   runningHtml,
+  withPanelWidth,
 } from "../motion";
 
 const result: MotionResult = {
@@ -80,4 +81,13 @@ test("the plot follows a dark theme and fills the panel's width (its own size on
   assert.match(html, /body\.vscode-dark #plot[^{]*\{\s*filter: invert/);
   assert.match(html, /#plot \{ width: 100%;/);
   assert.match(html, /classList\.toggle\("full"\)/);
+});
+
+test("the panel's width goes to the commands that plot, within the server's range", () => {
+  const args = { uri: "file:///w/a.dcml", model: "A" };
+  assert.deepEqual(withPanelWidth("dcml.simulate", args, 512.4), { ...args, panelWidth: 512 });
+  assert.deepEqual(withPanelWidth("dcml.plan", args, 90), { ...args, panelWidth: 200 });
+  assert.deepEqual(withPanelWidth("dcml.analyze", args, 512), args);
+  assert.deepEqual(withPanelWidth("dcml.simulate", args, undefined), args);
+  assert.match(panelHtml(result, "x", "N"), /postMessage\(\{ type: "size", width: measure\.clientWidth \}\)/);
 });
