@@ -255,7 +255,7 @@ async function lenses() {
     const scrollbar = document.querySelector(".editor-group-container.active .monaco-editor .scrollbar.vertical");
     const right = Math.min(editor.right, scrollbar ? scrollbar.getBoundingClientRect().left : editor.right);
     return decorations.flatMap((decoration) =>
-      [...decoration.querySelectorAll(":scope > a, :scope > span")].map((item) => {
+      [...decoration.querySelectorAll(":scope > a, :scope > span")].filter((item) => item.textContent.trim() !== "|").map((item) => {
         const box = item.getBoundingClientRect();
         const x = box.left + box.width / 2, y = box.top + box.height / 2;
         const top = document.elementFromPoint(x, y);
@@ -275,8 +275,24 @@ async function lenses() {
   });
 }
 
-/** Waits for the active editor's lens `title` (the lenses arrive after the server's check) and clicks it. */
+/** The active editor's lens line, once it has settled: `title` is there, and the verdict no longer says
+ * "analysing…" (its lens line is drawn again when it ends, and a click meanwhile can miss). */
+async function settledLens(title) {
+  let last = "";
+  for (const deadline = Date.now() + TIMEOUT; Date.now() < deadline; ) {
+    const line = await page.$$eval(".editor-group-container.active .monaco-editor .codelens-decoration", (items) =>
+      items.map((item) => item.textContent).join("\n"),
+    );
+    if (line === last && line.includes(title) && !/analysing/.test(line)) return;
+    last = line;
+    await sleep(500);
+  }
+  throw new Error(`the lens line never settled with "${title}": ${last}`);
+}
+
+/** Clicks the active editor's lens `title` (the mouse, where it is drawn). */
 async function clickLens(title) {
+  await settledLens(title);
   const lens = await until(
     (title) => {
       const links = [...document.querySelectorAll(".editor-group-container.active .monaco-editor .codelens-decoration a")];
@@ -549,7 +565,7 @@ try {
         () => document.querySelectorAll(".editor-group-container.active .monaco-editor .codelens-decoration a").length >= 2,
         "the code lenses",
       );
-      await sleep(1000); // the verdict replaces "analysing…" when the analysis ends: the line as it then is
+      await settledLens("Plan"); // the verdict replaces "analysing…" when the analysis ends: the line as it then is
       const before = await lenses();
       await mark();
       await clickLens("Simulate");
