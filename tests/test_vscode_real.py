@@ -241,6 +241,8 @@ def test_the_extension_in_real_vscode(tmp_path):
             "editor.minimap.enabled": False,
             "workbench.secondarySideBar.defaultVisibility": "hidden",
             "files.autoSave": "off",
+            # A dark theme: the result panel's plot follows it.
+            "workbench.colorTheme": "Default Dark Modern",
         },
         path_setting if machine_scoped else {},
     )
@@ -323,6 +325,9 @@ def test_the_extension_in_real_vscode(tmp_path):
         # Every result is shown in the one panel, reopened in place.
         results = [tab for tab in shown["tabs"] if tab and tab.startswith("DCML ")]
         assert len(results) == 1, f"one result panel: {shown['tabs']}"
+    for shown in panels:
+        if shown.get("plot"):
+            check_plot(shown["plot"])
     if plan and simulate:
         check_lenses(report["lenses"])
         check_cancel(report["cancel"])
@@ -330,6 +335,12 @@ def test_the_extension_in_real_vscode(tmp_path):
     nofix = report["nofix"]
     assert not [t for t in nofix["titles"] if "periodic" in t], nofix  # DCML707's wrong hint is not offered
     assert (OUT / "success.png").is_file()
+
+
+def check_plot(plot: dict) -> None:
+    """Drawn for the panel (not a 10-inch figure scaled to half: 5 px labels) and dark in a dark theme."""
+    assert plot["natural"] <= 1.15 * plot["width"], plot
+    assert "vscode-dark" in plot["theme"] and "invert" in plot["filter"], plot
 
 
 def check_lenses(lenses: dict) -> None:
@@ -342,6 +353,7 @@ def check_lenses(lenses: dict) -> None:
         assert not off, f"lenses off-screen or covered ({when}): {off}"
     assert lenses["simulated"]["heading"] == "Simulate: DifferentialDrive" and lenses["simulated"]["plot"], lenses
     assert lenses["planned"]["heading"] == "Plan: DifferentialDrive" and lenses["planned"]["plot"], lenses
+    check_plot(lenses["planned"]["plot"])
 
 
 def check_cancel(cancel: dict) -> None:

@@ -201,6 +201,10 @@ async function panel(title, plot) {
             kind: image ? "img" : "svg",
             width: box.width,
             height: box.height,
+            // the size the picture was drawn at, and the theme's filter on it
+            natural: image ? image.naturalWidth : box.width,
+            filter: getComputedStyle(svg).filter,
+            theme: document.body.className,
             lines: (source.match(/<(path|polyline)\b/g) ?? []).length,
           },
           summary: document.querySelector("pre")?.textContent ?? document.body.innerText,
@@ -576,6 +580,10 @@ try {
       await clickLens("Plan");
       const planned = plain(await panel("Plan", true));
       await openFile(opts.lenses);
+      if (await page.$(".part.panel:not(.hidden)")) {
+        await press("Control", "j"); // the bottom panel closed for the picture (docs/images/vscode.png)
+        await sleep(300);
+      }
       await page.screenshot({ path: join(opts.out, "lenses.png") });
       return { before, after, simulated, planned };
     });
