@@ -354,6 +354,7 @@ def check_lenses(lenses: dict) -> None:
     assert lenses["simulated"]["heading"] == "Simulate: DifferentialDrive" and lenses["simulated"]["plot"], lenses
     assert lenses["planned"]["heading"] == "Plan: DifferentialDrive" and lenses["planned"]["plot"], lenses
     check_plot(lenses["planned"]["plot"])
+    assert lenses["full"].startswith("DifferentialDrive.plan.svg"), lenses["full"]  # "Open full size": its editor
 
 
 def check_cancel(cancel: dict) -> None:

@@ -578,14 +578,35 @@ try {
       const after = await lenses();
       await mark();
       await clickLens("Plan");
-      const planned = plain(await panel("Plan", true));
+      const shownPlan = await panel("Plan", true);
+      const planned = plain(shownPlan);
+      // "Open full size": the plot file in an editor of its own (VS Code's image preview), then closed again.
+      const tabs = () => [...document.querySelectorAll(".tabs-container .tab")].map((t) => t.getAttribute("aria-label") ?? "");
+      await shownPlan.frame.evaluate(() => document.getElementById("full").click());
+      const full = await until(
+        (tabs) => eval(tabs)().find((label) => label.includes(".plan.svg")),
+        "the plot opened full size",
+        `(${tabs})`,
+      );
+      // Closed with its tab's close button (the palette ranks "Close All Editor Groups" first).
+      await page.evaluate(() =>
+        [...document.querySelectorAll(".tabs-container .tab")]
+          .find((t) => (t.getAttribute("aria-label") ?? "").includes(".plan.svg"))
+          .querySelector(".tab-actions .action-label")
+          .click(),
+      );
+      await until(
+        (tabs) => !eval(tabs)().some((label) => label.includes(".plan.svg")),
+        "the full-size plot closed",
+        `(${tabs})`,
+      );
       await openFile(opts.lenses);
       if (await page.$(".part.panel:not(.hidden)")) {
         await press("Control", "j"); // the bottom panel closed for the picture (docs/images/vscode.png)
         await sleep(300);
       }
       await page.screenshot({ path: join(opts.out, "lenses.png") });
-      return { before, after, simulated, planned };
+      return { before, after, simulated, planned, full };
     });
   }
 
