@@ -270,30 +270,10 @@ def _heading(scenario: Scenario, names: tuple[str, ...]) -> int | None:
 def _constraints(
     scenario: Scenario, table: PlanRequest, names: tuple[str, ...], params: dict[str, float]
 ) -> tuple[tuple[Constraint, Callable[[Configuration], float]], ...]:
-    from ..language.builtins import CONSTANTS
-    from ..simulation import exprs
-
     found = []
     fix = "write a DCML expression of the configurations and the parameters"
     for constraint in table.constraints:
-        key = f"{constraint.key}.expr"
-        try:
-            tree = exprs.parse(constraint.text)
-            used = exprs.names(tree)
-        except exprs.ExpressionError as e:
-            raise scenario.fail(key, str(e), fix) from None
-        for name in used:
-            if name not in names and name not in params and name not in CONSTANTS:
-                suggestion = closest(name, [*names, *params])
-                raise scenario.fail(
-                    key,
-                    f"`{constraint.text}` reads `{name}`, which is no configuration or parameter",
-                    f"did you mean `{suggestion}`?" if suggestion else fix,
-                )
-        try:
-            evaluate = exprs.evaluator(tree, resolver(names, params))
-        except exprs.ExpressionError as e:
-            raise scenario.fail(key, str(e), fix) from None
+        evaluate = _expression(scenario, f"{constraint.key}.expr", constraint.text, names, params, fix)
         found.append((constraint, lambda y, evaluate=evaluate: evaluate(0.0, y, ())))
     return tuple(found)
 
@@ -362,7 +342,8 @@ def _bodies(
                     )
                 text = defaults[part]
             texts.append(text)
-            evaluators.append(_pose_expression(scenario, key, text, names, params))
+            fix = "write a DCML expression of the configurations and the parameters, e.g. x - L1*cos(theta1)"
+            evaluators.append(_expression(scenario, key, text, names, params, fix))
         ex, ey, eh = evaluators
 
         def pose(y: Configuration, ex=ex, ey=ey, eh=eh) -> tuple[float, float, float]:
@@ -372,12 +353,12 @@ def _bodies(
     return tuple(found)
 
 
-def _pose_expression(scenario: Scenario, key: str, text: str, names: tuple[str, ...], params: dict[str, float]):
-    """A body's pose expression as an evaluator, or ScenarioError at `key` naming the closest name."""
+def _expression(scenario: Scenario, key: str, text: str, names: tuple[str, ...], params: dict[str, float], fix: str):
+    """A constraint's or a body pose's expression as an evaluator of (t, y, u), or ScenarioError at
+    `key` naming the closest name (`fix` when none is close)."""
     from ..language.builtins import CONSTANTS
     from ..simulation import exprs
 
-    fix = "write a DCML expression of the configurations and the parameters, e.g. x - L1*cos(theta1)"
     try:
         tree = exprs.parse(text)
         used = exprs.names(tree)
