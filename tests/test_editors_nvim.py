@@ -248,6 +248,30 @@ def test_headless_preview_command_shows_generated_code(which, tmp_path):
 
 
 @pytest.mark.parametrize("which", nvims())
+def test_headless_generate_lens_asks_for_the_target(which, tmp_path):
+    """The server's one "Generate…" lens (vim.lsp.codelens.run) offers its `targets` and generates the one picked
+    (C, not the lens's first target, Java): the files written are C's."""
+    nvim = nvim_binary(which)
+    server = require_server()
+    require_codegen()
+    from dcml.codegen.targets import TARGETS
+
+    example = error_example(tmp_path / "project")
+    spec = lsp_spec(example, lens_file=str(valid_example(tmp_path / "project")), lens_target="c")
+    ran = headless(nvim, "lsp_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
+    report = ran.report
+    assert report.get("lens_title") == "Generate…", ran.output + str(report.get("messages"))
+    picks = {pick["prompt"]: pick["items"] for pick in report["lens_picks"]}
+    assert picks.get("Generate code for which target?") == list(TARGETS), picks
+    assert TARGETS[0] != "c", "the pick is not the lens's own target"
+    (written,) = [note for note in report["lens_notes"] if "wrote" in note]
+    generated = tmp_path / "project" / "generated"
+    names = sorted(path.name for path in generated.iterdir())
+    assert names and all(name.endswith((".c", ".h")) for name in names), names
+    assert all(str(generated / name) in written for name in names), written
+
+
+@pytest.mark.parametrize("which", nvims())
 def test_headless_missing_server_is_reported_once(which, tmp_path):
     nvim = nvim_binary(which)
     example = error_example(tmp_path / "project")

@@ -104,6 +104,61 @@ local ok, err = xpcall(function()
     end
   end
 
+  -- The server's one "Generate…" lens, run as a user runs it (vim.lsp.codelens.run on the model's line): the user
+  -- picks it among the line's lenses, then a target among its `targets` (spec.lens_target), and that is generated.
+  if spec.lens_file then
+    vim.cmd("edit " .. vim.fn.fnameescape(spec.lens_file))
+    local buf = vim.api.nvim_get_current_buf()
+    vim.wait(timeout, function()
+      return #require("dcml").clients(buf) > 0
+    end, 20)
+    local function generate_lens()
+      for _, lens in ipairs(vim.lsp.codelens.get(buf) or {}) do
+        if lens.command and lens.command.command == "dcml.generate" then
+          return lens
+        end
+      end
+    end
+    for _ = 1, math.ceil(timeout / 500) do
+      vim.lsp.codelens.refresh()
+      if vim.wait(500, function()
+        return generate_lens() ~= nil
+      end, 20) then
+        break
+      end
+    end
+    local lens = generate_lens()
+    report.lens_title = lens and lens.command.title
+    report.lens_picks = {}
+    vim.ui.select = function(items, opts, on_choice) -- what the user is offered, and what they pick
+      local shown = {}
+      for _, item in ipairs(items) do
+        table.insert(shown, opts.format_item and opts.format_item(item) or item)
+      end
+      table.insert(report.lens_picks, { prompt = opts.prompt, items = shown })
+      for i, label in ipairs(shown) do
+        if label == "Generate…" or label == spec.lens_target then
+          return on_choice(items[i], i)
+        end
+      end
+      on_choice(nil, nil)
+    end
+    report.lens_notes = {}
+    local notify = vim.notify
+    vim.notify = function(message, level, opts)
+      table.insert(report.lens_notes, message)
+      return notify(message, level, opts)
+    end
+    if lens then
+      vim.api.nvim_win_set_cursor(0, { lens.range.start.line + 1, 0 })
+      vim.lsp.codelens.run()
+      vim.wait(timeout, function()
+        return #report.lens_notes > 0
+      end, 20)
+    end
+    vim.notify = notify
+  end
+
   -- :DcmlSimulate and :DcmlAnalyze on a model a scenario names: the summary in a scratch buffer, the plot opened.
   if spec.motion_file then
     vim.cmd("edit " .. vim.fn.fnameescape(spec.motion_file))

@@ -602,11 +602,29 @@ function M.parse_point(text)
   return any and point or nil
 end
 
+--- Runs the server's code lens of `dcml.generate` or `dcml.preview` (`args`: {uri, target, model, targets?}) and
+--- shows its answer. The one "Generate…" lens lists the offered targets in `targets`: the user picks one of them
+--- (vim.ui.select), the lens's own `target` being only the first.
+function M.run_lens(name, args, bufnr)
+  args = vim.deepcopy(type(args) == "table" and args or {})
+  local targets = args.targets
+  args.targets = nil -- not one of the command's arguments
+  if type(targets) ~= "table" or #targets < 2 then
+    return M.execute(name, args, bufnr)
+  end
+  local verb = name == "dcml.preview" and "Show the code" or "Generate code"
+  vim.ui.select(targets, { prompt = verb .. " for which target?" }, function(choice)
+    if choice then
+      args.target = choice
+      M.execute(name, args, bufnr)
+    end
+  end)
+end
+
 -- The server's code lenses run `dcml.generate` and `dcml.preview`: show their answers.
 local function lens_command(name)
   return function(command, ctx)
-    local args = command.arguments and command.arguments[1] or {}
-    M.execute(name, vim.deepcopy(args), ctx and ctx.bufnr)
+    M.run_lens(name, command.arguments and command.arguments[1], ctx and ctx.bufnr)
   end
 end
 
