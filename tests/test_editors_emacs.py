@@ -177,6 +177,29 @@ def test_batch_preview_command_shows_generated_code(tmp_path):
     assert "Unicycle" in report["preview_text"] and "def " in report["preview_text"]
 
 
+def test_batch_generate_lens_asks_for_the_target(tmp_path):
+    """Eglot shows no code lenses: `dcml-lens' offers the model's, and the one "Generate…" asks for one of the
+    targets the server offers and generates it (C, not the lens's first target, Java)."""
+    server = require_server()
+    require_codegen()
+    from dcml.codegen.targets import TARGETS
+
+    example = error_example(tmp_path / "project")
+    lens = str(valid_example(tmp_path / "project"))
+    env = eglot_env(example, server, DCML_TEST_LENS_FILE=lens, DCML_TEST_LENS_TARGET="c")
+    ran = batch("eglot-test.el", tmp_path, env)
+    report = ran.report
+    assert report.get("lens_managed"), ran.output + str(report.get("lisp_error"))
+    asked = {pick["prompt"]: pick["items"] for pick in report["lens_asked"]}
+    assert asked.get("DCML: ") == ["Generate…", "Show generated code"], asked
+    assert asked.get("DCML: generate code for which target? ") == list(TARGETS), asked
+    assert TARGETS[0] != "c", "the pick is not the lens's own target"
+    generated = tmp_path / "project" / "generated"
+    names = sorted(path.name for path in generated.iterdir())
+    assert names and all(name.endswith((".c", ".h")) for name in names), names
+    assert sorted(report["lens_written"]) == sorted(str(generated / name) for name in names)
+
+
 def test_batch_simulate_and_analyze_show_the_summary(tmp_path):
     server = require_server()
     require_motion()
@@ -197,6 +220,8 @@ def test_batch_simulate_and_analyze_show_the_summary(tmp_path):
     assert "final configuration" in text and f"plot: {plot}" in text
     assert plot.read_text(encoding="utf-8").lstrip().startswith("<?xml")
     assert not report["graphic"] and report["svg_buffers"] == [], "no image buffer without a graphical frame"
+    untimed = [re.sub(r"[\d.]+ ms", "… ms", t) for t in (report["lens_simulate_text"], text)]
+    assert untimed[0] == untimed[1], "the Simulate lens (`dcml-lens'): the same run"
     assert report["analyze_text"].startswith("model DifferentialDrive: ") and "theta=0.5" in report["analyze_text"]
     if planning_installed():
         assert report["plan_text"].startswith("DifferentialDrive: solved with rrt"), report["plan_text"]

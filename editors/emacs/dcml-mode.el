@@ -85,6 +85,7 @@ It follows a character that is not part of a name.")
     (define-key map (kbd "C-c C-l") #'dcml-plan)
     (define-key map (kbd "C-c C-a") #'dcml-analyze)
     (define-key map (kbd "C-c C-k") #'dcml-cancel)
+    (define-key map (kbd "C-c C-e") #'dcml-lens)
     map)
   "Keymap of `dcml-mode'.")
 
@@ -243,9 +244,11 @@ their indentation."
   '(("java" . java-mode) ("python" . python-mode) ("c" . c-mode) ("cpp" . c++-mode) ("casadi" . python-mode))
   "The major mode of the generated code of each target.")
 
-(defun dcml--read-target ()
-  "Ask for a code generation target."
-  (completing-read "DCML target: " dcml-targets nil t nil nil (car dcml-targets)))
+(defun dcml--read-target (&optional targets prompt)
+  "Ask for a code generation target among TARGETS (default `dcml-targets').
+PROMPT defaults to \"DCML target: \"."
+  (let ((targets (or targets dcml-targets)))
+    (completing-read (or prompt "DCML target: ") targets nil t nil nil (car targets))))
 
 (defun dcml--error-text (message)
   "The server's MESSAGE of a failed request as one line.
@@ -281,22 +284,22 @@ raw `jsonrpc-error'."
       (setq plist (cddr plist)))
     (nreverse pairs)))
 
-(defun dcml-generate (target)
-  "Generate TARGET code for the models of this file, in the workspace.
+(defun dcml-generate (target &optional model)
+  "Generate TARGET code for the models of this file (or MODEL), in the workspace.
 The server writes into its output directory (setting `outputDirectory',
 default generated/) and never overwrites a file it did not generate."
   (interactive (list (dcml--read-target)))
-  (let* ((answer (dcml--execute "dcml.generate" (list :target target)))
+  (let* ((answer (dcml--execute "dcml.generate" (append (list :target target) (and model (list :model model)))))
          (files (append (plist-get answer :files) nil)))
     (message "DCML: wrote %d file%s: %s" (length files) (if (= (length files) 1) "" "s")
              (mapconcat #'identity files ", "))
     files))
 
-(defun dcml-preview (target)
-  "Show the TARGET code generated for the models of this file.
+(defun dcml-preview (target &optional model)
+  "Show the TARGET code generated for the models of this file (or MODEL).
 Nothing is written."
   (interactive (list (dcml--read-target)))
-  (let* ((answer (dcml--execute "dcml.preview" (list :target target)))
+  (let* ((answer (dcml--execute "dcml.preview" (append (list :target target) (and model (list :model model)))))
          (files (dcml--plist-pairs (plist-get answer :files)))
          (buffer (get-buffer-create (format "*DCML %s*" target))))
     (with-current-buffer buffer
@@ -496,7 +499,8 @@ stops waiting, and the answer is shown when it comes."
 Its answer is shown by `dcml-show-result': waited for (and returned) when
 `dcml-motion-wait' is t, else when it comes."
   (let* ((server (and (fboundp 'eglot-current-server) (eglot-current-server)))
-         (model (dcml--model-at-point)))
+         (model (or (plist-get arguments :model) (dcml--model-at-point)))
+         (arguments (dcml--plist-without arguments :model :uri)))
     (unless server
       (user-error "The DCML language server is not connected (M-x eglot)"))
     (when (and (equal command "dcml.plan") (not (plist-get arguments :scenario)))
@@ -554,6 +558,68 @@ elsewhere the plot's file name is in the summary."
           (display-buffer image))
       (when plot (message "DCML: the plot is %s" plot)))
     buffer))
+
+(defun dcml--plist-without (plist &rest keys)
+  "PLIST without the pairs of KEYS."
+  (let (kept)
+    (while plist
+      (unless (memq (car plist) keys)
+        (setq kept (append kept (list (car plist) (cadr plist)))))
+      (setq plist (cddr plist)))
+    kept))
+
+(defun dcml--run-lens-command (command argument)
+  "Run the server's COMMAND with ARGUMENT (a code lens's plist); show its answer.
+The one \"Generate...\" lens lists the targets the server offers in :targets
+(its :target is only the first): one of them is asked for."
+  (let* ((targets (append (plist-get argument :targets) nil))
+         (model (plist-get argument :model))
+         (target (if (cdr targets)
+                     (dcml--read-target targets (if (equal command "dcml.preview")
+                                                    "DCML: show the code for which target? "
+                                                  "DCML: generate code for which target? "))
+                   (plist-get argument :target))))
+    (cond ((equal command "dcml.generate") (dcml-generate target model))
+          ((equal command "dcml.preview") (dcml-preview target model))
+          ((assoc command dcml-motion-commands) (dcml--run-motion command (dcml--plist-without argument :targets)))
+          (t (dcml--execute command (dcml--plist-without argument :uri))))))
+
+(defun dcml--model-line ()
+  "The line (0-based) of the BEGIN of the model around point.
+Else the first model's; nil for none."
+  (save-excursion
+    (end-of-line)
+    (when (or (re-search-backward dcml--model-regexp nil t)
+              (progn (goto-char (point-min)) (re-search-forward dcml--model-regexp nil t)))
+      (1- (line-number-at-pos (match-beginning 0))))))
+
+(defun dcml-lens ()
+  "Run one of the server's code lenses of the model at point, chosen by its title.
+Eglot shows no code lenses: this offers them (Simulate, Plan, Generate...,
+Show generated code).  \"Generate...\" then asks for one of the targets the
+server offers (its `targets' setting).  Return the command's answer."
+  (interactive)
+  (let* ((server (and (fboundp 'eglot-current-server) (eglot-current-server)))
+         (line (dcml--model-line))
+         (choices nil))
+    (unless server
+      (user-error "The DCML language server is not connected (M-x eglot)"))
+    (seq-doseq (lens (dcml--request server :textDocument/codeLens
+                                    (list :textDocument (eglot--TextDocumentIdentifier))))
+      (let* ((command (plist-get lens :command))
+             (title (plist-get command :title)))
+        (when (and command (not (member (plist-get command :command) '(nil "")))
+                   (eql (plist-get (plist-get (plist-get lens :range) :start) :line) line)
+                   (not (assoc title choices)))
+          (push (cons title command) choices))))
+    (unless choices
+      (user-error "DCML: no code lens on this model (a model with errors has none)"))
+    (setq choices (nreverse choices))
+    (let* ((title (completing-read "DCML: " choices nil t nil nil (caar choices)))
+           (command (cdr (assoc title choices)))
+           (arguments (plist-get command :arguments)))
+      (dcml--run-lens-command (plist-get command :command)
+                              (and arguments (> (length arguments) 0) (aref arguments 0))))))
 
 (defun dcml-simulate (&optional scenario)
   "Simulate the model at point with SCENARIO (a .toml file).

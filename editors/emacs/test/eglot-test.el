@@ -88,6 +88,23 @@
           (with-current-buffer (dcml-preview "python")
             (dcml-test-put 'preview_mode (symbol-name major-mode))
             (dcml-test-put 'preview_text (buffer-string)))))
+      ;; `dcml-lens' on a file without errors: the user picks "Generate…" among the model's lenses, then
+      ;; DCML_TEST_LENS_TARGET among the targets it offers; what is asked and what is written are reported.
+      (let ((lens-file (getenv "DCML_TEST_LENS_FILE")))
+        (when lens-file
+          (find-file lens-file)
+          (dcml-test-put 'lens_managed (and (dcml-test-wait #'eglot-managed-p timeout) t))
+          (goto-char (point-max))
+          (let ((asked nil))
+            (cl-letf (((symbol-function 'completing-read)
+                       (lambda (prompt collection &rest _)
+                         (let ((items (mapcar (lambda (c) (if (consp c) (car c) c)) collection)))
+                           (push (list (cons 'prompt prompt) (cons 'items (vconcat items))) asked)
+                           (or (seq-find (lambda (item) (string-prefix-p "Generate" item)) items)
+                               (seq-find (lambda (item) (equal item (getenv "DCML_TEST_LENS_TARGET"))) items)
+                               "")))))
+              (dcml-test-put 'lens_written (vconcat (dcml-lens))))
+            (dcml-test-put 'lens_asked (vconcat (nreverse asked))))))
       ;; dcml-simulate and dcml-analyze on a model a scenario names: the summary in *DCML Simulate*.
       (let ((motion-file (getenv "DCML_TEST_MOTION_FILE")))
         (when motion-file
@@ -106,6 +123,14 @@
                                                                      (with-current-buffer b
                                                                        (symbol-name major-mode))))
                                                     (buffer-list)))))
+          (with-current-buffer "*DCML Simulate*"
+            (let ((inhibit-read-only t)) (erase-buffer)))
+          ;; The Simulate lens, through `dcml-lens': the same summary, for the lens's model and scenario.
+          (cl-letf (((symbol-function 'completing-read)
+                     (lambda (_prompt collection &rest _)
+                       (or (seq-find (lambda (c) (equal c "Simulate")) (mapcar #'car collection)) ""))))
+            (with-current-buffer (dcml-lens)
+              (dcml-test-put 'lens_simulate_text (buffer-string))))
           (with-current-buffer (dcml-analyze "theta=0.5")
             (dcml-test-put 'analyze_text (buffer-string)))
           (when (getenv "DCML_TEST_PLAN")  ; the scenario comes from the server's Plan lens
