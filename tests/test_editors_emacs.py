@@ -29,6 +29,7 @@ from test_editors_support import (
     require_server,
     require_tool,
     run_editor,
+    steering_example,
     tight_plan,
     typo_scenario,
     valid_example,
@@ -198,6 +199,23 @@ def test_batch_generate_lens_asks_for_the_target(tmp_path):
     names = sorted(path.name for path in generated.iterdir())
     assert names and all(name.endswith((".c", ".h")) for name in names), names
     assert sorted(report["lens_written"]) == sorted(str(generated / name) for name in names)
+
+
+def test_batch_no_periodic_quick_fix_for_a_bounded_steering_angle(tmp_path):
+    """`delta in [-0.6, 0.6]` (a steering angle with limits): `eglot-code-actions' on it offers no "Mark `delta`
+    periodic" (the server gives no DCML707); on the same car without the limits it does."""
+    server = require_server()
+    example = error_example(tmp_path / "project")
+    path, deltas = steering_example(tmp_path / "project")
+    at = ";".join(f"{line}:{column}" for line, column in deltas)
+    env = eglot_env(example, server, DCML_TEST_ACTIONS_FILE=str(path), DCML_TEST_ACTIONS_AT=at)
+    ran = batch("eglot-test.el", tmp_path, env)
+    report = ran.report
+    hints = [d["line"] for d in report.get("actions_diagnostics", []) if "DCML707" in d["text"]]
+    assert hints == [deltas[1][0]], ran.output + str(report.get("lisp_error") or report.get("actions_diagnostics"))
+    bounded, free = report["actions"]
+    assert not [t for t in bounded if "periodic" in t], bounded
+    assert [t for t in free if "Mark `delta` periodic" in t], free
 
 
 def test_batch_simulate_and_analyze_show_the_summary(tmp_path):

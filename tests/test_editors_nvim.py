@@ -32,6 +32,7 @@ from test_editors_support import (
     require_motion,
     require_server,
     run_editor,
+    steering_example,
     tight_plan,
     typo_scenario,
     valid_example,
@@ -269,6 +270,25 @@ def test_headless_generate_lens_asks_for_the_target(which, tmp_path):
     names = sorted(path.name for path in generated.iterdir())
     assert names and all(name.endswith((".c", ".h")) for name in names), names
     assert all(str(generated / name) in written for name in names), written
+
+
+@pytest.mark.parametrize("which", nvims())
+def test_headless_no_periodic_quick_fix_for_a_bounded_steering_angle(which, tmp_path):
+    """`delta in [-0.6, 0.6]` (a steering angle with limits): vim.lsp.buf.code_action() on it offers no "Mark
+    `delta` periodic" (the server gives no DCML707); on the same car without the limits it does."""
+    nvim = nvim_binary(which)
+    server = require_server()
+    example = error_example(tmp_path / "project")
+    path, deltas = steering_example(tmp_path / "project")
+    at = [{"line": line, "character": column} for line, column in deltas]
+    spec = lsp_spec(example, actions_file=str(path), actions_at=at)
+    ran = headless(nvim, "lsp_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
+    report = ran.report
+    hints = [(d["code"], d["lnum"]) for d in report.get("actions_diagnostics", []) if d["code"] == "DCML707"]
+    assert hints == [("DCML707", deltas[1][0])], ran.output + str(report.get("actions_diagnostics"))
+    bounded, free = report["actions"]
+    assert bounded is not None and not [t for t in bounded if "periodic" in t], bounded
+    assert free is not None and [t for t in free if "Mark `delta` periodic" in t], free
 
 
 @pytest.mark.parametrize("which", nvims())

@@ -103,6 +103,40 @@ def typo_scenario(folder: Path) -> Path:
     return path
 
 
+#: A steering angle with limits (`delta in [-0.6, 0.6]`: no DCML707, no "Mark `delta` periodic") and the same
+#: car without them (both: the control that shows the editor would offer the quick fix).
+STEERING = """BEGIN Car
+ACTION : v in [-1, 1], w;
+PARAM : L = 2.7;
+CONFIG : x, y, theta periodic, delta in [-0.6, 0.6];
+d(x) = v * cos(theta);
+d(y) = v * sin(theta);
+d(theta) = v / L * tan(delta);
+d(delta) = w;
+END;
+
+BEGIN FreeCar
+ACTION : v in [-1, 1], w;
+PARAM : L = 2.7;
+CONFIG : x, y, theta periodic, delta;
+d(x) = v * cos(theta);
+d(y) = v * sin(theta);
+d(theta) = v / L * tan(delta);
+d(delta) = w;
+END;
+"""
+
+
+def steering_example(folder: Path) -> tuple[Path, list[tuple[int, int]]]:
+    """STEERING in `folder` (a root), and where `delta` is declared in each model (0-based line, column)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / ".git").mkdir(exist_ok=True)
+    path = folder / "steering.dcml"
+    path.write_text(STEERING, encoding="utf-8")
+    lines = STEERING.split("\n")
+    return path, [(i, line.index("delta")) for i, line in enumerate(lines) if line.startswith("CONFIG")]
+
+
 def planning_installed() -> bool:
     """OMPL's Python bindings (the `plan` extra): the Plan commands are tried only with them."""
     return importlib.util.find_spec("ompl") is not None

@@ -88,6 +88,29 @@
           (with-current-buffer (dcml-preview "python")
             (dcml-test-put 'preview_mode (symbol-name major-mode))
             (dcml-test-put 'preview_text (buffer-string)))))
+      ;; The code actions eglot offers (`eglot-code-actions' on a region) over `delta' at each of
+      ;; DCML_TEST_ACTIONS_AT ("LINE:COLUMN;...", 0-based), once the server's diagnostics are in.
+      (let ((actions-file (getenv "DCML_TEST_ACTIONS_FILE")))
+        (when actions-file
+          (find-file actions-file)
+          (dcml-test-wait #'eglot-managed-p timeout)
+          (flymake-start)  ; flymake defers its start to a command loop, which batch mode does not run
+          (dcml-test-wait #'flymake-diagnostics timeout)
+          (dcml-test-put 'actions_diagnostics
+                         (vconcat (mapcar (lambda (d) (list (cons 'line (1- (line-number-at-pos
+                                                                              (flymake-diagnostic-beg d))))
+                                                            (cons 'text (flymake-diagnostic-text d))))
+                                          (flymake-diagnostics))))
+          (dcml-test-put 'actions
+                         (vconcat
+                          (mapcar (lambda (at)
+                                    (let ((where (mapcar #'string-to-number (split-string at ":"))))
+                                      (goto-char (point-min))
+                                      (forward-line (nth 0 where))
+                                      (forward-char (nth 1 where))
+                                      (vconcat (mapcar (lambda (action) (plist-get action :title))
+                                                       (eglot-code-actions (point) (+ (point) 5))))))
+                                  (split-string (getenv "DCML_TEST_ACTIONS_AT") ";"))))))
       ;; `dcml-lens' on a file without errors: the user picks "Generate…" among the model's lenses, then
       ;; DCML_TEST_LENS_TARGET among the targets it offers; what is asked and what is written are reported.
       (let ((lens-file (getenv "DCML_TEST_LENS_FILE")))

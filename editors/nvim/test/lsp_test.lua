@@ -159,6 +159,46 @@ local ok, err = xpcall(function()
     vim.notify = notify
   end
 
+  -- The code actions a user is offered (vim.lsp.buf.code_action()) with the cursor at each of spec.actions_at, once
+  -- the server's diagnostics are in: their titles, or the notice that there are none.
+  if spec.actions_file then
+    vim.cmd("edit " .. vim.fn.fnameescape(spec.actions_file))
+    local buf = vim.api.nvim_get_current_buf()
+    vim.wait(timeout, function()
+      return #require("dcml").clients(buf) > 0 and #vim.diagnostic.get(buf) > 0
+    end, 20)
+    report.actions_diagnostics = {}
+    for _, d in ipairs(vim.diagnostic.get(buf)) do
+      local code = d.code or (d.user_data and d.user_data.lsp and d.user_data.lsp.code)
+      table.insert(report.actions_diagnostics, { code = code, lnum = d.lnum, col = d.col })
+    end
+    local select, notify = vim.ui.select, vim.notify
+    report.actions = {}
+    for _, at in ipairs(spec.actions_at) do
+      local offered
+      vim.ui.select = function(items, opts, on_choice)
+        offered = {}
+        for _, item in ipairs(items) do
+          table.insert(offered, opts.format_item and opts.format_item(item) or tostring(item))
+        end
+        on_choice(nil, nil)
+      end
+      vim.notify = function(message, level, opts)
+        if message:find("No code actions") then
+          offered = {}
+        end
+        return notify(message, level, opts)
+      end
+      vim.api.nvim_win_set_cursor(0, { at.line + 1, at.character })
+      vim.lsp.buf.code_action()
+      vim.wait(timeout, function()
+        return offered ~= nil
+      end, 20)
+      table.insert(report.actions, offered or vim.NIL)
+    end
+    vim.ui.select, vim.notify = select, notify
+  end
+
   -- :DcmlSimulate and :DcmlAnalyze on a model a scenario names: the summary in a scratch buffer, the plot opened.
   if spec.motion_file then
     vim.cmd("edit " .. vim.fn.fnameescape(spec.motion_file))
