@@ -376,7 +376,8 @@ def test_batch_the_plot_goes_to_an_image_buffer_on_a_graphical_frame(tmp_path):
         timeout=60,
     )
     if probe.stdout.strip() != "1":
-        pytest.skip("this Emacs has no X frames or no SVG (emacs-nox): apt-get install emacs-gtk")
+        # Debian's emacs-gtk Conflicts with (replaces) emacs-nox, the Emacs of the other tests
+        pytest.skip("this Emacs has no X frames or no SVG (emacs-nox): emacs-gtk, which replaces it, has")
     server = require_server()
     require_motion()
     example = error_example(tmp_path / "project")
