@@ -32,6 +32,7 @@ from test_editors_support import (
     require_motion,
     require_server,
     run_editor,
+    steering_example,
     tight_plan,
     typo_scenario,
     valid_example,
@@ -245,6 +246,49 @@ def test_headless_preview_command_shows_generated_code(which, tmp_path):
     ran = headless(nvim, "lsp_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
     assert ran.report.get("preview_filetype") == "python", ran.output + str(ran.report.get("messages"))
     assert "Unicycle" in ran.report["preview_text"] and "def " in ran.report["preview_text"]
+
+
+@pytest.mark.parametrize("which", nvims())
+def test_headless_generate_lens_asks_for_the_target(which, tmp_path):
+    """The server's one "Generate…" lens (vim.lsp.codelens.run) offers its `targets` and generates the one picked
+    (C, not the lens's first target, Java): the files written are C's."""
+    nvim = nvim_binary(which)
+    server = require_server()
+    require_codegen()
+    from dcml.codegen.targets import TARGETS
+
+    example = error_example(tmp_path / "project")
+    spec = lsp_spec(example, lens_file=str(valid_example(tmp_path / "project")), lens_target="c")
+    ran = headless(nvim, "lsp_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
+    report = ran.report
+    assert report.get("lens_title") == "Generate…", ran.output + str(report.get("messages"))
+    picks = {pick["prompt"]: pick["items"] for pick in report["lens_picks"]}
+    assert picks.get("Generate code for which target?") == list(TARGETS), picks
+    assert TARGETS[0] != "c", "the pick is not the lens's own target"
+    (written,) = [note for note in report["lens_notes"] if "wrote" in note]
+    generated = tmp_path / "project" / "generated"
+    names = sorted(path.name for path in generated.iterdir())
+    assert names and all(name.endswith((".c", ".h")) for name in names), names
+    assert all(str(generated / name) in written for name in names), written
+
+
+@pytest.mark.parametrize("which", nvims())
+def test_headless_no_periodic_quick_fix_for_a_bounded_steering_angle(which, tmp_path):
+    """`delta in [-0.6, 0.6]` (a steering angle with limits): vim.lsp.buf.code_action() on it offers no "Mark
+    `delta` periodic" (the server gives no DCML707); on the same car without the limits it does."""
+    nvim = nvim_binary(which)
+    server = require_server()
+    example = error_example(tmp_path / "project")
+    path, deltas = steering_example(tmp_path / "project")
+    at = [{"line": line, "character": column} for line, column in deltas]
+    spec = lsp_spec(example, actions_file=str(path), actions_at=at)
+    ran = headless(nvim, "lsp_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
+    report = ran.report
+    hints = [(d["code"], d["lnum"]) for d in report.get("actions_diagnostics", []) if d["code"] == "DCML707"]
+    assert hints == [("DCML707", deltas[1][0])], ran.output + str(report.get("actions_diagnostics"))
+    bounded, free = report["actions"]
+    assert bounded is not None and not [t for t in bounded if "periodic" in t], bounded
+    assert free is not None and [t for t in free if "Mark `delta` periodic" in t], free
 
 
 @pytest.mark.parametrize("which", nvims())

@@ -88,6 +88,46 @@
           (with-current-buffer (dcml-preview "python")
             (dcml-test-put 'preview_mode (symbol-name major-mode))
             (dcml-test-put 'preview_text (buffer-string)))))
+      ;; The code actions eglot offers (`eglot-code-actions' on a region) over `delta' at each of
+      ;; DCML_TEST_ACTIONS_AT ("LINE:COLUMN;...", 0-based), once the server's diagnostics are in.
+      (let ((actions-file (getenv "DCML_TEST_ACTIONS_FILE")))
+        (when actions-file
+          (find-file actions-file)
+          (dcml-test-wait #'eglot-managed-p timeout)
+          (flymake-start)  ; flymake defers its start to a command loop, which batch mode does not run
+          (dcml-test-wait #'flymake-diagnostics timeout)
+          (dcml-test-put 'actions_diagnostics
+                         (vconcat (mapcar (lambda (d) (list (cons 'line (1- (line-number-at-pos
+                                                                              (flymake-diagnostic-beg d))))
+                                                            (cons 'text (flymake-diagnostic-text d))))
+                                          (flymake-diagnostics))))
+          (dcml-test-put 'actions
+                         (vconcat
+                          (mapcar (lambda (at)
+                                    (let ((where (mapcar #'string-to-number (split-string at ":"))))
+                                      (goto-char (point-min))
+                                      (forward-line (nth 0 where))
+                                      (forward-char (nth 1 where))
+                                      (vconcat (mapcar (lambda (action) (plist-get action :title))
+                                                       (eglot-code-actions (point) (+ (point) 5))))))
+                                  (split-string (getenv "DCML_TEST_ACTIONS_AT") ";"))))))
+      ;; `dcml-lens' on a file without errors: the user picks "Generate…" among the model's lenses, then
+      ;; DCML_TEST_LENS_TARGET among the targets it offers; what is asked and what is written are reported.
+      (let ((lens-file (getenv "DCML_TEST_LENS_FILE")))
+        (when lens-file
+          (find-file lens-file)
+          (dcml-test-put 'lens_managed (and (dcml-test-wait #'eglot-managed-p timeout) t))
+          (goto-char (point-max))
+          (let ((asked nil))
+            (cl-letf (((symbol-function 'completing-read)
+                       (lambda (prompt collection &rest _)
+                         (let ((items (mapcar (lambda (c) (if (consp c) (car c) c)) collection)))
+                           (push (list (cons 'prompt prompt) (cons 'items (vconcat items))) asked)
+                           (or (seq-find (lambda (item) (string-prefix-p "Generate" item)) items)
+                               (seq-find (lambda (item) (equal item (getenv "DCML_TEST_LENS_TARGET"))) items)
+                               "")))))
+              (dcml-test-put 'lens_written (vconcat (dcml-lens))))
+            (dcml-test-put 'lens_asked (vconcat (nreverse asked))))))
       ;; dcml-simulate and dcml-analyze on a model a scenario names: the summary in *DCML Simulate*.
       (let ((motion-file (getenv "DCML_TEST_MOTION_FILE")))
         (when motion-file
@@ -106,6 +146,14 @@
                                                                      (with-current-buffer b
                                                                        (symbol-name major-mode))))
                                                     (buffer-list)))))
+          (with-current-buffer "*DCML Simulate*"
+            (let ((inhibit-read-only t)) (erase-buffer)))
+          ;; The Simulate lens, through `dcml-lens': the same summary, for the lens's model and scenario.
+          (cl-letf (((symbol-function 'completing-read)
+                     (lambda (_prompt collection &rest _)
+                       (or (seq-find (lambda (c) (equal c "Simulate")) (mapcar #'car collection)) ""))))
+            (with-current-buffer (dcml-lens)
+              (dcml-test-put 'lens_simulate_text (buffer-string))))
           (with-current-buffer (dcml-analyze "theta=0.5")
             (dcml-test-put 'analyze_text (buffer-string)))
           (when (getenv "DCML_TEST_PLAN")  ; the scenario comes from the server's Plan lens
