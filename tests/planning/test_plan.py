@@ -60,7 +60,6 @@ def test_the_examples_are_solved_for_most_seeds_and_every_solution_passes_the_ch
             assert check["max_deviation"] < 1e-5  # RK4 substeps against an adaptive RK45 at rtol 1e-10
             planner_phase = summary["phases"][0]
             assert planner_phase["name"] == "planner" and planner_phase["time"] <= 1.5 * json_limit(path)
-            assert summary["time"] <= 3.5 * json_limit(path)  # the pipeline's safety: a time limit per phase
             rows = csv.splitlines()
             assert len(rows) == summary["steps"] + 2  # the header and the start
 

@@ -23,6 +23,12 @@ if TYPE_CHECKING:
     from .solve import Solution
 
 
+#: Each phase after the planner (shortcut, optimize) stops at the latest after this many time limits,
+#: and never before MIN_PHASE_SAFETY seconds: a safety of the clock, not its budget (that is its work).
+PHASE_SAFETY = 5.0
+MIN_PHASE_SAFETY = 30.0
+
+
 class Figure(Protocol):
     """How the plan's plot is drawn (a scenario's `[plot]` table gives one)."""
 
@@ -100,8 +106,10 @@ def plan(
             progress(min(1.0, (time.monotonic() - began) / limit), message)
 
     # The pipeline is bounded by its work (counted shortcut tries, IPOPT's iterations, two starts), so
-    # that a seeded plan repeats; the clock (a time limit for each of its phases) is only its safety.
-    best, verdict, phase, phases = _pipeline(problem, stepper, solution, verdict, limit, stop, chosen_seed, heard)
+    # that a seeded plan repeats; the clock is only its safety, generous enough that a loaded machine
+    # does not reach it (at load 10 a 3 s limit cut the shortcut and IPOPT short: plans differed).
+    safety = max(PHASE_SAFETY * limit, MIN_PHASE_SAFETY)
+    best, verdict, phase, phases = _pipeline(problem, stepper, solution, verdict, safety, stop, chosen_seed, heard)
     propagations = stepper.count
     full = best.full or [list(problem.start)]
     times = timing.step_times(best.controls, table.step) if best.controls else [0.0]
