@@ -35,6 +35,7 @@ def simulate(
     outputs: float | Sequence[float] | None = None,
     engine: str = "auto",
     on_limit: str = "stop",
+    dense: bool = True,
 ) -> Trajectory:
     """Simulate `model` from `x0` (the differential configurations, by name or in order; algebraic
     ones may be given and must agree) under `actions` from t = 0 to `t_end`.
@@ -42,6 +43,10 @@ def simulate(
     `params` by name (the model's defaults fill the rest) or in PARAM order. `method`: "auto"
     (RK45), "RK45", "DOP853", "RK23", "LSODA", "Radau", "BDF" (SciPy) or "RK4" (fixed step, the
     output step). `outputs`: None (every solver step), an output step, or a list of times.
+    `dense`: an adaptive method takes the steps its tolerances allow and computes each output time
+    from its interpolant (as SciPy's dense output: RK45's quartic; True, the default), or, with False,
+    lands a step exactly on each output time (more evaluations of f). A schedule's switch always ends
+    a step and restarts the solver; RK4's step is the output step either way.
     `engine`: "native" (the model's C code and a C integrator, built once and cached), "scipy", or
     "auto" (native when a C compiler works and the method is one it has, else SciPy; the
     trajectory's `engine` and `engine_note` say which and why).
@@ -55,7 +60,7 @@ def simulate(
 
     if engine not in ENGINES:
         raise SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
-    setup = _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit)
+    setup = _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit, dense)
     problem = setup.problem.at(x0)
     if setup.engine == "native" and not problem.gives_algebraic:
         return _timed(problem, setup)  # C computes the start and checks f there: no NumPy arithmetic here
@@ -105,7 +110,9 @@ class _Setup:
     call: native.NativeCall | None
 
 
-def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: str, on_limit: str) -> _Setup:
+def _setup(
+    model, actions, t_end, params, method, rtol, atol, outputs, engine: str, on_limit: str, dense: bool = True
+) -> _Setup:
     """The setup for these inputs, from the model's cache when they were seen before with the same
     compiler (`$CC`, `$PATH`) and its library is still the loaded one."""
     models = model_cache(model)
@@ -115,6 +122,8 @@ def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: s
         scalars = key_of(*scalars)  # else as they are: an int and a float give one result (bool is refused)
     policy = on_limit if on_limit.__class__ is str else key_of(on_limit)  # `template` checks it
     key = (key_of(params, actions, outputs), scalars, engine, policy, environ.get("CC"), environ.get("PATH"))
+    if dense is not True:  # the common case keeps the key as it was
+        key = (*key, key_of(dense))
     if NO_KEY in key:
         key = NO_KEY
 
@@ -132,6 +141,7 @@ def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: s
                 atol=atol,
                 outputs=outputs,
                 on_limit=on_limit,
+                dense=dense,
             )
         chosen, note, lib = _choose(problem, engine)
         return _Setup(problem, chosen, note, native.make_call(problem, lib) if chosen == "native" else None)

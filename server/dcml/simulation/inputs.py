@@ -67,6 +67,8 @@ class SimulationInputs:
     on_limit: str = "stop"
     #: The values the run watches (`limits.watched`; () with "ignore"), found once per template.
     limits: tuple = ()
+    #: Requested times from an adaptive method's interpolant (True) or by landing a step on each (False).
+    dense: bool = True
 
     def at(self, x0: Mapping[str, float] | Sequence[float]) -> SimulationInputs:
         """This problem (a `template`) starting at x0: the differential configurations by name or
@@ -74,7 +76,7 @@ class SimulationInputs:
         y0, given = _raw_start(self.model, x0, self.cache)
         return SimulationInputs(
             self.model, self.numeric, self.actions, y0, self.t_end, self.times, self.with_start, self.method,
-            self.rtol, self.atol, self.step, self.cache, given, False, self.on_limit, self.limits,
+            self.rtol, self.atol, self.step, self.cache, given, False, self.on_limit, self.limits, self.dense,
         )  # fmt: skip
 
     @property
@@ -150,10 +152,13 @@ def template(
     atol: float,
     outputs: float | Sequence[float] | None,
     on_limit: str = "stop",
+    dense: bool = True,
 ) -> SimulationInputs:
     """Every input but the start checked: a problem without y0 (`SimulationInputs.at` gives it one), which
     `simulate` keeps for calls that change only the start."""
     on_limit = limits.check_policy(on_limit)
+    if dense.__class__ is not bool:
+        raise SimulationError(f"dense={dense!r}: give True (interpolate the output times) or False (land on each)")
     numeric, acts = _numeric_and_actions(model, params, actions)
     watched = () if on_limit == "ignore" else limits.watched(model, acts)
     if on_limit != "ignore":
@@ -181,7 +186,7 @@ def template(
     acts.switches(0.0, t_end)  # a schedule ending before t_end is an input error, found here
     return SimulationInputs(
         model, numeric, acts, None, t_end, times, with_start, method, float(rtol), float(atol), step, cache, {},
-        False, on_limit, watched,
+        False, on_limit, watched, dense,
     )  # fmt: skip
 
 

@@ -132,6 +132,7 @@ class _Sim(ctypes.Structure):
         ("watch_project", ctypes.c_int),
         ("watch_stop", ctypes.c_int),
         ("interrupted", ctypes.c_void_p),
+        ("dense", ctypes.c_int),
     ]
 
 
@@ -175,7 +176,7 @@ def make_call(problem: SimulationInputs, lib: Library) -> NativeCall:
         times.ctypes.data if nreq else None, problem.rtol, problem.atol, problem.step or 0.0,
         len(pieces), len(acts.segments), methods.BY_NAME[problem.method].native, nreq,
         address(watch_idx), address(watch_lo), address(watch_hi), len(watched), int(watch_project),
-        int(problem.on_limit == "stop"), _INTERRUPTED_ADDRESS,
+        int(problem.on_limit == "stop"), _INTERRUPTED_ADDRESS, int(problem.dense),
     )  # fmt: skip
     arrays = (params, starts, ends, segment_of, useg, until, times, watch_idx, watch_lo, watch_hi)
     call = NativeCall(lib, sim, arrays, [], watched)

@@ -1,14 +1,17 @@
 """The reference engine: SciPy's solvers (RK45, DOP853, RK23, LSODA, Radau, BDF) on the generated
 Python code, the generated Jacobian given to the implicit ones.
 
-Only the differential configurations are integrated. Outputs are never interpolated: the solver
-is stepped exactly onto each requested time (a solver is started there again, with the step size it
-had reached), so every output is as accurate as the tolerances ask; every switch of an action
-schedule starts a fresh solver, with its own initial step. NaN or infinity in f stops the run.
+Only the differential configurations are integrated. Every switch of an action schedule starts a
+fresh solver, with its own initial step; between switches one solver takes the steps its tolerances
+allow, and each requested time is computed from its dense output (`solve_ivp`'s `t_eval`: RK45's
+quartic interpolant, DOP853's seventh-order one, ...). With `dense=False` the solver is stepped
+exactly onto each requested time instead (a solver is started there again, with the step size it had
+reached). NaN or infinity in f stops the run.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 
 from . import methods
@@ -81,6 +84,7 @@ def run(problem: SimulationInputs, watch=None) -> RawRun:
     steps = nfev = 0
     requested = None if problem.times is None else problem.times.tolist()
     k = 0  # next requested output
+    dense = problem.dense and requested is not None
     stopped = False
     for start, end, segment in problem.actions.switches(0.0, problem.t_end):
         if watch is not None and start > 0 and watch.step(start, y, start, y, segment):
@@ -91,7 +95,7 @@ def run(problem: SimulationInputs, watch=None) -> RawRun:
             options["jac"] = jac
         t, h = start, None  # h: the step size reached, carried over output times (None: select anew)
         while t < end:
-            if requested is not None:
+            if requested is not None and not dense:
                 while k < len(requested) and requested[k] <= t:
                     k += 1
                 bound = min(end, requested[k]) if k < len(requested) else end
@@ -116,9 +120,12 @@ def run(problem: SimulationInputs, watch=None) -> RawRun:
                     if before is not None:
                         after = y.copy()
                         after[diff] = solver.y
-                        if watch.step(before[0], before[1], float(solver.t), after, segment):
-                            stopped = True
-                            break
+                        stopped = watch.step(before[0], before[1], float(solver.t), after, segment)
+                    if dense and k < len(requested) and requested[k] <= solver.t:
+                        # also after a step that left a limit: `simulate` keeps those before the crossing
+                        k = _interpolated(solver, requested, k, y, diff, rows)
+                    if stopped:
+                        break
                     if requested is None:
                         y[diff] = solver.y
                         rows.append(float(solver.t), y)
@@ -155,6 +162,27 @@ def run(problem: SimulationInputs, watch=None) -> RawRun:
             break
     t_out, y_out = rows.arrays()
     return RawRun(t_out, y_out, steps, nfev)
+
+
+def _interpolated(solver, requested: list[float], k: int, y, diff: list[int], rows: _Rows) -> int:
+    """The requested times from k on that the solver's last step reached, from its dense output (the
+    step's end as the solver has it), appended to rows (y: every configuration, the differential ones
+    overwritten); the next requested index."""
+    import numpy as np
+
+    t = float(solver.t)
+    stop = bisect.bisect_right(requested, t, k)
+    times = requested[k:stop]
+    inside = times[:-1] if times[-1] == t else times
+    if inside:
+        values = solver.dense_output()(np.array(inside))
+        for i, time in enumerate(inside):
+            y[diff] = values[:, i]
+            rows.append(time, y)
+    if len(inside) < len(times):
+        y[diff] = solver.y
+        rows.append(t, y)
+    return stop
 
 
 class _Rows:

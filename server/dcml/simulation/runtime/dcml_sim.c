@@ -12,8 +12,10 @@
    * `dcml_simulate`: the whole simulation in one call — the start projected, Dormand–Prince 5(4) with
      exactly SciPy RK45's step control (initial step selection, safety 0.9, factors 0.2…10, error exponent
      -1/5, RMS error norm, minimum step 10 ulp, restart at every switch), or fixed-step RK4; only the
-     differential configurations are integrated; steps land exactly on each requested output time (the
-     step size reached is carried on); f not finite stops the run with the time, state and actions; the
+     differential configurations are integrated; RK45 takes its own steps and interpolates each requested
+     output time with Dormand–Prince's free quartic interpolant (SciPy's RK45 dense output), or with
+     `dense` 0 lands a step exactly on each one (the step size reached is carried on), as RK4 always does
+     (its step is the output step); f not finite stops the run with the time, state and actions; the
      outputs come back as `simulate` reports them (each with its actions, projected with them).
    * `dcml_project_rows` and `dcml_step_rows`: N states projected, and moved in place through steps of
      the generated RK4 or Euler kernel on every configuration, which project after each step (the batch
@@ -155,14 +157,17 @@ static double initial_step(ctx_t *c, double t0, const double *y0, const double *
     return fmin(fmin(100 * h0, h1), interval);
 }
 
-/* One accepted step from t towards bound (scipy's RK45._step_impl); z and f updated in place. */
+/* One accepted step from t towards bound (scipy's RK45._step_impl); z and f updated in place, the
+   step's stages (f at its start, then k2..k7, k7 being f at its end) left in K for the interpolant. */
 static int dopri_step(ctx_t *c, double *t, double *z, double *f, double *h_abs, double bound, double rtol,
-                      double atol)
+                      double atol, double K[7][ND])
 {
-    double k2[ND], k3[ND], k4[ND], k5[ND], k6[ND], k7[ND], yt[ND], yn[ND], err[ND];
+    double *k2 = K[1], *k3 = K[2], *k4 = K[3], *k5 = K[4], *k6 = K[5], *k7 = K[6];
+    double yt[ND], yn[ND], err[ND];
     double min_step = 10 * fabs(nextafter(*t, INFINITY) - *t);
     double h = *h_abs < min_step ? min_step : *h_abs;
     int rejected = 0;
+    memcpy(K[0], f, sizeof(double) * ND);
     for (;;) {
         if (h < min_step) return TOO_SMALL;
         double t_new = *t + h;
@@ -194,13 +199,43 @@ static int dopri_step(ctx_t *c, double *t, double *z, double *f, double *h_abs, 
             h *= factor;
             *t = t_new;
             memcpy(z, yn, sizeof yn);
-            memcpy(f, k7, sizeof k7);
+            memcpy(f, k7, sizeof(double) * ND);
             *h_abs = h;
             return OK;
         }
         h *= fmax(0.2, 0.9 * pow(norm, -0.2));
         rejected = 1;
     }
+}
+
+/* Dormand–Prince's free quartic interpolant, as scipy's RK45 dense output (its P matrix; the
+   stage of k2 has no weight): y(t0 + x h) = z0 + h * sum_j Q_j x^(j+1), Q = K^T P. */
+static const double P[7][4] = {
+    {1.0, -8048581381.0 / 2820520608, 8663915743.0 / 2820520608, -12715105075.0 / 11282082432},
+    {0.0, 0.0, 0.0, 0.0},
+    {0.0, 131558114200.0 / 32700410799, -68118460800.0 / 10900136933, 87487479700.0 / 32700410799},
+    {0.0, -1754552775.0 / 470086768, 14199869525.0 / 1410260304, -10690763975.0 / 1880347072},
+    {0.0, 127303824393.0 / 49829197408, -318862633887.0 / 49829197408, 701980252875.0 / 199316789632},
+    {0.0, -282668133.0 / 205662961, 2019193451.0 / 616988883, -1453857185.0 / 822651844},
+    {0.0, 40617522.0 / 29380423, -110615467.0 / 29380423, 69997945.0 / 29380423},
+};
+
+static void dense_q(double K[7][ND], double Q[ND][4])
+{
+    for (int i = 0; i < ND_; i++)
+        for (int j = 0; j < 4; j++) {
+            double q = 0.0;
+            for (int s = 0; s < 7; s++) q += K[s][i] * P[s][j];
+            Q[i][j] = q;
+        }
+}
+
+/* The state at t in a step from (t0, z0) of length h (t0 < t < t0 + h), into z. */
+static void dense_at(double t0, double h, const double *z0, double Q[ND][4], double t, double *z)
+{
+    double x = (t - t0) / h;
+    double x2 = x * x, x3 = x2 * x, x4 = x3 * x;
+    for (int i = 0; i < ND_; i++) z[i] = z0[i] + h * (Q[i][0] * x + Q[i][1] * x2 + Q[i][2] * x3 + Q[i][3] * x4);
 }
 
 #include "dcml_steps.h" /* fixed_rk4 */
@@ -249,6 +284,9 @@ typedef struct {
     const double *watch_lo, *watch_hi;
     int nwatch, watch_project, watch_stop;
     int (*interrupted)(void); /* nonzero: stop (may be NULL) */
+    /* RK45 with requested times: 1 takes its steps towards the piece's end and interpolates each output
+       (`dense_at`), 0 lands a step exactly on each one (the step size reached carried on) */
+    int dense;
 } dcml_sim_t;
 
 #define WREC (3 + NX) /* a watch record: t before the step, t after it, the value, the raw state before */
@@ -306,6 +344,8 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
     const int *piece_seg = s->piece_seg;
     const int npieces = s->npieces, nseg = s->nseg, method = s->method, nreq = s->nreq;
     const double rtol = s->rtol, atol = s->atol, hfix = s->hfix;
+    const int dense = s->dense && nreq > 0 && method != METHOD_RK4;
+    double K[7][ND], Q[ND][4], z_old[ND], z_out[ND];
     ctx_t c;
     memset(&c, 0, sizeof c);
     c.p = p;
@@ -342,7 +382,7 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
         }
         while (t < end && status == OK) {
             while (k < nreq && req[k] <= t) k++;
-            double bound = (k < nreq && req[k] < end) ? req[k] : end;
+            double bound = (k < nreq && req[k] < end && !dense) ? req[k] : end;
             if (method == METHOD_RK4) {
                 while (t < bound && status == OK) {
                     double step = (t + hfix < bound - 1e-9 * hfix) ? hfix : bound - t;
@@ -379,12 +419,14 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
                     h_abs = bound - t;
                 }
                 while (t < bound && status == OK) {
+                    double t_old = t;
                     if (s->nwatch > 0) {
                         set_state(&c, z);
                         memcpy(y_before, c.y, sizeof y_before);
                         t_before = t;
                     }
-                    status = dopri_step(&c, &t, z, f, &h_abs, bound, rtol, atol);
+                    if (dense) memcpy(z_old, z, sizeof z_old);
+                    status = dopri_step(&c, &t, z, f, &h_abs, bound, rtol, atol, K);
                     if (status == OK) {
                         reached = t;
                         status = counted(s, ++steps);
@@ -393,6 +435,22 @@ int dcml_simulate(const dcml_sim_t *s, int project, double *y0, double *fail, do
                             status = LIMIT;
                         set_state(&c, z);
                         if (status == OK && nreq == 0) status = push(outs, t, c.y);
+                        /* the outputs in (t_old, t], also after a step that left a limit (the caller keeps
+                           those before the crossing it locates); one at the step's end is its state */
+                        int have_q = 0;
+                        for (; dense && (status == OK || status == LIMIT) && k < nreq && req[k] <= t; k++) {
+                            if (req[k] < t) {
+                                if (!have_q) dense_q(K, Q);
+                                have_q = 1;
+                                dense_at(t_old, t - t_old, z_old, Q, req[k], z_out);
+                                set_state(&c, z_out);
+                            } else {
+                                set_state(&c, z);
+                            }
+                            int pushed = push(outs, req[k], c.y);
+                            if (pushed != OK) status = pushed;
+                        }
+                        set_state(&c, z);
                     }
                 }
             }
