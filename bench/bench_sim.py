@@ -18,7 +18,12 @@ Rows, on the paper's BART model (9 configurations, 3 algebraic) with the values 
    and the COLD first call of a fresh process (model checked beforehand; generating the model's
    code and loading the library from the disk cache included), and with an empty library cache
    (compiling included).
-2. `propagate` of 10^4 states × 1000 RK4 steps: the NumPy path vs a hand-written NumPy RK4 of the
+2. Output times (`simulate(..., outputs=0.1)`: 101 outputs over 10 s, rtol 1e-8, atol 1e-10), on BART and
+   the differential drive: the native engine with `dense=True` (the default: RK45's free interpolant) vs
+   `dense=False` (a step landing on each output), their evaluations of f against `solve_ivp(RK45,
+   t_eval=…)` over the same differential configurations (target ≤ 1.2×); and `engine="scipy"` vs that
+   direct `solve_ivp` with the generated rhs (target ≤ 1.1×). `--dense` runs this row alone.
+3. `propagate` of 10^4 states × 1000 RK4 steps: the NumPy path vs a hand-written NumPy RK4 of the
    same equations with the same projection (target ≤ 1.2×), and the native path vs the NumPy path
    (target ≥ 3× faster): on one thread (processor time), and as `propagate` runs it by default,
    its rows split over the processors the process may use (wall time on both sides: the other
@@ -117,6 +122,68 @@ def row_simulate(bart, repeat: int) -> None:
     )
 
 
+DRIVE_X0, DRIVE_U = {"x": 0.0, "y": 0.0, "theta": 0.0}, {"u_l": 2.0, "u_r": 3.0}
+
+
+def direct_rhs(m, params, actions, start):
+    """(rhs over the differential configurations of m, their start): the generated Python rhs with
+    the actions held, the algebraic configurations as in `start` (they do not enter f)."""
+    import dcml.numeric
+
+    fun, _ = dcml.numeric.compile(m, params).ode([actions[a.name] for a in m.actions])
+    diff = [i for i, c in enumerate(m.configs) if not m.is_algebraic(c.name)]
+    if len(diff) == len(m.configs):
+        return fun, np.array(start, dtype=float)
+    base = np.array(start, dtype=float)
+
+    def rhs(t, z):
+        y = base.copy()
+        y[diff] = z
+        return np.asarray(fun(t, y))[diff]
+
+    return rhs, base[diff]
+
+
+def row_dense(repeat: int) -> None:
+    from scipy.integrate import solve_ivp
+
+    cases = {
+        "BART": (dcml.load(ROOT / "examples" / "bart.dcml").model("Bart"), X0, U, PARAMS),
+        "differential drive": (
+            dcml.load(ROOT / "examples" / "differential-drive.dcml").model("DifferentialDrive"), DRIVE_X0, DRIVE_U,
+            None,
+        ),
+    }  # fmt: skip
+    t_eval = np.linspace(0.0, 10.0, 101)
+    for name, (m, x0, u, params) in cases.items():
+
+        def sim(engine: str, dense: bool = True, m=m, x0=x0, u=u, params=params):
+            return simulate(m, x0, u, 10.0, params=params, engine=engine, outputs=0.1, dense=dense)
+
+        start = sim("native").y[0]
+        rhs, z0 = direct_rhs(m, params, u, start)
+
+        def direct(rhs=rhs, z0=z0):
+            return solve_ivp(rhs, (0.0, 10.0), z0, method="RK45", rtol=1e-8, atol=1e-10, t_eval=t_eval)
+
+        for _ in range(200):
+            sim("native")
+            sim("native", False)
+        t_dense, dense = best(lambda sim=sim: sim("native"), repeat, 100)
+        t_land, land = best(lambda sim=sim: sim("native", False), repeat, 100)
+        t_direct, ref = best(direct, repeat, 5)
+        t_scipy, via = best(lambda sim=sim: sim("scipy"), repeat, 5)
+        gap = np.abs(dense.y - land.y).max()
+        print(
+            f"simulate {name} 10 s, 101 outputs, rtol 1e-8: warm native dense {t_dense * 1e6:.0f} us"
+            f" ({dense.nfev} f), landing {t_land * 1e6:.0f} us ({land.nfev} f): {t_land / t_dense:.2f}x;"
+            f" solve_ivp RK45 t_eval {ref.nfev} f: dense {dense.nfev / ref.nfev:.2f}x, landing"
+            f" {land.nfev / ref.nfev:.2f}x its evaluations [target <= 1.2x]; outputs differ by {gap:.1e}\n"
+            f"  engine='scipy' {t_scipy * 1e3:.2f} ms ({via.nfev} f) vs direct solve_ivp {t_direct * 1e3:.2f} ms:"
+            f" {t_scipy / t_direct:.2f}x  [target <= 1.1x]"
+        )
+
+
 def hand_rk4(X, U, dt: float, steps: int, p) -> np.ndarray:
     """BART's equations and projection written by hand in NumPy, RK4 over the whole state."""
     a, r, s = p
@@ -207,9 +274,13 @@ def row_propagate(bart, n: int, steps: int, repeat: int) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--dense", action="store_true", help="the output-times row alone")
     args = parser.parse_args()
     bart = dcml.load(ROOT / "examples" / "bart.dcml").model("Bart")  # with values and periodic angles
     repeat = 2 if args.quick else 5
+    row_dense(repeat * 2)
+    if args.dense:
+        return
     row_simulate(bart, repeat * 2)
     if args.quick:
         row_propagate(bart, 2000, 200, 2)

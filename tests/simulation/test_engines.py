@@ -12,6 +12,10 @@ from dcml.simulation import SimulationError, propagate, simulate
 from .models import BART, BART_X0, CAR, DIFF_DRIVE, model
 
 ENGINES = ["scipy", "native"]
+#: Outputs from the interpolant (dense, the default) or with a step landing on each (landing). Landing
+#: keeps each output as accurate as the tolerances; RK45's quartic interpolant between the few long steps
+#: a smooth arc takes is within 10x that (as SciPy's own with t_eval: the engines give the same bits).
+DENSE = pytest.mark.parametrize(("dense", "slack"), [(True, 10.0), (False, 1.0)], ids=["dense", "landing"])
 
 
 def _angle_error(a, b):
@@ -19,33 +23,36 @@ def _angle_error(a, b):
 
 
 @pytest.mark.parametrize("engine", ENGINES)
-def test_differential_drive_drives_its_closed_form_circle(engine):
+@DENSE
+def test_differential_drive_drives_its_closed_form_circle(engine, dense, slack):
     m = model(DIFF_DRIVE)
     r, L, ul, ur = 0.033, 0.16, 2.0, 3.0
     v, w = r / 2 * (ul + ur), r / L * (ur - ul)
-    tr = simulate(m, {"x": 0, "y": 0, "theta": 0}, {"u_l": ul, "u_r": ur}, 20.0, outputs=0.25, engine=engine)
+    x0, u = {"x": 0, "y": 0, "theta": 0}, {"u_l": ul, "u_r": ur}
+    tr = simulate(m, x0, u, 20.0, outputs=0.25, engine=engine, dense=dense)
     assert tr.engine == engine
     assert tr.t[0] == 0.0 and tr.t[-1] == 20.0 and len(tr) == 81
     R = v / w
-    np.testing.assert_allclose(tr["x"], R * np.sin(w * tr.t), rtol=0, atol=1e-8)
-    np.testing.assert_allclose(tr["y"], R * (1 - np.cos(w * tr.t)), rtol=0, atol=1e-8)
-    assert _angle_error(tr["theta"], w * tr.t).max() < 1e-8
+    np.testing.assert_allclose(tr["x"], R * np.sin(w * tr.t), rtol=0, atol=1e-8 * slack)
+    np.testing.assert_allclose(tr["y"], R * (1 - np.cos(w * tr.t)), rtol=0, atol=1e-8 * slack)
+    assert _angle_error(tr["theta"], w * tr.t).max() < 1e-8 * slack
     # theta is periodic: reported wrapped into [-pi, pi)
     assert tr["theta"].min() >= -math.pi and tr["theta"].max() < math.pi
     assert tr.u.shape == (81, 2) and np.all(tr["u_l"] == ul)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
-def test_kinematic_car_circles_with_radius_L_over_tan_phi(engine):
+@DENSE
+def test_kinematic_car_circles_with_radius_L_over_tan_phi(engine, dense, slack):
     m = model(CAR)
     L, v, phi = 2.5, 3.0, 0.3
-    tr = simulate(m, [0.0, 0.0, 0.0], {"v": v, "phi": phi}, 15.0, outputs=0.5, engine=engine)
+    tr = simulate(m, [0.0, 0.0, 0.0], {"v": v, "phi": phi}, 15.0, outputs=0.5, engine=engine, dense=dense)
     R = L / math.tan(phi)
     w = v / R
-    np.testing.assert_allclose(tr["x"], R * np.sin(w * tr.t), rtol=0, atol=1e-8 * R)
-    np.testing.assert_allclose(tr["y"], R * (1 - np.cos(w * tr.t)), rtol=0, atol=1e-8 * R)
+    np.testing.assert_allclose(tr["x"], R * np.sin(w * tr.t), rtol=0, atol=1e-8 * R * slack)
+    np.testing.assert_allclose(tr["y"], R * (1 - np.cos(w * tr.t)), rtol=0, atol=1e-8 * R * slack)
     # every point lies on the circle of radius L / tan(phi) around (0, R)
-    np.testing.assert_allclose(np.hypot(tr["x"], tr["y"] - R), R, rtol=1e-9)
+    np.testing.assert_allclose(np.hypot(tr["x"], tr["y"] - R), R, rtol=1e-9 * slack)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -85,13 +92,15 @@ def test_a_missing_parameter_is_named():
 
 
 @pytest.mark.parametrize("engine", ENGINES)
-def test_outputs_at_requested_times_are_as_accurate_as_the_tolerance(engine):
+@DENSE
+def test_outputs_at_requested_times_are_as_accurate_as_the_tolerance(engine, dense, slack):
     m = model(DIFF_DRIVE)
     times = [0.0, 0.37, 1.0, 2.5, 7.123, 12.0]
-    tr = simulate(m, [0, 0, 0], {"u_l": 2.0, "u_r": 3.0}, 12.0, outputs=times, engine=engine, rtol=1e-10)
+    u = {"u_l": 2.0, "u_r": 3.0}
+    tr = simulate(m, [0, 0, 0], u, 12.0, outputs=times, engine=engine, rtol=1e-10, dense=dense)
     assert tr.t.tolist() == times
     v, w = 0.033 / 2 * 5, 0.033 / 0.16
-    np.testing.assert_allclose(tr["x"], v / w * np.sin(w * tr.t), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(tr["x"], v / w * np.sin(w * tr.t), rtol=0, atol=1e-10 * slack)
     later = simulate(m, [0, 0, 0], {"u_l": 2.0, "u_r": 3.0}, 12.0, outputs=[1.0, 12.0], engine=engine)
     assert later.t.tolist() == [1.0, 12.0]  # no row at 0 unless asked for
 

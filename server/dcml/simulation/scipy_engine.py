@@ -45,7 +45,11 @@ def functions(problem: SimulationInputs, segment: int):
     inst.set_action(current)
     isfinite = math.isfinite
 
+    every = diff == list(range(n))  # no algebraic configuration: z is y, f is dz
+
     def full(z) -> list[float]:
+        if every:
+            return z.tolist()
         y = list(base)
         for i, v in zip(diff, z.tolist(), strict=True):
             y[i] = v
@@ -57,10 +61,10 @@ def functions(problem: SimulationInputs, segment: int):
             current[:] = acts.values(segment, t, y, p, scalar.project)
             inst.set_action(current)
         dy = inst.rhs(t, y)
-        for v in dy:
-            if not isfinite(v):
-                raise NonFinite(t, y, list(current))
-        return np.array([dy[i] for i in diff])
+        # a finite sum has every term finite (inf or NaN makes it inf or NaN); one that overflows is looked at term by term
+        if not isfinite(sum(dy)) and not all(map(isfinite, dy)):
+            raise NonFinite(t, y, list(current))
+        return np.array(dy if every else [dy[i] for i in diff])
 
     def jac(t, z):
         y = full(z)
@@ -173,15 +177,19 @@ def _interpolated(solver, requested: list[float], k: int, y, diff: list[int], ro
     t = float(solver.t)
     stop = bisect.bisect_right(requested, t, k)
     times = requested[k:stop]
-    inside = times[:-1] if times[-1] == t else times
-    if inside:
-        values = solver.dense_output()(np.array(inside))
-        for i, time in enumerate(inside):
-            y[diff] = values[:, i]
-            rows.append(time, y)
-    if len(inside) < len(times):
-        y[diff] = solver.y
-        rows.append(t, y)
+    inside = len(times) - 1 if times[-1] == t else len(times)
+    if len(diff) == len(y):  # no algebraic configuration: the solver's values are the rows
+        block = solver.dense_output()(np.array(times[:inside])).T if inside else np.empty((0, len(y)))
+        if inside < len(times):
+            block = np.vstack([block, solver.y])
+    else:
+        block = np.empty((len(times), len(y)))
+        block[:] = y
+        if inside:
+            block[:inside, diff] = solver.dense_output()(np.array(times[:inside])).T
+        if inside < len(times):
+            block[inside, diff] = solver.y
+    rows.extend(times, block)
     return stop
 
 
@@ -203,6 +211,19 @@ class _Rows:
         self.t[self.count] = t
         self.y[self.count] = y
         self.count += 1
+
+    def extend(self, t: list[float], y) -> None:
+        """Rows t (a list) of states y (len(t), n) at once."""
+        import numpy as np
+
+        need = self.count + len(t)
+        if need > len(self.t):
+            size = max(need, 2 * len(self.t))
+            self.t = np.resize(self.t, size)
+            self.y = np.resize(self.y, (size, self.y.shape[1]))
+        self.t[self.count : need] = t
+        self.y[self.count : need] = y
+        self.count = need
 
     def arrays(self):
         return self.t[: self.count].copy(), self.y[: self.count].copy()
