@@ -144,6 +144,21 @@ def direct_rhs(m, params, actions, start):
     return rhs, base[diff]
 
 
+def scipy_problem(m, x0, u, params):
+    """The checked problem with its start as `simulate(engine="scipy", outputs=0.1)` runs it."""
+    from dcml.simulation.engine import _setup
+
+    setup = _setup(m, u, 10.0, params, "auto", 1e-8, 1e-10, 0.1, "scipy", "stop")
+    return setup.problem.at(x0).start()
+
+
+def scipy_run(problem):
+    """SciPy's engine alone (`scipy_engine.run`): no checks, no trajectory."""
+    from dcml.simulation.scipy_engine import run
+
+    return run(problem)
+
+
 def row_dense(repeat: int) -> None:
     from scipy.integrate import solve_ivp
 
@@ -174,13 +189,21 @@ def row_dense(repeat: int) -> None:
         t_direct, ref = best(direct, repeat, 5)
         t_scipy, via = best(lambda sim=sim: sim("scipy"), repeat, 5)
         gap = np.abs(dense.y - land.y).max()
+        # the engines' runs alone (`Trajectory.wall_time`, wall clock): the C call; SciPy's solver loop
+        c_dense = min(sim("native").wall_time for _ in range(repeat * 20))
+        c_land = min(sim("native", False).wall_time for _ in range(repeat * 20))
+        problem = scipy_problem(m, x0, u, params)
+        run_scipy, _ = best(lambda problem=problem: scipy_run(problem), repeat, 5)
         print(
             f"simulate {name} 10 s, 101 outputs, rtol 1e-8: warm native dense {t_dense * 1e6:.0f} us"
             f" ({dense.nfev} f), landing {t_land * 1e6:.0f} us ({land.nfev} f): {t_land / t_dense:.2f}x;"
             f" solve_ivp RK45 t_eval {ref.nfev} f: dense {dense.nfev / ref.nfev:.2f}x, landing"
             f" {land.nfev / ref.nfev:.2f}x its evaluations [target <= 1.2x]; outputs differ by {gap:.1e}\n"
+            f"  the C call alone (wall): dense {c_dense * 1e6:.0f} us, landing {c_land * 1e6:.0f} us:"
+            f" {c_land / c_dense:.2f}x\n"
             f"  engine='scipy' {t_scipy * 1e3:.2f} ms ({via.nfev} f) vs direct solve_ivp {t_direct * 1e3:.2f} ms:"
-            f" {t_scipy / t_direct:.2f}x  [target <= 1.1x]"
+            f" {t_scipy / t_direct:.2f}x  [target <= 1.1x]; its solver loop alone {run_scipy * 1e3:.2f} ms:"
+            f" {run_scipy / t_direct:.2f}x"
         )
 
 

@@ -121,6 +121,7 @@ def test_a_schedule_switch_still_ends_a_step_and_restarts_the_solver(engine):
     before, after = tr.t < 1.3, tr.t >= 1.3
     x, y, _ = _drive_circle(tr.t[before], 2.0, 3.0)
     np.testing.assert_allclose(tr["x"][before], x, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(tr["y"][before], y, rtol=0, atol=1e-7)
     x, y, _ = _drive_circle(tr.t[after] - 1.3, 4.0, 1.0, theta1, x1, y1)
     np.testing.assert_allclose(tr["x"][after], x, rtol=0, atol=1e-7)
     np.testing.assert_allclose(tr["y"][after], y, rtol=0, atol=1e-7)
@@ -154,8 +155,6 @@ def test_dense_takes_true_or_false():
 @pytest.mark.parametrize("engine", ENGINES)
 def test_rk4_is_the_same_either_way(engine):
     m = model(DIFF_DRIVE)
-    runs = [
-        simulate(m, [0, 0, 0], {"u_l": 2.0, "u_r": "3 + sin(t)"}, 2.0, method="RK4", outputs=0.05, engine=engine, dense=d)
-        for d in MODES
-    ]
+    u = {"u_l": 2.0, "u_r": "3 + sin(t)"}
+    runs = [simulate(m, [0, 0, 0], u, 2.0, method="RK4", outputs=0.05, engine=engine, dense=d) for d in MODES]
     assert runs[0].y.tolist() == runs[1].y.tolist() and runs[0].nfev == runs[1].nfev

@@ -61,7 +61,7 @@ def functions(problem: SimulationInputs, segment: int):
             current[:] = acts.values(segment, t, y, p, scalar.project)
             inst.set_action(current)
         dy = inst.rhs(t, y)
-        # a finite sum has every term finite (inf or NaN makes it inf or NaN); one that overflows is looked at term by term
+        # a finite sum has every term finite (an inf or a NaN makes it inf or NaN); an overflow: term by term
         if not isfinite(sum(dy)) and not all(map(isfinite, dy)):
             raise NonFinite(t, y, list(current))
         return np.array(dy if every else [dy[i] for i in diff])
@@ -127,7 +127,7 @@ def run(problem: SimulationInputs, watch=None) -> RawRun:
                         stopped = watch.step(before[0], before[1], float(solver.t), after, segment)
                     if dense and k < len(requested) and requested[k] <= solver.t:
                         # also after a step that left a limit: `simulate` keeps those before the crossing
-                        k = _interpolated(solver, requested, k, y, diff, rows)
+                        k = _interpolated(solver, requested, problem.times, k, y, diff, rows)
                     if stopped:
                         break
                     if requested is None:
@@ -168,28 +168,23 @@ def run(problem: SimulationInputs, watch=None) -> RawRun:
     return RawRun(t_out, y_out, steps, nfev)
 
 
-def _interpolated(solver, requested: list[float], k: int, y, diff: list[int], rows: _Rows) -> int:
-    """The requested times from k on that the solver's last step reached, from its dense output (the
-    step's end as the solver has it), appended to rows (y: every configuration, the differential ones
-    overwritten); the next requested index."""
+def _interpolated(solver, requested: list[float], times, k: int, y, diff: list[int], rows: _Rows) -> int:
+    """The requested times (a list, and the same as an array) from k on that the solver's last step
+    reached, from its dense output (the step's end as the solver has it), appended to rows (y: every
+    configuration, the differential ones overwritten); the next requested index."""
     import numpy as np
 
     t = float(solver.t)
     stop = bisect.bisect_right(requested, t, k)
-    times = requested[k:stop]
-    inside = len(times) - 1 if times[-1] == t else len(times)
-    if len(diff) == len(y):  # no algebraic configuration: the solver's values are the rows
-        block = solver.dense_output()(np.array(times[:inside])).T if inside else np.empty((0, len(y)))
-        if inside < len(times):
-            block = np.vstack([block, solver.y])
-    else:
-        block = np.empty((len(times), len(y)))
+    inside = stop - 1 if requested[stop - 1] == t else stop
+    block = np.empty((stop - k, len(y)))
+    if len(diff) < len(y):
         block[:] = y
-        if inside:
-            block[:inside, diff] = solver.dense_output()(np.array(times[:inside])).T
-        if inside < len(times):
-            block[inside, diff] = solver.y
-    rows.extend(times, block)
+    if inside > k:
+        block[: inside - k, diff] = solver.dense_output()(times[k:inside]).T
+    if inside < stop:
+        block[-1, diff] = solver.y
+    rows.extend(times[k:stop], block)
     return stop
 
 
