@@ -5,7 +5,8 @@ time of the calling thread (`time.thread_time`), which leaves out the time other
 and the time NumPy's BLAS threads spin after a call — `process_time` counted those, and inflated
 both sides of the ratio by up to 1.6×).
 
-    python bench/bench_sim.py            # both rows
+    python bench/bench_sim.py            # every row
+    python bench/bench_sim.py --dense    # row 2 alone
     python bench/bench_sim.py --quick    # fewer repetitions, a smaller batch
 
 Rows, on the paper's BART model (9 configurations, 3 algebraic) with the values of examples/bart.dcml:
