@@ -207,8 +207,8 @@ class _Rows:
         self.y[self.count] = y
         self.count += 1
 
-    def extend(self, t: list[float], y) -> None:
-        """Rows t (a list) of states y (len(t), n) at once."""
+    def extend(self, t, y) -> None:
+        """Rows at the times t of the states y (len(t), n), at once."""
         import numpy as np
 
         need = self.count + len(t)
