@@ -1,14 +1,17 @@
 """The reference engine: SciPy's solvers (RK45, DOP853, RK23, LSODA, Radau, BDF) on the generated
 Python code, the generated Jacobian given to the implicit ones.
 
-Only the differential configurations are integrated. Outputs are never interpolated: the solver
-is stepped exactly onto each requested time (a solver is started there again, with the step size it
-had reached), so every output is as accurate as the tolerances ask; every switch of an action
-schedule starts a fresh solver, with its own initial step. NaN or infinity in f stops the run.
+Only the differential configurations are integrated. Every switch of an action schedule starts a
+fresh solver, with its own initial step; between switches one solver takes the steps its tolerances
+allow, and each requested time is computed from its dense output (`solve_ivp`'s `t_eval`: RK45's
+quartic interpolant, DOP853's seventh-order one, ...). With `dense=False` the solver is stepped
+exactly onto each requested time instead (a solver is started there again, with the step size it had
+reached). NaN or infinity in f stops the run.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 
 from . import methods
@@ -42,7 +45,11 @@ def functions(problem: SimulationInputs, segment: int):
     inst.set_action(current)
     isfinite = math.isfinite
 
+    every = diff == list(range(n))  # no algebraic configuration: z is y, f is dz
+
     def full(z) -> list[float]:
+        if every:
+            return z.tolist()
         y = list(base)
         for i, v in zip(diff, z.tolist(), strict=True):
             y[i] = v
@@ -54,10 +61,10 @@ def functions(problem: SimulationInputs, segment: int):
             current[:] = acts.values(segment, t, y, p, scalar.project)
             inst.set_action(current)
         dy = inst.rhs(t, y)
-        for v in dy:
-            if not isfinite(v):
-                raise NonFinite(t, y, list(current))
-        return np.array([dy[i] for i in diff])
+        # a finite sum has every term finite (an inf or a NaN makes it inf or NaN); an overflow: term by term
+        if not isfinite(sum(dy)) and not all(map(isfinite, dy)):
+            raise NonFinite(t, y, list(current))
+        return np.array(dy if every else [dy[i] for i in diff])
 
     def jac(t, z):
         y = full(z)
@@ -81,6 +88,7 @@ def run(problem: SimulationInputs, watch=None) -> RawRun:
     steps = nfev = 0
     requested = None if problem.times is None else problem.times.tolist()
     k = 0  # next requested output
+    dense = problem.dense and requested is not None
     stopped = False
     for start, end, segment in problem.actions.switches(0.0, problem.t_end):
         if watch is not None and start > 0 and watch.step(start, y, start, y, segment):
@@ -91,7 +99,7 @@ def run(problem: SimulationInputs, watch=None) -> RawRun:
             options["jac"] = jac
         t, h = start, None  # h: the step size reached, carried over output times (None: select anew)
         while t < end:
-            if requested is not None:
+            if requested is not None and not dense:
                 while k < len(requested) and requested[k] <= t:
                     k += 1
                 bound = min(end, requested[k]) if k < len(requested) else end
@@ -116,9 +124,12 @@ def run(problem: SimulationInputs, watch=None) -> RawRun:
                     if before is not None:
                         after = y.copy()
                         after[diff] = solver.y
-                        if watch.step(before[0], before[1], float(solver.t), after, segment):
-                            stopped = True
-                            break
+                        stopped = watch.step(before[0], before[1], float(solver.t), after, segment)
+                    if dense and k < len(requested) and requested[k] <= solver.t:
+                        # also after a step that left a limit: `simulate` keeps those before the crossing
+                        k = _interpolated(solver, requested, problem.times, k, y, diff, rows)
+                    if stopped:
+                        break
                     if requested is None:
                         y[diff] = solver.y
                         rows.append(float(solver.t), y)
@@ -157,6 +168,26 @@ def run(problem: SimulationInputs, watch=None) -> RawRun:
     return RawRun(t_out, y_out, steps, nfev)
 
 
+def _interpolated(solver, requested: list[float], times, k: int, y, diff: list[int], rows: _Rows) -> int:
+    """The requested times (a list, and the same as an array) from k on that the solver's last step
+    reached, from its dense output (the step's end as the solver has it), appended to rows (y: every
+    configuration, the differential ones overwritten); the next requested index."""
+    import numpy as np
+
+    t = float(solver.t)
+    stop = bisect.bisect_right(requested, t, k)
+    inside = stop - 1 if requested[stop - 1] == t else stop
+    block = np.empty((stop - k, len(y)))
+    if len(diff) < len(y):
+        block[:] = y
+    if inside > k:
+        block[: inside - k, diff] = solver.dense_output()(times[k:inside]).T
+    if inside < stop:
+        block[-1, diff] = solver.y
+    rows.extend(times[k:stop], block)
+    return stop
+
+
 class _Rows:
     """The outputs in two NumPy arrays that double as they fill (a list of one array per step took
     about 180 bytes a row for three configurations, 900 MB at the bound on outputs)."""
@@ -175,6 +206,19 @@ class _Rows:
         self.t[self.count] = t
         self.y[self.count] = y
         self.count += 1
+
+    def extend(self, t, y) -> None:
+        """Rows at the times t of the states y (len(t), n), at once."""
+        import numpy as np
+
+        need = self.count + len(t)
+        if need > len(self.t):
+            size = max(need, 2 * len(self.t))
+            self.t = np.resize(self.t, size)
+            self.y = np.resize(self.y, (size, self.y.shape[1]))
+        self.t[self.count : need] = t
+        self.y[self.count : need] = y
+        self.count = need
 
     def arrays(self):
         return self.t[: self.count].copy(), self.y[: self.count].copy()
