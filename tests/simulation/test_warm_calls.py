@@ -217,3 +217,66 @@ def test_any_inputs_give_a_trajectory_or_a_simulation_error(data):
             assert np.isfinite(tr.y).all() and 0 < tr.t[-1] <= float(arguments["t_end"])
             outcomes.append(tr.y.tolist())
     assert outcomes[0] == outcomes[1]
+
+
+def test_an_actions_object_is_keyed_once_and_its_setup_kept(monkeypatch):
+    from dcml.simulation import Actions, engine
+
+    made = []
+    real = engine.template
+    monkeypatch.setattr(engine, "template", lambda *a, **k: made.append(1) or real(*a, **k))
+    m = model(CAR)
+    parsed = Actions.parse(m, [(0.5, {"v": 1.0, "phi": "0.1 * t"}), (math.inf, {"v": -0.0, "phi": 0.2})])
+    runs = [simulate(m, [k, 0, 0], parsed, 1.5, params={"L": 2.0}) for k in range(3)]
+    assert len(made) == 1  # before: an `Actions` had no key, and every call checked and built its setup again
+    assert parsed.cache_key is parsed.cache_key  # made once, with the object
+    # equal content in another object shares the setup; any other value (a zero's sign too) does not
+    again = Actions.parse(m, [(0.5, {"v": 1.0, "phi": "0.1 * t"}), (math.inf, {"v": -0.0, "phi": 0.2})])
+    assert simulate(m, [2, 0, 0], again, 1.5, params={"L": 2.0}).y.tolist() == runs[2].y.tolist()
+    assert len(made) == 1
+    other = Actions.parse(m, [(0.5, {"v": 1.0, "phi": "0.1 * t"}), (math.inf, {"v": 0.0, "phi": 0.2})])
+    assert other.cache_key != parsed.cache_key
+    plain = simulate(m, [0, 0, 0], [(0.5, {"v": 1.0, "phi": "0.1 * t"}), (math.inf, {"v": -0.0, "phi": 0.2})], 1.5,
+                     params={"L": 2.0})  # fmt: skip
+    assert plain.y.tolist() == runs[0].y.tolist() and plain.u.tolist() == runs[0].u.tolist()
+
+
+def test_a_schedule_of_floats_is_keyed_by_its_values_and_a_mutated_one_seen():
+    m = model(DIFF_DRIVE)
+    times = [0.25, 0.5, 1.0]
+    schedule = [(0.5, {"u_l": 1.0, "u_r": 2.0}), (math.inf, {"u_l": 2.0, "u_r": 1.0})]
+    first = simulate(m, [0, 0, 0], schedule, 1.0, outputs=times)
+    times[1] = 0.75  # the same lists, changed: seen
+    schedule[1][1]["u_r"] = 3.0
+    again = simulate(m, [0, 0, 0], schedule, 1.0, outputs=times)
+    assert again.t.tolist() == [0.25, 0.75, 1.0]
+    assert again.u[-1].tolist() == [2.0, 3.0] and first.u[-1].tolist() == [2.0, 1.0]
+    from dcml.simulation.cache import key_of
+
+    assert key_of([0.5, 0.0]) != key_of([0.5, -0.0]) and key_of([1.0, 2.0]) != key_of([1.0, 2])  # bits and types
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_prepared_problem_gives_what_simulate_gives_to_the_bit(engine):
+    from dcml.simulation import prepare
+
+    m = model(BART)
+    x0 = {"x_front": 0.5, "y_front": 0.0, "phi_front": 0.0, "x_rear": -0.5, "y_rear": 0.0, "phi_rear": 0.0}
+    u = {"left_f_s": 2.0, "right_f_s": "9 + sin(t)", "left_r_s": 9.0, "right_r_s": 1.0}
+    outputs = [0.1 * k for k in range(31)]
+    run = prepare(m, u, 3.0, outputs=outputs, engine=engine)
+    params = {"tt_wheel_half_axis": 0.25}
+    for start in (x0, {**x0, "x_front": 1.5, "x_rear": 0.5}):
+        for p in (None, params, None, params):
+            kept = run.simulate(start, params=p)
+            fresh = simulate(m, start, u, 3.0, params=p, outputs=outputs, engine=engine)
+            assert kept.t.tolist() == fresh.t.tolist() and kept.engine == fresh.engine
+            assert kept.y.tolist() == fresh.y.tolist() and kept.u.tolist() == fresh.u.tolist()
+            assert (kept.steps, kept.nfev) == (fresh.steps, fresh.nfev)
+    assert run(x0).y.tolist() == simulate(m, x0, u, 3.0, outputs=outputs, engine=engine).y.tolist()
+    with pytest.raises(SimulationError, match="tt_wheel_half_axis"):
+        run.simulate(x0, params={"tt_wheel_half_axis": "wide"})
+    with pytest.raises(SimulationError, match="x0"):
+        run.simulate({"x_front": 0.5})
+    with pytest.raises(SimulationError, match="unknown engine"):
+        prepare(m, u, 3.0, engine="fast")

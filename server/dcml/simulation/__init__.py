@@ -6,6 +6,8 @@
     tr = simulate(model, {"x": 0, "y": 0, "theta": 0}, {"u_l": 2.0, "u_r": 3.0}, 10.0, outputs=0.1)
     tr["x"], tr.final, tr.engine                  # columns by name, the last configuration, "native"
     tr.to_csv("run.csv"); tr.plot("run.png")
+    run = prepare(model, {"u_l": 2.0, "u_r": 3.0}, 10.0, outputs=0.1)  # every input but the start checked once
+    run.simulate({"x": 1, "y": 0, "theta": 0}), run.simulate(x0, params={...})  # = simulate(...), to the bit
     X = propagate(model, X0, U, dt=0.01, steps=100)  # N states at once, for sampling-based planners
 
 A layer on `dcml.numeric` and the C backend: only the differential configurations are integrated,
@@ -17,9 +19,19 @@ system C compiler and cached per user). NumPy and SciPy are imported only when a
 
 from .actions import Actions
 from .batch import propagate
-from .engine import simulate
+from .engine import Prepared, prepare, simulate
 from .limits import LimitError, LimitWarning
 from .simulation_error import SimulationError
 from .trajectory import Trajectory
 
-__all__ = ["Actions", "LimitError", "LimitWarning", "SimulationError", "Trajectory", "propagate", "simulate"]
+__all__ = [
+    "Actions",
+    "LimitError",
+    "LimitWarning",
+    "Prepared",
+    "SimulationError",
+    "Trajectory",
+    "prepare",
+    "propagate",
+    "simulate",
+]

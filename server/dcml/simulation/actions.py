@@ -102,6 +102,20 @@ class Actions:
             segments.append(_segment(model, until, item[1], slots, number))
         return cls(model.name, names, tuple(segments), slots)
 
+    @cached_property
+    def cache_key(self) -> tuple:
+        """A hashable stand-in for these actions, equal only for actions that simulate alike (their
+        model's names, each segment's end and values: a number's bits, an expression's text, and how
+        its names are read), made once per object: a caller passing one `Actions` to many
+        `simulate` calls has its setup found in the model's cache without keying it again."""
+        from .cache import key_of
+
+        segments = tuple(
+            (key_of(s.until), tuple(("expr", v.text) if isinstance(v, Expression) else key_of(v) for v in s.values))
+            for s in self.segments
+        )
+        return ("Actions", self.model_name, self.names, segments, tuple(sorted(self.slots.items())))
+
     @property
     def reads_state(self) -> bool:
         return any(isinstance(v, Expression) and v.reads_state for s in self.segments for v in s.values)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import threading
+from array import array
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Final, Generic, TypeVar
@@ -186,7 +187,21 @@ def _key(value: Any) -> Hashable:
     return _key_of_any(value)
 
 
+_FLOATS: Final = {float}
+_TUPLES: Final = {tuple}
+
+
 def _key_of_any(value: Any) -> Hashable:
+    kind = value.__class__
+    if kind is list or kind is tuple:
+        kinds = set(map(type, value))
+        if kinds == _FLOATS and value:  # output times: their bits at once (-0.0 is not 0.0)
+            return ("floats", array("d", value).tobytes())
+        if kinds == _TUPLES and all(len(item) == 2 for item in value):  # a schedule: (until, {name: value}), …
+            parts = tuple((_key(until), _key(row)) for until, row in value)
+            return NO_KEY if any(NO_KEY in part for part in parts) else ("pairs", parts)
+    elif getattr(kind, "cache_key", None) is not None:  # an `Actions`: its key made once, with it
+        return value.cache_key
     if value is None or isinstance(value, str):
         return (type(value), value)
     if isinstance(value, float):

@@ -8,12 +8,12 @@ import os
 import time
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 from ..language.model import Model
 from . import limits, methods, native
 from .actions import Actions
-from .cache import NO_KEY, key_of
+from .cache import KEEP, NO_KEY, key_of
 from .inputs import RawRun, SimulationInputs, model_cache, template
 from .simulation_error import SimulationError
 from .trajectory import Trajectory
@@ -50,12 +50,41 @@ def simulate(
     refused; a configuration (not periodic) or an expression action that leaves them during the
     run is found after the step it happens in, and the time located (`dcml.simulation.limits`).
     `on_limit`: "stop" (raise `LimitError`, whose `trajectory` ends at the crossing), "warn" (a
-    `LimitWarning`, and `Trajectory.crossings`) or "ignore". Raises SimulationError."""
-    import numpy as np
+    `LimitWarning`, and `Trajectory.crossings`) or "ignore". Raises SimulationError.
 
+    `prepare` checks every input but the start once, for calls that change only `x0` or `params`."""
     if engine not in ENGINES:
         raise SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
-    setup = _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit)
+    return _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit).simulate(x0)
+
+
+def prepare(
+    model: Model,
+    actions: Actions | Mapping[str, float | str] | Sequence[tuple[float, Mapping[str, float | str]]],
+    t_end: float,
+    *,
+    params: Mapping[str, float] | Sequence[float] | None = None,
+    method: str = "auto",
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
+    outputs: float | Sequence[float] | None = None,
+    engine: str = "auto",
+    on_limit: str = "stop",
+) -> Prepared:
+    """`simulate`'s inputs but the start, checked once and the engine chosen (its library built):
+    `prepare(...).simulate(x0)` is `simulate(model, x0, ...)` to the bit, without keying or checking
+    the other inputs again (a sweep's or a planner's many starts); `.simulate(x0, params=p)` runs
+    with other parameter values (prepared once per values). SimulationError
+    as `simulate` raises it."""
+    if engine not in ENGINES:
+        raise SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
+    return _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit)
+
+
+def _simulate(setup: Prepared, x0: Mapping[str, float] | Sequence[float]) -> Trajectory:
+    """The run of `setup` from `x0` (see `simulate`)."""
+    import numpy as np
+
     problem = setup.problem.at(x0)
     if setup.engine == "native" and not problem.gives_algebraic:
         return _timed(problem, setup)  # C computes the start and checks f there: no NumPy arithmetic here
@@ -94,15 +123,51 @@ def _timed(problem: SimulationInputs, setup: _Setup) -> Trajectory:
 
 
 @dataclass(frozen=True, eq=False)
-class _Setup:
+class Prepared:
     """A simulation's inputs but its start, checked, with the engine chosen (and the native
     call's arrays made): kept in the model's cache, so that calls changing only the start (a
-    planner's, a sweep's) check and build nothing twice."""
+    planner's, a sweep's) check and build nothing twice; `prepare` gives it to a caller."""
 
     problem: SimulationInputs  # a template: no start yet
     engine: str
     note: str | None
     call: native.NativeCall | None
+    #: parameter values' key -> this setup with those values (`simulate(x0, params=…)`)
+    others: dict = field(default_factory=dict, repr=False)
+
+    def simulate(
+        self, x0: Mapping[str, float] | Sequence[float], *, params: Mapping[str, float] | Sequence[float] | None = None
+    ) -> Trajectory:
+        """`simulate` of these inputs from `x0`, with `params` instead of the prepared values when given."""
+        setup = self if params is None else self.with_params(params)
+        if not _current(setup):  # its library is no longer this process's: the call made again with the loaded one
+            setup = Prepared(
+                setup.problem, setup.engine, setup.note, native.make_call(setup.problem, native.prepare(setup.problem))
+            )
+        return _simulate(setup, x0)
+
+    def with_params(self, params: Mapping[str, float] | Sequence[float] | None) -> Prepared:
+        """These inputs with other parameter values (the model's defaults filling the others, as
+        `simulate` binds them), prepared once per values: only the compiled model and the native
+        call's parameter array change."""
+        key = key_of(params)
+        found = self.others.get(key) if key is not NO_KEY else None
+        if found is None:
+            from .inputs import numeric_model
+
+            problem = replace(self.problem, numeric=numeric_model(self.problem.model, params))
+            call = None if self.call is None else native.make_call(problem, self.call.lib)
+            found = Prepared(problem, self.engine, self.note, call)
+            if key is not NO_KEY:
+                if len(self.others) >= KEEP:
+                    self.others.clear()
+                self.others[key] = found
+        return found
+
+    __call__ = simulate
+
+
+_Setup = Prepared
 
 
 def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: str, on_limit: str) -> _Setup:
@@ -134,7 +199,8 @@ def _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine: s
                 on_limit=on_limit,
             )
         chosen, note, lib = _choose(problem, engine)
-        return _Setup(problem, chosen, note, native.make_call(problem, lib) if chosen == "native" else None)
+        call = native.make_call(problem, lib) if chosen == "native" else None
+        return Prepared(problem, chosen, note, call)
 
     return models.bound(key, make, _current)
 
@@ -264,4 +330,4 @@ def _actions(problem: SimulationInputs, t, y, segment_of):
     return u
 
 
-__all__ = ["ENGINES", "SimulationError", "simulate"]
+__all__ = ["ENGINES", "Prepared", "SimulationError", "prepare", "simulate"]

@@ -1,0 +1,108 @@
+"""Warm `simulate` calls and warm-cache cold starts (issue 24 items 2 and 3; figures in bench/README.md,
+"Simulation"), each a ratio measured in this run.
+
+    python bench/bench_warm.py           # every row
+    python bench/bench_warm.py --quick   # fewer repetitions
+
+Rows, BART (`examples/bart.dcml`, its defaults) for 10 s at rtol 1e-8, atol 1e-10, 101 outputs, native engine:
+1. per-call processor time (`time.process_time` over many calls) of a warm `simulate` given actions as a
+   mapping, as a schedule (a list), as a parsed `Actions` object, and through `prepare(...)(x0)`, each
+   against the C integration alone (`Trajectory.wall_time`, the floor Python cannot go below);
+2. a whole `dcml simulate --scenario examples/bart-s-curve.toml` process with the disk cache warm vs
+   `python -c "import numpy, scipy.integrate"` (wall time, best of several), and whether SymPy was imported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "server"))
+
+import dcml  # noqa: E402
+from dcml.simulation import Actions, simulate  # noqa: E402
+
+X0 = {"x_front": 0.25, "y_front": 0.0, "phi_front": 0.0, "x_rear": -0.25, "y_rear": 0.0, "phi_rear": 0.0}
+U = {"left_f_s": 4.0, "right_f_s": 6.0, "left_r_s": 5.0, "right_r_s": 5.0}
+SCHEDULE = [(3.0, U), (6.0, {**U, "left_f_s": 6.0, "right_f_s": 4.0}), (float("inf"), U)]
+KW = {"rtol": 1e-8, "atol": 1e-10, "outputs": [k * 0.1 for k in range(101)], "engine": "native"}
+
+
+def per_call(fn, calls: int, repeat: int) -> float:
+    """The least processor time per call over `repeat` rounds of `calls` calls."""
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.process_time()
+        for _ in range(calls):
+            fn()
+        best = min(best, (time.process_time() - start) / calls)
+    return best
+
+
+def warm_rows(calls: int, repeat: int) -> None:
+    bart = dcml.load(ROOT / "examples" / "bart.dcml").model("Bart")
+    parsed = Actions.parse(bart, U)
+    rows = {
+        "mapping": lambda: simulate(bart, X0, U, 10.0, **KW),
+        "schedule": lambda: simulate(bart, X0, SCHEDULE, 10.0, **KW),
+        "Actions": lambda: simulate(bart, X0, parsed, 10.0, **KW),
+    }
+    prepare = getattr(__import__("dcml.simulation", fromlist=["prepare"]), "prepare", None)
+    if prepare is not None:
+        problem = prepare(bart, U, 10.0, **KW)
+        rows["prepare(...)(x0)"] = lambda: problem(X0)
+    for fn in rows.values():  # warm every cache (and the processor's) first
+        for _ in range(200):
+            fn()
+    floor = min(simulate(bart, X0, U, 10.0, **KW).wall_time for _ in range(200))
+    for name, fn in rows.items():
+        cpu = per_call(fn, calls, repeat)
+        print(f"warm simulate, actions as {name:18s} {cpu * 1e6:7.1f} µs/call  {cpu / floor:5.2f}× the C call")
+    print(f"the C call alone (Trajectory.wall_time)   {floor * 1e6:7.1f} µs")
+
+
+WRAPPER = """
+import sys
+from dcml.cli.main import main
+try:
+    main(sys.argv[1:])
+except SystemExit:
+    pass
+print("SYMPY" if "sympy" in sys.modules else "NO-SYMPY", file=sys.stderr)
+"""
+
+
+def whole(argv: list[str], env: dict[str, str]) -> tuple[float, str]:
+    start = time.perf_counter()
+    done = subprocess.run(argv, capture_output=True, text=True, env=env, cwd=ROOT, check=False)
+    return time.perf_counter() - start, done.stderr.strip().splitlines()[-1] if done.stderr.strip() else ""
+
+
+def cold_rows(repeat: int) -> None:
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "server")}
+    cli = [sys.executable, "-c", WRAPPER, "simulate", "--scenario", "examples/bart-s-curve.toml"]
+    whole(cli, env)  # fill the caches
+    runs = [whole(cli, env) for _ in range(repeat)]
+    base = min(whole([sys.executable, "-c", "import numpy, scipy.integrate"], env)[0] for _ in range(repeat))
+    best = min(t for t, _ in runs)
+    print(
+        f"warm-cache `dcml simulate` of BART, whole process {best * 1e3:6.0f} ms vs import numpy, scipy.integrate"
+        f" {base * 1e3:4.0f} ms: {best / base:4.2f}×; {runs[-1][1]}"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    args = parser.parse_args()
+    warm_rows(500 if args.quick else 2000, 3 if args.quick else 5)
+    cold_rows(3 if args.quick else 7)
+
+
+if __name__ == "__main__":
+    main()
