@@ -3,30 +3,22 @@ array API."""
 
 from __future__ import annotations
 
-import builtins
-import types
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from .. import generated_store
 from ..language import facts, values
-from ..language.document import Document
 from ..language.model import Model
 
 
 def _generated_class(model: Model) -> type:
     """Generate the model's Python class and load it without files. One of the model's stages
     (see `dcml.language.facts`): kept once per model text, and built on the "lowered" stage that
-    code generation shares."""
-    from ..codegen import generate
-
-    # A one-model document keeps the class name independent of the model's siblings.
-    document = Document("", (model,), ())
-    (path, text), *_ = generate(document, "python").items()
-    module = types.ModuleType(f"dcml.numeric.generated.{model.name}")
-    exec(builtins.compile(text, f"<dcml generated {path}>", "exec"), module.__dict__)
-    return getattr(module, module.__all__[0])
+    code generation shares; its source is kept on disk too (`generated_store`), so another process
+    loads it without generating it (nor importing SymPy)."""
+    return generated_store.generated_class(model, "python", "dcml.numeric.generated")
 
 
 PYTHON_CLASS = facts.register("python-class", _generated_class)

@@ -68,17 +68,9 @@ def casadi_class(model: Any) -> type:
 
 
 def _generated(model: Any) -> type:
-    import builtins
-    import types
+    from .. import generated_store  # its source kept on disk: a later process generates nothing
 
-    from ..codegen import generate
-    from ..language.document import Document
-
-    document = Document("", (model,), ())
-    (path, text), *_ = generate(document, "casadi").items()
-    module = types.ModuleType(f"dcml.planning.casadi.{model.name}")
-    exec(builtins.compile(text, f"<dcml generated {path}>", "exec"), module.__dict__)
-    return getattr(module, module.__all__[0])
+    return generated_store.generated_class(model, "casadi", "dcml.planning.casadi")
 
 
 def _register() -> str:

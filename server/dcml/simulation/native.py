@@ -11,9 +11,11 @@ import ctypes
 import itertools
 import math
 import os
+import re
 import threading
 from dataclasses import dataclass
 
+from .. import generated_store as stored
 from ..language import facts
 from ..language.model import Model
 from . import cache, interrupt, limits, methods, native_build
@@ -55,6 +57,18 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str, command
     if found is not None:
         return found
     with models.build_lock:  # two threads asking for one library wait for one build
+        # the library's name as an earlier process found it: loaded without generating its C (nor importing SymPy)
+        entry = stored.key("native-library", (model.name, model.text, repr(differential), actions_c, *command))
+        key = stored.read(entry)
+        if key is not None and _LIBRARY_KEY.fullmatch(key):
+            found = native_build.find(key)
+            if found is None:
+                n, m = len(model.configs), len(model.actions)
+                loaded = native_build.load_cached(key, n, m, declare=_declare)
+                found = None if loaded is None else native_build.keep(loaded)
+            if found is not None:
+                models.libraries[wanted] = key
+                return found
         from ..codegen import GenerationError
 
         try:
@@ -65,7 +79,13 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str, command
         if found is None:  # built (or loaded from the disk cache) outside the process-wide lock
             found = native_build.keep(native_build.load(command, sources, key, n, m, declare=_declare))
         models.libraries[wanted] = key
+        if not found.path.startswith("("):  # in the cache folder (not built for this process only)
+            stored.write(entry, key)
         return found
+
+
+#: What a stored library name may be (`native_build.source_key`): anything else is refused.
+_LIBRARY_KEY = re.compile(r"[0-9a-f]{32}")
 
 
 def _sources(model: Model, differential: tuple[int, ...], actions_c: str, command: list[str]):

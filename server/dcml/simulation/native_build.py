@@ -198,6 +198,23 @@ def load(
     return Library(handle, path, n, m, key)
 
 
+def load_cached(key: str, n: int, m: int, declare: Callable[[ctypes.CDLL], None] | None = None) -> Library | None:
+    """The library named `key` from the private cache folder when it is there and safe to load (the
+    checks of `load`), without its sources; None otherwise (the caller generates them and `load`s)."""
+    folder = _private_folder()
+    if folder is None:
+        return None
+    target = folder / f"dcml-{key}.so"
+    handle = _load_private(target)
+    if handle is None:
+        return None
+    with contextlib.suppress(OSError):  # used now: the last to go when the cache is pruned
+        os.utime(target)
+    if declare is not None:
+        declare(handle)
+    return Library(handle, str(target), n, m, key)
+
+
 #: How many libraries the cache folder keeps (about 30 kB each): the most recently used ones.
 KEEP_LIBRARIES = 256
 
