@@ -280,3 +280,14 @@ def test_a_prepared_problem_gives_what_simulate_gives_to_the_bit(engine):
         run.simulate({"x_front": 0.5})
     with pytest.raises(SimulationError, match="unknown engine"):
         prepare(m, u, 3.0, engine="fast")
+
+
+def test_a_prepared_problem_warns_where_it_is_called():
+    from dcml.simulation import LimitWarning, prepare
+
+    from .models import LIMITED_CAR
+
+    run = prepare(model(LIMITED_CAR), {"v": "2*sin(t)", "w": 0.0}, 1.0, on_limit="warn")
+    with pytest.warns(LimitWarning) as heard:
+        run.simulate([0, 0, 0, 0])
+    assert {w.filename for w in heard} == {__file__}

@@ -55,7 +55,7 @@ def simulate(
     `prepare` checks every input but the start once, for calls that change only `x0` or `params`."""
     if engine not in ENGINES:
         raise SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
-    return _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit).simulate(x0)
+    return _simulate(_setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit), x0)
 
 
 def prepare(
@@ -109,7 +109,9 @@ def _timed(problem: SimulationInputs, setup: _Setup) -> Trajectory:
     trajectory.crossings = tuple(watch.crossings)
     if watch.stopped is None:
         for crossing in trajectory.crossings:  # seen where `simulate` was called
-            warnings.warn(crossing.message, limits.LimitWarning, stacklevel=3)
+            warnings.warn(
+                crossing.message, limits.LimitWarning, stacklevel=4
+            )  # simulate or Prepared.simulate, _simulate, here
         return trajectory
     if watch.stop_state is not None:  # the last row: the crossing
         import numpy as np
