@@ -9,13 +9,15 @@ Rows, BART (`examples/bart.dcml`, its defaults) for 10 s at rtol 1e-8, atol 1e-1
    mapping, as a schedule (a list), as a parsed `Actions` object, and through `prepare(...)(x0)`, each
    against the C integration alone (`Trajectory.wall_time`, the floor Python cannot go below);
 2. a whole `dcml simulate --scenario examples/bart-s-curve.toml` process with the disk cache warm vs
-   `python -c "import numpy, scipy.integrate"` (wall time, best of several), and whether SymPy was imported.
+   `python -c "import numpy, scipy.integrate"` (the child's processor time, user + system, best of
+   several: wall time moves with the host's load), and whether SymPy was imported.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -78,9 +80,12 @@ print("SYMPY" if "sympy" in sys.modules else "NO-SYMPY", file=sys.stderr)
 
 
 def whole(argv: list[str], env: dict[str, str]) -> tuple[float, str]:
-    start = time.perf_counter()
+    """The processor time (user + system) of one child process, and the last line of its stderr."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     done = subprocess.run(argv, capture_output=True, text=True, env=env, cwd=ROOT, check=False)
-    return time.perf_counter() - start, done.stderr.strip().splitlines()[-1] if done.stderr.strip() else ""
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return cpu, done.stderr.strip().splitlines()[-1] if done.stderr.strip() else ""
 
 
 def cold_rows(repeat: int) -> None:
@@ -91,8 +96,8 @@ def cold_rows(repeat: int) -> None:
     base = min(whole([sys.executable, "-c", "import numpy, scipy.integrate"], env)[0] for _ in range(repeat))
     best = min(t for t, _ in runs)
     print(
-        f"warm-cache `dcml simulate` of BART, whole process {best * 1e3:6.0f} ms vs import numpy, scipy.integrate"
-        f" {base * 1e3:4.0f} ms: {best / base:4.2f}×; {runs[-1][1]}"
+        f"warm-cache `dcml simulate` of BART, whole process {best * 1e3:6.0f} ms CPU vs import numpy,"
+        f" scipy.integrate {base * 1e3:4.0f} ms: {best / base:4.2f}×; {runs[-1][1]}"
     )
 
 
