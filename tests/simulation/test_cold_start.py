@@ -141,3 +141,13 @@ def test_a_changed_generator_is_a_new_entry(tmp_path):
     finally:
         os.utime(source, ns=(stat.st_atime_ns, stat.st_mtime_ns))
     assert run(tmp_path, probe).stdout == first
+
+
+def test_a_second_dcml_plan_imports_no_sympy(tmp_path):
+    xdg = tmp_path / "xdg"
+    argv = ["plan", "--scenario", "examples/bart-plan.toml", "--time", "3", "--format", "json"]
+    cold, warm = (run(xdg, CLI, *argv) for _ in range(2))
+    assert sympy_line(cold).endswith(" SYMPY")  # the first generates the classes (and the trajectory optimizer's)
+    assert sympy_line(warm).split()[1] == "NO-SYMPY"  # before: SymPy for the Python and CasADi classes and the C
+    assert sympy_line(warm).split()[0] == sympy_line(cold).split()[0]  # the same exit status
+    assert json.loads(warm.stdout).keys() == json.loads(cold.stdout).keys()
