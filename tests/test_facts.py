@@ -39,8 +39,10 @@ END;
 
 
 @pytest.fixture
-def lowerings(monkeypatch) -> list[str]:
-    """The names of the models lowered (each call of the symbolic layer's `lower`), from an empty cache."""
+def lowerings(monkeypatch, tmp_path) -> list[str]:
+    """The names of the models lowered (each call of the symbolic layer's `lower`), from an empty cache
+    (and an empty store of generated code on disk: `dcml.generated_store`)."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     FACTS.clear()
     calls: list[str] = []
     real = system.lower
