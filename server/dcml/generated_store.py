@@ -112,10 +112,10 @@ def read(name: str) -> str | None:
     try:
         with os.fdopen(fd, "rb") as f:
             text = f.read().decode("utf-8")
+            with contextlib.suppress(OSError):  # used now: the last to go when the folder is pruned
+                os.utime(f.fileno())
     except (OSError, UnicodeDecodeError):
         return None
-    with contextlib.suppress(OSError):  # used now: the last to go when the folder is pruned
-        os.utime(path)
     return text
 
 

@@ -89,6 +89,8 @@ PLANTED = "open({marker!r}, 'w').close()\n"
 
 @pytest.mark.parametrize("tamper", ["mode", "owner", "link", "folder mode"])
 def test_a_tampered_entry_is_refused_and_generated_again(tmp_path, tamper):
+    if tamper == "owner" and os.getuid() != 0:
+        pytest.skip("giving a file to another user takes root")
     xdg = tmp_path / "xdg"
     model = str(REPO / "examples" / "bart.dcml")
     cold = json.loads(run(xdg, API, model).stdout)
@@ -151,3 +153,16 @@ def test_a_second_dcml_plan_imports_no_sympy(tmp_path):
     assert sympy_line(warm).split()[1] == "NO-SYMPY"  # before: SymPy for the Python and CasADi classes and the C
     assert sympy_line(warm).split()[0] == sympy_line(cold).split()[0]  # the same exit status
     assert json.loads(warm.stdout).keys() == json.loads(cold.stdout).keys()
+
+
+@pytest.mark.parametrize("name", ["../native/../../evil", "0" * 32])
+def test_a_stored_library_name_that_is_not_a_library_is_passed_over(tmp_path, name):
+    xdg = tmp_path / "xdg"
+    model = str(REPO / "examples" / "bart.dcml")
+    cold = json.loads(run(xdg, API, model).stdout)
+    (entry,) = [p for p in entries(xdg) if p.name.startswith("native-library-")]
+    real = entry.read_text(encoding="utf-8")
+    assert (xdg / "dcml" / "native" / f"dcml-{real}.so").is_file()
+    entry.write_text(name, encoding="utf-8")  # a name outside the folder's pattern, or of no library there
+    assert json.loads(run(xdg, API, model).stdout) == cold  # the C generated again (and SymPy imported)
+    assert entry.read_text(encoding="utf-8") == real

@@ -11,6 +11,7 @@ import ctypes
 import itertools
 import math
 import os
+import platform
 import re
 import threading
 from dataclasses import dataclass
@@ -58,7 +59,8 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str, command
         return found
     with models.build_lock:  # two threads asking for one library wait for one build
         # the library's name as an earlier process found it: loaded without generating its C (nor importing SymPy)
-        entry = stored.key("native-library", (model.name, model.text, repr(differential), actions_c, *command))
+        parts = (model.name, model.text, repr(differential), actions_c, platform.machine(), *command)
+        entry = stored.key("native-library", parts)
         key = stored.read(entry)
         if key is not None and _LIBRARY_KEY.fullmatch(key):
             found = native_build.find(key)
