@@ -63,8 +63,8 @@ def generated_class(model: Model, target: str, namespace: str) -> type:
     depend on the model's siblings), loaded in memory as module `namespace.<model name>`: from its
     stored source when an earlier process generated it, else generated (GenerationError as
     `dcml.codegen.generate` raises it) and stored."""
-    entry = key(f"{target}-class", (model.name, model.text))
-    text = read(entry)
+    entry = key(f"{target}-class", (model.name, model.text)) if model.text else None  # textless: nothing to key by
+    text = None if entry is None else read(entry)
     if text is not None:
         with contextlib.suppress(Exception):  # a damaged entry: generated again below
             return _load_class(model, namespace, "stored", text)
@@ -73,7 +73,8 @@ def generated_class(model: Model, target: str, namespace: str) -> type:
 
     (path, text), *_ = generate(Document("", (model,), ()), target).items()
     loaded = _load_class(model, namespace, path, text)
-    write(entry, text)
+    if entry is not None:
+        write(entry, text)
     return loaded
 
 

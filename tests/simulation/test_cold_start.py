@@ -166,3 +166,22 @@ def test_a_stored_library_name_that_is_not_a_library_is_passed_over(tmp_path, na
     entry.write_text(name, encoding="utf-8")  # a name outside the folder's pattern, or of no library there
     assert json.loads(run(xdg, API, model).stdout) == cold  # the C generated again (and SymPy imported)
     assert entry.read_text(encoding="utf-8") == real
+
+
+def test_models_without_their_text_are_never_stored(tmp_path, monkeypatch):
+    import dataclasses
+
+    import dcml
+    from dcml import numeric
+    from dcml.simulation import simulate
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    source = "BEGIN M\nACTION : w;\nCONFIG : theta;\nd(theta) = {k} * w;\nEND;\n"
+    one, two = (dataclasses.replace(dcml.analyze(source.format(k=k)).model("M"), text="") for k in (1, 2))
+    for _ in range(2):  # a store keyed by the name alone would hand the second the first's code
+        assert numeric.compile(one).f([0.0], [1.0]).tolist() == [1.0]
+        assert numeric.compile(two).f([0.0], [1.0]).tolist() == [2.0]
+        assert simulate(one, [0.0], {"w": 1.0}, 1.0, engine="native").final["theta"] == pytest.approx(1.0)
+        assert simulate(two, [0.0], {"w": 1.0}, 1.0, engine="native").final["theta"] == pytest.approx(2.0)
+    generated = tmp_path / "xdg" / "dcml" / "generated"
+    assert not generated.exists() or not list(generated.iterdir())

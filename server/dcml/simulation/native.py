@@ -60,8 +60,8 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str, command
     with models.build_lock:  # two threads asking for one library wait for one build
         # the library's name as an earlier process found it: loaded without generating its C (nor importing SymPy)
         parts = (model.name, model.text, repr(differential), actions_c, platform.machine(), *command)
-        entry = stored.key("native-library", parts)
-        key = stored.read(entry)
+        entry = stored.key("native-library", parts) if model.text else None  # a textless model: nothing to key by
+        key = None if entry is None else stored.read(entry)
         if key is not None and _LIBRARY_KEY.fullmatch(key):
             found = native_build.find(key)
             if found is None:
@@ -81,7 +81,7 @@ def library(model: Model, differential: tuple[int, ...], actions_c: str, command
         if found is None:  # built (or loaded from the disk cache) outside the process-wide lock
             found = native_build.keep(native_build.load(command, sources, key, n, m, declare=_declare))
         models.libraries[wanted] = key
-        if not found.path.startswith("("):  # in the cache folder (not built for this process only)
+        if entry is not None and not found.path.startswith("("):  # in the cache folder (not for this process only)
             stored.write(entry, key)
         return found
 
