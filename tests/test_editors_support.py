@@ -156,8 +156,10 @@ class Ran:
     report: dict
 
 
-def run_editor(cmd: list[str], out: Path, env: dict[str, str] | None = None, timeout: float = 60) -> Ran:
-    """Runs a headless editor that writes a JSON report to `out`; fails with everything it printed."""
+def run_editor(cmd: list[str], out: Path, env: dict[str, str] | None = None, timeout: float = 180) -> Ran:
+    """Runs a headless editor that writes a JSON report to `out`; fails with everything it printed.
+    `timeout`: a guard against a hung editor, not a bound of the work (a plan with its optimization
+    in the editor took over 60 s on a machine at load 10)."""
     full_env = {k: v for k, v in os.environ.items() if not k.startswith(("GIT_", "NVIM", "VIM"))}
     full_env.update({"HOME": str(out.parent / "home"), "XDG_CONFIG_HOME": str(out.parent / "config")})
     full_env.update({"XDG_DATA_HOME": str(out.parent / "data"), "XDG_STATE_HOME": str(out.parent / "state")})

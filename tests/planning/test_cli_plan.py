@@ -62,7 +62,8 @@ def test_json_and_the_options_override_the_scenario(tmp_path):
         "--scenario", str(path), "--planner", "kpiece", "--time", "1.5", "--seed", "2", "--format", "json"
     )
     summary = json.loads(result.stdout)
-    assert summary["planner"] == "kpiece" and summary["seed"] == 2 and summary["time"] <= 1.5 + 0.5
+    planner_phase = summary["phases"][0]  # the --time limit bounds the planner; the pipeline after it its work
+    assert summary["planner"] == "kpiece" and summary["seed"] == 2 and planner_phase["time"] <= 1.5 + 0.5
     assert result.returncode == (0 if summary["solved"] else 1)
     assert set(summary["check"]) >= {"passed", "max_deviation", "reaches_goal", "clear_of_obstacles"}
 
