@@ -43,7 +43,7 @@ MODE = EMACS_DIR / "dcml-mode.el"
 def batch(script: str, tmp_path: Path, env: dict[str, str], terminal: bool = False):
     """Emacs in batch mode; `terminal`: in a terminal frame instead (`script` gives it a pseudo-terminal), where
     the mode line is drawn (in batch mode `format-mode-line` is always empty)."""
-    emacs = require_tool("emacs", "apt-get install emacs-nox elpa-eglot")
+    emacs = require_tool("emacs", "apt-get install emacs-gtk elpa-eglot")
     out = tmp_path / f"{Path(script).stem}.json"
     cmd = [emacs, "--batch", "-Q", "-l", str(MODE), "-l", str(EMACS_DIR / "test" / script)]
     if terminal:
@@ -258,7 +258,7 @@ def test_motion_commands_are_the_servers():
 
 def test_default_eglot_registration_is_dcml_lsp_stdio(tmp_path):
     """Without DCML_LSP_CMD the mode registers `dcml-lsp --stdio` (the README's promise)."""
-    emacs = require_tool("emacs", "apt-get install emacs-nox elpa-eglot")
+    emacs = require_tool("emacs", "apt-get install emacs-gtk elpa-eglot")
     out = tmp_path / "registration.json"
     probe = (
         '(progn (unless (locate-library "eglot") (dolist (d (file-expand-wildcards '
@@ -276,7 +276,7 @@ def test_default_eglot_registration_is_dcml_lsp_stdio(tmp_path):
 
 
 def test_mode_byte_compiles_without_warnings(tmp_path):
-    emacs = require_tool("emacs", "apt-get install emacs-nox elpa-eglot")
+    emacs = require_tool("emacs", "apt-get install emacs-gtk elpa-eglot")
     copy = tmp_path / "dcml-mode.el"
     copy.write_text(MODE.read_text(encoding="utf-8"), encoding="utf-8")
     strict = "(setq byte-compile-error-on-warn t)"
@@ -290,7 +290,7 @@ def test_mode_byte_compiles_without_warnings(tmp_path):
 
 
 def test_missing_server_gives_a_clear_error(tmp_path):
-    emacs = require_tool("emacs", "apt-get install emacs-nox elpa-eglot")
+    emacs = require_tool("emacs", "apt-get install emacs-gtk elpa-eglot")
     out = tmp_path / "missing.json"
     probe = (
         '(progn (require (quote json)) (setq dcml-lsp-command (list "/nonexistent/bin/dcml-lsp" "--stdio")) '
@@ -359,7 +359,7 @@ def test_batch_a_failed_command_is_the_servers_message_once(tmp_path):
 def test_batch_the_plot_goes_to_an_image_buffer_on_a_graphical_frame(tmp_path):
     """On a graphical frame (Xvfb) the plot opens in an image buffer; a terminal frame names the file instead
     (test_batch_simulate_and_analyze_show_the_summary)."""
-    emacs = require_tool("emacs", "apt-get install emacs-nox elpa-eglot")
+    emacs = require_tool("emacs", "apt-get install emacs-gtk elpa-eglot")
     xvfb = shutil.which("xvfb-run")
     if not xvfb:
         pytest.skip("xvfb-run is not installed (apt-get install xvfb): no graphical frame to test on")
@@ -376,8 +376,8 @@ def test_batch_the_plot_goes_to_an_image_buffer_on_a_graphical_frame(tmp_path):
         timeout=60,
     )
     if probe.stdout.strip() != "1":
-        # Debian's emacs-gtk Conflicts with (replaces) emacs-nox, the Emacs of the other tests
-        pytest.skip("this Emacs has no X frames or no SVG (emacs-nox): emacs-gtk, which replaces it, has")
+        # Debian's emacs-nox has neither; .ci/run installs emacs-gtk (which replaces it) and xvfb
+        pytest.skip("this Emacs has no X frames or no SVG (emacs-nox): apt-get install emacs-gtk xvfb")
     server = require_server()
     require_motion()
     example = error_example(tmp_path / "project")
