@@ -182,6 +182,51 @@ def summary(
             f" {_fmt(row['duration_ratio'], '.2f', '×')} |"
             + (f" {_fmt(row['gain'], '.2f', '×')} |" if baseline else "")
         )
+    phased = list(phase_rows(records))
+    if phased:
+        lines += [
+            "",
+            "| problem | planner | median cost after planner | after shortcut | after optimize |"
+            " shortcut / optimize made it cheaper |",
+            "|---|---|---|---|---|---|",
+        ]
+        for row in phased:
+            lines.append(
+                f"| {row['problem']} | {row['planner']} | {_fmt(row['planner_cost'], '.4g')} |"
+                f" {_fmt(row['shortcut_cost'], '.4g')} | {_fmt(row['optimize_cost'], '.4g')} |"
+                f" {row['shortcut_helped']}/{row['solved']} / {row['optimize_helped']}/{row['solved']} |"
+            )
     errors = sorted({r["error"] for r in records if r.get("error")})
     lines += [f"\nerror: {e}" for e in errors[:10]]
     return "\n".join(lines) + "\n"
+
+
+PHASES = ("planner", "shortcut", "optimize")
+
+
+def _phase_costs(record: dict[str, Any]) -> dict[str, float]:
+    """The cost after each phase of a run (the best verified plan so far), by phase name."""
+    found = {}
+    for phase in record.get("phases") or []:
+        if isinstance(phase, dict) and isinstance(phase.get("cost"), int | float):
+            found[phase.get("name")] = float(phase["cost"])
+    return found
+
+
+def phase_rows(records: list[dict[str, Any]]) -> Iterator[dict[str, Any]]:
+    """Per problem and planner with solved runs that report phases: the median cost after each phase
+    over those runs, and in how many a phase made the plan cheaper than the phase before."""
+    groups: dict[tuple[str, str], list[dict[str, float]]] = {}
+    for r in records:
+        costs = _phase_costs(r)
+        if r.get("solved") and all(name in costs for name in PHASES):
+            groups.setdefault((r["problem"], r["planner"]), []).append(costs)
+    for (problem, planner), runs in groups.items():
+        yield {
+            "problem": problem,
+            "planner": planner,
+            "solved": len(runs),
+            **{f"{name}_cost": _median([c[name] for c in runs]) for name in PHASES},
+            "shortcut_helped": sum(c["shortcut"] < c["planner"] for c in runs),
+            "optimize_helped": sum(c["optimize"] < c["shortcut"] for c in runs),
+        }

@@ -67,8 +67,11 @@ def test_one_run_writes_its_figures_as_a_json_line_and_a_summary(tmp_path):
     if run["phases"] is None:  # no anytime pipeline: the first solution is the plan
         assert run["first_time"] == run["time"]
     assert run["cost"] == run["duration"] if run["cost_source"] == "duration" else run["cost"] > 0
-    rows = [line for line in done.stdout.splitlines() if line.startswith("| unicycle-kink | rrt |")]
+    table, *more = done.stdout.split("\n\n")  # the runs' table, then the phases' (of solved runs with phases)
+    rows = [line for line in table.splitlines() if line.startswith("| unicycle-kink | rrt |")]
     assert len(rows) == 1 and f"| {int(run['solved'])}/1 |" in rows[0], done.stdout
+    if run["solved"] and run["phases"]:
+        assert more and "| unicycle-kink | rrt |" in more[0], done.stdout
 
 
 def test_every_problem_starts_and_ends_clear_in_both_modes(tmp_path, bench):
@@ -123,3 +126,19 @@ def test_the_summary_counts_a_plan_failing_the_check_as_a_failure(bench):
     )
     assert referenced["ratio"] == 3.0 and referenced["gain"] == 2.25  # median of 30 / 10 and 30 / 20
     assert "| bart | rrt | 2/3 | 2 | 15 | 10 | 1.50× | 1.79× |" in plan_runs.summary(records)
+
+
+def test_the_summary_gives_each_phases_median_cost_and_how_often_it_helped(bench):
+    _, plan_runs = bench
+
+    def run(seed, costs, solved=True):
+        phases = [{"name": n, "cost": c, "verified": solved} for n, c in zip(plan_runs.PHASES, costs, strict=True)]
+        return {"problem": "bart", "planner": "sst", "seed": seed, "solved": solved, "cost": costs[-1],
+                "duration": costs[-1], "first_time": 1.0, "phases": phases}  # fmt: skip
+
+    records = [run(1, (40.0, 30.0, 10.0)), run(2, (50.0, 50.0, 20.0)), run(3, (60.0, 40.0, 40.0))]
+    records.append(run(4, (9.0, 9.0, 9.0), solved=False))  # not counted
+    (row,) = plan_runs.phase_rows(records)
+    assert (row["solved"], row["planner_cost"], row["shortcut_cost"], row["optimize_cost"]) == (3, 50.0, 40.0, 20.0)
+    assert (row["shortcut_helped"], row["optimize_helped"]) == (2, 2)
+    assert "| bart | sst | 50 | 40 | 20 | 2/3 / 2/3 |" in plan_runs.summary(records)
