@@ -9,6 +9,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import time
 
 import pytest
 from dcml import planning
@@ -378,3 +379,70 @@ def test_the_check_takes_controls_of_any_duration(tmp_path):
     assert verdict.max_deviation < 1e-9 and verdict.clear_of_obstacles
     whole = [([0.5, 0.0], 0.30000000000000004), ([0.5, 0.2], 0.2)]  # OMPL's durations: as ever
     assert [t for t, _ in schedule(problem, whole)] == [3 * 0.1, 5 * 0.1]
+
+
+# A U-shaped (non-convex) obstacle: the robot starts inside its notch, facing out of it. Its convex
+# hull holds the start, so an NLP keeping the robot clear of the hull is infeasible from the first node.
+NOTCH = """
+[model]
+file = "uni.dcml"
+
+[initial]
+x = 2
+y = -0.2
+theta = 1.5707963267948966
+
+[plan]
+planner = "rrt"
+time_limit = 40
+seed = 1
+robot_radius = 0.1
+
+[plan.goal]
+x = 2
+y = 1.5
+tolerance = 0.1
+
+[plan.bounds]
+x = [-1, 5]
+y = [-2, 2]
+
+[[plan.obstacles]]
+polygon = [[1, -1], [3, -1], [3, 0.5], [2.6, 0.5], [2.6, -0.6], [1.4, -0.6], [1.4, 0.5], [1, 0.5]]
+"""
+
+
+def test_a_non_convex_obstacle_is_kept_clear_of_as_itself_not_its_hull(tmp_path):
+    """Out of a U-shaped obstacle's notch: the optimizer keeps clear of the polygon's convex pieces
+    (before: of its convex hull, which holds the start: IPOPT found the NLP infeasible, the phase
+    gave no plan; the benchmark's kink corridor, two non-convex walls, was never optimized)."""
+    pytest.importorskip("casadi")
+    _, problem = bound(tmp_path, NOTCH)
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    wobbly = [([0.3, 0.2], 1.0), ([0.3, -0.2], 1.0), ([0.5, 0.0], 2.2)]  # slow, out of the notch and up
+    plan = candidate(problem, stepper, wobbly)
+    assert verified(problem, stepper, plan).passed, "the guess itself is a verified plan"
+    price = objective_cost(problem, problem.table.objective)
+    found, note = optimizing.optimize(
+        problem, stepper, plan, price, lambda c: verified(problem, stepper, c), deadline=time.monotonic() + 120
+    )
+    assert found is not None, note
+    assert found[1].passed and found[0].cost < plan.cost, note
+
+
+def test_a_polygons_convex_pieces_cover_exactly_the_polygon():
+    u_shape = [(1, -1), (3, -1), (3, 0.5), (2.6, 0.5), (2.6, -0.6), (1.4, -0.6), (1.4, 0.5), (1, 0.5)]
+    for polygon in (u_shape, u_shape[::-1], [(0, 0), (2, 0), (2, 1), (0, 1)]):
+        pieces = optimizing._convex_pieces(polygon)
+        for piece in pieces:  # each convex, counter-clockwise
+            turns = [
+                (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
+                for a, b, c in zip(piece, piece[1:] + piece[:1], piece[2:] + piece[:2], strict=True)
+            ]
+            assert all(t > 0 for t in turns), piece
+        assert sum(_area(p) for p in pieces) == pytest.approx(abs(_area(polygon)))
+    assert len(optimizing._convex_pieces([(0, 0), (2, 0), (2, 1), (0, 1)])) == 1  # a convex one stays whole
+
+
+def _area(points) -> float:
+    return sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(points, points[1:] + points[:1], strict=True)) / 2

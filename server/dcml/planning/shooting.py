@@ -7,8 +7,9 @@ z_{k+1} = Φ(z_k, u_k) of S unwrapped RK4 substeps (`M(wrap=False)`: a periodic 
 is no jump), the action limits and rates, the planning bounds shrunk by 1e-6, the plan's
 constraints and the algebraic configurations' bounds with the planner's margin to spare, and
 obstacle avoidance as smooth constraints at every substep: a disc against a circle by their
-centres' distance, any other pair (a box, a polygon — their convex hulls — or a body's corners) by
-one separating line per interval, with a small clearance. The goal region holds at the last node.
+centres' distance, any other pair (a box, an obstacle polygon's convex pieces, a body polygon's
+convex hull, a body's corners) by one separating line per interval, with a small clearance. The goal
+region holds at the last node.
 
 Each start (the plan given, then a straight line) is solved within the time left; its actions are
 propagated again by the planner's `StatePropagator` and judged by `verify` (the independent
@@ -486,14 +487,76 @@ def _body_shape(ca, problem: PlanningProblem, body) -> tuple:
     return vertices, r
 
 
-def _obstacle_shape(obstacle) -> tuple[list[tuple[float, float]], float]:
+def _obstacle_shapes(obstacle) -> list[tuple[list[tuple[float, float]], float]]:
+    """The obstacle as convex shapes (corners, radius) a separating line can keep the robot from: a
+    polygon as its convex pieces (its hull would cover a notch the plan may pass through)."""
     if obstacle.kind == "circle":
         cx, cy, r = obstacle.data
-        return [(cx, cy)], r
+        return [([(cx, cy)], r)]
     if obstacle.kind == "box":
         x0, y0, x1, y1 = obstacle.data
-        return [(x0, y0), (x1, y0), (x1, y1), (x0, y1)], 0.0
-    return _hull(list(obstacle.data)), 0.0
+        return [([(x0, y0), (x1, y0), (x1, y1), (x0, y1)], 0.0)]
+    return [(piece, 0.0) for piece in _convex_pieces([tuple(p) for p in obstacle.data])]
+
+
+def _turn(o, a, b) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def _convex(piece: list) -> bool:
+    n = len(piece)
+    return all(_turn(piece[i - 1], piece[i], piece[(i + 1) % n]) > 1e-12 for i in range(n))
+
+
+def _convex_pieces(points: list[tuple[float, float]]) -> list[list[tuple[float, float]]]:
+    """A simple polygon as convex polygons (counter-clockwise) that cover exactly it: triangles by
+    ear clipping, merged across their shared edges while the union stays convex (Hertel-Mehlhorn).
+    A degenerate polygon (no ear found) stands for its convex hull."""
+    ring = [p for i, p in enumerate(points) if p != points[i - 1]]
+    if sum(_turn((0.0, 0.0), ring[i - 1], ring[i]) for i in range(len(ring))) < 0:
+        ring.reverse()
+    ring = [p for i, p in enumerate(ring) if abs(_turn(ring[i - 1], p, ring[(i + 1) % len(ring)])) > 1e-12]
+    if len(ring) < 3:
+        return [_hull(list(points))]
+    if _convex(ring):
+        return [ring]
+    pieces, left = [], list(ring)
+    while len(left) > 3:
+        for i in range(len(left)):
+            a, b, c = left[i - 1], left[i], left[(i + 1) % len(left)]
+            if _turn(a, b, c) <= 1e-12:
+                continue
+            others = (p for p in left if p not in (a, b, c))
+            if any(_turn(a, b, p) >= 0 and _turn(b, c, p) >= 0 and _turn(c, a, p) >= 0 for p in others):
+                continue
+            pieces.append([a, b, c])
+            del left[i]
+            break
+        else:
+            return [_hull(list(points))]
+    pieces.append(left)
+    merged = True
+    while merged:
+        merged = False
+        for i, j in itertools.combinations(range(len(pieces)), 2):
+            union = _joined(pieces[i], pieces[j])
+            if union is not None and _convex(union):
+                pieces[i] = union
+                del pieces[j]
+                merged = True
+                break
+    return pieces
+
+
+def _joined(first: list, second: list) -> list | None:
+    """Two counter-clockwise polygons sharing an edge (a, b in `first`, b, a in `second`) as one."""
+    n, m = len(first), len(second)
+    for i in range(n):
+        a, b = first[i], first[(i + 1) % n]
+        for j in range(m):
+            if second[j] == b and second[(j + 1) % m] == a:
+                return first[: i + 1] + [second[(j + k) % m] for k in range(2, m)] + first[i + 1 :]
+    return None
 
 
 def _hull(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -566,11 +629,11 @@ def _pairs(problem: PlanningProblem, shapes: list, builder: _Builder, nodes: lis
                 near.append((gap, k))
         for _, k in sorted(near)[:MAX_OBSTACLES]:
             obstacle = problem.table.obstacles[k]
-            corners, radius = _obstacle_shape(obstacle)
-            if single and obstacle.kind == "circle":
-                circles.append((s, problem.reaches_of[k][:2], r + radius))
-            else:
-                lines.append((s, corners, radius))
+            for corners, radius in _obstacle_shapes(obstacle):
+                if single and obstacle.kind == "circle":
+                    circles.append((s, problem.reaches_of[k][:2], r + radius))
+                else:
+                    lines.append((s, corners, radius))
     return _Pairs(shapes, circles, lines)
 
 
