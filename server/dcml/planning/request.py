@@ -28,7 +28,7 @@ PLAN_ENGINES = ("auto", "cpp", "native", "python")
 
 #: The defaults of what a plan is asked.
 DEFAULTS: Defaults = {
-    "planner": "kpiece",
+    "planner": "rrt",  # chosen on the planning benchmark (bench/README.md)
     "time_limit": 5.0,
     "step": 0.1,
     "control_duration": (1, 10),
