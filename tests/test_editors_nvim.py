@@ -316,7 +316,7 @@ def test_headless_simulate_and_analyze_show_the_summary_and_open_the_plot(which,
     require_motion()
     example = error_example(tmp_path / "project")
     model = motion_example(tmp_path / "project")
-    spec = lsp_spec(example, motion_file=str(model), motion_line=12, timeout_ms=60000, plan=planning_installed())
+    spec = lsp_spec(example, motion_file=str(model), motion_line=12, timeout_ms=180000, plan=planning_installed())
     ran = headless(nvim, "lsp_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
     report = ran.report
     plot = tmp_path / "project" / "generated" / "DifferentialDrive.simulation.svg"
@@ -337,7 +337,7 @@ def test_headless_simulate_and_analyze_show_the_summary_and_open_the_plot(which,
 def motion_spec(tmp_path: Path, **steps) -> tuple[dict, Path]:
     """The spec of motion_test.lua: the differential drive (with its scenarios) in a project, the cursor in it."""
     model = motion_example(tmp_path / "project")
-    return {"file": str(model), "line": 12, "timeout_ms": 60000, **steps}, model.parent
+    return {"file": str(model), "line": 12, "timeout_ms": 180000, **steps}, model.parent
 
 
 def notes(report: dict, needle: str) -> list[dict]:

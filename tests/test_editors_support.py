@@ -156,7 +156,7 @@ class Ran:
     report: dict
 
 
-def run_editor(cmd: list[str], out: Path, env: dict[str, str] | None = None, timeout: float = 180) -> Ran:
+def run_editor(cmd: list[str], out: Path, env: dict[str, str] | None = None, timeout: float = 300) -> Ran:
     """Runs a headless editor that writes a JSON report to `out`; fails with everything it printed.
     `timeout`: a guard against a hung editor, not a bound of the work (a plan with its optimization
     in the editor took over 60 s on a machine at load 10)."""

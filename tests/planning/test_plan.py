@@ -421,3 +421,14 @@ def test_planning_plans_a_bound_problem_and_reads_no_file(tmp_path):
     source = Path(planning.run.__file__).read_text(encoding="utf-8")
     names = {n.module for n in ast.walk(ast.parse(source)) if isinstance(n, ast.ImportFrom)}
     assert not {m for m in names if m and "scenario" in m}, names
+
+
+def test_the_plot_draws_a_big_tree_evenly_thinned(tmp_path, monkeypatch):
+    """A tree of 175,673 states (the C++ engine in 10 s) took 19 s to draw after a Ctrl-C: at most
+    MAX_TREE_EDGES of its edges are drawn, taken evenly."""
+    from dcml.planning import run
+
+    monkeypatch.setattr(run, "MAX_TREE_EDGES", 10)
+    result = plan_scenario(scenario(tmp_path, DRIVE_TEXT.replace("time_limit = 2", "time_limit = 0.5")), seed=5)
+    assert result.tree_size > 40
+    assert 5 <= len(result.drawing["tree"]) <= 10

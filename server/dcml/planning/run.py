@@ -26,6 +26,9 @@ if TYPE_CHECKING:
 #: Each phase after the planner (shortcut, optimize) stops at the latest after this many time limits,
 #: and never before MIN_PHASE_SAFETY seconds: a safety of the clock, not its budget (that is its work).
 PHASE_SAFETY = 5.0
+#: The plot draws at most this many of the tree's edges (evenly taken): the C++ engine grew a tree of
+#: 175,673 states in 10 s, whose drawing took 19 s after a Ctrl-C (over 90 s on a loaded machine).
+MAX_TREE_EDGES = 20_000
 MIN_PHASE_SAFETY = 30.0
 
 
@@ -224,7 +227,8 @@ def _drawing(
     plane = problem.plane or problem.points[0]  # the binder refuses bodies without the plot's plane
     ix, iy = plane
     edges = []
-    for a, b in tree:
+    stride = max(1, -(-len(tree) // MAX_TREE_EDGES))  # every stride-th edge: the tree's shape, drawn in time
+    for a, b in tree[::stride]:
         fa, fb = stepper.full(a), stepper.full(b)
         edges.append(((fa[ix], fa[iy]), (fb[ix], fb[iy])))
     from . import footprint

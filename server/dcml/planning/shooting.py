@@ -675,8 +675,15 @@ def _expression(ca, text: str, problem: PlanningProblem, y):
     from ..simulation import exprs
 
     names = problem.config_names
+    binary = {
+        "+": lambda a, b: a + b,
+        "-": lambda a, b: a - b,
+        "*": lambda a, b: a * b,
+        "/": lambda a, b: a / b,
+        "^": lambda a, b: ca.power(a, b),
+    }
 
-    def build(node):
+    def leaf(node):
         if isinstance(node, Number):
             return node.value
         if isinstance(node, Name):
@@ -687,29 +694,45 @@ def _expression(ca, text: str, problem: PlanningProblem, y):
             if node.name in CONSTANTS:
                 return CONSTANTS[node.name].value
             raise _Unsupported(f"`{text}` reads `{node.name}`")
+        raise _Unsupported(f"`{text}` cannot be optimized over")
+
+    def children(node) -> list:
         if isinstance(node, Unary):
-            value = build(node.operand)
-            return -value if node.op == "-" else value
+            return [node.operand]
         if isinstance(node, Binary):
-            left, right = build(node.left), build(node.right)
-            return {
-                "+": lambda: left + right,
-                "-": lambda: left - right,
-                "*": lambda: left * right,
-                "/": lambda: left / right,
-                "^": lambda: ca.power(left, right),
-            }[node.op]()
+            return [node.left, node.right]
         if isinstance(node, Call):
-            args = [build(a) for a in node.args]
+            return list(node.args)
+        return []
+
+    def combine(node, args: list):
+        if isinstance(node, Unary):
+            return -args[0] if node.op == "-" else args[0]
+        if isinstance(node, Binary):
+            return binary[node.op](*args)
+        if isinstance(node, Call):
             if node.function == "hypot":
                 return ca.sqrt(args[0] ** 2 + args[1] ** 2)
             function = getattr(ca, _FUNCTIONS.get(node.function, node.function), None)
             if function is None:
                 raise _Unsupported(f"`{text}` calls `{node.function}`, which the optimizer cannot differentiate")
             return function(*args)
-        raise _Unsupported(f"`{text}` cannot be optimized over")
+        return leaf(node)
 
-    return build(exprs.parse(text))
+    # in post-order with a stack of its own: a sum of thousands of terms is a tree that deep (recursion
+    # here raised RecursionError for a constraint of 1,200 terms)
+    values: list = []
+    stack: list = [(exprs.parse(text), False)]
+    while stack:
+        node, ready = stack.pop()
+        below = children(node)
+        if ready or not below:
+            args = [values.pop() for _ in below][::-1]
+            values.append(combine(node, args))
+        else:
+            stack.append((node, True))
+            stack.extend((child, False) for child in reversed(below))
+    return values[0]
 
 
 def _unwrapped(problem: PlanningProblem, states: list[list[float]]) -> list[list[float]]:
