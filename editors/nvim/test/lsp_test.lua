@@ -1,15 +1,9 @@
 -- Opens a DCML file, waits for dcml-lsp's diagnostics, asks for hover and completion, and writes what it saw as
 -- JSON (the pytest test asserts on it). DCML_TEST_SPEC (JSON):
 --   { file, out, hover = {line, character}, completion = {line, character}, timeout_ms }
-local spec = vim.json.decode(vim.env.DCML_TEST_SPEC)
-local timeout = spec.timeout_ms or 20000
-local report = { nvim = tostring(vim.version().major) .. "." .. vim.version().minor .. "." .. vim.version().patch }
-
-local function finish(code)
-  report.messages = vim.fn.execute("messages")
-  vim.fn.writefile({ vim.json.encode(report) }, spec.out)
-  vim.cmd((code == 0 and "qall!" or "cquit! " .. code))
-end
+local harness = dofile(vim.fn.fnamemodify(debug.getinfo(1, "S").source:sub(2), ":h") .. "/harness.lua")(20000)
+local spec, timeout, report = harness.spec, harness.timeout, harness.report
+local finish, result_text = harness.finish, harness.result_text
 
 local ok, err = xpcall(function()
   vim.cmd("edit " .. vim.fn.fnameescape(spec.file))
@@ -209,19 +203,6 @@ local ok, err = xpcall(function()
     report.opened = {}
     require("dcml").config.open_image = function(path)
       table.insert(report.opened, path)
-    end
-    local function result_text(name)
-      local text
-      vim.wait(timeout, function()
-        for _, b in ipairs(vim.api.nvim_list_bufs()) do
-          if vim.api.nvim_buf_get_name(b) == name then
-            text = table.concat(vim.api.nvim_buf_get_lines(b, 0, -1, false), "\n")
-            return text ~= ""
-          end
-        end
-        return false
-      end, 50)
-      return text
     end
     vim.api.nvim_win_set_cursor(0, { spec.motion_line or 1, 0 })
     vim.cmd("DcmlSimulate")

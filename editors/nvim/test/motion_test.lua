@@ -4,20 +4,15 @@
 --     plan_cancel = "tight.toml",               -- :DcmlPlan it, :DcmlCancel once the planner reports progress
 --     typo = "typo.toml",                       -- :DcmlSimulate it: the server refuses it
 --     open_failing = "bin", open_none = "bin" } -- :DcmlSimulate with PATH = a failing xdg-open, then no viewer
-local spec = vim.json.decode(vim.env.DCML_TEST_SPEC)
-local timeout = spec.timeout_ms or 60000
-local report = { nvim = tostring(vim.version().major) .. "." .. vim.version().minor .. "." .. vim.version().patch }
+local harness = dofile(vim.fn.fnamemodify(debug.getinfo(1, "S").source:sub(2), ":h") .. "/harness.lua")(60000)
+local spec, timeout, report = harness.spec, harness.timeout, harness.report
+local finish, result_text = harness.finish, harness.result_text
 local dcml = require("dcml")
 report.opened = {}
 dcml.config.open_image = function(path) -- no viewer on the test machine, unless a step asks for one
   table.insert(report.opened, path)
 end
 
-local function finish(code)
-  report.messages = vim.fn.execute("messages")
-  vim.fn.writefile({ vim.json.encode(report) }, spec.out)
-  vim.cmd((code == 0 and "qall!" or "cquit! " .. code))
-end
 
 -- What the plugin says (vim.notify, as notification plugins see it) and echoes without keeping it.
 report.notes, report.echoes, report.progress_events = {}, {}, {}
@@ -71,19 +66,6 @@ local function notes_matching(pattern)
   return found
 end
 
-local function result_text(name)
-  local text
-  vim.wait(timeout, function()
-    for _, b in ipairs(vim.api.nvim_list_bufs()) do
-      if vim.api.nvim_buf_get_name(b) == name then
-        text = table.concat(vim.api.nvim_buf_get_lines(b, 0, -1, false), "\n")
-        return text ~= ""
-      end
-    end
-    return false
-  end, 50)
-  return text
-end
 
 local ok, err = xpcall(function()
   vim.cmd("edit " .. vim.fn.fnameescape(spec.file))

@@ -3,8 +3,8 @@
 -- For syntax_file: the syntax group at the first non-blank character of each line. For columns_file: the
 -- group at every byte of each line. For each indent file: every code
 -- line loses its indentation, `gg=G` re-indents, and the text is written to FILE.out.
-local spec = vim.json.decode(vim.env.DCML_TEST_SPEC)
-local report = { nvim = tostring(vim.version().major) .. "." .. vim.version().minor .. "." .. vim.version().patch }
+local harness = dofile(vim.fn.fnamemodify(debug.getinfo(1, "S").source:sub(2), ":h") .. "/harness.lua")(60000)
+local spec, report, finish = harness.spec, harness.report, harness.finish
 
 local function in_comment(lnum, col)
   return vim.fn.synIDattr(vim.fn.synID(lnum, col, 1), "name"):find("Comment") ~= nil
@@ -51,6 +51,4 @@ local ok, err = xpcall(function()
 end, debug.traceback)
 
 report.lua_error = not ok and err or nil
-report.messages = vim.fn.execute("messages")
-vim.fn.writefile({ vim.json.encode(report) }, spec.out)
-vim.cmd(ok and "qall!" or "cquit! 3")
+finish(ok and 0 or 3)
