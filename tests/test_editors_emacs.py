@@ -38,6 +38,8 @@ from test_editors_support import (
 
 EMACS_DIR = EDITORS / "emacs"
 MODE = EMACS_DIR / "dcml-mode.el"
+#: what the test scripts share (the report, finishing, waiting), loaded before each
+HARNESS = EMACS_DIR / "test" / "dcml-test-harness.el"
 
 
 def batch(script: str, tmp_path: Path, env: dict[str, str], terminal: bool = False):
@@ -45,7 +47,7 @@ def batch(script: str, tmp_path: Path, env: dict[str, str], terminal: bool = Fal
     the mode line is drawn (in batch mode `format-mode-line` is always empty)."""
     emacs = require_tool("emacs", "apt-get install emacs-gtk elpa-eglot")
     out = tmp_path / f"{Path(script).stem}.json"
-    cmd = [emacs, "--batch", "-Q", "-l", str(MODE), "-l", str(EMACS_DIR / "test" / script)]
+    cmd = [emacs, "--batch", "-Q", "-l", str(MODE), "-l", str(HARNESS), "-l", str(EMACS_DIR / "test" / script)]
     if terminal:
         pty = require_tool("script", "apt-get install util-linux")
         cmd = [pty, "-qec", shlex.join([emacs, "-nw", *cmd[2:]]), "/dev/null"]
@@ -383,7 +385,11 @@ def test_batch_the_plot_goes_to_an_image_buffer_on_a_graphical_frame(tmp_path):
     example = error_example(tmp_path / "project")
     env = eglot_env(example, server, DCML_TEST_MOTION_FILE=str(motion_example(tmp_path / "project")))
     out = tmp_path / "eglot-test.json"
-    cmd = [xvfb, "-a", emacs, "-Q", "-l", str(MODE), "-l", str(EMACS_DIR / "test" / "eglot-test.el")]
+    # xvfb-run -a takes the first free display from -n on: start from one of this process's own, so that two runs
+    # at once (other checkouts' tests) do not race for :99 (one of them then fails to start its Xvfb)
+    display = str(100 + os.getpid() % 20000)
+    script = EMACS_DIR / "test" / "eglot-test.el"
+    cmd = [xvfb, "-a", "-n", display, emacs, "-Q", "-l", str(MODE), "-l", str(HARNESS), "-l", str(script)]
     report = run_editor(cmd, out, {"DCML_TEST_OUT": str(out), **env}, timeout=120).report
     assert report["graphic"], report
     assert report["svg_buffers"] == ["DifferentialDrive.simulation.svg"], report["svg_buffers"]

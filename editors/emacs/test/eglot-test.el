@@ -1,39 +1,14 @@
 ;;; eglot-test.el --- Batch test: dcml-mode + eglot against the real dcml-lsp -*- lexical-binding: t; -*-
 
-;; emacs --batch -Q -l editors/emacs/dcml-mode.el -l editors/emacs/test/eglot-test.el
+;; emacs --batch -Q -l editors/emacs/dcml-mode.el -l editors/emacs/test/dcml-test-harness.el -l editors/emacs/test/eglot-test.el
 ;; Environment: DCML_TEST_FILE (a .dcml file with an error), DCML_TEST_OUT (JSON written here),
 ;; DCML_TEST_HOVER ("LINE:CHARACTER", 0-based), DCML_LSP_CMD (JSON list; default: dcml-lsp --stdio),
 ;; DCML_TEST_TIMEOUT (seconds, default 20).
 
 ;;; Code:
 
-(require 'json)
-
-;; `emacs -Q' skips Debian's site start: make the elpa-eglot package (and its newer project, xref) loadable.
-(unless (locate-library "eglot")
-  (dolist (dir (file-expand-wildcards "/usr/share/emacs/site-lisp/elpa/*"))
-    (when (file-directory-p dir)
-      (add-to-list 'load-path dir))))
-(require 'eglot)
+(dcml-test-require-eglot)
 (require 'flymake)
-
-(defvar dcml-test-report nil "What the test saw, written as JSON at the end.")
-
-(defun dcml-test-put (key value)
-  (setq dcml-test-report (cons (cons key value) dcml-test-report)))
-
-(defun dcml-test-finish (code)
-  (with-temp-file (getenv "DCML_TEST_OUT")
-    (insert (json-encode dcml-test-report)))
-  (ignore-errors (eglot-shutdown-all))
-  (kill-emacs code))
-
-(defun dcml-test-wait (predicate timeout)
-  "Process events until PREDICATE holds or TIMEOUT seconds pass; the last value of PREDICATE."
-  (let ((deadline (+ (float-time) timeout)) value)
-    (while (and (not (setq value (funcall predicate))) (< (float-time) deadline))
-      (accept-process-output nil 0.05))
-    value))
 
 (condition-case err
     (let* ((timeout (string-to-number (or (getenv "DCML_TEST_TIMEOUT") "20")))

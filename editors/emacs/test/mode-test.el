@@ -1,6 +1,6 @@
 ;;; mode-test.el --- Batch test of dcml-mode without a server: word lists, font-lock, indentation -*- lexical-binding: t; -*-
 
-;; emacs --batch -Q -l editors/emacs/dcml-mode.el -l editors/emacs/test/mode-test.el
+;; emacs --batch -Q -l editors/emacs/dcml-mode.el -l editors/emacs/test/dcml-test-harness.el -l editors/emacs/test/mode-test.el
 ;; Environment: DCML_TEST_OUT (JSON written here); DCML_TEST_FONTLOCK (a file: the face at the first
 ;; non-blank character of each of its lines is reported); DCML_TEST_COLUMNS (a file: the face at every
 ;; character of each line, and the syntax class of `[' and `]'); DCML_TEST_INDENT (files, separated by the path
@@ -8,13 +8,6 @@
 ;; written to FILE.out).
 
 ;;; Code:
-
-(require 'json)
-
-(defvar dcml-test-report nil)
-
-(defun dcml-test-put (key value)
-  (setq dcml-test-report (cons (cons key value) dcml-test-report)))
 
 (defun dcml-test-face-name (face)
   (cond ((null face) "nil")
@@ -70,11 +63,9 @@
             (forward-line 1))
           (indent-region (point-min) (point-max))
           (write-region (point-min) (point-max) (concat file ".out") nil 'quiet)))
-      (with-temp-file (getenv "DCML_TEST_OUT") (insert (json-encode dcml-test-report)))
-      (kill-emacs 0))
+      (dcml-test-finish 0))
   (error
    (dcml-test-put 'lisp_error (error-message-string err))
-   (with-temp-file (getenv "DCML_TEST_OUT") (insert (json-encode dcml-test-report)))
-   (kill-emacs 3)))
+   (dcml-test-finish 3)))
 
 ;;; mode-test.el ends here

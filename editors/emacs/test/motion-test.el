@@ -1,6 +1,6 @@
 ;;; motion-test.el --- Batch test: the motion commands' progress, cancel and errors -*- lexical-binding: t; -*-
 
-;; emacs --batch -Q -l editors/emacs/dcml-mode.el -l editors/emacs/test/motion-test.el
+;; emacs --batch -Q -l editors/emacs/dcml-mode.el -l editors/emacs/test/dcml-test-harness.el -l editors/emacs/test/motion-test.el
 ;; Environment: DCML_TEST_FILE (the differential drive, with its scenarios), DCML_TEST_OUT (JSON written here),
 ;; DCML_LSP_CMD (JSON list), DCML_TEST_TIMEOUT (seconds, default 60), and what to do:
 ;; DCML_TEST_PLAN_CANCEL (a plan that runs for minutes: C-g while `dcml-plan' waits, then `dcml-cancel' on one
@@ -8,32 +8,7 @@
 
 ;;; Code:
 
-(require 'json)
-
-(unless (locate-library "eglot")
-  (dolist (dir (file-expand-wildcards "/usr/share/emacs/site-lisp/elpa/*"))
-    (when (file-directory-p dir)
-      (add-to-list 'load-path dir))))
-(require 'eglot)
-
-(defvar dcml-test-report nil "What the test saw, written as JSON at the end.")
-
-(defun dcml-test-put (key value)
-  (setq dcml-test-report (cons (cons key value) dcml-test-report)))
-
-(defun dcml-test-finish (code)
-  (dcml-test-put 'messages (with-current-buffer (messages-buffer) (buffer-string)))
-  (with-temp-file (getenv "DCML_TEST_OUT")
-    (insert (json-encode dcml-test-report)))
-  (ignore-errors (eglot-shutdown-all))
-  (kill-emacs code))
-
-(defun dcml-test-wait (predicate timeout)
-  "Process events until PREDICATE holds or TIMEOUT seconds pass; the last value of PREDICATE."
-  (let ((deadline (+ (float-time) timeout)) value)
-    (while (and (not (setq value (funcall predicate))) (< (float-time) deadline))
-      (accept-process-output nil 0.05))
-    value))
+(dcml-test-require-eglot)
 
 (defun dcml-test-planning-p ()
   "Non-nil once the planner reports its propagations (in the mode line)."
