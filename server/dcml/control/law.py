@@ -64,9 +64,15 @@ class TrackingLaw:
     def error(self, k: int, X: np.ndarray) -> np.ndarray:
         """(..., n): the states' errors from the reference at step k, periodic ones wrapped."""
         e = np.asarray(X, dtype=float) - self.reference_state(k)
-        period = self.periods
-        wrapped = np.where(period > 0, np.mod(e + period / 2, np.where(period > 0, period, 1.0)) - period / 2, e)
-        return wrapped
+        wrap = self._periodic_columns
+        if wrap.size:  # only the periodic columns (a mod over every column was most of a Monte Carlo step)
+            period = self.periods[wrap]
+            e[..., wrap] = np.mod(e[..., wrap] + period / 2, period) - period / 2
+        return e
+
+    @property
+    def _periodic_columns(self) -> np.ndarray:
+        return np.flatnonzero(self.periods > 0)
 
     def actions(self, k: int, X: np.ndarray) -> np.ndarray:
         """(..., m): the law's actions at step k for states X (..., n), within the actions' limits."""
