@@ -14,7 +14,8 @@ Their parameters are read from the parameter array, so other parameter values bu
 `dcml_plan_valid(rules, y, margin)` (0: allowed) and `dcml_plan_step(rules, z, u, dt, substeps,
 margin, traj)` (0: every substep allowed and the motion between them clear by `footprint`'s
 clearance rule; else the first refused substep, 1-based) judge by the rules of
-`PlanningProblem.valid` (which the independent check uses, and a test compares with these).
+`PlanningProblem.valid` (which the independent check uses, and a test compares with these);
+`dcml_plan_judge_rows` judges one step of many runs at once (a Monte Carlo's).
 """
 
 from __future__ import annotations
@@ -104,6 +105,10 @@ def library(problem: PlanningProblem) -> Library:
     ]  # fmt: skip
     handle.dcml_plan_valid.restype = ctypes.c_int
     handle.dcml_plan_valid.argtypes = [P(Rules), P(ctypes.c_double), ctypes.c_double]
+    handle.dcml_plan_judge_rows.restype = None
+    handle.dcml_plan_judge_rows.argtypes = [
+        P(Rules), ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p,
+    ]  # fmt: skip
     handle.dcml_plan_size.restype = ctypes.c_long
     if handle.dcml_plan_size() != ctypes.sizeof(Rules):  # a field added to one and not the other
         raise AssertionError(

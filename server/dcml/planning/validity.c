@@ -473,3 +473,19 @@ int dcml_plan_step(const dcml_plan_t *c, const double *z, const double *u, doubl
     }
     return 0;
 }
+
+/* One step of many runs at once (a Monte Carlo, `dcml.control.montecarlo`): rows of full configurations, run i from
+   A[i] to B[i]. A row whose code[i] is not 0 is not judged (a run that failed before); the others get
+   dcml_plan_valid's code of B[i], or 5 when B[i] is allowed but the clearance rule does not clear the motion from
+   A[i] (then judged again more finely by the caller). */
+void dcml_plan_judge_rows(const dcml_plan_t *c, long rows, const double *A, const double *B, double margin,
+                          int32_t *code)
+{
+    for (long i = 0; i < rows; i++) {
+        if (code[i]) continue;
+        const double *a = A + i * c->nx, *b = B + i * c->nx;
+        int found = dcml_plan_valid(c, b, margin);
+        if (!found && c->sweep && !plan_swept(c, a, b, margin)) found = 5;
+        code[i] = found;
+    }
+}

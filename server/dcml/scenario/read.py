@@ -1,6 +1,7 @@
 """Reading a scenario (TOML, with `tomllib`): its shape checked, no model needed — known tables
 and keys, the type of every value, numbers in their ranges (t_end > 0, tolerances) — and the
-options that override it, and finding its model. The `[plan]` table's reader is `plan_table`."""
+options that override it, and finding its model. The `[plan]` table's reader is `plan_table`, the
+`[uncertainty]` table's `uncertainty_table`."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from typing import Any, NoReturn
 
 from ..language.model import Model
 from ..language.suggest import closest
-from . import plan_table
+from . import plan_table, uncertainty_table
 from .schema import (
     ENGINES,
     FLAT,
@@ -36,7 +37,7 @@ from .schema import (
 
 #: The tables of other commands (`dcml plan`'s `[plan]`): name → its reader. The other commands
 #: accept and ignore them.
-EXTENSIONS: dict[str, Reader] = {"plan": plan_table.read}
+EXTENSIONS: dict[str, Reader] = {"plan": plan_table.read, "uncertainty": uncertainty_table.read}
 
 
 def read(path: str | os.PathLike[str], shown: str | None = None) -> Scenario:

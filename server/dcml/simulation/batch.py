@@ -44,6 +44,7 @@ def propagate(
     trajectory: bool = False,
     progress: bool | None = None,
     threads: int | None = None,
+    run_params: ArrayLike | None = None,
 ):
     """States after `steps` fixed steps of `dt`: X0 (N, n) every configuration (algebraic ones are
     recomputed), U (N, m) held, or (N, steps, m) one action per step (a single (m,) or (n,) row is
@@ -56,7 +57,10 @@ def propagate(
     True (always) or False (never). The steps then run in chunks, with the same results.
     `threads`: how many threads the native path runs the states on (None: the processors this
     process may use, for a batch of N × steps ≥ 200,000; 1: the calling thread only). The result
-    is the same to the bit whatever the number; the NumPy path runs on the calling thread."""
+    is the same to the bit whatever the number; the NumPy path runs on the calling thread.
+    `run_params`: (N, p) parameter values in PARAM order, one row for each state (a Monte Carlo's
+    draws), each within the parameters' limits; `params` is then not given. The native path reads
+    each state's row; the NumPy path steps the states of each distinct row together."""
     import numpy as np
 
     from .inputs import numeric_model
@@ -73,12 +77,15 @@ def propagate(
         raise SimulationError(f"threads={threads!r} must be a whole number ≥ 1 (or None: the processors available)")
     if progress not in (None, True, False):
         raise SimulationError(f"progress={progress!r}: give None (on a terminal, for long runs), True or False")
+    if run_params is not None and params is not None:
+        raise SimulationError("give params (one set for every state) or run_params (a row per state), not both")
     numeric = numeric_model(model, params)
     n, m = numeric.n, numeric.m
     X = np.atleast_2d(_numbers(X0, "X0", f"(N, {n})"))
     if X.ndim != 2 or X.shape[1] != n:
         raise SimulationError(f"X0 must have shape (N, {n}) (every configuration of `{model.name}`), got {X.shape}")
     N = X.shape[0]
+    P = None if run_params is None else _run_params(model, run_params, N)
     if N * steps > MAX_STATE_STEPS:
         raise SimulationError(
             f"{N:,} states × {steps:,} steps is {N * steps:,} state-steps, more than one propagate call takes"
@@ -100,9 +107,19 @@ def propagate(
 
         why = native.unavailable()
         if why is None:
-            stepper = native.BatchKernel(numeric)
+            stepper = native.BatchKernel(numeric, P)
         elif engine == "native":
             raise SimulationError(f"the native engine is unavailable: {why}; use engine='numpy'")
+    if P is not None and stepper is None:  # NumPy: the states of each distinct row of parameters together
+        rows, which = np.unique(P, axis=0, return_inverse=True)
+        found = np.empty((N, steps + 1, n) if trajectory else (N, n))
+        for g, row in enumerate(rows):
+            mine = np.flatnonzero(which.reshape(-1) == g)
+            found[mine] = propagate(
+                model, X[mine], U[mine], dt, steps, params=row.tolist(), method=method, engine="numpy",
+                trajectory=trajectory, progress=False,
+            )  # fmt: skip
+        return found
     X = np.array(X, dtype=float, order="C")  # a copy: moved in place
     U = np.ascontiguousarray(U, dtype=float)
     out = _trajectory_array(N, steps, n) if trajectory else None
@@ -134,6 +151,33 @@ def propagate(
         if bar is not None:
             bar.close()
     return out if trajectory else X
+
+
+def _run_params(model: Model, values: ArrayLike, N: int):
+    """`run_params` as a C-contiguous (N, p) float array, each value within its parameter's limits
+    (the binder's rule, `values.inside`), or SimulationError naming the first that is not."""
+    import numpy as np
+
+    from ..language import values as binder
+
+    names = [p.name for p in model.params]
+    P = np.ascontiguousarray(_numbers(values, "run_params", f"({N}, {len(names)})"))
+    if P.shape != (N, len(names)):
+        raise SimulationError(
+            f"run_params must have shape ({N}, {len(names)}) (a row of {model.name}'s parameters"
+            f" {', '.join(names) or '(none)'} for each state), got {P.shape}"
+        )
+    for j, decl in enumerate(model.params):
+        low, high = decl.range if decl.range is not None else (-np.inf, np.inf)
+        column = P[:, j]
+        bad = np.flatnonzero(~((column >= low) & (column <= high)) | ~np.isfinite(column))
+        if len(bad):
+            i = int(bad[0])
+            error = binder.limit_error("parameter", decl.name, float(column[i]), low, high, binder.INSIDE)
+            if not np.isfinite(column[i]):
+                error = binder.ValuesError("parameter", decl.name, "number", f"`{decl.name}` = {column[i]}")
+            raise SimulationError(f"run_params[{i}]: {error}")
+    return P if names else None  # no parameters: nothing to read per state
 
 
 #: The most state-steps (N × steps) one call of the native kernel makes (some milliseconds): Ctrl-C

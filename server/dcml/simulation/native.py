@@ -109,6 +109,10 @@ def _declare(handle: ctypes.CDLL) -> None:
     handle.dcml_project_rows.argtypes = [void, long_, void, void, long_]
     handle.dcml_step_rows.restype = None
     handle.dcml_step_rows.argtypes = [void, long_, void, void, long_, long_, d, long_, i, void, long_]
+    handle.dcml_project_rows_p.restype = None
+    handle.dcml_project_rows_p.argtypes = [void, long_, long_, void, void, long_]
+    handle.dcml_step_rows_p.restype = None
+    handle.dcml_step_rows_p.argtypes = [void, long_, long_, void, void, long_, long_, d, long_, i, void, long_]
     handle.dcml_propagate.restype = None
     handle.dcml_propagate.argtypes = [P(d), long_, P(d), P(d), i, d, long_, i, i, P(d)]
     handle.dcml_free.restype = None
@@ -311,9 +315,10 @@ def run(problem: SimulationInputs, call: NativeCall, watch: limits.Watch | None 
 
 class BatchKernel:
     """`propagate`'s native kernel for one model and parameter values: `project` and `steps` on
-    C-contiguous float arrays, in place."""
+    C-contiguous float arrays, in place. `run_params` (N, p), C-contiguous: a row of parameter values
+    for each state instead (the `_p` kernels of the runtime)."""
 
-    def __init__(self, numeric) -> None:
+    def __init__(self, numeric, run_params=None) -> None:
         from .actions import Actions
 
         model = numeric.model
@@ -325,9 +330,16 @@ class BatchKernel:
             raise SimulationError(f"the native engine is unavailable: {error}; use engine='numpy'") from None
         self.params = models.bound(("native-params", numeric.params), lambda: _doubles(numeric.params))
         self.n, self.m = numeric.n, numeric.m
+        self.run_params = run_params
 
     def project(self, X, U) -> None:
         """Each row of X (N, n) projected in place with its row of U (N, m)."""
+        if self.run_params is not None:
+            P = self.run_params
+            self.lib.handle.dcml_project_rows_p(
+                P.ctypes.data, P.shape[1], X.shape[0], X.ctypes.data, U.ctypes.data, self.m
+            )
+            return
         self.lib.handle.dcml_project_rows(self.params, X.shape[0], X.ctypes.data, U.ctypes.data, self.m)
 
     def steps(self, X, U, first: int, last: int, per_step: bool, dt: float, method: str, out, threads: int = 1) -> None:
@@ -343,12 +355,18 @@ class BatchKernel:
         traj_state = 0 if out is None else out.shape[1] * n
         at, code, count = X.ctypes.data, methods.batch(method).native, last - first
         step_rows = self.lib.handle.dcml_step_rows
+        P = self.run_params
 
         def rows(start: int, stop: int) -> None:
-            step_rows(
-                self.params, stop - start, at + start * n * 8, base + start * u_state * 8, u_state, u_step, dt,
-                count, code, None if traj is None else traj + start * traj_state * 8, traj_state,
+            where = (
+                at + start * n * 8, base + start * u_state * 8, u_state, u_step, dt, count, code,
+                None if traj is None else traj + start * traj_state * 8, traj_state,
             )  # fmt: skip
+            if P is None:
+                step_rows(self.params, stop - start, *where)
+            else:
+                p_state = P.shape[1]
+                self.lib.handle.dcml_step_rows_p(P.ctypes.data + start * p_state * 8, p_state, stop - start, *where)
 
         blocks = _blocks(X.shape[0], threads)
         workers = [threading.Thread(target=rows, args=block, daemon=True) for block in blocks[1:]]

@@ -20,6 +20,7 @@
    * `dcml_project_rows` and `dcml_step_rows`: N states projected, and moved in place through steps of
      the generated RK4 or Euler kernel on every configuration, which project after each step (the batch
      kernel of `propagate`, called once or in chunks: the same operations either way).
+   * `dcml_project_rows_p`, `dcml_step_rows_p`: the same with parameters per state (Monte Carlo draws).
    * `dcml_propagate`: both in one call (N states x steps from their start; used by `dcml.planning`).
    * `dcml_free`: frees what `dcml_simulate` allocated for its outputs.
 
@@ -524,6 +525,21 @@ void dcml_step_rows(const double *p, long n_states, double *X, const double *U, 
         }
         memcpy(X + i * NX, x, sizeof x);
     }
+}
+
+/* `dcml_project_rows` and `dcml_step_rows` with parameters of their own for every state: state i's at
+   P + i * p_state (a Monte Carlo over parameter draws; the same operations per state as the others). */
+void dcml_project_rows_p(const double *P, long p_state, long n_states, double *X, const double *U, long u_state)
+{
+    for (long i = 0; i < n_states; i++) dcml_project_rows(P + i * p_state, 1, X + i * NX, U + i * u_state, u_state);
+}
+
+void dcml_step_rows_p(const double *P, long p_state, long n_states, double *X, const double *U, long u_state,
+                      long u_step, double dt, long steps, int method, double *traj, long traj_state)
+{
+    for (long i = 0; i < n_states; i++)
+        dcml_step_rows(P + i * p_state, 1, X + i * NX, U + i * u_state, u_state, u_step, dt, steps, method,
+                       traj ? traj + i * traj_state : NULL, traj_state);
 }
 
 /* N states through `steps` steps of dt from X0 (projected first, with the first step's actions),

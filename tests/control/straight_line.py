@@ -1,0 +1,42 @@
+"""A differential drive driving a straight line, and tracking laws along it made in the tests:
+the open loop (zero gains) and an LQR whose constant gain SciPy's `solve_discrete_are` gives for the
+line's linearization (time-invariant along a straight line)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+import dcml
+from dcml.control.law import TrackingLaw
+
+ROOT = Path(__file__).resolve().parents[2]
+MODEL_FILE = ROOT / "examples" / "differential-drive.dcml"
+R, L = 0.033, 0.16  # the model's defaults
+SPEED = 0.2  # m/s along x
+WHEEL = SPEED / R  # rad/s, both wheels
+
+
+def model():
+    return dcml.load(MODEL_FILE).model("DifferentialDrive")
+
+
+def line_law(steps: int = 100, dt: float = 0.1, *, closed: bool = True, q=(10.0, 10.0, 1.0), r=1e-3) -> TrackingLaw:
+    """The line from (0, 0) heading 0 at SPEED, `steps` of `dt`; gains from the discrete Riccati
+    equation of its linearization (zero with `closed` False)."""
+    from scipy.linalg import solve_discrete_are
+
+    t = dt * np.arange(steps + 1)
+    x_ref = np.stack([SPEED * t, np.zeros_like(t), np.zeros_like(t)], axis=1)
+    u_ref = np.full((steps, 2), WHEEL)
+    A = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, SPEED * dt], [0.0, 0.0, 1.0]])
+    B = dt * np.array([[R / 2, R / 2], [0.0, 0.0], [-R / L, R / L]])
+    Q, Rm = np.diag(q), r * np.eye(2)
+    S = solve_discrete_are(A, B, Q, Rm)
+    K = np.linalg.solve(Rm + B.T @ S @ B, B.T @ S @ A)
+    gains = np.broadcast_to(K if closed else np.zeros_like(K), (steps, 2, 3)).copy()
+    return TrackingLaw(
+        "DifferentialDrive", ("x", "y", "theta"), ("u_l", "u_r"), 0.0, dt, x_ref, u_ref, gains,
+        np.array([0.0, 0.0, 2 * np.pi]), np.array([-6.7, -6.7]), np.array([6.7, 6.7]),
+    )  # fmt: skip
