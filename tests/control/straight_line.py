@@ -6,9 +6,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 import dcml
+import numpy as np
 from dcml.control.law import TrackingLaw
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -22,13 +21,17 @@ def model():
     return dcml.load(MODEL_FILE).model("DifferentialDrive")
 
 
-def line_law(steps: int = 100, dt: float = 0.1, *, closed: bool = True, q=(10.0, 10.0, 1.0), r=1e-3) -> TrackingLaw:
-    """The line from (0, 0) heading 0 at SPEED, `steps` of `dt`; gains from the discrete Riccati
-    equation of its linearization (zero with `closed` False)."""
+def line_law(
+    steps: int = 100, dt: float = 0.1, *, closed: bool = True, q=(10.0, 10.0, 1.0), r=1e-3, engine: str = "numpy"
+) -> TrackingLaw:
+    """The line from (0, 0) heading 0 at SPEED, `steps` of `dt` (the states the model's RK4 steps
+    give, so a nominal run retraces it to the bit); gains from the discrete Riccati equation of its
+    linearization (zero with `closed` False)."""
+    from dcml.simulation import propagate
     from scipy.linalg import solve_discrete_are
 
-    t = dt * np.arange(steps + 1)
-    x_ref = np.stack([SPEED * t, np.zeros_like(t), np.zeros_like(t)], axis=1)
+    u = np.full((1, steps, 2), WHEEL)
+    x_ref = propagate(model(), np.zeros((1, 3)), u, dt, steps, trajectory=True, engine=engine)[0]
     u_ref = np.full((steps, 2), WHEEL)
     A = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, SPEED * dt], [0.0, 0.0, 1.0]])
     B = dt * np.array([[R / 2, R / 2], [0.0, 0.0], [-R / L, R / L]])

@@ -141,3 +141,36 @@ def test_any_inputs_give_states_or_a_simulation_error(data):
         assert str(error)
     else:
         assert X.shape[-1] == 3 and X.dtype == float
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_run_params_give_each_state_its_own_parameters(engine):
+    """A Monte Carlo's draws: each row of run_params is that state's parameters, as if it were
+    propagated alone with them (the same bits), in one call."""
+    m = model(DIFF_DRIVE)
+    rng = np.random.default_rng(3)
+    P = np.column_stack([rng.uniform(0.1, 0.2, 40), rng.uniform(0.03, 0.036, 40)])  # L, r
+    P[5] = P[4]  # two states sharing a row
+    X0 = np.column_stack([rng.normal(size=(40, 2)), rng.uniform(-3, 3, 40)])
+    U = rng.uniform(-6, 6, (40, 25, 2))
+    together = propagate(m, X0, U, 0.05, 25, run_params=P, engine=engine, trajectory=True)
+    for i in range(40):
+        alone = propagate(
+            m, X0[i : i + 1], U[i : i + 1], 0.05, 25, params=P[i].tolist(), engine=engine, trajectory=True
+        )
+        np.testing.assert_array_equal(together[i], alone[0])
+    assert np.ptp(together[:, -1, 0]) > 0.1  # the parameters differ in effect
+
+
+def test_run_params_are_bound_by_the_parameters_limits_and_shape():
+    m = model(DIFF_DRIVE.replace("L = 0.16, r = 0.033", "L = 0.16, r = 0.033 in [0.01, 0.3]"))
+    X0, U = np.zeros((3, 3)), np.ones((3, 2))
+    good = np.array([[0.16, 0.033]] * 3)
+    with pytest.raises(SimulationError, match=r"run_params must have shape \(3, 2\)"):
+        propagate(m, X0, U, 0.1, 1, run_params=good[:2], engine="numpy")
+    bad = good.copy()
+    bad[2, 1] = 0.5  # r in [0.01, 0.3]
+    with pytest.raises(SimulationError, match=r"run_params\[2\]: 0.5 is outside the limits \[0.01, 0.3\] of `r`"):
+        propagate(m, X0, U, 0.1, 1, run_params=bad, engine="numpy")
+    with pytest.raises(SimulationError, match="not both"):
+        propagate(m, X0, U, 0.1, 1, params={"r": 0.03}, run_params=good, engine="numpy")

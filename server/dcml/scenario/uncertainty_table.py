@@ -48,7 +48,10 @@ def read(table: Mapping[str, Any], context: ScenarioChecks) -> UncertaintyReques
         found["seed"] = context.integer(table["seed"], "uncertainty.seed", 0, MAX_SEED, "seed = 1")
     if "delay" in table:
         found["delay"] = context.integer(table["delay"], "uncertainty.delay", 0, MAX_DELAY, "delay = 2  (steps)")
-    for name, example in (("params", "r = { normal = 0.03, relative = true }"), ("initial", "theta = { normal = 0.02 }")):
+    for name, example in (
+        ("params", "r = { normal = 0.03, relative = true }"),
+        ("initial", "theta = { normal = 0.02 }"),
+    ):
         if name in table:
             entries = _table(context, table[name], f"uncertainty.{name}", example)
             found[name] = {k: _spread(context, v, f"uncertainty.{name}.{k}", k) for k, v in entries.items()}
