@@ -349,3 +349,30 @@ class Judge:
                 if not found.any():
                     failure[i] = 0
                     break
+
+
+def replayed_law(
+    model: Model, x0: dict[str, float], actions: Any, params: dict[str, float], t_end: float, dt: float
+) -> TrackingLaw:
+    """`actions` (what `simulate` takes) as a law with zero gains: the actions a nominal fixed-step
+    simulation from `x0` has at the start of each step of `dt` to `t_end`, held over the step, and
+    the reference their RK4 steps give (`propagate`, so the study's nominal run retraces it)."""
+    from ..simulation import simulate
+    from ..simulation.batch import propagate
+
+    steps = max(1, round(t_end / dt))
+    nominal = simulate(
+        model, x0, actions, steps * dt, params=params, method="RK4", outputs=dt, on_limit="ignore"
+    )  # fmt: skip
+    u_ref = np.asarray(nominal.u[:steps], dtype=float)
+    start = np.asarray(nominal.y[0], dtype=float)
+    x_ref = propagate(model, start[None], u_ref[None], dt, steps, params=params, trajectory=True)[0]
+    n, m = len(model.configs), len(model.actions)
+    periods = np.array(
+        [high - low if c.periodic else 0.0 for c, (low, high) in zip(model.configs, model.config_bounds, strict=True)]
+    )
+    limits = np.asarray(model.action_bounds, dtype=float).reshape(m, 2)
+    return TrackingLaw(
+        model.name, tuple(c.name for c in model.configs), tuple(a.name for a in model.actions), 0.0, dt,
+        x_ref, u_ref, np.zeros((steps, m, n)), periods, limits[:, 0], limits[:, 1],
+    )  # fmt: skip

@@ -80,35 +80,13 @@ def _check_law(law: TrackingLaw, model: Model) -> None:
 
 
 def scenario_law(scenario: scenarios.Scenario, model: Model) -> TrackingLaw:
-    """The open loop of the scenario's actions as a law with zero gains: the actions at the start of
-    each `[simulation] dt` step to `t_end` (a nominal simulation's), held over the step, and the
-    reference their fixed RK4 steps give (`propagate`, so the nominal run of the study retraces it)."""
-    import numpy as np
-
-    from ..simulation import simulate
-    from ..simulation.batch import propagate
+    """The open loop of the scenario's actions as a law with zero gains (`montecarlo.replayed_law`):
+    the actions at the start of each `[simulation] dt` step to `t_end`, held over the step."""
+    from ..control.montecarlo import replayed_law
 
     setup = scenarios.bind_simulation(scenario, model)
     if setup.dt is None:
         raise scenario.fail(
             "simulation.dt", "missing: the open loop takes the actions every step", "give the step: dt = 0.1"
         )
-    steps = max(1, round(setup.t_end / setup.dt))
-    x0 = {**setup.x0}
-    nominal = simulate(
-        model, x0, setup.actions, steps * setup.dt, params=setup.params, method="RK4", outputs=setup.dt,
-        on_limit="ignore",
-    )  # fmt: skip
-    u_ref = np.asarray(nominal.u[:steps], dtype=float)
-    start = np.asarray(nominal.y[0], dtype=float)
-    x_ref = propagate(model, start[None], u_ref[None], setup.dt, steps, params=setup.params, trajectory=True)[0]
-    n, m = len(model.configs), len(model.actions)
-    bounds = np.asarray(model.config_bounds, dtype=float)
-    periods = np.array(
-        [high - low if c.periodic else 0.0 for c, (low, high) in zip(model.configs, bounds, strict=True)]
-    )
-    limits = np.asarray(model.action_bounds, dtype=float).reshape(m, 2)
-    return TrackingLaw(
-        model.name, tuple(c.name for c in model.configs), tuple(a.name for a in model.actions), 0.0, setup.dt,
-        x_ref, u_ref, np.zeros((steps, m, n)), periods, limits[:, 0], limits[:, 1],
-    )  # fmt: skip
+    return replayed_law(model, setup.x0, setup.actions, setup.params, setup.t_end, setup.dt)

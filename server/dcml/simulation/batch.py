@@ -111,15 +111,7 @@ def propagate(
         elif engine == "native":
             raise SimulationError(f"the native engine is unavailable: {why}; use engine='numpy'")
     if P is not None and stepper is None:  # NumPy: the states of each distinct row of parameters together
-        rows, which = np.unique(P, axis=0, return_inverse=True)
-        found = np.empty((N, steps + 1, n) if trajectory else (N, n))
-        for g, row in enumerate(rows):
-            mine = np.flatnonzero(which.reshape(-1) == g)
-            found[mine] = propagate(
-                model, X[mine], U[mine], dt, steps, params=row.tolist(), method=method, engine="numpy",
-                trajectory=trajectory, progress=False,
-            )  # fmt: skip
-        return found
+        return _numpy_groups(numeric, X, U, P, per_step, float(dt), steps, method, trajectory)
     X = np.array(X, dtype=float, order="C")  # a copy: moved in place
     U = np.ascontiguousarray(U, dtype=float)
     out = _trajectory_array(N, steps, n) if trajectory else None
@@ -151,6 +143,29 @@ def propagate(
         if bar is not None:
             bar.close()
     return out if trajectory else X
+
+
+def _numpy_groups(numeric, X, U, P, per_step: bool, dt: float, steps: int, method: str, trajectory: bool):
+    """`propagate`'s NumPy path with run_params: the generated kernels of each distinct row of
+    parameters on its states (one call per row and step: slow for many distinct rows)."""
+    import numpy as np
+
+    rows, which = np.unique(P, axis=0, return_inverse=True)
+    which = which.reshape(-1)
+    N, n = X.shape
+    found = np.empty((N, steps + 1, n) if trajectory else (N, n))
+    with np.errstate(all="ignore"):
+        for g, row in enumerate(rows):
+            mine = np.flatnonzero(which == g)
+            own = numeric.with_params(row.tolist())
+            u = U[mine]
+            x = own.project(X[mine], u if not per_step else u[:, 0] if steps else np.zeros((len(mine), numeric.m)))
+            out = np.empty((len(mine), steps + 1, n)) if trajectory else None
+            if out is not None:
+                out[:, 0] = x
+            x = _numpy_steps(own, x, u, 0, steps, per_step, dt, method, out)
+            found[mine] = out if trajectory else x
+    return found
 
 
 def _run_params(model: Model, values: ArrayLike, N: int):
