@@ -3,6 +3,7 @@ draws, the nominal run, closed loop against open loop, the delay, collisions, th
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -69,10 +70,16 @@ u_r = 0.2
     m = model()
     u = bind(scenario(tmp_path, text), m)
     start = np.zeros(3)
-    a, b = draw(u, start, 30), draw(u, start, 30)
-    for name in ("params", "starts", "noise"):
+    a, b = draw(u, start), draw(u, start)
+
+    def noise(draws, steps: int = 30):
+        return np.stack(list(itertools.islice(draws.noise(), steps)), axis=1)
+
+    for name in ("params", "starts"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
-    other = draw(bind(scenario(tmp_path, text.replace("seed = 7", "seed = 8")), m), start, 30)
+    np.testing.assert_array_equal(noise(a), noise(b))
+    np.testing.assert_array_equal(noise(a), noise(a))  # each loop sees the same noise again
+    other = draw(bind(scenario(tmp_path, text.replace("seed = 7", "seed = 8")), m), start)
     assert not np.any(other.params == a.params)
     L, r = a.params[:, 0], a.params[:, 1]
     assert r.min() > 0.01 and r.max() <= 0.3 and not np.any(r == 0.01)
@@ -81,12 +88,13 @@ u_r = 0.2
     theta = a.starts[:, 2]
     assert theta.min() >= -np.pi and theta.max() < np.pi and theta.std() > 1.5  # wrapped, not redrawn
     assert np.abs(a.starts[:, 1]).max() <= 0.1 and np.all(a.starts[:, 0] == 0)
-    assert a.noise.shape == (4000, 30, 2) and np.all(a.noise[:, :, 0] == 0)
-    assert abs(a.noise[:, :, 1].std() - 0.2) < 0.005
-    # more noise steps leave the parameter and start draws as they were (one stream each)
-    longer = draw(u, start, 60)
-    np.testing.assert_array_equal(longer.params, a.params)
-    np.testing.assert_array_equal(longer.starts, a.starts)
+    steps = noise(a)
+    assert steps.shape == (4000, 30, 2) and np.all(steps[:, :, 0] == 0)
+    assert abs(steps[:, :, 1].std() - 0.2) < 0.005
+    # noise on another action leaves the parameter and start draws as they were (one stream each)
+    louder = draw(bind(scenario(tmp_path, text + "u_l = 0.5\n"), m), start)
+    np.testing.assert_array_equal(louder.params, a.params)
+    np.testing.assert_array_equal(louder.starts, a.starts)
 
 
 # -- the nominal run ----------------------------------------------------------------------------------

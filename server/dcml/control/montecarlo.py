@@ -171,7 +171,7 @@ def robustness(
     from ..simulation import native
 
     closed = bool(np.any(law.gains)) if closed is None else closed
-    draws = draw(uncertainty, law.x_ref[0], law.steps)
+    draws = draw(uncertainty, law.x_ref[0])
     n = len(law.config_names)
     weights = np.ones(n) if weights is None else np.asarray(weights, dtype=float)
     plane = _plane(law, problem)
@@ -231,27 +231,28 @@ def _run(
     if judge is not None:
         judge.start(X, failure)
         failure_step[failure != 0] = 0
-    errors, positions = [_errors(law, 0, X, weights, plane)], []
-    positions.append(errors[-1][1])
+    error, position = Stats(S), None if plane is None else Stats(S)
+    _measure(law, 0, X, weights, plane, error, position)
     kept = min(sample, N)
     paths = None if plane is None else np.empty((kept, S + 1, 2))
     if paths is not None:
         paths[:, 0] = X[:kept][:, list(plane)]
     computed: collections.deque = collections.deque(maxlen=delay + 1)
+    noise = draws.noise()
     for k in range(S):
         computed.append(law.actions(k, X))
         if len(computed) == delay + 1:
             applied = computed[0]
         else:  # no measurement has come through the delay yet: the reference's own action
             applied = np.broadcast_to(np.clip(law.u_ref[k], law.u_low, law.u_high), (N, len(law.action_names)))
-        U = np.clip(applied + draws.noise[:, k], law.u_low, law.u_high)
+        U = np.clip(applied + next(noise), law.u_low, law.u_high)
         after = propagate(model, X, U, dt, 1, run_params=P, engine=engine)
         if judge is not None:
             before = failure.copy()
             judge.step(X, after, U, dt, P, failure)
             failure_step[(before == 0) & (failure != 0)] = k + 1
         X = after
-        errors.append(_errors(law, k + 1, X, weights, plane))
+        _measure(law, k + 1, X, weights, plane, error, position)
         if paths is not None:
             paths[:, k + 1] = X[:kept][:, list(plane)]
     finite = np.all(np.isfinite(X), axis=1)
@@ -261,24 +262,37 @@ def _run(
         missed = np.array([not problem.reaches(row) for row in X.tolist()]) & (failure == 0)
         failure[missed] = 6
         failure_step[missed] = S
-    error = _stats(np.array([e for e, _ in errors]))
-    position = None if plane is None else _stats(np.array([p for _, p in errors]))
-    return LoopResult(name, failure == 0, failure, failure_step, error, position, paths, time.perf_counter() - began)
+    seconds = time.perf_counter() - began
+    return LoopResult(
+        name, failure == 0, failure, failure_step, error.done(), None if position is None else position.done(),
+        paths, seconds,
+    )  # fmt: skip
 
 
-def _errors(law: TrackingLaw, k: int, X: np.ndarray, weights: np.ndarray, plane: tuple[int, int] | None):
+def _measure(law: TrackingLaw, k: int, X: np.ndarray, weights: np.ndarray, plane, error: Stats, position) -> None:
     e = law.error(k, X)
-    norm = np.sqrt(np.einsum("i,ni->n", weights, e * e))
-    position = None if plane is None else np.hypot(e[:, plane[0]], e[:, plane[1]])
-    return norm, position
+    error.add(k, np.sqrt(np.einsum("i,ni->n", weights, e * e)))
+    if position is not None:
+        position.add(k, np.hypot(e[:, plane[0]], e[:, plane[1]]))
 
 
-def _stats(values: np.ndarray) -> ErrorStats:
-    """(steps + 1, N) errors → their statistics per step (NaN counted as infinitely far)."""
-    values = np.where(np.isnan(values), np.inf, values)
-    with np.errstate(invalid="ignore"):
-        mean = values.mean(axis=1)
-    return ErrorStats(mean, np.percentile(values, BANDS, axis=1).T, values.max(axis=1))
+class Stats:
+    """An error's statistics over the runs, step by step (the runs' values are not kept)."""
+
+    def __init__(self, steps: int) -> None:
+        self.mean, self.worst = np.empty(steps + 1), np.empty(steps + 1)
+        self.bands = np.empty((steps + 1, len(BANDS)))
+
+    def add(self, k: int, values: np.ndarray) -> None:
+        """Step k's values (N,); NaN counts as infinitely far."""
+        values = np.where(np.isnan(values), np.inf, values)
+        with np.errstate(invalid="ignore"):
+            self.mean[k] = values.mean()
+        self.bands[k] = np.percentile(values, BANDS)
+        self.worst[k] = values.max()
+
+    def done(self) -> ErrorStats:
+        return ErrorStats(self.mean, self.bands, self.worst)
 
 
 class Judge:

@@ -9,7 +9,8 @@ parameters, the starts and the noise, so adding noise (or a second loop) leaves 
 as they were, and the open and the closed loop see the same draws. A draw outside its value's
 limits (a parameter's, a non-periodic configuration's) is **redrawn** until it falls inside (a
 truncated distribution, not mass piled up at the limit); a periodic configuration is wrapped. The
-binder refuses a spread that would rarely fall inside (`inside_share`), so redrawing ends.
+binder refuses a spread that would rarely fall inside (`inside_share`), so redrawing ends. The noise
+is drawn step by step as the runs need it (memory for one step, not for the whole horizon).
 
 NumPy is imported inside the functions: reading a scenario stays light.
 """
@@ -116,16 +117,27 @@ class Uncertainty:
 class Draws:
     params: np.ndarray  # (N, p)
     starts: np.ndarray  # (N, n): the reference's start with the drawn configurations
-    noise: np.ndarray  # (N, steps, m)
+    noise_std: np.ndarray  # (m,)
+    noise_seed: np.random.SeedSequence
+
+    def noise(self):
+        """The actuation noise, step after step: (N, m) each (drawn as it is needed, so memory stays
+        one step's; every call starts the same sequence again, for the next loop)."""
+        import numpy as np
+
+        N, std = len(self.starts), self.noise_std
+        rng = np.random.default_rng(self.noise_seed)
+        while True:
+            yield rng.standard_normal((N, len(std))) * std if std.any() else np.zeros((N, len(std)))
 
 
-def draw(uncertainty: Uncertainty, start: np.ndarray, steps: int) -> Draws:
-    """The runs' parameters, starts (about `start`, every configuration) and actuation noise for
-    `steps` steps."""
+def draw(uncertainty: Uncertainty, start: np.ndarray) -> Draws:
+    """The runs' parameters, starts (about `start`, every configuration) and actuation noise."""
     import numpy as np
 
     N = uncertainty.runs
-    streams = [np.random.default_rng(s) for s in np.random.SeedSequence(uncertainty.seed).spawn(3)]
+    seeds = np.random.SeedSequence(uncertainty.seed).spawn(3)
+    streams = [np.random.default_rng(s) for s in seeds[:2]]
     P = np.tile(np.asarray(uncertainty.nominal_params, dtype=float), (N, 1))
     for bound in uncertainty.params:
         P[:, bound.index] = _values(bound, N, streams[0])
@@ -133,9 +145,7 @@ def draw(uncertainty: Uncertainty, start: np.ndarray, steps: int) -> Draws:
     for bound in uncertainty.initial:
         nominal = Bound(bound.index, bound.spread, float(start[bound.index]), bound.low, bound.high, bound.period)
         X[:, bound.index] = _values(nominal, N, streams[1])
-    std = np.asarray(uncertainty.noise, dtype=float)
-    noise = streams[2].standard_normal((N, steps, len(std))) * std if any(std) else np.zeros((N, steps, len(std)))
-    return Draws(P, X, noise)
+    return Draws(P, X, np.asarray(uncertainty.noise, dtype=float), seeds[2])
 
 
 #: Rounds of redrawing before giving up (never reached with MIN_INSIDE: 0.99**10000 ≈ 2e-44).
