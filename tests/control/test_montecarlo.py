@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -186,6 +187,17 @@ def test_the_job_runs_a_scenario_with_a_law_or_its_own_open_loop_and_draws_the_f
     assert reference.steps == 100 and np.allclose(reference.x_ref[-1], [2.0, 0.0, 0.0], atol=1e-9)
     with pytest.raises(InputError, match="runs=0: give a whole number in"):
         robustness_study(path, None, runs=0)
+    with pytest.raises(InputError, match=r"--plot .*fan.csv: a plot is written as .png or .svg"):
+        robustness_study(path, None, runs=5, plot=tmp_path / "fan.csv")
+    # a study of hours is refused before any work (10^6 runs × 10^5 steps × 2 loops)
+    with pytest.raises(InputError, match=r"200,000,000,000 run-steps, more than one study takes"):
+        law = line_law(steps=1)
+        long = 100_000
+        robustness_study(
+            path,
+            replace(law, x_ref=np.zeros((long + 1, 3)), u_ref=np.zeros((long, 2)), gains=np.ones((long, 2, 3))),
+            runs=1_000_000,
+        )
     svg = tmp_path / "fan.svg"
     robustness_study(s, reference, model=model(), runs=20, plot=svg)
     assert b"<svg" in svg.read_bytes()[:400]
@@ -194,8 +206,6 @@ def test_the_job_runs_a_scenario_with_a_law_or_its_own_open_loop_and_draws_the_f
 def test_a_law_of_another_model_is_refused(tmp_path):
     path = tmp_path / "study.toml"
     path.write_text(f'[model]\nfile = "{MODEL_FILE.as_posix()}"\n{START}', encoding="utf-8")
-    from dataclasses import replace
-
     law = replace(line_law(), model_name="Unicycle")
     with pytest.raises(InputError, match="the tracking law is for `Unicycle`"):
         robustness_study(path, law)

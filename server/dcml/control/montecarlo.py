@@ -169,8 +169,16 @@ def robustness(
     judge them (None: success is staying finite); `weights` (n,) of the error's norm (default 1
     each); `sample` runs' paths kept for the plot; `engine` propagate's ("auto", "numpy", "native")."""
     from ..simulation import native
+    from ..simulation.batch import MAX_STATE_STEPS
 
-    closed = bool(np.any(law.gains)) if closed is None else closed
+    loops = 2 if (bool(np.any(law.gains)) if closed is None else closed) else 1
+    work = uncertainty.runs * law.steps * loops
+    if work > MAX_STATE_STEPS:
+        raise ValueError(
+            f"{uncertainty.runs:,} runs × {law.steps:,} steps × {loops} loops are {work:,} run-steps, more than one"
+            f" study takes ({MAX_STATE_STEPS:,}, hours of work): give fewer runs, or a shorter or coarser reference"
+        )
+    closed = loops == 2
     draws = draw(uncertainty, law.x_ref[0])
     n = len(law.config_names)
     weights = np.ones(n) if weights is None else np.asarray(weights, dtype=float)

@@ -37,11 +37,13 @@ def robustness_study(
     from ..scenario.plan_binding import bind_plan
     from ..scenario.uncertainty_table import MAX_RUNS, bind
 
+    inputs: list[str | os.PathLike[str] | None] = []
     if isinstance(scenario, scenarios.Scenario):
         model = model or _model_of(scenario)
     else:
+        inputs.append(scenario)
         scenario, model = load(scenario)
-    outputs = check_outputs(None, None if plot is None else str(plot), [scenario.model_path])
+    outputs = check_outputs(None, None if plot is None else str(plot), [*inputs, scenario.model_path])
     uncertainty = bind(scenario, model)
     for name, value, low, high in (("runs", runs, 1, MAX_RUNS), ("seed", seed, 0, MAX_SEED)):
         if value is None:
@@ -53,7 +55,10 @@ def robustness_study(
         law = scenario_law(scenario, model)
     _check_law(law, model)
     problem = bind_plan(scenario, model) if "plan" in scenario.tables else None
-    result = robustness(model, law, uncertainty, problem=problem, engine=engine, sample=sample)
+    try:
+        result = robustness(model, law, uncertainty, problem=problem, engine=engine, sample=sample)
+    except ValueError as error:  # a study too large to start
+        raise InputError(str(error)) from None
     if "plot" in outputs:
         from ..control.fan_plot import plot_fan
 
