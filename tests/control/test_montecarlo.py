@@ -209,3 +209,29 @@ def test_a_law_of_another_model_is_refused(tmp_path):
     law = replace(line_law(), model_name="Unicycle")
     with pytest.raises(InputError, match="the tracking law is for `Unicycle`"):
         robustness_study(path, law)
+
+
+@pytest.mark.skipif(not HAS_CC, reason="no working C compiler")
+def test_the_native_judge_of_many_runs_agrees_with_the_planning_rules_in_python(tmp_path):
+    """`dcml_plan_judge_rows` (one step of every run in C) against `PlanningProblem.valid` and the
+    clearance rule in Python, on moves among a circle, a box, a polygon and the workspace's sides."""
+    from dcml.control.montecarlo import Judge
+
+    s = scenario(
+        tmp_path,
+        PLAN.replace("robot_radius = 0.04", "robot_radius = 0.05\nworkspace = [-1, -1, 3, 1]")
+        + "[[plan.obstacles]]\ncircle = [1.0, 0.2, 0.1]\n[[plan.obstacles]]\nbox = [0.3, -0.5, 0.6, -0.2]\n"
+        "[[plan.obstacles]]\npolygon = [[1.5, 0.3], [1.9, 0.3], [1.7, 0.7]]\n",
+    )
+    m = model()
+    problem = bind_plan(s, m)
+    rng = np.random.default_rng(5)
+    A = np.column_stack([rng.uniform(-1.1, 3.1, 20000), rng.uniform(-1.1, 1.1, 20000), rng.uniform(-3, 3, 20000)])
+    B = A + rng.normal(scale=0.03, size=A.shape)
+    codes = {}
+    for engine in ("native", "numpy"):
+        found = np.zeros(len(A), dtype=np.int32)
+        Judge(m, problem, engine).codes(A, B, found)
+        codes[engine] = found
+    np.testing.assert_array_equal(codes["native"], codes["numpy"])
+    assert {int(c) for c in codes["native"]} == {0, 1, 2, 5}  # allowed, outside, collision, not cleared

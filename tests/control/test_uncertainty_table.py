@@ -90,3 +90,18 @@ def test_an_algebraic_configuration_has_no_spread_of_its_own(tmp_path):
     bart = dcml.load(ROOT / "examples" / "bart.dcml").model("Bart")
     with pytest.raises(scenarios.ScenarioError, match=r"uncertainty.initial.theta: `theta` is computed from the"):
         bind(s, bart)
+
+
+def test_the_documented_example_binds_against_the_differential_drive(tmp_path):
+    """docs/scenarios.md's [uncertainty] example, as written, and its messages are the readers'."""
+    text = (ROOT / "docs" / "scenarios.md").read_text(encoding="utf-8")
+    section = text[text.index("## Robustness: the `[uncertainty]` table") :]
+    start = section.index("```toml\n") + len("```toml\n")
+    u = bind(read(tmp_path, section[start : section.index("```\n", start)]), model())
+    assert (u.runs, u.seed, u.delay, u.noise) == (1000, 1, 2, (0.1, 0.1))
+    assert [b.spread.kind for b in u.params] == ["normal", "uniform"] and u.initial[0].spread.values == (0.02,)
+    messages = section[section.index("```text\n") : section.index("```\n", section.index("```text\n"))]
+    for case in ("r = 0.03", "r = { uniform = [0.5, 0.6] }"):
+        with pytest.raises(scenarios.ScenarioError) as caught:
+            bind(read(tmp_path, f"[uncertainty.params]\n{case}\n"), model())
+        assert caught.value.message.replace(str(tmp_path / "s.toml"), "s.toml") in messages
