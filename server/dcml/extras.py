@@ -15,6 +15,7 @@ EXTRAS: dict[str, str] = {
     "sim": "NumPy, SciPy, SymPy, matplotlib, tqdm",
     "plan": "OMPL, CasADi and the `sim` extra",
     "mpc": "CasADi and the `sim` extra",
+    "sweep": "Dask (distributed), pyarrow and the `plan` extra",
     "lsp": "pygls, lsprotocol",
 }
 

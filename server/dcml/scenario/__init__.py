@@ -18,7 +18,7 @@ language core and the light modules of the simulation layer; the planning layer 
 from __future__ import annotations
 
 from .bind import bind_simulation, bind_start
-from .read import EXTENSIONS, check_ranges, choose_model, loads, locate_model, override, read
+from .read import EXTENSIONS, check_ranges, choose_model, from_document, loads, locate_model, override, parse, read
 from .schema import (
     DEFAULTS,
     ENGINES,
@@ -52,8 +52,10 @@ __all__ = [
     "bind_start",
     "check_ranges",
     "choose_model",
+    "from_document",
     "loads",
     "locate_model",
     "override",
+    "parse",
     "read",
 ]

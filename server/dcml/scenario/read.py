@@ -53,15 +53,32 @@ def read(path: str | os.PathLike[str], shown: str | None = None) -> Scenario:
 
 def loads(text: str, source: str = "<scenario>", folder: Path | None = None) -> Scenario:
     """A scenario from TOML text; `folder` is where the paths it names are relative to."""
+    return from_document(parse(text, source), source, folder)
+
+
+def parse(text: str, source: str = "<scenario>") -> dict[str, Any]:
+    """The TOML document of a scenario's text, not yet checked (ScenarioError when it is no TOML)."""
     try:
-        document = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(source, None, f"not valid TOML: {e}", "fix the syntax at that place") from None
     except RecursionError:  # tomllib parses nested arrays and inline tables by recursion
         raise ScenarioError(
             source, None, "nested too deeply to read (arrays or inline tables inside each other)", FLAT
         ) from None
-    scenario = Scenario(source=source, folder=folder if folder is not None else Path.cwd())
+
+
+def from_document(
+    document: dict[str, Any],
+    source: str = "<scenario>",
+    folder: Path | None = None,
+    origins: dict[str, str] | None = None,
+) -> Scenario:
+    """A scenario from its parsed TOML document (`parse`); `origins`: dotted key → where a value
+    came from when not from `source` (a sweep's value: its mistakes are named there)."""
+    scenario = Scenario(
+        source=source, folder=folder if folder is not None else Path.cwd(), origins=dict(origins or {})
+    )
     context = ScenarioChecks(scenario)
     known = (*TABLES, *EXTENSIONS)
     for key, value in document.items():

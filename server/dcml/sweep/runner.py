@@ -1,0 +1,270 @@
+"""Running a sweep: read and check it, skip the runs already in its table, run the others as Dask
+tasks (one task per run), append each row as it arrives, and write the OMPL logs of a plan sweep.
+
+A worker that dies mid-sweep loses nothing: Dask runs its tasks again elsewhere (a Nanny also starts
+it again), and a row is written once per run key whatever happens, as the table's keys are checked
+before each append.
+"""
+
+from __future__ import annotations
+
+import datetime
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .. import outputs
+from .. import scenario as scenarios
+from ..extras import missing_extra
+from . import ompl_log, sweep_file
+from .sweep_file import Problem, Run, Sweep, SweepError
+from .table import Table
+from .tasks import JOBS, Job, columns, run_task, scenario_and_model
+
+#: How long to wait for the workers of a local cluster to start, and for a scheduler to answer.
+START_TIMEOUT = 180.0
+CONNECT_TIMEOUT = 20.0
+
+
+@dataclass
+class Outcome:
+    """What a sweep did: its table (and logs), its runs, those done before, run now, failed."""
+
+    sweep: str
+    table: Path
+    runs: int
+    done_before: int
+    ran: int
+    errors: int
+    solved: int | None  # of a plan sweep's rows
+    workers: int
+    scheduler: str
+    logs: list[Path] = field(default_factory=list)
+    seconds: float = 0.0
+
+    def summary(self) -> dict[str, Any]:
+        return {**self.__dict__, "table": str(self.table), "logs": [str(p) for p in self.logs]}
+
+
+def problem_data(problem: Problem) -> Problem:
+    """A task holding a problem's texts: sent to the scheduler once, fetched once per worker, and
+    recomputed (from the scheduler's copy) if the worker holding it dies."""
+    return problem
+
+
+def run(
+    sweep_path: str | os.PathLike[str],
+    *,
+    output: str | os.PathLike[str] | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+) -> Outcome:
+    """Run the sweep at `sweep_path` (`dcml sweep`): `output` the table (default: the sweep file's
+    `output`, else SWEEP.csv beside it; `.parquet` for Parquet), `workers` processes of a local
+    cluster (default: the processors available), or `scheduler` the address of an existing cluster;
+    `progress` a bar on standard error (default: when it is a terminal). SweepError for a mistake,
+    before any run."""
+    from ..jobs.needs import first_missing
+
+    started_at = time.perf_counter()
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 1024):
+        raise SweepError(f"--workers {workers}: give from 1 to 1024 worker processes")
+    sweep = sweep_file.read(sweep_path, tuple(JOBS))
+    job = JOBS[sweep.job]
+    missing = first_missing(("dask", "distributed", *job.needs))
+    if missing is not None:
+        raise SweepError(f"{missing_extra('dcml sweep', 'sweep')} ({missing} is missing)")
+    models = check_problems(sweep, job)
+    path = Path(output) if output is not None else sweep.output or Path(sweep.source).with_suffix(".csv")
+    logs = {p.name: log_path(path, p.name) for p in sweep.problems} if job.ompl_log else {}
+    check_outputs(sweep, path, list(logs.values()))
+    runs = sweep.runs()
+    table = Table(path, columns(job, sweep.keys, models))
+    done = table.open()
+    todo = [r for r in runs if r.key not in done]
+    wanted = {r.key for r in runs}
+    ran = 0
+    count = min(len(todo), available_processors()) if workers is None else workers
+    started = datetime.datetime.now().astimezone()
+    try:
+        if on_start is not None:
+            on_start(len(runs), len(runs) - len(todo))
+        if todo:
+            ran, count = execute(sweep, job, todo, table, done, count, scheduler, progress, len(runs))
+    finally:
+        table.close()
+    rows = [r for r in table.rows if r["key"] in wanted]
+    written = write_logs(sweep, rows, logs, started, time.perf_counter() - started_at) if job.ompl_log else []
+    return Outcome(
+        sweep=sweep.source,
+        table=path,
+        runs=len(runs),
+        done_before=len(runs) - len(todo),
+        ran=ran,
+        errors=sum(1 for r in rows if r["error"] is not None),
+        solved=sum(1 for r in rows if r.get("solved")) if sweep.job == "plan" else None,
+        workers=count if todo else 0,
+        scheduler=scheduler or ("local" if todo else "none"),
+        logs=written,
+        seconds=time.perf_counter() - started_at,
+    )
+
+
+def available_processors() -> int:
+    from .cluster import available_processors as processors
+
+    return processors()
+
+
+def check_problems(sweep: Sweep, job: Job) -> list[Any]:
+    """Each problem's model and base scenario, and each value of the grid alone over it, checked
+    here before any run (a typo fails at once, in one line); the problems' models."""
+    models = []
+    for problem in sweep.problems:
+        for values in [{}, *({key: value} for key, axis in sweep.grid for value in axis)]:
+            origins = {key: f'{sweep.source}: grid."{key}" = {sweep_file.shown(v)}' for key, v in values.items()}
+            trial = Run(0, problem.name, values, origins, "")
+            try:
+                scenario, model = scenario_and_model(trial, problem)
+                bind(job, scenario, model)
+            except scenarios.ScenarioError as e:
+                raise SweepError(e.message) from None
+        models.append(model)
+    return models
+
+
+def bind(job: Job, scenario: scenarios.Scenario, model: Any) -> None:
+    if job.name == "plan":
+        from ..scenario.plan_binding import bind_plan
+
+        bind_plan(scenario, model)
+    elif job.name == "simulate":
+        scenarios.bind_simulation(scenario, model)
+
+
+def log_path(table: Path, problem: str) -> Path:
+    return table.with_name(f"{table.stem}.{problem}.log")
+
+
+def check_outputs(sweep: Sweep, table: Path, logs: list[Path]) -> None:
+    """The table and logs: never an input of the sweep, never through a link (checked before any run)."""
+    inputs = {os.path.realpath(sweep.source)}
+    for problem in sweep.problems:
+        inputs |= {os.path.realpath(problem.path), os.path.realpath(problem.model_shown)}
+    for path in [table, *logs]:
+        if os.path.realpath(path) in inputs:
+            raise SweepError(f"{path}: refusing to overwrite an input of this sweep with its results")
+        if not path.parent.is_dir():
+            raise SweepError(f"cannot write {path}: no folder {path.parent}")
+        try:
+            outputs.check(path, strict=True)
+        except OSError as e:
+            raise SweepError(f"cannot write {path}: {e.strerror or e}") from None
+
+
+def execute(
+    sweep: Sweep,
+    job: Job,
+    todo: list[Run],
+    table: Table,
+    done: set[str],
+    workers: int,
+    scheduler: str | None,
+    progress: bool | None,
+    total: int,
+) -> tuple[int, int]:
+    """Run `todo` on the cluster, appending each row as it arrives; (rows written, workers used)."""
+    from distributed import Client, as_completed
+
+    from .cluster import local_cluster
+
+    show = sys.stderr is not None and sys.stderr.isatty() if progress is None else progress
+    cluster = None
+    try:
+        if scheduler is None:
+            cluster = local_cluster(workers)
+            client = Client(cluster, set_as_default=False)
+            client.wait_for_workers(workers, timeout=START_TIMEOUT)
+        else:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+    except OSError as e:
+        if cluster is not None:
+            cluster.close()
+        where = f"--scheduler {scheduler}" if scheduler else "the local cluster"
+        raise SweepError(f"{where}: cannot start the sweep's cluster: {e}") from None
+    except Exception as e:  # Dask's TimeoutError and friends
+        if cluster is not None:
+            cluster.close()
+        where = f"--scheduler {scheduler}: cannot connect" if scheduler else "the local workers did not start"
+        raise SweepError(f"{where} ({type(e).__name__}: {e})") from None
+    written = 0
+    bar = _bar(show, total, total - len(todo))
+    try:
+        used = len(client.scheduler_info(n_workers=-1)["workers"]) if scheduler else workers
+        data = {
+            p.name: client.submit(problem_data, p, key=f"dcml-problem-{p.name}-{p.digest}", pure=False)
+            for p in sweep.problems
+        }
+        futures = [
+            client.submit(run_task, job.name, r, data[r.problem], key=f"dcml-run-{r.key}", pure=False) for r in todo
+        ]
+        for future, result in as_completed(futures, loop=client.loop, with_results=True, raise_errors=False):
+            if future.status == "error" or not isinstance(result, dict):
+                run = todo[futures.index(future)]
+                result = {"key": run.key, "run": run.index, "problem": run.problem, **run.values}
+                result["error"] = f"the task failed on the cluster: {future.exception()}"
+            if result["key"] in done:
+                continue  # a run Dask gave twice (recomputed after a worker died): its row is there already
+            table.append(result)
+            done.add(result["key"])
+            written += 1
+            future.release()
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return written, used
+
+
+def _bar(show: bool, total: int, initial: int) -> Any:
+    if not show:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="run", file=sys.stderr, dynamic_ncols=True, desc="sweep")
+
+
+def write_logs(
+    sweep: Sweep, rows: list[dict[str, Any]], logs: dict[str, Path], started: datetime.datetime, seconds: float
+) -> list[Path]:
+    """One OMPL benchmark log per problem, each written atomically."""
+    written = []
+    for problem in sweep.problems:
+        scenario, _ = scenario_and_model(Run(0, problem.name, {}, {}, ""), problem)
+        table = scenario.tables.get("plan")
+        text = ompl_log.text(
+            f"{sweep.name}: {problem.name}",
+            problem.text,
+            [r for r in rows if r["problem"] == problem.name],
+            sweep.keys,
+            started=started,
+            total_time=seconds,
+            time_limit=table.time_limit if table is not None else 0.0,
+            seed=sweep.seed,
+        )
+        try:
+            outputs.write(logs[problem.name], text.encode("utf-8"), strict=True)
+        except OSError as e:
+            raise SweepError(f"cannot write {logs[problem.name]}: {e.strerror or e}") from None
+        written.append(logs[problem.name])
+    return written

@@ -1,0 +1,221 @@
+"""What one run of a sweep does on a worker, and the table of jobs a run can do.
+
+A task is plain data: the run (its values and where they were written), the problem's texts (the
+scenario's and the model's: a worker on another machine reads none of our files) and the job's name.
+The run's values go into the scenario's TOML document by dotted key, as the command line's options
+go over a scenario, and the scenario is read from that document with each value's origin, so a bad
+value is named where the sweep file gave it. The task never raises: a mistake, a numerical failure
+or a bug is the row's `error`, the figures left empty.
+
+A job is an entry of `JOBS`: its figures (the table's columns, given the problems' models), the
+function that runs it on a bound scenario and returns those figures, and whether its runs make an
+OMPL benchmark log. A Monte Carlo (robustness) job plugs in as one more entry.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import socket
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .. import scenario as scenarios
+from ..language import Analyzer, Model
+from .sweep_file import Problem, Run
+
+#: The longest error message kept in a row.
+MAX_ERROR = 600
+
+
+@dataclass(frozen=True)
+class Job:
+    name: str
+    columns: Callable[[list[Model]], list[str]]  # the job's figures, in the table's order
+    run: Callable[[scenarios.Scenario, Model], dict[str, Any]]
+    needs: tuple[str, ...]  # the libraries it imports (asked before a sweep starts)
+    extra: str
+    ompl_log: bool = False
+
+
+# -- simulate -----------------------------------------------------------------------------------
+SIMULATE_FIGURES = ["engine", "method", "t_end", "steps", "nfev", "wall_time", "stopped", "stopped_at", "distance"]
+
+
+def simulate_columns(models: list[Model]) -> list[str]:
+    names: list[str] = []
+    for model in models:
+        names += [f"final.{c.name}" for c in model.configs if f"final.{c.name}" not in names]
+    return [*SIMULATE_FIGURES, *names]
+
+
+def simulate(scenario: scenarios.Scenario, model: Model) -> dict[str, Any]:
+    from ..jobs import simulate as simulate_job
+
+    setup = scenarios.bind_simulation(scenario, model)
+    done = simulate_job.run(model, setup)
+    trajectory = done.trajectory
+    figures = {
+        "engine": trajectory.engine,
+        "method": trajectory.method,
+        "t_end": setup.t_end,
+        "steps": trajectory.steps,
+        "nfev": trajectory.nfev,
+        "wall_time": trajectory.wall_time,
+        "stopped": done.stopped is not None,
+        "stopped_at": float(trajectory.t[-1]) if done.stopped is not None and len(trajectory) else None,
+        "distance": simulate_job.distance(trajectory, setup),
+    }
+    figures.update({f"final.{name}": float(value) for name, value in trajectory.final.items()})
+    return figures
+
+
+# -- plan ---------------------------------------------------------------------------------------
+PLAN_FIGURES = [
+    "solved",
+    "exact",
+    "status",
+    "planner",
+    "time",
+    "propagations",
+    "tree_size",
+    "path_length",
+    "duration",
+    "goal_distance",
+    "cost",
+    "phase",
+    "engine",
+    "seed",
+    "steps",
+    "controls",
+    "stopped",
+    "check_passed",
+    "max_deviation",
+    "reaches_goal",
+    "clear_of_obstacles",
+    "constraints_satisfied",
+]
+
+
+def plan(scenario: scenarios.Scenario, model: Model) -> dict[str, Any]:
+    from ..jobs import plan as plan_job
+
+    summary = plan_job.plan(scenario, model).summary()
+    check = summary["check"]
+    figures = {name: summary.get(name) for name in PLAN_FIGURES}
+    figures["controls"] = len(summary["controls"])
+    figures.update(
+        check_passed=check["passed"],
+        max_deviation=check["max_deviation"],
+        reaches_goal=check["reaches_goal"],
+        clear_of_obstacles=check["clear_of_obstacles"],
+        constraints_satisfied=check["constraints_satisfied"],
+    )
+    return figures
+
+
+#: job name → what it does. (The robustness job of `dcml.control` joins here as "robustness".)
+JOBS: dict[str, Job] = {
+    "simulate": Job("simulate", simulate_columns, simulate, ("numpy", "scipy", "sympy"), "sim"),
+    "plan": Job("plan", lambda models: list(PLAN_FIGURES), plan, ("numpy", "scipy", "ompl"), "plan", ompl_log=True),
+}
+
+
+# -- the task -----------------------------------------------------------------------------------
+#: The columns every row has before the run's values and the job's figures.
+HEAD = ["key", "run", "problem"]
+TAIL = ["error", "worker", "task_time"]
+
+
+def columns(job: Job, keys: tuple[str, ...], models: list[Model]) -> list[str]:
+    """The table's columns: the run, its values, what went wrong, where and how long, the job's figures."""
+    return [*HEAD, *keys, *TAIL, *job.columns(models)]
+
+
+def run_task(job_name: str, run: Run, problem: Problem) -> dict[str, Any]:
+    """Run one run (on a worker): the table's row, as plain data."""
+    started = time.perf_counter()
+    _isolate()
+    row: dict[str, Any] = {"key": run.key, "run": run.index, "problem": run.problem, **run.values}
+    try:
+        row.update(JOBS[job_name].run(*scenario_and_model(run, problem)))
+        row["error"] = None
+    except scenarios.ScenarioError as e:
+        row["error"] = e.message
+    except Exception as e:  # a numerical failure (SimulationError, PlanError) or a bug: the row says which
+        message = getattr(e, "message", None) or f"{type(e).__name__}: {e}"
+        row["error"] = message if isinstance(message, str) else str(message)
+    if row["error"] is not None:
+        row["error"] = " ".join(row["error"].split())[:MAX_ERROR]
+    row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    row["task_time"] = time.perf_counter() - started
+    return row
+
+
+def scenario_and_model(run: Run, problem: Problem) -> tuple[scenarios.Scenario, Model]:
+    """The problem's scenario with the run's values over it, and its model (from the texts alone)."""
+    document = scenarios.parse(problem.text, problem.shown)
+    for key, value in run.values.items():
+        _put(document, key, value, run.origins[key], problem.shown)
+    scenario = scenarios.from_document(document, problem.shown, _folder(), run.origins)
+    models = _models(problem.model_text, problem.model_shown)
+    return scenario, scenarios.choose_model(scenario, list(models), problem.model_shown)
+
+
+def _put(document: dict[str, Any], key: str, value: Any, origin: str, shown: str) -> None:
+    """`value` at the dotted `key` of the scenario's document (an action given holds throughout, as
+    `-u` does: the schedule's entries for it are dropped)."""
+    parts = key.split(".")
+    table = document
+    for depth, part in enumerate(parts[:-1]):
+        inner = table.setdefault(part, {})
+        if not isinstance(inner, dict):
+            place = ".".join(parts[: depth + 1])
+            raise scenarios.ScenarioError(
+                origin, None, f"`{place}` of {shown} is not a table", "vary a key inside a table"
+            )
+        table = inner
+    table[parts[-1]] = value
+    if parts[0] == "actions" and len(parts) == 2 and isinstance(document["actions"].get("schedule"), list):
+        for entry in document["actions"]["schedule"]:
+            if isinstance(entry, dict):
+                entry.pop(parts[1], None)
+
+
+@functools.lru_cache(maxsize=16)
+def _models(text: str, shown: str) -> tuple[Model, ...]:
+    """The model file's models, checked once per worker and text; refused with its first error."""
+    document = Analyzer().analyze(text)
+    errors = [d for d in document.diagnostics if d.is_error]
+    if errors:
+        first = errors[0]
+        raise scenarios.ScenarioError(
+            f"{shown}:{first.span.line + 1}:{first.span.column + 1}",
+            None,
+            first.message,
+            "fix the model first (dcml check)",
+        )
+    return tuple(document.models)
+
+
+@functools.cache
+def _folder() -> Path:
+    """A private, empty folder: where the paths a scenario names would lead (nowhere of ours)."""
+    return Path(tempfile.mkdtemp(prefix="dcml-sweep-run-"))
+
+
+@functools.cache
+def _isolate() -> None:
+    """Once per worker process: nothing of a workspace on `sys.path` (a worker started by hand in a
+    project folder has it there: `dask worker` puts the current folder first). Our own workers start
+    isolated already (`cluster`)."""
+    try:
+        here = {os.path.realpath(os.getcwd())}
+    except OSError:
+        here = set()
+    sys.path[:] = [p for p in sys.path if p and os.path.isabs(p) and os.path.realpath(p) not in here]
