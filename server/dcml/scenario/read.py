@@ -76,9 +76,7 @@ def from_document(
 ) -> Scenario:
     """A scenario from its parsed TOML document (`parse`); `origins`: dotted key → where a value
     came from when not from `source` (a sweep's value: its mistakes are named there)."""
-    scenario = Scenario(
-        source=source, folder=folder if folder is not None else Path.cwd(), origins=dict(origins or {})
-    )
+    scenario = Scenario(source=source, folder=folder if folder is not None else Path.cwd(), origins=dict(origins or {}))
     context = ScenarioChecks(scenario)
     known = (*TABLES, *EXTENSIONS)
     for key, value in document.items():

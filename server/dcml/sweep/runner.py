@@ -127,8 +127,10 @@ def check_problems(sweep: Sweep, job: Job) -> list[Any]:
     here before any run (a typo fails at once, in one line); the problems' models."""
     models = []
     for problem in sweep.problems:
-        for values in [{}, *({key: value} for key, axis in sweep.grid for value in axis)]:
-            origins = {key: f'{sweep.source}: grid."{key}" = {sweep_file.shown(v)}' for key, v in values.items()}
+        trials: list[tuple[dict[str, Any], dict[str, str]]] = [({}, {})]
+        for key, axis in sweep.grid:
+            trials += [({key: v}, {key: sweep_file.grid_origin(sweep.source, key, i, v)}) for i, v in enumerate(axis)]
+        for values, origins in trials:
             trial = Run(0, problem.name, values, origins, "")
             try:
                 scenario, model = scenario_and_model(trial, problem)

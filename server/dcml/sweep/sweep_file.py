@@ -121,12 +121,17 @@ class Sweep:
                     origins: dict[str, str] = {}
                     for (key, _), (i, value) in zip(self.grid, point, strict=True):
                         values[key] = value
-                        origins[key] = f'{self.source}: grid."{key}"[{i}] = {shown(value)}'
+                        origins[key] = grid_origin(self.source, key, i, value)
                     for key, value in drawn.items():
                         values[key] = value
                         origins[key] = f'{self.source}: sample."{key}" (draw {n}: {shown(value)})'
                     runs.append(Run(len(runs), problem.name, values, origins, run_key(self.job, problem, values)))
         return runs
+
+
+def grid_origin(source: str, key: str, index: int, value: Any) -> str:
+    """Where a grid's value was written, as messages name it."""
+    return f'{source}: grid."{key}"[{index}] = {shown(value)}'
 
 
 def run_key(job: str, problem: Problem, values: dict[str, Any]) -> str:
