@@ -96,7 +96,7 @@ def text(
     limit = max(limit, time_limit)
     lines = [
         f"DCML version {__version__}",
-        f"Experiment {_one_line(experiment)}",
+        f"Experiment {'_'.join(experiment.split())}",  # one word: OMPL's reader takes the line's last
         f"Running on {socket.gethostname() or 'UNKNOWN'}",
         f"Starting at {started.isoformat(timespec='seconds')}",
         "<<<|",

@@ -255,7 +255,7 @@ def write_logs(
         scenario, _ = scenario_and_model(Run(0, problem.name, {}, {}, ""), problem)
         table = scenario.tables.get("plan")
         text = ompl_log.text(
-            f"{sweep.name}: {problem.name}",
+            f"{sweep.name}-{problem.name}",
             problem.text,
             [r for r in rows if r["problem"] == problem.name],
             sweep.keys,

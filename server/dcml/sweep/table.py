@@ -112,8 +112,10 @@ class Table:
         elif self.path.exists():
             self.rows = self._read_csv()
         self.appender = Appender(self.journal)
-        if not self.parquet and self.appender.size == 0:
+        if self.appender.size == 0 and not self.parquet:
             self.appender.write(self._line(self.columns))
+        elif self.appender.size == 0:  # the journal holds every row: the Parquet file's too
+            self.appender.write("".join(json.dumps(r, default=str) + "\n" for r in [self.columns, *self.rows]))
         return {row["key"] for row in self.rows}
 
     def _read_csv(self) -> list[dict[str, Any]]:
@@ -186,8 +188,6 @@ class Table:
         self.rows.append(full)
         assert self.appender is not None
         if self.parquet:
-            if self.appender.size == 0 and len(self.rows) == 1:
-                self.appender.write(json.dumps(self.columns) + "\n")
             self.appender.write(json.dumps(full, default=str) + "\n")
         else:
             self.appender.write(self._line([encode(full[c]) for c in self.columns]))
