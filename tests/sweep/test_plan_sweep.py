@@ -32,7 +32,12 @@ def test_a_plan_sweep_writes_rows_and_an_ompl_log_that_ompls_script_reads(tmp_pa
     outcome = dcml.sweep.run(tmp_path / "sweep.toml", output=tmp_path / "plans.csv", workers=2, progress=False)
     assert (outcome.runs, outcome.ran, outcome.errors) == (4, 4, 0)
     table = rows(tmp_path / "plans.csv")
-    assert sorted((r["plan.planner"], r["seed"]) for r in table) == [("kpiece", "1"), ("kpiece", "2"), ("rrt", "1"), ("rrt", "2")]
+    assert sorted((r["plan.planner"], r["seed"]) for r in table) == [
+        ("kpiece", "1"),
+        ("kpiece", "2"),
+        ("rrt", "1"),
+        ("rrt", "2"),
+    ]
     assert all(int(r["propagations"]) > 0 and r["check_passed"] in ("True", "False") for r in table)
     log = tmp_path / "plans.room.log"
     assert outcome.logs == [log]
@@ -43,7 +48,7 @@ def test_a_plan_sweep_writes_rows_and_an_ompl_log_that_ompls_script_reads(tmp_pa
     done = subprocess.run([str(script), str(log), "-d", str(database)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr
     with sqlite3.connect(database) as db:
-        (name, runcount, timelimit), = db.execute("SELECT name, runcount, timelimit FROM experiments").fetchall()
+        ((name, runcount, timelimit),) = db.execute("SELECT name, runcount, timelimit FROM experiments").fetchall()
         planners = dict(db.execute("SELECT id, name FROM plannerConfigs").fetchall())
         runs = db.execute("SELECT plannerid, time, solved, graph_states, status, seed FROM runs").fetchall()
     assert name == "across_the_room-room" and runcount == 2 and timelimit == 1.0

@@ -45,6 +45,7 @@ class Outcome:
     scheduler: str
     logs: list[Path] = field(default_factory=list)
     seconds: float = 0.0
+    run_seconds: float = 0.0  # from the first task submitted to the last row written (no start-up)
 
     def summary(self) -> dict[str, Any]:
         return {**self.__dict__, "table": str(self.table), "logs": [str(p) for p in self.logs]}
@@ -89,14 +90,14 @@ def run(
     done = table.open()
     todo = [r for r in runs if r.key not in done]
     wanted = {r.key for r in runs}
-    ran = 0
+    ran, run_seconds = 0, 0.0
     count = min(len(todo), available_processors()) if workers is None else workers
     started = datetime.datetime.now().astimezone()
     try:
         if on_start is not None:
             on_start(len(runs), len(runs) - len(todo))
         if todo:
-            ran, count = execute(sweep, job, todo, table, done, count, scheduler, progress, len(runs))
+            ran, count, run_seconds = execute(sweep, job, todo, table, done, count, scheduler, progress, len(runs))
     finally:
         table.close()
     rows = [r for r in table.rows if r["key"] in wanted]
@@ -113,6 +114,7 @@ def run(
         scheduler=scheduler or ("local" if todo else "none"),
         logs=written,
         seconds=time.perf_counter() - started_at,
+        run_seconds=run_seconds,
     )
 
 
@@ -180,8 +182,9 @@ def execute(
     scheduler: str | None,
     progress: bool | None,
     total: int,
-) -> tuple[int, int]:
-    """Run `todo` on the cluster, appending each row as it arrives; (rows written, workers used)."""
+) -> tuple[int, int, float]:
+    """Run `todo` on the cluster, appending each row as it arrives; (rows written, workers used, the
+    seconds from the first submission to the last row)."""
     from distributed import Client, as_completed
 
     from .cluster import local_cluster
@@ -209,6 +212,7 @@ def execute(
     bar = _bar(show, total, total - len(todo))
     try:
         used = len(client.scheduler_info(n_workers=-1)["workers"]) if scheduler else workers
+        began = time.perf_counter()
         data = {
             p.name: client.submit(problem_data, p, key=f"dcml-problem-{p.name}-{p.digest}", pure=False)
             for p in sweep.problems
@@ -235,7 +239,7 @@ def execute(
         client.close()
         if cluster is not None:
             cluster.close()
-    return written, used
+    return written, used, time.perf_counter() - began
 
 
 def _bar(show: bool, total: int, initial: int) -> Any:
