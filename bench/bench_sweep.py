@@ -3,11 +3,12 @@ schedule, then straight on), each run one task, on a local cluster of 1 and then
 
     python bench/bench_sweep.py                        # both engines, 1 and 2 workers
     python bench/bench_sweep.py --runs 400 --engine scipy
+    python bench/bench_sweep.py --engine native --chunk 1 --chunk 32   # runs per Dask task
 
-Per row: tasks per second (runs over the time from the first task submitted to the last row written:
-the cluster's start-up left out), the median task (the run on its worker: the scenario read with the
-run's values, bound and simulated), and the scheduling overhead per task, the workers' time not
-spent in tasks: (span × workers − Σ task times) / runs, as a share of the median task.
+Per row: runs per second (runs over the time from the first task submitted to the last row written:
+the cluster's start-up left out), the median run (on its worker: the scenario read with the run's values,
+bound and simulated), and the scheduling overhead per run, the workers' time not spent in runs:
+(span × workers − Σ run times) / runs, as a share of the median run.
 """
 
 from __future__ import annotations
@@ -48,9 +49,11 @@ def folder(runs: int, engine: str) -> Path:
     return where
 
 
-def measure(runs: int, engine: str, workers: int) -> dict[str, float]:
+def measure(runs: int, engine: str, workers: int, chunk: int) -> dict[str, float]:
     where = folder(runs, engine)
-    outcome = dcml.sweep.run(where / "sweep.toml", output=where / "rows.csv", workers=workers, progress=False)
+    outcome = dcml.sweep.run(
+        where / "sweep.toml", output=where / "rows.csv", workers=workers, progress=False, chunk=chunk
+    )
     assert outcome.ran == runs and outcome.errors == 0, outcome
     table = Table(where / "rows.csv", [])
     table.columns = (where / "rows.csv").read_text(encoding="utf-8").splitlines()[0].split(",")
@@ -58,7 +61,7 @@ def measure(runs: int, engine: str, workers: int) -> dict[str, float]:
     table.appender.close()
     times = [row["task_time"] for row in table.rows]
     median = statistics.median(times)
-    overhead = (outcome.run_seconds * workers - sum(times)) / runs
+    overhead = (outcome.run_seconds * workers - sum(times)) / runs  # per run
     return {
         "tasks_per_s": runs / outcome.run_seconds,
         "median_task_ms": median * 1e3,
@@ -72,18 +75,21 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, help="runs per row (default: 2000 native, 400 scipy)")
     parser.add_argument("--engine", choices=("native", "scipy"), action="append", help="default: both")
+    parser.add_argument("--chunk", type=int, action="append", help="runs per task (default: 1, and 32 for native)")
     args = parser.parse_args()
-    print("| engine | workers | runs | tasks/s | median task | overhead per task | share of the median |")
-    print("|---|---|---|---|---|---|---|")
+    print("| engine | runs per task | workers | runs | runs/s | median run | overhead per run | share of the median |")
+    print("|---|---|---|---|---|---|---|---|")
     for engine in args.engine or ["native", "scipy"]:
         runs = args.runs or (2000 if engine == "native" else 400)
-        for workers in (1, 2):
-            m = measure(runs, engine, workers)
-            print(
-                f"| {engine} | {workers} | {runs} | {m['tasks_per_s']:.0f} | {m['median_task_ms']:.2f} ms "
-                f"| {m['overhead_ms']:.2f} ms | {m['overhead_share']:.1%} (target ≤ {TARGET_OVERHEAD:.0%}) |",
-                flush=True,
-            )
+        for chunk in args.chunk or ([1, 32] if engine == "native" else [1]):
+            for workers in (1, 2):
+                m = measure(runs, engine, workers, chunk)
+                print(
+                    f"| {engine} | {chunk} | {workers} | {runs} | {m['tasks_per_s']:.0f} "
+                    f"| {m['median_task_ms']:.2f} ms "
+                    f"| {m['overhead_ms']:.2f} ms | {m['overhead_share']:.1%} (target ≤ {TARGET_OVERHEAD:.0%}) |",
+                    flush=True,
+                )
     return 0
 
 

@@ -26,9 +26,10 @@ def figures(table) -> dict[str, dict[str, str]]:
     return {r["key"]: {k: v for k, v in r.items() if k not in TIMES} for r in rows(table)}
 
 
-def test_a_local_cluster_and_dask_processes_give_the_same_table(tmp_path):
+def test_a_local_cluster_and_dask_processes_give_the_same_table(tmp_path, capsys):
     folder(tmp_path)
-    local = dcml.sweep.run(tmp_path / "sweep.toml", output=tmp_path / "local.csv", workers=2, progress=False)
+    local = dcml.sweep.run(tmp_path / "sweep.toml", output=tmp_path / "local.csv", workers=2, progress=True)
+    assert "12/12" in capsys.readouterr().err  # the progress bar (on a terminal by default)
     assert (local.runs, local.ran, local.done_before, local.errors, local.workers) == (12, 12, 0, 0, 2)
     table = rows(tmp_path / "local.csv")
     assert len(table) == 12 and len({r["key"] for r in table}) == 12
@@ -38,13 +39,21 @@ def test_a_local_cluster_and_dask_processes_give_the_same_table(tmp_path):
     cluster = DaskCluster(tmp_path)
     try:
         remote = run_dcml(
-            "sweep", str(tmp_path / "sweep.toml"), "-o", str(tmp_path / "remote.csv"), "--scheduler", cluster.address
+            "sweep",
+            str(tmp_path / "sweep.toml"),
+            "-o",
+            str(tmp_path / "remote.csv"),
+            "--scheduler",
+            cluster.address,
+            "--chunk",
+            "5",
         )
     finally:
         cluster.close()
     assert remote.returncode == 0, remote.stderr
+    assert remote.stderr == ""  # not a terminal: no progress bar (and no Dask log)
     assert f"12 run now on {cluster.address}" in remote.stdout
-    assert figures(tmp_path / "remote.csv") == figures(tmp_path / "local.csv")
+    assert figures(tmp_path / "remote.csv") == figures(tmp_path / "local.csv")  # 5 runs a task there: the same
     again = dcml.sweep.run(tmp_path / "sweep.toml", output=tmp_path / "local.csv", workers=2, progress=False)
     assert (again.ran, again.done_before) == (0, 12)  # every run is in the table: none runs again
     assert count_rows(tmp_path / "local.csv") == 12

@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 
 import pytest
-
 from dcml.sweep.sweep_file import SweepError
 from dcml.sweep.table import Table, decode, encode
 

@@ -18,7 +18,7 @@ import argparse
 import json
 import logging
 
-from .streams import say, write_out
+from .streams import require_stdout, say, write_out
 
 PROG = "dcml sweep"
 
@@ -33,6 +33,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--workers", type=int, metavar="N", help="worker processes of the local cluster (default: the processors)"
     )
     where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this existing Dask cluster")
+    parser.add_argument(
+        "--chunk",
+        type=int,
+        default=1,
+        metavar="K",
+        help="runs per Dask task (default 1; more for runs of milliseconds)",
+    )
     parser.add_argument("--format", choices=("text", "json"), default="text", help="summary format (default: text)")
 
 
@@ -41,8 +48,11 @@ def run(args: argparse.Namespace) -> int:
     from ..sweep import run as run_sweep
 
     logging.getLogger("distributed").setLevel(logging.ERROR)  # a restarted worker is the sweep's business
+    require_stdout()  # closed: an error of status 2 before any run (run_guarded words it)
     try:
-        outcome = run_sweep(args.path, output=args.output, workers=args.workers, scheduler=args.scheduler)
+        outcome = run_sweep(
+            args.path, output=args.output, workers=args.workers, scheduler=args.scheduler, chunk=args.chunk
+        )
     except SweepError as e:
         say(f"{PROG}: error: {e.message}")
         return 2 if "extra" in e.message and "install" in e.message else 1

@@ -129,6 +129,7 @@ def local_cluster(workers: int) -> Any:
     """A SpecCluster of `workers` isolated worker processes, its scheduler in this process on 127.0.0.1."""
     import logging
 
+    import dask
     from distributed import Scheduler, SpecCluster
 
     folder = tempfile.mkdtemp(prefix="dcml-sweep-")
@@ -137,5 +138,8 @@ def local_cluster(workers: int) -> Any:
         i: {"cls": cls, "options": {"folder": folder, "log": os.path.join(folder, f"worker-{i}.log")}}
         for i in range(workers)
     }
-    scheduler = {"cls": Scheduler, "options": {"host": "127.0.0.1", "port": 0, "dashboard": False}}
-    return SpecCluster(workers=spec, scheduler=scheduler, silence_logs=logging.ERROR, name="dcml-sweep")
+    scheduler = {"cls": Scheduler, "options": {"host": "127.0.0.1", "port": 0, "dashboard_address": "127.0.0.1:0"}}
+    # every task sent to a worker at once (none waits at the scheduler for a worker to ask): a worker
+    # that dies still gives its tasks back, and idle workers steal from busy ones
+    with dask.config.set({"distributed.scheduler.worker-saturation": float("inf")}):
+        return SpecCluster(workers=spec, scheduler=scheduler, silence_logs=logging.ERROR, name="dcml-sweep")

@@ -23,7 +23,7 @@ from ..extras import missing_extra
 from . import ompl_log, sweep_file
 from .sweep_file import Problem, Run, Sweep, SweepError
 from .table import Table
-from .tasks import JOBS, Job, columns, run_task, scenario_and_model
+from .tasks import JOBS, Job, columns, run_tasks, scenario_and_model
 
 #: How long to wait for the workers of a local cluster to start, and for a scheduler to answer.
 START_TIMEOUT = 180.0
@@ -64,18 +64,22 @@ def run(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: bool | None = None,
+    chunk: int = 1,
     on_start: Callable[[int, int], None] | None = None,
 ) -> Outcome:
     """Run the sweep at `sweep_path` (`dcml sweep`): `output` the table (default: the sweep file's
     `output`, else SWEEP.csv beside it; `.parquet` for Parquet), `workers` processes of a local
     cluster (default: the processors available), or `scheduler` the address of an existing cluster;
-    `progress` a bar on standard error (default: when it is a terminal). SweepError for a mistake,
-    before any run."""
+    `progress` a bar on standard error (default: when it is a terminal); `chunk` runs per task (1:
+    each run a task; more, for runs of a few milliseconds, where Dask's cost per task would count).
+    SweepError for a mistake, before any run."""
     from ..jobs.needs import first_missing
 
     started_at = time.perf_counter()
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 1024):
         raise SweepError(f"--workers {workers}: give from 1 to 1024 worker processes")
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or not 1 <= chunk <= 10_000:
+        raise SweepError(f"--chunk {chunk}: give from 1 to 10000 runs per task")
     sweep = sweep_file.read(sweep_path, tuple(JOBS))
     job = JOBS[sweep.job]
     missing = first_missing(("dask", "distributed", *job.needs))
@@ -91,13 +95,15 @@ def run(
     todo = [r for r in runs if r.key not in done]
     wanted = {r.key for r in runs}
     ran, run_seconds = 0, 0.0
-    count = min(len(todo), available_processors()) if workers is None else workers
+    count = min(-(-len(todo) // chunk), available_processors()) if workers is None else workers
     started = datetime.datetime.now().astimezone()
     try:
         if on_start is not None:
             on_start(len(runs), len(runs) - len(todo))
         if todo:
-            ran, count, run_seconds = execute(sweep, job, todo, table, done, count, scheduler, progress, len(runs))
+            ran, count, run_seconds = execute(
+                sweep, job, todo, table, done, count, scheduler, progress, len(runs), chunk
+            )
     finally:
         table.close()
     rows = [r for r in table.rows if r["key"] in wanted]
@@ -136,20 +142,12 @@ def check_problems(sweep: Sweep, job: Job) -> list[Any]:
             trial = Run(0, problem.name, values, origins, "")
             try:
                 scenario, model = scenario_and_model(trial, problem)
-                bind(job, scenario, model)
+                if job.check is not None:
+                    job.check(scenario, model)
             except scenarios.ScenarioError as e:
                 raise SweepError(e.message) from None
         models.append(model)
     return models
-
-
-def bind(job: Job, scenario: scenarios.Scenario, model: Any) -> None:
-    if job.name == "plan":
-        from ..scenario.plan_binding import bind_plan
-
-        bind_plan(scenario, model)
-    elif job.name == "simulate":
-        scenarios.bind_simulation(scenario, model)
 
 
 def log_path(table: Path, problem: str) -> Path:
@@ -182,6 +180,7 @@ def execute(
     scheduler: str | None,
     progress: bool | None,
     total: int,
+    chunk: int = 1,
 ) -> tuple[int, int, float]:
     """Run `todo` on the cluster, appending each row as it arrives; (rows written, workers used, the
     seconds from the first submission to the last row)."""
@@ -217,22 +216,31 @@ def execute(
             p.name: client.submit(problem_data, p, key=f"dcml-problem-{p.name}-{p.digest}", pure=False)
             for p in sweep.problems
         }
-        futures = [
-            client.submit(run_task, job.name, r, data[r.problem], key=f"dcml-run-{r.key}", pure=False) for r in todo
-        ]
-        for future, result in as_completed(futures, loop=client.loop, with_results=True, raise_errors=False):
-            if future.status == "error" or not isinstance(result, dict):
-                run = todo[futures.index(future)]
-                result = {"key": run.key, "run": run.index, "problem": run.problem, **run.values}
-                result["error"] = f"the task failed on the cluster: {future.exception()}"
-            if result["key"] in done:
-                continue  # a run Dask gave twice (recomputed after a worker died): its row is there already
-            table.append(result)
-            done.add(result["key"])
-            written += 1
-            future.release()
-            if bar is not None:
-                bar.update(1)
+        groups = chunks(todo, chunk)
+        futures = client.map(
+            run_tasks,
+            [job.name] * len(groups),
+            groups,
+            [data[group[0].problem] for group in groups],
+            key=[f"dcml-runs-{group[0].key}-{len(group)}" for group in groups],
+            pure=False,
+        )
+        given = {f.key: group for f, group in zip(futures, groups, strict=True)}
+        finished = as_completed(futures, loop=client.loop, with_results=True, raise_errors=False)
+        del futures  # as_completed holds each until it is done; then it is released
+        for batch in finished.batches():  # the results that came meanwhile, gathered together
+            for future, result in batch:
+                if future.status == "error" or not isinstance(result, list):
+                    result = [failed(run, future.exception()) for run in given[future.key]]
+                future.release()
+                for row in result:
+                    if row["key"] in done:
+                        continue  # a run Dask gave twice (recomputed after a worker died): its row is there
+                    table.append(row)
+                    done.add(row["key"])
+                    written += 1
+                if bar is not None:
+                    bar.update(len(result))
     finally:
         if bar is not None:
             bar.close()
@@ -240,6 +248,28 @@ def execute(
         if cluster is not None:
             cluster.close()
     return written, used, time.perf_counter() - began
+
+
+def chunks(runs: list[Run], size: int) -> list[list[Run]]:
+    """The runs in tasks of `size` runs of one problem each."""
+    groups: list[list[Run]] = []
+    for run in runs:
+        if groups and len(groups[-1]) < size and groups[-1][0].problem == run.problem:
+            groups[-1].append(run)
+        else:
+            groups.append([run])
+    return groups
+
+
+def failed(run: Run, error: BaseException | None) -> dict[str, Any]:
+    """The row of a run whose task Dask gave up on (it killed its workers again and again)."""
+    return {
+        "key": run.key,
+        "run": run.index,
+        "problem": run.problem,
+        **run.values,
+        "error": f"the task failed: {error}",
+    }
 
 
 def _bar(show: bool, total: int, initial: int) -> Any:

@@ -14,6 +14,7 @@ OMPL benchmark log. A Monte Carlo (robustness) job plugs in as one more entry.
 
 from __future__ import annotations
 
+import copy
 import functools
 import os
 import socket
@@ -41,6 +42,8 @@ class Job:
     needs: tuple[str, ...]  # the libraries it imports (asked before a sweep starts)
     extra: str
     ompl_log: bool = False
+    #: binds a scenario without running it (ScenarioError): each grid value is checked so before any run
+    check: Callable[[scenarios.Scenario, Model], Any] | None = None
 
 
 # -- simulate -----------------------------------------------------------------------------------
@@ -60,7 +63,7 @@ def simulate(scenario: scenarios.Scenario, model: Model) -> dict[str, Any]:
     setup = scenarios.bind_simulation(scenario, model)
     done = simulate_job.run(model, setup)
     trajectory = done.trajectory
-    figures = {
+    figures: dict[str, Any] = {
         "engine": trajectory.engine,
         "method": trajectory.method,
         "t_end": setup.t_end,
@@ -69,10 +72,23 @@ def simulate(scenario: scenarios.Scenario, model: Model) -> dict[str, Any]:
         "wall_time": trajectory.wall_time,
         "stopped": done.stopped is not None,
         "stopped_at": float(trajectory.t[-1]) if done.stopped is not None and len(trajectory) else None,
-        "distance": simulate_job.distance(trajectory, setup),
+        "distance": distance(trajectory, setup),
     }
     figures.update({f"final.{name}": float(value) for name, value in trajectory.final.items()})
     return figures
+
+
+def distance(trajectory: Any, setup: scenarios.Setup) -> float | None:
+    """The path's length in the plane, as `dcml simulate` says it, on arrays (a run's points in Python
+    took longer than a native run of BART itself)."""
+    import numpy as np
+
+    x, y = setup.plot.x, setup.plot.y
+    if x is None or y is None:
+        return None
+    points = np.column_stack([np.asarray(trajectory[x], float), np.asarray(trajectory[y], float)])
+    points = points[np.isfinite(points).all(axis=1)]
+    return float(np.hypot(*np.diff(points, axis=0).T).sum()) if len(points) > 1 else 0.0
 
 
 # -- plan ---------------------------------------------------------------------------------------
@@ -120,9 +136,19 @@ def plan(scenario: scenarios.Scenario, model: Model) -> dict[str, Any]:
 
 
 #: job name → what it does. (The robustness job of `dcml.control` joins here as "robustness".)
+def bind_plan(scenario: scenarios.Scenario, model: Model) -> Any:
+    from ..scenario.plan_binding import bind_plan as bind
+
+    return bind(scenario, model)
+
+
 JOBS: dict[str, Job] = {
-    "simulate": Job("simulate", simulate_columns, simulate, ("numpy", "scipy", "sympy"), "sim"),
-    "plan": Job("plan", lambda models: list(PLAN_FIGURES), plan, ("numpy", "scipy", "ompl"), "plan", ompl_log=True),
+    "simulate": Job(
+        "simulate", simulate_columns, simulate, ("numpy", "scipy", "sympy"), "sim", check=scenarios.bind_simulation
+    ),
+    "plan": Job(
+        "plan", lambda models: list(PLAN_FIGURES), plan, ("numpy", "scipy", "ompl"), "plan", True, check=bind_plan
+    ),
 }
 
 
@@ -157,9 +183,14 @@ def run_task(job_name: str, run: Run, problem: Problem) -> dict[str, Any]:
     return row
 
 
+def run_tasks(job_name: str, runs: list[Run], problem: Problem) -> list[dict[str, Any]]:
+    """Several runs of one problem in one task, their rows in order."""
+    return [run_task(job_name, run, problem) for run in runs]
+
+
 def scenario_and_model(run: Run, problem: Problem) -> tuple[scenarios.Scenario, Model]:
     """The problem's scenario with the run's values over it, and its model (from the texts alone)."""
-    document = scenarios.parse(problem.text, problem.shown)
+    document = copy.deepcopy(_document(problem.text, problem.shown))
     for key, value in run.values.items():
         _put(document, key, value, run.origins[key], problem.shown)
     scenario = scenarios.from_document(document, problem.shown, _folder(), run.origins)
@@ -185,6 +216,12 @@ def _put(document: dict[str, Any], key: str, value: Any, origin: str, shown: str
         for entry in document["actions"]["schedule"]:
             if isinstance(entry, dict):
                 entry.pop(parts[1], None)
+
+
+@functools.lru_cache(maxsize=16)
+def _document(text: str, shown: str) -> dict[str, Any]:
+    """The scenario's TOML, parsed once per worker and text (each run changes a copy)."""
+    return scenarios.parse(text, shown)
 
 
 @functools.lru_cache(maxsize=16)
