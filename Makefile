@@ -72,6 +72,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_analysis.py
 	$(PY) bench/bench_plan.py --rows
 	$(PY) bench/bench_mpc.py
+	$(PY) bench/bench_sweep.py
 
 # The VS Code extension, as CI builds it (Node 20 and npm): editors/vscode/dcml-<version>.vsix.
 vsix:

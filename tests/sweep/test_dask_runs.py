@@ -59,6 +59,7 @@ def test_a_local_cluster_and_dask_processes_give_the_same_table(tmp_path, capsys
     assert count_rows(tmp_path / "local.csv") == 12
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path):
     folder(tmp_path, simulation=SLOW, sweep=_slow_sweep(16))
     table = tmp_path / "out.csv"
@@ -103,6 +104,7 @@ count = {runs}
 """
 
 
+@pytest.mark.slow
 def test_a_killed_dcml_sweep_resumes_from_its_table(tmp_path):
     psutil = pytest.importorskip("psutil")
     folder(tmp_path, simulation=SLOW, sweep=_slow_sweep(12))

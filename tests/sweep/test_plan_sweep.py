@@ -18,7 +18,7 @@ from .helpers import BIN, plan_folder, rows
 SWEEP = """\
 [sweep]
 job = "plan"
-scenario = "room.toml"
+problems = ["room.toml", "back.toml"]
 name = "across the room"
 
 [grid]
@@ -29,9 +29,16 @@ name = "across the room"
 
 def test_a_plan_sweep_writes_rows_and_an_ompl_log_that_ompls_script_reads(tmp_path):
     plan_folder(tmp_path, SWEEP)
+    back = (tmp_path / "room.toml").read_text().replace("x = 2.7\ny = 1.7", "x = 0.5\ny = 1.7")
+    assert back != (tmp_path / "room.toml").read_text()
+    (tmp_path / "back.toml").write_text(back)  # a second problem: another goal
     outcome = dcml.sweep.run(tmp_path / "sweep.toml", output=tmp_path / "plans.csv", workers=2, progress=False)
-    assert (outcome.runs, outcome.ran, outcome.errors) == (4, 4, 0)
-    table = rows(tmp_path / "plans.csv")
+    assert (outcome.runs, outcome.ran, outcome.errors) == (8, 8, 0)
+    both = rows(tmp_path / "plans.csv")
+    assert sorted({r["problem"] for r in both}) == ["back", "room"]
+    assert outcome.logs == [tmp_path / "plans.room.log", tmp_path / "plans.back.log"]
+    assert "Experiment across_the_room-back" in outcome.logs[1].read_text()
+    table = [r for r in both if r["problem"] == "room"]
     assert sorted((r["plan.planner"], r["seed"]) for r in table) == [
         ("kpiece", "1"),
         ("kpiece", "2"),
@@ -40,7 +47,6 @@ def test_a_plan_sweep_writes_rows_and_an_ompl_log_that_ompls_script_reads(tmp_pa
     ]
     assert all(int(r["propagations"]) > 0 and r["check_passed"] in ("True", "False") for r in table)
     log = tmp_path / "plans.room.log"
-    assert outcome.logs == [log]
     script = BIN / "ompl_benchmark_statistics"
     if not script.exists():
         pytest.skip("this OMPL install ships no ompl_benchmark_statistics")
