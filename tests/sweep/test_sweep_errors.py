@@ -64,3 +64,19 @@ def test_an_input_is_never_the_table(tmp_path, capsys):
     folder(tmp_path)
     assert main(["sweep", str(tmp_path / "sweep.toml"), "-o", str(tmp_path / "s-curve.toml")]) == 1
     assert "refusing to overwrite an input of this sweep" in capsys.readouterr().err
+
+
+def test_without_dask_the_sweep_extra_is_named(tmp_path, capsys, monkeypatch):
+    import dcml.jobs.needs as needs
+
+    real = needs.first_missing
+    monkeypatch.setattr(needs, "first_missing", lambda names: "dask" if "dask" in names else real(names))
+    folder(tmp_path)
+    assert main(["sweep", str(tmp_path / "sweep.toml")]) == 2
+    err = capsys.readouterr().err
+    assert (
+        "dcml sweep needs the `sweep` extra" in err
+        and "pip install -e '.[sweep]'" in err
+        and "(dask is missing)" in err
+    )
+    assert err.count("\n") == 1 and not (tmp_path / "sweep.csv").exists()
