@@ -149,3 +149,17 @@ def test_the_local_workers_run_isolated_from_the_workspace(tmp_path, monkeypatch
 
 def _where() -> tuple[list[str], str, int]:
     return list(sys.path), os.getcwd(), sys.flags.isolated
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_a_sweep_in_one_line_and_keeps_its_rows(tmp_path):
+    folder(tmp_path, simulation=SLOW, sweep=_slow_sweep(12))
+    table = tmp_path / "out.csv"
+    command = [str(BIN / "dcml"), "sweep", str(tmp_path / "sweep.toml"), "-o", str(table), "--workers", "2"]
+    sweep = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for(lambda: count_rows(table) >= 2, what="the first rows")
+    sweep.send_signal(signal.SIGINT)
+    out, err = sweep.communicate(timeout=120)
+    assert sweep.returncode == 130 and err == "dcml sweep: interrupted\n" and out == ""
+    kept = rows(table)
+    assert 2 <= len(kept) < 12 and all(r["error"] == "" for r in kept)
