@@ -21,7 +21,7 @@ from typing import Any
 from ..scenario import EXTENSIONS, TABLES
 
 #: Bounds checked before any work: the runs of one sweep, an axis's values, a value's size.
-MAX_RUNS = 1_000_000
+MAX_RUNS = 100_000  # each run is held in memory with its values and their origins (about 1 kB)
 MAX_VALUES = 100_000
 MAX_PROBLEMS = 1_000
 MAX_TEXT = 10_000_000  # bytes of a scenario or model file sent with the runs
