@@ -24,6 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "simulate": ("simulate", "simulate a model from a scenario or options; summary, CSV and plot"),
     "analyze": ("analyze", "control analysis: affine split, drift, Lie-bracket rank, constraints, linearization"),
     "plan": ("plan", "plan a motion with OMPL from a scenario's [plan] table; summary, check, CSV and plot"),
+    "track": ("track", "track a plan or a schedule with a time-varying LQR ([track]); closed loop, CSV and plot"),
 }
 
 

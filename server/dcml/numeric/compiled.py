@@ -142,6 +142,15 @@ class NumericModel:
             raise ValueError(f"states must have shape (..., {self.n}) and actions (..., {self.m})")
         return self._instance().project_batch(x, u)
 
+    def jac_project(self, x, u=None) -> np.ndarray:
+        """∂project/∂x: shape (..., n, n), identity rows where the projection leaves x alone (a wrap
+        counts 1); an algebraic configuration's row is its equation's derivative. `u` as in `project`."""
+        x = np.asarray(x, dtype=float)
+        u = np.zeros(self.m) if u is None else np.asarray(u, dtype=float)
+        if x.shape[-1:] != (self.n,) or u.shape[-1:] != (self.m,):
+            raise ValueError(f"states must have shape (..., {self.n}) and actions (..., {self.m})")
+        return self._instance().jac_project_batch(x, u)
+
     def step_kernel(self, step: str) -> Callable:
         """The generated batched step `step` (`step_rk4`, `step_euler`: `dcml.codegen.kernels.STEPS`)
         with these parameters: (Y (..., n), U (..., m), h) -> Y⁺ (..., n), projected."""

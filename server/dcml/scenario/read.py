@@ -13,7 +13,7 @@ from typing import Any, NoReturn
 
 from ..language.model import Model
 from ..language.suggest import closest
-from . import plan_table
+from . import plan_table, track_table
 from .schema import (
     ENGINES,
     FLAT,
@@ -36,7 +36,7 @@ from .schema import (
 
 #: The tables of other commands (`dcml plan`'s `[plan]`): name → its reader. The other commands
 #: accept and ignore them.
-EXTENSIONS: dict[str, Reader] = {"plan": plan_table.read}
+EXTENSIONS: dict[str, Reader] = {"plan": plan_table.read, "track": track_table.read}
 
 
 def read(path: str | os.PathLike[str], shown: str | None = None) -> Scenario:
