@@ -3,7 +3,9 @@
 Every FILE (or every `*.dcml` below a folder) is generated for the target; `--target all` writes
 each target under `DIR/<target>`. Everything is generated in memory first: nothing is written
 unless every file generates and no two files would write one output file with different code.
-`--with ompl` (cpp only) adds `<stem>_ompl.hpp` beside each header (`dcml.codegen.cpp_ompl`).
+`--with ompl` (cpp only) adds `<stem>_ompl.hpp` beside each header (`dcml.codegen.cpp_ompl`);
+`--with tracking --scenario S.toml` (c, cpp, python) adds the scenario's tracking law as code
+(`dcml.codegen.c_tracking`, …), made as `dcml track` makes it.
 
 Exit status: 0 written, 1 a document has errors, a name is unusable in the target, two sources
 would write one file, or a hand-written (or hand-edited) file is in the way; 2 usage or I/O error,
@@ -49,7 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--scenario",
         "-s",
         metavar="S.toml",
-        help="with --with ompl: the planner's limits from the scenario's [plan] bounds, actions and workspace",
+        help="with --with ompl: the planner's limits from the scenario's [plan] bounds, actions and workspace; "
+        "with --with tracking: the scenario whose tracking law is written ([track])",
     )
     parser.add_argument("--model", "-m", help="only this model (default: every model of the file; one FILE only)")
     parser.add_argument("-o", "--output", default=".", metavar="DIR", help="output folder (default: .)")
@@ -84,10 +87,17 @@ def run(args: argparse.Namespace) -> int:
 
     from ..scenario import ScenarioError
 
-    if args.scenario is not None and "ompl" not in adapters:
-        return _fail("--scenario gives the OMPL adapter its limits: use it with --with ompl", 2)
+    if args.scenario is not None and not {"ompl", "tracking"} & set(adapters):
+        return _fail(
+            "--scenario gives the OMPL adapter its limits: use it with --with ompl "
+            "(or the tracking adapter its law: --with tracking)",
+            2,
+        )
+    if "tracking" in adapters and args.scenario is None:
+        return _fail("--with tracking writes the law of a scenario: give it with --scenario S.toml", 2)
     try:
-        limits = None if args.scenario is None else scenario_limits(args.scenario)
+        limits = None if args.scenario is None or "ompl" not in adapters else scenario_limits(args.scenario)
+        law, law_model = (None, None) if "tracking" not in adapters else tracking_law(args.scenario, args.model)
     except UsageError as e:
         return _fail(str(e), 2)
     except ScenarioError as e:
@@ -111,9 +121,20 @@ def run(args: argparse.Namespace) -> int:
             names = ", ".join(m.name for m in document.models)
             return _fail(f"no model `{args.model}` in {source.path}; it has: {names}", 2)
         name = None if path == STDIN else Path(path).name
+        if law_model is not None:
+            other = next((m for m in document.models if m.name == law_model.name), None)
+            if other is None or other.text != law_model.text:
+                problem = "has no model" if other is None else "has another model"
+                return _fail(
+                    f"{source.path} {problem} `{law_model.name}`, the model of the scenario's tracking law: generate"
+                    " the scenario's model file",
+                    1,
+                )
         for target in targets:
             try:
-                files = generate(document, target, args.model, source=name, adapters=adapters, limits=limits)
+                files = generate(
+                    document, target, args.model, source=name, adapters=adapters, limits=limits, tracking=law
+                )
             except GenerationError as e:
                 _report(source.path, e)
                 failed = True
@@ -161,6 +182,31 @@ def scenario_limits(path: str) -> dict[str, tuple[float, float]]:
         x0, y0, x1, y1 = workspace
         limits[read.plot.x or "x"], limits[read.plot.y or "y"] = (x0, x1), (y0, y1)
     return {**limits, **request.bounds, **request.actions}
+
+
+def tracking_law(path: str, model_name: str | None):
+    """The scenario's tracking law as code generation takes it (`LawTable`), and its model: the
+    reference made (a plan planned, or the actions simulated) and the LQR along it, as `dcml track`
+    makes them."""
+    from ..control import law_export
+    from ..jobs import needs
+    from ..jobs import plan as plan_job
+    from ..jobs import track as track_job
+    from ..planning.plan_errors import MISSING_OMPL, PlanError
+    from .simulate import MISSING_EXTRA as MISSING_SIM
+
+    try:
+        scenario, model = plan_job.load(path, model_name)
+    except OSError as e:
+        raise UsageError(f"cannot read {path}: {e.strerror or e}") from None
+    missing = needs.first_missing(track_job.PLAN_NEEDS if track_job.source(scenario) == "plan" else track_job.NEEDS)
+    if missing is not None:
+        raise UsageError(MISSING_OMPL if missing == "ompl" else MISSING_SIM)
+    try:
+        result = track_job.track(scenario, model)
+    except PlanError as e:
+        raise scenario.fail("plan", e.message) from None
+    return law_export.table(result.law, f"the {result.source} of {Path(path).name}"), model
 
 
 def _report(shown: str, e: Exception) -> None:

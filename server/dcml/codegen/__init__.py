@@ -55,6 +55,7 @@ from ..language.document import Document
 from ..language.model import Model
 from .backend import Backend
 from .doc_text import MARKER, is_marked, stamp
+from .law_table import LawTable
 from .output_folder import WriteError, write
 from .targets import ADAPTERS, TARGETS
 
@@ -89,12 +90,15 @@ def generate(
     source: str | None = None,
     adapters: tuple[str, ...] = (),
     limits: dict[str, tuple[float, float]] | None = None,
+    tracking: LawTable | None = None,
 ) -> dict[str, str]:
     """Generate `target` code for every model of `document`, or only `model`; returns
     {relative path: text}, sorted by path. `source` (a file name) goes into the marker header and
     names per-document files; without it they are named after the first model. Each of `adapters`
     (`targets.Target.adapters`, e.g. cpp's "ompl") adds its files, from `dcml.codegen.<target>_<adapter>`;
-    `limits` (name → (low, high), a scenario's plan bounds) replace the model's in the ompl adapter.
+    `limits` (name → (low, high), a scenario's plan bounds) replace the model's in the ompl adapter;
+    `tracking` (a `law_table.LawTable`, made by `dcml.control.law_export`) is the law the tracking
+    adapter writes, for its model.
 
     Raises ValueError for an unknown target and GenerationError when the document has errors, the
     model does not exist, a name is unusable in the target (DCML601) or an equation cannot be
@@ -106,6 +110,8 @@ def generate(
     unknown = [a for a in adapters if a not in ADAPTERS or target not in ADAPTERS[a]]
     if unknown:
         raise ValueError(f"target `{target}` has no adapter `{unknown[0]}`")
+    if "tracking" in adapters and tracking is None:
+        raise ValueError("the tracking adapter needs the law: tracking=LawTable (dcml.control.law_export)")
     if document.has_errors:
         raise GenerationError("the document has errors; fix them before generating code", document.errors)
     if model is None:
@@ -126,7 +132,9 @@ def generate(
         ctx = Generation(document.text, source)
         files = module.emit(units, ctx)
         for adapter in adapters:
-            extra = {"limits": limits} if limits and adapter == "ompl" else {}
+            extra: dict = {"limits": limits} if limits and adapter == "ompl" else {}
+            if adapter == "tracking":
+                extra = {"tracking": tracking}
             files.update(import_module(f".{target}_{adapter}", __name__).emit(units, ctx, **extra))
     except SymbolicError as e:
         raise _located(e, getattr(e, "model", None)) from None

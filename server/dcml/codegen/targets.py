@@ -18,16 +18,17 @@ class Target:
     name: str
     #: How the user interface names the language ("Generate C++").
     title: str
-    #: Optional files beside the target's (`--with ompl`), each a module `dcml.codegen.<target>_<adapter>`.
+    #: Optional files beside the target's (`--with ompl`, `--with tracking`), each a module
+    #: `dcml.codegen.<target>_<adapter>`.
     adapters: tuple[str, ...] = ()
 
 
 #: In the order every list shows them (the first is the language server's default preview).
 ALL_TARGETS: tuple[Target, ...] = (
     Target("java", "Java"),
-    Target("python", "Python"),
-    Target("c", "C"),
-    Target("cpp", "C++", adapters=("ompl",)),
+    Target("python", "Python", adapters=("tracking",)),
+    Target("c", "C", adapters=("tracking",)),
+    Target("cpp", "C++", adapters=("ompl", "tracking")),
     Target("casadi", "CasADi"),
 )
 TARGETS: tuple[str, ...] = tuple(t.name for t in ALL_TARGETS)
