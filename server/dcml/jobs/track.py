@@ -179,7 +179,7 @@ def _fix(key: str | None) -> str:
     if key is None:
         return ""
     if key == "t_end":
-        return "give [track] t_end at or past the reference's end (or leave it out)"
+        return ""  # the message says it
     if key == "engine":
         return 'write engine = "numpy" (or install a C compiler)'
     if key.startswith(("Q.", "R.", "Q_f.")):
