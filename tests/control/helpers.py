@@ -1,4 +1,5 @@
-"""Shared by the tracking tests: the example models compiled, scenarios written next to them, `dcml` as a child process."""
+"""Shared by the tracking tests: the example models compiled, scenarios written next to them, `dcml` as a
+child process, OMPL required."""
 
 from __future__ import annotations
 
@@ -9,8 +10,8 @@ import sys
 from pathlib import Path
 
 import dcml
-import pytest
 import dcml.numeric
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"

@@ -8,7 +8,6 @@ import math
 
 import numpy as np
 import pytest
-
 from dcml.control import closed_loop, lqr, native_loop, reference, track
 
 from .helpers import compiled, model

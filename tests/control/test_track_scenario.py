@@ -8,7 +8,6 @@ import json
 import textwrap
 
 import pytest
-
 from dcml import scenario as scenarios
 from dcml.jobs import track as job
 
@@ -81,7 +80,7 @@ BAD = [
     ("[track]\nq = { x = 1 }\n", "track.q: unknown key in [track]; did you mean `Q`?"),
     ("[track]\ndt = 0\n", "track.dt: must be greater than 0, not 0; write e.g. dt = 0.1"),
     ("[track]\nsubsteps = 0\n", "track.substeps: must be between 1 and 1000, not 0"),
-    ("[track]\nreference = \"plans\"\n", "track.reference: unknown value `plans`; did you mean `plan`?"),
+    ('[track]\nreference = "plans"\n', "track.reference: unknown value `plans`; did you mean `plan`?"),
     ("[track]\nR = { u_l = 0 }\n", "track.R.u_l: a weight must be greater than 0, not 0"),
     ("[track]\nQ = { x = -1 }\n", "track.Q.x: a weight must be 0 or more, not -1"),
     ("[track]\nQ = { z = 1 }\n", "track.Q.z: `DifferentialDrive` has no configuration `z`"),
@@ -89,8 +88,8 @@ BAD = [
     ("[track]\noffset = { u_l = 1 }\n", "track.offset.u_l: `u_l` is an action, not a configuration"),
     ("[track]\noffset = 0.1\n", "track.offset: must be a table of name = number; write e.g. offset = { x = 0.1 }"),
     ("[track]\nt_end = 5\n", "track.t_end: t_end = 5 s ends before the reference, at 16 s"),
-    ("[track]\nreference = \"plan\"\n", "track.reference: is `plan`, but the scenario has no [plan] table"),
-    ("[track]\nengine = \"gpu\"\n", "track.engine: unknown value `gpu`"),
+    ('[track]\nreference = "plan"\n', "track.reference: is `plan`, but the scenario has no [plan] table"),
+    ('[track]\nengine = "gpu"\n', "track.engine: unknown value `gpu`"),
 ]
 
 

@@ -133,6 +133,20 @@ def from_plan(numeric, plan, dt: float, substeps: int = 1) -> Reference:
     return from_controls(numeric, plan.path[0], controls, dt, substeps, source)
 
 
+def schedule(numeric, actions) -> Callable[[float, float, np.ndarray], list[float]]:
+    """`actions_at` for `from_schedule` from a simulation's `Actions` (a scenario's [actions], bound):
+    the piece in force at the step's middle, its expressions at the step's start and state."""
+    p = numeric.params
+
+    def project(y, u):
+        return numeric.project(np.asarray(y, dtype=float), np.asarray(u, dtype=float))
+
+    def actions_at(t: float, middle: float, x) -> list[float]:
+        return actions.values(actions.segment_at(middle), t, x, p, project)
+
+    return actions_at
+
+
 def from_schedule(
     numeric,
     x0,

@@ -130,21 +130,12 @@ def _plan_reference(scenario, model, compiled, request, time_limit, seed, should
 
 
 def _schedule_reference(scenario, model, compiled, request, start: dict[str, float]):
-    import numpy as np
-
     from ..control import reference as references
 
     setup = scenarios.bind_simulation(scenario, model)
     dt = request.dt if request.dt is not None else (scenario.dt or DEFAULT_DT)
-    actions, p = setup.actions, compiled.params
-
-    def project(y, u):
-        return compiled.project(np.asarray(y, dtype=float), np.asarray(u, dtype=float))
-
-    def actions_at(t: float, middle: float, x):
-        return actions.values(actions.segment_at(middle), t, x, p, project)
-
     x0 = [start[name] for name in compiled.configurations]
+    actions_at = references.schedule(compiled, setup.actions)
     return references.from_schedule(compiled, x0, actions_at, setup.t_end, dt, request.substeps)
 
 
