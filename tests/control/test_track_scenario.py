@@ -123,3 +123,14 @@ def test_bart_tracks_its_s_curve_from_an_offset_start(tmp_path):
     assert summary["plane"] == ["x", "y"]  # the body's centre, computed
     assert summary["plane_error"]["start"] == pytest.approx(0.1)
     assert summary["plane_error"]["final"] < 1e-2
+
+
+def test_the_bart_corridor_example_is_tracked_from_its_offset_start():
+    require_ompl()
+    result = job.track_scenario(EXAMPLES / "bart-track.toml")
+    summary = result.summary()
+    assert summary["plan"]["solved"] and summary["t_end"] == pytest.approx(summary["reference_end"] + 5)
+    assert summary["plane_error"]["start"] == pytest.approx(0.05)
+    assert summary["plane_error"]["final"] < 1e-3 and summary["plane_error"]["end"] < 1e-3
+    assert max(abs(v) for v in summary["end_error"].values()) < 1e-3
+    assert summary["weights"]["Q"]["x_front"] == 25

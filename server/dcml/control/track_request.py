@@ -26,14 +26,16 @@ DEFAULT_DT = 0.1
 class TrackRequest:
     """`reference`: a SOURCES word, None: "plan" when the scenario has a [plan] table, else "schedule".
     `dt`: the control step, None: the plan's step (a schedule: [simulation] dt, else DEFAULT_DT).
-    `t_end`: the closed loop's end, None: the reference's. `offset`: added to the reference's start
-    (differential configurations, by name). `Q`, `R`, `Q_f`: diagonal weights by name over Bryson's
-    defaults (`dcml.control.lqr`)."""
+    `t_end`: the closed loop's end, None: the reference's end plus `settle` [s] (the time the loop
+    runs on after it, its reference at rest; a plan's length is known only once planned).
+    `offset`: added to the reference's start (differential configurations, by name). `Q`, `R`,
+    `Q_f`: diagonal weights by name over Bryson's defaults (`dcml.control.lqr`)."""
 
     reference: str | None = None
     dt: float | None = None
     substeps: int = DEFAULT_SUBSTEPS
     t_end: float | None = None
+    settle: float = 0.0
     engine: str = "auto"
     offset: dict[str, float] = field(default_factory=dict)
     Q: dict[str, float] = field(default_factory=dict)

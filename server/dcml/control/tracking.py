@@ -201,14 +201,17 @@ def track(
     R: Mapping[str, float] | None = None,
     Q_f: Mapping[str, float] | None = None,
     t_end: float | None = None,
+    settle: float = 0.0,
     engine: str = "auto",
     plane: tuple[str, str] | None = None,
     heading: str | None = None,
 ) -> TrackResult:
     """The LQR along `reference` for `model` (a checked `dcml.Model`) and its closed loop (see the
     module). `dt` and `substeps`: the control step [s] (default 0.1) and the model's RK4 steps in each
-    (default 4), for a reference that is not made yet. `plane`/`heading`: the configurations the
-    summary's distance and the plot use (default `x`, `y` and `theta` when the model has them).
+    (default 4), for a reference that is not made yet. `t_end`: the loop's end, at or past the
+    reference's; or `settle`: how long it runs on after the reference's end [s]. `plane`/`heading`:
+    the configurations the summary's distance and the plot use (default `x`, `y` and `theta` when
+    the model has them).
     TrackError (with the argument's name) for anything that cannot be used."""
     from .. import numeric as numerics
 
@@ -228,6 +231,7 @@ def track(
         R=R,
         Q_f=Q_f,
         t_end=t_end,
+        settle=settle,
         engine=engine,
         plane=plane,
         heading=heading,
@@ -290,6 +294,7 @@ def track_reference(
     R: Mapping[str, float] | None = None,
     Q_f: Mapping[str, float] | None = None,
     t_end: float | None = None,
+    settle: float = 0.0,
     engine: str = "auto",
     plane: tuple[str, str] | None = None,
     heading: str | None = None,
@@ -310,6 +315,12 @@ def track_reference(
         if names.index(name) in algebraic:
             raise TrackError(f"offset: `{name}` is algebraic, computed from the others", f"offset.{name}")
         x0[names.index(name)] += float(value)
+    if not (isinstance(settle, int | float) and not isinstance(settle, bool) and 0 <= settle < math.inf):
+        raise TrackError(f"settle must be a number of seconds ≥ 0, not {settle!r}", "settle")
+    if t_end is not None and settle:
+        raise TrackError("give t_end or settle, not both", "settle")
+    if t_end is None and settle:
+        t_end = ref.t_end + settle
     if t_end is not None:
         if not (isinstance(t_end, int | float) and not isinstance(t_end, bool) and math.isfinite(t_end)):
             raise TrackError(f"t_end must be a number of seconds, not {t_end!r}", "t_end")

@@ -93,6 +93,7 @@ def track(
             R=request.R,
             Q_f=request.Q_f,
             t_end=request.t_end,
+            settle=request.settle,
             engine=engine or request.engine,
             plane=plane,
             heading=heading,

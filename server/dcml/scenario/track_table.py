@@ -8,6 +8,7 @@ plain data (`dcml.control.track_request`) is imported here.
     dt = 0.1                   # the control step [s] (default: the plan's step, or [simulation] dt)
     substeps = 4               # the model's RK4 steps per control step
     t_end = 40                 # the closed loop's end [s], at or past the reference's (default: its end)
+    settle = 5                 # or: how long the loop runs on after the reference's end [s]
     engine = "auto"            # native (the law in C), numpy, or auto
     offset = { x = 0.1 }       # the closed loop's start: the reference's, moved by these
     Q = { x = 10, y = 10 }     # weights by name over Bryson's defaults (1/span² of the limits)
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
     from ..language.model import Model
     from .schema import Scenario, ScenarioChecks
 
-KEYS = ("reference", "dt", "substeps", "t_end", "engine", "offset", "Q", "R", "Q_f")
+KEYS = ("reference", "dt", "substeps", "t_end", "settle", "engine", "offset", "Q", "R", "Q_f")
 #: table → (what its names are, an example)
 NAMED = {
     "offset": ("configuration", "offset = { x = 0.1 }"),
@@ -60,6 +61,15 @@ def read(table: Mapping[str, Any], context: ScenarioChecks) -> TrackRequest:
         if t_end > MAX_VALUE:
             raise context.fail("track.t_end", f"{t_end:g} s is too long a run", "write e.g. t_end = 30")
         values["t_end"] = t_end
+    if "settle" in table:
+        if "t_end" in table:
+            raise context.fail(
+                "track.settle", "is given with t_end: they both say when the loop ends", "keep one of them"
+            )
+        settle = context.number(table["settle"], "track.settle", "settle = 5")
+        if not 0 <= settle <= MAX_VALUE:
+            raise context.fail("track.settle", f"must be 0 or more, not {settle:g}", "write e.g. settle = 5")
+        values["settle"] = settle
     if "engine" in table:
         values["engine"] = context.choice(table["engine"], "track.engine", LOOP_ENGINES)
     for name, (_, example) in NAMED.items():
