@@ -4,7 +4,7 @@ Every FILE (or every `*.dcml` below a folder) is generated for the target; `--ta
 each target under `DIR/<target>`. Everything is generated in memory first: nothing is written
 unless every file generates and no two files would write one output file with different code.
 `--with ompl` (cpp only) adds `<stem>_ompl.hpp` beside each header (`dcml.codegen.cpp_ompl`);
-`--with tracking --scenario S.toml` (c, cpp, python) adds the scenario's tracking law as code
+`--with tracking --scenario S.toml` (every target but Java and CasADi) adds the scenario's tracking law as code
 (`dcml.codegen.c_tracking`, …), made as `dcml track` makes it.
 
 Exit status: 0 written, 1 a document has errors, a name is unusable in the target, two sources
