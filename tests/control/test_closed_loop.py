@@ -88,3 +88,23 @@ def test_past_its_end_the_reference_rests_at_its_final_state():
     assert np.abs(result.loop.actions[-1]).max() < 1e-3  # parked: the wheels stop
     with pytest.raises(ValueError, match="ends before the reference"):
         track(drive, CIRCLE, dt=0.1, t_end=10.0)
+
+
+def test_many_runs_in_one_c_call_each_with_its_own_parameters():
+    """The batch a Monte Carlo runs: starts and wheel radii differ run by run; each run's states are
+    those of its own NumPy loop with its parameters."""
+    need_a_compiler()
+    drive = compiled("differential-drive.dcml", "DifferentialDrive")
+    ref = reference.from_controls(drive, [0, 0, 0], [([4.0, 6.0], 8.0)], 0.1, 4)
+    law = lqr.tracking_law(drive, ref, lqr.weights(drive, ref))
+    rng = np.random.default_rng(3)
+    starts = ref.x_ref[0] + rng.normal(scale=[0.05, 0.05, 0.2], size=(5, 3))
+    radii = 0.033 * (1 + rng.uniform(-0.03, 0.03, size=5))
+    params = np.array([[0.16, r] for r in radii])  # PARAM order: L, r
+    X, U, _ = native_loop.run(drive.model, law, params, starts, law.steps, 4)
+    assert X.shape == (5, 81, 3) and U.shape == (5, 80, 2)
+    for i in range(5):
+        own = drive.with_params({"L": 0.16, "r": float(radii[i])})
+        Xi, Ui = closed_loop.numpy_loop(own, law, starts[i][None], law.steps, 4)
+        assert np.abs(X[i] - Xi[0]).max() <= 1e-12 and np.abs(U[i] - Ui[0]).max() <= 1e-12
+    assert np.abs(X[0] - X[1]).max() > 1e-3  # the runs differ
