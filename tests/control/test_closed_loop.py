@@ -108,3 +108,26 @@ def test_many_runs_in_one_c_call_each_with_its_own_parameters():
         Xi, Ui = closed_loop.numpy_loop(own, law, starts[i][None], law.steps, 4)
         assert np.abs(X[i] - Xi[0]).max() <= 1e-12 and np.abs(U[i] - Ui[0]).max() <= 1e-12
     assert np.abs(X[0] - X[1]).max() > 1e-3  # the runs differ
+
+
+def test_without_a_c_compiler_the_loop_runs_with_numpy_and_says_why(monkeypatch):
+    drive = compiled("differential-drive.dcml", "DifferentialDrive")
+    ref = reference.from_controls(drive, [0, 0, 0], [([4.0, 6.0], 2.0)], 0.1, 1)
+    law = lqr.tracking_law(drive, ref, lqr.weights(drive, ref))
+    monkeypatch.setenv("CC", "no-such-compiler-dcml")
+    loop = closed_loop.simulate_loop(drive, law, ref.x_ref[0], engine="auto")
+    assert loop.engine == "numpy" and "no C compiler: `no-such-compiler-dcml` is not on PATH" in loop.engine_note
+    with pytest.raises(closed_loop.LoopError, match="the native engine is unavailable: no C compiler"):
+        closed_loop.simulate_loop(drive, law, ref.x_ref[0], engine="native")
+
+
+def test_a_reference_and_a_loop_are_bounded_before_any_work():
+    drive = compiled("differential-drive.dcml", "DifferentialDrive")
+    with pytest.raises(reference.ReferenceError, match="more than a reference holds"):
+        reference.from_controls(drive, [0, 0, 0], [([4.0, 6.0], 1e6)], 0.1, 1)
+    with pytest.raises(reference.ReferenceError, match="more RK4 steps than a reference takes"):
+        reference.from_controls(drive, [0, 0, 0], [([4.0, 6.0], 1e4)], 0.01, 1000)
+    ref = reference.from_controls(drive, [0, 0, 0], [([4.0, 6.0], 1.0)], 0.1, 1)
+    law = lqr.tracking_law(drive, ref, lqr.weights(drive, ref))
+    with pytest.raises(closed_loop.LoopError, match="more than 10,000,000 RK4 steps"):
+        closed_loop.simulate_loop(drive, law, ref.x_ref[0], t_end=9e4, substeps=1000)

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..simulation.native_build import BuildError
 from .law import TrackingLaw
-from .reference import MAX_STEPS, stepper
+from .reference import MAX_RK4_STEPS, MAX_STEPS, stepper
 from .track_request import LOOP_ENGINES
 
 
@@ -61,6 +61,8 @@ def simulate_loop(
     if engine not in LOOP_ENGINES:
         raise LoopError(f"unknown engine `{engine}`; choose one of {', '.join(LOOP_ENGINES)}")
     steps = loop_steps(law, t_end)
+    if steps * substeps > MAX_RK4_STEPS:
+        raise LoopError(f"{steps:,} steps of {substeps} substeps are more than {MAX_RK4_STEPS:,} RK4 steps")
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (numeric.n,):
         raise LoopError(f"the start must give every configuration ({numeric.n} values), not shape {x0.shape}")

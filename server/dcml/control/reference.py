@@ -21,6 +21,9 @@ from .track_request import MAX_SUBSTEPS
 #: The most steps a reference holds: its gains are N × m × n doubles, in memory and in the exported
 #: table (10^6 steps of a 9-configuration, 4-action model is 288 MB).
 MAX_STEPS = 1_000_000
+#: The most RK4 steps (control steps × substeps) a reference or a closed loop takes: about 10 s of C for
+#: BART (1 µs a control step of 4 substeps), and far longer with NumPy; every input is bounded before work.
+MAX_RK4_STEPS = 10_000_000
 
 
 class ReferenceError(ValueError):
@@ -99,6 +102,11 @@ def check_grid(duration: float, dt: float, substeps: int) -> int:
         raise ReferenceError(
             f"{duration:g} s in steps of {dt:g} s is {steps:,} steps, more than a reference holds ({MAX_STEPS:,});"
             " take a longer dt"
+        )
+    if steps * substeps > MAX_RK4_STEPS:
+        raise ReferenceError(
+            f"{steps:,} steps of {substeps} substeps are more RK4 steps than a reference takes ({MAX_RK4_STEPS:,});"
+            " take fewer substeps or a longer dt"
         )
     return steps
 
@@ -187,8 +195,11 @@ def extend(numeric, ref: Reference, t_end: float) -> Reference:
     extra = math.ceil((t_end - ref.t_end) / ref.dt - 1e-9)
     if extra <= 0:
         return ref
-    if ref.steps + extra > MAX_STEPS:
-        raise ReferenceError(f"t_end = {t_end:g} s is more than {MAX_STEPS:,} steps of {ref.dt:g} s")
+    if ref.steps + extra > MAX_STEPS or (ref.steps + extra) * ref.substeps > MAX_RK4_STEPS:
+        raise ReferenceError(
+            f"t_end = {t_end:g} s is {ref.steps + extra:,} steps of {ref.dt:g} s ({ref.substeps} substeps each), more"
+            f" than a closed loop takes ({MAX_STEPS:,} steps, {MAX_RK4_STEPS:,} RK4 steps)"
+        )
     last = ref.x_ref[-1]
     zero = np.zeros(numeric.m)
     bounds = numeric.action_bounds
