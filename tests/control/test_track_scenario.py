@@ -134,3 +134,6 @@ def test_the_bart_corridor_example_is_tracked_from_its_offset_start():
     assert summary["plane_error"]["final"] < 1e-3 and summary["plane_error"]["end"] < 1e-3
     assert max(abs(v) for v in summary["end_error"].values()) < 1e-3
     assert summary["weights"]["Q"]["x_front"] == 25
+    # the plan's controls simulated again on the law's steps are the plan's path, to rounding
+    assert summary["plan"]["reference_deviation"]["on_steps"] < 1e-9
+    assert summary["plan"]["reference_deviation"]["end"] < 1e-9

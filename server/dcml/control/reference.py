@@ -155,6 +155,27 @@ def schedule(numeric, actions) -> Callable[[float, float, np.ndarray], list[floa
     return actions_at
 
 
+def deviation(ref: Reference, times, path, periods) -> tuple[float, float]:
+    """How far the reference is from a path (`times` (K,), `path` (K, n): a plan's, which it was made
+    from), every configuration (a periodic one's difference wrapped by its period, 0 for the others):
+    the largest difference at the path's times after its start that fall on the reference's steps (nan
+    when none does: an optimized plan's), and the difference of their ends (the reference's own end)."""
+    times = np.asarray(times, dtype=float)
+    path = np.asarray(path, dtype=float)
+    periods = np.asarray(periods, dtype=float)
+
+    def wrapped(e):
+        return np.where(periods > 0, np.mod(e + periods / 2, np.where(periods > 0, periods, 1.0)) - periods / 2, e)
+
+    k = np.rint((times - ref.t0) / ref.dt)
+    on = (np.abs(times - ref.t0 - k * ref.dt) <= 1e-9 * ref.dt) & (k >= 1) & (k <= ref.own_steps)
+    on_steps = math.nan
+    if on.any():
+        on_steps = float(np.max(np.abs(wrapped(ref.x_ref[k[on].astype(int)] - path[on]))))
+    end = float(np.max(np.abs(wrapped(ref.x_ref[ref.own_steps] - path[-1]))))
+    return on_steps, end
+
+
 def from_schedule(
     numeric,
     x0,

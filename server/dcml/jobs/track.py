@@ -124,6 +124,11 @@ def _plan_reference(scenario, model, compiled, request, time_limit, seed, should
     ref = references.from_plan(compiled, planned, dt, request.substeps)
     summary = planned.summary()
     kept = ("planner", "solved", "status", "phase", "cost", "duration", "seed", "time", "goal_distance")
+    bounds = compiled.config_bounds
+    periods = [hi - lo if p else 0.0 for (lo, hi), p in zip(bounds.tolist(), compiled.periodic.tolist(), strict=True)]
+    on_steps, end = references.deviation(ref, planned.times, planned.path, periods)
+    summary["reference_deviation"] = {"on_steps": on_steps if on_steps == on_steps else None, "end": end}
+    kept = (*kept, "reference_deviation")
     note = (
         None if planned.solved else f"the plan is not solved ({planned.status.lower()}): its path is tracked as it is"
     )
@@ -213,6 +218,9 @@ def text(summary: dict[str, Any]) -> str:
             f"  plan: {verdict} by {plan['planner']} ({plan['phase']}), {plan['duration']:.4g} s long, "
             f"planned in {seconds(plan['time'])}, seed {plan['seed']}"
         )
+        deviation = plan["reference_deviation"]
+        on_steps = "" if deviation["on_steps"] is None else f"{_g(deviation['on_steps'])} from its path at most, "
+        lines.append(f"  the plan simulated again on the law's steps: {on_steps}{_g(deviation['end'])} at its end")
     lines.append(
         f"  engine: {summary['engine']}{note}; law made in {seconds(summary['law_time'])}, "
         f"loop run in {seconds(summary['loop_time'])}"
@@ -237,4 +245,4 @@ def text(summary: dict[str, Any]) -> str:
 
 
 def _g(value: float | None) -> str:
-    return "nan" if value is None else f"{value:.3g}"
+    return "nan" if value is None or value != value else f"{value:.3g}"
