@@ -90,6 +90,9 @@ BAD = [
     ("[track]\nt_end = 5\n", "track.t_end: t_end = 5 s ends before the reference, at 16 s"),
     ('[track]\nreference = "plan"\n', "track.reference: is `plan`, but the scenario has no [plan] table"),
     ('[track]\nengine = "gpu"\n', "track.engine: unknown value `gpu`"),
+    ("[track]\nt_end = 20\nsettle = 1\n", "track.settle: is given with t_end: they both say when the loop ends"),
+    ("[track]\nsettle = -1\n", "track.settle: must be 0 or more, not -1"),
+    ("[track]\ndt = 1e-5\n", "track.dt: 16 s in steps of 1e-05 s is 1,600,000 steps, more than a reference holds"),
 ]
 
 

@@ -156,7 +156,10 @@ def tracking_law(numeric, reference: Reference, w: Weights) -> TrackingLaw:
     else:
         Qs, Qf = np.diag(w.Q), np.diag(w.Q_f)
     R = np.diag(w.R)
-    Kd, _ = riccati(Ad, Bd, Qs, R, Qf)
+    with np.errstate(all="ignore"):
+        Kd, _ = riccati(Ad, Bd, Qs, R, Qf)
+    if not np.all(np.isfinite(Kd)):
+        raise ValueError("the Riccati pass left the finite numbers: give weights closer to each other")
     gains = np.zeros((reference.steps, m, n))
     gains[:, :, D] = Kd
     bounds = numeric.config_bounds

@@ -27,7 +27,12 @@ MAX_RK4_STEPS = 10_000_000
 
 
 class ReferenceError(ValueError):
-    """The reference cannot be made (no controls, too many steps, a non-finite state); the message says why."""
+    """The reference cannot be made (no controls, too many steps, a non-finite state); the message says
+    why, `key` which value is at fault when it is the step ("dt") or the substeps ("substeps")."""
+
+    def __init__(self, message: str, key: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
 
 
 @dataclass(frozen=True)
@@ -92,21 +97,23 @@ def resimulate(numeric, x0, u_ref, dt: float, substeps: int = 1) -> np.ndarray:
 def check_grid(duration: float, dt: float, substeps: int) -> int:
     """The number of steps of dt that cover `duration` (the last one may reach past its end)."""
     if not (math.isfinite(dt) and dt > 0):
-        raise ReferenceError(f"dt must be a number of seconds > 0, not {dt!r}")
+        raise ReferenceError(f"dt must be a number of seconds > 0, not {dt!r}", "dt")
     if not 1 <= substeps <= MAX_SUBSTEPS:
-        raise ReferenceError(f"substeps must be a whole number from 1 to {MAX_SUBSTEPS}, not {substeps!r}")
+        raise ReferenceError(f"substeps must be a whole number from 1 to {MAX_SUBSTEPS}, not {substeps!r}", "substeps")
     steps = math.ceil(duration / dt - 1e-9)
     if steps < 1:
         raise ReferenceError(f"the reference lasts {duration:g} s, less than one step of {dt:g} s")
     if steps > MAX_STEPS:
         raise ReferenceError(
             f"{duration:g} s in steps of {dt:g} s is {steps:,} steps, more than a reference holds ({MAX_STEPS:,});"
-            " take a longer dt"
+            " take a longer dt",
+            "dt",
         )
     if steps * substeps > MAX_RK4_STEPS:
         raise ReferenceError(
             f"{steps:,} steps of {substeps} substeps are more RK4 steps than a reference takes ({MAX_RK4_STEPS:,});"
-            " take fewer substeps or a longer dt"
+            " take fewer substeps or a longer dt",
+            "substeps",
         )
     return steps
 

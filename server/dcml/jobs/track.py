@@ -83,6 +83,8 @@ def track(
         else:
             ref = _schedule_reference(scenario, model, compiled, request, {**x0, **algebraic})
     except references.ReferenceError as error:
+        if error.key is not None:
+            raise scenario.fail(f"track.{error.key}", str(error)) from None
         raise scenario.fail("track.reference", str(error), _reference_fix(where)) from None
     try:
         result = track_reference(
