@@ -9,6 +9,7 @@ import textwrap
 
 import pytest
 from dcml import scenario as scenarios
+from dcml.control import tracking_plot
 from dcml.jobs import track as job
 
 from .helpers import EXAMPLES, dcml_cli, require_ompl, scenario
@@ -54,6 +55,8 @@ def test_a_parking_plan_is_tracked_to_its_goal_from_an_offset_start(tmp_path):
     assert abs(summary["final_error"]["theta"]) < 0.01
     assert summary["plane_error"]["max"] < 1.5 * summary["plane_error"]["start"]  # a short transient only
     assert summary["dt"] == 0.1 and summary["substeps"] == 4  # the plan's step and substeps
+    assert [kind for kind, _ in result.drawing["obstacles"]] == ["circle", "box"]  # drawn under the loop
+    assert 'id="PolyCollection_1"' in tracking_plot.render(result, "svg").decode()
 
 
 def test_the_command_writes_a_summary_a_csv_and_a_plot(tmp_path):

@@ -49,6 +49,7 @@ def render(result: TrackResult, fmt: str = "png") -> bytes:
     if result.plane is not None:
         i, j = (names.index(n) for n in result.plane)
         axes = figure.add_subplot(grid[:, :2])
+        _obstacles(axes, drawing.get("obstacles") or [])
         axes.plot(law.x_ref[:, i], law.x_ref[:, j], "--", color="0.45", linewidth=1.4, label="reference")
         axes.plot(X[:, i], X[:, j], color="tab:blue", linewidth=1.5, label="closed loop")
         axes.plot(X[0, i], X[0, j], "o", color="tab:green", markersize=7, label="start")
@@ -97,3 +98,19 @@ def render(result: TrackResult, fmt: str = "png") -> bytes:
     with matplotlib.rc_context({"svg.hashsalt": "dcml"}):
         figure.savefig(out, format=fmt, dpi=dpi, metadata=metadata)
     return out.getvalue()
+
+
+#: The most obstacles drawn (a plan may have 100,000: its own plot rasterizes them; here they are context).
+MAX_OBSTACLES = 2_000
+
+
+def _obstacles(axes, shapes: list) -> None:
+    """A plan's obstacles ((kind, data) each, `dcml.planning.geometry`'s shapes), filled grey, in one collection."""
+    if not shapes:
+        return
+    from matplotlib.collections import PolyCollection
+
+    from ..planning.geometry import outline
+
+    outlines = [outline(kind, data) for kind, data in shapes[:MAX_OBSTACLES]]
+    axes.add_collection(PolyCollection(outlines, closed=True, facecolors="0.75", edgecolors="0.45", zorder=0))

@@ -74,10 +74,10 @@ def track(
     compiled = numeric.compile(model, params)
     plane, heading = _plane(scenario, model)
     where = source(scenario)
-    plan_summary, note = None, None
+    plan_summary, note, obstacles = None, None, []
     try:
         if where == "plan":
-            ref, plan_summary, note = _plan_reference(
+            ref, plan_summary, note, obstacles = _plan_reference(
                 scenario, model, compiled, request, time_limit, seed, should_stop, progress
             )
         else:
@@ -105,7 +105,12 @@ def track(
     except TrackError as error:
         key = f"track.{error.key}" if error.key and error.key != "reference" else "track"
         raise scenario.fail(key, str(error), _fix(error.key)) from None
-    drawing = {"title": scenario.plot.title, "size": scenario.plot.size, "dpi": scenario.plot.dpi}
+    drawing = {
+        "title": scenario.plot.title,
+        "size": scenario.plot.size,
+        "dpi": scenario.plot.dpi,
+        "obstacles": obstacles,
+    }
     return dataclasses.replace(result, drawing=drawing)
 
 
@@ -134,7 +139,7 @@ def _plan_reference(scenario, model, compiled, request, time_limit, seed, should
     note = (
         None if planned.solved else f"the plan is not solved ({planned.status.lower()}): its path is tracked as it is"
     )
-    return ref, {k: summary[k] for k in kept}, note
+    return ref, {k: summary[k] for k in kept}, note, list(planned.drawing.get("obstacles", []))
 
 
 def _schedule_reference(scenario, model, compiled, request, start: dict[str, float]):
