@@ -50,8 +50,14 @@ def sources(model: Model) -> dict[str, str]:
 
 
 def library(model: Model) -> native_build.Library:
-    """The loaded library for `model` (BuildError when it cannot be built)."""
-    lib = native_build.standalone(sources(model))
+    """The loaded library for `model` (BuildError when it cannot be built, its C generated included)."""
+    from ..codegen import GenerationError
+
+    try:
+        files = sources(model)
+    except GenerationError as error:
+        raise native_build.BuildError(f"the model's C code cannot be generated: {error}") from None
+    lib = native_build.standalone(files)
     _declare(lib.handle)
     return lib
 
