@@ -16,7 +16,7 @@ import argparse
 import sys
 from pathlib import Path, PurePosixPath
 
-from ..codegen.targets import ADAPTERS, TARGETS
+from ..codegen.targets import ADAPTERS, PACKAGED, TARGETS
 from ..extras import missing_extra
 from ..language import Analyzer, decode
 from .input_files import STDIN, UsageError, cannot_write, expand, read
@@ -33,8 +33,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--target",
         "-t",
         required=True,
-        choices=(*TARGETS, ALL),
-        help="language to generate; `all`: every target, each under DIR/<target>",
+        choices=(*TARGETS, ALL, *PACKAGED),
+        help="language to generate; `all`: every target, each under DIR/<target>; `fmu`: an FMU per model",
+    )
+    parser.add_argument(
+        "--fmi", type=int, choices=(3, 2), default=3, help="with --target fmu: the FMI version (default: 3)"
+    )
+    parser.add_argument(
+        "--kind",
+        choices=("me", "cs", "both"),
+        default="both",
+        help="with --target fmu: Model Exchange, Co-Simulation or both (default: both)",
     )
     parser.add_argument(
         "--with",
@@ -59,6 +68,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.target in PACKAGED:
+        from . import generate_fmu
+
+        return generate_fmu.run(args, lambda message, status: _fail(message or MISSING_EXTRA, status))
+    if args.fmi != 3 or args.kind != "both":
+        return _fail("--fmi and --kind are options of --target fmu", 2)
     try:
         from ..codegen import GenerationError, WriteError, generate
         from ..codegen import write as write_files

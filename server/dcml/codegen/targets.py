@@ -32,6 +32,9 @@ ALL_TARGETS: tuple[Target, ...] = (
 )
 TARGETS: tuple[str, ...] = tuple(t.name for t in ALL_TARGETS)
 TITLES: dict[str, str] = {t.name: t.title for t in ALL_TARGETS}
+#: Targets that are packages built above code generation (`fmu`: `dcml.fmu`, an FMU per model): `dcml
+#: generate --target` offers them; `all`, the server and the editors list the code targets only.
+PACKAGED: tuple[str, ...] = ("fmu",)
 #: Every adapter, with the targets that have it (`dcml generate --with`'s choices).
 ADAPTERS: dict[str, tuple[str, ...]] = {
     a: tuple(t.name for t in ALL_TARGETS if a in t.adapters)

@@ -19,13 +19,17 @@ from pathlib import Path
 from .. import atomic
 from .variables import ExportError
 
-#: Flags of the FMU's build: C99 and warning-free, the FMI functions alone exported.
+#: Flags of the FMU's build: C99 and warning-free, the FMI functions alone exported. GCC's flow analysis
+#: at -O2 reports a false "may be used uninitialized" in some generated steps' sensitivity arrays (written
+#: and read under one `if (sensitivities)`), so that one warning is off here; the tests build the sources
+#: under -std=c99 -Wall -Wextra -Werror as they are.
 FLAGS = (
     "-std=c99",
     "-O2",
     "-Wall",
     "-Wextra",
     "-Werror",
+    "-Wno-maybe-uninitialized",
     "-shared",
     "-fPIC",
     "-fvisibility=hidden",
