@@ -16,7 +16,7 @@ from dcml import scenario as scenarios
 from dcml.jobs import scenario_model
 from dcml.simulation import simulate
 from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Model, FMU2Slave
+from fmpy.fmi2 import FMU2Model, FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.sundials import CVodeSolver
 
@@ -79,7 +79,8 @@ def _algebraic(model) -> tuple[int, ...]:
 class _Instance:
     """An FMPy instance of an unpacked FMU, its real getters and setters by name."""
 
-    def __init__(self, folder: Path, fmi: int, kind: str) -> None:
+    def __init__(self, folder: Path, fmi: int, kind: str, messages: list[str] | None = None) -> None:
+        """`messages`: a list the FMU's logger appends each message to (else FMPy prints them)."""
         self.md = read_model_description(str(folder))
         self.fmi = fmi
         iface = self.md.modelExchange if kind == "me" else self.md.coSimulation
@@ -87,7 +88,17 @@ class _Instance:
         self.fmu = cls(
             guid=self.md.guid, unzipDirectory=str(folder), modelIdentifier=iface.modelIdentifier, instanceName="t"
         )
-        self.fmu.instantiate()
+        if messages is None:
+            self.fmu.instantiate()
+        elif fmi == 3:
+            self.fmu.instantiate(logMessage=lambda env, status, category, text: messages.append(text.decode()))
+        else:
+            self.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, text: messages.append(text.decode()))
+            self.callbacks = fmi2CallbackFunctions()
+            self.callbacks.logger = self.logger
+            self.callbacks.allocateMemory = defaultCallbacks.allocateMemory
+            self.callbacks.freeMemory = defaultCallbacks.freeMemory
+            self.fmu.instantiate(callbacks=self.callbacks)
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
 
     def set(self, values: dict[str, float]) -> None:

@@ -18,11 +18,20 @@ typedef struct {
     fmi2ComponentEnvironment env;
 } inst_t;
 
+/* The logger's message is a format (FMI 2.0, 2.1.5): the text is passed with each % doubled and no
+   arguments, so that an importer that formats it and one that prints it as it is both show the text. */
 static void emit(fmu_t *m, int error, const char *text)
 {
     inst_t *c = (inst_t *)m;
+    char format[1024];
+    size_t n = 0;
+    for (const char *s = text; *s && n + 2 < sizeof format; s++) {
+        if (*s == '%') format[n++] = '%';
+        format[n++] = *s;
+    }
+    format[n] = '\0';
     if (c->log && (error || m->logging))
-        c->log(c->env, c->name, error ? fmi2Error : fmi2OK, error ? "logStatusError" : "logEvents", "%s", text);
+        c->log(c->env, c->name, error ? fmi2Error : fmi2OK, error ? "logStatusError" : "logEvents", format);
 }
 
 static fmi2Status done(int result) { return result == 0 ? fmi2OK : fmi2Error; }

@@ -1,0 +1,70 @@
+"""Out-of-range values set through the FMI API return fmi3Error / fmi2Error with a logged message naming
+the value, its limits and what is kept; the instance goes on with its previous value (no crash). And the
+refusals of what an FMU cannot be: a model without configurations, a name FMI gives its own variable."""
+
+from __future__ import annotations
+
+import pytest
+from dcml import fmu
+from dcml.language import analyze
+from fmpy.fmi1 import FMICallException
+
+from .fmu_runs import _Instance
+
+BART = ("bart.dcml", "Bart")
+
+
+@pytest.mark.parametrize("kind", ["me", "cs"])
+@pytest.mark.parametrize("fmi", [3, 2])
+def test_out_of_range_values_are_refused_and_logged(builds, fmi, kind):
+    built = builds.get(BART, fmi)
+    messages: list[str] = []
+    inst = _Instance(built.folder, fmi, kind, messages)
+    for name, value, said in (
+        ("tt_wheel_radius", 2.0, "parameter tt_wheel_radius = 2 is out of its limits [0.01, 0.5]; it keeps 0.1"),
+        ("tt_wheel_radius", float("nan"), "parameter tt_wheel_radius = nan is out of its limits"),
+        ("left_f_s", 11.0, "action left_f_s = 11 is out of its limits [-10, 10]; it keeps 0"),
+        ("x_front", float("inf"), "configuration x_front = inf is not finite"),
+        ("cs.rtol", 0.0, "cs.rtol = 0 is out of range (0 < cs.rtol < 1)"),
+    ):
+        with pytest.raises(FMICallException) as raised:
+            inst.set({name: value})
+        assert raised.value.status == 3  # fmi3Error, fmi2Error
+        assert said in messages[-1]
+    assert inst.get(["tt_wheel_radius", "left_f_s", "x_front"]) == [0.1, 0.0, 0.0]
+    with pytest.raises(FMICallException):
+        (inst.fmu.setInt32 if fmi == 3 else inst.fmu.setInteger)([inst.vr["cs.solver"]], [3])
+    assert "cs.solver = 3 is out of range" in messages[-1]
+    inst.set({"tt_wheel_radius": 0.2, "left_f_s": 1.0, "x_front": 0.25, "x_rear": -0.25})  # in range: taken
+    inst.initialize()
+    assert inst.get(["tt_wheel_radius", "left_f_s"]) == [0.2, 1.0]
+    if kind == "cs":
+        inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.1)
+        assert inst.get(["x_front"])[0] > 0.25
+        with pytest.raises(FMICallException):
+            inst.fmu.doStep(currentCommunicationPoint=0.1, communicationStepSize=-1.0)
+        assert "communication step size -1" in messages[-1]
+    inst.free()
+
+
+def test_a_singular_state_fails_the_step_with_a_logged_message(builds):
+    """BART's units on one point: the rate of its heading (an algebraic configuration) is 0/0, and the
+    native runtime stops there, as `dcml simulate` does."""
+    messages: list[str] = []
+    inst = _Instance(builds.get(BART, 3).folder, 3, "cs", messages)
+    inst.initialize()
+    with pytest.raises(FMICallException):
+        inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.1)
+    assert messages[-1] == "Dormand-Prince step from t = 0: f or an action is not finite"
+    inst.free()
+
+
+def _model(text: str):
+    return analyze(text).models[0]
+
+
+def test_a_model_fmi_cannot_take_is_refused_with_the_reason():
+    with pytest.raises(fmu.ExportError, match="`time` is FMI's name of the independent variable; rename it"):
+        fmu.export(_model("BEGIN Clock\nACTION : rate;\nCONFIG : time;\nd(time) = rate;\nEND;\n"))
+    with pytest.raises(fmu.ExportError, match="has no default, and an FMU's parameters need a start value"):
+        fmu.export(_model("BEGIN Drive\nACTION : v;\nPARAM : k;\nCONFIG : x;\nd(x) = k * v;\nEND;\n"))
