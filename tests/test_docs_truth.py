@@ -11,7 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from dcml.codegen.targets import ALL_TARGETS, TARGETS, TITLES
+from dcml.codegen.targets import ALL_TARGETS, PACKAGED, TARGETS, TITLES
 from dcml_test_helpers import clean_env
 from test_layers import MAY_IMPORT
 
@@ -204,7 +204,7 @@ def test_the_cli_help_lists_every_target():
         timeout=60,
         check=True,
     )
-    assert "{" + ",".join([*TARGETS, "all"]) + "}" in done.stdout
+    assert "{" + ",".join([*TARGETS, "all", *PACKAGED]) + "}" in done.stdout
     assert "Java, Python, C, C++ or CasADi" in done.stdout
 
 

@@ -15,6 +15,7 @@ EXTRAS: dict[str, str] = {
     "sim": "NumPy, SciPy, SymPy, matplotlib, tqdm",
     "plan": "OMPL, CasADi and the `sim` extra",
     "mpc": "CasADi and the `sim` extra",
+    "fmu": "SymPy",
     "lsp": "pygls, lsprotocol",
 }
 

@@ -13,9 +13,9 @@ import pytest
 
 pytest.importorskip("fmpy")
 
-import dcml  # noqa: E402
-from dcml import fmu  # noqa: E402
-from dcml.language import Model  # noqa: E402
+import dcml
+from dcml import fmu
+from dcml.language import Model
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

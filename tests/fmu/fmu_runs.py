@@ -8,6 +8,7 @@ held values as a schedule)."""
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from pathlib import Path
 
@@ -33,7 +34,7 @@ def simulation_scenarios() -> list[str]:
         scenario = scenarios.read(path)
         if scenario.t_end is None:
             continue
-        model, setup = bound(path.name)
+        model, _ = bound(path.name)
         if all(v is not None for v in model.param_defaults):
             out.append(path.name)
     return out
@@ -49,7 +50,7 @@ def bound(name: str):
 def grid(setup) -> tuple[float, np.ndarray]:
     """The output step and times, as `dcml simulate` gives them: every step from 0, and t_end."""
     dt = setup.dt or setup.t_end / 200
-    times = dt * np.arange(int(math.floor(setup.t_end / dt + 1e-9)) + 1)
+    times = dt * np.arange(math.floor(setup.t_end / dt + 1e-9) + 1)
     if setup.t_end - times[-1] > 1e-9 * dt:
         times = np.append(times, setup.t_end)
     return dt, times
@@ -93,7 +94,9 @@ class _Instance:
         elif fmi == 3:
             self.fmu.instantiate(logMessage=lambda env, status, category, text: messages.append(text.decode()))
         else:
-            self.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, text: messages.append(text.decode()))
+            self.logger = fmi2CallbackLoggerTYPE(
+                lambda env, name, status, category, text: messages.append(text.decode())
+            )
             self.callbacks = fmi2CallbackFunctions()
             self.callbacks.logger = self.logger
             self.callbacks.allocateMemory = defaultCallbacks.allocateMemory
@@ -187,7 +190,7 @@ def run_cs(folder: Path, fmi: int, name: str, solver: int) -> np.ndarray:
     """The scenario on the FMU's Co-Simulation (cs.solver 1 Dormand–Prince, 2 RK4), one communication
     step per output step, the actions at its start held: (times, configurations)."""
     model, setup = bound(name)
-    dt, times = grid(setup)
+    _, times = grid(setup)
     inst = _Instance(folder, fmi, "cs")
     actions = [a.name for a in model.actions]
     inst.set(setup.params)
@@ -197,7 +200,7 @@ def run_cs(folder: Path, fmi: int, name: str, solver: int) -> np.ndarray:
     inst.initialize(tolerance=RTOL)
     names = [c for c, _, _ in columns(model)]
     rows = [inst.get(names)]
-    for t, t_next in zip(times[:-1], times[1:], strict=True):
+    for t, t_next in itertools.pairwise(times):
         inst.set(dict(zip(actions, actions_at(model, setup, setup.actions.segment_at(t), t), strict=True)))
         inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=t_next - t)
         rows.append(inst.get(names))
@@ -214,12 +217,24 @@ def reference(name: str, *, held: bool = False, method: str = "RK45") -> np.ndar
     if held:
         names = [a.name for a in model.actions]
         actions = [
-            (math.inf if k == len(times) - 2 else times[k + 1], dict(zip(names, actions_at(model, setup, setup.actions.segment_at(t), t), strict=True)))
+            (
+                math.inf if k == len(times) - 2 else times[k + 1],
+                dict(zip(names, actions_at(model, setup, setup.actions.segment_at(t), t), strict=True)),
+            )
             for k, t in enumerate(times[:-1])
         ]
     tr = simulate(
-        model, setup.x0, actions, setup.t_end, params=setup.params, method=method, rtol=RTOL, atol=ATOL, outputs=dt,
-        on_limit="ignore", engine="native",
+        model,
+        setup.x0,
+        actions,
+        setup.t_end,
+        params=setup.params,
+        method=method,
+        rtol=RTOL,
+        atol=ATOL,
+        outputs=dt,
+        on_limit="ignore",
+        engine="native",
     )
     assert np.allclose(tr.t, times, rtol=0, atol=1e-9), "the reference's output times"
     return np.array([tr[c] for _, c, _ in columns(model)]).T

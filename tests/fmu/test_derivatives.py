@@ -6,9 +6,9 @@ of the FMU's own derivatives to 1e-6 (they are the derivatives of what the FMU i
 
 from __future__ import annotations
 
+import dcml.numeric
 import numpy as np
 import pytest
-import dcml.numeric
 
 from .conftest import exportable
 from .fmu_runs import _Instance
@@ -33,7 +33,7 @@ def test_directional_derivatives_are_the_generated_jacobians(builds, key, fmi):
     inst = _Instance(built.folder, fmi, "me")
     inst.initialize()
     rng = np.random.default_rng(26)
-    derivative = (inst.fmu.getDirectionalDerivative)
+    derivative = inst.fmu.getDirectionalDerivative
     worst = 0.0
     for _ in range(3):
         x = rng.uniform(-2.0, 2.0, numeric.n)

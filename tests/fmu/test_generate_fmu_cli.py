@@ -20,7 +20,10 @@ def test_generate_writes_an_fmu_per_model(tmp_path, capsys):
     description = read_model_description(str(path))
     assert description.fmiVersion == "3.0" and description.modelExchange and description.coSimulation
     out = tmp_path / "two"
-    assert main(["generate", str(EXAMPLES / "unicycle.dcml"), "-t", "fmu", "--fmi", "2", "--kind", "cs", "-o", str(out)]) == 0
+    assert (
+        main(["generate", str(EXAMPLES / "unicycle.dcml"), "-t", "fmu", "--fmi", "2", "--kind", "cs", "-o", str(out)])
+        == 0
+    )
     description = read_model_description(str(out / "Unicycle.fmu"))
     assert description.fmiVersion == "2.0" and description.modelExchange is None and description.coSimulation
     with zipfile.ZipFile(out / "Unicycle.fmu") as z:

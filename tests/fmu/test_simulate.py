@@ -64,11 +64,10 @@ def test_fmpy_simulate_fmu_runs_bart_from_an_input_table(builds, fmi):
     built = builds.get(_key(name), fmi)
     dt, times = grid(setup)
     names = [a.name for a in model.actions]
-    rows, start = [], 0.0
+    rows = []
     for seg_start, end, seg in setup.actions.switches(0.0, setup.t_end):
         values = setup.actions.constant_rows[seg]
         rows += [(seg_start, *values), (end, *values)]
-        start = end
     table = np.array(rows, dtype=[("time", float)] + [(n, float) for n in names])
     want_me, want_cs = reference(name), reference(name, held=True)
     columns = ["x_front", "y_front", "phi_front.wrapped", "x", "y", "theta"]
@@ -76,8 +75,15 @@ def test_fmpy_simulate_fmu_runs_bart_from_an_input_table(builds, fmi):
     picked = [order.index(c.removesuffix(".wrapped")) for c in columns]
     for kind, tolerance, want in (("ModelExchange", 1e-12, want_me), ("CoSimulation", 1e-12, want_cs)):
         result = simulate_fmu(
-            str(built.path), fmi_type=kind, start_values=setup.x0, input=table, stop_time=setup.t_end,
-            output_interval=dt, relative_tolerance=tolerance, output=columns, record_events=False,
+            str(built.path),
+            fmi_type=kind,
+            start_values=setup.x0,
+            input=table,
+            stop_time=setup.t_end,
+            output_interval=dt,
+            relative_tolerance=tolerance,
+            output=columns,
+            record_events=False,
         )
         assert np.allclose(result["time"], times, atol=1e-9)
         got = np.array([result[c] for c in columns]).T

@@ -22,8 +22,12 @@ STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC"]
 
 def _compile(sources: Path, files: list[str], extra: list[str], out: Path) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [CC, *STRICT, *extra, "-o", str(out), *files, "-lm"], cwd=sources, capture_output=True, text=True,
-        timeout=300, check=False,
+        [CC, *STRICT, *extra, "-o", str(out), *files, "-lm"],
+        cwd=sources,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
     )
 
 

@@ -53,7 +53,12 @@ def test_the_bart_description_says_what_each_variable_is(builds):
     description = read_model_description(str(built.path))
     by_name = {v.name: v for v in description.modelVariables}
     assert [d.variable.derivative.name for d in description.derivatives] == [
-        "x_front", "y_front", "phi_front", "x_rear", "y_rear", "phi_rear"
+        "x_front",
+        "y_front",
+        "phi_front",
+        "x_rear",
+        "y_rear",
+        "phi_rear",
     ]
     assert by_name["x"].causality == "output" and by_name["x"].initial == "calculated"
     assert "algebraic" in by_name["theta"].description and "wrapped" in by_name["theta"].description
@@ -63,7 +68,11 @@ def test_the_bart_description_says_what_each_variable_is(builds):
     assert wheel.description.startswith("front unit, left wheel angular speed")
     radius = by_name["tt_wheel_radius"]
     assert (radius.causality, radius.variability, radius.start, radius.min, radius.max) == (
-        "parameter", "tunable", "0.1", "0.01", "0.5"
+        "parameter",
+        "tunable",
+        "0.1",
+        "0.01",
+        "0.5",
     )
     assert all(v.declaredType is None and getattr(v, "unit", None) is None for v in description.modelVariables)
     x = next(o for o in description.outputs if o.variable.name == "x")

@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     if args.target in PACKAGED:
         from . import generate_fmu
 
-        return generate_fmu.run(args, lambda message, status: _fail(message or MISSING_EXTRA, status))
+        return generate_fmu.run(args, _fail)
     if args.fmi != 3 or args.kind != "both":
         return _fail("--fmi and --kind are options of --target fmu", 2)
     try:

@@ -12,6 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..extras import missing_extra
 from ..language import Analyzer, decode
 from .input_files import STDIN, UsageError, cannot_write, expand, read
 from .report import FileReport, write
@@ -25,7 +26,7 @@ def run(args: argparse.Namespace, fail) -> int:
         from .. import fmu
         from ..symbolic import SymbolicError  # noqa: F401 - imports SymPy: fail here, not midway
     except ImportError:
-        return fail(None, 2)
+        return fail(missing_extra("FMU export", "fmu"), 2)
     if args.adapters:
         return fail("--with adds files to a code target; the fmu target has no adapter", 2)
     if args.scenario is not None:

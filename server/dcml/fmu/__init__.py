@@ -62,7 +62,9 @@ def export(model: Model, *, fmi: int = 3, kinds: Sequence[str] = KINDS, command:
         lib = c_library(model)
     except GenerationError as e:
         reasons = "; ".join(d.message for d in e.diagnostics) or str(e)
-        raise ExportError(f"model `{model.name}` cannot be generated for C, which the FMU is built from: {reasons}")
+        raise ExportError(
+            f"model `{model.name}` cannot be generated for C, which the FMU is built from: {reasons}"
+        ) from None
     except SymbolicError as e:
         raise ExportError(f"model `{model.name}`: {e}") from None
     table = variables.table(model, system, cs="cs" in kinds)

@@ -8,13 +8,22 @@ from xml.sax.saxutils import quoteattr
 
 from .variables import Table
 
+
 def compiled(model_c: str, fmi: int) -> tuple[str, ...]:
     """The sources an importer compiles (each includes the others it needs)."""
     return (model_c, f"dcml_fmi{fmi}.c")
 
 
 def description(
-    table: Table, *, fmi: int, kinds: Sequence[str], name: str, identifier: str, doc: str, token: str, tool: str,
+    table: Table,
+    *,
+    fmi: int,
+    kinds: Sequence[str],
+    name: str,
+    identifier: str,
+    doc: str,
+    token: str,
+    tool: str,
     sources: Sequence[str],
 ) -> str:
     """modelDescription.xml (`kinds`: "me", "cs")."""
@@ -52,13 +61,13 @@ _CATEGORIES = (
 def _fmi3(table: Table, kinds, name, identifier, doc, token, tool, sources) -> str:
     directional = "true" if table.directional else "false"
     common = (
-        f"modelIdentifier={quoteattr(identifier)} canGetAndSetFMUState=\"false\" canSerializeFMUState=\"false\" "
+        f'modelIdentifier={quoteattr(identifier)} canGetAndSetFMUState="false" canSerializeFMUState="false" '
         f'providesDirectionalDerivatives="{directional}"'
     )
     out = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         f'<fmiModelDescription fmiVersion="3.0" modelName={quoteattr(name)} instantiationToken={quoteattr(token)} '
-        f"description={quoteattr(doc)} generationTool={quoteattr(tool)} variableNamingConvention=\"flat\">",
+        f'description={quoteattr(doc)} generationTool={quoteattr(tool)} variableNamingConvention="flat">',
     ]
     if "me" in kinds:
         out.append(f'  <ModelExchange {common} needsCompletedIntegratorStep="false"/>')
@@ -108,13 +117,13 @@ def _fmi2(table: Table, kinds, name, identifier, doc, token, tool, sources) -> s
     directional = "true" if table.directional else "false"
     files = "".join(f"<File name={quoteattr(s)}/>" for s in sources)
     common = (
-        f"modelIdentifier={quoteattr(identifier)} canGetAndSetFMUstate=\"false\" canSerializeFMUstate=\"false\" "
+        f'modelIdentifier={quoteattr(identifier)} canGetAndSetFMUstate="false" canSerializeFMUstate="false" '
         f'providesDirectionalDerivative="{directional}"'
     )
     out = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(name)} guid={quoteattr(token)} '
-        f"description={quoteattr(doc)} generationTool={quoteattr(tool)} variableNamingConvention=\"flat\" "
+        f'description={quoteattr(doc)} generationTool={quoteattr(tool)} variableNamingConvention="flat" '
         'numberOfEventIndicators="0">',
     ]
     if "me" in kinds:

@@ -246,8 +246,18 @@ def table(model: Model, system, cs: bool) -> Table:
         for offset, (name, kind, start, bounds, doc) in enumerate(CS_SETTINGS):
             lo, hi = bounds if bounds else (None, None)
             out.append(
-                Variable(name, lay.cs + offset, "parameter", "fixed", doc, type=kind, initial="exact", start=start,
-                         low=lo, high=hi)
+                Variable(
+                    name,
+                    lay.cs + offset,
+                    "parameter",
+                    "fixed",
+                    doc,
+                    type=kind,
+                    initial="exact",
+                    start=start,
+                    low=lo,
+                    high=hi,
+                )
             )
     directional = not _project_reads_actions(system)
     return Table(tuple(out), _structure(system, lay, periodic), lay, directional, y_start, u_start)
@@ -270,7 +280,10 @@ def _structure(system, lay: Layout, periodic: list[bool]) -> Structure:
         outputs.append((lay.y + i, tuple(deps)))
     outputs += [(lay.wrap + i, (lay.y + i,)) for i in states if periodic[i]]
     derivatives = tuple(
-        (lay.der + i, tuple([lay.y + j for j in states if jx[i * n + j]] + [lay.u + k for k in range(m) if ju[i * m + k]]))
+        (
+            lay.der + i,
+            tuple([lay.y + j for j in states if jx[i * n + j]] + [lay.u + k for k in range(m) if ju[i * m + k]]),
+        )
         for i in states
     )
     unknowns = [lay.y + i for i in range(n) if i in algebraic]
