@@ -41,6 +41,8 @@ demo: $(DEMO_STAMP)
 	$(VENV)/bin/dcml generate $(filter-out examples/listing%,$(wildcard examples/*.dcml)) --target all -o build/generated >/dev/null
 	$(VENV)/bin/dcml generate examples/listing*.dcml --target all -o build/generated/paper >/dev/null
 	@echo "generated code for every example and target: build/generated/<target> (the paper's listings: build/generated/paper/)"
+	@echo "==> exporting BART as an FMU (FMI 3.0, Model Exchange and Co-Simulation, built with the C compiler)"
+	$(VENV)/bin/dcml generate --target fmu examples/bart.dcml -o build/fmu
 	@echo "==> simulating BART driving an S-curve (examples/bart-s-curve.toml)"
 	@mkdir -p build
 	$(VENV)/bin/dcml simulate --scenario examples/bart-s-curve.toml -o build/bart-s-curve.csv --plot build/bart-s-curve.png
