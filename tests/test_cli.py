@@ -312,14 +312,14 @@ def test_help(tmp_path: Path) -> None:
 def test_help_names_every_target_of_the_table(tmp_path: Path) -> None:
     """`dcml --help` said "Java, Python, C or C++" after CasADi became a target: the line of
     `generate` is made from the table of targets, and `generate --help` offers every one."""
-    from dcml.codegen.targets import ALL_TARGETS
+    from dcml.codegen.targets import ALL_TARGETS, PACKAGED
 
     result = run([*DCML, "--help"], tmp_path)
     listed = " ".join(re.search(r"^\s+generate\s+(.*?)(?=^\s+simulate\s)", out(result), re.M | re.S)[1].split())
     for target in ALL_TARGETS:
         assert re.search(rf"(?<![\w+]){re.escape(target.title)}(?![\w+])", listed), (target.title, listed)
     sub = out(run([*DCML, "generate", "--help"], tmp_path))
-    assert "{" + ",".join(t.name for t in ALL_TARGETS) + ",all}" in sub
+    assert "{" + ",".join([*(t.name for t in ALL_TARGETS), "all", *PACKAGED]) + "}" in sub
 
 
 def test_dcml_without_command_exits_2(tmp_path: Path) -> None:
