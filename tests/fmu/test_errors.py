@@ -68,3 +68,29 @@ def test_a_model_fmi_cannot_take_is_refused_with_the_reason():
         fmu.export(_model("BEGIN Clock\nACTION : rate;\nCONFIG : time;\nd(time) = rate;\nEND;\n"))
     with pytest.raises(fmu.ExportError, match="has no default, and an FMU's parameters need a start value"):
         fmu.export(_model("BEGIN Drive\nACTION : v;\nPARAM : k;\nCONFIG : x;\nd(x) = k * v;\nEND;\n"))
+
+
+def test_a_doc_comment_with_characters_xml_cannot_hold_still_validates(tmp_path):
+    from fmpy.validation import validate_fmu
+
+    text = 'BEGIN Drift\nACTION : /** speed \x01 <&"> */ v;\nCONFIG : x;\nd(x) = v;\nEND;\n'
+    exported = fmu.export(_model(text))
+    path = tmp_path / exported.name
+    path.write_bytes(exported.data)
+    assert validate_fmu(str(path)) == []
+    assert "description='speed U+0001 &lt;&amp;\"&gt;'" in exported.model_description
+    from dcml.fmu.model_description import quoteattr
+
+    assert quoteattr("a\x01b\udc80c") == '"abc"'  # what XML cannot hold, left out
+
+
+def test_an_rk4_step_too_small_for_the_communication_step_is_refused(builds):
+    messages: list[str] = []
+    inst = _Instance(builds.get(BART, 2).folder, 2, "cs", messages)
+    inst.set({"x_front": 0.25, "x_rear": -0.25, "cs.step": 1e-300})
+    inst.fmu.setInteger([inst.vr["cs.solver"]], [2])
+    inst.initialize()
+    with pytest.raises(FMICallException):
+        inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.0)
+    assert messages[-1].startswith("RK4: 1e+300 steps of cs.step = 1e-300 in a communication step of 1 (at most")
+    inst.free()

@@ -4,6 +4,8 @@ Every FILE (or every `*.dcml` below a folder) is generated for the target; `--ta
 each target under `DIR/<target>`. Everything is generated in memory first: nothing is written
 unless every file generates and no two files would write one output file with different code.
 `--with ompl` (cpp only) adds `<stem>_ompl.hpp` beside each header (`dcml.codegen.cpp_ompl`).
+`--target fmu [--fmi 3|2] [--kind me|cs|both]` writes `DIR/<Model>.fmu` per model instead
+(`cli/generate_fmu.py` over `dcml.fmu`).
 
 Exit status: 0 written, 1 a document has errors, a name is unusable in the target, two sources
 would write one file, or a hand-written (or hand-edited) file is in the way; 2 usage or I/O error,

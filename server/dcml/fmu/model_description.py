@@ -3,10 +3,20 @@ FMI 3's `sources/buildDescription.xml`. Units are left out: a DCML model declare
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
-from xml.sax.saxutils import quoteattr
+from xml.sax import saxutils
 
 from .variables import Table
+
+
+#: What XML 1.0 cannot hold even escaped (a doc comment may have anything).
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
+def quoteattr(text: str) -> str:
+    """`text` as a quoted XML attribute, without the characters XML cannot hold."""
+    return saxutils.quoteattr(_NOT_XML.sub("", text))
 
 
 def compiled(model_c: str, fmi: int) -> tuple[str, ...]:

@@ -298,7 +298,13 @@ static int fmu_do_step(fmu_t *m, double t, double h)
         c.useg = m->u;
         memcpy(c.y, m->y, sizeof c.y);
         for (int i = 0; i < ND_; i++) z[i] = m->y[DIFF[i]];
-        long n = m->step > 0.0 && m->step < h ? (long)ceil(h / m->step - 1e-9) : 1;
+        double steps = m->step > 0.0 && m->step < h ? ceil(h / m->step - 1e-9) : 1.0;
+        if (steps > (double)MAX_STEPS) {
+            fmu_log(m, 1, "RK4: %g steps of cs.step = %g in a communication step of %g (at most %ld)", steps, m->step,
+                    h, MAX_STEPS);
+            return -1;
+        }
+        long n = (long)steps;
         for (long s = 0; s < n; s++) {
             int status = fixed_rk4(&c, t + (double)s * (h / (double)n), z, h / (double)n);
             if (status != OK) {
