@@ -9,7 +9,6 @@ from xml.sax import saxutils
 
 from .variables import Table
 
-
 #: What XML 1.0 cannot hold even escaped (a doc comment may have anything).
 _NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
 
