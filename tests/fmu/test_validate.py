@@ -61,10 +61,15 @@ def test_the_bart_description_says_what_each_variable_is(builds):
         "phi_rear",
     ]
     assert by_name["x"].causality == "output" and by_name["x"].initial == "calculated"
-    assert "algebraic" in by_name["theta"].description and "wrapped" in by_name["theta"].description
+    assert (
+        by_name["theta"].description
+        == "Algebraic: computed from the states, wrapped into [-3.141592653589793, 3.141592653589793)"
+    )
+    assert by_name["phi_front"].description.startswith("Continuous state, periodic in [-3.141592653589793, 3.14")
+    assert by_name["phi_front"].description.endswith("integrated unwrapped; phi_front.wrapped is its wrapped value")
     assert by_name["phi_front.wrapped"].causality == "output"
     wheel = by_name["left_f_s"]
-    assert (wheel.causality, wheel.min, wheel.max) == ("input", "-10", "10")
+    assert (wheel.causality, wheel.min, wheel.max) == ("input", "-10.0", "10.0")
     assert wheel.description.startswith("front unit, left wheel angular speed")
     radius = by_name["tt_wheel_radius"]
     assert (radius.causality, radius.variability, radius.start, radius.min, radius.max) == (
@@ -79,3 +84,21 @@ def test_the_bart_description_says_what_each_variable_is(builds):
     assert sorted(d.name for d in x.dependencies) == ["x_front", "x_rear"]
     dphi = next(d for d in description.derivatives if d.variable.name == "der(phi_front)")
     assert sorted(d.name for d in dphi.dependencies) == ["left_f_s", "right_f_s"]
+
+
+def test_an_algebraic_configuration_that_reads_an_action_depends_on_the_input(tmp_path):
+    """Its output depends on the input (direct feedthrough); d project/du is not generated, so such an
+    FMU says it provides no directional derivatives rather than give wrong ones."""
+    from dcml.language import analyze
+
+    text = "BEGIN Reads\nACTION : v;\nCONFIG : x, s;\nd(x) = v;\ns = x + 2 * v;\nEND;\n"
+    exported = fmu.export(analyze(text).models[0])
+    path = tmp_path / exported.name
+    path.write_bytes(exported.data)
+    assert validate_fmu(str(path)) == []
+    description = read_model_description(str(path))
+    assert [(o.variable.name, [d.name for d in o.dependencies]) for o in description.outputs] == [
+        ("x", ["x"]),
+        ("s", ["x", "v"]),
+    ]
+    assert description.modelExchange.providesDirectionalDerivative is False
