@@ -49,6 +49,7 @@ def test_wheel_contains_the_grammar_and_the_package(wheel: Path) -> None:
     assert "dcml/simulation/runtime/dcml_sim.c" in names  # the native engine's C runtime, package data
     assert {"dcml/__init__.py", "dcml/language/parser.py", "dcml/cli/check.py"} <= names
     assert "dcml/planning/validity.c" in names  # the planner's checker, compiled at run time
+    assert {f"dcml/fmu/runtime/{f}" for f in ("dcml_fmu_core.c", "dcml_fmi3.c", "dcml_fmi3.h", "dcml_fmi2.h")} <= names
     assert not any(n.startswith(("tests/", "server/")) for n in names)
     assert "dcml-check = dcml.cli.check:main" in scripts and "dcml = dcml.cli.main:main" in scripts
     assert "Requires-Dist: lark" in metadata
