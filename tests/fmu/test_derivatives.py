@@ -13,6 +13,9 @@ import pytest
 from .conftest import exportable
 from .fmu_runs import _Instance
 
+#: One worker builds the FMUs once for every test here (`conftest.builds`) rather than each worker again.
+pytestmark = pytest.mark.xdist_group("fmu")
+
 
 def _draw(rng, bounds, size):
     lo, hi = np.asarray(bounds, dtype=float).T

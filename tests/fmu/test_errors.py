@@ -11,6 +11,9 @@ from fmpy.fmi1 import FMICallException
 
 from .fmu_runs import _Instance
 
+#: One worker builds the FMUs once for every test here (`conftest.builds`) rather than each worker again.
+pytestmark = pytest.mark.xdist_group("fmu")
+
 BART = ("bart.dcml", "Bart")
 
 

@@ -19,6 +19,9 @@ from fmpy import simulate_fmu
 
 from .fmu_runs import bound, error, grid, reference, run_cs, run_me, simulation_scenarios
 
+#: One worker builds the FMUs once for every test here (`conftest.builds`) rather than each worker again.
+pytestmark = pytest.mark.xdist_group("fmu")
+
 SCENARIOS = simulation_scenarios()
 
 

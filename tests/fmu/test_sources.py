@@ -15,6 +15,9 @@ import pytest
 
 from .conftest import exportable
 
+#: One worker builds the FMUs once for every test here (`conftest.builds`) rather than each worker again.
+pytestmark = pytest.mark.xdist_group("fmu")
+
 CC = shutil.which("cc") or shutil.which("gcc")
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC"]

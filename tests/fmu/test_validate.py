@@ -12,6 +12,9 @@ from fmpy.validation import validate_fmu
 
 from .conftest import exportable, models, refused
 
+#: One worker builds the FMUs once for every test here (`conftest.builds`) rather than each worker again.
+pytestmark = pytest.mark.xdist_group("fmu")
+
 
 @pytest.mark.parametrize("fmi", [3, 2])
 @pytest.mark.parametrize("key", exportable(), ids="-".join)
