@@ -50,6 +50,7 @@ def test_wheel_contains_the_grammar_and_the_package(wheel: Path) -> None:
     assert {"dcml/__init__.py", "dcml/language/parser.py", "dcml/cli/check.py"} <= names
     assert "dcml/planning/validity.c" in names  # the planner's checker, compiled at run time
     assert "dcml/control/runtime/dcml_track.c" in names  # the closed loop's C runtime
+    assert {f"dcml/fmu/runtime/{f}" for f in ("dcml_fmu_core.c", "dcml_fmi3.c", "dcml_fmi3.h", "dcml_fmi2.h")} <= names
     assert not any(n.startswith(("tests/", "server/")) for n in names)
     assert "dcml-check = dcml.cli.check:main" in scripts and "dcml = dcml.cli.main:main" in scripts
     assert "Requires-Dist: lark" in metadata

@@ -16,6 +16,7 @@ EXTRAS: dict[str, str] = {
     "plan": "OMPL, CasADi and the `sim` extra",
     "mpc": "CasADi and the `sim` extra",
     "sweep": "Dask (distributed), pyarrow and the `plan` extra",
+    "fmu": "SymPy",
     "lsp": "pygls, lsprotocol",
 }
 

@@ -6,6 +6,8 @@ unless every file generates and no two files would write one output file with di
 `--with ompl` (cpp only) adds `<stem>_ompl.hpp` beside each header (`dcml.codegen.cpp_ompl`);
 `--with tracking --scenario S.toml` (every target but Java and CasADi) adds the scenario's tracking law as code
 (`dcml.codegen.c_tracking`, …), made as `dcml track` makes it.
+`--target fmu [--fmi 3|2] [--kind me|cs|both]` writes `DIR/<Model>.fmu` per model instead
+(`cli/generate_fmu.py` over `dcml.fmu`).
 
 Exit status: 0 written, 1 a document has errors, a name is unusable in the target, two sources
 would write one file, or a hand-written (or hand-edited) file is in the way; 2 usage or I/O error,
@@ -18,7 +20,7 @@ import argparse
 import sys
 from pathlib import Path, PurePosixPath
 
-from ..codegen.targets import ADAPTERS, TARGETS
+from ..codegen.targets import ADAPTERS, PACKAGED, TARGETS
 from ..extras import missing_extra
 from ..language import Analyzer, decode
 from .input_files import STDIN, UsageError, cannot_write, expand, read
@@ -35,8 +37,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--target",
         "-t",
         required=True,
-        choices=(*TARGETS, ALL),
-        help="language to generate; `all`: every target, each under DIR/<target>",
+        choices=(*TARGETS, ALL, *PACKAGED),
+        help="language to generate; `all`: every target, each under DIR/<target>; `fmu`: an FMU per model",
+    )
+    parser.add_argument(
+        "--fmi", type=int, choices=(3, 2), default=3, help="with --target fmu: the FMI version (default: 3)"
+    )
+    parser.add_argument(
+        "--kind",
+        choices=("me", "cs", "both"),
+        default="both",
+        help="with --target fmu: Model Exchange, Co-Simulation or both (default: both)",
     )
     parser.add_argument(
         "--with",
@@ -62,6 +73,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.target in PACKAGED:
+        from . import generate_fmu
+
+        return generate_fmu.run(args, _fail)
+    if args.fmi != 3 or args.kind != "both":
+        return _fail("--fmi and --kind are options of --target fmu", 2)
     try:
         from ..codegen import GenerationError, WriteError, generate
         from ..codegen import write as write_files
