@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,8 @@ def simulation_scenarios() -> list[str]:
     """The example scenarios that simulate (a [simulation] t_end) a model that has every parameter's value."""
     out = []
     for path in sorted(EXAMPLES.glob("*.toml")):
+        if "sweep" in tomllib.loads(path.read_text(encoding="utf-8")):
+            continue  # a sweep file (dcml sweep), not a scenario
         scenario = scenarios.read(path)
         if scenario.t_end is None:
             continue
