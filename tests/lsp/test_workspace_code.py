@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from dcml import isolation
 from dcml.lsp import isolated
 from dcml_test_helpers import REPO, clean_env
 from lsprotocol import types
@@ -186,11 +187,11 @@ def test_the_trusted_path_drops_the_current_folder(monkeypatch, tmp_path: Path) 
     for folder in (workspace, lib, other):
         folder.mkdir()
     monkeypatch.chdir(workspace)
-    monkeypatch.setattr(isolated, "_START_FOLDER", set())
+    monkeypatch.setattr(isolation, "_START_FOLDER", set())
     monkeypatch.setattr(sys, "path", ["", str(workspace), ".", "relative/lib", str(lib), Path(other), str(lib)])
     assert isolated.trusted_path() == [str(lib), str(other)]
     monkeypatch.chdir(other)  # the folder the server started in stays untrusted after a chdir
-    monkeypatch.setattr(isolated, "_START_FOLDER", {str(workspace)})
+    monkeypatch.setattr(isolation, "_START_FOLDER", {str(workspace)})
     assert isolated.trusted_path() == [str(lib)]
 
 
@@ -222,8 +223,8 @@ def test_an_editable_install_s_finder_in_the_user_site_works_in_the_child(tmp_pa
     )
     (site_packages / "__editable__.editable_pkg.pth").write_text("import editable_finder\n", encoding="utf-8")
     probe = (
-        "import importlib.util, subprocess\n"  # isolated.py alone: this interpreter has no lark for `dcml`
-        f"spec = importlib.util.spec_from_file_location('isolated', {str(Path(isolated.__file__))!r})\n"
+        "import importlib.util, subprocess\n"  # isolation.py alone: this interpreter has no lark for `dcml`
+        f"spec = importlib.util.spec_from_file_location('isolated', {str(Path(isolation.__file__))!r})\n"
         "isolated = importlib.util.module_from_spec(spec); spec.loader.exec_module(isolated)\n"
         "code = 'import editable_pkg\\nprint(editable_pkg.__file__)\\n'\n"
         "done = subprocess.run(isolated.command(code), capture_output=True, text=True)\n"

@@ -11,17 +11,24 @@ from ..simulation.trajectory_plot import FORMATS
 from .job_errors import InputError
 
 
-def check_outputs(csv: str | None, plot: str | None, inputs: list[str | os.PathLike[str] | None]) -> dict[str, Path]:
-    """The files to write by kind ("csv", "plot"), refused (InputError) before the run: a plot not
-    .png or .svg, one of `inputs` (the model, the scenario), two kinds at one file, a folder in
-    the way, a link or a hard-linked file."""
+def check_outputs(
+    csv: str | None,
+    plot: str | None,
+    inputs: list[str | os.PathLike[str] | None],
+    fan: str | os.PathLike[str] | None = None,
+) -> dict[str, Path]:
+    """The files to write by kind ("csv", "plot", "fan": a robustness study's fan plot), refused
+    (InputError) before the run: a plot not .png or .svg, one of `inputs` (the model, the scenario),
+    two kinds at one file, a folder in the way, a link or a hard-linked file."""
     outputs = {}
     if csv is not None:
         outputs["csv"] = Path(csv)
-    if plot is not None:
-        if Path(plot).suffix.lower() not in FORMATS:
-            raise InputError(f"--plot {plot}: a plot is written as .png or .svg")
-        outputs["plot"] = Path(plot)
+    for kind, option, path in (("plot", "--plot", plot), ("fan", "--fan", fan)):
+        if path is None:
+            continue
+        if Path(path).suffix.lower() not in FORMATS:
+            raise InputError(f"{option} {path}: a plot is written as .png or .svg")
+        outputs[kind] = Path(path)
     real_inputs = {os.path.realpath(p) for p in inputs if p is not None}
     seen: set[str] = set()
     for kind, path in outputs.items():
@@ -29,6 +36,8 @@ def check_outputs(csv: str | None, plot: str | None, inputs: list[str | os.PathL
         if real in real_inputs:
             raise InputError(f"{path}: refusing to overwrite an input of this run with the {kind} output")
         if real in seen:
+            if kind == "fan":
+                raise InputError(f"{path}: the fan plot would overwrite another output; give --fan another name")
             raise InputError(f"{path}: the CSV and the plot would be the same file")
         seen.add(real)
         _check_folder(path, Path(real).parent)

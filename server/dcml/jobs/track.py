@@ -20,6 +20,7 @@ from .plan import load
 from .simulate import seconds
 
 if TYPE_CHECKING:
+    from ..control.montecarlo import RobustnessResult
     from ..control.tracking import TrackResult
 
 #: The libraries a tracking run needs (a plan's reference needs OMPL too: `PLAN_NEEDS`).
@@ -193,9 +194,44 @@ def _fix(key: str | None) -> str:
     return ""
 
 
-def write(result: TrackResult, outputs: dict[str, Path], strict: bool = False) -> dict[str, str]:
+def wants_study(scenario: scenarios.Scenario, runs: int | None) -> bool:
+    """Whether `dcml track` runs the Monte Carlo after the loop: an [uncertainty] table, or `--runs`."""
+    return runs is not None or "uncertainty" in scenario.tables
+
+
+def fan_path(plot: str | None, fan: str | None) -> str | None:
+    """The fan plot's file: `fan`, else beside the plot (`OUT.png` → `OUT-fan.png`), else none."""
+    if fan is not None or plot is None:
+        return fan
+    path = Path(plot)
+    return str(path.with_name(f"{path.stem}-fan{path.suffix}"))
+
+
+def study(
+    scenario: scenarios.Scenario,
+    model: Model,
+    result: TrackResult,
+    *,
+    runs: int | None = None,
+    engine: str | None = None,
+) -> RobustnessResult:
+    """The Monte Carlo of the scenario's [uncertainty] over the law `result` tracked with: the open
+    loop (the reference's actions replayed) and the closed loop over the same draws, judged by the
+    [plan] when there is one. `runs` over the table's; `engine` the loop's (the batch engine's)."""
+    from .robustness import robustness_study
+
+    loop_engine = engine or (scenario.tables.get("track") or TrackRequest()).engine or "auto"
+    return robustness_study(scenario, result.law, model=model, runs=runs, engine=loop_engine)
+
+
+def write(
+    result: TrackResult,
+    outputs: dict[str, Path],
+    strict: bool = False,
+    robustness: RobustnessResult | None = None,
+) -> dict[str, str]:
     """Everything rendered first, then each file replaced at once (`strict`: the editor's rules, see
-    `dcml.outputs`); the files written by kind."""
+    `dcml.outputs`); the files written by kind (the fan plot when there is a `robustness` study)."""
     from ..control import tracking_plot
     from ..simulation.trajectory_plot import format_of, save
 
@@ -204,6 +240,11 @@ def write(result: TrackResult, outputs: dict[str, Path], strict: bool = False) -
         data["csv"] = result.csv_text().encode("utf-8")
     if "plot" in outputs:
         data["plot"] = tracking_plot.render(result, format_of(outputs["plot"]))
+    if "fan" in outputs and robustness is not None:
+        from ..control import fan_plot
+
+        title = result.drawing.get("title") if result.drawing else None
+        data["fan"] = fan_plot.render(robustness, format_of(outputs["fan"]), title=title)
     make_folders({kind: outputs[kind] for kind in data})
     for kind, payload in data.items():
         save(outputs[kind], payload, strict)
@@ -247,8 +288,32 @@ def text(summary: dict[str, Any]) -> str:
         lines.append("  warning: the closed loop left the finite numbers")
     if summary["note"]:
         lines.append(f"  note: {summary['note']}")
+    if summary.get("robustness") is not None:
+        lines += robustness_text(summary["robustness"])
     lines += [f"  wrote {path}" for path in summary["written"].values()]
     return "\n".join(lines) + "\n"
+
+
+def robustness_text(study: dict[str, Any]) -> list[str]:
+    """The Monte Carlo's lines of the summary: the success shares, then each loop's tracking error
+    (in the plane when the model has one, else the weighted norm) at the end and at its peak."""
+    loops = study["loops"]
+    shares = ", ".join(f"{name} {100 * loop['success_share']:.3g} %" for name, loop in loops.items())
+    lines = [
+        f"  robustness: {study['runs']:,} runs (seed {study['seed']}, delay {study['delay_steps']} steps, "
+        f"{study['engine']} engine); success: {shares}"
+    ]
+    for name, loop in loops.items():
+        error = loop["position_error"] or loop["error"]
+        what = "position error" if loop["position_error"] is not None else "error"
+        final, peak = error["final"], error["peak"]
+        failures = ", ".join(f"{n} {cause}" for cause, n in loop["failures"].items())
+        lines.append(
+            f"    {name}: final {what} mean {_g(final['mean'])}, p95 {_g(final['p95'])}, worst {_g(final['worst'])};"
+            f" peak mean {_g(peak['mean'])}, p95 {_g(peak['p95'])}, worst {_g(peak['worst'])}"
+            + (f"; failed: {failures}" if failures else "")
+        )
+    return lines
 
 
 def _g(value: float | None) -> str:

@@ -3,7 +3,7 @@ existing Dask scheduler given by address.
 
 The local cluster is Dask's `SpecCluster`, the base of `LocalCluster`: the scheduler in this process,
 each worker a process of its own (a Nanny, which restarts a worker that died, and its Worker). The
-workers are started as every child of dcml is (see `dcml.lsp.isolated`): `python -I` (neither the
+workers are started as every child of dcml is (`dcml.isolation`): `python -I` (neither the
 current folder nor a script's folder on `sys.path`, no `PYTHON*` variables) in a private empty folder,
 given this process's `sys.path` less what a workspace controls, so a `numpy.py` in the folder a sweep
 is started from never runs in a worker. A worker ends when this process does, killed or not (it
@@ -17,22 +17,15 @@ import contextlib
 import json
 import os
 import signal
-import site
-import sys
 import tempfile
 from typing import Any
 
-#: The worker's program (`python -I -c`): its `sys.path` from the first argument, a watch on its
-#: parent, then Dask's own `dask spec` command with the remaining arguments.
-BOOT = """\
-import json, os, sys, threading, time
-hello = json.loads(sys.argv[1])
-import site
-known = set(sys.path)
-for folder in hello["sites"]:
-    if folder not in known:
-        site.addsitedir(folder)
-sys.path[:] = hello["path"]
+from .. import isolation
+
+#: The worker's program after `isolation.bootstrap` (its `sys.path` from the first argument): a watch
+#: on its parent, then Dask's own `dask spec` command with the remaining arguments.
+WORKER = """\
+import os, threading, time
 def watch(parent=os.getppid()):
     while os.getppid() == parent:
         time.sleep(0.5)
@@ -42,6 +35,7 @@ sys.argv = ["dask-spec", *sys.argv[2:]]
 from distributed.cli.dask_spec import main
 main()
 """
+BOOT = isolation.bootstrap(WORKER)
 
 
 def available_processors() -> int:
@@ -49,27 +43,6 @@ def available_processors() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except (AttributeError, OSError):
         return max(1, os.cpu_count() or 1)
-
-
-def trusted_path() -> list[str]:
-    """This process's `sys.path` without the entries a workspace controls: the empty entry, a
-    relative one, and the current folder."""
-    try:
-        here = {os.path.realpath(os.getcwd())}
-    except OSError:
-        here = set()
-    found: list[str] = []
-    for entry in map(str, sys.path):
-        if entry and os.path.isabs(entry) and os.path.realpath(entry) not in here and entry not in found:
-            found.append(entry)
-    return found
-
-
-def site_folders() -> list[str]:
-    folders = [*getattr(site, "getsitepackages", list)()]
-    if site.ENABLE_USER_SITE and not sys.flags.no_user_site:
-        folders.append(site.getusersitepackages())
-    return [f for f in folders if f in set(sys.path)]
 
 
 def worker_class() -> type:
@@ -95,17 +68,10 @@ def worker_class() -> type:
                     "death_timeout": 60,
                 },
             }
-            hello = json.dumps({"path": trusted_path(), "sites": site_folders()})
+            hello = json.dumps(isolation.hello())
             with open(self.log, "ab") as log:
                 self.process = await asyncio.create_subprocess_exec(
-                    sys.executable,
-                    "-I",
-                    "-c",
-                    BOOT,
-                    hello,
-                    self.scheduler,
-                    "--spec",
-                    json.dumps(spec),
+                    *isolation.python(BOOT, hello, self.scheduler, "--spec", json.dumps(spec)),
                     cwd=self.folder,
                     stdin=asyncio.subprocess.DEVNULL,
                     stdout=log,

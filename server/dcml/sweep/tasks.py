@@ -9,7 +9,8 @@ or a bug is the row's `error`, the figures left empty.
 
 A job is an entry of `JOBS`: its figures (the table's columns, given the problems' models), the
 function that runs it on a bound scenario and returns those figures, and whether its runs make an
-OMPL benchmark log. A Monte Carlo (robustness) job plugs in as one more entry.
+OMPL benchmark log. `robustness` is a tracking law's Monte Carlo (`dcml track` with an `[uncertainty]`
+table): its success shares and tracking errors, open loop and closed loop.
 """
 
 from __future__ import annotations
@@ -135,7 +136,71 @@ def plan(scenario: scenarios.Scenario, model: Model) -> dict[str, Any]:
     return figures
 
 
-#: job name → what it does. (The robustness job of `dcml.control` joins here as "robustness".)
+# -- robustness ---------------------------------------------------------------------------------
+#: A robustness run: the scenario tracked (`dcml track`'s reference and law), then the Monte Carlo of
+#: its [uncertainty] table, open loop against closed loop; each loop's figures prefixed by its name.
+ROBUSTNESS_FIGURES = ["reference", "runs", "seed", "delay", "engine", "steps", "dt", "tracked_final"]
+LOOP_FIGURES = [
+    "success_share",
+    "failures",
+    "final_error.mean",
+    "final_error.p95",
+    "final_error.worst",
+    "peak_error.mean",
+    "peak_error.p95",
+    "peak_error.worst",
+    "seconds",
+]
+LOOPS = {"open": "open loop", "closed": "closed loop"}
+
+
+def robustness_columns(models: list[Model]) -> list[str]:
+    return [*ROBUSTNESS_FIGURES, *(f"{short}.{name}" for short in LOOPS for name in LOOP_FIGURES)]
+
+
+def robustness(scenario: scenarios.Scenario, model: Model) -> dict[str, Any]:
+    """The track job's law, then the study; the error is the position error in the plane when the
+    model has one (as `dcml track` prints), else the weighted norm."""
+    from ..jobs import track as track_job
+
+    tracked = track_job.track(scenario, model)
+    summary = track_job.study(scenario, model, tracked).summary()
+    plane = tracked.summary()["plane_error"]
+    figures: dict[str, Any] = {
+        "reference": tracked.summary()["reference"],
+        "runs": summary["runs"],
+        "seed": summary["seed"],
+        "delay": summary["delay_steps"],
+        "engine": summary["engine"],
+        "steps": summary["steps"],
+        "dt": summary["dt"],
+        "tracked_final": None if plane is None else plane["final"],
+    }
+    for short, name in LOOPS.items():
+        loop = summary["loops"].get(name)
+        if loop is None:  # no gains: no closed loop
+            continue
+        error = loop["position_error"] or loop["error"]
+        figures[f"{short}.success_share"] = loop["success_share"]
+        figures[f"{short}.failures"] = "; ".join(f"{cause}: {n}" for cause, n in loop["failures"].items()) or None
+        for when in ("final", "peak"):
+            for stat in ("mean", "p95", "worst"):
+                figures[f"{short}.{when}_error.{stat}"] = error[when][stat]
+        figures[f"{short}.seconds"] = loop["seconds"]
+    return figures
+
+
+def check_robustness(scenario: scenarios.Scenario, model: Model) -> Any:
+    """The [uncertainty] table against the model, and the [track] table's names."""
+    from ..control.track_request import TrackRequest
+    from ..scenario.track_table import check_names
+    from ..scenario.uncertainty_table import bind
+
+    check_names(scenario, scenario.tables.get("track") or TrackRequest(), model)
+    return bind(scenario, model)
+
+
+#: job name → what it does.
 def bind_plan(scenario: scenarios.Scenario, model: Model) -> Any:
     from ..scenario.plan_binding import bind_plan as bind
 
@@ -148,6 +213,9 @@ JOBS: dict[str, Job] = {
     ),
     "plan": Job(
         "plan", lambda models: list(PLAN_FIGURES), plan, ("numpy", "scipy", "ompl"), "plan", True, check=bind_plan
+    ),
+    "robustness": Job(
+        "robustness", robustness_columns, robustness, ("numpy", "scipy", "sympy"), "sim", check=check_robustness
     ),
 }
 
