@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean vsix
+.PHONY: demo test lint bench clean vsix robustness-figure
 
 # `make demo` needs the core, the code generators, the simulation layer and the planner (`.[plan]`:
 # `.[sim]` — SymPy, NumPy, SciPy, matplotlib — and OMPL's wheel); `make test` needs everything.
@@ -48,6 +48,13 @@ demo: $(DEMO_STAMP)
 	@echo "==> planning BART through a corridor with OMPL (examples/bart-plan.toml; seeded, about a second)"
 	$(VENV)/bin/dcml plan --scenario examples/bart-plan.toml -o build/bart-plan.csv --plot build/bart-plan.png
 	@echo "the plot of BART's plan: $(CURDIR)/build/bart-plan.png"
+	@echo "==> tracking that plan and its robustness: 1000 runs of ±3 % wheel radius and 0.02 rad of heading, open vs closed loop (examples/bart-robust.toml)"
+	$(VENV)/bin/dcml track --scenario examples/bart-robust.toml --plot build/bart-robust.png
+	@echo "the closed loop and the fan plot: $(CURDIR)/build/bart-robust.png, $(CURDIR)/build/bart-robust-fan.png"
+
+# The README's robustness figures and docs/images/bart-robustness.png, made again (about 30 s).
+robustness-figure: $(STAMP)
+	$(PY) bench/bart_robustness.py
 
 # The suite runs on TEST_JOBS workers (pytest-xdist; `auto`: one per processor, `make test TEST_JOBS=0`
 # runs it in this process). A module's tests that share a fixture of their own stay on one worker

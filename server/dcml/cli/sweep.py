@@ -2,8 +2,8 @@
 [--format text|json]`.
 
 Runs every run of a sweep file (a grid and/or a random sample over a scenario's values, each run a
-`simulate` or `plan` job) as one Dask task, on a local cluster of worker processes or on an existing
-cluster, and appends each run's row to the table as it arrives; a plan sweep also writes OMPL's
+`simulate`, `plan` or `robustness` job) as one Dask task, on a local cluster of worker processes or on
+an existing cluster, and appends each run's row to the table as it arrives; a plan sweep also writes OMPL's
 benchmark log per problem. Run it again after a kill or Ctrl-C: the runs already in the table are
 skipped. A progress bar on a terminal.
 
