@@ -11,7 +11,7 @@ import pytest
 from dcml.jobs import track as job
 from dcml.jobs.plan import load
 
-from .helpers import dcml_cli, scenario
+from .helpers import EXAMPLES, dcml_cli, require_ompl, scenario
 
 #: The differential drive's 2 m line (0.2 m/s for 10 s) as a schedule, judged by a goal region 5 cm
 #: wide at its end ([plan] judges; the reference is the schedule's): ±3 % wheel radius, 0.02 rad of
@@ -142,3 +142,16 @@ def test_a_bad_uncertainty_value_is_one_line_naming_its_key(tmp_path):
     assert done.returncode == 1, done.stdout
     assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr, done.stderr
     assert done.stderr.startswith(f"dcml track: error: {path}: uncertainty.params.z: ")
+
+
+def test_the_bart_corridor_plan_holds_closed_loop_and_fails_open_loop():
+    """examples/bart-robust.toml (the README's figures, at 200 runs): the open loop drifts into the
+    chassis constraint and the obstacles, the LQR stays within millimetres of the plan."""
+    require_ompl()
+    s, model = load(EXAMPLES / "bart-robust.toml")
+    study = job.study(s, model, job.track(s, model), runs=200)
+    opened, closed = (study.loop(name).summary() for name in ("open loop", "closed loop"))
+    assert opened["success_share"] == 0.0 and closed["success_share"] > 0.1
+    assert opened["position_error"]["final"]["p95"] > 0.1
+    assert closed["position_error"]["peak"]["worst"] < 0.01 and closed["position_error"]["final"]["worst"] < 1e-4
+    assert set(closed["failures"]) <= {"constraint broken"}  # the plan rides that constraint's limits
