@@ -124,6 +124,27 @@ def test_an_action_given_as_an_expression_on_the_command_line():
     assert json.loads(result.stdout)["final"]["theta"] == pytest.approx(0.033 / 0.16 * (2 + math.sin(1)), abs=1e-7)
 
 
+def test_no_dense_lands_a_step_on_each_output_from_the_option_or_the_scenario(tmp_path, capsys):
+    """`--no-dense` (or `[simulation] dense = false`) steps exactly onto every output time: more
+    evaluations of f than the interpolated outputs, the same circle; `--dense` wins over the file."""
+
+    def summary(*args: str) -> dict:
+        assert main(["simulate", *args, "--format", "json"]) == 0, capsys.readouterr().err
+        return json.loads(capsys.readouterr().out)
+
+    options = [str(DRIVE), *CIRCLE, "--dt", "0.05", "--engine", "scipy"]
+    dense, landing = summary(*options), summary(*options, "--no-dense")
+    assert landing["nfev"] > dense["nfev"] and landing["outputs"] == dense["outputs"] == 41
+    for name in ("x", "y", "theta"):
+        assert landing["final"][name] == pytest.approx(dense["final"][name], abs=1e-7)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(f'[model]\nfile = "{DRIVE}"\n[simulation]\nt_end = 2\ndense = false\n')
+    from_file = summary("--scenario", str(scenario), *CIRCLE, "--dt", "0.05", "--engine", "scipy")
+    assert from_file["nfev"] == landing["nfev"]
+    overridden = summary("--scenario", str(scenario), *CIRCLE, "--dt", "0.05", "--engine", "scipy", "--dense")
+    assert overridden["nfev"] == dense["nfev"]
+
+
 @pytest.mark.parametrize("path", simulation_scenarios(), ids=lambda p: p.name)
 def test_every_example_scenario_runs(path, tmp_path, capsys):
     assert main(["simulate", "--scenario", str(path), "-o", str(tmp_path / "out.csv")]) == 0, capsys.readouterr().err

@@ -83,6 +83,13 @@ def test_a_good_scenario_gives_every_value_by_name(tmp_path):
     assert (setup.plot.x, setup.plot.y, setup.plot.heading) == ("x", "y", "theta")
 
 
+def test_dense_is_a_boolean_of_the_simulation_table(tmp_path):
+    assert bound(tmp_path, DRIVE).dense is True  # outputs from the interpolant by default
+    assert bound(tmp_path, edit(DRIVE, "t_end = 5", "t_end = 5\ndense = false")).dense is False
+    message = error(tmp_path, edit(DRIVE, "t_end = 5", 't_end = 5\ndense = "no"'))
+    assert ": simulation.dense: must be true or false, not the string 'no'; write e.g. dense = false" in message
+
+
 def test_a_t_end_before_the_schedule_ends_simulates_its_first_entries(tmp_path):
     """A shorter run of a scenario with a schedule (t_end before some entry's `until`) is no error:
     the open last entry used to end at t_end, which then came before the entries it follows."""

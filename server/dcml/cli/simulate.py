@@ -1,6 +1,6 @@
 """`dcml simulate [FILE] [--model NAME] (--scenario S.toml | -p NAME=VAL… --x0 NAME=VAL…
 -u NAME=VALUE_OR_EXPR… --t END) [--method M] [--engine auto|scipy|native] [--rtol R] [--atol A]
-[--dt OUT_STEP] [--on-limit stop|warn|ignore] [-o OUT.csv] [--plot OUT.png|OUT.svg] [--format text|json]`.
+[--dt OUT_STEP] [--on-limit stop|warn|ignore] [--no-dense] [-o OUT.csv] [--plot OUT.png|OUT.svg] [--format text|json]`.
 
 The scenario (or the options alone) is read and checked against the model before anything runs;
 options override the scenario's values. The run's CSV and plot are computed in memory and only then
@@ -67,6 +67,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--on-limit",
         choices=scenarios.POLICIES,
         help="when a configuration or an action leaves its limits: stop the run there (default), warn, or ignore",
+    )
+    parser.add_argument(
+        "--dense",
+        action=argparse.BooleanOptionalAction,
+        help="outputs from the solver's interpolant (default); --no-dense: a step lands exactly on each output time",
     )
     parser.add_argument("-o", "--output", metavar="OUT.csv", help="write the trajectory as CSV")
     parser.add_argument("--plot", metavar="OUT.png|OUT.svg", help="draw the trajectory (PNG or SVG)")

@@ -30,6 +30,7 @@ class Options:
     rtol: float | None = None
     atol: float | None = None
     on_limit: str | None = None
+    dense: bool | None = None
 
 
 #: Options field → (the scenario's key, the option's name).
@@ -41,6 +42,7 @@ SETTINGS = (
     ("rtol", "rtol", "--rtol"),
     ("atol", "atol", "--atol"),
     ("on_limit", "on_limit", "--on-limit"),
+    ("dense", "dense", "--no-dense"),
 )
 
 
@@ -90,11 +92,18 @@ def apply(scenario: scenarios.Scenario, options: Options) -> scenarios.Scenario:
         value = getattr(options, attribute)
         if value is not None:
             changes[key] = value
-            origins[f"simulation.{key}"] = f"{option} {value:g}" if isinstance(value, float) else f"{option} {value}"
+            origins[f"simulation.{key}"] = _origin(option, value)
     if isinstance(scenario.origins, OptionNames):
         origins = OptionNames(origins)
     changes["origins"] = origins
     return scenarios.override(scenario, **changes)
+
+
+def _origin(option: str, value: Any) -> str:
+    """The option as written: `--rtol 1e-06`, `--dense` or `--no-dense`."""
+    if isinstance(value, bool):
+        return option.replace("--no-", "--") if value else option
+    return f"{option} {value:g}" if isinstance(value, float) else f"{option} {value}"
 
 
 def choose_model(path: str | None, model: str | None, changes: dict[str, Any], origins: dict[str, str]) -> None:

@@ -55,6 +55,7 @@ def run(model: Model, setup: scenarios.Setup) -> Run:
                     outputs=setup.dt,
                     engine=setup.engine,
                     on_limit=setup.on_limit,
+                    dense=setup.dense,
                 )
             )
     except LimitError as e:

@@ -46,6 +46,7 @@ def bind_simulation(scenario: Scenario, model: Model, *, plotting: bool = False)
         atol=scenario.atol,
         plot=plot,
         on_limit=scenario.on_limit,
+        dense=scenario.dense,
     )
 
 

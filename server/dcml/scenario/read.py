@@ -181,6 +181,8 @@ def _read_simulation(context: ScenarioChecks, table: dict[str, Any]) -> None:
         scenario.atol = context.number(table["atol"], "simulation.atol", "atol = 1e-10")
     if "on_limit" in table:
         scenario.on_limit = context.choice(table["on_limit"], "simulation.on_limit", POLICIES)
+    if "dense" in table:
+        scenario.dense = context.boolean(table["dense"], "simulation.dense", "dense = false")
     check_ranges(scenario)
 
 

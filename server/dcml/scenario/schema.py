@@ -34,7 +34,7 @@ TABLES: dict[str, tuple[str, ...] | None] = {
     "params": None,
     "initial": None,
     "actions": None,
-    "simulation": ("t_end", "dt", "method", "engine", "rtol", "atol", "on_limit"),
+    "simulation": ("t_end", "dt", "method", "engine", "rtol", "atol", "on_limit", "dense"),
     "plot": ("x", "y", "heading", "arrows", "title", "size", "dpi"),
 }
 
@@ -87,6 +87,7 @@ class Scenario:
     rtol: float = DEFAULTS["rtol"]
     atol: float = DEFAULTS["atol"]
     on_limit: str = "stop"  # what a value leaving its limits does (dcml.simulation.limits)
+    dense: bool = True  # outputs from the interpolant (False: a step lands on each output time)
     plot: PlotOptions = field(default_factory=PlotOptions)
     tables: dict[str, Any] = field(default_factory=dict)  # the tables of other commands, as their readers made them
     #: dotted key → what to show instead of `source: key`, for a value given on the command line
@@ -119,6 +120,7 @@ class Setup:
     atol: float
     plot: PlotOptions  # x, y and heading resolved to names of configurations (or None)
     on_limit: str = "stop"
+    dense: bool = True
 
 
 class ScenarioChecks:
@@ -160,6 +162,11 @@ class ScenarioChecks:
             raise self.fail(key, f"must be an integer, not {type_of(value)}", f"write e.g. {example}")
         if not low <= value <= high:
             raise self.fail(key, f"must be between {low} and {high}, not {value}", f"write e.g. {example}")
+        return value
+
+    def boolean(self, value: Any, key: str, example: str) -> bool:
+        if not isinstance(value, bool):
+            raise self.fail(key, f"must be true or false, not {type_of(value)}", f"write e.g. {example}")
         return value
 
     def choice(self, value: Any, key: str, choices: tuple[str, ...]) -> str:

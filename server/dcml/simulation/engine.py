@@ -58,9 +58,20 @@ def simulate(
     `LimitWarning`, and `Trajectory.crossings`) or "ignore". Raises SimulationError.
 
     `prepare` checks every input but the start once, for calls that change only `x0` or `params`."""
-    if engine not in ENGINES:
-        raise SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
-    return _simulate(_setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit, dense), x0)
+    setup = prepare(
+        model,
+        actions,
+        t_end,
+        params=params,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        outputs=outputs,
+        engine=engine,
+        on_limit=on_limit,
+        dense=dense,
+    )
+    return _simulate(setup, x0)
 
 
 def prepare(
