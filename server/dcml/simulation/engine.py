@@ -341,9 +341,9 @@ def _actions(problem: SimulationInputs, t, y, segment_of):
     evaluators = acts.evaluators()
     constants = acts.constants()
     for index, segment in enumerate(acts.segments):
-        rows = np.flatnonzero(segment_of == index) if len(acts.segments) > 1 else np.arange(len(t))
+        rows = np.flatnonzero(segment_of == index) if len(acts.segments) > 1 else slice(None)  # (a slice: no copies)
         u[rows] = constants[index]
-        if segment.constant or not len(rows):
+        if segment.constant or not len(t[rows]):
             continue
         functions = evaluators[index]
         for needs_state, indices in segment.stages:

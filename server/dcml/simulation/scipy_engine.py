@@ -55,16 +55,27 @@ def functions(problem: SimulationInputs, segment: int):
             y[i] = v
         return y
 
+    rhs, array = inst.rhs, np.array
+
     def fun(t, z):
         y = full(z)
         if not constant:
             current[:] = acts.values(segment, t, y, p, scalar.project)
             inst.set_action(current)
-        dy = inst.rhs(t, y)
+        dy = rhs(t, y)
         # a finite sum has every term finite (an inf or a NaN makes it inf or NaN); an overflow: term by term
         if not isfinite(sum(dy)) and not all(map(isfinite, dy)):
             raise NonFinite(t, y, list(current))
-        return np.array(dy if every else [dy[i] for i in diff])
+        return array(dy if every else [dy[i] for i in diff])
+
+    if every and constant:  # the common case, called once per evaluation of f: nothing but the rhs and its check
+
+        def fun(t, z):  # noqa: F811
+            y = z.tolist()
+            dy = rhs(t, y)
+            if not isfinite(sum(dy)) and not all(map(isfinite, dy)):
+                raise NonFinite(t, y, list(current))
+            return array(dy)
 
     def jac(t, z):
         y = full(z)
@@ -172,19 +183,21 @@ def _interpolated(solver, requested: list[float], times, k: int, y, diff: list[i
     """The requested times (a list, and the same as an array) from k on that the solver's last step
     reached, from its dense output (the step's end as the solver has it), appended to rows (y: every
     configuration, the differential ones overwritten); the next requested index."""
-    import numpy as np
-
     t = float(solver.t)
     stop = bisect.bisect_right(requested, t, k)
     inside = stop - 1 if requested[stop - 1] == t else stop
-    block = np.empty((stop - k, len(y)))
-    if len(diff) < len(y):
+    block = rows.claim(times[k:stop])  # written in place
+    every = len(diff) == len(y)
+    if not every:
         block[:] = y
     if inside > k:
-        block[: inside - k, diff] = solver.dense_output()(times[k:inside]).T
+        values = solver.dense_output()(times[k:inside]).T
+        if every:
+            block[: inside - k] = values
+        else:
+            block[: inside - k, diff] = values
     if inside < stop:
         block[-1, diff] = solver.y
-    rows.extend(times[k:stop], block)
     return stop
 
 
@@ -207,18 +220,19 @@ class _Rows:
         self.y[self.count] = y
         self.count += 1
 
-    def extend(self, t, y) -> None:
-        """Rows at the times t of the states y (len(t), n), at once."""
+    def claim(self, t):
+        """Rows at the times t: their states, (len(t), n), for the caller to fill in place."""
         import numpy as np
 
-        need = self.count + len(t)
+        start = self.count
+        need = start + len(t)
         if need > len(self.t):
             size = max(need, 2 * len(self.t))
             self.t = np.resize(self.t, size)
             self.y = np.resize(self.y, (size, self.y.shape[1]))
-        self.t[self.count : need] = t
-        self.y[self.count : need] = y
+        self.t[start:need] = t
         self.count = need
+        return self.y[start:need]
 
     def arrays(self):
         return self.t[: self.count].copy(), self.y[: self.count].copy()
