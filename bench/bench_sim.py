@@ -29,7 +29,11 @@ Rows, on the paper's BART model (9 configurations, 3 algebraic) with the values 
    (target ≥ 3× faster): on one thread (processor time), and as `propagate` runs it by default,
    its rows split over the processors the process may use (wall time on both sides: the other
    threads' time is not the calling thread's). One thread of C is bound by glibc's scalar sin and
-   cos, NumPy's by its SIMD ones (AVX-512 here): about 3× apart.
+   cos, NumPy's by its SIMD ones (AVX-512 here): about 3× apart. The floor: 4 rhs calls per step
+   and state × one generated C rhs call (timed in C).
+0. (`--peers` alone) the native engine beside its peers, each with its evaluations of f and the
+   floor (bench/sim_peers.py): SciPy RK45 and DOP853, numbalsoda's DOP853 on a numba cfunc,
+   CasADi's cvodes and `rk` over the generated CasADi functions; a missing peer is skipped with a line.
 """
 
 from __future__ import annotations
@@ -46,6 +50,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "server"))
 
 import dcml  # noqa: E402
+import dcml.numeric  # noqa: E402
 from dcml.simulation import propagate, simulate  # noqa: E402
 
 PARAMS = {"tt_wheel_half_axis": 0.2, "tt_wheel_radius": 0.1, "tt_steer_offset": 0.05}
@@ -208,6 +213,80 @@ def row_dense(repeat: int) -> None:
         )
 
 
+def row_peers(repeat: int) -> None:
+    """The native engine beside its peers on one problem each, in this run (bench/sim_peers.py)."""
+    import sim_peers as peers
+    from scipy.integrate import solve_ivp
+
+    cases = [
+        peers.Case("BART", ROOT / "examples" / "bart.dcml", None, X0, U, PARAMS),
+        peers.Case("differential drive", ROOT / "examples" / "differential-drive.dcml", None, DRIVE_X0, DRIVE_U, None),
+    ]
+    for case in cases:
+        case.model = dcml.load(case.path).models[0]
+        m = case.model
+
+        def native(case=case):
+            return simulate(case.model, case.x0, case.u, 10.0, params=case.params, engine="native", outputs=0.1)
+
+        first = native()
+        start = first.y[0]
+        diff = [i for i, c in enumerate(m.configs) if not m.is_algebraic(c.name)]
+        params = list(dcml.numeric.compile(m, case.params).params)
+        u = [case.u[a.name] for a in m.actions]
+        rhs, z0 = direct_rhs(m, case.params, case.u, start)
+        for _ in range(200):
+            native()
+        t_native, tr = best(native, repeat, 100)
+        reference = tr.y[-1, diff]
+        rows = [("native simulate (warm, dense)", t_native, tr.nfev, reference)]
+        for method in ("RK45", "DOP853"):
+            t, sol = best(
+                lambda method=method, rhs=rhs, z0=z0: solve_ivp(
+                    rhs, (0.0, 10.0), z0, method=method, rtol=1e-8, atol=1e-10, t_eval=peers.T_EVAL
+                ),
+                max(2, repeat // 2),
+                3,
+            )
+            rows.append((f"solve_ivp {method} (generated Python rhs)", t, sol.nfev, sol.y[:, -1]))
+        skipped = []
+        found = peers.numbalsoda_row(case, params, u, z0, repeat)
+        if isinstance(found, str):
+            skipped.append(f"numbalsoda DOP853: skipped ({found})")
+        else:
+            rows.append(("numbalsoda DOP853 (numba cfunc)", *found))
+        for plugin, got in peers.casadi_rows(case, params, u, start, diff, max(2, repeat // 2)).items():
+            if isinstance(got, str):
+                skipped.append(f"CasADi {plugin}: skipped ({got})")
+            else:
+                rows.append((f"CasADi {plugin} (generated casadi functions)", *got))
+        ns = peers.c_rhs_ns(case, params, u)
+        floor = None if ns is None else tr.nfev * ns * 1e-9
+        rk45 = next(r for r in rows if r[0].startswith("solve_ivp RK45"))
+        print(f"{case.name}, 10 s, 101 outputs, rtol 1e-8, atol 1e-10 (CPU per call, best of {repeat}):")
+        print("  | peer | µs | ratio native / peer | evaluations of f | final state vs native |")
+        wrapped = np.asarray(dcml.numeric.compile(m, case.params).periodic)[diff]
+        for name, seconds, evaluations, final in rows:
+            difference = np.asarray(final, dtype=float) - reference
+            difference[wrapped] = np.remainder(difference[wrapped] + math.pi, 2 * math.pi) - math.pi  # angles wrap
+            gap = float(np.abs(difference).max())
+            count = "—" if evaluations is None else f"{evaluations}"
+            print(f"  | {name} | {seconds * 1e6:.1f} | {t_native / seconds:.2f}× | {count} | {gap:.1e} |")
+        for line in skipped:
+            print(f"  {line}")
+        if floor is None:
+            print("  the floor: skipped (no working gcc)")
+        else:
+            print(
+                f"  the floor: {tr.nfev} evaluations × {ns:.1f} ns (one generated C rhs call) = {floor * 1e6:.1f} µs;"
+                f" native {t_native / floor:.1f}× the floor [target <= 3x]"
+            )
+        print(f"  evaluations: native {tr.nfev} / RK45 {rk45[2]} = {tr.nfev / rk45[2]:.2f}× [target <= 1.2x]")
+        nb = next((r for r in rows if r[0].startswith("numbalsoda")), None)
+        if nb is not None:
+            print(f"  native / numbalsoda DOP853: {t_native / nb[1]:.2f}× [target <= 1.0x]")
+
+
 def hand_rk4(X, U, dt: float, steps: int, p) -> np.ndarray:
     """BART's equations and projection written by hand in NumPy, RK4 over the whole state."""
     a, r, s = p
@@ -293,15 +372,30 @@ def row_propagate(bart, n: int, steps: int, repeat: int) -> None:
         f"  [max differences: NumPy vs hand {np.abs(got - ref).max():.1e}, native vs NumPy"
         f" {np.abs(nat - got).max():.1e}, threads vs one {np.abs(spread - nat).max():.1e}]"
     )
+    import sim_peers as peers
+
+    case = peers.Case("BART", ROOT / "examples" / "bart.dcml", bart, {}, {}, PARAMS)
+    ns = peers.c_rhs_ns(case, list(p), [1.0, 2.0, 1.5, -0.5])
+    if ns is not None:  # RK4: four rhs calls per step and state, the rows split over the threads
+        floor = n * steps * 4 * ns * 1e-9
+        print(
+            f"  the floor: {n} x {steps} x 4 rhs calls x {ns:.1f} ns = {floor:.2f} s on one thread: native one thread"
+            f" {t_native / floor:.2f}x, by default {w_default / (floor / threads):.2f}x the floor over {threads}"
+            " threads [target <= 2.5x]"
+        )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--dense", action="store_true", help="the output-times row alone")
+    parser.add_argument("--peers", action="store_true", help="the peers row alone")
     args = parser.parse_args()
     bart = dcml.load(ROOT / "examples" / "bart.dcml").model("Bart")  # with values and periodic angles
     repeat = 2 if args.quick else 5
+    row_peers(repeat * 2)
+    if args.peers:
+        return
     row_dense(repeat * 2)
     if args.dense:
         return

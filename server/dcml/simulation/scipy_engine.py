@@ -70,7 +70,7 @@ def functions(problem: SimulationInputs, segment: int):
 
     if every and constant:  # the common case, called once per evaluation of f: nothing but the rhs and its check
 
-        def fun(t, z):  # noqa: F811
+        def fun(t, z):
             y = z.tolist()
             dy = rhs(t, y)
             if not isfinite(sum(dy)) and not all(map(isfinite, dy)):
