@@ -359,6 +359,11 @@ async def main() -> None:
         print(f", {restarted:.2f} s when restarted after a kill -9" if restarted is not None else "")
     else:
         print(f"({not_ready})")
+    # what the server said of its analysis process besides its start (a stop, a failed analysis, the thread)
+    said = [m for m in bench.logs if any(w in m for w in (*FALLBACK, "stopped the control analysis", "failed"))]
+    print(f"the server's log on the analysis process: {len(said)} line(s) of a stop, a failure or the thread")
+    for line in said[:5]:
+        print(f"  {line}")
 
 
 if __name__ == "__main__":
