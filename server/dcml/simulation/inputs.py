@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from math import isfinite
 from typing import TYPE_CHECKING, TypeAlias, TypeVar
 
@@ -100,7 +100,12 @@ class SimulationInputs:
                 raise limits.refuse_start(self, limit, value)
         import numpy as np
 
-        return replace(self, y0=np.array(projected, dtype=float), started=True)
+        # (the constructor, not dataclasses.replace: a third of this method's time on every call)
+        return SimulationInputs(
+            self.model, self.numeric, self.actions, np.array(projected, dtype=float), self.t_end, self.times,
+            self.with_start, self.method, self.rtol, self.atol, self.step, self.cache, self.given, True,
+            self.on_limit, self.limits, self.dense,
+        )  # fmt: skip
 
     @property
     def config_names(self) -> tuple[str, ...]:
