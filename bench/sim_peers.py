@@ -118,7 +118,9 @@ def numba_rhs(name: str):
     numba cfunc for numbalsoda (`rhs(t, y, dy, p)`; p: parameters then actions, then an evaluation
     counter the function increments)."""
     import numba as nb
-    from numbalsoda import lsoda_sig
+
+    double, pointer = nb.types.double, nb.types.CPointer(nb.types.double)
+    lsoda_sig = nb.types.void(double, pointer, pointer, pointer)  # numbalsoda's (t, y, dy, data)
 
     if name == "BART":
 
