@@ -58,9 +58,20 @@ def simulate(
     `LimitWarning`, and `Trajectory.crossings`) or "ignore". Raises SimulationError.
 
     `prepare` checks every input but the start once, for calls that change only `x0` or `params`."""
-    if engine not in ENGINES:
-        raise SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
-    return _simulate(_setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit, dense), x0)
+    setup = prepare(
+        model,
+        actions,
+        t_end,
+        params=params,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        outputs=outputs,
+        engine=engine,
+        on_limit=on_limit,
+        dense=dense,
+    )
+    return _simulate(setup, x0)
 
 
 def prepare(
@@ -330,9 +341,9 @@ def _actions(problem: SimulationInputs, t, y, segment_of):
     evaluators = acts.evaluators()
     constants = acts.constants()
     for index, segment in enumerate(acts.segments):
-        rows = np.flatnonzero(segment_of == index) if len(acts.segments) > 1 else np.arange(len(t))
+        rows = np.flatnonzero(segment_of == index) if len(acts.segments) > 1 else slice(None)  # (a slice: no copies)
         u[rows] = constants[index]
-        if segment.constant or not len(rows):
+        if segment.constant or not len(t[rows]):
             continue
         functions = evaluators[index]
         for needs_state, indices in segment.stages:
