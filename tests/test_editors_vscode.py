@@ -111,7 +111,7 @@ def test_every_server_setting_is_a_vscode_setting_the_server_reads_back():
 
 
 def test_motion_commands_follow_the_servers_contract():
-    """The palette's DCML: Simulate / Plan / Analyze, and src/motion.ts's ids and titles equal to the
+    """The palette's DCML: Simulate / Plan / Track / Analyze, and src/motion.ts's ids and titles equal to the
     server's (dcml.motion_contract); the server's own ids are not the extension's commands."""
     from dcml.motion_contract import COMMANDS
 
@@ -120,6 +120,7 @@ def test_motion_commands_follow_the_servers_contract():
     palette = {
         "dcml.simulateModel": "dcml.simulate",
         "dcml.planModel": "dcml.plan",
+        "dcml.trackModel": "dcml.track",
         "dcml.analyzeModel": "dcml.analyze",
     }
     for command, server in palette.items():

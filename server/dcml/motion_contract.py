@@ -1,4 +1,4 @@
-"""The contract of the motion commands `dcml.simulate`, `dcml.plan` and `dcml.analyze`: their
+"""The contract of the motion commands `dcml.simulate`, `dcml.plan`, `dcml.track` and `dcml.analyze`: their
 arguments, their result and their errors, in one place (docs/commands.md describes the same; the
 editor clients and the tests use these names). Plain data, no LSP types: the server's
 `dcml.lsp.motion`, the child process that does the work (`dcml.jobs.motion_child`) and the tests
@@ -8,6 +8,7 @@ Arguments (one object, `workspace/executeCommand`'s first argument):
 
     dcml.simulate {uri, model, scenario?, outputDir?}
     dcml.plan     {uri, model, scenario, outputDir?}
+    dcml.track    {uri, model, scenario, outputDir?}
     dcml.analyze  {uri, model, at?, outputDir?}
 
 `uri` is the `.dcml` document (the open buffer's text is used when it is open), `model` the model's
@@ -27,10 +28,11 @@ from typing import Any, Final
 COMMANDS: Final = {
     "dcml.simulate": "Simulate",
     "dcml.plan": "Plan",
+    "dcml.track": "Track",
     "dcml.analyze": "Analyze",
 }
 #: The command id → what the child process is asked to do.
-KINDS: Final = {"dcml.simulate": "simulate", "dcml.plan": "plan", "dcml.analyze": "analyze"}
+KINDS: Final = {"dcml.simulate": "simulate", "dcml.plan": "plan", "dcml.track": "track", "dcml.analyze": "analyze"}
 #: The keys every result has.
 RESULT_KEYS: Final = (
     "command",
@@ -53,7 +55,7 @@ INVALID_PARAMS: Final = -32602
 #: numerical failure. `data.kind` says which (one of `FAILURE_KINDS`).
 REQUEST_FAILED: Final = -32803
 #: Cancelled ($/cancelRequest or the progress's cancel) before a result: `dcml.simulate` and
-#: `dcml.analyze`. A cancelled `dcml.plan` answers with its best path instead (`cancelled: true`).
+#: `dcml.track` and `dcml.analyze`. A cancelled `dcml.plan` answers with its best path instead (`cancelled: true`).
 REQUEST_CANCELLED: Final = -32800
 FAILURE_KINDS: Final = ("document", "scenario", "output", "extra", "numerical", "internal")
 
@@ -61,6 +63,7 @@ FAILURE_KINDS: Final = ("document", "scenario", "output", "extra", "numerical", 
 OUTPUTS: Final = {
     "simulate": {"csv": "{model}.simulation.csv", "plot": "{model}.simulation.svg"},
     "plan": {"csv": "{model}.plan.csv", "plot": "{model}.plan.svg"},
+    "track": {"csv": "{model}.track.csv", "plot": "{model}.track.svg"},
     "analyze": {"report": "{model}.analysis.txt"},
 }
 
@@ -71,10 +74,11 @@ class BadArguments(ValueError):
 
 def arguments(command: str, args: tuple[Any, ...] | list[Any]) -> dict[str, Any]:
     """The command's argument object, checked: a dict with the documented keys (`BadArguments`
-    otherwise). A scenario is required for `dcml.plan` only."""
+    otherwise). A scenario is required for `dcml.plan` and `dcml.track`."""
     shape = {
         "dcml.simulate": "{uri, model, scenario?, outputDir?, panelWidth?}",
         "dcml.plan": "{uri, model, scenario, outputDir?, panelWidth?}",
+        "dcml.track": "{uri, model, scenario, outputDir?, panelWidth?}",
         "dcml.analyze": "{uri, model, at?, outputDir?}",
     }[command]
     if len(args) != 1 or not isinstance(args[0], dict):
@@ -89,6 +93,8 @@ def arguments(command: str, args: tuple[Any, ...] | list[Any]) -> dict[str, Any]
             raise BadArguments(f"{command}: `{key}` must be a non-empty string")
     if command == "dcml.plan" and value.get("scenario") is None:
         raise BadArguments("dcml.plan: `scenario` is required (a scenario file with a [plan] table)")
+    if command == "dcml.track" and value.get("scenario") is None:
+        raise BadArguments("dcml.track: `scenario` is required (a scenario file with a [track] table)")
     at = value.get("at")
     if command == "dcml.analyze" and at is not None:
         if not isinstance(at, dict):
@@ -108,13 +114,13 @@ PANEL_WIDTHS = (200, 8000)
 
 
 def check_panel_width(command: str, width: Any) -> None:
-    """`panelWidth`: the width the client shows the plot at (simulate and plan); the result's `svg` is
+    """`panelWidth`: the width the client shows the plot at (simulate, plan, track); the result's `svg` is
     then drawn for it, so that its labels keep their size (the file written keeps the scenario's)."""
     if width is None:
         return
     low, high = PANEL_WIDTHS
     if command == "dcml.analyze":
-        raise BadArguments("dcml.analyze: `panelWidth` is for the commands that plot (simulate, plan)")
+        raise BadArguments("dcml.analyze: `panelWidth` is for the commands that plot (simulate, plan, track)")
     if isinstance(width, bool) or not isinstance(width, int | float) or not low <= width <= high:
         raise BadArguments(f"{command}: `panelWidth` must be a number of pixels from {low} to {high}")
 
@@ -138,7 +144,7 @@ def result(
 ) -> dict[str, Any]:
     """A command's answer: `summary` (text for a person, several lines), `details` (the command's
     own data: the simulation summary of `dcml simulate --format json`, the plan's summary, the
-    analysis as `dcml analyze --format json` gives one model), `files` (role → absolute path of
+    tracking summary of `dcml track --format json`, the analysis as `dcml analyze --format json` gives one model), `files` (role → absolute path of
     each file written: `csv`, `plot`, `report`), `outputDir` (absolute), `svg` (the plot's SVG
     text, or null), `cancelled` (a plan stopped early: its best path so far)."""
     answer = {

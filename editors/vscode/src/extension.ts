@@ -73,7 +73,7 @@ async function startClient(context: vscode.ExtensionContext): Promise<void> {
     outputChannel: output,
     synchronize: {
       configurationSection: "dcml",
-      // Models changed on disk are re-checked; scenarios (.toml) decide the Simulate and Plan lenses.
+      // Models changed on disk are re-checked; scenarios (.toml) decide the Simulate, Plan and Track lenses.
       fileEvents: [
         vscode.workspace.createFileSystemWatcher("**/*.dcml"),
         vscode.workspace.createFileSystemWatcher("**/*.toml"),
@@ -183,7 +183,7 @@ async function runMotion(command: string, args: unknown[]): Promise<unknown> {
   return result;
 }
 
-/** DCML: Simulate / Plan / Analyze from the palette: the model (asked for when the file has several) and its scenario. */
+/** DCML: Simulate / Plan / Track / Analyze from the palette: the model (asked for when the file has several) and its scenario. */
 async function motionFromPalette(command: string, uriArg?: unknown, model?: unknown): Promise<void> {
   const uri = documentUri(uriArg);
   if (!uri || !requireClient()) {
@@ -208,17 +208,17 @@ async function motionFromPalette(command: string, uriArg?: unknown, model?: unkn
     args.outputDir = outputDir.trim();
   }
   if (command !== "dcml.analyze") {
-    // The server's Simulate/Plan lenses carry the scenario it found for the model.
+    // The server's Simulate/Plan/Track lenses carry the scenario it found for the model.
     const lenses = (await vscode.commands.executeCommand<vscode.CodeLens[]>("vscode.executeCodeLensProvider", uri)) ?? [];
     const lens = lenses.find((l) => l.command?.command === command && l.command.arguments?.[0]?.model === name);
     const scenario = lens?.command?.arguments?.[0]?.scenario;
     if (typeof scenario === "string") {
       args.scenario = scenario;
-    } else if (command === "dcml.plan") {
+    } else if (command === "dcml.plan" || command === "dcml.track") {
       const picked = await vscode.window.showOpenDialog({
         canSelectMany: false,
         filters: { Scenario: ["toml"] },
-        openLabel: "Plan with this scenario",
+        openLabel: `${MOTION_COMMANDS[command]} with this scenario`,
       });
       if (!picked?.[0]) {
         return;

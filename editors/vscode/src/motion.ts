@@ -5,13 +5,15 @@
 export const MOTION_COMMANDS: Record<string, string> = {
   "dcml.simulate": "Simulate",
   "dcml.plan": "Plan",
+  "dcml.track": "Track",
   "dcml.analyze": "Analyze",
 };
 
-/** The extension's palette commands (DCML: Simulate / Plan / Analyze) → the server command each one runs. */
+/** The extension's palette commands (DCML: Simulate / Plan / Track / Analyze) → the server command each one runs. */
 export const PALETTE_COMMANDS: Record<string, string> = {
   "dcml.simulateModel": "dcml.simulate",
   "dcml.planModel": "dcml.plan",
+  "dcml.trackModel": "dcml.track",
   "dcml.analyzeModel": "dcml.analyze",
 };
 
@@ -21,7 +23,7 @@ export interface MotionArguments {
   scenario?: string;
   at?: Record<string, number>;
   outputDir?: string;
-  /** Simulate, Plan: the result panel's width (CSS px): the answer's plot is drawn for it. */
+  /** Simulate, Plan, Track: the result panel's width (CSS px): the answer's plot is drawn for it. */
   panelWidth?: number;
 }
 
@@ -79,7 +81,7 @@ export function modelsIn(text: string): string[] {
 
 /** Whether `uri` names a plot the motion commands wrote (the panel shows it: no second editor for it). */
 export function isMotionPlot(uri: string): boolean {
-  return /\.(simulation|plan)\.svg$/.test(uri);
+  return /\.(simulation|plan|track)\.svg$/.test(uri);
 }
 
 export function escapeHtml(text: string): string {

@@ -3,7 +3,7 @@ dcml.jobs.motion_child`): SymPy, SciPy and OMPL work in a process of its own, so
 interpreter lock stays free for hover and typing, and a cancelled run is simply ended.
 
 Standard input: one JSON line, the job `{kind, uri, path, text, model, scenario, at, outDir}`
-(`kind`: simulate, plan or analyze; `text`: the document as the editor has it; `outDir`: the
+(`kind`: simulate, plan, track or analyze; `text`: the document as the editor has it; `outDir`: the
 checked output folder); then, optionally, the line `stop` (a plan ends early with its best path).
 Standard output: JSON lines `{"progress": message, "percentage": n}`, then one `{"result": …}`
 (see `dcml.motion_contract.result`) or `{"error": {"kind": …, "message": …}}`. The jobs layer,
@@ -221,6 +221,67 @@ def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     )
 
 
+def track(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
+    """`dcml track` for the editor: the reference (planned or simulated), the LQR and the closed loop,
+    its CSV and its plot (the reference against the closed loop). Ended when cancelled, like a simulation."""
+    model = _model(job)  # the document as the editor has it
+    try:
+        scenario = scenarios.read(job["scenario"])
+        _same_model(job, scenario)
+    except OSError as e:
+        raise Failure("scenario", f"cannot read {job['scenario']}: {e.strerror or e}") from None
+    except scenarios.ScenarioError as e:
+        raise Failure("scenario", e.message) from None
+    try:
+        from ..planning.plan_errors import PlanError
+        from . import track as track_job
+    except ImportError as e:
+        raise Failure("extra", f"{missing_extra('tracking', 'plan')} ({e})") from None
+    planned = track_job.source(scenario) == "plan"
+    if planned:
+        _extra(track_job.PLAN_NEEDS, "plan", "tracking along a plan")
+    else:
+        _extra(track_job.NEEDS, "sim", "tracking")
+
+    def progress(fraction: float, message: str) -> None:
+        _progress(message or "planning the reference", int(5 + 65 * max(0.0, min(1.0, fraction))))
+
+    _progress("planning the reference" if planned else "simulating the reference", 5)
+    try:
+        done = track_job.track(scenario, model, progress=progress if planned else None)
+    except scenarios.ScenarioError as e:
+        raise Failure("scenario", e.message) from None
+    except PlanError as e:
+        raise Failure("extra" if "install" in e.message else "numerical", e.message) from None
+    files = _files(job, "track")
+    _progress("drawing the plot", 90)
+    written = _written(lambda: track_job.write(done, files, strict=True))
+    details = {"file": job["path"], **done.summary(), "written": written}
+    return contract.result(
+        "dcml.track",
+        job["model"],
+        job["uri"],
+        job["scenario"],
+        track_job.text({**details, "written": {}}).rstrip("\n"),  # the files are the result's own list
+        details,
+        written,
+        job["outDir"],
+        _panel_svg(job, lambda width: _track_panel_svg(done, width)) or _svg(files["plot"]),
+    )
+
+
+def _track_panel_svg(result, width: float) -> bytes:
+    """The tracking plot drawn for a panel `width` pixels wide (the written file keeps the scenario's size)."""
+    import dataclasses
+
+    from ..control import tracking_plot
+    from .simulate import panel_size
+
+    size = tuple(result.drawing.get("size") or (12.0, 7.0))
+    drawing = {**result.drawing, "size": panel_size(size, width)}
+    return tracking_plot.render(dataclasses.replace(result, drawing=drawing), "svg")
+
+
 def analyze(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     _extra(("sympy",), "analysis", "control analysis")
     from ..analysis import AnalysisError
@@ -244,7 +305,7 @@ def analyze(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     return contract.result("dcml.analyze", model.name, job["uri"], None, text, details, files, job["outDir"], None)
 
 
-JOBS = {"simulate": simulate, "plan": plan, "analyze": analyze}
+JOBS = {"simulate": simulate, "plan": plan, "track": track, "analyze": analyze}
 
 
 def _listen(stop: threading.Event, kind: str) -> None:

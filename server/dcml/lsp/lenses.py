@@ -1,5 +1,5 @@
 """Code lenses per model and inlay hints (state indices y[i]). A model's lens line puts what a user
-clicks first first, and stays short: Simulate and Plan when a scenario names the model (see
+clicks first first, and stays short: Simulate, Plan and Track when a scenario names the model (see
 `scenario_files`), one "Generate…" (the client picks a target; see `generate_lens`), "Show generated
 code", and last the control verdict, a label whose length changes when the analysis ends (it is in the
 model's hover too)."""
@@ -48,7 +48,8 @@ def report_problems(ls: DcmlServer, problems: list[scenario_files.Broken]) -> No
 
 def motion_lenses(ls: DcmlServer, uri: str, models: list[Model], lines) -> dict[str, list[types.CodeLens]]:
     """Model name → its lenses "Simulate" (a scenario that can be simulated names it: a [simulation]
-    table with t_end) and "Plan" (its scenario has a [plan] table); each with the first such scenario."""
+    table with t_end), "Plan" (its scenario has a [plan] table) and "Track" (a [track] table), in this
+    order; each with the first such scenario."""
     path = to_fs_path(uri) if uri.startswith("file:") else None
     if not path:
         return {}
@@ -58,8 +59,8 @@ def motion_lenses(ls: DcmlServer, uri: str, models: list[Model], lines) -> dict[
     lenses: dict[str, list[types.CodeLens]] = {}
     for model in models:
         at = lines.span_range(model.absolute(model.syntax.begin_span))
-        for command in ("dcml.simulate", "dcml.plan"):
-            scenario = scenario_files.best(found[model.name], plan=command == "dcml.plan")
+        for command in ("dcml.simulate", "dcml.plan", "dcml.track"):
+            scenario = scenario_files.best(found[model.name], command == "dcml.plan", command == "dcml.track")
             if scenario is not None:
                 args = [{"uri": uri, "model": model.name, "scenario": str(scenario.path)}]
                 lens = types.Command(title=COMMANDS[command], command=command, arguments=args)

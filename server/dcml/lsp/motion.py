@@ -1,4 +1,4 @@
-"""`dcml.simulate`, `dcml.plan` and `dcml.analyze`: motion from the editor (the contract is
+"""`dcml.simulate`, `dcml.plan`, `dcml.track` and `dcml.analyze`: motion from the editor (the contract is
 `motion_contract`, described in docs/commands.md).
 
 Each run is a child process (`dcml.jobs.motion_child`), so SymPy, SciPy and OMPL never hold the server's
@@ -9,7 +9,8 @@ request for the same model and scenario supersedes a waiting one and a cancelled
 The handler checks the arguments and the output folder on the event loop (`dcml.generate`'s rules:
 inside a workspace folder only), shows work-done progress (cancellable), and stops the child when
 the request is cancelled ($/cancelRequest, the progress's cancel, shutdown): a plan is asked to
-stop and answers with its best path so far, the others are ended and answer RequestCancelled. The
+stop and answers with its best path so far, the others (a track too, whatever its phase) are
+ended and answer RequestCancelled. The
 written plot is then shown with `window/showDocument` when the client can, after the answer and
 without waiting for the client's (a client may answer null, an error, or never)."""
 
@@ -202,7 +203,7 @@ async def run_command(
 async def _run(ls: DcmlServer, queue: MotionQueue, command: str, value: dict[str, Any], child: Child) -> dict[str, Any]:
     kind = contract.KINDS[command]
     path, text = document_text(ls, value["uri"])
-    scenario = scenario_of(ls, value, path, plan=kind == "plan") if kind != "analyze" else None
+    scenario = scenario_of(ls, value, path, plan=kind in ("plan", "track")) if kind != "analyze" else None
     _, out_dir = output_directory(ls, value["uri"], value.get("outputDir") or ls.settings.output_directory)
     check_names(contract.outputs(kind, value["model"]).values(), out_dir)  # the file names, not their roles
     job = {

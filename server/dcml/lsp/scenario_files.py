@@ -1,7 +1,7 @@
-"""The scenario files of a model, for its Simulate and Plan lenses: the `.toml` files beside the
+"""The scenario files of a model, for its Simulate, Plan and Track lenses: the `.toml` files beside the
 `.dcml` file, in a `scenarios/` folder beside it, or in a workspace folder's `scenarios/`, whose
 `[model]` table names the model (`name`, or `file` pointing at the document when the document has
-one model). Only the `[model]` and `[plan]` tables are looked at (the scenario is checked fully when
+one model). Only the `[model]`, `[plan]`, `[simulation]` and `[track]` tables are looked at (the scenario is checked fully when
 it runs); each file is parsed once per modification.
 
 A file that cannot be read (not UTF-8, not TOML, nested too deeply for the parser, a NUL in
@@ -30,6 +30,8 @@ class Found:
     plan: bool
     #: Whether it can be simulated: a `[simulation]` table with `t_end` (a plan-only one cannot).
     simulates: bool = True
+    #: Whether the scenario has a `[track]` table (a controller to run along its plan or schedule).
+    track: bool = False
 
 
 @dataclass(frozen=True)
@@ -94,7 +96,7 @@ def _parse(path: Path, key: tuple[int, int]) -> Found | Broken | None:
     resolved = (path.parent / file).resolve() if isinstance(file, str) and file else None
     simulation = data.get("simulation")
     simulates = isinstance(simulation, dict) and "t_end" in simulation
-    return Found(path, name, resolved, isinstance(data.get("plan"), dict), simulates)
+    return Found(path, name, resolved, isinstance(data.get("plan"), dict), simulates, isinstance(data.get("track"), dict))
 
 
 def candidates(document: Path, roots: list[Path]) -> list[Path]:
@@ -148,7 +150,8 @@ def scenarios(
     return found
 
 
-def best(found: list[Found], plan: bool) -> Found | None:
-    """The scenario a lens or a command without one uses: the first with a `[plan]` table for a plan,
-    else the first that can be simulated (a plan-only scenario has no `t_end`)."""
-    return next((f for f in found if (f.plan if plan else f.simulates)), None)
+def best(found: list[Found], plan: bool, track: bool = False) -> Found | None:
+    """The scenario a lens or a command without one uses: the first with a `[track]` table for
+    tracking, the first with a `[plan]` table for a plan, else the first that can be simulated (a
+    plan-only scenario has no `t_end`)."""
+    return next((f for f in found if (f.track if track else f.plan if plan else f.simulates)), None)

@@ -28,7 +28,12 @@ const result: MotionResult = {
 };
 
 test("the command ids and titles are the server's contract", () => {
-  assert.deepEqual(MOTION_COMMANDS, { "dcml.simulate": "Simulate", "dcml.plan": "Plan", "dcml.analyze": "Analyze" });
+  assert.deepEqual(MOTION_COMMANDS, {
+    "dcml.simulate": "Simulate",
+    "dcml.plan": "Plan",
+    "dcml.track": "Track",
+    "dcml.analyze": "Analyze",
+  });
   assert.deepEqual(Object.values(PALETTE_COMMANDS).sort(), Object.keys(MOTION_COMMANDS).sort());
 });
 
@@ -55,12 +60,15 @@ test("the panel: strict CSP, the SVG as an image (its script never runs), the su
   const analysis = panelHtml({ ...result, command: "dcml.analyze", svg: null }, "x", "n");
   assert.ok(!analysis.includes("<img") && analysis.includes("Analyze again"));
   assert.ok(panelHtml({ ...result, command: "dcml.plan", cancelled: true }, "x", "n").includes("Stopped early"));
+  const track = panelHtml({ ...result, command: "dcml.track", files: { plot: "/w/generated/Bart.track.svg" } }, "x", "n");
+  assert.ok(track.includes("<h2>Track: Bart</h2>") && track.includes("Track again") && track.includes('<img id="plot"'));
 });
 
 test("models of a file, and the plots the panel shows", () => {
   assert.deepEqual(modelsIn("BEGIN A\nEND;\n  BEGIN B_2\nEND;\n// BEGIN C\nBEGIN A\n"), ["A", "B_2"]);
   assert.ok(isMotionPlot("file:///w/generated/Bart.simulation.svg"));
   assert.ok(isMotionPlot("file:///w/generated/Bart.plan.svg"));
+  assert.ok(isMotionPlot("file:///w/generated/Bart.track.svg"));
   assert.ok(!isMotionPlot("file:///w/picture.svg"));
 });
 
@@ -87,6 +95,7 @@ test("the panel's width goes to the commands that plot, within the server's rang
   const args = { uri: "file:///w/a.dcml", model: "A" };
   assert.deepEqual(withPanelWidth("dcml.simulate", args, 512.4), { ...args, panelWidth: 512 });
   assert.deepEqual(withPanelWidth("dcml.plan", args, 90), { ...args, panelWidth: 200 });
+  assert.deepEqual(withPanelWidth("dcml.track", args, 640), { ...args, panelWidth: 640 });
   assert.deepEqual(withPanelWidth("dcml.analyze", args, 512), args);
   assert.deepEqual(withPanelWidth("dcml.simulate", args, undefined), args);
   assert.match(panelHtml(result, "x", "N"), /postMessage\(\{ type: "size", width: measure\.clientWidth \}\)/);
