@@ -31,6 +31,7 @@ from test_editors_support import (
     run_editor,
     steering_example,
     tight_plan,
+    track_scenario,
     typo_scenario,
     valid_example,
     word_column,
@@ -254,7 +255,7 @@ def test_motion_commands_are_the_servers():
     mode = MODE.read_text(encoding="utf-8")
     block = re.search(r"\(defconst dcml-motion-commands\s+'\((.*?)\)\n", mode, re.S).group(1)
     assert dict(re.findall(r'\("([\w.]+)" \. "(\w+)"\)', block)) == COMMANDS
-    for command in ("dcml-simulate", "dcml-plan", "dcml-analyze"):
+    for command in ("dcml-simulate", "dcml-plan", "dcml-track", "dcml-analyze"):
         assert f"(defun {command} " in mode
 
 
@@ -338,6 +339,24 @@ def test_batch_plan_progress_in_the_mode_line_and_cancel_keeps_the_best_path(tmp
     assert report["planning"] and report["cancelled"] == 1
     assert report["progress_after_cancel"] is None, "the progress ended"
     assert "jsonrpc" not in report["messages"] and "rror" not in report["messages"], report["messages"]
+
+
+def test_batch_dcml_track_shows_the_summary_with_the_plot(tmp_path):
+    """`dcml-track' (C-c C-t, beside `dcml-plan') takes the scenario of the server's Track lens and shows the
+    summary in *DCML Track*, with the plot of the reference and the closed loop it wrote."""
+    server = require_server()
+    require_motion()
+    env, project = motion_env(tmp_path, server, DCML_TEST_TRACK="1")
+    track_scenario(project)
+    ran = batch("motion-test.el", tmp_path, env)
+    report = ran.report
+    plot = project / "generated" / "DifferentialDrive.track.svg"
+    text = report.get("track_text") or ""
+    assert "tracked the schedule with a time-varying LQR" in text, ran.output + str(report.get("lisp_error"))
+    assert f"plot: {plot}" in text and "final error:" in text, text
+    assert plot.read_text(encoding="utf-8").lstrip().startswith("<?xml")
+    assert report["track_key"] == "dcml-track" and report["running_after_track"] == 0
+    assert "rror" not in report["messages"], report["messages"]
 
 
 def test_batch_a_failed_command_is_the_servers_message_once(tmp_path):

@@ -34,6 +34,7 @@ from test_editors_support import (
     run_editor,
     steering_example,
     tight_plan,
+    track_scenario,
     typo_scenario,
     valid_example,
     word_column,
@@ -109,7 +110,7 @@ def test_motion_commands_are_the_servers():
     init = (NVIM / "lua" / "dcml" / "init.lua").read_text(encoding="utf-8")
     block = re.search(r"^M\.MOTION = \{(.*?)\}$", init, re.M).group(1)
     assert dict(re.findall(r'\["([\w.]+)"\] = "(\w+)"', block)) == COMMANDS
-    for command in ("DcmlSimulate", "DcmlPlan", "DcmlAnalyze"):
+    for command in ("DcmlSimulate", "DcmlPlan", "DcmlTrack", "DcmlAnalyze"):
         assert f'nvim_create_user_command("{command}"' in init
 
 
@@ -374,6 +375,26 @@ def test_headless_plan_shows_progress_and_dcml_cancel_keeps_the_best_path(which,
     assert "stopped early: the best path found so far" in text and "DifferentialDrive.plan.svg" in text, text
     assert (project / "generated" / "DifferentialDrive.plan.csv").is_file()
     assert report["running_after"] == 0 and report["status_after"] == "", "the request was answered"
+    assert not [n for n in report["notes"] if n["level"] >= 4], report["notes"]  # no error
+
+
+@pytest.mark.parametrize("which", nvims())
+def test_headless_dcml_track_shows_the_summary_and_opens_the_plot(which, tmp_path):
+    """:DcmlTrack takes the scenario of the server's Track lens (the one with a [track] table), shows the summary in
+    dcml-result://dcml.track and opens the plot of the reference and the closed loop."""
+    nvim = nvim_binary(which)
+    server = require_server()
+    require_motion()
+    spec, project = motion_spec(tmp_path, track=True)
+    track_scenario(project)
+    ran = headless(nvim, "motion_test.lua", spec, tmp_path, {"DCML_LSP_CMD": json.dumps(server)})
+    report = ran.report
+    plot = project / "generated" / "DifferentialDrive.track.svg"
+    text = report.get("track_text") or ""
+    assert "tracked the schedule with a time-varying LQR" in text, ran.output + str(report.get("notes"))
+    assert f"plot: {plot}" in text and "final error:" in text, text
+    assert report["opened"] == [str(plot)] and plot.read_text(encoding="utf-8").lstrip().startswith("<?xml")
+    assert len(notes(report, "Track DifferentialDrive…")) == 1, report["notes"]
     assert not [n for n in report["notes"] if n["level"] >= 4], report["notes"]  # no error
 
 

@@ -94,6 +94,15 @@ def tight_plan(folder: Path) -> Path:
     return path
 
 
+def track_scenario(folder: Path) -> Path:
+    """The circle scenario of `motion_example` tracked (a [track] table: its schedule is the reference, the
+    loop starts off it): the scenario the Track lens offers, quick to run."""
+    text = (EXAMPLES / "differential-drive-circle.toml").read_text(encoding="utf-8")
+    path = folder / "track-circle.toml"
+    path.write_text(text + "\n[track]\noffset = { x = 0.1, y = -0.05, theta = 0.3 }\nsettle = 2\n", encoding="utf-8")
+    return path
+
+
 def typo_scenario(folder: Path) -> Path:
     """The circle scenario of `motion_example` with a misspelt key (`t_edn`): the server refuses it."""
     text = (EXAMPLES / "differential-drive-circle.toml").read_text(encoding="utf-8")

@@ -83,6 +83,7 @@ It follows a character that is not part of a name.")
     (define-key map (kbd "C-c C-f") #'dcml-format-buffer)
     (define-key map (kbd "C-c C-s") #'dcml-simulate)
     (define-key map (kbd "C-c C-l") #'dcml-plan)
+    (define-key map (kbd "C-c C-t") #'dcml-track)
     (define-key map (kbd "C-c C-a") #'dcml-analyze)
     (define-key map (kbd "C-c C-k") #'dcml-cancel)
     (define-key map (kbd "C-c C-e") #'dcml-lens)
@@ -319,7 +320,8 @@ Nothing is written."
     buffer))
 
 (defconst dcml-motion-commands
-  '(("dcml.simulate" . "Simulate") ("dcml.plan" . "Plan") ("dcml.analyze" . "Analyze"))
+  '(("dcml.simulate" . "Simulate") ("dcml.plan" . "Plan") ("dcml.track" . "Track")
+    ("dcml.analyze" . "Analyze"))
   "The server's motion commands and their titles.
 The server's contract: dcml/motion_contract.py, docs/commands.md.")
 
@@ -503,9 +505,12 @@ Its answer is shown by `dcml-show-result': waited for (and returned) when
          (arguments (dcml--plist-without arguments :model :uri)))
     (unless server
       (user-error "The DCML language server is not connected (M-x eglot)"))
-    (when (and (equal command "dcml.plan") (not (plist-get arguments :scenario)))
+    (when (and (member command '("dcml.plan" "dcml.track")) (not (plist-get arguments :scenario)))
       (setq arguments (list :scenario (or (dcml--lens-scenario command model)
-                                          (expand-file-name (read-file-name "DCML plan scenario: " nil nil t))))))
+                                          (expand-file-name
+                                           (read-file-name (format "DCML %s scenario: "
+                                                                   (downcase (cdr (assoc command dcml-motion-commands))))
+                                                           nil nil t))))))
     (let* ((title (format "%s %s" (cdr (assoc command dcml-motion-commands)) model))
            (run (dcml--run-create :server server :command command :title title :waiting dcml-motion-wait))
            (done (lambda ()
@@ -595,7 +600,7 @@ Else the first model's; nil for none."
 
 (defun dcml-lens ()
   "Run one of the server's code lenses of the model at point, chosen by its title.
-Eglot shows no code lenses: this offers them (Simulate, Plan, Generate...,
+Eglot shows no code lenses: this offers them (Simulate, Plan, Track, Generate...,
 Show generated code).  \"Generate...\" then asks for one of the targets the
 server offers (its `targets' setting).  Return the command's answer."
   (interactive)
@@ -635,6 +640,14 @@ SCENARIO is a .toml file with a [plan] table.
 Without one, the scenario of the server's Plan lens, else one asked for."
   (interactive (list (and current-prefix-arg (read-file-name "DCML plan scenario: " nil nil t))))
   (dcml--run-motion "dcml.plan" (and scenario (list :scenario (expand-file-name scenario)))))
+
+(defun dcml-track (&optional scenario)
+  "Track the plan or schedule of SCENARIO with a time-varying LQR.
+SCENARIO is a .toml file with a [track] table.
+Without one, the scenario of the server's Track lens, else one asked for.
+Shows the summary and the plot of the reference and the closed loop."
+  (interactive (list (and current-prefix-arg (read-file-name "DCML track scenario: " nil nil t))))
+  (dcml--run-motion "dcml.track" (and scenario (list :scenario (expand-file-name scenario)))))
 
 (defun dcml-analyze (&optional at)
   "Analyse the control properties of the model at point.

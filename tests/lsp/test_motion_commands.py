@@ -504,3 +504,112 @@ async def test_a_changed_scenario_refreshes_the_code_lenses(vscode_client, motio
     client.workspace_did_change_watched_files(types.DidChangeWatchedFilesParams(changes=changes))
     await _until(lambda: client.refreshes > before)
     assert errors(client) == []
+
+
+# -- tracking ---------------------------------------------------------------------------------------
+#: The circle scenario tracked: its schedule is the reference, the loop starts off it (quick: no plan).
+TRACKED = CIRCLE.replace("differential-drive.dcml", "diff.dcml") + (
+    "\n[track]\noffset = { x = 0.1, y = -0.05, theta = 0.3 }\nsettle = 2\n"
+)
+
+
+def _titles(lenses: list[types.CodeLens]) -> list[str]:
+    return [lens.command.title for lens in lenses if lens.command is not None]
+
+
+async def test_the_track_lens_is_offered_for_a_track_scenario_only_and_follows_plan(vscode_client, motion_workspace):
+    """No [track] table, no Track lens; a [track] scenario gets one (with that scenario), after Plan and before
+    "Generate…", on the same short line."""
+    client = vscode_client
+    models = motion_workspace / "models"
+    uri = open_file(client, models / "diff.dcml")
+    assert "Track" not in _titles(await _lenses(client, uri))
+    tracked = models / "tracked.toml"
+    tracked.write_text(TRACKED, "utf-8")
+    planned = motion_workspace / "scenarios" / "planned-track.toml"
+    planned.write_text('[model]\nname = "DifferentialDrive"\n\n[plan]\n', "utf-8")
+    try:
+        lenses = await _lenses(client, uri)
+        other = open_file(client, models / "uni.dcml")
+        assert "Track" not in _titles(await _lenses(client, other))  # the scenario names another model
+    finally:
+        tracked.unlink()
+        planned.unlink()
+    titles = _titles(lenses)
+    assert titles[:5] == ["Simulate", "Plan", "Track", "Generate…", "Show generated code"], titles
+    found = dict((t, a) for t, _, a in _motion(lenses))
+    assert found["Track"] == {"uri": uri, "model": "DifferentialDrive", "scenario": str(tracked)}
+    assert found["Simulate"]["scenario"] == str(models / "circle.toml")  # the first that simulates
+    assert {lens.range.start.line for lens in lenses} == {lenses[0].range.start.line}
+
+
+async def test_track_needs_a_scenario(client):
+    with pytest.raises(JsonRpcException, match=r"dcml.track: `scenario` is required \(a scenario file with a \[track"):
+        await run(client, "dcml.track", {"uri": "file:///x.dcml", "model": "M"})
+
+
+@needs_sim
+async def test_track_answers_the_summary_and_writes_the_loop_and_its_plot(client, motion_workspace):
+    """The lens's command: the summary `dcml track` prints, the closed loop's CSV (with the reference) and the plot
+    of the reference and the closed loop, drawn for the panel's width in the answer; progress on the way."""
+    scenario = motion_workspace / "models" / "tracked-run.toml"
+    scenario.write_text(TRACKED, "utf-8")
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    before = set(client.progress_reports)
+    shown = len(client.shown_documents)
+    args = {"uri": uri, "model": "DifferentialDrive", "scenario": str(scenario), "outputDir": "out/track"}
+    try:
+        result = await run(client, "dcml.track", {**args, "panelWidth": 480})
+    finally:
+        scenario.unlink()
+    out = motion_workspace / "out" / "track"
+    assert tuple(result) == contract.RESULT_KEYS and result["command"] == "dcml.track" and not result["cancelled"]
+    assert result["files"] == {"csv": str(out / "DifferentialDrive.track.csv"), "plot": str(out / "DifferentialDrive.track.svg")}
+    summary = result["summary"]
+    assert summary.startswith("DifferentialDrive (") and "tracked the schedule with a time-varying LQR" in summary
+    assert "closed loop to t = 18 s" in summary and "final error:" in summary and "wrote" not in summary
+    assert result["details"]["reference"] == "schedule" and result["details"]["plane_error"]["final"] < 1e-3
+    header = (out / "DifferentialDrive.track.csv").read_text("utf-8").splitlines()[0].split(",")
+    assert "ref.x" in header and "err.theta" in header
+    written = (out / "DifferentialDrive.track.svg").read_text("utf-8")
+    assert written.lstrip().startswith("<?xml") and _svg_width(written) == 720  # the scenario's 10 inches
+    assert _svg_width(result["svg"]) == 360  # 480 CSS px: 5 in
+    (token,) = [t for t in client.progress_reports if t not in before]
+    assert "Track DifferentialDrive" == client.progress_reports[token][0].title
+    assert "simulating the reference" in _messages(client, token)
+    await _until(lambda: len(client.shown_documents) > shown)
+    assert [d.uri for d in client.shown_documents[shown:]] == [(out / "DifferentialDrive.track.svg").as_uri()]
+
+
+@needs_ompl
+async def test_a_cancelled_track_ends_while_it_plans_its_reference(client, motion_workspace):
+    """A [track] along a plan whose goal is too tight to reach: cancelled while the planner works, the run ends
+    (RequestCancelled) and writes nothing; the server takes the next track at once."""
+    scenario = motion_workspace / "models" / "tight-track.toml"
+    text = PLAN.replace("differential-drive.dcml", "diff.dcml").replace("time_limit = 3", "time_limit = 120")
+    scenario.write_text(text.replace("tolerance = 0.15", "tolerance = 0.0001") + "\n[track]\n", "utf-8")
+    uri = open_file(client, motion_workspace / "models" / "diff.dcml")
+    arguments = {"uri": uri, "model": "DifferentialDrive", "scenario": str(scenario), "outputDir": "tight-track"}
+    before = set(client.progress_reports)
+    params = types.ExecuteCommandParams(command="dcml.track", arguments=[arguments])
+    request = asyncio.ensure_future(
+        client.protocol.send_request_async(types.WORKSPACE_EXECUTE_COMMAND, params, msg_id=4444)
+    )
+    try:
+        await _until(lambda: any("propagations" in _messages(client, t) for t in client.progress_reports if t not in before))
+        client.protocol.notify(types.CANCEL_REQUEST, types.CancelParams(id=4444))
+        with pytest.raises(JsonRpcException, match="dcml.track was cancelled") as caught:
+            await asyncio.wait_for(request, TIMEOUT)
+    finally:
+        scenario.unlink()
+    assert caught.value.code == contract.REQUEST_CANCELLED
+    assert not (motion_workspace / "tight-track" / "DifferentialDrive.track.csv").exists()
+    tracked = motion_workspace / "models" / "tracked-after.toml"
+    tracked.write_text(TRACKED, "utf-8")
+    try:
+        result = await run(client, "dcml.track", {**arguments, "scenario": str(tracked)})
+    finally:
+        tracked.unlink()
+    assert result["details"]["reference"] == "schedule"
+    await asyncio.sleep(0.2)
+    assert not [m for m in errors(client) if "cancelled" in m], "a cancellation is not an error to log"

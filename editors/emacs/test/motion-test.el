@@ -4,7 +4,8 @@
 ;; Environment: DCML_TEST_FILE (the differential drive, with its scenarios), DCML_TEST_OUT (JSON written here),
 ;; DCML_LSP_CMD (JSON list), DCML_TEST_TIMEOUT (seconds, default 60), and what to do:
 ;; DCML_TEST_PLAN_CANCEL (a plan that runs for minutes: C-g while `dcml-plan' waits, then `dcml-cancel' on one
-;; that runs in the background), DCML_TEST_TYPO (a scenario the server refuses: `dcml-simulate' it).
+;; that runs in the background), DCML_TEST_TYPO (a scenario the server refuses: `dcml-simulate' it),
+;; DCML_TEST_TRACK (any value: `dcml-track' with the scenario of the server's Track lens).
 
 ;;; Code:
 
@@ -22,7 +23,8 @@
     (let* ((timeout (string-to-number (or (getenv "DCML_TEST_TIMEOUT") "60")))
            (cmd (getenv "DCML_LSP_CMD"))
            (plan (getenv "DCML_TEST_PLAN_CANCEL"))
-           (typo (getenv "DCML_TEST_TYPO")))
+           (typo (getenv "DCML_TEST_TYPO"))
+           (track (getenv "DCML_TEST_TRACK")))
       (when (and cmd (not (string= cmd "")))
         (setq dcml-lsp-command (append (json-read-from-string cmd) nil)))
       (find-file (getenv "DCML_TEST_FILE"))
@@ -72,6 +74,12 @@
                            (progn (dcml-preview "no-such-target") "no error")
                          (user-error (error-message-string e))
                          (error (format "not a user-error: %S" e)))))
+      (when track
+        (let* ((dcml-motion-wait t)
+               (buffer (dcml-track)))
+          (dcml-test-put 'track_text (and buffer (with-current-buffer buffer (buffer-string))))
+          (dcml-test-put 'track_key (symbol-name (lookup-key dcml-mode-map (kbd "C-c C-t"))))
+          (dcml-test-put 'running_after_track (length dcml--running))))
       (dcml-test-finish 0))
   (error
    (dcml-test-put 'lisp_error (error-message-string err))

@@ -3,6 +3,7 @@
 --   { file, out, line, timeout_ms,
 --     plan_cancel = "tight.toml",               -- :DcmlPlan it, :DcmlCancel once the planner reports progress
 --     typo = "typo.toml",                       -- :DcmlSimulate it: the server refuses it
+--     track = true,                             -- :DcmlTrack with the scenario of the server's Track lens
 --     open_failing = "bin", open_none = "bin" } -- :DcmlSimulate with PATH = a failing xdg-open, then no viewer
 local harness = dofile(vim.fn.fnamemodify(debug.getinfo(1, "S").source:sub(2), ":h") .. "/harness.lua")(60000)
 local spec, timeout, report = harness.spec, harness.timeout, harness.report
@@ -107,6 +108,11 @@ local ok, err = xpcall(function()
       return false
     end, 50)
     report.running_after_error = count(dcml.running)
+  end
+
+  if spec.track then
+    vim.cmd("DcmlTrack")
+    report.track_text = result_text("dcml-result://dcml.track")
   end
 
   if spec.open_failing then

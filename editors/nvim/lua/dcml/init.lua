@@ -5,7 +5,7 @@
 -- Works on Neovim 0.7 (vim.lsp.start_client + vim.lsp.buf_attach_client, one client per root folder)
 -- and on Neovim 0.8 and later (vim.lsp.start, which reuses a client with the same name and root).
 -- Commands: :DcmlGenerate [target], :DcmlPreview [target] (java, python, c, cpp, casadi), :DcmlRestart,
--- :DcmlSimulate [scenario], :DcmlPlan [scenario], :DcmlAnalyze [NAME=VALUE…] (summary in dcml-result://…, plot opened),
+-- :DcmlSimulate [scenario], :DcmlPlan [scenario], :DcmlTrack [scenario], :DcmlAnalyze [NAME=VALUE…] (summary in dcml-result://…, plot opened),
 -- :DcmlCancel (stops the running motion commands: a plan answers with its best path so far).
 local M = {}
 
@@ -311,11 +311,19 @@ function M.execute(command, args, bufnr)
 end
 
 -- The motion commands (the server's contract: dcml/motion_contract.py, docs/commands.md): ids and titles.
-M.MOTION = { ["dcml.simulate"] = "Simulate", ["dcml.plan"] = "Plan", ["dcml.analyze"] = "Analyze" }
+M.MOTION = {
+  ["dcml.simulate"] = "Simulate",
+  ["dcml.plan"] = "Plan",
+  ["dcml.track"] = "Track",
+  ["dcml.analyze"] = "Analyze",
+}
+-- The table a command's scenario needs (the server's lens for it carries the first such scenario).
+local NEEDS_SCENARIO = { ["dcml.plan"] = "[plan]", ["dcml.track"] = "[track]" }
 
 --- Whether a URI or path names a plot the motion commands wrote (shown by `show_result`, not by showDocument).
 function M.is_motion_plot(uri)
-  return type(uri) == "string" and (uri:match("%.simulation%.svg$") or uri:match("%.plan%.svg$")) ~= nil
+  return type(uri) == "string"
+    and (uri:match("%.simulation%.svg$") or uri:match("%.plan%.svg$") or uri:match("%.track%.svg$")) ~= nil
 end
 
 --- The model under the cursor (the nearest `BEGIN Name` above `line`, 1-based), else the buffer's only model;
@@ -514,7 +522,7 @@ function M.cancel()
   return count
 end
 
---- Runs `dcml.simulate`, `dcml.plan` or `dcml.analyze` ({model?, scenario?, at?}) for a buffer: the model under the
+--- Runs `dcml.simulate`, `dcml.plan`, `dcml.track` or `dcml.analyze` ({model?, scenario?, at?}) for a buffer: the model under the
 --- cursor unless given (asked for when the buffer has several), the scenario the server's lens offers unless given.
 function M.motion(command, opts, bufnr)
   bufnr = (bufnr == nil or bufnr == 0) and vim.api.nvim_get_current_buf() or bufnr
@@ -550,7 +558,7 @@ function M.motion(command, opts, bufnr)
     notify(("%s… (:DcmlCancel stops it)"):format(title))
   end
   local function with_scenario()
-    if args.scenario or command ~= "dcml.plan" then
+    if args.scenario or not NEEDS_SCENARIO[command] then
       return run()
     end
     local params = { textDocument = { uri = args.uri } }
@@ -562,8 +570,8 @@ function M.motion(command, opts, bufnr)
         end
       end
       if not args.scenario then
-        notify("no scenario with a [plan] table names " .. args.model .. ": :DcmlPlan path/to/scenario.toml",
-          vim.log.levels.ERROR)
+        notify(("no scenario with a %s table names %s: :Dcml%s path/to/scenario.toml"):format(
+          NEEDS_SCENARIO[command], args.model, M.MOTION[command]), vim.log.levels.ERROR)
         return
       end
       run()
@@ -674,6 +682,9 @@ function M.setup(opts)
   vim.api.nvim_create_user_command("DcmlPlan", function(event)
     M.motion("dcml.plan", { scenario = scenario_arg(event) })
   end, { nargs = "?", complete = "file", desc = "DCML: plan a path for the model under the cursor [scenario]" })
+  vim.api.nvim_create_user_command("DcmlTrack", function(event)
+    M.motion("dcml.track", { scenario = scenario_arg(event) })
+  end, { nargs = "?", complete = "file", desc = "DCML: track the plan or schedule with an LQR [scenario]" })
   vim.api.nvim_create_user_command("DcmlAnalyze", function(event)
     local ok, point = pcall(M.parse_point, event.args)
     if not ok then
@@ -684,7 +695,7 @@ function M.setup(opts)
   end, { nargs = "*", desc = "DCML: analyse the model under the cursor [linearized at NAME=VALUE…]" })
   vim.api.nvim_create_user_command("DcmlCancel", function()
     M.cancel()
-  end, { desc = "DCML: stop the running simulation, plan or analysis (a plan keeps its best path)" })
+  end, { desc = "DCML: stop the running simulation, plan, track or analysis (a plan keeps its best path)" })
   vim.api.nvim_create_user_command("DcmlRestart", function()
     for _, client in ipairs(M.clients(0)) do
       vim.lsp.stop_client(client.id)
