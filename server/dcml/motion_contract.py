@@ -144,9 +144,10 @@ def result(
 ) -> dict[str, Any]:
     """A command's answer: `summary` (text for a person, several lines), `details` (the command's
     own data: the simulation summary of `dcml simulate --format json`, the plan's summary, the
-    tracking summary of `dcml track --format json`, the analysis as `dcml analyze --format json` gives one model), `files` (role → absolute path of
-    each file written: `csv`, `plot`, `report`), `outputDir` (absolute), `svg` (the plot's SVG
-    text, or null), `cancelled` (a plan stopped early: its best path so far)."""
+    tracking summary of `dcml track --format json`, the analysis as `dcml analyze --format json`
+    gives one model), `files` (role → absolute path of each file written: `csv`, `plot`, `report`),
+    `outputDir` (absolute), `svg` (the plot's SVG text, or null), `cancelled` (a plan stopped
+    early: its best path so far)."""
     answer = {
         "command": command,
         "model": model,

@@ -564,7 +564,8 @@ async def test_track_answers_the_summary_and_writes_the_loop_and_its_plot(client
         scenario.unlink()
     out = motion_workspace / "out" / "track"
     assert tuple(result) == contract.RESULT_KEYS and result["command"] == "dcml.track" and not result["cancelled"]
-    assert result["files"] == {"csv": str(out / "DifferentialDrive.track.csv"), "plot": str(out / "DifferentialDrive.track.svg")}
+    names = {"csv": "DifferentialDrive.track.csv", "plot": "DifferentialDrive.track.svg"}
+    assert result["files"] == {role: str(out / name) for role, name in names.items()}
     summary = result["summary"]
     assert summary.startswith("DifferentialDrive (") and "tracked the schedule with a time-varying LQR" in summary
     assert "closed loop to t = 18 s" in summary and "final error:" in summary and "wrote" not in summary
@@ -575,7 +576,7 @@ async def test_track_answers_the_summary_and_writes_the_loop_and_its_plot(client
     assert written.lstrip().startswith("<?xml") and _svg_width(written) == 720  # the scenario's 10 inches
     assert _svg_width(result["svg"]) == 360  # 480 CSS px: 5 in
     (token,) = [t for t in client.progress_reports if t not in before]
-    assert "Track DifferentialDrive" == client.progress_reports[token][0].title
+    assert client.progress_reports[token][0].title == "Track DifferentialDrive"
     assert "simulating the reference" in _messages(client, token)
     await _until(lambda: len(client.shown_documents) > shown)
     assert [d.uri for d in client.shown_documents[shown:]] == [(out / "DifferentialDrive.track.svg").as_uri()]
@@ -596,9 +597,11 @@ async def test_a_cancelled_track_ends_while_it_plans_its_reference(client, motio
         client.protocol.send_request_async(types.WORKSPACE_EXECUTE_COMMAND, params, msg_id=4444)
     )
     try:
-        await _until(lambda: any("propagations" in _messages(client, t) for t in client.progress_reports if t not in before))
+        await _until(
+            lambda: any("propagations" in _messages(client, t) for t in client.progress_reports if t not in before)
+        )
         client.protocol.notify(types.CANCEL_REQUEST, types.CancelParams(id=4444))
-        with pytest.raises(JsonRpcException, match="dcml.track was cancelled") as caught:
+        with pytest.raises(JsonRpcException, match=r"dcml\.track was cancelled") as caught:
             await asyncio.wait_for(request, TIMEOUT)
     finally:
         scenario.unlink()

@@ -1,8 +1,8 @@
 """The scenario files of a model, for its Simulate, Plan and Track lenses: the `.toml` files beside the
 `.dcml` file, in a `scenarios/` folder beside it, or in a workspace folder's `scenarios/`, whose
 `[model]` table names the model (`name`, or `file` pointing at the document when the document has
-one model). Only the `[model]`, `[plan]`, `[simulation]` and `[track]` tables are looked at (the scenario is checked fully when
-it runs); each file is parsed once per modification.
+one model). Only the `[model]`, `[plan]`, `[simulation]` and `[track]` tables are looked at (the
+scenario is checked fully when it runs); each file is parsed once per modification.
 
 A file that cannot be read (not UTF-8, not TOML, nested too deeply for the parser, a NUL in
 `[model] file`, a file name that is not UTF-8) is skipped on its own and reported (`problems`):
@@ -96,7 +96,8 @@ def _parse(path: Path, key: tuple[int, int]) -> Found | Broken | None:
     resolved = (path.parent / file).resolve() if isinstance(file, str) and file else None
     simulation = data.get("simulation")
     simulates = isinstance(simulation, dict) and "t_end" in simulation
-    return Found(path, name, resolved, isinstance(data.get("plan"), dict), simulates, isinstance(data.get("track"), dict))
+    plan, track = isinstance(data.get("plan"), dict), isinstance(data.get("track"), dict)
+    return Found(path, name, resolved, plan, simulates, track)
 
 
 def candidates(document: Path, roots: list[Path]) -> list[Path]:
