@@ -68,6 +68,7 @@ test("activate registers the commands and reports a missing server clearly", asy
     "dcml.restartServer",
     "dcml.showGeneratedCode",
     "dcml.simulateModel",
+    "dcml.trackModel",
   ]);
   assert.equal(errors.length, 1, JSON.stringify(errors));
   assert.match(errors[0], /\/nonexistent\/bin\/dcml-lsp.*does not exist or is not executable/);
