@@ -320,8 +320,7 @@ Nothing is written."
     buffer))
 
 (defconst dcml-motion-commands
-  '(("dcml.simulate" . "Simulate") ("dcml.plan" . "Plan") ("dcml.track" . "Track")
-    ("dcml.analyze" . "Analyze"))
+  '(("dcml.simulate" . "Simulate") ("dcml.plan" . "Plan") ("dcml.track" . "Track") ("dcml.analyze" . "Analyze"))
   "The server's motion commands and their titles.
 The server's contract: dcml/motion_contract.py, docs/commands.md.")
 
@@ -600,9 +599,9 @@ Else the first model's; nil for none."
 
 (defun dcml-lens ()
   "Run one of the server's code lenses of the model at point, chosen by its title.
-Eglot shows no code lenses: this offers them (Simulate, Plan, Track, Generate...,
-Show generated code).  \"Generate...\" then asks for one of the targets the
-server offers (its `targets' setting).  Return the command's answer."
+Eglot shows no code lenses: this offers them (Simulate, Plan, Track,
+Generate..., Show generated code).  \"Generate...\" then asks for one of the
+targets the server offers (its `targets' setting).  Return the command's answer."
   (interactive)
   (let* ((server (and (fboundp 'eglot-current-server) (eglot-current-server)))
          (line (dcml--model-line))

@@ -311,12 +311,7 @@ function M.execute(command, args, bufnr)
 end
 
 -- The motion commands (the server's contract: dcml/motion_contract.py, docs/commands.md): ids and titles.
-M.MOTION = {
-  ["dcml.simulate"] = "Simulate",
-  ["dcml.plan"] = "Plan",
-  ["dcml.track"] = "Track",
-  ["dcml.analyze"] = "Analyze",
-}
+M.MOTION = { ["dcml.simulate"] = "Simulate", ["dcml.plan"] = "Plan", ["dcml.track"] = "Track", ["dcml.analyze"] = "Analyze" }
 -- The table a command's scenario needs (the server's lens for it carries the first such scenario).
 local NEEDS_SCENARIO = { ["dcml.plan"] = "[plan]", ["dcml.track"] = "[track]" }
 
