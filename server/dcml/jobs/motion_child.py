@@ -236,7 +236,7 @@ def track(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
         from ..planning.plan_errors import PlanError
         from . import track as track_job
     except ImportError as e:
-        raise Failure("extra", f"{missing_extra('tracking', 'plan')} ({e})") from None
+        raise Failure("extra", f"{missing_extra('tracking', 'sim')} ({e})") from None
     planned = track_job.source(scenario) == "plan"
     if planned:
         _extra(track_job.PLAN_NEEDS, "plan", "tracking along a plan")
