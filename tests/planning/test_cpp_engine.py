@@ -21,7 +21,7 @@ from dcml.planning.propagator import StatePropagator
 from dcml.scenario import ScenarioError
 from dcml.scenario import plan_binding as problems
 
-from .helpers import BART, DRIVE, DRIVE_TEXT, dcml_plan, plan_command, scenario
+from .helpers import BART, DRIVE, DRIVE_TEXT, dcml_plan, plan_command, require_ompl, scenario
 
 
 def require_cpp() -> None:
@@ -217,3 +217,50 @@ def test_ctrl_c_stops_the_cpp_planner_and_the_best_path_is_written(tmp_path):
     assert "(stopped)" in stdout.splitlines()[0] and "propagations (cpp)" in stdout
     rows = out.read_text().splitlines()
     assert rows[0] == "t,x,y,theta,u_l,u_r" and len(rows) > 2
+
+
+@pytest.mark.parametrize("which", ["bart", "differential-drive", "unicycle2", "turns"])
+def test_both_engines_measure_the_same_distance(tmp_path, which):
+    """The planners' distance is one rule on both paths: the Python wheel's compound space (OMPL's own
+    distance) and the C++ engine's give `PlanningProblem.distance` for the same pairs of states —
+    intervals weighted Euclidean, plus each circle's weighted short way round (BART: two headings)."""
+    require_cpp()
+    require_ompl()
+    from dcml.planning import solve
+
+    from .test_space import TURNS, UNICYCLE2
+
+    if which == "bart":
+        _, problem = bound(BART)
+    elif which == "differential-drive":
+        _, problem = bound(DRIVE)
+    else:
+        (tmp_path / "m.dcml").write_text(UNICYCLE2 if which == "unicycle2" else TURNS, encoding="utf-8")
+        initial = "v = 0\nw = 0\n" if which == "unicycle2" else ""
+        text = DRIVE_TEXT.replace('file = "differential-drive.dcml"', 'file = "m.dcml"')
+        text = text.replace("theta = 0\n", f"theta = 0.5\n{initial}", 1)
+        path = tmp_path / "m.toml"
+        path.write_text(text, encoding="utf-8")
+        _, problem = bound(path)
+    ob, _, _ = solve.ompl()
+    space, layout = solve.state_space(ob, problem)
+    _, write = solve.access(space, layout)
+    first, second = space.allocState(), space.allocState()
+    data, keep = cpp_engine.problem_data(problem, StatePropagator(problem, "native"))
+    handle = cpp_engine.library().handle
+    n = len(problem.differential)
+    rng = random.Random(5)
+    for _ in range(300):
+        a = [rng.uniform(low, high) for low, high in problem.state_bounds]
+        b = [rng.uniform(low, high) for low, high in problem.state_bounds]
+        if rng.random() < 0.3:  # nearby states, as the nearest-neighbour search compares
+            b = [v + rng.uniform(-0.05, 0.05) for v in a]
+            b = [min(high, max(low, v)) for v, (low, high) in zip(b, problem.state_bounds, strict=True)]
+        expected = problem.distance(a, b)
+        write(first, a)
+        write(second, b)
+        assert space.distance(first, second) == pytest.approx(expected, rel=1e-9, abs=1e-12)
+        cpp = handle.dcml_cpp_distance(ctypes.byref(data), (ctypes.c_double * n)(*a), (ctypes.c_double * n)(*b))
+        assert cpp == pytest.approx(expected, rel=1e-9, abs=1e-12), (a, b)
+    assert any(problem.circular)
+    del keep

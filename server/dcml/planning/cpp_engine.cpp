@@ -7,8 +7,9 @@
 // very computation of the Python engine's native path and the independent check applies unchanged.
 //
 // The state space is a compound one: a periodic differential configuration is an SO2 subspace (its
-// range mapped onto (-pi, pi]), every other one a one-dimensional real vector within its bounds; each
-// subspace's weight is its configuration's distance weight (per unit of the configuration). With
+// range mapped onto (-pi, pi]), the others one real vector of their values times their weights; each
+// subspace's weight is its configuration's distance weight (per unit of the configuration), and the
+// distance is the wheel's (WeightedCompound). With
 // `timed`, a last subspace holds the elapsed time, weight 0 (out of the distance), which SST's cost
 // (the time between a motion's end states) reads.
 
@@ -336,19 +337,20 @@ class Elapsed : public ob::OptimizationObjective {
     const Mapping &map_;
 };
 
-// A compound space whose distance is the Euclidean one over its weighted subspaces' distances (OMPL's
-// compound distance adds them up: then an angle weighs as much as all the plain configurations together,
-// which made RRT on BART's corridor solve 1 seed of 5 where the Euclidean one solves 5).
-// (Inline for the layout Mapping gives it, rather than through each subspace's virtual distance: RRT's
-// nearest-neighbour search is most of its time.)
-class EuclideanCompound : public ob::CompoundStateSpace {
+// The planners' distance, the one rule of both engines (the Python wheel's is OMPL's own
+// CompoundStateSpace::distance over the same layout): the weighted Euclidean distance over the plain
+// configurations (the first subspace holds each value times its weight) plus, for each periodic one,
+// its weight times its difference the short way round. OMPL's compound distance computes exactly this;
+// it is written out inline for the layout Mapping gives (rather than through each subspace's virtual
+// distance) because RRT's nearest-neighbour search is most of its time.
+class WeightedCompound : public ob::CompoundStateSpace {
   public:
-    EuclideanCompound(int nplain, int nangles) : nplain_(nplain), nangles_(nangles) {}
+    WeightedCompound(int nplain, int nangles) : nplain_(nplain), nangles_(nangles) {}
     double distance(const ob::State *a, const ob::State *b) const override
     {
         const auto *s1 = a->as<ob::CompoundState>();
         const auto *s2 = b->as<ob::CompoundState>();
-        double sum = 0.0;
+        double sum = 0.0, angles = 0.0;
         int first = 0;
         if (nplain_ > 0) {
             const double *p = s1->as<ob::RealVectorStateSpace::StateType>(0)->values;
@@ -359,10 +361,9 @@ class EuclideanCompound : public ob::CompoundStateSpace {
         for (int i = first; i < first + nangles_; i++) {
             double d = std::fabs(s1->as<ob::SO2StateSpace::StateType>(i)->value -
                                  s2->as<ob::SO2StateSpace::StateType>(i)->value);
-            d = (d > PI ? 2.0 * PI - d : d) * weights_[i];  // as SO2StateSpace::distance
-            sum += d * d;
+            angles += (d > PI ? 2.0 * PI - d : d) * weights_[i];  // as SO2StateSpace::distance, weighted
         }
-        return std::sqrt(sum);  // the clock (timed), if any, is out of the distance
+        return std::sqrt(sum) + angles;  // the clock (timed), if any, is out of the distance
     }
 
   private:
@@ -372,7 +373,7 @@ class EuclideanCompound : public ob::CompoundStateSpace {
 ob::StateSpacePtr state_space(const dcml_cpp_problem_t *c)
 {
     Mapping map(c);
-    auto space = std::make_shared<EuclideanCompound>(map.nplain, map.nangles);
+    auto space = std::make_shared<WeightedCompound>(map.nplain, map.nangles);
     if (map.nplain > 0) {
         auto plain = std::make_shared<ob::RealVectorStateSpace>(map.nplain);
         ob::RealVectorBounds bounds(map.nplain);
@@ -536,6 +537,22 @@ void dcml_cpp_free(void *result) { delete static_cast<Result *>(result); }
 
 // The goal distance of a full configuration (for the tests' comparison with PlanningProblem.goal_distance).
 double dcml_cpp_goal_distance(const dcml_cpp_problem_t *problem, const double *y) { return goal_distance(problem, y); }
+
+// The planners' distance between the differential configurations a and b, through OMPL states of the
+// engine's space (for the tests' comparison with the Python wheel's state space); -1 on an error.
+double dcml_cpp_distance(const dcml_cpp_problem_t *problem, const double *a, const double *b)
+{
+    try {
+        Mapping map(problem);
+        ob::StateSpacePtr space = state_space(problem);
+        ob::ScopedState<> first(space), second(space);
+        map.write(a, first.get());
+        map.write(b, second.get());
+        return space->distance(first.get(), second.get());
+    } catch (...) {
+        return -1.0;
+    }
+}
 
 // Whether the differential configurations z are allowed by the engine's validity checker (1) or not (0),
 // through an OMPL state of its space (for the tests' comparison with PlanningProblem.valid).

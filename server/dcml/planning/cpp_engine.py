@@ -172,6 +172,8 @@ def _declare(handle: ctypes.CDLL) -> None:
     handle.dcml_cpp_goal_distance.restype = _D
     handle.dcml_cpp_goal_distance.argtypes = [P(Problem), P(_D)]
     handle.dcml_cpp_valid.restype = ctypes.c_int
+    handle.dcml_cpp_distance.restype = _D
+    handle.dcml_cpp_distance.argtypes = [P(Problem), P(_D), P(_D)]
     handle.dcml_cpp_valid.argtypes = [P(Problem), P(_D)]
 
 

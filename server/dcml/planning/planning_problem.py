@@ -196,6 +196,19 @@ class PlanningProblem:
             for i, span in zip(self.differential, spans, strict=True)
         )
 
+    def distance(self, a: Sequence[float], b: Sequence[float]) -> float:
+        """The planners' distance between two differential states (both engines use this one rule:
+        OMPL's compound distance over the wheel's layout, written out in the C++ engine): the weighted
+        Euclidean distance over the intervals, sqrt(Σ (w_k Δ_k)²), plus Σ w_k |Δ_k| over the circles
+        (each difference the short way round). The Python reference the engines are tested against."""
+        plain, angles = 0.0, 0.0
+        for k, (i, circle, w) in enumerate(zip(self.differential, self.circular, self.distance_weights, strict=True)):
+            if circle:
+                angles += w * abs(self.difference(i, a[k], b[k]))
+            else:
+                plain += (w * (b[k] - a[k])) ** 2
+        return math.sqrt(plain) + angles
+
     def goal_distance(self, y: Configuration) -> float:
         """Distance to the goal region's centre, scaled so that the region is `distance ≤ tolerance`:
         the Euclidean distance over the goal's plain configurations without a tolerance of their own,

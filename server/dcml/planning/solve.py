@@ -11,7 +11,7 @@ The state space is a `CompoundStateSpace`: the intervals (differential configura
 circles, `PlanningProblem.circular`) in one `RealVectorStateSpace`, each value times its distance weight, and one
 `SO2StateSpace` per periodic configuration, weighted as a subspace — so the planners' distance is
 the weighted Euclidean one over the intervals plus each angle's weighted difference the short way
-round. (Propagations per CPU second on BART with the native engine, against the old real-vector
+round: `PlanningProblem.distance`, the one rule the C++ engine computes too. (Propagations per CPU second on BART with the native engine, against the old real-vector
 space, three alternating runs of 5 s: RRT 0.53× with one weighted subspace per configuration, 0.70×
 with this layout; KPIECE 0.92×. The Python callbacks cost about what they did: OMPL's C++ work per
 propagation grows with the subspaces.)
