@@ -21,7 +21,8 @@ SERVER = Path(__file__).resolve().parents[1] / "server"
 
 
 def record(result: Any) -> dict[str, Any]:
-    """The figures of one plan. Solved means an exact solution that passed the independent check.
+    """The figures of one plan. Solved: the result says so (the independent check passed on an exact
+    solution, or on the optimizer's plan from a near miss: `solved_by`).
     The cost is the result's `cost` when it has one (the optimizing pipeline's), else the duration
     (the default objective is time); `phases` are kept as they come, when there are any."""
     duration = result.times[-1] if result.times else 0.0
@@ -29,7 +30,8 @@ def record(result: Any) -> dict[str, Any]:
     phases = _plain(getattr(result, "phases", None))
     first = _first_verified(phases)
     return {
-        "solved": bool(result.exact and result.check.passed),
+        "solved": bool(result.solved),
+        "solved_by": getattr(result, "solved_by", None) if result.solved else None,
         "exact": bool(result.exact),
         "verified": bool(result.check.passed),
         "status": result.status,
@@ -51,15 +53,22 @@ def record(result: Any) -> dict[str, Any]:
 
 
 def _first_verified(phases: Any) -> float | None:
-    """The elapsed time of the first phase that reports a verified plan, when phases say so."""
+    """The time until the first phase that reports a verified plan ended, when phases say so: the
+    phases' times added up to it (each phase's `time` is its own; a near miss is verified only by
+    the optimizer, after the planner's whole time)."""
     if not isinstance(phases, list):
         return None
+    spent = 0.0
     for phase in phases:
-        if not isinstance(phase, dict) or not (phase.get("verified") or phase.get("passed")):
+        if not isinstance(phase, dict):
             continue
-        for key in ("elapsed", "at", "time"):
-            if isinstance(phase.get(key), int | float):
+        for key in ("elapsed", "at"):  # an elapsed time since the start, where a result gives one
+            if phase.get("verified") and isinstance(phase.get(key), int | float):
                 return float(phase[key])
+        if isinstance(phase.get("time"), int | float):
+            spent += float(phase["time"])
+        if phase.get("verified") or phase.get("passed"):
+            return spent
     return None
 
 

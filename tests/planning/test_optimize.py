@@ -13,7 +13,7 @@ import time
 
 import pytest
 from dcml import planning
-from dcml.jobs.plan import load
+from dcml.jobs.plan import load, text
 from dcml.planning import shooting as optimizing
 from dcml.planning import solve as solving
 from dcml.planning import timing
@@ -158,6 +158,51 @@ def test_an_optimized_plan_that_fails_verification_gives_way_to_the_verified_ear
     assert "the shortcut's is kept" in optimize_phase.note or "the planner's is kept" in optimize_phase.note
     assert "refuse" in optimize_phase.note or "failed the check" in optimize_phase.note
     assert result.cost == result.phases[-2].cost == pytest.approx(result.times[-1])
+
+
+def _stopping_near_the_goal(problem, controls):
+    """A planner that stops with an approximate solution: the plan of `controls`, as OMPL gives one."""
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    plan = candidate(problem, stepper, controls)
+    distance = problem.goal_distance(plan.full[-1])
+    solution = solving.Solution("Approximate solution", False, True, 0.5, plan.controls, plan.states, [], 1, distance)
+    return lambda *args, **kwargs: solution
+
+
+def test_a_near_miss_of_the_planner_is_closed_by_the_optimizer_and_verified(tmp_path, monkeypatch):
+    """The planner stops 0.35 from the goal (2.3 tolerances of 0.15, within NEAR_MISS): the optimizer's
+    goal constraint brings the plan in, the independent check passes, and the result says the
+    optimizer solved it; 0.35 from a goal of tolerance 0.1 (3.5 tolerances) is left unsolved."""
+    require_ompl()
+    pytest.importorskip("casadi", reason="the plan extra's casadi is not installed")
+    from dcml.planning import run
+
+    s, problem = bound(tmp_path, AROUND.replace("y = 0\ntolerance = 0.1", "y = 0\ntolerance = 0.15"))
+    monkeypatch.setattr(solving, "solve", _stopping_near_the_goal(problem, DETOUR))
+    result = planning.plan(problem, figure=s.plot, engine="native")
+    planner_phase, shortcut_phase, optimize_phase = result.phases
+    assert not result.exact and result.status == "Approximate solution"
+    assert not planner_phase.verified and "near miss" in shortcut_phase.note
+    assert result.solved and result.solved_by == "optimize" and result.phase == "optimize", optimize_phase.note
+    assert optimize_phase.verified and result.check.passed and result.check.reaches_goal
+    assert result.goal_distance <= problem.table.tolerance
+    summary = json.loads(json.dumps(result.summary()))
+    assert summary["solved"] and summary["solved_by"] == "optimize" and not summary["exact"]
+    printed = text(summary | {"file": "uni.toml", "written": {}})
+    assert "solved — approximate solution by rrt, brought into the goal by the optimizer" in printed
+    # the check again, from the reported controls alone
+    controls = [([c[a] for a in problem.action_names], d) for c, d in result.controls]
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    assert verified(problem, stepper, candidate(problem, stepper, controls)).passed
+
+    s, far = bound(tmp_path, AROUND)  # tolerance 0.1: the same end is 3.5 tolerances away
+    assert 0.35 > run.NEAR_MISS * far.table.tolerance
+    monkeypatch.setattr(solving, "solve", _stopping_near_the_goal(far, DETOUR))
+    result = planning.plan(far, figure=s.plot, engine="native")
+    assert not result.solved and result.solved_by is None and result.phase == "planner"
+    assert [p.note for p in result.phases[1:]] == ["skipped: the planner's plan is not verified"] * 2
+    assert result.summary()["solved_by"] is None
+
 
 
 def test_a_heading_crossing_pi_inside_the_optimizer_is_no_jump(tmp_path):

@@ -163,7 +163,8 @@ def text(summary: dict[str, Any]) -> str:
     length = summary["path_length"]
     lines = [
         f"{summary['model']} ({summary['file']}): {verdict}{stopped} — "
-        f"{summary['status'].lower()} by {summary['planner']}",
+        f"{summary['status'].lower()} by {summary['planner']}"
+        + (", brought into the goal by the optimizer" if summary.get("solved_by") == "optimize" else ""),
         f"  time: {seconds(summary['time'])}, {summary['propagations']} propagations ({summary['engine']}), "
         f"tree of {summary['tree_size']} states, seed {summary['seed']}",
         f"  path: {len(summary['controls'])} controls, {summary['duration']:.4g} s"

@@ -37,8 +37,9 @@ class Phase:
 
 @dataclass
 class PlanResult:
-    """`solved`: OMPL found an exact solution and the independent check passed (an approximate or
-    unchecked path is never reported as solved). `path` holds every configuration (algebraic ones
+    """`solved`: the independent check passed on an exact solution of OMPL's, or on the optimizer's
+    plan from a near miss of the planner (`solved_by` says which; an approximate or unchecked path is
+    never reported as solved). `path` holds every configuration (algebraic ones
     computed) at each of the plan's propagation steps, `times` their times; `controls` the action
     values with their durations [s] (a planner's last whole numbers of `step`; an optimized plan's
     any duration, its steps then shorter than `step`). `cost` is the plan's under `objective`;
@@ -72,10 +73,13 @@ class PlanResult:
     objective: dict[str, float] = field(default_factory=lambda: {"time": 1.0})
     phases: list[Phase] = field(default_factory=list)
     phase: str = "planner"  # the phase whose plan this is (the best verified one)
+    #: the phase whose plan first reached the goal and passed the check: "planner" (OMPL's exact
+    #: solution), "optimize" (a near miss of the planner the optimizer closed); None: not solved
+    solved_by: str | None = None
 
     @property
     def solved(self) -> bool:
-        return self.exact and self.check.passed
+        return self.check.passed and (self.exact or self.solved_by is not None)
 
     def __getitem__(self, name: str) -> list[float]:
         """A column of the path by name: `t` or a configuration."""
@@ -145,6 +149,7 @@ class PlanResult:
             "cost": None if math.isnan(self.cost) else self.cost,
             "objective": dict(self.objective),
             "phase": self.phase,
+            "solved_by": self.solved_by if self.solved else None,
             "phases": [p.summary() for p in self.phases],
         }
 

@@ -30,6 +30,10 @@ PHASE_SAFETY = 5.0
 #: 175,673 states in 10 s, whose drawing took 19 s after a Ctrl-C (over 90 s on a loaded machine).
 MAX_TREE_EDGES = 20_000
 MIN_PHASE_SAFETY = 30.0
+#: A planner's approximate solution ending within this many goal tolerances (`goal_distance`, in the
+#: tolerance's units) is a near miss: it goes to the optimizer, whose goal constraints at the last node
+#: can close the gap; it is reported solved only when the optimized plan passes the independent check.
+NEAR_MISS = 3.0
 
 
 class Figure(Protocol):
@@ -141,6 +145,17 @@ def plan(
         objective=dict(table.objective),
         phases=phases,
         phase=phase,
+        solved_by="planner" if phases[0].verified else ("optimize" if phase == "optimize" and verdict.passed else None),
+    )
+
+
+def near_miss(problem: PlanningProblem, solution: Solution) -> bool:
+    """Whether the planner's plan is an approximate one ending within NEAR_MISS goal tolerances."""
+    return (
+        solution.found
+        and not solution.exact
+        and bool(solution.controls)
+        and solution.goal_distance <= NEAR_MISS * problem.table.tolerance
     )
 
 
@@ -156,9 +171,11 @@ def _pipeline(
 ) -> tuple[Candidate, Check, str, list[Phase]]:
     """The pipeline after the planner's first solution, bounded by its work, each phase by `safety`
     seconds of the clock at most: shortcut it, then optimize it (`dcml.planning.shooting`); each
-    phase's plan is kept only when it is cheaper and passes the independent check. Returns the best
-    verified plan (the planner's when none is better, or when the planner's is not verified), its
-    check, the phase that made it, and every phase."""
+    phase's plan is kept only when it is cheaper and passes the independent check. A near miss (an
+    approximate plan within NEAR_MISS tolerances of the goal) skips the shortcut, which keeps the
+    plan's end, and goes to the optimizer, whose verified plan is kept whatever its cost. Returns the
+    best plan (the planner's when none is verified or better), its check, the phase that made it,
+    and every phase."""
     from .independent_check import check
     from .shortcut import Candidate, objective_cost, shortcut
 
@@ -171,7 +188,10 @@ def _pipeline(
     best, best_check, phase = first, verdict, "planner"
     if not problem.table.optimize:
         return best, best_check, phase, phases
+    near = not verified and near_miss(problem, solution)
     why = None if verified else "skipped: the planner's plan is not verified"
+    if near:
+        why = f"skipped: a near miss ({solution.goal_distance:.3g} from the goal) goes to the optimizer"
     why = "skipped: stopped" if stop() else why
     if why is None:
         heard("shortcutting")
@@ -189,11 +209,13 @@ def _pipeline(
         phases.append(Phase("shortcut", best.cost, True, time.monotonic() - began, note))
     else:
         phases.append(Phase("shortcut", best.cost, verified, 0.0, why))
+    if near and not stop():
+        why = None
     why = why or ("skipped: stopped" if stop() else None)
     if why is None:
         from .shooting import optimize
 
-        heard("optimizing (CasADi, IPOPT)")
+        heard("optimizing (CasADi, IPOPT)" + (": closing a near miss" if near else ""))
         began = time.monotonic()
 
         def verify(plan: Candidate) -> Check:
@@ -202,17 +224,19 @@ def _pipeline(
         deadline = time.monotonic() + safety
         found, note = optimize(problem, stepper, best, price, verify, deadline=deadline, should_stop=stop)
         if found is not None:
-            if found[0].cost >= best.cost:
+            if near:  # the first verified plan: any cost beats missing the goal
+                (best, best_check), phase = found, "optimize"
+                verified, note = True, f"{note}; closed the planner's near miss"
+            elif found[0].cost >= best.cost:
                 note = f"{note}; no cheaper than the {phase}'s plan, which is kept"
             else:
                 (best, best_check), phase = found, "optimize"
         elif note is None or not note.startswith("skipped"):
             note = f"no verified plan: {note}; the {phase}'s is kept"
-        phases.append(Phase("optimize", best.cost, True, time.monotonic() - began, note))
+        phases.append(Phase("optimize", best.cost, verified, time.monotonic() - began, note))
     else:
         phases.append(Phase("optimize", best.cost, verified, 0.0, why))
     return best, best_check, phase, phases
-
 
 def _length(problem: PlanningProblem, full: list[list[float]]) -> float:
     """Along the path's steps in the plane; a periodic plane coordinate's step across its seam
