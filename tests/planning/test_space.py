@@ -131,13 +131,23 @@ def test_a_periodic_configuration_is_a_circle_in_the_planners_distance(tmp_path)
     assert narrow.circular == (False, False, False)
 
 
-def test_distance_weights_default_from_the_spans_and_can_be_given(tmp_path):
+def test_distance_weights_default_from_the_models_rates_and_can_be_given(tmp_path):
     problem = bound(scenario(tmp_path, DRIVE_TEXT))  # x in [0, 2], y in [0, 1], theta periodic
-    # the plane's coordinates weigh 1; theta's whole turn weighs the workspace's largest span, 2
-    assert problem.distance_weights == pytest.approx((1.0, 1.0, 2 / (2 * math.pi)))
+    # the top rates: r/2 (u_l + u_r) and r/L (u_r - u_l) at the wheels' limits of ±6.7
+    v_max, turn = 0.033 / 2 * 13.4, 0.033 / 0.16 * 13.4
+    assert problem.top_rates == pytest.approx((v_max, v_max, turn), rel=1e-3)
+    # the plane's coordinates weigh 1; theta the distance driven while it turns: v_max / ω_max = L / 2
+    assert problem.distance_weights == pytest.approx((1.0, 1.0, 0.08), rel=1e-3)
     # the intervals weighted Euclidean, each circle added
     assert distance(problem, [0, 0, 0], [0.6, 0.4, 0]) == pytest.approx(math.hypot(0.6, 0.4))
-    assert distance(problem, [0, 0, 0], [0, 0, 1]) == pytest.approx(1 / math.pi)
+    assert distance(problem, [0, 0, 0], [0, 0, 1]) == pytest.approx(problem.distance_weights[2])
+    # a second-order unicycle: a heading v_max / ω_max = 1 per radian, a speed v_max / a_max = 2 per m/s
+    # (the span rule weighed each speed 2 m / 1 m/s: as much as crossing the workspace)
+    assert bound(rest_problem(tmp_path)).distance_weights == pytest.approx((1, 1, 1, 2, 2), rel=1e-2)
+    # where no rate is known, the span rule: theta's whole turn weighs the workspace's largest span, 2
+    unknown = bound(scenario(tmp_path, DRIVE_TEXT))
+    unknown.__dict__["top_rates"] = (0.0, 0.0, 0.0)  # (a cached property)
+    assert unknown.distance_weights == pytest.approx((1.0, 1.0, 2 / (2 * math.pi)))
     given = bound(scenario(tmp_path, DRIVE_TEXT + "\n[plan.weights]\nx = 3\ntheta = 0.5\n"))
     assert given.distance_weights == pytest.approx((3.0, 1.0, 0.5))
     assert s_table(tmp_path, DRIVE_TEXT + "\n[plan.weights]\nx = 3\n").weights == {"x": 3.0}

@@ -28,6 +28,10 @@ if TYPE_CHECKING:
 Configuration: TypeAlias = "Sequence[float] | NDArray[np.float64]"
 
 
+#: States the model's top rates are sampled at (`PlanningProblem.top_rates`, the distance weights' scale).
+RATE_SAMPLES = 4096
+
+
 @dataclass(frozen=True)
 class PlanningProblem:
     model: Model
@@ -177,13 +181,18 @@ class PlanningProblem:
 
     @functools.cached_property
     def distance_weights(self) -> tuple[float, ...]:
-        """Per differential configuration, its weight in the planner's distance: as given, else from the
-        spans of the planning bounds (a circle's span is its period). A coordinate of the robot in the
-        plane (its points', the plot's) weighs 1, so the plane's distances stay as they are; any other
-        configuration L / its span, L the largest span of those coordinates (1 without them): a swing
-        over its whole range weighs as much as crossing the workspace, so radians and m/s weigh alike
-        with metres. (1/span for every configuration, which distorts the plane, made RRT solve BART in
-        none of 3 to 5 seeds.)"""
+        """Per differential configuration, its weight in the planner's distance: as given, else the time
+        its change takes, in metres. A coordinate of the robot in the plane (its points', the plot's)
+        weighs 1, so the plane's distances stay as they are; any other configuration V / r, r its top
+        rate (`top_rates`) and V the plane's top speed (the fastest of those coordinates' rates): a
+        change weighs as far as the robot can drive in the time the change takes at the least, so a
+        heading weighs v_max / ω_max per radian and a speed v_max / a_max per m/s. Where a rate is
+        unknown (no plane coordinate among the differential ones, a rate of 0) the span rule: L / its
+        span, L the largest span of the plane's coordinates (1 without them), a circle's span its period.
+        (The span rule weighed a second-order unicycle's speeds 7 per m/s in a 7 m workspace: RRT's
+        nearest neighbours were chosen by speed, and no seed's tree got round a bug trap's wall in
+        10 s; 1/span for every configuration, which distorts the plane, made RRT solve BART in none of
+        3 to 5 seeds.)"""
         given = dict(self.weights)
         spans = [
             self.periods[i] if circle else high - low  # type: ignore[operator]
@@ -191,10 +200,52 @@ class PlanningProblem:
         ]
         position = {i for pair in (*self.points, self.plane) if pair is not None for i in pair}
         reach = max((s for i, s in zip(self.differential, spans, strict=True) if i in position), default=1.0)
+        rates = self.top_rates
+        speed = max((r for i, r in zip(self.differential, rates, strict=True) if i in position), default=0.0)
+
+        def default(i: int, span: float, rate: float) -> float:
+            if i in position:
+                return 1.0
+            return speed / rate if speed > 0 and rate > 0 else reach / span
+
         return tuple(
-            given.get(i) or (1.0 if i in position else reach / span)
-            for i, span in zip(self.differential, spans, strict=True)
+            given.get(i) or default(i, span, rate)
+            for i, span, rate in zip(self.differential, spans, rates, strict=True)
         )
+
+    @functools.cached_property
+    def top_rates(self) -> tuple[float, ...]:
+        """Per differential configuration, the largest |d/dt| the model gives it over RATE_SAMPLES states
+        drawn (seeded) within the planning bounds — algebraic configurations computed — and actions at
+        the corners of their limits or drawn within them; 0 where no finite rate is found."""
+        import random
+
+        import numpy as np
+
+        from ..simulation import cache
+
+        nd = len(self.differential)
+        try:
+            numeric = cache.of(self.model).numeric(self.model, self.params)
+        except (ValueError, ArithmeticError):
+            return (0.0,) * nd
+        rng = random.Random(0)
+        x = np.zeros((RATE_SAMPLES, numeric.n))
+        for k, i in enumerate(self.differential):
+            low, high = self.state_bounds[k]
+            x[:, i] = [rng.uniform(low, high) for _ in range(RATE_SAMPLES)]
+        limits = self.control_bounds
+        u = np.zeros((RATE_SAMPLES, numeric.m))
+        for j, (low, high) in enumerate(limits):
+            u[:, j] = [rng.choice((low, high)) if rng.random() < 0.5 else rng.uniform(low, high) for _ in x]
+        with np.errstate(all="ignore"):
+            try:
+                f = numeric.f(numeric.project(x, u[0] if numeric.m else None), u)
+            except (ValueError, ArithmeticError):
+                return (0.0,) * nd
+            rates = np.abs(f[:, list(self.differential)])
+            rates[~np.isfinite(rates)] = 0.0
+        return tuple(float(r) for r in rates.max(axis=0)) if len(rates) else (0.0,) * nd
 
     def distance(self, a: Sequence[float], b: Sequence[float]) -> float:
         """The planners' distance between two differential states (both engines use this one rule:
