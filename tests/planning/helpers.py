@@ -1,5 +1,6 @@
-"""Shared by the planning tests: OMPL present (or the test skipped, or failed in CI), scenarios
-written next to the example models, `dcml plan` as a child process."""
+"""Shared by the planning tests: OMPL present (or the test skipped, or failed in CI), the C++ engine
+and the native engine available, scenarios written next to the example models and bound to their
+models, a scenario's text edited, `dcml plan` as a child process."""
 
 from __future__ import annotations
 
@@ -10,6 +11,12 @@ import sys
 from pathlib import Path
 
 import pytest
+from dcml.jobs.plan import load
+from dcml.planning import cpp_engine
+from dcml.scenario import plan_binding
+from dcml.simulation import native
+
+NATIVE = pytest.mark.skipif(native.unavailable() is not None, reason="no working C compiler")
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
@@ -25,6 +32,37 @@ def require_ompl() -> None:
     if os.environ.get("DCML_REQUIRE_TOOLCHAINS") == "1":
         pytest.fail(f"{message} (DCML_REQUIRE_TOOLCHAINS=1)")
     pytest.skip(message)
+
+
+def require_cpp() -> None:
+    """Skip when the C++ engine cannot be built here (no libompl-dev, no C++ compiler), saying why; fail
+    instead when DCML_REQUIRE_TOOLCHAINS=1 (CI installs libompl-dev and g++)."""
+    why = cpp_engine.unavailable()
+    if why is None:
+        return
+    if os.environ.get("DCML_REQUIRE_TOOLCHAINS") == "1":
+        pytest.fail(f"{why} (DCML_REQUIRE_TOOLCHAINS=1)")
+    pytest.skip(why)
+
+
+def bind(path: Path, text: str | None = None):
+    """(the scenario, its PlanningProblem): the scenario file read and bound to its model; with `text`,
+    `path` is a folder and the scenario is `text` written there (`scenario`)."""
+    s, model = load(path if text is None else scenario(path, text))
+    return s, plan_binding.bind_plan(s, model)
+
+
+def bound(path: Path, text: str | None = None):
+    """The PlanningProblem of `bind(path, text)`."""
+    return bind(path, text)[1]
+
+
+def edit(text: str, *pairs: str) -> str:
+    """`text` with each (old, new) of `pairs` replaced once (each old must be there)."""
+    for old, new in zip(pairs[::2], pairs[1::2], strict=True):
+        assert old in text
+        text = text.replace(old, new, 1)
+    return text
 
 
 def scenario(folder: Path, text: str, name: str = "s.toml") -> Path:

@@ -11,17 +11,13 @@ import math
 import random
 
 import pytest
-from dcml.jobs.plan import load
 from dcml.planning import footprint, geometry
 from dcml.planning.independent_check import check
 from dcml.planning.propagator import StatePropagator
 from dcml.scenario import ScenarioError
-from dcml.scenario import plan_binding as problems
 from dcml.simulation import native
 
-from .helpers import EXAMPLES, dcml_plan, require_ompl, scenario
-
-NATIVE = pytest.mark.skipif(native.unavailable() is not None, reason="no working C compiler")
+from .helpers import EXAMPLES, NATIVE, bound, dcml_plan, edit, require_ompl
 
 UNICYCLE = """
 [model]
@@ -91,18 +87,6 @@ heading = "theta1"
 [[plan.obstacles]]
 circle = [4, 4, 0.5]
 """
-
-
-def bound(tmp_path, text: str):
-    s, model = load(scenario(tmp_path, text))
-    return problems.bind_plan(s, model)
-
-
-def edit(text: str, *pairs: str) -> str:
-    for old, new in zip(pairs[::2], pairs[1::2], strict=True):
-        assert old in text
-        text = text.replace(old, new, 1)
-    return text
 
 
 def test_bodies_and_the_workspace_are_read_and_bound(tmp_path):

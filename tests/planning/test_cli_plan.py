@@ -190,3 +190,24 @@ def test_without_a_c_compiler_the_python_propagator_plans(tmp_path):
     assert result.returncode == (0 if summary["solved"] else 1)
     result = dcml_plan("--scenario", str(path), "--engine", "native", env=env)
     assert result.returncode == 1 and "the native engine is unavailable: no C compiler" in result.stderr
+
+
+def test_the_cpp_engine_plans_without_the_ompl_wheel(tmp_path):
+    """With `ompl` unimportable, `engine = "cpp"` (the scenario's, or --engine) plans and is verified:
+    OMPL's Python wheel is imported only on the wheel's path; the wheel's engines still name the extra."""
+    from .helpers import require_cpp
+
+    require_cpp()
+    (tmp_path / "sitecustomize.py").write_text(NO_OMPL)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    text = DRIVE_TEXT.replace("[plan]\n", '[plan]\nengine = "cpp"\noptimize = false\n')
+    path = scenario(tmp_path, text)
+    result = dcml_plan("--scenario", str(path), "--seed", "1", "-o", str(tmp_path / "out.csv"), env=env)
+    assert result.returncode == 0, result.stderr
+    assert ": solved — exact solution by rrt" in result.stdout and "propagations (cpp)" in result.stdout
+    assert "check (simulated again): passed" in result.stdout and (tmp_path / "out.csv").exists()
+    plain = scenario(tmp_path, DRIVE_TEXT.replace("[plan]\n", "[plan]\noptimize = false\n"), "plain.toml")
+    result = dcml_plan("--scenario", str(plain), "--engine", "cpp", "--seed", "1", env=env)
+    assert result.returncode == 0 and "propagations (cpp)" in result.stdout, result.stderr
+    result = dcml_plan("--scenario", str(path), "--engine", "native", env=env)  # the caller's engine wins
+    assert result.returncode == 2 and result.stderr.strip() == f"dcml plan: error: {MISSING_OMPL}"

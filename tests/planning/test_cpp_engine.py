@@ -8,42 +8,22 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 import random
 import signal
 import time
 
 import pytest
 from dcml import planning
-from dcml.jobs.plan import load
 from dcml.planning import PlanError, cpp_engine
 from dcml.planning.propagator import StatePropagator
 from dcml.scenario import ScenarioError
-from dcml.scenario import plan_binding as problems
 
-from .helpers import BART, DRIVE, DRIVE_TEXT, dcml_plan, plan_command, require_ompl, scenario
-
-
-def require_cpp() -> None:
-    """Skip when the engine cannot be built here (no libompl-dev, no C++ compiler), saying why; fail
-    instead when DCML_REQUIRE_TOOLCHAINS=1 (CI installs libompl-dev and g++)."""
-    why = cpp_engine.unavailable()
-    if why is None:
-        return
-    if os.environ.get("DCML_REQUIRE_TOOLCHAINS") == "1":
-        pytest.fail(f"{why} (DCML_REQUIRE_TOOLCHAINS=1)")
-    pytest.skip(why)
+from .helpers import BART, DRIVE, DRIVE_TEXT, bind, dcml_plan, plan_command, require_cpp, require_ompl, scenario
 
 
-def bound(path, text: str | None = None, folder=None):
-    if text is not None:
-        path = scenario(folder, text)
-    s, model = load(path)
-    return s, problems.bind_plan(s, model)
-
-
-def plan(path, text=None, folder=None, **options) -> planning.PlanResult:
-    s, problem = bound(path, text, folder)
+def plan(path, text=None, **options) -> planning.PlanResult:
+    """Plan the scenario file `path` (or `text` written in the folder `path`)."""
+    s, problem = bind(path, text)
     return planning.plan(problem, figure=s.plot, **options)
 
 
@@ -65,8 +45,8 @@ def test_auto_plans_in_cpp_where_it_works_and_the_scenario_chooses_the_engine(tm
     require_cpp()
     assert plan(DRIVE, planner="kpiece", time_limit=2).engine == "cpp"  # auto
     text = DRIVE_TEXT.replace('planner = "rrt"', 'planner = "rrt"\nengine = "native"')
-    assert plan(None, text, tmp_path).engine == "native"
-    assert plan(None, text, tmp_path, engine="cpp").engine == "cpp"  # the caller's wins
+    assert plan(tmp_path, text).engine == "native"
+    assert plan(tmp_path, text, engine="cpp").engine == "cpp"  # the caller's wins
 
 
 def test_a_seed_repeats_a_plan_in_one_process():
@@ -83,7 +63,7 @@ def test_sst_constructs_and_returns_a_verified_plan(tmp_path):
     """SST is anytime: it plans to the time limit, improving its best path (the time it takes, an
     extra state of elapsed time outside the distance), and gives that."""
     require_cpp()
-    result = plan(None, DRIVE_TEXT.replace("time_limit = 2", "time_limit = 1.5"), tmp_path, planner="sst", seed=2)
+    result = plan(tmp_path, DRIVE_TEXT.replace("time_limit = 2", "time_limit = 1.5"), planner="sst", seed=2)
     assert result.engine == "cpp" and result.planner == "sst"
     assert result.solved and result.check.passed, result.summary()
 
@@ -91,7 +71,7 @@ def test_sst_constructs_and_returns_a_verified_plan(tmp_path):
 @pytest.mark.parametrize("planner", ["est", "pdst"])
 def test_every_ompl_control_planner_plans(tmp_path, planner):
     require_cpp()
-    result = plan(None, DRIVE_TEXT.replace("time_limit = 2", "time_limit = 1"), tmp_path, planner=planner, seed=3)
+    result = plan(tmp_path, DRIVE_TEXT.replace("time_limit = 2", "time_limit = 1"), planner=planner, seed=3)
     assert result.engine == "cpp" and result.propagations > 0 and result.tree_size > 1
     assert result.solved == (result.exact and result.check.passed)
 
@@ -114,7 +94,7 @@ def test_stopping_keeps_the_best_path_and_progress_is_heard(tmp_path):
         return calls[0] > 5
 
     result = plan(
-        None, hard, tmp_path, planner="kpiece", engine="cpp", should_stop=stop, progress=lambda f, m: heard.append(m)
+        tmp_path, hard, planner="kpiece", engine="cpp", should_stop=stop, progress=lambda f, m: heard.append(m)
     )
     assert result.stopped and result.time < 60 and not result.solved
     assert len(result.path) > 1 and result.controls  # the best path found so far
@@ -151,7 +131,7 @@ def test_the_engines_validity_and_goal_distance_are_the_problems(path):
     as the wheel's validity checker does (OMPL's bounds, then `PlanningProblem.valid` with the planner's
     margin), and the goal distance is `goal_distance`'s."""
     require_cpp()
-    _, problem = bound(path)
+    _, problem = bind(path)
     native = StatePropagator(problem, "native")
     data, keep = cpp_engine.problem_data(problem, native)
     handle = cpp_engine.library().handle
@@ -175,7 +155,7 @@ def test_the_engines_validity_and_goal_distance_are_the_problems(path):
 def test_a_heading_goal_is_measured_the_short_way_round(tmp_path):
     require_cpp()
     text = DRIVE_TEXT.replace("x = 1.5\ny = 0.2\n", "x = 1.5\ny = 0.2\ntheta = 3.1\n")
-    _, problem = bound(None, text, tmp_path)
+    _, problem = bind(tmp_path, text)
     data, keep = cpp_engine.problem_data(problem, StatePropagator(problem, "native"))
     handle = cpp_engine.library().handle
     for theta in (-3.1, 3.0, 0.0, -1.0):
@@ -187,10 +167,10 @@ def test_a_heading_goal_is_measured_the_short_way_round(tmp_path):
 
 
 def test_the_engine_key_is_read_and_a_wrong_one_named(tmp_path):
-    _, problem = bound(None, DRIVE_TEXT.replace("[plan]\n", '[plan]\nengine = "cpp"\n'), tmp_path)
+    _, problem = bind(tmp_path, DRIVE_TEXT.replace("[plan]\n", '[plan]\nengine = "cpp"\n'))
     assert problem.table.engine == "cpp"
     with pytest.raises(ScenarioError, match=r"plan\.engine.*unknown value `c\+\+`"):
-        bound(None, DRIVE_TEXT.replace("[plan]\n", '[plan]\nengine = "c++"\n'), tmp_path)
+        bind(tmp_path, DRIVE_TEXT.replace("[plan]\n", '[plan]\nengine = "c++"\n'))
 
 
 def test_dcml_plan_engine_cpp(tmp_path):
@@ -231,9 +211,9 @@ def test_both_engines_measure_the_same_distance(tmp_path, which):
     from .test_space import TURNS, UNICYCLE2
 
     if which == "bart":
-        _, problem = bound(BART)
+        _, problem = bind(BART)
     elif which == "differential-drive":
-        _, problem = bound(DRIVE)
+        _, problem = bind(DRIVE)
     else:
         (tmp_path / "m.dcml").write_text(UNICYCLE2 if which == "unicycle2" else TURNS, encoding="utf-8")
         initial = "v = 0\nw = 0\n" if which == "unicycle2" else ""
@@ -241,7 +221,7 @@ def test_both_engines_measure_the_same_distance(tmp_path, which):
         text = text.replace("theta = 0\n", f"theta = 0.5\n{initial}", 1)
         path = tmp_path / "m.toml"
         path.write_text(text, encoding="utf-8")
-        _, problem = bound(path)
+        _, problem = bind(path)
     ob, _, _ = solve.ompl()
     space, layout = solve.state_space(ob, problem)
     _, write = solve.access(space, layout)

@@ -13,7 +13,7 @@ import time
 
 import pytest
 from dcml import planning
-from dcml.jobs.plan import load, text
+from dcml.jobs.plan import text
 from dcml.planning import shooting as optimizing
 from dcml.planning import solve as solving
 from dcml.planning import timing
@@ -21,9 +21,8 @@ from dcml.planning.independent_check import check
 from dcml.planning.propagator import StatePropagator
 from dcml.planning.shortcut import Candidate, objective_cost, propagate, shortcut
 from dcml.scenario import ScenarioError
-from dcml.scenario import plan_binding as problems
 
-from .helpers import require_ompl
+from .helpers import bind, require_ompl
 
 UNICYCLE = """
 BEGIN Uni
@@ -65,10 +64,10 @@ circle = [2, 0, 0.5]
 
 
 def bound(tmp_path, text: str):
+    """(scenario, problem) of `text` over the unicycle UNICYCLE (uni.dcml in `tmp_path`)."""
     (tmp_path / "uni.dcml").write_text(UNICYCLE, encoding="utf-8")
     (tmp_path / "uni.toml").write_text(text, encoding="utf-8")
-    s, model = load(tmp_path / "uni.toml")
-    return s, problems.bind_plan(s, model)
+    return bind(tmp_path / "uni.toml")
 
 
 def candidate(problem, stepper, controls) -> Candidate:
@@ -196,13 +195,12 @@ def test_a_near_miss_of_the_planner_is_closed_by_the_optimizer_and_verified(tmp_
     assert verified(problem, stepper, candidate(problem, stepper, controls)).passed
 
     s, far = bound(tmp_path, AROUND)  # tolerance 0.1: the same end is 3.5 tolerances away
-    assert 0.35 > run.NEAR_MISS * far.table.tolerance
+    assert run.NEAR_MISS * far.table.tolerance < 0.35
     monkeypatch.setattr(solving, "solve", _stopping_near_the_goal(far, DETOUR))
     result = planning.plan(far, figure=s.plot, engine="native")
     assert not result.solved and result.solved_by is None and result.phase == "planner"
     assert [p.note for p in result.phases[1:]] == ["skipped: the planner's plan is not verified"] * 2
     assert result.summary()["solved_by"] is None
-
 
 
 def test_a_heading_crossing_pi_inside_the_optimizer_is_no_jump(tmp_path):

@@ -11,14 +11,12 @@ import random
 
 import pytest
 from dcml.jobs import plan_scenario
-from dcml.jobs.plan import load
 from dcml.planning import PlanError, cpp_engine
 from dcml.planning.independent_check import check
 from dcml.planning.propagator import StatePropagator
 from dcml.scenario import ScenarioError
-from dcml.scenario import plan_binding as problems
 
-from .helpers import BART, DRIVE, DRIVE_TEXT, plan_command, require_ompl, scenario
+from .helpers import BART, DRIVE, DRIVE_TEXT, bind, bound, plan_command, require_ompl, scenario
 
 SEEDS = (1, 2, 3, 4, 5)
 #: Who plans under `auto`: the C++ engine where it works (libompl-dev and a C++ compiler), else the wheel.
@@ -85,8 +83,7 @@ def test_in_one_process_only_the_first_seed_is_taken(tmp_path):
 
 
 def test_native_and_python_propagators_agree():
-    s, model = load(BART)
-    problem = problems.bind_plan(s, model)
+    problem = bound(BART)
     native, python = StatePropagator(problem, "native"), StatePropagator(problem, "python")
     assert (native.engine, python.engine) == ("native", "python")
     rng = random.Random(7)
@@ -103,8 +100,7 @@ def test_native_and_python_propagators_agree():
 def test_the_compiled_rules_agree_with_problem_valid(path):
     """The planner's C validity (obstacles, constraints, bounds) and `PlanningProblem.valid`, which the
     independent check uses, judge random configurations alike."""
-    s, model = load(path)
-    problem = problems.bind_plan(s, model)
+    problem = bound(path)
     native = StatePropagator(problem, "native")
     rng = random.Random(3)
     verdicts = set()
@@ -136,13 +132,11 @@ def straight(problem, seconds: float) -> tuple[list, list]:
 
 
 def test_the_check_passes_a_good_plan_and_catches_one_through_an_obstacle(tmp_path):
-    s, model = load(scenario(tmp_path, DRIVE_TEXT))
-    clear = problems.bind_plan(s, model)
+    clear = bound(scenario(tmp_path, DRIVE_TEXT))
     controls, states = straight(clear, 8.0)  # 0.165 m/s along y = 0.2: from x = 0.2 to 1.52
     verdict = check(clear, controls, states, 4)
     assert verdict.passed and verdict.reaches_goal and verdict.max_deviation < 1e-6
-    s, model = load(scenario(tmp_path, DRIVE_TEXT.replace("circle = [0.9, 0.8, 0.2]", "circle = [0.9, 0.2, 0.05]")))
-    blocked = problems.bind_plan(s, model)
+    blocked = bound(scenario(tmp_path, DRIVE_TEXT.replace("circle = [0.9, 0.8, 0.2]", "circle = [0.9, 0.2, 0.05]")))
     verdict = check(blocked, controls, states, 4)
     assert verdict.reaches_goal and not verdict.clear_of_obstacles and not verdict.passed
     assert "plan.obstacles[0]" in verdict.first_problem and verdict.first_problem.startswith("t = ")
@@ -368,8 +362,7 @@ def test_path_length_does_not_count_the_seam_of_a_periodic_plane_coordinate(tmp_
 
     (tmp_path / "ring.dcml").write_text(RING, encoding="utf-8")
     (tmp_path / "ring.toml").write_text(RING_PLAN, encoding="utf-8")
-    s, model = load(tmp_path / "ring.toml")
-    problem = problems.bind_plan(s, model)
+    problem = bound(tmp_path / "ring.toml")
     path = [[3.0, 0.5, 0.0], [3.1, 0.5, 0.0], [-3.1, 0.5, 0.0], [-3.0, 0.6, 0.0]]
     seam = 2 * math.pi - 6.2
     assert _length(problem, path) == pytest.approx(0.1 + seam + math.hypot(0.1, 0.1), abs=1e-12)
@@ -379,8 +372,7 @@ def test_path_length_does_not_count_the_seam_of_a_periodic_plane_coordinate(tmp_
 def test_the_check_compares_every_configuration_algebraic_ones_too():
     """BART's x, y, theta are algebraic: the planner's values of them are compared too, and the
     check says which configurations its largest deviation covers."""
-    s, model = load(BART)
-    problem = problems.bind_plan(s, model)
+    problem = bound(BART)
     stepper = StatePropagator(problem)
     z = [problem.start[i] for i in problem.differential]
     controls = [([0.0] * len(problem.action_names), 1.0)]
@@ -411,12 +403,11 @@ def test_planning_plans_a_bound_problem_and_reads_no_file(tmp_path):
     from dcml import planning
 
     path = scenario(tmp_path, DRIVE_TEXT)
-    s, model = load(path)
-    problem = problems.bind_plan(s, model)
+    s, problem = bind(path)
     for file in tmp_path.iterdir():
         file.unlink()
     result = planning.plan(problem, figure=s.plot, time_limit=0.5, engine="python")
-    assert result.model_name == model.name and result.path[0] == list(problem.start)
+    assert result.model_name == problem.model.name and result.path[0] == list(problem.start)
     assert result.propagations > 0 and result.drawing["title"] == s.plot.title
     source = Path(planning.run.__file__).read_text(encoding="utf-8")
     names = {n.module for n in ast.walk(ast.parse(source)) if isinstance(n, ast.ImportFrom)}

@@ -14,7 +14,7 @@ from dcml.jobs.plan import load
 from dcml.scenario import ScenarioError
 from dcml.scenario import plan_binding as problems
 
-from .helpers import BART, DRIVE_TEXT, EXAMPLES, plan_command, require_ompl, scenario
+from .helpers import BART, DRIVE_TEXT, EXAMPLES, bound, plan_command, require_ompl, scenario
 
 #: A second-order unicycle: the actions are accelerations, so a plan that ends at rest must slow down.
 UNICYCLE2 = """
@@ -92,11 +92,6 @@ y = [-1, 1]
 expr = "cos(theta)"
 max = -0.9
 """
-
-
-def bound(path):
-    s, model = load(path)
-    return problems.bind_plan(s, model)
 
 
 def rest_problem(tmp_path, text: str = REST):
@@ -206,7 +201,7 @@ def test_a_goal_with_tolerances_of_its_own_is_read_and_judged(tmp_path):
     assert problem.reaches([1.1, 0.1, -0.2, 0.04, -0.04])
     assert math.isnan(problem.goal_distance([1, 0, 0, math.nan, 0]))
     # plain numbers keep their meaning: the shared ball
-    plain = problems.bind_plan(*load(rest_problem(tmp_path, REST.replace("{ value = 0, tolerance = 0.05 }", "0"))))
+    plain = bound(rest_problem(tmp_path, REST.replace("{ value = 0, tolerance = 0.05 }", "0")))
     assert plain.goal_tolerances == () and plain.goal_distance([1, 0, 0, 0.12, 0.16]) == pytest.approx(0.2)
 
 

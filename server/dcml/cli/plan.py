@@ -55,9 +55,16 @@ def run(args: argparse.Namespace) -> int:
     try:
         require_stdout()
         missing = needs.first_missing(job.NEEDS)
-        if missing is not None:
-            raise UsageError(MISSING_OMPL if missing == "ompl" else MISSING_EXTRA)
-        scenario = job.read_scenario(args.scenario, args.path, args.model)
+        if missing is not None and missing != "ompl":
+            raise UsageError(MISSING_EXTRA)
+        try:
+            scenario = job.read_scenario(args.scenario, args.path, args.model)
+        except (scenarios.ScenarioError, InputError):
+            if missing == "ompl" and job.needs_wheel(args.engine):
+                raise UsageError(MISSING_OMPL) from None  # said before the scenario's mistakes
+            raise
+        if missing == "ompl" and job.needs_wheel(args.engine, scenario):  # "cpp" plans without the wheel
+            raise UsageError(MISSING_OMPL)
         outputs = check_outputs(args.output, args.plot, [args.scenario, scenario.model_path])
         if args.time is not None and not 0 < args.time <= MAX_TIME_LIMIT:
             raise UsageError(f"--time {args.time:g}: give the time limit in seconds, > 0 and at most a day (86400)")

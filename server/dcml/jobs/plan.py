@@ -21,6 +21,23 @@ from .simulate import seconds
 NEEDS = ("numpy", "scipy", "ompl")
 
 
+def needs_wheel(engine: str | None, scenario: scenarios.Scenario | None = None) -> bool:
+    """Whether a plan on `engine` (None: the scenario's) needs OMPL's Python wheel: every engine but
+    "cpp", which plans in C++ against the system's OMPL."""
+    if engine is None and scenario is not None:
+        table = scenario.tables.get("plan")
+        engine = getattr(table, "engine", None)
+    return engine != "cpp"
+
+
+def require_wheel(engine: str | None, scenario: scenarios.Scenario | None = None) -> None:
+    """PlanError (OMPL missing) when a plan on `engine` needs the wheel and it is not installed."""
+    if needs_wheel(engine, scenario):
+        from ..planning.solve import ompl
+
+        ompl()
+
+
 def read_scenario(path: str, model_file: str | None, model_name: str | None) -> scenarios.Scenario:
     """The scenario at `path`, with FILE and --model over its [model] table."""
     try:
@@ -76,14 +93,15 @@ def plan_scenario(
     arguments override the scenario's values (see `dcml.planning.plan`). Raises ScenarioError (a
     mistake in the scenario, named by key), PlanError (OMPL missing, a planner this OMPL cannot
     build, a propagator that is unavailable)."""
-    from ..planning.solve import ompl
-
     if not isinstance(scenario_path, str | os.PathLike):
         raise PlanError(f"scenario_path must be the path of a scenario file (TOML), not {scenario_path!r:.40}")
     if model_name is not None and not isinstance(model_name, str):
         raise PlanError(f"model_name must be a model's name (text), not {model_name!r:.40}")
-    ompl()  # OMPL missing: say so before any work
-    scenario, model = load(scenario_path, model_name)
+    try:
+        scenario, model = load(scenario_path, model_name)
+    except scenarios.ScenarioError:
+        require_wheel(engine)  # OMPL missing where the plan needs it: said before the scenario's mistakes
+        raise
     return plan(
         scenario,
         model,
@@ -110,10 +128,9 @@ def plan(
     """Plan a scenario already read, for its model: its `[plan]` table bound to the model, then
     planned (see `plan_scenario`)."""
     from .. import planning
-    from ..planning.solve import ompl
     from ..scenario.plan_binding import bind_plan
 
-    ompl()  # OMPL missing: said before the scenario's mistakes
+    require_wheel(engine, scenario)  # OMPL missing where the plan needs it: said before the scenario's mistakes
     problem = bind_plan(scenario, model)
     return planning.plan(
         problem,

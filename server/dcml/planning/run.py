@@ -238,6 +238,7 @@ def _pipeline(
         phases.append(Phase("optimize", best.cost, verified, 0.0, why))
     return best, best_check, phase, phases
 
+
 def _length(problem: PlanningProblem, full: list[list[float]]) -> float:
     """Along the path's steps in the plane; a periodic plane coordinate's step across its seam
     counts as the short move it is, not the jump by its period."""

@@ -11,10 +11,11 @@ The state space is a `CompoundStateSpace`: the intervals (differential configura
 circles, `PlanningProblem.circular`) in one `RealVectorStateSpace`, each value times its distance weight, and one
 `SO2StateSpace` per periodic configuration, weighted as a subspace — so the planners' distance is
 the weighted Euclidean one over the intervals plus each angle's weighted difference the short way
-round: `PlanningProblem.distance`, the one rule the C++ engine computes too. (Propagations per CPU second on BART with the native engine, against the old real-vector
-space, three alternating runs of 5 s: RRT 0.53× with one weighted subspace per configuration, 0.70×
-with this layout; KPIECE 0.92×. The Python callbacks cost about what they did: OMPL's C++ work per
-propagation grows with the subspaces.)
+round: `PlanningProblem.distance`, the one rule the C++ engine computes too. (Propagations per CPU
+second on BART with the native engine, against the old real-vector space, three alternating runs of
+5 s: RRT 0.53× with one weighted subspace per configuration, 0.70× with this layout; KPIECE 0.92×.
+The Python callbacks cost about what they did: OMPL's C++ work per propagation grows with the
+subspaces. The wheel's OMPL sees no `distance` overridden in Python, hence its own rule for both.)
 The wheel reads a compound state's values one call each (`getValueAddressAtIndex`, about as fast as
 indexing a real-vector state) and writes them in one (`copyFromReals`, which needs the space set up
 first); `state[k]` is subspace k's own state (`[j]`, `.value`). The projection KPIECE and EST grow
