@@ -115,6 +115,20 @@ def test_shortcut_tries_are_seeded_so_a_plan_repeats(tmp_path):
     assert first.controls == again.controls
 
 
+def test_a_loaded_machine_does_not_cut_a_seeded_shortcut_short(tmp_path, monkeypatch):
+    """The budget is a safety counted in this thread's processor time: a wall clock that races ahead (a
+    machine at load 12, where 5 s of work takes 30 s) leaves the seeded tries, and so the plan, as they are."""
+    _, problem = bound(tmp_path, AROUND.replace("y = 0\ntolerance = 0.1", "y = 0\ntolerance = 0.5"))
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    plan = candidate(problem, stepper, DETOUR)
+    price = objective_cost(problem, problem.table.objective)
+    quiet = shortcut(problem, stepper, plan, price, tries=100, budget=30.0, seed=3)
+    wall = iter(range(0, 10**9, 100))  # 100 s of wall clock gone at every look
+    monkeypatch.setattr(time, "monotonic", lambda: float(next(wall)))
+    loaded = shortcut(problem, stepper, plan, price, tries=100, budget=30.0, seed=3)
+    assert quiet.controls != plan.controls and loaded.controls == quiet.controls
+
+
 def test_optimizing_a_unicycle_around_an_obstacle_beats_the_rrt_plan_and_passes_the_check(tmp_path):
     require_ompl()
     pytest.importorskip("casadi", reason="the plan extra's casadi is not installed")

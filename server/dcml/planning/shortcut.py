@@ -92,14 +92,17 @@ def shortcut(
     seed: int = 0,
     should_stop: Callable[[], bool] | None = None,
 ) -> Candidate:
-    """The cheapest plan found from `plan` in `tries` changes (or `budget` seconds, or until
-    `should_stop`); `plan` itself when none is cheaper. The plan's controls must last whole steps."""
+    """The cheapest plan found from `plan` in `tries` changes (or `budget` seconds of this thread's
+    processor time, or until `should_stop`); `plan` itself when none is cheaper. The plan's controls
+    must last whole steps."""
     rng = random.Random(seed)
-    began = time.monotonic()
+    # The budget is a safety, counted in this thread's processor time: on a loaded machine the wall
+    # clock runs several times faster than the work, and a seeded plan must not depend on the load.
+    began = time.thread_time()
     best = plan
     step = problem.table.step
     for _ in range(tries):
-        if time.monotonic() - began > budget or (should_stop is not None and should_stop()):
+        if time.thread_time() - began > budget or (should_stop is not None and should_stop()):
             break
         n = len(best.controls)
         if n == 0:
