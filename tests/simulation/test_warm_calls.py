@@ -291,3 +291,19 @@ def test_a_prepared_problem_warns_where_it_is_called():
     with pytest.warns(LimitWarning) as heard:
         run.simulate([0, 0, 0, 0])
     assert {w.filename for w in heard} == {__file__}
+
+
+@pytest.mark.skipif(native.unavailable() is not None, reason="no cc")
+def test_a_warm_call_sees_a_changed_compiler(monkeypatch):
+    """The kept setup is keyed by $CC and $PATH as the process has them now (read from os.environ's
+    own mapping on POSIX): a warm native call is not reused once the compiler is gone."""
+    from dcml.simulation import native_build
+
+    m = model(DIFF_DRIVE)
+    assert simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0).engine == "native"
+    monkeypatch.setattr(native_build, "_PROBES", {})
+    monkeypatch.setenv("CC", "/nonexistent")
+    assert simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0).engine == "scipy"
+    monkeypatch.delenv("CC")
+    monkeypatch.setenv("PATH", "/nonexistent")
+    assert simulate(m, [0, 0, 0], {"u_l": 1, "u_r": 2}, 1.0).engine == "scipy"

@@ -195,12 +195,11 @@ def _setup(
     """The setup for these inputs, from the model's cache when they were seen before with the same
     compiler (`$CC`, `$PATH`) and its library is still the loaded one."""
     models = model_cache(model)
-    environ = os.environ
     scalars = t_end, rtol, atol, method
     if not (_NUMBER_TYPES.issuperset(map(type, scalars[:3])) and method.__class__ is str):
         scalars = key_of(*scalars)  # else as they are: an int and a float give one result (bool is refused)
     policy = on_limit if on_limit.__class__ is str else key_of(on_limit)  # `template` checks it
-    key = (key_of(params, actions, outputs), scalars, engine, policy, environ.get("CC"), environ.get("PATH"))
+    key = (key_of(params, actions, outputs), scalars, engine, policy, *_compiler_environ())
     if dense is not True:  # the common case keeps the key as it was
         key = (*key, key_of(dense))
     if NO_KEY in key:
@@ -227,6 +226,17 @@ def _setup(
         return Prepared(problem, chosen, note, call)
 
     return models.bound(key, make, _current)
+
+
+def _compiler_environ() -> tuple:
+    """($CC, $PATH), which choose the compiler: read from `os.environ`'s own mapping of encoded names
+    where it has one (POSIX), a third of the time of `os.environ.get` (which encodes each name and decodes
+    each value); a setup is kept per these values either way."""
+    data = getattr(os.environ, "_data", None)
+    if data.__class__ is dict and os.name == "posix":
+        return data.get(b"CC"), data.get(b"PATH")
+    environ = os.environ
+    return environ.get("CC"), environ.get("PATH")
 
 
 def _current(setup: _Setup) -> bool:

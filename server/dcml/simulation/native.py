@@ -225,6 +225,8 @@ def loaded(lib: Library) -> bool:
 #: `dcml_simulate`'s question "stop?", a C function pointer to Python made once (see `interrupt`).
 _INTERRUPTED = ctypes.CFUNCTYPE(ctypes.c_int)(interrupt.asked)
 _INTERRUPTED_ADDRESS = ctypes.cast(_INTERRUPTED, ctypes.c_void_p).value
+#: `dcml_simulate`'s counts (outputs, steps, evaluations): the array type made once (making one per call costs more).
+_COUNTS = ctypes.c_long * 3
 
 
 def run(problem: SimulationInputs, call: NativeCall, watch: limits.Watch | None = None) -> RawRun:
@@ -245,7 +247,7 @@ def run(problem: SimulationInputs, call: NativeCall, watch: limits.Watch | None 
     for k in range(nwatch):
         values[records + k * wrec] = math.nan
     fail_at, rec_at, out_at = at + 8 * n, at + 8 * records, at + 8 * (records + nwatch * wrec)
-    block, counts = ctypes.c_void_p(), (ctypes.c_long * 3)()
+    block, counts = ctypes.c_void_p(), _COUNTS()
     project = problem.cache.projects
     flags = int(project and not problem.started) | (2 if project else 0)
     with interrupt.InterruptWatch():  # Ctrl-C is asked for every 65,536 steps, and raised here
@@ -265,11 +267,15 @@ def run(problem: SimulationInputs, call: NativeCall, watch: limits.Watch | None 
             f"native: {MAX_STEPS:,} steps reached only t={reached:.6g} of t_end={limit:g}: give a shorter t_end"
             " (or looser tolerances)"
         )
-    found = [
-        (k, values[records + k * wrec : records + (k + 1) * wrec])
-        for k in range(nwatch)
-        if values[records + k * wrec] == values[records + k * wrec]
-    ]
+    found = (
+        [
+            (k, values[records + k * wrec : records + (k + 1) * wrec])
+            for k in range(nwatch)
+            if values[records + k * wrec] == values[records + k * wrec]
+        ]
+        if nwatch
+        else ()
+    )
     if status == _STATUS_LIMIT and counts[0] == 0:  # at the start
         k, record = found[0]
         raise limits.refuse_start(problem, call.limits[k], record[2])
