@@ -58,19 +58,9 @@ def simulate(
     `LimitWarning`, and `Trajectory.crossings`) or "ignore". Raises SimulationError.
 
     `prepare` checks every input but the start once, for calls that change only `x0` or `params`."""
-    setup = prepare(
-        model,
-        actions,
-        t_end,
-        params=params,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        outputs=outputs,
-        engine=engine,
-        on_limit=on_limit,
-        dense=dense,
-    )
+    if engine not in ENGINES:  # `prepare`'s check; `_setup` called directly: one call less on the warm path
+        raise _unknown_engine(engine)
+    setup = _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit, dense)
     return _simulate(setup, x0)
 
 
@@ -94,8 +84,12 @@ def prepare(
     with other parameter values (prepared once per values). SimulationError
     as `simulate` raises it."""
     if engine not in ENGINES:
-        raise SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
+        raise _unknown_engine(engine)
     return _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit, dense)
+
+
+def _unknown_engine(engine: object) -> SimulationError:
+    return SimulationError(f"unknown engine `{engine}`; choose one of {', '.join(ENGINES)}")
 
 
 def _simulate(setup: Prepared, x0: Mapping[str, float] | Sequence[float]) -> Trajectory:
