@@ -222,13 +222,8 @@ def _setup(
     return models.bound(key, make, _current)
 
 
-def _compiler_environ() -> tuple:
-    """($CC, $PATH), which choose the compiler: read from `os.environ`'s own mapping of encoded names
-    where it has one (POSIX), a third of the time of `os.environ.get` (which encodes each name and decodes
-    each value); a setup is kept per these values either way."""
-    data = getattr(os.environ, "_data", None)
-    if data.__class__ is dict and os.name == "posix":
-        return data.get(b"CC"), data.get(b"PATH")
+def _compiler_environ() -> tuple[str | None, str | None]:
+    """($CC, $PATH), which choose the compiler: a setup is kept per these values."""
     environ = os.environ
     return environ.get("CC"), environ.get("PATH")
 
