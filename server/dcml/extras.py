@@ -18,6 +18,7 @@ EXTRAS: dict[str, str] = {
     "sweep": "Dask (distributed), pyarrow and the `plan` extra",
     "fmu": "SymPy",
     "lsp": "pygls, lsprotocol",
+    "bench": "numba, numbalsoda (built with gfortran) and CasADi: bench/bench_sim.py's peers",
 }
 
 
