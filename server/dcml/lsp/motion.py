@@ -36,8 +36,9 @@ from .server import DcmlServer, RequestFailed
 
 log = logging.getLogger("dcml.lsp")
 
-#: Seconds a stopped plan has to answer with its best path before it is ended.
-STOP_GRACE = 10.0
+#: Seconds a stopped plan has to answer with its best path before it is ended: its check and plot (two
+#: drawings of up to 20,000 tree edges) took over 10 s on a loaded machine, and the plan was then lost.
+STOP_GRACE = 60.0
 #: Seconds the client has to answer `window/showDocument` (the command has its answer already).
 SHOW_TIMEOUT = 30.0
 #: The longest line the child may write (a plot's SVG inside the result).
