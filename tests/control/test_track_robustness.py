@@ -12,38 +12,8 @@ from dcml.jobs import track as job
 from dcml.jobs.plan import load
 
 from .helpers import EXAMPLES, dcml_cli, require_ompl, scenario
+from .straight_line import LINE_SCENARIO
 
-#: The differential drive's 2 m line (0.2 m/s for 10 s) as a schedule, judged by a goal region 5 cm
-#: wide at its end ([plan] judges; the reference is the schedule's): ±3 % wheel radius, 0.02 rad of
-#: heading at the start (tests/control/test_montecarlo.py's study, here through the command).
-LINE = textwrap.dedent(
-    """
-    [model]
-    file = "differential-drive.dcml"
-    [initial]
-    x = 0
-    y = 0
-    theta = 0
-    [actions]
-    u_l = 6.0606060606060606
-    u_r = 6.0606060606060606
-    [simulation]
-    t_end = 10
-    dt = 0.1
-    [plan]
-    robot_radius = 0.04
-    [plan.goal]
-    x = 2.0
-    y = 0.0
-    tolerance = 0.05
-    [plan.bounds]
-    x = [-1, 3]
-    y = [-1, 1]
-    [track]
-    reference = "schedule"
-    Q = { x = 400, y = 400 }  # 1/0.05²: within the goal's 5 cm
-    """
-)
 UNCERTAINTY = textwrap.dedent(
     """
     [uncertainty]
@@ -58,7 +28,7 @@ UNCERTAINTY = textwrap.dedent(
 
 
 def test_the_job_s_study_of_the_law_it_made_reaches_the_goal_where_the_open_loop_misses_it(tmp_path):
-    s, model = load(scenario(tmp_path, LINE + UNCERTAINTY))
+    s, model = load(scenario(tmp_path, LINE_SCENARIO + UNCERTAINTY))
     assert job.wants_study(s, None) and job.wants_study(s, 5)
     tracked = job.track(s, model)
     study = job.study(s, model, tracked, runs=100, engine="numpy")
@@ -70,7 +40,7 @@ def test_the_job_s_study_of_the_law_it_made_reaches_the_goal_where_the_open_loop
 
 
 def test_the_command_prints_the_study_writes_the_fan_beside_the_plot_and_gives_the_figures(tmp_path):
-    path = scenario(tmp_path, LINE + UNCERTAINTY)
+    path = scenario(tmp_path, LINE_SCENARIO + UNCERTAINTY)
     picture = tmp_path / "out" / "line.svg"
     done = dcml_cli("track", "--scenario", str(path), "--plot", str(picture), "--runs", "60")
     assert done.returncode == 0, done.stderr
@@ -99,7 +69,7 @@ def test_the_command_prints_the_study_writes_the_fan_beside_the_plot_and_gives_t
 
 
 def test_without_an_uncertainty_table_there_is_no_study_unless_runs_are_given(tmp_path):
-    path = scenario(tmp_path, LINE)
+    path = scenario(tmp_path, LINE_SCENARIO)
     plain = dcml_cli("track", "--scenario", str(path), "--format", "json")
     assert plain.returncode == 0, plain.stderr
     assert "robustness" not in json.loads(plain.stdout)
@@ -128,7 +98,7 @@ def test_without_an_uncertainty_table_there_is_no_study_unless_runs_are_given(tm
     ids=["fan-without-study", "runs-0", "fan-pdf", "fan-is-plot", "fan-is-scenario"],
 )
 def test_a_bad_combination_is_one_line_and_nothing_is_written(tmp_path, table, args, expected):
-    path = scenario(tmp_path, LINE + table)
+    path = scenario(tmp_path, LINE_SCENARIO + table)
     before = sorted(p.name for p in tmp_path.iterdir())
     done = dcml_cli("track", "--scenario", str(path), *(a.format(tmp=tmp_path) for a in args))
     assert done.returncode == 2, done.stdout
@@ -137,7 +107,7 @@ def test_a_bad_combination_is_one_line_and_nothing_is_written(tmp_path, table, a
 
 
 def test_a_bad_uncertainty_value_is_one_line_naming_its_key(tmp_path):
-    path = scenario(tmp_path, LINE + UNCERTAINTY.replace("r = { uniform", "z = { uniform"))
+    path = scenario(tmp_path, LINE_SCENARIO + UNCERTAINTY.replace("r = { uniform", "z = { uniform"))
     done = dcml_cli("track", "--scenario", str(path))
     assert done.returncode == 1, done.stdout
     assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr, done.stderr

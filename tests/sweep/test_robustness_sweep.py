@@ -6,53 +6,30 @@ grid is named before any run."""
 from __future__ import annotations
 
 import shutil
-import textwrap
 
 import pytest
 
 pytest.importorskip("distributed")
 
 import dcml.sweep
+from control.straight_line import LINE_SCENARIO  # tests/ is on sys.path (pytest: the first folder without __init__.py)
 from dcml.cli.main import main
 from dcml.sweep.tasks import JOBS
 
 from .helpers import EXAMPLES, rows
 
-#: The differential drive's 2 m line judged by a goal region 5 cm wide at its end: ±3 % wheel radius,
-#: 0.02 rad of heading at the start (the open loop misses in about half the runs, the LQR in none).
-LINE = textwrap.dedent(
-    """
-    [model]
-    file = "differential-drive.dcml"
-    [initial]
-    x = 0
-    y = 0
-    theta = 0
-    [actions]
-    u_l = 6.0606060606060606
-    u_r = 6.0606060606060606
-    [simulation]
-    t_end = 10
-    dt = 0.1
-    [plan]
-    robot_radius = 0.04
-    [plan.goal]
-    x = 2.0
-    y = 0.0
-    tolerance = 0.05
-    [plan.bounds]
-    x = [-1, 3]
-    y = [-1, 1]
-    [track]
-    reference = "schedule"
-    Q = { x = 400, y = 400 }  # 1/0.05²: within the goal's 5 cm
-    [uncertainty]
-    runs = 100
-    [uncertainty.params]
-    r = { uniform = [0.97, 1.03], relative = true }
-    [uncertainty.initial]
-    theta = { normal = 0.02 }
-    """
+#: The differential drive's 2 m line (tests/control/straight_line.py) with ±3 % wheel radius and 0.02 rad of
+#: heading at the start (the open loop misses in about half the runs, the LQR in none).
+LINE = (
+    LINE_SCENARIO
+    + """\
+[uncertainty]
+runs = 100
+[uncertainty.params]
+r = { uniform = [0.97, 1.03], relative = true }
+[uncertainty.initial]
+theta = { normal = 0.02 }
+"""
 )
 SWEEP = """\
 [sweep]
