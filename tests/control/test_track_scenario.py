@@ -143,3 +143,16 @@ def test_the_bart_corridor_example_is_tracked_from_its_offset_start():
     # the plan's controls simulated again on the law's steps are the plan's path, to rounding
     assert summary["plan"]["reference_deviation"]["on_steps"] < 1e-9
     assert summary["plan"]["reference_deviation"]["end"] < 1e-9
+
+
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        (["--seed", "-1"], "--seed -1: give a whole number from 0 to 2147483647"),
+        (["--time", "0"], "--time 0: give the time limit in seconds, > 0 and at most a day (86400)"),
+    ],
+)
+def test_a_plans_time_and_seed_are_checked_as_dcml_plan_checks_them(option, message):
+    done = dcml_cli("track", "--scenario", str(EXAMPLES / "bart-track.toml"), *option)
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr.strip() == f"dcml track: error: {message}"

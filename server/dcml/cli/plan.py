@@ -66,10 +66,7 @@ def run(args: argparse.Namespace) -> int:
         if missing == "ompl" and job.needs_wheel(args.engine, scenario):  # "cpp" plans without the wheel
             raise UsageError(MISSING_OMPL)
         outputs = check_outputs(args.output, args.plot, [args.scenario, scenario.model_path])
-        if args.time is not None and not 0 < args.time <= MAX_TIME_LIMIT:
-            raise UsageError(f"--time {args.time:g}: give the time limit in seconds, > 0 and at most a day (86400)")
-        if args.seed is not None and not 0 <= args.seed <= MAX_SEED:
-            raise UsageError(f"--seed {args.seed}: give a whole number from 0 to {MAX_SEED}")
+        check_time_and_seed(args)
         model, shown = load_model(scenario)
     except (UsageError, InputError) as e:
         return fail(str(e), 2)
@@ -109,6 +106,14 @@ def run(args: argparse.Namespace) -> int:
 def fail(message: str, status: int) -> int:
     say(f"{PROG}: error: {message}")
     return status
+
+
+def check_time_and_seed(args: argparse.Namespace) -> None:
+    """`--time` and `--seed` within the planner's bounds (UsageError otherwise); `dcml track` plans too."""
+    if args.time is not None and not 0 < args.time <= MAX_TIME_LIMIT:
+        raise UsageError(f"--time {args.time:g}: give the time limit in seconds, > 0 and at most a day (86400)")
+    if args.seed is not None and not 0 <= args.seed <= MAX_SEED:
+        raise UsageError(f"--seed {args.seed}: give a whole number from 0 to {MAX_SEED}")
 
 
 class Interrupt:

@@ -25,10 +25,9 @@ from ..jobs import plan as plan_job
 from ..jobs import track as job
 from ..jobs.output_paths import check_outputs
 from ..planning.plan_errors import MISSING_OMPL, PlanError
-from ..planning.planners import MAX_SEED, MAX_TIME_LIMIT
 from ..scenario.uncertainty_table import MAX_RUNS
 from .input_files import UsageError, cannot_write
-from .plan import Interrupt
+from .plan import Interrupt, check_time_and_seed
 from .simulate import MISSING_EXTRA, load_model, model_report
 from .streams import require_stdout, say, write_out
 
@@ -72,10 +71,7 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(f"--runs {args.runs}: give a whole number of runs from 1 to {MAX_RUNS:,}")
         fan = job.fan_path(args.plot, args.fan) if robust else None
         outputs = check_outputs(args.output, args.plot, [args.scenario, scenario.model_path], fan)
-        if args.time is not None and not 0 < args.time <= MAX_TIME_LIMIT:
-            raise UsageError(f"--time {args.time:g}: give the time limit in seconds, > 0 and at most a day (86400)")
-        if args.seed is not None and not 0 <= args.seed <= MAX_SEED:
-            raise UsageError(f"--seed {args.seed}: give a whole number from 0 to {MAX_SEED}")
+        check_time_and_seed(args)
         model, shown = load_model(scenario)
     except (UsageError, InputError) as e:
         return fail(str(e), 2)
