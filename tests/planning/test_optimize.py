@@ -481,10 +481,33 @@ def test_a_non_convex_obstacle_is_kept_clear_of_as_itself_not_its_hull(tmp_path)
     assert verified(problem, stepper, plan).passed, "the guess itself is a verified plan"
     price = objective_cost(problem, problem.table.objective)
     found, note = optimizing.optimize(
-        problem, stepper, plan, price, lambda c: verified(problem, stepper, c), deadline=time.monotonic() + 120
+        problem, stepper, plan, price, lambda c: verified(problem, stepper, c), deadline=time.process_time() + 120
     )
     assert found is not None, note
     assert found[1].passed and found[0].cost < plan.cost, note
+
+
+def test_a_loaded_machine_does_not_cut_a_seeded_optimization_short(tmp_path, monkeypatch):
+    """The optimizer's safety is processor time, as the shortcut's: a wall clock that races ahead (100 s
+    gone at every look, a machine at load 12) leaves the NLP and its verified plan as on a quiet one.
+    Before, the deadline was wall-clock: the phase was skipped for want of time."""
+    pytest.importorskip("casadi")
+    _, problem = bound(tmp_path, NOTCH)
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    plan = candidate(problem, stepper, [([0.3, 0.2], 1.0), ([0.3, -0.2], 1.0), ([0.5, 0.0], 2.2)])
+    price = objective_cost(problem, problem.table.objective)
+
+    def run() -> tuple:
+        return optimizing.optimize(
+            problem, stepper, plan, price, lambda c: verified(problem, stepper, c), deadline=time.process_time() + 120
+        )
+
+    quiet, _ = run()
+    wall = iter(range(0, 10**9, 100))
+    monkeypatch.setattr(time, "monotonic", lambda: float(next(wall)))
+    loaded, note = run()
+    assert quiet is not None and loaded is not None, note
+    assert loaded[0].controls == quiet[0].controls and loaded[1].passed
 
 
 def test_a_polygons_convex_pieces_cover_exactly_the_polygon():

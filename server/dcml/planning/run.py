@@ -221,7 +221,7 @@ def _pipeline(
         def verify(plan: Candidate) -> Check:
             return check(problem, plan.controls, plan.states, stepper.substeps, full=stepper.full)
 
-        deadline = time.monotonic() + safety
+        deadline = time.process_time() + safety  # the optimizer's safety is processor time, as the shortcut's
         found, note = optimize(problem, stepper, best, price, verify, deadline=deadline, should_stop=stop)
         if found is not None:
             if near:  # the first verified plan: any cost beats missing the goal

@@ -94,13 +94,14 @@ def optimize(
     should_stop: Callable[[], bool] | None = None,
     settings: Settings | None = None,
 ) -> tuple[tuple[Candidate, Check] | None, str | None]:
-    """The cheapest verified optimized plan (with its check), or None and why not."""
+    """The cheapest verified optimized plan (with its check), or None and why not. `deadline` is on
+    `time.process_time()`'s clock: a safety that a loaded machine does not reach sooner."""
     try:
         import casadi  # noqa: F401
     except ImportError:
         return None, MISSING_CASADI
     settings = settings or Settings()
-    if deadline - time.monotonic() < MIN_TIME:
+    if deadline - time.process_time() < MIN_TIME:
         return None, f"skipped: less than {MIN_TIME:g} s of the time limit left"
     if not plan.controls:
         return None, "skipped: the plan has no controls"
@@ -111,26 +112,26 @@ def optimize(
     best: tuple[Candidate, Check] | None = None
     notes = []
     for name in settings.starts:
-        left = deadline - time.monotonic()
+        left = deadline - time.process_time()
         if left < 0.2 or (should_stop is not None and should_stop()):
             notes.append(f"{name} start: no time left")
             break
         guess = builder.guess(name, plan)
         if guess is None:
             continue
-        began = time.monotonic()
+        began = time.process_time()
         controls, status, warm = builder.solve(guess, left, should_stop)
-        status = f"{status}, {time.monotonic() - began:.1f} s"
+        status = f"{status}, {time.process_time() - began:.1f} s of processor"
         if controls is None:
             notes.append(f"{name} start: IPOPT failed ({status})")
             continue
         found, why = _judge(problem, stepper, controls, price, verify)
-        left = deadline - time.monotonic()
+        left = deadline - time.process_time()
         if found is None and left > 0.2 and not (should_stop is not None and should_stop()):
             # again from there on the propagator's own substeps (a value dipped between the NLP's)
-            began = time.monotonic()
+            began = time.process_time()
             controls, again, _ = builder.solve(warm, left, should_stop, aligned=True)
-            status = f"{status}; {why}; aligned: {again}, {time.monotonic() - began:.1f} s"
+            status = f"{status}; {why}; aligned: {again}, {time.process_time() - began:.1f} s of processor"
             if controls is not None:
                 found, why = _judge(problem, stepper, controls, price, verify)
         if found is None:
@@ -219,7 +220,7 @@ class _Builder:
         piecewise-constant controls [(actions, T/N)] (None when IPOPT failed), its status, and the
         solution as a guess. `aligned`: the NLP's substeps are the propagator's (T kept where each
         interval takes the guess's number of propagation steps), so the check sees what it saw."""
-        began = time.monotonic()
+        began = time.process_time()
         ca, problem = self.ca, self.problem
         N, nd, m = self.N, self.nd, self.m
         nodes, actions, T_guess, line_guess = guess
@@ -269,8 +270,10 @@ class _Builder:
         if L is not None:
             opti.set_initial(L, line_guess[1] if line_guess is not None else _line_guess(pairs, nodes, self, N))
         options = {"print_level": 0, "sb": "yes", "max_iter": self.settings.max_iter, "tol": 1e-8}
-        # IPOPT's clock starts after CasADi expands the graph built so far, which takes about as long again
-        options["max_wall_time"] = max(0.1, time_left - 2 * (time.monotonic() - began))
+        # The safety is processor time (IPOPT's `max_cpu_time` is the process's too), so that a loaded
+        # machine, where 5 s of work takes 30 s, does not stop a seeded plan's NLP early. IPOPT's clock
+        # starts after CasADi expands the graph built so far, which takes about as long again.
+        options["max_cpu_time"] = max(0.1, time_left - 2 * (time.process_time() - began))
         options["mu_strategy"] = "adaptive"
         plugin = {"print_time": False, "expand": True}
         stopper = None
