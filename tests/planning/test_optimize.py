@@ -526,3 +526,55 @@ def test_a_polygons_convex_pieces_cover_exactly_the_polygon():
 
 def _area(points) -> float:
     return sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(points, points[1:] + points[:1], strict=True)) / 2
+
+
+def test_a_later_start_gets_at_most_twice_the_first_starts_iterations(tmp_path, monkeypatch):
+    """The straight-line start is capped by the plan start's IPOPT iterations (twice, at least
+    MIN_LATER_ITER): in a bug trap its NLP through the wall took 2.5–7× as long to prove infeasible.
+    Before, every start had the settings' 1500 iterations."""
+    pytest.importorskip("casadi")
+    _, problem = bound(tmp_path, NOTCH)
+    stepper = StatePropagator(problem, margin=solving.MARGIN)
+    plan = candidate(problem, stepper, [([0.3, 0.2], 1.0), ([0.3, -0.2], 1.0), ([0.5, 0.0], 2.2)])
+    price = objective_cost(problem, problem.table.objective)
+    seen: list[tuple[int | None, int]] = []
+    real = optimizing._Builder.solve
+
+    def solve(self, *args, **kwargs):
+        answer = real(self, *args, **kwargs)
+        seen.append((kwargs.get("max_iter"), self.iterations))
+        return answer
+
+    monkeypatch.setattr(optimizing._Builder, "solve", solve)
+    found, note = optimizing.optimize(
+        problem, stepper, plan, price, lambda c: verified(problem, stepper, c), deadline=time.process_time() + 120
+    )
+    assert found is not None, note
+    (first_cap, first_iterations), *later = seen
+    assert first_cap is None and first_iterations > 0 and later, seen
+    cap = max(optimizing.MIN_LATER_ITER, round(2 * first_iterations))
+    assert all(c == cap and n <= cap for c, n in later), seen
+
+
+def test_the_shortcut_tries_less_when_the_optimizer_follows(tmp_path, monkeypatch):
+    """With CasADi the shortcut only trims (the optimizer reaches the same plan: 300 tries cost 40 s
+    of processor in the unicycle's bug trap, against the optimizer's 15); without, it has its 300."""
+    require_ompl()
+    pytest.importorskip("casadi")
+    from dcml.planning import run as pipeline
+    from dcml.planning import shortcut as shortcutting
+
+    s, problem = bound(tmp_path, AROUND.replace("time_limit = 40", "time_limit = 10"))
+    tries: list[int] = []
+    real = shortcutting.shortcut
+
+    def counted(*args, **kwargs):
+        tries.append(kwargs["tries"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(shortcutting, "shortcut", counted)
+    monkeypatch.setattr(optimizing, "optimize", lambda *a, **k: (None, "skipped: not under test"))
+    planning.plan(problem, figure=s.plot)
+    monkeypatch.setattr(pipeline.importlib.util, "find_spec", lambda name: None)
+    planning.plan(problem, figure=s.plot)
+    assert tries == [pipeline.TRIES_BEFORE_OPTIMIZING, shortcutting.TRIES] and tries[0] < tries[1]

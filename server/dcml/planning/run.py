@@ -4,6 +4,7 @@ caller's (`dcml.jobs.plan`); nothing here reads a file."""
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import numbers
 import time
@@ -34,6 +35,10 @@ MIN_PHASE_SAFETY = 30.0
 #: tolerance's units) is a near miss: it goes to the optimizer, whose goal constraints at the last node
 #: can close the gap; it is reported solved only when the optimized plan passes the independent check.
 NEAR_MISS = 3.0
+#: The shortcut's tries when the optimizer follows it (300, its default, when none does): the optimizer
+#: reaches the same plan from the planner's (unicycle, bug trap, seed 3: 20.927 s after 300, 50 or no
+#: tries), and 300 tries cost 40 s of processor there against the optimizer's 15.
+TRIES_BEFORE_OPTIMIZING = 40
 
 
 class Figure(Protocol):
@@ -177,7 +182,7 @@ def _pipeline(
     best plan (the planner's when none is verified or better), its check, the phase that made it,
     and every phase."""
     from .independent_check import check
-    from .shortcut import Candidate, objective_cost, shortcut
+    from .shortcut import TRIES, Candidate, objective_cost, shortcut
 
     objective = problem.table.objective
     price = objective_cost(problem, objective)
@@ -196,7 +201,8 @@ def _pipeline(
     if why is None:
         heard("shortcutting")
         began = time.monotonic()
-        found = shortcut(problem, stepper, first, price, budget=safety, seed=seed or 0, should_stop=stop)
+        tries = TRIES_BEFORE_OPTIMIZING if importlib.util.find_spec("casadi") is not None else TRIES
+        found = shortcut(problem, stepper, first, price, tries=tries, budget=safety, seed=seed or 0, should_stop=stop)
         note = None
         if found is not first:
             judged = check(problem, found.controls, found.states, stepper.substeps, full=stepper.full)

@@ -51,6 +51,7 @@ CLEARANCE = 2e-3
 MAX_OBSTACLES = 24
 #: Too little time left for the NLP to be built and solved: the phase is skipped.
 MIN_TIME = 1.0
+MIN_LATER_ITER = 100
 MISSING_CASADI = "skipped: " + missing_extra("trajectory optimization (CasADi)", "plan")
 
 
@@ -59,6 +60,11 @@ class Settings:
     intervals: int | None = None  # N; None: from the plan's duration
     max_iter: int = 1500
     starts: tuple[str, ...] = ("plan", "straight")
+    #: A later start gets at most this many times the iterations the first start's NLP took to solve
+    #: (and never fewer than MIN_LATER_ITER): in the benchmark, every straight-line start that solved
+    #: did so within 1.6× the plan start's time, while one through a bug trap's wall spent 2.5–7× in
+    #: proving its NLP infeasible (10–45 s of processor against the plan start's 4 s).
+    later_factor: float = 2.0
 
 
 def casadi_class(model: Any) -> type:
@@ -111,6 +117,7 @@ def optimize(
         return None, f"skipped: {e}"
     best: tuple[Candidate, Check] | None = None
     notes = []
+    iterations: int | None = None  # the first solved start's, which caps the later starts'
     for name in settings.starts:
         left = deadline - time.process_time()
         if left < 0.2 or (should_stop is not None and should_stop()):
@@ -120,8 +127,11 @@ def optimize(
         if guess is None:
             continue
         began = time.process_time()
-        controls, status, warm = builder.solve(guess, left, should_stop)
+        cap = None if iterations is None else max(MIN_LATER_ITER, round(settings.later_factor * iterations))
+        controls, status, warm = builder.solve(guess, left, should_stop, max_iter=cap)
         status = f"{status}, {time.process_time() - began:.1f} s of processor"
+        if controls is not None and iterations is None:
+            iterations = builder.iterations
         if controls is None:
             notes.append(f"{name} start: IPOPT failed ({status})")
             continue
@@ -130,7 +140,7 @@ def optimize(
         if found is None and left > 0.2 and not (should_stop is not None and should_stop()):
             # again from there on the propagator's own substeps (a value dipped between the NLP's)
             began = time.process_time()
-            controls, again, _ = builder.solve(warm, left, should_stop, aligned=True)
+            controls, again, _ = builder.solve(warm, left, should_stop, aligned=True, max_iter=cap)
             status = f"{status}; {why}; aligned: {again}, {time.process_time() - began:.1f} s of processor"
             if controls is not None:
                 found, why = _judge(problem, stepper, controls, price, verify)
@@ -179,6 +189,7 @@ class _Builder:
         self.N = settings.intervals or max(20, min(40, math.ceil(timing_total / (8 * step))))
         self.free_time = problem.table.objective.get("time", 0.0) > 0
         self.shapes = _robot_shapes(ca, problem, self._symbols())
+        self.iterations = 0  # IPOPT's count in the last solve
 
     def _symbols(self):
         ca = self.ca
@@ -214,11 +225,17 @@ class _Builder:
         return nodes, actions, T, None
 
     def solve(
-        self, guess, time_left: float, should_stop: Callable[[], bool] | None = None, aligned: bool = False
+        self,
+        guess,
+        time_left: float,
+        should_stop: Callable[[], bool] | None = None,
+        aligned: bool = False,
+        max_iter: int | None = None,
     ) -> tuple[list | None, str, tuple]:
         """IPOPT from `guess` (node states, actions, T, and separating lines or None): the
         piecewise-constant controls [(actions, T/N)] (None when IPOPT failed), its status, and the
-        solution as a guess. `aligned`: the NLP's substeps are the propagator's (T kept where each
+        solution as a guess (`self.iterations`: IPOPT's count). `max_iter`: fewer iterations than the
+        settings' (a later start's cap). `aligned`: the NLP's substeps are the propagator's (T kept where each
         interval takes the guess's number of propagation steps), so the check sees what it saw."""
         began = time.process_time()
         ca, problem = self.ca, self.problem
@@ -269,7 +286,8 @@ class _Builder:
         opti.set_initial(U, ca.DM(actions).T)
         if L is not None:
             opti.set_initial(L, line_guess[1] if line_guess is not None else _line_guess(pairs, nodes, self, N))
-        options = {"print_level": 0, "sb": "yes", "max_iter": self.settings.max_iter, "tol": 1e-8}
+        iterations = self.settings.max_iter if max_iter is None else min(max_iter, self.settings.max_iter)
+        options = {"print_level": 0, "sb": "yes", "max_iter": iterations, "tol": 1e-8}
         # The safety is processor time (IPOPT's `max_cpu_time` is the process's too), so that a loaded
         # machine, where 5 s of work takes 30 s, does not stop a seeded plan's NLP early. IPOPT's clock
         # starts after CasADi expands the graph built so far, which takes about as long again.
@@ -287,6 +305,7 @@ class _Builder:
         except RuntimeError:
             stats, values = opti.stats(), opti.debug.value
         status = stats.get("return_status", "unknown")
+        self.iterations = int(stats.get("iter_count", 0))
         if status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
             return None, status, guess
         u = ca.DM(values(U)).full().reshape(m, N)

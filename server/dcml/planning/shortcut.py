@@ -29,6 +29,8 @@ _EPSILON = 2.220446049250313e-16
 #: The goal region a re-propagated plan must end in, as a fraction of the tolerance: a little
 #: inside, so that the check's integration (a few 1e-7 away) lands inside too.
 _INSIDE = 1 - 1e-4
+#: Tries when nothing follows the shortcut (see `run.TRIES_BEFORE_OPTIMIZING` for when the optimizer does).
+TRIES = 300
 
 
 @dataclass
@@ -87,7 +89,7 @@ def shortcut(
     plan: Candidate,
     price: Callable[[Controls, list], float],
     *,
-    tries: int = 300,
+    tries: int = TRIES,
     budget: float = math.inf,
     seed: int = 0,
     should_stop: Callable[[], bool] | None = None,
