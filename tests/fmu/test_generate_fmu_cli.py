@@ -7,6 +7,7 @@ from __future__ import annotations
 import zipfile
 from pathlib import Path
 
+import pytest
 from dcml.cli.main import main
 from fmpy import read_model_description
 
@@ -55,3 +56,34 @@ def test_the_fmu_options_belong_to_the_fmu_target(tmp_path, capsys):
     assert "--fmi and --kind are options of --target fmu" in capsys.readouterr().err
     assert main(["generate", str(EXAMPLES / "unicycle.dcml"), "-t", "fmu", "--with", "ompl", "-o", str(tmp_path)]) == 2
     assert "the fmu target has no adapter" in capsys.readouterr().err
+
+
+BROKEN = "model B\n  configuration x\n  x' = y\nend\n"
+
+
+@pytest.mark.parametrize(
+    "case",
+    ["no file", "empty folder", "stdin twice", "model with two files", "no such model", "errors", "bad bytes"],
+)
+def test_the_fmu_target_reads_and_checks_its_files_as_the_code_targets_do(case, tmp_path, capsys):
+    """Both go through cli.checked_input: one message and one exit status for every input problem."""
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "broken.dcml").write_text(BROKEN)
+    (tmp_path / "bytes.dcml").write_bytes(b"model A\n  configuration x \xff\nend\n")
+    unicycle = str(EXAMPLES / "unicycle.dcml")
+    args = {
+        "no file": [str(tmp_path / "missing.dcml")],
+        "empty folder": [str(tmp_path / "empty")],
+        "stdin twice": ["-", "-"],
+        "model with two files": [unicycle, unicycle, "--model", "Unicycle"],
+        "no such model": [unicycle, "--model", "Nope"],
+        "errors": [str(tmp_path / "broken.dcml")],
+        "bad bytes": [str(tmp_path / "bytes.dcml")],
+    }[case]
+    answers = []
+    for target in ("c", "fmu"):
+        status = main(["generate", *args, "--target", target, "-o", str(tmp_path / target)])
+        answers.append((status, capsys.readouterr().err))
+    assert answers[0] == answers[1]
+    assert answers[0][0] in (1, 2) and answers[0][1].count("error") >= 1
+    assert not (tmp_path / "c").exists() and not (tmp_path / "fmu").exists()

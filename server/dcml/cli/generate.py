@@ -22,8 +22,8 @@ from pathlib import Path, PurePosixPath
 
 from ..codegen.targets import ADAPTERS, PACKAGED, TARGETS
 from ..extras import missing_extra
-from ..language import Analyzer, decode
-from .input_files import STDIN, UsageError, cannot_write, expand, read
+from .checked_input import checked_paths, read_checked
+from .input_files import STDIN, UsageError, cannot_write
 from .report import FileReport, write
 
 ALL = "all"
@@ -86,15 +86,9 @@ def run(args: argparse.Namespace) -> int:
     except ImportError:
         return _fail(MISSING_EXTRA, 2)
     try:
-        paths = expand(args.paths)
+        paths = checked_paths(args)
     except UsageError as e:
         return _fail(str(e), 2)
-    if not paths:  # only folders, without a model file below them
-        return _fail(f"no .dcml files found in {', '.join(args.paths)}", 2)
-    if paths.count(STDIN) > 1:
-        return _fail("standard input (-) can be given only once", 2)
-    if args.model is not None and len(paths) != 1:
-        return _fail("--model takes one FILE", 2)
     targets = TARGETS if args.target == ALL else (args.target,)
     adapters = tuple(dict.fromkeys(args.adapters))
     for adapter in adapters:
@@ -124,19 +118,13 @@ def run(args: argparse.Namespace) -> int:
     failed = False
     for path in paths:
         try:
-            source = read(path)
+            checked = read_checked(path, args.model)
         except UsageError as e:
             return _fail(str(e), 2)
-        text, problems = decode(source.data)
-        document = Analyzer().analyze(text)
-        diagnostics = tuple(problems) + document.diagnostics
-        if any(d.is_error for d in diagnostics):
-            write([FileReport(source.path, diagnostics)], "text", sys.stderr)
+        if checked is None:
             failed = True
             continue
-        if args.model is not None and args.model not in {m.name for m in document.models}:
-            names = ", ".join(m.name for m in document.models)
-            return _fail(f"no model `{args.model}` in {source.path}; it has: {names}", 2)
+        source, document = checked.source, checked.document
         name = None if path == STDIN else Path(path).name
         if law_model is not None:
             other = next((m for m in document.models if m.name == law_model.name), None)

@@ -13,9 +13,8 @@ import sys
 from pathlib import Path
 
 from ..extras import missing_extra
-from ..language import Analyzer, decode
-from .input_files import STDIN, UsageError, cannot_write, expand, read
-from .report import FileReport, write
+from .checked_input import checked_paths, read_checked
+from .input_files import UsageError, cannot_write
 
 KINDS = {"me": ("me",), "cs": ("cs",), "both": ("me", "cs")}
 
@@ -32,35 +31,21 @@ def run(args: argparse.Namespace, fail) -> int:
     if args.scenario is not None:
         return fail("--scenario gives the OMPL adapter its limits: use it with --target cpp --with ompl", 2)
     try:
-        paths = expand(args.paths)
+        paths = checked_paths(args)
     except UsageError as e:
         return fail(str(e), 2)
-    if not paths:
-        return fail(f"no .dcml files found in {', '.join(args.paths)}", 2)
-    if paths.count(STDIN) > 1:
-        return fail("standard input (-) can be given only once", 2)
-    if args.model is not None and len(paths) != 1:
-        return fail("--model takes one FILE", 2)
     built: dict[str, tuple[bytes, str]] = {}  # file name → (FMU, source shown)
     failed = False
     for path in paths:
         try:
-            source = read(path)
+            checked = read_checked(path, args.model)
         except UsageError as e:
             return fail(str(e), 2)
-        text, problems = decode(source.data)
-        document = Analyzer().analyze(text)
-        diagnostics = tuple(problems) + document.diagnostics
-        if any(d.is_error for d in diagnostics):
-            write([FileReport(source.path, diagnostics)], "text", sys.stderr)
+        if checked is None:
             failed = True
             continue
-        models = list(document.models)
-        if args.model is not None:
-            models = [m for m in models if m.name == args.model]
-            if not models:
-                names = ", ".join(m.name for m in document.models)
-                return fail(f"no model `{args.model}` in {source.path}; it has: {names}", 2)
+        source = checked.source
+        models = [m for m in checked.document.models if args.model in (None, m.name)]
         if not models:
             print(f"{source.path}: error: the document has no model to export", file=sys.stderr)
             failed = True
