@@ -97,3 +97,46 @@ def test_an_rk4_step_too_small_for_the_communication_step_is_refused(builds):
         inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.0)
     assert messages[-1].startswith("RK4: 1e+300 steps of cs.step = 1e-300 in a communication step of 1 (at most")
     inst.free()
+
+
+@pytest.mark.parametrize("fmi", [3, 2])
+def test_the_shared_core_refuses_a_foreign_token_a_bad_tolerance_and_wrong_state_counts(builds, fmi, monkeypatch):
+    """What dcml_fmu_core.c checks for both versions, each through the version's own call and status."""
+    import ctypes
+
+    from . import fmu_runs
+
+    built = builds.get(("unicycle.dcml", "Unicycle"), fmi)
+    messages: list[str] = []
+    inst = _Instance(built.folder, fmi, "me", messages)
+    with pytest.raises(FMICallException) as raised:
+        inst.initialize(tolerance=2.0)
+    assert raised.value.status == 3
+    assert messages[-1] == "tolerance 2 is out of range: give a relative tolerance in (0, 1)"
+    inst.initialize()
+    two = (ctypes.c_double * 2)()
+    with pytest.raises(FMICallException):
+        (inst.fmu.getContinuousStateDerivatives if fmi == 3 else inst.fmu.getDerivatives)(two, 2)
+    assert messages[-1] == "2 derivatives asked for; the model has 3 states"
+    with pytest.raises(FMICallException):
+        inst.fmu.getNominalsOfContinuousStates(two, 2)
+    assert messages[-1] == "nominals of another number of states: this FMU does not provide it"
+    three = (ctypes.c_double * 3)()
+    inst.fmu.getNominalsOfContinuousStates(three, 3)
+    assert list(three) == [1.0, 1.0, 1.0]
+    inst.free()
+
+    read = fmu_runs.read_model_description
+
+    def foreign(folder):
+        md = read(folder)
+        md.guid = "{00000000-0000-0000-0000-000000000000}"
+        return md
+
+    monkeypatch.setattr(fmu_runs, "read_model_description", foreign)
+    messages.clear()
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        _Instance(built.folder, fmi, "me", messages)
+    word = "instantiation token" if fmi == 3 else "GUID"
+    assert messages[-1].startswith(f"{word} {{00000000-0000-0000-0000-000000000000}} is not this FMU's (")
+    assert messages[-1].endswith("): the binary and the model description differ")

@@ -45,8 +45,7 @@ static fmi2Status done(int result) { return result == 0 ? fmi2OK : fmi2Error; }
 static fmi2Status unsupported(fmi2Component c, const char *what)
 {
     INSTANCE();
-    fmu_log(m, 1, "%s: this FMU does not provide it", what);
-    return fmi2Error;
+    return done(fmu_unsupported(m, what));
 }
 
 const char *fmi2GetTypesPlatform(void) { return "default"; }
@@ -69,25 +68,16 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     if (functions == NULL || functions->logger == NULL) return NULL;
     inst_t *ci = (inst_t *)calloc(1, sizeof(inst_t));
     if (ci == NULL) return NULL;
-    int cs = fmuType == fmi2CoSimulation;
     ci->core.emit = emit;
-    ci->core.cs = cs;
+    ci->core.cs = fmuType == fmi2CoSimulation;
     ci->core.logging = loggingOn ? 1 : 0;
     ci->log = functions->logger;
     ci->env = functions->componentEnvironment;
     snprintf(ci->name, sizeof ci->name, "%s", instanceName ? instanceName : "");
-    if (fmuGUID == NULL || strcmp(fmuGUID, FMU_TOKEN) != 0) {
-        fmu_log(&ci->core, 1, "GUID %s is not this FMU's (%s): the binary and the model description differ",
-                fmuGUID ? fmuGUID : "(none)", FMU_TOKEN);
+    if (fmu_start(&ci->core, fmuGUID, "GUID")) {
         free(ci);
         return NULL;
     }
-    if ((cs && !HAS_CS) || (!cs && !HAS_ME)) {
-        fmu_log(&ci->core, 1, "this FMU was exported without %s", cs ? "Co-Simulation" : "Model Exchange");
-        free(ci);
-        return NULL;
-    }
-    fmu_reset(&ci->core);
     return ci;
 }
 
@@ -98,14 +88,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 {
     INSTANCE();
     (void)stopTimeDefined, (void)stopTime;
-    if (toleranceDefined && !(tolerance > 0.0 && tolerance < 1.0)) {
-        fmu_log(m, 1, "tolerance %g is out of range: give a relative tolerance in (0, 1)", tolerance);
-        return fmi2Error;
-    }
-    m->tolerance_defined = toleranceDefined ? 1 : 0;
-    m->tolerance = tolerance;
-    m->t = startTime;
-    return fmi2OK;
+    return done(fmu_setup(m, toleranceDefined, tolerance, startTime));
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
@@ -118,7 +101,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
     INSTANCE();
-    m->mode = m->cs ? MODE_STEP : MODE_EVENT;
+    fmu_exit_initialization(m);
     return fmi2OK;
 }
 
@@ -139,9 +122,7 @@ fmi2Status fmi2Reset(fmi2Component c)
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
 {
     INSTANCE();
-    for (size_t i = 0; i < nvr; i++)
-        if (fmu_get(m, vr[i], &value[i])) return fmi2Error;
-    return fmi2OK;
+    return done(fmu_get_reals(m, vr, nvr, value));
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
@@ -167,9 +148,7 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
 {
     INSTANCE();
-    for (size_t i = 0; i < nvr; i++)
-        if (fmu_set(m, vr[i], value[i])) return fmi2Error;
-    return fmi2OK;
+    return done(fmu_set_reals(m, vr, nvr, value));
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
@@ -290,12 +269,7 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx)
 {
     INSTANCE();
-    if (nx != (size_t)ND_) {
-        fmu_log(m, 1, "%lu derivatives asked for; the model has %d states", (unsigned long)nx, ND_);
-        return fmi2Error;
-    }
-    fmu_derivatives(m, derivatives);
-    return fmi2OK;
+    return done(fmu_derivatives(m, derivatives, nx));
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
@@ -313,9 +287,7 @@ fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx)
 {
     INSTANCE();
-    if (nx != (size_t)ND_) return unsupported(c, "nominals of another number of states");
-    for (size_t i = 0; i < nx; i++) x_nominal[i] = 1.0;
-    return fmi2OK;
+    return done(fmu_nominals(m, x_nominal, nx));
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,

@@ -37,8 +37,7 @@ static fmi3Status done(int result) { return result == 0 ? fmi3OK : fmi3Error; }
 static fmi3Status unsupported(fmi3Instance instance, const char *what)
 {
     INSTANCE();
-    fmu_log(m, 1, "%s: this FMU does not provide it", what);
-    return fmi3Error;
+    return done(fmu_unsupported(m, what));
 }
 
 const char *fmi3GetVersion(void) { return "3.0"; }
@@ -63,18 +62,10 @@ static fmi3Instance instantiate(fmi3String name, fmi3String token, int cs, fmi3B
     c->log = log;
     c->env = env;
     snprintf(c->name, sizeof c->name, "%s", name ? name : "");
-    if (token == NULL || strcmp(token, FMU_TOKEN) != 0) {
-        fmu_log(&c->core, 1, "instantiation token %s is not this FMU's (%s): the binary and the model description differ",
-                token ? token : "(none)", FMU_TOKEN);
+    if (fmu_start(&c->core, token, "instantiation token")) {
         free(c);
         return NULL;
     }
-    if ((cs && !HAS_CS) || (!cs && !HAS_ME)) {
-        fmu_log(&c->core, 1, "this FMU was exported without %s", cs ? "Co-Simulation" : "Model Exchange");
-        free(c);
-        return NULL;
-    }
-    fmu_reset(&c->core);
     return c;
 }
 
@@ -127,13 +118,7 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
 {
     INSTANCE();
     (void)stopTimeDefined, (void)stopTime;
-    if (toleranceDefined && !(tolerance > 0.0 && tolerance < 1.0)) {
-        fmu_log(m, 1, "tolerance %g is out of range: give a relative tolerance in (0, 1)", tolerance);
-        return fmi3Error;
-    }
-    m->tolerance_defined = toleranceDefined ? 1 : 0;
-    m->tolerance = tolerance;
-    m->t = startTime;
+    if (fmu_setup(m, toleranceDefined, tolerance, startTime)) return fmi3Error;
     m->mode = MODE_INIT;
     return fmi3OK;
 }
@@ -141,7 +126,7 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance)
 {
     INSTANCE();
-    m->mode = m->cs ? MODE_STEP : MODE_EVENT;
+    fmu_exit_initialization(m);
     return fmi3OK;
 }
 
@@ -175,9 +160,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                 (unsigned long)nValueReferences);
         return fmi3Error;
     }
-    for (size_t i = 0; i < nValueReferences; i++)
-        if (fmu_get(m, valueReferences[i], &values[i])) return fmi3Error;
-    return fmi3OK;
+    return done(fmu_get_reals(m, valueReferences, nValueReferences, values));
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
@@ -189,9 +172,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                 (unsigned long)nValueReferences);
         return fmi3Error;
     }
-    for (size_t i = 0; i < nValueReferences; i++)
-        if (fmu_set(m, valueReferences[i], values[i])) return fmi3Error;
-    return fmi3OK;
+    return done(fmu_set_reals(m, valueReferences, nValueReferences, values));
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
@@ -471,12 +452,7 @@ fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 
                                              size_t nContinuousStates)
 {
     INSTANCE();
-    if (nContinuousStates != (size_t)ND_) {
-        fmu_log(m, 1, "%lu derivatives asked for; the model has %d states", (unsigned long)nContinuousStates, ND_);
-        return fmi3Error;
-    }
-    fmu_derivatives(m, derivatives);
-    return fmi3OK;
+    return done(fmu_derivatives(m, derivatives, nContinuousStates));
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators)
@@ -495,9 +471,7 @@ fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuous
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nContinuousStates)
 {
     INSTANCE();
-    if (nContinuousStates != (size_t)ND_) return unsupported(instance, "nominals of another number of states");
-    for (size_t i = 0; i < nContinuousStates; i++) nominals[i] = 1.0;
-    return fmi3OK;
+    return done(fmu_nominals(m, nominals, nContinuousStates));
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators)

@@ -44,6 +44,13 @@ static void fmu_log(fmu_t *m, int error, const char *format, ...)
     if (m->emit) m->emit(m, error, text);
 }
 
+/* A function or a use of one this FMU does not provide (the caller returns the version's error). */
+static int fmu_unsupported(fmu_t *m, const char *what)
+{
+    fmu_log(m, 1, "%s: this FMU does not provide it", what);
+    return -1;
+}
+
 static void fmu_reset(fmu_t *m)
 {
     m->mode = MODE_INSTANTIATED;
@@ -57,6 +64,40 @@ static void fmu_reset(fmu_t *m)
     m->step = 0.0;
     m->tolerance_defined = 0;
 }
+
+/* A new instance (its version's part and emit already set): refused, with the reason logged, when the
+   importer's token (`token_word`: FMI 2's GUID, FMI 3's instantiation token) is not this FMU's or the
+   interface was not exported; else reset to its start values. */
+static int fmu_start(fmu_t *m, const char *token, const char *token_word)
+{
+    if (token == NULL || strcmp(token, FMU_TOKEN) != 0) {
+        fmu_log(m, 1, "%s %s is not this FMU's (%s): the binary and the model description differ", token_word,
+                token ? token : "(none)", FMU_TOKEN);
+        return -1;
+    }
+    if ((m->cs && !HAS_CS) || (!m->cs && !HAS_ME)) {
+        fmu_log(m, 1, "this FMU was exported without %s", m->cs ? "Co-Simulation" : "Model Exchange");
+        return -1;
+    }
+    fmu_reset(m);
+    return 0;
+}
+
+/* The experiment's tolerance and start time (FMI 2's fmi2SetupExperiment, FMI 3's
+   fmi3EnterInitializationMode). */
+static int fmu_setup(fmu_t *m, int tolerance_defined, double tolerance, double start)
+{
+    if (tolerance_defined && !(tolerance > 0.0 && tolerance < 1.0)) {
+        fmu_log(m, 1, "tolerance %g is out of range: give a relative tolerance in (0, 1)", tolerance);
+        return -1;
+    }
+    m->tolerance_defined = tolerance_defined ? 1 : 0;
+    m->tolerance = tolerance;
+    m->t = start;
+    return 0;
+}
+
+static void fmu_exit_initialization(fmu_t *m) { m->mode = m->cs ? MODE_STEP : MODE_EVENT; }
 
 /* y with its algebraic configurations computed and the periodic ones wrapped (as `simulate` reports
    them). */
@@ -162,6 +203,21 @@ static int fmu_set(fmu_t *m, unsigned vr, double value)
     return 0;
 }
 
+/* fmu_get and fmu_set over an importer's arrays: the first refused value reference stops the call. */
+static int fmu_get_reals(fmu_t *m, const unsigned *vr, size_t n, double *values)
+{
+    for (size_t i = 0; i < n; i++)
+        if (fmu_get(m, vr[i], &values[i])) return -1;
+    return 0;
+}
+
+static int fmu_set_reals(fmu_t *m, const unsigned *vr, size_t n, const double *values)
+{
+    for (size_t i = 0; i < n; i++)
+        if (fmu_set(m, vr[i], values[i])) return -1;
+    return 0;
+}
+
 static int fmu_get_int(fmu_t *m, unsigned vr, int *value)
 {
     if (HAS_CS && vr == VR_CS_SOLVER) {
@@ -190,13 +246,26 @@ static int fmu_set_int(fmu_t *m, unsigned vr, int value)
     return -1;
 }
 
-/* The derivatives of the continuous states (the differential configurations, in order). */
-static void fmu_derivatives(fmu_t *m, double *dx)
+/* The derivatives of the n continuous states (the differential configurations, in order). */
+static int fmu_derivatives(fmu_t *m, double *dx, size_t n)
 {
     double ys[NX], f[NX];
+    if (n != (size_t)ND_) {
+        fmu_log(m, 1, "%lu derivatives asked for; the model has %d states", (unsigned long)n, ND_);
+        return -1;
+    }
     fmu_evaluated(m, ys);
     RHS(ys, m->u, m->p, f);
     for (int i = 0; i < ND_; i++) dx[i] = f[DIFF[i]];
+    return 0;
+}
+
+/* The states' nominals: 1 each (the model gives no scale). */
+static int fmu_nominals(fmu_t *m, double *nominals, size_t n)
+{
+    if (n != (size_t)ND_) return fmu_unsupported(m, "nominals of another number of states");
+    for (size_t i = 0; i < n; i++) nominals[i] = 1.0;
+    return 0;
 }
 
 static int fmu_set_states(fmu_t *m, const double *x, size_t n)
