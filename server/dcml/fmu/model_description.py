@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
+from dataclasses import dataclass
 from xml.sax import saxutils
 
-from .variables import Table
+from .variables import Table, Variable
 
 #: What XML 1.0 cannot hold even escaped (a doc comment may have anything).
 _NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
@@ -36,7 +37,7 @@ def description(
     sources: Sequence[str],
 ) -> str:
     """modelDescription.xml (`kinds`: "me", "cs")."""
-    return (_fmi3 if fmi == 3 else _fmi2)(table, kinds, name, identifier, doc, token, tool, sources)
+    return _description(_VERSIONS[fmi], table, kinds, name, identifier, doc, token, tool, sources)
 
 
 def build_description(identifier: str, sources: Sequence[str]) -> str:
@@ -67,129 +68,132 @@ _CATEGORIES = (
 )
 
 
-def _fmi3(table: Table, kinds, name, identifier, doc, token, tool, sources) -> str:
-    directional = "true" if table.directional else "false"
-    common = (
-        f'modelIdentifier={quoteattr(identifier)} canGetAndSetFMUState="false" canSerializeFMUState="false" '
-        f'providesDirectionalDerivatives="{directional}"'
-    )
-    out = [
-        '<?xml version="1.0" encoding="UTF-8"?>',
-        f'<fmiModelDescription fmiVersion="3.0" modelName={quoteattr(name)} instantiationToken={quoteattr(token)} '
-        f'description={quoteattr(doc)} generationTool={quoteattr(tool)} variableNamingConvention="flat">',
-    ]
-    if "me" in kinds:
-        out.append(f'  <ModelExchange {common} needsCompletedIntegratorStep="false"/>')
-    if "cs" in kinds:
-        out.append(f'  <CoSimulation {common} canHandleVariableCommunicationStepSize="true" hasEventMode="false"/>')
-    out.append("  <LogCategories>")
-    out += [f"    <Category name={quoteattr(c)} description={quoteattr(d)}/>" for c, d in _CATEGORIES]
-    out.append("  </LogCategories>")
-    out.append('  <DefaultExperiment startTime="0"/>')
-    out.append("  <ModelVariables>")
-    for v in table.variables:
-        attrs = [
-            f"name={quoteattr(v.name)}",
-            f'valueReference="{v.vr}"',
-            f"description={quoteattr(v.description)}" if v.description else "",
-            f'causality="{v.causality}"',
-            f'variability="{v.variability}"',
-        ]
-        if v.initial and v.causality not in ("independent", "input"):
-            attrs.append(f'initial="{v.initial}"')
-        if v.derivative is not None:
-            attrs.append(f'derivative="{v.derivative}"')
-        if v.start is not None:
-            attrs.append(f'start="{_number(v.start)}"')
-        if v.low is not None:
-            attrs.append(f'min="{_number(v.low)}"')
-        if v.high is not None:
-            attrs.append(f'max="{_number(v.high)}"')
-        out.append(f"    <{v.type} " + " ".join(a for a in attrs if a) + "/>")
-    out.append("  </ModelVariables>")
-    out.append("  <ModelStructure>")
-    s = table.structure
-    out += [f'    <Output valueReference="{vr}" dependencies="{_list(deps)}"/>' for vr, deps in s.outputs]
-    out += [
-        f'    <ContinuousStateDerivative valueReference="{vr}" dependencies="{_list(deps)}"/>'
-        for vr, deps in s.derivatives
-    ]
-    out += [f'    <InitialUnknown valueReference="{vr}"/>' for vr in s.initial_unknowns]
-    out.append("  </ModelStructure>")
-    out.append("</fmiModelDescription>")
-    return "\n".join(out) + "\n"
+@dataclass(frozen=True)
+class _Version:
+    """How one FMI version spells what both say: the root's token, the interfaces' capability flags and a
+    variable (FMI 3: one element named by its type; FMI 2: a ScalarVariable holding a typed element)."""
+
+    number: str
+    token: str  # the root's attribute for the instantiation token
+    root_extra: str  # further attributes of the root
+    state: str  # the capability flags' spelling of FMU state
+    directional: str  # the interfaces' flag of directional derivatives
+    cs_extra: str  # further attributes of CoSimulation
+    has_time: bool  # a variable for the independent time
+    types: dict[str, str]  # the table's type → the version's element
 
 
-def _fmi2(table: Table, kinds, name, identifier, doc, token, tool, sources) -> str:
-    variables = [v for v in table.variables if v.causality != "independent"]  # FMI 2 has no time variable
-    index = {v.vr: i + 1 for i, v in enumerate(variables)}
+_VERSIONS = {
+    3: _Version(
+        number="3.0",
+        token="instantiationToken",
+        root_extra="",
+        state="FMUState",
+        directional="providesDirectionalDerivatives",
+        cs_extra=' hasEventMode="false"',
+        has_time=True,
+        types={"Float64": "Float64", "Int32": "Int32"},
+    ),
+    2: _Version(
+        number="2.0",
+        token="guid",
+        root_extra=' numberOfEventIndicators="0"',
+        state="FMUstate",
+        directional="providesDirectionalDerivative",
+        cs_extra="",
+        has_time=False,
+        types={"Float64": "Real", "Int32": "Integer"},
+    ),
+}
+
+
+def _description(version: _Version, table: Table, kinds, name, identifier, doc, token, tool, sources) -> str:
+    variables = [v for v in table.variables if version.has_time or v.causality != "independent"]
+    index = {v.vr: i + 1 for i, v in enumerate(variables)}  # FMI 2 refers to a variable by its place
     directional = "true" if table.directional else "false"
-    files = "".join(f"<File name={quoteattr(s)}/>" for s in sources)
     common = (
-        f'modelIdentifier={quoteattr(identifier)} canGetAndSetFMUstate="false" canSerializeFMUstate="false" '
-        f'providesDirectionalDerivative="{directional}"'
+        f'modelIdentifier={quoteattr(identifier)} canGetAndSet{version.state}="false" '
+        f'canSerialize{version.state}="false" {version.directional}="{directional}"'
     )
+    cs = f'{common} canHandleVariableCommunicationStepSize="true"{version.cs_extra}'
     out = [
         '<?xml version="1.0" encoding="UTF-8"?>',
-        f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(name)} guid={quoteattr(token)} '
-        f'description={quoteattr(doc)} generationTool={quoteattr(tool)} variableNamingConvention="flat" '
-        'numberOfEventIndicators="0">',
+        f'<fmiModelDescription fmiVersion="{version.number}" modelName={quoteattr(name)} '
+        f"{version.token}={quoteattr(token)} description={quoteattr(doc)} generationTool={quoteattr(tool)} "
+        f'variableNamingConvention="flat"{version.root_extra}>',
     ]
-    if "me" in kinds:
-        out.append(f"  <ModelExchange {common}>")
-        out.append(f"    <SourceFiles>{files}</SourceFiles>")
-        out.append("  </ModelExchange>")
-    if "cs" in kinds:
-        out.append(f'  <CoSimulation {common} canHandleVariableCommunicationStepSize="true">')
-        out.append(f"    <SourceFiles>{files}</SourceFiles>")
-        out.append("  </CoSimulation>")
+    for kind, element, attributes in (("me", "ModelExchange", common), ("cs", "CoSimulation", cs)):
+        if kind not in kinds:
+            continue
+        if version.has_time:  # FMI 3: the sources are in buildDescription.xml
+            extra = ' needsCompletedIntegratorStep="false"' if kind == "me" else ""
+            out.append(f"  <{element} {attributes}{extra}/>")
+        else:
+            files = "".join(f"<File name={quoteattr(s)}/>" for s in sources)
+            out += [f"  <{element} {attributes}>", f"    <SourceFiles>{files}</SourceFiles>", f"  </{element}>"]
     out.append("  <LogCategories>")
     out += [f"    <Category name={quoteattr(c)} description={quoteattr(d)}/>" for c, d in _CATEGORIES]
     out.append("  </LogCategories>")
     out.append('  <DefaultExperiment startTime="0"/>')
     out.append("  <ModelVariables>")
     for i, v in enumerate(variables):
-        attrs = [
-            f"name={quoteattr(v.name)}",
-            f'valueReference="{v.vr}"',
-            f"description={quoteattr(v.description)}" if v.description else "",
-            f'causality="{v.causality}"',
-            f'variability="{v.variability}"',
-        ]
-        if v.initial and v.causality != "input":
-            attrs.append(f'initial="{v.initial}"')
-        inner = []
-        if v.derivative is not None:
-            inner.append(f'derivative="{index[v.derivative]}"')
-        if v.start is not None:
-            inner.append(f'start="{_number(v.start)}"')
-        if v.low is not None:
-            inner.append(f'min="{_number(v.low)}"')
-        if v.high is not None:
-            inner.append(f'max="{_number(v.high)}"')
-        kind = "Real" if v.type == "Float64" else "Integer"
-        out.append(f"    <!-- index {i + 1} -->")
-        out.append("    <ScalarVariable " + " ".join(a for a in attrs if a) + ">")
-        out.append(f"      <{kind}" + "".join(" " + a for a in inner) + "/>")
-        out.append("    </ScalarVariable>")
+        derivative = v.derivative if v.derivative is None or version.has_time else index[v.derivative]
+        own, typed = _attributes(v, derivative)
+        element = version.types[v.type]
+        if version.has_time:
+            out.append(f"    <{element} " + " ".join(own + typed) + "/>")
+        else:
+            out.append(f"    <!-- index {i + 1} -->")
+            out.append("    <ScalarVariable " + " ".join(own) + ">")
+            out.append(f"      <{element}" + "".join(" " + a for a in typed) + "/>")
+            out.append("    </ScalarVariable>")
     out.append("  </ModelVariables>")
     out.append("  <ModelStructure>")
-    s = table.structure
+    out += _structure3(table) if version.has_time else _structure2(table, index)
+    out.append("  </ModelStructure>")
+    out.append("</fmiModelDescription>")
+    return "\n".join(out) + "\n"
 
-    def unknowns(title: str, entries) -> None:
+
+def _attributes(v: Variable, derivative: int | None) -> tuple[list[str], list[str]]:
+    """A variable's attributes in the standard's order: its own, and its type's (FMI 2 writes them on two
+    elements, FMI 3 on one). `derivative`: what names the state of a derivative in this version."""
+    own = [f"name={quoteattr(v.name)}", f'valueReference="{v.vr}"']
+    if v.description:
+        own.append(f"description={quoteattr(v.description)}")
+    own += [f'causality="{v.causality}"', f'variability="{v.variability}"']
+    if v.initial and v.causality not in ("independent", "input"):
+        own.append(f'initial="{v.initial}"')
+    typed = []
+    for attribute, value in (("derivative", derivative), ("start", v.start), ("min", v.low), ("max", v.high)):
+        if value is not None:
+            typed.append(f'{attribute}="{value if attribute == "derivative" else _number(value)}"')
+    return own, typed
+
+
+def _structure3(table: Table) -> list[str]:
+    s = table.structure
+    out = [f'    <Output valueReference="{vr}" dependencies="{_list(deps)}"/>' for vr, deps in s.outputs]
+    out += [
+        f'    <ContinuousStateDerivative valueReference="{vr}" dependencies="{_list(deps)}"/>'
+        for vr, deps in s.derivatives
+    ]
+    out += [f'    <InitialUnknown valueReference="{vr}"/>' for vr in s.initial_unknowns]
+    return out
+
+
+def _structure2(table: Table, index: dict[int, int]) -> list[str]:
+    s = table.structure
+    out = []
+    for title, entries in (("Outputs", s.outputs), ("Derivatives", s.derivatives)):
         out.append(f"    <{title}>")
         for vr, deps in sorted(entries, key=lambda e: index[e[0]]):
             out.append(f'      <Unknown index="{index[vr]}" dependencies="{_list(index[d] for d in deps)}"/>')
         out.append(f"    </{title}>")
-
-    unknowns("Outputs", s.outputs)
-    unknowns("Derivatives", s.derivatives)
     out.append("    <InitialUnknowns>")
     out += [f'      <Unknown index="{i}"/>' for i in sorted(index[vr] for vr in s.initial_unknowns)]
     out.append("    </InitialUnknowns>")
-    out.append("  </ModelStructure>")
-    out.append("</fmiModelDescription>")
-    return "\n".join(out) + "\n"
+    return out
 
 
 def _list(values) -> str:
