@@ -18,24 +18,17 @@ every action in ACTION order, within the actions' limits. Clean under -std=c99 -
 
 from __future__ import annotations
 
-import math
-
 from .doc_text import c_block, c_line
 from .emitter import Generation, Unit
-from .law_table import STEP_SLACK, LawTable, rows, unit_of
+from .law_table import STEP_SLACK, LawTable, describe, literals, rows, tables, unit_of
 from .naming import C_KEYWORDS, identifier
 
 ADAPTER = "tracking"
 PER_LINE = 4
 
 
-def literal(value: float) -> str:
-    """A C double literal that reads back as `value` exactly (HUGE_VAL for an infinity)."""
-    if math.isnan(value):
-        return "NAN"
-    if math.isinf(value):
-        return "HUGE_VAL" if value > 0 else "-HUGE_VAL"
-    return repr(float(value))
+#: A C double literal that reads back as the value exactly (HUGE_VAL for an infinity).
+literal = literals("NAN", "HUGE_VAL", "-HUGE_VAL")
 
 
 def emit(units: list[Unit], ctx: Generation, tracking: LawTable) -> dict[str, str]:
@@ -45,14 +38,9 @@ def emit(units: list[Unit], ctx: Generation, tracking: LawTable) -> dict[str, st
     M = unit.ident
     law = tracking
     guard = f"DCML_{stem.upper()}_TRACKING_H"
-    doc = [
-        f"The tracking law of model `{law.model_name}` along {law.source}: {law.steps} steps of {law.dt!r} s from",
-        f"t = {law.t0!r} s. At step k, for the state x (every configuration, in {M}.h's order):",
-        "  e = x - x_ref[min(k, N)]  (a periodic configuration's error wrapped into [-period/2, period/2))",
-        "  u = clip(u_ref[j] - K[j] e, u_lo, u_hi),  j = min(k, N - 1)",
-        f"{M}_track(t, x, u) takes k = {M}_track_step_at(t) = floor((t - T0) / DT + {STEP_SLACK!r}) within [0, N].",
-        "Configurations: " + ", ".join(law.config_names) + "; actions: " + ", ".join(law.action_names) + ".",
-    ]
+    doc = describe(
+        law, order=f"{M}.h's", limits="u_lo, u_hi", call=f"{M}_track(t, x, u) takes k = {M}_track_step_at(t)"
+    )
     header = [
         c_line(ctx.header),
         f"#ifndef {guard}",
@@ -84,9 +72,9 @@ def emit(units: list[Unit], ctx: Generation, tracking: LawTable) -> dict[str, st
         "",
     ]
 
-    def table(name: str, values: tuple[float, ...]) -> list[str]:
+    def table(name: str, _size: str, values: tuple[float, ...]) -> list[str]:
         return [
-            f"const double {M}_{name}[{max(1, len(values))}] = {{",
+            f"const double {M}_TRACK_{name}[{max(1, len(values))}] = {{",
             *rows(values or (0.0,), literal, PER_LINE, "    "),
             "};",
         ]
@@ -99,12 +87,7 @@ def emit(units: list[Unit], ctx: Generation, tracking: LawTable) -> dict[str, st
         "",
         f"const double {M}_TRACK_T0 = {literal(law.t0)};",
         f"const double {M}_TRACK_DT = {literal(law.dt)};",
-        *table("TRACK_X_REF", law.x_ref),
-        *table("TRACK_U_REF", law.u_ref),
-        *table("TRACK_GAINS", law.gains),
-        *table("TRACK_PERIOD", law.periods),
-        *table("TRACK_U_LO", law.u_low),
-        *table("TRACK_U_HI", law.u_high),
+        *tables(law, table),
         "",
         "/* NumPy's float remainder: the divisor's sign (the wrap of the law's Python). */",
         f"static double {M}_track_remainder(double a, double b)",

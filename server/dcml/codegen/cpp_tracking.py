@@ -15,23 +15,17 @@ The same arithmetic as the c target's (`c_tracking`) and the law's Python. C++17
 
 from __future__ import annotations
 
-import math
-
 from .doc_text import c_block, c_line
 from .emitter import Generation, Unit
-from .law_table import STEP_SLACK, LawTable, rows, unit_of
+from .law_table import STEP_SLACK, LawTable, describe, literals, rows, tables, unit_of
 from .naming import CPP_KEYWORDS, identifier
 
 ADAPTER = "tracking"
 PER_LINE = 4
 
 
-def literal(value: float) -> str:
-    if math.isnan(value):
-        return "std::numeric_limits<double>::quiet_NaN()"
-    if math.isinf(value):
-        return ("" if value > 0 else "-") + "std::numeric_limits<double>::infinity()"
-    return repr(float(value))
+INFINITY = "std::numeric_limits<double>::infinity()"
+literal = literals("std::numeric_limits<double>::quiet_NaN()", INFINITY, "-" + INFINITY)
 
 
 def emit(units: list[Unit], ctx: Generation, tracking: LawTable) -> dict[str, str]:
@@ -41,14 +35,7 @@ def emit(units: list[Unit], ctx: Generation, tracking: LawTable) -> dict[str, st
     M = unit.ident
     law = tracking
     guard = f"DCML_{stem.upper()}_TRACKING_HPP"
-    doc = [
-        f"The tracking law of model `{law.model_name}` along {law.source}: {law.steps} steps of {law.dt!r} s from",
-        f"t = {law.t0!r} s. At step k, for the state x (every configuration, in the model's order):",
-        "  e = x - x_ref[min(k, N)]  (a periodic configuration's error wrapped into [-period/2, period/2))",
-        "  u = clip(u_ref[j] - K[j] e, U_LO, U_HI),  j = min(k, N - 1)",
-        f"track(t, x) takes k = step_at(t) = floor((t - T0) / DT + {STEP_SLACK!r}) within [0, N].",
-        "Configurations: " + ", ".join(law.config_names) + "; actions: " + ", ".join(law.action_names) + ".",
-    ]
+    doc = describe(law, order="the model's", limits="U_LO, U_HI", call="track(t, x) takes k = step_at(t)")
 
     def table(name: str, size: str, values: tuple[float, ...]) -> list[str]:
         return [
@@ -75,12 +62,7 @@ def emit(units: list[Unit], ctx: Generation, tracking: LawTable) -> dict[str, st
         f"    static constexpr int NU = {law.m};",
         f"    static constexpr double T0 = {literal(law.t0)};",
         f"    static constexpr double DT = {literal(law.dt)};",
-        *table("X_REF", "(N + 1) * NX", law.x_ref),
-        *table("U_REF", "N * NU", law.u_ref),
-        *table("GAINS", "N * NU * NX", law.gains),
-        *table("PERIOD", "NX", law.periods),
-        *table("U_LO", "NU", law.u_low),
-        *table("U_HI", "NU", law.u_high),
+        *tables(law, table),
         "",
         "    /* The law's step at time t, in [0, N] (0 before T0 and for NaN). */",
         "    static long step_at(double t) {",

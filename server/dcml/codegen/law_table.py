@@ -15,6 +15,7 @@ NumPy's remainder (the divisor's sign), so each target computes what the law's P
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -63,6 +64,56 @@ def step_at(t0: float, dt: float, steps: int, t: float) -> int:
     if s >= steps:
         return steps
     return math.floor(s)
+
+
+#: The law's tables in the order every target prints them: (the name, the LawTable field, the size in
+#: the targets' N, NX and NU).
+TABLES = (
+    ("X_REF", "x_ref", "(N + 1) * NX"),
+    ("U_REF", "u_ref", "N * NU"),
+    ("GAINS", "gains", "N * NU * NX"),
+    ("PERIOD", "periods", "NX"),
+    ("U_LO", "u_low", "NU"),
+    ("U_HI", "u_high", "NU"),
+)
+
+
+def tables(law: LawTable, table: Callable[[str, str, tuple[float, ...]], list[str]]) -> list[str]:
+    """Every table of the law, in order, each as a target prints it: `table(name, size, values)`."""
+    return [line for name, field, size in TABLES for line in table(name, size, getattr(law, field))]
+
+
+def literals(nan: str, inf: str, minus_inf: str) -> Callable[[float], str]:
+    """A target's double literal: one that reads back as the value exactly, and its spellings of NaN and
+    the infinities."""
+
+    def literal(value: float) -> str:
+        if math.isnan(value):
+            return nan
+        if math.isinf(value):
+            return inf if value > 0 else minus_inf
+        return repr(float(value))
+
+    return literal
+
+
+def describe(
+    law: LawTable, *, order: str, limits: str, call: str, indent: str = "  ", spaced: bool = False
+) -> list[str]:
+    """The generated file's account of the law (the module's formulas with the law's numbers): `order`, where
+    the configurations' order is; `limits`, the target's names of the action limits; `call`, how its
+    function at time t reads; `spaced`, the formulas set off by blank lines."""
+    gap = [""] if spaced else []
+    return [
+        f"The tracking law of model `{law.model_name}` along {law.source}: {law.steps} steps of {law.dt!r} s from",
+        f"t = {law.t0!r} s. At step k, for the state x (every configuration, in {order} order):",
+        *gap,
+        f"{indent}e = x - x_ref[min(k, N)]  (a periodic configuration's error wrapped into [-period/2, period/2))",
+        f"{indent}u = clip(u_ref[j] - K[j] e, {limits}),  j = min(k, N - 1)",
+        *gap,
+        f"{call} = floor((t - T0) / DT + {STEP_SLACK!r}) within [0, N].",
+        "Configurations: " + ", ".join(law.config_names) + "; actions: " + ", ".join(law.action_names) + ".",
+    ]
 
 
 def rows(values: tuple[float, ...], literal, per_line: int, indent: str) -> list[str]:

@@ -12,23 +12,16 @@ The same arithmetic as the c target's (`c_tracking`) and the law's NumPy (`dcml.
 
 from __future__ import annotations
 
-import math
-
 from .doc_text import python_docstring, python_line
 from .emitter import Generation, Unit
-from .law_table import STEP_SLACK, LawTable, rows, unit_of
+from .law_table import STEP_SLACK, LawTable, describe, literals, rows, tables, unit_of
 from .naming import PYTHON_KEYWORDS, identifier
 
 ADAPTER = "tracking"
 PER_LINE = 4
 
 
-def literal(value: float) -> str:
-    if math.isnan(value):
-        return 'float("nan")'
-    if math.isinf(value):
-        return 'float("inf")' if value > 0 else 'float("-inf")'
-    return repr(float(value))
+literal = literals('float("nan")', 'float("inf")', 'float("-inf")')
 
 
 def emit(units: list[Unit], ctx: Generation, tracking: LawTable) -> dict[str, str]:
@@ -36,18 +29,16 @@ def emit(units: list[Unit], ctx: Generation, tracking: LawTable) -> dict[str, st
     unit_of(units, tracking)
     stem = identifier(ctx.stem(units), PYTHON_KEYWORDS)
     law = tracking
-    doc = [
-        f"The tracking law of model `{law.model_name}` along {law.source}: {law.steps} steps of {law.dt!r} s from",
-        f"t = {law.t0!r} s. At step k, for the state x (every configuration, in the model's CONFIGS order):",
-        "",
-        "    e = x - x_ref[min(k, N)]  (a periodic configuration's error wrapped into [-period/2, period/2))",
-        "    u = clip(u_ref[j] - K[j] e, U_LO, U_HI),  j = min(k, N - 1)",
-        "",
-        f"track(t, x) takes k = step_at(t) = floor((t - T0) / DT + {STEP_SLACK!r}) within [0, N].",
-        "Configurations: " + ", ".join(law.config_names) + "; actions: " + ", ".join(law.action_names) + ".",
-    ]
+    doc = describe(
+        law,
+        order="the model's CONFIGS",
+        limits="U_LO, U_HI",
+        call="track(t, x) takes k = step_at(t)",
+        indent="    ",
+        spaced=True,
+    )
 
-    def table(name: str, values: tuple[float, ...]) -> list[str]:
+    def table(name: str, _size: str, values: tuple[float, ...]) -> list[str]:
         return [f"{name} = (", *rows(values, literal, PER_LINE, "    "), ")"]
 
     out = [
@@ -64,12 +55,7 @@ def emit(units: list[Unit], ctx: Generation, tracking: LawTable) -> dict[str, st
         f"NU = {law.m}",
         f"T0 = {literal(law.t0)}",
         f"DT = {literal(law.dt)}",
-        *table("X_REF", law.x_ref),
-        *table("U_REF", law.u_ref),
-        *table("GAINS", law.gains),
-        *table("PERIOD", law.periods),
-        *table("U_LO", law.u_low),
-        *table("U_HI", law.u_high),
+        *tables(law, table),
         "",
         "",
         "def _remainder(a, b):",
