@@ -162,8 +162,9 @@ def robustness(scenario: scenarios.Scenario, model: Model) -> dict[str, Any]:
     """The track job's law, then the study; the error is the position error in the plane when the
     model has one (as `dcml track` prints), else the weighted norm."""
     from ..jobs import track as track_job
+    from .law_cache import tracked as tracked_law
 
-    tracked = track_job.track(scenario, model)
+    tracked = tracked_law(scenario, model)  # the law of an earlier run with the same inputs, if any
     summary = track_job.study(scenario, model, tracked).summary()
     plane = tracked.summary()["plane_error"]
     figures: dict[str, Any] = {
