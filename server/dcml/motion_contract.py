@@ -147,7 +147,7 @@ def result(
     tracking summary of `dcml track --format json`, the analysis as `dcml analyze --format json`
     gives one model), `files` (role → absolute path of each file written: `csv`, `plot`, `report`),
     `outputDir` (absolute), `svg` (the plot's SVG text, or null), `cancelled` (a plan stopped
-    early: its best path so far)."""
+    early: its best path so far; a track: what it tracked, along its plan's best path so far)."""
     answer = {
         "command": command,
         "model": model,

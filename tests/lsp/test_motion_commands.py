@@ -583,9 +583,10 @@ async def test_track_answers_the_summary_and_writes_the_loop_and_its_plot(client
 
 
 @needs_ompl
-async def test_a_cancelled_track_ends_while_it_plans_its_reference(client, motion_workspace):
-    """A [track] along a plan whose goal is too tight to reach: cancelled while the planner works, the run ends
-    (RequestCancelled) and writes nothing; the server takes the next track at once."""
+async def test_a_cancelled_track_answers_with_its_plans_best_path_tracked(client, motion_workspace):
+    """A [track] along a plan whose goal is too tight to reach: cancelled while the planner works, the plan stops
+    at its best path (as a cancelled dcml.plan answers) and the answer is that path tracked, `cancelled`, its
+    files written; the server takes the next track at once."""
     scenario = motion_workspace / "models" / "tight-track.toml"
     text = PLAN.replace("differential-drive.dcml", "diff.dcml").replace("time_limit = 3", "time_limit = 120")
     scenario.write_text(text.replace("tolerance = 0.15", "tolerance = 0.0001") + "\n[track]\n", "utf-8")
@@ -601,18 +602,24 @@ async def test_a_cancelled_track_ends_while_it_plans_its_reference(client, motio
             lambda: any("propagations" in _messages(client, t) for t in client.progress_reports if t not in before)
         )
         client.protocol.notify(types.CANCEL_REQUEST, types.CancelParams(id=4444))
-        with pytest.raises(JsonRpcException, match=r"dcml\.track was cancelled") as caught:
-            await asyncio.wait_for(request, TIMEOUT)
+        result = await asyncio.wait_for(request, TIMEOUT)
     finally:
         scenario.unlink()
-    assert caught.value.code == contract.REQUEST_CANCELLED
-    assert not (motion_workspace / "tight-track" / "DifferentialDrive.track.csv").exists()
+    assert tuple(result) == contract.RESULT_KEYS and result["command"] == "dcml.track"
+    assert result["cancelled"] is True
+    details = result["details"]
+    assert details["reference"] == "plan" and details["plan"]["solved"] is False
+    assert "not solved" in details["note"] and details["steps"] > 0
+    assert "cancelled: this is what was tracked when the request was cancelled" in result["summary"]
+    out = motion_workspace / "tight-track"
+    assert result["files"]["csv"] == str(out / "DifferentialDrive.track.csv")
+    assert (out / "DifferentialDrive.track.csv").is_file() and result["svg"]
     tracked = motion_workspace / "models" / "tracked-after.toml"
     tracked.write_text(TRACKED, "utf-8")
     try:
         result = await run(client, "dcml.track", {**arguments, "scenario": str(tracked)})
     finally:
         tracked.unlink()
-    assert result["details"]["reference"] == "schedule"
+    assert result["details"]["reference"] == "schedule" and result["cancelled"] is False
     await asyncio.sleep(0.2)
     assert not [m for m in errors(client) if "cancelled" in m], "a cancellation is not an error to log"

@@ -4,7 +4,8 @@ interpreter lock stays free for hover and typing, and a cancelled run is simply 
 
 Standard input: one JSON line, the job `{kind, uri, path, text, model, scenario, at, outDir}`
 (`kind`: simulate, plan, track or analyze; `text`: the document as the editor has it; `outDir`: the
-checked output folder); then, optionally, the line `stop` (a plan ends early with its best path).
+checked output folder); then, optionally, the line `stop` (a plan ends early with its best path; a
+track tracks its plan's best path so far, and answers with that).
 Standard output: JSON lines `{"progress": message, "percentage": n}`, then one `{"result": …}`
 (see `dcml.motion_contract.result`) or `{"error": {"kind": …, "message": …}}`. The jobs layer,
 so that it may use the simulation and planning layers (the server may not), and runs the same jobs
@@ -223,7 +224,9 @@ def plan(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
 
 def track(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     """`dcml track` for the editor: the reference (planned or simulated), the LQR and the closed loop,
-    its CSV and its plot (the reference against the closed loop). Ended when cancelled, like a simulation."""
+    its CSV and its plot (the reference against the closed loop). When stopped it answers with what it
+    tracked (`cancelled`): a plan's reference is the plan's best path by then (as a stopped `dcml.plan`
+    answers); the law, the loop and the plot are made along the reference it has."""
     model = _model(job)  # the document as the editor has it
     try:
         scenario = scenarios.read(job["scenario"])
@@ -248,7 +251,7 @@ def track(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
 
     _progress("planning the reference" if planned else "simulating the reference", 5)
     try:
-        done = track_job.track(scenario, model, progress=progress if planned else None)
+        done = track_job.track(scenario, model, should_stop=stop.is_set, progress=progress if planned else None)
     except scenarios.ScenarioError as e:
         raise Failure("scenario", e.message) from None
     except PlanError as e:
@@ -257,16 +260,21 @@ def track(job: dict[str, Any], stop: threading.Event) -> dict[str, Any]:
     _progress("drawing the plot", 90)
     written = _written(lambda: track_job.write(done, files, strict=True))
     details = {"file": job["path"], **done.summary(), "written": written}
+    summary = track_job.text({**details, "written": {}}).rstrip("\n")  # the files are the result's own list
+    cancelled = stop.is_set()
+    if cancelled:
+        summary += "\n  cancelled: this is what was tracked when the request was cancelled"
     return contract.result(
         "dcml.track",
         job["model"],
         job["uri"],
         job["scenario"],
-        track_job.text({**details, "written": {}}).rstrip("\n"),  # the files are the result's own list
+        summary,
         details,
         written,
         job["outDir"],
         _panel_svg(job, lambda width: _track_panel_svg(done, width)) or _svg(files["plot"]),
+        cancelled=cancelled,
     )
 
 

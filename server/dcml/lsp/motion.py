@@ -9,8 +9,9 @@ request for the same model and scenario supersedes a waiting one and a cancelled
 The handler checks the arguments and the output folder on the event loop (`dcml.generate`'s rules:
 inside a workspace folder only), shows work-done progress (cancellable), and stops the child when
 the request is cancelled ($/cancelRequest, the progress's cancel, shutdown): a plan is asked to
-stop and answers with its best path so far, the others (a track too, whatever its phase) are
-ended and answer RequestCancelled. The
+stop and answers with its best path so far, a track with what it tracked (a plan's reference
+stopped at its best path, then the law and the loop along it), the others are ended and answer
+RequestCancelled. The
 written plot is then shown with `window/showDocument` when the client can, after the answer and
 without waiting for the client's (a client may answer null, an error, or never)."""
 
@@ -36,7 +37,9 @@ from .server import DcmlServer, RequestFailed
 
 log = logging.getLogger("dcml.lsp")
 
-#: Seconds a stopped plan has to answer with its best path before it is ended: its check and plot (two
+#: The commands asked to stop (they answer `cancelled` with what they have) rather than ended.
+STOPPABLE = ("plan", "track")
+#: Seconds a stopped plan (or track) has to answer with its best path before it is ended: its check and plot (two
 #: drawings of up to 20,000 tree edges) took over 10 s on a loaded machine, and the plan was then lost.
 STOP_GRACE = 60.0
 #: Seconds the client has to answer `window/showDocument` (the command has its answer already).
@@ -146,7 +149,7 @@ class Child:
                     answer = message
         finally:
             await self.process.wait()
-        if self.stopped and (answer is None or "result" not in answer or self.kind != "plan"):
+        if self.stopped and (answer is None or "result" not in answer or self.kind not in STOPPABLE):
             raise RequestCancelled(f"dcml.{self.kind} was cancelled")
         if answer is None:
             raise failed(
@@ -160,15 +163,15 @@ class Child:
         return answer["result"]
 
     def stop(self) -> None:
-        """A plan is asked to stop (it answers with its best path); the others are ended; a request
-        still in the queue leaves it."""
+        """A plan or a track is asked to stop (it answers with what it has); the others are ended; a
+        request still in the queue leaves it."""
         self.stopped = True
         if self.waiting is not None and not self.waiting.done():
             self.waiting.set_exception(RequestCancelled(f"dcml.{self.kind} was cancelled while queued"))
         process = self.process
         if process is None or process.returncode is not None:
             return
-        if self.kind == "plan" and process.stdin is not None:
+        if self.kind in STOPPABLE and process.stdin is not None:
             with contextlib.suppress(Exception):
                 process.stdin.write(b"stop\n")
             asyncio.get_running_loop().call_later(STOP_GRACE, self._end)
