@@ -26,8 +26,8 @@ class Method:
 
 
 METHODS: tuple[Method, ...] = (
-    Method("RK45", False, "RK45", 0, None),  # the native runtime's Dormand–Prince 5(4), SciPy's step control
-    Method("DOP853", False, "DOP853", None, None),
+    Method("RK45", False, "RK45", 0, None),  # Dormand–Prince 5(4), SciPy's step control and dense output
+    Method("DOP853", False, "DOP853", 3, None),  # Hairer's DOP853 8(5,3), SciPy's step control and dense output
     Method("LSODA", False, "LSODA", None, None, implicit=True),
     Method("Radau", False, "Radau", None, None, implicit=True),
     Method("BDF", False, "BDF", None, None, implicit=True),
