@@ -74,10 +74,11 @@ def test_ctrl_c_while_a_scenario_is_opened(tmp_path, command):
 
 
 @pytest.mark.skipif(native.unavailable() is not None, reason="no C compiler: no native engine")
-def test_ctrl_c_in_the_middle_of_a_native_simulation(tmp_path):
+@pytest.mark.parametrize("method", ["RK45", "DOP853"])
+def test_ctrl_c_in_the_middle_of_a_native_simulation(tmp_path, method):
     """Before: one C call ran to its end (minutes for this run), Ctrl-C waiting for it."""
     model = EXAMPLES / "differential-drive.dcml"
-    args = ["simulate", str(model), "--x0", "x=0", "y=0", "theta=0", "-u", "u_l=4", "u_r=6"]
+    args = ["simulate", str(model), "--x0", "x=0", "y=0", "theta=0", "-u", "u_l=4", "u_r=6", "--method", method]
     args += ["--t", "1e8", "--dt", "100", "--engine", "native", "-o", str(tmp_path / "run.csv")]
     result = _interrupt(args, tmp_path, settle=SETTLE + 2)
     _assert_interrupted(result, "simulate")

@@ -31,9 +31,9 @@ END;
 """
 
 START = {"x": 0, "y": 0, "theta": 0, "phi": 0}
-#: (engine, method): the native engine's two integrators, SciPy's RK45 and the NumPy RK4
-ENGINES = [("native", "RK45"), ("scipy", "RK45"), ("native", "RK4"), ("scipy", "RK4")]
-ENGINE_IDS = ["native-rk45", "scipy-rk45", "native-rk4", "numpy-rk4"]
+#: (engine, method): the native engine's three integrators, SciPy's RK45 and the NumPy RK4
+ENGINES = [("native", "RK45"), ("scipy", "RK45"), ("native", "RK4"), ("scipy", "RK4"), ("native", "DOP853")]
+ENGINE_IDS = ["native-rk45", "scipy-rk45", "native-rk4", "numpy-rk4", "native-dop853"]
 
 
 def model(text: str = CAR):
@@ -133,7 +133,7 @@ def test_the_engines_report_the_same_crossing():
     times = {}
     for engine, method in ENGINES:
         with pytest.raises(LimitError) as caught:
-            outputs = None if method == "RK45" else 0.01  # every solver step, or RK4's fixed one
+            outputs = 0.01 if method == "RK4" else None  # every solver step, or RK4's fixed one
             run(CAR, START, {"v": 0.5, "w": "0.3 * cos(t) + 0.2"}, 10.0, engine, method, outputs=outputs)
         times[engine, method] = caught.value.crossing.time
         assert caught.value.crossing.limit.name == "phi"

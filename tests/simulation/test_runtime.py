@@ -37,13 +37,13 @@ def test_the_runtime_is_a_c_file_of_the_package_and_part_of_the_library_s_name(m
 
 def test_one_table_of_methods():
     assert methods.SIMULATE == ("RK45", "DOP853", "LSODA", "Radau", "BDF", "RK23", "RK4")
-    assert methods.NATIVE == ("RK45", "RK4") and methods.BATCH == ("rk4", "euler")
+    assert methods.NATIVE == ("RK45", "DOP853", "RK4") and methods.BATCH == ("rk4", "euler")
     codes = [m.native for m in methods.METHODS if m.native is not None]
     assert len(codes) == len(set(codes))
     steps = {s.name for s in STEPS}
     assert all((m.kernel in steps) == m.fixed for m in methods.METHODS)
     defines = methods.defines()
-    for line in ("#define METHOD_RK45 0", "#define METHOD_RK4 1", "#define METHOD_EULER 2"):
+    for line in ("#define METHOD_RK45 0", "#define METHOD_RK4 1", "#define METHOD_EULER 2", "#define METHOD_DOP853 3"):
         assert line in defines
     runtime = native_source.runtime()  # the runtime compares with the table's names, never with a number
     assert not re.search(r"method\s*==\s*\d", runtime)
