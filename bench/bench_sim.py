@@ -31,8 +31,8 @@ Rows, on the paper's BART model (9 configurations, 3 algebraic) with the values 
    threads' time is not the calling thread's). One thread of C is bound by glibc's scalar sin and
    cos, NumPy's by its SIMD ones (AVX-512 here): about 3× apart. The floor: 4 rhs calls per step
    and state × one generated C rhs call (timed in C).
-0. (`--peers` alone) the native engine beside its peers, each with its evaluations of f and the
-   floor (bench/sim_peers.py): SciPy RK45 and DOP853, numbalsoda's DOP853 on a numba cfunc,
+0. (`--peers` alone) the native engine, RK45 and DOP853, beside its peers, each with its evaluations of f
+   and the floor (bench/sim_peers.py): SciPy RK45 and DOP853, numbalsoda's DOP853 on a numba cfunc,
    CasADi's cvodes and `rk` over the generated CasADi functions; a missing peer is skipped with a line.
 """
 
@@ -225,21 +225,16 @@ def row_peers(repeat: int) -> None:
     for case in cases:
         case.model = dcml.load(case.path).models[0]
         m = case.model
-
-        def native(case=case):
-            return simulate(case.model, case.x0, case.u, 10.0, params=case.params, engine="native", outputs=0.1)
-
-        first = native()
-        start = first.y[0]
+        natives = peers.native_runs(case, repeat)  # {"RK45": (seconds, trajectory), "DOP853": ...}
+        t_native, tr = natives["RK45"]
+        start = tr.y[0]
         diff = [i for i, c in enumerate(m.configs) if not m.is_algebraic(c.name)]
         params = list(dcml.numeric.compile(m, case.params).params)
         u = [case.u[a.name] for a in m.actions]
         rhs, z0 = direct_rhs(m, case.params, case.u, start)
-        for _ in range(200):
-            native()
-        t_native, tr = best(native, repeat, 100)
         reference = tr.y[-1, diff]
-        rows = [("native simulate (warm, dense)", t_native, tr.nfev, reference)]
+        rows = [(f"native simulate (warm, dense), {method}", *natives[method], None) for method in natives]
+        rows = [(name, seconds, run.nfev, run.y[-1, diff]) for name, seconds, run, _ in rows]
         for method in ("RK45", "DOP853"):
             t, sol = best(
                 lambda method=method, rhs=rhs, z0=z0: solve_ivp(
@@ -261,30 +256,35 @@ def row_peers(repeat: int) -> None:
             else:
                 rows.append((f"CasADi {plugin} (generated casadi functions)", *got))
         ns = peers.c_rhs_ns(case, params, u)
-        floor = None if ns is None else tr.nfev * ns * 1e-9
-        rk45 = next(r for r in rows if r[0].startswith("solve_ivp RK45"))
         print(f"{case.name}, 10 s, 101 outputs, rtol 1e-8, atol 1e-10 (CPU per call, best of {repeat}):")
-        print("  | peer | µs | ratio native / peer | evaluations of f | final state vs native |")
+        print("  | peer | µs | native RK45 / peer | native DOP853 / peer | evaluations of f | final vs native RK45 |")
         wrapped = np.asarray(dcml.numeric.compile(m, case.params).periodic)[diff]
+        t_dop853 = natives["DOP853"][0]
         for name, seconds, evaluations, final in rows:
             difference = np.asarray(final, dtype=float) - reference
             difference[wrapped] = np.remainder(difference[wrapped] + math.pi, 2 * math.pi) - math.pi  # angles wrap
             gap = float(np.abs(difference).max())
             count = "—" if evaluations is None else f"{evaluations}"
-            print(f"  | {name} | {seconds * 1e6:.1f} | {t_native / seconds:.2f}× | {count} | {gap:.1e} |")
+            print(
+                f"  | {name} | {seconds * 1e6:.1f} | {t_native / seconds:.2f}× | {t_dop853 / seconds:.2f}× | {count}"
+                f" | {gap:.1e} |"
+            )
         for line in skipped:
             print(f"  {line}")
-        if floor is None:
-            print("  the floor: skipped (no working gcc)")
-        else:
-            print(
-                f"  the floor: {tr.nfev} evaluations × {ns:.1f} ns (one generated C rhs call) = {floor * 1e6:.1f} µs;"
-                f" native {t_native / floor:.1f}× the floor [target <= 3x]"
-            )
-        print(f"  evaluations: native {tr.nfev} / RK45 {rk45[2]} = {tr.nfev / rk45[2]:.2f}× [target <= 1.2x]")
         nb = next((r for r in rows if r[0].startswith("numbalsoda")), None)
-        if nb is not None:
-            print(f"  native / numbalsoda DOP853: {t_native / nb[1]:.2f}× [target <= 1.0x]")
+        for method, (seconds, run) in natives.items():
+            scipy_row = next(r for r in rows if r[0].startswith(f"solve_ivp {method}"))
+            line = f"  native {method}: evaluations {run.nfev} / solve_ivp {method}'s {scipy_row[2]} = "
+            line += f"{run.nfev / scipy_row[2]:.2f}×" + (" [target <= 1.2x]" if method == "RK45" else "")
+            if ns is None:
+                line += "; the floor: skipped (no working gcc)"
+            else:
+                floor = run.nfev * ns * 1e-9
+                line += f"; the floor {run.nfev} × {ns:.1f} ns = {floor * 1e6:.1f} µs: {seconds / floor:.1f}×"
+                line += " [target <= 3x]"
+            if nb is not None:
+                line += f"; / numbalsoda DOP853 {seconds / nb[1]:.2f}× [target <= 1.0x]"
+            print(line)
 
 
 def hand_rk4(X, U, dt: float, steps: int, p) -> np.ndarray:

@@ -1,8 +1,9 @@
 """The peers of `simulate` for bench_sim.py's `--peers` row (issue 24 item 5), each run in the same
 process on the same problem (10 s, 101 outputs, rtol 1e-8, atol 1e-10, constant actions), each with
-its evaluations of f: SciPy's RK45 and DOP853 (`solve_ivp` on the generated Python rhs), numbalsoda's
-DOP853 on a numba cfunc of the same equations, CasADi's cvodes and `rk` over the generated CasADi
-functions; and the floor, the native run's evaluations × one generated C rhs call (timed in C).
+its evaluations of f: the warm native `simulate` with RK45 and with DOP853, SciPy's RK45 and DOP853
+(`solve_ivp` on the generated Python rhs), numbalsoda's DOP853 on a numba cfunc of the same equations,
+CasADi's cvodes and `rk` over the generated CasADi functions; and the floor, each native run's
+evaluations × one generated C rhs call (timed in C).
 
 A peer whose package is missing (numbalsoda, numba, casadi) is skipped with a line saying so. The
 peers are bench extras (`pip install -e '.[bench]'`), not dependencies of dcml.
@@ -50,6 +51,28 @@ def best(fn: Callable[[], object], repeat: int, number: int) -> tuple[float, obj
 
 def have(module: str) -> bool:
     return importlib.util.find_spec(module) is not None
+
+
+NATIVE_METHODS = ("RK45", "DOP853")
+
+
+def native_runs(case: Case, repeat: int) -> dict:
+    """{method: (seconds per warm call, the trajectory)} of `simulate(engine="native", outputs=0.1)` with
+    each of the native engine's adaptive methods (RK45, the default, and DOP853), after 200 warm-up calls."""
+    from dcml.simulation import simulate
+
+    found = {}
+    for method in NATIVE_METHODS:
+
+        def run(method=method):
+            return simulate(
+                case.model, case.x0, case.u, T_END, params=case.params, engine="native", outputs=0.1, method=method
+            )
+
+        for _ in range(200):
+            run()
+        found[method] = best(run, repeat, 100)
+    return found
 
 
 # -- the floor: one generated C rhs call ----------------------------------------------------------
