@@ -7,6 +7,8 @@ both sides of the ratio by up to 1.6×).
 
     python bench/bench_sim.py            # every row
     python bench/bench_sim.py --dense    # row 2 alone
+    python bench/bench_sim.py --peers    # row 0 alone
+    python bench/bench_sim.py --methods  # row 0b alone
     python bench/bench_sim.py --quick    # fewer repetitions, a smaller batch
 
 Rows, on the paper's BART model (9 configurations, 3 algebraic) with the values of examples/bart.dcml:
@@ -34,6 +36,8 @@ Rows, on the paper's BART model (9 configurations, 3 algebraic) with the values 
 0. (`--peers` alone) the native engine, RK45 and DOP853, beside its peers, each with its evaluations of f
    and the floor (bench/sim_peers.py): SciPy RK45 and DOP853, numbalsoda's DOP853 on a numba cfunc,
    CasADi's cvodes and `rk` over the generated CasADi functions; a missing peer is skipped with a line.
+0b. (`--methods` alone) the native RK45 vs DOP853 at rtol 1e-6, 1e-8 (the default) and 1e-10 on both models:
+   CPU per warm call, the C call, steps and evaluations.
 """
 
 from __future__ import annotations
@@ -287,6 +291,39 @@ def row_peers(repeat: int) -> None:
             print(line)
 
 
+def row_methods(repeat: int) -> None:
+    """The native engine's two adaptive methods side by side (RK45, the default, and DOP853) on BART and the
+    differential drive, 101 outputs, at three tolerances (rtol 1e-8 with atol 1e-10 is `simulate`'s default):
+    CPU per warm call, the C call alone (`Trajectory.wall_time`), steps and evaluations of f."""
+    cases = {
+        "BART": (dcml.load(ROOT / "examples" / "bart.dcml").model("Bart"), X0, U, PARAMS),
+        "differential drive": (
+            dcml.load(ROOT / "examples" / "differential-drive.dcml").model("DifferentialDrive"), DRIVE_X0, DRIVE_U,
+            None,
+        ),
+    }  # fmt: skip
+    print("native RK45 vs DOP853, 10 s, 101 outputs (CPU per warm call; C call; steps; evaluations of f):")
+    print("  | model | rtol, atol | RK45 | DOP853 | RK45 / DOP853 |")
+    for name, (m, x0, u, params) in cases.items():
+        for rtol in (1e-6, 1e-8, 1e-10):
+            found = {}
+            for method in ("RK45", "DOP853"):
+
+                def run(method=method, rtol=rtol, m=m, x0=x0, u=u, params=params):
+                    return simulate(
+                        m, x0, u, 10.0, params=params, engine="native", outputs=0.1, method=method, rtol=rtol,
+                        atol=rtol / 100,
+                    )  # fmt: skip
+
+                for _ in range(200):
+                    run()
+                seconds, tr = best(run, repeat, 100)
+                found[method] = seconds, min(run().wall_time for _ in range(repeat * 50)), tr
+            cells = [f"{s * 1e6:.1f} µs (C {c * 1e6:.1f}; {r.steps} steps, {r.nfev} f)" for s, c, r in found.values()]
+            ratio = found["RK45"][0] / found["DOP853"][0]
+            print(f"  | {name} | {rtol:g}, {rtol / 100:g} | {cells[0]} | {cells[1]} | {ratio:.2f}× |")
+
+
 def hand_rk4(X, U, dt: float, steps: int, p) -> np.ndarray:
     """BART's equations and projection written by hand in NumPy, RK4 over the whole state."""
     a, r, s = p
@@ -390,12 +427,17 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--dense", action="store_true", help="the output-times row alone")
     parser.add_argument("--peers", action="store_true", help="the peers row alone")
+    parser.add_argument("--methods", action="store_true", help="the native RK45 vs DOP853 row alone")
     args = parser.parse_args()
     bart = dcml.load(ROOT / "examples" / "bart.dcml").model("Bart")  # with values and periodic angles
     repeat = 2 if args.quick else 5
+    if args.methods:
+        row_methods(repeat * 2)
+        return
     row_peers(repeat * 2)
     if args.peers:
         return
+    row_methods(repeat * 2)
     row_dense(repeat * 2)
     if args.dense:
         return

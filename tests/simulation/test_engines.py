@@ -134,7 +134,7 @@ def test_bad_arguments_are_one_line_errors():
         ({"t_end": 1, "method": "RK4"}, "RK4 takes a fixed step"),
         ({"t_end": 1, "outputs": [0.5, 0.2]}, "increasing"),
         ({"t_end": 1, "engine": "fast"}, "unknown engine"),
-        ({"t_end": 1, "method": "BDF", "engine": "native"}, "native engine has RK45, RK4"),
+        ({"t_end": 1, "method": "BDF", "engine": "native"}, "native engine has RK45, DOP853, RK4, not BDF"),
         ({"t_end": 1, "outputs": 1e-300}, "the output step 1e-300 gives 1e\\+300 outputs .* more than 5,000,000"),
         ({"t_end": 1e9, "outputs": 1.0, "method": "RK4"}, "gives 1e\\+09 outputs up to t_end=1e\\+09"),
         ({"t_end": 1, "outputs": [0.5] * 5_000_001}, "outputs lists 5,000,001 times, more than 5,000,000"),
