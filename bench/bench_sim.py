@@ -260,6 +260,7 @@ def row_peers(repeat: int) -> None:
             else:
                 rows.append((f"CasADi {plugin} (generated casadi functions)", *got))
         ns = peers.c_rhs_ns(case, params, u)
+        ns_run = peers.c_rhs_ns(case, params, u, peers.run_states(case, natives["DOP853"][1]))
         print(f"{case.name}, 10 s, 101 outputs, rtol 1e-8, atol 1e-10 (CPU per call, best of {repeat}):")
         print("  | peer | µs | native RK45 / peer | native DOP853 / peer | evaluations of f | final vs native RK45 |")
         wrapped = np.asarray(dcml.numeric.compile(m, case.params).periodic)[diff]
@@ -286,6 +287,9 @@ def row_peers(repeat: int) -> None:
                 floor = run.nfev * ns * 1e-9
                 line += f"; the floor {run.nfev} × {ns:.1f} ns = {floor * 1e6:.1f} µs: {seconds / floor:.1f}×"
                 line += " [target <= 3x]"
+            if ns_run is not None:
+                own = run.nfev * ns_run * 1e-9
+                line += f" (at the run's own states, {ns_run:.1f} ns a call: {seconds / own:.1f}×)"
             if nb is not None:
                 line += f"; / numbalsoda DOP853 {seconds / nb[1]:.2f}× [target <= 1.0x]"
             print(line)

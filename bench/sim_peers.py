@@ -80,6 +80,8 @@ C_LOOP = r"""
 #include <stdio.h>
 #include <time.h>
 #include "%(header)s"
+#define ROWS %(rows)d
+%(table)s
 int main(void) {
     double y[%(n)d], u[%(m)d] = {%(u)s}, p[%(np)d] = {%(p)s}, dy[%(n)d], sink = 0.0, best = 1e30;
     for (int i = 0; i < %(n)d; ++i) y[i] = 0.1 * (i + 1);
@@ -88,9 +90,14 @@ int main(void) {
     for (int round = 0; round < 9; ++round) {
         struct timespec a, b;
         clock_gettime(CLOCK_THREAD_CPUTIME_ID, &a);
-        for (long k = 0; k < calls; ++k) {
+        for (long k = 0, r = 0; k < calls; ++k) {
+#if ROWS
+            %(name)s_rhs(S[r], u, p, dy);  /* the run's own states in turn */
+            if (++r == ROWS) r = 0;
+#else
             y[%(last)d] += 1e-12;  /* a new state each call: nothing hoisted out of the loop */
             %(name)s_rhs(y, u, p, dy);
+#endif
             sink += dy[0];
         }
         clock_gettime(CLOCK_THREAD_CPUTIME_ID, &b);
@@ -103,9 +110,28 @@ int main(void) {
 """
 
 
-def c_rhs_ns(case: Case, params: list[float], u: list[float]) -> float | None:
+def _c_table(states: np.ndarray) -> str:
+    rows = ",\n".join("    {" + ", ".join(repr(float(v)) for v in row) + "}" for row in states)
+    return f"static const double S[{len(states)}][{states.shape[1]}] = {{\n{rows}\n}};"
+
+
+def run_states(case: Case, trajectory) -> np.ndarray:
+    """The states a run's integrator saw at its outputs: the trajectory's rows with the periodic
+    configurations unwrapped (the integrator carries them unwrapped; the outputs report them wrapped)."""
+    import dcml.numeric
+
+    compiled = dcml.numeric.compile(case.model, case.params)
+    states = np.array(trajectory.y, dtype=float)
+    for j in np.flatnonzero(compiled.periodic):
+        lo, hi = compiled.config_bounds[j]
+        states[:, j] = np.unwrap(states[:, j], period=hi - lo)
+    return states
+
+
+def c_rhs_ns(case: Case, params: list[float], u: list[float], states: np.ndarray | None = None) -> float | None:
     """ns per call of the model's generated C rhs (`dcml generate --target c`, gcc -O2, a new state
-    each call), or None without a working gcc."""
+    each call: a fixed one nudged, or each row of `states` in turn, e.g. a run's own), or None without a
+    working gcc."""
     import dcml
     from dcml import codegen
 
@@ -123,6 +149,8 @@ def c_rhs_ns(case: Case, params: list[float], u: list[float]) -> float | None:
             "u": ", ".join(map(repr, u)) or "0",
             "p": ", ".join(map(repr, params)) or "0",
             "last": len(model.configs) - 1,
+            "rows": 0 if states is None else len(states),
+            "table": "" if states is None else _c_table(states),
         }
         (out / "loop.c").write_text(source)
         sources = [str(p) for p in out.glob("*.c")]
