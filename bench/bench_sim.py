@@ -169,16 +169,21 @@ def scipy_run(problem):
     return run(problem)
 
 
-def row_dense(repeat: int) -> None:
-    from scipy.integrate import solve_ivp
-
-    cases = {
+def _two_models() -> dict:
+    """BART and the differential drive: (model, x0, actions, params) by name."""
+    return {
         "BART": (dcml.load(ROOT / "examples" / "bart.dcml").model("Bart"), X0, U, PARAMS),
         "differential drive": (
             dcml.load(ROOT / "examples" / "differential-drive.dcml").model("DifferentialDrive"), DRIVE_X0, DRIVE_U,
             None,
         ),
     }  # fmt: skip
+
+
+def row_dense(repeat: int) -> None:
+    from scipy.integrate import solve_ivp
+
+    cases = _two_models()
     t_eval = np.linspace(0.0, 10.0, 101)
     for name, (m, x0, u, params) in cases.items():
 
@@ -299,13 +304,7 @@ def row_methods(repeat: int) -> None:
     """The native engine's two adaptive methods side by side (RK45, the default, and DOP853) on BART and the
     differential drive, 101 outputs, at three tolerances (rtol 1e-8 with atol 1e-10 is `simulate`'s default):
     CPU per warm call, the C call alone (`Trajectory.wall_time`), steps and evaluations of f."""
-    cases = {
-        "BART": (dcml.load(ROOT / "examples" / "bart.dcml").model("Bart"), X0, U, PARAMS),
-        "differential drive": (
-            dcml.load(ROOT / "examples" / "differential-drive.dcml").model("DifferentialDrive"), DRIVE_X0, DRIVE_U,
-            None,
-        ),
-    }  # fmt: skip
+    cases = _two_models()
     print("native RK45 vs DOP853, 10 s, 101 outputs (CPU per warm call; C call; steps; evaluations of f):")
     print("  | model | rtol, atol | RK45 | DOP853 | RK45 / DOP853 |")
     for name, (m, x0, u, params) in cases.items():
