@@ -4,6 +4,7 @@ action at each output."""
 from __future__ import annotations
 
 import math
+import operator
 import os
 import time
 import warnings
@@ -11,12 +12,13 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 from ..language.model import Model
-from . import limits, methods, native
+from . import limits, methods, native, native_build
 from .actions import Actions
 from .cache import KEEP, NO_KEY, key_of
 from .inputs import RawRun, SimulationInputs, model_cache, template
 from .simulation_error import SimulationError
 from .trajectory import Trajectory
+from .warm import WarmRun, runner
 
 ENGINES = ("auto", "native", "scipy")
 _NUMBER_TYPES = frozenset((float, int))
@@ -61,6 +63,11 @@ def simulate(
     if engine not in ENGINES:  # `prepare`'s check; `_setup` called directly: one call less on the warm path
         raise _unknown_engine(engine)
     setup = _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit, dense)
+    run = setup.warm
+    if run is not None:
+        found = run(x0)
+        if found is not None:
+            return found
     return _simulate(setup, x0)
 
 
@@ -147,12 +154,23 @@ class Prepared:
     call: native.NativeCall | None
     #: parameter values' key -> this setup with those values (`simulate(x0, params=…)`)
     others: dict = field(default_factory=dict, repr=False)
+    #: the warm call with few frames (`warm.runner`; None: the general path only)
+    warm: WarmRun | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.call is not None and self.warm is None:
+            object.__setattr__(self, "warm", runner(self))
 
     def simulate(
         self, x0: Mapping[str, float] | Sequence[float], *, params: Mapping[str, float] | Sequence[float] | None = None
     ) -> Trajectory:
         """`simulate` of these inputs from `x0`, with `params` instead of the prepared values when given."""
         setup = self if params is None else self.with_params(params)
+        run = setup.warm
+        if run is not None:
+            found = run(x0)
+            if found is not None:
+                return found
         if not _current(setup):  # its library is no longer this process's: the call made again with the loaded one
             setup = Prepared(
                 setup.problem, setup.engine, setup.note, native.make_call(setup.problem, native.prepare(setup.problem))
@@ -187,13 +205,32 @@ def _setup(
     model, actions, t_end, params, method, rtol, atol, outputs, engine: str, on_limit: str, dense: bool = True
 ) -> _Setup:
     """The setup for these inputs, from the model's cache when they were seen before with the same
-    compiler (`$CC`, `$PATH`) and its library is still the loaded one."""
+    compiler (`$CC`, `$PATH`) and its library is still the loaded one; the last one without even the
+    key when the inputs repeat the last call's (`_LAST`)."""
+    environ = _compiler_environ()
+    plain = (
+        _NUMBER_TYPES.issuperset(map(type, (t_end, rtol, atol)))
+        and method.__class__ is str
+        and on_limit.__class__ is str
+        and dense.__class__ is bool
+    )
+    last = _LAST[0]
+    if plain and last is not None and last[0] is model:
+        _, seen, params_seen, actions_seen, outputs_seen, setup = last
+        if (
+            seen == (t_end, rtol, atol, method, engine, on_limit, dense, *environ)
+            and _same(params_seen, params)
+            and _same(actions_seen, actions)
+            and _same(outputs_seen, outputs)
+            and (setup.call is None or native_build.find(setup.call.lib.key) is setup.call.lib)
+        ):
+            return setup
     models = model_cache(model)
     scalars = t_end, rtol, atol, method
     if not (_NUMBER_TYPES.issuperset(map(type, scalars[:3])) and method.__class__ is str):
         scalars = key_of(*scalars)  # else as they are: an int and a float give one result (bool is refused)
     policy = on_limit if on_limit.__class__ is str else key_of(on_limit)  # `template` checks it
-    key = (key_of(params, actions, outputs), scalars, engine, policy, *_compiler_environ())
+    key = (key_of(params, actions, outputs), scalars, engine, policy, *environ)
     if dense is not True:  # the common case keeps the key as it was
         key = (*key, key_of(dense))
     if NO_KEY in key:
@@ -219,12 +256,69 @@ def _setup(
         call = native.make_call(problem, lib) if chosen == "native" else None
         return Prepared(problem, chosen, note, call)
 
-    return models.bound(key, make, _current)
+    setup = models.bound(key, make, _current)
+    if plain:
+        seen = _snapshot(params), _snapshot(actions), _snapshot(outputs, numbers_equal=True)
+        if _NONE not in seen:
+            _LAST[0] = (model, (t_end, rtol, atol, method, engine, on_limit, dense, *environ), *seen, setup)
+    return setup
 
 
-def _compiler_environ() -> tuple[str | None, str | None]:
+#: The last setup `_setup` gave, with its model (compared by identity), its scalar inputs and the
+#: snapshots of its other inputs (`_snapshot`): a call that repeats them (a loop over starts) skips the
+#: model's cache and the key (8-12 µs on the differential drive's warm call). One tuple: threads read
+#: and replace it whole.
+_LAST: list = [None]
+_IS, _EQUAL, _DICT, _NONE = "is", "equal", "dict", ("none",)
+#: what a dict's values may be for its snapshot: immutable, so the same objects are the same values
+_IMMUTABLE = frozenset((float, int, str))
+
+
+def _snapshot(value: object, numbers_equal: bool = False) -> tuple:
+    """What `_same` compares a later input with: the object itself (None, an `Actions`: immutable),
+    a number of its type, a dict's names and its value objects (floats, ints, text: compared by
+    identity, as equal numbers may differ in type or a zero's sign), or, with `numbers_equal` (the
+    output times, where equal numbers give equal times), a copy of a list or tuple of floats; _NONE
+    when there is none this cheap."""
+    kind = value.__class__
+    if value is None or kind is Actions:
+        return (_IS, value)
+    if kind is float or kind is int:
+        return (_EQUAL, kind, value)
+    if kind is dict and all(name.__class__ is str for name in value) and _IMMUTABLE.issuperset(map(type, value.values())):
+        return (_DICT, kind, tuple(value), tuple(value.values()))
+    if numbers_equal and (kind is list or kind is tuple) and value and _FLOAT.issuperset(map(type, value)):
+        return (_EQUAL, kind, kind(value))
+    return _NONE
+
+
+_FLOAT = frozenset((float,))
+
+
+def _same(seen: tuple, value: object) -> bool:
+    """Whether `value` gives what the input `seen` was taken of gives (`_snapshot`)."""
+    tag = seen[0]
+    if tag is _IS:
+        return value is seen[1]
+    if value.__class__ is not seen[1]:
+        return False
+    if tag is _DICT:
+        return tuple(value) == seen[2] and all(map(operator.is_, value.values(), seen[3]))
+    return value == seen[2]
+
+
+#: `os.environ`'s own mapping (encoded names and values) where it has one (POSIX): read directly, as
+#: `os.environ.get` costs 1-2 µs a call (a missing name raises and catches a KeyError inside)
+_ENVIRON_DATA = getattr(os.environ, "_data", None)
+_CC, _PATH = (os.environ.encodekey("CC"), os.environ.encodekey("PATH")) if _ENVIRON_DATA is not None else (0, 0)
+
+
+def _compiler_environ() -> tuple:
     """($CC, $PATH), which choose the compiler: a setup is kept per these values."""
     environ = os.environ
+    data = _ENVIRON_DATA
+    if data is not None and getattr(environ, "_data", None) is data:
+        return data.get(_CC), data.get(_PATH)
     return environ.get("CC"), environ.get("PATH")
 
 

@@ -16,11 +16,12 @@ import sys
 import threading
 from collections.abc import Callable
 from types import TracebackType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 if TYPE_CHECKING:
     from sys import UnraisableHookArgs
 
+T = TypeVar("T")
 _MAIN = threading.main_thread().ident
 #: The watch of the native call running on the main thread, if one is.
 _CURRENT: list[InterruptWatch | None] = [None]
@@ -57,3 +58,31 @@ class InterruptWatch:
             sys.unraisablehook, _CURRENT[0], self.active = self.previous, None, False
         if self.error is not None and kind is None:
             raise self.error.with_traceback(None)
+
+
+
+def watched_call(function: Callable[..., T], *args: object) -> T:
+    """`function(*args)` (a native call) inside an `InterruptWatch`, in one frame rather than three
+    (the warm call's path, `dcml.simulation.warm`), the main thread's watch made once; off the main
+    thread it is the call alone."""
+    if threading.get_ident() != _MAIN:
+        return function(*args)
+    watch = _MAIN_WATCH
+    if watch.active:  # a call inside a call (a signal handler's): a watch of its own
+        with InterruptWatch():
+            return function(*args)
+    watch.error, watch.active = None, True
+    watch.previous, sys.unraisablehook = sys.unraisablehook, _MAIN_HOOK
+    _CURRENT[0] = watch
+    try:
+        result = function(*args)
+    finally:
+        sys.unraisablehook, _CURRENT[0], watch.active = watch.previous, None, False
+    error, watch.error, watch.previous = watch.error, None, None
+    if error is not None:
+        raise error.with_traceback(None)
+    return result
+
+
+_MAIN_WATCH = InterruptWatch()
+_MAIN_HOOK = _MAIN_WATCH._hook

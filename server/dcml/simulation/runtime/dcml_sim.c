@@ -560,3 +560,36 @@ void dcml_propagate(const double *p, long n_states, const double *X0, const doub
         if (!keep) memcpy(row, x, sizeof x);
     }
 }
+
+/* -- the warm call's entry (`dcml.simulation.warm`) --------------------------------------------------
+   `dcml_run`: `dcml_simulate` with every argument but `s` in one buffer of doubles, so that a warm call
+   from Python passes two pointers and converts nothing. The caller writes buf[0] (the `project` flags),
+   buf[1] (the room for outputs, in doubles) and the start's ND differential configurations from buf[2];
+   then come, written here: the start (NX: the algebraic configurations computed when project & 1), the
+   counts (outputs, accepted steps, evaluations of f), the failure record (1 + NX + NU_ doubles), the
+   watch records (nwatch of WREC) and the outputs (as `dcml_simulate` lays them out). Returns
+   `dcml_simulate`'s status; RUN_FOUND for OK with a watched value recorded outside its limits; RUN_OUTGREW
+   when the outputs did not fit the room (nothing is kept: the caller's general path runs it again). */
+enum { RUN_FOUND = 100, RUN_OUTGREW = 101 };
+
+int dcml_run(const dcml_sim_t *s, double *buf)
+{
+    const int project = (int)buf[0];
+    const long cap = (long)buf[1];
+    const double *z0 = buf + 2;
+    double *y0 = buf + 2 + ND_, *counted_ = y0 + NX, *fail = counted_ + 3, *rec = fail + 1 + NX + NU_;
+    double *out = rec + (long)s->nwatch * WREC, *block = NULL;
+    long counts[3];
+    for (int i = 0; i < NX; i++) y0[i] = 0.0;
+    for (int i = 0; i < ND_; i++) y0[DIFF[i]] = z0[i];
+    for (int k = 0; k < s->nwatch; k++) rec[(long)k * WREC] = NAN;
+    int status = dcml_simulate(s, project, y0, fail, out, cap, &block, counts, rec);
+    for (int i = 0; i < 3; i++) counted_[i] = (double)counts[i];
+    if (block) {
+        free(block);
+        return RUN_OUTGREW;
+    }
+    for (int k = 0; status == OK && k < s->nwatch; k++)
+        if (rec[(long)k * WREC] == rec[(long)k * WREC]) return RUN_FOUND;
+    return status;
+}
