@@ -354,9 +354,15 @@ def check_start(problem: SimulationInputs, projected) -> None:
 
 
 def _finite(value: object, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, int | float):
         raise SimulationError(f"{where} must be a finite number, not {value!r}")
-    return float(value)
+    try:
+        number = float(value)
+    except OverflowError:  # an int beyond any float (its digits may be too many even to print)
+        raise SimulationError(f"{where} must be a finite number, not an integer beyond a float's range") from None
+    if not math.isfinite(number):
+        raise SimulationError(f"{where} must be a finite number, not {value!r}")
+    return number
 
 
 def actions_at(problem: SimulationInputs, t: float, y, scalar: Scalar | None = None) -> list[float]:
