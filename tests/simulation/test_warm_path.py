@@ -209,3 +209,60 @@ def test_ctrl_c_during_a_warm_call_stops_it():
             run.warm([0.0, 0.0, 0.0])
     finally:
         timer.cancel()
+
+
+# -- the last call's setup, recalled without its key (`engine._LAST`) ---------------------------------
+
+SIGNED = """
+BEGIN Signed
+ACTION : v;
+PARAM : s = 0.0;
+VAR : theta0;
+CONFIG : x, y;
+theta0 = atan2(s, -1);
+d(x) = v * cos(theta0 / 2 + 0.1);
+d(y) = v * sin(theta0 / 2 + 0.1);
+END;
+"""
+
+
+@pytest.mark.parametrize("engine", ["native", "scipy"])
+def test_inputs_changed_in_place_between_two_calls_are_seen(engine):
+    """The same dict or list, changed between two calls in a row (the case the recall is for): each
+    change seen, a zero's sign and a value's type too."""
+    m = model(SIGNED)
+    params = {"s": 0.0}
+    actions = {"v": 1.0}
+    up = simulate(m, [0.0, 0.0], actions, 1.0, params=params, engine=engine)
+    params["s"] = -0.0  # equal to 0.0, another result (theta0 = -pi)
+    down = simulate(m, [0.0, 0.0], actions, 1.0, params=params, engine=engine)
+    assert up.final["y"] > 0.9 and down.final["y"] < -0.9
+    actions["v"] = True  # equal to 1.0, refused
+    with pytest.raises(SimulationError, match="True"):
+        simulate(m, [0.0, 0.0], actions, 1.0, params=params, engine=engine)
+    actions["v"] = 2.0
+    assert simulate(m, [0.0, 0.0], actions, 1.0, params=params, engine=engine).final["y"] < -1.8
+    times = [0.25, 0.5, 1.0]
+    simulate(m, [0.0, 0.0], actions, 1.0, params=params, outputs=times, engine=engine)
+    times[1] = 0.75
+    assert simulate(m, [0.0, 0.0], actions, 1.0, params=params, outputs=times, engine=engine).t.tolist() == times
+    with pytest.raises(SimulationError, match="t_end"):
+        simulate(m, [0.0, 0.0], actions, True, params=params, outputs=times, engine=engine)  # == 1, refused
+    assert simulate(m, [0.0, 0.0], actions, 1, params=params, outputs=times, engine=engine).t.tolist() == times
+
+
+def test_a_recalled_setup_is_made_again_when_its_library_is_no_longer_loaded(monkeypatch):
+    from dcml.simulation import native_build
+
+    m = model(DIFF_DRIVE)
+    first = simulate(m, [0.0, 0.0, 0.0], DRIVE_U, 1.0, engine="native")
+    monkeypatch.setattr(native_build, "_LOADED", {})  # as if the library were unloaded: nothing is found
+    again = simulate(m, [0.0, 0.0, 0.0], DRIVE_U, 1.0, engine="native")
+    assert bits(again) == bits(first)
+    assert native_build.find(again_lib_key(m)) is not None  # loaded again, not the stale call reused
+
+
+def again_lib_key(m) -> str:
+    from dcml.simulation.engine import _LAST
+
+    return _LAST[0][-1].call.lib.key
