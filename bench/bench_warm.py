@@ -5,6 +5,11 @@
     python bench/bench_warm.py --quick   # fewer repetitions
 
 Rows, BART (`examples/bart.dcml`, its defaults) for 10 s at rtol 1e-8, atol 1e-10, 101 outputs, native engine:
+0. the warm call's ladder on BART and on the differential drive, each rung's thread processor time per
+   call (the best of several rounds) and its ratio to numbalsoda's DOP853 on the same model in this run
+   (`sim_peers.numbalsoda_row`; skipped without numbalsoda): the C call alone (`dcml_run` through ctypes,
+   its buffer made once), `native.run` (the general path's run of the C call), `prepare(...).simulate(x0)`
+   and `simulate(...)`;
 1. per-call processor time (`time.process_time` over many calls) of a warm `simulate` given actions as a
    mapping, as a schedule (a list), as a parsed `Actions` object, and through `prepare(...)(x0)`, each
    against the C integration alone (`Trajectory.wall_time`, the floor Python cannot go below);
@@ -25,6 +30,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "server"))
+sys.path.insert(0, str(ROOT / "bench"))  # sim_peers
 
 import dcml  # noqa: E402
 from dcml.simulation import Actions, simulate  # noqa: E402
@@ -68,6 +74,73 @@ def warm_rows(calls: int, repeat: int) -> None:
     print(f"the C call alone (Trajectory.wall_time)   {floor * 1e6:7.1f} µs")
 
 
+DRIVE_X0, DRIVE_U = {"x": 0.0, "y": 0.0, "theta": 0.0}, {"u_l": 2.0, "u_r": 3.0}
+
+
+def c_call(run):
+    """The warm path's C call for the prepared `run` from its start, with a buffer made once (`warm.layout`)."""
+    import ctypes
+
+    from dcml.simulation import warm
+
+    entry, sim, _, first, flags = warm.layout(run)
+    room = run.call.buffer[0]
+    values = (ctypes.c_double * (first + room))()
+    return entry, sim, values, flags, room
+
+
+def ladder_rows(number: int, repeat: int) -> None:
+    """The warm call's rungs on BART and the drive beside numbalsoda's DOP853 (bench/sim_peers.py)."""
+    import sim_peers as peers
+    from dcml.numeric import compile as compile_model
+    from dcml.simulation import native, prepare
+
+    cases = [
+        ("BART", "bart.dcml", X0, U),
+        ("differential drive", "differential-drive.dcml", DRIVE_X0, DRIVE_U),
+    ]
+    table = []
+    for name, file, x0, u in cases:
+        m = dcml.load(ROOT / "examples" / file).models[0]
+        run = prepare(m, u, 10.0, **KW)
+        problem = run.problem.at(x0)
+        entry, sim, values, flags, room = c_call(run)
+        z = [x0[n] for n in run.problem.cache.differential_names]
+
+        def alone(entry=entry, sim=sim, values=values, head=(flags, room, *z)):
+            values[: len(head)] = head
+            return entry(sim, values)
+
+        rungs = {
+            "the C call alone (dcml_run, its buffer made once)": alone,
+            "native.run (the general path's run)": lambda problem=problem, call=run.call: native.run(problem, call),
+            "prepare(...).simulate(x0)": lambda run=run, x0=x0: run.simulate(x0),
+            "simulate(...)": lambda m=m, x0=x0, u=u: simulate(m, x0, u, 10.0, **KW),
+        }
+        for fn in rungs.values():
+            for _ in range(200):
+                fn()
+        timed = {rung: peers.best(fn, repeat, number)[0] for rung, fn in rungs.items()}
+        case = peers.Case(name, ROOT / "examples" / file, m, x0, u, None)
+        params = list(compile_model(m, None).params)
+        start = simulate(m, x0, u, 10.0, **KW).y[0]
+        diff = list(run.problem.cache.differential)
+        found = peers.numbalsoda_row(case, params, [u[a.name] for a in m.actions], start[diff], repeat)
+        table.append((name, timed, found))
+    print(f"the warm call's ladder, 10 s, 101 outputs, rtol 1e-8 (thread CPU per call, best of {repeat} × {number}):")
+    print("  | rung | " + " | ".join(f"{name} µs | / numbalsoda" for name, _, _ in table) + " |")
+    for rung in table[0][1]:
+        cells = []
+        for _, timed, found in table:
+            ratio = "—" if isinstance(found, str) else f"{timed[rung] / found[0]:.2f}×"
+            cells.append(f"{timed[rung] * 1e6:.1f} | {ratio}")
+        print(f"  | {rung} | " + " | ".join(cells) + " |")
+    cells = []
+    for _, _, found in table:
+        cells.append(f"skipped ({found})" if isinstance(found, str) else f"{found[0] * 1e6:.1f} ({found[1]} f) | 1.00×")
+    print("  | numbalsoda DOP853 (numba cfunc) | " + " | ".join(cells) + " |")
+
+
 WRAPPER = """
 import sys
 from dcml.cli.main import main
@@ -105,8 +178,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
+    print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} at the start")
+    ladder_rows(200 if args.quick else 1000, 3 if args.quick else 7)
     warm_rows(500 if args.quick else 2000, 3 if args.quick else 5)
     cold_rows(3 if args.quick else 7)
+    print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} at the end")
 
 
 if __name__ == "__main__":

@@ -285,14 +285,14 @@ def _snapshot(value: object, numbers_equal: bool = False) -> tuple:
         return (_IS, value)
     if kind is float or kind is int:
         return (_EQUAL, kind, value)
-    if kind is dict and all(name.__class__ is str for name in value) and _IMMUTABLE.issuperset(map(type, value.values())):
+    if kind is dict and _STR.issuperset(map(type, value)) and _IMMUTABLE.issuperset(map(type, value.values())):
         return (_DICT, kind, tuple(value), tuple(value.values()))
     if numbers_equal and (kind is list or kind is tuple) and value and _FLOAT.issuperset(map(type, value)):
         return (_EQUAL, kind, kind(value))
     return _NONE
 
 
-_FLOAT = frozenset((float,))
+_FLOAT, _STR = frozenset((float,)), frozenset((str,))
 
 
 def _same(seen: tuple, value: object) -> bool:

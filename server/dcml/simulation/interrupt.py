@@ -60,7 +60,6 @@ class InterruptWatch:
             raise self.error.with_traceback(None)
 
 
-
 def watched_call(function: Callable[..., T], *args: object) -> T:
     """`function(*args)` (a native call) inside an `InterruptWatch`, in one frame rather than three
     (the warm call's path, `dcml.simulation.warm`), the main thread's watch made once; off the main

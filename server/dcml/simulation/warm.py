@@ -36,32 +36,43 @@ WarmRun = Callable[["Mapping[str, float] | Sequence[float]"], "Trajectory | None
 _FLOATS = frozenset((float,))
 
 
-def runner(setup: Prepared) -> WarmRun | None:
-    """The warm call for `setup`, or None when it has none (not native, no differential configuration,
-    a library without the entry)."""
-    import numpy as np
-
+def layout(setup: Prepared) -> tuple | None:
+    """(the entry without argtypes, the prepared `dcml_sim_t` by reference, where the counts and the
+    outputs begin in a call's buffer, the `project` flags) for `setup`, or None when it has no warm
+    call (not native, no differential configuration, a start given with algebraic values, a library
+    built before the entry existed)."""
     problem, call = setup.problem, setup.call
-    if call is None or setup.engine != "native":
+    if call is None or setup.engine != "native" or not problem.cache.differential or problem.gives_algebraic:
         return None
-    lib = call.lib
-    handle = lib.handle
+    handle = call.lib.handle
     try:  # a function of its own without argtypes: the two pointers go as they are, nothing converted
         entry = handle._FuncPtr(("dcml_run", handle))
-    except AttributeError:  # a library built before the entry existed
+    except AttributeError:
         return None
+    nd, n, m = len(problem.cache.differential), call.lib.n, call.lib.m
+    counts_at = 2 + nd + n
+    first = counts_at + 3 + (1 + n + m) + len(call.limits) * (3 + n)
+    project = problem.cache.projects
+    flags = float(int(project) | (2 if project else 0))  # the start computed in C, the outputs projected
+    return entry, ctypes.byref(call.sim), counts_at, first, flags
+
+
+def runner(setup: Prepared) -> WarmRun | None:
+    """The warm call for `setup`, or None when it has none (`layout`)."""
+    import numpy as np
+
+    found = layout(setup)
+    if found is None:
+        return None
+    entry, sim, counts_at, first, flags = found
+    problem, call = setup.problem, setup.call
+    lib = call.lib
     cache = problem.cache
     names = cache.differential_names
     nd, n, m = len(names), lib.n, lib.m
-    if nd == 0 or problem.gives_algebraic:
-        return None
+    head = 2 + nd
     pick = operator.itemgetter(*names) if nd > 1 else (lambda given: (given[names[0]],))
     wanted = cache.differential_set
-    project = cache.projects
-    flags = float(int(project) | (2 if project else 0))  # the start computed in C, the outputs projected
-    head, counts_at = 2 + nd, 2 + nd + n
-    first = counts_at + 3 + (1 + n + m) + len(call.limits) * (3 + n)  # where the outputs begin
-    sim = ctypes.byref(call.sim)
     key, loaded = lib.key, native_build.find
     kept: list = [(None, None)]  # [(the room in doubles, the array type of a call's buffer)], read at once
     isfinite, perf_counter, from_buffer, floats = math.isfinite, time.perf_counter, np.frombuffer, _FLOATS
@@ -123,4 +134,4 @@ def runner(setup: Prepared) -> WarmRun | None:
     return run
 
 
-__all__ = ["WarmRun", "runner"]
+__all__ = ["WarmRun", "layout", "runner"]
