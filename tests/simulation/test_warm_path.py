@@ -251,6 +251,21 @@ def test_inputs_changed_in_place_between_two_calls_are_seen(engine):
     assert simulate(m, [0.0, 0.0], actions, 1, params=params, outputs=times, engine=engine).t.tolist() == times
 
 
+@pytest.mark.parametrize("engine", ["native", "scipy"])
+def test_a_prepared_calls_parameters_changed_in_place_are_seen(engine):
+    m = model(SIGNED)
+    run = prepare(m, {"v": 1.0}, 1.0, engine=engine)
+    params = {"s": 0.0}
+    up = run.simulate([0.0, 0.0], params=params)
+    params["s"] = -0.0
+    down = run.simulate([0.0, 0.0], params=params)
+    assert up.final["y"] > 0.9 and down.final["y"] < -0.9
+    params["s"] = False  # == 0.0, refused
+    with pytest.raises(SimulationError, match="`s`"):
+        run.simulate([0.0, 0.0], params=params)
+    assert bits(run.simulate([0.0, 0.0], params={"s": 0.0})) == bits(up)
+
+
 def test_a_recalled_setup_is_made_again_when_its_library_is_no_longer_loaded(monkeypatch):
     from dcml.simulation import native_build
 

@@ -156,6 +156,8 @@ class Prepared:
     others: dict = field(default_factory=dict, repr=False)
     #: the warm call with few frames (`warm.runner`; None: the general path only)
     warm: WarmRun | None = field(default=None, repr=False)
+    #: [(the last parameter values' snapshot, `with_params`'s answer for them)]: a repeat is not keyed
+    recent: list = field(default_factory=lambda: [None], repr=False)
 
     def __post_init__(self) -> None:
         if self.call is not None and self.warm is None:
@@ -181,6 +183,9 @@ class Prepared:
         """These inputs with other parameter values (the model's defaults filling the others, as
         `simulate` binds them), prepared once per values: only the compiled model and the native
         call's parameter array change."""
+        recent = self.recent[0]
+        if recent is not None and _same(recent[0], params):
+            return recent[1]
         key = key_of(params)
         found = self.others.get(key) if key is not NO_KEY else None
         if found is None:
@@ -193,6 +198,9 @@ class Prepared:
                 if len(self.others) >= KEEP:
                     self.others.clear()
                 self.others[key] = found
+        seen = _snapshot(params)
+        if seen is not _NONE:
+            self.recent[0] = (seen, found)
         return found
 
     __call__ = simulate
