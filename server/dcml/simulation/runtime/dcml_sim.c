@@ -577,14 +577,14 @@ int dcml_run(const dcml_sim_t *s, double *buf)
     const int project = (int)buf[0];
     const long cap = (long)buf[1];
     const double *z0 = buf + 2;
-    double *y0 = buf + 2 + ND_, *counted_ = y0 + NX, *fail = counted_ + 3, *rec = fail + 1 + NX + NU_;
+    double *y0 = buf + 2 + ND_, *counts_out = y0 + NX, *fail = counts_out + 3, *rec = fail + 1 + NX + NU_;
     double *out = rec + (long)s->nwatch * WREC, *block = NULL;
     long counts[3];
     for (int i = 0; i < NX; i++) y0[i] = 0.0;
     for (int i = 0; i < ND_; i++) y0[DIFF[i]] = z0[i];
     for (int k = 0; k < s->nwatch; k++) rec[(long)k * WREC] = NAN;
     int status = dcml_simulate(s, project, y0, fail, out, cap, &block, counts, rec);
-    for (int i = 0; i < 3; i++) counted_[i] = (double)counts[i];
+    for (int i = 0; i < 3; i++) counts_out[i] = (double)counts[i];
     if (block) {
         free(block);
         return RUN_OUTGREW;
