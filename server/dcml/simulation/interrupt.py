@@ -70,14 +70,14 @@ def watched_call(function: Callable[..., T], *args: object) -> T:
     if watch.active:  # a call inside a call (a signal handler's): a watch of its own
         with InterruptWatch():
             return function(*args)
-    watch.error, watch.active = None, True
-    watch.previous, sys.unraisablehook = sys.unraisablehook, _MAIN_HOOK
-    _CURRENT[0] = watch
-    try:
+    previous = sys.unraisablehook
+    try:  # (set inside: a Ctrl-C between two of these lines still puts the hook back)
+        watch.error, watch.previous, watch.active = None, previous, True
+        sys.unraisablehook, _CURRENT[0] = _MAIN_HOOK, watch
         result = function(*args)
     finally:
-        sys.unraisablehook, _CURRENT[0], watch.active = watch.previous, None, False
-    error, watch.error, watch.previous = watch.error, None, None
+        sys.unraisablehook, _CURRENT[0], watch.active = previous, None, False
+    error, watch.error = watch.error, None
     if error is not None:
         raise error.with_traceback(None)
     return result
