@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import os
 import signal
+import sys
 import threading
 import warnings
 
@@ -201,6 +202,9 @@ def test_ctrl_c_during_a_warm_call_stops_it():
     """The warm path keeps the interrupt watch: Ctrl-C in the middle of a long C call ends it with
     KeyboardInterrupt (before the run's end, minutes away), not after it, nor lost."""
     m = model(DIFF_DRIVE)
+    hook = sys.unraisablehook
+    assert prepare(m, DRIVE_U, 1.0, engine="native").warm([0.0, 0.0, 0.0]) is not None
+    assert sys.unraisablehook is hook  # put back after a call
     run = prepare(m, DRIVE_U, 1e7, outputs=100.0, engine="native")
     timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
     timer.start()
@@ -209,6 +213,7 @@ def test_ctrl_c_during_a_warm_call_stops_it():
             run.warm([0.0, 0.0, 0.0])
     finally:
         timer.cancel()
+    assert sys.unraisablehook is hook  # and after an interrupted one
 
 
 # -- the last call's setup, recalled without its key (`engine._LAST`) ---------------------------------
