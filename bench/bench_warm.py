@@ -120,14 +120,23 @@ def ladder_rows(number: int, repeat: int) -> None:
         for fn in rungs.values():
             for _ in range(200):
                 fn()
-        timed = {rung: peers.best(fn, repeat, number)[0] for rung, fn in rungs.items()}
         case = peers.Case(name, ROOT / "examples" / file, m, x0, u, None)
         params = list(compile_model(m, None).params)
         start = simulate(m, x0, u, 10.0, **KW).y[0]
         diff = list(run.problem.cache.differential)
-        found = peers.numbalsoda_row(case, params, [u[a.name] for a in m.actions], start[diff], repeat)
+        args = (case, params, [u[a.name] for a in m.actions], start[diff], repeat)
+        before = peers.numbalsoda_row(*args)
+        timed = dict.fromkeys(rungs, float("inf"))
+        for _ in range(repeat):  # the rungs' rounds interleaved: a change of the host's load meets them all
+            for rung, fn in rungs.items():
+                timed[rung] = min(timed[rung], peers.best(fn, 1, number)[0])
+        after = peers.numbalsoda_row(*args)  # before and after the rungs: the better of the two
+        found = before if isinstance(before, str) else min(before, after, key=lambda row: row[0])
         table.append((name, timed, found))
-    print(f"the warm call's ladder, 10 s, 101 outputs, rtol 1e-8 (thread CPU per call, best of {repeat} × {number}):")
+    print(
+        f"the warm call's ladder, 10 s, 101 outputs, rtol 1e-8 (thread CPU per call, best of {repeat} × {number},"
+        " the rungs' rounds interleaved; numbalsoda the better of a run before and one after them):"
+    )
     print("  | rung | " + " | ".join(f"{name} µs | / numbalsoda" for name, _, _ in table) + " |")
     for rung in table[0][1]:
         cells = []
