@@ -75,7 +75,8 @@ def test_the_drives_warm_path_gives_the_general_paths_bits(x, y, theta, length, 
     assert bits(fast) == expected
     assert outcome(lambda x0: run.simulate(x0, params=params), x0) == expected
     kw = {"params": params, "outputs": OUTPUTS, "engine": "native"}
-    assert outcome(lambda x0: simulate(m, x0, DRIVE_U, 3.0, **kw), x0) == expected
+    for _ in range(2):  # the second call recalls the first's setup (`engine._LAST`)
+        assert outcome(lambda x0: simulate(m, x0, DRIVE_U, 3.0, **kw), x0) == expected
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -104,7 +105,8 @@ def test_barts_warm_path_gives_the_general_paths_bits(front, rear, half_axis, of
         assert fast is None
     assert outcome(lambda x0: run.simulate(x0, params=params), x0) == expected
     kw = {"params": params, "outputs": outputs, "engine": "native"}
-    assert outcome(lambda x0: simulate(m, x0, BART_U, 3.0, **kw), x0) == expected
+    for _ in range(2):  # the second call recalls the first's setup (`engine._LAST`)
+        assert outcome(lambda x0: simulate(m, x0, BART_U, 3.0, **kw), x0) == expected
 
 
 def test_a_returned_trajectory_is_not_changed_by_a_later_call():
