@@ -259,6 +259,33 @@ def test_inputs_changed_in_place_between_two_calls_are_seen(engine):
 
 
 @pytest.mark.parametrize("engine", ["native", "scipy"])
+def test_a_schedule_changed_in_place_between_two_calls_is_seen(engine):
+    m = model(DIFF_DRIVE)
+    schedule = [(0.5, {"u_l": 1.0, "u_r": 2.0}), (math.inf, {"u_l": 2.0, "u_r": 1.0})]
+
+    def run():
+        return simulate(m, [0.0, 0.0, 0.0], schedule, 1.0, outputs=[0.25, 0.75, 1.0], engine=engine)
+
+    first = run()
+    assert bits(run()) == bits(first)  # recalled
+    schedule[1][1]["u_r"] = 3.0  # a row's value
+    assert run().u[-1].tolist() == [2.0, 3.0]
+    schedule[0] = (0.8, schedule[0][1])  # a segment's end
+    assert run().u[1].tolist() == [1.0, 2.0]
+    schedule[0] = (0.8, {"u_l": 1.0, "u_r": True})  # a row's value equal to 1.0, refused
+    with pytest.raises(SimulationError, match="True"):
+        run()
+    schedule[0] = (1, {"u_l": 1.0, "u_r": 2.0})  # an int end: the same result as 1.0
+    assert run().u[-1].tolist() == [2.0, 3.0]
+    schedule[0] = (True, schedule[0][1])  # an end equal to 1, refused
+    with pytest.raises(SimulationError, match="until_t must be a number, not True"):
+        run()
+    schedule[0] = (1.0, schedule[0][1])
+    schedule.insert(0, (0.3, {"u_l": 5.0, "u_r": 5.0}))  # one segment more
+    assert run().u[0].tolist() == [5.0, 5.0]
+
+
+@pytest.mark.parametrize("engine", ["native", "scipy"])
 def test_a_prepared_calls_parameters_changed_in_place_are_seen(engine):
     m = model(SIGNED)
     run = prepare(m, {"v": 1.0}, 1.0, engine=engine)

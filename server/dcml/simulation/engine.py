@@ -266,7 +266,8 @@ def _setup(
 
     setup = models.bound(key, make, _current)
     if plain:
-        seen = _snapshot(params), _snapshot(actions), _snapshot(outputs, numbers_equal=True)
+        seen = _snapshot(actions)
+        seen = (_snapshot(params), seen, _snapshot(outputs, numbers_equal=True)) if seen is not _NONE else (_NONE,)
         if _NONE not in seen:
             _LAST[0] = (model, (t_end, rtol, atol, method, engine, on_limit, dense, *environ), *seen, setup)
     return setup
@@ -277,7 +278,7 @@ def _setup(
 #: model's cache and the key (8-12 µs on the differential drive's warm call). One tuple: threads read
 #: and replace it whole.
 _LAST: list = [None]
-_IS, _EQUAL, _DICT, _NONE = "is", "equal", "dict", ("none",)
+_IS, _EQUAL, _DICT, _PAIRS, _NONE = "is", "equal", "dict", "pairs", ("none",)
 #: what a dict's values may be for its snapshot: immutable, so the same objects are the same values
 _IMMUTABLE = frozenset((float, int, str))
 
@@ -285,9 +286,9 @@ _IMMUTABLE = frozenset((float, int, str))
 def _snapshot(value: object, numbers_equal: bool = False) -> tuple:
     """What `_same` compares a later input with: the object itself (None, an `Actions`: immutable),
     a number of its type, a dict's names and its value objects (floats, ints, text: compared by
-    identity, as equal numbers may differ in type or a zero's sign), or, with `numbers_equal` (the
-    output times, where equal numbers give equal times), a copy of a list or tuple of floats; _NONE
-    when there is none this cheap."""
+    identity, as equal numbers may differ in type or a zero's sign), with `numbers_equal` (the output
+    times, where equal numbers give equal times) a copy of a list or tuple of floats, a schedule's
+    pairs (each end by value and type, each row as a dict); _NONE when there is none this cheap."""
     kind = value.__class__
     if value is None or kind is Actions:
         return (_IS, value)
@@ -297,10 +298,19 @@ def _snapshot(value: object, numbers_equal: bool = False) -> tuple:
         return (_DICT, kind, tuple(value), tuple(value.values()))
     if numbers_equal and (kind is list or kind is tuple) and value and _FLOAT.issuperset(map(type, value)):
         return (_EQUAL, kind, kind(value))
+    if (kind is list or kind is tuple) and value and _TUPLE.issuperset(map(type, value)):  # a schedule
+        parts = []
+        for pair in value:  # (until: a number, not a zero of either sign; its row: a dict as above)
+            until, row = pair if len(pair) == 2 else (None, None)
+            row = _snapshot(row)
+            if until.__class__ not in _NUMBER_TYPES or until == 0 or row[0] is not _DICT:
+                return _NONE
+            parts.append((until.__class__, until, row))
+        return (_PAIRS, kind, tuple(parts))
     return _NONE
 
 
-_FLOAT, _STR = frozenset((float,)), frozenset((str,))
+_FLOAT, _STR, _TUPLE = frozenset((float,)), frozenset((str,)), frozenset((tuple,))
 
 
 def _same(seen: tuple, value: object) -> bool:
@@ -312,6 +322,16 @@ def _same(seen: tuple, value: object) -> bool:
         return False
     if tag is _DICT:
         return tuple(value) == seen[2] and all(map(operator.is_, value.values(), seen[3]))
+    if tag is _PAIRS:
+        parts = seen[2]
+        if len(value) != len(parts):
+            return False
+        for pair, (kind, until, row) in zip(value, parts, strict=True):
+            if pair.__class__ is not tuple or len(pair) != 2 or pair[0].__class__ is not kind or pair[0] != until:
+                return False
+            if not _same(row, pair[1]):
+                return False
+        return True
     return value == seen[2]
 
 
