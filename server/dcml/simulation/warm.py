@@ -8,7 +8,9 @@ run ends OK with nothing outside its limits and its outputs within the room kept
 bad or unusual start, an error, a crossing, an interrupt asked, outputs that outgrew the room, a
 library no longer the loaded one) gives None and the caller's general path runs the call again, which
 checks and reports exactly as before: the run is deterministic, so an answer here is the general
-path's to the bit (tests/simulation/test_warm_path.py).
+path's to the bit (tests/simulation/test_warm_path.py). The price: such a run is integrated twice
+(here, then by the general path), which a run that warns of a crossing (on_limit="warn") pays each
+time.
 
 Each call allocates its own buffer and the trajectory's arrays are views of it: a later call never
 writes into what an earlier one returned, and threads sharing one prepared simulation share nothing
