@@ -209,9 +209,9 @@ def test_ctrl_c_during_a_warm_call_stops_it():
     assert sys.unraisablehook is hook  # put back after a call
     run = prepare(m, DRIVE_U, 1e7, outputs=100.0, engine="native")
     timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
+            timer.start()  # (inside: however late the signal comes, it is the block's)
             run.warm([0.0, 0.0, 0.0])
     finally:
         timer.cancel()
