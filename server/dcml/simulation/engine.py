@@ -4,6 +4,7 @@ action at each output."""
 from __future__ import annotations
 
 import math
+import operator
 import os
 import time
 import warnings
@@ -11,12 +12,13 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 from ..language.model import Model
-from . import limits, methods, native
+from . import limits, methods, native, native_build
 from .actions import Actions
 from .cache import KEEP, NO_KEY, key_of
 from .inputs import RawRun, SimulationInputs, model_cache, template
 from .simulation_error import SimulationError
 from .trajectory import Trajectory
+from .warm import WarmRun, runner
 
 ENGINES = ("auto", "native", "scipy")
 _NUMBER_TYPES = frozenset((float, int))
@@ -61,6 +63,11 @@ def simulate(
     if engine not in ENGINES:  # `prepare`'s check; `_setup` called directly: one call less on the warm path
         raise _unknown_engine(engine)
     setup = _setup(model, actions, t_end, params, method, rtol, atol, outputs, engine, on_limit, dense)
+    run = setup.warm
+    if run is not None:
+        found = run(x0)
+        if found is not None:
+            return found
     return _simulate(setup, x0)
 
 
@@ -147,12 +154,25 @@ class Prepared:
     call: native.NativeCall | None
     #: parameter values' key -> this setup with those values (`simulate(x0, params=…)`)
     others: dict = field(default_factory=dict, repr=False)
+    #: the warm call with few frames (`warm.runner`; None: the general path only)
+    warm: WarmRun | None = field(default=None, repr=False)
+    #: [(the last parameter values' snapshot, `with_params`'s answer for them)]: a repeat is not keyed
+    recent: list = field(default_factory=lambda: [None], repr=False)
+
+    def __post_init__(self) -> None:
+        if self.call is not None and self.warm is None:
+            object.__setattr__(self, "warm", runner(self))
 
     def simulate(
         self, x0: Mapping[str, float] | Sequence[float], *, params: Mapping[str, float] | Sequence[float] | None = None
     ) -> Trajectory:
         """`simulate` of these inputs from `x0`, with `params` instead of the prepared values when given."""
         setup = self if params is None else self.with_params(params)
+        run = setup.warm
+        if run is not None:
+            found = run(x0)
+            if found is not None:
+                return found
         if not _current(setup):  # its library is no longer this process's: the call made again with the loaded one
             setup = Prepared(
                 setup.problem, setup.engine, setup.note, native.make_call(setup.problem, native.prepare(setup.problem))
@@ -163,6 +183,9 @@ class Prepared:
         """These inputs with other parameter values (the model's defaults filling the others, as
         `simulate` binds them), prepared once per values: only the compiled model and the native
         call's parameter array change."""
+        recent = self.recent[0]
+        if recent is not None and _same(recent[0], params):
+            return recent[1]
         key = key_of(params)
         found = self.others.get(key) if key is not NO_KEY else None
         if found is None:
@@ -175,6 +198,9 @@ class Prepared:
                 if len(self.others) >= KEEP:
                     self.others.clear()
                 self.others[key] = found
+        seen = _snapshot(params)
+        if seen is not _NONE:
+            self.recent[0] = (seen, found)
         return found
 
     __call__ = simulate
@@ -187,13 +213,32 @@ def _setup(
     model, actions, t_end, params, method, rtol, atol, outputs, engine: str, on_limit: str, dense: bool = True
 ) -> _Setup:
     """The setup for these inputs, from the model's cache when they were seen before with the same
-    compiler (`$CC`, `$PATH`) and its library is still the loaded one."""
+    compiler (`$CC`, `$PATH`) and its library is still the loaded one; the last one without even the
+    key when the inputs repeat the last call's (`_LAST`)."""
+    environ = _compiler_environ()
+    plain = (
+        _NUMBER_TYPES.issuperset(map(type, (t_end, rtol, atol)))
+        and method.__class__ is str
+        and on_limit.__class__ is str
+        and dense.__class__ is bool
+    )
+    last = _LAST[0]
+    if plain and last is not None and last[0] is model:
+        _, seen, params_seen, actions_seen, outputs_seen, setup = last
+        if (
+            seen == (t_end, rtol, atol, method, engine, on_limit, dense, *environ)
+            and _same(params_seen, params)
+            and _same(actions_seen, actions)
+            and _same(outputs_seen, outputs)
+            and (setup.call is None or native_build.find(setup.call.lib.key) is setup.call.lib)
+        ):
+            return setup
     models = model_cache(model)
     scalars = t_end, rtol, atol, method
     if not (_NUMBER_TYPES.issuperset(map(type, scalars[:3])) and method.__class__ is str):
         scalars = key_of(*scalars)  # else as they are: an int and a float give one result (bool is refused)
     policy = on_limit if on_limit.__class__ is str else key_of(on_limit)  # `template` checks it
-    key = (key_of(params, actions, outputs), scalars, engine, policy, *_compiler_environ())
+    key = (key_of(params, actions, outputs), scalars, engine, policy, *environ)
     if dense is not True:  # the common case keeps the key as it was
         key = (*key, key_of(dense))
     if NO_KEY in key:
@@ -219,12 +264,89 @@ def _setup(
         call = native.make_call(problem, lib) if chosen == "native" else None
         return Prepared(problem, chosen, note, call)
 
-    return models.bound(key, make, _current)
+    setup = models.bound(key, make, _current)
+    if plain:
+        seen = _snapshot(actions)
+        seen = (_snapshot(params), seen, _snapshot(outputs, numbers_equal=True)) if seen is not _NONE else (_NONE,)
+        if _NONE not in seen:
+            _LAST[0] = (model, (t_end, rtol, atol, method, engine, on_limit, dense, *environ), *seen, setup)
+    return setup
 
 
-def _compiler_environ() -> tuple[str | None, str | None]:
+#: The last setup `_setup` gave, with its model (compared by identity), its scalar inputs and the
+#: snapshots of its other inputs (`_snapshot`): a call that repeats them (a loop over starts) skips the
+#: model's cache and the key (8-12 µs on the differential drive's warm call). One tuple: threads read
+#: and replace it whole.
+_LAST: list = [None]
+_IS, _EQUAL, _DICT, _PAIRS, _NONE = "is", "equal", "dict", "pairs", ("none",)
+#: what a dict's values may be for its snapshot: immutable, so the same objects are the same values
+_IMMUTABLE = frozenset((float, int, str))
+
+
+def _snapshot(value: object, numbers_equal: bool = False) -> tuple:
+    """What `_same` compares a later input with: the object itself (None, an `Actions`: immutable),
+    a number of its type, a dict's names and its value objects (floats, ints, text: compared by
+    identity, as equal numbers may differ in type or a zero's sign), with `numbers_equal` (the output
+    times, where equal numbers give equal times) a copy of a list or tuple of floats, a schedule's
+    pairs (each end by value and type, each row as a dict); _NONE when there is none this cheap."""
+    kind = value.__class__
+    if value is None or kind is Actions:
+        return (_IS, value)
+    if kind is float or kind is int:
+        return (_EQUAL, kind, value)
+    if kind is dict and _STR.issuperset(map(type, value)) and _IMMUTABLE.issuperset(map(type, value.values())):
+        return (_DICT, kind, tuple(value), tuple(value.values()))
+    if numbers_equal and (kind is list or kind is tuple) and value and _FLOAT.issuperset(map(type, value)):
+        return (_EQUAL, kind, kind(value))
+    if (kind is list or kind is tuple) and value and _TUPLE.issuperset(map(type, value)):  # a schedule
+        parts = []
+        for pair in value:  # (until: a number, not a zero of either sign; its row: a dict as above)
+            until, row = pair if len(pair) == 2 else (None, None)
+            row = _snapshot(row)
+            if until.__class__ not in _NUMBER_TYPES or until == 0 or row[0] is not _DICT:
+                return _NONE
+            parts.append((until.__class__, until, row))
+        return (_PAIRS, kind, tuple(parts))
+    return _NONE
+
+
+_FLOAT, _STR, _TUPLE = frozenset((float,)), frozenset((str,)), frozenset((tuple,))
+
+
+def _same(seen: tuple, value: object) -> bool:
+    """Whether `value` gives what the input `seen` was taken of gives (`_snapshot`)."""
+    tag = seen[0]
+    if tag is _IS:
+        return value is seen[1]
+    if value.__class__ is not seen[1]:
+        return False
+    if tag is _DICT:
+        return tuple(value) == seen[2] and all(map(operator.is_, value.values(), seen[3]))
+    if tag is _PAIRS:
+        parts = seen[2]
+        if len(value) != len(parts):
+            return False
+        for pair, (kind, until, row) in zip(value, parts, strict=True):
+            if pair.__class__ is not tuple or len(pair) != 2 or pair[0].__class__ is not kind or pair[0] != until:
+                return False
+            if not _same(row, pair[1]):
+                return False
+        return True
+    return value == seen[2]
+
+
+#: `os.environ`'s own mapping (encoded names and values) where it has one (POSIX): read directly, as
+#: `os.environ.get` costs 1-2 µs a call (a missing name raises and catches a KeyError inside)
+_ENVIRON_DATA = getattr(os.environ, "_data", None)
+_CC, _PATH = (os.environ.encodekey("CC"), os.environ.encodekey("PATH")) if _ENVIRON_DATA is not None else (0, 0)
+
+
+def _compiler_environ() -> tuple:
     """($CC, $PATH), which choose the compiler: a setup is kept per these values."""
     environ = os.environ
+    data = _ENVIRON_DATA
+    if data is not None and getattr(environ, "_data", None) is data:
+        return data.get(_CC), data.get(_PATH)
     return environ.get("CC"), environ.get("PATH")
 
 
