@@ -60,6 +60,13 @@ class LineIndex:
         self.text = text
         self.starts = line_starts(text)
 
+    @classmethod
+    def of_starts(cls, text: str, starts: list[int]) -> LineIndex:
+        """The index of `text` from its line starts, known already (the caller vouches for them)."""
+        index = cls.__new__(cls)
+        index.text, index.starts = text, starts
+        return index
+
     @property
     def line_count(self) -> int:
         return len(self.starts)

@@ -111,8 +111,11 @@ class OpenDocument:
     def apply(self, changes, version: int | None) -> None:
         for change in changes:
             if isinstance(change, types.TextDocumentContentChangePartial) and change.range is not None:
-                start, end = self.lines.offsets(change.range)
-                self.text = self.text[:start] + change.text + self.text[end:]
+                lines = self.lines
+                start, end = lines.offsets(change.range)
+                text = self.text[:start] + change.text + self.text[end:]
+                self._lines = lines.edited(start, end, change.text, text)  # (not a scan of the whole text)
+                self.text = text
             else:
                 self.text = change.text
             self.revision += 1

@@ -8,6 +8,8 @@ text's line index and converts a column only on lines that are not pure ASCII.
 
 from __future__ import annotations
 
+from bisect import bisect_right
+
 from lsprotocol import types
 
 from ..language import Diagnostic, Severity
@@ -45,14 +47,33 @@ def _width(char: str, encoding: str) -> int:
 class LineMap:
     """The core's line index of one text, with its columns in one position encoding."""
 
-    __slots__ = ("encoding", "index", "line_end", "starts", "text")
+    __slots__ = ("carriage_returns", "encoding", "index", "line_end", "starts", "text")
 
-    def __init__(self, text: str, encoding: str = UTF16) -> None:
+    def __init__(self, text: str, encoding: str = UTF16, index: LineIndex | None = None) -> None:
         self.text = text
         self.encoding = encoding
-        self.index = LineIndex(text)
+        self.index = LineIndex(text) if index is None else index
         self.starts = self.index.starts
         self.line_end = self.index.line_end  # offset of the end of a line's content (before its break)
+        self.carriage_returns = index is None and "\r" in text
+
+    def edited(self, start: int, end: int, new: str, text: str) -> LineMap:
+        """The map of `text`, which is this map's text with the offsets [start, end) replaced by
+        `new`: the line starts before the edit are kept and those after it shifted, instead of
+        scanning the whole text again (on every keystroke in a 10,000-line document, on the event
+        loop). A text with a `\r` is indexed anew: an edit beside one can make or break a `\r\n`."""
+        if self.carriage_returns or "\r" in new:
+            return LineMap(text, self.encoding)
+        starts = self.starts
+        kept, moved = bisect_right(starts, start), bisect_right(starts, end)  # starts in (start, end] go
+        inserted = []
+        i = new.find("\n")
+        while i >= 0:
+            inserted.append(start + i + 1)
+            i = new.find("\n", i + 1)
+        delta = len(new) - (end - start)
+        after = starts[moved:] if delta == 0 else [s + delta for s in starts[moved:]]
+        return LineMap(text, self.encoding, LineIndex.of_starts(text, starts[:kept] + inserted + after))
 
     @property
     def line_count(self) -> int:
