@@ -123,3 +123,48 @@ def test_the_stdin_reader_serves_what_arrived_together_without_going_back_to_its
     assert parts[:9] == [b"Content-Length: 2\r\n", b"\r\n", b"{}"] * 3
     assert parts[9] == b"x" * framing.MAX_LINE and parts[10] == b"xxxxx\n"
     assert parts[11] == body and parts[12:] == [b"tail", b""]
+
+
+def test_a_pipe_is_read_on_the_event_loop_without_a_thread():
+    """Stdin as a pipe (as editors start the server) is read on the loop: messages that came
+    together are served from one read, a body larger than a read comes in chunks, the end of the
+    input ends it; and no reader thread is started (a message wakes the loop only)."""
+    import asyncio
+    import io
+    import os
+    import threading
+
+    from dcml.lsp import framing
+
+    messages = b"".join(b"Content-Length: 2\r\n\r\n{}" for _ in range(3))
+    body = b"y" * (framing.CHUNK * 3)
+    read_end, write_end = os.pipe()
+    stream = os.fdopen(read_end, "rb", buffering=framing.CHUNK)
+    reader = framing.stdin_reader(stream)
+    assert isinstance(reader, framing.PipeReader)
+    os.write(write_end, messages)
+
+    def rest() -> None:  # (more than a pipe holds: written while the loop reads)
+        with os.fdopen(write_end, "wb") as out:
+            out.write(body + b"tail")
+
+    async def main() -> list[bytes]:
+        parts = []
+        for _ in range(3):
+            parts += [await reader.readline(), await reader.readline(), await reader.read(2)]
+        writer = threading.Thread(target=rest)
+        writer.start()
+        framer = framing.Framer(reader)
+        parts += [await framer.read(len(body)), await reader.readline(), await reader.readline()]
+        writer.join()
+        return parts
+
+    try:
+        parts = asyncio.run(main())
+        assert not reader.executor._threads, "a thread was started to read the pipe"
+    finally:
+        reader.close()
+        stream.close()
+    assert parts[:9] == [b"Content-Length: 2\r\n", b"\r\n", b"{}"] * 3
+    assert parts[9] == body and parts[10:] == [b"tail", b""]
+    assert isinstance(framing.stdin_reader(io.BufferedReader(io.BytesIO(b""))), framing.StdinReader)

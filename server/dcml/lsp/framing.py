@@ -19,7 +19,9 @@ import asyncio
 import contextlib
 import json
 import logging
+import os
 import re
+import stat
 import sys
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -97,6 +99,46 @@ class StdinReader:
 
     def close(self) -> None:
         self.executor.shutdown(wait=False, cancel_futures=True)
+
+
+class PipeReader(StdinReader):
+    """Stdin read on the event loop itself, when it is a pipe or a socket (POSIX): the loop waits
+    for it in its own `select`, and reads what has arrived once it is readable (`read1`: one read
+    of the descriptor, which then does not block). A message then wakes one thread, the loop,
+    instead of the reader's thread and then the loop: on a loaded machine each wake-up waits for
+    a core (measured in bench/README.md). Elsewhere (a file, a terminal, Windows) `StdinReader`."""
+
+    def __init__(self, stream: BinaryIO, fd: int) -> None:
+        super().__init__(stream)
+        self.fd = fd
+
+    async def _fill(self) -> bool:
+        loop = asyncio.get_running_loop()
+        readable = loop.create_future()
+        loop.add_reader(self.fd, lambda: readable.done() or readable.set_result(None))
+        try:
+            await readable
+        finally:
+            loop.remove_reader(self.fd)
+        chunk = self._some()
+        self.buffer += chunk
+        return bool(chunk)
+
+    async def read(self, n: int) -> bytes:
+        if not self.buffer and n > 0:
+            await self._fill()  # a large body comes in chunks: the framer asks for the rest
+        return self._take(min(n, len(self.buffer)))
+
+
+def stdin_reader(stream: BinaryIO) -> StdinReader:
+    """The reader for the server's stdin: on the loop for a pipe or a socket, else on a thread."""
+    try:
+        mode = os.fstat(stream.fileno()).st_mode
+    except (OSError, AttributeError, ValueError):  # (io.UnsupportedOperation is an OSError)
+        return StdinReader(stream)
+    if os.name == "posix" and hasattr(stream, "read1") and (stat.S_ISFIFO(mode) or stat.S_ISSOCK(mode)):
+        return PipeReader(stream, stream.fileno())
+    return StdinReader(stream)
 
 
 class TcpReader:
@@ -249,7 +291,7 @@ async def run(stop_event: threading.Event, reader: Reader, protocol, error_handl
 def serve_stdio(server, stdin: BinaryIO | None = None, stdout: BinaryIO | None = None) -> None:
     """`LanguageServer.start_io` with this reader."""
     server._stop_event = threading.Event()
-    reader = StdinReader(stdin or sys.stdin.buffer)
+    reader = stdin_reader(stdin or sys.stdin.buffer)
     server.protocol.set_writer(StdoutWriter(stdout or sys.stdout.buffer))
     try:
         asyncio.run(run(server._stop_event, reader, server.protocol, server.report_server_error))
