@@ -376,11 +376,16 @@ BUSY_LOOP = "import os\nparent = os.getppid()\nwhile os.getppid() == parent:\n  
 class Hogs:
     """`count` busy loops beside the bench (`stress-ng --cpu N` if installed, else one Python
     loop each), at the bench's own priority, with the 1-minute load average sampled every
-    `every` seconds until they stop. A context manager: they stop at its end, whatever ends it
-    (an exception, Ctrl-C); a loop also ends by itself if the bench dies (SIGKILL)."""
+    `every` seconds until they stop. In the bench's session by default; with `session`, in a
+    session of their own, as a build started from another terminal is: Linux's autogroups
+    (`/proc/sys/kernel/sched_autogroup_enabled`) share the processor between sessions first,
+    then between the processes of each, so busy loops in the server's own session compete with
+    it directly, and those of another session mostly with each other. A context manager: they
+    stop at its end, whatever ends it (an exception, Ctrl-C); a loop also ends by itself if the
+    bench dies (SIGKILL)."""
 
-    def __init__(self, count: int, every: float = 5.0) -> None:
-        self.count, self.every = count, every
+    def __init__(self, count: int, every: float = 5.0, session: bool = False) -> None:
+        self.count, self.every, self.session = count, every, session
         self.processes: list[subprocess.Popen] = []
         self.loads: list[tuple[float, float]] = []  # (perf_counter, 1-minute load average)
         self._stop = threading.Event()
@@ -390,10 +395,12 @@ class Hogs:
         if self.count:
             try:
                 if shutil.which("stress-ng"):
-                    self.processes.append(subprocess.Popen(["stress-ng", "--cpu", str(self.count), "--quiet"]))
+                    command = ["stress-ng", "--cpu", str(self.count), "--quiet"]
+                    self.processes.append(subprocess.Popen(command, start_new_session=self.session))
                 else:
                     for _ in range(self.count):
-                        self.processes.append(subprocess.Popen([sys.executable, "-c", BUSY_LOOP]))
+                        command = [sys.executable, "-c", BUSY_LOOP]
+                        self.processes.append(subprocess.Popen(command, start_new_session=self.session))
             except BaseException:
                 self.stop()
                 raise
@@ -540,7 +547,8 @@ async def run(args: argparse.Namespace, hogs: Hogs) -> None:
         if hogs.count:
             low, high = hogs.during(0.0, time.perf_counter()) or (0.0, 0.0)
             every = f"1-minute load average sampled every {hogs.every:g} s"
-            print(f"beside {hogs.count} busy loops; {every}: {low:.1f}–{high:.1f}")
+            where = "a session of their own" if hogs.session else "the bench's session"
+            print(f"beside {hogs.count} busy loops in {where}; {every}: {low:.1f}–{high:.1f}")
         print(f"at the end: {uptime()}")
         print("| what | median ms | p95 ms | target p95 ms | |")
         print("|---|---|---|---|---|")
@@ -591,6 +599,9 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer samples")
     parser.add_argument("--hog", type=int, default=0, metavar="N", help="run N busy loops beside the bench")
     parser.add_argument(
+        "--hog-session", action="store_true", help="the busy loops in a session of their own (another terminal's)"
+    )
+    parser.add_argument(
         "--baseline-only", action="store_true", help="only the first rows (no queued simulations, no analysis)"
     )
     args = parser.parse_args()
@@ -599,7 +610,7 @@ def main() -> None:
     # SIGTERM ends the bench as Ctrl-C does, so the busy loops are stopped on the way out
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     print(f"at the start: {uptime()}", flush=True)
-    with Hogs(args.hog) as hogs:
+    with Hogs(args.hog, session=args.hog_session) as hogs:
         if args.hog:
             hogs.settle(args.hog)
             print(f"{args.hog} busy loops started; {uptime()}", flush=True)
