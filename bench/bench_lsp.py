@@ -105,9 +105,9 @@ def p95(values: list[float]) -> float:
 
 
 class Bench:
-    def __init__(self, trace: Path) -> None:
+    def __init__(self, trace: Path, server_path: str | None = None) -> None:
         self.client = LanguageClient("dcml-bench", "1")
-        self.trace = trace
+        self.trace, self.server_path = trace, server_path
         self.arrived: dict[tuple[str, int | None], float] = {}
         #: (uri, version) → the future its diagnostics' arrival sets (no polling: the client
         #: competes for the same cores as the server, and a loop waking every half millisecond
@@ -137,6 +137,8 @@ class Bench:
 
     async def start(self, root: Path, **options) -> None:
         env = {**os.environ, "DCML_BENCH_TRACE": str(self.trace)}
+        if self.server_path:  # another tree's server (and analysis process), to compare two in one session
+            env["PYTHONPATH"] = os.pathsep.join(filter(None, [self.server_path, env.get("PYTHONPATH")]))
         await self.client.start_io(sys.executable, "-c", TRACED, env=env)
         # pygls' client pipes the server's stderr and never reads it: once the pipe is full, the
         # server blocks on its next log line. Read it (and drop it).
@@ -512,7 +514,7 @@ async def run(args: argparse.Namespace, hogs: Hogs) -> None:
     middle = len(big) // 2
     with tempfile.TemporaryDirectory() as folder:
         root = Path(folder)
-        bench = Bench(root / "trace.txt")
+        bench = Bench(root / "trace.txt", args.server_path)
         await bench.start(root, initialization_options={"analysis": {"enabled": False}})
         busy_hover: list[float] = []
         try:
@@ -600,6 +602,9 @@ def main() -> None:
     parser.add_argument("--hog", type=int, default=0, metavar="N", help="run N busy loops beside the bench")
     parser.add_argument(
         "--hog-session", action="store_true", help="the busy loops in a session of their own (another terminal's)"
+    )
+    parser.add_argument(
+        "--server-path", metavar="DIR", help="run the server from this source folder (e.g. another worktree's server/)"
     )
     parser.add_argument(
         "--baseline-only", action="store_true", help="only the first rows (no queued simulations, no analysis)"
