@@ -60,15 +60,16 @@ FALLBACK = ("cannot run in a process of its own", "runs on a thread of the serve
 
 #: The server, with stamps: `python -c TRACED` runs `dcml-lsp --stdio` and writes one line per
 #: request or edit read ("in KEY wall cpu") and per answer or diagnostics written ("out KEY wall
-#: cpu") to the file named by DCML_BENCH_TRACE (wall: perf_counter, the same clock in both
-#: processes on Linux; cpu: the server process's processor time). KEY: a request's id, or an
-#: edit's / a publication's "uri version".
+#: cpu") to the file named by DCML_BENCH_TRACE (wall: perf_counter, the same clock in both processes
+#: on Linux, an answer's as its bytes go into the pipe; cpu: the server process's processor time).
+#: KEY: a request's id, or an edit's / a publication's "uri version".
 TRACED = """
 import os, sys, time
 from dcml.lsp import framing, main, server
+from pygls.io_ import StdoutWriter
 trace = open(os.environ["DCML_BENCH_TRACE"], "w", buffering=1)
 wall, cpu = time.perf_counter, time.process_time
-read = [0.0, 0.0]
+read, writing = [0.0, 0.0], [0.0]
 parse, handle, send = framing.parse, server.DcmlProtocol.handle_message, server.DcmlProtocol._send_data
 def stamped_parse(framer, body):
     read[:] = wall(), cpu()
@@ -83,7 +84,12 @@ def stamped_handle(self, message):
     if key is not None:
         trace.write(f"in {key} {read[0]:.6f} {read[1]:.6f}\\n")
     return handle(self, message)
+write = StdoutWriter.write
+def stamped_write(self, data):
+    writing[0] = wall()  # (after the write the client may run first, and the server wait for a core)
+    write(self, data)
 def stamped_send(self, data):
+    writing[0] = 0.0
     send(self, data)
     method, msg_id = getattr(data, "method", None), getattr(data, "id", None)
     if method == "textDocument/publishDiagnostics":
@@ -92,9 +98,10 @@ def stamped_send(self, data):
         key = str(msg_id)
     else:
         return
-    trace.write(f"out {key} {wall():.6f} {cpu():.6f}\\n")
+    trace.write(f"out {key} {writing[0] or wall():.6f} {cpu():.6f}\\n")
 framing.parse, server.DcmlProtocol.handle_message, server.DcmlProtocol._send_data = (
     stamped_parse, stamped_handle, stamped_send)
+StdoutWriter.write = stamped_write
 sys.exit(main.main(["--stdio"]))
 """
 
