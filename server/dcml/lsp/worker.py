@@ -3,8 +3,8 @@ and hand each result back to the loop as an asyncio future.
 
 Not a `ThreadPoolExecutor`: its threads are joined when the interpreter exits, so a formatting
 job still running on a huge document would keep the server process alive after `exit`. (Stdin is
-read on a thread of its own, see `framing`, so busy workers never delay the next message.) The
-slow stages of a model (`DcmlServer.fact`) run here too."""
+read by the event loop, or by a thread of its own, see `framing`, never by a worker: busy workers
+never delay the next message.) The slow stages of a model (`DcmlServer.fact`) run here too."""
 
 from __future__ import annotations
 
