@@ -378,8 +378,9 @@ async def analysis_ready(bench: Bench, timeout: float) -> str | None:
     return None
 
 
-#: One busy loop, which also ends once its parent (the bench) is gone, however that ended.
-BUSY_LOOP = "import os\nparent = os.getppid()\nwhile os.getppid() == parent:\n    for _ in range(10**6): pass\n"
+#: One busy loop, which also ends once its parent (the bench, whose pid it is given: the parent may
+#: be gone before the loop's interpreter has started) is gone, however that ended.
+BUSY_LOOP = "import os, sys\nparent = int(sys.argv[1])\nwhile os.getppid() == parent:\n    for _ in range(10**6): pass"
 
 
 class Hogs:
@@ -408,7 +409,7 @@ class Hogs:
                     self.processes.append(subprocess.Popen(command, start_new_session=self.session))
                 else:
                     for _ in range(self.count):
-                        command = [sys.executable, "-c", BUSY_LOOP]
+                        command = [sys.executable, "-c", BUSY_LOOP, str(os.getpid())]
                         self.processes.append(subprocess.Popen(command, start_new_session=self.session))
             except BaseException:
                 self.stop()
