@@ -528,21 +528,23 @@ def _area(points) -> float:
     return sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(points, points[1:] + points[:1], strict=True)) / 2
 
 
-def test_a_later_start_gets_at_most_twice_the_first_starts_iterations(tmp_path, monkeypatch):
-    """The straight-line start is capped by the plan start's IPOPT iterations (twice, at least
-    MIN_LATER_ITER): in a bug trap its NLP through the wall took 2.5–7× as long to prove infeasible.
-    Before, every start had the settings' 1500 iterations."""
+def test_a_later_start_gets_at_most_three_times_the_first_starts_work(tmp_path, monkeypatch):
+    """The straight-line start is capped by the plan start's IPOPT iterations and processor time
+    (three times, at least MIN_LATER_ITER and MIN_LATER_TIME): in a bug trap its NLP through the wall
+    took 2.5–7× as long to prove infeasible, in a parking slot 57×. Before, every start had the
+    settings' 1500 iterations and the phase's whole time."""
     pytest.importorskip("casadi")
     _, problem = bound(tmp_path, NOTCH)
     stepper = StatePropagator(problem, margin=solving.MARGIN)
     plan = candidate(problem, stepper, [([0.3, 0.2], 1.0), ([0.3, -0.2], 1.0), ([0.5, 0.0], 2.2)])
     price = objective_cost(problem, problem.table.objective)
-    seen: list[tuple[int | None, int]] = []
+    seen: list[tuple[int | None, int, float, float]] = []
     real = optimizing._Builder.solve
 
-    def solve(self, *args, **kwargs):
-        answer = real(self, *args, **kwargs)
-        seen.append((kwargs.get("max_iter"), self.iterations))
+    def solve(self, guess, time_left, *args, **kwargs):
+        began = time.process_time()
+        answer = real(self, guess, time_left, *args, **kwargs)
+        seen.append((kwargs.get("max_iter"), self.iterations, time_left, time.process_time() - began))
         return answer
 
     monkeypatch.setattr(optimizing._Builder, "solve", solve)
@@ -550,10 +552,12 @@ def test_a_later_start_gets_at_most_twice_the_first_starts_iterations(tmp_path, 
         problem, stepper, plan, price, lambda c: verified(problem, stepper, c), deadline=time.process_time() + 120
     )
     assert found is not None, note
-    (first_cap, first_iterations), *later = seen
-    assert first_cap is None and first_iterations > 0 and later, seen
-    cap = max(optimizing.MIN_LATER_ITER, round(2 * first_iterations))
-    assert all(c == cap and n <= cap for c, n in later), seen
+    (first_cap, first_iterations, first_left, first_spent), *later = seen
+    assert first_cap is None and first_iterations > 0 and first_left > 100 and later, seen
+    factor = optimizing.Settings().later_factor
+    cap = max(optimizing.MIN_LATER_ITER, round(factor * first_iterations))
+    most = max(optimizing.MIN_LATER_TIME, factor * first_spent)
+    assert all(c == cap and n <= cap and left <= most + 0.05 for c, n, left, _ in later), seen
 
 
 def test_the_shortcut_tries_less_when_the_optimizer_follows(tmp_path, monkeypatch):

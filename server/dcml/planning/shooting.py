@@ -52,6 +52,7 @@ MAX_OBSTACLES = 24
 #: Too little time left for the NLP to be built and solved: the phase is skipped.
 MIN_TIME = 1.0
 MIN_LATER_ITER = 100
+MIN_LATER_TIME = 2.0
 MISSING_CASADI = "skipped: " + missing_extra("trajectory optimization (CasADi)", "plan")
 
 
@@ -60,11 +61,13 @@ class Settings:
     intervals: int | None = None  # N; None: from the plan's duration
     max_iter: int = 1500
     starts: tuple[str, ...] = ("plan", "straight")
-    #: A later start gets at most this many times the iterations the first start's NLP took to solve
-    #: (and never fewer than MIN_LATER_ITER): in the benchmark, every straight-line start that solved
-    #: did so within 1.6× the plan start's time, while one through a bug trap's wall spent 2.5–7× in
-    #: proving its NLP infeasible (10–45 s of processor against the plan start's 4 s).
-    later_factor: float = 2.0
+    #: A later start gets at most this many times the work of the first start that solved: its IPOPT
+    #: iterations (never fewer than MIN_LATER_ITER) and its processor time (never less than
+    #: MIN_LATER_TIME). In the benchmark every straight-line start that solved did so within 1.6× the
+    #: plan start's time, while one through a bug trap's wall spent 2.5–7× proving its NLP infeasible
+    #: (10–45 s of processor against 4 s), and one in a parking slot 308 s against 5.4 s, within its
+    #: iterations (slow ones, in IPOPT's restoration).
+    later_factor: float = 3.0
 
 
 def casadi_class(model: Any) -> type:
@@ -117,12 +120,16 @@ def optimize(
         return None, f"skipped: {e}"
     best: tuple[Candidate, Check] | None = None
     notes = []
-    iterations: int | None = None  # the first solved start's, which caps the later starts'
+    iterations: int | None = None  # the first solved start's, which cap the later starts'
+    spent: float | None = None
     for name in settings.starts:
         left = deadline - time.process_time()
+        if spent is not None:
+            left = min(left, max(MIN_LATER_TIME, settings.later_factor * spent))
         if left < 0.2 or (should_stop is not None and should_stop()):
             notes.append(f"{name} start: no time left")
             break
+        start_ends = time.process_time() + left  # this start's, its aligned solve included
         guess = builder.guess(name, plan)
         if guess is None:
             continue
@@ -131,12 +138,12 @@ def optimize(
         controls, status, warm = builder.solve(guess, left, should_stop, max_iter=cap)
         status = f"{status}, {time.process_time() - began:.1f} s of processor"
         if controls is not None and iterations is None:
-            iterations = builder.iterations
+            iterations, spent = builder.iterations, time.process_time() - began
         if controls is None:
             notes.append(f"{name} start: IPOPT failed ({status})")
             continue
         found, why = _judge(problem, stepper, controls, price, verify)
-        left = deadline - time.process_time()
+        left = start_ends - time.process_time()
         if found is None and left > 0.2 and not (should_stop is not None and should_stop()):
             # again from there on the propagator's own substeps (a value dipped between the NLP's)
             began = time.process_time()
