@@ -29,6 +29,9 @@
 #include <ompl/control/planners/pdst/PDST.h>
 #include <ompl/control/planners/rrt/RRT.h>
 #include <ompl/control/planners/sst/SST.h>
+#include <ompl/control/planners/syclop/GridDecomposition.h>
+#include <ompl/control/planners/syclop/SyclopEST.h>
+#include <ompl/control/planners/syclop/SyclopRRT.h>
 #include <ompl/control/spaces/RealVectorControlSpace.h>
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
@@ -80,11 +83,15 @@ typedef struct {
     double step_size;         // propagation step [s]
     int32_t min_steps, max_steps, substeps;
     double margin;
-    int32_t planner;          // 0 kpiece, 1 rrt, 2 est, 3 sst, 4 pdst
+    int32_t planner;          // 0 kpiece, 1 rrt, 2 est, 3 sst, 4 pdst, 5 syclop-rrt, 6 syclop-est
     double goal_bias;         // NaN: the planner's default
     double time_limit;        // [s]
     int64_t seed;             // < 0: none
     int32_t timed;            // elapsed time as an extra state (SST's time cost)
+    int32_t grid;             // Syclop: cells per side of its grid over the area
+    int32_t plane_x, plane_y; // Syclop: the differential configurations (positions) of the robot's x and y
+    double area_x0, area_y0, area_x1, area_y1;  // Syclop: the grid's rectangle (the workspace)
+    int32_t free_samples;     // Syclop: states sampled for the regions' free volume
     dcml_poll_t poll;
     double poll_period;       // [s]
 } dcml_cpp_problem_t;
@@ -320,6 +327,43 @@ class Plane : public ob::ProjectionEvaluator {
     mutable std::vector<double> z_, y_;
 };
 
+// Syclop's workspace decomposition: a grid of `grid` x `grid` cells over the area, a state's region
+// that of its (x, y) (kept inside the area: OMPL's grid has no region outside it), and a state sampled
+// in a region as the state sampler's with x and y replaced (within their own bounds).
+class Cells : public oc::GridDecomposition {
+  public:
+    Cells(const Mapping &map, const ob::RealVectorBounds &area)
+      : oc::GridDecomposition(map.c->grid, 2, area), map_(map), c_(map.c), z_(c_->nd)
+    {
+    }
+    void project(const ob::State *state, std::vector<double> &coord) const override
+    {
+        map_.read(state, z_.data());
+        coord.resize(2);
+        coord[0] = inside(z_[c_->plane_x], 0);
+        coord[1] = inside(z_[c_->plane_y], 1);
+    }
+    void sampleFullState(const ob::StateSamplerPtr &sampler, const std::vector<double> &coord,
+                         ob::State *state) const override
+    {
+        sampler->sampleUniform(state);
+        map_.read(state, z_.data());
+        int k[2] = {c_->plane_x, c_->plane_y};
+        for (int i = 0; i < 2; i++) z_[k[i]] = std::fmin(c_->high[k[i]], std::fmax(c_->low[k[i]], coord[i]));
+        map_.write(z_.data(), state);
+    }
+
+  private:
+    double inside(double v, int i) const
+    {
+        double lo = getBounds().low[i], hi = getBounds().high[i];
+        return std::fmin(hi - 1e-9 * (hi - lo), std::fmax(lo, v));
+    }
+    const Mapping &map_;
+    const dcml_cpp_problem_t *c_;
+    mutable std::vector<double> z_;
+};
+
 // SST's cost with `timed`: the elapsed time between a motion's ends.
 class Elapsed : public ob::OptimizationObjective {
   public:
@@ -434,6 +478,18 @@ void plan(const dcml_cpp_problem_t *c, Result &out)
     case 2: { auto p = std::make_shared<oc::EST>(si); if (!std::isnan(bias)) p->setGoalBias(bias); planner = p; break; }
     case 3: { auto p = std::make_shared<oc::SST>(si); if (!std::isnan(bias)) p->setGoalBias(bias); planner = p; break; }
     case 4: { auto p = std::make_shared<oc::PDST>(si); if (!std::isnan(bias)) p->setGoalBias(bias); planner = p; break; }
+    case 5: case 6: {  // Syclop: its own goal-directed leads, no goal bias
+        ob::RealVectorBounds area(2);
+        area.setLow(0, c->area_x0); area.setHigh(0, c->area_x1);
+        area.setLow(1, c->area_y0); area.setHigh(1, c->area_y1);
+        auto cells = std::make_shared<Cells>(map, area);
+        std::shared_ptr<oc::Syclop> p;
+        if (c->planner == 5) p = std::make_shared<oc::SyclopRRT>(si, cells);
+        else p = std::make_shared<oc::SyclopEST>(si, cells);
+        if (c->free_samples > 0) p->setNumFreeVolumeSamples(c->free_samples);
+        planner = p;
+        break;
+    }
     default: out.error = "unknown planner code"; return;
     }
     setup.setPlanner(planner);
@@ -452,7 +508,8 @@ void plan(const dcml_cpp_problem_t *c, Result &out)
     polled.terminate();
     out.time = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
     out.status = status.asString();
-    out.exact = status == ob::PlannerStatus::EXACT_SOLUTION;
+    // Syclop reports its best approximate path as EXACT_SOLUTION too: the problem definition knows
+    out.exact = status == ob::PlannerStatus::EXACT_SOLUTION && !setup.getProblemDefinition()->hasApproximateSolution();
     out.found = setup.haveSolutionPath();
     out.propagations = count.load();
     std::vector<double> z(c->nd);

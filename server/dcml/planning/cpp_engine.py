@@ -29,7 +29,7 @@ from types import ModuleType
 from typing import TYPE_CHECKING
 
 from .plan_errors import PlanError
-from .planners import PLANNERS
+from .planners import CPP_ONLY, PLANNERS
 
 if TYPE_CHECKING:
     from ..simulation.native_build import Library
@@ -39,6 +39,10 @@ if TYPE_CHECKING:
 
 #: The planners' codes in cpp_engine.cpp.
 CODES = {name: k for k, name in enumerate(PLANNERS)}
+#: Syclop's grid over the workspace: cells per side (chosen on the planning benchmark, bench/README.md).
+SYCLOP_GRID = int(os.environ.get("DCML_SYCLOP_GRID", "16"))  # TEMP: env for the measurement only
+#: States Syclop samples for its regions' free volume (0: OMPL's default, 100,000).
+SYCLOP_FREE_SAMPLES = int(os.environ.get("DCML_SYCLOP_FREE", "0"))  # TEMP
 #: The C++ standard and OMPL's library; OMPL 1.5's headers need Eigen's.
 STANDARD = "-std=c++17"
 LIBS = ("-lompl", "-lm")
@@ -153,6 +157,8 @@ class Problem(ctypes.Structure):
         ("proj_x", _I32), ("proj_y", _I32), ("cell_x", _D), ("cell_y", _D),
         ("step_size", _D), ("min_steps", _I32), ("max_steps", _I32), ("substeps", _I32), ("margin", _D),
         ("planner", _I32), ("goal_bias", _D), ("time_limit", _D), ("seed", _I64), ("timed", _I32),
+        ("grid", _I32), ("plane_x", _I32), ("plane_y", _I32),
+        ("area_x0", _D), ("area_y0", _D), ("area_x1", _D), ("area_y1", _D), ("free_samples", _I32),
         ("poll", POLL), ("poll_period", _D),
     ]  # fmt: skip
 
@@ -226,9 +232,33 @@ def problem_data(
         len(goal), addr[8], addr[9], addr[10], addr[11], addr[12], table.tolerance, table.heading_tolerance,
         proj[0], proj[1], cells[0], cells[1], table.step, table.control_duration[0], table.control_duration[1],
         stepper.substeps, MARGIN, CODES[planner], bias, time_limit, -1 if seed is None else seed, int(timed),
-        POLL(0), POLL_PERIOD,
+        *_syclop(problem, planner), POLL(0), POLL_PERIOD,
     )  # fmt: skip
     return made, [*arrays, stepper]
+
+
+def _syclop(problem: PlanningProblem, planner: str) -> tuple:
+    """Syclop's fields of the struct: its grid's cells per side, the positions among the differential
+    configurations of the robot's x and y, the grid's rectangle (the workspace, else those two
+    configurations' bounds) and the states sampled for the regions' free volume; zeros for another
+    planner. PlanError when the robot has no x and y among the differential configurations (Syclop
+    samples states in a cell by setting them)."""
+    if planner not in CPP_ONLY:
+        return (0, 0, 0, 0.0, 0.0, 0.0, 0.0, 0)
+    differential = list(problem.differential)
+    pairs = [p for p in (problem.plane, *problem.points[:1]) if p is not None and all(i in differential for i in p)]
+    if not pairs:
+        raise PlanError(
+            f"planner `{planner}` grids the plane of the robot's x and y, which must be differential "
+            "configurations of the model; choose another planner (e.g. rrt)"
+        )
+    ix, iy = (differential.index(i) for i in pairs[0])
+    if problem.workspace is not None:
+        area = problem.workspace
+    else:
+        (x0, x1), (y0, y1) = problem.state_bounds[ix], problem.state_bounds[iy]
+        area = (x0, y0, x1, y1)
+    return (SYCLOP_GRID, ix, iy, *area, SYCLOP_FREE_SAMPLES)
 
 
 def stepper_method() -> int:
@@ -289,6 +319,15 @@ def solve(
     table = problem.table
     data, keep = problem_data(problem, stepper, planner, time_limit, seed)
     sampleable = bool(problem.goal) and all(i in problem.differential for i, _ in problem.goal)
+    if planner in CPP_ONLY and not sampleable:
+        raise PlanError(
+            f"planner `{planner}` leads its tree to a goal region it samples: give a goal over differential "
+            "configurations only, or choose another planner (e.g. rrt)"
+        )
+    if planner in CPP_ONLY and table.goal_bias is not None:
+        if strict_bias:  # the scenario chose both
+            raise PlanError(f"planner `{planner}` takes no goal bias; leave plan.goal_bias out")
+        note = f"planner `{planner}` has no goal bias: plan.goal_bias is not used"  # as the wheel's planners
     if table.goal_bias is not None and not sampleable:
         raise PlanError(
             "plan.goal_bias needs a goal OMPL can sample: one over differential configurations only; "

@@ -103,7 +103,8 @@ def plan(
 
     began = time.monotonic()
     if in_cpp:
-        solution = cpp_engine.solve(problem, stepper, planner, limit, stop, progress, seed=chosen_seed)
+        strict = planner == table.planner
+        solution = cpp_engine.solve(problem, stepper, planner, limit, stop, progress, strict, chosen_seed)
     else:
         solution = solving.solve(problem, stepper, planner, limit, stop, progress, strict_bias=planner == table.planner)
     verdict = check(problem, solution.controls, solution.states, stepper.substeps, full=stepper.full)

@@ -35,6 +35,7 @@ from types import ModuleType
 from typing import Any
 
 from .plan_errors import MISSING_OMPL, PlanError
+from .planners import CPP_ONLY
 from .planning_problem import PlanningProblem
 from .propagator import StatePropagator
 
@@ -316,6 +317,8 @@ def _projection(ob: ModuleType, space: Any, problem: PlanningProblem, layout: La
 def _planner(
     oc: ModuleType, si: Any, name: str, goal_bias: float | None, goal: Any, strict: bool
 ) -> tuple[Any, str | None]:
+    if name in CPP_ONLY:
+        raise PlanError(f'planner `{name}` plans only on the C++ engine: write engine = "cpp" in [plan] (or --engine cpp)')
     try:
         planner = getattr(oc, CLASSES[name])(si)
     except (TypeError, AttributeError):
