@@ -199,13 +199,13 @@ def test_planners_this_ompl_cannot_construct_are_refused(tmp_path, name):
         plan_scenario(path, planner=name, engine="native")  # the wheel's (the cpp engine has every planner)
 
 
-def test_the_default_planner_is_rrt_and_every_engine_constructs_it(tmp_path):
-    """The default (chosen on the planning benchmark, bench/README.md) plans a scenario without a
-    planner on the wheel too, which `auto` falls back to without a C++ OMPL (it cannot build SST)."""
-    from dcml.planning.request import DEFAULTS
+def test_the_default_planner_on_the_wheel_is_rrt_which_it_constructs(tmp_path):
+    """The default where Syclop (chosen on the planning benchmark, bench/README.md) cannot plan: the
+    wheel, which `auto` falls back to without a C++ OMPL, cannot run it; RRT plans there."""
+    from dcml.planning.request import DEFAULTS, FALLBACK_PLANNER
     from dcml.planning.solve import available_planners
 
-    assert DEFAULTS["planner"] == "rrt" and "rrt" in available_planners()
+    assert DEFAULTS["planner"] == "syclop-rrt" and FALLBACK_PLANNER == "rrt" and "rrt" in available_planners()
     path = scenario(tmp_path, DRIVE_TEXT.replace('planner = "rrt"\n', ""))
     assert "planner =" not in path.read_text(encoding="utf-8")
     assert plan_scenario(path, engine="native", seed=1).planner == "rrt"

@@ -237,6 +237,24 @@ def problem_data(
     return made, [*arrays, stepper]
 
 
+def _syclop_plane(problem: PlanningProblem) -> tuple[int, int] | None:
+    """The robot's x and y Syclop grids (the plot's plane, else the robot's first point), both
+    differential configurations, or None."""
+    for pair in (problem.plane, *problem.points[:1]):
+        if pair is not None and all(i in problem.differential for i in pair):
+            return pair
+    return None
+
+
+def syclop_unavailable(problem: PlanningProblem) -> str | None:
+    """None when the Syclop planners can plan `problem`, else why not (to follow "planner `…` ")."""
+    if _syclop_plane(problem) is None:
+        return "grids the plane of the robot's x and y, which must be differential configurations of the model"
+    if not (problem.goal and all(i in problem.differential for i, _ in problem.goal)):
+        return "leads its tree to a goal region it samples: give a goal over differential configurations only"
+    return None
+
+
 def _syclop(problem: PlanningProblem, planner: str) -> tuple:
     """Syclop's fields of the struct: its grid's cells per side, the positions among the differential
     configurations of the robot's x and y, the grid's rectangle (the workspace, else those two
@@ -245,14 +263,11 @@ def _syclop(problem: PlanningProblem, planner: str) -> tuple:
     samples states in a cell by setting them)."""
     if planner not in CPP_ONLY:
         return (0, 0, 0, 0.0, 0.0, 0.0, 0.0, 0)
+    why = syclop_unavailable(problem)
+    if why is not None:
+        raise PlanError(f"planner `{planner}` {why}; choose another planner (e.g. rrt)")
     differential = list(problem.differential)
-    pairs = [p for p in (problem.plane, *problem.points[:1]) if p is not None and all(i in differential for i in p)]
-    if not pairs:
-        raise PlanError(
-            f"planner `{planner}` grids the plane of the robot's x and y, which must be differential "
-            "configurations of the model; choose another planner (e.g. rrt)"
-        )
-    ix, iy = (differential.index(i) for i in pairs[0])
+    ix, iy = (differential.index(i) for i in _syclop_plane(problem))
     if problem.workspace is not None:
         area = problem.workspace
     else:
@@ -319,11 +334,6 @@ def solve(
     table = problem.table
     data, keep = problem_data(problem, stepper, planner, time_limit, seed)
     sampleable = bool(problem.goal) and all(i in problem.differential for i, _ in problem.goal)
-    if planner in CPP_ONLY and not sampleable:
-        raise PlanError(
-            f"planner `{planner}` leads its tree to a goal region it samples: give a goal over differential "
-            "configurations only, or choose another planner (e.g. rrt)"
-        )
     if planner in CPP_ONLY and table.goal_bias is not None:
         if strict_bias:  # the scenario chose both
             raise PlanError(f"planner `{planner}` takes no goal bias; leave plan.goal_bias out")

@@ -28,7 +28,8 @@ PLAN_ENGINES = ("auto", "cpp", "native", "python")
 
 #: The defaults of what a plan is asked.
 DEFAULTS: Defaults = {
-    "planner": "rrt",  # chosen on the planning benchmark (bench/README.md)
+    # chosen on the planning benchmark (bench/README.md, "Syclop"); where it cannot plan, FALLBACK_PLANNER
+    "planner": "syclop-rrt",
     "time_limit": 5.0,
     "step": 0.1,
     "control_duration": (1, 10),
@@ -36,6 +37,9 @@ DEFAULTS: Defaults = {
     "tolerance": 0.1,
     "heading_tolerance": 0.3,
 }
+#: The default where DEFAULTS["planner"] cannot plan: on the Python wheel, for a goal OMPL cannot sample
+#: or a robot without x and y among the state's configurations (Syclop), and with a goal bias (Syclop has none).
+FALLBACK_PLANNER = "rrt"
 
 
 @dataclass(frozen=True)
@@ -82,7 +86,7 @@ class PlanRequest:
     configurations without a tolerance of their own (its periodic ones within `heading_tolerance`),
     and each configuration of `goal_tolerances` within its own."""
 
-    planner: str = DEFAULTS["planner"]
+    planner: str | None = None  # None: the default (DEFAULTS["planner"] where it plans, else FALLBACK_PLANNER)
     time_limit: float = DEFAULTS["time_limit"]
     step: float = DEFAULTS["step"]
     control_duration: tuple[int, int] = DEFAULTS["control_duration"]  # in propagation steps

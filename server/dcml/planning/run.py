@@ -12,7 +12,8 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 from . import cost, timing
 from .plan_errors import PlanError
-from .planners import MAX_SEED, MAX_TIME_LIMIT, PLANNERS
+from .planners import CPP_ONLY, MAX_SEED, MAX_TIME_LIMIT, PLANNERS
+from .request import DEFAULTS, FALLBACK_PLANNER
 from .result import Phase, PlanResult
 
 if TYPE_CHECKING:
@@ -43,6 +44,20 @@ class Figure(Protocol):
     size: tuple[float, float]
     dpi: int
     arrows: int
+
+
+def default_planner(problem: PlanningProblem, in_cpp: bool) -> str:
+    """The planner of a plan that chose none: DEFAULTS["planner"] (Syclop-RRT, chosen on the planning
+    benchmark) where it plans — the C++ engine, a goal it can sample, the robot's x and y in the
+    state, no goal bias — else FALLBACK_PLANNER (RRT)."""
+    from . import cpp_engine
+
+    chosen = DEFAULTS["planner"]
+    if chosen in CPP_ONLY and not (
+        in_cpp and problem.table.goal_bias is None and cpp_engine.syclop_unavailable(problem) is None
+    ):
+        return FALLBACK_PLANNER
+    return chosen
 
 
 def plan(
@@ -76,7 +91,8 @@ def plan(
     in_cpp, fallback = cpp_engine.choose(engine)  # PlanError when "cpp" cannot work
     if not in_cpp:
         solving.ompl()
-    planner = table.planner if planner is None else planner
+    their_planner = table.planner or default_planner(problem, in_cpp)  # the default: the scenario chose none
+    planner = their_planner if planner is None else planner
     if planner not in PLANNERS:
         raise PlanError(f"unknown planner `{planner}`; choose one of {', '.join(PLANNERS)}")
     real = isinstance(time_limit, numbers.Real) and not isinstance(time_limit, bool)
@@ -103,10 +119,10 @@ def plan(
 
     began = time.monotonic()
     if in_cpp:
-        strict = planner == table.planner
+        strict = planner == their_planner  # a goal bias it cannot take: an error, else (another planner) a note
         solution = cpp_engine.solve(problem, stepper, planner, limit, stop, progress, strict, chosen_seed)
     else:
-        solution = solving.solve(problem, stepper, planner, limit, stop, progress, strict_bias=planner == table.planner)
+        solution = solving.solve(problem, stepper, planner, limit, stop, progress, strict_bias=planner == their_planner)
     verdict = check(problem, solution.controls, solution.states, stepper.substeps, full=stepper.full)
 
     def heard(message: str) -> None:
