@@ -78,27 +78,38 @@ def seeds(text: str) -> list[int]:
     return [int(t) for t in text.split(",")]
 
 
+def _median(key: str, runs: list[dict]) -> str:
+    return f"{statistics.median(r[key] for r in runs):.3g}" if runs else "—"
+
+
 def summarize(paths: list[Path]) -> None:
+    """A table per problem and planner, then every problem's runs pooled per planner."""
     rows: dict[tuple[str, str], list[dict]] = {}
     for path in paths:
         for line in path.read_text(encoding="utf-8").splitlines():
             if line.strip():
                 r = json.loads(line)
                 rows.setdefault((r["problem"], r["planner"]), []).append(r)
-    print("| problem | planner | solved | median propagations to a solution | median CPU [s] (solved) | "
-          "median duration [s] | median goal distance (unsolved) |")
+    print(
+        "| problem | planner | solved | median propagations to a solution | median CPU [s] (solved) | "
+        "median duration [s] | median goal distance (unsolved) |"
+    )
     print("|---|---|---|---|---|---|---|")
-    total: dict[str, list[int]] = {}
+    pooled: dict[str, list[dict]] = {}
     for (name, planner), runs in sorted(rows.items()):
         ok = [r for r in runs if r["solved"]]
-        med = lambda key, rs: f"{statistics.median(r[key] for r in rs):.3g}" if rs else "—"  # noqa: E731
-        print(f"| {name} | {planner} | {len(ok)}/{len(runs)} | {med('propagations', ok)} | {med('cpu', ok)} | "
-              f"{med('duration', ok)} | {med('goal_distance', [r for r in runs if not r['solved']])} |")
-        got = total.setdefault(planner, [0, 0])
-        got[0] += len(ok)
-        got[1] += len(runs)
-    for planner, (ok, n) in sorted(total.items()):
-        print(f"| **all** | {planner} | **{ok}/{n}** | | | | |")
+        missed = [r for r in runs if not r["solved"]]
+        print(
+            f"| {name} | {planner} | {len(ok)}/{len(runs)} | {_median('propagations', ok)} | {_median('cpu', ok)} | "
+            f"{_median('duration', ok)} | {_median('goal_distance', missed)} |"
+        )
+        pooled.setdefault(planner, []).extend(runs)
+    for planner, runs in sorted(pooled.items()):
+        ok = [r for r in runs if r["solved"]]
+        print(
+            f"| **all** | {planner} | **{len(ok)}/{len(runs)}** | {_median('propagations', ok)} | "
+            f"{_median('cpu', ok)} | | |"
+        )
 
 
 def main() -> None:

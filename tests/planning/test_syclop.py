@@ -108,7 +108,8 @@ def test_dcml_plan_takes_the_syclop_planners_by_option_and_by_scenario(tmp_path,
     _, problem = bind(tmp_path, edit(TRAP, 'planner = "syclop-rrt"', f'planner = "{planner}"'))
     assert problem.table.planner == planner
     path = scenario(tmp_path, DRIVE_TEXT.replace("[plan]\n", "[plan]\noptimize = false\n"))
-    result = dcml_plan("--scenario", str(path), "--engine", "cpp", "--planner", planner, "--seed", "3", "--format", "json")
+    options = ("--engine", "cpp", "--planner", planner, "--seed", "3", "--format", "json")
+    result = dcml_plan("--scenario", str(path), *options)
     assert result.returncode == 0, result.stderr
     found = json.loads(result.stdout)
     assert found["planner"] == planner and found["engine"] == "cpp"

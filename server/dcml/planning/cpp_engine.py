@@ -39,10 +39,12 @@ if TYPE_CHECKING:
 
 #: The planners' codes in cpp_engine.cpp.
 CODES = {name: k for k, name in enumerate(PLANNERS)}
-#: Syclop's grid over the workspace: cells per side (chosen on the planning benchmark, bench/README.md).
-SYCLOP_GRID = int(os.environ.get("DCML_SYCLOP_GRID", "16"))  # TEMP: env for the measurement only
-#: States Syclop samples for its regions' free volume (0: OMPL's default, 100,000).
-SYCLOP_FREE_SAMPLES = int(os.environ.get("DCML_SYCLOP_FREE", "0"))  # TEMP
+#: Syclop's grid over the workspace: cells per side. Measured on the planning benchmark's bug traps
+#: (7 x 5 m, a 0.5 m robot; bench/README.md, "Syclop"): 8 solved 0 of 10, 16 12 of 15, 32 14 of 15, 48 14 of 15.
+SYCLOP_GRID = 32
+#: States Syclop samples to estimate its regions' free volume, once per plan: OMPL's default 100,000 cost
+#: 0.4 s of processor per plan there (validity checks); 10,000 solved as many.
+SYCLOP_FREE_SAMPLES = 10_000
 #: The C++ standard and OMPL's library; OMPL 1.5's headers need Eigen's.
 STANDARD = "-std=c++17"
 LIBS = ("-lompl", "-lm")

@@ -318,7 +318,9 @@ def _planner(
     oc: ModuleType, si: Any, name: str, goal_bias: float | None, goal: Any, strict: bool
 ) -> tuple[Any, str | None]:
     if name in CPP_ONLY:
-        raise PlanError(f'planner `{name}` plans only on the C++ engine: write engine = "cpp" in [plan] (or --engine cpp)')
+        raise PlanError(
+            f'planner `{name}` plans only on the C++ engine: write engine = "cpp" in [plan] (or --engine cpp)'
+        )
     try:
         planner = getattr(oc, CLASSES[name])(si)
     except (TypeError, AttributeError):
