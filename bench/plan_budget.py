@@ -47,6 +47,7 @@ def run(path: Path, planner: str, seed: int, budget: int) -> dict:
         if found:
             heard[0] = int(found.group(1))
 
+    syclop = planner.startswith("syclop")
     cpu = time.process_time()
     wall = time.perf_counter()
     solution = cpp_engine.solve(problem, stepper, planner, 1e5, lambda: heard[0] >= budget, progress, True, seed)
@@ -68,6 +69,7 @@ def run(path: Path, planner: str, seed: int, budget: int) -> dict:
         "duration": duration if solution.exact else None,
         "goal_distance": solution.goal_distance,
         "tree_size": solution.tree_size,
+        **({"grid": cpp_engine.SYCLOP_GRID, "free_samples": cpp_engine.SYCLOP_FREE_SAMPLES} if syclop else {}),
     }
 
 
@@ -89,7 +91,8 @@ def summarize(paths: list[Path]) -> None:
         for line in path.read_text(encoding="utf-8").splitlines():
             if line.strip():
                 r = json.loads(line)
-                rows.setdefault((r["problem"], r["planner"]), []).append(r)
+                label = r["planner"] + (f" ({r['grid']}², {r['free_samples']:,})" if r.get("grid") else "")
+                rows.setdefault((r["problem"], label), []).append(r)
     print(
         "| problem | planner | solved | median propagations to a solution | median CPU [s] (solved) | "
         "median duration [s] | median goal distance (unsolved) |"

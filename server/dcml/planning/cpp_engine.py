@@ -40,7 +40,7 @@ if TYPE_CHECKING:
 #: The planners' codes in cpp_engine.cpp.
 CODES = {name: k for k, name in enumerate(PLANNERS)}
 #: Syclop's grid over the workspace: cells per side. Measured on the planning benchmark's bug traps
-#: (7 x 5 m, a 0.5 m robot; bench/README.md, "Syclop"): 8 solved 0 of 10, 16 12 of 15, 32 14 of 15, 48 14 of 15.
+#: (7 x 5 m, a 0.5 m robot; bench/README.md, "Syclop"): 8 solved 0 of 11, 16 12 of 15, 32 14 of 15, 48 14 of 15.
 SYCLOP_GRID = 32
 #: States Syclop samples to estimate its regions' free volume, once per plan: OMPL's default 100,000 cost
 #: 0.4 s of processor per plan there (validity checks); 10,000 solved as many.
@@ -261,8 +261,8 @@ def _syclop(problem: PlanningProblem, planner: str) -> tuple:
     """Syclop's fields of the struct: its grid's cells per side, the positions among the differential
     configurations of the robot's x and y, the grid's rectangle (the workspace, else those two
     configurations' bounds) and the states sampled for the regions' free volume; zeros for another
-    planner. PlanError when the robot has no x and y among the differential configurations (Syclop
-    samples states in a cell by setting them)."""
+    planner. PlanError when Syclop cannot plan it (`syclop_unavailable`: it samples states in a cell by
+    setting x and y, and leads to a goal region it samples)."""
     if planner not in CPP_ONLY:
         return (0, 0, 0, 0.0, 0.0, 0.0, 0.0, 0)
     why = syclop_unavailable(problem)

@@ -4,7 +4,8 @@ time limit (checked by `plan`, and by the scenario layer's `[plan]` reader, whic
 #: The planners offered; `sst` and `pdst` only where the installed OMPL constructs them, the Syclop ones
 #: (OMPL's SyclopRRT and SyclopEST over a grid of the workspace) only on the C++ engine.
 PLANNERS = ("kpiece", "rrt", "est", "sst", "pdst", "syclop-rrt", "syclop-est")
-#: The planners the Python wheel cannot run (Syclop's decomposition is C++ over the engine's states).
+#: The planners the Python wheel cannot run: its bindings construct SyclopRRT over a Python subclass of
+#: GridDecomposition, but pass `project`'s output vector by copy, so every state lands in region 0.
 CPP_ONLY = ("syclop-rrt", "syclop-est")
 MAX_SEED = 2**31 - 1
 #: A day: a longer time limit is a mistake, not a plan (Ctrl-C stops a plan early anyway).
