@@ -75,3 +75,17 @@ def simulation_scenarios() -> list[Path]:
 def model(text: str):
     (m,) = dcml.loads(text).models
     return m
+
+
+# theta0 = atan2(s, -1): pi for s = 0.0, -pi for s = -0.0 (the drive turns one way or the other)
+SIGNED = """
+BEGIN Signed
+ACTION : v;
+PARAM : s = 0.0;
+VAR : theta0;
+CONFIG : x, y;
+theta0 = atan2(s, -1);
+d(x) = v * cos(theta0 / 2 + 0.1);
+d(y) = v * sin(theta0 / 2 + 0.1);
+END;
+"""

@@ -14,22 +14,9 @@ from dcml.simulation import SimulationError, native, simulate
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from .models import BART, CAR, DIFF_DRIVE, model
+from .models import BART, CAR, DIFF_DRIVE, SIGNED, model
 
 ENGINES = ["scipy", pytest.param("native", marks=pytest.mark.skipif(native.unavailable() is not None, reason="no cc"))]
-
-# theta0 = atan2(s, -1): pi for s = 0.0, -pi for s = -0.0 (the drive turns one way or the other)
-SIGNED = """
-BEGIN Signed
-ACTION : v;
-PARAM : s = 0.0;
-VAR : theta0;
-CONFIG : x, y;
-theta0 = atan2(s, -1);
-d(x) = v * cos(theta0 / 2 + 0.1);
-d(y) = v * sin(theta0 / 2 + 0.1);
-END;
-"""
 
 
 @pytest.mark.parametrize("engine", ENGINES)

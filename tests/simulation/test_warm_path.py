@@ -19,7 +19,7 @@ from dcml.simulation.engine import _simulate
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from .models import BART, BART_X0, DIFF_DRIVE, LIMITED_CAR, model
+from .models import BART, BART_X0, DIFF_DRIVE, LIMITED_CAR, SIGNED, model
 
 pytestmark = pytest.mark.skipif(native.unavailable() is not None, reason="no C compiler: no native engine")
 
@@ -219,18 +219,6 @@ def test_ctrl_c_during_a_warm_call_stops_it():
 
 
 # -- the last call's setup, recalled without its key (`engine._LAST`) ---------------------------------
-
-SIGNED = """
-BEGIN Signed
-ACTION : v;
-PARAM : s = 0.0;
-VAR : theta0;
-CONFIG : x, y;
-theta0 = atan2(s, -1);
-d(x) = v * cos(theta0 / 2 + 0.1);
-d(y) = v * sin(theta0 / 2 + 0.1);
-END;
-"""
 
 
 @pytest.mark.parametrize("engine", ["native", "scipy"])
