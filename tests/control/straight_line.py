@@ -45,10 +45,24 @@ def line_law(
     )  # fmt: skip
 
 
+#: The line's end (2 m along x after 10 s), its goal region, and room around it.
+LINE_PLAN = """
+[plan]
+robot_radius = 0.04
+[plan.goal]
+x = 2.0
+y = 0.0
+tolerance = 0.05
+[plan.bounds]
+x = [-1, 3]
+y = [-1, 1]
+"""
+
 #: The line as a scenario: a schedule at 0.2 m/s for 10 s, judged by a goal region 5 cm wide at its end
 #: ([plan] judges; the reference is the schedule's) and tracked with Q on x and y (1/0.05²); the tests add an
 #: [uncertainty] table (±3 % wheel radius, 0.02 rad of heading at the start).
-LINE_SCENARIO = """\
+LINE_SCENARIO = (
+    """\
 [model]
 file = "differential-drive.dcml"
 [initial]
@@ -61,16 +75,10 @@ u_r = 6.0606060606060606
 [simulation]
 t_end = 10
 dt = 0.1
-[plan]
-robot_radius = 0.04
-[plan.goal]
-x = 2.0
-y = 0.0
-tolerance = 0.05
-[plan.bounds]
-x = [-1, 3]
-y = [-1, 1]
-[track]
+"""
+    + LINE_PLAN.lstrip("\n")
+    + """[track]
 reference = "schedule"
 Q = { x = 400, y = 400 }  # 1/0.05²: within the goal's 5 cm
 """
+)

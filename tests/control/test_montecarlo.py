@@ -18,24 +18,12 @@ from dcml.scenario.plan_binding import bind_plan
 from dcml.scenario.uncertainty_table import bind
 from dcml.simulation import native, propagate
 
-from .straight_line import MODEL_FILE, R, line_law, model
+from .straight_line import LINE_PLAN, MODEL_FILE, R, line_law, model
 
 HAS_CC = native.unavailable() is None
 ENGINES = ["numpy", pytest.param("native", marks=pytest.mark.skipif(not HAS_CC, reason="no working C compiler"))]
 
 START = "[initial]\nx = 0\ny = 0\ntheta = 0\n"
-#: The line's end (2 m along x after 10 s), its goal region, and room around it.
-PLAN = """
-[plan]
-robot_radius = 0.04
-[plan.goal]
-x = 2.0
-y = 0.0
-tolerance = 0.05
-[plan.bounds]
-x = [-1, 3]
-y = [-1, 1]
-"""
 
 
 def scenario(tmp_path, text: str):
@@ -45,7 +33,7 @@ def scenario(tmp_path, text: str):
 
 
 def study(tmp_path, text: str, law, *, plan: bool = True, engine: str = "auto"):
-    s = scenario(tmp_path, text + (PLAN if plan else ""))
+    s = scenario(tmp_path, text + (LINE_PLAN if plan else ""))
     m = model()
     problem = bind_plan(s, m) if plan else None
     return robustness(m, law, bind(s, m), problem=problem, engine=engine)
@@ -172,7 +160,7 @@ def test_a_run_through_an_obstacle_fails_and_one_that_passes_close_succeeds(tmp_
 def test_the_job_runs_a_scenario_with_a_law_or_its_own_open_loop_and_draws_the_fan(tmp_path):
     path = tmp_path / "study.toml"
     path.write_text(
-        f'[model]\nfile = "{MODEL_FILE.as_posix()}"\n{START}{UNCERTAIN}{PLAN}'
+        f'[model]\nfile = "{MODEL_FILE.as_posix()}"\n{START}{UNCERTAIN}{LINE_PLAN}'
         f"[actions]\nu_l = {0.2 / R}\nu_r = {0.2 / R}\n[simulation]\nt_end = 10\ndt = 0.1\n",
         encoding="utf-8",
     )
@@ -219,7 +207,7 @@ def test_the_native_judge_of_many_runs_agrees_with_the_planning_rules_in_python(
 
     s = scenario(
         tmp_path,
-        PLAN.replace("robot_radius = 0.04", "robot_radius = 0.05\nworkspace = [-1, -1, 3, 1]")
+        LINE_PLAN.replace("robot_radius = 0.04", "robot_radius = 0.05\nworkspace = [-1, -1, 3, 1]")
         + "[[plan.obstacles]]\ncircle = [1.0, 0.2, 0.1]\n[[plan.obstacles]]\nbox = [0.3, -0.5, 0.6, -0.2]\n"
         "[[plan.obstacles]]\npolygon = [[1.5, 0.3], [1.9, 0.3], [1.7, 0.7]]\n",
     )
